@@ -1,0 +1,1 @@
+//! Shared reference problems for the criterion benches in `benches/benches/`.

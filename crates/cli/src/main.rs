@@ -1,0 +1,3 @@
+//! The `chaplygin` command-line tool.
+
+fn main() {}

@@ -1,0 +1,48 @@
+//! The typed errors of the geometry layer.
+
+use thiserror::Error;
+
+/// What can go wrong in the geometry layer; every variant carries the numbers involved.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum GeometryError {
+    /// A surface parameter is out of its valid range.
+    #[error("invalid {surface} parameter `{parameter}` = {value}: {requirement}")]
+    InvalidParameter {
+        /// Which surface.
+        surface: &'static str,
+        /// Which parameter.
+        parameter: &'static str,
+        /// The value given.
+        value: f64,
+        /// What the value must satisfy.
+        requirement: &'static str,
+    },
+    /// A vector that must be non-zero and finite was not.
+    #[error("`{what}` must be a finite non-zero vector, got [{}, {}, {}]", .value[0], .value[1], .value[2])]
+    DegenerateVector {
+        /// Which vector.
+        what: &'static str,
+        /// Its components.
+        value: [f64; 3],
+    },
+    /// Newton projection onto the surface did not converge within its iteration limit.
+    #[error(
+        "projection onto the surface did not converge in {iterations} iterations: |phi| = {residual:e} > tolerance {tolerance:e}"
+    )]
+    ProjectionNotConverged {
+        /// Iterations performed.
+        iterations: usize,
+        /// The last `|phi|`.
+        residual: f64,
+        /// The tolerance asked for.
+        tolerance: f64,
+    },
+    /// The gradient of `phi` vanished (or was not finite) where a normal was needed.
+    #[error("grad phi vanishes at [{}, {}, {}] (|grad phi| = {gradient_norm:e}): no normal there", .point[0], .point[1], .point[2])]
+    SingularPoint {
+        /// The point.
+        point: [f64; 3],
+        /// `|grad phi|` there.
+        gradient_norm: f64,
+    },
+}

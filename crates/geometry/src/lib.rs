@@ -1,0 +1,25 @@
+//! # chaplygin-geometry
+//!
+//! The bottom layer of chaplygin: the geometry that the nonholonomic systems of the
+//! dissertation live on, written without local coordinates.
+//!
+//! - [`Real`]: the scalar every equation is written over (`f64`, [`jet::Jet`], or a
+//!   symbolic expression in `chaplygin-lie`).
+//! - [`Surface`]: `M = {phi(x) = 0}` with its normal `n(x)` and `N(x) = dn/dx`
+//!   (Eq. (3.2)); built-ins in [`surfaces`].
+//! - [`so3`]: the hat map, exp/log and their Jacobians; [`s2`]: unit-sphere helpers.
+//!
+//! This crate knows nothing of systems, controls or planners.
+
+pub mod error;
+pub mod jet;
+pub mod real;
+pub mod so3;
+pub mod surface;
+pub mod surfaces;
+pub mod vector;
+
+pub use error::GeometryError;
+pub use real::Real;
+pub use surface::Surface;
+pub use surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus};

@@ -1,0 +1,107 @@
+//! The surface abstraction: a two-dimensional manifold `M = {x in R^3 : phi(x) = 0}`
+//! (Section 3.2), with its unit normal `n(x) = grad phi / |grad phi|` and the matrix
+//! `N(x) = dn/dx` that the kinematics (3.2), (4.5), (5.3)-(5.4) use.
+//!
+//! A surface is written once, as `phi` generic over [`Real`]. Everything else has a
+//! default derived from that one definition by exact forward-mode differentiation
+//! ([`jet`](crate::jet)): the gradient, the Hessian, `n`, and
+//! `N = (I - n n^T) Hess(phi) / |grad phi|`, the Jacobian of `grad phi / |grad phi|`.
+//! A built-in may override `normal_and_jacobian` with a cheaper closed form (the thesis
+//! prints (3.18)-(3.19) and (3.24)-(3.25)); such a closed form may extend `n` differently
+//! off the surface, so it must agree with the default on the tangent plane, where the
+//! dynamics live (`tests/closed_forms.rs` checks this for every built-in).
+
+use crate::jet::value_gradient_hessian;
+use crate::real::Real;
+use crate::vector::{norm, outer};
+use nalgebra::{Matrix3, Vector3};
+use std::fmt::Debug;
+
+/// A smooth surface `M = {phi(x) = 0}` in `R^3` with `grad phi != 0` on `M`.
+///
+/// Implement [`phi`](Surface::phi) (generic over the scalar) to plug in a new surface;
+/// every other method has an exact default derived from it.
+///
+/// ```
+/// use chaplygin_geometry::{Real, Surface};
+/// use nalgebra::Vector3;
+/// use approx::assert_relative_eq;
+///
+/// /// The paraboloid x3 = x1^2 + x2^2.
+/// #[derive(Debug)]
+/// struct Paraboloid;
+/// impl Surface for Paraboloid {
+///     fn phi<S: Real>(&self, x: &Vector3<S>) -> S {
+///         x[0].clone().square() + x[1].clone().square() - x[2].clone()
+///     }
+/// }
+/// let (n, big_n) = Paraboloid.normal_and_jacobian(&Vector3::new(0.0, 0.0, 0.0));
+/// assert_relative_eq!(n, Vector3::new(0.0, 0.0, -1.0));
+/// // At the vertex the shape operator is twice the identity on the tangent plane.
+/// assert_relative_eq!(big_n[(0, 0)], 2.0);
+/// ```
+pub trait Surface: Debug + Send + Sync {
+    /// The defining function `phi`, written once for every scalar.
+    fn phi<S: Real>(&self, x: &Vector3<S>) -> S;
+
+    /// `grad phi(x)`.
+    fn gradient<S: Real>(&self, x: &Vector3<S>) -> Vector3<S> {
+        value_gradient_hessian(|y| self.phi(y), x).1
+    }
+
+    /// The Hessian of `phi` at `x`.
+    fn hessian<S: Real>(&self, x: &Vector3<S>) -> Matrix3<S> {
+        value_gradient_hessian(|y| self.phi(y), x).2
+    }
+
+    /// The unit normal `n(x)` and `N(x) = dn/dx` in one pass (the hot path of every
+    /// vector field).
+    fn normal_and_jacobian<S: Real>(&self, x: &Vector3<S>) -> (Vector3<S>, Matrix3<S>) {
+        let (_, g, h) = value_gradient_hessian(|y| self.phi(y), x);
+        normal_and_jacobian_from_derivatives(&g, &h)
+    }
+
+    /// The unit normal `n(x) = grad phi / |grad phi|`.
+    fn normal<S: Real>(&self, x: &Vector3<S>) -> Vector3<S> {
+        self.normal_and_jacobian(x).0
+    }
+
+    /// `N(x) = dn/dx`.
+    fn normal_jacobian<S: Real>(&self, x: &Vector3<S>) -> Matrix3<S> {
+        self.normal_and_jacobian(x).1
+    }
+}
+
+/// `n = g / |g|` and `N = (I - n n^T) H / |g|` from the gradient `g` and Hessian `H` of
+/// `phi`: the exact Jacobian of `grad phi / |grad phi|` (see `docs/geometry.md`).
+pub fn normal_and_jacobian_from_derivatives<S: Real>(
+    g: &Vector3<S>,
+    h: &Matrix3<S>,
+) -> (Vector3<S>, Matrix3<S>) {
+    let len = norm(g);
+    let n = g / len.clone();
+    let projector = Matrix3::identity() - outer(&n, &n);
+    let big_n = projector * h / len;
+    (n, big_n)
+}
+
+impl<T: Surface + ?Sized> Surface for &T {
+    fn phi<S: Real>(&self, x: &Vector3<S>) -> S {
+        (**self).phi(x)
+    }
+    fn gradient<S: Real>(&self, x: &Vector3<S>) -> Vector3<S> {
+        (**self).gradient(x)
+    }
+    fn hessian<S: Real>(&self, x: &Vector3<S>) -> Matrix3<S> {
+        (**self).hessian(x)
+    }
+    fn normal_and_jacobian<S: Real>(&self, x: &Vector3<S>) -> (Vector3<S>, Matrix3<S>) {
+        (**self).normal_and_jacobian(x)
+    }
+    fn normal<S: Real>(&self, x: &Vector3<S>) -> Vector3<S> {
+        (**self).normal(x)
+    }
+    fn normal_jacobian<S: Real>(&self, x: &Vector3<S>) -> Matrix3<S> {
+        (**self).normal_jacobian(x)
+    }
+}
