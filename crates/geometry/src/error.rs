@@ -27,12 +27,12 @@ pub enum GeometryError {
     },
     /// Newton projection onto the surface did not converge within its iteration limit.
     #[error(
-        "projection onto the surface did not converge in {iterations} iterations: |phi| = {residual:e} > tolerance {tolerance:e}"
+        "projection onto the surface did not converge in {iterations} iterations: last distance step |phi|/|grad phi| = {residual:e} > tolerance {tolerance:e}"
     )]
     ProjectionNotConverged {
         /// Iterations performed.
         iterations: usize,
-        /// The last `|phi|`.
+        /// The last Newton step `|phi| / |grad phi|` (a distance).
         residual: f64,
         /// The tolerance asked for.
         tolerance: f64,

@@ -13,6 +13,7 @@
 
 pub mod error;
 pub mod jet;
+pub mod project;
 pub mod real;
 pub mod so3;
 pub mod surface;
