@@ -15,6 +15,7 @@ pub mod error;
 pub mod jet;
 pub mod project;
 pub mod real;
+pub mod s2;
 pub mod so3;
 pub mod surface;
 pub mod surfaces;
