@@ -46,8 +46,7 @@ impl GreatCircleArc {
         let c = a.cross(b);
         let s = c.norm();
         let angle = s.atan2(a.dot(b));
-        // Below this |a x b| the computed axis is dominated by rounding of a x b.
-        let axis = if s > 1e-300 && s > 1e-15 * angle.sin().abs().max(f64::EPSILON) {
+        let axis = if s > 0.0 && s.is_finite() {
             c / s
         } else {
             any_perpendicular(a)
