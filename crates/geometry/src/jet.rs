@@ -82,7 +82,7 @@ impl<S: Real> Jet<S> {
     }
 
     /// `f(self)` given `f`, `f'` and `f''` at the value: the chain rule to second order.
-    fn chain(&self, f0: S, f1: S, f2: S) -> Self {
+    fn chain(&self, f0: S, f1: &S, f2: &S) -> Self {
         let g = std::array::from_fn(|i| f1.clone() * self.g[i].clone());
         let h = std::array::from_fn(|k| {
             let (i, j) = PAIRS[k];
@@ -94,7 +94,7 @@ impl<S: Real> Jet<S> {
     fn recip(&self) -> Self {
         let r = S::one() / self.v.clone();
         let r2 = r.clone() * r.clone();
-        self.chain(r.clone(), -r2.clone(), S::from_f64(2.0) * r2 * r)
+        self.chain(r.clone(), &-r2.clone(), &(S::from_f64(2.0) * r2 * r))
     }
 }
 
@@ -146,6 +146,8 @@ impl<S: Real> Neg for Jet<S> {
     }
 }
 
+// The product rule adds terms: `+` inside `Mul` is the point.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl<S: Real> Mul for Jet<S> {
     type Output = Self;
     fn mul(self, o: Self) -> Self {
@@ -167,6 +169,8 @@ impl<S: Real> Mul for Jet<S> {
     }
 }
 
+// Quotient as product with the reciprocal jet.
+#[allow(clippy::suspicious_arithmetic_impl)]
 impl<S: Real> Div for Jet<S> {
     type Output = Self;
     fn div(self, o: Self) -> Self {
@@ -208,23 +212,23 @@ impl<S: Real> Real for Jet<S> {
         let r = self.v.clone().sqrt();
         let f1 = S::from_f64(0.5) / r.clone();
         let f2 = -f1.clone() / (S::from_f64(2.0) * self.v.clone());
-        self.chain(r, f1, f2)
+        self.chain(r, &f1, &f2)
     }
     fn sin(self) -> Self {
         let (s, c) = (self.v.clone().sin(), self.v.clone().cos());
-        self.chain(s.clone(), c, -s)
+        self.chain(s.clone(), &c, &-s)
     }
     fn cos(self) -> Self {
         let (s, c) = (self.v.clone().sin(), self.v.clone().cos());
-        self.chain(c.clone(), -s, -c)
+        self.chain(c.clone(), &-s, &-c)
     }
     fn exp(self) -> Self {
         let e = self.v.clone().exp();
-        self.chain(e.clone(), e.clone(), e)
+        self.chain(e.clone(), &e, &e)
     }
     fn ln(self) -> Self {
         let r = S::one() / self.v.clone();
-        self.chain(self.v.clone().ln(), r.clone(), -(r.clone() * r))
+        self.chain(self.v.clone().ln(), &r, &-(r.clone() * r.clone()))
     }
     fn powi(self, n: i32) -> Self {
         match n {
@@ -235,7 +239,7 @@ impl<S: Real> Real for Jet<S> {
                 let f0 = self.v.clone().powi(n);
                 let f1 = nf.clone() * self.v.clone().powi(n - 1);
                 let f2 = nf * S::from_f64(f64::from(n - 1)) * self.v.clone().powi(n - 2);
-                self.chain(f0, f1, f2)
+                self.chain(f0, &f1, &f2)
             }
         }
     }

@@ -43,7 +43,8 @@ pub(crate) fn project_direction(
     let t = project_to_tangent(n, v);
     let len = t.norm();
     // A direction within rounding of the normal has no tangent part to keep.
-    if !(len > 1e-12 * v.norm().max(f64::MIN_POSITIVE)) || !len.is_finite() {
+    let keeps_direction = len > 1e-12 * v.norm().max(f64::MIN_POSITIVE);
+    if !keeps_direction || !len.is_finite() {
         return Err(SystemError::Projection(GeometryError::DegenerateVector {
             what,
             value: [v.x, v.y, v.z],

@@ -80,8 +80,8 @@ impl Residuals {
         ];
         for (value, constraint, part) in parts {
             if let Some(residual) = value {
-                // `!(r <= tol)` also rejects NaN.
-                if !(residual <= tolerance) {
+                let within = residual <= tolerance; // false for NaN
+                if !within {
                     let constraint = if residual.is_nan() {
                         Constraint::Finite
                     } else {
