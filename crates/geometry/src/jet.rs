@@ -287,11 +287,11 @@ mod tests {
             (a.clone() * b.clone()).sin() + (b.clone() / (c.clone() + S::from_f64(3.0))).exp()
                 - (a.clone().square() + S::one()).ln() * c.clone().cos()
                 + (b.clone().square() + S::from_f64(2.0)).sqrt()
-                + b.clone().atan2(a.clone() - S::from_f64(0.3))
+                + b.atan2(a.clone() - S::from_f64(0.3))
                 + c.powi(3) / a.powi(-2)
         }
         let x = Vector3::new(0.7, -1.3, 0.4);
-        let (_, g, h) = value_gradient_hessian(|y| f(y), &x);
+        let (_, g, h) = value_gradient_hessian(f, &x);
         // Step 1e-5 balances truncation (h^2 ~ 1e-10) and rounding (1e-16 / h ~ 1e-11).
         let d = 1e-5;
         for i in 0..3 {
@@ -299,8 +299,8 @@ mod tests {
             e[i] = d;
             let fd = (f(&(x + e)) - f(&(x - e))) / (2.0 * d);
             assert_relative_eq!(g[i], fd, epsilon = 1e-8);
-            let (_, gp, _) = value_gradient_hessian(|y| f(y), &(x + e));
-            let (_, gm, _) = value_gradient_hessian(|y| f(y), &(x - e));
+            let (_, gp, _) = value_gradient_hessian(f, &(x + e));
+            let (_, gm, _) = value_gradient_hessian(f, &(x - e));
             let col = (gp - gm) / (2.0 * d);
             for j in 0..3 {
                 assert_relative_eq!(h[(j, i)], col[j], epsilon = 1e-7);

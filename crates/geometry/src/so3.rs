@@ -10,17 +10,33 @@
 pub use crate::vector::{hat, vee};
 use nalgebra::{Matrix3, Vector3};
 
-/// Below this angle the Taylor branches are used (their truncation error is below
-/// 1e-17 relative there; see the coefficient functions).
-const SERIES_ANGLE: f64 = 0.5;
+/// Below this angle the Taylor branches of the coefficient functions are used. Each
+/// series is carried far enough that its truncation error is below `2e-18` relative at
+/// this angle (the first omitted term is quoted at each series), i.e. far below one ulp;
+/// above it the closed forms lose at most a few ulps to cancellation in the matrix entries
+/// they feed (see `docs/geometry.md` for the measured figures).
+pub const SERIES_ANGLE: f64 = 0.5;
+
+/// [`log`] uses the skew part of `R` while `cos(t) > LOG_SYMMETRIC_COS`, i.e. for angles
+/// below `2 pi / 3`, and the symmetric part (which determines the axis well near `pi`)
+/// above. At the switch `sin(t) = 0.866`, so both branches are accurate there.
+pub const LOG_SYMMETRIC_COS: f64 = -0.5;
 
 /// `sin(t) / t`.
 fn sinc(t: f64) -> f64 {
     if t.abs() < SERIES_ANGLE {
         let t2 = t * t;
-        // 1 - t^2/3! + t^4/5! - t^6/7! + t^8/9! - t^10/11!
+        // sum_k (-1)^k t^(2k) / (2k+1)! up to t^14/15!; the first omitted term,
+        // t^16/17!, is 4.3e-20 at t = 0.5.
         1.0 - t2 / 6.0
-            * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0 * (1.0 - t2 / 110.0))))
+            * (1.0
+                - t2 / 20.0
+                    * (1.0
+                        - t2 / 42.0
+                            * (1.0
+                                - t2 / 72.0
+                                    * (1.0
+                                        - t2 / 110.0 * (1.0 - t2 / 156.0 * (1.0 - t2 / 210.0))))))
     } else {
         t.sin() / t
     }
@@ -36,23 +52,45 @@ fn one_minus_cos_over_t2(t: f64) -> f64 {
 fn t_minus_sin_over_t3(t: f64) -> f64 {
     if t.abs() < SERIES_ANGLE {
         let t2 = t * t;
-        // sum_k (-1)^k t^(2k) / (2k+3)!
+        // sum_k (-1)^k t^(2k) / (2k+3)! up to t^12/15!; the first omitted term,
+        // t^14/17!, is 1.7e-19 at t = 0.5 (1e-18 relative to the value 1/6).
         (1.0 - t2 / 20.0
-            * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0 * (1.0 - t2 / 110.0 * (1.0 - t2 / 156.0)))))
+            * (1.0
+                - t2 / 42.0
+                    * (1.0
+                        - t2 / 72.0
+                            * (1.0 - t2 / 110.0 * (1.0 - t2 / 156.0 * (1.0 - t2 / 210.0))))))
             / 6.0
     } else {
         (t - t.sin()) / (t * t * t)
     }
 }
 
+/// The Taylor coefficients of `1/t^2 - (1 + cos t)/(2 t sin t) = sum_k c_k t^(2k)`:
+/// `c_k = |B_(2k+2)| / (2k+2)!` (Bernoulli numbers; from `1 - x cot x`, `x = t/2`).
+const INVERSE_JACOBIAN_SERIES: [f64; 8] = [
+    1.0 / 12.0,
+    1.0 / 720.0,
+    1.0 / 30_240.0,
+    1.0 / 1_209_600.0,
+    1.0 / 47_900_160.0,
+    691.0 / 1_307_674_368_000.0,
+    1.0 / 74_724_249_600.0,
+    3617.0 / 10_670_622_842_880_000.0,
+];
+
 /// `1/t^2 - (1 + cos t) / (2 t sin t)`, the `S(w)^2` coefficient of the inverse Jacobians.
 fn inverse_jacobian_coefficient(t: f64) -> f64 {
     if t.abs() < SERIES_ANGLE {
         let t2 = t * t;
-        1.0 / 12.0
-            + t2 * (1.0 / 720.0
-                + t2 * (1.0 / 30240.0 + t2 * (1.0 / 1_209_600.0 + t2 / 47_900_160.0)))
+        // Horner up to c_7 t^14; the first omitted term c_8 t^16 = 8.6e-15 t^16 is
+        // 1.3e-19 at t = 0.5 (1.6e-18 relative to the value 1/12).
+        INVERSE_JACOBIAN_SERIES
+            .iter()
+            .rev()
+            .fold(0.0, |acc, c| acc * t2 + c)
     } else {
+        // (1 + cos t) / sin t = cot(t/2), without the cancellation of 1 + cos t near pi.
         let half = 0.5 * t;
         1.0 / (t * t) - half.cos() / (2.0 * t * half.sin())
     }
@@ -83,7 +121,7 @@ pub fn log(r: &Matrix3<f64>) -> Vector3<f64> {
     let c = 0.5 * (r.trace() - 1.0); // cos(t)
     let s = v.norm();
     let t = s.atan2(c);
-    if c > -0.5 {
+    if c > LOG_SYMMETRIC_COS {
         // t < 2 pi / 3: w = t / sin(t) * v, with sin(t) = |v|.
         return v / sinc(t);
     }
@@ -124,4 +162,173 @@ pub fn left_jacobian_inverse(w: &Vector3<f64>) -> Matrix3<f64> {
 /// `Jr(w)^-1 = Jl(-w)^-1`.
 pub fn right_jacobian_inverse(w: &Vector3<f64>) -> Matrix3<f64> {
     left_jacobian_inverse(&-w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference values of (sinc, (1-cos)/t^2, (t-sin)/t^3, inverse-Jacobian coefficient)
+    /// computed with mpmath at 50 digits, on both sides of the branch switch at 0.5.
+    /// The digits are kept as printed by mpmath; the compiler rounds them correctly.
+    #[allow(clippy::excessive_precision)]
+    const REFERENCE: [(f64, [f64; 4]); 12] = [
+        (
+            1e-8,
+            [
+                0.999_999_999_999_999_983_33,
+                0.499_999_999_999_999_995_83,
+                0.166_666_666_666_666_665_83,
+                0.083_333_333_333_333_333_472,
+            ],
+        ),
+        (
+            1e-4,
+            [
+                0.999_999_998_333_333_334_17,
+                0.499_999_999_583_333_333_47,
+                0.166_666_666_583_333_333_35,
+                0.083_333_333_347_222_222_226,
+            ],
+        ),
+        (
+            0.1,
+            [
+                0.998_334_166_468_281_523_07,
+                0.499_583_472_197_423_390_44,
+                0.166_583_353_171_847_693_19,
+                0.083_347_225_529_927_457_498,
+            ],
+        ),
+        (
+            0.3,
+            [
+                0.985_067_355_537_798_583_68,
+                0.496_261_231_937_710_892_86,
+                0.165_918_271_802_237_959_06,
+                0.083_458_601_794_527_613_32,
+            ],
+        ),
+        (
+            0.49,
+            [
+                0.960_460_996_267_669_461_59,
+                0.490_075_557_642_142_875_03,
+                0.164_677_233_370_806_074_16,
+                0.083_668_723_417_759_487_244,
+            ],
+        ),
+        (
+            0.499_999_9,
+            [
+                0.958_851_093_462_107_520_64,
+                0.489_669_756_536_194_273_19,
+                0.164_595_691_989_840_129_55,
+                0.083_682_635_213_501_948_798,
+            ],
+        ),
+        (
+            0.5,
+            [
+                0.958_851_077_208_406_000_55,
+                0.489_669_752_438_509_135_53,
+                0.164_595_691_166_375_997_81,
+                0.083_682_635_354_059_894_959,
+            ],
+        ),
+        (
+            0.500_000_1,
+            [
+                0.958_851_060_954_701_393_43,
+                0.489_669_748_340_823_205_75,
+                0.164_595_690_342_911_705_31,
+                0.083_682_635_494_617_869_906,
+            ],
+        ),
+        (
+            0.7,
+            [
+                0.920_310_981_768_130_076_68,
+                0.479_913_903_501_044_028_05,
+                0.162_630_649_452_795_761_89,
+                0.084_021_927_185_052_769_425,
+            ],
+        ),
+        (
+            1.0,
+            [
+                0.841_470_984_807_896_506_65,
+                0.459_697_694_131_860_282_6,
+                0.158_529_015_192_103_493_35,
+                0.084_756_139_143_774_040_366,
+            ],
+        ),
+        (
+            2.0,
+            [
+                0.454_648_713_412_840_847_7,
+                0.354_036_709_136_785_596_75,
+                0.136_337_821_646_789_788_08,
+                0.089_476_846_016_417_324_248,
+            ],
+        ),
+        (
+            3.0,
+            [
+                0.047_040_002_686_622_407_367,
+                0.221_110_277_400_049_495_25,
+                0.105_884_444_145_930_843_63,
+                0.099_291_970_394_002_369_646,
+            ],
+        ),
+    ];
+
+    #[test]
+    fn coefficient_functions_match_high_precision_reference() {
+        let eps = f64::EPSILON;
+        for (t, [a, b, c, d]) in REFERENCE {
+            let series = t < SERIES_ANGLE;
+            // Series branch: Horner with positive, quickly decreasing terms, truncation
+            // < 2e-18: at most ~2 ulps. sin(t)/t: sin and the division, each <= 1 ulp.
+            let tol_a = 4.0 * eps;
+            // sinc(t/2)^2 / 2: two sinc errors and a product.
+            let tol_b = 6.0 * eps;
+            // (t - sin t)/t^3 cancels by t / (t - sin t) ~ 6 / t^2 in the closed form.
+            let tol_c = if series {
+                4.0 * eps
+            } else {
+                4.0 * eps * (1.0 + 6.0 / (t * t))
+            };
+            // 1/t^2 - cot(t/2)/(2t) cancels by (1/t^2) / (1/12) = 12 / t^2.
+            let tol_d = if series {
+                4.0 * eps
+            } else {
+                4.0 * eps * (1.0 + 12.0 / (t * t))
+            };
+            let rel = |x: f64, r: f64| ((x - r) / r).abs();
+            assert!(rel(sinc(t), a) <= tol_a, "sinc({t}): {:e}", rel(sinc(t), a));
+            let bt = one_minus_cos_over_t2(t);
+            assert!(rel(bt, b) <= tol_b, "B({t}): {:e}", rel(bt, b));
+            let ct = t_minus_sin_over_t3(t);
+            assert!(rel(ct, c) <= tol_c, "C({t}): {:e}", rel(ct, c));
+            let dt = inverse_jacobian_coefficient(t);
+            assert!(rel(dt, d) <= tol_d, "D({t}): {:e}", rel(dt, d));
+        }
+    }
+
+    #[test]
+    fn coefficient_functions_are_even_and_finite_at_zero() {
+        for f in [
+            sinc,
+            one_minus_cos_over_t2,
+            t_minus_sin_over_t3,
+            inverse_jacobian_coefficient,
+        ] {
+            assert!(f(0.0).is_finite());
+            assert!((f(0.3) - f(-0.3)).abs() <= f64::EPSILON * f(0.3).abs());
+            assert!((f(1.3) - f(-1.3)).abs() <= f64::EPSILON * f(1.3).abs());
+        }
+        assert!((sinc(0.0) - 1.0).abs() <= 0.0);
+        assert!((inverse_jacobian_coefficient(0.0) - 1.0 / 12.0).abs() <= 0.0);
+    }
 }
