@@ -28,3 +28,8 @@ pub use knife_edge::{KnifeEdge, KnifeEdgeSigma, KnifeEdgeState};
 pub use rolling_disk::{RollingDisk, RollingDiskState};
 pub use rolling_sphere::{RollingSphere, RollingSphereState, default_frame};
 pub use traits::{ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals};
+
+/// The README's library example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeDoctests;
