@@ -1,3 +1,138 @@
-//! The `chaplygin` command-line tool.
+//! The `chaplygin` command-line tool: a thin dispatcher over its subcommands.
+#![allow(clippy::print_stdout, clippy::print_stderr)]
 
-fn main() {}
+use chaplygin_cli::CliError;
+use std::io::Write;
+use std::process::ExitCode;
+
+const HELP: &str = "\
+chaplygin: nonholonomic systems (knife edge, rolling disk, rolling sphere) on surfaces
+
+Usage:
+  chaplygin simulate [--pretty] REQUEST.json   integrate a request, print the response JSON
+  chaplygin simulate [--pretty] -              read the request from standard input
+  chaplygin help [simulate]                    this text, or the simulate format
+  chaplygin --version
+
+Exit status: 0 on success, 1 for a bad request or a failed integration (one line on
+standard error naming the field and the value), 2 for a bad command line.
+";
+
+const SIMULATE_HELP: &str = "\
+chaplygin simulate [--pretty] REQUEST.json | -
+
+Request (JSON object; unknown fields are refused):
+  \"system\":   \"knife_edge\" | \"rolling_disk\" | \"rolling_sphere\"
+  \"surface\":  {\"type\": \"plane\", \"point\"?: [..], \"normal\"?: [..]}
+            | {\"type\": \"sphere\", \"radius\": R, \"center\"?: [..]}
+            | {\"type\": \"hyperboloid\", \"waist\"?: a}          (default a = 1)
+            | {\"type\": \"torus\", \"major_radius\": R, \"minor_radius\": r}   (0 < r < R)
+            | {\"type\": \"ellipsoid\", \"semi_axes\": [a, b, c]}
+            | {\"type\": \"cylinder\", \"radius\": r}
+  \"disk_radius\": r                                 (rolling_disk only, required)
+  \"ball_radius\": r                                 (rolling_sphere only, required)
+  \"start\":    knife_edge:     {\"x\": [..], \"heading\": [..]}
+              rolling_disk:   {\"x\", \"heading\", \"roll_rate\", \"steer_rate\"}
+              rolling_sphere: {\"x\", \"attitude\": [[R11,R12,R13],[..],[..]] (rows),
+                               \"frame\"?: {\"gamma\": [..], \"sigma\": [..]}}
+            on Q to 1e-9 (x on the surface, unit tangent heading/frame, R in SO(3),
+            gamma x sigma = n)
+  \"segments\": [{\"duration\": T >= 0, \"controls\": {..}}, ..]  (at least one)
+              knife_edge:     {\"speed\": V, \"turn_rate\": omega}
+              rolling_disk:   {\"roll_accel\": u1, \"steer_accel\": u2}
+              rolling_sphere: {\"omega1\": w1, \"omega2\": w2}
+                            | {\"axis\": [..] (unit, tangent at the segment start), \"rate\": w}
+  \"sample_dt\"?: dt      samples every dt plus every segment end
+  \"integrator\"?: {\"method\"?: \"dop853\" (default) | \"dopri5\" | \"rk4\" | \"exact\" | \"rkmk4\",
+                  \"rtol\"?: 1e-12, \"atol\"?: 1e-12, \"dt\"?: 1e-3 (rk4, rkmk4),
+                  \"project\"?: true, \"max_steps\"?: 10000000}
+              exact: plane and sphere only; rkmk4: rolling_sphere only
+
+Response: {\"final\", \"segment_ends\", \"trajectory\": [{\"t\", ..state}], \"residuals\",
+           \"max_residuals\", \"steps\", \"rejected_steps\", \"evaluations\"}
+See docs/simulate.md for the full description.
+";
+
+/// What the command line asks for.
+enum Command {
+    Help(&'static str),
+    Version,
+    Simulate { input: String, pretty: bool },
+}
+
+fn parse_args(args: &[String]) -> Result<Command, CliError> {
+    let Some((sub, rest)) = args.split_first() else {
+        return Ok(Command::Help(HELP));
+    };
+    match sub.as_str() {
+        "-h" | "--help" => Ok(Command::Help(HELP)),
+        "help" => match rest.first().map(String::as_str) {
+            None => Ok(Command::Help(HELP)),
+            Some("simulate") => Ok(Command::Help(SIMULATE_HELP)),
+            Some(other) => Err(CliError::Usage(format!("no help for `{other}`"))),
+        },
+        "-V" | "--version" => Ok(Command::Version),
+        "simulate" => {
+            let mut pretty = false;
+            let mut input = None;
+            for arg in rest {
+                match arg.as_str() {
+                    "-h" | "--help" => return Ok(Command::Help(SIMULATE_HELP)),
+                    "--pretty" => pretty = true,
+                    flag if flag.starts_with("--") => {
+                        return Err(CliError::Usage(format!(
+                            "simulate: unknown option `{flag}`"
+                        )));
+                    }
+                    path => {
+                        if input.replace(path.to_owned()).is_some() {
+                            return Err(CliError::Usage(
+                                "simulate: give exactly one REQUEST.json (or -)".to_owned(),
+                            ));
+                        }
+                    }
+                }
+            }
+            let input = input.ok_or_else(|| {
+                CliError::Usage("simulate: missing REQUEST.json (or - for standard input)".into())
+            })?;
+            Ok(Command::Simulate { input, pretty })
+        }
+        other => Err(CliError::Usage(format!("unknown command `{other}`"))),
+    }
+}
+
+fn print(text: &str) -> Result<(), CliError> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| {
+            if text.ends_with('\n') {
+                Ok(())
+            } else {
+                out.write_all(b"\n")
+            }
+        })
+        .and_then(|()| out.flush())
+        .map_err(|e| CliError::Output(e.to_string()))
+}
+
+fn run(args: &[String]) -> Result<(), CliError> {
+    match parse_args(args)? {
+        Command::Help(text) => print(text),
+        Command::Version => print(concat!("chaplygin ", env!("CARGO_PKG_VERSION"))),
+        Command::Simulate { input, pretty } => {
+            print(&chaplygin_cli::simulate::command(&input, pretty)?)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", e.one_line());
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

@@ -1,0 +1,127 @@
+//! Small helpers that read typed values out of a `serde_json::Value` and, on failure,
+//! name the field (as a path into the request) and the value.
+
+use crate::error::CliError;
+use nalgebra::{Matrix3, Vector3};
+use serde::de::DeserializeOwned;
+use serde_json::Value;
+
+/// The longest excerpt of a value quoted in an error message.
+const MAX_QUOTE: usize = 80;
+
+/// `value` as compact JSON, cut to a readable length.
+pub fn quote(value: &Value) -> String {
+    let s = value.to_string();
+    if s.chars().count() <= MAX_QUOTE {
+        s
+    } else {
+        let cut: String = s.chars().take(MAX_QUOTE).collect();
+        format!("{cut}...")
+    }
+}
+
+/// A 3-vector written as JSON.
+pub fn quote_vector(v: &Vector3<f64>) -> String {
+    format!("[{}, {}, {}]", v.x, v.y, v.z)
+}
+
+/// Deserializes `value` into `T`; a serde error is reported against `field`.
+pub fn parse<T: DeserializeOwned>(value: Value, field: &str) -> Result<T, CliError> {
+    serde_json::from_value(value).map_err(|e| CliError::invalid(field, e.to_string()))
+}
+
+/// A finite number.
+pub fn number(value: &Value, field: &str) -> Result<f64, CliError> {
+    match value.as_f64() {
+        Some(v) if v.is_finite() => Ok(v),
+        _ => Err(CliError::invalid(
+            field,
+            format!("expected a finite number, got {}", quote(value)),
+        )),
+    }
+}
+
+/// A finite number `> 0`.
+pub fn positive(value: &Value, field: &str) -> Result<f64, CliError> {
+    let v = number(value, field)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(CliError::invalid(field, format!("{v} must be > 0")))
+    }
+}
+
+/// A boolean.
+pub fn boolean(value: &Value, field: &str) -> Result<bool, CliError> {
+    value.as_bool().ok_or_else(|| {
+        CliError::invalid(
+            field,
+            format!("expected true or false, got {}", quote(value)),
+        )
+    })
+}
+
+/// An array of exactly `N` finite numbers.
+fn numbers<const N: usize>(value: &Value, field: &str) -> Result<[f64; N], CliError> {
+    let wrong = || {
+        CliError::invalid(
+            field,
+            format!(
+                "expected an array of {N} finite numbers, got {}",
+                quote(value)
+            ),
+        )
+    };
+    let items = value.as_array().ok_or_else(wrong)?;
+    if items.len() != N {
+        return Err(wrong());
+    }
+    let mut out = [0.0; N];
+    for (i, (slot, item)) in out.iter_mut().zip(items).enumerate() {
+        *slot = number(item, &format!("{field}[{i}]"))?;
+    }
+    Ok(out)
+}
+
+/// A 3-vector `[a, b, c]` of finite numbers.
+pub fn vector3(value: &Value, field: &str) -> Result<Vector3<f64>, CliError> {
+    numbers::<3>(value, field).map(Vector3::from)
+}
+
+/// A 3x3 matrix given row by row, `[[m11, m12, m13], [m21, ..], [m31, ..]]`.
+pub fn matrix3_rows(value: &Value, field: &str) -> Result<Matrix3<f64>, CliError> {
+    let wrong = || {
+        CliError::invalid(
+            field,
+            format!(
+                "expected 3 rows of 3 finite numbers ([[R11, R12, R13], [R21, ..], [R31, ..]]), got {}",
+                quote(value)
+            ),
+        )
+    };
+    let rows = value.as_array().ok_or_else(wrong)?;
+    if rows.len() != 3 {
+        return Err(wrong());
+    }
+    let mut m = Matrix3::zeros();
+    for (i, row) in rows.iter().enumerate() {
+        let r = numbers::<3>(row, &format!("{field}[{i}]"))?;
+        for (j, v) in r.into_iter().enumerate() {
+            m[(i, j)] = v;
+        }
+    }
+    Ok(m)
+}
+
+/// A JSON array.
+pub fn array<'a>(value: &'a Value, field: &str) -> Result<&'a [Value], CliError> {
+    value
+        .as_array()
+        .map(Vec::as_slice)
+        .ok_or_else(|| CliError::invalid(field, format!("expected an array, got {}", quote(value))))
+}
+
+/// `value <= bound`, false for NaN (so `!at_most(..)` refuses NaN as well).
+pub fn at_most(value: f64, bound: f64) -> bool {
+    value <= bound
+}

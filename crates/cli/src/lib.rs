@@ -1,0 +1,18 @@
+//! # chaplygin-cli
+//!
+//! The library behind the `chaplygin` command: the request format shared by its
+//! subcommands ([`request`], [`surface`], [`state`]), the `simulate` command
+//! ([`simulate`]) and its response ([`output`]). Every failure is a [`CliError`] that
+//! prints as one line naming the field and the value.
+
+pub mod error;
+pub mod json;
+pub mod output;
+pub mod request;
+pub mod simulate;
+pub mod state;
+pub mod surface;
+
+pub use error::CliError;
+pub use request::Request;
+pub use surface::BuiltinSurface;

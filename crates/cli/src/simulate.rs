@@ -1,0 +1,356 @@
+//! `chaplygin simulate`: check the start against `Q`, integrate the schedule with the
+//! chosen method, and build the response.
+//!
+//! Each system is run by a generic function over the concrete surface, monomorphised
+//! per built-in through [`with_surface!`](crate::with_surface). The closed-form flows
+//! exist only for some surface types; [`ClosedForms`] says which, so that
+//! `"method": "exact"` dispatches to them without a trait object.
+
+use crate::error::CliError;
+use crate::output::{self, Response};
+use crate::request::{
+    self, IntegratorSpec, MethodName, Request, SphereControls, SphereSegment, SystemSpec,
+};
+use crate::state::{self, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, StateJson};
+use crate::with_surface;
+use chaplygin_geometry::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Surface, Torus};
+use chaplygin_integrator::{
+    IntegratorError, Sample, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
+};
+use chaplygin_systems::{
+    ConfigurationManifold, ControlAffine, KnifeEdge, Residuals, RollingDisk, RollingSphere,
+    RollingSphereState,
+};
+use nalgebra::{SVector, Vector2};
+use serde_json::Value;
+
+/// The result of a closed-form run, where the surface has one.
+pub type ExactResult<const N: usize> = Option<Result<Trajectory<N>, IntegratorError>>;
+
+/// The closed-form flows a surface type offers (`None`: none). Implemented for every
+/// built-in; the plane and the sphere override every method.
+pub trait ClosedForms: Surface + Sized {
+    /// The knife edge's closed-form run.
+    fn knife_edge_exact(
+        system: &KnifeEdge<Self>,
+        q0: &SVector<f64, 6>,
+        segments: &[Segment<2>],
+        sample_dt: Option<f64>,
+    ) -> ExactResult<6> {
+        let _ = (system, q0, segments, sample_dt);
+        None
+    }
+
+    /// The rolling disk's closed-form run.
+    fn rolling_disk_exact(
+        system: &RollingDisk<Self>,
+        q0: &SVector<f64, 8>,
+        segments: &[Segment<2>],
+        sample_dt: Option<f64>,
+    ) -> ExactResult<8> {
+        let _ = (system, q0, segments, sample_dt);
+        None
+    }
+
+    /// The rolling sphere's closed-form run.
+    fn rolling_sphere_exact(
+        system: &RollingSphere<Self>,
+        q0: &SVector<f64, 18>,
+        segments: &[Segment<2>],
+        sample_dt: Option<f64>,
+    ) -> ExactResult<18> {
+        let _ = (system, q0, segments, sample_dt);
+        None
+    }
+}
+
+macro_rules! closed_forms {
+    ($($t:ty),*) => {$(
+        impl ClosedForms for $t {
+            fn knife_edge_exact(
+                system: &KnifeEdge<Self>,
+                q0: &SVector<f64, 6>,
+                segments: &[Segment<2>],
+                sample_dt: Option<f64>,
+            ) -> ExactResult<6> {
+                Some(simulate_exact(system, q0, segments, sample_dt))
+            }
+            fn rolling_disk_exact(
+                system: &RollingDisk<Self>,
+                q0: &SVector<f64, 8>,
+                segments: &[Segment<2>],
+                sample_dt: Option<f64>,
+            ) -> ExactResult<8> {
+                Some(simulate_exact(system, q0, segments, sample_dt))
+            }
+            fn rolling_sphere_exact(
+                system: &RollingSphere<Self>,
+                q0: &SVector<f64, 18>,
+                segments: &[Segment<2>],
+                sample_dt: Option<f64>,
+            ) -> ExactResult<18> {
+                Some(simulate_exact(system, q0, segments, sample_dt))
+            }
+        }
+    )*};
+}
+
+closed_forms!(Plane, Sphere);
+impl ClosedForms for Hyperboloid {}
+impl ClosedForms for Torus {}
+impl ClosedForms for Ellipsoid {}
+impl ClosedForms for Cylinder {}
+
+/// Runs a request and returns the response as JSON.
+pub fn run_request(request: &Request) -> Result<Value, CliError> {
+    with_surface!(request.surface.clone(), |m| run(m, request))
+}
+
+/// Reads the request at `input` (a path, or `-` for standard input), runs it and
+/// returns the response text.
+pub fn command(input: &str, pretty: bool) -> Result<String, CliError> {
+    let text = read_input(input)?;
+    let request = Request::from_json_text(&text)?;
+    let response = run_request(&request)?;
+    let out = if pretty {
+        serde_json::to_string_pretty(&response)
+    } else {
+        serde_json::to_string(&response)
+    };
+    out.map_err(|e| CliError::Output(e.to_string()))
+}
+
+/// The text at `input`: a file, or standard input for `-`.
+pub fn read_input(input: &str) -> Result<String, CliError> {
+    use std::io::Read;
+    if input == "-" {
+        let mut text = String::new();
+        std::io::stdin()
+            .read_to_string(&mut text)
+            .map_err(|e| CliError::Read {
+                source_name: "standard input".to_owned(),
+                message: e.to_string(),
+            })?;
+        Ok(text)
+    } else {
+        std::fs::read_to_string(input).map_err(|e| CliError::Read {
+            source_name: input.to_owned(),
+            message: e.to_string(),
+        })
+    }
+}
+
+/// The generic run over a concrete surface `M`.
+fn run<M: ClosedForms>(surface: M, request: &Request) -> Result<Value, CliError> {
+    let spec = &request.integrator;
+    let sample_dt = request.sample_dt;
+    match &request.system {
+        SystemSpec::KnifeEdge { start, segments } => {
+            let system = KnifeEdge::new(surface);
+            let q0 = state::knife_edge_start(&system, start, "start")?;
+            let q0 = project_start(&system, q0, spec)?;
+            let trajectory = integrate(&system, &q0, segments, spec, sample_dt, || {
+                M::knife_edge_exact(&system, &q0, segments, sample_dt)
+            })?;
+            to_json::<KnifeEdgeJson, 6>(&trajectory, &q0, &ends(segments), false)
+        }
+        SystemSpec::RollingDisk {
+            disk_radius,
+            start,
+            segments,
+        } => {
+            let system = RollingDisk::new(surface, *disk_radius)
+                .map_err(|e| CliError::invalid("disk_radius", e.to_string()))?;
+            let q0 = state::rolling_disk_start(&system, start, "start")?;
+            let q0 = project_start(&system, q0, spec)?;
+            let trajectory = integrate(&system, &q0, segments, spec, sample_dt, || {
+                M::rolling_disk_exact(&system, &q0, segments, sample_dt)
+            })?;
+            to_json::<RollingDiskJson, 8>(&trajectory, &q0, &ends(segments), false)
+        }
+        SystemSpec::RollingSphere {
+            ball_radius,
+            start,
+            segments,
+        } => {
+            let system = RollingSphere::new(surface, *ball_radius)
+                .map_err(|e| CliError::invalid("ball_radius", e.to_string()))?;
+            let q0 = state::rolling_sphere_start(&system, start, "start")?;
+            let q0 = project_start(&system, q0, spec)?;
+            let trajectory = rolling_sphere(&system, &q0, segments, spec, sample_dt)?;
+            let times = cumulative(segments.iter().map(|s| s.duration));
+            to_json::<RollingSphereJson, 18>(&trajectory, &q0, &times, true)
+        }
+    }
+}
+
+/// With projection on, the start (within [`state::START_TOLERANCE`] of `Q`) is moved
+/// onto `Q` to rounding first.
+fn project_start<Sys: ConfigurationManifold<N>, const N: usize>(
+    system: &Sys,
+    q0: SVector<f64, N>,
+    spec: &IntegratorSpec,
+) -> Result<SVector<f64, N>, CliError> {
+    if spec.config.project {
+        system
+            .project(&q0)
+            .map_err(|e| CliError::invalid("start", e.to_string()))
+    } else {
+        Ok(q0)
+    }
+}
+
+fn cumulative(durations: impl Iterator<Item = f64>) -> Vec<f64> {
+    durations
+        .scan(0.0, |t, d| {
+            *t += d;
+            Some(*t)
+        })
+        .collect()
+}
+
+fn ends(segments: &[Segment<2>]) -> Vec<f64> {
+    cumulative(segments.iter().map(|s| s.duration))
+}
+
+fn to_json<S: StateJson<N>, const N: usize>(
+    trajectory: &Trajectory<N>,
+    q0: &SVector<f64, N>,
+    times: &[f64],
+    has_frame: bool,
+) -> Result<Value, CliError> {
+    let response: Response<S> = output::response(trajectory, q0, times, has_frame)?;
+    serde_json::to_value(&response).map_err(|e| CliError::Output(e.to_string()))
+}
+
+/// A closed form that does not exist here (refused when the request was read, so this
+/// is a second line of defence).
+fn no_closed_form() -> CliError {
+    CliError::invalid(
+        "integrator.method",
+        "\"exact\" has no closed form on this surface",
+    )
+}
+
+/// The knife edge and the rolling disk: one integrator call for the whole schedule.
+fn integrate<Sys, const N: usize>(
+    system: &Sys,
+    q0: &SVector<f64, N>,
+    segments: &[Segment<2>],
+    spec: &IntegratorSpec,
+    sample_dt: Option<f64>,
+    exact: impl FnOnce() -> ExactResult<N>,
+) -> Result<Trajectory<N>, CliError>
+where
+    Sys: ControlAffine<N, 2> + ConfigurationManifold<N>,
+{
+    match spec.method {
+        MethodName::Exact => Ok(exact().ok_or_else(no_closed_form)??),
+        _ => Ok(simulate(system, q0, segments, &spec.config, sample_dt)?),
+    }
+}
+
+/// The rolling sphere. A segment with `{"axis", "rate"}` controls needs the frame at its
+/// start, so the schedule is integrated in chunks, each beginning at such a segment;
+/// without axis segments it is one call, as for the other systems.
+fn rolling_sphere<M: ClosedForms>(
+    system: &RollingSphere<M>,
+    q0: &SVector<f64, 18>,
+    segments: &[SphereSegment],
+    spec: &IntegratorSpec,
+    sample_dt: Option<f64>,
+) -> Result<Trajectory<18>, CliError> {
+    let mut q = *q0;
+    let mut t0 = 0.0;
+    let mut total: Option<Trajectory<18>> = None;
+    let mut i = 0;
+    while i < segments.len() {
+        let mut chunk = vec![resolve(system, &q, &segments[i], i)?];
+        let mut j = i + 1;
+        while let Some(SphereSegment {
+            duration,
+            controls: SphereControls::Rates(u),
+        }) = segments.get(j)
+        {
+            chunk.push(Segment {
+                duration: *duration,
+                controls: *u,
+            });
+            j += 1;
+        }
+        let part = match spec.method {
+            MethodName::Exact => M::rolling_sphere_exact(system, &q, &chunk, sample_dt)
+                .ok_or_else(no_closed_form)??,
+            _ => simulate_rolling_sphere(system, &q, &chunk, &spec.config, sample_dt)?,
+        };
+        q = part.final_state;
+        total = Some(match total {
+            None => part,
+            Some(acc) => append(acc, part, t0),
+        });
+        t0 += chunk.iter().map(|s| s.duration).sum::<f64>();
+        i = j;
+    }
+    total.ok_or_else(|| CliError::invalid("segments", "[] is empty: give at least one segment"))
+}
+
+/// The constant `(omega1, omega2)` of segment `index` starting at `q`.
+fn resolve<M: Surface>(
+    system: &RollingSphere<M>,
+    q: &SVector<f64, 18>,
+    segment: &SphereSegment,
+    index: usize,
+) -> Result<Segment<2>, CliError> {
+    let controls = match segment.controls {
+        SphereControls::Rates(u) => u,
+        SphereControls::Axis { axis, rate } => {
+            let s = RollingSphereState::from_vector(q);
+            let n = system.surface().normal(&s.x);
+            request::check_axis(&axis, &n, &s.x, &format!("segments[{index}].controls.axis"))?;
+            Vector2::new(axis.dot(&s.gamma), axis.dot(&s.sigma)) * rate
+        }
+    };
+    Ok(Segment {
+        duration: segment.duration,
+        controls,
+    })
+}
+
+fn max_option(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.max(b)),
+        (a, b) => a.or(b),
+    }
+}
+
+fn max_residuals(a: &Residuals, b: &Residuals) -> Residuals {
+    Residuals {
+        surface: a.surface.max(b.surface),
+        unit: max_option(a.unit, b.unit),
+        tangent: max_option(a.tangent, b.tangent),
+        frame: max_option(a.frame, b.frame),
+        rotation: max_option(a.rotation, b.rotation),
+    }
+}
+
+/// `acc` followed by `part`, which started at time `t0` (its samples are shifted by
+/// `t0`; its sample at its own start, the end of `acc`, is dropped).
+fn append(mut acc: Trajectory<18>, part: Trajectory<18>, t0: f64) -> Trajectory<18> {
+    acc.final_state = part.final_state;
+    acc.segment_ends.extend(part.segment_ends);
+    acc.samples.extend(
+        part.samples
+            .into_iter()
+            .filter(|s| s.t > 0.0)
+            .map(|s| Sample {
+                t: s.t + t0,
+                state: s.state,
+            }),
+    );
+    acc.steps += part.steps;
+    acc.rejected_steps += part.rejected_steps;
+    acc.evaluations += part.evaluations;
+    acc.max_residuals = max_residuals(&acc.max_residuals, &part.max_residuals);
+    acc.residuals = part.residuals;
+    acc
+}
