@@ -8,6 +8,8 @@
 //! - [`Surface`]: `M = {phi(x) = 0}` with its normal `n(x)` and `N(x) = dn/dx`
 //!   (Eq. (3.2)); built-ins in [`surfaces`].
 //! - [`so3`]: the hat map, exp/log and their Jacobians; [`s2`]: unit-sphere helpers.
+//! - [`project`]: Newton projection onto `M`; [`sample`]: seeded random points, tangent
+//!   vectors and rotations.
 //!
 //! This crate knows nothing of systems, controls or planners.
 
@@ -16,6 +18,7 @@ pub mod jet;
 pub mod project;
 pub mod real;
 pub mod s2;
+pub mod sample;
 pub mod so3;
 pub mod surface;
 pub mod surfaces;

@@ -1,11 +1,30 @@
 //! The rotation group SO(3): exponential (Rodrigues), logarithm, and the left and right
 //! Jacobians with their inverses.
 //!
-//! Every map has an explicit small-angle Taylor branch (no `sin(t)/t` at `t ~ 0`), and
-//! the logarithm switches to the symmetric part of `R` near `pi`, where the skew part
-//! carries no information about the axis. Conventions: `exp(w) = I + A S(w) + B S(w)^2`;
-//! the left Jacobian `Jl(w)` satisfies `d/dt exp(w(t)) = S(Jl(w) w') exp(w)`, the right
-//! Jacobian `Jr(w) = Jl(-w) = Jl(w)^T` satisfies `d/dt exp(w) = exp(w) S(Jr(w) w')`.
+//! # Conventions
+//! - `exp(w) = I + sin(t)/t S(w) + (1 - cos t)/t^2 S(w)^2`, `t = |w|`: the rotation by
+//!   `t` about `w / t` (right-handed), `S` the hat map of Section 2.3.
+//! - `log(R)` is the rotation vector with `|w| <= pi`.
+//! - The left Jacobian `Jl(w) = I + (1 - cos t)/t^2 S(w) + (t - sin t)/t^3 S(w)^2`
+//!   satisfies `d/ds exp(w + s v) = S(Jl(w) v) exp(w)` (a perturbation of `w` is a
+//!   left-multiplied rotation by `Jl v`); the right Jacobian `Jr(w) = Jl(-w) = Jl(w)^T`
+//!   satisfies `d/ds exp(w + s v) = exp(w) S(Jr(w) v)`; `Jl(w) = exp(w) Jr(w)`.
+//! - `Jl(w)^-1 v` is the derivative of `log(exp(s v) exp(w))`, `Jr(w)^-1 v` that of
+//!   `log(exp(w) exp(s v))`, at `s = 0`.
+//!
+//! # Branches
+//! Every coefficient has a Taylor branch below [`SERIES_ANGLE`] (no `sin(t)/t` at
+//! `t ~ 0`), carried far enough that the truncation error is below `2e-18` relative;
+//! [`exp`] switches to the unit-axis form `cos t I + sin t S(a) + (1 - cos t) a a^T`
+//! above it. [`log`] takes the axis from the skew part of `R` below `2 pi / 3` and from
+//! the symmetric part above ([`LOG_SYMMETRIC_COS`]), where the skew part, of size
+//! `sin t`, carries little information about the axis.
+//!
+//! # Accuracy (measured: `tests/so3_reference.rs`, `tests/so3_laws.rs`)
+//! `exp` is within 2 ulps (`4e-16`) of a 40-digit reference at every tested angle up to
+//! `9.4`; `log(exp(w))` recovers `w` to `7e-16` relative for `|w| < pi - 1e-12` (and to
+//! `2.4e-16` from a correctly rounded rotation); at `|w| = pi` the sign of the axis is
+//! arbitrary. `exp(-w) = exp(w)^T` and `Jr(w) = Jl(w)^T` hold bit for bit.
 
 pub use crate::vector::{hat, vee};
 use nalgebra::{Matrix3, Vector3};
@@ -96,6 +115,23 @@ fn inverse_jacobian_coefficient(t: f64) -> f64 {
     }
 }
 
+/// `S(w)^2 = w w^T - |w|^2 I`, entry by entry so that it is exactly symmetric (a matrix
+/// product need not be: its summation order may differ between `(i, j)` and `(j, i)`).
+fn hat_squared(w: &Vector3<f64>) -> Matrix3<f64> {
+    let sq = w.component_mul(w);
+    Matrix3::new(
+        -(sq[1] + sq[2]),
+        w[0] * w[1],
+        w[0] * w[2],
+        w[0] * w[1],
+        -(sq[0] + sq[2]),
+        w[1] * w[2],
+        w[0] * w[2],
+        w[1] * w[2],
+        -(sq[0] + sq[1]),
+    )
+}
+
 /// The rotation `exp(S(w))` by angle `|w|` about `w / |w|` (Rodrigues' formula).
 ///
 /// ```
@@ -107,8 +143,33 @@ fn inverse_jacobian_coefficient(t: f64) -> f64 {
 /// ```
 pub fn exp(w: &Vector3<f64>) -> Matrix3<f64> {
     let t = w.norm();
-    let k = hat(w);
-    Matrix3::identity() + k * sinc(t) + k * k * one_minus_cos_over_t2(t)
+    if !(t >= SERIES_ANGLE && t.is_finite()) {
+        // Small angles: I + sinc(t) S(w) + (1 - cos t)/t^2 S(w)^2, exact to first order
+        // even for subnormal w.
+        let k = hat(w);
+        return Matrix3::identity() + k * sinc(t) + hat_squared(w) * one_minus_cos_over_t2(t);
+    }
+    // Larger angles: with the unit axis a, R = cos t I + sin t S(a) + (1 - cos t) a a^T,
+    // 1 - cos t = 2 sin^2(t/2). Every term is O(1) (the form above multiplies entries of
+    // S(w)^2 of size t^2 by a coefficient of size 1/t^2), which halves the rounding error
+    // near pi: at most 2 ulps against a 40-digit reference (tests/so3_reference.rs).
+    let a = w / t;
+    let (s, c) = t.sin_cos();
+    let half = (0.5 * t).sin();
+    let omc = 2.0 * half * half;
+    Matrix3::from_fn(|i, j| {
+        // a[i] * a[j] is commutative in floating point: R(-w) = R(w)^T bit for bit.
+        let sym = omc * (a[i] * a[j]);
+        match (i, j) {
+            (0, 0) | (1, 1) | (2, 2) => c + sym,
+            (1, 0) => sym + s * a[2],
+            (0, 1) => sym - s * a[2],
+            (0, 2) => sym + s * a[1],
+            (2, 0) => sym - s * a[1],
+            (2, 1) => sym + s * a[0],
+            _ => sym - s * a[0],
+        }
+    })
 }
 
 /// The rotation vector `w` with `exp(w) = r` and `|w| <= pi`.
@@ -143,7 +204,7 @@ pub fn log(r: &Matrix3<f64>) -> Vector3<f64> {
 pub fn left_jacobian(w: &Vector3<f64>) -> Matrix3<f64> {
     let t = w.norm();
     let k = hat(w);
-    Matrix3::identity() + k * one_minus_cos_over_t2(t) + k * k * t_minus_sin_over_t3(t)
+    Matrix3::identity() + k * one_minus_cos_over_t2(t) + hat_squared(w) * t_minus_sin_over_t3(t)
 }
 
 /// The right Jacobian `Jr(w) = Jl(-w) = Jl(w)^T`.
@@ -156,7 +217,7 @@ pub fn right_jacobian(w: &Vector3<f64>) -> Matrix3<f64> {
 pub fn left_jacobian_inverse(w: &Vector3<f64>) -> Matrix3<f64> {
     let t = w.norm();
     let k = hat(w);
-    Matrix3::identity() - k * 0.5 + k * k * inverse_jacobian_coefficient(t)
+    Matrix3::identity() - k * 0.5 + hat_squared(w) * inverse_jacobian_coefficient(t)
 }
 
 /// `Jr(w)^-1 = Jl(-w)^-1`.
@@ -169,7 +230,7 @@ mod tests {
     use super::*;
 
     /// Reference values of (sinc, (1-cos)/t^2, (t-sin)/t^3, inverse-Jacobian coefficient)
-    /// computed with mpmath at 50 digits, on both sides of the branch switch at 0.5.
+    /// computed with mpmath at 50 digits (`scripts/so3_coefficients.py`), on both sides of the branch switch at 0.5.
     /// The digits are kept as printed by mpmath; the compiler rounds them correctly.
     #[allow(clippy::excessive_precision)]
     const REFERENCE: [(f64, [f64; 4]); 12] = [

@@ -1,0 +1,291 @@
+//! Seeded random sampling of points on the built-in surfaces, of unit tangent vectors,
+//! of directions on S^2 and of rotations; for tests, benchmarks and randomised planners.
+//!
+//! Every sampler takes the generator as `&mut R` with `R: Rng + ?Sized`, so a seeded
+//! `StdRng` (reproducible) or a `&mut dyn RngCore` both work. The distributions are
+//! exact (uniform with respect to surface area, by inversion or rejection), and the
+//! points lie on the surface to rounding: `|phi(x)| <= 1e-12` for surfaces of size
+//! `O(1)`-`O(10)` (`tests/sample.rs` checks this).
+//!
+//! The plane, cylinder and hyperboloid are unbounded; [`SampleSurface::sample_point`]
+//! uses a stated default region for them ([`DEFAULT_PLANE_HALF_WIDTH`],
+//! [`DEFAULT_HEIGHT_FACTOR`]) and [`sample_plane_point`], [`sample_cylinder_point`],
+//! [`sample_hyperboloid_point`] take the region explicitly.
+//!
+//! ```
+//! use chaplygin_geometry::sample::{SampleSurface, sample_unit_tangent};
+//! use chaplygin_geometry::{Surface, Torus};
+//! use rand::{SeedableRng, rngs::StdRng};
+//! use approx::assert_relative_eq;
+//!
+//! let torus = Torus::new(5.0, 2.0).unwrap();
+//! let mut rng = StdRng::seed_from_u64(7);
+//! let x = torus.sample_point(&mut rng);
+//! assert!(torus.phi(&x).abs() <= 1e-12);
+//! let t = sample_unit_tangent(&torus, &x, &mut rng).unwrap();
+//! assert_relative_eq!(t.norm(), 1.0, epsilon = 1e-15);
+//! assert!(torus.normal(&x).dot(&t).abs() <= 1e-15);
+//! ```
+
+use crate::error::GeometryError;
+use crate::s2::any_perpendicular;
+use crate::surface::Surface;
+use crate::surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use rand::Rng;
+use std::f64::consts::PI;
+
+/// The half-width of the square (about [`Plane::point`], sides along
+/// [`any_perpendicular`]`(n)` and `n x` that) that [`SampleSurface::sample_point`] samples
+/// a [`Plane`] on. The plane has no length scale of its own, so this is a unit square
+/// `[-1, 1]^2`; use [`sample_plane_point`] for another extent.
+pub const DEFAULT_PLANE_HALF_WIDTH: f64 = 1.0;
+
+/// [`SampleSurface::sample_point`] samples a [`Cylinder`] of radius `r` on
+/// `|x3| <= DEFAULT_HEIGHT_FACTOR * r` and a [`Hyperboloid`] of waist `a` on
+/// `|x3| <= DEFAULT_HEIGHT_FACTOR * a`. Use [`sample_cylinder_point`],
+/// [`sample_hyperboloid_point`] for another height.
+pub const DEFAULT_HEIGHT_FACTOR: f64 = 2.0;
+
+/// Rejection loops give up after this many proposals and return the last one. Every
+/// acceptance probability here is bounded below (by `min a_i / max a_i` for the
+/// ellipsoid, `(R - r)/(R + r)` for the torus, `a / sqrt(a^2 + 2 h^2)` for the
+/// hyperboloid), so for any sane parameters the cap is never reached (the chance is
+/// below `(1 - p)^10000`); it only keeps the loop bounded.
+const MAX_REJECTIONS: usize = 10_000;
+
+/// A surface that seeded random points can be drawn from.
+pub trait SampleSurface: Surface {
+    /// A random point of the surface (`|phi| <= 1e-12` at sizes `O(1)`-`O(10)`), uniform
+    /// with respect to surface area on the region stated by each implementation.
+    fn sample_point<R: Rng + ?Sized>(&self, rng: &mut R) -> Vector3<f64>;
+}
+
+/// A uniform random point of the unit sphere S^2 (Archimedes: `x3` uniform in
+/// `[-1, 1]`, longitude uniform).
+///
+/// ```
+/// use chaplygin_geometry::sample::sample_unit_vector;
+/// use rand::{SeedableRng, rngs::StdRng};
+/// let u = sample_unit_vector(&mut StdRng::seed_from_u64(1));
+/// assert!((u.norm() - 1.0).abs() <= 1e-15);
+/// ```
+pub fn sample_unit_vector<R: Rng + ?Sized>(rng: &mut R) -> Vector3<f64> {
+    let z: f64 = rng.random_range(-1.0..=1.0);
+    let lon: f64 = rng.random_range(0.0..2.0 * PI);
+    let s = (1.0 - z * z).max(0.0).sqrt();
+    Vector3::new(s * lon.cos(), s * lon.sin(), z)
+}
+
+/// A uniform (Haar) random rotation, by Shoemake's uniform unit quaternion.
+///
+/// ```
+/// use chaplygin_geometry::sample::sample_rotation;
+/// use approx::assert_relative_eq;
+/// use nalgebra::Matrix3;
+/// use rand::{SeedableRng, rngs::StdRng};
+/// let r = sample_rotation(&mut StdRng::seed_from_u64(2));
+/// assert_relative_eq!(r.transpose() * r, Matrix3::identity(), epsilon = 1e-15);
+/// ```
+pub fn sample_rotation<R: Rng + ?Sized>(rng: &mut R) -> Matrix3<f64> {
+    let u1: f64 = rng.random();
+    let (a, b) = (
+        rng.random_range(0.0..2.0 * PI),
+        rng.random_range(0.0..2.0 * PI),
+    );
+    let (s1, s2) = ((1.0 - u1).sqrt(), u1.sqrt());
+    let q = nalgebra::Quaternion::new(s2 * b.cos(), s1 * a.sin(), s1 * a.cos(), s2 * b.sin());
+    UnitQuaternion::from_quaternion(q)
+        .to_rotation_matrix()
+        .into_inner()
+}
+
+/// A unit tangent vector at `x` of the level set of `phi` through `x` (the tangent
+/// plane of `M` when `x` is on `M`), uniform on the unit circle of that plane.
+///
+/// # Errors
+/// [`GeometryError::SingularPoint`] where `grad phi` vanishes or is not finite.
+pub fn sample_unit_tangent<M: Surface, R: Rng + ?Sized>(
+    surface: &M,
+    x: &Vector3<f64>,
+    rng: &mut R,
+) -> Result<Vector3<f64>, GeometryError> {
+    let g = surface.gradient(x);
+    let len = g.norm();
+    if !(len.is_finite() && len > 0.0) {
+        return Err(GeometryError::SingularPoint {
+            point: [x.x, x.y, x.z],
+            gradient_norm: len,
+        });
+    }
+    let n = g / len;
+    let a = any_perpendicular(&n);
+    let b = n.cross(&a);
+    let angle: f64 = rng.random_range(0.0..2.0 * PI);
+    Ok(a * angle.cos() + b * angle.sin())
+}
+
+fn require_extent(
+    surface: &'static str,
+    parameter: &'static str,
+    value: f64,
+) -> Result<f64, GeometryError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(GeometryError::InvalidParameter {
+            surface,
+            parameter,
+            value,
+            requirement: "must be finite and > 0",
+        })
+    }
+}
+
+/// A point of `plane`, uniform on the square of half-width `half_width` about
+/// [`Plane::point`] with sides along `a = any_perpendicular(n)` and `n x a`.
+///
+/// # Errors
+/// [`GeometryError::InvalidParameter`] unless `half_width` is finite and positive.
+pub fn sample_plane_point<R: Rng + ?Sized>(
+    plane: &Plane,
+    half_width: f64,
+    rng: &mut R,
+) -> Result<Vector3<f64>, GeometryError> {
+    let h = require_extent("plane", "half_width", half_width)?;
+    Ok(plane_square(plane, h, rng))
+}
+
+fn plane_square<R: Rng + ?Sized>(plane: &Plane, h: f64, rng: &mut R) -> Vector3<f64> {
+    let n = plane.unit_normal();
+    let a = any_perpendicular(n);
+    let b = n.cross(&a);
+    let (u, v): (f64, f64) = (rng.random_range(-h..=h), rng.random_range(-h..=h));
+    plane.point() + a * u + b * v
+}
+
+/// A point of `cylinder`, uniform in area on `|x3| <= half_height` (longitude and `x3`
+/// uniform).
+///
+/// # Errors
+/// [`GeometryError::InvalidParameter`] unless `half_height` is finite and positive.
+pub fn sample_cylinder_point<R: Rng + ?Sized>(
+    cylinder: &Cylinder,
+    half_height: f64,
+    rng: &mut R,
+) -> Result<Vector3<f64>, GeometryError> {
+    let h = require_extent("cylinder", "half_height", half_height)?;
+    Ok(cylinder_band(cylinder, h, rng))
+}
+
+fn cylinder_band<R: Rng + ?Sized>(cylinder: &Cylinder, h: f64, rng: &mut R) -> Vector3<f64> {
+    let lon: f64 = rng.random_range(0.0..2.0 * PI);
+    let z: f64 = rng.random_range(-h..=h);
+    let r = cylinder.radius();
+    Vector3::new(r * lon.cos(), r * lon.sin(), z)
+}
+
+/// A point of `hyperboloid`, uniform in area on `|x3| <= half_height`: longitude
+/// uniform, `x3` by rejection with density proportional to the area element
+/// `sqrt(a^2 + 2 x3^2)` of the parametrisation
+/// `(sqrt(a^2 + x3^2) cos u, sqrt(a^2 + x3^2) sin u, x3)` of (3.17).
+///
+/// # Errors
+/// [`GeometryError::InvalidParameter`] unless `half_height` is finite and positive.
+pub fn sample_hyperboloid_point<R: Rng + ?Sized>(
+    hyperboloid: &Hyperboloid,
+    half_height: f64,
+    rng: &mut R,
+) -> Result<Vector3<f64>, GeometryError> {
+    let h = require_extent("hyperboloid", "half_height", half_height)?;
+    Ok(hyperboloid_band(hyperboloid, h, rng))
+}
+
+fn hyperboloid_band<R: Rng + ?Sized>(
+    hyperboloid: &Hyperboloid,
+    h: f64,
+    rng: &mut R,
+) -> Vector3<f64> {
+    let a2 = hyperboloid.waist() * hyperboloid.waist();
+    let max_density = (a2 + 2.0 * h * h).sqrt();
+    let mut z = 0.0;
+    for _ in 0..MAX_REJECTIONS {
+        z = rng.random_range(-h..=h);
+        let accept: f64 = rng.random();
+        if accept * max_density <= (a2 + 2.0 * z * z).sqrt() {
+            break;
+        }
+    }
+    let lon: f64 = rng.random_range(0.0..2.0 * PI);
+    let rho = (a2 + z * z).sqrt();
+    Vector3::new(rho * lon.cos(), rho * lon.sin(), z)
+}
+
+impl SampleSurface for Plane {
+    /// Uniform on the square of half-width [`DEFAULT_PLANE_HALF_WIDTH`] about
+    /// [`Plane::point`] (see [`sample_plane_point`]).
+    fn sample_point<R: Rng + ?Sized>(&self, rng: &mut R) -> Vector3<f64> {
+        plane_square(self, DEFAULT_PLANE_HALF_WIDTH, rng)
+    }
+}
+
+impl SampleSurface for Sphere {
+    /// Uniform in area on the whole sphere.
+    fn sample_point<R: Rng + ?Sized>(&self, rng: &mut R) -> Vector3<f64> {
+        self.center() + sample_unit_vector(rng) * self.radius()
+    }
+}
+
+impl SampleSurface for Cylinder {
+    /// Uniform in area on `|x3| <= DEFAULT_HEIGHT_FACTOR * radius`.
+    fn sample_point<R: Rng + ?Sized>(&self, rng: &mut R) -> Vector3<f64> {
+        cylinder_band(self, DEFAULT_HEIGHT_FACTOR * self.radius(), rng)
+    }
+}
+
+impl SampleSurface for Hyperboloid {
+    /// Uniform in area on `|x3| <= DEFAULT_HEIGHT_FACTOR * waist` (see
+    /// [`sample_hyperboloid_point`]).
+    fn sample_point<R: Rng + ?Sized>(&self, rng: &mut R) -> Vector3<f64> {
+        hyperboloid_band(self, DEFAULT_HEIGHT_FACTOR * self.waist(), rng)
+    }
+}
+
+impl SampleSurface for Torus {
+    /// Uniform in area on the whole torus: longitude uniform, the angle `v` around the
+    /// tube by rejection with density proportional to `R + r cos v`.
+    fn sample_point<R: Rng + ?Sized>(&self, rng: &mut R) -> Vector3<f64> {
+        let (big_r, r) = (self.major_radius(), self.minor_radius());
+        let mut v = 0.0;
+        for _ in 0..MAX_REJECTIONS {
+            v = rng.random_range(0.0..2.0 * PI);
+            let accept: f64 = rng.random();
+            if accept * (big_r + r) <= big_r + r * v.cos() {
+                break;
+            }
+        }
+        let lon: f64 = rng.random_range(0.0..2.0 * PI);
+        let rho = big_r + r * v.cos();
+        Vector3::new(rho * lon.cos(), rho * lon.sin(), r * v.sin())
+    }
+}
+
+impl SampleSurface for Ellipsoid {
+    /// Uniform in area on the whole ellipsoid: `x = D u` for `u` uniform on S^2,
+    /// `D = diag(a, b, c)`, accepted with probability `min(a) |D^-1 u|` (the area
+    /// element of `u -> D u` relative to the sphere is `abc |D^-1 u|`).
+    fn sample_point<R: Rng + ?Sized>(&self, rng: &mut R) -> Vector3<f64> {
+        let d = self.semi_axes();
+        let min_axis = d.min();
+        let mut u = Vector3::z();
+        for _ in 0..MAX_REJECTIONS {
+            u = sample_unit_vector(rng);
+            let scaled = u.component_div(d);
+            let accept: f64 = rng.random();
+            if accept <= min_axis * scaled.norm() {
+                break;
+            }
+        }
+        u.component_mul(d)
+    }
+}
