@@ -36,6 +36,14 @@ pub enum IntegratorError {
         /// Where.
         t: f64,
     },
+    /// A component of the initial state is NaN or infinite.
+    #[error("initial state component {index} is not finite (got {value})")]
+    InvalidInitialState {
+        /// Which component of the ambient state.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
     /// A segment of the schedule is invalid.
     #[error("segment {index}: {reason} (got {value})")]
     InvalidSegment {

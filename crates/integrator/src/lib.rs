@@ -8,13 +8,24 @@
 //! Every schedule is integrated segment by segment, landing exactly on each switching
 //! time; limits come from [`IntegratorConfig`] and a limit hit is a typed
 //! [`IntegratorError`], never a loop or a NaN result.
+//!
+//! Layers:
+//! - [`ode`]: generic integrators on `nalgebra::SVector<f64, N>` with a closure
+//!   `FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>` (no systems needed);
+//! - [`rkmk`]: the RKMK4 step on `R^N x SO(3)`;
+//! - [`schedule`]: systems, control schedules, projection, samples and residuals;
+//! - [`tableau`]: the Butcher tableaux and their sources.
 
 pub mod config;
 pub mod error;
+pub mod ode;
+pub mod rkmk;
 pub mod schedule;
+pub mod tableau;
 
 pub use config::{IntegratorConfig, Method};
 pub use error::IntegratorError;
+pub use ode::{AdaptiveOptions, AdaptiveScheme, AdaptiveSolver, DenseOutput, Stats};
 pub use schedule::{
     Sample, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
 };

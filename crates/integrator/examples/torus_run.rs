@@ -1,0 +1,92 @@
+//! The performance run of docs/integrator.md: the knife edge on the torus R = 5, r = 2,
+//! V = 1, omega = 0.3 for T = 1000, with DOP853 at rtol = atol = 1e-12 and projection.
+//!
+//! `cargo run --release -p chaplygin-integrator --example torus_run`
+
+#![allow(clippy::print_stdout)] // an example reports on stdout
+
+use chaplygin_geometry::{Surface, Torus};
+use chaplygin_integrator::{IntegratorConfig, Method, Segment, Trajectory, simulate};
+use chaplygin_systems::{KnifeEdge, KnifeEdgeState};
+use nalgebra::{Vector2, Vector3};
+use std::time::Instant;
+
+fn run(
+    knife: &KnifeEdge<Torus>,
+    q0: &nalgebra::SVector<f64, 6>,
+    config: &IntegratorConfig,
+) -> Result<(Trajectory<6>, f64), chaplygin_integrator::IntegratorError> {
+    let segments = [Segment::new(1000.0, Vector2::new(1.0, 0.3))];
+    // Best of several repetitions: the figure is the cost of the run, not of a cold cache.
+    let mut best = f64::INFINITY;
+    let mut traj = simulate(knife, q0, &segments, config, None)?;
+    for _ in 0..20 {
+        let start = Instant::now();
+        traj = simulate(knife, q0, &segments, config, None)?;
+        best = best.min(start.elapsed().as_secs_f64());
+    }
+    Ok((traj, best))
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let torus = Torus::new(5.0, 2.0)?;
+    // Start on the outer equator heading along the tube's meridian turned by 45 degrees.
+    let x = Vector3::new(7.0, 0.0, 0.0);
+    let n = torus.normal(&x);
+    let heading =
+        (Vector3::new(0.0, 1.0, 1.0) - n * n.dot(&Vector3::new(0.0, 1.0, 1.0))).normalize();
+    let knife = KnifeEdge::new(torus);
+    let q0 = KnifeEdgeState { x, heading }.to_vector();
+    for (label, config) in [
+        ("DOP853 1e-12, projection", IntegratorConfig::default()),
+        (
+            "DOP853 1e-12, no projection",
+            IntegratorConfig {
+                project: false,
+                ..IntegratorConfig::default()
+            },
+        ),
+        (
+            "DOPRI5 1e-12, projection",
+            IntegratorConfig {
+                method: Method::Dopri5,
+                ..IntegratorConfig::default()
+            },
+        ),
+        (
+            "RK4 dt=0.01, projection",
+            IntegratorConfig {
+                method: Method::Rk4 { dt: 0.01 },
+                ..IntegratorConfig::default()
+            },
+        ),
+        (
+            "RK4 dt=0.01, no projection",
+            IntegratorConfig {
+                method: Method::Rk4 { dt: 0.01 },
+                project: false,
+                ..IntegratorConfig::default()
+            },
+        ),
+    ] {
+        let (traj, seconds) = match run(&knife, &q0, &config) {
+            Ok(result) => result,
+            Err(e) => {
+                println!("{label:30} failed: {e}");
+                continue;
+            }
+        };
+        println!(
+            "{label:30} {:8.3} ms  steps {:6}  rejected {:4}  evals {:7}  max residual {:.2e} (surface {:.2e}, unit {:.2e}, tangent {:.2e})",
+            seconds * 1e3,
+            traj.steps,
+            traj.rejected_steps,
+            traj.evaluations,
+            traj.max_residuals.max(),
+            traj.max_residuals.surface,
+            traj.max_residuals.unit.unwrap_or(0.0),
+            traj.max_residuals.tangent.unwrap_or(0.0),
+        );
+    }
+    Ok(())
+}
