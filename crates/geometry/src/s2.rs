@@ -22,11 +22,26 @@ pub fn signed_angle(a: &Vector3<f64>, b: &Vector3<f64>, axis: &Vector3<f64>) -> 
     axis.dot(&a.cross(b)).atan2(a.dot(b))
 }
 
-/// A unit vector perpendicular to `v` (non-zero): `v` crossed with the standard basis
-/// vector least aligned with it, normalised. Deterministic.
+/// A unit vector perpendicular to `v`: `v` crossed with the standard basis vector least
+/// aligned with it, normalised. Deterministic; `v` is rescaled first, so tiny (`1e-300`)
+/// and huge (`1e300`) vectors work. For `v = 0`, which every vector is perpendicular to,
+/// it returns `e1`.
+///
+/// ```
+/// use chaplygin_geometry::s2::any_perpendicular;
+/// use nalgebra::Vector3;
+/// let v = Vector3::new(0.0, 3.0, 4.0);
+/// let p = any_perpendicular(&v);
+/// assert!(p.dot(&v).abs() <= 1e-15 && (p.norm() - 1.0).abs() <= 1e-15);
+/// ```
 pub fn any_perpendicular(v: &Vector3<f64>) -> Vector3<f64> {
-    let e = Vector3::ith(v.iamin(), 1.0);
-    v.cross(&e).normalize()
+    let scale = v.amax();
+    if scale == 0.0 {
+        return Vector3::x();
+    }
+    let u = if scale.is_finite() { v / scale } else { *v };
+    let e = Vector3::ith(u.iamin(), 1.0);
+    u.cross(&e).normalize()
 }
 
 /// A great-circle arc on the unit sphere: rotation by `angle` about the unit `axis`.
@@ -42,12 +57,34 @@ impl GreatCircleArc {
     /// The shortest arc from unit `a` to unit `b`. Equal directions give angle 0 about
     /// [`any_perpendicular`]`(a)`; opposite ones angle `pi` about it (every great circle
     /// through `a` is then a geodesic).
+    ///
+    /// The axis is made perpendicular to `a` to rounding: for nearly antipodal inputs
+    /// `a x b` is tiny and its rounding error (`~eps` absolute) has a component along `a`
+    /// of relative size `eps / |a x b|`, which a half turn would turn into an error
+    /// `~eps / |a x b|` in `R a` (`1e-4` at `1e-12` off antipodal). Removing it keeps
+    /// `R a = b` to a few ulps for every pair.
+    ///
+    /// ```
+    /// use chaplygin_geometry::s2::GreatCircleArc;
+    /// use nalgebra::Vector3;
+    /// let a = Vector3::new(1.0, 0.0, 0.0);
+    /// let b = Vector3::new(-1.0, 1e-12, 0.0).normalize();
+    /// let arc = GreatCircleArc::between(&a, &b);
+    /// assert!((arc.rotation() * a - b).norm() <= 1e-15);
+    /// ```
     pub fn between(a: &Vector3<f64>, b: &Vector3<f64>) -> Self {
         let c = a.cross(b);
         let s = c.norm();
         let angle = s.atan2(a.dot(b));
         let axis = if s > 0.0 && s.is_finite() {
-            c / s
+            let u = c / s;
+            let u = u - a * (u.dot(a) / a.norm_squared());
+            let len = u.norm();
+            if len > 0.0 && len.is_finite() {
+                u / len
+            } else {
+                any_perpendicular(a)
+            }
         } else {
             any_perpendicular(a)
         };
