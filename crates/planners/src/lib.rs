@@ -1,3 +1,33 @@
 //! # chaplygin-planners
 //!
-//! Motion planners for the knife edge, rolling disk and rolling sphere (issue 4).
+//! The motion planners of the dissertation for the knife edge (Chapter 3), the rolling
+//! disk (Chapter 4) and the rolling sphere (Chapter 5), with the printed formulas
+//! corrected (every correction is derived in `docs/planners.md`) and every plan
+//! verifiable by integrating it with the project's integrator.
+//!
+//! A plan is data ([`Plan`]): segments of constant controls, each labelled with the thesis
+//! step it implements; the state after each segment; flags (null steps of degenerate
+//! inputs, choices made, projections); and, unless switched off, the [`Verification`]:
+//! the plan integrated from its start and the terminal error against the goal.
+//!
+//! Entry points: [`plan_knife_edge`], [`plan_rolling_disk`], [`plan_rolling_sphere`]
+//! (each dispatching on a [`SurfaceKind`]); the per-surface planners live in
+//! [`knife_edge`], [`rolling_disk`], [`rolling_sphere`].
+
+pub mod common;
+pub mod error;
+pub mod knife_edge;
+pub mod plan;
+pub mod timing;
+pub mod verify;
+
+pub use common::SurfaceKind;
+pub use error::PlanError;
+pub use knife_edge::plan_knife_edge;
+pub use plan::{
+    BallControls, BallPlan, DiskControls, DiskPlan, Flag, FlagKind, KnifeEdgeControls,
+    KnifeEdgePlan, Plan, PlanInfo, PlanOptions, PlanSegment, RulingFamily, TerminalError,
+    Verification, VerifiedBy, VerifyMode, default_integrator,
+};
+pub use timing::Timing;
+pub use verify::{verify_knife_edge, verify_rolling_disk, verify_rolling_sphere};

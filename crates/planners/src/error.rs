@@ -1,0 +1,107 @@
+//! The typed errors of the planners: every variant says why, with the numbers involved.
+
+use chaplygin_integrator::IntegratorError;
+use chaplygin_systems::SystemError;
+use thiserror::Error;
+
+/// Why a plan could not be made (or verified). Never a NaN plan: impossible inputs end here.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlanError {
+    /// The timing does not fit the planner (wrong number of switching times, a negative or
+    /// non-finite duration, decreasing switching times).
+    #[error("invalid timing: {reason} (index {index}, value {value})")]
+    InvalidTiming {
+        /// What is wrong.
+        reason: &'static str,
+        /// Which switching time (0-based), or 0 for `step_duration`.
+        index: usize,
+        /// The offending number.
+        value: f64,
+    },
+    /// The number of explicit switching times differs from the planner's number of steps.
+    #[error("{planner} needs {expected} switching times t1..tf, got {got}")]
+    WrongStepCount {
+        /// The planner.
+        planner: &'static str,
+        /// Steps (or phases) it has.
+        expected: usize,
+        /// Switching times given.
+        got: usize,
+    },
+    /// A step that must move (turn or travel by `amount`) was given zero time.
+    #[error("step {step} ({label}) must cover {amount} but its time slot has zero duration")]
+    ZeroDurationStep {
+        /// The 1-based step.
+        step: usize,
+        /// Its label.
+        label: &'static str,
+        /// The angle or distance the step must cover.
+        amount: f64,
+    },
+    /// The start or the goal is off the configuration manifold by more than the tolerance
+    /// (and `project_onto_manifold` is off).
+    #[error("{which} state is off the configuration manifold: {source}")]
+    OffManifold {
+        /// `"start"` or `"goal"`.
+        which: &'static str,
+        /// The residual, from the systems layer.
+        source: SystemError,
+    },
+    /// Projecting the start or the goal onto the configuration manifold failed.
+    #[error("projecting the {which} state onto the configuration manifold failed: {source}")]
+    Projection {
+        /// `"start"` or `"goal"`.
+        which: &'static str,
+        /// The cause.
+        source: SystemError,
+    },
+    /// A system parameter (radius) is invalid.
+    #[error("invalid system: {0}")]
+    System(#[from] SystemError),
+    /// The planner does not exist for this surface.
+    #[error("the {planner} planner is not available on a {surface}")]
+    UnsupportedSurface {
+        /// The planner.
+        planner: &'static str,
+        /// The surface kind.
+        surface: &'static str,
+    },
+    /// Rolling sphere: no two-leg slip of `l` full ball turns per leg connects the two
+    /// contact points (Section 5.4.1, corrected existence condition; see docs/planners.md).
+    #[error(
+        "no slip exists for a ball of radius {ball_radius} on a sphere of radius {surface_radius} (ratio R_s/r_s = {ratio}): contact angle to cover {delta} rad, searched l = 1..={max_turns}: {reason}"
+    )]
+    NoSlip {
+        /// `r_s`.
+        ball_radius: f64,
+        /// `R_s`.
+        surface_radius: f64,
+        /// `R_s / r_s`.
+        ratio: f64,
+        /// The angle between the slip's end points, seen from the centre.
+        delta: f64,
+        /// The largest number of turns tried.
+        max_turns: u32,
+        /// Why.
+        reason: &'static str,
+    },
+    /// Rolling sphere on a sphere: the holonomy-corrected twist equation had no root.
+    #[error(
+        "no twist angle closes the sphere-on-sphere plan (ratio R_s/r_s = {ratio}); smallest residual twist {best_residual} rad"
+    )]
+    TwistNotFound {
+        /// `R_s / r_s`.
+        ratio: f64,
+        /// The smallest |residual twist| seen on the search grid.
+        best_residual: f64,
+    },
+    /// A computed control or state was not finite (a bug guard: never returned as NaN).
+    #[error("non-finite value in {what}")]
+    NonFinite {
+        /// Where.
+        what: &'static str,
+    },
+    /// Integrating the plan for verification failed.
+    #[error("verification failed: {0}")]
+    Verification(#[from] IntegratorError),
+}
