@@ -1,5 +1,34 @@
 //! # chaplygin-lie
 //!
 //! Lie brackets of control vector fields, the rank of the distribution they span on the
-//! configuration manifold, and Sussmann's sufficient condition (Section 4.3).
-//! Reserved in the layering above `chaplygin-systems`; its engine is issue 3.
+//! configuration manifold, and Sussmann's sufficient condition (Section 4.3), computed
+//! symbolically from the one generic definition of every surface and system and then
+//! evaluated numerically at many points.
+//!
+//! - [`expr`]: hash-consed symbolic scalars ([`Expr`] implements
+//!   [`Real`](chaplygin_geometry::Real)), simplification, exact derivatives, a printer;
+//!   [`parse`]: the parser.
+//! - [`field`]: vector fields, the bracket `[f, g] = Dg f - Df g` (Section 2.9) and
+//!   [`SymbolicSystem`], traced from a built-in system or read from a file ([`spec`]).
+//! - [`basis`]: the Lyndon basis of brackets up to a depth, with degrees.
+//! - [`tape`]: compiled straight-line code, evaluated at [`tape::LANES`] points at once.
+//! - [`rank`]: the rank in an orthonormal basis of `T_q Q`, singular values and margin.
+//! - [`analysis`]: the compiled bracket set of a system, Chow / accessibility rank at a
+//!   point and Sussmann's check ([`sussmann`]).
+//! - [`builtin`] and [`audit`]: the built-in systems and surfaces, seeded sampling on `Q`
+//!   and the parallel controllability sweep behind `cargo xtask controllability-audit`.
+
+pub mod analysis;
+pub mod audit;
+pub mod basis;
+pub mod builtin;
+pub mod expr;
+pub mod field;
+pub mod parse;
+pub mod rank;
+pub mod spec;
+pub mod sussmann;
+pub mod tape;
+
+pub use expr::Expr;
+pub use field::SymbolicSystem;

@@ -1,0 +1,325 @@
+//! A system's bracket set compiled to one tape, with the rank of the distribution it
+//! spans at one point ([`Analysis::rank_at`]) or at many ([`Analysis::rank_batch`]).
+//!
+//! Chow's condition (Section 2.10) for a driftless system and the accessibility rank
+//! condition (Theorem 2.1) for a system with drift are the same computation: the rank of
+//! the chosen brackets (for a system with drift, `f` is a letter of the alphabet) in
+//! `T_q Q`, compared with `dim Q`.
+
+use crate::basis::{BracketTerm, lyndon_basis};
+use crate::field::SymbolicSystem;
+use crate::rank::{RankOptions, RankSummary, RankWorkspace};
+use crate::tape::{BatchScratch, LANES, Tape, TapeError};
+use serde::Serialize;
+use thiserror::Error;
+
+/// Errors of the analysis.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum AnalysisError {
+    /// Compilation failed (a symbol without a value).
+    #[error(transparent)]
+    Tape(#[from] TapeError),
+    /// A point or field of the wrong length.
+    #[error("{what}: expected {expected} components, found {found}")]
+    Dimension {
+        /// Which vector.
+        what: String,
+        /// The system's state dimension.
+        expected: usize,
+        /// What was given.
+        found: usize,
+    },
+    /// A point off the configuration manifold.
+    #[error("the point is off Q: constraint {index} = {residual:e} (tolerance {tolerance:e})")]
+    OffManifold {
+        /// Which constraint.
+        index: usize,
+        /// Its value.
+        residual: f64,
+        /// The tolerance.
+        tolerance: f64,
+    },
+    /// Sussmann's check needs an equilibrium: `f(q0) = 0`.
+    #[error("not an equilibrium: |f(q0)| = {residual:e} (tolerance {tolerance:e})")]
+    NotEquilibrium {
+        /// `|f(q0)|`.
+        residual: f64,
+        /// The tolerance.
+        tolerance: f64,
+    },
+}
+
+/// The rank report at one point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RankReport {
+    /// `dim Q` as the system states it.
+    pub dimension: usize,
+    /// The summary (tangent dimension found, rank, margin, normal residual).
+    pub summary: RankSummary,
+    /// The singular values, descending.
+    pub singular_values: Vec<f64>,
+    /// The labels of the brackets used (identically zero ones left out).
+    pub brackets: Vec<String>,
+    /// Whether `rank == dim Q` (Chow / accessibility rank condition at this point).
+    pub full_rank: bool,
+}
+
+/// Buffers for [`Analysis::rank_batch`], one per thread.
+#[derive(Debug, Clone)]
+pub struct BatchWorkspace {
+    scratch: BatchScratch,
+    rank: RankWorkspace,
+    fields: Vec<f64>,
+    jac: Vec<f64>,
+}
+
+/// A system with a chosen set of brackets, compiled.
+#[derive(Debug, Clone)]
+pub struct Analysis {
+    system: SymbolicSystem,
+    brackets: Vec<BracketTerm>,
+    active: Vec<usize>,
+    tape: Tape,
+    n: usize,
+    k: usize,
+}
+
+impl Analysis {
+    /// Compiles `brackets` of `system` together with its constraint Jacobian.
+    /// Identically zero brackets are kept in [`brackets`](Self::brackets) but not
+    /// evaluated.
+    pub fn new(system: &SymbolicSystem, brackets: Vec<BracketTerm>) -> Result<Self, AnalysisError> {
+        let n = system.state.len();
+        for b in &brackets {
+            if b.field.len() != n {
+                return Err(AnalysisError::Dimension {
+                    what: format!("bracket {}", b.label),
+                    expected: n,
+                    found: b.field.len(),
+                });
+            }
+        }
+        let active: Vec<usize> = (0..brackets.len())
+            .filter(|&i| !brackets[i].is_identically_zero())
+            .collect();
+        let jac = system.constraint_jacobian();
+        let k = jac.len();
+        let mut outputs = Vec::with_capacity(active.len() * n + k * n + k);
+        for &i in &active {
+            outputs.extend(brackets[i].field.iter().cloned());
+        }
+        for row in &jac {
+            outputs.extend(row.iter().cloned());
+        }
+        outputs.extend(system.constraints.iter().cloned());
+        let params = system.parameters.clone();
+        let tape = Tape::compile(&outputs, &system.state, &|name| {
+            params.iter().find(|(p, _)| p == name).map(|(_, v)| *v)
+        })?;
+        Ok(Self {
+            system: system.clone(),
+            brackets,
+            active,
+            tape,
+            n,
+            k,
+        })
+    }
+
+    /// The Lyndon basis up to `depth` ([`lyndon_basis`]), compiled.
+    pub fn lyndon(system: &SymbolicSystem, depth: usize) -> Result<Self, AnalysisError> {
+        Self::new(system, lyndon_basis(system, depth))
+    }
+
+    /// The system.
+    pub fn system(&self) -> &SymbolicSystem {
+        &self.system
+    }
+
+    /// All brackets (including identically zero ones).
+    pub fn brackets(&self) -> &[BracketTerm] {
+        &self.brackets
+    }
+
+    /// The labels of the evaluated (not identically zero) brackets.
+    pub fn active_labels(&self) -> Vec<String> {
+        self.active.iter().map(|&i| self.brackets[i].label.clone()).collect()
+    }
+
+    /// The indices (into [`brackets`](Self::brackets)) of the evaluated brackets.
+    pub fn active(&self) -> &[usize] {
+        &self.active
+    }
+
+    /// The compiled tape.
+    pub fn tape(&self) -> &Tape {
+        &self.tape
+    }
+
+    fn check_len(&self, q: &[f64]) -> Result<(), AnalysisError> {
+        if q.len() == self.n {
+            Ok(())
+        } else {
+            Err(AnalysisError::Dimension {
+                what: "state".into(),
+                expected: self.n,
+                found: q.len(),
+            })
+        }
+    }
+
+    /// Evaluates at `q`: the active brackets (`active.len() x n`, field-major), the
+    /// constraint Jacobian (`k x n`) and the constraint values (`k`).
+    pub fn evaluate(&self, q: &[f64]) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), AnalysisError> {
+        self.check_len(q)?;
+        let mut out = vec![0.0; self.tape.n_outputs()];
+        self.tape.eval(q, &mut out, &mut Vec::new());
+        let nf = self.active.len() * self.n;
+        let nj = self.k * self.n;
+        let constraints = out.split_off(nf + nj);
+        let jac = out.split_off(nf);
+        Ok((out, jac, constraints))
+    }
+
+    /// Checks that `q` lies on `Q`: every constraint within `tolerance`.
+    pub fn check_on_manifold(&self, q: &[f64], tolerance: f64) -> Result<(), AnalysisError> {
+        let (_, _, c) = self.evaluate(q)?;
+        for (index, residual) in c.into_iter().enumerate() {
+            if !(residual.abs() <= tolerance) {
+                return Err(AnalysisError::OffManifold {
+                    index,
+                    residual,
+                    tolerance,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The rank of the brackets at `q` in `T_q Q`, with singular values and margin.
+    pub fn rank_at(&self, q: &[f64], options: &RankOptions) -> Result<RankReport, AnalysisError> {
+        let (fields, jac, _) = self.evaluate(q)?;
+        let mut ws = RankWorkspace::default();
+        let summary = ws.rank(self.n, &fields, &jac, options);
+        Ok(RankReport {
+            dimension: self.system.dimension,
+            summary,
+            singular_values: ws.singular_values().to_vec(),
+            brackets: self.active_labels(),
+            full_rank: summary.rank == self.system.dimension,
+        })
+    }
+
+    /// Buffers for [`rank_batch`](Self::rank_batch).
+    pub fn workspace(&self) -> BatchWorkspace {
+        BatchWorkspace {
+            scratch: self.tape.batch_scratch(),
+            rank: RankWorkspace::default(),
+            fields: Vec::new(),
+            jac: Vec::new(),
+        }
+    }
+
+    /// Rank summaries at many points (`points` holds `m` states of length `n`
+    /// consecutively), appended to `out`; evaluated [`LANES`] points per tape pass.
+    pub fn rank_batch(
+        &self,
+        points: &[f64],
+        options: &RankOptions,
+        ws: &mut BatchWorkspace,
+        out: &mut Vec<RankSummary>,
+    ) {
+        let n = self.n;
+        let p = self.active.len();
+        for chunk in points.chunks(n * LANES) {
+            let m = chunk.len() / n;
+            {
+                let inputs = self.tape.batch_inputs(&mut ws.scratch);
+                for (i, lane) in inputs.iter_mut().enumerate() {
+                    for l in 0..LANES {
+                        // Unused lanes repeat the first point (valid input, ignored).
+                        let src = if l < m { l } else { 0 };
+                        lane[l] = chunk[src * n + i];
+                    }
+                }
+            }
+            self.tape.run_batch(&mut ws.scratch);
+            for l in 0..m {
+                ws.fields.clear();
+                for o in 0..p * n {
+                    ws.fields.push(self.tape.batch_output(&ws.scratch, o)[l]);
+                }
+                ws.jac.clear();
+                for o in p * n..(p + self.k) * n {
+                    ws.jac.push(self.tape.batch_output(&ws.scratch, o)[l]);
+                }
+                out.push(ws.rank.rank(n, &ws.fields, &ws.jac, options));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::parse::parse;
+
+    fn system(controls: &[[&str; 3]]) -> SymbolicSystem {
+        SymbolicSystem {
+            name: "test".into(),
+            state: vec!["x".into(), "y".into(), "z".into()],
+            drift: None,
+            controls: controls
+                .iter()
+                .map(|g| g.iter().map(|t| parse(t).unwrap_or_else(|_| crate::Expr::constant(f64::NAN))).collect())
+                .collect(),
+            constraints: vec![],
+            dimension: 3,
+            parameters: vec![],
+        }
+    }
+
+    #[test]
+    fn not_controllable_at_every_depth() {
+        let s = system(&[["1", "0", "0"], ["0", "1", "0"]]);
+        for depth in 0..5 {
+            let a = Analysis::lyndon(&s, depth);
+            let r = a.and_then(|a| a.rank_at(&[0.3, -0.2, 0.9], &RankOptions::default()));
+            assert!(matches!(r, Ok(ref r) if r.summary.rank == 2 && !r.full_rank), "depth {depth}: {r:?}");
+        }
+    }
+
+    #[test]
+    fn rank_needs_depth_two_at_x_zero() {
+        let s = system(&[["1", "0", "0"], ["0", "1", "x^2"]]);
+        let q = [0.0, 0.4, -1.0];
+        let rank = |depth| {
+            Analysis::lyndon(&s, depth)
+                .and_then(|a| a.rank_at(&q, &RankOptions::default()))
+                .map(|r| r.summary.rank)
+        };
+        assert_eq!(rank(1), Ok(2));
+        assert_eq!(rank(2), Ok(3));
+        // Away from x = 0 depth 1 already suffices.
+        let r1 = Analysis::lyndon(&s, 1).and_then(|a| a.rank_at(&[0.5, 0.0, 0.0], &RankOptions::default()));
+        assert!(matches!(r1, Ok(r) if r.summary.rank == 3));
+    }
+
+    #[test]
+    fn batch_equals_single_point() {
+        let s = system(&[["1", "0", "-y/2"], ["0", "1", "x/2"]]);
+        let Ok(a) = Analysis::lyndon(&s, 1) else {
+            return;
+        };
+        let pts: Vec<f64> = (0..100).map(|i| f64::from(i) * 0.01 - 0.5).collect();
+        let pts = &pts[..99];
+        let mut ws = a.workspace();
+        let mut out = Vec::new();
+        a.rank_batch(pts, &RankOptions::default(), &mut ws, &mut out);
+        assert_eq!(out.len(), 33);
+        for (q, r) in pts.chunks(3).zip(&out) {
+            let single = a.rank_at(q, &RankOptions::default());
+            assert!(matches!(single, Ok(ref s) if s.summary == *r));
+        }
+    }
+}

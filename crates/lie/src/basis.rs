@@ -1,0 +1,267 @@
+//! Enumeration of Lie brackets up to a depth: the Lyndon basis of the free Lie algebra on
+//! the fields `g1 < ... < gm < f`, each bracket with its degree in `f` and in every `g_i`.
+//!
+//! A Lyndon word `w` of length at least 2 has the standard factorisation `w = uv` with `v`
+//! its longest proper Lyndon suffix, and its bracket is `[P(u), P(v)]`. The brackets of
+//! the Lyndon words of length `<= K + 1` are a basis of the free Lie algebra truncated at
+//! that length: none is repeated and none is a combination of the others by antisymmetry
+//! or the Jacobi identity. "Depth" counts the nested brackets: depth 0 is the fields
+//! themselves, depth 1 adds `[g1, g2]`, depth 3 reaches `[g2, [f, [g1, f]]]` (Section 4.3).
+
+use crate::expr::Expr;
+use crate::field::{SymbolicSystem, bracket};
+use std::collections::HashMap;
+use thiserror::Error;
+
+/// One bracket of the basis with its symbolic value.
+#[derive(Debug, Clone)]
+pub struct BracketTerm {
+    /// The word over the alphabet (letter indices).
+    pub word: Vec<usize>,
+    /// The bracket as text, `[g1,[g1,g2]]`.
+    pub label: String,
+    /// The number of letters (depth + 1).
+    pub length: usize,
+    /// Degree in the drift `f` (0 for a driftless system).
+    pub drift_degree: usize,
+    /// Degree in each control field `g_i`.
+    pub control_degrees: Vec<usize>,
+    /// The vector field.
+    pub field: Vec<Expr>,
+}
+
+impl BracketTerm {
+    /// Whether every component simplified to 0 (the bracket vanishes identically).
+    pub fn is_identically_zero(&self) -> bool {
+        self.field.iter().all(num_traits::Zero::is_zero)
+    }
+
+    /// Sussmann's "bad" brackets (Section 4.3): odd degree in `f`, even degree in every
+    /// `g_i`.
+    pub fn is_bad(&self) -> bool {
+        self.drift_degree % 2 == 1 && self.control_degrees.iter().all(|d| d % 2 == 0)
+    }
+}
+
+/// Errors in a bracket written as text.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum BracketError {
+    /// A malformed bracket expression.
+    #[error("bracket `{text}` at position {position}: expected {expected}")]
+    Syntax {
+        /// The text.
+        text: String,
+        /// Character offset.
+        position: usize,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// A field name that is not `g1..gm` or `f`.
+    #[error("bracket `{text}`: unknown field `{name}` (known: {known})")]
+    UnknownField {
+        /// The text.
+        text: String,
+        /// The name.
+        name: String,
+        /// The known names.
+        known: String,
+    },
+}
+
+/// The Lyndon words of length `1..=max_len` over `k` letters, by length then
+/// lexicographically (Duval's algorithm).
+pub fn lyndon_words(k: usize, max_len: usize) -> Vec<Vec<usize>> {
+    let mut out = Vec::new();
+    if k == 0 || max_len == 0 {
+        return out;
+    }
+    let mut w = vec![0usize];
+    loop {
+        out.push(w.clone());
+        let m = w.len();
+        while w.len() < max_len {
+            let c = w[w.len() - m];
+            w.push(c);
+        }
+        while w.last() == Some(&(k - 1)) {
+            w.pop();
+        }
+        match w.last_mut() {
+            Some(last) => *last += 1,
+            None => break,
+        }
+    }
+    out.sort_by(|a, b| a.len().cmp(&b.len()).then_with(|| a.cmp(b)));
+    out
+}
+
+fn is_lyndon(w: &[usize]) -> bool {
+    !w.is_empty() && (1..w.len()).all(|i| w < &w[i..])
+}
+
+/// The standard factorisation `w = uv`, `v` the longest proper Lyndon suffix.
+pub fn standard_factorisation(w: &[usize]) -> Option<(&[usize], &[usize])> {
+    (1..w.len()).find(|&i| is_lyndon(&w[i..])).map(|i| w.split_at(i))
+}
+
+fn label(w: &[usize], names: &[String]) -> String {
+    match standard_factorisation(w) {
+        None => w
+            .first()
+            .and_then(|&l| names.get(l))
+            .cloned()
+            .unwrap_or_default(),
+        Some((u, v)) => format!("[{},{}]", label(u, names), label(v, names)),
+    }
+}
+
+/// The Lyndon basis of `system`'s fields up to `depth` nested brackets.
+///
+/// ```
+/// use chaplygin_lie::{basis::lyndon_basis, field::SymbolicSystem, parse::parse};
+/// let s = SymbolicSystem {
+///     name: "depth2".into(),
+///     state: vec!["x".into(), "y".into(), "z".into()],
+///     drift: None,
+///     controls: vec![
+///         ["1", "0", "0"].iter().map(|t| parse(t).unwrap()).collect(),
+///         ["0", "1", "x^2"].iter().map(|t| parse(t).unwrap()).collect(),
+///     ],
+///     constraints: vec![], dimension: 3, parameters: vec![],
+/// };
+/// let b = lyndon_basis(&s, 2);
+/// let labels: Vec<_> = b.iter().map(|t| t.label.as_str()).collect();
+/// assert_eq!(labels, ["g1", "g2", "[g1,g2]", "[g1,[g1,g2]]", "[[g1,g2],g2]"]);
+/// assert_eq!(b[3].field[2].to_string(), "2");
+/// ```
+pub fn lyndon_basis(system: &SymbolicSystem, depth: usize) -> Vec<BracketTerm> {
+    let letters = system.letters();
+    let names: Vec<String> = letters.iter().map(|(n, _)| n.clone()).collect();
+    let m = system.controls.len();
+    let mut memo: HashMap<Vec<usize>, Vec<Expr>> = HashMap::new();
+    let mut out = Vec::new();
+    for w in lyndon_words(letters.len(), depth + 1) {
+        let field = match standard_factorisation(&w) {
+            None => letters[w[0]].1.clone(),
+            Some((u, v)) => match (memo.get(u), memo.get(v)) {
+                (Some(a), Some(b)) => bracket(a, b, &system.state),
+                _ => continue,
+            },
+        };
+        memo.insert(w.clone(), field.clone());
+        out.push(term(w, field, &names, m));
+    }
+    out
+}
+
+fn term(word: Vec<usize>, field: Vec<Expr>, names: &[String], m: usize) -> BracketTerm {
+    let mut control_degrees = vec![0; m];
+    let mut drift_degree = 0;
+    for &l in &word {
+        if l < m {
+            control_degrees[l] += 1;
+        } else {
+            drift_degree += 1;
+        }
+    }
+    BracketTerm {
+        label: label(&word, names),
+        length: word.len(),
+        word,
+        drift_degree,
+        control_degrees,
+        field,
+    }
+}
+
+/// A bracket written as text (`"[g2,[f,[g1,f]]]"`), computed for `system`.
+pub fn bracket_from_text(system: &SymbolicSystem, text: &str) -> Result<BracketTerm, BracketError> {
+    let letters = system.letters();
+    let names: Vec<String> = letters.iter().map(|(n, _)| n.clone()).collect();
+    let chars: Vec<char> = text.chars().filter(|c| !c.is_whitespace()).collect();
+    let mut at = 0;
+    let (field, word) = parse_bracket(system, &letters, &names, text, &chars, &mut at)?;
+    if at != chars.len() {
+        return Err(BracketError::Syntax {
+            text: text.into(),
+            position: at,
+            expected: "end of the bracket",
+        });
+    }
+    let mut t = term(word, field, &names, system.controls.len());
+    t.label = chars.iter().collect();
+    Ok(t)
+}
+
+type Parsed = (Vec<Expr>, Vec<usize>);
+
+fn parse_bracket(
+    system: &SymbolicSystem,
+    letters: &[(String, Vec<Expr>)],
+    names: &[String],
+    text: &str,
+    chars: &[char],
+    at: &mut usize,
+) -> Result<Parsed, BracketError> {
+    let syntax = |position: usize, expected: &'static str| BracketError::Syntax {
+        text: text.into(),
+        position,
+        expected,
+    };
+    if chars.get(*at) == Some(&'[') {
+        *at += 1;
+        let (a, wa) = parse_bracket(system, letters, names, text, chars, at)?;
+        if chars.get(*at) != Some(&',') {
+            return Err(syntax(*at, "','"));
+        }
+        *at += 1;
+        let (b, wb) = parse_bracket(system, letters, names, text, chars, at)?;
+        if chars.get(*at) != Some(&']') {
+            return Err(syntax(*at, "']'"));
+        }
+        *at += 1;
+        let word = wa.into_iter().chain(wb).collect();
+        return Ok((bracket(&a, &b, &system.state), word));
+    }
+    let start = *at;
+    while chars.get(*at).is_some_and(|c| c.is_alphanumeric() || *c == '_') {
+        *at += 1;
+    }
+    if start == *at {
+        return Err(syntax(start, "'[' or a field name"));
+    }
+    let name: String = chars[start..*at].iter().collect();
+    match names.iter().position(|n| *n == name) {
+        Some(i) => Ok((letters[i].1.clone(), vec![i])),
+        None => Err(BracketError::UnknownField {
+            text: text.into(),
+            name,
+            known: names.join(", "),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lyndon_word_counts_follow_witts_formula() {
+        // Witt: the number of Lyndon words of length n over k letters.
+        let counts = |k: usize, n: usize| lyndon_words(k, n).iter().filter(|w| w.len() == n).count();
+        assert_eq!((1..=5).map(|n| counts(2, n)).collect::<Vec<_>>(), [2, 1, 2, 3, 6]);
+        assert_eq!((1..=4).map(|n| counts(3, n)).collect::<Vec<_>>(), [3, 3, 8, 18]);
+    }
+
+    #[test]
+    fn factorisation_of_known_words() {
+        assert_eq!(
+            standard_factorisation(&[0, 0, 1]),
+            Some((&[0][..], &[0, 1][..]))
+        );
+        assert_eq!(
+            standard_factorisation(&[0, 1, 1]),
+            Some((&[0, 1][..], &[1][..]))
+        );
+    }
+}

@@ -1,0 +1,341 @@
+//! The rank of a set of vectors at `q` measured in an orthonormal basis of `T_q Q`.
+//!
+//! `T_q Q` is the kernel of the constraint Jacobian `C = dc/dq` (`k x n`). A pivoted
+//! Householder QR of `C^T` gives `Q^T = H_r ... H_1` whose last `n - r` rows are an
+//! orthonormal basis of `ker C` (`r` the numerical rank of `C`); applying the same
+//! reflections to the fields gives their coordinates in that basis (and, in the first `r`
+//! rows, their normal parts, which must vanish for fields tangent to `Q`). So a
+//! knife-edge check is a `3 x p` problem in `Q`'s own metric, not `6 x p`.
+//!
+//! The singular values of the `d x p` coordinate matrix come from a one-sided Jacobi SVD
+//! (after a QR reduction when `p > d`), which computes small singular values to high
+//! relative accuracy; the rank counts those above `tolerance * s_max`, and the margin is
+//! `s_d / s_1` (0 when fewer than `d` fields are given).
+//!
+//! ```
+//! use chaplygin_lie::rank::{RankOptions, RankWorkspace};
+//! use approx::assert_relative_eq;
+//! // The unit circle in R^2 at (1, 0): T_q Q = span(e2). Fields e1 (normal) and e2.
+//! let mut ws = RankWorkspace::default();
+//! let r = ws.rank(2, &[1.0, 0.0, 0.0, 2.0], &[2.0, 0.0], &RankOptions::default());
+//! assert_eq!((r.tangent_dimension, r.rank), (1, 1));
+//! assert_relative_eq!(ws.singular_values()[0], 2.0);
+//! assert_relative_eq!(r.margin, 1.0);
+//! assert!(r.normal_residual > 0.4); // e1 is not tangent: reported, not hidden.
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+/// Tolerances of the rank computation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RankOptions {
+    /// A singular value counts towards the rank when it exceeds `tolerance * s_max`.
+    pub tolerance: f64,
+    /// A constraint gradient counts towards the normal space when its remaining norm
+    /// exceeds `constraint_tolerance` times the largest constraint gradient norm.
+    pub constraint_tolerance: f64,
+}
+
+impl Default for RankOptions {
+    fn default() -> Self {
+        // 1e-8: far above the ~1e-15 relative rounding of the fields (the brackets are
+        // evaluated exactly up to rounding), far below any genuine margin of the
+        // dissertation's systems (>= 1e-3 on the built-in surfaces).
+        Self {
+            tolerance: 1e-8,
+            constraint_tolerance: 1e-10,
+        }
+    }
+}
+
+/// The result of one rank computation (singular values in the workspace).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RankSummary {
+    /// `dim T_q Q` found from the constraints (`n - rank C`).
+    pub tangent_dimension: usize,
+    /// The numerical rank of the fields in `T_q Q`.
+    pub rank: usize,
+    /// `s_min / s_max` over the `tangent_dimension` singular values (0 if rank-deficient
+    /// by construction).
+    pub margin: f64,
+    /// The largest singular value.
+    pub s_max: f64,
+    /// `|normal parts| / |fields|` (Frobenius): 0 for fields tangent to `Q`.
+    pub normal_residual: f64,
+}
+
+/// Reusable buffers (no allocation per point once warmed up).
+#[derive(Debug, Clone, Default)]
+pub struct RankWorkspace {
+    householder: Vec<f64>,
+    betas: Vec<f64>,
+    cols: Vec<f64>,
+    fields: Vec<f64>,
+    x: Vec<f64>,
+    sv: Vec<f64>,
+}
+
+impl RankWorkspace {
+    /// The singular values of the last computation, descending, `tangent_dimension` of
+    /// them (zeros where fewer fields than dimensions were given).
+    pub fn singular_values(&self) -> &[f64] {
+        &self.sv
+    }
+
+    /// The tangent coordinates of the fields from the last call of
+    /// [`tangent_coordinates`](Self::tangent_coordinates): field `j` is
+    /// `coords[j * d..(j + 1) * d]`.
+    pub fn coordinates(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// Projects `p` fields (`fields[j * n..(j + 1) * n]`) into an orthonormal basis of
+    /// the kernel of the `k` constraint gradients (`jacobian[i * n..(i + 1) * n]`).
+    /// Returns `(d, normal_residual)`; the coordinates are in [`coordinates`](Self::coordinates).
+    pub fn tangent_coordinates(
+        &mut self,
+        n: usize,
+        fields: &[f64],
+        jacobian: &[f64],
+        options: &RankOptions,
+    ) -> (usize, f64) {
+        let k = jacobian.len() / n.max(1);
+        let p = fields.len() / n.max(1);
+        // Pivoted Householder QR of C^T: columns are constraint gradients.
+        self.cols.clear();
+        self.cols.extend_from_slice(&jacobian[..k * n]);
+        self.householder.clear();
+        self.betas.clear();
+        let scale = (0..k)
+            .map(|j| norm2(&self.cols[j * n..(j + 1) * n]))
+            .fold(0.0, f64::max)
+            .sqrt();
+        let mut r = 0;
+        while r < k.min(n) {
+            // Pivot: the remaining column with the largest norm below row r.
+            let (best, best_norm) = (r..k)
+                .map(|j| (j, norm2(&self.cols[j * n + r..(j + 1) * n])))
+                .fold((r, -1.0), |acc, c| if c.1 > acc.1 { c } else { acc });
+            if !(best_norm.sqrt() > options.constraint_tolerance * scale) {
+                break;
+            }
+            if best != r {
+                for i in 0..n {
+                    self.cols.swap(r * n + i, best * n + i);
+                }
+            }
+            // Householder vector v (length n, zeros above r), H = I - beta v v^T.
+            let col = &self.cols[r * n..(r + 1) * n];
+            let alpha = -col[r].signum() * best_norm.sqrt();
+            let alpha = if alpha == 0.0 { -best_norm.sqrt() } else { alpha };
+            let start = self.householder.len();
+            self.householder.extend((0..n).map(|i| if i < r { 0.0 } else { col[i] }));
+            self.householder[start + r] -= alpha;
+            let vv = norm2(&self.householder[start..]);
+            let beta = if vv > 0.0 { 2.0 / vv } else { 0.0 };
+            self.betas.push(beta);
+            for j in r + 1..k {
+                let (v, c) = (&self.householder[start..start + n], &mut self.cols[j * n..(j + 1) * n]);
+                reflect(v, beta, c, r);
+            }
+            r += 1;
+        }
+        let d = n - r;
+        // Reflect the fields.
+        self.fields.clear();
+        self.fields.extend_from_slice(&fields[..p * n]);
+        let mut total = 0.0;
+        let mut normal = 0.0;
+        for j in 0..p {
+            let f = &mut self.fields[j * n..(j + 1) * n];
+            total += norm2(f);
+            for s in 0..r {
+                reflect(&self.householder[s * n..(s + 1) * n], self.betas[s], f, s);
+            }
+            normal += norm2(&f[..r]);
+        }
+        self.x.clear();
+        for j in 0..p {
+            self.x.extend_from_slice(&self.fields[j * n + r..(j + 1) * n]);
+        }
+        let residual = if total > 0.0 { (normal / total).sqrt() } else { 0.0 };
+        (d, residual)
+    }
+
+    /// Rank, margin and singular values of `p` fields at a point of `Q` (see
+    /// [`tangent_coordinates`](Self::tangent_coordinates) for the layout).
+    pub fn rank(&mut self, n: usize, fields: &[f64], jacobian: &[f64], options: &RankOptions) -> RankSummary {
+        let (d, normal_residual) = self.tangent_coordinates(n, fields, jacobian, options);
+        let p = fields.len() / n.max(1);
+        let (rank, margin, s_max) = self.rank_of_coordinates(d, p, options.tolerance);
+        RankSummary {
+            tangent_dimension: d,
+            rank,
+            margin,
+            s_max,
+            normal_residual,
+        }
+    }
+
+    /// Rank, margin and `s_max` of the `p` coordinate vectors of length `d` in
+    /// [`coordinates`](Self::coordinates) (consumed).
+    fn rank_of_coordinates(&mut self, d: usize, p: usize, tolerance: f64) -> (usize, f64, f64) {
+        self.sv.clear();
+        if d == 0 {
+            return (0, 1.0, 0.0);
+        }
+        let (cols, len) = if p <= d {
+            // Columns = the p fields (length d).
+            (p, d)
+        } else {
+            // x holds p rows of length d (row j = field j). QR-reduce the d columns of
+            // that p x d matrix to R (d x d) by Householder, then Jacobi on R's columns.
+            householder_r(&mut self.x, p, d, &mut self.cols);
+            (d, d)
+        };
+        jacobi(&mut self.x, cols, len);
+        self.sv.extend((0..cols).map(|j| norm2(&self.x[j * len..(j + 1) * len]).sqrt()));
+        self.sv.sort_by(|a, b| b.total_cmp(a));
+        self.sv.resize(d, 0.0);
+        let s_max = self.sv.first().copied().unwrap_or(0.0);
+        if !(s_max > 0.0) {
+            return (0, 0.0, s_max);
+        }
+        let rank = self.sv.iter().filter(|s| **s > tolerance * s_max).count();
+        let margin = self.sv.last().copied().unwrap_or(0.0) / s_max;
+        (rank, margin, s_max)
+    }
+}
+
+fn norm2(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum()
+}
+
+/// `c <- (I - beta v v^T) c`, with `v` zero above row `from`.
+fn reflect(v: &[f64], beta: f64, c: &mut [f64], from: usize) {
+    let dot: f64 = v[from..].iter().zip(&c[from..]).map(|(a, b)| a * b).sum();
+    let s = beta * dot;
+    for (ci, vi) in c[from..].iter_mut().zip(&v[from..]) {
+        *ci -= s * vi;
+    }
+}
+
+/// `x` holds a `p x d` matrix row-major (row j = field j). Replaces it by the `d x d`
+/// triangular factor `R` of its QR, stored column-major (column c at `c * d`).
+fn householder_r(x: &mut Vec<f64>, p: usize, d: usize, tmp: &mut Vec<f64>) {
+    // Work column-major: column c (length p) = component c of every field.
+    tmp.clear();
+    tmp.extend((0..d).flat_map(|c| (0..p).map(move |j| (j, c))).map(|(j, c)| x[j * d + c]));
+    let mut v = vec![0.0; p];
+    for s in 0..d.min(p) {
+        let col = &tmp[s * p..(s + 1) * p];
+        let nrm = norm2(&col[s..]).sqrt();
+        if nrm == 0.0 {
+            continue;
+        }
+        let alpha = if col[s] > 0.0 { -nrm } else { nrm };
+        for i in 0..p {
+            v[i] = if i < s { 0.0 } else { col[i] };
+        }
+        v[s] -= alpha;
+        let vv = norm2(&v[s..]);
+        if vv == 0.0 {
+            continue;
+        }
+        let beta = 2.0 / vv;
+        for c in s..d {
+            reflect(&v, beta, &mut tmp[c * p..(c + 1) * p], s);
+        }
+    }
+    x.clear();
+    for c in 0..d {
+        x.extend((0..d).map(|i| if i <= c && i < p { tmp[c * p + i] } else { 0.0 }));
+    }
+}
+
+/// One-sided Jacobi: rotates the `cols` columns (each of length `len`, stored
+/// consecutively) until they are mutually orthogonal to rounding; their norms are then
+/// the singular values.
+fn jacobi(x: &mut [f64], cols: usize, len: usize) {
+    // 1e-15: the orthogonality a rotation can reach in double precision; 60 sweeps is
+    // far beyond the quadratic convergence (typically 5-8 sweeps).
+    const EPS: f64 = 1e-15;
+    for _ in 0..60 {
+        let mut rotated = false;
+        for i in 0..cols {
+            for j in i + 1..cols {
+                let (a, b) = {
+                    let (ci, cj) = (&x[i * len..(i + 1) * len], &x[j * len..(j + 1) * len]);
+                    (norm2(ci), norm2(cj))
+                };
+                let g: f64 = x[i * len..(i + 1) * len]
+                    .iter()
+                    .zip(&x[j * len..(j + 1) * len])
+                    .map(|(p, q)| p * q)
+                    .sum();
+                if !(g.abs() > EPS * (a * b).sqrt()) || g == 0.0 {
+                    continue;
+                }
+                rotated = true;
+                let zeta = (b - a) / (2.0 * g);
+                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                let t = if zeta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                let (lo, hi) = x.split_at_mut(j * len);
+                let ci = &mut lo[i * len..(i + 1) * len];
+                let cj = &mut hi[..len];
+                for (p, q) in ci.iter_mut().zip(cj.iter_mut()) {
+                    let (u, w) = (*p, *q);
+                    *p = c * u - s * w;
+                    *q = s * u + c * w;
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DMatrix;
+    use rand::{Rng, SeedableRng, rngs::StdRng};
+
+    #[test]
+    fn singular_values_match_nalgebra() {
+        let mut rng = StdRng::seed_from_u64(7);
+        let mut ws = RankWorkspace::default();
+        for (n, p) in [(3, 3), (5, 2), (5, 9), (8, 8), (12, 20)] {
+            let fields: Vec<f64> = (0..n * p).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let r = ws.rank(n, &fields, &[], &RankOptions::default());
+            assert_eq!(r.tangent_dimension, n);
+            let m = DMatrix::from_column_slice(n, p, &fields);
+            let mut reference: Vec<f64> = m.singular_values().iter().copied().collect();
+            reference.resize(n, 0.0);
+            for (a, b) in ws.singular_values().iter().zip(&reference) {
+                // Two backward-stable SVDs of a well-conditioned random matrix agree
+                // to a small multiple of machine precision times s_max.
+                assert!((a - b).abs() < 1e-12 * reference[0], "{a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn tangent_basis_of_a_sphere_and_rank_deficient_constraints() {
+        // S^2 at (0, 0, 1) with the constraint written twice: still a 2-dim tangent space.
+        let jac = [0.0, 0.0, 2.0, 0.0, 0.0, 4.0];
+        let fields = [1.0, 0.0, 0.0, 1.0, 1.0, 0.0];
+        let mut ws = RankWorkspace::default();
+        let r = ws.rank(3, &fields, &jac, &RankOptions::default());
+        assert_eq!((r.tangent_dimension, r.rank), (2, 2));
+        // Exact orthonormal projection: normal part exactly 0.
+        assert!(r.normal_residual < 1e-15);
+        let s = ws.singular_values();
+        // e1 and e1 + e2: singular values sqrt((3 +- sqrt 5) / 2), rounding only.
+        assert!((s[0] - ((3.0 + 5f64.sqrt()) / 2.0).sqrt()).abs() < 1e-14);
+        assert!((s[1] - ((3.0 - 5f64.sqrt()) / 2.0).sqrt()).abs() < 1e-14);
+    }
+}

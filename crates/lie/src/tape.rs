@@ -1,0 +1,446 @@
+//! A compiled tape: the hash-consed graph of a set of expressions flattened into
+//! straight-line register code, evaluated either at one point or at [`LANES`] points at
+//! once (structure of arrays), so the interpretation overhead of one instruction is
+//! shared by `LANES` points and the per-instruction inner loop is plain, vectorisable
+//! `f64` arithmetic.
+//!
+//! Registers `0..n_inputs` hold the inputs, then the constants (loaded once per
+//! [`BatchScratch`]), then temporaries, which are reused after their last use.
+//!
+//! ```
+//! use chaplygin_lie::{parse::parse, tape::Tape};
+//! use approx::assert_relative_eq;
+//! let e = [parse("x*y + sin(x)").unwrap(), parse("(x*y)^2").unwrap()];
+//! let tape = Tape::compile(&e, &["x".into(), "y".into()], &|_| None).unwrap();
+//! let mut out = [0.0; 2];
+//! tape.eval(&[2.0, 3.0], &mut out, &mut Vec::new());
+//! assert_relative_eq!(out[0], 6.0 + 2f64.sin());
+//! assert_relative_eq!(out[1], 36.0);
+//! ```
+
+use crate::expr::{Expr, Node};
+use std::collections::HashMap;
+use thiserror::Error;
+
+/// Points evaluated together by [`Tape::eval_batch`].
+pub const LANES: usize = 32;
+
+/// A lane vector: one register for [`LANES`] points.
+pub type Lanes = [f64; LANES];
+
+/// Errors of compilation.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum TapeError {
+    /// A symbol is neither an input nor a parameter with a value.
+    #[error("symbol `{name}` is neither an input ({inputs}) nor a parameter with a value")]
+    UnboundSymbol {
+        /// The symbol.
+        name: String,
+        /// The inputs, comma separated.
+        inputs: String,
+    },
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Op {
+    Add(u32, u32),
+    Sub(u32, u32),
+    Mul(u32, u32),
+    Div(u32, u32),
+    Neg(u32),
+    Square(u32),
+    Cube(u32),
+    Recip(u32),
+    Powi(u32, i32),
+    Sqrt(u32),
+    Sin(u32),
+    Cos(u32),
+    Exp(u32),
+    Ln(u32),
+    Atan2(u32, u32),
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Instr {
+    op: Op,
+    dst: u32,
+}
+
+/// Straight-line code for a set of output expressions of some input symbols.
+#[derive(Debug, Clone)]
+pub struct Tape {
+    n_inputs: usize,
+    n_registers: usize,
+    constants: Vec<(u32, f64)>,
+    instrs: Vec<Instr>,
+    outputs: Vec<u32>,
+}
+
+fn operands(op: &Op) -> [Option<u32>; 2] {
+    use Op::*;
+    match *op {
+        Add(a, b) | Sub(a, b) | Mul(a, b) | Div(a, b) | Atan2(a, b) => [Some(a), Some(b)],
+        Neg(a) | Square(a) | Cube(a) | Recip(a) | Powi(a, _) | Sqrt(a) | Sin(a) | Cos(a)
+        | Exp(a) | Ln(a) => [Some(a), None],
+    }
+}
+
+impl Tape {
+    /// Compiles `outputs` as functions of `inputs`; any other symbol must have a value
+    /// from `parameter` (it becomes a constant).
+    pub fn compile(
+        outputs: &[Expr],
+        inputs: &[String],
+        parameter: &dyn Fn(&str) -> Option<f64>,
+    ) -> Result<Self, TapeError> {
+        let order = Expr::topological(outputs);
+        let index_of_input: HashMap<&str, usize> =
+            inputs.iter().enumerate().map(|(i, s)| (s.as_str(), i)).collect();
+        // Value slot of each node: Input(i), Const(c) or Op.
+        enum Slot {
+            Reg(u32),
+            Pending(usize),
+        }
+        let mut slot: HashMap<Expr, Slot> = HashMap::with_capacity(order.len());
+        let mut constants: Vec<(u32, f64)> = Vec::new();
+        let mut const_reg: HashMap<u64, u32> = HashMap::new();
+        let mut pending: Vec<(Expr, Op)> = Vec::new();
+        let mut next = inputs.len() as u32;
+        let mut constant = |v: f64, next: &mut u32, constants: &mut Vec<(u32, f64)>| -> u32 {
+            *const_reg.entry(v.to_bits()).or_insert_with(|| {
+                let r = *next;
+                *next += 1;
+                constants.push((r, v));
+                r
+            })
+        };
+        // First pass: inputs and constants get fixed registers; operations are numbered.
+        // Operation operands refer to `Reg` (fixed) or `Pending(k)` (operation k) slots,
+        // encoded as u32 with the top bit marking "operation".
+        const OPBIT: u32 = 1 << 31;
+        let enc = |s: &Slot| match s {
+            Slot::Reg(r) => *r,
+            Slot::Pending(k) => OPBIT | *k as u32,
+        };
+        for e in &order {
+            let get = |c: &Expr, slot: &HashMap<Expr, Slot>| slot.get(c).map(enc).unwrap_or(0);
+            let s = match e.node() {
+                Node::Const(c) => Slot::Reg(constant(*c, &mut next, &mut constants)),
+                Node::Sym(name) => match index_of_input.get(&**name) {
+                    Some(&i) => Slot::Reg(i as u32),
+                    None => match parameter(name) {
+                        Some(v) => Slot::Reg(constant(v, &mut next, &mut constants)),
+                        None => {
+                            return Err(TapeError::UnboundSymbol {
+                                name: name.to_string(),
+                                inputs: inputs.join(", "),
+                            });
+                        }
+                    },
+                },
+                node => {
+                    let op = match node {
+                        Node::Add(a, b) => Op::Add(get(a, &slot), get(b, &slot)),
+                        Node::Sub(a, b) => Op::Sub(get(a, &slot), get(b, &slot)),
+                        Node::Mul(a, b) => Op::Mul(get(a, &slot), get(b, &slot)),
+                        Node::Div(a, b) => Op::Div(get(a, &slot), get(b, &slot)),
+                        Node::Atan2(a, b) => Op::Atan2(get(a, &slot), get(b, &slot)),
+                        Node::Neg(a) => Op::Neg(get(a, &slot)),
+                        Node::Powi(a, 2) => Op::Square(get(a, &slot)),
+                        Node::Powi(a, 3) => Op::Cube(get(a, &slot)),
+                        Node::Powi(a, -1) => Op::Recip(get(a, &slot)),
+                        Node::Powi(a, n) => Op::Powi(get(a, &slot), *n),
+                        Node::Sqrt(a) => Op::Sqrt(get(a, &slot)),
+                        Node::Sin(a) => Op::Sin(get(a, &slot)),
+                        Node::Cos(a) => Op::Cos(get(a, &slot)),
+                        Node::Exp(a) => Op::Exp(get(a, &slot)),
+                        Node::Ln(a) => Op::Ln(get(a, &slot)),
+                        Node::Const(_) | Node::Sym(_) => continue,
+                    };
+                    pending.push((e.clone(), op));
+                    Slot::Pending(pending.len() - 1)
+                }
+            };
+            slot.insert(e.clone(), s);
+        }
+        let fixed = next;
+        let output_codes: Vec<u32> = outputs
+            .iter()
+            .map(|o| slot.get(o).map(enc).unwrap_or(0))
+            .collect();
+        // Last use of each operation's value; outputs live to the end.
+        let mut last_use: Vec<usize> = (0..pending.len()).collect();
+        for (k, (_, op)) in pending.iter().enumerate() {
+            for a in operands(op).into_iter().flatten() {
+                if a & OPBIT != 0 {
+                    last_use[(a & !OPBIT) as usize] = k;
+                }
+            }
+        }
+        for &o in &output_codes {
+            if o & OPBIT != 0 {
+                last_use[(o & !OPBIT) as usize] = usize::MAX;
+            }
+        }
+        // Linear-scan register allocation.
+        let mut reg_of = vec![0u32; pending.len()];
+        let mut free: Vec<u32> = Vec::new();
+        let mut n_registers = fixed;
+        let mut instrs = Vec::with_capacity(pending.len());
+        let resolve = |a: u32, reg_of: &[u32]| {
+            if a & OPBIT != 0 {
+                reg_of[(a & !OPBIT) as usize]
+            } else {
+                a
+            }
+        };
+        let mut dying: Vec<Vec<usize>> = vec![Vec::new(); pending.len()];
+        for (k, &l) in last_use.iter().enumerate() {
+            if l != usize::MAX && l < pending.len() {
+                dying[l].push(k);
+            }
+        }
+        for (k, (_, op)) in pending.iter().enumerate() {
+            let dst = free.pop().unwrap_or_else(|| {
+                n_registers += 1;
+                n_registers - 1
+            });
+            reg_of[k] = dst;
+            let r = |a: u32| resolve(a, &reg_of);
+            let op = match *op {
+                Op::Add(a, b) => Op::Add(r(a), r(b)),
+                Op::Sub(a, b) => Op::Sub(r(a), r(b)),
+                Op::Mul(a, b) => Op::Mul(r(a), r(b)),
+                Op::Div(a, b) => Op::Div(r(a), r(b)),
+                Op::Atan2(a, b) => Op::Atan2(r(a), r(b)),
+                Op::Neg(a) => Op::Neg(r(a)),
+                Op::Square(a) => Op::Square(r(a)),
+                Op::Cube(a) => Op::Cube(r(a)),
+                Op::Recip(a) => Op::Recip(r(a)),
+                Op::Powi(a, n) => Op::Powi(r(a), n),
+                Op::Sqrt(a) => Op::Sqrt(r(a)),
+                Op::Sin(a) => Op::Sin(r(a)),
+                Op::Cos(a) => Op::Cos(r(a)),
+                Op::Exp(a) => Op::Exp(r(a)),
+                Op::Ln(a) => Op::Ln(r(a)),
+            };
+            instrs.push(Instr { op, dst });
+            // Values whose last use was this instruction free their registers; a value
+            // never used (and not an output) is freed right away.
+            for &d in &dying[k] {
+                free.push(reg_of[d]);
+            }
+        }
+        let outputs = output_codes.iter().map(|&o| resolve(o, &reg_of)).collect();
+        Ok(Self {
+            n_inputs: inputs.len(),
+            n_registers: n_registers as usize,
+            constants,
+            instrs,
+            outputs,
+        })
+    }
+
+    /// The number of inputs.
+    pub fn n_inputs(&self) -> usize {
+        self.n_inputs
+    }
+
+    /// The number of outputs.
+    pub fn n_outputs(&self) -> usize {
+        self.outputs.len()
+    }
+
+    /// The number of instructions (operations after common-subexpression sharing).
+    pub fn len(&self) -> usize {
+        self.instrs.len()
+    }
+
+    /// Whether the tape has no operations (all outputs are inputs or constants).
+    pub fn is_empty(&self) -> bool {
+        self.instrs.is_empty()
+    }
+
+    /// The number of registers.
+    pub fn n_registers(&self) -> usize {
+        self.n_registers
+    }
+
+    /// Evaluates at one point: `inputs` (length `n_inputs`) into `out` (length
+    /// `n_outputs`), using `scratch` as the register file.
+    pub fn eval(&self, inputs: &[f64], out: &mut [f64], scratch: &mut Vec<f64>) {
+        scratch.clear();
+        scratch.resize(self.n_registers, 0.0);
+        for (r, v) in scratch.iter_mut().zip(inputs.iter().take(self.n_inputs)) {
+            *r = *v;
+        }
+        for &(r, v) in &self.constants {
+            scratch[r as usize] = v;
+        }
+        let g = |s: &[f64], a: u32| s[a as usize];
+        for ins in &self.instrs {
+            let s = scratch.as_slice();
+            let v = match ins.op {
+                Op::Add(a, b) => g(s, a) + g(s, b),
+                Op::Sub(a, b) => g(s, a) - g(s, b),
+                Op::Mul(a, b) => g(s, a) * g(s, b),
+                Op::Div(a, b) => g(s, a) / g(s, b),
+                Op::Atan2(a, b) => g(s, a).atan2(g(s, b)),
+                Op::Neg(a) => -g(s, a),
+                Op::Square(a) => g(s, a) * g(s, a),
+                Op::Cube(a) => g(s, a) * g(s, a) * g(s, a),
+                Op::Recip(a) => 1.0 / g(s, a),
+                Op::Powi(a, n) => g(s, a).powi(n),
+                Op::Sqrt(a) => g(s, a).sqrt(),
+                Op::Sin(a) => g(s, a).sin(),
+                Op::Cos(a) => g(s, a).cos(),
+                Op::Exp(a) => g(s, a).exp(),
+                Op::Ln(a) => g(s, a).ln(),
+            };
+            scratch[ins.dst as usize] = v;
+        }
+        for (o, &r) in out.iter_mut().zip(&self.outputs) {
+            *o = scratch[r as usize];
+        }
+    }
+
+    /// A register file for [`eval_batch`](Self::eval_batch) with the constants loaded.
+    pub fn batch_scratch(&self) -> BatchScratch {
+        let mut regs = vec![[0.0; LANES]; self.n_registers];
+        for &(r, v) in &self.constants {
+            regs[r as usize] = [v; LANES];
+        }
+        BatchScratch { regs }
+    }
+
+    /// Mutable access to the input lanes of `scratch`: fill input `i`, lane `l` with the
+    /// `i`-th coordinate of point `l`, then call [`run_batch`](Self::run_batch).
+    pub fn batch_inputs<'a>(&self, scratch: &'a mut BatchScratch) -> &'a mut [Lanes] {
+        &mut scratch.regs[..self.n_inputs]
+    }
+
+    /// Runs the tape on the inputs loaded into `scratch` for [`LANES`] points.
+    pub fn run_batch(&self, scratch: &mut BatchScratch) {
+        let regs = &mut scratch.regs;
+        for ins in &self.instrs {
+            let d = ins.dst as usize;
+            let (lo, rest) = regs.split_at_mut(d);
+            let Some((dst, hi)) = rest.split_first_mut() else {
+                continue;
+            };
+            let (lo, hi): (&[Lanes], &[Lanes]) = (lo, hi);
+            let get = |a: u32| -> &Lanes {
+                let a = a as usize;
+                if a < d { &lo[a] } else { &hi[a - d - 1] }
+            };
+            match ins.op {
+                Op::Add(a, b) => lanes2(dst, get(a), get(b), |x, y| x + y),
+                Op::Sub(a, b) => lanes2(dst, get(a), get(b), |x, y| x - y),
+                Op::Mul(a, b) => lanes2(dst, get(a), get(b), |x, y| x * y),
+                Op::Div(a, b) => lanes2(dst, get(a), get(b), |x, y| x / y),
+                Op::Atan2(a, b) => lanes2(dst, get(a), get(b), f64::atan2),
+                Op::Neg(a) => lanes1(dst, get(a), |x| -x),
+                Op::Square(a) => lanes1(dst, get(a), |x| x * x),
+                Op::Cube(a) => lanes1(dst, get(a), |x| x * x * x),
+                Op::Recip(a) => lanes1(dst, get(a), |x| 1.0 / x),
+                Op::Powi(a, n) => lanes1(dst, get(a), |x| x.powi(n)),
+                Op::Sqrt(a) => lanes1(dst, get(a), f64::sqrt),
+                Op::Sin(a) => lanes1(dst, get(a), f64::sin),
+                Op::Cos(a) => lanes1(dst, get(a), f64::cos),
+                Op::Exp(a) => lanes1(dst, get(a), f64::exp),
+                Op::Ln(a) => lanes1(dst, get(a), f64::ln),
+            }
+        }
+    }
+
+    /// Output `o` of the last [`run_batch`](Self::run_batch), for all lanes.
+    pub fn batch_output<'a>(&self, scratch: &'a BatchScratch, o: usize) -> &'a Lanes {
+        let r = self.outputs.get(o).map_or(0, |&r| r as usize);
+        &scratch.regs[r]
+    }
+
+    /// Evaluates at up to [`LANES`] points: `points[l]` is point `l`, `out[l]` receives
+    /// its outputs (convenience wrapper over [`run_batch`](Self::run_batch)).
+    pub fn eval_batch(&self, points: &[&[f64]], out: &mut [Vec<f64>], scratch: &mut BatchScratch) {
+        let inputs = self.batch_inputs(scratch);
+        for (l, p) in points.iter().enumerate().take(LANES) {
+            for (i, lane) in inputs.iter_mut().enumerate() {
+                lane[l] = p.get(i).copied().unwrap_or(0.0);
+            }
+        }
+        self.run_batch(scratch);
+        for (l, o) in out.iter_mut().enumerate().take(points.len().min(LANES)) {
+            o.clear();
+            o.extend((0..self.outputs.len()).map(|k| self.batch_output(scratch, k)[l]));
+        }
+    }
+}
+
+#[inline(always)]
+fn lanes1(d: &mut Lanes, a: &Lanes, f: impl Fn(f64) -> f64) {
+    for (d, a) in d.iter_mut().zip(a) {
+        *d = f(*a);
+    }
+}
+
+#[inline(always)]
+fn lanes2(d: &mut Lanes, a: &Lanes, b: &Lanes, f: impl Fn(f64, f64) -> f64) {
+    for ((d, a), b) in d.iter_mut().zip(a).zip(b) {
+        *d = f(*a, *b);
+    }
+}
+
+/// The register file of a batched evaluation.
+#[derive(Debug, Clone)]
+pub struct BatchScratch {
+    regs: Vec<Lanes>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::parse::parse;
+
+    #[test]
+    fn batch_equals_scalar_equals_tree() {
+        let texts = [
+            "sqrt(x^2 + y^2) - 2",
+            "(2 - sqrt(x^2 + y^2))^2 + z^2 - 1",
+            "atan2(y, x)*exp(-z)/(1 + x^2)^3",
+            "x^(-1) + y^5 + ln(1 + z^2)*cos(x*y)",
+        ];
+        let exprs: Vec<Expr> = texts
+            .iter()
+            .map(|t| parse(t).unwrap_or_else(|_| Expr::constant(f64::NAN)))
+            .collect();
+        let vars: Vec<String> = ["x", "y", "z"].iter().map(|s| (*s).to_string()).collect();
+        let tape = Tape::compile(&exprs, &vars, &|_| None);
+        assert!(tape.is_ok());
+        let Ok(tape) = tape else { return };
+        let pts: Vec<Vec<f64>> = (0..40)
+            .map(|k| {
+                let t = f64::from(k);
+                vec![0.3 + 0.05 * t, -0.7 + 0.03 * t, 0.1 * t.sin()]
+            })
+            .collect();
+        let mut scratch = tape.batch_scratch();
+        let refs: Vec<&[f64]> = pts.iter().take(LANES).map(Vec::as_slice).collect();
+        let mut out = vec![Vec::new(); LANES];
+        tape.eval_batch(&refs, &mut out, &mut scratch);
+        let mut single = vec![0.0; exprs.len()];
+        let mut regs = Vec::new();
+        for (p, o) in refs.iter().zip(&out) {
+            tape.eval(p, &mut single, &mut regs);
+            for (k, e) in exprs.iter().enumerate() {
+                let tree = e
+                    .eval(&|n| vars.iter().position(|v| v == n).map(|i| p[i]))
+                    .unwrap_or(f64::NAN);
+                // The same operations in the same order: identical results.
+                assert_eq!(single[k].to_bits(), o[k].to_bits());
+                // The tree evaluator may associate differently only through the
+                // canonical operand order, which is the same graph: rounding at most.
+                assert!((single[k] - tree).abs() <= 1e-12 * tree.abs().max(1.0));
+            }
+        }
+    }
+}
