@@ -20,9 +20,21 @@ pub fn quote(value: &Value) -> String {
     }
 }
 
+/// A number as written in messages: plain when short (`6`, `-0.5`), else in
+/// exponent form (`1e-12`, `1.5e300`).
+pub fn num(v: f64) -> String {
+    let plain = format!("{v}");
+    let tiny = v != 0.0 && v.abs() < 1e-4;
+    if plain.len() <= 12 && !tiny {
+        plain
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// A 3-vector written as JSON.
 pub fn quote_vector(v: &Vector3<f64>) -> String {
-    format!("[{}, {}, {}]", v.x, v.y, v.z)
+    format!("[{}, {}, {}]", num(v.x), num(v.y), num(v.z))
 }
 
 /// Deserializes `value` into `T`; a serde error is reported against `field`.
@@ -47,7 +59,7 @@ pub fn positive(value: &Value, field: &str) -> Result<f64, CliError> {
     if v > 0.0 {
         Ok(v)
     } else {
-        Err(CliError::invalid(field, format!("{v} must be > 0")))
+        Err(CliError::invalid(field, format!("{} must be > 0", num(v))))
     }
 }
 

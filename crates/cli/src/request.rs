@@ -291,7 +291,7 @@ fn segments<C>(
             if duration < 0.0 {
                 return Err(CliError::invalid(
                     format!("{field}.duration"),
-                    format!("{duration} is negative (must be >= 0)"),
+                    format!("{} is negative (must be >= 0)", json::num(duration)),
                 ));
             }
             let c = controls(raw.controls, &format!("{field}.controls"))?;
@@ -473,7 +473,7 @@ impl Request {
         if !total.is_finite() {
             return Err(CliError::invalid(
                 "segments",
-                format!("the total duration {total} is not finite"),
+                format!("the total duration {} is not finite", json::num(total)),
             ));
         }
         let sample_dt = match raw.sample_dt {
@@ -485,7 +485,9 @@ impl Request {
                     return Err(CliError::invalid(
                         "sample_dt",
                         format!(
-                            "{dt} gives {samples:e} samples over the total duration {total}, more than the limit {MAX_SAMPLES:e}"
+                            "{} gives {samples:e} samples over the total duration {}, more than the limit {MAX_SAMPLES:e}",
+                            json::num(dt),
+                            json::num(total)
                         ),
                     ));
                 }
@@ -504,13 +506,14 @@ impl Request {
 /// The text just before (1-based) `line`, `column`, where a JSON syntax error was found:
 /// it shows the field and the value that could not be read.
 fn excerpt(text: &str, line: usize, column: usize) -> String {
-    const WIDTH: usize = 40;
+    const BEFORE: usize = 40;
+    const AFTER: usize = 10;
     let Some(l) = text.lines().nth(line.saturating_sub(1)) else {
         return String::new();
     };
     let chars: Vec<char> = l.chars().collect();
-    let end = column.min(chars.len());
-    let start = end.saturating_sub(WIDTH);
+    let end = column.saturating_add(AFTER).min(chars.len());
+    let start = column.min(chars.len()).saturating_sub(BEFORE);
     chars[start..end]
         .iter()
         .collect::<String>()
@@ -532,8 +535,10 @@ pub fn check_axis(
         return Err(CliError::invalid(
             field,
             format!(
-                "{} is not a unit vector: ||axis| - 1| = {unit:e} > tolerance {AXIS_TOLERANCE:e}",
-                quote_vector(axis)
+                "{} is not a unit vector: ||axis| - 1| = {} > tolerance {}",
+                quote_vector(axis),
+                json::num(unit),
+                json::num(AXIS_TOLERANCE)
             ),
         ));
     }
@@ -541,10 +546,12 @@ pub fn check_axis(
         return Err(CliError::invalid(
             field,
             format!(
-                "{} is not tangent at the segment's start x = {} (normal {}): |n . axis| = {tangent:e} > tolerance {AXIS_TOLERANCE:e}",
+                "{} is not tangent at the segment's start x = {} (normal {}): |n . axis| = {} > tolerance {}",
                 quote_vector(axis),
                 quote_vector(x),
-                quote_vector(n)
+                quote_vector(n),
+                json::num(tangent),
+                json::num(AXIS_TOLERANCE)
             ),
         ));
     }

@@ -138,7 +138,9 @@ fn off_manifold(
             CliError::invalid(
                 f,
                 format!(
-                    "{v} is off the configuration manifold: {constraint} = {residual:e} > tolerance {tolerance:e}"
+                    "{v} is off the configuration manifold: {constraint} = {} > tolerance {}",
+                    json::num(residual),
+                    json::num(tolerance)
                 ),
             )
         }
@@ -235,8 +237,10 @@ pub fn rolling_sphere_start<M: Surface>(
         return Err(CliError::invalid(
             format!("{field}.frame"),
             format!(
-                "{} is not right-handed: |gamma x sigma - n(x)| = {handedness:e} > tolerance {START_TOLERANCE:e} (sigma must be n x gamma = {})",
+                "{} is not right-handed: |gamma x sigma - n(x)| = {} > tolerance {} (sigma must be n x gamma = {})",
                 frame_value(),
+                json::num(handedness),
+                json::num(START_TOLERANCE),
                 quote_vector(&n.cross(&gamma))
             ),
         ));

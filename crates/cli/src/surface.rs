@@ -115,7 +115,9 @@ impl BuiltinSurface {
                     value,
                     requirement,
                     ..
-                } => CliError::invalid(at(parameter), format!("{value} {requirement}")),
+                } => {
+                    CliError::invalid(at(parameter), format!("{} {requirement}", json::num(value)))
+                }
                 GeometryError::DegenerateVector { what, value } => {
                     let name = what.rsplit(' ').next().unwrap_or(what);
                     CliError::invalid(
