@@ -55,6 +55,16 @@ pub enum PlanError {
         /// The cause.
         source: SystemError,
     },
+    /// Rolling disk: the planner is rest to rest, and this state is not at rest.
+    #[error(
+        "the rolling-disk planner is rest to rest: the {which} state has max(|omega_r|, |omega_s|) = {rate}"
+    )]
+    NotAtRest {
+        /// `"start"` or `"goal"`.
+        which: &'static str,
+        /// Its largest rate.
+        rate: f64,
+    },
     /// A system parameter (radius) is invalid.
     #[error("invalid system: {0}")]
     System(#[from] SystemError),

@@ -18,6 +18,7 @@ pub mod common;
 pub mod error;
 pub mod knife_edge;
 pub mod plan;
+pub mod rolling_disk;
 pub mod timing;
 pub mod verify;
 
@@ -29,5 +30,6 @@ pub use plan::{
     KnifeEdgePlan, Plan, PlanInfo, PlanOptions, PlanSegment, RulingFamily, TerminalError,
     Verification, VerifiedBy, VerifyMode, default_integrator,
 };
+pub use rolling_disk::plan_rolling_disk;
 pub use timing::Timing;
 pub use verify::{verify_knife_edge, verify_rolling_disk, verify_rolling_sphere};

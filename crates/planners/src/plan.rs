@@ -278,13 +278,17 @@ impl<S, C> Plan<S, C> {
         self.segments.iter().map(|s| s.duration).sum()
     }
 
-    /// The null steps (1-based), in order.
+    /// The null steps (1-based), in order, each once.
     pub fn null_steps(&self) -> Vec<usize> {
-        self.flags
+        let mut steps: Vec<usize> = self
+            .flags
             .iter()
             .filter(|f| matches!(f.kind, FlagKind::NullStep { .. }))
             .filter_map(|f| f.step)
-            .collect()
+            .collect();
+        steps.sort_unstable();
+        steps.dedup();
+        steps
     }
 }
 

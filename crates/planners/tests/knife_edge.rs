@@ -13,7 +13,7 @@ use chaplygin_planners::{
 use chaplygin_systems::{KnifeEdge, KnifeEdgeState};
 use nalgebra::Vector3;
 use std::f64::consts::{FRAC_1_SQRT_2, PI, SQRT_2};
-use support::{GOAL_TOL, integrator_available, rk4};
+use support::{GOAL_TOL, rk4};
 
 fn ke(x: [f64; 3], h: [f64; 3]) -> KnifeEdgeState {
     KnifeEdgeState {
@@ -259,7 +259,7 @@ fn check_numeric(surface: &SurfaceKind, plan: &chaplygin_planners::KnifeEdgePlan
         dx < GOAL_TOL && dh < GOAL_TOL,
         "RK4: dx {dx:e}, dheading {dh:e}"
     );
-    if integrator_available() {
+    {
         let v = verify_knife_edge(surface, plan, VerifyMode::Integrate(default_integrator()))
             .unwrap()
             .unwrap();

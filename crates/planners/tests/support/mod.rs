@@ -1,5 +1,5 @@
 //! Test support: an independent fixed-step RK4 cross-check (with projection onto Q after
-//! every step) used alongside the project's integrator, and shared tolerances.
+//! every step) used alongside the project's integrator (an independent check of both), and shared tolerances.
 #![allow(dead_code)]
 
 use chaplygin_systems::{ConfigurationManifold, ControlAffine};
@@ -37,30 +37,4 @@ where
         }
     }
     q
-}
-
-/// Is the project's integrator implemented yet? (It is being written in parallel; until
-/// it lands the numeric verification tests fall back to the RK4 cross-check only.)
-pub(crate) fn integrator_available() -> bool {
-    use chaplygin_integrator::IntegratorError;
-    use chaplygin_systems::KnifeEdge;
-    let system = KnifeEdge::new(chaplygin_geometry::Plane::horizontal());
-    let q0 = SVector::<f64, 6>::from([0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
-    let seg = chaplygin_integrator::Segment {
-        duration: 1.0,
-        controls: nalgebra::Vector2::new(1.0, 0.0),
-    };
-    !matches!(
-        chaplygin_integrator::simulate(
-            &system,
-            &q0,
-            &[seg],
-            &chaplygin_integrator::IntegratorConfig::default(),
-            None
-        ),
-        Err(IntegratorError::MethodNotApplicable {
-            reason: "not implemented yet",
-            ..
-        })
-    )
 }
