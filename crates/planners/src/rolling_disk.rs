@@ -136,7 +136,7 @@ fn setup<M: Surface + Clone>(
     };
     for (which, s) in [("start", start), ("goal", goal)] {
         let rate = s.roll_rate.abs().max(s.steer_rate.abs());
-        if !(rate <= options.manifold_tolerance) {
+        if rate.is_nan() || rate > options.manifold_tolerance {
             return Err(PlanError::NotAtRest { which, rate });
         }
     }
@@ -244,7 +244,7 @@ pub fn plane(
     options: &PlanOptions,
 ) -> Result<DiskPlan, PlanError> {
     let name = "rolling disk on a plane";
-    let (system, s, g, mut b) = setup(surface, radius, name, start, goal, timing, options)?;
+    let (system, s, g, b) = setup(surface, radius, name, start, goal, timing, options)?;
     let n = *surface.unit_normal();
     let d = g.x - s.x;
     let dist = d.norm();
