@@ -626,6 +626,50 @@ where
         }
     }
 
+    /// Takes one step of exactly `h` and accepts it whatever its error estimate (no
+    /// error control: the embedded pair used as a fixed-step method, e.g. to measure its
+    /// order). Returns the scaled error estimate of the step (`<= 1` is within
+    /// tolerance). The step counts towards `max_steps`; dense output is available.
+    ///
+    /// Errors: [`IntegratorError::InvalidConfig`] for a non-finite or non-positive `h`,
+    /// [`IntegratorError::MaxSteps`], [`IntegratorError::NonFinite`].
+    pub fn step_fixed(&mut self, h: f64) -> Result<f64, IntegratorError> {
+        check_fixed_step("h", h)?;
+        if self.stats.attempts() >= self.options.max_steps {
+            return Err(IntegratorError::MaxSteps {
+                steps: self.stats.attempts(),
+                max_steps: self.options.max_steps,
+                t: self.t,
+                t_end: self.t + h,
+            });
+        }
+        let (y_new, err) = self.trial(h);
+        let f_new = match self.scheme {
+            AdaptiveScheme::Dopri5 => self.k[6],
+            AdaptiveScheme::Dop853 => {
+                self.stats.evaluations += 1;
+                let f_new = (self.f)(self.t + h, &y_new);
+                self.k[12] = f_new;
+                f_new
+            }
+        };
+        let t_new = self.t + h;
+        if let Some(index) = first_non_finite(&y_new).or_else(|| first_non_finite(&f_new)) {
+            return Err(IntegratorError::NonFinite { index, t: t_new });
+        }
+        self.stats.steps += 1;
+        self.has_step = true;
+        self.t_old = self.t;
+        self.h_last = h;
+        self.y_old = self.y;
+        self.y_end = y_new;
+        self.dense = None;
+        self.t = t_new;
+        self.y = y_new;
+        self.f_current = f_new;
+        Ok(err)
+    }
+
     /// The dense output of the last accepted step (for DOP853 the first call per step
     /// evaluates the three extra stages). Before any step it is the constant `y`.
     pub fn dense_output(&mut self) -> DenseOutput<N> {
