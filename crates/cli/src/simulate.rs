@@ -15,11 +15,10 @@ use crate::state::{self, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, Stat
 use crate::with_surface;
 use chaplygin_geometry::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Surface, Torus};
 use chaplygin_integrator::{
-    IntegratorError, Sample, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
+    IntegratorError, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
 };
 use chaplygin_systems::{
-    ConfigurationManifold, ControlAffine, KnifeEdge, Residuals, RollingDisk, RollingSphere,
-    RollingSphereState,
+    ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingSphere, RollingSphereState,
 };
 use nalgebra::{SVector, Vector2};
 use serde_json::Value;
@@ -244,15 +243,31 @@ fn integrate<Sys, const N: usize>(
 where
     Sys: ControlAffine<N, 2> + ConfigurationManifold<N>,
 {
-    match spec.method {
-        MethodName::Exact => Ok(exact().ok_or_else(no_closed_form)??),
-        _ => Ok(simulate(system, q0, segments, &spec.config, sample_dt)?),
+    let result = match spec.method {
+        MethodName::Exact => exact().ok_or_else(no_closed_form)?,
+        _ => simulate(system, q0, segments, &spec.config, sample_dt),
+    };
+    result.map_err(|e| integration_error(e, &system.state_names()))
+}
+
+/// An integrator error, with a non-finite state component named (`x1`, `R12`, ...).
+fn integration_error(error: IntegratorError, names: &[&'static str]) -> CliError {
+    match error {
+        IntegratorError::NonFinite { index, t } => CliError::NonFinite {
+            what: format!(
+                "state component {}",
+                names.get(index).copied().unwrap_or("?")
+            ),
+            t,
+        },
+        other => CliError::Integration(other),
     }
 }
 
 /// The rolling sphere. A segment with `{"axis", "rate"}` controls needs the frame at its
-/// start, so the schedule is integrated in chunks, each beginning at such a segment;
-/// without axis segments it is one call, as for the other systems.
+/// start: the schedule up to each such segment is integrated first (without samples) to
+/// find it, and then the whole resolved schedule is integrated in one call, so that the
+/// samples lie on one grid `k sample_dt` as for the other systems.
 fn rolling_sphere<M: ClosedForms>(
     system: &RollingSphere<M>,
     q0: &SVector<f64, 18>,
@@ -260,38 +275,26 @@ fn rolling_sphere<M: ClosedForms>(
     spec: &IntegratorSpec,
     sample_dt: Option<f64>,
 ) -> Result<Trajectory<18>, CliError> {
-    let mut q = *q0;
-    let mut t0 = 0.0;
-    let mut total: Option<Trajectory<18>> = None;
-    let mut i = 0;
-    while i < segments.len() {
-        let mut chunk = vec![resolve(system, &q, &segments[i], i)?];
-        let mut j = i + 1;
-        while let Some(SphereSegment {
-            duration,
-            controls: SphereControls::Rates(u),
-        }) = segments.get(j)
-        {
-            chunk.push(Segment {
-                duration: *duration,
-                controls: *u,
-            });
-            j += 1;
-        }
-        let part = match spec.method {
-            MethodName::Exact => M::rolling_sphere_exact(system, &q, &chunk, sample_dt)
-                .ok_or_else(no_closed_form)??,
-            _ => simulate_rolling_sphere(system, &q, &chunk, &spec.config, sample_dt)?,
+    let run = |q: &SVector<f64, 18>, schedule: &[Segment<2>], sample_dt: Option<f64>| {
+        let result = match spec.method {
+            MethodName::Exact => M::rolling_sphere_exact(system, q, schedule, sample_dt)
+                .ok_or_else(no_closed_form)?,
+            _ => simulate_rolling_sphere(system, q, schedule, &spec.config, sample_dt),
         };
-        q = part.final_state;
-        total = Some(match total {
-            None => part,
-            Some(acc) => append(acc, part, t0),
-        });
-        t0 += chunk.iter().map(|s| s.duration).sum::<f64>();
-        i = j;
+        result.map_err(|e| integration_error(e, &system.state_names()))
+    };
+    let mut resolved: Vec<Segment<2>> = Vec::with_capacity(segments.len());
+    // `q` is the state at the end of `resolved[..done]`.
+    let mut q = *q0;
+    let mut done = 0;
+    for (i, segment) in segments.iter().enumerate() {
+        if matches!(segment.controls, SphereControls::Axis { .. }) && i > done {
+            q = run(&q, &resolved[done..i], None)?.final_state;
+            done = i;
+        }
+        resolved.push(resolve(system, &q, segment, i)?);
     }
-    total.ok_or_else(|| CliError::invalid("segments", "[] is empty: give at least one segment"))
+    run(q0, &resolved, sample_dt)
 }
 
 /// The constant `(omega1, omega2)` of segment `index` starting at `q`.
@@ -314,43 +317,4 @@ fn resolve<M: Surface>(
         duration: segment.duration,
         controls,
     })
-}
-
-fn max_option(a: Option<f64>, b: Option<f64>) -> Option<f64> {
-    match (a, b) {
-        (Some(a), Some(b)) => Some(a.max(b)),
-        (a, b) => a.or(b),
-    }
-}
-
-fn max_residuals(a: &Residuals, b: &Residuals) -> Residuals {
-    Residuals {
-        surface: a.surface.max(b.surface),
-        unit: max_option(a.unit, b.unit),
-        tangent: max_option(a.tangent, b.tangent),
-        frame: max_option(a.frame, b.frame),
-        rotation: max_option(a.rotation, b.rotation),
-    }
-}
-
-/// `acc` followed by `part`, which started at time `t0` (its samples are shifted by
-/// `t0`; its sample at its own start, the end of `acc`, is dropped).
-fn append(mut acc: Trajectory<18>, part: Trajectory<18>, t0: f64) -> Trajectory<18> {
-    acc.final_state = part.final_state;
-    acc.segment_ends.extend(part.segment_ends);
-    acc.samples.extend(
-        part.samples
-            .into_iter()
-            .filter(|s| s.t > 0.0)
-            .map(|s| Sample {
-                t: s.t + t0,
-                state: s.state,
-            }),
-    );
-    acc.steps += part.steps;
-    acc.rejected_steps += part.rejected_steps;
-    acc.evaluations += part.evaluations;
-    acc.max_residuals = max_residuals(&acc.max_residuals, &part.max_residuals);
-    acc.residuals = part.residuals;
-    acc
 }

@@ -1,19 +1,19 @@
 //! Runs the real `chaplygin` binary.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::expect_used, clippy::unwrap_used, clippy::panic)]
 
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
 /// What a run printed and how it ended.
-pub struct Run {
-    pub code: i32,
-    pub stdout: String,
-    pub stderr: String,
+pub(crate) struct Run {
+    pub(crate) code: i32,
+    pub(crate) stdout: String,
+    pub(crate) stderr: String,
 }
 
 /// `chaplygin ARGS...` with `stdin` on standard input.
-pub fn chaplygin(args: &[&str], stdin: &str) -> Run {
+pub(crate) fn chaplygin(args: &[&str], stdin: &str) -> Run {
     let mut child = Command::new(env!("CARGO_BIN_EXE_chaplygin"))
         .args(args)
         .stdin(Stdio::piped())
@@ -36,12 +36,12 @@ pub fn chaplygin(args: &[&str], stdin: &str) -> Run {
 }
 
 /// `chaplygin simulate -` with `request` on standard input.
-pub fn simulate(request: &str) -> Run {
+pub(crate) fn simulate(request: &str) -> Run {
     chaplygin(&["simulate", "-"], request)
 }
 
 /// Runs `request`, asserts success and returns the parsed response.
-pub fn simulate_ok(request: &str) -> serde_json::Value {
+pub(crate) fn simulate_ok(request: &str) -> serde_json::Value {
     let run = simulate(request);
     assert_eq!(run.code, 0, "stderr: {}", run.stderr);
     assert!(run.stderr.is_empty(), "stderr: {}", run.stderr);
@@ -49,14 +49,14 @@ pub fn simulate_ok(request: &str) -> serde_json::Value {
 }
 
 /// Parses a response and checks that it holds no `null` (a NaN would print as one).
-pub fn parse_response(text: &str) -> serde_json::Value {
+pub(crate) fn parse_response(text: &str) -> serde_json::Value {
     assert!(!text.contains("null"), "null in the response: {text}");
     serde_json::from_str(text).expect("the response is JSON")
 }
 
 /// Asserts a bad-input failure: exit 1, nothing on stdout, one line on stderr holding
 /// every one of `needles`.
-pub fn assert_rejected(request: &str, needles: &[&str]) {
+pub(crate) fn assert_rejected(request: &str, needles: &[&str]) {
     let run = simulate(request);
     assert_eq!(run.code, 1, "stdout: {} stderr: {}", run.stdout, run.stderr);
     assert!(run.stdout.is_empty(), "stdout: {}", run.stdout);
@@ -73,19 +73,19 @@ pub fn assert_rejected(request: &str, needles: &[&str]) {
 }
 
 /// The path of a shipped example request.
-pub fn example(name: &str) -> PathBuf {
+pub(crate) fn example(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../examples")
         .join(name)
 }
 
 /// The text of a shipped example request.
-pub fn example_text(name: &str) -> String {
+pub(crate) fn example_text(name: &str) -> String {
     std::fs::read_to_string(example(name)).expect("read example")
 }
 
 /// A JSON array of numbers as a vector.
-pub fn vec_of(v: &serde_json::Value) -> Vec<f64> {
+pub(crate) fn vec_of(v: &serde_json::Value) -> Vec<f64> {
     v.as_array()
         .expect("array")
         .iter()
