@@ -1,1 +1,523 @@
-//! stub
+//! The built-in systems on the built-in surfaces (and on an implicit surface given as a
+//! formula), traced into [`SymbolicSystem`]s, with seeded samplers of configurations on
+//! `Q` for the audit.
+//!
+//! Sampling (own code: `chaplygin_geometry` has no sampling module yet): a point drawn
+//! uniformly in a box around the surface, heading / frame vectors and attitudes drawn
+//! from isotropic Gaussians, then the system's own
+//! [`project`](chaplygin_systems::ConfigurationManifold::project) (Newton onto `M`,
+//! tangent projection, polar decomposition). Gaussian directions projected to `T_x M` are
+//! uniform on the unit circle, and the polar factor of a Gaussian matrix is uniform on
+//! `SO(3)` (Haar); the contact point is spread over `M` but not area-uniform. Each sample
+//! `i` uses its own generator seeded from `(seed, i)`, so a sample does not depend on
+//! threads or shards.
+
+use crate::expr::{EvalError, Expr};
+use crate::field::SymbolicSystem;
+use crate::parse::{ParseError, parse_with};
+use chaplygin_geometry::{
+    Cylinder, Ellipsoid, GeometryError, Hyperboloid, Plane, Real, Sphere, Surface, Torus,
+};
+use chaplygin_systems::{
+    ConfigurationManifold, ControlAffine, Fields, KnifeEdge, KnifeEdgeSigma, Residuals,
+    RollingDisk, RollingSphere, SystemError,
+};
+use nalgebra::{SVector, Vector3};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use thiserror::Error;
+
+/// Errors building a built-in system.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum BuiltinError {
+    /// An invalid surface parameter.
+    #[error("surface: {0}")]
+    Geometry(#[from] GeometryError),
+    /// An invalid system parameter.
+    #[error("system: {0}")]
+    System(#[from] SystemError),
+    /// An unknown system name.
+    #[error("unknown system `{0}` (known: knife_edge, knife_edge_sigma, rolling_disk, rolling_sphere, rolling_sphere_framed)")]
+    UnknownSystem(String),
+    /// The implicit surface formula does not parse.
+    #[error("surface.phi: {0}")]
+    Phi(ParseError),
+}
+
+/// A surface as written in a request.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum SurfaceSpec {
+    /// The plane `x3 = 0`.
+    Plane,
+    /// The sphere about the origin.
+    Sphere {
+        /// Radius (default 1).
+        #[serde(default = "one")]
+        radius: f64,
+    },
+    /// The one-sheet hyperboloid (3.17) with waist radius `waist`.
+    Hyperboloid {
+        /// Waist radius (default 1).
+        #[serde(default = "one")]
+        waist: f64,
+    },
+    /// The torus (3.23).
+    Torus {
+        /// Major radius `R` (default 2).
+        #[serde(default = "two")]
+        major_radius: f64,
+        /// Minor radius `r` (default 1).
+        #[serde(default = "one")]
+        minor_radius: f64,
+    },
+    /// The ellipsoid with semi-axes `(a, b, c)`.
+    Ellipsoid {
+        /// Semi-axes (default `(2, 1, 0.5)`).
+        #[serde(default = "default_axes")]
+        semi_axes: [f64; 3],
+    },
+    /// The cylinder about `e3`.
+    Cylinder {
+        /// Radius (default 1).
+        #[serde(default = "one")]
+        radius: f64,
+    },
+    /// `M = {phi(x) = 0}` from a formula in `x1, x2, x3`.
+    Implicit {
+        /// The formula.
+        phi: String,
+        /// The box `[[lo, hi]; 3]` sampled (then projected onto `M`).
+        sample_box: [[f64; 2]; 3],
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn two() -> f64 {
+    2.0
+}
+fn default_axes() -> [f64; 3] {
+    [2.0, 1.0, 0.5]
+}
+
+impl SurfaceSpec {
+    /// A short name for reports (`torus(R=2, r=1)`).
+    pub fn label(&self) -> String {
+        match self {
+            Self::Plane => "plane".into(),
+            Self::Sphere { radius } => format!("sphere(R={radius})"),
+            Self::Hyperboloid { waist } => format!("hyperboloid(a={waist})"),
+            Self::Torus {
+                major_radius,
+                minor_radius,
+            } => format!("torus(R={major_radius}, r={minor_radius})"),
+            Self::Ellipsoid { semi_axes: [a, b, c] } => format!("ellipsoid({a}, {b}, {c})"),
+            Self::Cylinder { radius } => format!("cylinder(r={radius})"),
+            Self::Implicit { phi, .. } => format!("implicit({phi})"),
+        }
+    }
+
+    /// The box the contact point is drawn from before projection.
+    pub fn sample_box(&self) -> [[f64; 2]; 3] {
+        match self {
+            Self::Plane => [[-2.0, 2.0], [-2.0, 2.0], [-1.0, 1.0]],
+            Self::Sphere { radius: r } => [[-r, *r], [-r, *r], [-r, *r]],
+            Self::Hyperboloid { waist } => {
+                let w = (waist * waist + 4.0).sqrt();
+                [[-w, w], [-w, w], [-2.0, 2.0]]
+            }
+            Self::Torus {
+                major_radius: big,
+                minor_radius: r,
+            } => {
+                let a = big + r;
+                [[-a, a], [-a, a], [-r, *r]]
+            }
+            Self::Ellipsoid { semi_axes: [a, b, c] } => [[-a, *a], [-b, *b], [-c, *c]],
+            Self::Cylinder { radius: r } => [[-r, *r], [-r, *r], [-2.0, 2.0]],
+            Self::Implicit { sample_box, .. } => *sample_box,
+        }
+    }
+}
+
+/// `M = {phi(x) = 0}` with `phi` an expression in `x1, x2, x3`; evaluated over any
+/// [`Real`] (so its gradient and Hessian come from the geometry layer's jets like any
+/// other surface).
+#[derive(Debug, Clone)]
+pub struct ImplicitSurface {
+    phi: Expr,
+}
+
+impl ImplicitSurface {
+    /// Parses `phi` (symbols `x1, x2, x3` only).
+    pub fn new(phi: &str) -> Result<Self, ParseError> {
+        let resolve = |n: &str| matches!(n, "x1" | "x2" | "x3").then(|| Expr::symbol(n));
+        let phi = parse_with(phi, &resolve, &|| "x1, x2, x3".into())?;
+        Ok(Self { phi })
+    }
+
+    /// The formula.
+    pub fn phi_expr(&self) -> &Expr {
+        &self.phi
+    }
+}
+
+impl Surface for ImplicitSurface {
+    fn phi<S: Real>(&self, x: &Vector3<S>) -> S {
+        let value = |n: &str| match n {
+            "x1" => Some(x[0].clone()),
+            "x2" => Some(x[1].clone()),
+            "x3" => Some(x[2].clone()),
+            _ => None,
+        };
+        // Only x1..x3 can occur (checked in `new`), so evaluation cannot fail; NaN would
+        // mark the impossible case rather than a panic.
+        self.phi
+            .eval_generic(&value)
+            .unwrap_or_else(|_: EvalError| S::from_f64(f64::NAN))
+    }
+}
+
+/// The rolling sphere on `M x SO(3)` (state `x, R`, `dim Q = 5`): the transported frame
+/// of [`RollingSphere`] is dropped by using the three globally defined spanning fields
+/// `h_k` = rolling about the tangent axis `chi_k = (I - n n^T) e_k` (`k = 1, 2, 3`),
+/// which span the two-dimensional rolling distribution at every point without a frame.
+///
+/// Each `h_k` is [`RollingSphere::fields`]' first field evaluated with the frame
+/// `(gamma, sigma) = (chi_k, n x chi_k)` (rolling about `gamma` at unit reduced rate),
+/// its `(x, R)` part: no second copy of the kinematics (5.1)-(5.4).
+#[derive(Debug, Clone)]
+pub struct RollingSphereAttitude<M> {
+    inner: RollingSphere<M>,
+}
+
+impl<M: Surface> RollingSphereAttitude<M> {
+    /// The ball of `radius` on `surface`.
+    pub fn new(surface: M, radius: f64) -> Result<Self, SystemError> {
+        Ok(Self {
+            inner: RollingSphere::new(surface, radius)?,
+        })
+    }
+
+    fn lift<S: Real>(q: &SVector<S, 12>, gamma: &Vector3<S>, sigma: &Vector3<S>) -> SVector<S, 18> {
+        SVector::from_fn(|i, _| match i {
+            0..12 => q[i].clone(),
+            12..15 => gamma[i - 12].clone(),
+            _ => sigma[i - 15].clone(),
+        })
+    }
+}
+
+impl<M: Surface> ControlAffine<12, 3> for RollingSphereAttitude<M> {
+    fn has_drift(&self) -> bool {
+        false
+    }
+    fn control_names(&self) -> [&'static str; 3] {
+        ["chi1", "chi2", "chi3"]
+    }
+    fn state_names(&self) -> [&'static str; 12] {
+        let names = self.inner.state_names();
+        std::array::from_fn(|i| names[i])
+    }
+    fn fields<S: Real>(&self, q: &SVector<S, 12>) -> Fields<S, 12, 3> {
+        let x = Vector3::new(q[0].clone(), q[1].clone(), q[2].clone());
+        let n = self.inner.surface().normal(&x);
+        let controls = std::array::from_fn(|k| {
+            let chi = Vector3::from_fn(|i, _| if i == k { S::one() } else { S::zero() })
+                - &n * n[k].clone();
+            let sigma = n.cross(&chi);
+            let g = self.inner.fields(&Self::lift(q, &chi, &sigma));
+            SVector::from_fn(|i, _| g.controls[0][i].clone())
+        });
+        Fields {
+            drift: SVector::zeros(),
+            controls,
+        }
+    }
+}
+
+impl<M: Surface> ConfigurationManifold<12> for RollingSphereAttitude<M> {
+    fn dimension(&self) -> usize {
+        5
+    }
+    fn residuals(&self, q: &SVector<f64, 12>) -> Residuals {
+        let x = Vector3::new(q[0], q[1], q[2]);
+        let (gamma, sigma) = chaplygin_systems::default_frame(&self.inner.surface().normal(&x));
+        Residuals {
+            unit: None,
+            tangent: None,
+            frame: None,
+            ..self.inner.residuals(&Self::lift(q, &gamma, &sigma))
+        }
+    }
+    /// `phi(x)` and the upper triangle of `R^T R - I`: the first seven constraints of
+    /// [`RollingSphere`]'s.
+    fn constraints<S: Real>(&self, q: &SVector<S, 12>) -> Vec<S> {
+        let z = Vector3::zeros();
+        let mut c = self.inner.constraints(&Self::lift(q, &z, &z));
+        c.truncate(7);
+        c
+    }
+    fn project(&self, q: &SVector<f64, 12>) -> Result<SVector<f64, 12>, SystemError> {
+        // Any heading not along the normal will do; it is discarded.
+        let x = Vector3::new(q[0], q[1], q[2]);
+        let probe = Vector3::new(0.6, -0.48, 0.64) + x * 0.1;
+        let lifted = Self::lift(q, &probe, &probe.cross(&Vector3::z()));
+        let p = self.inner.project(&lifted)?;
+        Ok(SVector::from_fn(|i, _| p[i]))
+    }
+}
+
+/// A built-in system request: `{"system": "knife_edge", "surface": {"type": "torus"}}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BuiltinRequest {
+    /// `knife_edge`, `knife_edge_sigma`, `rolling_disk`, `rolling_sphere` (on
+    /// `M x SO(3)`, dim 5) or `rolling_sphere_framed` (with the transported frame, dim 6).
+    pub system: String,
+    /// The surface (default: the plane).
+    #[serde(default = "default_surface")]
+    pub surface: SurfaceSpec,
+    /// The disk radius `r` (rolling disk; default 0.25).
+    #[serde(default)]
+    pub disk_radius: Option<f64>,
+    /// The ball radius `r_s` (rolling sphere; default 0.5).
+    #[serde(default)]
+    pub ball_radius: Option<f64>,
+    /// Bracket depth for this system (default: 1 knife edge, 3 disk, 2 sphere).
+    #[serde(default)]
+    pub depth: Option<usize>,
+}
+
+fn default_surface() -> SurfaceSpec {
+    SurfaceSpec::Plane
+}
+
+/// Draws a sample state from a per-sample seed; `None` when projection failed.
+pub type Sampler = Arc<dyn Fn(u64) -> Option<Vec<f64>> + Send + Sync>;
+
+/// A built-in system, traced, with its sampler.
+#[derive(Clone)]
+pub struct Built {
+    /// The system name (`knife_edge`).
+    pub system: String,
+    /// The surface label (`torus(R=2, r=1)`).
+    pub surface: String,
+    /// The traced system.
+    pub symbolic: SymbolicSystem,
+    /// The default bracket depth.
+    pub depth: usize,
+    /// The configuration sampler.
+    pub sampler: Sampler,
+}
+
+impl std::fmt::Debug for Built {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Built({} on {})", self.system, self.surface)
+    }
+}
+
+/// SplitMix64: a tiny, portable generator for reproducible sampling.
+#[derive(Debug, Clone)]
+pub struct SplitMix(u64);
+
+impl SplitMix {
+    /// The generator for sample `index` of the sweep seeded `seed`.
+    pub fn for_sample(seed: u64, index: u64) -> Self {
+        let mut s = Self(seed ^ 0x9e37_79b9_7f4a_7c15);
+        let k = s.next_u64() ^ index.wrapping_mul(0xd1b5_4a32_d192_ed03);
+        Self(k)
+    }
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    /// Uniform in `[0, 1)`.
+    pub fn uniform(&mut self) -> f64 {
+        // The top 53 bits as a fraction: exactly representable.
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    /// Uniform in `[lo, hi)`.
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+    /// Standard normal (Box-Muller).
+    pub fn normal(&mut self) -> f64 {
+        let u = 1.0 - self.uniform();
+        let v = self.uniform();
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+}
+
+/// Draws `q` by `draw` and projects it with `system`, retrying a few times.
+fn projected<const N: usize, T: ConfigurationManifold<N>>(
+    system: &T,
+    seed: u64,
+    draw: &dyn Fn(&mut SplitMix) -> SVector<f64, N>,
+) -> Option<Vec<f64>> {
+    let mut rng = SplitMix(seed);
+    // 16 attempts: a box draw fails only near a singular point of phi (the centre of a
+    // sphere, the axis of a torus), a set of small measure.
+    for _ in 0..16 {
+        let q = draw(&mut rng);
+        if let Ok(p) = system.project(&q) {
+            if system.check(&p, 1e-9).is_ok() {
+                return Some(p.iter().copied().collect());
+            }
+        }
+    }
+    None
+}
+
+fn in_box(rng: &mut SplitMix, b: &[[f64; 2]; 3]) -> Vector3<f64> {
+    Vector3::from_fn(|i, _| rng.range(b[i][0], b[i][1]))
+}
+
+fn gaussian3(rng: &mut SplitMix) -> Vector3<f64> {
+    Vector3::from_fn(|_, _| rng.normal())
+}
+
+fn build_on<M: Surface + Clone + 'static>(
+    request: &BuiltinRequest,
+    surface: M,
+    label: String,
+    bx: [[f64; 2]; 3],
+) -> Result<Built, BuiltinError> {
+    let name = request.system.as_str();
+    let with = |symbolic: SymbolicSystem, depth: usize, sampler: Sampler| Built {
+        system: name.to_string(),
+        surface: label.clone(),
+        depth: request.depth.unwrap_or(depth),
+        symbolic,
+        sampler,
+    };
+    let title = format!("{name} on {label}");
+    Ok(match name {
+        "knife_edge" | "knife_edge_sigma" => {
+            let draw = move |rng: &mut SplitMix| {
+                let (x, v) = (in_box(rng, &bx), gaussian3(rng));
+                SVector::<f64, 6>::from_fn(|i, _| if i < 3 { x[i] } else { v[i - 3] })
+            };
+            if name == "knife_edge" {
+                let sys = KnifeEdge::new(surface);
+                let symbolic = SymbolicSystem::trace(&title, &sys);
+                with(symbolic, 1, Arc::new(move |s| projected(&sys, s, &draw)))
+            } else {
+                let sys = KnifeEdgeSigma::new(surface);
+                let symbolic = SymbolicSystem::trace(&title, &sys);
+                with(symbolic, 1, Arc::new(move |s| projected(&sys, s, &draw)))
+            }
+        }
+        "rolling_disk" => {
+            let sys = RollingDisk::new(surface, request.disk_radius.unwrap_or(0.25))?;
+            let symbolic = SymbolicSystem::trace(&title, &sys);
+            let draw = move |rng: &mut SplitMix| {
+                let (x, v) = (in_box(rng, &bx), gaussian3(rng));
+                // One sample in four at rest (an equilibrium), the others moving.
+                let rest = rng.uniform() < 0.25;
+                let (wr, ws) = if rest {
+                    (0.0, 0.0)
+                } else {
+                    (rng.range(-1.0, 1.0), rng.range(-1.0, 1.0))
+                };
+                SVector::<f64, 8>::from_fn(|i, _| match i {
+                    0..3 => x[i],
+                    3..6 => v[i - 3],
+                    6 => wr,
+                    _ => ws,
+                })
+            };
+            with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
+        }
+        "rolling_sphere" => {
+            let sys = RollingSphereAttitude::new(surface, request.ball_radius.unwrap_or(0.5))?;
+            let symbolic = SymbolicSystem::trace(&title, &sys);
+            let draw = move |rng: &mut SplitMix| {
+                let x = in_box(rng, &bx);
+                SVector::<f64, 12>::from_fn(|i, _| if i < 3 { x[i] } else { rng.normal() })
+            };
+            with(symbolic, 2, Arc::new(move |s| projected(&sys, s, &draw)))
+        }
+        "rolling_sphere_framed" => {
+            let sys = RollingSphere::new(surface, request.ball_radius.unwrap_or(0.5))?;
+            let symbolic = SymbolicSystem::trace(&title, &sys);
+            let draw = move |rng: &mut SplitMix| {
+                let x = in_box(rng, &bx);
+                SVector::<f64, 18>::from_fn(|i, _| if i < 3 { x[i] } else { rng.normal() })
+            };
+            with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
+        }
+        other => return Err(BuiltinError::UnknownSystem(other.to_string())),
+    })
+}
+
+/// Builds (traces) a built-in system on its surface.
+pub fn build(request: &BuiltinRequest) -> Result<Built, BuiltinError> {
+    let s = &request.surface;
+    let (label, bx) = (s.label(), s.sample_box());
+    match s {
+        SurfaceSpec::Plane => build_on(request, Plane::horizontal(), label, bx),
+        SurfaceSpec::Sphere { radius } => build_on(request, Sphere::centered(*radius)?, label, bx),
+        SurfaceSpec::Hyperboloid { waist } => build_on(request, Hyperboloid::new(*waist)?, label, bx),
+        SurfaceSpec::Torus {
+            major_radius,
+            minor_radius,
+        } => build_on(request, Torus::new(*major_radius, *minor_radius)?, label, bx),
+        SurfaceSpec::Ellipsoid { semi_axes } => build_on(request, Ellipsoid::new(*semi_axes)?, label, bx),
+        SurfaceSpec::Cylinder { radius } => build_on(request, Cylinder::new(*radius)?, label, bx),
+        SurfaceSpec::Implicit { phi, .. } => {
+            let m = ImplicitSurface::new(phi).map_err(BuiltinError::Phi)?;
+            build_on(request, m, label, bx)
+        }
+    }
+}
+
+/// The default audit set: the knife edge and the rolling disk on the plane, sphere,
+/// hyperboloid, torus and ellipsoid; the rolling sphere on the plane and on spheres with
+/// radius ratios 2 and 1 (equal radii: not controllable, which the audit must show).
+pub fn default_requests() -> Vec<BuiltinRequest> {
+    let surfaces = [
+        SurfaceSpec::Plane,
+        SurfaceSpec::Sphere { radius: 1.0 },
+        SurfaceSpec::Hyperboloid { waist: 1.0 },
+        SurfaceSpec::Torus {
+            major_radius: 2.0,
+            minor_radius: 1.0,
+        },
+        SurfaceSpec::Ellipsoid {
+            semi_axes: [2.0, 1.0, 0.5],
+        },
+    ];
+    let mut out = Vec::new();
+    for system in ["knife_edge", "rolling_disk"] {
+        for surface in &surfaces {
+            out.push(BuiltinRequest {
+                system: system.into(),
+                surface: surface.clone(),
+                disk_radius: None,
+                ball_radius: None,
+                depth: None,
+            });
+        }
+    }
+    for (surface, ball) in [
+        (SurfaceSpec::Plane, 0.5),
+        (SurfaceSpec::Sphere { radius: 1.0 }, 0.5),
+        (SurfaceSpec::Sphere { radius: 1.0 }, 1.0),
+    ] {
+        out.push(BuiltinRequest {
+            system: "rolling_sphere".into(),
+            surface,
+            disk_radius: None,
+            ball_radius: Some(ball),
+            depth: None,
+        });
+    }
+    out
+}

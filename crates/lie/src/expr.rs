@@ -622,6 +622,9 @@ impl Expr {
             Node::Const(c) => Expr::constant(-c),
             Node::Neg(b) => b.clone(),
             Node::Sub(x, y) => intern(Node::Sub(y.clone(), x.clone())),
+            Node::Mul(c, x) if c.as_const().is_some() => {
+                Expr::constant(-c.as_const().unwrap_or(0.0)) * x.clone()
+            }
             _ => intern(Node::Neg(a)),
         }
     }

@@ -131,6 +131,12 @@ pub fn format_field(v: &[Expr]) -> String {
     format!("({})", parts.join(", "))
 }
 
+/// Formats an expression vector in the polynomial normal form
+/// ([`normal_form`](crate::poly::normal_form)) of each component.
+pub fn format_field_normal(v: &[Expr]) -> String {
+    format_field(&crate::poly::normal_form_field(v))
+}
+
 /// `v` with every component multiplied by `s`.
 pub fn scale(v: &[Expr], s: &Expr) -> Vec<Expr> {
     v.iter().map(|c| c.clone() * s.clone()).collect()

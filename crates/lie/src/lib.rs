@@ -25,6 +25,7 @@ pub mod builtin;
 pub mod expr;
 pub mod field;
 pub mod parse;
+pub mod poly;
 pub mod rank;
 pub mod spec;
 pub mod sussmann;
