@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ProjectionOptions {
     /// Stop once the Newton step `|phi| / |grad phi|` (a distance) is at most
-    /// `relative_tolerance * max(1, |x|)`.
+    /// `relative_tolerance * max(1, |p|)`, `p` the current iterate.
     pub relative_tolerance: f64,
     /// Give up (with [`GeometryError::ProjectionNotConverged`]) after this many steps.
     pub max_iterations: usize,
@@ -16,8 +16,10 @@ pub struct ProjectionOptions {
 
 impl Default for ProjectionOptions {
     fn default() -> Self {
-        // 1e-15 relative is a few ulps of |x|: Newton converges quadratically, so the
-        // last step is already at rounding level when this is reached.
+        // 1e-15 relative is 4.5 ulps of |p|: Newton converges quadratically, so the
+        // last step is already at rounding level when this is reached. For the
+        // built-ins the rounding floor of the step is about eps |p| / 2 (the terms of
+        // phi are ~|p|^2 or ~r^2, |grad phi| ~ 2|p| or 2r), 9x below this.
         Self {
             relative_tolerance: 1e-15,
             max_iterations: 50,
@@ -27,6 +29,15 @@ impl Default for ProjectionOptions {
 
 /// A point of `M` near `x`, by Newton's method along `grad phi`:
 /// `x <- x - phi(x) grad phi(x) / |grad phi(x)|^2`.
+///
+/// The tolerance is relative to the current iterate (it was relative to the start
+/// `x` before, which asked for less than rounding allows when `|x| < |p|`, e.g. from
+/// near the centre of a large sphere, and failed with `ProjectionNotConverged`).
+///
+/// # Errors
+/// [`GeometryError::SingularPoint`] where `grad phi` vanishes or `phi`, `grad phi` are
+/// not finite (including a non-finite `x`); [`GeometryError::ProjectionNotConverged`]
+/// after `max_iterations` steps, with the last step and the tolerance.
 ///
 /// ```
 /// use chaplygin_geometry::{project::{project_point, ProjectionOptions}, Sphere, Surface};
@@ -42,8 +53,8 @@ pub fn project_point<M: Surface>(
     options: &ProjectionOptions,
 ) -> Result<Vector3<f64>, GeometryError> {
     let mut p = *x;
-    let scale = x.norm().max(1.0);
     let mut step = f64::INFINITY;
+    let mut tolerance = options.relative_tolerance * x.norm().max(1.0);
     for _ in 0..options.max_iterations {
         let phi = surface.phi(&p);
         let g = surface.gradient(&p);
@@ -55,7 +66,8 @@ pub fn project_point<M: Surface>(
             });
         }
         step = phi.abs() / g2.sqrt();
-        if step <= options.relative_tolerance * scale {
+        tolerance = options.relative_tolerance * p.norm().max(1.0);
+        if step <= tolerance {
             return Ok(p);
         }
         p -= g * (phi / g2);
@@ -63,7 +75,7 @@ pub fn project_point<M: Surface>(
     Err(GeometryError::ProjectionNotConverged {
         iterations: options.max_iterations,
         residual: step,
-        tolerance: options.relative_tolerance * scale,
+        tolerance,
     })
 }
 
