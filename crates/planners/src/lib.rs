@@ -19,6 +19,7 @@ pub mod error;
 pub mod knife_edge;
 pub mod plan;
 pub mod rolling_disk;
+pub mod rolling_sphere;
 pub mod timing;
 pub mod verify;
 
@@ -31,5 +32,6 @@ pub use plan::{
     Verification, VerifiedBy, VerifyMode, default_integrator,
 };
 pub use rolling_disk::plan_rolling_disk;
+pub use rolling_sphere::plan_rolling_sphere;
 pub use timing::Timing;
 pub use verify::{verify_knife_edge, verify_rolling_disk, verify_rolling_sphere};

@@ -1,0 +1,761 @@
+//! Rolling-sphere planners (Chapter 5): the 10-roll plan (geodesic roll, pre-slip,
+//! two-leg slip, twist rectangle, final roll) on a plane (5.3.1) and on a stationary
+//! sphere (5.4.1), the latter with the twist corrected for the holonomy of the sphere.
+//!
+//! Every roll is about a unit tangent axis `chi` at a reduced rate `w`
+//! (`xdot = r_s w (chi x n)`), held constant over its time slot; its controls are
+//! `(omega1, omega2) = w (chi . gamma, chi . sigma)` in the transported frame at the
+//! segment start. The plan is composed with the closed-form flows of
+//! `chaplygin-systems` ([`ExactFlow`]), so the waypoints are the states the controls
+//! really produce.
+//!
+//! The key fact used throughout (derived in `docs/planners.md`): relative to the
+//! transported frame `F = [gamma, sigma, n]`, the attitude `Q = F^T R` obeys
+//! `Qdot = S(w c) Q` with `c = F^T chi` constant, on the plane *and* on the sphere. So a
+//! roll by reduced angle `psi` turns `b3` relative to the normal by exactly `psi`, a roll
+//! by `2 pi l` leaves `Q` unchanged, and the twist rectangle turns `Q` about `e3` by its
+//! twist angle exactly; only the position (and on the sphere the frame) differs.
+
+use crate::common::{SurfaceKind, prepare, turn_angle};
+use crate::error::PlanError;
+use crate::plan::{BallControls, BallPlan, Builder, NULL_TOLERANCE, Plan, PlanInfo, PlanOptions};
+use crate::timing::Timing;
+use crate::verify::verify_rolling_sphere;
+use chaplygin_geometry::{Plane, Sphere, Surface, s2, so3};
+use chaplygin_systems::{ExactFlow, RollingSphere, RollingSphereState, default_frame};
+use nalgebra::{Matrix3, SVector, Vector2, Vector3};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// The most full ball turns per slip leg searched for on the sphere.
+pub const MAX_SLIP_TURNS: u32 = 1000;
+
+/// The residual twist (rad) the sphere-on-sphere twist solve must reach: ~100 ulps of
+/// an angle, leaving the attitude 1e-13 from the goal, four orders under 1e-9.
+const TWIST_TOLERANCE: f64 = 1e-13;
+
+/// Plans the 10-roll maneuver of a ball of `ball_radius` on a plane (5.3.1) or a sphere
+/// (5.4.1, holonomy-corrected). The goal's transported frame is ignored (only `x^f`
+/// and `R^f` are goals); the start's frame is the one the controls are expressed in.
+///
+/// ```
+/// use chaplygin_planners::{plan_rolling_sphere, PlanOptions, SurfaceKind, Timing};
+/// use chaplygin_geometry::Plane;
+/// use chaplygin_systems::RollingSphereState;
+/// use nalgebra::{Matrix3, Vector3};
+/// let plane = Plane::horizontal();
+/// let start = RollingSphereState::with_default_frame(&plane, Vector3::zeros(), Matrix3::identity());
+/// let goal = RollingSphereState::with_default_frame(
+///     &plane, Vector3::new(3.0, 1.0, 0.0),
+///     chaplygin_geometry::so3::exp(&Vector3::new(0.3, -1.0, 2.0)));
+/// let plan = plan_rolling_sphere(&SurfaceKind::Plane(plane), 0.5, &start, &goal,
+///     &Timing::StepDuration(1.0), &PlanOptions::default()).unwrap();
+/// assert_eq!(plan.segments.len(), 10);
+/// assert!(plan.verification.unwrap().error.max() < 1e-10);
+/// ```
+pub fn plan_rolling_sphere(
+    surface: &SurfaceKind,
+    ball_radius: f64,
+    start: &RollingSphereState,
+    goal: &RollingSphereState,
+    timing: &Timing,
+    options: &PlanOptions,
+) -> Result<BallPlan, PlanError> {
+    match surface {
+        SurfaceKind::Plane(m) => plane(m, ball_radius, start, goal, timing, options),
+        SurfaceKind::Sphere(m) => sphere(m, ball_radius, start, goal, timing, options),
+        other => Err(PlanError::UnsupportedSurface {
+            planner: "rolling sphere",
+            surface: other.name(),
+        }),
+    }
+}
+
+/// The roll aligning `b` with the normal `n`: axis `b x n / |b x n|` and reduced angle
+/// `atan2(|b x n|, b . n)` (Steps 2 and 10 and the auxiliary roll of 5.3.1/5.4.1).
+/// Aligned: angle 0. Opposite: angle `pi` about any tangent axis (`true` returned).
+fn align(b: &Vector3<f64>, n: &Vector3<f64>) -> (Vector3<f64>, f64, bool) {
+    let cross = b.cross(n);
+    let s = cross.norm();
+    let angle = s.atan2(b.dot(n));
+    if angle <= NULL_TOLERANCE {
+        (Vector3::zeros(), 0.0, false)
+    } else if s <= NULL_TOLERANCE {
+        (s2::any_perpendicular(n), angle, true)
+    } else {
+        (cross / s, angle, false)
+    }
+}
+
+/// The current state, the steps and the waypoints of a plan being built.
+struct Roller<'a, M> {
+    system: &'a RollingSphere<M>,
+    b: Builder<BallControls>,
+    q: SVector<f64, 18>,
+    waypoints: Vec<RollingSphereState>,
+}
+
+impl<M: Surface> Roller<'_, M>
+where
+    RollingSphere<M>: ExactFlow<18, 2>,
+{
+    fn state(&self) -> RollingSphereState {
+        RollingSphereState::from_vector(&self.q)
+    }
+
+    /// Rolls about the unit tangent `axis` by the reduced angle `psi` in `step`'s slot
+    /// (`psi = 0`: a null step with `reason`).
+    fn roll(
+        &mut self,
+        step: usize,
+        label: &'static str,
+        axis: &Vector3<f64>,
+        psi: f64,
+        reason: &'static str,
+    ) -> Result<(), PlanError> {
+        if psi == 0.0 {
+            self.b.null(step, reason);
+            self.b.push(step, label, BallControls::zero());
+            self.waypoints.push(self.state());
+            return Ok(());
+        }
+        let rate = self.b.rate(step, label, psi)?;
+        let s = self.state();
+        let omega = Vector2::new(axis.dot(&s.gamma), axis.dot(&s.sigma)) * rate;
+        let controls = BallControls {
+            axis: *axis,
+            rate,
+            omega,
+        };
+        self.q = self
+            .system
+            .exact_flow(&self.q, &omega, self.b.duration(step))
+            .ok_or(PlanError::NonFinite { what: label })?;
+        if self.q.iter().any(|c| !c.is_finite()) {
+            return Err(PlanError::NonFinite { what: label });
+        }
+        self.b.push(step, label, controls);
+        self.waypoints.push(self.state());
+        Ok(())
+    }
+
+    /// Rolls about the frame direction `c` (`chi = c1 gamma + c2 sigma`) by `psi`.
+    fn roll_frame(
+        &mut self,
+        step: usize,
+        label: &'static str,
+        c: Vector2<f64>,
+        psi: f64,
+        reason: &'static str,
+    ) -> Result<(), PlanError> {
+        let s = self.state();
+        let axis = s.gamma * c.x + s.sigma * c.y;
+        self.roll(step, label, &axis, psi, reason)
+    }
+
+    /// The twist rectangle (Steps 5-9 of 5.3.1): rolls about `sigma, gamma, -sigma,
+    /// -gamma, sigma` by `pi/2, phi/2, pi, phi/2, pi/2`; `Q -> exp(phi e3) Q`.
+    fn twist(
+        &mut self,
+        first_step: usize,
+        labels: [&'static str; 5],
+        phi: f64,
+    ) -> Result<(), PlanError> {
+        let legs = twist_legs(phi);
+        for (i, ((c, psi), label)) in legs.into_iter().zip(labels).enumerate() {
+            let psi = if phi == 0.0 { 0.0 } else { psi };
+            self.roll_frame(first_step + i, label, c, psi, "twist angle 0")?;
+        }
+        Ok(())
+    }
+
+    fn finish(
+        self,
+        start: RollingSphereState,
+        goal: RollingSphereState,
+        info: PlanInfo,
+        surface: SurfaceKind,
+        options: &PlanOptions,
+    ) -> Result<BallPlan, PlanError> {
+        let mut plan = Plan {
+            segments: self.b.segments,
+            waypoints: self.waypoints,
+            flags: self.b.flags,
+            start,
+            goal,
+            info,
+            verification: None,
+        };
+        plan.verification =
+            verify_rolling_sphere(&surface, self.system.radius(), &plan, options.verify)?;
+        Ok(plan)
+    }
+}
+
+/// The five legs of the twist rectangle as (frame direction, reduced angle).
+fn twist_legs(phi: f64) -> [(Vector2<f64>, f64); 5] {
+    [
+        (Vector2::new(0.0, 1.0), FRAC_PI_2),
+        (Vector2::new(1.0, 0.0), phi / 2.0),
+        (Vector2::new(0.0, -1.0), PI),
+        (Vector2::new(-1.0, 0.0), phi / 2.0),
+        (Vector2::new(0.0, 1.0), FRAC_PI_2),
+    ]
+}
+
+/// Validates start and goal (the goal's frame replaced by the default frame at `x^f`).
+#[allow(clippy::type_complexity)] // internal
+fn setup<'a, M: Surface + Clone>(
+    system: &'a RollingSphere<M>,
+    name: &'static str,
+    start: &RollingSphereState,
+    goal: &RollingSphereState,
+    timing: &Timing,
+    options: &PlanOptions,
+) -> Result<(RollingSphereState, RollingSphereState, Roller<'a, M>), PlanError> {
+    let durations = timing.durations(name, 10)?;
+    let mut flags = Vec::new();
+    let q0 = prepare(system, &start.to_vector(), "start", options, &mut flags)?;
+    let goal = RollingSphereState::with_default_frame(system.surface(), goal.x, goal.attitude);
+    let qf = prepare(system, &goal.to_vector(), "goal", options, &mut flags)?;
+    let roller = Roller {
+        system,
+        b: Builder::new(durations, flags),
+        q: q0,
+        waypoints: Vec::with_capacity(10),
+    };
+    Ok((
+        RollingSphereState::from_vector(&q0),
+        RollingSphereState::from_vector(&qf),
+        roller,
+    ))
+}
+
+const L_PLANE: [&str; 10] = [
+    "5.3.1 step 1: roll along the line to xf, chi1 = S(n)(xf - x0)/|..|",
+    "5.3.1 step 2: pre-slip, roll b3 onto the normal, chi2 = S(b3) n/|..|",
+    "5.3.1 step 3: slip leg 1, l full turns to x3",
+    "5.3.1 step 4: slip leg 2, l full turns to x4",
+    "5.3.1 step 5: twist, roll about sigma by pi/2",
+    "5.3.1 step 6: twist, roll about gamma by Phi/2",
+    "5.3.1 step 7: twist, roll about -sigma by pi",
+    "5.3.1 step 8: twist, roll about -gamma by Phi/2",
+    "5.3.1 step 9: twist, roll about sigma by pi/2",
+    "5.3.1 step 10: final roll to (xf, Rf), chi10 = S(n) b3f/|..|",
+];
+
+/// The ball on a plane, Section 5.3.1 with `atan2` and the slip point in closed form:
+/// roll to `x^f`; roll `b3` onto `n`; slip `x^2 -> x^3 -> x^4` by two legs of `l` full
+/// turns each (`l` the smallest integer `> |x^4 - x^2| / (2 pi r_s)`, (5.10)), with
+/// `x^3 = (x^2 + x^4)/2 + h S(n) u`, `h = sqrt(L^2 - d^2/4)`, `L = 2 pi r_s l`; twist by
+/// `Phi = atan2(n . (b2^4 x b2^a), b2^4 . b2^a)`; final roll. On the plane the twist
+/// rectangle closes, so this is the printed plan.
+pub fn plane(
+    surface: &Plane,
+    ball_radius: f64,
+    start: &RollingSphereState,
+    goal: &RollingSphereState,
+    timing: &Timing,
+    options: &PlanOptions,
+) -> Result<BallPlan, PlanError> {
+    let system = RollingSphere::new(surface.clone(), ball_radius)?;
+    let (s, g, mut k) = setup(
+        &system,
+        "rolling sphere on a plane",
+        start,
+        goal,
+        timing,
+        options,
+    )?;
+    let n = *surface.unit_normal();
+    let r_s = ball_radius;
+    let scale = s.x.norm().max(g.x.norm()).max(1.0);
+    // Step 1: the straight line.
+    let d = g.x - s.x;
+    let dist = d.norm();
+    if dist <= NULL_TOLERANCE * scale {
+        k.roll(1, L_PLANE[0], &Vector3::zeros(), 0.0, "x0 = xf")?;
+    } else {
+        k.roll(1, L_PLANE[0], &n.cross(&(d / dist)), dist / r_s, "x0 = xf")?;
+    }
+    // Step 2: pre-slip.
+    let (chi2, a2, opposite) = align(&k.state().attitude.column(2).into_owned(), &n);
+    if opposite {
+        k.b.choice(2, "b3 = -n: any tangent axis");
+    }
+    k.roll(2, L_PLANE[1], &chi2, a2, "b3 already on the normal")?;
+    // The auxiliary roll from the goal: (x4, R^a) with b3^a = n.
+    let (chi_a, alpha_a, opposite_a) = align(&g.attitude.column(2).into_owned(), &n);
+    if opposite_a {
+        k.b.choice(10, "b3f = -n: any tangent axis");
+    }
+    let x4 = g.x + chi_a.cross(&n) * (r_s * alpha_a);
+    let r_a = so3::exp(&(chi_a * alpha_a)) * g.attitude;
+    // Steps 3-4: the slip.
+    let x2 = k.state().x;
+    let d = x4 - x2;
+    let dist = d.norm();
+    let turns = if dist <= NULL_TOLERANCE * scale {
+        k.roll(
+            3,
+            L_PLANE[2],
+            &Vector3::zeros(),
+            0.0,
+            "x2 = x4: no slip needed",
+        )?;
+        k.roll(
+            4,
+            L_PLANE[3],
+            &Vector3::zeros(),
+            0.0,
+            "x2 = x4: no slip needed",
+        )?;
+        0
+    } else {
+        let l = (dist / (TAU * r_s)).floor() + 1.0;
+        let leg = TAU * r_s * l;
+        let h = (leg * leg - dist * dist / 4.0).sqrt();
+        let u = d / dist;
+        let x3 = x2 + d / 2.0 + n.cross(&u) * h;
+        let to3 = (x3 - x2).normalize();
+        k.roll(3, L_PLANE[2], &n.cross(&to3), TAU * l, "")?;
+        let to4 = (x4 - k.state().x).normalize();
+        k.roll(4, L_PLANE[3], &n.cross(&to4), TAU * l, "")?;
+        // l = floor(d / (2 pi r_s)) + 1 >= 1, finite (d is finite).
+        l as u32
+    };
+    // Steps 5-9: the twist about n at x4.
+    let r4 = k.state().attitude;
+    let phi = turn_angle(&r4.column(1).into_owned(), &r_a.column(1).into_owned(), &n);
+    k.twist(
+        5,
+        [L_PLANE[4], L_PLANE[5], L_PLANE[6], L_PLANE[7], L_PLANE[8]],
+        phi,
+    )?;
+    // Step 10.
+    k.roll(
+        10,
+        L_PLANE[9],
+        &-chi_a,
+        alpha_a,
+        "b3f already on the normal",
+    )?;
+    let info = PlanInfo {
+        slip_turns: Some(turns),
+        twist_angle: Some(phi),
+        ..PlanInfo::default()
+    };
+    k.finish(s, g, info, SurfaceKind::Plane(surface.clone()), options)
+}
+
+const L_SPHERE: [&str; 10] = [
+    "5.4.1 step 1: roll along the great circle to xf, chi1 = S(n0) nf/|..|",
+    "5.4.1 step 2: pre-slip, roll b3 onto the normal, chi2 = S(b3) nf/|..|",
+    "5.4.1 twist (steps 5-9 moved before the slip) 1: about sigma by pi/2",
+    "5.4.1 twist 2: about gamma by phi/2",
+    "5.4.1 twist 3: about -sigma by pi",
+    "5.4.1 twist 4: about -gamma by phi/2",
+    "5.4.1 twist 5: about sigma by pi/2",
+    "5.4.1 slip leg 1 (step 3): l full turns to x3",
+    "5.4.1 slip leg 2 (step 4): l full turns to x4",
+    "5.4.1 step 10: final roll to (xf, Rf), chi10 = S(nf) b3f/|..|",
+];
+
+/// The two slip legs from the unit normal `na` to `nb` with `l` full ball turns each
+/// (contact angle `alpha = 2 pi l r_s / R_s` per leg): the spatial axes of the two legs,
+/// or `None` when no midpoint exists (`|a| > 1` below: the corrected (5.19)).
+fn slip_axes(
+    na: &Vector3<f64>,
+    nb: &Vector3<f64>,
+    l: u32,
+    ratio: f64,
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let alpha = TAU * (f64::from(l) * ratio).fract();
+    let (sin_a, cos_a) = alpha.sin_cos();
+    let m = na + nb;
+    let half_cos = m.norm() / 2.0; // cos(delta / 2)
+    if half_cos <= NULL_TOLERANCE {
+        return None;
+    }
+    // n3 . na = n3 . nb = cos(alpha): n3 = a m/|m| + sqrt(1 - a^2) p.
+    let a = cos_a / half_cos;
+    if a.is_nan() || a.abs() > 1.0 {
+        return None;
+    }
+    let p = na.cross(nb);
+    let p = if p.norm() > NULL_TOLERANCE {
+        p.normalize()
+    } else {
+        s2::any_perpendicular(na)
+    };
+    let n3 = m.normalize() * a + p * (1.0 - a * a).sqrt();
+    let sign = if sin_a >= 0.0 { 1.0 } else { -1.0 };
+    let leg = |from: &Vector3<f64>, to: &Vector3<f64>| {
+        let c = from.cross(to);
+        let len = c.norm();
+        (len > 0.0).then(|| c * (sign / len))
+    };
+    Some((leg(na, &n3)?, leg(&n3, nb)?))
+}
+
+/// The smallest `l` in `1..=MAX_SLIP_TURNS` for which the slip exists (0 when the two
+/// points coincide).
+fn slip_turns(na: &Vector3<f64>, nb: &Vector3<f64>, ratio: f64) -> Option<u32> {
+    if s2::angle_between(na, nb) <= NULL_TOLERANCE {
+        return Some(0);
+    }
+    (1..=MAX_SLIP_TURNS).find(|&l| slip_axes(na, nb, l, ratio).is_some())
+}
+
+/// One flow of the ball by reduced angle `psi` about the spatial tangent `axis`.
+fn flow(
+    system: &RollingSphere<Sphere>,
+    q: &SVector<f64, 18>,
+    axis: &Vector3<f64>,
+    psi: f64,
+) -> Option<SVector<f64, 18>> {
+    let s = RollingSphereState::from_vector(q);
+    let u = Vector2::new(axis.dot(&s.gamma), axis.dot(&s.sigma)) * psi;
+    system.exact_flow(q, &u, 1.0)
+}
+
+/// The end of "twist by `phi` at the state `q2`, then slip with `l` turns to `n4`":
+/// the residual twist about `n4` between the attitude reached and `R^a` (None: no
+/// slip with this `l`).
+struct TwistProblem<'a> {
+    system: &'a RollingSphere<Sphere>,
+    q2: SVector<f64, 18>,
+    n4: Vector3<f64>,
+    r_a: Matrix3<f64>,
+    ratio: f64,
+}
+
+impl TwistProblem<'_> {
+    fn normal(&self, q: &SVector<f64, 18>) -> Vector3<f64> {
+        let sphere = self.system.surface();
+        (RollingSphereState::from_vector(q).x - sphere.center()) / sphere.radius()
+    }
+
+    /// The state after the twist rectangle.
+    fn after_twist(&self, phi: f64) -> Option<SVector<f64, 18>> {
+        let mut q = self.q2;
+        if phi != 0.0 {
+            for (c, psi) in twist_legs(phi) {
+                let s = RollingSphereState::from_vector(&q);
+                q = flow(self.system, &q, &(s.gamma * c.x + s.sigma * c.y), psi)?;
+            }
+        }
+        Some(q)
+    }
+
+    /// `l` for the slip after twisting by `phi`.
+    fn turns(&self, phi: f64) -> Option<u32> {
+        let q = self.after_twist(phi)?;
+        slip_turns(&self.normal(&q), &self.n4, self.ratio)
+    }
+
+    /// The residual twist after twisting by `phi` and slipping with `l` turns.
+    fn residual(&self, phi: f64, l: u32) -> Option<f64> {
+        let mut q = self.after_twist(phi)?;
+        let n2 = self.normal(&q);
+        if l > 0 {
+            let (chi3, chi4) = slip_axes(&n2, &self.n4, l, self.ratio)?;
+            let psi = TAU * f64::from(l);
+            q = flow(self.system, &q, &chi3, psi)?;
+            q = flow(self.system, &q, &chi4, psi)?;
+        } else if s2::angle_between(&n2, &self.n4) > NULL_TOLERANCE {
+            return None;
+        }
+        let r = RollingSphereState::from_vector(&q).attitude;
+        let e = s2::signed_angle(
+            &r.column(0).into_owned(),
+            &self.r_a.column(0).into_owned(),
+            &self.n4,
+        );
+        e.is_finite().then_some(e)
+    }
+}
+
+/// Brent's method for a root of `f` in `[a, b]` with `f(a) f(b) <= 0`; `None` when `f`
+/// fails to evaluate.
+fn brent<F: Fn(f64) -> Option<f64>>(f: F, mut a: f64, mut b: f64, tol: f64) -> Option<f64> {
+    let (mut fa, mut fb) = (f(a)?, f(b)?);
+    if fa == 0.0 {
+        return Some(a);
+    }
+    let (mut c, mut fc) = (a, fa);
+    let (mut d, mut e) = (b - a, b - a);
+    for _ in 0..200 {
+        if (fb > 0.0) == (fc > 0.0) {
+            c = a;
+            fc = fa;
+            d = b - a;
+            e = d;
+        }
+        if fc.abs() < fb.abs() {
+            a = b;
+            b = c;
+            c = a;
+            fa = fb;
+            fb = fc;
+            fc = fa;
+        }
+        let tol1 = 2.0 * f64::EPSILON * b.abs() + 0.5 * tol;
+        let xm = 0.5 * (c - b);
+        if xm.abs() <= tol1 || fb == 0.0 {
+            return Some(b);
+        }
+        if e.abs() >= tol1 && fa.abs() > fb.abs() {
+            let s = fb / fa;
+            let (mut p, mut q);
+            if a == c {
+                p = 2.0 * xm * s;
+                q = 1.0 - s;
+            } else {
+                let qq = fa / fc;
+                let r = fb / fc;
+                p = s * (2.0 * xm * qq * (qq - r) - (b - a) * (r - 1.0));
+                q = (qq - 1.0) * (r - 1.0) * (s - 1.0);
+            }
+            if p > 0.0 {
+                q = -q;
+            }
+            p = p.abs();
+            if 2.0 * p < (3.0 * xm * q - (tol1 * q).abs()).min((e * q).abs()) {
+                e = d;
+                d = p / q;
+            } else {
+                d = xm;
+                e = d;
+            }
+        } else {
+            d = xm;
+            e = d;
+        }
+        a = b;
+        fa = fb;
+        b += if d.abs() > tol1 { d } else { tol1.copysign(xm) };
+        fb = f(b)?;
+    }
+    Some(b)
+}
+
+/// Solves "residual twist at x4 = 0" for the twist angle: a grid over
+/// `[-5 pi/4, 5 pi/4]`, brackets with one `l` at both ends and no wrap, Brent, and the
+/// root of smallest `|phi|` whose residual is below [`TWIST_TOLERANCE`].
+fn solve_twist(problem: &TwistProblem<'_>) -> Result<(f64, u32), PlanError> {
+    const GRID: usize = 96;
+    if let Some(l) = problem.turns(0.0) {
+        if let Some(e) = problem.residual(0.0, l) {
+            if e.abs() <= TWIST_TOLERANCE {
+                return Ok((0.0, l));
+            }
+        }
+    }
+    let span = 1.25 * PI;
+    let grid: Vec<(f64, Option<(u32, f64)>)> = (0..=GRID)
+        .map(|k| {
+            let phi = -span + 2.0 * span * k as f64 / GRID as f64;
+            let v = problem
+                .turns(phi)
+                .and_then(|l| problem.residual(phi, l).map(|e| (l, e)));
+            (phi, v)
+        })
+        .collect();
+    let mut best: Option<(f64, u32)> = None;
+    let mut best_residual = f64::INFINITY;
+    for pair in grid.windows(2) {
+        let [(pa, Some((la, ea))), (pb, Some((lb, eb)))] = pair else {
+            continue;
+        };
+        best_residual = best_residual.min(ea.abs());
+        if la != lb || (*ea > 0.0) == (*eb > 0.0) || ea.abs() > 1.0 || eb.abs() > 1.0 {
+            continue;
+        }
+        let l = *la;
+        let Some(phi) = brent(|p| problem.residual(p, l), *pa, *pb, 1e-15) else {
+            continue;
+        };
+        let Some(e) = problem.residual(phi, l) else {
+            continue;
+        };
+        best_residual = best_residual.min(e.abs());
+        if e.abs() <= TWIST_TOLERANCE && best.is_none_or(|(p, _)| phi.abs() < p.abs()) {
+            best = Some((phi, l));
+        }
+    }
+    best.ok_or(PlanError::TwistNotFound {
+        ratio: problem.system.surface().radius() / problem.system.radius(),
+        best_residual,
+    })
+}
+
+/// The ball on a stationary sphere, Section 5.4.1 corrected: roll along the great circle
+/// to `x^f`; roll `b3` onto the normal (reduced angle = the angle between them); then
+/// the twist rectangle *at x^2* with an unknown angle `phi`; the two-leg slip (each leg
+/// `l` full ball turns, contact angle `alpha = 2 pi l r_s / R_s`) from wherever the
+/// rectangle ended to `x^4`; `phi` solved so that the residual twist about `n(x^4)` is
+/// zero; then the final roll. Errors: [`PlanError::NoSlip`] (e.g. `R_s / r_s` in
+/// `{1, 2}`, or `x^2`, `x^4` too close to antipodal for `l <= MAX_SLIP_TURNS`),
+/// [`PlanError::TwistNotFound`].
+pub fn sphere(
+    surface: &Sphere,
+    ball_radius: f64,
+    start: &RollingSphereState,
+    goal: &RollingSphereState,
+    timing: &Timing,
+    options: &PlanOptions,
+) -> Result<BallPlan, PlanError> {
+    let system = RollingSphere::new(surface.clone(), ball_radius)?;
+    let (s, g, mut k) = setup(
+        &system,
+        "rolling sphere on a sphere",
+        start,
+        goal,
+        timing,
+        options,
+    )?;
+    let (c, big_r) = (*surface.center(), surface.radius());
+    let ratio = ball_radius / big_r;
+    let normal = |x: &Vector3<f64>| (x - c) / big_r;
+    let (n0, nf) = (normal(&s.x), normal(&g.x));
+    // Step 1: the great circle (reduced angle = arc / ratio).
+    let cross = n0.cross(&nf);
+    let arc = cross.norm().atan2(n0.dot(&nf));
+    if arc <= NULL_TOLERANCE {
+        k.roll(1, L_SPHERE[0], &Vector3::zeros(), 0.0, "x0 = xf")?;
+    } else {
+        let axis = if cross.norm() <= 1e-12 {
+            k.b.choice(1, "antipodal points: great circle about the start gamma");
+            s.gamma
+        } else {
+            cross.normalize()
+        };
+        k.roll(1, L_SPHERE[0], &axis, arc / ratio, "x0 = xf")?;
+    }
+    // Step 2: pre-slip at the current contact point.
+    let st = k.state();
+    let (chi2, a2, opposite) = align(&st.attitude.column(2).into_owned(), &normal(&st.x));
+    if opposite {
+        k.b.choice(2, "b3 = -n: any tangent axis");
+    }
+    k.roll(2, L_SPHERE[1], &chi2, a2, "b3 already on the normal")?;
+    // The auxiliary roll from the goal.
+    let (chi_a, alpha_a, opposite_a) = align(&g.attitude.column(2).into_owned(), &nf);
+    if opposite_a {
+        k.b.choice(10, "b3f = -n: any tangent axis");
+    }
+    let x4 = c + so3::exp(&(chi_a * (ratio * alpha_a))) * (g.x - c);
+    let r_a = so3::exp(&(chi_a * ((1.0 + ratio) * alpha_a))) * g.attitude;
+    let n4 = normal(&x4);
+    // A slip leg turns the contact by a multiple of pi when 2 ratio is an integer
+    // (R_s / r_s in {1, 2, 2/3, ...}): no midpoint exists then for any l.
+    let problem = TwistProblem {
+        system: &system,
+        q2: k.q,
+        n4,
+        r_a,
+        ratio,
+    };
+    if (2.0 * ratio).fract() == 0.0 {
+        let delta = s2::angle_between(&normal(&k.state().x), &n4);
+        if delta > NULL_TOLERANCE
+            || problem
+                .residual(0.0, 0)
+                .is_none_or(|e| e.abs() > TWIST_TOLERANCE)
+        {
+            return Err(PlanError::NoSlip {
+                ball_radius,
+                surface_radius: big_r,
+                ratio: 1.0 / ratio,
+                delta,
+                max_turns: MAX_SLIP_TURNS,
+                reason: "2 r_s / R_s is an integer: every slip leg turns the contact by a multiple of pi",
+            });
+        }
+    }
+    let (phi, turns) = match solve_twist(&problem) {
+        Ok(v) => v,
+        Err(e) => {
+            // Distinguish "no slip at all" from "no twist root".
+            let delta = s2::angle_between(&normal(&k.state().x), &n4);
+            if (0..=96).all(|i| {
+                problem
+                    .turns(-1.25 * PI + 2.5 * PI * f64::from(i) / 96.0)
+                    .is_none()
+            }) {
+                return Err(PlanError::NoSlip {
+                    ball_radius,
+                    surface_radius: big_r,
+                    ratio: 1.0 / ratio,
+                    delta,
+                    max_turns: MAX_SLIP_TURNS,
+                    reason: "no l gives a slip midpoint (x2 and x4 too close to antipodal for this ratio)",
+                });
+            }
+            return Err(e);
+        }
+    };
+    // Steps: the twist (slots 3-7), the slip (slots 8-9), the final roll (slot 10).
+    k.twist(
+        3,
+        [
+            L_SPHERE[2],
+            L_SPHERE[3],
+            L_SPHERE[4],
+            L_SPHERE[5],
+            L_SPHERE[6],
+        ],
+        phi,
+    )?;
+    let n2 = normal(&k.state().x);
+    if turns == 0 {
+        k.roll(
+            8,
+            L_SPHERE[7],
+            &Vector3::zeros(),
+            0.0,
+            "x2 = x4: no slip needed",
+        )?;
+        k.roll(
+            9,
+            L_SPHERE[8],
+            &Vector3::zeros(),
+            0.0,
+            "x2 = x4: no slip needed",
+        )?;
+    } else {
+        let (chi3, chi4) =
+            slip_axes(&n2, &n4, turns, ratio).ok_or(PlanError::NonFinite { what: "slip" })?;
+        k.roll(8, L_SPHERE[7], &chi3, TAU * f64::from(turns), "")?;
+        k.roll(9, L_SPHERE[8], &chi4, TAU * f64::from(turns), "")?;
+    }
+    k.roll(
+        10,
+        L_SPHERE[9],
+        &-chi_a,
+        alpha_a,
+        "b3f already on the normal",
+    )?;
+    let info = PlanInfo {
+        slip_turns: Some(turns),
+        twist_angle: Some(phi),
+        ..PlanInfo::default()
+    };
+    k.finish(s, g, info, SurfaceKind::Sphere(surface.clone()), options)
+}
+
+/// A rolling-sphere state with the default transported frame at `x` (see
+/// [`default_frame`]), for building starts and goals.
+pub fn ball_state<M: Surface>(
+    surface: &M,
+    x: Vector3<f64>,
+    attitude: Matrix3<f64>,
+) -> RollingSphereState {
+    let (gamma, sigma) = default_frame(&surface.normal(&x));
+    RollingSphereState {
+        x,
+        attitude,
+        gamma,
+        sigma,
+    }
+}

@@ -1,0 +1,94 @@
+//! Rolling-sphere planners: Examples 5.3.2 and 5.4.2, degenerate inputs, typed errors.
+#![allow(clippy::unwrap_used, clippy::panic)] // test helpers outside #[test] fns
+
+mod support;
+
+use chaplygin_geometry::{Plane, Sphere, so3};
+use chaplygin_planners::rolling_sphere::ball_state;
+use chaplygin_planners::{
+    BallPlan, PlanError, PlanOptions, SurfaceKind, Timing, VerifyMode, default_integrator,
+    plan_rolling_sphere, verify_rolling_sphere,
+};
+use chaplygin_systems::RollingSphereState;
+use nalgebra::{Matrix3, Vector3};
+use std::f64::consts::FRAC_1_SQRT_2 as H;
+use support::GOAL_TOL;
+
+fn check(surface: &SurfaceKind, r_s: f64, plan: &BallPlan) {
+    let v = plan.verification.as_ref().unwrap();
+    assert!(v.error.max() < GOAL_TOL, "exact flow: {:?}", v.error);
+    // The project's DOP853 at 1e-13 with projection, as an independent check.
+    let mode = VerifyMode::Integrate(default_integrator());
+    let v = verify_rolling_sphere(surface, r_s, plan, mode)
+        .unwrap()
+        .unwrap();
+    assert!(v.error.max() < GOAL_TOL, "DOP853: {:?}", v.error);
+}
+
+fn state(surface: &SurfaceKind, x: [f64; 3], r: Matrix3<f64>) -> RollingSphereState {
+    match surface {
+        SurfaceKind::Plane(p) => ball_state(p, Vector3::from(x), r),
+        SurfaceKind::Sphere(s) => ball_state(s, Vector3::from(x), r),
+        _ => unreachable!(),
+    }
+}
+
+#[test]
+fn example_5_3_2_plane() {
+    let surface = SurfaceKind::Plane(Plane::horizontal());
+    let r0 = Matrix3::new(0.0, H, H, 0.0, H, -H, -1.0, 0.0, 0.0);
+    let rf = Matrix3::new(-H, 0.0, H, -H, 0.0, -H, 0.0, -1.0, 0.0);
+    let plan = plan_rolling_sphere(
+        &surface,
+        2.0,
+        &state(&surface, [0.0, 0.0, 0.0], r0),
+        &state(&surface, [5.0, 8.0, 0.0], rf),
+        &Timing::StepDuration(2.0),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(plan.segments.len(), 10);
+    let l = plan.info.slip_turns.unwrap();
+    assert!(l >= 1);
+    check(&surface, 2.0, &plan);
+}
+
+#[test]
+fn example_5_4_2_sphere() {
+    let surface = SurfaceKind::Sphere(Sphere::centered(10.0).unwrap());
+    let r0 = Matrix3::new(H, H, 0.0, -H, H, 0.0, 0.0, 0.0, 1.0);
+    let xf = 10.0 / 3f64.sqrt();
+    let plan = plan_rolling_sphere(
+        &surface,
+        2.0,
+        &state(&surface, [10.0, 0.0, 0.0], r0),
+        &state(&surface, [xf, xf, xf], Matrix3::identity()),
+        &Timing::StepDuration(2.0),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(plan.segments.len(), 10);
+    assert!(plan.info.slip_turns.unwrap() >= 1);
+    check(&surface, 2.0, &plan);
+}
+
+#[test]
+fn sphere_ratio_one_and_two_have_no_slip() {
+    for big_r in [2.0, 4.0] {
+        let surface = SurfaceKind::Sphere(Sphere::centered(big_r).unwrap());
+        let err = plan_rolling_sphere(
+            &surface,
+            2.0,
+            &state(&surface, [big_r, 0.0, 0.0], Matrix3::identity()),
+            &state(
+                &surface,
+                [0.0, big_r, 0.0],
+                so3::exp(&Vector3::new(0.1, 0.2, 0.3)),
+            ),
+            &Timing::StepDuration(1.0),
+            &PlanOptions::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(err, PlanError::NoSlip { .. }), "{err:?}");
+    }
+}
