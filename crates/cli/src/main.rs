@@ -113,7 +113,11 @@ fn print(text: &str) -> Result<(), CliError> {
             }
         })
         .and_then(|()| out.flush())
-        .map_err(|e| CliError::Output(e.to_string()))
+        .or_else(|e| match e.kind() {
+            // The reader went away (`| head`): nothing more to say.
+            std::io::ErrorKind::BrokenPipe => Ok(()),
+            _ => Err(CliError::Output(e.to_string())),
+        })
 }
 
 fn run(args: &[String]) -> Result<(), CliError> {

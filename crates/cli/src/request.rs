@@ -243,8 +243,9 @@ struct RawIntegrator {
     max_steps: Option<Value>,
 }
 
-/// A parameter that belongs to one system only: required there, refused elsewhere.
-fn system_parameter(
+/// A parameter (`disk_radius`, `ball_radius`) that belongs to one system only:
+/// required (finite, `> 0`) for `owner`, refused for any other `system`.
+pub fn system_parameter(
     value: Option<Value>,
     name: &str,
     owner: SystemName,
@@ -269,8 +270,10 @@ fn system_parameter(
     }
 }
 
-/// The segments array: each `{"duration", "controls"}` with `controls` read by `controls`.
-fn segments<C>(
+/// The `"segments"` array: each `{"duration", "controls"}`, the duration finite and
+/// `>= 0`, the controls read by `controls` (one of [`knife_edge_controls`],
+/// [`rolling_disk_controls`], [`rolling_sphere_controls`]).
+pub fn segments<C>(
     value: &Value,
     controls: impl Fn(Value, &str) -> Result<C, CliError>,
 ) -> Result<Vec<(f64, C)>, CliError> {
@@ -300,7 +303,8 @@ fn segments<C>(
         .collect()
 }
 
-fn knife_edge_controls(value: Value, field: &str) -> Result<Vector2<f64>, CliError> {
+/// Knife-edge controls `{"speed", "turn_rate"}` at `field`.
+pub fn knife_edge_controls(value: Value, field: &str) -> Result<Vector2<f64>, CliError> {
     let raw: RawKnifeEdgeControls = json::parse(value, field)?;
     Ok(Vector2::new(
         json::number(&raw.speed, &format!("{field}.speed"))?,
@@ -308,7 +312,8 @@ fn knife_edge_controls(value: Value, field: &str) -> Result<Vector2<f64>, CliErr
     ))
 }
 
-fn rolling_disk_controls(value: Value, field: &str) -> Result<Vector2<f64>, CliError> {
+/// Rolling-disk controls `{"roll_accel", "steer_accel"}` at `field`.
+pub fn rolling_disk_controls(value: Value, field: &str) -> Result<Vector2<f64>, CliError> {
     let raw: RawRollingDiskControls = json::parse(value, field)?;
     Ok(Vector2::new(
         json::number(&raw.roll_accel, &format!("{field}.roll_accel"))?,
@@ -316,7 +321,8 @@ fn rolling_disk_controls(value: Value, field: &str) -> Result<Vector2<f64>, CliE
     ))
 }
 
-fn rolling_sphere_controls(value: Value, field: &str) -> Result<SphereControls, CliError> {
+/// Rolling-sphere controls `{"omega1", "omega2"}` or `{"axis", "rate"}` at `field`.
+pub fn rolling_sphere_controls(value: Value, field: &str) -> Result<SphereControls, CliError> {
     let is_axis = value
         .as_object()
         .is_some_and(|o| o.contains_key("axis") || o.contains_key("rate"));
@@ -341,7 +347,12 @@ fn to_segments(raw: Vec<(f64, Vector2<f64>)>) -> Vec<Segment<2>> {
         .collect()
 }
 
-fn integrator(value: Option<Value>, system: SystemName) -> Result<IntegratorSpec, CliError> {
+/// The optional `"integrator"` object (default: DOP853 at `1e-12` with projection);
+/// `rkmk4` is refused for systems other than `system = rolling_sphere`.
+pub fn parse_integrator(
+    value: Option<Value>,
+    system: SystemName,
+) -> Result<IntegratorSpec, CliError> {
     let Some(value) = value else {
         return Ok(IntegratorSpec::default());
     };
@@ -454,7 +465,7 @@ impl Request {
                     .collect(),
             },
         };
-        let integrator = integrator(raw.integrator, system)?;
+        let integrator = parse_integrator(raw.integrator, system)?;
         if integrator.method == MethodName::Exact && !surface.has_closed_form() {
             return Err(CliError::invalid(
                 "integrator.method",

@@ -21,7 +21,6 @@ use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingSphere, RollingSphereState,
 };
 use nalgebra::{SVector, Vector2};
-use serde_json::Value;
 
 /// The result of a closed-form run, where the surface has one.
 pub type ExactResult<const N: usize> = Option<Result<Trajectory<N>, IntegratorError>>;
@@ -100,9 +99,10 @@ impl ClosedForms for Torus {}
 impl ClosedForms for Ellipsoid {}
 impl ClosedForms for Cylinder {}
 
-/// Runs a request and returns the response as JSON.
-pub fn run_request(request: &Request) -> Result<Value, CliError> {
-    with_surface!(request.surface.clone(), |m| run(m, request))
+/// Runs a request and returns the response as JSON text (indented if `pretty`), its
+/// fields in the documented order.
+pub fn run_request(request: &Request, pretty: bool) -> Result<String, CliError> {
+    with_surface!(request.surface.clone(), |m| run(m, request, pretty))
 }
 
 /// Reads the request at `input` (a path, or `-` for standard input), runs it and
@@ -110,13 +110,7 @@ pub fn run_request(request: &Request) -> Result<Value, CliError> {
 pub fn command(input: &str, pretty: bool) -> Result<String, CliError> {
     let text = read_input(input)?;
     let request = Request::from_json_text(&text)?;
-    let response = run_request(&request)?;
-    let out = if pretty {
-        serde_json::to_string_pretty(&response)
-    } else {
-        serde_json::to_string(&response)
-    };
-    out.map_err(|e| CliError::Output(e.to_string()))
+    run_request(&request, pretty)
 }
 
 /// The text at `input`: a file, or standard input for `-`.
@@ -140,7 +134,7 @@ pub fn read_input(input: &str) -> Result<String, CliError> {
 }
 
 /// The generic run over a concrete surface `M`.
-fn run<M: ClosedForms>(surface: M, request: &Request) -> Result<Value, CliError> {
+fn run<M: ClosedForms>(surface: M, request: &Request, pretty: bool) -> Result<String, CliError> {
     let spec = &request.integrator;
     let sample_dt = request.sample_dt;
     match &request.system {
@@ -151,7 +145,7 @@ fn run<M: ClosedForms>(surface: M, request: &Request) -> Result<Value, CliError>
             let trajectory = integrate(&system, &q0, segments, spec, sample_dt, || {
                 M::knife_edge_exact(&system, &q0, segments, sample_dt)
             })?;
-            to_json::<KnifeEdgeJson, 6>(&trajectory, &q0, &ends(segments), false)
+            to_json::<KnifeEdgeJson, 6>(&trajectory, &q0, &ends(segments), false, pretty)
         }
         SystemSpec::RollingDisk {
             disk_radius,
@@ -165,7 +159,7 @@ fn run<M: ClosedForms>(surface: M, request: &Request) -> Result<Value, CliError>
             let trajectory = integrate(&system, &q0, segments, spec, sample_dt, || {
                 M::rolling_disk_exact(&system, &q0, segments, sample_dt)
             })?;
-            to_json::<RollingDiskJson, 8>(&trajectory, &q0, &ends(segments), false)
+            to_json::<RollingDiskJson, 8>(&trajectory, &q0, &ends(segments), false, pretty)
         }
         SystemSpec::RollingSphere {
             ball_radius,
@@ -178,7 +172,7 @@ fn run<M: ClosedForms>(surface: M, request: &Request) -> Result<Value, CliError>
             let q0 = project_start(&system, q0, spec)?;
             let trajectory = rolling_sphere(&system, &q0, segments, spec, sample_dt)?;
             let times = cumulative(segments.iter().map(|s| s.duration));
-            to_json::<RollingSphereJson, 18>(&trajectory, &q0, &times, true)
+            to_json::<RollingSphereJson, 18>(&trajectory, &q0, &times, true, pretty)
         }
     }
 }
@@ -217,9 +211,15 @@ fn to_json<S: StateJson<N>, const N: usize>(
     q0: &SVector<f64, N>,
     times: &[f64],
     has_frame: bool,
-) -> Result<Value, CliError> {
+    pretty: bool,
+) -> Result<String, CliError> {
     let response: Response<S> = output::response(trajectory, q0, times, has_frame)?;
-    serde_json::to_value(&response).map_err(|e| CliError::Output(e.to_string()))
+    let text = if pretty {
+        serde_json::to_string_pretty(&response)
+    } else {
+        serde_json::to_string(&response)
+    };
+    text.map_err(|e| CliError::Output(e.to_string()))
 }
 
 /// A closed form that does not exist here (refused when the request was read, so this
