@@ -52,11 +52,18 @@ pub struct Plane {
 }
 
 impl Plane {
-    /// The plane through `point` normal to `normal` (normalised here; must be non-zero).
+    /// The plane through `point` normal to `normal` (normalised here, after rescaling,
+    /// so any finite non-zero vector works, `1e-300` or `1e300` alike).
+    ///
+    /// # Errors
+    /// [`GeometryError::DegenerateVector`] for a zero or non-finite `normal` or a
+    /// non-finite `point`.
     pub fn new(point: Vector3<f64>, normal: Vector3<f64>) -> Result<Self, GeometryError> {
         finite_vector("plane point", &point)?;
         finite_vector("plane normal", &normal)?;
-        let len = normal.norm();
+        let scale = normal.amax();
+        let scaled = if scale > 0.0 { normal / scale } else { normal };
+        let len = scaled.norm();
         if len == 0.0 || !len.is_finite() {
             return Err(GeometryError::DegenerateVector {
                 what: "plane normal",
@@ -65,7 +72,7 @@ impl Plane {
         }
         Ok(Self {
             point,
-            normal: normal / len,
+            normal: scaled / len,
         })
     }
 
@@ -107,6 +114,10 @@ pub struct Sphere {
 
 impl Sphere {
     /// The sphere of `radius` about `center`.
+    ///
+    /// # Errors
+    /// [`GeometryError::InvalidParameter`] unless `radius` is finite and positive;
+    /// [`GeometryError::DegenerateVector`] for a non-finite `center`.
     pub fn new(center: Vector3<f64>, radius: f64) -> Result<Self, GeometryError> {
         finite_vector("sphere center", &center)?;
         Ok(Self {
@@ -116,6 +127,9 @@ impl Sphere {
     }
 
     /// The sphere of `radius` about the origin.
+    ///
+    /// # Errors
+    /// [`GeometryError::InvalidParameter`] unless `radius` is finite and positive.
     pub fn centered(radius: f64) -> Result<Self, GeometryError> {
         Self::new(Vector3::zeros(), radius)
     }
@@ -153,6 +167,9 @@ pub struct Hyperboloid {
 
 impl Hyperboloid {
     /// The hyperboloid with waist radius `waist`.
+    ///
+    /// # Errors
+    /// [`GeometryError::InvalidParameter`] unless `waist` is finite and positive.
     pub fn new(waist: f64) -> Result<Self, GeometryError> {
         Ok(Self {
             waist: positive("hyperboloid", "waist", waist)?,
@@ -202,6 +219,10 @@ pub struct Torus {
 
 impl Torus {
     /// The torus with major radius `major` and minor radius `minor`, `0 < minor < major`.
+    ///
+    /// # Errors
+    /// [`GeometryError::InvalidParameter`] unless both are finite and positive and
+    /// `minor < major` (a ring torus; `minor >= major` touches or crosses the axis).
     pub fn new(major: f64, minor: f64) -> Result<Self, GeometryError> {
         let major = positive("torus", "major_radius", major)?;
         let minor = positive("torus", "minor_radius", minor)?;
@@ -267,6 +288,9 @@ pub struct Ellipsoid {
 
 impl Ellipsoid {
     /// The ellipsoid with semi-axes `(a, b, c)`, each finite and positive.
+    ///
+    /// # Errors
+    /// [`GeometryError::InvalidParameter`] naming the first offending semi-axis.
     pub fn new(semi_axes: [f64; 3]) -> Result<Self, GeometryError> {
         let names = ["semi_axes[0]", "semi_axes[1]", "semi_axes[2]"];
         for (a, name) in semi_axes.iter().zip(names) {
@@ -306,6 +330,9 @@ pub struct Cylinder {
 
 impl Cylinder {
     /// The cylinder of `radius` about the `e3` axis.
+    ///
+    /// # Errors
+    /// [`GeometryError::InvalidParameter`] unless `radius` is finite and positive.
     pub fn new(radius: f64) -> Result<Self, GeometryError> {
         Ok(Self {
             radius: positive("cylinder", "radius", radius)?,
