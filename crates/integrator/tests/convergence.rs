@@ -8,6 +8,8 @@
 //! DOP853 with fixed steps h = 0.004 (error ~3e-14, checked against h = 0.002), which is
 //! itself checked against the adaptive 1e-13 run.
 
+#![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
+
 use chaplygin_geometry::{Surface, Torus};
 use chaplygin_integrator::ode::{AdaptiveOptions, AdaptiveScheme, AdaptiveSolver};
 use chaplygin_integrator::{IntegratorConfig, Method, Segment, simulate};
@@ -22,7 +24,11 @@ fn setup() -> (KnifeEdge<Torus>, SVector<f64, 6>, Vector2<f64>) {
     let n = torus.normal(&x);
     let v = Vector3::new(0.0, 1.0, 1.0);
     let heading = (v - n * n.dot(&v)).normalize();
-    (KnifeEdge::new(torus), KnifeEdgeState { x, heading }.to_vector(), Vector2::new(1.0, 0.3))
+    (
+        KnifeEdge::new(torus),
+        KnifeEdgeState { x, heading }.to_vector(),
+        Vector2::new(1.0, 0.3),
+    )
 }
 
 fn slope(points: &[(f64, f64)]) -> f64 {

@@ -1,6 +1,8 @@
 //! Long-run drift off Q: the knife edge on the torus R = 5, r = 2, V = 1, omega = 0.3,
 //! T = 1000.
 
+#![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
+
 use chaplygin_geometry::{Surface, Torus};
 use chaplygin_integrator::{IntegratorConfig, IntegratorError, Method, Segment, simulate};
 use chaplygin_systems::{KnifeEdge, KnifeEdgeState};
@@ -12,18 +14,33 @@ fn setup() -> (KnifeEdge<Torus>, SVector<f64, 6>) {
     let n = torus.normal(&x);
     let v = Vector3::new(0.0, 1.0, 1.0);
     let heading = (v - n * n.dot(&v)).normalize();
-    (KnifeEdge::new(torus), KnifeEdgeState { x, heading }.to_vector())
+    (
+        KnifeEdge::new(torus),
+        KnifeEdgeState { x, heading }.to_vector(),
+    )
 }
 
-fn run(config: &IntegratorConfig, t: f64) -> Result<chaplygin_integrator::Trajectory<6>, IntegratorError> {
+fn run(
+    config: &IntegratorConfig,
+    t: f64,
+) -> Result<chaplygin_integrator::Trajectory<6>, IntegratorError> {
     let (knife, q0) = setup();
-    simulate(&knife, &q0, &[Segment::new(t, Vector2::new(1.0, 0.3))], config, Some(10.0))
+    simulate(
+        &knife,
+        &q0,
+        &[Segment::new(t, Vector2::new(1.0, 0.3))],
+        config,
+        Some(10.0),
+    )
 }
 
 #[test]
 fn projection_keeps_every_residual_below_1e_12() {
     for method in [Method::Dop853, Method::Dopri5, Method::Rk4 { dt: 0.01 }] {
-        let config = IntegratorConfig { method, ..IntegratorConfig::default() };
+        let config = IntegratorConfig {
+            method,
+            ..IntegratorConfig::default()
+        };
         let traj = run(&config, 1000.0).unwrap();
         let m = traj.max_residuals;
         // The brief's bound. Newton projection leaves |phi| at a few ulps of |x|^2 ~ 50
@@ -34,7 +51,11 @@ fn projection_keeps_every_residual_below_1e_12() {
         let knife = setup().0;
         for s in &traj.samples {
             use chaplygin_systems::ConfigurationManifold;
-            assert!(knife.residuals(&s.state).max() < 1e-12, "{method:?} at {}", s.t);
+            assert!(
+                knife.residuals(&s.state).max() < 1e-12,
+                "{method:?} at {}",
+                s.t
+            );
         }
     }
 }
@@ -45,10 +66,16 @@ fn plain_rk4_drifts_off_q() {
     // is not unit, n . gamma then grows, which pushes x further off M. Without projection
     // the local errors grow exponentially (measured: x10 every ~25 time units with
     // DOP853 at 1e-12) until the field blows up near the torus axis.
-    let projected = run(&IntegratorConfig { method: Method::Rk4 { dt: 0.01 }, ..IntegratorConfig::default() }, 100.0)
-        .unwrap()
-        .max_residuals
-        .max();
+    let projected = run(
+        &IntegratorConfig {
+            method: Method::Rk4 { dt: 0.01 },
+            ..IntegratorConfig::default()
+        },
+        100.0,
+    )
+    .unwrap()
+    .max_residuals
+    .max();
     let plain_config = IntegratorConfig {
         method: Method::Rk4 { dt: 0.01 },
         project: false,
@@ -58,7 +85,10 @@ fn plain_rk4_drifts_off_q() {
     println!("T = 100: projected {projected:e}, plain {plain:e}");
     // Over T = 100 plain RK4 is already 10^4 times further off Q than projected RK4
     // (measured: ~1e-13 vs ~1e-8).
-    assert!(plain > 1e4 * projected, "plain {plain:e}, projected {projected:e}");
+    assert!(
+        plain > 1e4 * projected,
+        "plain {plain:e}, projected {projected:e}"
+    );
     assert!(plain > 1e-10);
     // Over the full T = 1000 the unprojected run does not survive: a typed error, not NaN.
     match run(&plain_config, 1000.0) {
@@ -76,11 +106,18 @@ fn dop853_without_projection_drifts_more_than_with() {
         &knife,
         &q0,
         &segments,
-        &IntegratorConfig { project: false, ..IntegratorConfig::default() },
+        &IntegratorConfig {
+            project: false,
+            ..IntegratorConfig::default()
+        },
         None,
     )
     .unwrap();
-    println!("DOP853 T = 100: {:e} vs {:e}", with.max_residuals.max(), without.max_residuals.max());
+    println!(
+        "DOP853 T = 100: {:e} vs {:e}",
+        with.max_residuals.max(),
+        without.max_residuals.max()
+    );
     // Measured ~3e-14 vs ~4e-10.
     assert!(without.max_residuals.max() > 100.0 * with.max_residuals.max());
 }

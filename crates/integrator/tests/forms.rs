@@ -1,6 +1,8 @@
 //! The heading form (3.1)-(3.2) and the sigma form (3.4)-(3.5) of the knife edge give
 //! the same motion, with sigma = n x gamma.
 
+#![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
+
 use approx::assert_relative_eq;
 use chaplygin_geometry::{Ellipsoid, Surface, Torus};
 use chaplygin_integrator::{IntegratorConfig, Segment, simulate};
@@ -22,8 +24,22 @@ fn compare<M: Surface + Clone>(surface: M, x: Vector3<f64>) {
         Segment::new(4.0, Vector2::new(1.3, -0.2)),
     ];
     let config = IntegratorConfig::default();
-    let a = simulate(&KnifeEdge::new(surface.clone()), &q_gamma, &segments, &config, Some(0.1)).unwrap();
-    let b = simulate(&KnifeEdgeSigma::new(surface.clone()), &q_sigma, &segments, &config, Some(0.1)).unwrap();
+    let a = simulate(
+        &KnifeEdge::new(surface.clone()),
+        &q_gamma,
+        &segments,
+        &config,
+        Some(0.1),
+    )
+    .unwrap();
+    let b = simulate(
+        &KnifeEdgeSigma::new(surface.clone()),
+        &q_sigma,
+        &segments,
+        &config,
+        Some(0.1),
+    )
+    .unwrap();
     assert_eq!(a.samples.len(), b.samples.len());
     for (sa, sb) in a.samples.iter().zip(&b.samples) {
         assert_eq!(sa.t, sb.t);

@@ -1,6 +1,8 @@
 //! The low-level integrators on known solutions: orders of the steps and of the dense
 //! output, error control, landing on the end time, sampling.
 
+#![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
+
 use approx::assert_relative_eq;
 use chaplygin_integrator::ode::{
     AdaptiveOptions, AdaptiveScheme, AdaptiveSolver, rk4_step, solve_adaptive, solve_rk4,
@@ -141,9 +143,26 @@ fn adaptive_error_follows_the_tolerance() {
 #[test]
 fn samples_come_from_dense_output_without_shortening_steps() {
     let options = AdaptiveOptions::new(AdaptiveScheme::Dop853, 1e-12, 1e-12);
-    let plain = solve_adaptive(AdaptiveScheme::Dop853, field, 0.0, exact(0.0), 1.2, &options, None).unwrap();
-    let sampled =
-        solve_adaptive(AdaptiveScheme::Dop853, field, 0.0, exact(0.0), 1.2, &options, Some(0.01)).unwrap();
+    let plain = solve_adaptive(
+        AdaptiveScheme::Dop853,
+        field,
+        0.0,
+        exact(0.0),
+        1.2,
+        &options,
+        None,
+    )
+    .unwrap();
+    let sampled = solve_adaptive(
+        AdaptiveScheme::Dop853,
+        field,
+        0.0,
+        exact(0.0),
+        1.2,
+        &options,
+        Some(0.01),
+    )
+    .unwrap();
     // Same steps whether or not 121 samples are asked for.
     assert_eq!(plain.stats.steps, sampled.stats.steps);
     assert_eq!(plain.y, sampled.y);

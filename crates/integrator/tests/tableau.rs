@@ -5,6 +5,8 @@
 //! size <= 400 (DOP853's `D` rows are larger but are not summed here), so rounding of the
 //! f64 coefficients stays below ~1e-14; a mistyped digit anywhere shows up as >= 1e-10.
 
+#![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
+
 use approx::assert_abs_diff_eq;
 use chaplygin_integrator::tableau::{
     DOP853_A, DOP853_BHH, DOP853_C, DOP853_E5, DOPRI5_A, DOPRI5_C, DOPRI5_E,
@@ -36,7 +38,11 @@ fn dopri5_row_sums_and_quadrature() {
     // The embedded 4th-order weights b - e are consistent too.
     assert_abs_diff_eq!(DOPRI5_E.iter().sum::<f64>(), 0.0, epsilon = TOL);
     for k in 2..=4 {
-        let q: f64 = DOPRI5_E.iter().zip(DOPRI5_C).map(|(e, c)| e * c.powi(k - 1)).sum();
+        let q: f64 = DOPRI5_E
+            .iter()
+            .zip(DOPRI5_C)
+            .map(|(e, c)| e * c.powi(k - 1))
+            .sum();
         assert_abs_diff_eq!(q, 0.0, epsilon = TOL);
     }
 }

@@ -6,6 +6,8 @@
 //! six-second runs (rotations at rates <= 1.2 rad/s), so 1e-10 leaves two orders of margin
 //! while still catching any wrong sign, axis or switching time.
 
+#![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
+
 use approx::assert_relative_eq;
 use chaplygin_geometry::{Plane, Sphere};
 use chaplygin_integrator::{
