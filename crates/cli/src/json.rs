@@ -20,15 +20,15 @@ pub fn quote(value: &Value) -> String {
     }
 }
 
-/// A number as written in messages: plain when short (`6`, `-0.5`), else in
-/// exponent form (`1e-12`, `1.5e300`).
+/// A number as written in messages: plain (`6`, `-0.5`, `1.9999999999999998`), or in
+/// exponent form when tiny or huge (`1e-12`, `1.5e300`).
 pub fn num(v: f64) -> String {
-    let plain = format!("{v}");
     let tiny = v != 0.0 && v.abs() < 1e-4;
-    if plain.len() <= 12 && !tiny {
-        plain
-    } else {
+    let huge = v.abs() >= 1e12;
+    if tiny || huge {
         format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 
