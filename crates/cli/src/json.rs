@@ -137,3 +137,40 @@ pub fn array<'a>(value: &'a Value, field: &str) -> Result<&'a [Value], CliError>
 pub fn at_most(value: f64, bound: f64) -> bool {
     value <= bound
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn numbers_in_messages() {
+        assert_eq!(num(6.0), "6");
+        assert_eq!(num(-0.5), "-0.5");
+        assert_eq!(num(1e-12), "1e-12");
+        assert_eq!(num(1.5e300), "1.5e300");
+        assert_eq!(num(0.0), "0");
+    }
+
+    #[test]
+    fn vectors_and_rows() {
+        assert_eq!(
+            vector3(&json!([1, 2.5, -3]), "v").ok(),
+            Some(Vector3::new(1.0, 2.5, -3.0))
+        );
+        let err = vector3(&json!([1, 2]), "start.x").err();
+        assert!(matches!(err, Some(CliError::Invalid { field, .. }) if field == "start.x"));
+        let err = vector3(&json!([1, true, 3]), "start.x").err();
+        assert!(matches!(err, Some(CliError::Invalid { field, .. }) if field == "start.x[1]"));
+        // Row-major: m[(0, 1)] is the second number of the first row.
+        let m = matrix3_rows(&json!([[1, 2, 3], [4, 5, 6], [7, 8, 9]]), "R").ok();
+        assert_eq!(m.map(|m| m[(0, 1)]), Some(2.0));
+    }
+
+    #[test]
+    fn long_values_are_cut() {
+        let v = json!(vec![1.0; 100]);
+        assert!(quote(&v).ends_with("..."));
+        assert!(quote(&v).chars().count() <= MAX_QUOTE + 3);
+    }
+}

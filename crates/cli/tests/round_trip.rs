@@ -460,3 +460,114 @@ fn axis_of_a_later_segment_is_checked_at_its_start() {
         &["segments[1].controls.axis", "[1, 0, 0]", "tangent"],
     );
 }
+
+#[test]
+fn every_system_runs_on_every_surface() {
+    // (surface, a point on it, a unit tangent there); 1 s of motion each.
+    let cases = [
+        (json!({"type": "plane"}), [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        (
+            json!({"type": "sphere", "radius": 2.0}),
+            [0.0, 0.0, 2.0],
+            [1.0, 0.0, 0.0],
+        ),
+        (
+            json!({"type": "hyperboloid"}),
+            [1.0, 0.0, 0.0],
+            [0.0, 0.6, 0.8],
+        ),
+        (
+            json!({"type": "torus", "major_radius": 5.0, "minor_radius": 2.0}),
+            [7.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ),
+        (
+            json!({"type": "ellipsoid", "semi_axes": [3.0, 2.0, 1.5]}),
+            [0.0, 0.0, 1.5],
+            [1.0, 0.0, 0.0],
+        ),
+        (
+            json!({"type": "cylinder", "radius": 1.0}),
+            [1.0, 0.0, 0.0],
+            [0.0, 0.6, 0.8],
+        ),
+    ];
+    for (surface, x, heading) in cases {
+        let requests = [
+            json!({
+                "system": "knife_edge", "surface": surface,
+                "start": {"x": x, "heading": heading},
+                "segments": [{"duration": 1.0, "controls": {"speed": 1.0, "turn_rate": 0.3}}]
+            }),
+            json!({
+                "system": "rolling_disk", "surface": surface, "disk_radius": 0.2,
+                "start": {"x": x, "heading": heading, "roll_rate": 1.0, "steer_rate": 0.0},
+                "segments": [{"duration": 1.0, "controls": {"roll_accel": 1.0, "steer_accel": 0.5}}]
+            }),
+            json!({
+                "system": "rolling_sphere", "surface": surface, "ball_radius": 0.2,
+                "start": {"x": x, "attitude": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]},
+                // The axis must be tangent where its segment starts: here, at the start.
+                "segments": [
+                    {"duration": 0.5, "controls": {"axis": heading, "rate": 1.0}},
+                    {"duration": 0.5, "controls": {"omega1": 0.5, "omega2": 1.0}}
+                ]
+            }),
+        ];
+        for request in requests {
+            let response = simulate_ok(&request.to_string());
+            // Projection after every step: residuals at rounding level (see above).
+            for (k, r) in response["residuals"].as_object().expect("residuals") {
+                assert!(r.as_f64().expect("f64") <= 1e-12, "{request}: {k} = {r}");
+            }
+            if let Some(phi) = ["plane", "sphere", "torus", "ellipsoid"]
+                .contains(&surface["type"].as_str().expect("type"))
+                .then(|| state_residual(&surface, &response["final"]))
+            {
+                assert!(phi <= 1e-12, "{request}: {phi:e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn several_axis_segments_on_the_plane() {
+    // On the plane the frame never turns, so with gamma = e1, sigma = e2 an axis e1 is
+    // omega1 and an axis e2 is omega2, wherever the segment starts.
+    let start = json!({
+        "x": [0.0, 0.0, 0.0],
+        "attitude": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        "frame": {"gamma": [1.0, 0.0, 0.0], "sigma": [0.0, 1.0, 0.0]}
+    });
+    let request = |segments: Value| {
+        json!({
+            "system": "rolling_sphere", "surface": {"type": "plane"}, "ball_radius": 0.5,
+            "start": start, "segments": segments, "sample_dt": 0.5
+        })
+        .to_string()
+    };
+    let with_axes = simulate_ok(&request(json!([
+        {"duration": 1.0, "controls": {"axis": [1.0, 0.0, 0.0], "rate": 1.0}},
+        {"duration": 1.0, "controls": {"omega1": 0.0, "omega2": 1.0}},
+        {"duration": 1.0, "controls": {"axis": [0.0, 1.0, 0.0], "rate": 0.5}}
+    ])));
+    let with_rates = simulate_ok(&request(json!([
+        {"duration": 1.0, "controls": {"omega1": 1.0, "omega2": 0.0}},
+        {"duration": 1.0, "controls": {"omega1": 0.0, "omega2": 1.0}},
+        {"duration": 1.0, "controls": {"omega1": 0.0, "omega2": 0.5}}
+    ])));
+    // The frame stays (e1, e2) to rounding, so the resolved rates are the same numbers
+    // to ~1e-16 and the two runs agree to rounding.
+    let d = max_difference(&with_axes["trajectory"], &with_rates["trajectory"]);
+    assert!(d <= 1e-13, "{d:e}");
+    // xdot = r_s (omega2 gamma - omega1 sigma): x = 0.5 (1 + 0.5, -1, 0) after 3 s.
+    let x = vec_of(&with_axes["final"]["x"]);
+    let expected = [0.75, -0.5, 0.0];
+    let d = x
+        .iter()
+        .zip(expected)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    // DOP853 on a constant velocity is exact up to rounding.
+    assert!(d <= 1e-13, "{x:?}");
+}
