@@ -88,5 +88,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             traj.max_residuals.tangent.unwrap_or(0.0),
         );
     }
+    // Accuracy of the headline run: against DOP853 at 1e-13 (both projected).
+    let segments = [Segment::new(1000.0, Vector2::new(1.0, 0.3))];
+    let a = simulate(&knife, &q0, &segments, &IntegratorConfig::default(), None)?;
+    let tight = IntegratorConfig {
+        rtol: 1e-13,
+        atol: 1e-13,
+        ..IntegratorConfig::default()
+    };
+    let b = simulate(&knife, &q0, &segments, &tight, None)?;
+    println!(
+        "final state at 1e-12 vs 1e-13: max difference {:.2e}",
+        (a.final_state - b.final_state).amax()
+    );
     Ok(())
 }
