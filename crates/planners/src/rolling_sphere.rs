@@ -539,11 +539,15 @@ fn brent<F: Fn(f64) -> Option<f64>>(f: F, mut a: f64, mut b: f64, tol: f64) -> O
     Some(b)
 }
 
-/// Solves "residual twist at x4 = 0" for the twist angle: a grid over
-/// `[-5 pi/4, 5 pi/4]`, brackets with one `l` at both ends and no wrap, Brent, and the
-/// root of smallest `|phi|` whose residual is below [`TWIST_TOLERANCE`].
+/// Solves "residual twist at x4 = 0" for the twist angle. For each candidate `l` (the
+/// smallest `l` with a slip at some grid angle, and the next few), in increasing order:
+/// the residual on a grid over `[-SPAN, SPAN]`, brackets with a sign change and no wrap
+/// (the two values less than `pi` apart), Brent on each; the first `l` with a root below
+/// [`TWIST_TOLERANCE`] wins, and of its roots the one of smallest `|phi|`.
 fn solve_twist(problem: &TwistProblem<'_>) -> Result<(f64, u32), PlanError> {
     const GRID: usize = 96;
+    const SPAN: f64 = 1.5 * PI;
+    const EXTRA_TURNS: u32 = 3;
     if let Some(l) = problem.turns(0.0) {
         if let Some(e) = problem.residual(0.0, l) {
             if e.abs() <= TWIST_TOLERANCE {
@@ -551,39 +555,47 @@ fn solve_twist(problem: &TwistProblem<'_>) -> Result<(f64, u32), PlanError> {
             }
         }
     }
-    let span = 1.25 * PI;
-    let grid: Vec<(f64, Option<(u32, f64)>)> = (0..=GRID)
-        .map(|k| {
-            let phi = -span + 2.0 * span * k as f64 / GRID as f64;
-            let v = problem
-                .turns(phi)
-                .and_then(|l| problem.residual(phi, l).map(|e| (l, e)));
-            (phi, v)
-        })
+    let phis: Vec<f64> = (0..=GRID)
+        .map(|k| -SPAN + 2.0 * SPAN * k as f64 / GRID as f64)
         .collect();
-    let mut best: Option<(f64, u32)> = None;
+    let mut candidates: Vec<u32> = phis.iter().filter_map(|&p| problem.turns(p)).collect();
+    candidates.sort_unstable();
+    candidates.dedup();
+    let extra: Vec<u32> = candidates
+        .iter()
+        .flat_map(|&l| (1..=EXTRA_TURNS).map(move |k| l + k))
+        .collect();
+    candidates.extend(extra);
+    candidates.sort_unstable();
+    candidates.dedup();
     let mut best_residual = f64::INFINITY;
-    for pair in grid.windows(2) {
-        let [(pa, Some((la, ea))), (pb, Some((lb, eb)))] = pair else {
-            continue;
-        };
-        best_residual = best_residual.min(ea.abs());
-        if la != lb || (*ea > 0.0) == (*eb > 0.0) || ea.abs() > 1.0 || eb.abs() > 1.0 {
-            continue;
+    for l in candidates.into_iter().filter(|&l| l <= MAX_SLIP_TURNS) {
+        let values: Vec<Option<f64>> = phis.iter().map(|&p| problem.residual(p, l)).collect();
+        let mut best: Option<f64> = None;
+        for k in 0..GRID {
+            let (Some(ea), Some(eb)) = (values[k], values[k + 1]) else {
+                continue;
+            };
+            best_residual = best_residual.min(ea.abs());
+            if (ea > 0.0) == (eb > 0.0) || (ea - eb).abs() >= PI {
+                continue;
+            }
+            let Some(phi) = brent(|p| problem.residual(p, l), phis[k], phis[k + 1], 1e-15) else {
+                continue;
+            };
+            let Some(e) = problem.residual(phi, l) else {
+                continue;
+            };
+            best_residual = best_residual.min(e.abs());
+            if e.abs() <= TWIST_TOLERANCE && best.is_none_or(|p| phi.abs() < p.abs()) {
+                best = Some(phi);
+            }
         }
-        let l = *la;
-        let Some(phi) = brent(|p| problem.residual(p, l), *pa, *pb, 1e-15) else {
-            continue;
-        };
-        let Some(e) = problem.residual(phi, l) else {
-            continue;
-        };
-        best_residual = best_residual.min(e.abs());
-        if e.abs() <= TWIST_TOLERANCE && best.is_none_or(|(p, _)| phi.abs() < p.abs()) {
-            best = Some((phi, l));
+        if let Some(phi) = best {
+            return Ok((phi, l));
         }
     }
-    best.ok_or(PlanError::TwistNotFound {
+    Err(PlanError::TwistNotFound {
         ratio: problem.system.surface().radius() / problem.system.radius(),
         best_residual,
     })

@@ -92,3 +92,145 @@ fn sphere_ratio_one_and_two_have_no_slip() {
         assert!(matches!(err, PlanError::NoSlip { .. }), "{err:?}");
     }
 }
+
+#[test]
+fn plane_everything_aligned_is_ten_null_steps() {
+    let surface = SurfaceKind::Plane(Plane::horizontal());
+    let s = state(&surface, [1.0, 2.0, 0.0], Matrix3::identity());
+    let plan = plan_rolling_sphere(
+        &surface,
+        0.7,
+        &s,
+        &s,
+        &Timing::StepDuration(1.0),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(plan.null_steps(), (1..=10).collect::<Vec<_>>());
+    assert_eq!(plan.info.slip_turns, Some(0));
+    assert_eq!(plan.info.twist_angle, Some(0.0));
+    check(&surface, 0.7, &plan);
+}
+
+#[test]
+fn plane_twist_of_pi_only() {
+    let surface = SurfaceKind::Plane(Plane::horizontal());
+    let s = state(&surface, [0.0, 0.0, 0.0], Matrix3::identity());
+    let g = state(
+        &surface,
+        [0.0, 0.0, 0.0],
+        so3::exp(&Vector3::new(0.0, 0.0, std::f64::consts::PI)),
+    );
+    let plan = plan_rolling_sphere(
+        &surface,
+        1.0,
+        &s,
+        &g,
+        &Timing::StepDuration(1.0),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(plan.null_steps(), vec![1, 2, 3, 4, 10]);
+    // Twist of pi (either sign: +-pi are the same rotation about n).
+    let phi = plan.info.twist_angle.unwrap();
+    assert!((phi.abs() - std::f64::consts::PI).abs() < 1e-15, "{phi}");
+    check(&surface, 1.0, &plan);
+}
+
+#[test]
+fn plane_b3_opposite_the_normal() {
+    let surface = SurfaceKind::Plane(Plane::horizontal());
+    let upside_down = so3::exp(&Vector3::new(std::f64::consts::PI, 0.0, 0.0));
+    let s = state(&surface, [0.0, 0.0, 0.0], upside_down);
+    let g = state(&surface, [0.0, 0.0, 0.0], upside_down);
+    let plan = plan_rolling_sphere(
+        &surface,
+        1.0,
+        &s,
+        &g,
+        &Timing::StepDuration(1.0),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    assert!(plan.flags.iter().any(
+        |f| f.step == Some(2) && matches!(f.kind, chaplygin_planners::FlagKind::Choice { .. })
+    ));
+    check(&surface, 1.0, &plan);
+}
+
+#[test]
+fn sphere_degenerate_inputs() {
+    let surface = SurfaceKind::Sphere(Sphere::new(Vector3::new(1.0, 0.0, -1.0), 5.0).unwrap());
+    let x = [1.0, 0.0, 4.0];
+    // b3 = n at x: everything null.
+    let s = state(&surface, x, Matrix3::identity());
+    let plan = plan_rolling_sphere(
+        &surface,
+        1.0,
+        &s,
+        &s,
+        &Timing::StepDuration(1.0),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(plan.null_steps(), (1..=10).collect::<Vec<_>>());
+    check(&surface, 1.0, &plan);
+    // A pure twist about the normal: solved with the holonomy-corrected rectangle.
+    let g = state(&surface, x, so3::exp(&Vector3::new(0.0, 0.0, 1.0)));
+    let plan = plan_rolling_sphere(
+        &surface,
+        1.0,
+        &s,
+        &g,
+        &Timing::StepDuration(1.0),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(plan.null_steps(), vec![1, 2, 10]);
+    check(&surface, 1.0, &plan);
+    // Antipodal start and goal.
+    let g = state(
+        &surface,
+        [1.0, 0.0, -6.0],
+        so3::exp(&Vector3::new(0.3, 0.0, 1.0)),
+    );
+    let plan = plan_rolling_sphere(
+        &surface,
+        1.0,
+        &s,
+        &g,
+        &Timing::StepDuration(1.0),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    assert!(plan.flags.iter().any(|f| f.step == Some(1)));
+    check(&surface, 1.0, &plan);
+}
+
+#[test]
+fn unsupported_surface_and_bad_radius() {
+    let torus = SurfaceKind::Torus(chaplygin_geometry::Torus::new(3.0, 1.0).unwrap());
+    let p = Plane::horizontal();
+    let s = ball_state(&p, Vector3::zeros(), Matrix3::identity());
+    let err = plan_rolling_sphere(
+        &torus,
+        1.0,
+        &s,
+        &s,
+        &Timing::StepDuration(1.0),
+        &PlanOptions::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(err, PlanError::UnsupportedSurface { .. }));
+    let plane = SurfaceKind::Plane(p);
+    let err = plan_rolling_sphere(
+        &plane,
+        0.0,
+        &s,
+        &s,
+        &Timing::StepDuration(1.0),
+        &PlanOptions::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(err, PlanError::System(_)));
+}
