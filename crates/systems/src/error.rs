@@ -12,7 +12,7 @@ pub enum Constraint {
     UnitVector,
     /// `n(x) . v = 0`: a heading or frame vector lies in the tangent plane.
     Tangent,
-    /// `gamma . sigma = 0` for a tangent frame.
+    /// `gamma . sigma = 0` and `gamma x sigma = n` for a tangent frame.
     FrameOrthogonal,
     /// `R^T R = I`, `det R = 1`: the attitude is a rotation.
     Rotation,
@@ -26,7 +26,9 @@ impl std::fmt::Display for Constraint {
             Self::OnSurface => "|phi(x)| (contact point on the surface)",
             Self::UnitVector => "||v| - 1| (unit heading / frame vector)",
             Self::Tangent => "|n(x) . v| (heading / frame vector tangent to the surface)",
-            Self::FrameOrthogonal => "|gamma . sigma| (orthogonal tangent frame)",
+            Self::FrameOrthogonal => {
+                "max(|gamma . sigma|, |gamma x sigma - n|) (orthogonal right-handed tangent frame)"
+            }
             Self::Rotation => "||R^T R - I|| (attitude a rotation)",
             Self::Finite => "non-finite component",
         })

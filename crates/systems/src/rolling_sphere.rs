@@ -198,7 +198,13 @@ impl<M: Surface> ConfigurationManifold<18> for RollingSphere<M> {
                     .max((s.sigma.norm() - 1.0).abs()),
             ),
             tangent: Some(n.dot(&s.gamma).abs().max(n.dot(&s.sigma).abs())),
-            frame: Some(s.gamma.dot(&s.sigma).abs()),
+            // Orthogonal and right-handed: gamma x sigma = n.
+            frame: Some(
+                s.gamma
+                    .dot(&s.sigma)
+                    .abs()
+                    .max((s.gamma.cross(&s.sigma) - n).norm()),
+            ),
             rotation: Some(rotation_residual(&s.attitude)),
         }
     }

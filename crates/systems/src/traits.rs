@@ -54,7 +54,8 @@ pub struct Residuals {
     pub unit: Option<f64>,
     /// `max |n(x) . v|` over the heading or frame vectors.
     pub tangent: Option<f64>,
-    /// `|gamma . sigma|` for a tangent frame.
+    /// `max(|gamma . sigma|, |gamma x sigma - n|)` for a tangent frame: orthogonal and
+    /// right-handed.
     pub frame: Option<f64>,
     /// `||R^T R - I||_F` for an attitude.
     pub rotation: Option<f64>,
