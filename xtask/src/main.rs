@@ -1,3 +1,376 @@
 //! `cargo xtask`: project tasks.
+//!
+//! - `controllability-audit [SPEC.json ...] [--samples N] [--depth K] [--seed S]
+//!   [--threads T] [--shard I/N] [--json OUT] [--tolerance TOL]`
+//! - `audit-merge A.json B.json ... [--json OUT]`
+//! - `brackets SPEC.json --depth K [--at name=value,...] [--json]`
+//! - `stlc SPEC.json --depth K [--at name=value,...]`
+//! - `bench-lie [--points N]`: the bracket + rank throughput of the knife edge on the torus
+//!   and the rolling disk on the sphere.
 
-fn main() {}
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
+use anyhow::{Context, Result, anyhow, bail};
+use chaplygin_lie::analysis::Analysis;
+use chaplygin_lie::audit::{AuditFile, AuditOptions, audit, markdown_table, merge};
+use chaplygin_lie::builtin::{Built, BuiltinRequest, SplitMix, SurfaceSpec, build, default_requests};
+use chaplygin_lie::field::format_field_normal;
+use chaplygin_lie::rank::{RankOptions, RankSummary};
+use chaplygin_lie::spec::{Loaded, load_path};
+use chaplygin_lie::sussmann::sussmann;
+use std::io::IsTerminal;
+use std::time::Instant;
+
+struct Args {
+    positional: Vec<String>,
+    flags: Vec<(String, Option<String>)>,
+}
+
+impl Args {
+    fn parse(raw: &[String], valueless: &[&str]) -> Result<Self> {
+        let mut positional = Vec::new();
+        let mut flags = Vec::new();
+        let mut it = raw.iter();
+        while let Some(a) = it.next() {
+            if let Some(name) = a.strip_prefix("--") {
+                if valueless.contains(&name) {
+                    flags.push((name.to_string(), None));
+                } else {
+                    let v = it.next().ok_or_else(|| anyhow!("--{name} needs a value"))?;
+                    flags.push((name.to_string(), Some(v.clone())));
+                }
+            } else {
+                positional.push(a.clone());
+            }
+        }
+        Ok(Self { positional, flags })
+    }
+    fn get(&self, name: &str) -> Option<&str> {
+        self.flags
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .and_then(|(_, v)| v.as_deref())
+    }
+    fn has(&self, name: &str) -> bool {
+        self.flags.iter().any(|(n, _)| n == name)
+    }
+    fn number<T: std::str::FromStr>(&self, name: &str) -> Result<Option<T>>
+    where
+        T::Err: std::fmt::Display,
+    {
+        self.get(name)
+            .map(|v| v.parse::<T>().map_err(|e| anyhow!("--{name} {v}: {e}")))
+            .transpose()
+    }
+    fn check_known(&self, known: &[&str]) -> Result<()> {
+        for (n, _) in &self.flags {
+            if !known.contains(&n.as_str()) {
+                bail!("unknown option --{n} (known: {})", known.join(", "));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn main() -> Result<()> {
+    let raw: Vec<String> = std::env::args().skip(1).collect();
+    let Some((command, rest)) = raw.split_first() else {
+        bail!("usage: cargo xtask <controllability-audit|audit-merge|brackets|stlc|bench-lie> ...");
+    };
+    match command.as_str() {
+        "controllability-audit" => controllability_audit(rest),
+        "audit-merge" => audit_merge(rest),
+        "brackets" => brackets(rest),
+        "stlc" => stlc(rest),
+        "bench-lie" => bench(rest),
+        other => bail!("unknown command `{other}`"),
+    }
+}
+
+fn load(path: &str) -> Result<Loaded> {
+    load_path(std::path::Path::new(path)).with_context(|| format!("in {path}"))
+}
+
+fn controllability_audit(raw: &[String]) -> Result<()> {
+    let args = Args::parse(raw, &["keep-margins"])?;
+    args.check_known(&["samples", "depth", "seed", "threads", "shard", "json", "tolerance", "keep-margins"])?;
+    let mut options = AuditOptions::default();
+    if let Some(n) = args.number("samples")? {
+        options.samples = n;
+    }
+    options.depth = args.number("depth")?;
+    options.seed = args.number("seed")?.unwrap_or(0);
+    options.keep_margins = args.has("keep-margins");
+    if let Some(t) = args.number("tolerance")? {
+        options.rank.tolerance = t;
+    }
+    if let Some(s) = args.get("shard") {
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| anyhow!("--shard expects I/N, found {s}"))?;
+        let (i, n): (usize, usize) = (i.parse()?, n.parse()?);
+        if n == 0 || i >= n {
+            bail!("--shard {s}: need 0 <= I < N");
+        }
+        options.shard = (i, n);
+    }
+    let threads: usize = args.number("threads")?.unwrap_or(0);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let systems: Vec<Built> = if args.positional.is_empty() {
+        default_requests()
+            .iter()
+            .map(build)
+            .collect::<Result<_, _>>()?
+    } else {
+        args.positional
+            .iter()
+            .map(|p| load(p).map(|l| l.built))
+            .collect::<Result<_>>()?
+    };
+    let tty = std::io::stderr().is_terminal();
+    let total = options.samples;
+    let mut reports = Vec::new();
+    let t0 = Instant::now();
+    for (k, built) in systems.iter().enumerate() {
+        let label = format!("[{}/{}] {} on {}", k + 1, systems.len(), built.system, built.surface);
+        let progress = |done: usize| {
+            if tty {
+                eprint!("\r{label}: {done}/{total}   ");
+            }
+        };
+        let report = pool.install(|| audit(built, &options, &progress))?;
+        if tty {
+            eprint!("\r");
+        }
+        eprintln!(
+            "{label}: rank {}..{} of {}, margin min {:.2e}, {:.3e} samples/s",
+            report.rank_min, report.rank_max, report.dimension, report.margin_min, report.samples_per_second
+        );
+        reports.push(report);
+    }
+    eprintln!("audit finished in {:.2} s on {} thread(s)", t0.elapsed().as_secs_f64(), pool.current_num_threads());
+    println!("{}", markdown_table(&reports));
+    let file = AuditFile { reports };
+    if let Some(path) = args.get("json") {
+        std::fs::write(path, serde_json::to_string_pretty(&file)?).with_context(|| format!("writing {path}"))?;
+        eprintln!("wrote {path}");
+    }
+    Ok(())
+}
+
+fn audit_merge(raw: &[String]) -> Result<()> {
+    let args = Args::parse(raw, &[])?;
+    args.check_known(&["json"])?;
+    let files = args
+        .positional
+        .iter()
+        .map(|p| -> Result<AuditFile> {
+            let text = std::fs::read_to_string(p).with_context(|| format!("reading {p}"))?;
+            serde_json::from_str(&text).with_context(|| format!("parsing {p}"))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let merged = merge(&files)?;
+    println!("{}", markdown_table(&merged.reports));
+    let text = serde_json::to_string_pretty(&merged)?;
+    match args.get("json") {
+        Some(path) => std::fs::write(path, text).with_context(|| format!("writing {path}"))?,
+        None => println!("{text}"),
+    }
+    Ok(())
+}
+
+/// `--at name=value,...` over the system's states (unnamed states 0); for a built-in
+/// system the point is then projected onto Q.
+fn point(loaded: &Loaded, at: Option<&str>) -> Result<Option<Vec<f64>>> {
+    let Some(at) = at else {
+        return Ok(loaded.equilibrium.clone());
+    };
+    let state = &loaded.built.symbolic.state;
+    let mut q = loaded.equilibrium.clone().unwrap_or_else(|| vec![0.0; state.len()]);
+    for part in at.split(',').filter(|p| !p.trim().is_empty()) {
+        let (name, value) = part
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--at: expected name=value, found `{part}`"))?;
+        let i = state
+            .iter()
+            .position(|s| s == name.trim())
+            .ok_or_else(|| anyhow!("--at: `{name}` is not a state ({})", state.join(", ")))?;
+        q[i] = value.trim().parse().with_context(|| format!("--at {name}"))?;
+    }
+    Ok(Some(q))
+}
+
+fn brackets(raw: &[String]) -> Result<()> {
+    let args = Args::parse(raw, &["json"])?;
+    args.check_known(&["depth", "at", "json", "tolerance"])?;
+    let [path] = args.positional.as_slice() else {
+        bail!("usage: cargo xtask brackets SPEC.json --depth K [--at name=value,...] [--json]");
+    };
+    let loaded = load(path)?;
+    let depth = args.number("depth")?.unwrap_or(loaded.built.depth);
+    let analysis = Analysis::lyndon(&loaded.built.symbolic, depth)?;
+    let mut options = RankOptions::default();
+    if let Some(t) = args.number("tolerance")? {
+        options.tolerance = t;
+    }
+    let at = args.get("at").map(|_| point(&loaded, args.get("at"))).transpose()?.flatten();
+    let rank = at.as_ref().map(|q| analysis.rank_at(q, &options)).transpose()?;
+    let listed: Vec<serde_json::Value> = analysis
+        .brackets()
+        .iter()
+        .map(|b| {
+            serde_json::json!({
+                "bracket": b.label,
+                "drift_degree": b.drift_degree,
+                "control_degrees": b.control_degrees,
+                "bad": b.is_bad(),
+                "field": format_field_normal(&b.field),
+            })
+        })
+        .collect();
+    if args.has("json") {
+        let out = serde_json::json!({"system": loaded.built.symbolic.name, "depth": depth,
+            "brackets": listed, "at": at, "rank": rank});
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!("{} (state {}), depth {depth}", loaded.built.symbolic.name, loaded.built.symbolic.state.join(", "));
+    for b in analysis.brackets() {
+        println!("{:<24} = {}", b.label, format_field_normal(&b.field));
+    }
+    if let Some(r) = rank {
+        println!(
+            "at {:?}: rank {} of {} (T_qQ dim {}), margin {:.3e}, singular values {:?}",
+            at.unwrap_or_default(),
+            r.summary.rank,
+            r.dimension,
+            r.summary.tangent_dimension,
+            r.summary.margin,
+            r.singular_values
+        );
+    }
+    Ok(())
+}
+
+fn stlc(raw: &[String]) -> Result<()> {
+    let args = Args::parse(raw, &["json"])?;
+    args.check_known(&["depth", "at", "json", "tolerance"])?;
+    let [path] = args.positional.as_slice() else {
+        bail!("usage: cargo xtask stlc SPEC.json --depth K [--at name=value,...]");
+    };
+    let loaded = load(path)?;
+    let depth = args.number("depth")?.unwrap_or(loaded.built.depth);
+    let q0 = point(&loaded, args.get("at"))?
+        .ok_or_else(|| anyhow!("no equilibrium: give \"equilibrium\" in the file or --at"))?;
+    let mut options = RankOptions::default();
+    if let Some(t) = args.number("tolerance")? {
+        options.tolerance = t;
+    }
+    let r = sussmann(&loaded.built.symbolic, &q0, depth, &options)?;
+    if args.has("json") {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+        return Ok(());
+    }
+    println!("{} at {q0:?}, depth {depth}", loaded.built.symbolic.name);
+    println!("accessibility rank {} of {}; good brackets span {}", r.accessibility_rank, r.dimension, r.good_rank);
+    for b in &r.bad {
+        println!("  bad {:<24} |B| = {:.3e}  residual {:.3e}  {}", b.label, b.norm, b.residual, b.reason);
+    }
+    println!("verdict: {} ({})", r.verdict, r.explanation);
+    Ok(())
+}
+
+fn bench(raw: &[String]) -> Result<()> {
+    let args = Args::parse(raw, &[])?;
+    args.check_known(&["points", "threads"])?;
+    let count: usize = args.number("points")?.unwrap_or(1 << 20);
+    let threads: usize = args.number("threads")?.unwrap_or(0);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let cases = [
+        ("knife_edge", SurfaceSpec::Torus { major_radius: 2.0, minor_radius: 1.0 }, None),
+        ("rolling_disk", SurfaceSpec::Sphere { radius: 1.0 }, None),
+        ("rolling_sphere", SurfaceSpec::Sphere { radius: 1.0 }, None),
+    ];
+    for (system, surface, depth) in cases {
+        let built = build(&BuiltinRequest {
+            system: system.into(),
+            surface,
+            disk_radius: None,
+            ball_radius: None,
+            depth,
+        })?;
+        let t = Instant::now();
+        let analysis = Analysis::lyndon(&built.symbolic, built.depth)?;
+        let compile = t.elapsed().as_secs_f64();
+        let n = built.symbolic.state.len();
+        // 4096 distinct sampled states, cycled: the cost measured is the evaluation.
+        let base: Vec<f64> = (0..4096u64)
+            .filter_map(|i| (built.sampler)(SplitMix::for_sample(9, i).next_u64()))
+            .flatten()
+            .collect();
+        let m = base.len() / n;
+        let points: Vec<f64> = (0..count).flat_map(|i| base[(i % m) * n..(i % m + 1) * n].iter().copied()).collect();
+        let options = RankOptions::default();
+        let run = |chunk: &[f64]| -> usize {
+            let mut ws = analysis.workspace();
+            let mut out: Vec<RankSummary> = Vec::with_capacity(chunk.len() / n);
+            analysis.rank_batch(chunk, &options, &mut ws, &mut out);
+            out.iter().filter(|r| r.rank == built.symbolic.dimension).count()
+        };
+        // Single thread, evaluation only (tape) and evaluation + rank.
+        let tape = analysis.tape();
+        let mut scratch = tape.batch_scratch();
+        let t = Instant::now();
+        let mut acc = 0.0;
+        for chunk in points.chunks(n * chaplygin_lie::tape::LANES) {
+            let lanes = chunk.len() / n;
+            for (i, lane) in tape.batch_inputs(&mut scratch).iter_mut().enumerate() {
+                for l in 0..lanes {
+                    lane[l] = chunk[l * n + i];
+                }
+            }
+            tape.run_batch(&mut scratch);
+            acc += tape.batch_output(&scratch, 0)[0];
+        }
+        let eval1 = count as f64 / t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let full1 = run(&points);
+        let rank1 = count as f64 / t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let per = (count / 64).max(1) * n;
+        let fullp: usize = pool.install(|| {
+            use rayon::prelude::*;
+            points.par_chunks(per).map(run).sum()
+        });
+        let rankp = count as f64 / t.elapsed().as_secs_f64();
+        // Single-point cost through the scalar tape path.
+        let t = Instant::now();
+        let single: u32 = 2000;
+        for i in 0..single as usize {
+            let q = &base[(i % m) * n..(i % m + 1) * n];
+            let _ = analysis.rank_at(q, &options)?;
+        }
+        let single_us = t.elapsed().as_secs_f64() / f64::from(single) * 1e6;
+        println!(
+            "{system} on {}: {} brackets, tape {} instrs / {} regs (compile {:.1} ms); \
+             tape only {:.2} M pts/s; tape+rank 1 thread {:.2} M/s, {} threads {:.2} M/s; \
+             single point {:.2} us; full rank {}/{} {}/{} [{acc:.1}]",
+            built.surface,
+            analysis.active().len(),
+            tape.len(),
+            tape.n_registers(),
+            compile * 1e3,
+            eval1 / 1e6,
+            rank1 / 1e6,
+            pool.current_num_threads(),
+            rankp / 1e6,
+            single_us,
+            full1,
+            count,
+            fullp,
+            count
+        );
+    }
+    Ok(())
+}

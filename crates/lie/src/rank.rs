@@ -190,7 +190,7 @@ impl RankWorkspace {
         } else {
             // x holds p rows of length d (row j = field j). QR-reduce the d columns of
             // that p x d matrix to R (d x d) by Householder, then Jacobi on R's columns.
-            householder_r(&mut self.x, p, d, &mut self.cols);
+            householder_r(&mut self.x, p, d, &mut self.cols, &mut self.householder);
             (d, d)
         };
         jacobi(&mut self.x, cols, len);
@@ -222,11 +222,12 @@ fn reflect(v: &[f64], beta: f64, c: &mut [f64], from: usize) {
 
 /// `x` holds a `p x d` matrix row-major (row j = field j). Replaces it by the `d x d`
 /// triangular factor `R` of its QR, stored column-major (column c at `c * d`).
-fn householder_r(x: &mut Vec<f64>, p: usize, d: usize, tmp: &mut Vec<f64>) {
+fn householder_r(x: &mut Vec<f64>, p: usize, d: usize, tmp: &mut Vec<f64>, v: &mut Vec<f64>) {
     // Work column-major: column c (length p) = component c of every field.
     tmp.clear();
     tmp.extend((0..d).flat_map(|c| (0..p).map(move |j| (j, c))).map(|(j, c)| x[j * d + c]));
-    let mut v = vec![0.0; p];
+    v.clear();
+    v.resize(p, 0.0);
     for s in 0..d.min(p) {
         let col = &tmp[s * p..(s + 1) * p];
         let nrm = norm2(&col[s..]).sqrt();
@@ -244,7 +245,7 @@ fn householder_r(x: &mut Vec<f64>, p: usize, d: usize, tmp: &mut Vec<f64>) {
         }
         let beta = 2.0 / vv;
         for c in s..d {
-            reflect(&v, beta, &mut tmp[c * p..(c + 1) * p], s);
+            reflect(v, beta, &mut tmp[c * p..(c + 1) * p], s);
         }
     }
     x.clear();
@@ -257,9 +258,12 @@ fn householder_r(x: &mut Vec<f64>, p: usize, d: usize, tmp: &mut Vec<f64>) {
 /// consecutively) until they are mutually orthogonal to rounding; their norms are then
 /// the singular values.
 fn jacobi(x: &mut [f64], cols: usize, len: usize) {
-    // 1e-15: the orthogonality a rotation can reach in double precision; 60 sweeps is
-    // far beyond the quadratic convergence (typically 5-8 sweeps).
-    const EPS: f64 = 1e-15;
+    // Columns whose cosine is below 1e-13 count as orthogonal: a residual cosine c
+    // perturbs the singular values by at most ~c relative, far below any rank tolerance
+    // (>= 1e-12 in practice), while a stricter bound can stall on rounding (rotations
+    // cannot push cosines much below ~1e-15 * len). 60 sweeps is far beyond the
+    // quadratic convergence (typically 3-6 sweeps).
+    const EPS: f64 = 1e-13;
     for _ in 0..60 {
         let mut rotated = false;
         for i in 0..cols {
@@ -273,7 +277,7 @@ fn jacobi(x: &mut [f64], cols: usize, len: usize) {
                     .zip(&x[j * len..(j + 1) * len])
                     .map(|(p, q)| p * q)
                     .sum();
-                if !(g.abs() > EPS * (a * b).sqrt()) || g == 0.0 {
+                if !(g * g > EPS * EPS * (a * b)) || g == 0.0 {
                     continue;
                 }
                 rotated = true;

@@ -1,1 +1,312 @@
-//! stub
+//! System files: a user-defined system in JSON, or a built-in system request.
+//!
+//! ```json
+//! { "name": "heisenberg",
+//!   "state": ["x", "y", "z"],
+//!   "parameters": {"a": 1.0},
+//!   "drift": ["0", "0", "0"],
+//!   "controls": [["1", "0", "-a*y/2"], ["0", "1", "a*x/2"]],
+//!   "constraints": [],
+//!   "sample": {"box": {"x": [-1, 1], "y": [-1, 1], "z": [-1, 1]}},
+//!   "equilibrium": {"x": 0, "y": 0, "z": 0},
+//!   "depth": 1 }
+//! ```
+//!
+//! `drift`, `constraints`, `parameters`, `equilibrium`, `sample` and `depth` are optional.
+//! A file with a `"system"` key is a [`BuiltinRequest`] instead
+//! (`{"system": "rolling_disk", "surface": {"type": "sphere", "radius": 2}, "disk_radius": 0.5}`).
+//! Errors name the field and, for formulas, the position in it.
+//!
+//! ```
+//! use chaplygin_lie::spec::{load_str, SpecError};
+//! let text = r#"{"name": "h", "state": ["x", "y", "z"],
+//!   "controls": [["1", "0", "-y/2"], ["0", "1", "x/2 + w"]]}"#;
+//! let err = load_str(text).unwrap_err();
+//! assert!(err.to_string().starts_with("controls[1][2]: at position 8: unknown symbol `w`"), "{err}");
+//! ```
+
+use crate::builtin::{Built, BuiltinError, BuiltinRequest, Sampler, SplitMix, build};
+use crate::expr::Expr;
+use crate::field::SymbolicSystem;
+use crate::parse::{ParseError, parse_with};
+use crate::tape::Tape;
+use nalgebra::{DMatrix, DVector};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use thiserror::Error;
+
+/// Errors in a system file.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SpecError {
+    /// Not valid JSON, or a field of the wrong type.
+    #[error("{0}")]
+    Json(String),
+    /// A formula that does not parse (field path, then position in the formula).
+    #[error("{field}: {source}")]
+    Parse {
+        /// `controls[1][2]`.
+        field: String,
+        /// The parse error with its position.
+        source: ParseError,
+    },
+    /// A vector of the wrong length.
+    #[error("{field}: expected {expected} components (one per state), found {found}")]
+    Dimension {
+        /// The field.
+        field: String,
+        /// The state dimension.
+        expected: usize,
+        /// What was given.
+        found: usize,
+    },
+    /// A name in `sample.box` or `equilibrium` that is not a state.
+    #[error("{field}: `{name}` is not a state (states: {states})")]
+    UnknownState {
+        /// The field.
+        field: String,
+        /// The name.
+        name: String,
+        /// The states.
+        states: String,
+    },
+    /// A state name repeated, or also a parameter.
+    #[error("{field}: duplicate name `{name}`")]
+    Duplicate {
+        /// The field.
+        field: String,
+        /// The name.
+        name: String,
+    },
+    /// An invalid built-in request.
+    #[error("built-in system: {0}")]
+    Builtin(#[from] BuiltinError),
+    /// The sample box is empty or inverted.
+    #[error("sample.box.{name}: [{lo}, {hi}] is not an interval")]
+    Interval {
+        /// The state.
+        name: String,
+        /// Lower end.
+        lo: f64,
+        /// Upper end.
+        hi: f64,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UserFile {
+    name: String,
+    state: Vec<String>,
+    #[serde(default)]
+    parameters: BTreeMap<String, f64>,
+    #[serde(default)]
+    drift: Option<Vec<String>>,
+    controls: Vec<Vec<String>>,
+    #[serde(default)]
+    constraints: Vec<String>,
+    #[serde(default)]
+    sample: Option<SampleSpec>,
+    #[serde(default)]
+    equilibrium: Option<BTreeMap<String, f64>>,
+    #[serde(default)]
+    depth: Option<usize>,
+    #[serde(default)]
+    dimension: Option<usize>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SampleSpec {
+    #[serde(rename = "box")]
+    bounds: BTreeMap<String, [f64; 2]>,
+}
+
+/// A loaded system file.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    /// The system with its sampler and default depth.
+    pub built: Built,
+    /// The equilibrium for Sussmann's check, when given.
+    pub equilibrium: Option<Vec<f64>>,
+}
+
+/// Loads a system file's text.
+pub fn load_str(text: &str) -> Result<Loaded, SpecError> {
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| SpecError::Json(format!("invalid JSON: {e}")))?;
+    if value.get("system").is_some() {
+        let request: BuiltinRequest = serde_json::from_value(value)
+            .map_err(|e| SpecError::Json(format!("built-in system request: {e}")))?;
+        return Ok(Loaded {
+            built: build(&request)?,
+            equilibrium: None,
+        });
+    }
+    let file: UserFile = serde_json::from_value(value)
+        .map_err(|e| SpecError::Json(format!("system file: {e}")))?;
+    user_system(file)
+}
+
+fn user_system(file: UserFile) -> Result<Loaded, SpecError> {
+    let n = file.state.len();
+    for (i, s) in file.state.iter().enumerate() {
+        if file.state[..i].contains(s) || file.parameters.contains_key(s) {
+            return Err(SpecError::Duplicate {
+                field: format!("state[{i}]"),
+                name: s.clone(),
+            });
+        }
+    }
+    let known_names = {
+        let mut k: Vec<String> = file.state.clone();
+        k.extend(file.parameters.keys().cloned());
+        k.join(", ")
+    };
+    let resolve = |name: &str| {
+        (file.state.iter().any(|s| s == name) || file.parameters.contains_key(name))
+            .then(|| Expr::symbol(name))
+    };
+    let known = || known_names.clone();
+    let formula = |field: String, text: &str| {
+        parse_with(text, &resolve, &known).map_err(|source| SpecError::Parse { field, source })
+    };
+    let vector = |field: &str, texts: &[String]| -> Result<Vec<Expr>, SpecError> {
+        if texts.len() != n {
+            return Err(SpecError::Dimension {
+                field: field.into(),
+                expected: n,
+                found: texts.len(),
+            });
+        }
+        texts
+            .iter()
+            .enumerate()
+            .map(|(i, t)| formula(format!("{field}[{i}]"), t))
+            .collect()
+    };
+    let drift = file.drift.as_ref().map(|d| vector("drift", d)).transpose()?;
+    let controls = file
+        .controls
+        .iter()
+        .enumerate()
+        .map(|(i, g)| vector(&format!("controls[{i}]"), g))
+        .collect::<Result<Vec<_>, _>>()?;
+    let constraints = file
+        .constraints
+        .iter()
+        .enumerate()
+        .map(|(i, c)| formula(format!("constraints[{i}]"), c))
+        .collect::<Result<Vec<_>, _>>()?;
+    let states = || file.state.join(", ");
+    let index = |field: &str, name: &str| {
+        file.state
+            .iter()
+            .position(|s| s == name)
+            .ok_or_else(|| SpecError::UnknownState {
+                field: field.into(),
+                name: name.into(),
+                states: states(),
+            })
+    };
+    let mut bounds = vec![[-1.0, 1.0]; n];
+    if let Some(sample) = &file.sample {
+        for (name, b) in &sample.bounds {
+            let i = index("sample.box", name)?;
+            if !(b[0] <= b[1]) {
+                return Err(SpecError::Interval {
+                    name: name.clone(),
+                    lo: b[0],
+                    hi: b[1],
+                });
+            }
+            bounds[i] = *b;
+        }
+    }
+    let equilibrium = match &file.equilibrium {
+        None => None,
+        Some(map) => {
+            let mut q = vec![0.0; n];
+            for (name, v) in map {
+                q[index("equilibrium", name)?] = *v;
+            }
+            Some(q)
+        }
+    };
+    let symbolic = SymbolicSystem {
+        name: file.name.clone(),
+        state: file.state.clone(),
+        drift,
+        controls,
+        constraints,
+        dimension: file.dimension.unwrap_or(n.saturating_sub(file.constraints.len())),
+        parameters: file.parameters.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+    };
+    let sampler = constraint_sampler(&symbolic, bounds);
+    Ok(Loaded {
+        built: Built {
+            system: file.name.clone(),
+            surface: "-".into(),
+            depth: file.depth.unwrap_or(2),
+            symbolic,
+            sampler,
+        },
+        equilibrium,
+    })
+}
+
+/// Uniform in the box, then (if there are constraints) Gauss-Newton onto `c(q) = 0` with
+/// minimum-norm steps `dq = -J^T (J J^T)^+ c`.
+fn constraint_sampler(system: &SymbolicSystem, bounds: Vec<[f64; 2]>) -> Sampler {
+    let n = system.state.len();
+    let k = system.constraints.len();
+    let mut outputs = system.constraints.clone();
+    outputs.extend(system.constraint_jacobian().into_iter().flatten());
+    let params = system.parameters.clone();
+    let tape = Tape::compile(&outputs, &system.state, &|name| {
+        params.iter().find(|(p, _)| p == name).map(|(_, v)| *v)
+    });
+    Arc::new(move |seed| {
+        let mut rng = SplitMix::for_sample(seed, 0);
+        let tape = tape.as_ref().ok()?;
+        let mut out = vec![0.0; tape.n_outputs()];
+        let mut scratch = Vec::new();
+        // 16 restarts of 60 Gauss-Newton steps: quadratic convergence needs ~6 from a
+        // good start; restarts cover starts near singular points of the constraints.
+        for _ in 0..16 {
+            let mut q: Vec<f64> = bounds.iter().map(|b| rng.range(b[0], b[1])).collect();
+            if k == 0 {
+                return Some(q);
+            }
+            for _ in 0..60 {
+                tape.eval(&q, &mut out, &mut scratch);
+                let c = DVector::from_column_slice(&out[..k]);
+                let scale = q.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+                // Converged to a few ulps of the state's size.
+                if c.amax() <= 1e-13 * scale {
+                    return Some(q);
+                }
+                let j = DMatrix::from_row_slice(k, n, &out[k..k + k * n]);
+                let jjt = &j * j.transpose();
+                let Ok(step) = jjt.pseudo_inverse(1e-14) else {
+                    break;
+                };
+                let dq = j.transpose() * (step * c);
+                for (qi, d) in q.iter_mut().zip(dq.iter()) {
+                    *qi -= d;
+                }
+                if q.iter().any(|x| !x.is_finite()) {
+                    break;
+                }
+            }
+        }
+        None
+    })
+}
+
+/// Loads a system file from disk.
+pub fn load_path(path: &std::path::Path) -> Result<Loaded, SpecError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| SpecError::Json(format!("cannot read {}: {e}", path.display())))?;
+    load_str(&text)
+}
