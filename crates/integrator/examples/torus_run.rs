@@ -5,38 +5,33 @@
 
 #![allow(clippy::print_stdout)] // an example reports on stdout
 
-use chaplygin_geometry::{Surface, Torus};
+use chaplygin_geometry::Torus;
+use chaplygin_integrator::reference::torus_knife_edge;
 use chaplygin_integrator::{IntegratorConfig, Method, Segment, Trajectory, simulate};
-use chaplygin_systems::{KnifeEdge, KnifeEdgeState};
-use nalgebra::{Vector2, Vector3};
+use chaplygin_systems::KnifeEdge;
 use std::time::Instant;
 
 fn run(
     knife: &KnifeEdge<Torus>,
     q0: &nalgebra::SVector<f64, 6>,
+    segments: &[Segment<2>],
     config: &IntegratorConfig,
 ) -> Result<(Trajectory<6>, f64), chaplygin_integrator::IntegratorError> {
-    let segments = [Segment::new(1000.0, Vector2::new(1.0, 0.3))];
     // Best of several repetitions: the figure is the cost of the run, not of a cold cache.
     let mut best = f64::INFINITY;
-    let mut traj = simulate(knife, q0, &segments, config, None)?;
+    let mut traj = simulate(knife, q0, segments, config, None)?;
     for _ in 0..20 {
         let start = Instant::now();
-        traj = simulate(knife, q0, &segments, config, None)?;
+        traj = simulate(knife, q0, segments, config, None)?;
         best = best.min(start.elapsed().as_secs_f64());
     }
     Ok((traj, best))
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let torus = Torus::new(5.0, 2.0)?;
-    // Start on the outer equator heading along the tube's meridian turned by 45 degrees.
-    let x = Vector3::new(7.0, 0.0, 0.0);
-    let n = torus.normal(&x);
-    let heading =
-        (Vector3::new(0.0, 1.0, 1.0) - n * n.dot(&Vector3::new(0.0, 1.0, 1.0))).normalize();
-    let knife = KnifeEdge::new(torus);
-    let q0 = KnifeEdgeState { x, heading }.to_vector();
+    // The shared reference problem (also the criterion bench's and the drift test's).
+    let reference = torus_knife_edge(1000.0)?;
+    let (knife, q0, segments) = (reference.system, reference.start, reference.segments);
     for (label, config) in [
         ("DOP853 1e-12, projection", IntegratorConfig::default()),
         (
@@ -69,7 +64,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             },
         ),
     ] {
-        let (traj, seconds) = match run(&knife, &q0, &config) {
+        let (traj, seconds) = match run(&knife, &q0, &segments, &config) {
             Ok(result) => result,
             Err(e) => {
                 println!("{label:30} failed: {e}");
@@ -89,7 +84,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     // Accuracy of the headline run: against DOP853 at 1e-13 (both projected).
-    let segments = [Segment::new(1000.0, Vector2::new(1.0, 0.3))];
     let a = simulate(&knife, &q0, &segments, &IntegratorConfig::default(), None)?;
     let tight = IntegratorConfig {
         rtol: 1e-13,

@@ -19,6 +19,7 @@
 pub mod config;
 pub mod error;
 pub mod ode;
+pub mod reference;
 pub mod rkmk;
 pub mod schedule;
 pub mod tableau;

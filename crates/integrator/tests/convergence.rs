@@ -10,25 +10,18 @@
 
 #![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
 
-use chaplygin_geometry::{Surface, Torus};
+use chaplygin_geometry::Torus;
 use chaplygin_integrator::ode::{AdaptiveOptions, AdaptiveScheme, AdaptiveSolver};
+use chaplygin_integrator::reference::torus_knife_edge;
 use chaplygin_integrator::{IntegratorConfig, Method, Segment, simulate};
-use chaplygin_systems::{ControlAffine, KnifeEdge, KnifeEdgeState};
-use nalgebra::{SVector, Vector2, Vector3};
+use chaplygin_systems::{ControlAffine, KnifeEdge};
+use nalgebra::{SVector, Vector2};
 
 const T: f64 = 10.0;
 
 fn setup() -> (KnifeEdge<Torus>, SVector<f64, 6>, Vector2<f64>) {
-    let torus = Torus::new(5.0, 2.0).unwrap();
-    let x = Vector3::new(7.0, 0.0, 0.0);
-    let n = torus.normal(&x);
-    let v = Vector3::new(0.0, 1.0, 1.0);
-    let heading = (v - n * n.dot(&v)).normalize();
-    (
-        KnifeEdge::new(torus),
-        KnifeEdgeState { x, heading }.to_vector(),
-        Vector2::new(1.0, 0.3),
-    )
+    let r = torus_knife_edge(T).unwrap();
+    (r.system, r.start, r.segments[0].controls)
 }
 
 fn slope(points: &[(f64, f64)]) -> f64 {

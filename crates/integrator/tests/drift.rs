@@ -3,21 +3,15 @@
 
 #![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
 
-use chaplygin_geometry::{Surface, Torus};
+use chaplygin_geometry::Torus;
+use chaplygin_integrator::reference::torus_knife_edge;
 use chaplygin_integrator::{IntegratorConfig, IntegratorError, Method, Segment, simulate};
-use chaplygin_systems::{KnifeEdge, KnifeEdgeState};
-use nalgebra::{SVector, Vector2, Vector3};
+use chaplygin_systems::KnifeEdge;
+use nalgebra::{SVector, Vector2};
 
 fn setup() -> (KnifeEdge<Torus>, SVector<f64, 6>) {
-    let torus = Torus::new(5.0, 2.0).unwrap();
-    let x = Vector3::new(7.0, 0.0, 0.0);
-    let n = torus.normal(&x);
-    let v = Vector3::new(0.0, 1.0, 1.0);
-    let heading = (v - n * n.dot(&v)).normalize();
-    (
-        KnifeEdge::new(torus),
-        KnifeEdgeState { x, heading }.to_vector(),
-    )
+    let r = torus_knife_edge(1000.0).unwrap();
+    (r.system, r.start)
 }
 
 fn run(
