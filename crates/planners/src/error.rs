@@ -65,6 +65,17 @@ pub enum PlanError {
         /// Its largest rate.
         rate: f64,
     },
+    /// A request option or field is invalid (e.g. `ruling_family` not 1 or 2, or a state
+    /// of the wrong system).
+    #[error("invalid `{option}` = {value}: {requirement}")]
+    InvalidOption {
+        /// Which option.
+        option: &'static str,
+        /// Its value (NaN when not a number).
+        value: f64,
+        /// What it must be.
+        requirement: &'static str,
+    },
     /// A system parameter (radius) is invalid.
     #[error("invalid system: {0}")]
     System(#[from] SystemError),

@@ -12,12 +12,15 @@
 //!
 //! Entry points: [`plan_knife_edge`], [`plan_rolling_disk`], [`plan_rolling_sphere`]
 //! (each dispatching on a [`SurfaceKind`]); the per-surface planners live in
-//! [`knife_edge`], [`rolling_disk`], [`rolling_sphere`].
+//! [`knife_edge`], [`rolling_disk`], [`rolling_sphere`]. [`request::plan`] takes and
+//! returns plain structs mirroring the JSON of `chaplygin plan`. The derivation of every
+//! correction to the printed formulas is in `docs/planners.md`.
 
 pub mod common;
 pub mod error;
 pub mod knife_edge;
 pub mod plan;
+pub mod request;
 pub mod rolling_disk;
 pub mod rolling_sphere;
 pub mod timing;

@@ -234,3 +234,92 @@ fn unsupported_surface_and_bad_radius() {
     .unwrap_err();
     assert!(matches!(err, PlanError::System(_)));
 }
+
+/// ERRATA check: the printed order of 5.4.1 (slip to x4, then the planar twist
+/// rectangle at x4 by Phi = angle(b2^4, b2^a), then the final roll) does not close on
+/// the sphere. Steps 1-2 are shared with the corrected plan; the slip and the rectangle
+/// are rebuilt here independently with the systems' exact flow.
+#[test]
+fn printed_sphere_twist_order_misses_the_goal() {
+    use chaplygin_geometry::s2;
+    use chaplygin_systems::{ExactFlow, RollingSphere};
+    use nalgebra::{SVector, Vector2};
+    use std::f64::consts::{PI, TAU};
+    let sphere = Sphere::centered(10.0).unwrap();
+    let surface = SurfaceKind::Sphere(sphere.clone());
+    let r_s = 2.0;
+    let rho = r_s / 10.0;
+    let r0 = Matrix3::new(H, H, 0.0, -H, H, 0.0, 0.0, 0.0, 1.0);
+    let xf = Vector3::repeat(10.0 / 3f64.sqrt());
+    let plan = plan_rolling_sphere(
+        &surface,
+        r_s,
+        &state(&surface, [10.0, 0.0, 0.0], r0),
+        &ball_state(&sphere, xf, Matrix3::identity()),
+        &Timing::StepDuration(2.0),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    let system = RollingSphere::new(sphere, r_s).unwrap();
+    let roll = |q: &SVector<f64, 18>, axis: &Vector3<f64>, psi: f64| {
+        let s = RollingSphereState::from_vector(q);
+        let u = Vector2::new(axis.dot(&s.gamma), axis.dot(&s.sigma)) * psi;
+        system.exact_flow(q, &u, 1.0).unwrap()
+    };
+    let mut q = plan.waypoints[1].to_vector();
+    // The auxiliary state (x4, R^a) from the goal (b3f = e3, nf = xf / 10).
+    let nf = xf / 10.0;
+    let b3f = Vector3::z();
+    let chi_a = b3f.cross(&nf).normalize();
+    let alpha_a = s2::angle_between(&b3f, &nf);
+    let n4 = so3::exp(&(chi_a * (rho * alpha_a))) * nf;
+    let r_a = so3::exp(&(chi_a * ((1.0 + rho) * alpha_a)));
+    // Slip x2 -> x4 with the smallest l that has a midpoint.
+    let n2 = RollingSphereState::from_vector(&q).x / 10.0;
+    let delta = s2::angle_between(&n2, &n4);
+    let (l, n3, sign) = (1..100u32)
+        .find_map(|l| {
+            let alpha = TAU * (f64::from(l) * rho).fract();
+            let a = alpha.cos() / (delta / 2.0).cos();
+            (a.abs() <= 1.0).then(|| {
+                let n3 =
+                    (n2 + n4).normalize() * a + n2.cross(&n4).normalize() * (1.0 - a * a).sqrt();
+                (l, n3, alpha.sin().signum())
+            })
+        })
+        .unwrap();
+    let psi = TAU * f64::from(l);
+    q = roll(&q, &(n2.cross(&n3).normalize() * sign), psi);
+    q = roll(&q, &(n3.cross(&n4).normalize() * sign), psi);
+    let at4 = RollingSphereState::from_vector(&q);
+    assert!(
+        (at4.x / 10.0 - n4).norm() < 1e-12,
+        "the slip itself reaches x4"
+    );
+    // The printed twist at x4.
+    let phi = s2::signed_angle(
+        &at4.attitude.column(1).into_owned(),
+        &r_a.column(1).into_owned(),
+        &n4,
+    );
+    for (c, psi) in [
+        (Vector2::new(0.0, 1.0), PI / 2.0),
+        (Vector2::new(1.0, 0.0), phi / 2.0),
+        (Vector2::new(0.0, -1.0), PI),
+        (Vector2::new(-1.0, 0.0), phi / 2.0),
+        (Vector2::new(0.0, 1.0), PI / 2.0),
+    ] {
+        let s = RollingSphereState::from_vector(&q);
+        q = roll(&q, &(s.gamma * c.x + s.sigma * c.y), psi);
+    }
+    q = roll(&q, &-chi_a, alpha_a);
+    let end = RollingSphereState::from_vector(&q);
+    let dx = (end.x - xf).norm();
+    let dr = so3::log(&end.attitude).norm();
+    eprintln!(
+        "printed 5.4.1 order on Example 5.4.2: l = {l}, Phi = {phi}, miss dx = {dx}, dR = {dr}"
+    );
+    // ERRATA reports 0.034 and 0.064 rad for this example; anything above 1e-3 is a miss
+    // by six orders of the goal tolerance.
+    assert!(dx > 1e-3 && dr > 1e-3, "printed plan: dx {dx}, dR {dr}");
+}

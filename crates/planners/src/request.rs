@@ -1,0 +1,309 @@
+//! Plain structs mirroring the request and response JSON of `chaplygin plan` (issue 4),
+//! so that the CLI only (de)serialises: [`plan`] does the rest. Serde-free.
+
+use crate::common::SurfaceKind;
+use crate::error::PlanError;
+use crate::plan::{Flag, Plan, PlanInfo, PlanOptions, PlanSegment, RulingFamily, TerminalError};
+use crate::timing::Timing;
+use crate::{plan_knife_edge, plan_rolling_disk, plan_rolling_sphere};
+use chaplygin_geometry::Surface;
+use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState, default_frame};
+use nalgebra::{Matrix3, Vector3};
+
+/// `"system"` with its radius (`"disk_radius"`, `"ball_radius"`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SystemSpec {
+    /// `"knife_edge"`.
+    KnifeEdge,
+    /// `"rolling_disk"` with `"disk_radius"`.
+    RollingDisk {
+        /// `r`.
+        disk_radius: f64,
+    },
+    /// `"rolling_sphere"` with `"ball_radius"`.
+    RollingSphere {
+        /// `r_s`.
+        ball_radius: f64,
+    },
+}
+
+/// A state, in the formats of `chaplygin simulate`, as plain arrays.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StateSpec {
+    /// Knife edge `(x, gamma)`.
+    KnifeEdge {
+        /// `x`.
+        x: [f64; 3],
+        /// `gamma`.
+        heading: [f64; 3],
+    },
+    /// Rolling disk `(x, gamma, omega_r, omega_s)`.
+    RollingDisk {
+        /// `x`.
+        x: [f64; 3],
+        /// `gamma`.
+        heading: [f64; 3],
+        /// `omega_r`.
+        omega_r: f64,
+        /// `omega_s`.
+        omega_s: f64,
+    },
+    /// Rolling sphere `(x, R)` and optionally the transported frame.
+    RollingSphere {
+        /// `x`.
+        x: [f64; 3],
+        /// `R`, row by row.
+        attitude: [[f64; 3]; 3],
+        /// `(gamma, sigma)`; `None`: the systems' `default_frame` at `x`.
+        frame: Option<([f64; 3], [f64; 3])>,
+    },
+}
+
+/// The request of `chaplygin plan`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanRequest {
+    /// The system and its radius.
+    pub system: SystemSpec,
+    /// The surface.
+    pub surface: SurfaceKind,
+    /// The start state.
+    pub start: StateSpec,
+    /// `"goal"`.
+    pub goal: StateSpec,
+    /// `"step_duration"` or `"switch_times"`.
+    pub timing: Timing,
+    /// `"options"` (`ruling_family`, `project_onto_manifold`); verification defaults to
+    /// [`VerifyMode::Auto`](crate::VerifyMode::Auto).
+    pub options: PlanOptions,
+}
+
+/// A control value: a number, or the ball's axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ControlValue {
+    /// A scalar control.
+    Scalar(f64),
+    /// A vector (the rolling sphere's `axis`).
+    Vector([f64; 3]),
+}
+
+/// One response segment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResponseSegment {
+    /// `"duration"`.
+    pub duration: f64,
+    /// `"controls"`: name and value, with the names of `chaplygin simulate`.
+    pub controls: Vec<(&'static str, ControlValue)>,
+    /// `"label"`.
+    pub label: String,
+}
+
+/// The response of `chaplygin plan`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanResponse {
+    /// `"segments"`.
+    pub segments: Vec<ResponseSegment>,
+    /// `"waypoints"`.
+    pub waypoints: Vec<StateSpec>,
+    /// `"final"`: the state reached by integrating the segments (None if not verified).
+    pub final_state: Option<StateSpec>,
+    /// `"error"` (None if not verified).
+    pub error: Option<TerminalError>,
+    /// `"flags"`.
+    pub flags: Vec<String>,
+    /// Slip turns, twist angle, ruling family.
+    pub info: PlanInfo,
+}
+
+impl RulingFamily {
+    /// `1` -> `First`, `2` -> `Second` (the JSON's `"ruling_family"`).
+    pub fn from_index(index: i64) -> Result<Self, PlanError> {
+        match index {
+            1 => Ok(Self::First),
+            2 => Ok(Self::Second),
+            other => Err(PlanError::InvalidOption {
+                option: "ruling_family",
+                value: other as f64,
+                requirement: "must be 1 or 2",
+            }),
+        }
+    }
+}
+
+fn mismatch(expected: &'static str) -> PlanError {
+    PlanError::InvalidOption {
+        option: "state",
+        value: f64::NAN,
+        requirement: expected,
+    }
+}
+
+fn knife(s: &StateSpec) -> Result<KnifeEdgeState, PlanError> {
+    match s {
+        StateSpec::KnifeEdge { x, heading } => Ok(KnifeEdgeState {
+            x: Vector3::from(*x),
+            heading: Vector3::from(*heading),
+        }),
+        _ => Err(mismatch("a knife-edge state {x, heading}")),
+    }
+}
+
+fn disk(s: &StateSpec) -> Result<RollingDiskState, PlanError> {
+    match s {
+        StateSpec::RollingDisk {
+            x,
+            heading,
+            omega_r,
+            omega_s,
+        } => Ok(RollingDiskState {
+            x: Vector3::from(*x),
+            heading: Vector3::from(*heading),
+            roll_rate: *omega_r,
+            steer_rate: *omega_s,
+        }),
+        _ => Err(mismatch(
+            "a rolling-disk state {x, heading, omega_r, omega_s}",
+        )),
+    }
+}
+
+fn normal(surface: &SurfaceKind, x: &Vector3<f64>) -> Vector3<f64> {
+    match surface {
+        SurfaceKind::Plane(m) => m.normal(x),
+        SurfaceKind::Sphere(m) => m.normal(x),
+        SurfaceKind::Hyperboloid(m) => m.normal(x),
+        SurfaceKind::Torus(m) => m.normal(x),
+    }
+}
+
+fn ball(surface: &SurfaceKind, s: &StateSpec) -> Result<RollingSphereState, PlanError> {
+    match s {
+        StateSpec::RollingSphere { x, attitude, frame } => {
+            let x = Vector3::from(*x);
+            let a = attitude;
+            let attitude = Matrix3::new(
+                a[0][0], a[0][1], a[0][2], a[1][0], a[1][1], a[1][2], a[2][0], a[2][1], a[2][2],
+            );
+            let (gamma, sigma) = match frame {
+                Some((g, s)) => (Vector3::from(*g), Vector3::from(*s)),
+                None => default_frame(&normal(surface, &x)),
+            };
+            Ok(RollingSphereState {
+                x,
+                attitude,
+                gamma,
+                sigma,
+            })
+        }
+        _ => Err(mismatch("a rolling-sphere state {x, attitude}")),
+    }
+}
+
+fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn knife_out(s: &KnifeEdgeState) -> StateSpec {
+    StateSpec::KnifeEdge {
+        x: arr(&s.x),
+        heading: arr(&s.heading),
+    }
+}
+
+fn disk_out(s: &RollingDiskState) -> StateSpec {
+    StateSpec::RollingDisk {
+        x: arr(&s.x),
+        heading: arr(&s.heading),
+        omega_r: s.roll_rate,
+        omega_s: s.steer_rate,
+    }
+}
+
+fn ball_out(s: &RollingSphereState) -> StateSpec {
+    let r = &s.attitude;
+    StateSpec::RollingSphere {
+        x: arr(&s.x),
+        attitude: [
+            [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
+            [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
+            [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
+        ],
+        frame: Some((arr(&s.gamma), arr(&s.sigma))),
+    }
+}
+
+fn respond<S, C>(
+    plan: &Plan<S, C>,
+    state: fn(&S) -> StateSpec,
+    controls: fn(&C) -> Vec<(&'static str, ControlValue)>,
+) -> PlanResponse {
+    let segment = |s: &PlanSegment<C>| ResponseSegment {
+        duration: s.duration,
+        controls: controls(&s.controls),
+        label: s.label.to_owned(),
+    };
+    PlanResponse {
+        segments: plan.segments.iter().map(segment).collect(),
+        waypoints: plan.waypoints.iter().map(state).collect(),
+        final_state: plan.verification.as_ref().map(|v| state(&v.final_state)),
+        error: plan.verification.as_ref().map(|v| v.error),
+        flags: plan.flags.iter().map(Flag::to_string).collect(),
+        info: plan.info.clone(),
+    }
+}
+
+/// Plans the request: the library side of `chaplygin plan`.
+///
+/// ```
+/// use chaplygin_planners::request::{plan, PlanRequest, StateSpec, SystemSpec};
+/// use chaplygin_planners::{PlanOptions, SurfaceKind, Timing};
+/// use chaplygin_geometry::Plane;
+/// let response = plan(&PlanRequest {
+///     system: SystemSpec::KnifeEdge,
+///     surface: SurfaceKind::Plane(Plane::horizontal()),
+///     start: StateSpec::KnifeEdge { x: [2.0, 2.0, 0.0], heading: [0.0, 1.0, 0.0] },
+///     goal: StateSpec::KnifeEdge { x: [0.0, 0.0, 0.0], heading: [1.0, 0.0, 0.0] },
+///     timing: Timing::StepDuration(2.0),
+///     options: PlanOptions::default(),
+/// }).unwrap();
+/// assert_eq!(response.segments.len(), 3);
+/// assert_eq!(response.segments[0].controls[1].0, "turn_rate");
+/// assert!(response.error.unwrap().position < 1e-12);
+/// ```
+pub fn plan(request: &PlanRequest) -> Result<PlanResponse, PlanError> {
+    let (surface, timing, options) = (&request.surface, &request.timing, &request.options);
+    match request.system {
+        SystemSpec::KnifeEdge => {
+            let (s, g) = (knife(&request.start)?, knife(&request.goal)?);
+            let p = plan_knife_edge(surface, &s, &g, timing, options)?;
+            Ok(respond(&p, knife_out, |c| {
+                vec![
+                    ("speed", ControlValue::Scalar(c.speed)),
+                    ("turn_rate", ControlValue::Scalar(c.turn_rate)),
+                ]
+            }))
+        }
+        SystemSpec::RollingDisk { disk_radius } => {
+            let (s, g) = (disk(&request.start)?, disk(&request.goal)?);
+            let p = plan_rolling_disk(surface, disk_radius, &s, &g, timing, options)?;
+            Ok(respond(&p, disk_out, |c| {
+                vec![
+                    ("roll_accel", ControlValue::Scalar(c.roll_accel)),
+                    ("steer_accel", ControlValue::Scalar(c.steer_accel)),
+                ]
+            }))
+        }
+        SystemSpec::RollingSphere { ball_radius } => {
+            let (s, g) = (
+                ball(surface, &request.start)?,
+                ball(surface, &request.goal)?,
+            );
+            let p = plan_rolling_sphere(surface, ball_radius, &s, &g, timing, options)?;
+            Ok(respond(&p, ball_out, |c| {
+                vec![
+                    ("axis", ControlValue::Vector(arr(&c.axis))),
+                    ("rate", ControlValue::Scalar(c.rate)),
+                ]
+            }))
+        }
+    }
+}
