@@ -99,7 +99,11 @@ impl<M: Surface> ControlAffine<6, 2> for KnifeEdge<M> {
 }
 
 /// Residuals shared by the heading and sigma forms: `x` on `M`, `v` unit and tangent.
-fn heading_residuals<M: Surface>(surface: &M, x: &Vector3<f64>, v: &Vector3<f64>) -> Residuals {
+pub(crate) fn heading_residuals<M: Surface>(
+    surface: &M,
+    x: &Vector3<f64>,
+    v: &Vector3<f64>,
+) -> Residuals {
     Residuals {
         surface: surface.phi(x).abs(),
         unit: Some((v.norm() - 1.0).abs()),
@@ -109,7 +113,11 @@ fn heading_residuals<M: Surface>(surface: &M, x: &Vector3<f64>, v: &Vector3<f64>
 }
 
 /// Constraints of `Q` for `(x, v)`: `phi(x)`, `|v|^2 - 1`, `grad phi(x) . v`.
-fn heading_constraints<M: Surface, S: Real>(surface: &M, x: &Vector3<S>, v: &Vector3<S>) -> Vec<S> {
+pub(crate) fn heading_constraints<M: Surface, S: Real>(
+    surface: &M,
+    x: &Vector3<S>,
+    v: &Vector3<S>,
+) -> Vec<S> {
     vec![
         surface.phi(x),
         v.dot(v) - S::one(),
@@ -128,21 +136,28 @@ pub(crate) fn project_heading<M: Surface>(
     Ok((x, v))
 }
 
-impl<M: Surface> ConfigurationManifold<6> for KnifeEdge<M> {
-    fn dimension(&self) -> usize {
-        3
-    }
-    fn residuals(&self, q: &SVector<f64, 6>) -> Residuals {
-        heading_residuals(&self.surface, &vec3(q, 0), &vec3(q, 3))
-    }
-    fn constraints<S: Real>(&self, q: &SVector<S, 6>) -> Vec<S> {
-        heading_constraints(&self.surface, &vec3(q, 0), &vec3(q, 3))
-    }
-    fn project(&self, q: &SVector<f64, 6>) -> Result<SVector<f64, 6>, SystemError> {
-        let (x, heading) = project_heading(&self.surface, &vec3(q, 0), &vec3(q, 3))?;
-        Ok(KnifeEdgeState { x, heading }.to_vector())
-    }
+/// `Q = {(x, v): x in M, |v| = 1, v in T_x M}`: the same manifold for the heading form
+/// (`v = gamma`, (3.3)) and the sigma form (`v = sigma`).
+macro_rules! unit_tangent_manifold {
+    ($system:ident) => {
+        impl<M: Surface> ConfigurationManifold<6> for $system<M> {
+            fn dimension(&self) -> usize {
+                3
+            }
+            fn residuals(&self, q: &SVector<f64, 6>) -> Residuals {
+                heading_residuals(&self.surface, &vec3(q, 0), &vec3(q, 3))
+            }
+            fn constraints<S: Real>(&self, q: &SVector<S, 6>) -> Vec<S> {
+                heading_constraints(&self.surface, &vec3(q, 0), &vec3(q, 3))
+            }
+            fn project(&self, q: &SVector<f64, 6>) -> Result<SVector<f64, 6>, SystemError> {
+                let (x, heading) = project_heading(&self.surface, &vec3(q, 0), &vec3(q, 3))?;
+                Ok(KnifeEdgeState { x, heading }.to_vector())
+            }
+        }
+    };
 }
+unit_tangent_manifold!(KnifeEdge);
 
 /// The knife edge in the sigma form (3.4)-(3.5), state `(x, sigma)` with
 /// `sigma = n x gamma`: `xdot = -V S(n) sigma`,
@@ -192,24 +207,7 @@ impl<M: Surface> ControlAffine<6, 2> for KnifeEdgeSigma<M> {
     }
 }
 
-impl<M: Surface> ConfigurationManifold<6> for KnifeEdgeSigma<M> {
-    fn dimension(&self) -> usize {
-        3
-    }
-    fn residuals(&self, q: &SVector<f64, 6>) -> Residuals {
-        heading_residuals(&self.surface, &vec3(q, 0), &vec3(q, 3))
-    }
-    fn constraints<S: Real>(&self, q: &SVector<S, 6>) -> Vec<S> {
-        heading_constraints(&self.surface, &vec3(q, 0), &vec3(q, 3))
-    }
-    fn project(&self, q: &SVector<f64, 6>) -> Result<SVector<f64, 6>, SystemError> {
-        let (x, sigma) = project_heading(&self.surface, &vec3(q, 0), &vec3(q, 3))?;
-        let mut p = SVector::zeros();
-        put3(&mut p, 0, &x);
-        put3(&mut p, 3, &sigma);
-        Ok(p)
-    }
-}
+unit_tangent_manifold!(KnifeEdgeSigma);
 
 /// On a plane with unit normal `n`: after travelling `distance` while turning by `angle`
 /// at constant rates, `gamma = exp(angle n) gamma0` and

@@ -78,3 +78,16 @@ pub(crate) fn rotation_residual(r: &Matrix3<f64>) -> f64 {
         orth
     }
 }
+
+/// `radius` if finite and positive, else the typed error naming `parameter`.
+pub(crate) fn positive_radius(parameter: &'static str, radius: f64) -> Result<f64, SystemError> {
+    if radius.is_finite() && radius > 0.0 {
+        Ok(radius)
+    } else {
+        Err(SystemError::InvalidParameter {
+            parameter,
+            value: radius,
+            requirement: "must be finite and > 0",
+        })
+    }
+}

@@ -3,8 +3,10 @@
 //! steering accelerations `u1`, `u2`.
 
 use crate::error::SystemError;
-use crate::knife_edge::{plane_flow, project_heading, sphere_flow};
-use crate::parts::{put3, vec3};
+use crate::knife_edge::{
+    heading_constraints, heading_residuals, plane_flow, project_heading, sphere_flow,
+};
+use crate::parts::{positive_radius, put3, vec3};
 use crate::traits::{ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals};
 use chaplygin_geometry::{Plane, Real, Sphere, Surface};
 use nalgebra::{SVector, Vector2, Vector3};
@@ -56,14 +58,10 @@ pub struct RollingDisk<M> {
 impl<M: Surface> RollingDisk<M> {
     /// The disk of `radius` (finite, > 0) on `surface`.
     pub fn new(surface: M, radius: f64) -> Result<Self, SystemError> {
-        if !(radius.is_finite() && radius > 0.0) {
-            return Err(SystemError::InvalidParameter {
-                parameter: "disk_radius",
-                value: radius,
-                requirement: "must be finite and > 0",
-            });
-        }
-        Ok(Self { surface, radius })
+        Ok(Self {
+            surface,
+            radius: positive_radius("disk_radius", radius)?,
+        })
     }
 
     /// The surface.
@@ -120,21 +118,10 @@ impl<M: Surface> ConfigurationManifold<8> for RollingDisk<M> {
         5
     }
     fn residuals(&self, q: &SVector<f64, 8>) -> Residuals {
-        let (x, gamma) = (vec3(q, 0), vec3(q, 3));
-        Residuals {
-            surface: self.surface.phi(&x).abs(),
-            unit: Some((gamma.norm() - 1.0).abs()),
-            tangent: Some(self.surface.normal(&x).dot(&gamma).abs()),
-            ..Residuals::default()
-        }
+        heading_residuals(&self.surface, &vec3(q, 0), &vec3(q, 3))
     }
     fn constraints<S: Real>(&self, q: &SVector<S, 8>) -> Vec<S> {
-        let (x, gamma) = (vec3(q, 0), vec3(q, 3));
-        vec![
-            self.surface.phi(&x),
-            gamma.dot(&gamma) - S::one(),
-            self.surface.gradient(&x).dot(&gamma),
-        ]
+        heading_constraints(&self.surface, &vec3(q, 0), &vec3(q, 3))
     }
     fn project(&self, q: &SVector<f64, 8>) -> Result<SVector<f64, 8>, SystemError> {
         let s = RollingDiskState::from_vector(q);

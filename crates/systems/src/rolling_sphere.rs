@@ -9,7 +9,8 @@
 
 use crate::error::SystemError;
 use crate::parts::{
-    mat3, nearest_rotation, project_contact, project_direction, put3, put9, rotation_residual, vec3,
+    mat3, nearest_rotation, positive_radius, project_contact, project_direction, put3, put9,
+    rotation_residual, vec3,
 };
 use crate::traits::{ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals};
 use chaplygin_geometry::vector::hat;
@@ -95,14 +96,10 @@ pub struct RollingSphere<M> {
 impl<M: Surface> RollingSphere<M> {
     /// The ball of `radius` (finite, > 0) on `surface`.
     pub fn new(surface: M, radius: f64) -> Result<Self, SystemError> {
-        if !(radius.is_finite() && radius > 0.0) {
-            return Err(SystemError::InvalidParameter {
-                parameter: "ball_radius",
-                value: radius,
-                requirement: "must be finite and > 0",
-            });
-        }
-        Ok(Self { surface, radius })
+        Ok(Self {
+            surface,
+            radius: positive_radius("ball_radius", radius)?,
+        })
     }
 
     /// The surface.
