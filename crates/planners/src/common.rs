@@ -3,7 +3,7 @@
 
 use crate::error::PlanError;
 use crate::plan::{Flag, FlagKind, NULL_TOLERANCE, PlanOptions};
-use chaplygin_geometry::{Hyperboloid, Plane, Sphere, Torus};
+use chaplygin_geometry::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus};
 use chaplygin_systems::ConfigurationManifold;
 use nalgebra::{SVector, Vector3};
 
@@ -18,16 +18,22 @@ pub enum SurfaceKind {
     Hyperboloid(Hyperboloid),
     /// A ring torus (3.7).
     Torus(Torus),
+    /// An ellipsoid (no planner: every planner returns `UnsupportedSurface`).
+    Ellipsoid(Ellipsoid),
+    /// A cylinder (no planner: every planner returns `UnsupportedSurface`).
+    Cylinder(Cylinder),
 }
 
 impl SurfaceKind {
-    /// `"plane"`, `"sphere"`, `"hyperboloid"` or `"torus"`.
+    /// `"plane"`, `"sphere"`, `"hyperboloid"`, `"torus"`, `"ellipsoid"` or `"cylinder"`.
     pub fn name(&self) -> &'static str {
         match self {
             Self::Plane(_) => "plane",
             Self::Sphere(_) => "sphere",
             Self::Hyperboloid(_) => "hyperboloid",
             Self::Torus(_) => "torus",
+            Self::Ellipsoid(_) => "ellipsoid",
+            Self::Cylinder(_) => "cylinder",
         }
     }
 }

@@ -57,6 +57,10 @@ pub fn plan_knife_edge(
         SurfaceKind::Sphere(m) => sphere(m, start, goal, timing, options),
         SurfaceKind::Hyperboloid(m) => hyperboloid(m, start, goal, timing, options),
         SurfaceKind::Torus(m) => torus(m, start, goal, timing, options),
+        other => Err(PlanError::UnsupportedSurface {
+            planner: "knife edge",
+            surface: other.name(),
+        }),
     }
 }
 

@@ -27,7 +27,7 @@ pub enum SystemSpec {
     },
 }
 
-/// A state, in the formats of `chaplygin simulate`, as plain arrays.
+/// A state, in the formats of `chaplygin simulate` (docs/simulate.md), as plain arrays.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum StateSpec {
     /// Knife edge `(x, gamma)`.
@@ -44,9 +44,9 @@ pub enum StateSpec {
         /// `gamma`.
         heading: [f64; 3],
         /// `omega_r`.
-        omega_r: f64,
+        roll_rate: f64,
         /// `omega_s`.
-        omega_s: f64,
+        steer_rate: f64,
     },
     /// Rolling sphere `(x, R)` and optionally the transported frame.
     RollingSphere {
@@ -152,16 +152,16 @@ fn disk(s: &StateSpec) -> Result<RollingDiskState, PlanError> {
         StateSpec::RollingDisk {
             x,
             heading,
-            omega_r,
-            omega_s,
+            roll_rate,
+            steer_rate,
         } => Ok(RollingDiskState {
             x: Vector3::from(*x),
             heading: Vector3::from(*heading),
-            roll_rate: *omega_r,
-            steer_rate: *omega_s,
+            roll_rate: *roll_rate,
+            steer_rate: *steer_rate,
         }),
         _ => Err(mismatch(
-            "a rolling-disk state {x, heading, omega_r, omega_s}",
+            "a rolling-disk state {x, heading, roll_rate, steer_rate}",
         )),
     }
 }
@@ -172,6 +172,8 @@ fn normal(surface: &SurfaceKind, x: &Vector3<f64>) -> Vector3<f64> {
         SurfaceKind::Sphere(m) => m.normal(x),
         SurfaceKind::Hyperboloid(m) => m.normal(x),
         SurfaceKind::Torus(m) => m.normal(x),
+        SurfaceKind::Ellipsoid(m) => m.normal(x),
+        SurfaceKind::Cylinder(m) => m.normal(x),
     }
 }
 
@@ -213,8 +215,8 @@ fn disk_out(s: &RollingDiskState) -> StateSpec {
     StateSpec::RollingDisk {
         x: arr(&s.x),
         heading: arr(&s.heading),
-        omega_r: s.roll_rate,
-        omega_s: s.steer_rate,
+        roll_rate: s.roll_rate,
+        steer_rate: s.steer_rate,
     }
 }
 

@@ -135,6 +135,12 @@ pub fn verify_knife_edge(
         (SurfaceKind::Sphere(m), _) => run_knife(m, &run, plan)?,
         (SurfaceKind::Hyperboloid(m), Run::Integrate(c)) => run_knife_numeric(m, c, plan)?,
         (SurfaceKind::Torus(m), Run::Integrate(c)) => run_knife_numeric(m, c, plan)?,
+        (other @ (SurfaceKind::Ellipsoid(_) | SurfaceKind::Cylinder(_)), _) => {
+            return Err(PlanError::UnsupportedSurface {
+                planner: "knife edge",
+                surface: other.name(),
+            });
+        }
         (_, Run::Exact) => {
             return Err(PlanError::Verification(
                 IntegratorError::MethodNotApplicable {

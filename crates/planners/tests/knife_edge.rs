@@ -251,6 +251,7 @@ fn check_numeric(surface: &SurfaceKind, plan: &chaplygin_planners::KnifeEdgePlan
         SurfaceKind::Torus(m) => rk4(&KnifeEdge::new(m.clone()), &q0, &segs, 2e-3),
         SurfaceKind::Plane(m) => rk4(&KnifeEdge::new(m.clone()), &q0, &segs, 2e-3),
         SurfaceKind::Sphere(m) => rk4(&KnifeEdge::new(m.clone()), &q0, &segs, 2e-3),
+        other => panic!("no knife-edge planner on {}", other.name()),
     };
     let end = KnifeEdgeState::from_vector(&end);
     let dx = (end.x - plan.goal.x).norm();

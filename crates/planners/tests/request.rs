@@ -83,14 +83,14 @@ fn disk_response_feeds_simulate() {
         start: StateSpec::RollingDisk {
             x: [0.0, 0.0, 3.0],
             heading: [1.0, 0.0, 0.0],
-            omega_r: 0.0,
-            omega_s: 0.0,
+            roll_rate: 0.0,
+            steer_rate: 0.0,
         },
         goal: StateSpec::RollingDisk {
             x: [3.0, 0.0, 0.0],
             heading: [0.0, 1.0, 0.0],
-            omega_r: 0.0,
-            omega_s: 0.0,
+            roll_rate: 0.0,
+            steer_rate: 0.0,
         },
         timing: Timing::SwitchTimes(vec![1.0, 3.0, 4.0]),
         options: PlanOptions::default(),
