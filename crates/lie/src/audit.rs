@@ -37,7 +37,7 @@ pub struct AuditOptions {
 impl Default for AuditOptions {
     fn default() -> Self {
         Self {
-            samples: 20_000,
+            samples: 100_000,
             depth: None,
             seed: 0,
             shard: (0, 1),

@@ -565,10 +565,15 @@ impl Expr {
             return a.powi(2);
         }
         let (a, b) = Self::ordered(a, b);
-        // c1 * (c2 * x) = (c1 c2) * x, and c * (x / d) stays as is.
+        // c1 * (c2 * x) = (c1 c2) * x; c * (x / d) = (c / d) * x for constant d.
         if let (Some(c1), Node::Mul(l, r)) = (a.as_const(), b.node()) {
             if let Some(c2) = l.as_const() {
                 return Expr::constant(c1 * c2) * r.clone();
+            }
+        }
+        if let (Some(c), Node::Div(x, d)) = (a.as_const(), b.node()) {
+            if let Some(d) = d.as_const().filter(|d| *d != 0.0) {
+                return Expr::constant(c / d) * x.clone();
             }
         }
         // x^m * x^n = x^(m+n) (also x * x^n).
@@ -608,6 +613,12 @@ impl Expr {
         }
         if let Node::Neg(c) = b.node() {
             return -(a / c.clone());
+        }
+        // (c x) / d = (c / d) x for constants c, d.
+        if let (Some(d), Node::Mul(l, r)) = (b.as_const(), a.node()) {
+            if let Some(c) = l.as_const().filter(|_| d != 0.0) {
+                return Expr::constant(c / d) * r.clone();
+            }
         }
         if a.is_const(1.0) {
             if let Node::Powi(base, n) = b.node() {

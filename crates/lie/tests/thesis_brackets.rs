@@ -214,15 +214,16 @@ fn thesis_rank_claims_at_seeded_samples() {
 
 #[test]
 fn equal_balls_are_not_controllable() {
-    // A ball rolling on a fixed ball of the same radius: the orbit has dimension 3
-    // (a classical result), so rank < 5 at every sample and depth.
+    // A ball rolling on a fixed ball of the same radius stays the mirror image of the
+    // fixed ball in the common tangent plane, so its attitude is a function of the
+    // contact point: the distribution is integrable, rank 2 at every sample and depth.
     let mut req = request("rolling_sphere", SurfaceSpec::Sphere { radius: 1.0 });
     req.ball_radius = Some(1.0);
     let (sys, pts) = samples(&req, 20);
     let a = Analysis::lyndon(&sys, 3).expect("compiles");
     for q in &pts {
         let r = a.rank_at(q, &RankOptions::default()).expect("rank");
-        assert!(r.summary.rank < 5, "{:?}", r.singular_values);
+        assert_eq!(r.summary.rank, 2, "{:?}", r.singular_values);
     }
 }
 
