@@ -29,6 +29,12 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 /// The most full ball turns per slip leg searched for on the sphere.
 pub const MAX_SLIP_TURNS: u32 = 1000;
 
+/// The twist solve's grid: `GRID + 1` angles over `[-SPAN, SPAN]`, and the number of
+/// slip counts tried beyond each smallest one seen on the grid.
+const GRID: usize = 128;
+const SPAN: f64 = 2.0 * PI;
+const EXTRA_TURNS: u32 = 6;
+
 /// The residual twist (rad) the sphere-on-sphere twist solve must reach: ~100 ulps of
 /// an angle, leaving the attitude 1e-13 from the goal, four orders under 1e-9.
 const TWIST_TOLERANCE: f64 = 1e-13;
@@ -545,9 +551,6 @@ fn brent<F: Fn(f64) -> Option<f64>>(f: F, mut a: f64, mut b: f64, tol: f64) -> O
 /// (the two values less than `pi` apart), Brent on each; the first `l` with a root below
 /// [`TWIST_TOLERANCE`] wins, and of its roots the one of smallest `|phi|`.
 fn solve_twist(problem: &TwistProblem<'_>) -> Result<(f64, u32), PlanError> {
-    const GRID: usize = 96;
-    const SPAN: f64 = 1.5 * PI;
-    const EXTRA_TURNS: u32 = 3;
     if let Some(l) = problem.turns(0.0) {
         if let Some(e) = problem.residual(0.0, l) {
             if e.abs() <= TWIST_TOLERANCE {
@@ -690,9 +693,9 @@ pub fn sphere(
         Err(e) => {
             // Distinguish "no slip at all" from "no twist root".
             let delta = s2::angle_between(&normal(&k.state().x), &n4);
-            if (0..=96).all(|i| {
+            if (0..=GRID).all(|i| {
                 problem
-                    .turns(-1.25 * PI + 2.5 * PI * f64::from(i) / 96.0)
+                    .turns(-SPAN + 2.0 * SPAN * i as f64 / GRID as f64)
                     .is_none()
             }) {
                 return Err(PlanError::NoSlip {

@@ -50,6 +50,11 @@ fn example_5_3_2_plane() {
     assert_eq!(plan.segments.len(), 10);
     let l = plan.info.slip_turns.unwrap();
     assert!(l >= 1);
+    eprintln!(
+        "5.3.2: {:?}, {:?}",
+        plan.info,
+        plan.verification.as_ref().unwrap().error
+    );
     check(&surface, 2.0, &plan);
 }
 
@@ -69,6 +74,11 @@ fn example_5_4_2_sphere() {
     .unwrap();
     assert_eq!(plan.segments.len(), 10);
     assert!(plan.info.slip_turns.unwrap() >= 1);
+    eprintln!(
+        "5.4.2: {:?}, {:?}",
+        plan.info,
+        plan.verification.as_ref().unwrap().error
+    );
     check(&surface, 2.0, &plan);
 }
 
