@@ -429,3 +429,32 @@ fn torus_on_the_equators_and_same_meridian() {
     .unwrap();
     check_numeric(&surface, &plan);
 }
+
+/// ERRATA check: the printed `tan^-1(y/x)` (plain atan) in 3.4.1 gives omega1 = -pi/8
+/// for Example 3.4.2 and, integrated, misses the goal by 4 sqrt 2 = 5.66.
+#[test]
+fn printed_plain_atan_misses_example_3_4_2() {
+    use chaplygin_integrator::Segment;
+    use chaplygin_systems::ExactFlow;
+    let (g0, g1) = (Vector3::y(), Vector3::new(-1.0, -1.0, 0.0) / SQRT_2);
+    let omega1 = (Vector3::z().dot(&g0.cross(&g1)) / g0.dot(&g1)).atan() / 2.0;
+    assert!((omega1 + PI / 8.0).abs() < 1e-15);
+    let system = KnifeEdge::new(Plane::horizontal());
+    let segs = [
+        Segment {
+            duration: 2.0,
+            controls: nalgebra::Vector2::new(0.0, omega1),
+        },
+        Segment {
+            duration: 2.0,
+            controls: nalgebra::Vector2::new(SQRT_2, 0.0),
+        },
+    ];
+    let q = segs
+        .iter()
+        .fold(ke([2.0, 2.0, 0.0], [0.0, 1.0, 0.0]).to_vector(), |q, s| {
+            system.exact_flow(&q, &s.controls, s.duration).unwrap()
+        });
+    let miss = KnifeEdgeState::from_vector(&q).x.norm();
+    assert!((miss - 4.0 * SQRT_2).abs() < 1e-12, "{miss}");
+}
