@@ -13,7 +13,9 @@
 use anyhow::{Context, Result, anyhow, bail};
 use chaplygin_lie::analysis::Analysis;
 use chaplygin_lie::audit::{AuditFile, AuditOptions, audit, markdown_table, merge};
-use chaplygin_lie::builtin::{Built, BuiltinRequest, SplitMix, SurfaceSpec, build, default_requests};
+use chaplygin_lie::builtin::{
+    Built, BuiltinRequest, SplitMix, SurfaceSpec, build, default_requests,
+};
 use chaplygin_lie::field::format_field_normal;
 use chaplygin_lie::rank::{RankOptions, RankSummary};
 use chaplygin_lie::spec::{Loaded, load_path};
@@ -94,7 +96,16 @@ fn load(path: &str) -> Result<Loaded> {
 
 fn controllability_audit(raw: &[String]) -> Result<()> {
     let args = Args::parse(raw, &["keep-margins"])?;
-    args.check_known(&["samples", "depth", "seed", "threads", "shard", "json", "tolerance", "keep-margins"])?;
+    args.check_known(&[
+        "samples",
+        "depth",
+        "seed",
+        "threads",
+        "shard",
+        "json",
+        "tolerance",
+        "keep-margins",
+    ])?;
     let mut options = AuditOptions::default();
     if let Some(n) = args.number("samples")? {
         options.samples = n;
@@ -116,7 +127,9 @@ fn controllability_audit(raw: &[String]) -> Result<()> {
         options.shard = (i, n);
     }
     let threads: usize = args.number("threads")?.unwrap_or(0);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
     let systems: Vec<Built> = if args.positional.is_empty() {
         default_requests()
             .iter()
@@ -133,7 +146,13 @@ fn controllability_audit(raw: &[String]) -> Result<()> {
     let mut reports = Vec::new();
     let t0 = Instant::now();
     for (k, built) in systems.iter().enumerate() {
-        let label = format!("[{}/{}] {} on {}", k + 1, systems.len(), built.system, built.surface);
+        let label = format!(
+            "[{}/{}] {} on {}",
+            k + 1,
+            systems.len(),
+            built.system,
+            built.surface
+        );
         let progress = |done: usize| {
             if tty {
                 eprint!("\r{label}: {done}/{total}   ");
@@ -145,15 +164,24 @@ fn controllability_audit(raw: &[String]) -> Result<()> {
         }
         eprintln!(
             "{label}: rank {}..{} of {}, margin min {:.2e}, {:.3e} samples/s",
-            report.rank_min, report.rank_max, report.dimension, report.margin_min, report.samples_per_second
+            report.rank_min,
+            report.rank_max,
+            report.dimension,
+            report.margin_min,
+            report.samples_per_second
         );
         reports.push(report);
     }
-    eprintln!("audit finished in {:.2} s on {} thread(s)", t0.elapsed().as_secs_f64(), pool.current_num_threads());
+    eprintln!(
+        "audit finished in {:.2} s on {} thread(s)",
+        t0.elapsed().as_secs_f64(),
+        pool.current_num_threads()
+    );
     println!("{}", markdown_table(&reports));
     let file = AuditFile { reports };
     if let Some(path) = args.get("json") {
-        std::fs::write(path, serde_json::to_string_pretty(&file)?).with_context(|| format!("writing {path}"))?;
+        std::fs::write(path, serde_json::to_string_pretty(&file)?)
+            .with_context(|| format!("writing {path}"))?;
         eprintln!("wrote {path}");
     }
     Ok(())
@@ -187,7 +215,10 @@ fn point(loaded: &Loaded, at: Option<&str>) -> Result<Option<Vec<f64>>> {
         return Ok(loaded.equilibrium.clone());
     };
     let state = &loaded.built.symbolic.state;
-    let mut q = loaded.equilibrium.clone().unwrap_or_else(|| vec![0.0; state.len()]);
+    let mut q = loaded
+        .equilibrium
+        .clone()
+        .unwrap_or_else(|| vec![0.0; state.len()]);
     for part in at.split(',').filter(|p| !p.trim().is_empty()) {
         let (name, value) = part
             .split_once('=')
@@ -196,7 +227,10 @@ fn point(loaded: &Loaded, at: Option<&str>) -> Result<Option<Vec<f64>>> {
             .iter()
             .position(|s| s == name.trim())
             .ok_or_else(|| anyhow!("--at: `{name}` is not a state ({})", state.join(", ")))?;
-        q[i] = value.trim().parse().with_context(|| format!("--at {name}"))?;
+        q[i] = value
+            .trim()
+            .parse()
+            .with_context(|| format!("--at {name}"))?;
     }
     Ok(Some(q))
 }
@@ -214,8 +248,15 @@ fn brackets(raw: &[String]) -> Result<()> {
     if let Some(t) = args.number("tolerance")? {
         options.tolerance = t;
     }
-    let at = args.get("at").map(|_| point(&loaded, args.get("at"))).transpose()?.flatten();
-    let rank = at.as_ref().map(|q| analysis.rank_at(q, &options)).transpose()?;
+    let at = args
+        .get("at")
+        .map(|_| point(&loaded, args.get("at")))
+        .transpose()?
+        .flatten();
+    let rank = at
+        .as_ref()
+        .map(|q| analysis.rank_at(q, &options))
+        .transpose()?;
     let listed: Vec<serde_json::Value> = analysis
         .brackets()
         .iter()
@@ -235,7 +276,11 @@ fn brackets(raw: &[String]) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
-    println!("{} (state {}), depth {depth}", loaded.built.symbolic.name, loaded.built.symbolic.state.join(", "));
+    println!(
+        "{} (state {}), depth {depth}",
+        loaded.built.symbolic.name,
+        loaded.built.symbolic.state.join(", ")
+    );
     for b in analysis.brackets() {
         println!("{:<24} = {}", b.label, format_field_normal(&b.field));
     }
@@ -273,9 +318,15 @@ fn stlc(raw: &[String]) -> Result<()> {
         return Ok(());
     }
     println!("{} at {q0:?}, depth {depth}", loaded.built.symbolic.name);
-    println!("accessibility rank {} of {}; good brackets span {}", r.accessibility_rank, r.dimension, r.good_rank);
+    println!(
+        "accessibility rank {} of {}; good brackets span {}",
+        r.accessibility_rank, r.dimension, r.good_rank
+    );
     for b in &r.bad {
-        println!("  bad {:<24} |B| = {:.3e}  residual {:.3e}  {}", b.label, b.norm, b.residual, b.reason);
+        println!(
+            "  bad {:<24} |B| = {:.3e}  residual {:.3e}  {}",
+            b.label, b.norm, b.residual, b.reason
+        );
     }
     println!("verdict: {} ({})", r.verdict, r.explanation);
     Ok(())
@@ -286,9 +337,18 @@ fn bench(raw: &[String]) -> Result<()> {
     args.check_known(&["points", "threads"])?;
     let count: usize = args.number("points")?.unwrap_or(1 << 20);
     let threads: usize = args.number("threads")?.unwrap_or(0);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
     let cases = [
-        ("knife_edge", SurfaceSpec::Torus { major_radius: 2.0, minor_radius: 1.0 }, None),
+        (
+            "knife_edge",
+            SurfaceSpec::Torus {
+                major_radius: 2.0,
+                minor_radius: 1.0,
+            },
+            None,
+        ),
         ("rolling_disk", SurfaceSpec::Sphere { radius: 1.0 }, None),
         ("rolling_sphere", SurfaceSpec::Sphere { radius: 1.0 }, None),
     ];
@@ -310,13 +370,17 @@ fn bench(raw: &[String]) -> Result<()> {
             .flatten()
             .collect();
         let m = base.len() / n;
-        let points: Vec<f64> = (0..count).flat_map(|i| base[(i % m) * n..(i % m + 1) * n].iter().copied()).collect();
+        let points: Vec<f64> = (0..count)
+            .flat_map(|i| base[(i % m) * n..(i % m + 1) * n].iter().copied())
+            .collect();
         let options = RankOptions::default();
         let run = |chunk: &[f64]| -> usize {
             let mut ws = analysis.workspace();
             let mut out: Vec<RankSummary> = Vec::with_capacity(chunk.len() / n);
             analysis.rank_batch(chunk, &options, &mut ws, &mut out);
-            out.iter().filter(|r| r.rank == built.symbolic.dimension).count()
+            out.iter()
+                .filter(|r| r.rank == built.symbolic.dimension)
+                .count()
         };
         // Single thread, evaluation only (tape) and evaluation + rank.
         let tape = analysis.tape();

@@ -73,6 +73,9 @@ pub struct BatchWorkspace {
     jac: Vec<f64>,
 }
 
+/// Bracket values, constraint Jacobian and constraint values at one point.
+pub type Evaluated = (Vec<f64>, Vec<f64>, Vec<f64>);
+
 /// A system with a chosen set of brackets, compiled.
 #[derive(Debug, Clone)]
 pub struct Analysis {
@@ -143,7 +146,10 @@ impl Analysis {
 
     /// The labels of the evaluated (not identically zero) brackets.
     pub fn active_labels(&self) -> Vec<String> {
-        self.active.iter().map(|&i| self.brackets[i].label.clone()).collect()
+        self.active
+            .iter()
+            .map(|&i| self.brackets[i].label.clone())
+            .collect()
     }
 
     /// The indices (into [`brackets`](Self::brackets)) of the evaluated brackets.
@@ -170,7 +176,7 @@ impl Analysis {
 
     /// Evaluates at `q`: the active brackets (`active.len() x n`, field-major), the
     /// constraint Jacobian (`k x n`) and the constraint values (`k`).
-    pub fn evaluate(&self, q: &[f64]) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), AnalysisError> {
+    pub fn evaluate(&self, q: &[f64]) -> Result<Evaluated, AnalysisError> {
         self.check_len(q)?;
         let mut out = vec![0.0; self.tape.n_outputs()];
         self.tape.eval(q, &mut out, &mut Vec::new());
@@ -185,7 +191,7 @@ impl Analysis {
     pub fn check_on_manifold(&self, q: &[f64], tolerance: f64) -> Result<(), AnalysisError> {
         let (_, _, c) = self.evaluate(q)?;
         for (index, residual) in c.into_iter().enumerate() {
-            if !(residual.abs() <= tolerance) {
+            if residual.is_nan() || residual.abs() > tolerance {
                 return Err(AnalysisError::OffManifold {
                     index,
                     residual,
@@ -236,10 +242,10 @@ impl Analysis {
             {
                 let inputs = self.tape.batch_inputs(&mut ws.scratch);
                 for (i, lane) in inputs.iter_mut().enumerate() {
-                    for l in 0..LANES {
+                    for (l, v) in lane.iter_mut().enumerate() {
                         // Unused lanes repeat the first point (valid input, ignored).
                         let src = if l < m { l } else { 0 };
-                        lane[l] = chunk[src * n + i];
+                        *v = chunk[src * n + i];
                     }
                 }
             }
@@ -271,7 +277,11 @@ mod tests {
             drift: None,
             controls: controls
                 .iter()
-                .map(|g| g.iter().map(|t| parse(t).unwrap_or_else(|_| crate::Expr::constant(f64::NAN))).collect())
+                .map(|g| {
+                    g.iter()
+                        .map(|t| parse(t).unwrap_or_else(|_| crate::Expr::constant(f64::NAN)))
+                        .collect()
+                })
                 .collect(),
             constraints: vec![],
             dimension: 3,
@@ -285,7 +295,10 @@ mod tests {
         for depth in 0..5 {
             let a = Analysis::lyndon(&s, depth);
             let r = a.and_then(|a| a.rank_at(&[0.3, -0.2, 0.9], &RankOptions::default()));
-            assert!(matches!(r, Ok(ref r) if r.summary.rank == 2 && !r.full_rank), "depth {depth}: {r:?}");
+            assert!(
+                matches!(r, Ok(ref r) if r.summary.rank == 2 && !r.full_rank),
+                "depth {depth}: {r:?}"
+            );
         }
     }
 
@@ -301,7 +314,8 @@ mod tests {
         assert_eq!(rank(1), Ok(2));
         assert_eq!(rank(2), Ok(3));
         // Away from x = 0 depth 1 already suffices.
-        let r1 = Analysis::lyndon(&s, 1).and_then(|a| a.rank_at(&[0.5, 0.0, 0.0], &RankOptions::default()));
+        let r1 = Analysis::lyndon(&s, 1)
+            .and_then(|a| a.rank_at(&[0.5, 0.0, 0.0], &RankOptions::default()));
         assert!(matches!(r1, Ok(r) if r.summary.rank == 3));
     }
 

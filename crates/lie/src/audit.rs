@@ -286,7 +286,12 @@ pub fn audit(
                     Some((m, _, _, _)) => r.margin < *m,
                 };
                 if better {
-                    part.worst = Some((r.margin, index[k], points[k * n..(k + 1) * n].to_vec(), r.rank));
+                    part.worst = Some((
+                        r.margin,
+                        index[k],
+                        points[k * n..(k + 1) * n].to_vec(),
+                        r.rank,
+                    ));
                 }
             }
             let so_far = done.fetch_add(c1 - c0, Ordering::Relaxed) + (c1 - c0);
@@ -368,7 +373,10 @@ pub fn merge(files: &[AuditFile]) -> Result<AuditFile, MergeError> {
         let mut next = 0;
         for r in &g {
             if r.sample_range[0] != next {
-                return Err(err(format!("expected a shard starting at {next}, found {}..{}", r.sample_range[0], r.sample_range[1])));
+                return Err(err(format!(
+                    "expected a shard starting at {next}, found {}..{}",
+                    r.sample_range[0], r.sample_range[1]
+                )));
             }
             next = r.sample_range[1];
         }
@@ -445,7 +453,11 @@ pub fn markdown_table(reports: &[AuditReport]) -> String {
          |---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in reports {
-        let flag = if r.rank_min < r.dimension { " **NOT FULL**" } else { "" };
+        let flag = if r.rank_min < r.dimension {
+            " **NOT FULL**"
+        } else {
+            ""
+        };
         s.push_str(&format!(
             "| {} | {} | {} | {} | {}{} | {}..{}{} | {:.2}% | {:.2e} | {:.2e} | {:.2e} | {:.3e} |\n",
             r.system,

@@ -101,7 +101,9 @@ fn is_lyndon(w: &[usize]) -> bool {
 
 /// The standard factorisation `w = uv`, `v` the longest proper Lyndon suffix.
 pub fn standard_factorisation(w: &[usize]) -> Option<(&[usize], &[usize])> {
-    (1..w.len()).find(|&i| is_lyndon(&w[i..])).map(|i| w.split_at(i))
+    (1..w.len())
+        .find(|&i| is_lyndon(&w[i..]))
+        .map(|i| w.split_at(i))
 }
 
 fn label(w: &[usize], names: &[String]) -> String {
@@ -224,7 +226,10 @@ fn parse_bracket(
         return Ok((bracket(&a, &b, &system.state), word));
     }
     let start = *at;
-    while chars.get(*at).is_some_and(|c| c.is_alphanumeric() || *c == '_') {
+    while chars
+        .get(*at)
+        .is_some_and(|c| c.is_alphanumeric() || *c == '_')
+    {
         *at += 1;
     }
     if start == *at {
@@ -248,9 +253,16 @@ mod tests {
     #[test]
     fn lyndon_word_counts_follow_witts_formula() {
         // Witt: the number of Lyndon words of length n over k letters.
-        let counts = |k: usize, n: usize| lyndon_words(k, n).iter().filter(|w| w.len() == n).count();
-        assert_eq!((1..=5).map(|n| counts(2, n)).collect::<Vec<_>>(), [2, 1, 2, 3, 6]);
-        assert_eq!((1..=4).map(|n| counts(3, n)).collect::<Vec<_>>(), [3, 3, 8, 18]);
+        let counts =
+            |k: usize, n: usize| lyndon_words(k, n).iter().filter(|w| w.len() == n).count();
+        assert_eq!(
+            (1..=5).map(|n| counts(2, n)).collect::<Vec<_>>(),
+            [2, 1, 2, 3, 6]
+        );
+        assert_eq!(
+            (1..=4).map(|n| counts(3, n)).collect::<Vec<_>>(),
+            [3, 3, 8, 18]
+        );
     }
 
     #[test]

@@ -37,7 +37,9 @@ pub enum BuiltinError {
     #[error("system: {0}")]
     System(#[from] SystemError),
     /// An unknown system name.
-    #[error("unknown system `{0}` (known: knife_edge, knife_edge_sigma, rolling_disk, rolling_sphere, rolling_sphere_framed)")]
+    #[error(
+        "unknown system `{0}` (known: knife_edge, knife_edge_sigma, rolling_disk, rolling_sphere, rolling_sphere_framed)"
+    )]
     UnknownSystem(String),
     /// The implicit surface formula does not parse.
     #[error("surface.phi: {0}")]
@@ -113,7 +115,9 @@ impl SurfaceSpec {
                 major_radius,
                 minor_radius,
             } => format!("torus(R={major_radius}, r={minor_radius})"),
-            Self::Ellipsoid { semi_axes: [a, b, c] } => format!("ellipsoid({a}, {b}, {c})"),
+            Self::Ellipsoid {
+                semi_axes: [a, b, c],
+            } => format!("ellipsoid({a}, {b}, {c})"),
             Self::Cylinder { radius } => format!("cylinder(r={radius})"),
             Self::Implicit { phi, .. } => format!("implicit({phi})"),
         }
@@ -135,7 +139,9 @@ impl SurfaceSpec {
                 let a = big + r;
                 [[-a, a], [-a, a], [-r, *r]]
             }
-            Self::Ellipsoid { semi_axes: [a, b, c] } => [[-a, *a], [-b, *b], [-c, *c]],
+            Self::Ellipsoid {
+                semi_axes: [a, b, c],
+            } => [[-a, *a], [-b, *b], [-c, *c]],
             Self::Cylinder { radius: r } => [[-r, *r], [-r, *r], [-2.0, 2.0]],
             Self::Implicit { sample_box, .. } => *sample_box,
         }
@@ -464,12 +470,21 @@ pub fn build(request: &BuiltinRequest) -> Result<Built, BuiltinError> {
     match s {
         SurfaceSpec::Plane => build_on(request, Plane::horizontal(), label, bx),
         SurfaceSpec::Sphere { radius } => build_on(request, Sphere::centered(*radius)?, label, bx),
-        SurfaceSpec::Hyperboloid { waist } => build_on(request, Hyperboloid::new(*waist)?, label, bx),
+        SurfaceSpec::Hyperboloid { waist } => {
+            build_on(request, Hyperboloid::new(*waist)?, label, bx)
+        }
         SurfaceSpec::Torus {
             major_radius,
             minor_radius,
-        } => build_on(request, Torus::new(*major_radius, *minor_radius)?, label, bx),
-        SurfaceSpec::Ellipsoid { semi_axes } => build_on(request, Ellipsoid::new(*semi_axes)?, label, bx),
+        } => build_on(
+            request,
+            Torus::new(*major_radius, *minor_radius)?,
+            label,
+            bx,
+        ),
+        SurfaceSpec::Ellipsoid { semi_axes } => {
+            build_on(request, Ellipsoid::new(*semi_axes)?, label, bx)
+        }
         SurfaceSpec::Cylinder { radius } => build_on(request, Cylinder::new(*radius)?, label, bx),
         SurfaceSpec::Implicit { phi, .. } => {
             let m = ImplicitSurface::new(phi).map_err(BuiltinError::Phi)?;

@@ -115,7 +115,11 @@ impl Node {
             Div(x, y) => (6, x.hash(), y.hash()),
             Neg(x) => (7, x.hash(), 0),
             // The exponent's bit pattern as an unsigned word.
-            Powi(x, n) => (8, x.hash(), u64::from(n.unsigned_abs()) ^ u64::from(*n < 0) << 40),
+            Powi(x, n) => (
+                8,
+                x.hash(),
+                u64::from(n.unsigned_abs()) ^ u64::from(*n < 0) << 40,
+            ),
             Sqrt(x) => (9, x.hash(), 0),
             Sin(x) => (10, x.hash(), 0),
             Cos(x) => (11, x.hash(), 0),
@@ -286,7 +290,8 @@ impl Expr {
     /// Whether this is the constant `v` exactly.
     pub fn is_const(&self, v: f64) -> bool {
         // Exact comparison: the identities of 0 and 1 only apply to exact constants.
-        self.as_const().is_some_and(|c| c.to_bits() == v.to_bits() || (c == 0.0 && v == 0.0))
+        self.as_const()
+            .is_some_and(|c| c.to_bits() == v.to_bits() || (c == 0.0 && v == 0.0))
     }
 
     /// The unique nodes reachable from `roots`, children before parents.
@@ -339,7 +344,11 @@ impl Expr {
             let new = match leaf(e) {
                 Some(r) => r,
                 None => {
-                    let get = |c: &Expr| done.get(&Arc::as_ptr(&c.0)).cloned().unwrap_or_else(|| c.clone());
+                    let get = |c: &Expr| {
+                        done.get(&Arc::as_ptr(&c.0))
+                            .cloned()
+                            .unwrap_or_else(|| c.clone())
+                    };
                     rebuild(e.node(), get)
                 }
             };
@@ -347,7 +356,11 @@ impl Expr {
         }
         roots
             .iter()
-            .map(|r| done.get(&Arc::as_ptr(&r.0)).cloned().unwrap_or_else(|| r.clone()))
+            .map(|r| {
+                done.get(&Arc::as_ptr(&r.0))
+                    .cloned()
+                    .unwrap_or_else(|| r.clone())
+            })
             .collect()
     }
 
@@ -377,7 +390,11 @@ impl Expr {
         let mut d: HashMap<*const Inner, Expr> = HashMap::with_capacity(order.len());
         let zero = Expr::zero();
         for e in &order {
-            let get = |c: &Expr| d.get(&Arc::as_ptr(&c.0)).cloned().unwrap_or_else(Expr::zero);
+            let get = |c: &Expr| {
+                d.get(&Arc::as_ptr(&c.0))
+                    .cloned()
+                    .unwrap_or_else(Expr::zero)
+            };
             use Node::*;
             let de = match e.node() {
                 Const(_) => zero.clone(),
@@ -418,8 +435,7 @@ impl Expr {
                     if dy.is_zero() && dx.is_zero() {
                         zero.clone()
                     } else {
-                        (x.clone() * dy - y.clone() * dx)
-                            / (x.clone().powi(2) + y.clone().powi(2))
+                        (x.clone() * dy - y.clone() * dx) / (x.clone().powi(2) + y.clone().powi(2))
                     }
                 }
             };
@@ -427,7 +443,11 @@ impl Expr {
         }
         roots
             .iter()
-            .map(|r| d.get(&Arc::as_ptr(&r.0)).cloned().unwrap_or_else(Expr::zero))
+            .map(|r| {
+                d.get(&Arc::as_ptr(&r.0))
+                    .cloned()
+                    .unwrap_or_else(Expr::zero)
+            })
             .collect()
     }
 
@@ -472,7 +492,9 @@ impl Expr {
         match self.node() {
             Node::Const(_) => (0, "", 0),
             Node::Sym(s) => (1, s, 0),
-            Node::Powi(a, _) if a.as_symbol().is_some() => (2, a.as_symbol().unwrap_or(""), self.hash()),
+            Node::Powi(a, _) if a.as_symbol().is_some() => {
+                (2, a.as_symbol().unwrap_or(""), self.hash())
+            }
             _ => (3, "", self.hash()),
         }
     }
@@ -900,8 +922,14 @@ mod tests {
         assert_eq!(x().powi(0), Expr::one());
         assert_eq!(-(-x()), x());
         assert_eq!(x() * x(), x().powi(2));
-        assert_eq!((Expr::from_f64(2.0) * Expr::from_f64(3.0)).as_const(), Some(6.0));
-        assert_eq!(Expr::from_f64(2.0) * (Expr::from_f64(3.0) * x()), Expr::from_f64(6.0) * x());
+        assert_eq!(
+            (Expr::from_f64(2.0) * Expr::from_f64(3.0)).as_const(),
+            Some(6.0)
+        );
+        assert_eq!(
+            Expr::from_f64(2.0) * (Expr::from_f64(3.0) * x()),
+            Expr::from_f64(6.0) * x()
+        );
     }
 
     #[test]

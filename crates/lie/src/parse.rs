@@ -97,7 +97,9 @@ fn lex(text: &str) -> Result<Vec<(usize, Tok)>, ParseError> {
         let c = chars[i];
         if c.is_whitespace() {
             i += 1;
-        } else if c.is_ascii_digit() || (c == '.' && chars.get(i + 1).is_some_and(char::is_ascii_digit)) {
+        } else if c.is_ascii_digit()
+            || (c == '.' && chars.get(i + 1).is_some_and(char::is_ascii_digit))
+        {
             let start = i;
             while i < chars.len() && (chars[i].is_ascii_digit() || chars[i] == '.') {
                 i += 1;
@@ -178,11 +180,11 @@ impl Parser<'_> {
             match self.peek().1 {
                 Tok::Op('+') => {
                     self.bump();
-                    e = e + self.term()?;
+                    e += self.term()?;
                 }
                 Tok::Op('-') => {
                     self.bump();
-                    e = e - self.term()?;
+                    e -= self.term()?;
                 }
                 _ => return Ok(e),
             }
@@ -195,11 +197,11 @@ impl Parser<'_> {
             match self.peek().1 {
                 Tok::Op('*') => {
                     self.bump();
-                    e = e * self.unary()?;
+                    e *= self.unary()?;
                 }
                 Tok::Op('/') => {
                     self.bump();
-                    e = e / self.unary()?;
+                    e /= self.unary()?;
                 }
                 _ => return Ok(e),
             }
@@ -235,7 +237,7 @@ impl Parser<'_> {
                 let n = n as i32;
                 Ok(base.powi(n))
             }
-            Some(h) if h == 0.5 => Ok(base.sqrt()),
+            Some(h) if h.to_bits() == 0.5f64.to_bits() => Ok(base.sqrt()),
             _ => Err(ParseError::Exponent {
                 position,
                 found: exponent.to_string(),
@@ -389,9 +391,23 @@ mod tests {
                 found: "name `y`".into()
             })
         );
-        assert!(matches!(parse("x^y"), Err(ParseError::Exponent { position: 2, .. })));
-        assert!(matches!(parse("atan2(x)"), Err(ParseError::Arity { position: 0, expected: 2, found: 1, .. })));
-        assert!(matches!(parse("x $ 2"), Err(ParseError::Unexpected { position: 2, .. })));
+        assert!(matches!(
+            parse("x^y"),
+            Err(ParseError::Exponent { position: 2, .. })
+        ));
+        assert!(matches!(
+            parse("atan2(x)"),
+            Err(ParseError::Arity {
+                position: 0,
+                expected: 2,
+                found: 1,
+                ..
+            })
+        ));
+        assert!(matches!(
+            parse("x $ 2"),
+            Err(ParseError::Unexpected { position: 2, .. })
+        ));
         let known = || "x, y".to_string();
         let only_xy = |n: &str| (n == "x" || n == "y").then(|| Expr::symbol(n));
         assert_eq!(

@@ -175,9 +175,11 @@ fn mul(a: &Poly, b: &Poly) -> Option<Poly> {
     Some(out)
 }
 
+type Term = (Vec<(String, usize, i32)>, f64);
+
 fn to_expr(p: &Poly, atoms: &[Expr]) -> Expr {
     let key = |a: usize| atoms[a].to_string();
-    let mut terms: Vec<(Vec<(String, usize, i32)>, f64)> = p
+    let mut terms: Vec<Term> = p
         .iter()
         .map(|(m, c)| {
             let mut f: Vec<(String, usize, i32)> = m.iter().map(|&(a, k)| (key(a), a, k)).collect();
@@ -198,14 +200,16 @@ fn to_expr(p: &Poly, atoms: &[Expr]) -> Expr {
     }
     // A common coefficient (all |c| equal) is factored out, with the leading sign.
     let c0 = terms[0].1;
-    let common = terms.iter().all(|(_, c)| c.abs().to_bits() == c0.abs().to_bits());
+    let common = terms
+        .iter()
+        .all(|(_, c)| c.abs().to_bits() == c0.abs().to_bits());
     let factor = if common { c0 } else { 1.0 };
     let mut sum: Option<Expr> = None;
     for (f, c) in &terms {
         let c = c / factor;
-        let mono = f
-            .iter()
-            .fold(Expr::one(), |acc, (_, a, k)| acc * atoms[*a].clone().powi(*k));
+        let mono = f.iter().fold(Expr::one(), |acc, (_, a, k)| {
+            acc * atoms[*a].clone().powi(*k)
+        });
         let (neg, mag) = (c < 0.0, c.abs());
         let term = if mag.to_bits() == 1f64.to_bits() {
             mono

@@ -116,7 +116,7 @@ impl RankWorkspace {
             let (best, best_norm) = (r..k)
                 .map(|j| (j, norm2(&self.cols[j * n + r..(j + 1) * n])))
                 .fold((r, -1.0), |acc, c| if c.1 > acc.1 { c } else { acc });
-            if !(best_norm.sqrt() > options.constraint_tolerance * scale) {
+            if best_norm.is_nan() || best_norm.sqrt() <= options.constraint_tolerance * scale {
                 break;
             }
             if best != r {
@@ -127,15 +127,23 @@ impl RankWorkspace {
             // Householder vector v (length n, zeros above r), H = I - beta v v^T.
             let col = &self.cols[r * n..(r + 1) * n];
             let alpha = -col[r].signum() * best_norm.sqrt();
-            let alpha = if alpha == 0.0 { -best_norm.sqrt() } else { alpha };
+            let alpha = if alpha == 0.0 {
+                -best_norm.sqrt()
+            } else {
+                alpha
+            };
             let start = self.householder.len();
-            self.householder.extend((0..n).map(|i| if i < r { 0.0 } else { col[i] }));
+            self.householder
+                .extend((0..n).map(|i| if i < r { 0.0 } else { col[i] }));
             self.householder[start + r] -= alpha;
             let vv = norm2(&self.householder[start..]);
             let beta = if vv > 0.0 { 2.0 / vv } else { 0.0 };
             self.betas.push(beta);
             for j in r + 1..k {
-                let (v, c) = (&self.householder[start..start + n], &mut self.cols[j * n..(j + 1) * n]);
+                let (v, c) = (
+                    &self.householder[start..start + n],
+                    &mut self.cols[j * n..(j + 1) * n],
+                );
                 reflect(v, beta, c, r);
             }
             r += 1;
@@ -156,15 +164,26 @@ impl RankWorkspace {
         }
         self.x.clear();
         for j in 0..p {
-            self.x.extend_from_slice(&self.fields[j * n + r..(j + 1) * n]);
+            self.x
+                .extend_from_slice(&self.fields[j * n + r..(j + 1) * n]);
         }
-        let residual = if total > 0.0 { (normal / total).sqrt() } else { 0.0 };
+        let residual = if total > 0.0 {
+            (normal / total).sqrt()
+        } else {
+            0.0
+        };
         (d, residual)
     }
 
     /// Rank, margin and singular values of `p` fields at a point of `Q` (see
     /// [`tangent_coordinates`](Self::tangent_coordinates) for the layout).
-    pub fn rank(&mut self, n: usize, fields: &[f64], jacobian: &[f64], options: &RankOptions) -> RankSummary {
+    pub fn rank(
+        &mut self,
+        n: usize,
+        fields: &[f64],
+        jacobian: &[f64],
+        options: &RankOptions,
+    ) -> RankSummary {
         let (d, normal_residual) = self.tangent_coordinates(n, fields, jacobian, options);
         let p = fields.len() / n.max(1);
         let (rank, margin, s_max) = self.rank_of_coordinates(d, p, options.tolerance);
@@ -194,11 +213,12 @@ impl RankWorkspace {
             (d, d)
         };
         jacobi(&mut self.x, cols, len);
-        self.sv.extend((0..cols).map(|j| norm2(&self.x[j * len..(j + 1) * len]).sqrt()));
+        self.sv
+            .extend((0..cols).map(|j| norm2(&self.x[j * len..(j + 1) * len]).sqrt()));
         self.sv.sort_by(|a, b| b.total_cmp(a));
         self.sv.resize(d, 0.0);
         let s_max = self.sv.first().copied().unwrap_or(0.0);
-        if !(s_max > 0.0) {
+        if s_max.is_nan() || s_max <= 0.0 {
             return (0, 0.0, s_max);
         }
         let rank = self.sv.iter().filter(|s| **s > tolerance * s_max).count();
@@ -225,7 +245,11 @@ fn reflect(v: &[f64], beta: f64, c: &mut [f64], from: usize) {
 fn householder_r(x: &mut Vec<f64>, p: usize, d: usize, tmp: &mut Vec<f64>, v: &mut Vec<f64>) {
     // Work column-major: column c (length p) = component c of every field.
     tmp.clear();
-    tmp.extend((0..d).flat_map(|c| (0..p).map(move |j| (j, c))).map(|(j, c)| x[j * d + c]));
+    tmp.extend(
+        (0..d)
+            .flat_map(|c| (0..p).map(move |j| (j, c)))
+            .map(|(j, c)| x[j * d + c]),
+    );
     v.clear();
     v.resize(p, 0.0);
     for s in 0..d.min(p) {
@@ -277,7 +301,8 @@ fn jacobi(x: &mut [f64], cols: usize, len: usize) {
                     .zip(&x[j * len..(j + 1) * len])
                     .map(|(p, q)| p * q)
                     .sum();
-                if !(g * g > EPS * EPS * (a * b)) || g == 0.0 {
+                let gg = g * g;
+                if gg.is_nan() || gg <= EPS * EPS * (a * b) || g == 0.0 {
                     continue;
                 }
                 rotated = true;

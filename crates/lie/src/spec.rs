@@ -22,7 +22,7 @@
 //! let text = r#"{"name": "h", "state": ["x", "y", "z"],
 //!   "controls": [["1", "0", "-y/2"], ["0", "1", "x/2 + w"]]}"#;
 //! let err = load_str(text).unwrap_err();
-//! assert!(err.to_string().starts_with("controls[1][2]: at position 8: unknown symbol `w`"), "{err}");
+//! assert!(err.to_string().starts_with("controls[1][2]: at position 6: unknown symbol `w`"), "{err}");
 //! ```
 
 use crate::builtin::{Built, BuiltinError, BuiltinRequest, Sampler, SplitMix, build};
@@ -143,8 +143,8 @@ pub fn load_str(text: &str) -> Result<Loaded, SpecError> {
             equilibrium: None,
         });
     }
-    let file: UserFile = serde_json::from_value(value)
-        .map_err(|e| SpecError::Json(format!("system file: {e}")))?;
+    let file: UserFile =
+        serde_json::from_value(value).map_err(|e| SpecError::Json(format!("system file: {e}")))?;
     user_system(file)
 }
 
@@ -185,7 +185,11 @@ fn user_system(file: UserFile) -> Result<Loaded, SpecError> {
             .map(|(i, t)| formula(format!("{field}[{i}]"), t))
             .collect()
     };
-    let drift = file.drift.as_ref().map(|d| vector("drift", d)).transpose()?;
+    let drift = file
+        .drift
+        .as_ref()
+        .map(|d| vector("drift", d))
+        .transpose()?;
     let controls = file
         .controls
         .iter()
@@ -213,7 +217,7 @@ fn user_system(file: UserFile) -> Result<Loaded, SpecError> {
     if let Some(sample) = &file.sample {
         for (name, b) in &sample.bounds {
             let i = index("sample.box", name)?;
-            if !(b[0] <= b[1]) {
+            if b[0].is_nan() || b[1].is_nan() || b[0] > b[1] {
                 return Err(SpecError::Interval {
                     name: name.clone(),
                     lo: b[0],
@@ -239,8 +243,14 @@ fn user_system(file: UserFile) -> Result<Loaded, SpecError> {
         drift,
         controls,
         constraints,
-        dimension: file.dimension.unwrap_or(n.saturating_sub(file.constraints.len())),
-        parameters: file.parameters.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+        dimension: file
+            .dimension
+            .unwrap_or(n.saturating_sub(file.constraints.len())),
+        parameters: file
+            .parameters
+            .iter()
+            .map(|(k, v)| (k.clone(), *v))
+            .collect(),
     };
     let sampler = constraint_sampler(&symbolic, bounds);
     Ok(Loaded {

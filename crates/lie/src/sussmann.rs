@@ -119,7 +119,11 @@ pub fn sussmann(
     let n = system.state.len();
     let mut ws = RankWorkspace::default();
     let (d, _) = ws.tangent_coordinates(n, &values, &jac, options);
-    let coords: Vec<Vec<f64>> = ws.coordinates().chunks(d.max(1)).map(<[f64]>::to_vec).collect();
+    let coords: Vec<Vec<f64>> = ws
+        .coordinates()
+        .chunks(d.max(1))
+        .map(<[f64]>::to_vec)
+        .collect();
     let brackets = analysis.brackets();
     // Tangent vector of every bracket (zero for identically zero ones).
     let mut vec_of = vec![vec![0.0; d]; brackets.len()];
@@ -173,7 +177,9 @@ pub fn sussmann(
     let mut spanning_length = None;
     let mut spanning_good = Vec::new();
     for length in 1..=depth + 1 {
-        let at_length: Vec<usize> = (0..brackets.len()).filter(|&i| brackets[i].length == length).collect();
+        let at_length: Vec<usize> = (0..brackets.len())
+            .filter(|&i| brackets[i].length == length)
+            .collect();
         for &i in &at_length {
             let b = &brackets[i];
             if !b.is_bad() {

@@ -80,8 +80,16 @@ fn operands(op: &Op) -> [Option<u32>; 2] {
     use Op::*;
     match *op {
         Add(a, b) | Sub(a, b) | Mul(a, b) | Div(a, b) | Atan2(a, b) => [Some(a), Some(b)],
-        Neg(a) | Square(a) | Cube(a) | Recip(a) | Powi(a, _) | Sqrt(a) | Sin(a) | Cos(a)
-        | Exp(a) | Ln(a) => [Some(a), None],
+        Neg(a)
+        | Square(a)
+        | Cube(a)
+        | Recip(a)
+        | Powi(a, _)
+        | Sqrt(a)
+        | Sin(a)
+        | Cos(a)
+        | Exp(a)
+        | Ln(a) => [Some(a), None],
     }
 }
 
@@ -94,8 +102,11 @@ impl Tape {
         parameter: &dyn Fn(&str) -> Option<f64>,
     ) -> Result<Self, TapeError> {
         let order = Expr::topological(outputs);
-        let index_of_input: HashMap<&str, usize> =
-            inputs.iter().enumerate().map(|(i, s)| (s.as_str(), i)).collect();
+        let index_of_input: HashMap<&str, usize> = inputs
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (s.as_str(), i))
+            .collect();
         // Value slot of each node: Input(i), Const(c) or Op.
         enum Slot {
             Reg(u32),

@@ -1,6 +1,9 @@
 //! User-defined systems from JSON, their errors, and the audit: sharded runs merged
 //! equal one unsharded run.
 
+// Helpers shared by the tests abort on failure like the tests themselves.
+#![allow(clippy::expect_used, clippy::unwrap_used, clippy::print_stdout)]
+
 use chaplygin_lie::analysis::Analysis;
 use chaplygin_lie::audit::{AuditFile, AuditOptions, AuditReport, audit, merge};
 use chaplygin_lie::builtin::{BuiltinRequest, SurfaceSpec, build};
@@ -22,9 +25,15 @@ fn heisenberg_from_json() {
     let sys = &loaded.built.symbolic;
     let a = Analysis::lyndon(sys, 1).expect("compiles");
     // [g1, g2] = (0, 0, a): the parameter stays symbolic in the formula.
-    let g1g2 = a.brackets().iter().find(|b| b.label == "[g1,g2]").expect("in the basis");
+    let g1g2 = a
+        .brackets()
+        .iter()
+        .find(|b| b.label == "[g1,g2]")
+        .expect("in the basis");
     assert_eq!(g1g2.field[2].to_string(), "a");
-    let r = a.rank_at(&[0.3, -0.1, 0.7], &RankOptions::default()).expect("rank");
+    let r = a
+        .rank_at(&[0.3, -0.1, 0.7], &RankOptions::default())
+        .expect("rank");
     assert_eq!(r.summary.rank, 3);
     // Zero drift: no bad bracket is non-zero, the condition holds (as Chow gives).
     let q0 = loaded.equilibrium.clone().expect("equilibrium given");
@@ -61,16 +70,34 @@ fn file_errors_name_the_field_and_position() {
         err(&bad_symbol)
     );
     let bad_dim = HEISENBERG.replace(r#"["1", "0", "-a*y/2"]"#, r#"["1", "0"]"#);
-    assert!(matches!(load_str(&bad_dim), Err(SpecError::Dimension { ref field, expected: 3, found: 2 }) if field == "controls[0]"));
+    assert!(
+        matches!(load_str(&bad_dim), Err(SpecError::Dimension { ref field, expected: 3, found: 2 }) if field == "controls[0]")
+    );
     let bad_parse = HEISENBERG.replace("-a*y/2", "-a*(y/2");
-    assert!(err(&bad_parse).starts_with("controls[0][2]: at position 7: expected ')'"), "{}", err(&bad_parse));
+    assert!(
+        err(&bad_parse).starts_with("controls[0][2]: at position 7: expected ')'"),
+        "{}",
+        err(&bad_parse)
+    );
     let bad_box = HEISENBERG.replace(r#""z": [-1, 1]}"#, r#""w": [-1, 1]}"#);
-    assert!(err(&bad_box).starts_with("sample.box: `w` is not a state"), "{}", err(&bad_box));
+    assert!(
+        err(&bad_box).starts_with("sample.box: `w` is not a state"),
+        "{}",
+        err(&bad_box)
+    );
     assert!(err("{ nope").starts_with("invalid JSON"));
     let bad_builtin = r#"{"system": "rolling_disk", "surface": {"type": "torus", "major_radius": 1, "minor_radius": 2}}"#;
-    assert!(err(bad_builtin).contains("minor_radius"), "{}", err(bad_builtin));
+    assert!(
+        err(bad_builtin).contains("minor_radius"),
+        "{}",
+        err(bad_builtin)
+    );
     let implicit = r#"{"system": "knife_edge", "surface": {"type": "implicit", "phi": "x1^2/4 + x2^2 + x4^2 - 1", "sample_box": [[-2,2],[-1,1],[-1,1]]}}"#;
-    assert!(err(implicit).contains("surface.phi: at position 16: unknown symbol `x4`"), "{}", err(implicit));
+    assert!(
+        err(implicit).contains("surface.phi: at position 16: unknown symbol `x4`"),
+        "{}",
+        err(implicit)
+    );
 }
 
 #[test]
@@ -80,7 +107,9 @@ fn implicit_surface_matches_the_built_in_ellipsoid() {
     let loaded = load_str(implicit).expect("loads");
     let built = build(&BuiltinRequest {
         system: "knife_edge".into(),
-        surface: SurfaceSpec::Ellipsoid { semi_axes: [2.0, 1.0, 0.5] },
+        surface: SurfaceSpec::Ellipsoid {
+            semi_axes: [2.0, 1.0, 0.5],
+        },
         disk_radius: None,
         ball_radius: None,
         depth: None,
@@ -90,7 +119,10 @@ fn implicit_surface_matches_the_built_in_ellipsoid() {
     let b = Analysis::lyndon(&built.symbolic, 1).expect("compiles");
     for i in 0..20 {
         let q = (built.sampler)(i).expect("sample");
-        let (ra, rb) = (a.rank_at(&q, &RankOptions::default()), b.rank_at(&q, &RankOptions::default()));
+        let (ra, rb) = (
+            a.rank_at(&q, &RankOptions::default()),
+            b.rank_at(&q, &RankOptions::default()),
+        );
         let (ra, rb) = (ra.expect("rank"), rb.expect("rank"));
         for (x, y) in ra.singular_values.iter().zip(&rb.singular_values) {
             // Same phi, differentiated by the same jets in a different association.
@@ -110,7 +142,13 @@ fn without_timing(mut r: AuditReport) -> AuditReport {
 #[test]
 fn shards_merged_equal_one_unsharded_run() {
     for (system, surface) in [
-        ("knife_edge", SurfaceSpec::Torus { major_radius: 2.0, minor_radius: 1.0 }),
+        (
+            "knife_edge",
+            SurfaceSpec::Torus {
+                major_radius: 2.0,
+                minor_radius: 1.0,
+            },
+        ),
         ("rolling_disk", SurfaceSpec::Sphere { radius: 1.0 }),
     ] {
         let built = build(&BuiltinRequest {
@@ -131,7 +169,17 @@ fn shards_merged_equal_one_unsharded_run() {
         assert_eq!(whole.rank_min, whole.dimension);
         let shards: Vec<AuditFile> = (0..3)
             .map(|i| AuditFile {
-                reports: vec![audit(&built, &AuditOptions { shard: (i, 3), ..base }, &|_| {}).expect("shard")],
+                reports: vec![
+                    audit(
+                        &built,
+                        &AuditOptions {
+                            shard: (i, 3),
+                            ..base
+                        },
+                        &|_| {},
+                    )
+                    .expect("shard"),
+                ],
             })
             .collect();
         // Round trip through JSON, as the files would be.
@@ -141,7 +189,10 @@ fn shards_merged_equal_one_unsharded_run() {
             .collect();
         let merged = merge(&shards).expect("merge");
         assert_eq!(merged.reports.len(), 1);
-        assert_eq!(without_timing(merged.reports[0].clone()), without_timing(whole));
+        assert_eq!(
+            without_timing(merged.reports[0].clone()),
+            without_timing(whole)
+        );
         // Missing a shard is an error, not a silent partial report.
         assert!(merge(&shards[..2]).is_err());
     }

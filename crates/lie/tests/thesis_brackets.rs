@@ -2,7 +2,11 @@
 //! examples and identities, and the rank / Sussmann claims of Sections 3.3-3.7, 4.3-4.5
 //! and Chapter 5, checked at seeded random points of Q.
 
+// Helpers shared by the tests abort on failure like the tests themselves.
+#![allow(clippy::expect_used, clippy::unwrap_used, clippy::print_stdout)]
+
 use chaplygin_geometry::Real;
+use chaplygin_lie::Expr;
 use chaplygin_lie::analysis::Analysis;
 use chaplygin_lie::basis::bracket_from_text;
 use chaplygin_lie::builtin::{BuiltinRequest, SplitMix, SurfaceSpec, build};
@@ -10,7 +14,6 @@ use chaplygin_lie::field::{SymbolicSystem, bracket, format_field, format_field_n
 use chaplygin_lie::parse::parse;
 use chaplygin_lie::rank::RankOptions;
 use chaplygin_lie::sussmann::{Verdict, sussmann};
-use chaplygin_lie::Expr;
 use nalgebra::Vector3;
 use num_traits::Zero;
 
@@ -82,14 +85,23 @@ fn antisymmetry_and_jacobi_on_random_fields() {
         let a = bracket(&f, &bracket(&g, &h, &vars), &vars);
         let b = bracket(&g, &bracket(&h, &f, &vars), &vars);
         let c = bracket(&h, &bracket(&f, &g, &vars), &vars);
-        (0..3).map(|i| a[i].clone() + b[i].clone() + c[i].clone()).collect()
+        (0..3)
+            .map(|i| a[i].clone() + b[i].clone() + c[i].clone())
+            .collect()
     };
     let mut rng = SplitMix::for_sample(1, 0);
     for _ in 0..20 {
-        let q = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
+        let q = [
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        ];
         let at = |n: &str| vars.iter().position(|v| v == n).map(|i| q[i]);
         for i in 0..3 {
-            let (a, b) = (fg[i].eval(&at).unwrap_or(f64::NAN), gf[i].eval(&at).unwrap_or(f64::NAN));
+            let (a, b) = (
+                fg[i].eval(&at).unwrap_or(f64::NAN),
+                gf[i].eval(&at).unwrap_or(f64::NAN),
+            );
             // Same terms with opposite signs: rounding only.
             assert!((a + b).abs() < 1e-12, "[f,g] = -[g,f]: {a} vs {b}");
             let j = jac[i].eval(&at).unwrap_or(f64::NAN);
@@ -148,7 +160,11 @@ fn disk_brackets(surface: SurfaceSpec, big_r: Option<f64>) {
         // n and S(n): e3 on the plane, x/R on the sphere.
         let n = big_r.map_or(Vector3::z(), |rr| x / rr);
         let mut e1 = (gamma * r).as_slice().to_vec();
-        e1.extend(big_r.map_or(Vector3::zeros(), |rr| -x * r / (rr * rr)).as_slice());
+        e1.extend(
+            big_r
+                .map_or(Vector3::zeros(), |rr| -x * r / (rr * rr))
+                .as_slice(),
+        );
         e1.extend([0.0, 0.0]);
         assert_close(&eval_at(&sys, &g1f.field, q), &e1, "[g1,f]");
         // (0, S(n) gamma, 0, 0): four blocks (the thesis prints a fifth, stray 0).
@@ -177,9 +193,15 @@ fn disk_plane_printed_forms() {
     let built = build(&request("rolling_disk", SurfaceSpec::Plane)).expect("builds");
     let sys = &built.symbolic;
     let text = |t: &str| format_field(&bracket_from_text(sys, t).expect("bracket").field);
-    assert_eq!(text("[g1,f]"), "(0.5*gamma1, 0.5*gamma2, 0.5*gamma3, 0, 0, 0, 0, 0)");
+    assert_eq!(
+        text("[g1,f]"),
+        "(0.5*gamma1, 0.5*gamma2, 0.5*gamma3, 0, 0, 0, 0, 0)"
+    );
     assert_eq!(text("[g2,f]"), "(0, 0, 0, -gamma2, gamma1, 0, 0, 0)");
-    assert_eq!(text("[g2,[f,[g1,f]]]"), "(-0.5*gamma2, 0.5*gamma1, 0, 0, 0, 0, 0, 0)");
+    assert_eq!(
+        text("[g2,[f,[g1,f]]]"),
+        "(-0.5*gamma2, 0.5*gamma1, 0, 0, 0, 0, 0, 0)"
+    );
 }
 
 #[test]
@@ -189,11 +211,31 @@ fn thesis_rank_claims_at_seeded_samples() {
         ("knife_edge", SurfaceSpec::Plane, 3),
         ("knife_edge", SurfaceSpec::Sphere { radius: 1.0 }, 3),
         ("knife_edge", SurfaceSpec::Hyperboloid { waist: 1.0 }, 3),
-        ("knife_edge", SurfaceSpec::Torus { major_radius: 2.0, minor_radius: 1.0 }, 3),
-        ("knife_edge_sigma", SurfaceSpec::Ellipsoid { semi_axes: [2.0, 1.0, 0.5] }, 3),
+        (
+            "knife_edge",
+            SurfaceSpec::Torus {
+                major_radius: 2.0,
+                minor_radius: 1.0,
+            },
+            3,
+        ),
+        (
+            "knife_edge_sigma",
+            SurfaceSpec::Ellipsoid {
+                semi_axes: [2.0, 1.0, 0.5],
+            },
+            3,
+        ),
         ("rolling_disk", SurfaceSpec::Plane, 5),
         ("rolling_disk", SurfaceSpec::Sphere { radius: 1.0 }, 5),
-        ("rolling_disk", SurfaceSpec::Torus { major_radius: 2.0, minor_radius: 1.0 }, 5),
+        (
+            "rolling_disk",
+            SurfaceSpec::Torus {
+                major_radius: 2.0,
+                minor_radius: 1.0,
+            },
+            5,
+        ),
         ("rolling_sphere", SurfaceSpec::Plane, 5),
         ("rolling_sphere", SurfaceSpec::Sphere { radius: 1.0 }, 5),
     ];
@@ -205,9 +247,18 @@ fn thesis_rank_claims_at_seeded_samples() {
         for q in &pts {
             let r = a.rank_at(q, &opts).expect("rank");
             assert_eq!(r.summary.tangent_dimension, dim, "{}", sys.name);
-            assert_eq!(r.summary.rank, dim, "{} at {q:?}: {:?}", sys.name, r.singular_values);
+            assert_eq!(
+                r.summary.rank, dim,
+                "{} at {q:?}: {:?}",
+                sys.name, r.singular_values
+            );
             // Fields of a system on Q are tangent to Q: normal parts at rounding level.
-            assert!(r.summary.normal_residual < 1e-12, "{}: {}", sys.name, r.summary.normal_residual);
+            assert!(
+                r.summary.normal_residual < 1e-12,
+                "{}: {}",
+                sys.name,
+                r.summary.normal_residual
+            );
         }
     }
 }
