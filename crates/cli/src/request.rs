@@ -196,6 +196,9 @@ struct RawRequest {
 struct RawSegment {
     duration: Value,
     controls: Value,
+    /// A name for the segment (`chaplygin plan` writes one), ignored; a string if given.
+    #[serde(default)]
+    label: Option<Value>,
 }
 
 #[derive(Deserialize)]
@@ -290,6 +293,12 @@ pub fn segments<C>(
         .map(|(i, item)| {
             let field = format!("segments[{i}]");
             let raw: RawSegment = json::parse(item.clone(), &field)?;
+            if let Some(label) = raw.label.as_ref().filter(|l| !l.is_string()) {
+                return Err(CliError::invalid(
+                    format!("{field}.label"),
+                    format!("expected a string, got {}", quote(label)),
+                ));
+            }
             let duration = json::number(&raw.duration, &format!("{field}.duration"))?;
             if duration < 0.0 {
                 return Err(CliError::invalid(
