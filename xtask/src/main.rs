@@ -334,7 +334,8 @@ fn stlc(raw: &[String]) -> Result<()> {
 
 fn bench(raw: &[String]) -> Result<()> {
     let args = Args::parse(raw, &[])?;
-    args.check_known(&["points", "threads"])?;
+    args.check_known(&["points", "threads", "only"])?;
+    let only = args.get("only").map(str::to_owned);
     let count: usize = args.number("points")?.unwrap_or(1 << 20);
     let threads: usize = args.number("threads")?.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -353,6 +354,9 @@ fn bench(raw: &[String]) -> Result<()> {
         ("rolling_sphere", SurfaceSpec::Sphere { radius: 1.0 }, None),
     ];
     for (system, surface, depth) in cases {
+        if only.as_deref().is_some_and(|o| o != system) {
+            continue;
+        }
         let built = build(&BuiltinRequest {
             system: system.into(),
             surface,

@@ -212,7 +212,7 @@ impl RankWorkspace {
             householder_r(&mut self.x, p, d, &mut self.cols, &mut self.householder);
             (d, d)
         };
-        jacobi(&mut self.x, cols, len);
+        jacobi(&mut self.x, cols, len, &mut self.betas);
         self.sv
             .extend((0..cols).map(|j| norm2(&self.x[j * len..(j + 1) * len]).sqrt()));
         self.sv.sort_by(|a, b| b.total_cmp(a));
@@ -281,44 +281,51 @@ fn householder_r(x: &mut Vec<f64>, p: usize, d: usize, tmp: &mut Vec<f64>, v: &m
 /// One-sided Jacobi: rotates the `cols` columns (each of length `len`, stored
 /// consecutively) until they are mutually orthogonal to rounding; their norms are then
 /// the singular values.
-fn jacobi(x: &mut [f64], cols: usize, len: usize) {
+fn jacobi(x: &mut [f64], cols: usize, len: usize, norms: &mut Vec<f64>) {
     // Columns whose cosine is below 1e-13 count as orthogonal: a residual cosine c
     // perturbs the singular values by at most ~c relative, far below any rank tolerance
     // (>= 1e-12 in practice), while a stricter bound can stall on rounding (rotations
     // cannot push cosines much below ~1e-15 * len). 60 sweeps is far beyond the
     // quadratic convergence (typically 3-6 sweeps).
     const EPS: f64 = 1e-13;
-    for _ in 0..60 {
+    // Squared column norms, updated by each rotation (a' = a - t g, b' = b + t g, the
+    // eigenvalues of the 2x2 Gram block) and recomputed once per sweep against drift.
+    norms.clear();
+    norms.extend((0..cols).map(|j| norm2(&x[j * len..(j + 1) * len])));
+    for sweep in 0..60 {
+        if sweep > 0 {
+            for (j, a) in norms.iter_mut().enumerate() {
+                *a = norm2(&x[j * len..(j + 1) * len]);
+            }
+        }
         let mut rotated = false;
         for i in 0..cols {
             for j in i + 1..cols {
-                let (a, b) = {
-                    let (ci, cj) = (&x[i * len..(i + 1) * len], &x[j * len..(j + 1) * len]);
-                    (norm2(ci), norm2(cj))
-                };
-                let g: f64 = x[i * len..(i + 1) * len]
-                    .iter()
-                    .zip(&x[j * len..(j + 1) * len])
-                    .map(|(p, q)| p * q)
-                    .sum();
+                let (a, b) = (norms[i], norms[j]);
+                let (lo, hi) = x.split_at_mut(j * len);
+                let ci = &mut lo[i * len..(i + 1) * len];
+                let cj = &mut hi[..len];
+                let g: f64 = ci.iter().zip(cj.iter()).map(|(p, q)| p * q).sum();
                 let gg = g * g;
                 if gg.is_nan() || gg <= EPS * EPS * (a * b) || g == 0.0 {
                     continue;
                 }
                 rotated = true;
                 let zeta = (b - a) / (2.0 * g);
-                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
-                let t = if zeta == 0.0 { 1.0 } else { t };
+                let t = if zeta == 0.0 {
+                    1.0
+                } else {
+                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+                };
                 let c = 1.0 / (1.0 + t * t).sqrt();
                 let s = c * t;
-                let (lo, hi) = x.split_at_mut(j * len);
-                let ci = &mut lo[i * len..(i + 1) * len];
-                let cj = &mut hi[..len];
                 for (p, q) in ci.iter_mut().zip(cj.iter_mut()) {
                     let (u, w) = (*p, *q);
                     *p = c * u - s * w;
                     *q = s * u + c * w;
                 }
+                norms[i] = a - t * g;
+                norms[j] = b + t * g;
             }
         }
         if !rotated {
