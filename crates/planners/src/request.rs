@@ -110,6 +110,10 @@ pub struct PlanResponse {
     pub error: Option<TerminalError>,
     /// `"flags"`.
     pub flags: Vec<String>,
+    /// The start actually planned from (projected onto `Q` if that was asked for).
+    pub start: StateSpec,
+    /// The goal actually planned to (projected onto `Q` if that was asked for).
+    pub goal: StateSpec,
     /// Slip turns, twist angle, ruling family.
     pub info: PlanInfo,
 }
@@ -129,10 +133,18 @@ impl RulingFamily {
     }
 }
 
-fn mismatch(expected: &'static str) -> PlanError {
+/// A state of the wrong system. `PlanError::InvalidOption` carries a number: here the
+/// dimension of the ambient state given (6 knife edge, 8 rolling disk, 18 rolling
+/// sphere), never NaN; `expected` names the state wanted and its dimension.
+fn mismatch(given: &StateSpec, expected: &'static str) -> PlanError {
+    let dimension = match given {
+        StateSpec::KnifeEdge { .. } => 6.0,
+        StateSpec::RollingDisk { .. } => 8.0,
+        StateSpec::RollingSphere { .. } => 18.0,
+    };
     PlanError::InvalidOption {
-        option: "state",
-        value: f64::NAN,
+        option: "state (dimension of the state given)",
+        value: dimension,
         requirement: expected,
     }
 }
@@ -143,7 +155,7 @@ fn knife(s: &StateSpec) -> Result<KnifeEdgeState, PlanError> {
             x: Vector3::from(*x),
             heading: Vector3::from(*heading),
         }),
-        _ => Err(mismatch("a knife-edge state {x, heading}")),
+        _ => Err(mismatch(s, "must be a knife-edge state {x, heading} (dimension 6)")),
     }
 }
 
@@ -161,7 +173,8 @@ fn disk(s: &StateSpec) -> Result<RollingDiskState, PlanError> {
             steer_rate: *steer_rate,
         }),
         _ => Err(mismatch(
-            "a rolling-disk state {x, heading, roll_rate, steer_rate}",
+            s,
+            "must be a rolling-disk state {x, heading, roll_rate, steer_rate} (dimension 8)",
         )),
     }
 }
@@ -196,7 +209,10 @@ fn ball(surface: &SurfaceKind, s: &StateSpec) -> Result<RollingSphereState, Plan
                 sigma,
             })
         }
-        _ => Err(mismatch("a rolling-sphere state {x, attitude}")),
+        _ => Err(mismatch(
+            s,
+            "must be a rolling-sphere state {x, attitude, frame?} (dimension 18)",
+        )),
     }
 }
 
@@ -249,6 +265,8 @@ fn respond<S, C>(
         final_state: plan.verification.as_ref().map(|v| state(&v.final_state)),
         error: plan.verification.as_ref().map(|v| v.error),
         flags: plan.flags.iter().map(Flag::to_string).collect(),
+        start: state(&plan.start),
+        goal: state(&plan.goal),
         info: plan.info.clone(),
     }
 }
