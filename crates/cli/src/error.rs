@@ -37,6 +37,9 @@ pub enum CliError {
         /// The time of the offending state.
         t: f64,
     },
+    /// The plot could not be drawn or written (`--plot`).
+    #[error("--plot: {0}")]
+    Plot(#[from] crate::plot::PlotError),
     /// The response could not be written.
     #[error("cannot write the response: {0}")]
     Output(String),

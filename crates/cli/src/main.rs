@@ -11,6 +11,8 @@ chaplygin: nonholonomic systems (knife edge, rolling disk, rolling sphere) on su
 Usage:
   chaplygin simulate [--pretty] REQUEST.json   integrate a request, print the response JSON
   chaplygin simulate [--pretty] -              read the request from standard input
+  chaplygin simulate ... --plot OUT.svg        also draw position, directions, controls
+                                               and the path (OUT.png: a PNG)
   chaplygin help [simulate]                    this text, or the simulate format
   chaplygin --version
 
@@ -19,7 +21,14 @@ standard error naming the field and the value), 2 for a bad command line.
 ";
 
 const SIMULATE_HELP: &str = "\
-chaplygin simulate [--pretty] REQUEST.json | -
+chaplygin simulate [--pretty] [--plot OUT.svg|OUT.png] REQUEST.json | -
+
+--plot FILE: also draw the run into FILE (SVG, or PNG if it ends in .png): the
+position x, the direction vectors gamma and sigma, the controls against time (for the
+disk also its rates omega_r, omega_s), and the path of the contact point: in the plane,
+or in 3D on a wire-frame of the surface with the start, the end and the switching points
+marked (the rolling sphere's body axes b1, b2, b3 at each). Without \"sample_dt\" the plot
+samples the run 600 times; the response is unchanged.
 
 Request (JSON object; unknown fields are refused):
   \"system\":   \"knife_edge\" | \"rolling_disk\" | \"rolling_sphere\"
@@ -57,7 +66,11 @@ See docs/simulate.md for the full description.
 enum Command {
     Help(&'static str),
     Version,
-    Simulate { input: String, pretty: bool },
+    Simulate {
+        input: String,
+        pretty: bool,
+        plot: Option<String>,
+    },
 }
 
 fn parse_args(args: &[String]) -> Result<Command, CliError> {
@@ -75,10 +88,20 @@ fn parse_args(args: &[String]) -> Result<Command, CliError> {
         "simulate" => {
             let mut pretty = false;
             let mut input = None;
-            for arg in rest {
+            let mut plot = None;
+            let mut args = rest.iter();
+            while let Some(arg) = args.next() {
                 match arg.as_str() {
                     "-h" | "--help" => return Ok(Command::Help(SIMULATE_HELP)),
                     "--pretty" => pretty = true,
+                    "--plot" => {
+                        let out = args.next().ok_or_else(|| {
+                            CliError::Usage("simulate: --plot needs a file name (OUT.svg)".into())
+                        })?;
+                        if plot.replace(out.clone()).is_some() {
+                            return Err(CliError::Usage("simulate: give --plot once".into()));
+                        }
+                    }
                     flag if flag.starts_with("--") => {
                         return Err(CliError::Usage(format!(
                             "simulate: unknown option `{flag}`"
@@ -96,7 +119,11 @@ fn parse_args(args: &[String]) -> Result<Command, CliError> {
             let input = input.ok_or_else(|| {
                 CliError::Usage("simulate: missing REQUEST.json (or - for standard input)".into())
             })?;
-            Ok(Command::Simulate { input, pretty })
+            Ok(Command::Simulate {
+                input,
+                pretty,
+                plot,
+            })
         }
         other => Err(CliError::Usage(format!("unknown command `{other}`"))),
     }
@@ -124,9 +151,15 @@ fn run(args: &[String]) -> Result<(), CliError> {
     match parse_args(args)? {
         Command::Help(text) => print(text),
         Command::Version => print(concat!("chaplygin ", env!("CARGO_PKG_VERSION"))),
-        Command::Simulate { input, pretty } => {
-            print(&chaplygin_cli::simulate::command(&input, pretty)?)
-        }
+        Command::Simulate {
+            input,
+            pretty,
+            plot,
+        } => print(&chaplygin_cli::simulate::command_with_plot(
+            &input,
+            pretty,
+            plot.as_deref().map(std::path::Path::new),
+        )?),
     }
 }
 

@@ -8,6 +8,7 @@
 
 use crate::error::CliError;
 use crate::output::{self, Response};
+use crate::plot::{self, RunPlot, Samples};
 use crate::request::{
     self, IntegratorSpec, MethodName, Request, SphereControls, SphereSegment, SystemSpec,
 };
@@ -15,12 +16,14 @@ use crate::state::{self, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, Stat
 use crate::with_surface;
 use chaplygin_geometry::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Surface, Torus};
 use chaplygin_integrator::{
-    IntegratorError, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
+    IntegratorError, Sample, Segment, Trajectory, simulate, simulate_exact,
+    simulate_rolling_sphere,
 };
 use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingSphere, RollingSphereState,
 };
 use nalgebra::{SVector, Vector2};
+use std::path::Path;
 
 /// The result of a closed-form run, where the surface has one.
 pub type ExactResult<const N: usize> = Option<Result<Trajectory<N>, IntegratorError>>;
@@ -102,15 +105,51 @@ impl ClosedForms for Cylinder {}
 /// Runs a request and returns the response as JSON text (indented if `pretty`), its
 /// fields in the documented order.
 pub fn run_request(request: &Request, pretty: bool) -> Result<String, CliError> {
-    with_surface!(request.surface.clone(), |m| run(m, request, pretty))
+    run_request_with_plot(request, pretty, None)
+}
+
+/// Runs a request like [`run_request`] and, if `plot` is given, also draws the run
+/// ([`RunPlot::overview`]: position, direction vectors, controls and the path) into
+/// that file (PNG if it ends in `.png`, SVG otherwise). The plot is drawn only after
+/// the response was built, so a bad request fails exactly as without `plot`.
+pub fn run_request_with_plot(
+    request: &Request,
+    pretty: bool,
+    plot: Option<&Path>,
+) -> Result<String, CliError> {
+    with_surface!(request.surface.clone(), |m| run(m, request, pretty, plot))
 }
 
 /// Reads the request at `input` (a path, or `-` for standard input), runs it and
 /// returns the response text.
 pub fn command(input: &str, pretty: bool) -> Result<String, CliError> {
+    command_with_plot(input, pretty, None)
+}
+
+/// [`command`], also drawing the run into `plot` if given.
+pub fn command_with_plot(
+    input: &str,
+    pretty: bool,
+    plot: Option<&Path>,
+) -> Result<String, CliError> {
     let text = read_input(input)?;
     let request = Request::from_json_text(&text)?;
-    run_request(&request, pretty)
+    run_request_with_plot(&request, pretty, plot)
+}
+
+/// Samples per run in a plot of a request without `sample_dt`.
+pub const PLOT_SAMPLES: f64 = 600.0;
+
+/// The sampling interval of a plot: the request's, or the run's duration over
+/// [`PLOT_SAMPLES`] (`None` for a run of zero duration).
+fn plot_dt(request_dt: Option<f64>, segments: impl Iterator<Item = f64>) -> Option<f64> {
+    let total: f64 = segments.sum();
+    request_dt.or((total > 0.0).then(|| total / PLOT_SAMPLES))
+}
+
+/// Draws `run` into `path`.
+fn draw(run: &RunPlot<'_>, path: &Path) -> Result<(), CliError> {
+    plot::write(&run.overview(), path).map_err(CliError::from)
 }
 
 /// The text at `input`: a file, or standard input for `-`.
@@ -134,7 +173,12 @@ pub fn read_input(input: &str) -> Result<String, CliError> {
 }
 
 /// The generic run over a concrete surface `M`.
-fn run<M: ClosedForms>(surface: M, request: &Request, pretty: bool) -> Result<String, CliError> {
+fn run<M: ClosedForms>(
+    surface: M,
+    request: &Request,
+    pretty: bool,
+    plot: Option<&Path>,
+) -> Result<String, CliError> {
     let spec = &request.integrator;
     let sample_dt = request.sample_dt;
     match &request.system {
@@ -145,7 +189,28 @@ fn run<M: ClosedForms>(surface: M, request: &Request, pretty: bool) -> Result<St
             let trajectory = integrate(&system, &q0, segments, spec, sample_dt, || {
                 M::knife_edge_exact(&system, &q0, segments, sample_dt)
             })?;
-            to_json::<KnifeEdgeJson, 6>(&trajectory, &q0, &ends(segments), false, pretty)
+            let text = to_json::<KnifeEdgeJson, 6>(&trajectory, &q0, &ends(segments), false, pretty)?;
+            if let Some(path) = plot {
+                let dt = plot_dt(sample_dt, segments.iter().map(|s| s.duration));
+                let dense = if dt == sample_dt {
+                    trajectory
+                } else {
+                    integrate(&system, &q0, segments, spec, dt, || {
+                        M::knife_edge_exact(&system, &q0, segments, dt)
+                    })?
+                };
+                let samples = with_start(&dense, &q0);
+                draw(
+                    &RunPlot {
+                        surface: &request.surface,
+                        samples: Samples::KnifeEdge(&samples),
+                        segments,
+                        goal: None,
+                    },
+                    path,
+                )?;
+            }
+            Ok(text)
         }
         SystemSpec::RollingDisk {
             disk_radius,
@@ -159,7 +224,28 @@ fn run<M: ClosedForms>(surface: M, request: &Request, pretty: bool) -> Result<St
             let trajectory = integrate(&system, &q0, segments, spec, sample_dt, || {
                 M::rolling_disk_exact(&system, &q0, segments, sample_dt)
             })?;
-            to_json::<RollingDiskJson, 8>(&trajectory, &q0, &ends(segments), false, pretty)
+            let text = to_json::<RollingDiskJson, 8>(&trajectory, &q0, &ends(segments), false, pretty)?;
+            if let Some(path) = plot {
+                let dt = plot_dt(sample_dt, segments.iter().map(|s| s.duration));
+                let dense = if dt == sample_dt {
+                    trajectory
+                } else {
+                    integrate(&system, &q0, segments, spec, dt, || {
+                        M::rolling_disk_exact(&system, &q0, segments, dt)
+                    })?
+                };
+                let samples = with_start(&dense, &q0);
+                draw(
+                    &RunPlot {
+                        surface: &request.surface,
+                        samples: Samples::RollingDisk(&samples),
+                        segments,
+                        goal: None,
+                    },
+                    path,
+                )?;
+            }
+            Ok(text)
         }
         SystemSpec::RollingSphere {
             ball_radius,
@@ -170,9 +256,28 @@ fn run<M: ClosedForms>(surface: M, request: &Request, pretty: bool) -> Result<St
                 .map_err(|e| CliError::invalid("ball_radius", e.to_string()))?;
             let q0 = state::rolling_sphere_start(&system, start, "start")?;
             let q0 = project_start(&system, q0, spec)?;
-            let trajectory = rolling_sphere(&system, &q0, segments, spec, sample_dt)?;
+            let (trajectory, resolved) = rolling_sphere(&system, &q0, segments, spec, sample_dt)?;
             let times = cumulative(segments.iter().map(|s| s.duration));
-            to_json::<RollingSphereJson, 18>(&trajectory, &q0, &times, true, pretty)
+            let text = to_json::<RollingSphereJson, 18>(&trajectory, &q0, &times, true, pretty)?;
+            if let Some(path) = plot {
+                let dt = plot_dt(sample_dt, segments.iter().map(|s| s.duration));
+                let dense = if dt == sample_dt {
+                    trajectory
+                } else {
+                    rolling_sphere(&system, &q0, segments, spec, dt)?.0
+                };
+                let samples = with_start(&dense, &q0);
+                draw(
+                    &RunPlot {
+                        surface: &request.surface,
+                        samples: Samples::RollingSphere(&samples),
+                        segments: &resolved,
+                        goal: None,
+                    },
+                    path,
+                )?;
+            }
+            Ok(text)
         }
     }
 }
@@ -190,6 +295,19 @@ fn project_start<Sys: ConfigurationManifold<N>, const N: usize>(
             .map_err(|e| CliError::invalid("start", e.to_string()))
     } else {
         Ok(q0)
+    }
+}
+
+/// The samples of a trajectory or, without samples (only a run of zero duration is
+/// plotted unsampled, so every time is 0), the start and the segment ends.
+fn with_start<const N: usize>(trajectory: &Trajectory<N>, q0: &SVector<f64, N>) -> Vec<Sample<N>> {
+    if trajectory.samples.is_empty() {
+        std::iter::once(q0)
+            .chain(&trajectory.segment_ends)
+            .map(|q| Sample { t: 0.0, state: *q })
+            .collect()
+    } else {
+        trajectory.samples.clone()
     }
 }
 
@@ -274,7 +392,7 @@ fn rolling_sphere<M: ClosedForms>(
     segments: &[SphereSegment],
     spec: &IntegratorSpec,
     sample_dt: Option<f64>,
-) -> Result<Trajectory<18>, CliError> {
+) -> Result<(Trajectory<18>, Vec<Segment<2>>), CliError> {
     let run = |q: &SVector<f64, 18>, schedule: &[Segment<2>], sample_dt: Option<f64>| {
         let result = match spec.method {
             MethodName::Exact => M::rolling_sphere_exact(system, q, schedule, sample_dt)
@@ -294,7 +412,7 @@ fn rolling_sphere<M: ClosedForms>(
         }
         resolved.push(resolve(system, &q, segment, i)?);
     }
-    run(q0, &resolved, sample_dt)
+    Ok((run(q0, &resolved, sample_dt)?, resolved))
 }
 
 /// The constant `(omega1, omega2)` of segment `index` starting at `q`.

@@ -1,0 +1,436 @@
+//! Drawing the panels on any plotters backend.
+
+use super::{FAMILY, Figure, Panel, PathChart, PlotError, TimeChart, mesh};
+use crate::surface::BuiltinSurface;
+use crate::with_surface;
+use chaplygin_geometry::Surface;
+use nalgebra::Vector3;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Any plotting-library error, as text.
+pub(crate) fn err<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError::Draw(e.to_string())
+}
+
+/// The series colours (a colour-blind-friendly cycle).
+const COLORS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+/// The path of the contact point.
+const PATH: RGBColor = RGBColor(230, 85, 13);
+/// The body axes `b1, b2, b3`.
+const AXES: [RGBColor; 3] = [
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(31, 119, 180),
+];
+const SWITCH_LINE: RGBColor = RGBColor(190, 190, 190);
+const GRID_LIGHT: RGBColor = RGBColor(238, 238, 238);
+const GRID_BOLD: RGBColor = RGBColor(215, 215, 215);
+const MESH_FRONT: RGBColor = RGBColor(150, 150, 150);
+const MESH_BACK: RGBColor = RGBColor(222, 222, 222);
+const PATH_BACK: RGBColor = RGBColor(245, 190, 160);
+/// Width of the legend column at the right of each panel.
+const LEGEND_WIDTH: u32 = 86;
+
+/// How a legend entry is drawn.
+enum Key {
+    Line(RGBColor),
+    Dot(RGBColor),
+    Cross,
+}
+
+/// A legend in its own column: one entry per line.
+fn legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(String, Key)],
+) -> Result<(), PlotError> {
+    let x = 6;
+    for (i, (label, key)) in entries.iter().enumerate() {
+        let y = 44 + 20 * i as i32;
+        match key {
+            Key::Line(c) => area
+                .draw(&PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)))
+                .map_err(err)?,
+            Key::Dot(c) => {
+                area.draw(&Circle::new((x + 10, y), 4, c.filled()))
+                    .map_err(err)?;
+                area.draw(&Circle::new((x + 10, y), 4, BLACK.stroke_width(1)))
+                    .map_err(err)?;
+            }
+            Key::Cross => area
+                .draw(&Cross::new((x + 10, y), 5, BLACK.stroke_width(2)))
+                .map_err(err)?,
+        }
+        area.draw(&Text::new(label.clone(), (x + 26, y - 7), (FAMILY, 13)))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// Splits a panel into the chart and its legend column.
+fn split<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+) -> (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>) {
+    let (w, _) = area.dim_in_pixel();
+    area.split_horizontally(w.saturating_sub(LEGEND_WIDTH))
+}
+
+/// The whole figure.
+pub(crate) fn figure<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    figure: &Figure,
+) -> Result<(), PlotError> {
+    root.fill(&WHITE).map_err(err)?;
+    let columns = figure.columns.max(1);
+    let rows = figure.panels.len().div_ceil(columns).max(1);
+    let areas = root.split_evenly((rows, columns));
+    for (panel, area) in figure.panels.iter().zip(&areas) {
+        match panel {
+            Panel::Time(c) => time(area, c)?,
+            Panel::Path(p) => match &p.surface {
+                BuiltinSurface::Plane(plane) => {
+                    path_2d(area, p, *plane.point(), *plane.unit_normal())?
+                }
+                _ => path_3d(area, p)?,
+            },
+        }
+    }
+    Ok(())
+}
+
+/// `[lo, hi]` widened a little (or around a constant value).
+fn pad(lo: f64, hi: f64) -> (f64, f64) {
+    let span = hi - lo;
+    if span <= 1e-9 * (1.0 + lo.abs() + hi.abs()) {
+        let d = 0.5 * lo.abs().max(hi.abs()).max(1.0);
+        (lo - d, hi + d)
+    } else {
+        (lo - 0.06 * span, hi + 0.06 * span)
+    }
+}
+
+/// The finite range of `values`, if any.
+fn range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    values.filter(|v| v.is_finite()).fold(None, |r, v| match r {
+        None => Some((v, v)),
+        Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+    })
+}
+
+fn time<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &TimeChart) -> Result<(), PlotError> {
+    let points = || c.series.iter().flat_map(|s| s.points.iter());
+    let empty = || PlotError::Empty(format!("no finite point in `{}`", c.title));
+    let (t0, t1) = range(points().map(|p| p.0)).ok_or_else(empty)?;
+    let (y0, y1) = range(points().map(|p| p.1)).ok_or_else(empty)?;
+    let (t0, t1) = if t1 > t0 { (t0, t1) } else { (t0 - 1.0, t0 + 1.0) };
+    let (y0, y1) = pad(y0, y1);
+    let (plot, key) = split(area);
+    let mut chart = ChartBuilder::on(&plot)
+        .caption(&c.title, (FAMILY, 17))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d(t0..t1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("t")
+        .y_desc(c.y_label.as_str())
+        .label_style((FAMILY, 12))
+        .axis_desc_style((FAMILY, 14))
+        .light_line_style(GRID_LIGHT)
+        .bold_line_style(GRID_BOLD)
+        .max_light_lines(2)
+        .x_labels(8)
+        .y_labels(6)
+        .draw()
+        .map_err(err)?;
+    for &t in &c.switch_times {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(t, y0), (t, y1)],
+                SWITCH_LINE.stroke_width(1),
+            )))
+            .map_err(err)?;
+    }
+    let mut entries = Vec::new();
+    for (i, s) in c.series.iter().enumerate() {
+        let color = COLORS[i % COLORS.len()];
+        chart
+            .draw_series(LineSeries::new(
+                s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()),
+                color.stroke_width(2),
+            ))
+            .map_err(err)?;
+        entries.push((s.label.clone(), Key::Line(color)));
+    }
+    legend(&key, &entries)
+}
+
+/// The legend of a path panel.
+fn path_legend(p: &PathChart) -> Vec<(String, Key)> {
+    let mut entries = vec![
+        ("path".to_owned(), Key::Line(PATH)),
+        ("start".to_owned(), Key::Dot(BLACK)),
+        (p.goal_label.clone(), Key::Cross),
+    ];
+    if !p.switches.is_empty() {
+        entries.push(("switch".to_owned(), Key::Dot(WHITE)));
+    }
+    if !p.body_axes.is_empty() {
+        for (k, name) in ["b₁", "b₂", "b₃"].iter().enumerate() {
+            entries.push(((*name).to_owned(), Key::Line(AXES[k])));
+        }
+    }
+    entries
+}
+
+fn sub(a: &[f64; 3], b: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2]) - b
+}
+
+/// A path on a plane, in the plane's coordinates (`x1, x2` for a horizontal plane).
+fn path_2d<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &PathChart,
+    origin: Vector3<f64>,
+    normal: Vector3<f64>,
+) -> Result<(), PlotError> {
+    let horizontal = normal.z.abs() > 1.0 - 1e-12;
+    let (ea, eb, names, origin) = if horizontal {
+        (Vector3::x(), Vector3::y(), ("x₁", "x₂"), Vector3::zeros())
+    } else {
+        // Any orthonormal basis of the plane, from its point.
+        let ea = normal.cross(&Vector3::z()).normalize();
+        (ea, normal.cross(&ea), ("s₁", "s₂"), origin)
+    };
+    let flat = |q: &[f64; 3]| {
+        let d = sub(q, &origin);
+        (d.dot(&ea), d.dot(&eb))
+    };
+    let path: Vec<(f64, f64)> = p.path.iter().map(flat).collect();
+    let all = || path.iter().copied().chain([flat(&p.start), flat(&p.goal)]);
+    let empty = || PlotError::Empty(format!("no finite point in `{}`", p.title));
+    let (a0, a1) = range(all().map(|q| q.0)).ok_or_else(empty)?;
+    let (b0, b1) = range(all().map(|q| q.1)).ok_or_else(empty)?;
+    let (a0, a1) = pad(a0, a1);
+    let (b0, b1) = pad(b0, b1);
+    let (plot, key) = split(area);
+    // Equal scales: widen the range that is short for its side of the plot area.
+    let (w, h) = plot.dim_in_pixel();
+    let (pw, ph) = (
+        f64::from(w.saturating_sub(64 + 20).max(1)),
+        f64::from(h.saturating_sub(40 + 20 + 30).max(1)),
+    );
+    let scale = ((a1 - a0) / pw).max((b1 - b0) / ph);
+    let (ac, bc) = (0.5 * (a0 + a1), 0.5 * (b0 + b1));
+    let (a0, a1) = (ac - 0.5 * scale * pw, ac + 0.5 * scale * pw);
+    let (b0, b1) = (bc - 0.5 * scale * ph, bc + 0.5 * scale * ph);
+    let mut chart = ChartBuilder::on(&plot)
+        .caption(&p.title, (FAMILY, 17))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d(a0..a1, b0..b1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(names.0)
+        .y_desc(names.1)
+        .label_style((FAMILY, 12))
+        .axis_desc_style((FAMILY, 14))
+        .light_line_style(GRID_LIGHT)
+        .bold_line_style(GRID_BOLD)
+        .max_light_lines(2)
+        .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(LineSeries::new(path.iter().copied(), PATH.stroke_width(2)))
+        .map_err(err)?;
+    let length = 0.07 * (a1 - a0).max(b1 - b0);
+    for frame in &p.body_axes {
+        let at = flat(&frame.at);
+        for (k, b) in frame.axes.iter().enumerate() {
+            let b = Vector3::new(b[0], b[1], b[2]);
+            let tip = (at.0 + length * b.dot(&ea), at.1 + length * b.dot(&eb));
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![at, tip],
+                    AXES[k].stroke_width(2),
+                )))
+                .map_err(err)?;
+        }
+    }
+    markers_2d(&mut chart, p, &flat)?;
+    legend(&key, &path_legend(p))
+}
+
+fn markers_2d<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    p: &PathChart,
+    flat: &dyn Fn(&[f64; 3]) -> (f64, f64),
+) -> Result<(), PlotError> {
+    for s in &p.switches {
+        let q = flat(s);
+        chart
+            .draw_series([
+                Circle::new(q, 4, WHITE.filled()),
+                Circle::new(q, 4, BLACK.stroke_width(1)),
+            ])
+            .map_err(err)?;
+    }
+    chart
+        .draw_series(std::iter::once(Circle::new(flat(&p.start), 6, BLACK.filled())))
+        .map_err(err)?;
+    chart
+        .draw_series(std::iter::once(Cross::new(flat(&p.goal), 7, BLACK.stroke_width(2))))
+        .map_err(err)?;
+    Ok(())
+}
+
+/// The unit normal of `surface` at `q`.
+fn normal(surface: &BuiltinSurface, q: &[f64; 3]) -> Vector3<f64> {
+    let x = Vector3::new(q[0], q[1], q[2]);
+    with_surface!(surface, |m| m.normal(&x))
+}
+
+/// Splits a polyline into runs drawn alike: `front(i)` tells for segment `i..i+1`.
+fn runs(points: &[[f64; 3]], front: &dyn Fn(usize) -> bool) -> Vec<(bool, Vec<[f64; 3]>)> {
+    let mut out: Vec<(bool, Vec<[f64; 3]>)> = Vec::new();
+    for i in 0..points.len().saturating_sub(1) {
+        let f = front(i);
+        match out.last_mut() {
+            Some((g, run)) if *g == f => run.push(points[i + 1]),
+            _ => out.push((f, vec![points[i], points[i + 1]])),
+        }
+    }
+    out
+}
+
+/// A path on a curved surface, in 3D over the surface's wire-frame (`x3` up). Parts of
+/// the wire-frame and of the path on the far side are drawn faint.
+fn path_3d<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &PathChart) -> Result<(), PlotError> {
+    if p.path.is_empty() {
+        return Err(PlotError::Empty(format!("no point in `{}`", p.title)));
+    }
+    let wire = mesh::wireframe(&p.surface, &p.path);
+    let (c, half) = mesh::cube(&wire, &p.path);
+    let (plot, key) = split(area);
+    // plotters' (x, y, z) is (x1, x3, x2): its y axis is the vertical one.
+    let mut chart = ChartBuilder::on(&plot)
+        .caption(&p.title, (FAMILY, 17))
+        .margin(10)
+        .build_cartesian_3d(
+            (c[0] - half)..(c[0] + half),
+            (c[2] - half)..(c[2] + half),
+            (c[1] - half)..(c[1] + half),
+        )
+        .map_err(err)?;
+    chart.with_projection(|mut pb| {
+        pb.yaw = 0.65;
+        pb.pitch = 0.4;
+        pb.scale = 0.9;
+        pb.into_matrix()
+    });
+    chart
+        .configure_axes()
+        .light_grid_style(GRID_LIGHT)
+        .bold_grid_style(GRID_BOLD)
+        .axis_panel_style(RGBColor(252, 252, 252))
+        .max_light_lines(1)
+        .label_style((FAMILY, 11))
+        .tick_size(4)
+        .draw()
+        .map_err(err)?;
+    let to = |q: &[f64; 3]| (q[0], q[2], q[1]);
+    // Facing the viewer: a step along the outward normal comes nearer the screen.
+    let step = 0.1 * half;
+    let facing = {
+        let spec = chart.as_coord_spec();
+        move |q: &[f64; 3], n: &Vector3<f64>| {
+            let (x, y, z) = to(q);
+            let near = spec.projected_depth(&(x + step * n.x), &(y + step * n.z), &(z + step * n.y));
+            near < spec.projected_depth(&x, &y, &z)
+        }
+    };
+    let classify = |line: &[[f64; 3]]| {
+        runs(line, &|i| {
+            let m = [
+                0.5 * (line[i][0] + line[i + 1][0]),
+                0.5 * (line[i][1] + line[i + 1][1]),
+                0.5 * (line[i][2] + line[i + 1][2]),
+            ];
+            facing(&m, &normal(&p.surface, &m))
+        })
+    };
+    let mesh_runs: Vec<(bool, Vec<[f64; 3]>)> = wire.iter().flat_map(|l| classify(l)).collect();
+    let path_runs = classify(&p.path);
+    // Far side first, then the near side over it.
+    for front in [false, true] {
+        let (mesh_color, path_color) = if front {
+            (MESH_FRONT, PATH)
+        } else {
+            (MESH_BACK, PATH_BACK)
+        };
+        for (_, run) in mesh_runs.iter().filter(|r| r.0 == front) {
+            chart
+                .draw_series(LineSeries::new(run.iter().map(to), mesh_color.stroke_width(1)))
+                .map_err(err)?;
+        }
+        for (_, run) in path_runs.iter().filter(|r| r.0 == front) {
+            chart
+                .draw_series(LineSeries::new(run.iter().map(to), path_color.stroke_width(2)))
+                .map_err(err)?;
+        }
+    }
+    let length = 0.18 * half;
+    for frame in &p.body_axes {
+        for (k, b) in frame.axes.iter().enumerate() {
+            let tip = [
+                frame.at[0] + length * b[0],
+                frame.at[1] + length * b[1],
+                frame.at[2] + length * b[2],
+            ];
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![to(&frame.at), to(&tip)],
+                    AXES[k].stroke_width(2),
+                )))
+                .map_err(err)?;
+        }
+    }
+    for s in &p.switches {
+        chart
+            .draw_series([
+                Circle::new(to(s), 4, WHITE.filled()),
+                Circle::new(to(s), 4, BLACK.stroke_width(1)),
+            ])
+            .map_err(err)?;
+    }
+    chart
+        .draw_series(std::iter::once(Circle::new(to(&p.start), 6, BLACK.filled())))
+        .map_err(err)?;
+    chart
+        .draw_series(std::iter::once(Cross::new(to(&p.goal), 7, BLACK.stroke_width(2))))
+        .map_err(err)?;
+    // Axis names at the ends of the box's edges.
+    let (lo, hi) = ([c[0] - half, c[1] - half, c[2] - half], [c[0] + half, c[1] + half, c[2] + half]);
+    let names = [
+        ("x₁", [hi[0] + 0.12 * half, lo[1], lo[2]]),
+        ("x₂", [lo[0] - 0.1 * half, hi[1] + 0.3 * half, lo[2] - 0.1 * half]),
+        ("x₃", [lo[0], lo[1], hi[2] + 0.08 * half]),
+    ];
+    for (name, at) in names {
+        chart
+            .draw_series(std::iter::once(Text::new(name, to(&at), (FAMILY, 14))))
+            .map_err(err)?;
+    }
+    legend(&key, &path_legend(p))
+}

@@ -1,0 +1,241 @@
+//! Plots of a run: time series (position, direction vectors, controls) and the path of
+//! the contact point, in the plane or on a wire-frame of the surface, drawn with
+//! [`plotters`] into SVG or PNG.
+//!
+//! Two layers:
+//! - the data of a figure ([`Figure`] of [`Panel`]s: a [`TimeChart`] of [`Series`], or a
+//!   [`PathChart`] with markers and body axes), rendered by [`render_svg`] and
+//!   [`render_png`];
+//! - [`RunPlot`], which builds those panels from a trajectory (the samples of a
+//!   `simulate` run or of an integrated plan) and its piecewise-constant controls, so
+//!   that `chaplygin simulate --plot`, `chaplygin plan --plot` and `cargo xtask
+//!   reproduce` draw the same figures.
+//!
+//! Text is measured and rasterised with the DejaVu Sans font compiled into the crate
+//! (no system font is looked up), so the output depends only on the data: the same run
+//! gives byte-identical files.
+
+mod draw;
+mod mesh;
+mod run;
+
+pub use run::{RunPlot, Samples};
+
+use crate::surface::BuiltinSurface;
+use plotters::prelude::*;
+use std::sync::OnceLock;
+use thiserror::Error;
+
+/// DejaVu Sans (Bitstream Vera license, `assets/DejaVuSans-LICENSE.txt`).
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+/// The font family every text uses.
+pub(crate) const FAMILY: &str = "sans-serif";
+
+/// Why a figure could not be drawn or written.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum PlotError {
+    /// The compiled-in font could not be read (never seen: it is a fixed file).
+    #[error("the plot font could not be loaded")]
+    Font,
+    /// There is nothing to draw (no panel, or a panel without data).
+    #[error("nothing to plot: {0}")]
+    Empty(String),
+    /// The plotting library failed.
+    #[error("drawing failed: {0}")]
+    Draw(String),
+    /// The PNG encoder failed.
+    #[error("PNG encoding failed: {0}")]
+    Png(String),
+    /// The file could not be written.
+    #[error("cannot write {path}: {message}")]
+    Write {
+        /// The path.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+}
+
+/// One named curve of a time chart.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// The legend text (e.g. `x₁`).
+    pub label: String,
+    /// The points `(t, value)`, in order.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Quantities against time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeChart {
+    /// The caption.
+    pub title: String,
+    /// The vertical axis's description.
+    pub y_label: String,
+    /// The curves.
+    pub series: Vec<Series>,
+    /// Switching times, drawn as thin vertical lines.
+    pub switch_times: Vec<f64>,
+}
+
+/// The body axes `b1, b2, b3` (the columns of the attitude `R`) at a point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyAxes {
+    /// Where (the contact point).
+    pub at: [f64; 3],
+    /// `b1, b2, b3`.
+    pub axes: [[f64; 3]; 3],
+}
+
+/// The path of the contact point: on a plane in the plane's coordinates, on any other
+/// surface in 3D over a wire-frame of the surface.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathChart {
+    /// The caption.
+    pub title: String,
+    /// The surface the path lies on.
+    pub surface: BuiltinSurface,
+    /// The contact point, in order.
+    pub path: Vec<[f64; 3]>,
+    /// The start.
+    pub start: [f64; 3],
+    /// The goal (a plan), or the end point (a simulation).
+    pub goal: [f64; 3],
+    /// The label of `goal` (`goal` or `end`).
+    pub goal_label: String,
+    /// The contact point at each switching time.
+    pub switches: Vec<[f64; 3]>,
+    /// Body axes to draw (the rolling sphere at the switching points).
+    pub body_axes: Vec<BodyAxes>,
+}
+
+/// One panel of a figure.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Panel {
+    /// Quantities against time.
+    Time(TimeChart),
+    /// The path of the contact point.
+    Path(PathChart),
+}
+
+impl Panel {
+    /// The number of curves drawn with a legend entry (a time chart's series; for a
+    /// path: the path, start, goal, switching points and the three body axes if any).
+    pub fn series_count(&self) -> usize {
+        match self {
+            Self::Time(c) => c.series.len(),
+            Self::Path(p) => {
+                3 + usize::from(!p.switches.is_empty()) + 3 * usize::from(!p.body_axes.is_empty())
+            }
+        }
+    }
+}
+
+/// Panels laid out on a grid, row by row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// The panels.
+    pub panels: Vec<Panel>,
+    /// Panels per row (at least 1).
+    pub columns: usize,
+    /// The size of one panel in pixels.
+    pub panel_size: (u32, u32),
+}
+
+impl Figure {
+    /// A figure of one column.
+    pub fn column(panels: Vec<Panel>, panel_size: (u32, u32)) -> Self {
+        Self {
+            panels,
+            columns: 1,
+            panel_size,
+        }
+    }
+
+    /// The size of the whole figure in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        let columns = self.columns.max(1);
+        let rows = self.panels.len().div_ceil(columns).max(1);
+        (
+            self.panel_size.0.saturating_mul(columns as u32),
+            self.panel_size.1.saturating_mul(rows as u32),
+        )
+    }
+}
+
+/// Registers the compiled-in font once.
+fn font() -> Result<(), PlotError> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED
+        .get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
+    if ok { Ok(()) } else { Err(PlotError::Font) }
+}
+
+fn check(figure: &Figure) -> Result<(), PlotError> {
+    if figure.panels.is_empty() {
+        return Err(PlotError::Empty("the figure has no panel".into()));
+    }
+    let (w, h) = figure.size();
+    if w == 0 || h == 0 {
+        return Err(PlotError::Empty("the figure has zero size".into()));
+    }
+    Ok(())
+}
+
+/// The figure as SVG text.
+pub fn render_svg(figure: &Figure) -> Result<String, PlotError> {
+    font()?;
+    check(figure)?;
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, figure.size()).into_drawing_area();
+        draw::figure(&root, figure)?;
+        root.present().map_err(draw::err)?;
+    }
+    Ok(text)
+}
+
+/// The figure as a PNG file (8-bit RGB).
+pub fn render_png(figure: &Figure) -> Result<Vec<u8>, PlotError> {
+    font()?;
+    check(figure)?;
+    let (w, h) = figure.size();
+    let mut pixels = vec![0u8; (w as usize) * (h as usize) * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+        draw::figure(&root, figure)?;
+        root.present().map_err(draw::err)?;
+    }
+    let mut out = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut out, w, h);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_compression(png::Compression::High);
+        let mut writer = encoder
+            .write_header()
+            .map_err(|e| PlotError::Png(e.to_string()))?;
+        writer
+            .write_image_data(&pixels)
+            .map_err(|e| PlotError::Png(e.to_string()))?;
+        writer.finish().map_err(|e| PlotError::Png(e.to_string()))?;
+    }
+    Ok(out)
+}
+
+/// Writes the figure to `path`: PNG if the name ends in `.png`, SVG otherwise.
+pub fn write(figure: &Figure, path: &std::path::Path) -> Result<(), PlotError> {
+    let is_png = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    let bytes = if is_png {
+        render_png(figure)?
+    } else {
+        render_svg(figure)?.into_bytes()
+    };
+    std::fs::write(path, bytes).map_err(|e| PlotError::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}

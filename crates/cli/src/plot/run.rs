@@ -1,0 +1,285 @@
+//! The panels of a run, built from its samples and its piecewise-constant controls.
+
+use super::{BodyAxes, Figure, Panel, PathChart, Series, TimeChart};
+use crate::surface::BuiltinSurface;
+use crate::with_surface;
+use chaplygin_geometry::Surface;
+use chaplygin_integrator::{Sample, Segment};
+use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState};
+use nalgebra::Vector3;
+
+/// The samples of a run, by system (`Trajectory::samples`, or any list of states in
+/// time order).
+#[derive(Debug, Clone, Copy)]
+pub enum Samples<'a> {
+    /// Knife-edge states `(x, gamma)`.
+    KnifeEdge(&'a [Sample<6>]),
+    /// Rolling-disk states `(x, gamma, omega_r, omega_s)`.
+    RollingDisk(&'a [Sample<8>]),
+    /// Rolling-sphere states `(x, R, gamma, sigma)`.
+    RollingSphere(&'a [Sample<18>]),
+}
+
+/// A run to plot: the samples, the constant controls of each segment (in the system's
+/// control order: `(V, omega)`, `(u1, u2)`, `(omega1, omega2)`), and the goal of a plan.
+#[derive(Debug, Clone, Copy)]
+pub struct RunPlot<'a> {
+    /// The surface.
+    pub surface: &'a BuiltinSurface,
+    /// The states, in time order, starting at `t = 0`.
+    pub samples: Samples<'a>,
+    /// The schedule the samples follow.
+    pub segments: &'a [Segment<2>],
+    /// The goal's contact point (a plan); `None` marks the last sample as the end.
+    pub goal: Option<[f64; 3]>,
+}
+
+/// One sample in common terms.
+struct Row {
+    t: f64,
+    x: Vector3<f64>,
+    gamma: Vector3<f64>,
+    sigma: Vector3<f64>,
+    rates: Option<[f64; 2]>,
+    attitude: Option<[[f64; 3]; 3]>,
+}
+
+fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// `count` series named `names` from `f(row)`.
+fn series<const K: usize>(
+    rows: &[Row],
+    names: [&str; K],
+    f: impl Fn(&Row) -> [f64; K],
+) -> Vec<Series> {
+    let values: Vec<(f64, [f64; K])> = rows.iter().map(|r| (r.t, f(r))).collect();
+    names
+        .iter()
+        .enumerate()
+        .map(|(k, name)| Series {
+            label: (*name).to_owned(),
+            points: values.iter().map(|(t, v)| (*t, v[k])).collect(),
+        })
+        .collect()
+}
+
+impl RunPlot<'_> {
+    fn rows(&self) -> Vec<Row> {
+        let surface = self.surface;
+        let sigma_of = |x: &Vector3<f64>, gamma: &Vector3<f64>| {
+            with_surface!(surface, |m| m.normal(x)).cross(gamma)
+        };
+        match self.samples {
+            Samples::KnifeEdge(samples) => samples
+                .iter()
+                .map(|s| {
+                    let q = KnifeEdgeState::from_vector(&s.state);
+                    Row {
+                        t: s.t,
+                        sigma: sigma_of(&q.x, &q.heading),
+                        x: q.x,
+                        gamma: q.heading,
+                        rates: None,
+                        attitude: None,
+                    }
+                })
+                .collect(),
+            Samples::RollingDisk(samples) => samples
+                .iter()
+                .map(|s| {
+                    let q = RollingDiskState::from_vector(&s.state);
+                    Row {
+                        t: s.t,
+                        sigma: sigma_of(&q.x, &q.heading),
+                        x: q.x,
+                        gamma: q.heading,
+                        rates: Some([q.roll_rate, q.steer_rate]),
+                        attitude: None,
+                    }
+                })
+                .collect(),
+            Samples::RollingSphere(samples) => samples
+                .iter()
+                .map(|s| {
+                    let q = RollingSphereState::from_vector(&s.state);
+                    let r = q.attitude;
+                    let column = |k: usize| [r[(0, k)], r[(1, k)], r[(2, k)]];
+                    Row {
+                        t: s.t,
+                        x: q.x,
+                        gamma: q.gamma,
+                        sigma: q.sigma,
+                        rates: None,
+                        attitude: Some([column(0), column(1), column(2)]),
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// The times at which the controls switch (every segment end but the last).
+    pub fn switch_times(&self) -> Vec<f64> {
+        let mut t = 0.0;
+        let mut out: Vec<f64> = self
+            .segments
+            .iter()
+            .map(|s| {
+                t += s.duration;
+                t
+            })
+            .collect();
+        out.pop();
+        out
+    }
+
+    /// The components of the contact point `x` against time.
+    pub fn position(&self, title: &str) -> TimeChart {
+        TimeChart {
+            title: title.to_owned(),
+            y_label: "position x".to_owned(),
+            series: series(&self.rows(), ["x₁", "x₂", "x₃"], |r| arr(&r.x)),
+            switch_times: self.switch_times(),
+        }
+    }
+
+    /// The components of the heading (or the frame's first vector) `gamma`.
+    pub fn gamma(&self, title: &str) -> TimeChart {
+        TimeChart {
+            title: title.to_owned(),
+            y_label: "direction γ".to_owned(),
+            series: series(&self.rows(), ["γ₁", "γ₂", "γ₃"], |r| arr(&r.gamma)),
+            switch_times: self.switch_times(),
+        }
+    }
+
+    /// The components of `sigma = n x gamma` (the frame's second vector).
+    pub fn sigma(&self, title: &str) -> TimeChart {
+        TimeChart {
+            title: title.to_owned(),
+            y_label: "direction σ".to_owned(),
+            series: series(&self.rows(), ["σ₁", "σ₂", "σ₃"], |r| arr(&r.sigma)),
+            switch_times: self.switch_times(),
+        }
+    }
+
+    /// A constant-per-segment control as a step curve.
+    fn control(&self, k: usize, label: &str) -> Series {
+        let mut t = 0.0;
+        let mut points = Vec::with_capacity(2 * self.segments.len());
+        for s in self.segments {
+            let value = s.controls[k];
+            points.push((t, value));
+            t += s.duration;
+            points.push((t, value));
+        }
+        Series {
+            label: label.to_owned(),
+            points,
+        }
+    }
+
+    /// The controls against time: the knife edge's speed `V` and turn rate `omega` (two
+    /// charts), the disk's accelerations `u1, u2` and its rates `omega_r, omega_s` (two
+    /// charts), the ball's `omega1, omega2` (one chart). `titles` are used in order
+    /// (missing ones are defaults).
+    pub fn controls(&self, titles: &[&str]) -> Vec<TimeChart> {
+        let title = |i: usize, default: &str| titles.get(i).copied().unwrap_or(default).to_owned();
+        let switch_times = self.switch_times();
+        match self.samples {
+            Samples::KnifeEdge(_) => vec![
+                TimeChart {
+                    title: title(0, "Speed V"),
+                    y_label: "speed V".to_owned(),
+                    series: vec![self.control(0, "V")],
+                    switch_times: switch_times.clone(),
+                },
+                TimeChart {
+                    title: title(1, "Turn rate ω"),
+                    y_label: "turn rate ω".to_owned(),
+                    series: vec![self.control(1, "ω")],
+                    switch_times,
+                },
+            ],
+            Samples::RollingDisk(_) => vec![
+                TimeChart {
+                    title: title(0, "Controls u₁, u₂"),
+                    y_label: "acceleration".to_owned(),
+                    series: vec![self.control(0, "u₁"), self.control(1, "u₂")],
+                    switch_times: switch_times.clone(),
+                },
+                TimeChart {
+                    title: title(1, "Angular velocities ω_r, ω_s"),
+                    y_label: "angular velocity".to_owned(),
+                    series: series(&self.rows(), ["ω_r", "ω_s"], |r| r.rates.unwrap_or([0.0; 2])),
+                    switch_times,
+                },
+            ],
+            Samples::RollingSphere(_) => vec![TimeChart {
+                title: title(0, "Controls ω₁, ω₂"),
+                y_label: "rate".to_owned(),
+                series: vec![self.control(0, "ω₁"), self.control(1, "ω₂")],
+                switch_times,
+            }],
+        }
+    }
+
+    /// The path of the contact point, with the start, the goal (or end), the contact at
+    /// each switching time and, for the rolling sphere, its body axes at the start, at
+    /// each switching time and at the end.
+    pub fn path(&self, title: &str) -> PathChart {
+        let rows = self.rows();
+        let path: Vec<[f64; 3]> = rows.iter().map(|r| arr(&r.x)).collect();
+        let start = path.first().copied().unwrap_or_default();
+        let end = path.last().copied().unwrap_or_default();
+        // The sample nearest each switching time (the samples include every segment end).
+        let nearest = |t: f64| {
+            rows.iter()
+                .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+        };
+        let switch_rows: Vec<&Row> = self.switch_times().into_iter().filter_map(nearest).collect();
+        let body_axes = if rows.iter().any(|r| r.attitude.is_some()) {
+            rows.first()
+                .into_iter()
+                .chain(switch_rows.iter().copied())
+                .chain(rows.last())
+                .filter_map(|r| {
+                    r.attitude.map(|axes| BodyAxes {
+                        at: arr(&r.x),
+                        axes,
+                    })
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        PathChart {
+            title: title.to_owned(),
+            surface: self.surface.clone(),
+            switches: switch_rows.iter().map(|r| arr(&r.x)).collect(),
+            start,
+            goal: self.goal.unwrap_or(end),
+            goal_label: if self.goal.is_some() { "goal" } else { "end" }.to_owned(),
+            path,
+            body_axes,
+        }
+    }
+
+    /// Every panel of the run in one figure, two columns: position, direction vectors,
+    /// controls, and the path.
+    pub fn overview(&self) -> Figure {
+        let mut panels = vec![
+            Panel::Time(self.position("Position x")),
+            Panel::Path(self.path("Path of the contact point")),
+            Panel::Time(self.gamma("Direction γ")),
+            Panel::Time(self.sigma("Direction σ")),
+        ];
+        panels.extend(self.controls(&[]).into_iter().map(Panel::Time));
+        Figure {
+            panels,
+            columns: 2,
+            panel_size: (640, 420),
+        }
+    }
+}
