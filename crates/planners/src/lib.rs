@@ -18,6 +18,7 @@
 
 pub mod common;
 pub mod error;
+pub mod geodesic;
 pub mod knife_edge;
 pub mod plan;
 pub mod request;
