@@ -208,16 +208,18 @@ fn audit_merge(raw: &[String]) -> Result<()> {
     Ok(())
 }
 
-/// `--at name=value,...` over the system's states (unnamed states 0); for a built-in
-/// system the point is then projected onto Q.
+/// `--at name=value,...` overrides states of a base point (see below).
 fn point(loaded: &Loaded, at: Option<&str>) -> Result<Option<Vec<f64>>> {
     let Some(at) = at else {
         return Ok(loaded.equilibrium.clone());
     };
     let state = &loaded.built.symbolic.state;
+    // Base point: the file's equilibrium, else the first seeded sample of Q (so for a
+    // built-in system `--at omega_r=0,omega_s=0` is a point of Q at rest).
     let mut q = loaded
         .equilibrium
         .clone()
+        .or_else(|| (loaded.built.sampler)(SplitMix::for_sample(0, 0).next_u64()))
         .unwrap_or_else(|| vec![0.0; state.len()]);
     for part in at.split(',').filter(|p| !p.trim().is_empty()) {
         let (name, value) = part

@@ -529,6 +529,17 @@ impl Expr {
         if let Some(c) = b.as_const().filter(|c| *c < 0.0) {
             return a - Expr::constant(-c);
         }
+        // a + (-c) x = a - c x, either side.
+        if let Node::Mul(l, r) = b.node() {
+            if let Some(c) = l.as_const().filter(|c| *c < 0.0) {
+                return a - Expr::constant(-c) * r.clone();
+            }
+        }
+        if let Node::Mul(l, r) = a.node() {
+            if let Some(c) = l.as_const().filter(|c| *c < 0.0) {
+                return b - Expr::constant(-c) * r.clone();
+            }
+        }
         if let Some(c) = a.as_const().filter(|c| *c < 0.0) {
             return b - Expr::constant(-c);
         }
@@ -846,8 +857,12 @@ impl fmt::Display for Expr {
             Sym(s) => f.write_str(s),
             Add(a, b) => {
                 write_child(f, a, 1)?;
-                f.write_str(" + ")?;
-                write_child(f, b, 1)
+                // `a + -x - y` reads `a - x - y` (the same value).
+                let right = b.to_string();
+                match right.strip_prefix('-') {
+                    Some(rest) => write!(f, " - {rest}"),
+                    None => write!(f, " + {right}"),
+                }
             }
             Sub(a, b) => {
                 write_child(f, a, 1)?;

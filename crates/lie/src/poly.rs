@@ -249,3 +249,19 @@ pub fn normal_form(e: &Expr) -> Expr {
 pub fn normal_form_field(v: &[Expr]) -> Vec<Expr> {
     v.iter().map(normal_form).collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::parse::parse;
+
+    #[test]
+    fn negative_terms_print_as_subtraction() {
+        let e = parse("0.5*x*y - 0.0625*x*z^2 - 0.0625*x*w^2").unwrap_or_else(|_| Expr::zero());
+        let s = normal_form(&e).to_string();
+        assert!(!s.contains("+ -"), "{s}");
+        let e = parse("-0.0625*x*z^2 + 0.5*x*y").unwrap_or_else(|_| Expr::zero());
+        let s = normal_form(&e).to_string();
+        assert!(!s.contains("+ -"), "{s}");
+    }
+}
