@@ -8,6 +8,7 @@
 pub mod error;
 pub mod json;
 pub mod output;
+pub mod plan;
 pub mod plot;
 pub mod request;
 pub mod simulate;

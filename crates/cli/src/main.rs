@@ -13,7 +13,8 @@ Usage:
   chaplygin simulate [--pretty] -              read the request from standard input
   chaplygin simulate ... --plot OUT.svg        also draw position, directions, controls
                                                and the path (OUT.png: a PNG)
-  chaplygin help [simulate]                    this text, or the simulate format
+  chaplygin plan [--pretty] REQUEST.json | -   plan from start to goal, print the plan JSON
+  chaplygin help [simulate|plan]               this text, or the simulate / plan format
   chaplygin --version
 
 Exit status: 0 on success, 1 for a bad request or a failed integration (one line on
@@ -71,6 +72,10 @@ enum Command {
         pretty: bool,
         plot: Option<String>,
     },
+    Plan {
+        input: String,
+        pretty: bool,
+    },
 }
 
 fn parse_args(args: &[String]) -> Result<Command, CliError> {
@@ -82,6 +87,7 @@ fn parse_args(args: &[String]) -> Result<Command, CliError> {
         "help" => match rest.first().map(String::as_str) {
             None => Ok(Command::Help(HELP)),
             Some("simulate") => Ok(Command::Help(SIMULATE_HELP)),
+            Some("plan") => Ok(Command::Help(chaplygin_cli::plan::HELP)),
             Some(other) => Err(CliError::Usage(format!("no help for `{other}`"))),
         },
         "-V" | "--version" => Ok(Command::Version),
@@ -125,6 +131,10 @@ fn parse_args(args: &[String]) -> Result<Command, CliError> {
                 plot,
             })
         }
+        "plan" => Ok(match chaplygin_cli::plan::parse_args(rest)? {
+            chaplygin_cli::plan::Args::Help => Command::Help(chaplygin_cli::plan::HELP),
+            chaplygin_cli::plan::Args::Run { input, pretty } => Command::Plan { input, pretty },
+        }),
         other => Err(CliError::Usage(format!("unknown command `{other}`"))),
     }
 }
@@ -160,6 +170,7 @@ fn run(args: &[String]) -> Result<(), CliError> {
             pretty,
             plot.as_deref().map(std::path::Path::new),
         )?),
+        Command::Plan { input, pretty } => print(&chaplygin_cli::plan::command(&input, pretty)?),
     }
 }
 

@@ -1,0 +1,884 @@
+//! `chaplygin plan`: read a planning request (the `simulate` system, surface and state
+//! formats plus a goal and a timing), check the start and the goal against `Q`, plan
+//! with [`chaplygin_planners::request::plan`] (which also verifies the plan by
+//! integration) and write the response JSON.
+//!
+//! Every failure is a one-line [`CliError`] naming the request field: the shape of the
+//! request is checked here (unknown fields, missing timing, a state of the wrong
+//! system), the start and goal against `Q` with the checks of `simulate`
+//! ([`crate::state`]), and every [`PlanError`] is mapped onto the field it concerns.
+//! The response is checked for non-finite numbers before it is printed.
+
+use crate::error::CliError;
+use crate::json::{self, quote};
+use crate::request::{SystemName, system_parameter};
+use crate::simulate::read_input;
+use crate::state::{
+    self, FrameJson, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, RollingSphereStart,
+};
+use crate::surface::BuiltinSurface;
+use crate::with_surface;
+use chaplygin_geometry::Surface;
+use chaplygin_planners::request::{self as planner, ControlValue, PlanResponse, StateSpec};
+use chaplygin_planners::{PlanError, PlanOptions, RulingFamily, SurfaceKind, Timing};
+use chaplygin_systems::{
+    KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere, SystemError,
+    default_frame,
+};
+use nalgebra::{Matrix3, Vector3};
+use serde::ser::{SerializeMap, Serializer};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// The text of `chaplygin help plan` and `chaplygin plan --help`.
+pub const HELP: &str = "\
+chaplygin plan [--pretty] REQUEST.json | -
+
+Plans a motion from \"start\" to \"goal\" with the dissertation's planners (corrected, see
+docs/planners.md), integrates the plan and prints the segments, the waypoints, the
+state reached and its error.
+
+Request (JSON object; unknown fields are refused):
+  \"system\", \"surface\", \"disk_radius\" / \"ball_radius\", \"start\": as for `chaplygin simulate`
+              knife_edge:     plane, sphere, hyperboloid, torus
+              rolling_disk:   plane, sphere (start and goal at rest)
+              rolling_sphere: plane, sphere (the goal's frame is not a goal)
+  \"goal\":   a state in the format of \"start\"
+  exactly one of
+  \"step_duration\": T                  every step lasts T > 0 (t_i = i T)
+  \"switch_times\": [t1, .., tf]        0 <= t1 <= .. <= tf, one per step:
+              knife_edge 3 (plane, sphere) or 7 (hyperboloid, torus),
+              rolling_disk 3 (phase ends; 6 segments), rolling_sphere 10
+  \"options\"?: {\"ruling_family\"?: 1 | 2          (hyperboloid only; default 1)
+               \"project_onto_manifold\"?: false} (true: project start and goal onto Q)
+  start and goal must lie on Q to 1e-9 unless projected.
+
+Response: {\"segments\": [{\"duration\", \"controls\", \"label\"}, ..], \"waypoints\": [<state>, ..],
+           \"final\": <state>, \"error\": {\"position\", \"heading\" | \"attitude\", \"rest\"?},
+           \"flags\": [..], \"info\": {\"slip_turns\"?, \"twist_angle\"?, \"ruling_family\"?},
+           \"start\", \"goal\"}  (the states planned between, after any projection)
+  controls: knife_edge {\"speed\", \"turn_rate\"}, rolling_disk {\"roll_accel\", \"steer_accel\"},
+            rolling_sphere {\"axis\", \"rate\"}: \"segments\" with \"start\" feed `chaplygin simulate`.
+See docs/plan.md for the full description.
+";
+
+/// What `chaplygin plan ARGS` asks for.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Args {
+    /// `--help`: print [`HELP`].
+    Help,
+    /// Plan the request at `input` (a path or `-`), indented if `pretty`.
+    Run {
+        /// The path, or `-` for standard input.
+        input: String,
+        /// Indent the response.
+        pretty: bool,
+    },
+}
+
+/// Reads the arguments after `plan`.
+pub fn parse_args(args: &[String]) -> Result<Args, CliError> {
+    let mut pretty = false;
+    let mut input = None;
+    for arg in args {
+        match arg.as_str() {
+            "-h" | "--help" => return Ok(Args::Help),
+            "--pretty" => pretty = true,
+            flag if flag.starts_with("--") => {
+                return Err(CliError::Usage(format!("plan: unknown option `{flag}`")));
+            }
+            path => {
+                if input.replace(path.to_owned()).is_some() {
+                    return Err(CliError::Usage(
+                        "plan: give exactly one REQUEST.json (or -)".to_owned(),
+                    ));
+                }
+            }
+        }
+    }
+    let input = input.ok_or_else(|| {
+        CliError::Usage("plan: missing REQUEST.json (or - for standard input)".to_owned())
+    })?;
+    Ok(Args::Run { input, pretty })
+}
+
+/// The system with its radius, start and goal (read, not yet checked against `Q`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Endpoints {
+    /// `"knife_edge"`.
+    KnifeEdge {
+        /// `"start"`.
+        start: KnifeEdgeState,
+        /// `"goal"`.
+        goal: KnifeEdgeState,
+    },
+    /// `"rolling_disk"`.
+    RollingDisk {
+        /// `"disk_radius"`.
+        disk_radius: f64,
+        /// `"start"`.
+        start: RollingDiskState,
+        /// `"goal"`.
+        goal: RollingDiskState,
+    },
+    /// `"rolling_sphere"`.
+    RollingSphere {
+        /// `"ball_radius"`.
+        ball_radius: f64,
+        /// `"start"`.
+        start: RollingSphereStart,
+        /// `"goal"` (its frame, if any, is checked but is not a goal).
+        goal: RollingSphereStart,
+    },
+}
+
+impl Endpoints {
+    /// The system's name.
+    pub fn name(&self) -> SystemName {
+        match self {
+            Self::KnifeEdge { .. } => SystemName::KnifeEdge,
+            Self::RollingDisk { .. } => SystemName::RollingDisk,
+            Self::RollingSphere { .. } => SystemName::RollingSphere,
+        }
+    }
+}
+
+/// A whole, validated `plan` request.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Request {
+    /// The surface.
+    pub surface: BuiltinSurface,
+    /// The system, start and goal.
+    pub endpoints: Endpoints,
+    /// `"step_duration"` or `"switch_times"`.
+    pub timing: Timing,
+    /// `"options"` (verification: the planners' default, closed-form flows on the plane
+    /// and the sphere, DOP853 at `1e-13` elsewhere).
+    pub options: PlanOptions,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRequest {
+    system: Value,
+    surface: Value,
+    #[serde(default)]
+    disk_radius: Option<Value>,
+    #[serde(default)]
+    ball_radius: Option<Value>,
+    start: Value,
+    goal: Value,
+    #[serde(default)]
+    step_duration: Option<Value>,
+    #[serde(default)]
+    switch_times: Option<Value>,
+    #[serde(default)]
+    options: Option<Value>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOptions {
+    #[serde(default)]
+    ruling_family: Option<Value>,
+    #[serde(default)]
+    project_onto_manifold: Option<Value>,
+}
+
+/// The surfaces each system has a planner on (for messages; the planners decide).
+fn supported_list(system: SystemName) -> &'static str {
+    match system {
+        SystemName::KnifeEdge => "plane, sphere, hyperboloid, torus",
+        SystemName::RollingDisk | SystemName::RollingSphere => "plane, sphere",
+    }
+}
+
+fn unsupported(system: SystemName, surface: &str) -> CliError {
+    CliError::invalid(
+        "surface",
+        format!(
+            "there is no {} planner on the {surface} (plan supports: {})",
+            system.as_str(),
+            supported_list(system)
+        ),
+    )
+}
+
+fn timing(step_duration: Option<Value>, switch_times: Option<Value>) -> Result<Timing, CliError> {
+    match (step_duration, switch_times) {
+        (Some(_), Some(_)) => Err(CliError::invalid(
+            "step_duration",
+            "and \"switch_times\" are both given: give exactly one",
+        )),
+        (None, None) => Err(CliError::invalid(
+            "step_duration",
+            "missing: give exactly one of \"step_duration\": T (every step T) or \"switch_times\": [t1, .., tf]",
+        )),
+        (Some(v), None) => Ok(Timing::StepDuration(json::positive(&v, "step_duration")?)),
+        (None, Some(v)) => {
+            let items = json::array(&v, "switch_times")?;
+            if items.is_empty() {
+                return Err(CliError::invalid(
+                    "switch_times",
+                    "[] is empty: give one switching time per step",
+                ));
+            }
+            let times = items
+                .iter()
+                .enumerate()
+                .map(|(i, t)| json::number(t, &format!("switch_times[{i}]")))
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(Timing::SwitchTimes(times))
+        }
+    }
+}
+
+fn options(value: Option<Value>, surface: &BuiltinSurface) -> Result<PlanOptions, CliError> {
+    let mut options = PlanOptions::default();
+    let Some(value) = value else {
+        return Ok(options);
+    };
+    let raw: RawOptions = json::parse(value, "options")?;
+    if let Some(v) = raw.project_onto_manifold {
+        options.project_onto_manifold = json::boolean(&v, "options.project_onto_manifold")?;
+    }
+    if let Some(v) = raw.ruling_family {
+        let field = "options.ruling_family";
+        let family = v
+            .as_i64()
+            .and_then(|i| RulingFamily::from_index(i).ok())
+            .ok_or_else(|| {
+                CliError::invalid(
+                    field,
+                    format!(
+                        "{} must be 1 or 2 (the two families of rulings of the hyperboloid)",
+                        quote(&v)
+                    ),
+                )
+            })?;
+        if !matches!(surface, BuiltinSurface::Hyperboloid(_)) {
+            return Err(CliError::invalid(
+                field,
+                format!(
+                    "{} given, but it applies to the hyperboloid only, not the {}",
+                    quote(&v),
+                    surface.name()
+                ),
+            ));
+        }
+        options.ruling_family = family;
+    }
+    Ok(options)
+}
+
+impl Request {
+    /// Parses and validates a request from JSON text.
+    pub fn from_json_text(text: &str) -> Result<Self, CliError> {
+        let value: Value =
+            serde_json::from_str(text).map_err(|e| CliError::invalid("request", e.to_string()))?;
+        Self::from_value(value)
+    }
+
+    /// Parses and validates a request from a JSON value (everything but the check
+    /// against `Q`, which [`run_request`] does).
+    pub fn from_value(value: Value) -> Result<Self, CliError> {
+        if !value.is_object() {
+            return Err(CliError::invalid(
+                "request",
+                format!("expected a JSON object, got {}", quote(&value)),
+            ));
+        }
+        // An unknown system is the first thing to report.
+        if let Some(system) = value.get("system") {
+            json::parse::<SystemName>(system.clone(), "system")?;
+        }
+        let raw: RawRequest = json::parse(value, "request")?;
+        let system: SystemName = json::parse(raw.system, "system")?;
+        let surface = BuiltinSurface::from_json(raw.surface, "surface")?;
+        let disk_radius = system_parameter(
+            raw.disk_radius,
+            "disk_radius",
+            SystemName::RollingDisk,
+            system,
+        )?;
+        let ball_radius = system_parameter(
+            raw.ball_radius,
+            "ball_radius",
+            SystemName::RollingSphere,
+            system,
+        )?;
+        let endpoints = match system {
+            SystemName::KnifeEdge => Endpoints::KnifeEdge {
+                start: state::parse_knife_edge(raw.start, "start")?,
+                goal: state::parse_knife_edge(raw.goal, "goal")?,
+            },
+            SystemName::RollingDisk => Endpoints::RollingDisk {
+                disk_radius: disk_radius.unwrap_or(1.0),
+                start: state::parse_rolling_disk(raw.start, "start")?,
+                goal: state::parse_rolling_disk(raw.goal, "goal")?,
+            },
+            SystemName::RollingSphere => Endpoints::RollingSphere {
+                ball_radius: ball_radius.unwrap_or(1.0),
+                start: state::parse_rolling_sphere(raw.start, "start")?,
+                goal: state::parse_rolling_sphere(raw.goal, "goal")?,
+            },
+        };
+        let timing = timing(raw.step_duration, raw.switch_times)?;
+        let options = options(raw.options, &surface)?;
+        Ok(Self {
+            surface,
+            endpoints,
+            timing,
+            options,
+        })
+    }
+}
+
+/// Checks the start and the goal against `Q` to [`state::START_TOLERANCE`] (the error
+/// names the field, e.g. `goal.heading`, and the residual).
+fn check_on_q<M: Surface>(surface: M, endpoints: &Endpoints) -> Result<(), CliError> {
+    match endpoints {
+        Endpoints::KnifeEdge { start, goal } => {
+            let system = KnifeEdge::new(surface);
+            state::knife_edge_start(&system, start, "start")?;
+            state::knife_edge_start(&system, goal, "goal")?;
+        }
+        Endpoints::RollingDisk {
+            disk_radius,
+            start,
+            goal,
+        } => {
+            let system = RollingDisk::new(surface, *disk_radius)
+                .map_err(|e| CliError::invalid("disk_radius", e.to_string()))?;
+            state::rolling_disk_start(&system, start, "start")?;
+            state::rolling_disk_start(&system, goal, "goal")?;
+        }
+        Endpoints::RollingSphere {
+            ball_radius,
+            start,
+            goal,
+        } => {
+            let system = RollingSphere::new(surface, *ball_radius)
+                .map_err(|e| CliError::invalid("ball_radius", e.to_string()))?;
+            state::rolling_sphere_start(&system, start, "start")?;
+            state::rolling_sphere_start(&system, goal, "goal")?;
+        }
+    }
+    Ok(())
+}
+
+fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
+    [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]])
+}
+
+fn surface_kind(surface: &BuiltinSurface) -> SurfaceKind {
+    match surface.clone() {
+        BuiltinSurface::Plane(m) => SurfaceKind::Plane(m),
+        BuiltinSurface::Sphere(m) => SurfaceKind::Sphere(m),
+        BuiltinSurface::Hyperboloid(m) => SurfaceKind::Hyperboloid(m),
+        BuiltinSurface::Torus(m) => SurfaceKind::Torus(m),
+        BuiltinSurface::Ellipsoid(m) => SurfaceKind::Ellipsoid(m),
+        BuiltinSurface::Cylinder(m) => SurfaceKind::Cylinder(m),
+    }
+}
+
+impl Request {
+    /// The planners' request.
+    pub fn to_planner(&self) -> planner::PlanRequest {
+        let knife = |s: &KnifeEdgeState| StateSpec::KnifeEdge {
+            x: arr(&s.x),
+            heading: arr(&s.heading),
+        };
+        let disk = |s: &RollingDiskState| StateSpec::RollingDisk {
+            x: arr(&s.x),
+            heading: arr(&s.heading),
+            roll_rate: s.roll_rate,
+            steer_rate: s.steer_rate,
+        };
+        let ball = |s: &RollingSphereStart| StateSpec::RollingSphere {
+            x: arr(&s.x),
+            attitude: rows(&s.attitude),
+            frame: s.frame.map(|(g, s)| (arr(&g), arr(&s))),
+        };
+        let (system, start, goal) = match &self.endpoints {
+            Endpoints::KnifeEdge { start, goal } => {
+                (planner::SystemSpec::KnifeEdge, knife(start), knife(goal))
+            }
+            Endpoints::RollingDisk {
+                disk_radius,
+                start,
+                goal,
+            } => (
+                planner::SystemSpec::RollingDisk {
+                    disk_radius: *disk_radius,
+                },
+                disk(start),
+                disk(goal),
+            ),
+            Endpoints::RollingSphere {
+                ball_radius,
+                start,
+                goal,
+            } => (
+                planner::SystemSpec::RollingSphere {
+                    ball_radius: *ball_radius,
+                },
+                ball(start),
+                ball(goal),
+            ),
+        };
+        planner::PlanRequest {
+            system,
+            surface: surface_kind(&self.surface),
+            start,
+            goal,
+            timing: self.timing.clone(),
+            options: self.options,
+        }
+    }
+}
+
+/// The field a [`SystemError`] about the `which` state concerns (`goal.heading`).
+fn state_field(which: &str, source: &SystemError) -> String {
+    match source {
+        SystemError::OffManifold { part, .. } if *part != "state" => format!("{which}.{part}"),
+        _ => which.to_owned(),
+    }
+}
+
+/// A [`PlanError`] as a one-line error naming the request field it concerns.
+pub fn plan_error(error: PlanError, request: &Request) -> CliError {
+    let radius = match request.endpoints {
+        Endpoints::RollingSphere { .. } => "ball_radius",
+        Endpoints::RollingDisk { .. } => "disk_radius",
+        Endpoints::KnifeEdge { .. } => "system",
+    };
+    match error {
+        PlanError::InvalidTiming {
+            reason,
+            index,
+            value,
+        } => match request.timing {
+            Timing::StepDuration(_) => {
+                CliError::invalid("step_duration", format!("{}: {reason}", json::num(value)))
+            }
+            Timing::SwitchTimes(_) => CliError::invalid(
+                format!("switch_times[{index}]"),
+                format!("{}: {reason}", json::num(value)),
+            ),
+        },
+        PlanError::WrongStepCount {
+            planner,
+            expected,
+            got,
+        } => CliError::invalid(
+            "switch_times",
+            format!(
+                "{got} switching times given, but the {planner} planner has {expected} steps: give t1..tf, one per step"
+            ),
+        ),
+        PlanError::ZeroDurationStep {
+            step,
+            label,
+            amount,
+        } => CliError::invalid(
+            format!("switch_times[{}]", step.saturating_sub(1)),
+            format!(
+                "step {step} ({label}) must cover {} but its time slot has zero duration",
+                json::num(amount)
+            ),
+        ),
+        PlanError::OffManifold { which, source } => {
+            CliError::invalid(state_field(which, &source), source.to_string())
+        }
+        PlanError::Projection { which, source } => CliError::invalid(
+            which,
+            format!("projection onto the configuration manifold failed: {source}"),
+        ),
+        PlanError::NotAtRest { which, rate } => {
+            let (roll, steer) = match &request.endpoints {
+                Endpoints::RollingDisk { start, goal, .. } => {
+                    let s = if which == "goal" { goal } else { start };
+                    (s.roll_rate, s.steer_rate)
+                }
+                _ => (rate, 0.0),
+            };
+            let part = if roll.abs() >= steer.abs() {
+                "roll_rate"
+            } else {
+                "steer_rate"
+            };
+            CliError::invalid(
+                format!("{which}.{part}"),
+                format!(
+                    "roll_rate = {}, steer_rate = {}: the rolling-disk planner is rest to rest (both must be 0 to 1e-9)",
+                    json::num(roll),
+                    json::num(steer)
+                ),
+            )
+        }
+        PlanError::InvalidOption {
+            option,
+            value,
+            requirement,
+        } => CliError::invalid(
+            format!("options.{option}"),
+            format!("{}: {requirement}", json::num(value)),
+        ),
+        PlanError::System(source) => CliError::invalid(radius, source.to_string()),
+        PlanError::UnsupportedSurface { surface, .. } => {
+            unsupported(request.endpoints.name(), surface)
+        }
+        e @ (PlanError::NoSlip { .. } | PlanError::TwistNotFound { .. }) => {
+            CliError::invalid(radius, e.to_string())
+        }
+        e @ PlanError::NonFinite { .. } => {
+            CliError::invalid("request", format!("the planner stopped: {e}"))
+        }
+        PlanError::Verification(e) => CliError::Integration(e),
+        // Variants the planners may add later: the message still names the numbers.
+        #[allow(unreachable_patterns)]
+        other => CliError::invalid("request", other.to_string()),
+    }
+}
+
+/// A state in its system's JSON format (that of `simulate`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum StateOut {
+    /// `{"x", "heading"}`.
+    KnifeEdge(KnifeEdgeJson),
+    /// `{"x", "heading", "roll_rate", "steer_rate"}`.
+    RollingDisk(RollingDiskJson),
+    /// `{"x", "attitude", "frame"}`.
+    RollingSphere(RollingSphereJson),
+}
+
+/// The controls of one segment: names and values in the order of `simulate`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlsOut(pub Vec<(&'static str, ControlValue)>);
+
+impl Serialize for ControlsOut {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for (name, value) in &self.0 {
+            match value {
+                ControlValue::Scalar(v) => map.serialize_entry(name, v)?,
+                ControlValue::Vector(v) => map.serialize_entry(name, v)?,
+            }
+        }
+        map.end()
+    }
+}
+
+/// One segment: constant controls for `duration`, `label` naming the thesis step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SegmentOut {
+    /// How long.
+    pub duration: f64,
+    /// The controls.
+    pub controls: ControlsOut,
+    /// The thesis step.
+    pub label: String,
+}
+
+/// The terminal error of the integrated plan; the fields that apply to the system.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ErrorOut {
+    /// `|x - x^f|`.
+    pub position: f64,
+    /// The angle between the final and the goal heading (knife edge, disk).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heading: Option<f64>,
+    /// `|log(R^T R^f)|` (rolling sphere).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attitude: Option<f64>,
+    /// `max(|omega_r|, |omega_s|)` at the end (rolling disk).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rest: Option<f64>,
+}
+
+/// What the planner chose: the ball's slip turns and twist angle, the hyperboloid's
+/// ruling family (only the fields that apply).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct InfoOut {
+    /// Rolling sphere: full ball turns per slip leg (0: no slip needed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slip_turns: Option<u32>,
+    /// Rolling sphere: the twist angle used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub twist_angle: Option<f64>,
+    /// Hyperboloid: the ruling family travelled, 1 or 2.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ruling_family: Option<u8>,
+}
+
+/// The response of `chaplygin plan`, in the documented field order.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanOut {
+    /// The segments, in order.
+    pub segments: Vec<SegmentOut>,
+    /// The state after each segment (closed-form flows where they exist).
+    pub waypoints: Vec<StateOut>,
+    /// The state reached by integrating the segments from `start`.
+    #[serde(rename = "final")]
+    pub final_state: StateOut,
+    /// `final` against `goal`.
+    pub error: ErrorOut,
+    /// Null steps, choices, projections.
+    pub flags: Vec<String>,
+    /// Slip turns, twist angle, ruling family.
+    pub info: InfoOut,
+    /// The start planned from (after any projection).
+    pub start: StateOut,
+    /// The goal planned to (after any projection).
+    pub goal: StateOut,
+}
+
+/// Converts a planner state, with `normal` giving the surface normal for a ball state
+/// without a frame (the planner always gives one).
+fn state_out(s: &StateSpec, normal: &impl Fn(&Vector3<f64>) -> Vector3<f64>) -> StateOut {
+    match *s {
+        StateSpec::KnifeEdge { x, heading } => StateOut::KnifeEdge(KnifeEdgeJson { x, heading }),
+        StateSpec::RollingDisk {
+            x,
+            heading,
+            roll_rate,
+            steer_rate,
+        } => StateOut::RollingDisk(RollingDiskJson {
+            x,
+            heading,
+            roll_rate,
+            steer_rate,
+        }),
+        StateSpec::RollingSphere { x, attitude, frame } => {
+            let (gamma, sigma) = frame.unwrap_or_else(|| {
+                let (g, s) = default_frame(&normal(&Vector3::from(x)));
+                (arr(&g), arr(&s))
+            });
+            StateOut::RollingSphere(RollingSphereJson {
+                x,
+                attitude,
+                frame: FrameJson { gamma, sigma },
+            })
+        }
+    }
+}
+
+/// The `gamma` of a ball state's frame.
+fn frame_gamma(s: &StateOut) -> Option<[f64; 3]> {
+    match s {
+        StateOut::RollingSphere(b) => Some(b.frame.gamma),
+        _ => None,
+    }
+}
+
+/// Builds the response. A null roll of the ball has no axis (`[0, 0, 0]`, rate 0),
+/// which `simulate` would refuse; it is given the frame's `gamma` at the segment's
+/// start (any unit tangent does: the rate is 0).
+pub fn response(plan: &PlanResponse, surface: &BuiltinSurface) -> Result<PlanOut, CliError> {
+    let normal = |x: &Vector3<f64>| with_surface!(surface.clone(), |m| m.normal(x));
+    let start = state_out(&plan.start, &normal);
+    let waypoints: Vec<StateOut> = plan
+        .waypoints
+        .iter()
+        .map(|s| state_out(s, &normal))
+        .collect();
+    let segments = plan
+        .segments
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let at_start = if i == 0 {
+                Some(&start)
+            } else {
+                waypoints.get(i - 1)
+            };
+            let controls = s
+                .controls
+                .iter()
+                .map(|&(name, value)| match value {
+                    ControlValue::Vector(v) if name == "axis" && v == [0.0; 3] => (
+                        name,
+                        ControlValue::Vector(at_start.and_then(frame_gamma).unwrap_or(v)),
+                    ),
+                    other => (name, other),
+                })
+                .collect();
+            SegmentOut {
+                duration: s.duration,
+                controls: ControlsOut(controls),
+                label: s.label.clone(),
+            }
+        })
+        .collect();
+    let (Some(final_state), Some(error)) = (&plan.final_state, &plan.error) else {
+        return Err(CliError::invalid(
+            "request",
+            "the plan was not verified (no final state): nothing to report",
+        ));
+    };
+    let info = &plan.info;
+    let out = PlanOut {
+        segments,
+        waypoints,
+        final_state: state_out(final_state, &normal),
+        error: ErrorOut {
+            position: error.position,
+            heading: error.heading,
+            attitude: error.attitude,
+            rest: error.rest,
+        },
+        flags: plan.flags.clone(),
+        info: InfoOut {
+            slip_turns: info.slip_turns,
+            twist_angle: info.twist_angle,
+            ruling_family: info.ruling_family.map(|f| match f {
+                RulingFamily::First => 1,
+                RulingFamily::Second => 2,
+            }),
+        },
+        start,
+        goal: state_out(&plan.goal, &normal),
+    };
+    finite(&out)?;
+    Ok(out)
+}
+
+/// Refuses a response holding a non-finite number (serde_json writes one as `null`),
+/// naming where it is.
+fn finite(out: &PlanOut) -> Result<(), CliError> {
+    fn find_null(value: &Value, path: &str) -> Option<String> {
+        match value {
+            Value::Null => Some(path.to_owned()),
+            Value::Array(items) => items
+                .iter()
+                .enumerate()
+                .find_map(|(i, v)| find_null(v, &format!("{path}[{i}]"))),
+            Value::Object(map) => map.iter().find_map(|(k, v)| {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                find_null(v, &p)
+            }),
+            _ => None,
+        }
+    }
+    let value = serde_json::to_value(out).map_err(|e| CliError::Output(e.to_string()))?;
+    match find_null(&value, "") {
+        None => Ok(()),
+        Some(path) => Err(CliError::invalid(
+            "request",
+            format!("the plan holds a non-finite value at {path}: refused"),
+        )),
+    }
+}
+
+/// Plans a validated request and returns the response as JSON text.
+pub fn run_request(request: &Request, pretty: bool) -> Result<String, CliError> {
+    if !request.options.project_onto_manifold {
+        with_surface!(request.surface.clone(), |m| check_on_q(
+            m,
+            &request.endpoints
+        ))?;
+    }
+    let plan = planner::plan(&request.to_planner()).map_err(|e| plan_error(e, request))?;
+    let out = response(&plan, &request.surface)?;
+    let text = if pretty {
+        serde_json::to_string_pretty(&out)
+    } else {
+        serde_json::to_string(&out)
+    };
+    text.map_err(|e| CliError::Output(e.to_string()))
+}
+
+/// Reads the request at `input` (a path, or `-` for standard input), plans it and
+/// returns the response text.
+pub fn command(input: &str, pretty: bool) -> Result<String, CliError> {
+    let text = read_input(input)?;
+    let request = Request::from_json_text(&text)?;
+    run_request(&request, pretty)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn knife_request(extra: Value) -> Value {
+        let mut r = json!({
+            "system": "knife_edge",
+            "surface": {"type": "plane"},
+            "start": {"x": [2, 2, 0], "heading": [0, 1, 0]},
+            "goal": {"x": [0, 0, 0], "heading": [1, 0, 0]},
+        });
+        if let (Some(r), Some(extra)) = (r.as_object_mut(), extra.as_object()) {
+            r.extend(extra.clone());
+        }
+        r
+    }
+
+    fn field_of(result: Result<Request, CliError>) -> Option<String> {
+        match result {
+            Err(CliError::Invalid { field, .. }) => Some(field),
+            _ => None,
+        }
+    }
+
+    #[test]
+    fn timing_exactly_one() {
+        let both = knife_request(json!({"step_duration": 2, "switch_times": [2, 4, 6]}));
+        assert_eq!(
+            field_of(Request::from_value(both)).as_deref(),
+            Some("step_duration")
+        );
+        let neither = knife_request(json!({}));
+        assert_eq!(
+            field_of(Request::from_value(neither)).as_deref(),
+            Some("step_duration")
+        );
+        let bad = knife_request(json!({"switch_times": [2, "x", 6]}));
+        assert_eq!(
+            field_of(Request::from_value(bad)).as_deref(),
+            Some("switch_times[1]")
+        );
+        let ok = Request::from_value(knife_request(json!({"switch_times": [2, 4, 6]})));
+        assert_eq!(
+            ok.map(|r| r.timing).ok(),
+            Some(Timing::SwitchTimes(vec![2.0, 4.0, 6.0]))
+        );
+    }
+
+    #[test]
+    fn options_are_checked() {
+        let plane_family =
+            knife_request(json!({"step_duration": 2, "options": {"ruling_family": 1}}));
+        assert_eq!(
+            field_of(Request::from_value(plane_family)).as_deref(),
+            Some("options.ruling_family")
+        );
+        let typo = knife_request(json!({"step_duration": 2, "options": {"project": true}}));
+        assert_eq!(
+            field_of(Request::from_value(typo)).as_deref(),
+            Some("options")
+        );
+    }
+
+    #[test]
+    fn controls_keep_their_order() {
+        let c = ControlsOut(vec![
+            ("speed", ControlValue::Scalar(1.5)),
+            ("turn_rate", ControlValue::Scalar(0.0)),
+        ]);
+        assert_eq!(
+            serde_json::to_string(&c).ok().as_deref(),
+            Some(r#"{"speed":1.5,"turn_rate":0.0}"#)
+        );
+    }
+}
