@@ -1,5 +1,6 @@
 //! The typed errors of the planners: every variant says why, with the numbers involved.
 
+use crate::geodesic::GeodesicError;
 use chaplygin_integrator::IntegratorError;
 use chaplygin_systems::SystemError;
 use thiserror::Error;
@@ -125,4 +126,23 @@ pub enum PlanError {
     /// Integrating the plan for verification failed.
     #[error("verification failed: {0}")]
     Verification(#[from] IntegratorError),
+    /// The planners on any surface: no geodesic joins the contact points within the
+    /// solver's limits (the best residual is in the source).
+    #[error("no geodesic from the start to the goal: {0}")]
+    Geodesic(#[from] GeodesicError),
+    /// The rolling sphere on any surface: the Levenberg-Marquardt solve for the segment
+    /// rates did not reach the goal within its limits.
+    #[error(
+        "the rolling-sphere rate solve did not converge: best residual {best_residual:e} > tolerance {tolerance:e} after {iterations} iterations from {guesses} initial guess(es)"
+    )]
+    BallNotConverged {
+        /// The smallest `max(|x - x^f| / r_s, |log(R^T R^f)|)` reached.
+        best_residual: f64,
+        /// The tolerance it had to reach.
+        tolerance: f64,
+        /// Iterations over all guesses.
+        iterations: usize,
+        /// Initial guesses tried.
+        guesses: usize,
+    },
 }

@@ -13,11 +13,14 @@
 //! Entry points: [`plan_knife_edge`], [`plan_rolling_disk`], [`plan_rolling_sphere`]
 //! (each dispatching on a [`SurfaceKind`]); the per-surface planners live in
 //! [`knife_edge`], [`rolling_disk`], [`rolling_sphere`]. [`request::plan`] takes and
-//! returns plain structs mirroring the JSON of `chaplygin plan`. The derivation of every
+//! returns plain structs mirroring the JSON of `chaplygin plan`. Beyond the thesis,
+//! [`general`] plans all three systems on any surface (generic over `Surface`, e.g. one
+//! given by a formula) with the geodesic solver of [`geodesic`]. The derivation of every
 //! correction to the printed formulas is in `docs/planners.md`.
 
 pub mod common;
 pub mod error;
+pub mod general;
 pub mod geodesic;
 pub mod knife_edge;
 pub mod plan;
@@ -29,6 +32,8 @@ pub mod verify;
 
 pub use common::SurfaceKind;
 pub use error::PlanError;
+pub use general::{BallSolve, GeneralOptions, SurfacePlan};
+pub use geodesic::{Geodesic, GeodesicError, GeodesicOptions, solve_geodesic};
 pub use knife_edge::plan_knife_edge;
 pub use plan::{
     BallControls, BallPlan, DiskControls, DiskPlan, Flag, FlagKind, KnifeEdgeControls,
