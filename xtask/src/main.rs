@@ -7,6 +7,8 @@
 //! - `stlc SPEC.json --depth K [--at name=value,...]`
 //! - `bench-lie [--points N]`: the bracket + rank throughput of the knife edge on the torus
 //!   and the rolling disk on the sphere.
+//! - `reproduce [--out DIR] [--check]`: the dissertation's worked examples, figures and
+//!   `docs/examples.md` (see `reproduce.rs`).
 
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
@@ -22,6 +24,8 @@ use chaplygin_lie::spec::{Loaded, load_path};
 use chaplygin_lie::sussmann::sussmann;
 use std::io::IsTerminal;
 use std::time::Instant;
+
+mod reproduce;
 
 struct Args {
     positional: Vec<String>,
@@ -78,7 +82,7 @@ impl Args {
 fn main() -> Result<()> {
     let raw: Vec<String> = std::env::args().skip(1).collect();
     let Some((command, rest)) = raw.split_first() else {
-        bail!("usage: cargo xtask <controllability-audit|audit-merge|brackets|stlc|bench-lie> ...");
+        bail!("usage: cargo xtask <controllability-audit|audit-merge|brackets|stlc|bench-lie|reproduce> ...");
     };
     match command.as_str() {
         "controllability-audit" => controllability_audit(rest),
@@ -86,6 +90,7 @@ fn main() -> Result<()> {
         "brackets" => brackets(rest),
         "stlc" => stlc(rest),
         "bench-lie" => bench(rest),
+        "reproduce" => reproduce::command(rest),
         other => bail!("unknown command `{other}`"),
     }
 }

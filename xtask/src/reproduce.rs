@@ -22,7 +22,7 @@ use chaplygin_cli::plot::{self, Figure};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
-pub(crate) use examples::{Example, FigureSpec};
+use examples::FigureSpec;
 
 /// The workspace root (the parent of `xtask/`).
 fn workspace_root() -> PathBuf {
