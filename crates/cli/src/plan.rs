@@ -533,9 +533,34 @@ pub fn plan_error(error: PlanError, request: &Request) -> CliError {
         PlanError::UnsupportedSurface { surface, .. } => {
             unsupported(request.endpoints.name(), surface)
         }
-        e @ (PlanError::NoSlip { .. } | PlanError::TwistNotFound { .. }) => {
-            CliError::invalid(radius, e.to_string())
-        }
+        PlanError::NoSlip {
+            ball_radius,
+            surface_radius,
+            ratio,
+            delta,
+            max_turns,
+            reason,
+        } => CliError::invalid(
+            radius,
+            format!(
+                "{}: no slip exists for this ball on the sphere of radius {} (R_s/r_s = {}; contact angle to cover {} rad, searched l = 1..={max_turns} turns per leg): {reason}",
+                json::num(ball_radius),
+                json::num(surface_radius),
+                json::num(ratio),
+                json::num(delta)
+            ),
+        ),
+        PlanError::TwistNotFound {
+            ratio,
+            best_residual,
+        } => CliError::invalid(
+            radius,
+            format!(
+                "no twist angle closes the sphere-on-sphere plan for R_s/r_s = {} and this start and goal (smallest residual twist {} rad)",
+                json::num(ratio),
+                json::num(best_residual)
+            ),
+        ),
         e @ PlanError::NonFinite { .. } => {
             CliError::invalid("request", format!("the planner stopped: {e}"))
         }
