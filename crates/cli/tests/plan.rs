@@ -557,3 +557,20 @@ fn wrong_state_format_is_refused() {
     );
     assert_refused(&s, "request", &["unknown field `segments`"]);
 }
+
+#[test]
+fn simulate_takes_labels_and_refuses_other_label_types() {
+    let plan = plan_ok(&example_text("plan_knife_edge_plane.json"));
+    let request = request_of("plan_knife_edge_plane.json");
+    let mut sim = simulate_request(&request, &plan, None);
+    assert_eq!(simulate(&sim.to_string()).code, 0);
+    sim["segments"][1]["label"] = json!(2);
+    let run = simulate(&sim.to_string());
+    assert_eq!(run.code, 1);
+    assert!(
+        run.stderr
+            .starts_with("error: segments[1].label: expected a string"),
+        "{}",
+        run.stderr
+    );
+}
