@@ -82,7 +82,9 @@ impl Args {
 fn main() -> Result<()> {
     let raw: Vec<String> = std::env::args().skip(1).collect();
     let Some((command, rest)) = raw.split_first() else {
-        bail!("usage: cargo xtask <controllability-audit|audit-merge|brackets|stlc|bench-lie|reproduce> ...");
+        bail!(
+            "usage: cargo xtask <controllability-audit|audit-merge|brackets|stlc|bench-lie|reproduce> ..."
+        );
     };
     match command.as_str() {
         "controllability-audit" => controllability_audit(rest),

@@ -27,7 +27,9 @@ use examples::FigureSpec;
 /// The workspace root (the parent of `xtask/`).
 fn workspace_root() -> PathBuf {
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    manifest.parent().map_or_else(|| manifest.to_path_buf(), Path::to_path_buf)
+    manifest
+        .parent()
+        .map_or_else(|| manifest.to_path_buf(), Path::to_path_buf)
 }
 
 /// `cargo xtask reproduce [--out DIR] [--check]`.
@@ -42,7 +44,9 @@ pub(crate) fn command(raw: &[String]) -> Result<()> {
                 let dir = args.next().ok_or_else(|| anyhow!("--out needs a folder"))?;
                 out = Some(PathBuf::from(dir));
             }
-            other => bail!("reproduce: unknown argument `{other}` (usage: cargo xtask reproduce [--out DIR] [--check])"),
+            other => bail!(
+                "reproduce: unknown argument `{other}` (usage: cargo xtask reproduce [--out DIR] [--check])"
+            ),
         }
     }
     let docs = out.unwrap_or_else(|| workspace_root().join("docs"));
@@ -105,7 +109,9 @@ fn stale(dir: &Path, files: &[File]) -> Result<Vec<String>> {
         return Ok(Vec::new());
     }
     let mut out = Vec::new();
-    for entry in std::fs::read_dir(&figures).with_context(|| format!("reading {}", figures.display()))? {
+    for entry in
+        std::fs::read_dir(&figures).with_context(|| format!("reading {}", figures.display()))?
+    {
         let name = entry?.file_name().to_string_lossy().into_owned();
         let ours = name.ends_with(".svg") || name.ends_with(".png");
         if ours && !files.iter().any(|f| f.path == format!("figures/{name}")) {
@@ -117,7 +123,8 @@ fn stale(dir: &Path, files: &[File]) -> Result<Vec<String>> {
 }
 
 fn write_all(dir: &Path, files: &[File]) -> Result<()> {
-    std::fs::create_dir_all(dir.join("figures")).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::create_dir_all(dir.join("figures"))
+        .with_context(|| format!("creating {}", dir.display()))?;
     for name in stale(dir, files)? {
         std::fs::remove_file(dir.join(&name)).with_context(|| format!("removing {name}"))?;
     }
@@ -148,7 +155,11 @@ pub(crate) fn check(docs: &Path) -> Result<String> {
     }
     if differ.is_empty() {
         std::fs::remove_dir_all(&tmp).ok();
-        Ok(format!("{}: all {} generated files are current", docs.display(), files.len()))
+        Ok(format!(
+            "{}: all {} generated files are current",
+            docs.display(),
+            files.len()
+        ))
     } else {
         bail!(
             "{} of {} files under {} are out of date (regenerated into {}); run `cargo xtask reproduce` and commit:\n  {}",
@@ -188,16 +199,21 @@ mod tests {
     fn every_example_and_figure() -> Result<()> {
         let examples = examples::all()?;
         let ids: Vec<&str> = examples.iter().map(|e| e.id).collect();
-        assert_eq!(ids, ["3.4.2", "3.5.3", "3.6.2", "3.7.2", "4.4.3", "4.5.3", "5.3.2", "5.4.2"]);
+        assert_eq!(
+            ids,
+            [
+                "3.4.2", "3.5.3", "3.6.2", "3.7.2", "4.4.3", "4.5.3", "5.3.2", "5.4.2"
+            ]
+        );
         let thesis: Vec<&str> = examples
             .iter()
             .flat_map(|e| e.figures.iter())
             .filter_map(|f| f.number)
             .collect();
         let expected = [
-            "3.2", "3.3", "3.4", "3.5", "3.6", "3.7", "3.9", "3.10", "3.11", "3.12", "3.13", "3.14",
-            "3.15", "3.16", "4.4", "4.5", "4.6", "4.8", "4.9", "4.10", "5.4", "5.5", "5.6", "5.8",
-            "5.9", "5.10", "5.11",
+            "3.2", "3.3", "3.4", "3.5", "3.6", "3.7", "3.9", "3.10", "3.11", "3.12", "3.13",
+            "3.14", "3.15", "3.16", "4.4", "4.5", "4.6", "4.8", "4.9", "4.10", "5.4", "5.5", "5.6",
+            "5.8", "5.9", "5.10", "5.11",
         ];
         let mut sorted = thesis.clone();
         sorted.sort_by(|a, b| {
@@ -210,7 +226,13 @@ mod tests {
         assert_eq!(sorted, expected);
         for e in &examples {
             // The planners' own goal tolerance (1e-9): every example must meet it.
-            assert!(e.error < 1e-9 && e.dop853_error < 1e-9, "{}: {} / {}", e.id, e.error, e.dop853_error);
+            assert!(
+                e.error < 1e-9 && e.dop853_error < 1e-9,
+                "{}: {} / {}",
+                e.id,
+                e.error,
+                e.dop853_error
+            );
         }
         Ok(())
     }

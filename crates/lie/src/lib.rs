@@ -24,6 +24,7 @@ pub mod basis;
 pub mod builtin;
 pub mod expr;
 pub mod field;
+pub mod formula_surface;
 pub mod parse;
 pub mod poly;
 pub mod rank;

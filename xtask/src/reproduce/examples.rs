@@ -2,8 +2,8 @@
 //! the markdown of `docs/examples.md`.
 
 use anyhow::{Result, anyhow};
-use chaplygin_cli::plot::{Figure, Panel, PathChart, RunPlot, Samples, TimeChart};
 use chaplygin_cli::BuiltinSurface;
+use chaplygin_cli::plot::{Figure, Panel, PathChart, RunPlot, Samples, TimeChart};
 use chaplygin_geometry::{Hyperboloid, Plane, Sphere, Torus};
 use chaplygin_integrator::{Sample, Segment, simulate, simulate_exact};
 use chaplygin_planners::rolling_sphere::ball_state;
@@ -63,7 +63,11 @@ pub(crate) struct Example {
 /// Fixed four-decimal formatting (no `-0.0000`).
 fn f4(x: f64) -> String {
     let s = format!("{x:.4}");
-    if s == "-0.0000" { "0.0000".to_owned() } else { s }
+    if s == "-0.0000" {
+        "0.0000".to_owned()
+    } else {
+        s
+    }
 }
 
 /// Errors in scientific notation with two digits.
@@ -88,7 +92,10 @@ fn notes<S, C>(plan: &Plan<S, C>) -> Vec<String> {
         .iter()
         .map(|f| match &f.kind {
             FlagKind::Projected { which, distance } => {
-                format!("{which} as printed projected onto Q (distance {})", sci(*distance))
+                format!(
+                    "{which} as printed projected onto Q (distance {})",
+                    sci(*distance)
+                )
             }
             _ => f.to_string(),
         })
@@ -102,7 +109,12 @@ fn notes<S, C>(plan: &Plan<S, C>) -> Vec<String> {
     out
 }
 
-fn time_figure(stem: &str, number: Option<&'static str>, caption: &str, charts: Vec<TimeChart>) -> FigureSpec {
+fn time_figure(
+    stem: &str,
+    number: Option<&'static str>,
+    caption: &str,
+    charts: Vec<TimeChart>,
+) -> FigureSpec {
     let size = if charts.len() == 1 { ONE } else { TWO };
     FigureSpec {
         stem: stem.to_owned(),
@@ -112,7 +124,12 @@ fn time_figure(stem: &str, number: Option<&'static str>, caption: &str, charts: 
     }
 }
 
-fn path_figure(stem: &str, number: Option<&'static str>, caption: &str, path: PathChart) -> FigureSpec {
+fn path_figure(
+    stem: &str,
+    number: Option<&'static str>,
+    caption: &str,
+    path: PathChart,
+) -> FigureSpec {
     FigureSpec {
         stem: stem.to_owned(),
         number,
@@ -127,7 +144,11 @@ fn stem(number: &str) -> String {
 }
 
 fn thesis(number: &'static str, caption: &str) -> (String, Option<&'static str>, String) {
-    (stem(number), Some(number), format!("Figure {number}: {caption}"))
+    (
+        stem(number),
+        Some(number),
+        format!("Figure {number}: {caption}"),
+    )
 }
 
 fn builtin(surface: &SurfaceKind) -> BuiltinSurface {
@@ -141,7 +162,10 @@ fn builtin(surface: &SurfaceKind) -> BuiltinSurface {
     }
 }
 
-fn schedule<S, C>(plan: &Plan<S, C>, to_vector: impl Fn(&C) -> nalgebra::Vector2<f64>) -> Vec<Segment<2>> {
+fn schedule<S, C>(
+    plan: &Plan<S, C>,
+    to_vector: impl Fn(&C) -> nalgebra::Vector2<f64>,
+) -> Vec<Segment<2>> {
     plan.segments
         .iter()
         .map(|s| Segment::new(s.duration, to_vector(&s.controls)))
@@ -177,8 +201,12 @@ fn knife_samples(surface: &SurfaceKind, plan: &KnifeEdgePlan) -> Result<Vec<Samp
     let segs = schedule(plan, |c| c.to_vector());
     let dt = Some(SAMPLE_DT);
     match surface {
-        SurfaceKind::Plane(m) => samples_of(simulate_exact(&KnifeEdge::new(m.clone()), &q0, &segs, dt)),
-        SurfaceKind::Sphere(m) => samples_of(simulate_exact(&KnifeEdge::new(m.clone()), &q0, &segs, dt)),
+        SurfaceKind::Plane(m) => {
+            samples_of(simulate_exact(&KnifeEdge::new(m.clone()), &q0, &segs, dt))
+        }
+        SurfaceKind::Sphere(m) => {
+            samples_of(simulate_exact(&KnifeEdge::new(m.clone()), &q0, &segs, dt))
+        }
         SurfaceKind::Hyperboloid(m) => samples_of(simulate(
             &KnifeEdge::new(m.clone()),
             &q0,
@@ -193,9 +221,9 @@ fn knife_samples(surface: &SurfaceKind, plan: &KnifeEdgePlan) -> Result<Vec<Samp
             &default_integrator(),
             dt,
         )),
-        SurfaceKind::Ellipsoid(_) | SurfaceKind::Cylinder(_) => {
-            Err(anyhow!("no worked example of the knife edge on this surface"))
-        }
+        SurfaceKind::Ellipsoid(_) | SurfaceKind::Cylinder(_) => Err(anyhow!(
+            "no worked example of the knife edge on this surface"
+        )),
     }
 }
 
@@ -244,10 +272,23 @@ fn knife(case: KnifeCase) -> Result<Example> {
         project_onto_manifold: case.project,
         ..PlanOptions::default()
     };
-    let plan = plan_knife_edge(&case.surface, &case.start, &case.goal, &case.timing, &options)?;
-    let verification = plan.verification.as_ref().ok_or_else(|| anyhow!("{}: no verification", case.id))?;
-    let dop = verify_knife_edge(&case.surface, &plan, VerifyMode::Integrate(default_integrator()))?
-        .ok_or_else(|| anyhow!("{}: no DOP853 verification", case.id))?;
+    let plan = plan_knife_edge(
+        &case.surface,
+        &case.start,
+        &case.goal,
+        &case.timing,
+        &options,
+    )?;
+    let verification = plan
+        .verification
+        .as_ref()
+        .ok_or_else(|| anyhow!("{}: no verification", case.id))?;
+    let dop = verify_knife_edge(
+        &case.surface,
+        &plan,
+        VerifyMode::Integrate(default_integrator()),
+    )?
+    .ok_or_else(|| anyhow!("{}: no DOP853 verification", case.id))?;
     let samples = knife_samples(&case.surface, &plan)?;
     let surface = builtin(&case.surface);
     let segs = schedule(&plan, |c| c.to_vector());
@@ -263,19 +304,40 @@ fn knife(case: KnifeCase) -> Result<Example> {
         .map(|(kind, number, caption)| {
             let (stem_name, number, caption) = match number {
                 Some(n) => thesis(n, caption),
-                None => (format!("ex-{}-path", case.id.replace('.', "-")), None, (*caption).to_owned()),
+                None => (
+                    format!("ex-{}-path", case.id.replace('.', "-")),
+                    None,
+                    (*caption).to_owned(),
+                ),
             };
             match kind {
-                KnifeFig::Position => time_figure(&stem_name, number, &caption, vec![run.position("Position x")]),
-                KnifeFig::Gamma => time_figure(&stem_name, number, &caption, vec![run.gamma("Heading γ")]),
+                KnifeFig::Position => time_figure(
+                    &stem_name,
+                    number,
+                    &caption,
+                    vec![run.position("Position x")],
+                ),
+                KnifeFig::Gamma => {
+                    time_figure(&stem_name, number, &caption, vec![run.gamma("Heading γ")])
+                }
                 KnifeFig::GammaSigma => time_figure(
                     &stem_name,
                     number,
                     &caption,
                     vec![run.gamma("Heading γ"), run.sigma("σ = ν × γ")],
                 ),
-                KnifeFig::Controls => time_figure(&stem_name, number, &caption, run.controls(&["Speed V", "Turn rate ω"])),
-                KnifeFig::Path => path_figure(&stem_name, number, &caption, run.path("Knife-edge trajectory")),
+                KnifeFig::Controls => time_figure(
+                    &stem_name,
+                    number,
+                    &caption,
+                    run.controls(&["Speed V", "Turn rate ω"]),
+                ),
+                KnifeFig::Path => path_figure(
+                    &stem_name,
+                    number,
+                    &caption,
+                    run.path("Knife-edge trajectory"),
+                ),
             }
         })
         .collect();
@@ -284,11 +346,9 @@ fn knife(case: KnifeCase) -> Result<Example> {
         Some((text, values)) => {
             // Printed to three decimals (or as exact multiples of pi, which are also
             // within 5e-4 of their three-digit values).
-            let agrees = plan
-                .segments
-                .iter()
-                .zip(values)
-                .all(|(s, (v, w))| (s.controls.speed - v).abs() < 5e-4 && (s.controls.turn_rate - w).abs() < 5e-4);
+            let agrees = plan.segments.iter().zip(values).all(|(s, (v, w))| {
+                (s.controls.speed - v).abs() < 5e-4 && (s.controls.turn_rate - w).abs() < 5e-4
+            });
             format!("{text} ({})", if agrees { "agrees" } else { "DIFFERS" })
         }
     };
@@ -312,7 +372,11 @@ fn knife(case: KnifeCase) -> Result<Example> {
                     s.step.to_string(),
                     s.label.to_owned(),
                     f4(s.duration),
-                    format!("V = {}, ω = {}", f4(s.controls.speed), f4(s.controls.turn_rate)),
+                    format!(
+                        "V = {}, ω = {}",
+                        f4(s.controls.speed),
+                        f4(s.controls.turn_rate)
+                    ),
                 ]
             })
             .collect(),
@@ -340,17 +404,46 @@ fn disk_example(
     extra_path: &'static str,
 ) -> Result<Example> {
     let r = 0.2;
-    let plan: DiskPlan = plan_rolling_disk(&surface, r, &start, &goal, &Timing::StepDuration(2.0), &PlanOptions::default())?;
-    let verification = plan.verification.as_ref().ok_or_else(|| anyhow!("{id}: no verification"))?;
-    let dop = verify_rolling_disk(&surface, r, &plan, VerifyMode::Integrate(default_integrator()))?
-        .ok_or_else(|| anyhow!("{id}: no DOP853 verification"))?;
+    let plan: DiskPlan = plan_rolling_disk(
+        &surface,
+        r,
+        &start,
+        &goal,
+        &Timing::StepDuration(2.0),
+        &PlanOptions::default(),
+    )?;
+    let verification = plan
+        .verification
+        .as_ref()
+        .ok_or_else(|| anyhow!("{id}: no verification"))?;
+    let dop = verify_rolling_disk(
+        &surface,
+        r,
+        &plan,
+        VerifyMode::Integrate(default_integrator()),
+    )?
+    .ok_or_else(|| anyhow!("{id}: no DOP853 verification"))?;
     let q0 = plan.start.to_vector();
     let segs = schedule(&plan, |c| c.to_vector());
     let dt = Some(SAMPLE_DT);
     let samples = match &surface {
-        SurfaceKind::Plane(m) => samples_of(simulate_exact(&RollingDisk::new(m.clone(), r)?, &q0, &segs, dt))?,
-        SurfaceKind::Sphere(m) => samples_of(simulate_exact(&RollingDisk::new(m.clone(), r)?, &q0, &segs, dt))?,
-        _ => return Err(anyhow!("{id}: the disk examples are on the plane and the sphere")),
+        SurfaceKind::Plane(m) => samples_of(simulate_exact(
+            &RollingDisk::new(m.clone(), r)?,
+            &q0,
+            &segs,
+            dt,
+        ))?,
+        SurfaceKind::Sphere(m) => samples_of(simulate_exact(
+            &RollingDisk::new(m.clone(), r)?,
+            &q0,
+            &segs,
+            dt,
+        ))?,
+        _ => {
+            return Err(anyhow!(
+                "{id}: the disk examples are on the plane and the sphere"
+            ));
+        }
     };
     let builtin_surface = builtin(&surface);
     let run = RunPlot {
@@ -359,7 +452,11 @@ fn disk_example(
         segments: &segs,
         goal: Some([plan.goal.x.x, plan.goal.x.y, plan.goal.x.z]),
     };
-    let where_ = if matches!(surface, SurfaceKind::Plane(_)) { "flat surface case" } else { "spherical surface case" };
+    let where_ = if matches!(surface, SurfaceKind::Plane(_)) {
+        "flat surface case"
+    } else {
+        "spherical surface case"
+    };
     let (s0, n0, c0) = thesis(numbers[0], &format!("Position x ({where_})."));
     let (s1, n1, c1) = thesis(numbers[1], &format!("Vectors γ and σ ({where_})."));
     let (s2, n2, c2) = thesis(
@@ -368,12 +465,20 @@ fn disk_example(
     );
     let figures = vec![
         time_figure(&s0, n0, &c0, vec![run.position("Position x")]),
-        time_figure(&s1, n1, &c1, vec![run.gamma("Heading γ"), run.sigma("σ = n × γ")]),
+        time_figure(
+            &s1,
+            n1,
+            &c1,
+            vec![run.gamma("Heading γ"), run.sigma("σ = n × γ")],
+        ),
         time_figure(
             &s2,
             n2,
             &c2,
-            run.controls(&["Controls u₁ (roll), u₂ (steer)", "Angular velocities ω_r, ω_s"]),
+            run.controls(&[
+                "Controls u₁ (roll), u₂ (steer)",
+                "Angular velocities ω_r, ω_s",
+            ]),
         ),
         path_figure(
             &format!("ex-{}-path", id.replace('.', "-")),
@@ -395,7 +500,11 @@ fn disk_example(
             } else {
                 ("ω_s", s.controls.steer_accel)
             };
-            format!("{name}{} = {}", ["¹", "²", "³"][i.min(2)], f4(a * s.duration))
+            format!(
+                "{name}{} = {}",
+                ["¹", "²", "³"][i.min(2)],
+                f4(a * s.duration)
+            )
         })
         .collect();
     Ok(Example {
@@ -417,7 +526,11 @@ fn disk_example(
                     s.step.to_string(),
                     s.label.to_owned(),
                     f4(s.duration),
-                    format!("u₁ = {}, u₂ = {}", f4(s.controls.roll_accel), f4(s.controls.steer_accel)),
+                    format!(
+                        "u₁ = {}, u₂ = {}",
+                        f4(s.controls.roll_accel),
+                        f4(s.controls.steer_accel)
+                    ),
                 ]
             })
             .collect(),
@@ -450,7 +563,9 @@ fn ball_example(
     let state = |x: [f64; 3], r: Matrix3<f64>| match &surface {
         SurfaceKind::Plane(m) => Ok(ball_state(m, Vector3::from(x), r)),
         SurfaceKind::Sphere(m) => Ok(ball_state(m, Vector3::from(x), r)),
-        _ => Err(anyhow!("{id}: the ball examples are on the plane and the sphere")),
+        _ => Err(anyhow!(
+            "{id}: the ball examples are on the plane and the sphere"
+        )),
     };
     let plan: BallPlan = plan_rolling_sphere(
         &surface,
@@ -460,16 +575,38 @@ fn ball_example(
         &Timing::StepDuration(2.0),
         &PlanOptions::default(),
     )?;
-    let verification = plan.verification.as_ref().ok_or_else(|| anyhow!("{id}: no verification"))?;
-    let dop = verify_rolling_sphere(&surface, r_s, &plan, VerifyMode::Integrate(default_integrator()))?
-        .ok_or_else(|| anyhow!("{id}: no DOP853 verification"))?;
+    let verification = plan
+        .verification
+        .as_ref()
+        .ok_or_else(|| anyhow!("{id}: no verification"))?;
+    let dop = verify_rolling_sphere(
+        &surface,
+        r_s,
+        &plan,
+        VerifyMode::Integrate(default_integrator()),
+    )?
+    .ok_or_else(|| anyhow!("{id}: no DOP853 verification"))?;
     let q0 = plan.start.to_vector();
     let segs = schedule(&plan, |c| c.to_vector());
     let dt = Some(SAMPLE_DT);
     let samples = match &surface {
-        SurfaceKind::Plane(m) => samples_of(simulate_exact(&RollingSphere::new(m.clone(), r_s)?, &q0, &segs, dt))?,
-        SurfaceKind::Sphere(m) => samples_of(simulate_exact(&RollingSphere::new(m.clone(), r_s)?, &q0, &segs, dt))?,
-        _ => return Err(anyhow!("{id}: the ball examples are on the plane and the sphere")),
+        SurfaceKind::Plane(m) => samples_of(simulate_exact(
+            &RollingSphere::new(m.clone(), r_s)?,
+            &q0,
+            &segs,
+            dt,
+        ))?,
+        SurfaceKind::Sphere(m) => samples_of(simulate_exact(
+            &RollingSphere::new(m.clone(), r_s)?,
+            &q0,
+            &segs,
+            dt,
+        ))?,
+        _ => {
+            return Err(anyhow!(
+                "{id}: the ball examples are on the plane and the sphere"
+            ));
+        }
     };
     let builtin_surface = builtin(&surface);
     let run = RunPlot {
@@ -484,9 +621,19 @@ fn ball_example(
             let (s, n, c) = thesis(number, caption);
             match kind {
                 BallFig::Position => time_figure(&s, n, &c, vec![run.position("Position x")]),
-                BallFig::Frame => time_figure(&s, n, &c, vec![run.gamma("Basis vector γ"), run.sigma("Basis vector σ")]),
+                BallFig::Frame => time_figure(
+                    &s,
+                    n,
+                    &c,
+                    vec![run.gamma("Basis vector γ"), run.sigma("Basis vector σ")],
+                ),
                 BallFig::Controls => time_figure(&s, n, &c, run.controls(&["Controls ω₁, ω₂"])),
-                BallFig::Path => path_figure(&s, n, &c, run.path("Path of the contact point, body axes at the switches")),
+                BallFig::Path => path_figure(
+                    &s,
+                    n,
+                    &c,
+                    run.path("Path of the contact point, body axes at the switches"),
+                ),
             }
         })
         .collect();
@@ -502,7 +649,10 @@ fn ball_example(
             v3(&plan.start.x),
             v3(&plan.goal.x)
         ),
-        controls: format!("{} rolls (ω₁, ω₂ per step below){info}", plan.segments.len()),
+        controls: format!(
+            "{} rolls (ω₁, ω₂ per step below){info}",
+            plan.segments.len()
+        ),
         segments: plan
             .segments
             .iter()
@@ -511,7 +661,11 @@ fn ball_example(
                     s.step.to_string(),
                     s.label.to_owned(),
                     f4(s.duration),
-                    format!("ω₁ = {}, ω₂ = {}", f4(s.controls.omega.x), f4(s.controls.omega.y)),
+                    format!(
+                        "ω₁ = {}, ω₂ = {}",
+                        f4(s.controls.omega.x),
+                        f4(s.controls.omega.y)
+                    ),
                 ]
             })
             .collect(),
@@ -551,13 +705,32 @@ pub(crate) fn all() -> Result<Vec<Example>> {
             timing: Timing::SwitchTimes(vec![2.0, 4.0, 6.0]),
             project: false,
             inputs: "As printed (t = 2, 4, 6).",
-            printed: Some(("V = 0, 1.414, 0; ω = 1.178, 0, 1.178", [(0.0, 1.178), (1.414, 0.0), (0.0, 1.178)])),
+            printed: Some((
+                "V = 0, 1.414, 0; ω = 1.178, 0, 1.178",
+                [(0.0, 1.178), (1.414, 0.0), (0.0, 1.178)],
+            )),
             errata: "every turn by atan2 (plain atan gives ω₁ = −0.3927 and misses by 5.66); the denominators γ⁰·γ¹, γ¹·γᶠ",
             figures: vec![
-                (KnifeFig::Position, Some("3.2"), "Position of the knife edge moving on a flat surface."),
-                (KnifeFig::GammaSigma, Some("3.3"), "Direction of the knife edge moving on a flat surface."),
-                (KnifeFig::Controls, Some("3.4"), "Control effort for the knife edge moving on a flat surface."),
-                (KnifeFig::Path, None, "Path in the plane (not a figure of the thesis)."),
+                (
+                    KnifeFig::Position,
+                    Some("3.2"),
+                    "Position of the knife edge moving on a flat surface.",
+                ),
+                (
+                    KnifeFig::GammaSigma,
+                    Some("3.3"),
+                    "Direction of the knife edge moving on a flat surface.",
+                ),
+                (
+                    KnifeFig::Controls,
+                    Some("3.4"),
+                    "Control effort for the knife edge moving on a flat surface.",
+                ),
+                (
+                    KnifeFig::Path,
+                    None,
+                    "Path in the plane (not a figure of the thesis).",
+                ),
             ],
         })?,
         knife(KnifeCase {
@@ -569,13 +742,32 @@ pub(crate) fn all() -> Result<Vec<Example>> {
             timing: Timing::StepDuration(2.0),
             project: false,
             inputs: "As printed (R = 2, T = 2).",
-            printed: Some(("V = 0, π/2, 0; ω = π/8, 0, π/4", [(0.0, PI / 8.0), (PI / 2.0, 0.0), (0.0, PI / 4.0)])),
+            printed: Some((
+                "V = 0, π/2, 0; ω = π/8, 0, π/4",
+                [(0.0, PI / 8.0), (PI / 2.0, 0.0), (0.0, PI / 4.0)],
+            )),
             errata: "V₂ = R atan2(|n⁰×nᶠ|, n⁰·nᶠ)/(t₂−t₁) (the printed ratio divides by x⁰·xᶠ = 0 here); ω₁, ω₃ as turn angles between headings; γ¹ undefined in the text, step 3 starts from γ²",
             figures: vec![
-                (KnifeFig::Position, Some("3.5"), "Position of the knife edge moving on a flat surface (so captioned in the thesis; the surface is the sphere)."),
-                (KnifeFig::GammaSigma, Some("3.6"), "Direction of the knife edge moving on a flat surface (sic: the sphere)."),
-                (KnifeFig::Controls, Some("3.7"), "Control effort for the knife edge moving on a flat surface (sic: the sphere)."),
-                (KnifeFig::Path, None, "Path on the sphere (not a figure of the thesis)."),
+                (
+                    KnifeFig::Position,
+                    Some("3.5"),
+                    "Position of the knife edge moving on a flat surface (so captioned in the thesis; the surface is the sphere).",
+                ),
+                (
+                    KnifeFig::GammaSigma,
+                    Some("3.6"),
+                    "Direction of the knife edge moving on a flat surface (sic: the sphere).",
+                ),
+                (
+                    KnifeFig::Controls,
+                    Some("3.7"),
+                    "Control effort for the knife edge moving on a flat surface (sic: the sphere).",
+                ),
+                (
+                    KnifeFig::Path,
+                    None,
+                    "Path on the sphere (not a figure of the thesis).",
+                ),
             ],
         })?,
         knife(KnifeCase {
@@ -593,7 +785,11 @@ pub(crate) fn all() -> Result<Vec<Example>> {
                 (KnifeFig::Path, Some("3.9"), "Knife-edge trajectory."),
                 (KnifeFig::Position, Some("3.10"), "Time response of x."),
                 (KnifeFig::Gamma, Some("3.11"), "Time response of γ."),
-                (KnifeFig::Controls, Some("3.12"), "Time responses of V and ω."),
+                (
+                    KnifeFig::Controls,
+                    Some("3.12"),
+                    "Time responses of V and ω.",
+                ),
             ],
         })?,
         knife(KnifeCase {
@@ -608,9 +804,17 @@ pub(crate) fn all() -> Result<Vec<Example>> {
             printed: None,
             errata: "u⁰, uᶠ and (3.35), (3.37), (3.39) by atan2; σ¹, σ⁵, σ⁶ not unit as printed (|S(ν⁰)ν¹| = |sin v⁰|); worked in the surface parameters (u, v), exact on the equators and for u⁰ = uᶠ, uᶠ ± π",
             figures: vec![
-                (KnifeFig::Path, Some("3.13"), "The trajectory of the knife edge."),
+                (
+                    KnifeFig::Path,
+                    Some("3.13"),
+                    "The trajectory of the knife edge.",
+                ),
                 (KnifeFig::Position, Some("3.14"), "Position x."),
-                (KnifeFig::GammaSigma, Some("3.15"), "Direction vectors γ and σ."),
+                (
+                    KnifeFig::GammaSigma,
+                    Some("3.15"),
+                    "Direction vectors γ and σ.",
+                ),
                 (KnifeFig::Controls, Some("3.16"), "Speed V and turn rate ω."),
             ],
         })?,
@@ -648,8 +852,16 @@ pub(crate) fn all() -> Result<Vec<Example>> {
             "atan2 everywhere (plain atan leaves the final attitude π off); (5.11)-(5.12) underdetermined, closed form for x³; step 6's x⁵ is x⁶",
             vec![
                 ("5.4", "Position x (flat surface case).", BallFig::Position),
-                ("5.5", "Controls ω₁ and ω₂ (flat surface case).", BallFig::Controls),
-                ("5.6", "The path of the contact point of the rolling sphere (flat surface case).", BallFig::Path),
+                (
+                    "5.5",
+                    "Controls ω₁ and ω₂ (flat surface case).",
+                    BallFig::Controls,
+                ),
+                (
+                    "5.6",
+                    "The path of the contact point of the rolling sphere (flat surface case).",
+                    BallFig::Path,
+                ),
             ],
         )?,
         ball_example(
@@ -663,13 +875,34 @@ pub(crate) fn all() -> Result<Vec<Example>> {
             "As printed (R_s = 10).",
             "the printed twist (steps 5-9) does not close on the sphere (the printed plan ends 0.034 from xᶠ, 0.064 rad off): twist at x², slip, Brent on the twist angle; the slip rotates the attitude; x³ exists under a condition other than (5.19); norms where dot products are printed",
             vec![
-                ("5.8", "Position x (spherical surface case).", BallFig::Position),
-                ("5.9", "Basis vectors of the actuation plane (spherical surface case).", BallFig::Frame),
-                ("5.10", "Controls ω₁ and ω₂ (spherical surface case).", BallFig::Controls),
-                ("5.11", "The path of the contact point of the rolling sphere (spherical surface case).", BallFig::Path),
+                (
+                    "5.8",
+                    "Position x (spherical surface case).",
+                    BallFig::Position,
+                ),
+                (
+                    "5.9",
+                    "Basis vectors of the actuation plane (spherical surface case).",
+                    BallFig::Frame,
+                ),
+                (
+                    "5.10",
+                    "Controls ω₁ and ω₂ (spherical surface case).",
+                    BallFig::Controls,
+                ),
+                (
+                    "5.11",
+                    "The path of the contact point of the rolling sphere (spherical surface case).",
+                    BallFig::Path,
+                ),
             ],
         )?,
     ])
+}
+
+/// Text for a markdown table cell (`|` escaped).
+fn cell(text: &str) -> String {
+    text.replace('|', "\\|")
 }
 
 /// `3.4.2` -> `example-342` (a stable anchor).
@@ -697,7 +930,10 @@ pub(crate) fn markdown(examples: &[Example]) -> String {
          rates, by the plan's own verification (closed-form flows on the plane and the sphere, DOP853 on \
          the hyperboloid and the torus) and, independently, by DOP853 at rtol = atol = 1e-13 with projection.\n"
     );
-    let _ = writeln!(s, "| example | controls computed | printed in the thesis | terminal error | errata exercised |");
+    let _ = writeln!(
+        s,
+        "| example | controls computed | printed in the thesis | terminal error | errata exercised |"
+    );
     let _ = writeln!(s, "|---|---|---|---|---|");
     for e in examples {
         let _ = writeln!(
@@ -706,16 +942,20 @@ pub(crate) fn markdown(examples: &[Example]) -> String {
             e.id,
             e.title.to_lowercase(),
             anchor(e.id),
-            e.controls,
-            e.printed,
+            cell(&e.controls),
+            cell(&e.printed),
             sci(e.error),
             e.error_method,
             sci(e.dop853_error),
-            e.errata
+            cell(e.errata)
         );
     }
     let figures: usize = examples.iter().map(|e| e.figures.len()).sum();
-    let thesis = examples.iter().flat_map(|e| &e.figures).filter(|f| f.number.is_some()).count();
+    let thesis = examples
+        .iter()
+        .flat_map(|e| &e.figures)
+        .filter(|f| f.number.is_some())
+        .count();
     let _ = writeln!(
         s,
         "\n{figures} figures ({thesis} of the thesis, {} paths it does not show), each as SVG and PNG in \
@@ -723,12 +963,18 @@ pub(crate) fn markdown(examples: &[Example]) -> String {
         figures - thesis
     );
     for e in examples {
-        let _ = writeln!(s, "<a id=\"{}\"></a>\n\n## Example {}: {}\n", anchor(e.id), e.id, e.title.to_lowercase());
+        let _ = writeln!(
+            s,
+            "<a id=\"{}\"></a>\n\n## Example {}: {}\n",
+            anchor(e.id),
+            e.id,
+            e.title.to_lowercase()
+        );
         let _ = writeln!(s, "{}\n", e.inputs);
         let _ = writeln!(s, "| step | thesis step | duration | controls |");
         let _ = writeln!(s, "|---|---|---|---|");
         for [step, label, duration, controls] in &e.segments {
-            let _ = writeln!(s, "| {step} | {label} | {duration} | {controls} |");
+            let _ = writeln!(s, "| {step} | {} | {duration} | {controls} |", cell(label));
         }
         let _ = writeln!(s);
         let _ = writeln!(
@@ -743,7 +989,11 @@ pub(crate) fn markdown(examples: &[Example]) -> String {
             let _ = writeln!(s, "Notes: {}.\n", e.notes.join("; "));
         }
         for f in &e.figures {
-            let _ = writeln!(s, "![{}](figures/{}.svg)\n\n*{}*\n", f.caption, f.stem, f.caption);
+            let _ = writeln!(
+                s,
+                "![{}](figures/{}.svg)\n\n*{}*\n",
+                f.caption, f.stem, f.caption
+            );
         }
     }
     s

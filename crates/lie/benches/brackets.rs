@@ -1,0 +1,73 @@
+//! Criterion benches: brackets + rank + margin for the knife edge on the torus and the
+//! rolling disk on the sphere, batched and at a single point.
+
+#![allow(missing_docs, clippy::expect_used)]
+
+use chaplygin_lie::analysis::Analysis;
+use chaplygin_lie::builtin::{BuiltinRequest, SplitMix, SurfaceSpec, build};
+use chaplygin_lie::rank::{RankOptions, RankSummary};
+use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
+use std::hint::black_box;
+
+fn setup(system: &str, surface: SurfaceSpec) -> (Analysis, Vec<f64>, usize) {
+    let built = build(&BuiltinRequest {
+        system: system.into(),
+        surface,
+        disk_radius: None,
+        ball_radius: None,
+        depth: None,
+    })
+    .expect("builds");
+    let analysis = Analysis::lyndon(&built.symbolic, built.depth).expect("compiles");
+    let points: Vec<f64> = (0..4096u64)
+        .filter_map(|i| (built.sampler)(SplitMix::for_sample(3, i).next_u64()))
+        .flatten()
+        .collect();
+    let n = built.symbolic.state.len();
+    (analysis, points, n)
+}
+
+fn bench(c: &mut Criterion) {
+    let cases = [
+        (
+            "knife_edge_torus",
+            "knife_edge",
+            SurfaceSpec::Torus {
+                major_radius: 2.0,
+                minor_radius: 1.0,
+            },
+        ),
+        (
+            "rolling_disk_sphere",
+            "rolling_disk",
+            SurfaceSpec::Sphere { radius: 1.0 },
+        ),
+    ];
+    let options = RankOptions::default();
+    for (name, system, surface) in cases {
+        let (analysis, points, n) = setup(system, surface);
+        let m = points.len() / n;
+        let mut group = c.benchmark_group(name);
+        group.throughput(Throughput::Elements(m as u64));
+        group.bench_function("batch_rank_4096", |b| {
+            let mut ws = analysis.workspace();
+            b.iter_batched_ref(
+                || Vec::<RankSummary>::with_capacity(m),
+                |out| analysis.rank_batch(black_box(&points), &options, &mut ws, out),
+                BatchSize::SmallInput,
+            );
+        });
+        group.throughput(Throughput::Elements(1));
+        group.bench_function("single_point_rank", |b| {
+            b.iter(|| {
+                analysis
+                    .rank_at(black_box(&points[..n]), &options)
+                    .expect("rank")
+            });
+        });
+        group.finish();
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
