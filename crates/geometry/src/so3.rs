@@ -28,6 +28,7 @@
 
 pub use crate::vector::{hat, vee};
 use nalgebra::{Matrix3, Vector3};
+use std::f64::consts::{FRAC_1_SQRT_2, PI};
 
 /// Below this angle the Taylor branches of the coefficient functions are used. Each
 /// series is carried far enough that its truncation error is below `2e-18` relative at
@@ -41,21 +42,47 @@ pub const SERIES_ANGLE: f64 = 0.5;
 /// above. At the switch `sin(t) = 0.866`, so both branches are accurate there.
 pub const LOG_SYMMETRIC_COS: f64 = -0.5;
 
+/// `1 / (2k+1)!`, k = 0..7: the Taylor coefficients of `sinc` (signs alternate).
+const SINC_SERIES: [f64; 8] = [
+    1.0,
+    1.0 / 6.0,
+    1.0 / 120.0,
+    1.0 / 5040.0,
+    1.0 / 362_880.0,
+    1.0 / 39_916_800.0,
+    1.0 / 6_227_020_800.0,
+    1.0 / 1_307_674_368_000.0,
+];
+
+/// `1 / (2k+3)!`, k = 0..6: the Taylor coefficients of `(t - sin t)/t^3` (signs alternate).
+const T_MINUS_SIN_SERIES: [f64; 7] = [
+    1.0 / 6.0,
+    1.0 / 120.0,
+    1.0 / 5040.0,
+    1.0 / 362_880.0,
+    1.0 / 39_916_800.0,
+    1.0 / 6_227_020_800.0,
+    1.0 / 1_307_674_368_000.0,
+];
+
+/// `sum_k (-1)^k c_k x^k` by Horner: multiplications only (a division costs several
+/// multiplications on the hot paths of `exp` and the Jacobians).
+fn alternating(coefficients: &[f64], x: f64) -> f64 {
+    coefficients.iter().rev().fold(0.0, |acc, c| c - x * acc)
+}
+
+/// Below this angle three Taylor terms suffice: the fourth is below `t^6 / 5040 = 2e-22`
+/// relative, so the short branches are exact to rounding and a few multiplications long.
+const TINY_ANGLE: f64 = 1e-3;
+
 /// `sin(t) / t`.
 fn sinc(t: f64) -> f64 {
-    if t.abs() < SERIES_ANGLE {
+    if t.abs() < TINY_ANGLE {
         let t2 = t * t;
-        // sum_k (-1)^k t^(2k) / (2k+1)! up to t^14/15!; the first omitted term,
-        // t^16/17!, is 4.3e-20 at t = 0.5.
-        1.0 - t2 / 6.0
-            * (1.0
-                - t2 / 20.0
-                    * (1.0
-                        - t2 / 42.0
-                            * (1.0
-                                - t2 / 72.0
-                                    * (1.0
-                                        - t2 / 110.0 * (1.0 - t2 / 156.0 * (1.0 - t2 / 210.0))))))
+        1.0 - t2 * (1.0 / 6.0 - t2 * (1.0 / 120.0))
+    } else if t.abs() < SERIES_ANGLE {
+        // Up to t^14/15!; the first omitted term, t^16/17!, is 4.3e-20 at t = 0.5.
+        alternating(&SINC_SERIES, t * t)
     } else {
         t.sin() / t
     }
@@ -63,6 +90,11 @@ fn sinc(t: f64) -> f64 {
 
 /// `(1 - cos t) / t^2`, computed as `sinc(t/2)^2 / 2` (no cancellation anywhere).
 fn one_minus_cos_over_t2(t: f64) -> f64 {
+    if t.abs() < TINY_ANGLE {
+        let t2 = t * t;
+        // 1/2 - t^2/24 + t^4/720; the next term t^6/40320 is below 3e-23.
+        return 0.5 - t2 * (1.0 / 24.0 - t2 * (1.0 / 720.0));
+    }
     let s = sinc(0.5 * t);
     0.5 * s * s
 }
@@ -70,16 +102,9 @@ fn one_minus_cos_over_t2(t: f64) -> f64 {
 /// `(t - sin t) / t^3`.
 fn t_minus_sin_over_t3(t: f64) -> f64 {
     if t.abs() < SERIES_ANGLE {
-        let t2 = t * t;
-        // sum_k (-1)^k t^(2k) / (2k+3)! up to t^12/15!; the first omitted term,
-        // t^14/17!, is 1.7e-19 at t = 0.5 (1e-18 relative to the value 1/6).
-        (1.0 - t2 / 20.0
-            * (1.0
-                - t2 / 42.0
-                    * (1.0
-                        - t2 / 72.0
-                            * (1.0 - t2 / 110.0 * (1.0 - t2 / 156.0 * (1.0 - t2 / 210.0))))))
-            / 6.0
+        // Up to t^12/15!; the first omitted term, t^14/17!, is 1.7e-19 at t = 0.5 (1e-18
+        // relative to the value 1/6).
+        alternating(&T_MINUS_SIN_SERIES, t * t)
     } else {
         (t - t.sin()) / (t * t * t)
     }
@@ -155,8 +180,8 @@ pub fn exp(w: &Vector3<f64>) -> Matrix3<f64> {
     // near pi: at most 2 ulps against a 40-digit reference (tests/so3_reference.rs).
     let a = w / t;
     let (s, c) = t.sin_cos();
-    let half = (0.5 * t).sin();
-    let omc = 2.0 * half * half;
+    // 1 - cos t without cancellation: s^2 / (1 + c) while c > 0, else 1 - c directly.
+    let omc = if c > 0.0 { s * s / (1.0 + c) } else { 1.0 - c };
     Matrix3::from_fn(|i, j| {
         // a[i] * a[j] is commutative in floating point: R(-w) = R(w)^T bit for bit.
         let sym = omc * (a[i] * a[j]);
@@ -181,23 +206,49 @@ pub fn log(r: &Matrix3<f64>) -> Vector3<f64> {
     let v = vee(r); // sin(t) * axis
     let c = 0.5 * (r.trace() - 1.0); // cos(t)
     let s = v.norm();
-    let t = s.atan2(c);
+    // The angle t from whichever of s = sin t, c = cos t determines it well: asin(s)
+    // below pi/4 and above 2 pi/3 (condition number 1/cos <= 2), acos(c) between
+    // (1/sin <= 1.42). As accurate as atan2(s, c) and about three times cheaper.
     if c > LOG_SYMMETRIC_COS {
-        // t < 2 pi / 3: w = t / sin(t) * v, with sin(t) = |v|.
-        return v / sinc(t);
+        // t < 2 pi / 3: w = t / sin(t) * v with sin(t) = |v|; asin(s)/s is accurate down
+        // to the smallest normal s, and s = 0 is the identity.
+        if !(s > 0.0) {
+            return v;
+        }
+        if s < TINY_ANGLE {
+            // asin(s)/s = 1 + s^2/6 + 3 s^4/40 + ...; the next term 5 s^6/112 < 5e-20.
+            let s2 = s * s;
+            return v * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0)));
+        }
+        let t = if c > FRAC_1_SQRT_2 {
+            s.asin()
+        } else {
+            c.acos()
+        };
+        return v * (t / s);
     }
-    // Near pi: the axis from the symmetric part, a a^T = (R + R^T - 2 c I) / (2 (1 - c)).
-    let sym = (r + r.transpose()) * 0.5 - Matrix3::identity() * c;
-    let aat = sym / (1.0 - c);
-    let k = (0..3)
-        .max_by(|&i, &j| aat[(i, i)].total_cmp(&aat[(j, j)]))
-        .unwrap_or(0);
-    let mut axis = aat.column(k).into_owned() / aat[(k, k)].max(f64::MIN_POSITIVE).sqrt();
-    axis /= axis.norm();
+    let t = PI - s.min(1.0).asin();
+    // Near pi: the axis from the symmetric part, a a^T = (R + R^T - 2 c I) / (2 (1 - c)):
+    // its column k, for the largest diagonal entry R_kk (so that a_k^2 >= 1/3), is a_k a,
+    // which only needs normalising; the sign comes from the skew part.
+    let sym = |i: usize, j: usize| 0.5 * (r[(i, j)] + r[(j, i)]);
+    let (d0, d1, d2) = (r[(0, 0)], r[(1, 1)], r[(2, 2)]);
+    let mut axis = if d0 >= d1 && d0 >= d2 {
+        Vector3::new(d0 - c, sym(1, 0), sym(2, 0))
+    } else if d1 >= d2 {
+        Vector3::new(sym(0, 1), d1 - c, sym(2, 1))
+    } else {
+        Vector3::new(sym(0, 2), sym(1, 2), d2 - c)
+    };
+    let len = axis.norm();
+    if !(len > 0.0 && len.is_finite()) {
+        // Not a rotation (e.g. a symmetric matrix with trace -1 and a zero column).
+        return v;
+    }
     if axis.dot(&v) < 0.0 {
         axis = -axis;
     }
-    axis * t
+    axis * (t / len)
 }
 
 /// The left Jacobian `Jl(w) = I + (1 - cos t)/t^2 S(w) + (t - sin t)/t^3 S(w)^2`.
