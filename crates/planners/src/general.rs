@@ -18,9 +18,8 @@ use crate::error::PlanError;
 use crate::geodesic::{Geodesic, GeodesicOptions, geodesic_flow, solve_geodesic};
 use crate::knife_edge::heading_error;
 use crate::plan::{
-    BallControls, Builder, DiskControls, FlagKind, KnifeEdgeControls,
-    KnifeEdgePlan, Plan, PlanInfo, PlanOptions, TerminalError, Verification, VerifiedBy,
-    VerifyMode, default_integrator,
+    BallControls, Builder, DiskControls, FlagKind, KnifeEdgeControls, KnifeEdgePlan, Plan,
+    PlanInfo, PlanOptions, TerminalError, Verification, VerifiedBy, VerifyMode, default_integrator,
 };
 use crate::timing::Timing;
 use chaplygin_geometry::{Plane, Surface, so3};
@@ -89,7 +88,10 @@ fn config_of(mode: VerifyMode) -> Option<IntegratorConfig> {
     }
 }
 
-fn schedule<C>(plan: &[crate::plan::PlanSegment<C>], f: impl Fn(&C) -> Vector2<f64>) -> Vec<Segment<2>> {
+fn schedule<C>(
+    plan: &[crate::plan::PlanSegment<C>],
+    f: impl Fn(&C) -> Vector2<f64>,
+) -> Vec<Segment<2>> {
     plan.iter()
         .map(|s| Segment::new(s.duration, f(&s.controls)))
         .collect()
@@ -278,8 +280,20 @@ pub fn rolling_disk<M: Surface + Clone>(
         ..*st
     };
     let mut flags = Vec::new();
-    let q0 = prepare(&system, &rest(start).to_vector(), "start", options, &mut flags)?;
-    let qf = prepare(&system, &rest(goal).to_vector(), "goal", options, &mut flags)?;
+    let q0 = prepare(
+        &system,
+        &rest(start).to_vector(),
+        "start",
+        options,
+        &mut flags,
+    )?;
+    let qf = prepare(
+        &system,
+        &rest(goal).to_vector(),
+        "goal",
+        options,
+        &mut flags,
+    )?;
     let (s, g) = (
         RollingDiskState::from_vector(&q0),
         RollingDiskState::from_vector(&qf),
@@ -307,7 +321,14 @@ pub fn rolling_disk<M: Surface + Clone>(
         }
     };
     // Phase 1: steer on the spot.
-    let peak = bang_bang(&mut b, 1, [L_DISK[0], L_DISK[1]], a1, false, "heading already aligned")?;
+    let peak = bang_bang(
+        &mut b,
+        1,
+        [L_DISK[0], L_DISK[1]],
+        a1,
+        false,
+        "heading already aligned",
+    )?;
     waypoints.push(at(s.x, so3::exp(&(n0 * (a1 / 2.0))) * s.heading, 0.0, peak));
     waypoints.push(at(s.x, gamma1, 0.0, 0.0));
     // Phase 2: roll the geodesic.
@@ -323,7 +344,14 @@ pub fn rolling_disk<M: Surface + Clone>(
     waypoints.push(at(x_mid, h_mid, peak, 0.0));
     waypoints.push(at(g.x, gamma2, 0.0, 0.0));
     // Phase 3: steer on the spot.
-    let peak = bang_bang(&mut b, 3, [L_DISK[4], L_DISK[5]], a3, false, "heading already aligned")?;
+    let peak = bang_bang(
+        &mut b,
+        3,
+        [L_DISK[4], L_DISK[5]],
+        a3,
+        false,
+        "heading already aligned",
+    )?;
     waypoints.push(at(g.x, so3::exp(&(nf * (a3 / 2.0))) * gamma2, 0.0, peak));
     waypoints.push(g);
     let mut plan = Plan {
@@ -542,7 +570,14 @@ impl<M: Surface> RateSolve<'_, '_, M> {
         let residual_of = |nodes: &[Node]| -> Result<(SVector<f64, 5>, f64), PlanError> {
             let end = Self::end(nodes)?;
             Ok((
-                ball_residual(surface, radius, end, &self.goal_x, &self.goal_r, &self.basis),
+                ball_residual(
+                    surface,
+                    radius,
+                    end,
+                    &self.goal_x,
+                    &self.goal_r,
+                    &self.basis,
+                ),
                 ball_error(surface, radius, end, &self.goal_x, &self.goal_r),
             ))
         };
@@ -584,7 +619,8 @@ impl<M: Surface> RateSolve<'_, '_, M> {
             if failed {
                 break;
             }
-            let jjt: SMatrix<f64, 5, 5> = SMatrix::from_iterator((&jac * jac.transpose()).iter().copied());
+            let jjt: SMatrix<f64, 5, 5> =
+                SMatrix::from_iterator((&jac * jac.transpose()).iter().copied());
             let scale = jjt.trace() / 5.0;
             let mut accepted = false;
             while lambda <= 1e10 {
@@ -601,7 +637,9 @@ impl<M: Surface> RateSolve<'_, '_, M> {
                         v[1] += step[2 * col + 1];
                     }
                 }
-                let outcome = self.nodes(&trial).and_then(|n| residual_of(&n).map(|r| (n, r)));
+                let outcome = self
+                    .nodes(&trial)
+                    .and_then(|n| residual_of(&n).map(|r| (n, r)));
                 match outcome {
                     Ok((n, (r_new, e_new))) if r_new.norm() < r.norm() => {
                         rates = trial;
@@ -795,7 +833,10 @@ pub fn rolling_sphere<M: Surface + Clone>(
         let initial = solver
             .nodes(&rates)
             .ok()
-            .and_then(|n| n.last().map(|e| ball_error(surface, ball_radius, e, &g.x, &g.attitude)))
+            .and_then(|n| {
+                n.last()
+                    .map(|e| ball_error(surface, ball_radius, e, &g.x, &g.attitude))
+            })
             .unwrap_or(f64::INFINITY);
         let (outcome, used) = solver.run(rates);
         iterations += used;

@@ -323,8 +323,7 @@ impl<M: Surface> Problem<'_, M> {
         // Guesses only: a loose tolerance is enough (LM refines at the tight one).
         let options = adaptive(1e-8, self.options.max_steps);
         let mut solver = AdaptiveSolver::new(AdaptiveScheme::Dop853, f, 0.0, y0, options)?;
-        let distance =
-            |y: &SVector<f64, 6>| (Vector3::new(y[0], y[1], y[2]) - self.xf).norm();
+        let distance = |y: &SVector<f64, 6>| (Vector3::new(y[0], y[1], y[2]) - self.xf).norm();
         // (s, d) of the last two samples.
         let mut before = (0.0, f64::INFINITY);
         let mut last = (0.0, distance(&y0));
@@ -557,7 +556,13 @@ struct Search {
 }
 
 impl Search {
-    fn run<M: Surface>(&mut self, problem: &Problem<'_, M>, theta: f64, length: f64, tolerance: f64) {
+    fn run<M: Surface>(
+        &mut self,
+        problem: &Problem<'_, M>,
+        theta: f64,
+        length: f64,
+        tolerance: f64,
+    ) {
         self.starts += 1;
         let (outcome, used) = problem.refine(theta, length, tolerance);
         self.iterations += used;
