@@ -212,7 +212,7 @@ pub fn log(r: &Matrix3<f64>) -> Vector3<f64> {
     if c > LOG_SYMMETRIC_COS {
         // t < 2 pi / 3: w = t / sin(t) * v with sin(t) = |v|; asin(s)/s is accurate down
         // to the smallest normal s, and s = 0 is the identity.
-        if !(s > 0.0) {
+        if s.is_nan() || s <= 0.0 {
             return v;
         }
         if s < TINY_ANGLE {
