@@ -558,7 +558,7 @@ impl<M: Surface> RateSolve<'_, '_, M> {
     }
 
     /// Returns the converged rates (or the best residual) and the iterations used.
-    fn run(&self, mut rates: Vec<Vector2<f64>>) -> (Result<(Vec<Vector2<f64>>, f64), f64>, usize) {
+    fn run(&self, mut rates: Vec<Vector2<f64>>) -> (Solved, usize) {
         let surface = self.model.surface;
         let radius = self.model.radius;
         let active: Vec<usize> = (0..rates.len())
@@ -665,6 +665,11 @@ impl<M: Surface> RateSolve<'_, '_, M> {
     }
 }
 
+/// Converged rates and residual, or the best residual.
+type Solved = Result<(Vec<Vector2<f64>>, f64), f64>;
+/// Rolls as (rates, label).
+type Rolls = Vec<(Vector2<f64>, &'static str)>;
+
 /// The rolls of a 5.3.1 plane plan in the tangent plane at `x` from `(x, r0)` with frame
 /// `(gamma, sigma)` to the attitude `r1` (at the same point): rates and labels of its 10
 /// segments.
@@ -677,7 +682,7 @@ fn plane_rolls<M: Surface>(
     r0: &Matrix3<f64>,
     r1: &Matrix3<f64>,
     durations: &[f64],
-) -> Result<Vec<(Vector2<f64>, &'static str)>, PlanError> {
+) -> Result<Rolls, PlanError> {
     let n = surface.normal(x);
     let plane = Plane::new(*x, n).map_err(|_| PlanError::NonFinite {
         what: "tangent plane",
@@ -786,7 +791,7 @@ pub fn rolling_sphere<M: Surface + Clone>(
         Vector2::new(-b * w, a * w)
     };
     let tau = |k: usize| durations.get(k).copied().unwrap_or(0.0);
-    let mut guesses: Vec<(&'static str, Vec<(Vector2<f64>, &'static str)>)> = Vec::new();
+    let mut guesses: Vec<(&'static str, Rolls)> = Vec::new();
     // Guess 1: roll first, then the plane construction at the end point.
     let first = roll_rates(&s.gamma, &s.sigma, tau(0));
     let after = model.advance(&start_node, &first, tau(0))?;

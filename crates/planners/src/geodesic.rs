@@ -276,6 +276,9 @@ struct Shot {
     jacobian: [Vector3<f64>; 2],
 }
 
+/// A converged `(theta, L, shot, residual)`, or the best residual.
+type Refined = Result<(f64, f64, Shot, f64), f64>;
+
 /// The solver's fixed data: the surface, the ends, the tangent basis at the start.
 struct Problem<'a, M> {
     surface: &'a M,
@@ -356,12 +359,7 @@ impl<M: Surface> Problem<'_, M> {
 
     /// Levenberg-Marquardt from `(theta, length)`: the converged `(theta, L, shot,
     /// residual)` or the best residual, and the iterations used.
-    fn refine(
-        &self,
-        theta: f64,
-        length: f64,
-        tolerance: f64,
-    ) -> (Result<(f64, f64, Shot, f64), f64>, usize) {
+    fn refine(&self, theta: f64, length: f64, tolerance: f64) -> (Refined, usize) {
         let mut p = Vector2::new(theta, length.max(tolerance));
         let Ok(mut shot) = self.shoot(p[0], p[1]) else {
             return (Err(f64::INFINITY), 0);
@@ -426,7 +424,7 @@ fn surface_residual<M: Surface>(
     let residual = surface.phi(x).abs();
     let n = surface.normal(x);
     // The planners refuse states off Q by more than 1e-9; the same bound here.
-    if !(residual <= 1e-9) || n.iter().any(|c| !c.is_finite()) {
+    if residual.is_nan() || residual > 1e-9 || n.iter().any(|c| !c.is_finite()) {
         return Err(GeodesicError::OffSurface {
             which,
             residual: if residual.is_finite() {
