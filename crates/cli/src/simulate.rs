@@ -16,8 +16,7 @@ use crate::state::{self, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, Stat
 use crate::with_surface;
 use chaplygin_geometry::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Surface, Torus};
 use chaplygin_integrator::{
-    IntegratorError, Sample, Segment, Trajectory, simulate, simulate_exact,
-    simulate_rolling_sphere,
+    IntegratorError, Sample, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
 };
 use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingSphere, RollingSphereState,
@@ -189,7 +188,8 @@ fn run<M: ClosedForms>(
             let trajectory = integrate(&system, &q0, segments, spec, sample_dt, || {
                 M::knife_edge_exact(&system, &q0, segments, sample_dt)
             })?;
-            let text = to_json::<KnifeEdgeJson, 6>(&trajectory, &q0, &ends(segments), false, pretty)?;
+            let text =
+                to_json::<KnifeEdgeJson, 6>(&trajectory, &q0, &ends(segments), false, pretty)?;
             if let Some(path) = plot {
                 let dt = plot_dt(sample_dt, segments.iter().map(|s| s.duration));
                 let dense = if dt == sample_dt {
@@ -224,7 +224,8 @@ fn run<M: ClosedForms>(
             let trajectory = integrate(&system, &q0, segments, spec, sample_dt, || {
                 M::rolling_disk_exact(&system, &q0, segments, sample_dt)
             })?;
-            let text = to_json::<RollingDiskJson, 8>(&trajectory, &q0, &ends(segments), false, pretty)?;
+            let text =
+                to_json::<RollingDiskJson, 8>(&trajectory, &q0, &ends(segments), false, pretty)?;
             if let Some(path) = plot {
                 let dt = plot_dt(sample_dt, segments.iter().map(|s| s.duration));
                 let dense = if dt == sample_dt {

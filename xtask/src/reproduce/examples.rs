@@ -70,9 +70,27 @@ fn f4(x: f64) -> String {
     }
 }
 
-/// Errors in scientific notation with two digits.
+/// Errors in scientific notation with two digits (projection distances).
 fn sci(x: f64) -> String {
     format!("{x:.1e}")
+}
+
+/// A terminal error as the next power of ten above it (`4.5e-12` -> `< 1e-11`): the
+/// table states what the run guarantees, and does not change with the last bits of a
+/// library function (an error at rounding level moves by ulps between builds).
+fn bound(x: f64) -> String {
+    if x == 0.0 {
+        return "0".to_owned();
+    }
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    // The smallest integer k with x < 10^k.
+    let mut k = x.log10().floor() as i32 + 1;
+    while 10f64.powi(k - 1) > x {
+        k -= 1;
+    }
+    format!("< 1e{k}")
 }
 
 fn v3(v: &Vector3<f64>) -> String {
@@ -392,6 +410,7 @@ fn knife(case: KnifeCase) -> Result<Example> {
 
 // ---------------------------------------------------------------- rolling disk
 
+#[allow(clippy::too_many_arguments)] // one per column of the example's description
 fn disk_example(
     id: &'static str,
     title: &'static str,
@@ -944,9 +963,9 @@ pub(crate) fn markdown(examples: &[Example]) -> String {
             anchor(e.id),
             cell(&e.controls),
             cell(&e.printed),
-            sci(e.error),
+            bound(e.error),
             e.error_method,
-            sci(e.dop853_error),
+            bound(e.dop853_error),
             cell(e.errata)
         );
     }
@@ -980,9 +999,9 @@ pub(crate) fn markdown(examples: &[Example]) -> String {
         let _ = writeln!(
             s,
             "Terminal error {} ({}), DOP853 {}. Errata exercised: {}.\n",
-            sci(e.error),
+            bound(e.error),
             e.error_method,
-            sci(e.dop853_error),
+            bound(e.dop853_error),
             e.errata
         );
         if !e.notes.is_empty() {

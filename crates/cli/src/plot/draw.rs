@@ -56,7 +56,10 @@ fn legend<DB: DrawingBackend>(
         let y = 44 + 20 * i as i32;
         match key {
             Key::Line(c) => area
-                .draw(&PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)))
+                .draw(&PathElement::new(
+                    vec![(x, y), (x + 20, y)],
+                    c.stroke_width(2),
+                ))
                 .map_err(err)?,
             Key::Dot(c) => {
                 area.draw(&Circle::new((x + 10, y), 4, c.filled()))
@@ -129,7 +132,11 @@ fn time<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &TimeChart) -> Res
     let empty = || PlotError::Empty(format!("no finite point in `{}`", c.title));
     let (t0, t1) = range(points().map(|p| p.0)).ok_or_else(empty)?;
     let (y0, y1) = range(points().map(|p| p.1)).ok_or_else(empty)?;
-    let (t0, t1) = if t1 > t0 { (t0, t1) } else { (t0 - 1.0, t0 + 1.0) };
+    let (t0, t1) = if t1 > t0 {
+        (t0, t1)
+    } else {
+        (t0 - 1.0, t0 + 1.0)
+    };
     let (y0, y1) = pad(y0, y1);
     let (plot, key) = split(area);
     let mut chart = ChartBuilder::on(&plot)
@@ -165,7 +172,10 @@ fn time<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &TimeChart) -> Res
         let color = COLORS[i % COLORS.len()];
         chart
             .draw_series(LineSeries::new(
-                s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()),
+                s.points
+                    .iter()
+                    .copied()
+                    .filter(|p| p.0.is_finite() && p.1.is_finite()),
                 color.stroke_width(2),
             ))
             .map_err(err)?;
@@ -273,7 +283,11 @@ fn path_2d<DB: DrawingBackend>(
 }
 
 fn markers_2d<DB: DrawingBackend>(
-    chart: &mut ChartContext<'_, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
     p: &PathChart,
     flat: &dyn Fn(&[f64; 3]) -> (f64, f64),
 ) -> Result<(), PlotError> {
@@ -287,10 +301,18 @@ fn markers_2d<DB: DrawingBackend>(
             .map_err(err)?;
     }
     chart
-        .draw_series(std::iter::once(Circle::new(flat(&p.start), 6, BLACK.filled())))
+        .draw_series(std::iter::once(Circle::new(
+            flat(&p.start),
+            6,
+            BLACK.filled(),
+        )))
         .map_err(err)?;
     chart
-        .draw_series(std::iter::once(Cross::new(flat(&p.goal), 7, BLACK.stroke_width(2))))
+        .draw_series(std::iter::once(Cross::new(
+            flat(&p.goal),
+            7,
+            BLACK.stroke_width(2),
+        )))
         .map_err(err)?;
     Ok(())
 }
@@ -316,7 +338,10 @@ fn runs(points: &[[f64; 3]], front: &dyn Fn(usize) -> bool) -> Vec<(bool, Vec<[f
 
 /// A path on a curved surface, in 3D over the surface's wire-frame (`x3` up). Parts of
 /// the wire-frame and of the path on the far side are drawn faint.
-fn path_3d<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &PathChart) -> Result<(), PlotError> {
+fn path_3d<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &PathChart,
+) -> Result<(), PlotError> {
     if p.path.is_empty() {
         return Err(PlotError::Empty(format!("no point in `{}`", p.title)));
     }
@@ -336,7 +361,7 @@ fn path_3d<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &PathChart) -> 
     chart.with_projection(|mut pb| {
         pb.yaw = 0.65;
         pb.pitch = 0.4;
-        pb.scale = 0.9;
+        pb.scale = 0.84;
         pb.into_matrix()
     });
     chart
@@ -356,7 +381,8 @@ fn path_3d<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &PathChart) -> 
         let spec = chart.as_coord_spec();
         move |q: &[f64; 3], n: &Vector3<f64>| {
             let (x, y, z) = to(q);
-            let near = spec.projected_depth(&(x + step * n.x), &(y + step * n.z), &(z + step * n.y));
+            let near =
+                spec.projected_depth(&(x + step * n.x), &(y + step * n.z), &(z + step * n.y));
             near < spec.projected_depth(&x, &y, &z)
         }
     };
@@ -381,12 +407,18 @@ fn path_3d<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &PathChart) -> 
         };
         for (_, run) in mesh_runs.iter().filter(|r| r.0 == front) {
             chart
-                .draw_series(LineSeries::new(run.iter().map(to), mesh_color.stroke_width(1)))
+                .draw_series(LineSeries::new(
+                    run.iter().map(to),
+                    mesh_color.stroke_width(1),
+                ))
                 .map_err(err)?;
         }
         for (_, run) in path_runs.iter().filter(|r| r.0 == front) {
             chart
-                .draw_series(LineSeries::new(run.iter().map(to), path_color.stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    run.iter().map(to),
+                    path_color.stroke_width(2),
+                ))
                 .map_err(err)?;
         }
     }
@@ -415,16 +447,30 @@ fn path_3d<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &PathChart) -> 
             .map_err(err)?;
     }
     chart
-        .draw_series(std::iter::once(Circle::new(to(&p.start), 6, BLACK.filled())))
+        .draw_series(std::iter::once(Circle::new(
+            to(&p.start),
+            6,
+            BLACK.filled(),
+        )))
         .map_err(err)?;
     chart
-        .draw_series(std::iter::once(Cross::new(to(&p.goal), 7, BLACK.stroke_width(2))))
+        .draw_series(std::iter::once(Cross::new(
+            to(&p.goal),
+            7,
+            BLACK.stroke_width(2),
+        )))
         .map_err(err)?;
     // Axis names at the ends of the box's edges.
-    let (lo, hi) = ([c[0] - half, c[1] - half, c[2] - half], [c[0] + half, c[1] + half, c[2] + half]);
+    let (lo, hi) = (
+        [c[0] - half, c[1] - half, c[2] - half],
+        [c[0] + half, c[1] + half, c[2] + half],
+    );
     let names = [
         ("x₁", [hi[0] + 0.12 * half, lo[1], lo[2]]),
-        ("x₂", [lo[0] - 0.1 * half, hi[1] + 0.3 * half, lo[2] - 0.1 * half]),
+        (
+            "x₂",
+            [lo[0] - 0.1 * half, hi[1] + 0.3 * half, lo[2] - 0.1 * half],
+        ),
         ("x₃", [lo[0], lo[1], hi[2] + 0.08 * half]),
     ];
     for (name, at) in names {

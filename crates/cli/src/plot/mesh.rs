@@ -15,7 +15,11 @@ fn lines(
     t_range: (f64, f64),
     f: &dyn Fn(f64, f64) -> [f64; 3],
 ) -> Vec<Vec<[f64; 3]>> {
-    let denominator = if periodic { count } else { count.saturating_sub(1).max(1) };
+    let denominator = if periodic {
+        count
+    } else {
+        count.saturating_sub(1).max(1)
+    };
     (0..count)
         .map(|i| {
             let s = s_range.0 + (s_range.1 - s_range.0) * i as f64 / denominator as f64;
@@ -49,7 +53,9 @@ pub(crate) fn wireframe(surface: &BuiltinSurface, path: &[[f64; 3]]) -> Vec<Vec<
             };
             // Parallels every 22.5 degrees (poles left out), meridians every 22.5 degrees.
             let mut out = lines(7, (PI / 8.0, 7.0 * PI / 8.0), false, (0.0, TAU), &f);
-            out.extend(lines(16, (0.0, TAU), true, (0.0, PI), &|phi, theta| f(theta, phi)));
+            out.extend(lines(16, (0.0, TAU), true, (0.0, PI), &|phi, theta| {
+                f(theta, phi)
+            }));
             out
         }
         BuiltinSurface::Ellipsoid(e) => {
@@ -62,7 +68,9 @@ pub(crate) fn wireframe(surface: &BuiltinSurface, path: &[[f64; 3]]) -> Vec<Vec<
                 ]
             };
             let mut out = lines(7, (PI / 8.0, 7.0 * PI / 8.0), false, (0.0, TAU), &f);
-            out.extend(lines(16, (0.0, TAU), true, (0.0, PI), &|phi, theta| f(theta, phi)));
+            out.extend(lines(16, (0.0, TAU), true, (0.0, PI), &|phi, theta| {
+                f(theta, phi)
+            }));
             out
         }
         BuiltinSurface::Hyperboloid(h) => {
@@ -74,7 +82,9 @@ pub(crate) fn wireframe(surface: &BuiltinSurface, path: &[[f64; 3]]) -> Vec<Vec<
                 [rho * t.cos(), rho * t.sin(), a * v]
             };
             let mut out = lines(9, (-v_max, v_max), false, (0.0, TAU), &f);
-            out.extend(lines(24, (0.0, TAU), true, (-v_max, v_max), &|t, v| f(v, t)));
+            out.extend(lines(24, (0.0, TAU), true, (-v_max, v_max), &|t, v| {
+                f(v, t)
+            }));
             out
         }
         BuiltinSurface::Torus(t) => {
@@ -93,7 +103,9 @@ pub(crate) fn wireframe(surface: &BuiltinSurface, path: &[[f64; 3]]) -> Vec<Vec<
             let z_max = height(path, 0.0).max(r) * 1.1;
             let f = move |z: f64, t: f64| [r * t.cos(), r * t.sin(), z];
             let mut out = lines(7, (-z_max, z_max), false, (0.0, TAU), &f);
-            out.extend(lines(16, (0.0, TAU), true, (-z_max, z_max), &|t, z| f(z, t)));
+            out.extend(lines(16, (0.0, TAU), true, (-z_max, z_max), &|t, z| {
+                f(z, t)
+            }));
             out
         }
     }

@@ -239,3 +239,79 @@ pub fn write(figure: &Figure, path: &std::path::Path) -> Result<(), PlotError> {
         message: e.to_string(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chart(series: usize) -> Figure {
+        let series = (0..series)
+            .map(|k| Series {
+                label: format!("s{k}"),
+                points: (0..50)
+                    .map(|i| (f64::from(i) * 0.1, (f64::from(i) * 0.1 + k as f64).sin()))
+                    .collect(),
+            })
+            .collect();
+        Figure::column(
+            vec![Panel::Time(TimeChart {
+                title: "test".into(),
+                y_label: "y".into(),
+                series,
+                switch_times: vec![1.0, 2.0],
+            })],
+            (400, 300),
+        )
+    }
+
+    /// Every series is drawn twice 2 px wide: its curve and its legend key.
+    #[test]
+    fn each_series_is_one_curve_and_one_legend_key() -> Result<(), PlotError> {
+        for n in [1, 3, 6] {
+            let svg = render_svg(&chart(n))?;
+            assert!(svg.starts_with("<svg width=\"400\" height=\"300\""));
+            let wide = svg
+                .split("<polyline")
+                .skip(1)
+                .filter(|p| {
+                    p.split('>')
+                        .next()
+                        .is_some_and(|a| a.contains("stroke-width=\"2\""))
+                })
+                .count();
+            assert_eq!(wide, 2 * n);
+            for k in 0..n {
+                assert!(svg.contains(&format!("s{k}\n")));
+            }
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn png_has_the_signature_and_is_deterministic() -> Result<(), PlotError> {
+        let a = render_png(&chart(2))?;
+        assert_eq!(&a[..8], b"\x89PNG\r\n\x1a\n");
+        assert_eq!(a, render_png(&chart(2))?);
+        Ok(())
+    }
+
+    #[test]
+    fn nothing_to_draw_is_an_error() {
+        let empty = Figure::column(Vec::new(), (400, 300));
+        assert!(matches!(render_svg(&empty), Err(PlotError::Empty(_))));
+        let no_points = Figure::column(
+            vec![Panel::Time(TimeChart {
+                title: "t".into(),
+                y_label: "y".into(),
+                series: vec![Series {
+                    label: "a".into(),
+                    points: vec![(0.0, f64::NAN)],
+                }],
+                switch_times: Vec::new(),
+            })],
+            (400, 300),
+        );
+        assert!(matches!(render_svg(&no_points), Err(PlotError::Empty(_))));
+        assert!(matches!(render_png(&no_points), Err(PlotError::Empty(_))));
+    }
+}

@@ -212,7 +212,9 @@ impl RunPlot<'_> {
                 TimeChart {
                     title: title(1, "Angular velocities ω_r, ω_s"),
                     y_label: "angular velocity".to_owned(),
-                    series: series(&self.rows(), ["ω_r", "ω_s"], |r| r.rates.unwrap_or([0.0; 2])),
+                    series: series(&self.rows(), ["ω_r", "ω_s"], |r| {
+                        r.rates.unwrap_or([0.0; 2])
+                    }),
                     switch_times,
                 },
             ],
@@ -238,7 +240,11 @@ impl RunPlot<'_> {
             rows.iter()
                 .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
         };
-        let switch_rows: Vec<&Row> = self.switch_times().into_iter().filter_map(nearest).collect();
+        let switch_rows: Vec<&Row> = self
+            .switch_times()
+            .into_iter()
+            .filter_map(nearest)
+            .collect();
         let body_axes = if rows.iter().any(|r| r.attitude.is_some()) {
             rows.first()
                 .into_iter()

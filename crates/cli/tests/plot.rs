@@ -1,0 +1,229 @@
+//! `chaplygin simulate --plot`: the file is a well-formed SVG (or a PNG) with every
+//! expected series, and a bad request fails exactly as without `--plot`.
+#![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
+
+mod common;
+use common::chaplygin;
+use serde_json::json;
+use std::path::PathBuf;
+
+/// A fresh output path for test `name` (unique per process, removed first).
+fn out(name: &str) -> PathBuf {
+    let path = std::env::temp_dir().join(format!("chaplygin-plot-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_file(&path);
+    path
+}
+
+fn knife_edge_torus() -> String {
+    json!({
+        "system": "knife_edge",
+        "surface": {"type": "torus", "major_radius": 5.0, "minor_radius": 2.0},
+        "start": {"x": [7.0, 0.0, 0.0], "heading": [0.0, 0.6, 0.8]},
+        "segments": [
+            {"duration": 4.0, "controls": {"speed": 2.0, "turn_rate": 0.1}},
+            {"duration": 2.0, "controls": {"speed": 0.0, "turn_rate": 0.5}},
+            {"duration": 4.0, "controls": {"speed": 2.0, "turn_rate": 0.0}}
+        ]
+    })
+    .to_string()
+}
+
+fn rolling_sphere_sphere() -> String {
+    json!({
+        "system": "rolling_sphere",
+        "surface": {"type": "sphere", "radius": 10.0},
+        "ball_radius": 2.0,
+        "start": {"x": [10.0, 0.0, 0.0], "attitude": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]},
+        "segments": [
+            {"duration": 2.0, "controls": {"omega1": 0.5, "omega2": 0.2}},
+            {"duration": 2.0, "controls": {"omega1": -0.3, "omega2": 0.6}}
+        ],
+        "sample_dt": 0.05
+    })
+    .to_string()
+}
+
+fn rolling_disk_plane() -> String {
+    json!({
+        "system": "rolling_disk",
+        "surface": {"type": "plane"},
+        "disk_radius": 0.2,
+        "start": {"x": [0.0, 0.0, 0.0], "heading": [0.0, 1.0, 0.0], "roll_rate": 0.0, "steer_rate": 0.0},
+        "segments": [
+            {"duration": 1.0, "controls": {"roll_accel": 0.0, "steer_accel": -0.5}},
+            {"duration": 1.0, "controls": {"roll_accel": 3.0, "steer_accel": 0.0}},
+            {"duration": 1.0, "controls": {"roll_accel": -3.0, "steer_accel": 0.5}}
+        ]
+    })
+    .to_string()
+}
+
+/// Runs `simulate --plot PATH -` on `request`, asserts success, and returns the response
+/// JSON (unchanged by `--plot`) and the file's bytes.
+fn plot(request: &str, name: &str) -> (serde_json::Value, Vec<u8>) {
+    let path = out(name);
+    let p = path.to_str().unwrap();
+    let run = chaplygin(&["simulate", "--plot", p, "-"], request);
+    assert_eq!(run.code, 0, "stderr: {}", run.stderr);
+    assert!(run.stderr.is_empty(), "stderr: {}", run.stderr);
+    let plain = chaplygin(&["simulate", "-"], request);
+    assert_eq!(run.stdout, plain.stdout, "--plot changed the response");
+    let bytes = std::fs::read(&path).expect("the plot file was written");
+    let _ = std::fs::remove_file(&path);
+    assert!(!bytes.is_empty());
+    (serde_json::from_str(&run.stdout).unwrap(), bytes)
+}
+
+/// What an SVG holds: its size, its texts, and the number of curves drawn 2 px wide
+/// (every series and every legend key).
+struct Svg {
+    width: u32,
+    height: u32,
+    texts: Vec<String>,
+    wide_polylines: usize,
+}
+
+fn parse_svg(bytes: &[u8]) -> Svg {
+    let text = std::str::from_utf8(bytes).expect("UTF-8 SVG");
+    let doc = roxmltree::Document::parse(text).expect("well-formed XML");
+    let root = doc.root_element();
+    assert_eq!(root.tag_name().name(), "svg");
+    let number = |a: &str| {
+        root.attribute(a)
+            .and_then(|v| v.parse().ok())
+            .expect("size")
+    };
+    Svg {
+        width: number("width"),
+        height: number("height"),
+        texts: doc
+            .descendants()
+            .filter(|n| n.has_tag_name("text"))
+            .map(|n| n.text().unwrap_or("").trim().to_owned())
+            .collect(),
+        wide_polylines: doc
+            .descendants()
+            .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke-width") == Some("2"))
+            .count(),
+    }
+}
+
+fn assert_labels(svg: &Svg, labels: &[&str]) {
+    for label in labels {
+        assert!(
+            svg.texts.iter().any(|t| t == label),
+            "no legend entry {label:?} in {:?}",
+            svg.texts
+        );
+    }
+}
+
+#[test]
+fn knife_edge_on_the_torus() {
+    let (_, bytes) = plot(&knife_edge_torus(), "knife.svg");
+    let svg = parse_svg(&bytes);
+    // Six panels in two columns of 640 x 420.
+    assert_eq!((svg.width, svg.height), (1280, 1260));
+    let series = [
+        "x₁", "x₂", "x₃", "γ₁", "γ₂", "γ₃", "σ₁", "σ₂", "σ₃", "V", "ω",
+    ];
+    assert_labels(&svg, &series);
+    assert_labels(&svg, &["path", "start", "end", "switch", "x₃"]);
+    // Each time series is drawn once and once more as its legend key; the path panel
+    // adds its legend key and at least one run of the path.
+    assert!(
+        svg.wide_polylines >= 2 * series.len() + 2,
+        "{}",
+        svg.wide_polylines
+    );
+}
+
+#[test]
+fn rolling_sphere_on_a_sphere_with_body_axes() {
+    let (_, bytes) = plot(&rolling_sphere_sphere(), "ball.svg");
+    let svg = parse_svg(&bytes);
+    // Five panels: three rows.
+    assert_eq!((svg.width, svg.height), (1280, 1260));
+    let series = [
+        "x₁", "x₂", "x₃", "γ₁", "γ₂", "γ₃", "σ₁", "σ₂", "σ₃", "ω₁", "ω₂",
+    ];
+    assert_labels(&svg, &series);
+    assert_labels(&svg, &["path", "start", "end", "switch", "b₁", "b₂", "b₃"]);
+    // Plus the path's and the three axes' legend keys, a run of the path, and three
+    // axes at each of start, switch and end.
+    assert!(
+        svg.wide_polylines >= 2 * series.len() + 4 + 1 + 9,
+        "{}",
+        svg.wide_polylines
+    );
+}
+
+#[test]
+fn rolling_disk_on_the_plane_as_png() {
+    let (_, bytes) = plot(&rolling_disk_plane(), "disk.png");
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let (_, svg) = plot(&rolling_disk_plane(), "disk.svg");
+    let svg = parse_svg(&svg);
+    assert_labels(&svg, &["u₁", "u₂", "ω_r", "ω_s", "x₁", "x₂", "path"]);
+}
+
+#[test]
+fn the_same_request_gives_the_same_file() {
+    let (_, a) = plot(&knife_edge_torus(), "same-a.svg");
+    let (_, b) = plot(&knife_edge_torus(), "same-b.svg");
+    assert!(a == b, "two runs of one request drew different files");
+}
+
+#[test]
+fn a_bad_request_fails_as_without_plot() {
+    let bad = [
+        json!({"system": "bicycle"}).to_string(),
+        knife_edge_torus().replace("\"duration\":4.0", "\"duration\":-1.0"),
+        knife_edge_torus().replace("[7.0,0.0,0.0]", "[8.0,0.0,0.0]"),
+        "{not json".to_owned(),
+    ];
+    for request in bad {
+        let path = out("bad.svg");
+        let with = chaplygin(
+            &["simulate", "--plot", path.to_str().unwrap(), "-"],
+            &request,
+        );
+        let without = chaplygin(&["simulate", "-"], &request);
+        assert_eq!(with.code, 1, "{}", with.stderr);
+        assert_eq!(with.stderr, without.stderr);
+        assert_eq!(with.stderr.lines().count(), 1);
+        assert!(with.stdout.is_empty());
+        assert!(!path.exists(), "a plot was written for a bad request");
+    }
+}
+
+#[test]
+fn plot_usage_errors() {
+    let run = chaplygin(&["simulate", "-", "--plot"], "");
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("--plot needs a file name"),
+        "{}",
+        run.stderr
+    );
+    let run = chaplygin(&["simulate", "--plot", "a.svg", "--plot", "b.svg", "-"], "");
+    assert_eq!(run.code, 2, "{}", run.stderr);
+}
+
+#[test]
+fn an_unwritable_plot_path_is_one_line() {
+    let dir = out("no-such-dir");
+    let path = dir.join("x.svg");
+    let run = chaplygin(
+        &["simulate", "--plot", path.to_str().unwrap(), "-"],
+        &knife_edge_torus(),
+    );
+    assert_eq!(run.code, 1);
+    assert!(run.stdout.is_empty());
+    assert_eq!(run.stderr.lines().count(), 1, "{}", run.stderr);
+    assert!(
+        run.stderr.starts_with("error: --plot: cannot write"),
+        "{}",
+        run.stderr
+    );
+}
