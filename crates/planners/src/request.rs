@@ -327,3 +327,104 @@ pub fn plan(request: &PlanRequest) -> Result<PlanResponse, PlanError> {
         }
     }
 }
+
+/// Plans on any surface `M` with the planners of [`general`](crate::general) (three-step
+/// geodesic plans for the knife edge and the disk, 11 solved rolls for the ball): the
+/// library side of `chaplygin plan` with `"surface": {"type": "implicit", ...}` or a
+/// built-in without a thesis planner. `system`, `start`, `goal`, `timing` and `options`
+/// as in [`PlanRequest`] (a ball state without a frame gets `default_frame(n(x))`).
+///
+/// ```
+/// use chaplygin_planners::request::{plan_on_surface, StateSpec, SystemSpec};
+/// use chaplygin_planners::{GeneralOptions, PlanOptions, Timing};
+/// use chaplygin_geometry::Ellipsoid;
+/// let e = Ellipsoid::new([2.0, 1.5, 1.0]).unwrap();
+/// let response = plan_on_surface(
+///     &e,
+///     &SystemSpec::KnifeEdge,
+///     &StateSpec::KnifeEdge { x: [2.0, 0.0, 0.0], heading: [0.0, 0.0, 1.0] },
+///     &StateSpec::KnifeEdge { x: [0.0, 0.0, 1.0], heading: [0.0, 1.0, 0.0] },
+///     &Timing::StepDuration(1.0),
+///     &PlanOptions::default(),
+///     &GeneralOptions::default(),
+/// ).unwrap();
+/// assert_eq!(response.segments.len(), 3);
+/// assert!(response.error.unwrap().position < 1e-8);
+/// ```
+pub fn plan_on_surface<M: Surface + Clone>(
+    surface: &M,
+    system: &SystemSpec,
+    start: &StateSpec,
+    goal: &StateSpec,
+    timing: &Timing,
+    options: &PlanOptions,
+    general: &crate::general::GeneralOptions,
+) -> Result<PlanResponse, PlanError> {
+    match *system {
+        SystemSpec::KnifeEdge => {
+            let (s, g) = (knife(start)?, knife(goal)?);
+            let p = crate::general::knife_edge(surface, &s, &g, timing, options, general)?;
+            Ok(respond(&p.plan, knife_out, |c| {
+                vec![
+                    ("speed", ControlValue::Scalar(c.speed)),
+                    ("turn_rate", ControlValue::Scalar(c.turn_rate)),
+                ]
+            }))
+        }
+        SystemSpec::RollingDisk { disk_radius } => {
+            let (s, g) = (disk(start)?, disk(goal)?);
+            let p = crate::general::rolling_disk(
+                surface,
+                disk_radius,
+                &s,
+                &g,
+                timing,
+                options,
+                general,
+            )?;
+            Ok(respond(&p.plan, disk_out, |c| {
+                vec![
+                    ("roll_accel", ControlValue::Scalar(c.roll_accel)),
+                    ("steer_accel", ControlValue::Scalar(c.steer_accel)),
+                ]
+            }))
+        }
+        SystemSpec::RollingSphere { ball_radius } => {
+            // The ball state as `ball` reads it, with the default frame from this surface.
+            let on = |s: &StateSpec| match s {
+                StateSpec::RollingSphere {
+                    x,
+                    frame: None,
+                    attitude,
+                } => {
+                    let x = Vector3::from(*x);
+                    let (g, sg) = default_frame(&surface.normal(&x));
+                    StateSpec::RollingSphere {
+                        x: arr(&x),
+                        attitude: *attitude,
+                        frame: Some((arr(&g), arr(&sg))),
+                    }
+                }
+                other => *other,
+            };
+            let plane = SurfaceKind::Plane(chaplygin_geometry::Plane::horizontal());
+            // Every frame is explicit now, so `ball` never consults the surface.
+            let (s, g) = (ball(&plane, &on(start))?, ball(&plane, &on(goal))?);
+            let p = crate::general::rolling_sphere(
+                surface,
+                ball_radius,
+                &s,
+                &g,
+                timing,
+                options,
+                general,
+            )?;
+            Ok(respond(&p.plan, ball_out, |c| {
+                vec![
+                    ("axis", ControlValue::Vector(arr(&c.axis))),
+                    ("rate", ControlValue::Scalar(c.rate)),
+                ]
+            }))
+        }
+    }
+}
