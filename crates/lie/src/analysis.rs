@@ -252,13 +252,10 @@ impl Analysis {
             self.tape.run_batch(&mut ws.scratch);
             for l in 0..m {
                 ws.fields.clear();
-                for o in 0..p * n {
-                    ws.fields.push(self.tape.batch_output(&ws.scratch, o)[l]);
-                }
+                self.tape.gather(&ws.scratch, 0..p * n, l, &mut ws.fields);
                 ws.jac.clear();
-                for o in p * n..(p + self.k) * n {
-                    ws.jac.push(self.tape.batch_output(&ws.scratch, o)[l]);
-                }
+                self.tape
+                    .gather(&ws.scratch, p * n..(p + self.k) * n, l, &mut ws.jac);
                 out.push(ws.rank.rank(n, &ws.fields, &ws.jac, options));
             }
         }

@@ -99,6 +99,101 @@ impl RankWorkspace {
         jacobian: &[f64],
         options: &RankOptions,
     ) -> (usize, f64) {
+        // Fixed-size paths for the built-ins' ambient dimensions: the same algorithm with
+        // loops of compile-time length (unrolled, no bounds checks); tiny dynamic loops
+        // were dominated by their setup cost.
+        let fixed = match n {
+            3 => self.tangent_fixed::<3>(fields, jacobian, options),
+            6 => self.tangent_fixed::<6>(fields, jacobian, options),
+            8 => self.tangent_fixed::<8>(fields, jacobian, options),
+            12 => self.tangent_fixed::<12>(fields, jacobian, options),
+            18 => self.tangent_fixed::<18>(fields, jacobian, options),
+            _ => None,
+        };
+        if let Some(result) = fixed {
+            return result;
+        }
+        self.tangent_dynamic(n, fields, jacobian, options)
+    }
+
+    /// [`tangent_coordinates`](Self::tangent_coordinates) for ambient dimension `N`;
+    /// `None` when there are more constraints than `N` (the dynamic path handles it).
+    fn tangent_fixed<const N: usize>(
+        &mut self,
+        fields: &[f64],
+        jacobian: &[f64],
+        options: &RankOptions,
+    ) -> Option<(usize, f64)> {
+        let k = jacobian.len() / N;
+        let p = fields.len() / N;
+        if k > N {
+            return None;
+        }
+        let mut cols = [[0.0f64; N]; N];
+        for (c, src) in cols.iter_mut().zip(jacobian.chunks_exact(N)) {
+            c.copy_from_slice(src);
+        }
+        let mut hh = [[0.0f64; N]; N];
+        let mut betas = [0.0f64; N];
+        let scale2 = cols[..k].iter().map(|c| dot_n(c, c)).fold(0.0, f64::max);
+        let threshold2 = options.constraint_tolerance * options.constraint_tolerance * scale2;
+        let mut r = 0;
+        while r < k {
+            let mut best = r;
+            let mut best_norm = -1.0;
+            for (j, c) in cols.iter().enumerate().take(k).skip(r) {
+                let s: f64 = c[r..].iter().map(|x| x * x).sum();
+                if s > best_norm {
+                    best_norm = s;
+                    best = j;
+                }
+            }
+            if best_norm.is_nan() || best_norm <= threshold2 {
+                break;
+            }
+            cols.swap(r, best);
+            let nrm = best_norm.sqrt();
+            let alpha = if cols[r][r] > 0.0 { -nrm } else { nrm };
+            let mut v = [0.0f64; N];
+            v[r..].copy_from_slice(&cols[r][r..]);
+            v[r] -= alpha;
+            let vv = dot_n(&v, &v);
+            let beta = if vv > 0.0 { 2.0 / vv } else { 0.0 };
+            for c in cols.iter_mut().take(k).skip(r + 1) {
+                reflect_n(&v, beta, c);
+            }
+            hh[r] = v;
+            betas[r] = beta;
+            r += 1;
+        }
+        self.fields.clear();
+        self.fields.extend_from_slice(&fields[..p * N]);
+        self.x.clear();
+        let (mut total, mut normal) = (0.0, 0.0);
+        for f in self.fields.chunks_exact_mut(N) {
+            let f: &mut [f64; N] = f.try_into().ok()?;
+            total += dot_n(f, f);
+            for (v, beta) in hh.iter().zip(&betas).take(r) {
+                reflect_n(v, *beta, f);
+            }
+            normal += f[..r].iter().map(|x| x * x).sum::<f64>();
+            self.x.extend_from_slice(&f[r..]);
+        }
+        let residual = if total > 0.0 {
+            (normal / total).sqrt()
+        } else {
+            0.0
+        };
+        Some((N - r, residual))
+    }
+
+    fn tangent_dynamic(
+        &mut self,
+        n: usize,
+        fields: &[f64],
+        jacobian: &[f64],
+        options: &RankOptions,
+    ) -> (usize, f64) {
         let k = jacobian.len() / n.max(1);
         let p = fields.len() / n.max(1);
         // Pivoted Householder QR of C^T: columns are constraint gradients.
@@ -227,6 +322,20 @@ impl RankWorkspace {
     }
 }
 
+#[inline(always)]
+fn dot_n<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `c <- (I - beta v v^T) c` on fixed-size vectors.
+#[inline(always)]
+fn reflect_n<const N: usize>(v: &[f64; N], beta: f64, c: &mut [f64; N]) {
+    let s = beta * dot_n(v, c);
+    for (ci, vi) in c.iter_mut().zip(v) {
+        *ci -= s * vi;
+    }
+}
+
 fn norm2(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum()
 }
@@ -282,6 +391,18 @@ fn householder_r(x: &mut Vec<f64>, p: usize, d: usize, tmp: &mut Vec<f64>, v: &m
 /// consecutively) until they are mutually orthogonal to rounding; their norms are then
 /// the singular values.
 fn jacobi(x: &mut [f64], cols: usize, len: usize, norms: &mut Vec<f64>) {
+    // Constant lengths let the compiler unroll the short inner loops.
+    match len {
+        2 => jacobi_impl(x, cols, 2, norms),
+        3 => jacobi_impl(x, cols, 3, norms),
+        5 => jacobi_impl(x, cols, 5, norms),
+        6 => jacobi_impl(x, cols, 6, norms),
+        _ => jacobi_impl(x, cols, len, norms),
+    }
+}
+
+#[inline(always)]
+fn jacobi_impl(x: &mut [f64], cols: usize, len: usize, norms: &mut Vec<f64>) {
     // Columns whose cosine is below 1e-13 count as orthogonal: a residual cosine c
     // perturbs the singular values by at most ~c relative, far below any rank tolerance
     // (>= 1e-12 in practice), while a stricter bound can stall on rounding (rotations

@@ -364,6 +364,21 @@ impl Tape {
         }
     }
 
+    /// Appends lane `lane` of the outputs `outputs` of the last
+    /// [`run_batch`](Self::run_batch) to `out`.
+    pub fn gather(
+        &self,
+        scratch: &BatchScratch,
+        outputs: std::ops::Range<usize>,
+        lane: usize,
+        out: &mut Vec<f64>,
+    ) {
+        let lane = lane.min(LANES - 1);
+        if let Some(regs) = self.outputs.get(outputs) {
+            out.extend(regs.iter().map(|&r| scratch.regs[r as usize][lane]));
+        }
+    }
+
     /// Output `o` of the last [`run_batch`](Self::run_batch), for all lanes.
     pub fn batch_output<'a>(&self, scratch: &'a BatchScratch, o: usize) -> &'a Lanes {
         let r = self.outputs.get(o).map_or(0, |&r| r as usize);
