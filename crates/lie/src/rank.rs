@@ -481,6 +481,29 @@ mod tests {
     }
 
     #[test]
+    fn fixed_size_path_equals_dynamic_path() {
+        let mut rng = StdRng::seed_from_u64(11);
+        for (n, k, p) in [(6, 3, 3), (8, 3, 13), (12, 7, 14), (18, 12, 2), (3, 1, 4)] {
+            let jac: Vec<f64> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let fields: Vec<f64> = (0..p * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let opts = RankOptions::default();
+            let mut a = RankWorkspace::default();
+            let mut b = RankWorkspace::default();
+            let fixed = a.rank(n, &fields, &jac, &opts);
+            b.tangent_dynamic(n, &fields, &jac, &opts);
+            let d = n - k;
+            let (rank, margin, s_max) = b.rank_of_coordinates(d, p, opts.tolerance);
+            assert_eq!((fixed.tangent_dimension, fixed.rank), (d, rank));
+            for (x, y) in a.singular_values().iter().zip(b.singular_values()) {
+                // Two orthonormal bases of the same kernel: equal singular values up to
+                // rounding of the two reflection sequences.
+                assert!((x - y).abs() < 1e-12 * s_max, "{x} vs {y}");
+            }
+            assert!((fixed.margin - margin).abs() < 1e-10);
+        }
+    }
+
+    #[test]
     fn tangent_basis_of_a_sphere_and_rank_deficient_constraints() {
         // S^2 at (0, 0, 1) with the constraint written twice: still a 2-dim tangent space.
         let jac = [0.0, 0.0, 2.0, 0.0, 0.0, 4.0];
