@@ -155,7 +155,10 @@ fn knife(s: &StateSpec) -> Result<KnifeEdgeState, PlanError> {
             x: Vector3::from(*x),
             heading: Vector3::from(*heading),
         }),
-        _ => Err(mismatch(s, "must be a knife-edge state {x, heading} (dimension 6)")),
+        _ => Err(mismatch(
+            s,
+            "must be a knife-edge state {x, heading} (dimension 6)",
+        )),
     }
 }
 
