@@ -1,4 +1,4 @@
-//! Criterion benches: brackets + rank + margin for the knife edge on the torus and the
+//! Brackets + rank + margin (the audit's inner loop) for the knife edge on the torus and the
 //! rolling disk on the sphere, batched and at a single point.
 
 #![allow(missing_docs, clippy::expect_used)]
