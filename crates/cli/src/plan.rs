@@ -20,7 +20,9 @@ use crate::surface::BuiltinSurface;
 use crate::with_surface;
 use chaplygin_geometry::Surface;
 use chaplygin_planners::request::{self as planner, ControlValue, PlanResponse, StateSpec};
-use chaplygin_planners::{PlanError, PlanOptions, RulingFamily, SurfaceKind, Timing};
+use chaplygin_planners::{
+    GeneralOptions, PlanError, PlanOptions, RulingFamily, SurfaceKind, Timing, VerifyMode,
+};
 use chaplygin_systems::{
     KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere, SystemError,
     default_frame,
@@ -32,31 +34,41 @@ use serde_json::Value;
 
 /// The text of `chaplygin help plan` and `chaplygin plan --help`.
 pub const HELP: &str = "\
-chaplygin plan [--pretty] REQUEST.json | -
+chaplygin plan [--pretty] [--plot OUT.svg|OUT.png] REQUEST.json | -
 
-Plans a motion from \"start\" to \"goal\" with the dissertation's planners (corrected, see
-docs/planners.md), integrates the plan and prints the segments, the waypoints, the
-state reached and its error.
+Plans a motion from \"start\" to \"goal\", integrates the plan and prints the segments,
+the waypoints, the state reached and its error. Planners: the dissertation's (corrected,
+see docs/planners.md) where it has one, otherwise the geodesic planner, which plans on
+any surface (turn, geodesic, turn for the knife edge and the disk; eleven rolls with
+solved rates for the ball).
+
+--plot FILE: also draw the plan, integrated, into FILE (SVG, or PNG if it ends in .png):
+the figure of `chaplygin simulate --plot`, with the goal marked.
 
 Request (JSON object; unknown fields are refused):
-  \"system\", \"surface\", \"disk_radius\" / \"ball_radius\", \"start\": as for `chaplygin simulate`
-              knife_edge:     plane, sphere, hyperboloid, torus
-              rolling_disk:   plane, sphere (start and goal at rest)
-              rolling_sphere: plane, sphere (the goal's frame is not a goal)
+  \"system\", \"surface\", \"disk_radius\" / \"ball_radius\", \"start\": as for `chaplygin simulate`,
+              any surface, including {\"type\": \"implicit\", \"phi\": \"x1^2/4 + x2^2 + x3^2 - 1\"}
+              dissertation planners: knife_edge on plane, sphere, hyperboloid, torus;
+              rolling_disk (start and goal at rest) and rolling_sphere on plane, sphere
+              (the ball's goal frame is not a goal)
   \"goal\":   a state in the format of \"start\"
   exactly one of
   \"step_duration\": T                  every step lasts T > 0 (t_i = i T)
   \"switch_times\": [t1, .., tf]        0 <= t1 <= .. <= tf, one per step:
-              knife_edge 3 (plane, sphere) or 7 (hyperboloid, torus),
-              rolling_disk 3 (phase ends; 6 segments), rolling_sphere 10
-  \"options\"?: {\"ruling_family\"?: 1 | 2          (hyperboloid only; default 1)
+              knife_edge 3 (plane, sphere, geodesic) or 7 (hyperboloid, torus),
+              rolling_disk 3 (phase ends; 6 segments), rolling_sphere 10 (11 geodesic)
+  \"options\"?: {\"planner\"?: \"dissertation\" | \"geodesic\"  (default: dissertation where it
+                                                   has a planner, else geodesic)
+               \"ruling_family\"?: 1 | 2          (hyperboloid only; default 1)
                \"project_onto_manifold\"?: false} (true: project start and goal onto Q)
   start and goal must lie on Q to 1e-9 unless projected.
 
 Response: {\"segments\": [{\"duration\", \"controls\", \"label\"}, ..], \"waypoints\": [<state>, ..],
            \"final\": <state>, \"error\": {\"position\", \"heading\" | \"attitude\", \"rest\"?},
-           \"flags\": [..], \"info\": {\"slip_turns\"?, \"twist_angle\"?, \"ruling_family\"?},
+           \"flags\": [..], \"info\": {\"slip_turns\"?, \"twist_angle\"?, \"ruling_family\"?,
+           \"planner\", \"path_length\", \"compared\"?: {\"planner\", \"path_length\" | \"error\"}},
            \"start\", \"goal\"}  (the states planned between, after any projection)
+  compared: knife_edge on the torus and the hyperboloid, the other planner's path length.
   controls: knife_edge {\"speed\", \"turn_rate\"}, rolling_disk {\"roll_accel\", \"steer_accel\"},
             rolling_sphere {\"axis\", \"rate\"}: \"segments\" with \"start\" feed `chaplygin simulate`.
 See docs/plan.md for the full description.
@@ -155,6 +167,8 @@ pub struct Request {
     /// `"options"` (verification: the planners' default, closed-form flows on the plane
     /// and the sphere, DOP853 at `1e-13` elsewhere).
     pub options: PlanOptions,
+    /// `"options.planner"`.
+    pub planner: PlannerChoice,
 }
 
 #[derive(Deserialize)]
@@ -180,12 +194,39 @@ struct RawRequest {
 #[serde(deny_unknown_fields)]
 struct RawOptions {
     #[serde(default)]
+    planner: Option<Value>,
+    #[serde(default)]
     ruling_family: Option<Value>,
     #[serde(default)]
     project_onto_manifold: Option<Value>,
 }
 
-/// The surfaces each system has a planner on (for messages; the planners decide).
+/// `"options": {"planner": ..}`: which planner plans the request.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlannerChoice {
+    /// (No `"planner"`.) The dissertation's planner where it has one for the system on
+    /// the surface, otherwise the geodesic planner.
+    #[default]
+    Auto,
+    /// `"dissertation"`: the dissertation's planner (refused where it has none).
+    Dissertation,
+    /// `"geodesic"`: the general planner on any surface (turn, geodesic, turn for the
+    /// knife edge and the disk; solved rolls for the ball).
+    Geodesic,
+}
+
+/// Which planner made a plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlannerUsed {
+    /// The dissertation's (corrected) planner.
+    Dissertation,
+    /// The general planner on any surface.
+    Geodesic,
+}
+
+/// The surfaces each system has a dissertation planner on (for messages).
 fn supported_list(system: SystemName) -> &'static str {
     match system {
         SystemName::KnifeEdge => "plane, sphere, hyperboloid, torus",
@@ -193,11 +234,24 @@ fn supported_list(system: SystemName) -> &'static str {
     }
 }
 
+/// Whether the dissertation has a planner for `system` on `surface`.
+pub fn has_dissertation_planner(system: SystemName, surface: &BuiltinSurface) -> bool {
+    match surface {
+        BuiltinSurface::Plane(_) | BuiltinSurface::Sphere(_) => true,
+        BuiltinSurface::Hyperboloid(_) | BuiltinSurface::Torus(_) => {
+            system == SystemName::KnifeEdge
+        }
+        BuiltinSurface::Ellipsoid(_)
+        | BuiltinSurface::Cylinder(_)
+        | BuiltinSurface::Implicit { .. } => false,
+    }
+}
+
 fn unsupported(system: SystemName, surface: &str) -> CliError {
     CliError::invalid(
-        "surface",
+        "options.planner",
         format!(
-            "there is no {} planner on the {surface} (plan supports: {})",
+            "\"dissertation\": the dissertation has no {} planner on the {surface} (it has one on: {}); omit \"planner\" or give \"geodesic\" to plan on any surface",
             system.as_str(),
             supported_list(system)
         ),
@@ -233,12 +287,31 @@ fn timing(step_duration: Option<Value>, switch_times: Option<Value>) -> Result<T
     }
 }
 
-fn options(value: Option<Value>, surface: &BuiltinSurface) -> Result<PlanOptions, CliError> {
+fn options(
+    value: Option<Value>,
+    surface: &BuiltinSurface,
+) -> Result<(PlanOptions, PlannerChoice), CliError> {
     let mut options = PlanOptions::default();
     let Some(value) = value else {
-        return Ok(options);
+        return Ok((options, PlannerChoice::Auto));
     };
     let raw: RawOptions = json::parse(value, "options")?;
+    let planner = match raw.planner {
+        None => PlannerChoice::Auto,
+        Some(v) => match v.as_str() {
+            Some("dissertation") => PlannerChoice::Dissertation,
+            Some("geodesic") => PlannerChoice::Geodesic,
+            _ => {
+                return Err(CliError::invalid(
+                    "options.planner",
+                    format!(
+                        "{} must be \"dissertation\" or \"geodesic\" (or omitted: the dissertation's where it has one)",
+                        quote(&v)
+                    ),
+                ));
+            }
+        },
+    };
     if let Some(v) = raw.project_onto_manifold {
         options.project_onto_manifold = json::boolean(&v, "options.project_onto_manifold")?;
     }
@@ -268,7 +341,7 @@ fn options(value: Option<Value>, surface: &BuiltinSurface) -> Result<PlanOptions
         }
         options.ruling_family = family;
     }
-    Ok(options)
+    Ok((options, planner))
 }
 
 impl Request {
@@ -324,12 +397,13 @@ impl Request {
             },
         };
         let timing = timing(raw.step_duration, raw.switch_times)?;
-        let options = options(raw.options, &surface)?;
+        let (options, planner) = options(raw.options, &surface)?;
         Ok(Self {
             surface,
             endpoints,
             timing,
             options,
+            planner,
         })
     }
 }
@@ -375,20 +449,22 @@ fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
     [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]])
 }
 
-fn surface_kind(surface: &BuiltinSurface) -> SurfaceKind {
-    match surface.clone() {
+/// The dissertation planners' surface (`None` for a surface from a formula).
+fn surface_kind(surface: &BuiltinSurface) -> Option<SurfaceKind> {
+    Some(match surface.clone() {
         BuiltinSurface::Plane(m) => SurfaceKind::Plane(m),
         BuiltinSurface::Sphere(m) => SurfaceKind::Sphere(m),
         BuiltinSurface::Hyperboloid(m) => SurfaceKind::Hyperboloid(m),
         BuiltinSurface::Torus(m) => SurfaceKind::Torus(m),
         BuiltinSurface::Ellipsoid(m) => SurfaceKind::Ellipsoid(m),
         BuiltinSurface::Cylinder(m) => SurfaceKind::Cylinder(m),
-    }
+        BuiltinSurface::Implicit { .. } => return None,
+    })
 }
 
 impl Request {
-    /// The planners' request.
-    pub fn to_planner(&self) -> planner::PlanRequest {
+    /// The planners' system, start and goal.
+    pub fn planner_parts(&self) -> (planner::SystemSpec, StateSpec, StateSpec) {
         let knife = |s: &KnifeEdgeState| StateSpec::KnifeEdge {
             x: arr(&s.x),
             heading: arr(&s.heading),
@@ -431,15 +507,179 @@ impl Request {
                 ball(goal),
             ),
         };
-        planner::PlanRequest {
+        (system, start, goal)
+    }
+
+    /// The dissertation planners' request (`None` on a surface from a formula, which
+    /// only the geodesic planner takes).
+    pub fn to_planner(&self) -> Option<planner::PlanRequest> {
+        let (system, start, goal) = self.planner_parts();
+        Some(planner::PlanRequest {
             system,
-            surface: surface_kind(&self.surface),
+            surface: surface_kind(&self.surface)?,
             start,
             goal,
             timing: self.timing.clone(),
             options: self.options,
+        })
+    }
+
+    /// The planner [`Request::planner`] selects here: an explicit choice, else the
+    /// dissertation's where it has one, else the geodesic planner.
+    pub fn planner_used(&self) -> PlannerUsed {
+        match self.planner {
+            PlannerChoice::Dissertation => PlannerUsed::Dissertation,
+            PlannerChoice::Geodesic => PlannerUsed::Geodesic,
+            PlannerChoice::Auto => {
+                if has_dissertation_planner(self.endpoints.name(), &self.surface) {
+                    PlannerUsed::Dissertation
+                } else {
+                    PlannerUsed::Geodesic
+                }
+            }
         }
     }
+}
+
+/// Plans `request` with `which` planner, with `timing` and `options` in place of the
+/// request's own (the comparison uses its own timing and no verification).
+fn plan_with(
+    request: &Request,
+    which: PlannerUsed,
+    timing: &Timing,
+    options: &PlanOptions,
+) -> Result<PlanResponse, PlanError> {
+    let (system, start, goal) = request.planner_parts();
+    match which {
+        PlannerUsed::Dissertation => {
+            let surface = surface_kind(&request.surface).ok_or(PlanError::UnsupportedSurface {
+                planner: "dissertation",
+                surface: "implicit",
+            })?;
+            planner::plan(&planner::PlanRequest {
+                system,
+                surface,
+                start,
+                goal,
+                timing: timing.clone(),
+                options: *options,
+            })
+        }
+        PlannerUsed::Geodesic => with_surface!(&request.surface, |m| planner::plan_on_surface(
+            m,
+            &system,
+            &start,
+            &goal,
+            timing,
+            options,
+            &GeneralOptions::default(),
+        )),
+    }
+}
+
+/// `int_0^T |w0 + u t| dt`: the rolling angle of a segment of constant acceleration.
+fn abs_integral(w0: f64, u: f64, duration: f64) -> f64 {
+    let w1 = w0 + u * duration;
+    if w0 * w1 >= 0.0 {
+        0.5 * (w0.abs() + w1.abs()) * duration
+    } else {
+        // The rate changes sign at t* = -w0 / u inside the segment: two triangles.
+        let t_star = -w0 / u;
+        0.5 * (w0.abs() * t_star + w1.abs() * (duration - t_star))
+    }
+}
+
+/// The length of the contact point's path: `sum |V| T` (knife edge), `r int |omega_r|`
+/// (disk, its roll rate linear in each segment), `r_s sum |w| T` (ball).
+pub fn path_length(plan: &PlanResponse, endpoints: &Endpoints) -> f64 {
+    let scalar = |controls: &[(&'static str, ControlValue)], name: &str| {
+        controls
+            .iter()
+            .find_map(|(n, v)| match v {
+                ControlValue::Scalar(x) if *n == name => Some(*x),
+                _ => None,
+            })
+            .unwrap_or(0.0)
+    };
+    match endpoints {
+        Endpoints::KnifeEdge { .. } => plan
+            .segments
+            .iter()
+            .map(|s| scalar(&s.controls, "speed").abs() * s.duration)
+            .sum(),
+        Endpoints::RollingSphere { ball_radius, .. } => {
+            ball_radius
+                * plan
+                    .segments
+                    .iter()
+                    .map(|s| scalar(&s.controls, "rate").abs() * s.duration)
+                    .sum::<f64>()
+        }
+        Endpoints::RollingDisk { disk_radius, .. } => {
+            let roll_rate = |s: &StateSpec| match s {
+                StateSpec::RollingDisk { roll_rate, .. } => *roll_rate,
+                _ => 0.0,
+            };
+            let starts = std::iter::once(&plan.start).chain(&plan.waypoints);
+            disk_radius
+                * plan
+                    .segments
+                    .iter()
+                    .zip(starts)
+                    .map(|(s, q)| {
+                        abs_integral(roll_rate(q), scalar(&s.controls, "roll_accel"), s.duration)
+                    })
+                    .sum::<f64>()
+        }
+    }
+}
+
+/// The plan and, for the knife edge on the torus and the hyperboloid (where both the
+/// dissertation's 7-step route and the geodesic route exist), the other planner's path
+/// length (planned with one time unit per step and not verified: only its length is
+/// reported; a failure of the other planner is reported, not raised).
+fn plan_and_compare(
+    request: &Request,
+) -> Result<(PlanResponse, PlannerUsed, Option<ComparedOut>), CliError> {
+    let used = request.planner_used();
+    if used == PlannerUsed::Dissertation
+        && !has_dissertation_planner(request.endpoints.name(), &request.surface)
+    {
+        return Err(unsupported(
+            request.endpoints.name(),
+            request.surface.name(),
+        ));
+    }
+    let plan = plan_with(request, used, &request.timing, &request.options)
+        .map_err(|e| plan_error(e, request))?;
+    let both = request.endpoints.name() == SystemName::KnifeEdge
+        && matches!(
+            request.surface,
+            BuiltinSurface::Torus(_) | BuiltinSurface::Hyperboloid(_)
+        );
+    let compared = both.then(|| {
+        let other = match used {
+            PlannerUsed::Dissertation => PlannerUsed::Geodesic,
+            PlannerUsed::Geodesic => PlannerUsed::Dissertation,
+        };
+        let options = PlanOptions {
+            verify: VerifyMode::None,
+            ..request.options
+        };
+        match plan_with(request, other, &Timing::StepDuration(1.0), &options) {
+            Ok(p) => ComparedOut {
+                planner: other,
+                path_length: Some(path_length(&p, &request.endpoints)),
+                error: None,
+            },
+            Err(e) => ComparedOut {
+                planner: other,
+                path_length: None,
+                error: Some(plan_error(e, request).one_line()),
+            },
+        }
+    });
+    Ok((plan, used, compared))
 }
 
 /// The field a [`SystemError`] about the `which` state concerns (`goal.heading`).
@@ -565,6 +805,11 @@ pub fn plan_error(error: PlanError, request: &Request) -> CliError {
             CliError::invalid("request", format!("the planner stopped: {e}"))
         }
         PlanError::Verification(e) => CliError::Integration(e),
+        e @ PlanError::Geodesic(_) => CliError::invalid(
+            "goal.x",
+            format!("{e} (the geodesic planner shoots from start.x; see docs/planners.md)"),
+        ),
+        e @ PlanError::BallNotConverged { .. } => CliError::invalid("goal", e.to_string()),
         // Variants the planners may add later: the message still names the numbers.
         #[allow(unreachable_patterns)]
         other => CliError::invalid("request", other.to_string()),
@@ -629,7 +874,7 @@ pub struct ErrorOut {
 
 /// What the planner chose: the ball's slip turns and twist angle, the hyperboloid's
 /// ruling family (only the fields that apply).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct InfoOut {
     /// Rolling sphere: full ball turns per slip leg (0: no slip needed).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -640,6 +885,26 @@ pub struct InfoOut {
     /// Hyperboloid: the ruling family travelled, 1 or 2.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ruling_family: Option<u8>,
+    /// The planner that made the plan.
+    pub planner: PlannerUsed,
+    /// The length of the contact point's path.
+    pub path_length: f64,
+    /// Knife edge on the torus and the hyperboloid: the other planner's path length.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub compared: Option<ComparedOut>,
+}
+
+/// The other planner's route (knife edge on the torus and the hyperboloid).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ComparedOut {
+    /// Which planner.
+    pub planner: PlannerUsed,
+    /// Its path length, if it planned.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub path_length: Option<f64>,
+    /// Why it did not, if it failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
 }
 
 /// The response of `chaplygin plan`, in the documented field order.
@@ -705,8 +970,15 @@ fn frame_gamma(s: &StateOut) -> Option<[f64; 3]> {
 /// Builds the response. A null roll of the ball has no axis (`[0, 0, 0]`, rate 0),
 /// which `simulate` would refuse; it is given the frame's `gamma` at the segment's
 /// start (any unit tangent does: the rate is 0).
-pub fn response(plan: &PlanResponse, surface: &BuiltinSurface) -> Result<PlanOut, CliError> {
-    let normal = |x: &Vector3<f64>| with_surface!(surface.clone(), |m| m.normal(x));
+/// `used` and `compared` are what [`plan_and_compare`] did.
+pub fn response(
+    plan: &PlanResponse,
+    request: &Request,
+    used: PlannerUsed,
+    compared: Option<ComparedOut>,
+) -> Result<PlanOut, CliError> {
+    let surface = &request.surface;
+    let normal = |x: &Vector3<f64>| with_surface!(surface, |m| m.normal(x));
     let start = state_out(&plan.start, &normal);
     let waypoints: Vec<StateOut> = plan
         .waypoints
@@ -766,6 +1038,9 @@ pub fn response(plan: &PlanResponse, surface: &BuiltinSurface) -> Result<PlanOut
                 RulingFamily::First => 1,
                 RulingFamily::Second => 2,
             }),
+            planner: used,
+            path_length: path_length(plan, &request.endpoints),
+            compared,
         },
         start,
         goal: state_out(&plan.goal, &normal),
@@ -813,8 +1088,8 @@ pub fn run_request(request: &Request, pretty: bool) -> Result<String, CliError> 
             &request.endpoints
         ))?;
     }
-    let plan = planner::plan(&request.to_planner()).map_err(|e| plan_error(e, request))?;
-    let out = response(&plan, &request.surface)?;
+    let (plan, used, compared) = plan_and_compare(request)?;
+    let out = response(&plan, request, used, compared)?;
     let text = if pretty {
         serde_json::to_string_pretty(&out)
     } else {

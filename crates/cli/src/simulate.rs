@@ -18,6 +18,7 @@ use chaplygin_geometry::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Surfac
 use chaplygin_integrator::{
     IntegratorError, Sample, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
 };
+use chaplygin_lie::formula_surface::FormulaSurface;
 use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingSphere, RollingSphereState,
 };
@@ -100,6 +101,7 @@ impl ClosedForms for Hyperboloid {}
 impl ClosedForms for Torus {}
 impl ClosedForms for Ellipsoid {}
 impl ClosedForms for Cylinder {}
+impl ClosedForms for FormulaSurface {}
 
 /// Runs a request and returns the response as JSON text (indented if `pretty`), its
 /// fields in the documented order.

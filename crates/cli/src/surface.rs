@@ -4,10 +4,15 @@
 //! dyn-compatible, so a request's surface is a [`BuiltinSurface`] and code that needs
 //! the concrete type is written once as a generic function and called through
 //! [`with_surface!`](crate::with_surface), which monomorphises it per built-in.
+//!
+//! Besides the built-ins, `{"type": "implicit", "phi": "x1^2/4 + x2^2 + x3^2 - 1"}` is a
+//! surface `M = {phi = 0}` from a formula in `x1, x2, x3`, compiled once by
+//! [`FormulaSurface`] (its `n` and `N` come exactly from jets, like a built-in's).
 
 use crate::error::CliError;
 use crate::json::{self, quote_vector};
 use chaplygin_geometry::{Cylinder, Ellipsoid, GeometryError, Hyperboloid, Plane, Sphere, Torus};
+use chaplygin_lie::formula_surface::{FormulaError, FormulaSurface};
 use nalgebra::Vector3;
 use serde::Deserialize;
 use serde_json::Value;
@@ -27,6 +32,15 @@ pub enum BuiltinSurface {
     Ellipsoid(Ellipsoid),
     /// `{"type": "cylinder", "radius": r}` about `e3`.
     Cylinder(Cylinder),
+    /// `{"type": "implicit", "phi": "...", "sample_box"?: [[lo, hi], [lo, hi], [lo, hi]]}`:
+    /// `M = {phi = 0}` for a formula in `x1, x2, x3`.
+    Implicit {
+        /// The compiled formula.
+        surface: FormulaSurface,
+        /// A box `[lo_i, hi_i]` per axis (accepted as in the lie crate's system files;
+        /// the plot samples its point cloud of the surface there).
+        sample_box: Option<[[f64; 2]; 3]>,
+    },
 }
 
 /// Calls `$body` with `$s` bound to the concrete surface inside a [`BuiltinSurface`]
@@ -50,6 +64,7 @@ macro_rules! with_surface {
             $crate::surface::BuiltinSurface::Torus($s) => $body,
             $crate::surface::BuiltinSurface::Ellipsoid($s) => $body,
             $crate::surface::BuiltinSurface::Cylinder($s) => $body,
+            $crate::surface::BuiltinSurface::Implicit { surface: $s, .. } => $body,
         }
     };
 }
@@ -83,6 +98,11 @@ enum RawSurface {
     Cylinder {
         radius: Value,
     },
+    Implicit {
+        phi: Value,
+        #[serde(default)]
+        sample_box: Option<Value>,
+    },
 }
 
 impl BuiltinSurface {
@@ -95,6 +115,7 @@ impl BuiltinSurface {
             Self::Torus(_) => "torus",
             Self::Ellipsoid(_) => "ellipsoid",
             Self::Cylinder(_) => "cylinder",
+            Self::Implicit { .. } => "implicit surface",
         }
     }
 
@@ -174,6 +195,72 @@ impl BuiltinSurface {
                 let radius = json::number(&radius, &at("radius"))?;
                 Self::Cylinder(Cylinder::new(radius).map_err(geometry)?)
             }
+            RawSurface::Implicit { phi, sample_box } => {
+                let text = phi.as_str().ok_or_else(|| {
+                    CliError::invalid(
+                        at("phi"),
+                        format!(
+                            "expected a formula in x1, x2, x3 as a string, got {}",
+                            json::quote(&phi)
+                        ),
+                    )
+                })?;
+                let surface = FormulaSurface::new(text).map_err(|e| match e {
+                    // "at position P: expected ..., found ..." (P: 0-based character offset).
+                    FormulaError::Parse(p) => {
+                        CliError::invalid(at("phi"), format!("{} in {}", p, json::quote(&phi)))
+                    }
+                    other => CliError::invalid(at("phi"), other.to_string()),
+                })?;
+                let sample_box = sample_box
+                    .map(|v| parse_box(&v, &at("sample_box")))
+                    .transpose()?;
+                Self::Implicit {
+                    surface,
+                    sample_box,
+                }
+            }
         })
     }
+}
+
+/// `[[lo, hi], [lo, hi], [lo, hi]]`, finite with `lo < hi` on every axis.
+fn parse_box(value: &Value, field: &str) -> Result<[[f64; 2]; 3], CliError> {
+    let wrong = || {
+        CliError::invalid(
+            field,
+            format!(
+                "expected [[lo, hi], [lo, hi], [lo, hi]] (one interval per axis), got {}",
+                json::quote(value)
+            ),
+        )
+    };
+    let rows = json::array(value, field)?;
+    if rows.len() != 3 {
+        return Err(wrong());
+    }
+    let mut out = [[0.0; 2]; 3];
+    for (i, (slot, row)) in out.iter_mut().zip(rows).enumerate() {
+        let here = format!("{field}[{i}]");
+        let pair = json::array(row, &here)?;
+        let [lo, hi] = pair else {
+            return Err(wrong());
+        };
+        let (lo, hi) = (
+            json::number(lo, &format!("{here}[0]"))?,
+            json::number(hi, &format!("{here}[1]"))?,
+        );
+        if lo >= hi {
+            return Err(CliError::invalid(
+                here,
+                format!(
+                    "[{}, {}] is not an interval (need lo < hi)",
+                    json::num(lo),
+                    json::num(hi)
+                ),
+            ));
+        }
+        *slot = [lo, hi];
+    }
+    Ok(out)
 }

@@ -453,28 +453,28 @@ fn bad_ruling_family_is_refused() {
     assert_refused(&typo, "options", &["unknown field `project`"]);
 }
 
-#[test]
-fn unsupported_surface_is_refused() {
-    // Start and goal on the ellipsoid (1, 2, 3), so that only the missing planner is wrong.
+/// The requests of the surfaces the dissertation has no planner on (they were refused
+/// before the geodesic planner): the ball and the knife edge on the ellipsoid (1, 2, 3),
+/// the disk on the torus of Example 3.7.2, and the knife edge on a cylinder and on an
+/// implicit ellipsoid.
+fn requests_without_a_dissertation_planner() -> Vec<(&'static str, Value)> {
     let identity = json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
-    let r = json!({
+    let quarter = json!([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]);
+    let ball = json!({
         "system": "rolling_sphere",
         "surface": {"type": "ellipsoid", "semi_axes": [1.0, 2.0, 3.0]},
         "ball_radius": 0.5,
         "start": {"x": [1.0, 0.0, 0.0], "attitude": identity},
-        "goal": {"x": [0.0, 2.0, 0.0], "attitude": identity},
+        "goal": {"x": [0.0, 2.0, 0.0], "attitude": quarter},
         "step_duration": 1.0
     });
-    assert_refused(&r, "surface", &["ellipsoid", "rolling_sphere"]);
-    let k = json!({
+    let knife = json!({
         "system": "knife_edge",
         "surface": {"type": "ellipsoid", "semi_axes": [1.0, 2.0, 3.0]},
         "start": {"x": [1.0, 0.0, 0.0], "heading": [0.0, 1.0, 0.0]},
         "goal": {"x": [0.0, 2.0, 0.0], "heading": [1.0, 0.0, 0.0]},
         "step_duration": 1.0
     });
-    assert_refused(&k, "surface", &["ellipsoid", "knife_edge"]);
-    // The disk on the torus: the disk plans on the plane and the sphere only.
     let d = request_of("plan_knife_edge_torus.json");
     let d = with(d, "system", json!("rolling_disk"));
     let d = with(d, "disk_radius", json!(0.2));
@@ -484,12 +484,148 @@ fn unsupported_surface_is_refused() {
         "start",
         rest([-3.0, 4.0, 2.0], [FRAC_1_SQRT_2, -FRAC_1_SQRT_2, 0.0]),
     );
-    let d = with(
+    let disk = with(
         d,
         "goal",
         rest([5.0, 0.0, 2.0], [FRAC_1_SQRT_2, -FRAC_1_SQRT_2, 0.0]),
     );
-    assert_refused(&d, "surface", &["torus", "rolling_disk"]);
+    let cylinder = json!({
+        "system": "knife_edge",
+        "surface": {"type": "cylinder", "radius": 1.0},
+        "start": {"x": [1.0, 0.0, 0.0], "heading": [0.0, 0.0, 1.0]},
+        "goal": {"x": [0.0, 1.0, 2.0], "heading": [-1.0, 0.0, 0.0]},
+        "step_duration": 1.0
+    });
+    let implicit = json!({
+        "system": "knife_edge",
+        "surface": {"type": "implicit", "phi": "x1^2/4 + x2^2 + x3^2 - 1"},
+        "start": {"x": [2.0, 0.0, 0.0], "heading": [0.0, 0.0, 1.0]},
+        "goal": {"x": [0.0, 0.6, 0.8], "heading": [1.0, 0.0, 0.0]},
+        "step_duration": 1.0
+    });
+    vec![
+        ("ball on the ellipsoid", ball),
+        ("knife edge on the ellipsoid", knife),
+        ("disk on the torus", disk),
+        ("knife edge on the cylinder", cylinder),
+        ("knife edge on an implicit ellipsoid", implicit),
+    ]
+}
+
+#[test]
+fn surfaces_without_a_dissertation_planner_plan_and_round_trip() {
+    for (name, request) in requests_without_a_dissertation_planner() {
+        let plan = plan_ok(&request.to_string());
+        assert_eq!(plan["info"]["planner"], "geodesic", "{name}");
+        // The goal tolerance, 1e-9 (worst seen: 2e-11, the geodesic's end).
+        let e = error_max(&plan["error"]);
+        assert!(e < GOAL_TOL, "{name}: error {e:e}");
+        // Three steps (six bang-bang segments for the disk), eleven rolls for the ball.
+        let segments = plan["segments"].as_array().expect("segments").len();
+        let expected = match request["system"].as_str() {
+            Some("rolling_sphere") => 11,
+            Some("rolling_disk") => 6,
+            _ => 3,
+        };
+        assert_eq!(segments, expected, "{name}");
+        let length = plan["info"]["path_length"].as_f64().expect("path length");
+        assert!(length > 0.0, "{name}: {length}");
+        assert!(plan["info"].get("compared").is_none(), "{name}");
+        // Fed to simulate (DOP853, rtol = atol = 1e-12, projection): ends at the goal
+        // and passes the waypoints, to the goal tolerance 1e-9.
+        let sim = simulate_request(&request, &plan, None);
+        let run = simulate(&sim.to_string());
+        assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+        let response: Value = serde_json::from_str(&run.stdout).expect("JSON");
+        let d = state_distance(&response["final"], &plan["goal"]);
+        assert!(d < GOAL_TOL, "{name}: {d:e}");
+        let ends = response["segment_ends"].as_array().expect("segment ends");
+        let waypoints = plan["waypoints"].as_array().expect("waypoints");
+        assert_eq!(ends.len(), waypoints.len(), "{name}");
+        for (i, (e, w)) in ends.iter().zip(waypoints).enumerate() {
+            let d = state_distance(e, w);
+            assert!(d < GOAL_TOL, "{name} waypoint {i}: {d:e}");
+        }
+    }
+}
+
+#[test]
+fn the_dissertation_planner_where_it_has_none_is_refused() {
+    // What remains unsupported: asking for the dissertation's planner where it has none.
+    for (name, request) in requests_without_a_dissertation_planner() {
+        let system = request["system"].as_str().expect("system").to_owned();
+        let surface = match request["surface"]["type"].as_str() {
+            Some("implicit") => "implicit".to_owned(),
+            other => other.expect("type").to_owned(),
+        };
+        let forced = with(request, "options", json!({"planner": "dissertation"}));
+        let run = chaplygin(&["plan", "-"], &forced.to_string());
+        assert_eq!(run.code, 1, "{name}: {}", run.stdout);
+        assert_refused(
+            &forced,
+            "options.planner",
+            &[&system, &surface, "dissertation", "geodesic"],
+        );
+    }
+    let bad = with(
+        request_of("plan_knife_edge_torus.json"),
+        "options",
+        json!({"planner": "thesis"}),
+    );
+    assert_refused(
+        &bad,
+        "options.planner",
+        &["\"thesis\"", "dissertation", "geodesic"],
+    );
+}
+
+#[test]
+fn torus_and_hyperboloid_report_both_path_lengths() {
+    for name in [
+        "plan_knife_edge_torus.json",
+        "plan_knife_edge_hyperboloid.json",
+    ] {
+        let request = request_of(name);
+        let thesis = plan_ok(&request.to_string());
+        assert_eq!(thesis["info"]["planner"], "dissertation", "{name}");
+        let thesis_length = thesis["info"]["path_length"].as_f64().expect("length");
+        let compared = &thesis["info"]["compared"];
+        assert_eq!(compared["planner"], "geodesic", "{name}");
+        let geodesic_length = compared["path_length"].as_f64().expect("length");
+        // The geodesic route is the shorter (here by more than half on the torus).
+        assert!(geodesic_length < thesis_length, "{name}");
+        // Forcing the geodesic planner: three steps (so one step duration, not the
+        // seven switching times of the hyperboloid example, which are refused).
+        let mut options = request.get("options").cloned().unwrap_or_else(|| json!({}));
+        options["planner"] = json!("geodesic");
+        let forced = with(request.clone(), "options", options);
+        if forced.get("switch_times").is_some() {
+            assert_refused(&forced, "switch_times", &["7 switching times", "3 steps"]);
+        }
+        let forced = with(forced, "switch_times", Value::Null);
+        let forced = with(forced, "step_duration", json!(2.0));
+        let geodesic = plan_ok(&forced.to_string());
+        assert_eq!(geodesic["info"]["planner"], "geodesic", "{name}");
+        assert_eq!(geodesic["segments"].as_array().map(Vec::len), Some(3));
+        let e = error_max(&geodesic["error"]);
+        assert!(e < GOAL_TOL, "{name}: {e:e}");
+        // The same two routes, compared the other way round: the lengths are geometric
+        // (independent of the timing); 1e-9 covers the geodesic solver's convergence
+        // tolerance (1e-11 relative) on lengths of order 10.
+        let length = geodesic["info"]["path_length"].as_f64().expect("length");
+        assert!((length - geodesic_length).abs() < 1e-9, "{name}");
+        let back = &geodesic["info"]["compared"];
+        assert_eq!(back["planner"], "dissertation", "{name}");
+        let back = back["path_length"].as_f64().expect("length");
+        assert!((back - thesis_length).abs() < 1e-9, "{name}");
+        // And the geodesic plan feeds simulate like the others.
+        let sim = simulate_request(&forced, &geodesic, None);
+        let run = simulate(&sim.to_string());
+        assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+        let response: Value = serde_json::from_str(&run.stdout).expect("JSON");
+        let d = state_distance(&response["final"], &geodesic["goal"]);
+        assert!(d < GOAL_TOL, "{name}: {d:e}");
+    }
 }
 
 #[test]

@@ -38,10 +38,11 @@ fn height(path: &[[f64; 3]], c3: f64) -> f64 {
     path.iter().map(|p| (p[2] - c3).abs()).fold(0.0, f64::max)
 }
 
-/// The wire-frame of `surface` (empty for a plane, drawn in 2D), covering `path`.
+/// The wire-frame of `surface` (empty for a plane, drawn in 2D, and for a surface from a
+/// formula, which has no parametrisation to draw lines of), covering `path`.
 pub(crate) fn wireframe(surface: &BuiltinSurface, path: &[[f64; 3]]) -> Vec<Vec<[f64; 3]>> {
     match surface {
-        BuiltinSurface::Plane(_) => Vec::new(),
+        BuiltinSurface::Plane(_) | BuiltinSurface::Implicit { .. } => Vec::new(),
         BuiltinSurface::Sphere(s) => {
             let (c, r) = (*s.center(), s.radius());
             let f = move |theta: f64, phi: f64| {
