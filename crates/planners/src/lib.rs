@@ -27,6 +27,7 @@ pub mod plan;
 pub mod request;
 pub mod rolling_disk;
 pub mod rolling_sphere;
+pub mod thesis;
 pub mod timing;
 pub mod verify;
 

@@ -22,7 +22,7 @@ use crate::plan::{BallControls, BallPlan, Builder, NULL_TOLERANCE, Plan, PlanInf
 use crate::timing::Timing;
 use crate::verify::verify_rolling_sphere;
 use chaplygin_geometry::{Plane, Sphere, Surface, s2, so3};
-use chaplygin_systems::{ExactFlow, RollingSphere, RollingSphereState, default_frame};
+use chaplygin_systems::{ExactFlow, RollingSphere, RollingSphereState};
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
@@ -766,11 +766,5 @@ pub fn ball_state<M: Surface>(
     x: Vector3<f64>,
     attitude: Matrix3<f64>,
 ) -> RollingSphereState {
-    let (gamma, sigma) = default_frame(&surface.normal(&x));
-    RollingSphereState {
-        x,
-        attitude,
-        gamma,
-        sigma,
-    }
+    RollingSphereState::with_default_frame(surface, x, attitude)
 }
