@@ -14,7 +14,7 @@ use std::hint::black_box;
 fn unverified(options: &PlanOptions) -> PlanOptions {
     PlanOptions {
         verify: VerifyMode::None,
-        ..options.clone()
+        ..*options
     }
 }
 
