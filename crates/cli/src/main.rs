@@ -14,6 +14,7 @@ Usage:
   chaplygin simulate ... --plot OUT.svg        also draw position, directions, controls
                                                and the path (OUT.png: a PNG)
   chaplygin plan [--pretty] REQUEST.json | -   plan from start to goal, print the plan JSON
+  chaplygin plan ... --plot OUT.svg            also draw the integrated plan, goal marked
   chaplygin help [simulate|plan]               this text, or the simulate / plan format
   chaplygin --version
 
@@ -75,6 +76,7 @@ enum Command {
     Plan {
         input: String,
         pretty: bool,
+        plot: Option<String>,
     },
 }
 
@@ -133,7 +135,15 @@ fn parse_args(args: &[String]) -> Result<Command, CliError> {
         }
         "plan" => Ok(match chaplygin_cli::plan::parse_args(rest)? {
             chaplygin_cli::plan::Args::Help => Command::Help(chaplygin_cli::plan::HELP),
-            chaplygin_cli::plan::Args::Run { input, pretty } => Command::Plan { input, pretty },
+            chaplygin_cli::plan::Args::Run {
+                input,
+                pretty,
+                plot,
+            } => Command::Plan {
+                input,
+                pretty,
+                plot,
+            },
         }),
         other => Err(CliError::Usage(format!("unknown command `{other}`"))),
     }
@@ -170,7 +180,15 @@ fn run(args: &[String]) -> Result<(), CliError> {
             pretty,
             plot.as_deref().map(std::path::Path::new),
         )?),
-        Command::Plan { input, pretty } => print(&chaplygin_cli::plan::command(&input, pretty)?),
+        Command::Plan {
+            input,
+            pretty,
+            plot,
+        } => print(&chaplygin_cli::plan::command_with_plot(
+            &input,
+            pretty,
+            plot.as_deref().map(std::path::Path::new),
+        )?),
     }
 }
 

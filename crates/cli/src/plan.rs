@@ -11,8 +11,9 @@
 
 use crate::error::CliError;
 use crate::json::{self, quote};
+use crate::request as sim;
 use crate::request::{SystemName, system_parameter};
-use crate::simulate::read_input;
+use crate::simulate::{self, read_input};
 use crate::state::{
     self, FrameJson, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, RollingSphereStart,
 };
@@ -31,6 +32,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::ser::{SerializeMap, Serializer};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+use std::path::Path;
 
 /// The text of `chaplygin help plan` and `chaplygin plan --help`.
 pub const HELP: &str = "\
@@ -85,6 +87,8 @@ pub enum Args {
         input: String,
         /// Indent the response.
         pretty: bool,
+        /// `--plot FILE`: also draw the integrated plan into FILE.
+        plot: Option<String>,
     },
 }
 
@@ -92,10 +96,20 @@ pub enum Args {
 pub fn parse_args(args: &[String]) -> Result<Args, CliError> {
     let mut pretty = false;
     let mut input = None;
-    for arg in args {
+    let mut plot = None;
+    let mut args = args.iter();
+    while let Some(arg) = args.next() {
         match arg.as_str() {
             "-h" | "--help" => return Ok(Args::Help),
             "--pretty" => pretty = true,
+            "--plot" => {
+                let out = args.next().ok_or_else(|| {
+                    CliError::Usage("plan: --plot needs a file name (OUT.svg)".into())
+                })?;
+                if plot.replace(out.clone()).is_some() {
+                    return Err(CliError::Usage("plan: give --plot once".into()));
+                }
+            }
             flag if flag.starts_with("--") => {
                 return Err(CliError::Usage(format!("plan: unknown option `{flag}`")));
             }
@@ -111,7 +125,11 @@ pub fn parse_args(args: &[String]) -> Result<Args, CliError> {
     let input = input.ok_or_else(|| {
         CliError::Usage("plan: missing REQUEST.json (or - for standard input)".to_owned())
     })?;
-    Ok(Args::Run { input, pretty })
+    Ok(Args::Run {
+        input,
+        pretty,
+        plot,
+    })
 }
 
 /// The system with its radius, start and goal (read, not yet checked against `Q`).
@@ -1082,6 +1100,19 @@ fn finite(out: &PlanOut) -> Result<(), CliError> {
 
 /// Plans a validated request and returns the response as JSON text.
 pub fn run_request(request: &Request, pretty: bool) -> Result<String, CliError> {
+    run_request_with_plot(request, pretty, None)
+}
+
+/// [`run_request`], and with `plot` also draws the plan into that file (PNG if it ends
+/// in `.png`, SVG otherwise): the plan's segments from its start, integrated like a
+/// `simulate` request (DOP853 at `1e-12` with projection, sampled 600 times), drawn as
+/// by `simulate --plot` with the goal marked. The plot is drawn only after the response
+/// was built, so a bad request fails exactly as without `plot`.
+pub fn run_request_with_plot(
+    request: &Request,
+    pretty: bool,
+    plot: Option<&Path>,
+) -> Result<String, CliError> {
     if !request.options.project_onto_manifold {
         with_surface!(request.surface.clone(), |m| check_on_q(
             m,
@@ -1095,15 +1126,72 @@ pub fn run_request(request: &Request, pretty: bool) -> Result<String, CliError> 
     } else {
         serde_json::to_string(&out)
     };
-    text.map_err(|e| CliError::Output(e.to_string()))
+    let text = text.map_err(|e| CliError::Output(e.to_string()))?;
+    if let Some(path) = plot {
+        draw(request, &out, path)?;
+    }
+    Ok(text)
+}
+
+fn to_value<T: Serialize>(v: &T) -> Result<Value, CliError> {
+    serde_json::to_value(v).map_err(|e| CliError::Output(e.to_string()))
+}
+
+/// The plan's segments from its start as a `simulate` request (read back through the
+/// `simulate` parsers, so the plot integrates exactly what `simulate` would), sampled
+/// [`simulate::PLOT_SAMPLES`] times, drawn with the goal's contact point marked.
+fn draw(request: &Request, out: &PlanOut, path: &Path) -> Result<(), CliError> {
+    let start = to_value(&out.start)?;
+    let segments = to_value(&out.segments)?;
+    let system = match &request.endpoints {
+        Endpoints::KnifeEdge { .. } => sim::SystemSpec::KnifeEdge {
+            start: state::parse_knife_edge(start, "start")?,
+            segments: sim::to_segments(sim::segments(&segments, sim::knife_edge_controls)?),
+        },
+        Endpoints::RollingDisk { disk_radius, .. } => sim::SystemSpec::RollingDisk {
+            disk_radius: *disk_radius,
+            start: state::parse_rolling_disk(start, "start")?,
+            segments: sim::to_segments(sim::segments(&segments, sim::rolling_disk_controls)?),
+        },
+        Endpoints::RollingSphere { ball_radius, .. } => sim::SystemSpec::RollingSphere {
+            ball_radius: *ball_radius,
+            start: state::parse_rolling_sphere(start, "start")?,
+            segments: sim::segments(&segments, sim::rolling_sphere_controls)?
+                .into_iter()
+                .map(|(duration, controls)| sim::SphereSegment { duration, controls })
+                .collect(),
+        },
+    };
+    let total: f64 = out.segments.iter().map(|s| s.duration).sum();
+    let run = sim::Request {
+        surface: request.surface.clone(),
+        system,
+        sample_dt: (total > 0.0).then(|| total / simulate::PLOT_SAMPLES),
+        integrator: sim::IntegratorSpec::default(),
+    };
+    let goal = match &out.goal {
+        StateOut::KnifeEdge(s) => s.x,
+        StateOut::RollingDisk(s) => s.x,
+        StateOut::RollingSphere(s) => s.x,
+    };
+    simulate::run_request_with_plot_and_goal(&run, false, Some(path), Some(goal)).map(|_| ())
 }
 
 /// Reads the request at `input` (a path, or `-` for standard input), plans it and
 /// returns the response text.
 pub fn command(input: &str, pretty: bool) -> Result<String, CliError> {
+    command_with_plot(input, pretty, None)
+}
+
+/// [`command`], also drawing the plan into `plot` if given.
+pub fn command_with_plot(
+    input: &str,
+    pretty: bool,
+    plot: Option<&Path>,
+) -> Result<String, CliError> {
     let text = read_input(input)?;
     let request = Request::from_json_text(&text)?;
-    run_request(&request, pretty)
+    run_request_with_plot(&request, pretty, plot)
 }
 
 #[cfg(test)]

@@ -350,7 +350,8 @@ pub fn rolling_sphere_controls(value: Value, field: &str) -> Result<SphereContro
     }
 }
 
-fn to_segments(raw: Vec<(f64, Vector2<f64>)>) -> Vec<Segment<2>> {
+/// The knife edge's or the disk's `(duration, controls)` as integrator segments.
+pub fn to_segments(raw: Vec<(f64, Vector2<f64>)>) -> Vec<Segment<2>> {
     raw.into_iter()
         .map(|(duration, controls)| Segment { duration, controls })
         .collect()

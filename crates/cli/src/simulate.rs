@@ -118,6 +118,18 @@ pub fn run_request_with_plot(
     pretty: bool,
     plot: Option<&Path>,
 ) -> Result<String, CliError> {
+    run_request_with_plot_and_goal(request, pretty, plot, None)
+}
+
+/// [`run_request_with_plot`] with the path's last point marked as `goal` (the contact
+/// point of a plan's goal: `chaplygin plan --plot`) instead of as the run's end.
+pub fn run_request_with_plot_and_goal(
+    request: &Request,
+    pretty: bool,
+    plot: Option<&Path>,
+    goal: Option<[f64; 3]>,
+) -> Result<String, CliError> {
+    let plot = plot.map(|path| (path, goal));
     with_surface!(request.surface.clone(), |m| run(m, request, pretty, plot))
 }
 
@@ -178,7 +190,7 @@ fn run<M: ClosedForms>(
     surface: M,
     request: &Request,
     pretty: bool,
-    plot: Option<&Path>,
+    plot: Option<(&Path, Option<[f64; 3]>)>,
 ) -> Result<String, CliError> {
     let spec = &request.integrator;
     let sample_dt = request.sample_dt;
@@ -192,7 +204,7 @@ fn run<M: ClosedForms>(
             })?;
             let text =
                 to_json::<KnifeEdgeJson, 6>(&trajectory, &q0, &ends(segments), false, pretty)?;
-            if let Some(path) = plot {
+            if let Some((path, goal)) = plot {
                 let dt = plot_dt(sample_dt, segments.iter().map(|s| s.duration));
                 let dense = if dt == sample_dt {
                     trajectory
@@ -207,7 +219,7 @@ fn run<M: ClosedForms>(
                         surface: &request.surface,
                         samples: Samples::KnifeEdge(&samples),
                         segments,
-                        goal: None,
+                        goal,
                     },
                     path,
                 )?;
@@ -228,7 +240,7 @@ fn run<M: ClosedForms>(
             })?;
             let text =
                 to_json::<RollingDiskJson, 8>(&trajectory, &q0, &ends(segments), false, pretty)?;
-            if let Some(path) = plot {
+            if let Some((path, goal)) = plot {
                 let dt = plot_dt(sample_dt, segments.iter().map(|s| s.duration));
                 let dense = if dt == sample_dt {
                     trajectory
@@ -243,7 +255,7 @@ fn run<M: ClosedForms>(
                         surface: &request.surface,
                         samples: Samples::RollingDisk(&samples),
                         segments,
-                        goal: None,
+                        goal,
                     },
                     path,
                 )?;
@@ -262,7 +274,7 @@ fn run<M: ClosedForms>(
             let (trajectory, resolved) = rolling_sphere(&system, &q0, segments, spec, sample_dt)?;
             let times = cumulative(segments.iter().map(|s| s.duration));
             let text = to_json::<RollingSphereJson, 18>(&trajectory, &q0, &times, true, pretty)?;
-            if let Some(path) = plot {
+            if let Some((path, goal)) = plot {
                 let dt = plot_dt(sample_dt, segments.iter().map(|s| s.duration));
                 let dense = if dt == sample_dt {
                     trajectory
@@ -275,7 +287,7 @@ fn run<M: ClosedForms>(
                         surface: &request.surface,
                         samples: Samples::RollingSphere(&samples),
                         segments: &resolved,
-                        goal: None,
+                        goal,
                     },
                     path,
                 )?;

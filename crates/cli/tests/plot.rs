@@ -1,4 +1,4 @@
-//! `chaplygin simulate --plot`: the file is a well-formed SVG (or a PNG) with every
+//! `chaplygin simulate --plot` and `chaplygin plan --plot`: the file is a well-formed SVG (or a PNG) with every
 //! expected series, and a bad request fails exactly as without `--plot`.
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
 
@@ -221,6 +221,151 @@ fn an_unwritable_plot_path_is_one_line() {
     assert_eq!(run.code, 1);
     assert!(run.stdout.is_empty());
     assert_eq!(run.stderr.lines().count(), 1, "{}", run.stderr);
+    assert!(
+        run.stderr.starts_with("error: --plot: cannot write"),
+        "{}",
+        run.stderr
+    );
+}
+
+// ---- chaplygin plan --plot ------------------------------------------------------------
+
+fn example_path(name: &str) -> String {
+    common::example(name).to_str().unwrap().to_owned()
+}
+
+/// Runs `plan --plot PATH FILE`, asserts success and an unchanged response, and returns
+/// the plot's bytes.
+fn plan_plot(request_file: &str, name: &str) -> Vec<u8> {
+    let path = out(name);
+    let run = chaplygin(
+        &["plan", "--plot", path.to_str().unwrap(), request_file],
+        "",
+    );
+    assert_eq!(run.code, 0, "stderr: {}", run.stderr);
+    assert!(run.stderr.is_empty(), "stderr: {}", run.stderr);
+    let plain = chaplygin(&["plan", request_file], "");
+    assert_eq!(run.stdout, plain.stdout, "--plot changed the response");
+    let bytes = std::fs::read(&path).expect("the plot file was written");
+    let _ = std::fs::remove_file(&path);
+    assert!(!bytes.is_empty());
+    bytes
+}
+
+#[test]
+fn plan_plot_of_the_torus_example_marks_the_goal() {
+    let svg = parse_svg(&plan_plot(
+        &example_path("plan_knife_edge_torus.json"),
+        "plan-torus.svg",
+    ));
+    // The figure of simulate --plot: six panels in two columns of 640 x 420.
+    assert_eq!((svg.width, svg.height), (1280, 1260));
+    let series = [
+        "x₁", "x₂", "x₃", "γ₁", "γ₂", "γ₃", "σ₁", "σ₂", "σ₃", "V", "ω",
+    ];
+    assert_labels(&svg, &series);
+    assert_labels(&svg, &["path", "start", "goal", "switch"]);
+    assert!(
+        !svg.texts.iter().any(|t| t == "end"),
+        "the goal is marked, not the end"
+    );
+    assert!(
+        svg.wide_polylines >= 2 * series.len() + 2,
+        "{}",
+        svg.wide_polylines
+    );
+}
+
+#[test]
+fn plan_plot_of_the_ball_on_the_sphere_has_body_axes() {
+    let svg = parse_svg(&plan_plot(
+        &example_path("plan_rolling_sphere_sphere.json"),
+        "plan-ball.svg",
+    ));
+    let series = [
+        "x₁", "x₂", "x₃", "γ₁", "γ₂", "γ₃", "σ₁", "σ₂", "σ₃", "ω₁", "ω₂",
+    ];
+    assert_labels(&svg, &series);
+    assert_labels(&svg, &["path", "start", "goal", "switch", "b₁", "b₂", "b₃"]);
+}
+
+#[test]
+fn plan_plot_on_an_implicit_surface_as_png() {
+    let request = json!({
+        "system": "rolling_disk",
+        "surface": {"type": "implicit", "phi": "x1^2/4 + x2^2 + x3^2 - 1"},
+        "disk_radius": 0.2,
+        "start": {"x": [2.0, 0.0, 0.0], "heading": [0.0, 0.0, 1.0], "roll_rate": 0.0, "steer_rate": 0.0},
+        "goal": {"x": [0.0, 0.0, 1.0], "heading": [0.0, 1.0, 0.0], "roll_rate": 0.0, "steer_rate": 0.0},
+        "step_duration": 1.0
+    });
+    let file = out("implicit-request.json");
+    std::fs::write(&file, request.to_string()).unwrap();
+    let png = plan_plot(file.to_str().unwrap(), "plan-implicit.png");
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let svg = parse_svg(&plan_plot(file.to_str().unwrap(), "plan-implicit.svg"));
+    let _ = std::fs::remove_file(&file);
+    assert_labels(&svg, &["u₁", "u₂", "ω_r", "ω_s", "path", "goal"]);
+}
+
+#[test]
+fn a_bad_plan_request_fails_as_without_plot() {
+    let torus = common::example_text("plan_knife_edge_torus.json");
+    let bad = [
+        json!({"system": "bicycle"}).to_string(),
+        torus.replace("\"step_duration\": 2.0", "\"step_duration\": -2.0"),
+        torus.replace("[5.0, 0.0, 2.0]", "[5.0, 0.0, 2.5]"),
+        torus.replace(
+            "{\"type\": \"torus\", \"major_radius\": 5.0, \"minor_radius\": 2.0}",
+            "{\"type\": \"implicit\", \"phi\": \"(5 - sqrt(x1^2 + x2^2)^2 + x3^2 - 4\"}",
+        ),
+        json!({
+            "system": "knife_edge",
+            "surface": {"type": "cylinder", "radius": 1.0},
+            "start": {"x": [1.0, 0.0, 0.0], "heading": [0.0, 0.0, 1.0]},
+            "goal": {"x": [0.0, 1.0, 2.0], "heading": [-1.0, 0.0, 0.0]},
+            "step_duration": 1.0,
+            "options": {"planner": "dissertation"}
+        })
+        .to_string(),
+        "{not json".to_owned(),
+    ];
+    for request in bad {
+        let path = out("plan-bad.svg");
+        let with = chaplygin(&["plan", "--plot", path.to_str().unwrap(), "-"], &request);
+        let without = chaplygin(&["plan", "-"], &request);
+        assert_eq!(with.code, 1, "{request}: {}", with.stderr);
+        assert_eq!(with.stderr, without.stderr);
+        assert_eq!(with.stderr.lines().count(), 1);
+        assert!(with.stdout.is_empty());
+        assert!(!path.exists(), "a plot was written for a bad request");
+    }
+}
+
+#[test]
+fn plan_plot_usage_errors() {
+    let run = chaplygin(&["plan", "-", "--plot"], "");
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("--plot needs a file name"),
+        "{}",
+        run.stderr
+    );
+    let run = chaplygin(&["plan", "--plot", "a.svg", "--plot", "b.svg", "-"], "");
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    let dir = out("plan-no-such-dir");
+    let path = dir.join("x.svg");
+    let run = chaplygin(
+        &[
+            "plan",
+            "--plot",
+            path.to_str().unwrap(),
+            &example_path("plan_knife_edge_plane.json"),
+        ],
+        "",
+    );
+    assert_eq!(run.code, 1);
+    assert!(run.stdout.is_empty());
     assert!(
         run.stderr.starts_with("error: --plot: cannot write"),
         "{}",
