@@ -122,6 +122,15 @@ fn lex(text: &str) -> Result<Vec<(usize, Tok)>, ParseError> {
                 expected: "a number",
                 found: format!("`{s}`"),
             })?;
+            // A literal beyond the range of f64 (`1e330`) would be read as infinity and
+            // printed back as the name `inf`: refused, like JSON refuses `1e400`.
+            if !v.is_finite() {
+                return Err(ParseError::Unexpected {
+                    position: start,
+                    expected: "a number within the range of f64",
+                    found: format!("`{s}`"),
+                });
+            }
             out.push((start, Tok::Num(v)));
         } else if c.is_alphabetic() || c == '_' {
             let start = i;
