@@ -832,9 +832,18 @@ fn precedence(e: &Expr) -> u8 {
     }
 }
 
-/// Formats a constant as briefly as it round-trips (`2`, `0.5`, `1e-20`).
+/// Formats a constant as briefly as it round-trips (`2`, `0.5`, `1e-20`). A constant
+/// folded to a non-finite value (`1e308*1e308`) prints as an expression that folds back
+/// to it, `(1e308*10)`, `(-1e308*10)` or `(1e308*10 - 1e308*10)`: printed as `inf` or
+/// `NaN` it would read back as a symbol (and `1/0` is not folded).
 pub fn format_number(c: f64) -> String {
-    if c.is_finite() && c == c.trunc() && c.abs() < 1e15 {
+    if c.is_nan() {
+        return "(1e308*10 - 1e308*10)".to_owned();
+    }
+    if c.is_infinite() {
+        return if c > 0.0 { "(1e308*10)" } else { "(-1e308*10)" }.to_owned();
+    }
+    if c == c.trunc() && c.abs() < 1e15 {
         format!("{c:.0}")
     } else {
         format!("{c}")
