@@ -3,8 +3,9 @@
 //! - `controllability-audit [SPEC.json ...] [--samples N] [--depth K] [--seed S]
 //!   [--threads T] [--shard I/N] [--json OUT] [--tolerance TOL]`
 //! - `audit-merge A.json B.json ... [--json OUT]`
-//! - `brackets SPEC.json --depth K [--at name=value,...] [--json]`
-//! - `stlc SPEC.json --depth K [--at name=value,...]`
+//! - `brackets SPEC.json --depth K [--at name=value,...] [--json]` and
+//!   `stlc SPEC.json --depth K [--at name=value,...]`: `chaplygin brackets` / `chaplygin
+//!   stlc` (the logic is in `chaplygin_cli::brackets`).
 //! - `bench-lie [--points N]`: the bracket + rank throughput of the knife edge on the torus
 //!   and the rolling disk on the sphere.
 //! - `reproduce [--out DIR] [--check]`: the dissertation's worked examples, figures and
@@ -18,10 +19,8 @@ use chaplygin_lie::audit::{AuditFile, AuditOptions, audit, markdown_table, merge
 use chaplygin_lie::builtin::{
     Built, BuiltinRequest, SplitMix, SurfaceSpec, build, default_requests,
 };
-use chaplygin_lie::field::format_field_normal;
 use chaplygin_lie::rank::{RankOptions, RankSummary};
 use chaplygin_lie::spec::{Loaded, load_path};
-use chaplygin_lie::sussmann::sussmann;
 use std::io::IsTerminal;
 use std::time::Instant;
 
@@ -89,8 +88,8 @@ fn main() -> Result<()> {
     match command.as_str() {
         "controllability-audit" => controllability_audit(rest),
         "audit-merge" => audit_merge(rest),
-        "brackets" => brackets(rest),
-        "stlc" => stlc(rest),
+        "brackets" => lie_command(chaplygin_cli::brackets::Which::Brackets, rest),
+        "stlc" => lie_command(chaplygin_cli::brackets::Which::Stlc, rest),
         "bench-lie" => bench(rest),
         "reproduce" => reproduce::command(rest),
         other => bail!("unknown command `{other}`"),
@@ -215,129 +214,11 @@ fn audit_merge(raw: &[String]) -> Result<()> {
     Ok(())
 }
 
-/// `--at name=value,...` overrides states of a base point (see below).
-fn point(loaded: &Loaded, at: Option<&str>) -> Result<Option<Vec<f64>>> {
-    let Some(at) = at else {
-        return Ok(loaded.equilibrium.clone());
-    };
-    let state = &loaded.built.symbolic.state;
-    // Base point: the file's equilibrium, else the first seeded sample of Q (so for a
-    // built-in system `--at omega_r=0,omega_s=0` is a point of Q at rest).
-    let mut q = loaded
-        .equilibrium
-        .clone()
-        .or_else(|| (loaded.built.sampler)(SplitMix::for_sample(0, 0).next_u64()))
-        .unwrap_or_else(|| vec![0.0; state.len()]);
-    for part in at.split(',').filter(|p| !p.trim().is_empty()) {
-        let (name, value) = part
-            .split_once('=')
-            .ok_or_else(|| anyhow!("--at: expected name=value, found `{part}`"))?;
-        let i = state
-            .iter()
-            .position(|s| s == name.trim())
-            .ok_or_else(|| anyhow!("--at: `{name}` is not a state ({})", state.join(", ")))?;
-        q[i] = value
-            .trim()
-            .parse()
-            .with_context(|| format!("--at {name}"))?;
-    }
-    Ok(Some(q))
-}
-
-fn brackets(raw: &[String]) -> Result<()> {
-    let args = Args::parse(raw, &["json"])?;
-    args.check_known(&["depth", "at", "json", "tolerance"])?;
-    let [path] = args.positional.as_slice() else {
-        bail!("usage: cargo xtask brackets SPEC.json --depth K [--at name=value,...] [--json]");
-    };
-    let loaded = load(path)?;
-    let depth = args.number("depth")?.unwrap_or(loaded.built.depth);
-    let analysis = Analysis::lyndon(&loaded.built.symbolic, depth)?;
-    let mut options = RankOptions::default();
-    if let Some(t) = args.number("tolerance")? {
-        options.tolerance = t;
-    }
-    let at = args
-        .get("at")
-        .map(|_| point(&loaded, args.get("at")))
-        .transpose()?
-        .flatten();
-    let rank = at
-        .as_ref()
-        .map(|q| analysis.rank_at(q, &options))
-        .transpose()?;
-    let listed: Vec<serde_json::Value> = analysis
-        .brackets()
-        .iter()
-        .map(|b| {
-            serde_json::json!({
-                "bracket": b.label,
-                "drift_degree": b.drift_degree,
-                "control_degrees": b.control_degrees,
-                "bad": b.is_bad(),
-                "field": format_field_normal(&b.field),
-            })
-        })
-        .collect();
-    if args.has("json") {
-        let out = serde_json::json!({"system": loaded.built.symbolic.name, "depth": depth,
-            "brackets": listed, "at": at, "rank": rank});
-        println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(());
-    }
-    println!(
-        "{} (state {}), depth {depth}",
-        loaded.built.symbolic.name,
-        loaded.built.symbolic.state.join(", ")
-    );
-    for b in analysis.brackets() {
-        println!("{:<24} = {}", b.label, format_field_normal(&b.field));
-    }
-    if let Some(r) = rank {
-        println!(
-            "at {:?}: rank {} of {} (T_qQ dim {}), margin {:.3e}, singular values {:?}",
-            at.unwrap_or_default(),
-            r.summary.rank,
-            r.dimension,
-            r.summary.tangent_dimension,
-            r.summary.margin,
-            r.singular_values
-        );
-    }
-    Ok(())
-}
-
-fn stlc(raw: &[String]) -> Result<()> {
-    let args = Args::parse(raw, &["json"])?;
-    args.check_known(&["depth", "at", "json", "tolerance"])?;
-    let [path] = args.positional.as_slice() else {
-        bail!("usage: cargo xtask stlc SPEC.json --depth K [--at name=value,...]");
-    };
-    let loaded = load(path)?;
-    let depth = args.number("depth")?.unwrap_or(loaded.built.depth);
-    let q0 = point(&loaded, args.get("at"))?
-        .ok_or_else(|| anyhow!("no equilibrium: give \"equilibrium\" in the file or --at"))?;
-    let mut options = RankOptions::default();
-    if let Some(t) = args.number("tolerance")? {
-        options.tolerance = t;
-    }
-    let r = sussmann(&loaded.built.symbolic, &q0, depth, &options)?;
-    if args.has("json") {
-        println!("{}", serde_json::to_string_pretty(&r)?);
-        return Ok(());
-    }
-    println!("{} at {q0:?}, depth {depth}", loaded.built.symbolic.name);
-    println!(
-        "accessibility rank {} of {}; good brackets span {}",
-        r.accessibility_rank, r.dimension, r.good_rank
-    );
-    for b in &r.bad {
-        println!(
-            "  bad {:<24} |B| = {:.3e}  residual {:.3e}  {}",
-            b.label, b.norm, b.residual, b.reason
-        );
-    }
-    println!("verdict: {} ({})", r.verdict, r.explanation);
+/// `cargo xtask brackets` / `cargo xtask stlc`: the `chaplygin brackets` / `chaplygin
+/// stlc` commands of the CLI library (`chaplygin_cli::brackets`), same arguments.
+fn lie_command(which: chaplygin_cli::brackets::Which, raw: &[String]) -> Result<()> {
+    let text = chaplygin_cli::brackets::command(which, raw).map_err(|e| anyhow!(e.one_line()))?;
+    print!("{text}");
     Ok(())
 }
 

@@ -15,7 +15,11 @@ Usage:
                                                and the path (OUT.png: a PNG)
   chaplygin plan [--pretty] REQUEST.json | -   plan from start to goal, print the plan JSON
   chaplygin plan ... --plot OUT.svg            also draw the integrated plan, goal marked
-  chaplygin help [simulate|plan]               this text, or the simulate / plan format
+  chaplygin brackets SPEC.json [--depth K] [--at name=value,...] [--json]
+                                               Lie brackets, and their rank at a point
+  chaplygin stlc SPEC.json [--depth K] [--at name=value,...] [--json]
+                                               Sussmann's check at the equilibrium
+  chaplygin help [simulate|plan|brackets|stlc] this text, or a command's format
   chaplygin --version
 
 Exit status: 0 on success, 1 for a bad request or a failed integration (one line on
@@ -78,6 +82,7 @@ enum Command {
         pretty: bool,
         plot: Option<String>,
     },
+    Lie(chaplygin_cli::brackets::Which, Vec<String>),
 }
 
 fn parse_args(args: &[String]) -> Result<Command, CliError> {
@@ -90,6 +95,7 @@ fn parse_args(args: &[String]) -> Result<Command, CliError> {
             None => Ok(Command::Help(HELP)),
             Some("simulate") => Ok(Command::Help(SIMULATE_HELP)),
             Some("plan") => Ok(Command::Help(chaplygin_cli::plan::HELP)),
+            Some("brackets" | "stlc") => Ok(Command::Help(chaplygin_cli::brackets::HELP)),
             Some(other) => Err(CliError::Usage(format!("no help for `{other}`"))),
         },
         "-V" | "--version" => Ok(Command::Version),
@@ -145,6 +151,14 @@ fn parse_args(args: &[String]) -> Result<Command, CliError> {
                 plot,
             },
         }),
+        "brackets" => Ok(Command::Lie(
+            chaplygin_cli::brackets::Which::Brackets,
+            rest.to_vec(),
+        )),
+        "stlc" => Ok(Command::Lie(
+            chaplygin_cli::brackets::Which::Stlc,
+            rest.to_vec(),
+        )),
         other => Err(CliError::Usage(format!("unknown command `{other}`"))),
     }
 }
@@ -189,6 +203,7 @@ fn run(args: &[String]) -> Result<(), CliError> {
             pretty,
             plot.as_deref().map(std::path::Path::new),
         )?),
+        Command::Lie(which, args) => print(&chaplygin_cli::brackets::command(which, &args)?),
     }
 }
 
