@@ -4,17 +4,18 @@
 use anyhow::{Result, anyhow};
 use chaplygin_cli::BuiltinSurface;
 use chaplygin_cli::plot::{Figure, Panel, PathChart, RunPlot, Samples, TimeChart};
-use chaplygin_geometry::{Hyperboloid, Plane, Sphere, Torus};
 use chaplygin_integrator::{Sample, Segment, simulate, simulate_exact};
-use chaplygin_planners::rolling_sphere::ball_state;
+use chaplygin_planners::thesis as worked;
 use chaplygin_planners::{
-    BallPlan, DiskPlan, FlagKind, KnifeEdgePlan, Plan, PlanOptions, SurfaceKind, Timing,
-    VerifiedBy, VerifyMode, default_integrator, plan_knife_edge, plan_rolling_disk,
-    plan_rolling_sphere, verify_knife_edge, verify_rolling_disk, verify_rolling_sphere,
+    BallPlan, DiskPlan, FlagKind, KnifeEdgePlan, Plan, SurfaceKind, VerifiedBy, VerifyMode,
+    default_integrator, plan_knife_edge, plan_rolling_disk, plan_rolling_sphere, verify_knife_edge,
+    verify_rolling_disk, verify_rolling_sphere,
 };
-use chaplygin_systems::{KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere};
-use nalgebra::{Matrix3, Vector3};
-use std::f64::consts::{FRAC_1_SQRT_2, PI, SQRT_2};
+use chaplygin_systems::{
+    KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere, RollingSphereState,
+};
+use nalgebra::Vector3;
+use std::f64::consts::PI;
 use std::fmt::Write as _;
 
 /// The sampling interval of every figure (300 to 1000 samples per run).
@@ -190,22 +191,6 @@ fn schedule<S, C>(
         .collect()
 }
 
-fn ke(x: [f64; 3], h: [f64; 3]) -> KnifeEdgeState {
-    KnifeEdgeState {
-        x: Vector3::from(x),
-        heading: Vector3::from(h),
-    }
-}
-
-fn disk(x: [f64; 3], h: [f64; 3]) -> RollingDiskState {
-    RollingDiskState {
-        x: Vector3::from(x),
-        heading: Vector3::from(h),
-        roll_rate: 0.0,
-        steer_rate: 0.0,
-    }
-}
-
 fn samples_of<const N: usize>(
     run: Result<chaplygin_integrator::Trajectory<N>, chaplygin_integrator::IntegratorError>,
 ) -> Result<Vec<Sample<N>>> {
@@ -272,13 +257,9 @@ enum KnifeFig {
 }
 
 struct KnifeCase {
-    id: &'static str,
+    /// The inputs, shared with the planners' tests and the benches.
+    example: worked::Example<KnifeEdgeState>,
     title: &'static str,
-    surface: SurfaceKind,
-    start: KnifeEdgeState,
-    goal: KnifeEdgeState,
-    timing: Timing,
-    project: bool,
     inputs: &'static str,
     printed: Option<(&'static str, [(f64, f64); 3])>,
     errata: &'static str,
@@ -286,29 +267,20 @@ struct KnifeCase {
 }
 
 fn knife(case: KnifeCase) -> Result<Example> {
-    let options = PlanOptions {
-        project_onto_manifold: case.project,
-        ..PlanOptions::default()
-    };
-    let plan = plan_knife_edge(
-        &case.surface,
-        &case.start,
-        &case.goal,
-        &case.timing,
-        &options,
-    )?;
+    let e = &case.example;
+    let plan = plan_knife_edge(&e.surface, &e.start, &e.goal, &e.timing, &e.options)?;
     let verification = plan
         .verification
         .as_ref()
-        .ok_or_else(|| anyhow!("{}: no verification", case.id))?;
+        .ok_or_else(|| anyhow!("{}: no verification", e.number))?;
     let dop = verify_knife_edge(
-        &case.surface,
+        &e.surface,
         &plan,
         VerifyMode::Integrate(default_integrator()),
     )?
-    .ok_or_else(|| anyhow!("{}: no DOP853 verification", case.id))?;
-    let samples = knife_samples(&case.surface, &plan)?;
-    let surface = builtin(&case.surface);
+    .ok_or_else(|| anyhow!("{}: no DOP853 verification", e.number))?;
+    let samples = knife_samples(&e.surface, &plan)?;
+    let surface = builtin(&e.surface);
     let segs = schedule(&plan, |c| c.to_vector());
     let run = RunPlot {
         surface: &surface,
@@ -323,7 +295,7 @@ fn knife(case: KnifeCase) -> Result<Example> {
             let (stem_name, number, caption) = match number {
                 Some(n) => thesis(n, caption),
                 None => (
-                    format!("ex-{}-path", case.id.replace('.', "-")),
+                    format!("ex-{}-path", e.number.replace('.', "-")),
                     None,
                     (*caption).to_owned(),
                 ),
@@ -371,7 +343,7 @@ fn knife(case: KnifeCase) -> Result<Example> {
         }
     };
     Ok(Example {
-        id: case.id,
+        id: e.number,
         title: case.title,
         inputs: format!(
             "{} Planned from x⁰ = {}, γ⁰ = {} to xᶠ = {}, γᶠ = {}.",
@@ -412,25 +384,24 @@ fn knife(case: KnifeCase) -> Result<Example> {
 
 #[allow(clippy::too_many_arguments)] // one per column of the example's description
 fn disk_example(
-    id: &'static str,
+    example: worked::Example<RollingDiskState>,
     title: &'static str,
-    surface: SurfaceKind,
-    start: RollingDiskState,
-    goal: RollingDiskState,
     inputs: &'static str,
     errata: &'static str,
     numbers: [&'static str; 3],
     extra_path: &'static str,
 ) -> Result<Example> {
-    let r = 0.2;
-    let plan: DiskPlan = plan_rolling_disk(
-        &surface,
-        r,
-        &start,
-        &goal,
-        &Timing::StepDuration(2.0),
-        &PlanOptions::default(),
-    )?;
+    let worked::Example {
+        number: id,
+        surface,
+        radius,
+        start,
+        goal,
+        timing,
+        options,
+    } = example;
+    let r = radius.ok_or_else(|| anyhow!("{id}: no disk radius"))?;
+    let plan: DiskPlan = plan_rolling_disk(&surface, r, &start, &goal, &timing, &options)?;
     let verification = plan
         .verification
         .as_ref()
@@ -567,33 +538,23 @@ fn disk_example(
 
 #[allow(clippy::too_many_arguments)]
 fn ball_example(
-    id: &'static str,
+    example: worked::Example<RollingSphereState>,
     title: &'static str,
-    surface: SurfaceKind,
-    x0: [f64; 3],
-    r0: Matrix3<f64>,
-    xf: [f64; 3],
-    rf: Matrix3<f64>,
     inputs: &'static str,
     errata: &'static str,
     figures: Vec<(&'static str, &'static str, BallFig)>,
 ) -> Result<Example> {
-    let r_s = 2.0;
-    let state = |x: [f64; 3], r: Matrix3<f64>| match &surface {
-        SurfaceKind::Plane(m) => Ok(ball_state(m, Vector3::from(x), r)),
-        SurfaceKind::Sphere(m) => Ok(ball_state(m, Vector3::from(x), r)),
-        _ => Err(anyhow!(
-            "{id}: the ball examples are on the plane and the sphere"
-        )),
-    };
-    let plan: BallPlan = plan_rolling_sphere(
-        &surface,
-        r_s,
-        &state(x0, r0)?,
-        &state(xf, rf)?,
-        &Timing::StepDuration(2.0),
-        &PlanOptions::default(),
-    )?;
+    let worked::Example {
+        number: id,
+        surface,
+        radius,
+        start,
+        goal,
+        timing,
+        options,
+    } = example;
+    let r_s = radius.ok_or_else(|| anyhow!("{id}: no ball radius"))?;
+    let plan: BallPlan = plan_rolling_sphere(&surface, r_s, &start, &goal, &timing, &options)?;
     let verification = plan
         .verification
         .as_ref()
@@ -710,19 +671,13 @@ enum BallFig {
 
 /// Every worked example, in the thesis's order.
 pub(crate) fn all() -> Result<Vec<Example>> {
-    let h = FRAC_1_SQRT_2;
-    let steps7 = || Timing::SwitchTimes((1..=7).map(|i| 2.0 * f64::from(i)).collect());
-    #[allow(clippy::approx_constant)] // the printed digits, on purpose
-    let printed_heading = [0.7071, -0.7071, 0.0];
+    let [k342, k353, k362, k372] = worked::knife_edge()?;
+    let [d443, d453] = worked::rolling_disk()?;
+    let [b532, b542] = worked::rolling_sphere()?;
     Ok(vec![
         knife(KnifeCase {
-            id: "3.4.2",
+            example: k342,
             title: "Knife edge on the plane",
-            surface: SurfaceKind::Plane(Plane::horizontal()),
-            start: ke([2.0, 2.0, 0.0], [0.0, 1.0, 0.0]),
-            goal: ke([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
-            timing: Timing::SwitchTimes(vec![2.0, 4.0, 6.0]),
-            project: false,
             inputs: "As printed (t = 2, 4, 6).",
             printed: Some((
                 "V = 0, 1.414, 0; ω = 1.178, 0, 1.178",
@@ -753,13 +708,8 @@ pub(crate) fn all() -> Result<Vec<Example>> {
             ],
         })?,
         knife(KnifeCase {
-            id: "3.5.3",
+            example: k353,
             title: "Knife edge on the sphere",
-            surface: SurfaceKind::Sphere(Sphere::centered(2.0)?),
-            start: ke([0.0, 0.0, 2.0], [0.0, 1.0, 0.0]),
-            goal: ke([-SQRT_2, SQRT_2, 0.0], [-h, -h, 0.0]),
-            timing: Timing::StepDuration(2.0),
-            project: false,
             inputs: "As printed (R = 2, T = 2).",
             printed: Some((
                 "V = 0, π/2, 0; ω = π/8, 0, π/4",
@@ -790,13 +740,8 @@ pub(crate) fn all() -> Result<Vec<Example>> {
             ],
         })?,
         knife(KnifeCase {
-            id: "3.6.2",
+            example: k362,
             title: "Knife edge on the hyperboloid",
-            surface: SurfaceKind::Hyperboloid(Hyperboloid::unit()),
-            start: ke([2.828, 3.0, 4.0], [0.0, 0.8, 0.6]),
-            goal: ke([2.828, -3.0, -4.0], [0.0, 0.8, 0.6]),
-            timing: steps7(),
-            project: true,
             inputs: "As printed, x⁰ = (2.828, 3, 4) and xᶠ = (2.828, −3, −4) are off the surface (φ = −0.0024; 2.828 stands for 2√2) and are projected onto Q; t = 2, 4, …, 14; first family of rulings.",
             printed: None,
             errata: "x⁰ off the surface as printed; rulings x₃ = a v (the printed ±v give one family); waist point by atan2; γ¹ from the ruling (0/0 on the waist); V₄ by atan2, signed; step 5 turns from S(e₃)ν², sets ω₅; step 1 \"go to Step 3\" is Step 2",
@@ -812,13 +757,8 @@ pub(crate) fn all() -> Result<Vec<Example>> {
             ],
         })?,
         knife(KnifeCase {
-            id: "3.7.2",
+            example: k372,
             title: "Knife edge on the torus",
-            surface: SurfaceKind::Torus(Torus::new(5.0, 2.0)?),
-            start: ke([-3.0, 4.0, 2.0], printed_heading),
-            goal: ke([5.0, 0.0, 2.0], printed_heading),
-            timing: steps7(),
-            project: true,
             inputs: "As printed (R = 5, r = 2, t = 2, 4, …, 14); the heading (0.7071, −0.7071, 0) is unit only to 1e-5 and is projected onto Q.",
             printed: None,
             errata: "u⁰, uᶠ and (3.35), (3.37), (3.39) by atan2; σ¹, σ⁵, σ⁶ not unit as printed (|S(ν⁰)ν¹| = |sin v⁰|); worked in the surface parameters (u, v), exact on the equators and for u⁰ = uᶠ, uᶠ ± π",
@@ -838,35 +778,24 @@ pub(crate) fn all() -> Result<Vec<Example>> {
             ],
         })?,
         disk_example(
-            "4.4.3",
+            d443,
             "Rolling disk on the plane",
-            SurfaceKind::Plane(Plane::horizontal()),
-            disk([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
-            disk([5.0, 10.0, 0.0], [1.0, 0.0, 0.0]),
             "As printed.",
             "ω_s¹, ω_r², ω_s³ by atan2; (4.9) right as printed; the [g₂, f] bracket of 4.4.1 has one 0 too many (typesetting)",
             ["4.4", "4.5", "4.6"],
             "Path in the plane (not a figure of the thesis).",
         )?,
         disk_example(
-            "4.5.3",
+            d453,
             "Rolling disk on the sphere",
-            SurfaceKind::Sphere(Sphere::centered(2.0)?),
-            disk([0.0, 0.0, 2.0], [1.0, 0.0, 0.0]),
-            disk([SQRT_2, -SQRT_2, 0.0], [h, h, 0.0]),
             "As printed (R = 2).",
             "atan2 for ω_s¹, ω_r², ω_s³; σ¹ = S(n⁰)nᶠ normalised (printed unnormalised: γ¹ of length sin(arc))",
             ["4.8", "4.9", "4.10"],
             "Path on the sphere (not a figure of the thesis).",
         )?,
         ball_example(
-            "5.3.2",
+            b532,
             "Rolling sphere on the plane",
-            SurfaceKind::Plane(Plane::horizontal()),
-            [0.0, 0.0, 0.0],
-            Matrix3::new(0.0, h, h, 0.0, h, -h, -1.0, 0.0, 0.0),
-            [5.0, 8.0, 0.0],
-            Matrix3::new(-h, 0.0, h, -h, 0.0, -h, 0.0, -1.0, 0.0),
             "As printed (R⁰, Rᶠ as printed).",
             "atan2 everywhere (plain atan leaves the final attitude π off); (5.11)-(5.12) underdetermined, closed form for x³; step 6's x⁵ is x⁶",
             vec![
@@ -884,13 +813,8 @@ pub(crate) fn all() -> Result<Vec<Example>> {
             ],
         )?,
         ball_example(
-            "5.4.2",
+            b542,
             "Rolling sphere on the sphere",
-            SurfaceKind::Sphere(Sphere::centered(10.0)?),
-            [10.0, 0.0, 0.0],
-            Matrix3::new(h, h, 0.0, -h, h, 0.0, 0.0, 0.0, 1.0),
-            [10.0 / 3f64.sqrt(), 10.0 / 3f64.sqrt(), 10.0 / 3f64.sqrt()],
-            Matrix3::identity(),
             "As printed (R_s = 10).",
             "the printed twist (steps 5-9) does not close on the sphere (the printed plan ends 0.034 from xᶠ, 0.064 rad off): twist at x², slip, Brent on the twist angle; the slip rotates the attitude; x³ exists under a condition other than (5.19); norms where dot products are printed",
             vec![
