@@ -30,7 +30,7 @@
 use crate::error::GeometryError;
 use crate::s2::any_perpendicular;
 use crate::surface::Surface;
-use crate::surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus};
+use crate::surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus, positive};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rand::Rng;
 use std::f64::consts::PI;
@@ -125,23 +125,6 @@ pub fn sample_unit_tangent<M: Surface, R: Rng + ?Sized>(
     Ok(a * angle.cos() + b * angle.sin())
 }
 
-fn require_extent(
-    surface: &'static str,
-    parameter: &'static str,
-    value: f64,
-) -> Result<f64, GeometryError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(GeometryError::InvalidParameter {
-            surface,
-            parameter,
-            value,
-            requirement: "must be finite and > 0",
-        })
-    }
-}
-
 /// A point of `plane`, uniform on the square of half-width `half_width` about
 /// [`Plane::point`] with sides along `a = any_perpendicular(n)` and `n x a`.
 ///
@@ -152,7 +135,7 @@ pub fn sample_plane_point<R: Rng + ?Sized>(
     half_width: f64,
     rng: &mut R,
 ) -> Result<Vector3<f64>, GeometryError> {
-    let h = require_extent("plane", "half_width", half_width)?;
+    let h = positive("plane", "half_width", half_width)?;
     Ok(plane_square(plane, h, rng))
 }
 
@@ -174,7 +157,7 @@ pub fn sample_cylinder_point<R: Rng + ?Sized>(
     half_height: f64,
     rng: &mut R,
 ) -> Result<Vector3<f64>, GeometryError> {
-    let h = require_extent("cylinder", "half_height", half_height)?;
+    let h = positive("cylinder", "half_height", half_height)?;
     Ok(cylinder_band(cylinder, h, rng))
 }
 
@@ -197,7 +180,7 @@ pub fn sample_hyperboloid_point<R: Rng + ?Sized>(
     half_height: f64,
     rng: &mut R,
 ) -> Result<Vector3<f64>, GeometryError> {
-    let h = require_extent("hyperboloid", "half_height", half_height)?;
+    let h = positive("hyperboloid", "half_height", half_height)?;
     Ok(hyperboloid_band(hyperboloid, h, rng))
 }
 

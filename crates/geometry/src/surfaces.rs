@@ -12,7 +12,8 @@ use crate::surface::{Surface, normal_and_jacobian_from_derivatives};
 use crate::vector::norm;
 use nalgebra::{Matrix3, Vector3};
 
-fn positive(
+/// `value` if finite and positive, else the typed error naming the surface parameter.
+pub(crate) fn positive(
     surface: &'static str,
     parameter: &'static str,
     value: f64,
