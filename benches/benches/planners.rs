@@ -8,88 +8,59 @@
 use chaplygin_planners::{
     PlanOptions, VerifyMode, plan_knife_edge, plan_rolling_disk, plan_rolling_sphere, thesis,
 };
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{
+    BenchmarkGroup, Criterion, criterion_group, criterion_main, measurement::WallTime,
+};
 use std::hint::black_box;
 
-fn unverified(options: &PlanOptions) -> PlanOptions {
-    PlanOptions {
+/// `name` (planning only) and `name_verified` (with the example's own verification).
+fn pair<R>(
+    group: &mut BenchmarkGroup<'_, WallTime>,
+    name: String,
+    options: &PlanOptions,
+    plan: impl Fn(&PlanOptions) -> R,
+) {
+    let quick = PlanOptions {
         verify: VerifyMode::None,
         ..*options
-    }
+    };
+    group.bench_function(name.clone(), |b| b.iter(|| plan(black_box(&quick))));
+    group.bench_function(format!("{name}_verified"), |b| {
+        b.iter(|| plan(black_box(options)))
+    });
 }
 
 fn planners(c: &mut Criterion) {
     let mut group = c.benchmark_group("plan");
     for e in thesis::knife_edge().unwrap_or_else(|err| unreachable!("{err}")) {
-        let quick = unverified(&e.options);
-        group.bench_function(format!("knife_edge_{}", e.number), |b| {
-            b.iter(|| plan_knife_edge(&e.surface, black_box(&e.start), &e.goal, &e.timing, &quick))
-        });
-        group.bench_function(format!("knife_edge_{}_verified", e.number), |b| {
-            b.iter(|| {
-                plan_knife_edge(
-                    &e.surface,
-                    black_box(&e.start),
-                    &e.goal,
-                    &e.timing,
-                    &e.options,
-                )
-            })
-        });
+        pair(
+            &mut group,
+            format!("knife_edge_{}", e.number),
+            &e.options,
+            |o| plan_knife_edge(&e.surface, &e.start, &e.goal, &e.timing, o),
+        );
     }
     for e in thesis::rolling_disk().unwrap_or_else(|err| unreachable!("{err}")) {
-        let (r, quick) = (e.radius.unwrap_or(0.2), unverified(&e.options));
-        group.bench_function(format!("rolling_disk_{}", e.number), |b| {
-            b.iter(|| {
-                plan_rolling_disk(
-                    &e.surface,
-                    r,
-                    black_box(&e.start),
-                    &e.goal,
-                    &e.timing,
-                    &quick,
-                )
-            })
-        });
-        group.bench_function(format!("rolling_disk_{}_verified", e.number), |b| {
-            b.iter(|| {
-                plan_rolling_disk(
-                    &e.surface,
-                    r,
-                    black_box(&e.start),
-                    &e.goal,
-                    &e.timing,
-                    &e.options,
-                )
-            })
-        });
+        let r = e
+            .radius
+            .unwrap_or_else(|| unreachable!("disk examples have a radius"));
+        pair(
+            &mut group,
+            format!("rolling_disk_{}", e.number),
+            &e.options,
+            |o| plan_rolling_disk(&e.surface, r, &e.start, &e.goal, &e.timing, o),
+        );
     }
     for e in thesis::rolling_sphere().unwrap_or_else(|err| unreachable!("{err}")) {
-        let (r, quick) = (e.radius.unwrap_or(2.0), unverified(&e.options));
-        group.bench_function(format!("rolling_sphere_{}", e.number), |b| {
-            b.iter(|| {
-                plan_rolling_sphere(
-                    &e.surface,
-                    r,
-                    black_box(&e.start),
-                    &e.goal,
-                    &e.timing,
-                    &quick,
-                )
-            })
-        });
-        group.bench_function(format!("rolling_sphere_{}_verified", e.number), |b| {
-            b.iter(|| {
-                plan_rolling_sphere(
-                    &e.surface,
-                    r,
-                    black_box(&e.start),
-                    &e.goal,
-                    &e.timing,
-                    &e.options,
-                )
-            })
-        });
+        let r = e
+            .radius
+            .unwrap_or_else(|| unreachable!("ball examples have a radius"));
+        pair(
+            &mut group,
+            format!("rolling_sphere_{}", e.number),
+            &e.options,
+            |o| plan_rolling_sphere(&e.surface, r, &e.start, &e.goal, &e.timing, o),
+        );
     }
     group.finish();
 }
