@@ -78,13 +78,32 @@ impl Args {
     }
 }
 
+const USAGE: &str = "\
+cargo xtask <command> [options]
+
+  controllability-audit [SPEC.json ...] [--samples N] [--depth K] [--seed S]
+        [--threads T] [--shard I/N] [--json OUT] [--tolerance TOL] [--keep-margins]
+      rank sweeps over seeded configurations of every built-in system (or of SPEC.json
+      files); Markdown table on stdout, progress on stderr, JSON report with --json
+  audit-merge A.json B.json ... [--json OUT]     merge shard reports exactly
+  brackets SPEC.json --depth K [--at name=value,...] [--json]
+  stlc SPEC.json --depth K [--at name=value,...]  Sussmann's check at the equilibrium
+  bench-lie [--points N] [--threads T] [--only SYSTEM]
+  reproduce [--out DIR] [--check]                every worked example, figure and docs/examples.md
+  soak [--steps N] [--only SYSTEM|SURFACE] [--json OUT|-]   long projected runs
+
+See docs/lie.md, docs/brackets.md and docs/reliability.md.";
+
 fn main() -> Result<()> {
     let raw: Vec<String> = std::env::args().skip(1).collect();
+    let wants_help = |a: &String| matches!(a.as_str(), "-h" | "--help" | "help");
     let Some((command, rest)) = raw.split_first() else {
-        bail!(
-            "usage: cargo xtask <controllability-audit|audit-merge|brackets|stlc|bench-lie|reproduce> ..."
-        );
+        bail!("{USAGE}");
     };
+    if wants_help(command) || rest.iter().any(wants_help) {
+        println!("{USAGE}");
+        return Ok(());
+    }
     match command.as_str() {
         "controllability-audit" => controllability_audit(rest),
         "audit-merge" => audit_merge(rest),
