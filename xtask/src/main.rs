@@ -10,6 +10,8 @@
 //!   and the rolling disk on the sphere.
 //! - `reproduce [--out DIR] [--check]`: the dissertation's worked examples, figures and
 //!   `docs/examples.md` (see `reproduce.rs`).
+//! - `soak [--steps N] [--only SYSTEM|SURFACE] [--json OUT|-]`: 10^7 projected steps of
+//!   every system on the torus and the ellipsoid, residuals below 1e-12 (see `soak.rs`).
 
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
@@ -25,6 +27,7 @@ use std::io::IsTerminal;
 use std::time::Instant;
 
 mod reproduce;
+mod soak;
 
 struct Args {
     positional: Vec<String>,
@@ -111,6 +114,7 @@ fn main() -> Result<()> {
         "stlc" => lie_command(chaplygin_cli::brackets::Which::Stlc, rest),
         "bench-lie" => bench(rest),
         "reproduce" => reproduce::command(rest),
+        "soak" => soak::run(rest),
         other => bail!("unknown command `{other}`"),
     }
 }

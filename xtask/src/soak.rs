@@ -1,0 +1,324 @@
+//! `cargo xtask soak [--steps N] [--only SYSTEM] [--json OUT|-]`: long runs of every
+//! system (knife edge, rolling disk, rolling sphere) on the torus `R = 5, r = 2` and the
+//! ellipsoid `(2, 1.5, 1)`, `N = 10^7` fixed steps each (RK4; RKMK4 for the ball) with
+//! projection onto `Q` after every step. Every residual the integrator records (at the
+//! start and after every step) must stay below [`TOLERANCE`]; the run prints its
+//! throughput as a table and, with `--json`, as JSON (`-`: on stdout after the table).
+//!
+//! The controls change every `N / 100` steps (seeded by the segment index, no RNG), so the
+//! paths wander over the surfaces; the disk's accelerations alternate in sign, so its
+//! rates stay bounded. The step is `2^-7` (exact in binary, so every segment is a whole
+//! number of steps and the step count is exactly `N`).
+
+use anyhow::{Result, bail};
+use chaplygin_geometry::{Ellipsoid, Surface, Torus};
+use chaplygin_integrator::{IntegratorConfig, Method, Segment, simulate, simulate_rolling_sphere};
+use chaplygin_systems::{
+    KnifeEdge, KnifeEdgeState, Residuals, RollingDisk, RollingDiskState, RollingSphere,
+    RollingSphereState,
+};
+use nalgebra::{Matrix3, SVector, Vector2, Vector3};
+use std::time::Instant;
+
+/// The bound on every residual (`|phi|`, unit and tangent headings / frames, `R^T R - I`):
+/// the projection restores `Q` to rounding after every step (a few `1e-15` on these
+/// surfaces of size 1-7), so `1e-12` leaves three orders for accumulation over 10^7 steps
+/// and would catch any drift of the projection.
+pub(crate) const TOLERANCE: f64 = 1e-12;
+
+/// The fixed step (exact in binary).
+const DT: f64 = 1.0 / 128.0;
+
+/// Segments per run.
+const SEGMENTS: usize = 100;
+
+struct Outcome {
+    system: &'static str,
+    surface: &'static str,
+    method: &'static str,
+    steps: usize,
+    evaluations: usize,
+    seconds: f64,
+    max: Residuals,
+}
+
+impl Outcome {
+    fn steps_per_second(&self) -> f64 {
+        self.steps as f64 / self.seconds
+    }
+    fn passes(&self) -> bool {
+        self.max.max() < TOLERANCE
+    }
+}
+
+fn config(method: Method, steps: usize) -> IntegratorConfig {
+    IntegratorConfig {
+        method,
+        project: true,
+        max_steps: steps + SEGMENTS,
+        ..IntegratorConfig::default()
+    }
+}
+
+/// `SEGMENTS` segments of `steps / SEGMENTS` steps each, controls `u(k)`.
+fn schedule(steps: usize, u: impl Fn(f64) -> Vector2<f64>) -> Vec<Segment<2>> {
+    let per = (steps / SEGMENTS).max(1);
+    (0..steps.div_ceil(per))
+        .map(|k| Segment {
+            duration: per.min(steps - k * per) as f64 * DT,
+            controls: u(k as f64),
+        })
+        .collect()
+}
+
+fn knife_edge<M: Surface + Clone>(
+    m: &M,
+    x: Vector3<f64>,
+    heading: Vector3<f64>,
+    steps: usize,
+) -> Result<(Residuals, usize, usize, f64)> {
+    let sys = KnifeEdge::new(m.clone());
+    let q0 = KnifeEdgeState { x, heading }.to_vector();
+    let segs = schedule(steps, |k| Vector2::new(1.0, 0.3 * (1.7 * k).cos()));
+    timed(|| {
+        simulate(
+            &sys,
+            &q0,
+            &segs,
+            &config(Method::Rk4 { dt: DT }, steps),
+            None,
+        )
+    })
+}
+
+fn rolling_disk<M: Surface + Clone>(
+    m: &M,
+    x: Vector3<f64>,
+    heading: Vector3<f64>,
+    steps: usize,
+) -> Result<(Residuals, usize, usize, f64)> {
+    let sys = RollingDisk::new(m.clone(), 0.2)?;
+    let q0 = RollingDiskState {
+        x,
+        heading,
+        roll_rate: 5.0,
+        steer_rate: 0.2,
+    }
+    .to_vector();
+    // Alternating accelerations: over a segment of ~780 s the roll rate moves by
+    // +-0.5 and back, the steering rate by at most 0.4.
+    let segs = schedule(steps, |k| {
+        let sign = if (k as usize) % 2 == 0 { 1.0 } else { -1.0 };
+        Vector2::new(sign * 6.4e-4, sign * 5e-4 * (0.9 * k).cos())
+    });
+    timed(|| {
+        simulate(
+            &sys,
+            &q0,
+            &segs,
+            &config(Method::Rk4 { dt: DT }, steps),
+            None,
+        )
+    })
+}
+
+fn rolling_sphere<M: Surface + Clone>(
+    m: &M,
+    x: Vector3<f64>,
+    steps: usize,
+) -> Result<(Residuals, usize, usize, f64)> {
+    let sys = RollingSphere::new(m.clone(), 0.3)?;
+    let q0 = RollingSphereState::with_default_frame(m, x, Matrix3::identity()).to_vector();
+    let segs = schedule(steps, |k| {
+        Vector2::new(0.5 * (1.3 * k).cos(), 1.0 + 0.3 * (0.7 * k).sin())
+    });
+    timed(|| {
+        simulate_rolling_sphere(
+            &sys,
+            &q0,
+            &segs,
+            &config(Method::Rkmk4 { dt: DT }, steps),
+            None,
+        )
+    })
+}
+
+fn timed<const N: usize>(
+    run: impl FnOnce() -> Result<
+        chaplygin_integrator::Trajectory<N>,
+        chaplygin_integrator::IntegratorError,
+    >,
+) -> Result<(Residuals, usize, usize, f64)> {
+    let t = Instant::now();
+    let traj = run()?;
+    let seconds = t.elapsed().as_secs_f64();
+    let _: SVector<f64, N> = traj.final_state;
+    Ok((traj.max_residuals, traj.steps, traj.evaluations, seconds))
+}
+
+fn json_number(v: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number)
+}
+
+fn residuals_json(r: &Residuals) -> serde_json::Value {
+    let mut o = serde_json::Map::new();
+    o.insert("phi".into(), json_number(r.surface));
+    for (name, v) in [
+        ("unit", r.unit),
+        ("tangent", r.tangent),
+        ("frame", r.frame),
+        ("rotation", r.rotation),
+    ] {
+        if let Some(v) = v {
+            o.insert(name.into(), json_number(v));
+        }
+    }
+    serde_json::Value::Object(o)
+}
+
+/// `cargo xtask soak`.
+pub(crate) fn run(raw: &[String]) -> Result<()> {
+    let args = crate::Args::parse(raw, &[])?;
+    args.check_known(&["steps", "only", "json"])?;
+    let steps: usize = args.number("steps")?.unwrap_or(10_000_000);
+    if steps == 0 {
+        bail!("--steps must be >= 1");
+    }
+    let only = args.get("only");
+    let torus = Torus::new(5.0, 2.0)?;
+    let ellipsoid = Ellipsoid::new([2.0, 1.5, 1.0])?;
+    // Starts: on the outer equator of the torus / the tip of the ellipsoid's long axis,
+    // heading tilted out of the horizontal (both normals are e1 there).
+    let (xt, xe) = (Vector3::new(7.0, 0.0, 0.0), Vector3::new(2.0, 0.0, 0.0));
+    let heading = Vector3::new(0.0, 0.6, 0.8);
+    type Job<'a> = (
+        &'static str,
+        &'static str,
+        &'static str,
+        Box<dyn Fn() -> Result<(Residuals, usize, usize, f64)> + 'a>,
+    );
+    let jobs: Vec<Job<'_>> = vec![
+        (
+            "knife_edge",
+            "torus",
+            "rk4",
+            Box::new(|| knife_edge(&torus, xt, heading, steps)),
+        ),
+        (
+            "knife_edge",
+            "ellipsoid",
+            "rk4",
+            Box::new(|| knife_edge(&ellipsoid, xe, heading, steps)),
+        ),
+        (
+            "rolling_disk",
+            "torus",
+            "rk4",
+            Box::new(|| rolling_disk(&torus, xt, heading, steps)),
+        ),
+        (
+            "rolling_disk",
+            "ellipsoid",
+            "rk4",
+            Box::new(|| rolling_disk(&ellipsoid, xe, heading, steps)),
+        ),
+        (
+            "rolling_sphere",
+            "torus",
+            "rkmk4",
+            Box::new(|| rolling_sphere(&torus, xt, steps)),
+        ),
+        (
+            "rolling_sphere",
+            "ellipsoid",
+            "rkmk4",
+            Box::new(|| rolling_sphere(&ellipsoid, xe, steps)),
+        ),
+    ];
+    println!(
+        "soak: {steps} steps per run, dt = 2^-7, projection after every step, tolerance {TOLERANCE:e}"
+    );
+    println!(
+        "| system | surface | method | steps | seconds | steps/s | max residual | worst kind | pass |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut outcomes = Vec::new();
+    for (system, surface, method, job) in &jobs {
+        if only.is_some_and(|o| o != *system && o != *surface) {
+            continue;
+        }
+        let (max, steps_done, evaluations, seconds) = job()?;
+        let o = Outcome {
+            system,
+            surface,
+            method,
+            steps: steps_done,
+            evaluations,
+            seconds,
+            max,
+        };
+        let kinds = [
+            ("phi", Some(o.max.surface)),
+            ("unit", o.max.unit),
+            ("tangent", o.max.tangent),
+            ("frame", o.max.frame),
+            ("rotation", o.max.rotation),
+        ];
+        let worst = kinds.iter().filter_map(|(n, v)| v.map(|v| (*n, v))).fold(
+            ("phi", f64::NEG_INFINITY),
+            |a, b| if b.1 > a.1 { b } else { a },
+        );
+        println!(
+            "| {} | {} | {} | {} | {:.2} | {:.3e} | {:.2e} | {} | {} |",
+            o.system,
+            o.surface,
+            o.method,
+            o.steps,
+            o.seconds,
+            o.steps_per_second(),
+            o.max.max(),
+            worst.0,
+            if o.passes() { "yes" } else { "NO" }
+        );
+        outcomes.push(o);
+    }
+    let report = serde_json::json!({
+        "steps_requested": steps,
+        "dt": DT,
+        "tolerance": TOLERANCE,
+        "runs": outcomes.iter().map(|o| serde_json::json!({
+            "system": o.system,
+            "surface": o.surface,
+            "method": o.method,
+            "steps": o.steps,
+            "evaluations": o.evaluations,
+            "seconds": json_number(o.seconds),
+            "steps_per_second": json_number(o.steps_per_second()),
+            "max_residual": json_number(o.max.max()),
+            "max_residuals": residuals_json(&o.max),
+            "pass": o.passes(),
+        })).collect::<Vec<_>>(),
+    });
+    match args.get("json") {
+        Some("-") => println!("{report}"),
+        Some(path) => std::fs::write(path, format!("{report:#}\n"))?,
+        None => {}
+    }
+    let failed: Vec<String> = outcomes
+        .iter()
+        .filter(|o| !o.passes() || o.steps != steps)
+        .map(|o| {
+            format!(
+                "{} on the {}: max residual {:e}, {} steps",
+                o.system,
+                o.surface,
+                o.max.max(),
+                o.steps
+            )
+        })
+        .collect();
+    if !failed.is_empty() {
+        bail!("soak failed: {}", failed.join("; "));
+    }
+    Ok(())
+}
