@@ -200,9 +200,43 @@ pub fn exp(w: &Vector3<f64>) -> Matrix3<f64> {
 /// The rotation vector `w` with `exp(w) = r` and `|w| <= pi`.
 ///
 /// `r` is assumed to be a rotation; for an input that is not orthogonal the result is
-/// the log of a nearby rotation (the formulas use only its skew and symmetric parts).
+/// the log of a nearby rotation (the formulas use only its skew and symmetric parts), and
+/// where those formulas leave their domain (`|vee(r)| > 1`, entries so large that the
+/// trace overflows, ...) the log of the nearest rotation (polar decomposition of `r`
+/// scaled to entries at most 1). So every finite input gives a finite `w` with
+/// `|w| <= pi`; an input holding a NaN or an infinity gives a non-finite `w`.
 /// At exactly `pi` the sign of the axis is arbitrary.
 pub fn log(r: &Matrix3<f64>) -> Vector3<f64> {
+    let w = log_near_rotation(r);
+    let finite = |m: &Matrix3<f64>| m.iter().all(|x| x.is_finite());
+    if (w.iter().all(|x| x.is_finite()) && w.norm() <= PI * (1.0 + 4.0 * f64::EPSILON))
+        || !finite(r)
+    {
+        return w;
+    }
+    nearest_rotation(r).map_or_else(Vector3::zeros, |q| log_near_rotation(&q))
+}
+
+/// The rotation nearest to the finite `r` in the Frobenius norm (`U diag(1, 1, +-1) V^T`
+/// from the SVD of `r / max |r_ij|`, the sign flipping the smallest singular value);
+/// `None` for the zero matrix or if the SVD does not converge.
+fn nearest_rotation(r: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let scale = r.amax();
+    if scale == 0.0 {
+        return None;
+    }
+    let svd = (r / scale).try_svd(true, true, f64::EPSILON, 1000)?;
+    let (u, v_t) = (svd.u?, svd.v_t?);
+    let mut d = Matrix3::identity();
+    if (u * v_t).determinant() < 0.0 {
+        let k = svd.singular_values.imin();
+        d[(k, k)] = -1.0;
+    }
+    Some(u * d * v_t)
+}
+
+/// [`log`] by the closed forms, for a rotation or a matrix near one.
+fn log_near_rotation(r: &Matrix3<f64>) -> Vector3<f64> {
     let v = vee(r); // sin(t) * axis
     let c = 0.5 * (r.trace() - 1.0); // cos(t)
     let s = v.norm();
