@@ -88,7 +88,12 @@ fn align(b: &Vector3<f64>, n: &Vector3<f64>) -> (Vector3<f64>, f64, bool) {
     } else if s <= NULL_TOLERANCE {
         (s2::any_perpendicular(n), angle, true)
     } else {
-        (cross / s, angle, false)
+        // Nearly opposite (`angle` near pi), `b x n` is small and its rounding, relative
+        // size `eps / |b x n|`, tilts the axis out of the tangent plane; the half turn
+        // then misses `n` by that much (4.9e-6 at 1e-12 from opposite). The axis is
+        // tangent by construction: its normal component is rounding, removed.
+        let axis = cross - n * n.dot(&cross);
+        (axis / axis.norm(), angle, false)
     }
 }
 
