@@ -207,11 +207,10 @@ pub fn exp(w: &Vector3<f64>) -> Matrix3<f64> {
 /// `|w| <= pi`; an input holding a NaN or an infinity gives a non-finite `w`.
 /// At exactly `pi` the sign of the axis is arbitrary.
 pub fn log(r: &Matrix3<f64>) -> Vector3<f64> {
+    // |w|^2 <= (pi (1 + 4 eps))^2 is false for a NaN or infinite w: no sqrt on the hot path.
+    const LIMIT: f64 = (PI * (1.0 + 4.0 * f64::EPSILON)) * (PI * (1.0 + 4.0 * f64::EPSILON));
     let w = log_near_rotation(r);
-    let finite = |m: &Matrix3<f64>| m.iter().all(|x| x.is_finite());
-    if (w.iter().all(|x| x.is_finite()) && w.norm() <= PI * (1.0 + 4.0 * f64::EPSILON))
-        || !finite(r)
-    {
+    if w.norm_squared() <= LIMIT || !r.iter().all(|x| x.is_finite()) {
         return w;
     }
     nearest_rotation(r).map_or_else(Vector3::zeros, |q| log_near_rotation(&q))
