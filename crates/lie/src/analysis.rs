@@ -8,7 +8,7 @@
 
 use crate::basis::{BracketTerm, lyndon_basis};
 use crate::field::SymbolicSystem;
-use crate::rank::{RankOptions, RankSummary, RankWorkspace};
+use crate::rank::{LaneRank, RankOptions, RankSummary, RankWorkspace};
 use crate::tape::{BatchScratch, LANES, Tape, TapeError};
 use serde::Serialize;
 use thiserror::Error;
@@ -69,8 +69,17 @@ pub struct RankReport {
 pub struct BatchWorkspace {
     scratch: BatchScratch,
     rank: RankWorkspace,
+    lanes: Box<LaneRank<GROUP>>,
     fields: Vec<f64>,
     jac: Vec<f64>,
+}
+
+/// Lanes per rank kernel call (a divisor of [`LANES`]).
+const GROUP: usize = LANES;
+
+thread_local! {
+    static RANK_WORKSPACE: std::cell::RefCell<RankWorkspace> =
+        std::cell::RefCell::new(RankWorkspace::default());
 }
 
 /// Bracket values, constraint Jacobian and constraint values at one point.
@@ -205,12 +214,21 @@ impl Analysis {
     /// The rank of the brackets at `q` in `T_q Q`, with singular values and margin.
     pub fn rank_at(&self, q: &[f64], options: &RankOptions) -> Result<RankReport, AnalysisError> {
         let (fields, jac, _) = self.evaluate(q)?;
-        let mut ws = RankWorkspace::default();
-        let summary = ws.rank(self.n, &fields, &jac, options);
+        // One workspace per thread: no allocation per point once warmed up.
+        let (summary, singular_values) = RANK_WORKSPACE.with(|cell| {
+            let mut fresh = RankWorkspace::default();
+            let mut guard = cell.try_borrow_mut();
+            let ws = match guard {
+                Ok(ref mut ws) => &mut **ws,
+                Err(_) => &mut fresh,
+            };
+            let summary = ws.rank(self.n, &fields, &jac, options);
+            (summary, ws.singular_values().to_vec())
+        });
         Ok(RankReport {
             dimension: self.system.dimension,
             summary,
-            singular_values: ws.singular_values().to_vec(),
+            singular_values,
             brackets: self.active_labels(),
             full_rank: summary.rank == self.system.dimension,
         })
@@ -221,6 +239,7 @@ impl Analysis {
         BatchWorkspace {
             scratch: self.tape.batch_scratch(),
             rank: RankWorkspace::default(),
+            lanes: Box::default(),
             fields: Vec::new(),
             jac: Vec::new(),
         }
@@ -250,13 +269,38 @@ impl Analysis {
                 }
             }
             self.tape.run_batch(&mut ws.scratch);
-            for l in 0..m {
-                ws.fields.clear();
-                self.tape.gather(&ws.scratch, 0..p * n, l, &mut ws.fields);
-                ws.jac.clear();
-                self.tape
-                    .gather(&ws.scratch, p * n..(p + self.k) * n, l, &mut ws.jac);
-                out.push(ws.rank.rank(n, &ws.fields, &ws.jac, options));
+            // All lanes at once (structure of arrays, straight from the registers);
+            // lanes the kernel cannot take (rank-deficient constraint gradients) go
+            // through the general scalar path, exactly as `rank_at` does.
+            // Groups of GROUP lanes: a group's lane vectors stay in registers.
+            let mut ok = [false; LANES];
+            let mut summaries = [RankSummary::default(); LANES];
+            if LaneRank::<GROUP>::applies(n, self.k) {
+                let (tape, scratch) = (&self.tape, &ws.scratch);
+                for g in 0..m.div_ceil(GROUP) {
+                    let lanes = g * GROUP..(g + 1) * GROUP;
+                    let pick = |o: usize| {
+                        let mut v = [0.0; GROUP];
+                        v.copy_from_slice(&tape.batch_output(scratch, o)[lanes.clone()]);
+                        v
+                    };
+                    ws.lanes.load(n, self.k, p, pick, |o| pick(p * n + o));
+                    ok[lanes.clone()].copy_from_slice(&ws.lanes.run(options));
+                    summaries[lanes].copy_from_slice(&ws.lanes.summaries[..GROUP]);
+                }
+            }
+            for (l, lane_ok) in ok.iter().enumerate().take(m) {
+                match summaries.get(l) {
+                    Some(s) if *lane_ok => out.push(*s),
+                    _ => {
+                        ws.fields.clear();
+                        self.tape.gather(&ws.scratch, 0..p * n, l, &mut ws.fields);
+                        ws.jac.clear();
+                        self.tape
+                            .gather(&ws.scratch, p * n..(p + self.k) * n, l, &mut ws.jac);
+                        out.push(ws.rank.rank_general(n, &ws.fields, &ws.jac, options));
+                    }
+                }
             }
         }
     }
@@ -314,6 +358,67 @@ mod tests {
         let r1 = Analysis::lyndon(&s, 1)
             .and_then(|a| a.rank_at(&[0.5, 0.0, 0.0], &RankOptions::default()));
         assert!(matches!(r1, Ok(r) if r.summary.rank == 3));
+    }
+
+    #[test]
+    fn lane_kernel_equals_general_path_on_every_builtin() {
+        use crate::builtin::{BuiltinRequest, SplitMix, SurfaceSpec, build, default_requests};
+        let mut requests = default_requests();
+        for system in ["knife_edge_sigma", "rolling_sphere_framed"] {
+            requests.push(BuiltinRequest {
+                system: system.into(),
+                surface: SurfaceSpec::Sphere { radius: 1.0 },
+                disk_radius: None,
+                ball_radius: None,
+                depth: None,
+            });
+        }
+        let options = RankOptions::default();
+        for request in &requests {
+            let built = build(request);
+            assert!(built.is_ok(), "{request:?}");
+            let Ok(built) = built else { continue };
+            let a = Analysis::lyndon(&built.symbolic, built.depth);
+            assert!(a.is_ok(), "{request:?}");
+            let Ok(a) = a else { continue };
+            // 40 points: one full batch of 32 and a partial one.
+            let points: Vec<f64> = (0..40u64)
+                .filter_map(|i| (built.sampler)(SplitMix::for_sample(5, i).next_u64()))
+                .flatten()
+                .collect();
+            let mut ws = a.workspace();
+            let mut out = Vec::new();
+            a.rank_batch(&points, &options, &mut ws, &mut out);
+            assert_eq!(out.len() * a.n, points.len());
+            let mut general = RankWorkspace::default();
+            for (q, fast) in points.chunks(a.n).zip(&out) {
+                let single = a.rank_at(q, &options);
+                assert!(
+                    matches!(single, Ok(ref s) if s.summary == *fast),
+                    "{request:?}"
+                );
+                let Ok(single) = single else { continue };
+                let Ok((fields, jac, _)) = a.evaluate(q) else {
+                    continue;
+                };
+                let g = general.rank_general(a.n, &fields, &jac, &options);
+                let what = format!("{} on {} at {q:?}", built.system, built.surface);
+                assert_eq!(
+                    (fast.tangent_dimension, fast.rank),
+                    (g.tangent_dimension, g.rank),
+                    "{what}"
+                );
+                for (x, y) in single.singular_values.iter().zip(general.singular_values()) {
+                    assert!((x - y).abs() <= 1e-12 * g.s_max, "{what}: {x} vs {y}");
+                }
+                assert!((fast.margin - g.margin).abs() <= 1e-10, "{what}");
+                assert!((fast.s_max - g.s_max).abs() <= 1e-12 * g.s_max, "{what}");
+                assert!(
+                    (fast.normal_residual - g.normal_residual).abs() <= 1e-12,
+                    "{what}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -49,7 +49,7 @@ impl Default for RankOptions {
 }
 
 /// The result of one rank computation (singular values in the workspace).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct RankSummary {
     /// `dim T_q Q` found from the constraints (`n - rank C`).
     pub tangent_dimension: usize,
@@ -73,6 +73,7 @@ pub struct RankWorkspace {
     fields: Vec<f64>,
     x: Vec<f64>,
     sv: Vec<f64>,
+    lanes: LaneRank<1>,
 }
 
 impl RankWorkspace {
@@ -272,7 +273,34 @@ impl RankWorkspace {
 
     /// Rank, margin and singular values of `p` fields at a point of `Q` (see
     /// [`tangent_coordinates`](Self::tangent_coordinates) for the layout).
+    ///
+    /// Runs the lane kernel ([`LaneRank`]) with one lane, so a point gives bitwise the
+    /// same summary here as in a batch of [`LANES`](crate::tape::LANES); a point whose
+    /// constraint gradients are rank-deficient (or not finite) takes the general path.
     pub fn rank(
+        &mut self,
+        n: usize,
+        fields: &[f64],
+        jacobian: &[f64],
+        options: &RankOptions,
+    ) -> RankSummary {
+        if LaneRank::<1>::applies(n, jacobian.len() / n.max(1)) {
+            let k = jacobian.len() / n;
+            let p = fields.len() / n;
+            let lanes = &mut self.lanes;
+            lanes.load(n, k, p, |o| [fields[o]], |o| [jacobian[o]]);
+            let ok = lanes.run(options);
+            if ok[0] {
+                lanes.singular_values_into(0, &mut self.sv);
+                return lanes.summaries[0];
+            }
+        }
+        self.rank_general(n, fields, jacobian, options)
+    }
+
+    /// [`rank`](Self::rank) by the general scalar path (pivoted Householder that stops
+    /// at the numerical rank of the constraints, then Jacobi).
+    pub(crate) fn rank_general(
         &mut self,
         n: usize,
         fields: &[f64],
@@ -319,6 +347,391 @@ impl RankWorkspace {
         let rank = self.sv.iter().filter(|s| **s > tolerance * s_max).count();
         let margin = self.sv.last().copied().unwrap_or(0.0) / s_max;
         (rank, margin, s_max)
+    }
+}
+
+/// The rank computation for `W` points at once, structure of arrays: every scalar of
+/// the algorithm is a `[f64; W]` and every step a loop over the lanes that the compiler
+/// vectorises, so the latency chains of one point (square roots and divisions of the
+/// reflections and rotations) overlap with those of the other lanes.
+///
+/// The algorithm is the one of the general path with data-dependent branches turned into
+/// per-lane selects: the pivot is chosen per lane and swapped by a select, a Jacobi
+/// rotation that a lane does not need is not applied to that lane (its values are kept,
+/// not multiplied by an identity rotation), and the sweeps run until no lane rotates.
+/// A lane that has converged sees its unchanged columns again and rotates nothing, so
+/// every lane gets bitwise the result it would get alone (`W = 1`, which
+/// [`RankWorkspace::rank`] uses). It assumes full-rank constraint gradients (every
+/// built-in system): a lane where a pivot falls below the constraint tolerance is
+/// flagged by [`run`](Self::run) and must be recomputed by the general path.
+#[derive(Debug, Clone, Default)]
+pub struct LaneRank<const W: usize> {
+    n: usize,
+    k: usize,
+    p: usize,
+    /// Constraint gradients (`k x n`), reduced in place.
+    cols: Vec<[f64; W]>,
+    /// Householder vectors (`k x n`, zero above their row).
+    hh: Vec<[f64; W]>,
+    betas: Vec<[f64; W]>,
+    /// The fields (`p x n`), reflected in place.
+    fields: Vec<[f64; W]>,
+    /// The QR work array when `p > d`.
+    tmp: Vec<[f64; W]>,
+    /// Jacobi columns.
+    x: Vec<[f64; W]>,
+    norms: Vec<[f64; W]>,
+    sv: Vec<f64>,
+    /// The summaries of the last [`run`](Self::run), one per lane.
+    pub summaries: Vec<RankSummary>,
+}
+
+/// Descending by `total_cmp` (insertion sort: a handful of values).
+fn sort_descending(v: &mut [f64]) {
+    for i in 1..v.len() {
+        let mut j = i;
+        while j > 0 && v[j - 1].total_cmp(&v[j]).is_lt() {
+            v.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+}
+
+#[inline(always)]
+fn lanes_map<const W: usize>(f: impl Fn(usize) -> f64) -> [f64; W] {
+    let mut out = [0.0; W];
+    for (l, o) in out.iter_mut().enumerate() {
+        *o = f(l);
+    }
+    out
+}
+
+/// `sum_i a[i] * b[i]` per lane, in index order.
+#[inline(always)]
+fn lanes_dot<const W: usize>(a: &[[f64; W]], b: &[[f64; W]]) -> [f64; W] {
+    let mut s = [0.0; W];
+    for (x, y) in a.iter().zip(b) {
+        for l in 0..W {
+            s[l] += x[l] * y[l];
+        }
+    }
+    s
+}
+
+/// `c <- c - (beta v . c) v` per lane.
+#[inline(always)]
+fn lanes_reflect<const W: usize>(v: &[[f64; W]], beta: &[f64; W], c: &mut [[f64; W]]) {
+    let dot = lanes_dot(v, c);
+    let s: [f64; W] = lanes_map(|l| beta[l] * dot[l]);
+    for (ci, vi) in c.iter_mut().zip(v) {
+        for l in 0..W {
+            ci[l] -= s[l] * vi[l];
+        }
+    }
+}
+
+impl<const W: usize> LaneRank<W> {
+    /// Whether the kernel handles `n` ambient dimensions with `k` constraints
+    /// (`0 < n`, `k <= n`); otherwise use the general path.
+    pub fn applies(n: usize, k: usize) -> bool {
+        n > 0 && k <= n
+    }
+
+    /// Loads `p` fields and `k` constraint gradients in `R^n`: `field(o)` is component
+    /// `o % n` of field `o / n` for every lane, `jacobian(o)` likewise for the gradients.
+    pub fn load(
+        &mut self,
+        n: usize,
+        k: usize,
+        p: usize,
+        field: impl Fn(usize) -> [f64; W],
+        jacobian: impl Fn(usize) -> [f64; W],
+    ) {
+        (self.n, self.k, self.p) = (n, k, p);
+        self.fields.clear();
+        self.fields.extend((0..p * n).map(field));
+        self.cols.clear();
+        self.cols.extend((0..k * n).map(jacobian));
+    }
+
+    /// Computes the summaries of the loaded lanes ([`summaries`](Self::summaries));
+    /// returns per lane whether the result is valid (`false`: rank-deficient or
+    /// non-finite constraint gradients, use the general path for that lane).
+    /// Requires [`applies`](Self::applies)`(n, k)`.
+    pub fn run(&mut self, options: &RankOptions) -> [bool; W] {
+        let (n, k, p) = (self.n, self.k, self.p);
+        let mut ok = [true; W];
+        if !Self::applies(n, k) {
+            return [false; W];
+        }
+        // Pivoted Householder QR of C^T (columns = constraint gradients).
+        let mut scale2 = [0.0; W];
+        for c in self.cols.chunks_exact(n) {
+            let s = lanes_dot(c, c);
+            for l in 0..W {
+                scale2[l] = f64::max(scale2[l], s[l]);
+            }
+        }
+        let ct2 = options.constraint_tolerance * options.constraint_tolerance;
+        let threshold2: [f64; W] = lanes_map(|l| ct2 * scale2[l]);
+        self.hh.clear();
+        self.hh.resize(k * n, [0.0; W]);
+        self.betas.clear();
+        self.betas.resize(k, [0.0; W]);
+        for r in 0..k {
+            let mut best_norm = [-1.0; W];
+            let mut best = [r; W];
+            for j in r..k {
+                let c = &self.cols[j * n + r..(j + 1) * n];
+                let s = lanes_dot(c, c);
+                for l in 0..W {
+                    if s[l] > best_norm[l] {
+                        best_norm[l] = s[l];
+                        best[l] = j;
+                    }
+                }
+            }
+            for l in 0..W {
+                ok[l] &= best_norm[l] > threshold2[l];
+            }
+            for j in r + 1..k {
+                for i in r..n {
+                    let (a, b) = (self.cols[r * n + i], self.cols[j * n + i]);
+                    let (na, nb) = (&mut [0.0; W], &mut [0.0; W]);
+                    for l in 0..W {
+                        let swap = best[l] == j;
+                        na[l] = if swap { b[l] } else { a[l] };
+                        nb[l] = if swap { a[l] } else { b[l] };
+                    }
+                    self.cols[r * n + i] = *na;
+                    self.cols[j * n + i] = *nb;
+                }
+            }
+            let head = self.cols[r * n + r];
+            let alpha: [f64; W] = lanes_map(|l| {
+                let nrm = best_norm[l].sqrt();
+                if head[l] > 0.0 { -nrm } else { nrm }
+            });
+            let v = &mut self.hh[r * n + r..(r + 1) * n];
+            v.copy_from_slice(&self.cols[r * n + r..(r + 1) * n]);
+            for l in 0..W {
+                v[0][l] -= alpha[l];
+            }
+            let vv = lanes_dot(v, v);
+            let beta: [f64; W] = lanes_map(|l| if vv[l] > 0.0 { 2.0 / vv[l] } else { 0.0 });
+            self.betas[r] = beta;
+            let v = &self.hh[r * n + r..(r + 1) * n];
+            for c in self.cols.chunks_exact_mut(n).skip(r + 1) {
+                lanes_reflect(v, &beta, &mut c[r..]);
+            }
+        }
+        // The fields in the basis: normal parts (first k rows), tangent coordinates.
+        let d = n - k;
+        let mut total = [0.0; W];
+        let mut normal = [0.0; W];
+        for f in self.fields.chunks_exact_mut(n) {
+            let s = lanes_dot(f, f);
+            for r in 0..k {
+                lanes_reflect(
+                    &self.hh[r * n + r..(r + 1) * n],
+                    &self.betas[r],
+                    &mut f[r..],
+                );
+            }
+            let t = lanes_dot(&f[..k], &f[..k]);
+            for l in 0..W {
+                total[l] += s[l];
+                normal[l] += t[l];
+            }
+        }
+        let residual: [f64; W] = lanes_map(|l| {
+            if total[l] > 0.0 {
+                (normal[l] / total[l]).sqrt()
+            } else {
+                0.0
+            }
+        });
+        self.summaries.clear();
+        if d == 0 {
+            self.summaries.extend((0..W).map(|l| RankSummary {
+                tangent_dimension: 0,
+                rank: 0,
+                margin: 1.0,
+                s_max: 0.0,
+                normal_residual: residual[l],
+            }));
+            self.sv.clear();
+            return ok;
+        }
+        // Singular values of the d x p coordinates (QR to d x d first when p > d).
+        let ncols = if p <= d {
+            self.x.clear();
+            for f in self.fields.chunks_exact(n) {
+                self.x.extend_from_slice(&f[k..]);
+            }
+            p
+        } else {
+            self.reduce_to_r(d);
+            d
+        };
+        self.jacobi(ncols, d);
+        let tol = options.tolerance;
+        // Column norms for all lanes at once, then per lane: sort, count, margin.
+        self.norms.clear();
+        self.norms.extend(
+            self.x
+                .chunks_exact(d)
+                .map(|c| lanes_dot(c, c).map(f64::sqrt)),
+        );
+        for l in 0..W {
+            self.sv.clear();
+            self.sv.extend(self.norms.iter().map(|s| s[l]));
+            sort_descending(&mut self.sv);
+            self.sv.resize(d, 0.0);
+            let s_max = self.sv.first().copied().unwrap_or(0.0);
+            let (rank, margin) = if s_max.is_nan() || s_max <= 0.0 {
+                (0, 0.0)
+            } else {
+                let rank = self.sv.iter().filter(|s| **s > tol * s_max).count();
+                (rank, self.sv.last().copied().unwrap_or(0.0) / s_max)
+            };
+            self.summaries.push(RankSummary {
+                tangent_dimension: d,
+                rank,
+                margin,
+                s_max,
+                normal_residual: residual[l],
+            });
+        }
+        ok
+    }
+
+    /// The singular values of lane `lane` of the last [`run`](Self::run), descending,
+    /// `tangent_dimension` of them.
+    pub fn singular_values_into(&self, lane: usize, out: &mut Vec<f64>) {
+        out.clear();
+        let d = self.n.saturating_sub(self.k);
+        if d == 0 || lane >= W {
+            return;
+        }
+        out.extend(self.norms.iter().map(|s| s[lane]));
+        sort_descending(out);
+        out.resize(d, 0.0);
+    }
+
+    /// The `p` tangent coordinate vectors (rows of a `p x d` matrix, `p > d`) replaced
+    /// by the `d x d` triangular factor of its QR, column-major in `x`.
+    fn reduce_to_r(&mut self, d: usize) {
+        let (n, k, p) = (self.n, self.k, self.p);
+        // Column c (length p) = component c of every field.
+        self.tmp.clear();
+        for c in 0..d {
+            for j in 0..p {
+                self.tmp.push(self.fields[j * n + k + c]);
+            }
+        }
+        self.norms.clear();
+        self.norms.resize(p, [0.0; W]);
+        for s in 0..d {
+            let col = &self.tmp[s * p + s..(s + 1) * p];
+            let nn = lanes_dot(col, col);
+            let head = col[0];
+            let v = &mut self.norms[s..];
+            v.copy_from_slice(col);
+            for l in 0..W {
+                let nrm = nn[l].sqrt();
+                v[0][l] -= if head[l] > 0.0 { -nrm } else { nrm };
+            }
+            let vv = lanes_dot(v, v);
+            let beta: [f64; W] = lanes_map(|l| if vv[l] > 0.0 { 2.0 / vv[l] } else { 0.0 });
+            let v = &self.norms[s..];
+            for c in self.tmp.chunks_exact_mut(p).skip(s) {
+                lanes_reflect(v, &beta, &mut c[s..]);
+            }
+        }
+        self.x.clear();
+        for c in 0..d {
+            for i in 0..d {
+                self.x.push(if i <= c {
+                    self.tmp[c * p + i]
+                } else {
+                    [0.0; W]
+                });
+            }
+        }
+    }
+
+    /// One-sided Jacobi on the `cols` columns of length `len` in `x`, per lane until
+    /// the lane's columns are orthogonal to `1e-13` (the general path's criterion).
+    fn jacobi(&mut self, cols: usize, len: usize) {
+        const EPS: f64 = 1e-13;
+        let x = &mut self.x;
+        self.norms.clear();
+        self.norms
+            .extend(x.chunks_exact(len).map(|c| lanes_dot(c, c)));
+        for sweep in 0..60 {
+            if sweep > 0 {
+                for (a, c) in self.norms.iter_mut().zip(x.chunks_exact(len)) {
+                    *a = lanes_dot(c, c);
+                }
+            }
+            let mut rotated = false;
+            for i in 0..cols {
+                for j in i + 1..cols {
+                    let (a, b) = (self.norms[i], self.norms[j]);
+                    let (lo, hi) = x.split_at_mut(j * len);
+                    let ci = &mut lo[i * len..(i + 1) * len];
+                    let cj = &mut hi[..len];
+                    let g = lanes_dot(ci, cj);
+                    let mut rot = [false; W];
+                    let mut any = false;
+                    for l in 0..W {
+                        let gg = g[l] * g[l];
+                        rot[l] = !(gg.is_nan() || gg <= EPS * EPS * (a[l] * b[l]) || g[l] == 0.0);
+                        any |= rot[l];
+                    }
+                    // The confirming sweeps (and pairs every lane has converged on)
+                    // cost only the dot products.
+                    if !any {
+                        continue;
+                    }
+                    rotated = true;
+                    let mut cs = [1.0; W];
+                    let mut sn = [0.0; W];
+                    let mut tg = [0.0; W];
+                    for l in 0..W {
+                        let zeta = (b[l] - a[l]) / (2.0 * g[l]);
+                        let t = if zeta == 0.0 {
+                            1.0
+                        } else {
+                            1f64.copysign(zeta) / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+                        };
+                        let c = 1.0 / (1.0 + t * t).sqrt();
+                        cs[l] = c;
+                        sn[l] = c * t;
+                        tg[l] = t * g[l];
+                    }
+                    for (p, q) in ci.iter_mut().zip(cj.iter_mut()) {
+                        for l in 0..W {
+                            let (u, w) = (p[l], q[l]);
+                            let nu = cs[l] * u - sn[l] * w;
+                            let nw = sn[l] * u + cs[l] * w;
+                            p[l] = if rot[l] { nu } else { u };
+                            q[l] = if rot[l] { nw } else { w };
+                        }
+                    }
+                    for l in 0..W {
+                        if rot[l] {
+                            self.norms[i][l] = a[l] - tg[l];
+                            self.norms[j][l] = b[l] + tg[l];
+                        }
+                    }
+                }
+            }
+            if !rotated {
+                break;
+            }
+        }
     }
 }
 
@@ -500,7 +913,62 @@ mod tests {
                 assert!((x - y).abs() < 1e-12 * s_max, "{x} vs {y}");
             }
             assert!((fixed.margin - margin).abs() < 1e-10);
+            // The lane kernel on 32 different problems at once: every lane equal to the
+            // general path to rounding, and bitwise equal to the same problem alone.
+            let problems: Vec<(Vec<f64>, Vec<f64>)> = (0..32)
+                .map(|_| {
+                    let jac: Vec<f64> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+                    let f: Vec<f64> = (0..p * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+                    (jac, f)
+                })
+                .collect();
+            let mut lanes = LaneRank::<32>::default();
+            lanes.load(
+                n,
+                k,
+                p,
+                |o| std::array::from_fn(|l| problems[l].1[o]),
+                |o| std::array::from_fn(|l| problems[l].0[o]),
+            );
+            let ok = lanes.run(&opts);
+            let mut sv = Vec::new();
+            for (l, (jac, f)) in problems.iter().enumerate() {
+                assert!(ok[l]);
+                let alone = a.rank(n, f, jac, &opts);
+                assert_eq!(lanes.summaries[l], alone);
+                lanes.singular_values_into(l, &mut sv);
+                assert_eq!(sv.as_slice(), a.singular_values());
+                let general = b.rank_general(n, f, jac, &opts);
+                assert_eq!(
+                    (alone.tangent_dimension, alone.rank),
+                    (general.tangent_dimension, general.rank)
+                );
+                for (x, y) in sv.iter().zip(b.singular_values()) {
+                    assert!((x - y).abs() < 1e-12 * general.s_max, "{x} vs {y}");
+                }
+                assert!((alone.margin - general.margin).abs() < 1e-10);
+                assert!((alone.normal_residual - general.normal_residual).abs() < 1e-12);
+            }
         }
+    }
+
+    #[test]
+    fn lane_kernel_flags_rank_deficient_constraints() {
+        // The sphere's constraint written twice: the kernel declines, `rank` falls back
+        // to the general path (tested above for its result).
+        let jac = [0.0, 0.0, 2.0, 0.0, 0.0, 4.0];
+        let fields = [1.0, 0.0, 0.0, 1.0, 1.0, 0.0];
+        let mut lanes = LaneRank::<1>::default();
+        lanes.load(3, 2, 2, |o| [fields[o]], |o| [jac[o]]);
+        assert_eq!(lanes.run(&RankOptions::default()), [false]);
+        // Tiny margins survive (no Gram matrix): diag(1, 1e-12, 1) in the plane x3 = 0
+        // of R^4 minus one constraint.
+        let jac = [0.0, 0.0, 0.0, 3.0];
+        let fields = [1.0, 0.0, 0.0, 0.0, 0.0, 1e-12, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+        let mut ws = RankWorkspace::default();
+        let r = ws.rank(4, &fields, &jac, &RankOptions::default());
+        assert_eq!((r.tangent_dimension, r.rank), (3, 2));
+        assert!((r.margin - 1e-12).abs() < 1e-26, "{}", r.margin);
     }
 
     #[test]
