@@ -1,0 +1,9 @@
+//! cargo-fuzz target `expr`: the harness `chaplygin_robust::harness::expr` (shared with the
+//! corpus replay test `crates/robust/tests/replay.rs`); a violation is a crash.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    if let Err(v) = chaplygin_robust::harness::expr(data) {
+        panic!("{v}");
+    }
+});
