@@ -164,6 +164,25 @@ fn regular_at<M: Surface>(surface: &M, x: &Vector3<f64>, field: &str) -> Result<
     }
 }
 
+/// `q` (a start with contact point `x` and heading `heading`) checked to lie on `Q` to
+/// [`START_TOLERANCE`], failures named after `field`'s parts.
+fn heading_start<Sys: ConfigurationManifold<N>, M: Surface, const N: usize>(
+    system: &Sys,
+    surface: &M,
+    q: SVector<f64, N>,
+    (x, heading): (&Vector3<f64>, &Vector3<f64>),
+    field: &str,
+) -> Result<SVector<f64, N>, CliError> {
+    system.check(&q, START_TOLERANCE).map_err(|e| {
+        off_manifold(e, field, |part| match part {
+            "x" => (format!("{field}.x"), quote_vector(x)),
+            _ => (format!("{field}.heading"), quote_vector(heading)),
+        })
+    })?;
+    regular_at(surface, x, field)?;
+    Ok(q)
+}
+
 /// The ambient state of a knife-edge start at `field`, checked to lie on `Q` to
 /// [`START_TOLERANCE`].
 pub fn knife_edge_start<M: Surface>(
@@ -171,15 +190,8 @@ pub fn knife_edge_start<M: Surface>(
     start: &KnifeEdgeState,
     field: &str,
 ) -> Result<SVector<f64, 6>, CliError> {
-    let q = start.to_vector();
-    system.check(&q, START_TOLERANCE).map_err(|e| {
-        off_manifold(e, field, |part| match part {
-            "x" => (format!("{field}.x"), quote_vector(&start.x)),
-            _ => (format!("{field}.heading"), quote_vector(&start.heading)),
-        })
-    })?;
-    regular_at(system.surface(), &start.x, field)?;
-    Ok(q)
+    let parts = (&start.x, &start.heading);
+    heading_start(system, system.surface(), start.to_vector(), parts, field)
 }
 
 /// The ambient state of a rolling-disk start at `field`, checked to lie on `Q`.
@@ -188,20 +200,13 @@ pub fn rolling_disk_start<M: Surface>(
     start: &RollingDiskState,
     field: &str,
 ) -> Result<SVector<f64, 8>, CliError> {
-    let q = start.to_vector();
-    system.check(&q, START_TOLERANCE).map_err(|e| {
-        off_manifold(e, field, |part| match part {
-            "x" => (format!("{field}.x"), quote_vector(&start.x)),
-            _ => (format!("{field}.heading"), quote_vector(&start.heading)),
-        })
-    })?;
-    regular_at(system.surface(), &start.x, field)?;
-    Ok(q)
+    let parts = (&start.x, &start.heading);
+    heading_start(system, system.surface(), start.to_vector(), parts, field)
 }
 
 /// The ambient state of a rolling-sphere start at `field` (with the default frame if
-/// none is given), checked to lie on `Q`, including that the frame is right-handed:
-/// `gamma x sigma = n(x)`.
+/// none is given), checked to lie on `Q` (the systems' frame residual includes
+/// right-handedness, `gamma x sigma = n(x)`).
 pub fn rolling_sphere_start<M: Surface>(
     system: &RollingSphere<M>,
     start: &RollingSphereStart,
@@ -232,19 +237,6 @@ pub fn rolling_sphere_start<M: Surface>(
             _ => (format!("{field}.frame"), frame_value()),
         })
     })?;
-    let handedness = (gamma.cross(&sigma) - n).norm();
-    if !json::at_most(handedness, START_TOLERANCE) {
-        return Err(CliError::invalid(
-            format!("{field}.frame"),
-            format!(
-                "{} is not right-handed: |gamma x sigma - n(x)| = {} > tolerance {} (sigma must be n x gamma = {})",
-                frame_value(),
-                json::num(handedness),
-                json::num(START_TOLERANCE),
-                quote_vector(&n.cross(&gamma))
-            ),
-        ));
-    }
     Ok(q)
 }
 
