@@ -205,15 +205,11 @@ fn run<M: ClosedForms>(
             let text =
                 to_json::<KnifeEdgeJson, 6>(&trajectory, &q0, &ends(segments), false, pretty)?;
             if let Some((path, goal)) = plot {
-                let dt = plot_dt(sample_dt, segments.iter().map(|s| s.duration));
-                let dense = if dt == sample_dt {
-                    trajectory
-                } else {
+                let samples = plot_samples(trajectory, sample_dt, &q0, segments, |dt| {
                     integrate(&system, &q0, segments, spec, dt, || {
                         M::knife_edge_exact(&system, &q0, segments, dt)
-                    })?
-                };
-                let samples = with_start(&dense, &q0);
+                    })
+                })?;
                 draw(
                     &RunPlot {
                         surface: &request.surface,
@@ -241,15 +237,11 @@ fn run<M: ClosedForms>(
             let text =
                 to_json::<RollingDiskJson, 8>(&trajectory, &q0, &ends(segments), false, pretty)?;
             if let Some((path, goal)) = plot {
-                let dt = plot_dt(sample_dt, segments.iter().map(|s| s.duration));
-                let dense = if dt == sample_dt {
-                    trajectory
-                } else {
+                let samples = plot_samples(trajectory, sample_dt, &q0, segments, |dt| {
                     integrate(&system, &q0, segments, spec, dt, || {
                         M::rolling_disk_exact(&system, &q0, segments, dt)
-                    })?
-                };
-                let samples = with_start(&dense, &q0);
+                    })
+                })?;
                 draw(
                     &RunPlot {
                         surface: &request.surface,
@@ -275,13 +267,9 @@ fn run<M: ClosedForms>(
             let times = cumulative(segments.iter().map(|s| s.duration));
             let text = to_json::<RollingSphereJson, 18>(&trajectory, &q0, &times, true, pretty)?;
             if let Some((path, goal)) = plot {
-                let dt = plot_dt(sample_dt, segments.iter().map(|s| s.duration));
-                let dense = if dt == sample_dt {
-                    trajectory
-                } else {
-                    rolling_sphere(&system, &q0, segments, spec, dt)?.0
-                };
-                let samples = with_start(&dense, &q0);
+                let samples = plot_samples(trajectory, sample_dt, &q0, segments, |dt| {
+                    Ok(rolling_sphere(&system, &q0, segments, spec, dt)?.0)
+                })?;
                 draw(
                     &RunPlot {
                         surface: &request.surface,
@@ -294,6 +282,44 @@ fn run<M: ClosedForms>(
             }
             Ok(text)
         }
+    }
+}
+
+/// The samples a plot draws, from the start: the response's own trajectory when it was
+/// sampled on the plot's grid, else the run again (`rerun`) at that grid.
+fn plot_samples<T, const N: usize>(
+    trajectory: Trajectory<N>,
+    sample_dt: Option<f64>,
+    q0: &SVector<f64, N>,
+    segments: &[T],
+    rerun: impl FnOnce(Option<f64>) -> Result<Trajectory<N>, CliError>,
+) -> Result<Vec<Sample<N>>, CliError>
+where
+    T: HasDuration,
+{
+    let dt = plot_dt(sample_dt, segments.iter().map(HasDuration::duration));
+    let dense = if dt == sample_dt {
+        trajectory
+    } else {
+        rerun(dt)?
+    };
+    Ok(with_start(&dense, q0))
+}
+
+/// A schedule entry with a duration (the plain and the rolling-sphere segments).
+trait HasDuration {
+    fn duration(&self) -> f64;
+}
+
+impl HasDuration for Segment<2> {
+    fn duration(&self) -> f64 {
+        self.duration
+    }
+}
+
+impl HasDuration for SphereSegment {
+    fn duration(&self) -> f64 {
+        self.duration
     }
 }
 
