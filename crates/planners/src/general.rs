@@ -21,6 +21,7 @@ use crate::plan::{
     BallControls, Builder, DiskControls, FlagKind, KnifeEdgeControls, KnifeEdgePlan, Plan,
     PlanInfo, PlanOptions, TerminalError, Verification, VerifiedBy, VerifyMode, default_integrator,
 };
+use crate::rolling_disk::bang_bang;
 use crate::timing::Timing;
 use chaplygin_geometry::{Plane, Surface, so3};
 use chaplygin_integrator::{IntegratorConfig, Segment, simulate, simulate_rolling_sphere};
@@ -383,43 +384,6 @@ pub fn rolling_disk<M: Surface + Clone>(
         geodesic,
         solve: None,
     })
-}
-
-/// The bang-bang phase (4.9) covering `amount` in `phase`'s slot `T`; returns the peak
-/// rate `w* = 2 amount / T` reached at the midpoint (0 for a null phase).
-fn bang_bang(
-    b: &mut Builder<DiskControls>,
-    phase: usize,
-    labels: [&'static str; 2],
-    amount: f64,
-    roll: bool,
-    reason: &'static str,
-) -> Result<f64, PlanError> {
-    let t = b.duration(phase);
-    if amount == 0.0 {
-        b.null(phase, reason);
-        for label in labels {
-            b.push_duration(phase, label, t / 2.0, DiskControls::default());
-        }
-        return Ok(0.0);
-    }
-    let half_peak = b.rate(phase, labels[0], amount)?;
-    let accel = 4.0 * half_peak / t;
-    for (label, a) in labels.into_iter().zip([accel, -accel]) {
-        let controls = if roll {
-            DiskControls {
-                roll_accel: a,
-                steer_accel: 0.0,
-            }
-        } else {
-            DiskControls {
-                roll_accel: 0.0,
-                steer_accel: a,
-            }
-        };
-        b.push_duration(phase, label, t / 2.0, controls);
-    }
-    Ok(2.0 * half_peak)
 }
 
 /// The state of the ball model: contact point, transported frame, and the attitude

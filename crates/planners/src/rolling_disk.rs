@@ -71,22 +71,22 @@ pub fn plan_rolling_disk(
 
 /// The bang-bang phase (4.9) covering `amount` (a steering angle, or a rolling angle
 /// `distance / r`) in `phase`'s slot `T`: peak rate `w* = 2 amount / T`, acceleration
-/// `+-2 w* / T = +-4 amount / T^2` over the two halves.
-fn phase(
+/// `+-2 w* / T = +-4 amount / T^2` over the two halves. Returns `w*` (0 for a null phase).
+pub(crate) fn bang_bang(
     b: &mut Builder<DiskControls>,
     phase: usize,
     labels: [&'static str; 2],
     amount: f64,
     roll: bool,
     reason: &'static str,
-) -> Result<(), PlanError> {
+) -> Result<f64, PlanError> {
     let t = b.duration(phase);
     if amount == 0.0 {
         b.null(phase, reason);
         for label in labels {
             b.push_duration(phase, label, t / 2.0, DiskControls::default());
         }
-        return Ok(());
+        return Ok(0.0);
     }
     // rate() checks the slot is not empty; amount / T is w* / 2.
     let half_peak = b.rate(phase, labels[0], amount)?;
@@ -105,7 +105,7 @@ fn phase(
         };
         b.push_duration(phase, label, t / 2.0, controls);
     }
-    Ok(())
+    Ok(2.0 * half_peak)
 }
 
 /// Checks both states are at rest; validates or projects them.
@@ -180,7 +180,7 @@ where
     RollingDisk<M>: ExactFlow<8, 2>,
 {
     let a1 = turn_angle(&s.heading, &gamma1, &n0);
-    phase(
+    bang_bang(
         &mut b,
         1,
         [labels[0], labels[1]],
@@ -188,7 +188,7 @@ where
         false,
         "heading already aligned",
     )?;
-    phase(
+    bang_bang(
         &mut b,
         2,
         [labels[2], labels[3]],
@@ -199,7 +199,7 @@ where
     // x0 = xf: gamma1 = gamma0 and nothing rolled; else the heading transported, gamma2.
     let held = if roll_angle == 0.0 { s.heading } else { gamma2 };
     let a3 = turn_angle(&held, &g.heading, &nf);
-    phase(
+    bang_bang(
         &mut b,
         3,
         [labels[4], labels[5]],
