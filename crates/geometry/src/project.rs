@@ -5,23 +5,35 @@ use crate::surface::Surface;
 use nalgebra::Vector3;
 
 /// Limits for [`project_point`].
+///
+/// Distances are judged relative to the scale `L = max(|p|, surface.length_scale())`
+/// at the current iterate `p` (see [`Surface::length_scale`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ProjectionOptions {
     /// Stop once the Newton step `|phi| / |grad phi|` (a distance) is at most
-    /// `relative_tolerance * max(1, |p|)`, `p` the current iterate.
+    /// `relative_tolerance * L`.
     pub relative_tolerance: f64,
+    /// Also stop once the steps have stopped shrinking (a step more than half the one
+    /// before: Newton has reached the rounding floor of `phi`) and the step is at most
+    /// `stagnation_tolerance * L`; the iterate with the smallest step is returned. This
+    /// serves surfaces whose rounding floor is above `relative_tolerance` (a formula
+    /// surface whose terms are far larger than `L`).
+    pub stagnation_tolerance: f64,
     /// Give up (with [`GeometryError::ProjectionNotConverged`]) after this many steps.
     pub max_iterations: usize,
 }
 
 impl Default for ProjectionOptions {
     fn default() -> Self {
-        // 1e-15 relative is 4.5 ulps of |p|: Newton converges quadratically, so the
-        // last step is already at rounding level when this is reached. For the
-        // built-ins the rounding floor of the step is about eps |p| / 2 (the terms of
-        // phi are ~|p|^2 or ~r^2, |grad phi| ~ 2|p| or 2r), 9x below this.
+        // 1e-15 relative is 4.5 ulps of L: Newton converges quadratically, so the last
+        // step is already at rounding level when this is reached. For the built-ins the
+        // rounding floor of the step is a few eps times their largest length (the
+        // coordinates, a radius, R for the torus near its hole), which `length_scale`
+        // makes part of L. 1e-12 for a stalled iteration is 4500 ulps: far below any
+        // tolerance a caller checks (1e-9), far above the rounding of a sane formula.
         Self {
             relative_tolerance: 1e-15,
+            stagnation_tolerance: 1e-12,
             max_iterations: 50,
         }
     }
@@ -30,9 +42,11 @@ impl Default for ProjectionOptions {
 /// A point of `M` near `x`, by Newton's method along `grad phi`:
 /// `x <- x - phi(x) grad phi(x) / |grad phi(x)|^2`.
 ///
-/// The tolerance is relative to the current iterate (it was relative to the start
-/// `x` before, which asked for less than rounding allows when `|x| < |p|`, e.g. from
-/// near the centre of a large sphere, and failed with `ProjectionNotConverged`).
+/// The tolerance is relative to `L = max(|p|, surface.length_scale())` at the current
+/// iterate: relative to `|p|` alone it asked for less than rounding allows near the
+/// hole of a fat torus (`R = 22.5`, `r = 21.3` at `|x| = 1.2`: floor `~ eps R`), and
+/// relative to the start `x` it failed from near the centre of a large sphere. A stalled
+/// iteration at rounding level is accepted too ([`ProjectionOptions`]).
 ///
 /// # Errors
 /// [`GeometryError::SingularPoint`] where `grad phi` vanishes or `phi`, `grad phi` are
@@ -52,9 +66,11 @@ pub fn project_point<M: Surface>(
     x: &Vector3<f64>,
     options: &ProjectionOptions,
 ) -> Result<Vector3<f64>, GeometryError> {
+    let length = surface.length_scale();
     let mut p = *x;
     let mut step = f64::INFINITY;
-    let mut tolerance = options.relative_tolerance * x.norm().max(1.0);
+    let mut tolerance = options.relative_tolerance * x.norm().max(length);
+    let mut best = (f64::INFINITY, p);
     for _ in 0..options.max_iterations {
         let phi = surface.phi(&p);
         let g = surface.gradient(&p);
@@ -65,10 +81,19 @@ pub fn project_point<M: Surface>(
                 gradient_norm: g2.sqrt(),
             });
         }
+        let previous = step;
         step = phi.abs() / g2.sqrt();
-        tolerance = options.relative_tolerance * p.norm().max(1.0);
+        let scale = p.norm().max(length);
+        tolerance = options.relative_tolerance * scale;
+        if step < best.0 {
+            best = (step, p);
+        }
         if step <= tolerance {
             return Ok(p);
+        }
+        let stalled = step > 0.5 * previous;
+        if stalled && best.0 <= options.stagnation_tolerance * scale {
+            return Ok(best.1);
         }
         p -= g * (phi / g2);
     }

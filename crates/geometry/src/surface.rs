@@ -70,6 +70,46 @@ pub trait Surface: Debug + Send + Sync {
     fn normal_jacobian<S: Real>(&self, x: &Vector3<S>) -> Matrix3<S> {
         self.normal_and_jacobian(x).1
     }
+
+    /// The size of the surface's features (a radius, a waist, `R + r`), for tolerances
+    /// that scale with the problem: a distance to `M` is judged relative to
+    /// `max(|x|, length_scale)` ([`relative_distance`], the projection's stopping rule).
+    ///
+    /// The rounding floor of the Newton step `|phi| / |grad phi|` is a few `eps` times
+    /// the coordinates and lengths that enter `phi`, so a built-in returns its largest
+    /// length. The default, 1, makes tolerances absolute below unit size.
+    fn length_scale(&self) -> f64 {
+        1.0
+    }
+}
+
+/// The first-order distance of `x` to `M`, `|phi(x)| / |grad phi(x)|`, relative to
+/// `max(|x|, length_scale)`: the scale-free measure of "on the surface" that the
+/// on-`Q` checks of every system use (an absolute `|phi|` has the units of `phi`, and
+/// its rounding floor grows with the square of the scale for a sphere).
+///
+/// Infinite where `grad phi` vanishes with `phi != 0` or `phi = 0` (no normal: not a
+/// regular point of `M`); NaN for a non-finite `x`.
+///
+/// ```
+/// use chaplygin_geometry::{surface::relative_distance, Sphere};
+/// use nalgebra::Vector3;
+/// use approx::assert_relative_eq;
+/// // A sphere of radius 1000 and a point 1e-6 above it: relative distance 1e-9.
+/// let s = Sphere::centered(1000.0).unwrap();
+/// let d = relative_distance(&s, &Vector3::new(0.0, 0.0, 1000.0 + 1e-6));
+/// assert_relative_eq!(d, 1e-9, max_relative = 1e-6);
+/// ```
+pub fn relative_distance<M: Surface + ?Sized>(surface: &M, x: &Vector3<f64>) -> f64 {
+    let phi = surface.phi(x);
+    let g = surface.gradient(x).norm();
+    if x.iter().any(|c| !c.is_finite()) || phi.is_nan() || g.is_nan() {
+        return f64::NAN;
+    }
+    if g == 0.0 {
+        return f64::INFINITY;
+    }
+    phi.abs() / (g * x.norm().max(surface.length_scale()))
 }
 
 /// `n = g / |g|` and `N = (I - n n^T) H / |g|` from the gradient `g` and Hessian `H` of
@@ -103,5 +143,8 @@ impl<T: Surface + ?Sized> Surface for &T {
     }
     fn normal_jacobian<S: Real>(&self, x: &Vector3<S>) -> Matrix3<S> {
         (**self).normal_jacobian(x)
+    }
+    fn length_scale(&self) -> f64 {
+        (**self).length_scale()
     }
 }

@@ -103,6 +103,10 @@ impl Surface for Plane {
     fn normal_and_jacobian<S: Real>(&self, _x: &Vector3<S>) -> (Vector3<S>, Matrix3<S>) {
         (constant(&self.normal), Matrix3::zeros())
     }
+    /// `max(1, |point|)`: `phi` subtracts the stored point.
+    fn length_scale(&self) -> f64 {
+        self.point.norm().max(1.0)
+    }
 }
 
 /// The sphere `|x - center|^2 - radius^2 = 0` of (3.11); closed form `n = (x - c) / R`,
@@ -156,6 +160,9 @@ impl Surface for Sphere {
         let n = (x - constant::<S>(&self.center)) * inv.clone();
         (n, Matrix3::identity() * inv)
     }
+    fn length_scale(&self) -> f64 {
+        self.radius
+    }
 }
 
 /// The one-sheet circular hyperboloid `x1^2 + x2^2 - x3^2 - a^2 = 0` about `e3`, with
@@ -207,6 +214,9 @@ impl Surface for Hyperboloid {
             big_n[(i, 2)] -= m[i].clone() * two_x3_over_w2.clone();
         }
         (n, big_n / w)
+    }
+    fn length_scale(&self) -> f64 {
+        self.waist
     }
 }
 
@@ -279,6 +289,10 @@ impl Surface for Torus {
         ) * inv_r;
         (n, big_n)
     }
+    /// `R + r`: near the hole, `R - rho` carries the rounding of `R`.
+    fn length_scale(&self) -> f64 {
+        self.major + self.minor
+    }
 }
 
 /// The ellipsoid `(x1/a)^2 + (x2/b)^2 + (x3/c)^2 - 1 = 0`.
@@ -320,6 +334,9 @@ impl Surface for Ellipsoid {
         let h = Matrix3::from_diagonal(&constant(&d));
         normal_and_jacobian_from_derivatives(&g, &h)
     }
+    fn length_scale(&self) -> f64 {
+        self.semi_axes.max()
+    }
 }
 
 /// The circular cylinder `x1^2 + x2^2 - r^2 = 0` about `e3`; closed form
@@ -359,6 +376,9 @@ impl Surface for Cylinder {
         );
         let big_n = Matrix3::from_diagonal(&Vector3::new(inv.clone(), inv, S::zero()));
         (n, big_n)
+    }
+    fn length_scale(&self) -> f64 {
+        self.radius
     }
 }
 

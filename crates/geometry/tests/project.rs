@@ -17,13 +17,14 @@ use rand::rngs::StdRng;
 
 const EPS: f64 = f64::EPSILON;
 
-/// The stopping rule of `project_point`: the Newton step `|phi| / |grad phi|` at the
-/// returned point is at most `relative_tolerance * max(1, |p|)`; re-evaluating it at the
-/// result checks exactly that rule.
+/// The tight stopping rule of `project_point`: the Newton step `|phi| / |grad phi|` at
+/// the returned point is at most `relative_tolerance * max(|p|, length_scale)`;
+/// re-evaluating it at the result checks exactly that rule (the built-ins never need
+/// the looser rule for a stalled iteration).
 fn converged<M: Surface>(surface: &M, p: &Vector3<f64>) -> bool {
     let o = ProjectionOptions::default();
     let step = surface.phi(p).abs() / surface.gradient(p).norm();
-    step <= o.relative_tolerance * p.norm().max(1.0)
+    step <= o.relative_tolerance * p.norm().max(surface.length_scale())
 }
 
 fn check_projection<M: SampleSurface + Scale>(name: &str, surface: &M) {
@@ -205,6 +206,76 @@ fn too_few_iterations_is_a_typed_error() {
         ..ProjectionOptions::default()
     };
     assert!(project_point(&s, &start, &o).is_ok());
+}
+
+/// planners-2 (fuzz/regressions/planners): near the hole of a fat torus the rounding
+/// floor of the step is `~ eps R` (`R - rho` carries the rounding of `R`), above
+/// `1e-15 |p|`; the tolerance used to scale with `|p|` only and Newton stalled at
+/// `2.7e-15 > 1.2e-15` (`R = 22.5, r = 21.3`) and `3.3e-13 > 3.2e-13`
+/// (`R = 5985, r = 5686`). With `length_scale = R + r` both converge by the tight rule.
+#[test]
+fn fat_torus_near_the_hole_converges() {
+    let mut rng = StdRng::seed_from_u64(0x9E0_0004);
+    for (big_r, r) in [(22.5, 21.3), (5985.0, 5686.0), (1.0, 1.0 - 1e-9)] {
+        let torus = Torus::new(big_r, r).unwrap();
+        let o = ProjectionOptions::default();
+        for _ in 0..200 {
+            // A point of the inner half (rho <= R) at a random angle about the tube,
+            // moved off M by up to 1e-3 r.
+            let (u, v) = (
+                rng.random_range(0.0..std::f64::consts::TAU),
+                rng.random_range(0.5..1.5) * std::f64::consts::PI,
+            );
+            let rho = big_r + r * v.cos();
+            let on = Vector3::new(rho * u.cos(), rho * u.sin(), r * v.sin());
+            let start = on + sample_unit_vector(&mut rng) * (1e-3 * r);
+            let p = project_point(&torus, &start, &o);
+            let p = p.unwrap_or_else(|e| panic!("R {big_r}, r {r}, from {start:?}: {e}"));
+            assert!(
+                converged(&torus, &p),
+                "R {big_r}, r {r}: phi {:e}",
+                torus.phi(&p)
+            );
+        }
+    }
+}
+
+/// The fat torus of planners-2 as a user would write it (only `phi`, so the default
+/// `length_scale` of 1): near the hole the tight tolerance `1e-15 max(|p|, 1)` is below
+/// the rounding floor `~ eps R` of the step, and Newton stalls a few ulps above it. The
+/// stagnation rule accepts the best iterate, within `stagnation_tolerance` of `M`.
+#[test]
+fn stalled_newton_at_rounding_is_accepted() {
+    #[derive(Debug)]
+    struct FormulaTorus;
+    impl Surface for FormulaTorus {
+        fn phi<S: chaplygin_geometry::Real>(&self, x: &Vector3<S>) -> S {
+            let rho = (x[0].clone().square() + x[1].clone().square()).sqrt();
+            (S::from_f64(22.5) - rho).square() + x[2].clone().square() - S::from_f64(21.3 * 21.3)
+        }
+    }
+    let mut rng = StdRng::seed_from_u64(0x9E0_0005);
+    let o = ProjectionOptions::default();
+    let mut stalled = 0;
+    for _ in 0..400 {
+        let u = rng.random_range(0.0..std::f64::consts::TAU);
+        let v = std::f64::consts::PI + rng.random_range(-0.2..0.2);
+        let rho = 22.5 + 21.3 * v.cos();
+        let on = Vector3::new(rho * u.cos(), rho * u.sin(), 21.3 * v.sin());
+        let start = on + sample_unit_vector(&mut rng) * 1e-3;
+        let p = project_point(&FormulaTorus, &start, &o);
+        let p = p.unwrap_or_else(|e| panic!("from {start:?}: {e}"));
+        let step = FormulaTorus.phi(&p).abs() / FormulaTorus.gradient(&p).norm();
+        assert!(
+            step <= o.stagnation_tolerance * p.norm().max(1.0),
+            "{step:e}"
+        );
+        stalled += usize::from(!converged(&FormulaTorus, &p));
+    }
+    // The point of the test: some starts do end by the stagnation rule (each of these
+    // was a `ProjectionNotConverged` before it).
+    assert!(stalled > 0, "none of 400 stalled");
+    eprintln!("{stalled} of 400 ended by the stagnation rule");
 }
 
 #[test]
