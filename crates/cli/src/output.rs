@@ -12,7 +12,9 @@ use serde::Serialize;
 
 /// The constraint residuals, by name; a residual that does not apply is left out.
 ///
-/// - `phi`: `|phi(x)|`, the contact point on the surface;
+/// - `phi`: `|phi(x)|`, the contact point on the surface, in the units of `phi`;
+/// - `surface_distance`: the same as a relative distance,
+///   `|phi| / (|grad phi| max(|x|, L))` (what the on-`Q` check compares);
 /// - `heading_norm`, `heading_tangent`: `||gamma| - 1|`, `|n(x) . gamma|` (knife edge,
 ///   rolling disk);
 /// - `frame_norm`, `frame_tangent`: the largest of `||gamma| - 1|`, `||sigma| - 1|`, and
@@ -23,6 +25,8 @@ use serde::Serialize;
 pub struct ResidualsJson {
     /// `|phi(x)|`.
     pub phi: f64,
+    /// `|phi| / (|grad phi| max(|x|, L))`.
+    pub surface_distance: f64,
     /// `||gamma| - 1|`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub heading_norm: Option<f64>,
@@ -53,6 +57,7 @@ impl ResidualsJson {
         };
         Self {
             phi: r.surface,
+            surface_distance: r.surface_distance,
             heading_norm: heading.0,
             heading_tangent: heading.1,
             frame_norm: frame.0,
@@ -65,6 +70,7 @@ impl ResidualsJson {
     fn values(&self) -> impl Iterator<Item = f64> {
         [
             Some(self.phi),
+            Some(self.surface_distance),
             self.heading_norm,
             self.heading_tangent,
             self.frame_norm,

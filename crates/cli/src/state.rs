@@ -21,7 +21,8 @@ use nalgebra::{Matrix3, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-/// How far a start may be off `Q`: each residual (`|phi(x)|`, `||gamma| - 1|`,
+/// How far a start may be off `Q`: each residual (the relative distance to the surface
+/// `|phi| / (|grad phi| max(|x|, L))`, `||gamma| - 1|`,
 /// `|n . gamma|`, `|gamma . sigma|`, `||R^T R - I||_F`, `|gamma x sigma - n|`) at most this.
 pub const START_TOLERANCE: f64 = 1e-9;
 

@@ -359,11 +359,13 @@ fn off_manifold_start_is_refused_naming_the_field() {
         "start",
         json!({"x": [2.0, 2.0, 0.1], "heading": [0.0, 1.0, 0.0]}),
     );
-    assert_refused(&r, "start.x", &["|phi(x)|", "0.1", "1e-9"]);
-    // The thesis's printed hyperboloid x0 without projection: |phi| = 0.0024.
+    // The distance 0.1 relative to |x| = sqrt(8.01): 0.03533.
+    assert_refused(&r, "start.x", &["relative distance", "0.03533", "1e-9"]);
+    // The thesis's printed hyperboloid x0 without projection: |phi| = 0.0024, relative
+    // distance |phi| / (|grad phi| |x|) = 3.66e-5.
     let h = request_of("plan_knife_edge_hyperboloid.json");
     let h = with(h, "options", json!({"ruling_family": 1}));
-    assert_refused(&h, "start.x", &["|phi(x)|", "0.0024"]);
+    assert_refused(&h, "start.x", &["relative distance", "3.66087"]);
 }
 
 #[test]

@@ -194,6 +194,7 @@ pub fn max_residuals(a: &Residuals, b: &Residuals) -> Residuals {
     }
     Residuals {
         surface: a.surface.max(b.surface),
+        surface_distance: a.surface_distance.max(b.surface_distance),
         unit: m(a.unit, b.unit),
         tangent: m(a.tangent, b.tangent),
         frame: m(a.frame, b.frame),
@@ -206,7 +207,7 @@ fn residuals_finite(r: &Residuals) -> bool {
     [r.unit, r.tangent, r.frame, r.rotation]
         .into_iter()
         .flatten()
-        .chain(std::iter::once(r.surface))
+        .chain([r.surface, r.surface_distance])
         .all(f64::is_finite)
 }
 

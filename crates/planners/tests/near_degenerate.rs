@@ -2,8 +2,9 @@
 //! class it has, offsets `0, 1e-6, 1e-9, 1e-12, 1e-15` from the class, and lengths
 //! (positions, surface and disk / ball radii) scaled by `1e-3, 1, 1e3`. Each case must
 //! reach its goal to a relative `1e-9` (position error over the problem's length scale;
-//! angles and rest rates absolute) or return a typed error; the table of results is printed
-//! with `--nocapture` and recorded in docs/reliability.md.
+//! angles and rest rates absolute); every one of these cases has a plan, so a typed error
+//! is a failure too. The table of results is printed with `--nocapture` and recorded in
+//! docs/reliability.md.
 #![allow(clippy::unwrap_used, clippy::panic, clippy::print_stderr)]
 
 use chaplygin_geometry::{Hyperboloid, Plane, Sphere, Surface, Torus, so3};
@@ -52,7 +53,14 @@ impl Table {
                         .push(format!("{planner} / {class}: {case}: relative error {e:e}"));
                 }
             }
-            Outcome::Refused(kind) => *row.2.entry(kind).or_default() += 1,
+            Outcome::Refused(kind) => {
+                // Every case here has a plan: since the on-Q check became relative to
+                // the scale (planners-1), none is refused, and one that is would be a
+                // regression.
+                self.failures
+                    .push(format!("{planner} / {class}: {case}: refused with {kind}"));
+                *row.2.entry(kind).or_default() += 1;
+            }
         }
     }
 

@@ -6,7 +6,8 @@ use thiserror::Error;
 /// Which constraint of a configuration manifold `Q` a state violates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Constraint {
-    /// `phi(x) = 0`: the contact point lies on the surface.
+    /// `phi(x) = 0`: the contact point lies on the surface (checked as the relative
+    /// distance `|phi| / (|grad phi| max(|x|, L))`).
     OnSurface,
     /// `|v| = 1` for a heading or frame vector.
     UnitVector,
@@ -23,7 +24,9 @@ pub enum Constraint {
 impl std::fmt::Display for Constraint {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
-            Self::OnSurface => "|phi(x)| (contact point on the surface)",
+            Self::OnSurface => {
+                "|phi(x)| / (|grad phi| max(|x|, L)) (relative distance of the contact point to the surface)"
+            }
             Self::UnitVector => "||v| - 1| (unit heading / frame vector)",
             Self::Tangent => "|n(x) . v| (heading / frame vector tangent to the surface)",
             Self::FrameOrthogonal => {

@@ -5,6 +5,7 @@
 use crate::error::SystemError;
 use crate::parts::{project_contact, project_direction, put3, vec3};
 use crate::traits::{ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals};
+use chaplygin_geometry::surface::relative_distance;
 use chaplygin_geometry::{Plane, Real, Sphere, Surface, so3};
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 
@@ -106,6 +107,7 @@ pub(crate) fn heading_residuals<M: Surface>(
 ) -> Residuals {
     Residuals {
         surface: surface.phi(x).abs(),
+        surface_distance: relative_distance(surface, x),
         unit: Some((v.norm() - 1.0).abs()),
         tangent: Some(surface.normal(x).dot(v).abs()),
         ..Residuals::default()

@@ -13,6 +13,7 @@ use crate::parts::{
     rotation_residual, vec3,
 };
 use crate::traits::{ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals};
+use chaplygin_geometry::surface::relative_distance;
 use chaplygin_geometry::vector::hat;
 use chaplygin_geometry::{Plane, Real, Sphere, Surface, so3};
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
@@ -189,6 +190,7 @@ impl<M: Surface> ConfigurationManifold<18> for RollingSphere<M> {
         let n = self.surface.normal(&s.x);
         Residuals {
             surface: self.surface.phi(&s.x).abs(),
+            surface_distance: relative_distance(&self.surface, &s.x),
             unit: Some(
                 (s.gamma.norm() - 1.0)
                     .abs()

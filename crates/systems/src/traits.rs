@@ -48,8 +48,15 @@ pub trait ControlAffine<const N: usize, const M: usize> {
 /// The constraint residuals of a state, each `None` where the system has no such part.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Residuals {
-    /// `|phi(x)|`.
+    /// `|phi(x)|`, in the units of `phi` (reported, not checked: its size depends on how
+    /// `phi` is written and grows with the square of the scale for a sphere).
     pub surface: f64,
+    /// The relative distance of the contact point to `M`,
+    /// `|phi| / (|grad phi| max(|x|, L))` with `L` the surface's
+    /// [`length_scale`](chaplygin_geometry::Surface::length_scale)
+    /// ([`relative_distance`](chaplygin_geometry::surface::relative_distance)): what
+    /// [`check`](Residuals::check) compares, scale-free like the other residuals.
+    pub surface_distance: f64,
     /// `max ||v| - 1|` over the heading or frame vectors.
     pub unit: Option<f64>,
     /// `max |n(x) . v|` over the heading or frame vectors.
@@ -62,18 +69,18 @@ pub struct Residuals {
 }
 
 impl Residuals {
-    /// The largest residual.
+    /// The largest of the checked (scale-free) residuals: `surface_distance` and the rest.
     pub fn max(&self) -> f64 {
         [self.unit, self.tangent, self.frame, self.rotation]
             .into_iter()
             .flatten()
-            .fold(self.surface, f64::max)
+            .fold(self.surface_distance, f64::max)
     }
 
     /// `Ok` when every residual is at most `tolerance`, else the first one over it.
     pub fn check(&self, tolerance: f64) -> Result<(), SystemError> {
         let parts = [
-            (Some(self.surface), Constraint::OnSurface, "x"),
+            (Some(self.surface_distance), Constraint::OnSurface, "x"),
             (self.unit, Constraint::UnitVector, "heading"),
             (self.tangent, Constraint::Tangent, "heading"),
             (self.frame, Constraint::FrameOrthogonal, "frame"),

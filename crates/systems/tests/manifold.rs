@@ -39,7 +39,8 @@ fn checks_name_the_constraint_and_the_residual() {
     };
     let (c, r) = constraint_of(knife.check(&off.to_vector(), 1e-9));
     assert_eq!(c, Constraint::OnSurface);
-    assert!((r - 1e-6).abs() < 1e-18);
+    // The relative distance: 1e-6 off the plane at |x| = sqrt 5.
+    assert!((r - 1e-6 / off.x.norm()).abs() < 1e-18, "{r:e}");
 
     let long = KnifeEdgeState {
         heading: Vector3::new(1.0 + 1e-6, 0.0, 0.0),
@@ -66,6 +67,40 @@ fn checks_name_the_constraint_and_the_residual() {
         constraint_of(knife.check(&nan.to_vector(), 1e-9)).0,
         Constraint::Finite
     );
+}
+
+/// planners-1: the on-surface check is the distance to `M` relative to
+/// `max(|x|, L)`, so it means the same at every scale. An exact point of the hyperboloid
+/// of waist 3000 carries `|phi| ~ 1.5e-8` from rounding alone (the absolute `|phi| <= 1e-9`
+/// of before refused it); a point of a sphere of radius 1e-3 that is 1e-10 off (relative
+/// 1e-7) is refused (the absolute check passed it: `|phi| = 2e-13`).
+#[test]
+fn the_surface_check_is_relative_to_the_scale() {
+    use chaplygin_geometry::{Hyperboloid, Sphere, Surface};
+    let h = KnifeEdge::new(Hyperboloid::new(3000.0).unwrap());
+    // Points of the parametrisation a (cosh v cos u, cosh v sin u, sinh v): exact up to
+    // rounding, which leaves |phi| up to ~ eps |x|^2.
+    let on = |k: u32| {
+        let (u, v) = (0.1 * f64::from(k), 1.3 + 0.01 * f64::from(k));
+        Vector3::new(v.cosh() * u.cos(), v.cosh() * u.sin(), v.sinh()) * 3000.0
+    };
+    let x = (0..100)
+        .map(on)
+        .find(|x| h.surface().phi(x).abs() > 1e-9)
+        .unwrap();
+    let n = h.surface().normal(&x);
+    let heading = Vector3::z().cross(&n).normalize();
+    h.check(&KnifeEdgeState { x, heading }.to_vector(), 1e-9)
+        .unwrap();
+
+    let small = KnifeEdge::new(Sphere::centered(1e-3).unwrap());
+    let off = KnifeEdgeState {
+        x: Vector3::new(0.0, 0.0, 1e-3 + 1e-10),
+        heading: Vector3::x(),
+    };
+    let (c, r) = constraint_of(small.check(&off.to_vector(), 1e-9));
+    assert_eq!(c, Constraint::OnSurface);
+    assert!((r - 1e-7).abs() < 1e-12, "{r:e}");
 }
 
 #[test]
