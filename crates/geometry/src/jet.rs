@@ -23,6 +23,14 @@
 //! assert_relative_eq!(h[(0, 0)], 4.0);
 //! ```
 
+// Every index here is into the fixed-size gradient `[S; 3]` and packed Hessian `[S; 6]`:
+// either `std::array::from_fn`'s own index (below the array's length by construction) or
+// an entry of the constant `PAIRS` (each below 3).
+#![allow(
+    clippy::indexing_slicing,
+    reason = "fixed-size arrays indexed by from_fn's index or by the constant PAIRS"
+)]
+
 use crate::real::Real;
 use nalgebra::{Matrix3, Vector3};
 use num_traits::{One, Zero};

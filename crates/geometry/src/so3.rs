@@ -144,16 +144,17 @@ fn inverse_jacobian_coefficient(t: f64) -> f64 {
 /// product need not be: its summation order may differ between `(i, j)` and `(j, i)`).
 fn hat_squared(w: &Vector3<f64>) -> Matrix3<f64> {
     let sq = w.component_mul(w);
+    let (xy, xz, yz) = (w.x * w.y, w.x * w.z, w.y * w.z);
     Matrix3::new(
-        -(sq[1] + sq[2]),
-        w[0] * w[1],
-        w[0] * w[2],
-        w[0] * w[1],
-        -(sq[0] + sq[2]),
-        w[1] * w[2],
-        w[0] * w[2],
-        w[1] * w[2],
-        -(sq[0] + sq[1]),
+        -(sq.y + sq.z),
+        xy,
+        xz,
+        xy,
+        -(sq.x + sq.z),
+        yz,
+        xz,
+        yz,
+        -(sq.x + sq.y),
     )
 }
 
@@ -182,19 +183,20 @@ pub fn exp(w: &Vector3<f64>) -> Matrix3<f64> {
     let (s, c) = t.sin_cos();
     // 1 - cos t without cancellation: s^2 / (1 + c) while c > 0, else 1 - c directly.
     let omc = if c > 0.0 { s * s / (1.0 + c) } else { 1.0 - c };
-    Matrix3::from_fn(|i, j| {
-        // a[i] * a[j] is commutative in floating point: R(-w) = R(w)^T bit for bit.
-        let sym = omc * (a[i] * a[j]);
-        match (i, j) {
-            (0, 0) | (1, 1) | (2, 2) => c + sym,
-            (1, 0) => sym + s * a[2],
-            (0, 1) => sym - s * a[2],
-            (0, 2) => sym + s * a[1],
-            (2, 0) => sym - s * a[1],
-            (2, 1) => sym + s * a[0],
-            _ => sym - s * a[0],
-        }
-    })
+    // a_i a_j is commutative in floating point: R(-w) = R(w)^T bit for bit.
+    let sym = |ai: f64, aj: f64| omc * (ai * aj);
+    let (xy, xz, yz) = (sym(a.x, a.y), sym(a.x, a.z), sym(a.y, a.z));
+    Matrix3::new(
+        c + sym(a.x, a.x),
+        xy - s * a.z,
+        xz + s * a.y,
+        xy + s * a.z,
+        c + sym(a.y, a.y),
+        yz - s * a.x,
+        xz - s * a.y,
+        yz + s * a.x,
+        c + sym(a.z, a.z),
+    )
 }
 
 /// The rotation vector `w` with `exp(w) = r` and `|w| <= pi`.
@@ -229,7 +231,9 @@ fn nearest_rotation(r: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     let mut d = Matrix3::identity();
     if (u * v_t).determinant() < 0.0 {
         let k = svd.singular_values.imin();
-        d[(k, k)] = -1.0;
+        if let Some(e) = d.get_mut((k, k)) {
+            *e = -1.0;
+        }
     }
     Some(u * d * v_t)
 }

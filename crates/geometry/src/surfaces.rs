@@ -210,8 +210,8 @@ impl Surface for Hyperboloid {
         let n = &m / w.clone();
         let two_x3_over_w2 = S::from_f64(2.0) * x3 / w2;
         let mut big_n = Matrix3::from_diagonal(&Vector3::new(S::one(), S::one(), -S::one()));
-        for i in 0..3 {
-            big_n[(i, 2)] -= m[i].clone() * two_x3_over_w2.clone();
+        for (e, mi) in big_n.column_mut(2).iter_mut().zip(m.iter()) {
+            *e -= mi.clone() * two_x3_over_w2.clone();
         }
         (n, big_n / w)
     }
@@ -324,13 +324,18 @@ impl Ellipsoid {
 
 impl Surface for Ellipsoid {
     fn phi<S: Real>(&self, x: &Vector3<S>) -> S {
-        (0..3)
-            .map(|i| (x[i].clone() / S::from_f64(self.semi_axes[i])).square())
+        x.iter()
+            .zip(self.semi_axes.iter())
+            .map(|(xi, a)| (xi.clone() / S::from_f64(*a)).square())
             .fold(-S::one(), |acc, t| acc + t)
     }
     fn normal_and_jacobian<S: Real>(&self, x: &Vector3<S>) -> (Vector3<S>, Matrix3<S>) {
         let d = self.semi_axes.map(|a| 2.0 / (a * a));
-        let g = Vector3::from_fn(|i, _| S::from_f64(d[i]) * x[i].clone());
+        let g = Vector3::from_iterator(
+            x.iter()
+                .zip(d.iter())
+                .map(|(xi, di)| S::from_f64(*di) * xi.clone()),
+        );
         let h = Matrix3::from_diagonal(&constant(&d));
         normal_and_jacobian_from_derivatives(&g, &h)
     }

@@ -220,6 +220,7 @@ fn combination<const N: usize>(k: &[SVector<f64, N>], a: &[f64]) -> SVector<f64,
 
 /// Stages of the largest scheme: DOP853's 12 + FSAL + 3 dense-output stages.
 const STAGES: usize = 16;
+const _: () = assert!(DOP853_A.len() <= STAGES && DOPRI5_A.len() <= STAGES);
 
 /// The dense output of one accepted step: a polynomial in `theta = (t - t_old) / h`
 /// (degree 4 for DOPRI5, 7 for DOP853) matching the step's end points.
@@ -457,6 +458,10 @@ where
 
     /// The stages of one trial step of size `h`: the new state and the scaled error norm
     /// (`<= 1` accepts).
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "stage indices enumerate a Butcher table with at most STAGES rows (asserted at compile time)"
+    )]
     fn trial(&mut self, h: f64) -> (SVector<f64, N>, f64) {
         let t = self.t;
         let y = self.y;
@@ -474,9 +479,9 @@ where
                 self.stats.evaluations += 6;
                 let e = combination(&self.k, &DOPRI5_E);
                 let mut sum = 0.0;
-                for i in 0..N {
-                    let sk = self.options.atol + self.options.rtol * y[i].abs().max(y_new[i].abs());
-                    let r = h * e[i] / sk;
+                for ((yi, yn), ei) in y.iter().zip(y_new.iter()).zip(e.iter()) {
+                    let sk = self.options.atol + self.options.rtol * yi.abs().max(yn.abs());
+                    let r = h * ei / sk;
                     sum += r * r;
                 }
                 (y_new, (sum / N.max(1) as f64).sqrt())
@@ -494,10 +499,11 @@ where
                     - self.k[11] * DOP853_BHH[2];
                 let y_new = y + incr * h;
                 let (mut err, mut err2) = (0.0, 0.0);
-                for i in 0..N {
-                    let sk = self.options.atol + self.options.rtol * y[i].abs().max(y_new[i].abs());
-                    err += (e5[i] / sk) * (e5[i] / sk);
-                    err2 += (e3[i] / sk) * (e3[i] / sk);
+                let scaled = y.iter().zip(y_new.iter()).zip(e5.iter().zip(e3.iter()));
+                for ((yi, yn), (e5i, e3i)) in scaled {
+                    let sk = self.options.atol + self.options.rtol * yi.abs().max(yn.abs());
+                    err += (e5i / sk) * (e5i / sk);
+                    err2 += (e3i / sk) * (e3i / sk);
                 }
                 let mut deno = err + 0.01 * err2;
                 if deno <= 0.0 {
@@ -672,6 +678,10 @@ where
 
     /// The dense output of the last accepted step (for DOP853 the first call per step
     /// evaluates the three extra stages). Before any step it is the constant `y`.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "stage indices enumerate a Butcher table with at most STAGES rows (asserted at compile time)"
+    )]
     pub fn dense_output(&mut self) -> DenseOutput<N> {
         if let Some(d) = self.dense {
             return d;

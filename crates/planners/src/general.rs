@@ -153,9 +153,9 @@ pub fn knife_edge<M: Surface + Clone>(
     let state = |x: Vector3<f64>, heading: Vector3<f64>| KnifeEdgeState { x, heading };
     let mut waypoints = Vec::with_capacity(3);
     let held = if geodesic.length == 0.0 {
-        for step in [1, 2] {
+        for (step, label) in [1, 2].into_iter().zip(L_KNIFE) {
             b.null(step, "x0 = xf");
-            b.push(step, L_KNIFE[step - 1], KnifeEdgeControls::default());
+            b.push(step, label, KnifeEdgeControls::default());
             waypoints.push(s);
         }
         s.heading
@@ -481,7 +481,7 @@ fn ball_residual<M: Surface>(
 ) -> SVector<f64, 5> {
     let dx = (end.x - goal_x) / radius;
     let att = so3::log(&(end.attitude(surface).transpose() * goal_r));
-    SVector::from([basis.0.dot(&dx), basis.1.dot(&dx), att[0], att[1], att[2]])
+    SVector::from([basis.0.dot(&dx), basis.1.dot(&dx), att.x, att.y, att.z])
 }
 
 /// `max(|x - x^f| / r_s, |log(R^T R^f)|)`, the convergence measure.
@@ -566,7 +566,9 @@ impl<M: Surface> RateSolve<'_, '_, M> {
                     // ~sqrt(eps) relative, against model noise ~1e-13.
                     let h = 1e-7 * v[c].abs().max(1.0);
                     v[c] += h;
-                    scratch[..=k].copy_from_slice(&nodes[..=k]);
+                    for (s, n) in scratch.iter_mut().zip(&nodes).take(k + 1) {
+                        *s = *n;
+                    }
                     let column = self
                         .model
                         .rollout(&trial, k, &mut scratch)
@@ -595,10 +597,10 @@ impl<M: Surface> RateSolve<'_, '_, M> {
                 };
                 let step: DVector<f64> = jac.transpose() * DVector::from_column_slice(y.as_slice());
                 let mut trial = rates.clone();
-                for (col, &k) in active.iter().enumerate() {
-                    if let Some(v) = trial.get_mut(k) {
-                        v[0] += step[2 * col];
-                        v[1] += step[2 * col + 1];
+                for (pair, &k) in step.as_slice().chunks_exact(2).zip(&active) {
+                    if let (Some(v), &[d0, d1]) = (trial.get_mut(k), pair) {
+                        v[0] += d0;
+                        v[1] += d1;
                     }
                 }
                 let outcome = self
@@ -779,7 +781,7 @@ pub fn rolling_sphere<M: Surface + Clone>(
     let rolled = model.advance(&start_node, &roll, last_tau)?;
     // Q before the roll so that F_end Q_end = R^f: Q_pre = exp(-tau (omega, 0)) Q_end.
     let q_end = rolled.frame(surface).transpose() * g.attitude;
-    let q_pre = so3::exp(&(Vector3::new(roll[0], roll[1], 0.0) * -last_tau)) * q_end;
+    let q_pre = so3::exp(&(Vector3::new(roll.x, roll.y, 0.0) * -last_tau)) * q_end;
     if let Ok(rolls) = plane_rolls(
         surface,
         ball_radius,

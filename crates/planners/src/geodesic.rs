@@ -191,12 +191,12 @@ fn shooting_field<M: Surface>(surface: &M, y: &SVector<f64, 8>) -> SVector<f64, 
     let gauss = kappa * sigma.dot(&ns) - sigma.dot(&ng) * gamma.dot(&ns);
     let a = n * -kappa;
     SVector::from([
-        gamma[0],
-        gamma[1],
-        gamma[2],
-        a[0],
-        a[1],
-        a[2],
+        gamma.x,
+        gamma.y,
+        gamma.z,
+        a.x,
+        a.y,
+        a.z,
         y[7],
         -gauss * y[6],
     ])
@@ -207,7 +207,7 @@ fn geodesic_field<M: Surface>(surface: &M, y: &SVector<f64, 6>) -> SVector<f64, 
     let gamma = Vector3::new(y[3], y[4], y[5]);
     let (n, big_n) = surface.normal_and_jacobian(&x);
     let a = n * -gamma.dot(&(big_n * gamma));
-    SVector::from([gamma[0], gamma[1], gamma[2], a[0], a[1], a[2]])
+    SVector::from([gamma.x, gamma.y, gamma.z, a.x, a.y, a.z])
 }
 
 fn adaptive(tolerance: f64, max_steps: usize) -> AdaptiveOptions {
@@ -264,8 +264,8 @@ pub fn geodesic_flow<M: Surface>(
     )?;
     let y = sol.y;
     Ok((
-        Vector3::new(y[0], y[1], y[2]),
-        Vector3::new(y[3], y[4], y[5]),
+        y.fixed_rows::<3>(0).into_owned(),
+        y.fixed_rows::<3>(3).into_owned(),
     ))
 }
 
@@ -297,17 +297,18 @@ impl<M: Surface> Problem<'_, M> {
     fn shoot(&self, theta: f64, length: f64) -> Result<Shot, IntegratorError> {
         let h = self.heading(theta);
         let x0 = self.x0;
-        let y0 = SVector::from([x0[0], x0[1], x0[2], h[0], h[1], h[2], 0.0, 1.0]);
+        let y0 = SVector::from([x0.x, x0.y, x0.z, h.x, h.y, h.z, 0.0, 1.0]);
         let f = |_t: f64, y: &SVector<f64, 8>| shooting_field(self.surface, y);
         let options = adaptive(self.options.integration_tolerance, self.options.max_steps);
         let y = solve_adaptive(AdaptiveScheme::Dop853, f, 0.0, y0, length, &options, None)?.y;
-        let x = Vector3::new(y[0], y[1], y[2]);
-        let heading = Vector3::new(y[3], y[4], y[5]);
+        // (x, heading, the Jacobi field's length J and its rate J').
+        let [x1, x2, x3, h1, h2, h3, jacobi, _] = y.data.0[0];
+        let (x, heading) = (Vector3::new(x1, x2, x3), Vector3::new(h1, h2, h3));
         let sigma = self.surface.normal(&x).cross(&heading);
         Ok(Shot {
             x,
             heading,
-            jacobian: [sigma * y[6], heading],
+            jacobian: [sigma * jacobi, heading],
         })
     }
 
@@ -321,7 +322,7 @@ impl<M: Surface> Problem<'_, M> {
     ) -> Result<(), IntegratorError> {
         let h = self.heading(theta);
         let x0 = self.x0;
-        let y0 = SVector::from([x0[0], x0[1], x0[2], h[0], h[1], h[2]]);
+        let y0 = SVector::from([x0.x, x0.y, x0.z, h.x, h.y, h.z]);
         let f = |_t: f64, y: &SVector<f64, 6>| geodesic_field(self.surface, y);
         // Guesses only: a loose tolerance is enough (LM refines at the tight one).
         let options = adaptive(1e-8, self.options.max_steps);
@@ -361,7 +362,7 @@ impl<M: Surface> Problem<'_, M> {
     /// residual)` or the best residual, and the iterations used.
     fn refine(&self, theta: f64, length: f64, tolerance: f64) -> (Refined, usize) {
         let mut p = Vector2::new(theta, length.max(tolerance));
-        let Ok(mut shot) = self.shoot(p[0], p[1]) else {
+        let Ok(mut shot) = self.shoot(p.x, p.y) else {
             return (Err(f64::INFINITY), 0);
         };
         let mut r = shot.x - self.xf;
@@ -370,7 +371,7 @@ impl<M: Surface> Problem<'_, M> {
         while iterations < self.options.max_iterations {
             let res = r.norm();
             if res <= tolerance {
-                return (Ok((p[0], p[1], shot, res)), iterations);
+                return (Ok((p.x, p.y, shot, res)), iterations);
             }
             iterations += 1;
             let [a, b] = shot.jacobian;
@@ -379,7 +380,7 @@ impl<M: Surface> Problem<'_, M> {
             // Marquardt's scaling, floored so that a conjugate end point (dx/dtheta = 0)
             // still gets a damped step.
             let floor = 1e-12 * jtj.trace().max(1e-300);
-            let scale = Matrix2::new(jtj[(0, 0)].max(floor), 0.0, 0.0, jtj[(1, 1)].max(floor));
+            let scale = Matrix2::new(jtj.m11.max(floor), 0.0, 0.0, jtj.m22.max(floor));
             let mut accepted = false;
             while lambda <= 1e12 {
                 let Some(delta) = (jtj + scale * lambda).lu().solve(&-g) else {
@@ -387,11 +388,11 @@ impl<M: Surface> Problem<'_, M> {
                     continue;
                 };
                 let mut q = p + delta;
-                if q[1] <= 0.0 {
+                if q.y <= 0.0 {
                     // Keep the length positive: halve it instead.
-                    q[1] = 0.5 * p[1];
+                    q.y = 0.5 * p.y;
                 }
-                match self.shoot(q[0], q[1]) {
+                match self.shoot(q.x, q.y) {
                     Ok(s) if (s.x - self.xf).norm() < res => {
                         p = q;
                         r = s.x - self.xf;
@@ -409,7 +410,7 @@ impl<M: Surface> Problem<'_, M> {
         }
         let res = r.norm();
         if res <= tolerance {
-            (Ok((p[0], p[1], shot, res)), iterations)
+            (Ok((p.x, p.y, shot, res)), iterations)
         } else {
             (Err(res), iterations)
         }

@@ -62,10 +62,14 @@ pub(crate) fn nearest_rotation(m: &Matrix3<f64>) -> Result<Matrix3<f64>, SystemE
             value: [m[(0, 0)], m[(1, 1)], m[(2, 2)]],
         }));
     };
-    let mut d = Matrix3::identity();
-    if (u * v_t).determinant() < 0.0 {
-        d[(2, 2)] = -1.0;
-    }
+    // nalgebra sorts the singular values in decreasing order: a reflection flips the
+    // smallest, the last.
+    let last = if (u * v_t).determinant() < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    let d = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, last));
     Ok(u * d * v_t)
 }
 

@@ -27,11 +27,11 @@ pub struct RollingDiskState {
 impl RollingDiskState {
     /// Packs the state into `z in R^8`.
     pub fn to_vector(&self) -> SVector<f64, 8> {
-        let mut q = SVector::zeros();
+        let mut q = SVector::<f64, 8>::zeros();
         put3(&mut q, 0, &self.x);
         put3(&mut q, 3, &self.heading);
-        q[6] = self.roll_rate;
-        q[7] = self.steer_rate;
+        q.fixed_rows_mut::<2>(6)
+            .copy_from(&Vector2::new(self.roll_rate, self.steer_rate));
         q
     }
 
@@ -102,10 +102,8 @@ impl<M: Surface> ControlAffine<8, 2> for RollingDisk<M> {
             3,
             &(n.cross(&gamma) * steer - &n * (speed * curvature)),
         );
-        let mut g1 = SVector::zeros();
-        g1[6] = S::one();
-        let mut g2 = SVector::zeros();
-        g2[7] = S::one();
+        let unit = |k: usize| SVector::from_fn(|i, _| if i == k { S::one() } else { S::zero() });
+        let (g1, g2) = (unit(6), unit(7));
         Fields {
             drift,
             controls: [g1, g2],

@@ -214,10 +214,11 @@ impl<M: Surface> ConfigurationManifold<18> for RollingSphere<M> {
         let g = self.surface.gradient(&x);
         let rtr = r.transpose() * &r;
         let mut c = vec![self.surface.phi(&x)];
+        // The upper triangle of R^T R - I, row by row.
         for i in 0..3 {
-            for j in i..3 {
+            for (j, e) in rtr.row(i).iter().enumerate().skip(i) {
                 let delta = if i == j { S::one() } else { S::zero() };
-                c.push(rtr[(i, j)].clone() - delta);
+                c.push(e.clone() - delta);
             }
         }
         c.extend([
