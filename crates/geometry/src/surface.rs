@@ -83,6 +83,48 @@ pub trait Surface: Debug + Send + Sync {
     }
 }
 
+/// `M` with the normal extended off `M` as the normalised gradient, `n = grad phi /
+/// |grad phi|` and `N = (I - n n^T) Hess(phi) / |grad phi|`, in place of a built-in's
+/// closed form (such as the torus's (3.24)-(3.25), which is not unit off `M`).
+///
+/// On `M` the two agree; off `M` only this one keeps `|n| = 1`, and then
+/// `(n . gamma)' = V gamma^T N gamma (1 - |n|^2) = 0` along the knife edge's and the
+/// disk's ambient equations, so their `Q` (`phi = 0`, `|gamma| = 1`, `n . gamma = 0`) is
+/// invariant: an integration without projection drifts off `Q` only by its own truncation
+/// error instead of amplifying it (docs/integrator.md). Costs a jet evaluation of `phi`
+/// per normal.
+///
+/// ```
+/// use chaplygin_geometry::{surface::UnitNormal, Surface, Torus};
+/// use nalgebra::Vector3;
+/// use approx::assert_relative_eq;
+/// let torus = Torus::new(5.0, 2.0).unwrap();
+/// let off = Vector3::new(7.5, 0.0, 0.0); // 0.5 outside the tube
+/// assert_relative_eq!(torus.normal(&off).norm(), 1.25, epsilon = 1e-15);
+/// assert_relative_eq!(UnitNormal(torus).normal(&off).norm(), 1.0, epsilon = 1e-15);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnitNormal<M>(pub M);
+
+impl<M: Surface> Surface for UnitNormal<M> {
+    fn phi<S: Real>(&self, x: &Vector3<S>) -> S {
+        self.0.phi(x)
+    }
+    fn gradient<S: Real>(&self, x: &Vector3<S>) -> Vector3<S> {
+        self.0.gradient(x)
+    }
+    fn hessian<S: Real>(&self, x: &Vector3<S>) -> Matrix3<S> {
+        self.0.hessian(x)
+    }
+    fn normal_and_jacobian<S: Real>(&self, x: &Vector3<S>) -> (Vector3<S>, Matrix3<S>) {
+        let (_, g, h) = value_gradient_hessian(|y| self.0.phi(y), x);
+        normal_and_jacobian_from_derivatives(&g, &h)
+    }
+    fn length_scale(&self) -> f64 {
+        self.0.length_scale()
+    }
+}
+
 /// The first-order distance of `x` to `M`, `|phi(x)| / |grad phi(x)|`, relative to
 /// `max(|x|, length_scale)`: the scale-free measure of "on the surface" that the
 /// on-`Q` checks of every system use (an absolute `|phi|` has the units of `phi`, and

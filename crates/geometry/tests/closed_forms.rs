@@ -374,3 +374,34 @@ proptest! {
         }
     }
 }
+
+/// `UnitNormal` is the generic derivation (the normalised gradient): equal to it
+/// everywhere and unit off `M`, where the torus's closed form (3.24) is not.
+#[test]
+fn unit_normal_is_the_normalised_gradient_everywhere() {
+    use chaplygin_geometry::surface::UnitNormal;
+    fn check<M: Surface>(name: &str, surface: &M, x: &Vector3<f64>) {
+        let (n, big_n) = UnitNormal(surface).normal_and_jacobian(x);
+        // The same operations as the generic derivation: equal to the last bit.
+        assert_eq!((n, big_n), generic(surface, x), "{name} at {x:?}");
+        assert!(
+            (n.norm() - 1.0).abs() < 4.0 * EPS,
+            "{name}: |n| = {}",
+            n.norm()
+        );
+    }
+    let mut rng = StdRng::seed_from_u64(0xC10_0007);
+    let torus = Torus::new(5.0, 2.0).unwrap();
+    let hyperboloid = Hyperboloid::unit();
+    for _ in 0..200 {
+        let x = Vector3::new(
+            rng.random_range(-7.0..7.0),
+            rng.random_range(-7.0..7.0),
+            rng.random_range(-3.0..3.0),
+        );
+        check("torus", &torus, &x);
+        check("hyperboloid", &hyperboloid, &x);
+    }
+    // 0.5 outside the tube the closed form has |n| = 2.5 / 2.
+    assert!((torus.normal(&Vector3::new(7.5, 0.0, 0.0)).norm() - 1.25).abs() < 1e-15);
+}

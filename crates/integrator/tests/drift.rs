@@ -115,3 +115,38 @@ fn dop853_without_projection_drifts_more_than_with() {
     // Measured ~3e-14 vs ~4e-10.
     assert!(without.max_residuals.max() > 100.0 * with.max_residuals.max());
 }
+
+#[test]
+fn the_unit_normal_extension_keeps_an_unprojected_run_near_q() {
+    // With n = grad phi / |grad phi| off M (UnitNormal), phi, |gamma|^2 - 1 and n . gamma
+    // are first integrals of the ambient knife-edge equations, so an unprojected run only
+    // accumulates its truncation error; with the torus's closed form (3.24), not unit off
+    // M, the same run is amplified until it fails. Measured (T = 1000, DOP853 1e-12, no
+    // projection): closed form StepTooSmall at t = 700.7 (x10 per ~25 time units before);
+    // UnitNormal max residual 6.7e-9, surface distance 3.6e-9. RK4 dt = 0.01: closed form
+    // NonFinite at t = 569.7; UnitNormal 3.2e-7. The bounds below leave 15x and 30x for
+    // platform differences in the last bits of the accumulated error.
+    use chaplygin_geometry::surface::UnitNormal;
+    let (knife, q0) = setup();
+    let unit = KnifeEdge::new(UnitNormal(knife.surface().clone()));
+    let controls = [Segment::new(1000.0, Vector2::new(1.0, 0.3))];
+    for (method, bound) in [(Method::Dop853, 1e-7), (Method::Rk4 { dt: 0.01 }, 1e-5)] {
+        let config = IntegratorConfig {
+            method,
+            project: false,
+            ..IntegratorConfig::default()
+        };
+        let closed = simulate(&knife, &q0, &controls, &config, Some(10.0));
+        assert!(
+            closed
+                .as_ref()
+                .map_or(true, |t| t.max_residuals.max() > 1e-3),
+            "{method:?}: the closed form was expected to drift away: {:?}",
+            closed.map(|t| t.max_residuals)
+        );
+        let m = simulate(&unit, &q0, &controls, &config, Some(10.0))
+            .unwrap()
+            .max_residuals;
+        assert!(m.max() < bound, "{method:?}: {m:?}");
+    }
+}
