@@ -156,7 +156,7 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     }
     // Lower nearest rank: index floor(q (n - 1)); exact under merging.
     let i = (q * (sorted.len() - 1) as f64).floor() as usize;
-    sorted[i.min(sorted.len() - 1)]
+    sorted.get(i).or(sorted.last()).copied().unwrap_or(f64::NAN)
 }
 
 fn label_hash(s: &str) -> u64 {
@@ -269,7 +269,10 @@ pub fn audit(
             let mut out: Vec<RankSummary> = Vec::with_capacity(index.len());
             analysis.rank_batch(&points, &options.rank, &mut ws, &mut out);
             part.eval_seconds = t.elapsed().as_secs_f64();
-            for (k, r) in out.iter().enumerate() {
+            // One summary per sampled state, in order (`n.max(1)`: with `n = 0` there
+            // are no points and no summaries).
+            let sampled = index.iter().zip(points.chunks_exact(n.max(1)));
+            for (r, (&i, q)) in out.iter().zip(sampled) {
                 part.evaluated += 1;
                 part.rank_min = part.rank_min.min(r.rank);
                 part.rank_max = part.rank_max.max(r.rank);
@@ -286,12 +289,7 @@ pub fn audit(
                     Some((m, _, _, _)) => r.margin < *m,
                 };
                 if better {
-                    part.worst = Some((
-                        r.margin,
-                        index[k],
-                        points[k * n..(k + 1) * n].to_vec(),
-                        r.rank,
-                    ));
+                    part.worst = Some((r.margin, i, q.to_vec(), r.rank));
                 }
             }
             let so_far = done.fetch_add(c1 - c0, Ordering::Relaxed) + (c1 - c0);
@@ -363,7 +361,10 @@ pub fn merge(files: &[AuditFile]) -> Result<AuditFile, MergeError> {
     let mut reports = Vec::new();
     for mut g in groups {
         g.sort_by_key(|r| r.sample_range[0]);
-        let first = g[0];
+        // Every group was started with one report.
+        let Some(&first) = g.first() else {
+            continue;
+        };
         let err = |detail: String| MergeError::Coverage {
             system: first.system.clone(),
             surface: first.surface.clone(),

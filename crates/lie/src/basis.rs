@@ -77,12 +77,10 @@ pub fn lyndon_words(k: usize, max_len: usize) -> Vec<Vec<usize>> {
     }
     let mut w = vec![0usize];
     loop {
-        out.push(w.clone());
-        let m = w.len();
-        while w.len() < max_len {
-            let c = w[w.len() - m];
-            w.push(c);
-        }
+        // Duval's step: extend `w` periodically (`w_j = w_{j mod |w|}`) to `max_len`
+        // letters, then drop trailing `k - 1`s and increment the last letter.
+        let periodic: Vec<usize> = w.iter().copied().cycle().take(max_len).collect();
+        out.push(std::mem::replace(&mut w, periodic));
         while w.last() == Some(&(k - 1)) {
             w.pop();
         }
@@ -96,14 +94,14 @@ pub fn lyndon_words(k: usize, max_len: usize) -> Vec<Vec<usize>> {
 }
 
 fn is_lyndon(w: &[usize]) -> bool {
-    !w.is_empty() && (1..w.len()).all(|i| w < &w[i..])
+    !w.is_empty() && (1..w.len()).all(|i| w.get(i..).is_some_and(|suffix| w < suffix))
 }
 
 /// The standard factorisation `w = uv`, `v` the longest proper Lyndon suffix.
 pub fn standard_factorisation(w: &[usize]) -> Option<(&[usize], &[usize])> {
     (1..w.len())
-        .find(|&i| is_lyndon(&w[i..]))
-        .map(|i| w.split_at(i))
+        .filter_map(|i| w.split_at_checked(i))
+        .find(|(_, v)| is_lyndon(v))
 }
 
 fn label(w: &[usize], names: &[String]) -> String {
@@ -144,7 +142,10 @@ pub fn lyndon_basis(system: &SymbolicSystem, depth: usize) -> Vec<BracketTerm> {
     let mut out = Vec::new();
     for w in lyndon_words(letters.len(), depth + 1) {
         let field = match standard_factorisation(&w) {
-            None => letters[w[0]].1.clone(),
+            None => match w.first().and_then(|&l| letters.get(l)) {
+                Some((_, g)) => g.clone(),
+                None => continue,
+            },
             Some((u, v)) => match (memo.get(u), memo.get(v)) {
                 (Some(a), Some(b)) => bracket(a, b, &system.state),
                 _ => continue,
@@ -160,10 +161,10 @@ fn term(word: Vec<usize>, field: Vec<Expr>, names: &[String], m: usize) -> Brack
     let mut control_degrees = vec![0; m];
     let mut drift_degree = 0;
     for &l in &word {
-        if l < m {
-            control_degrees[l] += 1;
-        } else {
-            drift_degree += 1;
+        // Letters `0..m` are the controls, `m` the drift.
+        match control_degrees.get_mut(l) {
+            Some(d) => *d += 1,
+            None => drift_degree += 1,
         }
     }
     BracketTerm {
@@ -226,18 +227,17 @@ fn parse_bracket(
         return Ok((bracket(&a, &b, &system.state), word));
     }
     let start = *at;
-    while chars
-        .get(*at)
-        .is_some_and(|c| c.is_alphanumeric() || *c == '_')
-    {
-        *at += 1;
-    }
-    if start == *at {
+    let name: String = chars
+        .iter()
+        .skip(start)
+        .take_while(|c| c.is_alphanumeric() || **c == '_')
+        .collect();
+    if name.is_empty() {
         return Err(syntax(start, "'[' or a field name"));
     }
-    let name: String = chars[start..*at].iter().collect();
-    match names.iter().position(|n| *n == name) {
-        Some(i) => Ok((letters[i].1.clone(), vec![i])),
+    *at += name.chars().count();
+    match letters.iter().enumerate().find(|(_, (n, _))| *n == name) {
+        Some((i, (_, g))) => Ok((g.clone(), vec![i])),
         None => Err(BracketError::UnknownField {
             text: text.into(),
             name,

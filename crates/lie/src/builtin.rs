@@ -224,9 +224,18 @@ impl<M: Surface> ControlAffine<12, 3> for RollingSphereAttitude<M> {
         ["chi1", "chi2", "chi3"]
     }
     fn state_names(&self) -> [&'static str; 12] {
-        let names = self.inner.state_names();
-        std::array::from_fn(|i| names[i])
+        // The first 12 of the framed ball's 18: `x`, `v`, the two columns of `R`.
+        let mut names = [""; 12];
+        for (name, inner) in names.iter_mut().zip(self.inner.state_names()) {
+            *name = inner;
+        }
+        names
     }
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "`k < 3` and `i < 12` come from `from_fn` over the same fixed sizes (3 \
+                  controls of a 3-vector normal, 12 states of the 18 of `RollingSphere`)"
+    )]
     fn fields<S: Real>(&self, q: &SVector<S, 12>) -> Fields<S, 12, 3> {
         let x = Vector3::new(q[0].clone(), q[1].clone(), q[2].clone());
         let n = self.inner.surface().normal(&x);
@@ -272,7 +281,7 @@ impl<M: Surface> ConfigurationManifold<12> for RollingSphereAttitude<M> {
         let probe = Vector3::new(0.6, -0.48, 0.64) + x * 0.1;
         let lifted = Self::lift(q, &probe, &probe.cross(&Vector3::z()));
         let p = self.inner.project(&lifted)?;
-        Ok(SVector::from_fn(|i, _| p[i]))
+        Ok(p.fixed_rows::<12>(0).into_owned())
     }
 }
 
@@ -382,7 +391,17 @@ fn projected<const N: usize, T: ConfigurationManifold<N>>(
 }
 
 fn in_box(rng: &mut SplitMix, b: &[[f64; 2]; 3]) -> Vector3<f64> {
-    Vector3::from_fn(|i, _| rng.range(b[i][0], b[i][1]))
+    // `map` draws in index order, as `from_fn` did.
+    Vector3::from(b.map(|[lo, hi]| rng.range(lo, hi)))
+}
+
+/// `x` in the first three coordinates, then standard normal draws in index order.
+fn point_then_normals<const N: usize>(x: &Vector3<f64>, rng: &mut SplitMix) -> SVector<f64, N> {
+    let mut q = SVector::<f64, N>::zeros();
+    for (i, c) in q.iter_mut().enumerate() {
+        *c = x.get(i).copied().unwrap_or_else(|| rng.normal());
+    }
+    q
 }
 
 fn gaussian3(rng: &mut SplitMix) -> Vector3<f64> {
@@ -408,7 +427,7 @@ fn build_on<M: Surface + Clone + 'static>(
         "knife_edge" | "knife_edge_sigma" => {
             let draw = move |rng: &mut SplitMix| {
                 let (x, v) = (in_box(rng, &bx), gaussian3(rng));
-                SVector::<f64, 6>::from_fn(|i, _| if i < 3 { x[i] } else { v[i - 3] })
+                SVector::<f64, 6>::from_iterator(x.iter().chain(&v).copied())
             };
             if name == "knife_edge" {
                 let sys = KnifeEdge::new(surface);
@@ -432,31 +451,20 @@ fn build_on<M: Surface + Clone + 'static>(
                 } else {
                     (rng.range(-1.0, 1.0), rng.range(-1.0, 1.0))
                 };
-                SVector::<f64, 8>::from_fn(|i, _| match i {
-                    0..3 => x[i],
-                    3..6 => v[i - 3],
-                    6 => wr,
-                    _ => ws,
-                })
+                SVector::<f64, 8>::from_iterator(x.iter().chain(&v).copied().chain([wr, ws]))
             };
             with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
         }
         "rolling_sphere" => {
             let sys = RollingSphereAttitude::new(surface, request.ball_radius.unwrap_or(0.5))?;
             let symbolic = SymbolicSystem::trace(&title, &sys);
-            let draw = move |rng: &mut SplitMix| {
-                let x = in_box(rng, &bx);
-                SVector::<f64, 12>::from_fn(|i, _| if i < 3 { x[i] } else { rng.normal() })
-            };
+            let draw = move |rng: &mut SplitMix| point_then_normals::<12>(&in_box(rng, &bx), rng);
             with(symbolic, 2, Arc::new(move |s| projected(&sys, s, &draw)))
         }
         "rolling_sphere_framed" => {
             let sys = RollingSphere::new(surface, request.ball_radius.unwrap_or(0.5))?;
             let symbolic = SymbolicSystem::trace(&title, &sys);
-            let draw = move |rng: &mut SplitMix| {
-                let x = in_box(rng, &bx);
-                SVector::<f64, 18>::from_fn(|i, _| if i < 3 { x[i] } else { rng.normal() })
-            };
+            let draw = move |rng: &mut SplitMix| point_then_normals::<18>(&in_box(rng, &bx), rng);
             with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
         }
         other => return Err(BuiltinError::UnknownSystem(other.to_string())),

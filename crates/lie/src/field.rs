@@ -29,15 +29,15 @@ pub fn jacobian_columns(v: &[Expr], vars: &[String]) -> Vec<Vec<Expr>> {
 pub fn bracket(f: &[Expr], g: &[Expr], vars: &[String]) -> Vec<Expr> {
     let n = f.len().min(g.len()).min(vars.len());
     let mut out: Vec<Expr> = vec![Expr::zero(); n];
-    for (j, x) in vars.iter().enumerate().take(n) {
-        if !f[j].is_zero() {
+    for ((x, fj), gj) in vars.iter().zip(f).zip(g) {
+        if !fj.is_zero() {
             for (o, dg) in out.iter_mut().zip(Expr::diff_many(g, x)) {
-                *o = o.clone() + dg * f[j].clone();
+                *o = o.clone() + dg * fj.clone();
             }
         }
-        if !g[j].is_zero() {
+        if !gj.is_zero() {
             for (o, df) in out.iter_mut().zip(Expr::diff_many(f, x)) {
-                *o = o.clone() - df * g[j].clone();
+                *o = o.clone() - df * gj.clone();
             }
         }
     }
@@ -73,7 +73,7 @@ impl SymbolicSystem {
         T: ControlAffine<N, M> + ConfigurationManifold<N>,
     {
         let names = system.state_names();
-        let q: SVector<Expr, N> = SVector::from_fn(|i, _| Expr::symbol(names[i]));
+        let q: SVector<Expr, N> = SVector::from_iterator(names.iter().map(|n| Expr::symbol(n)));
         let fields = system.fields(&q);
         let drift = system
             .has_drift()
@@ -118,10 +118,14 @@ impl SymbolicSystem {
 
     /// The constraint Jacobian rows `grad c_k`, symbolic.
     pub fn constraint_jacobian(&self) -> Vec<Vec<Expr>> {
-        let columns = jacobian_columns(&self.constraints, &self.state);
-        (0..self.constraints.len())
-            .map(|k| columns.iter().map(|col| col[k].clone()).collect())
-            .collect()
+        // Transposes the columns `d c / d x_j` (each as long as `constraints`) into rows.
+        let mut rows = vec![Vec::with_capacity(self.state.len()); self.constraints.len()];
+        for column in jacobian_columns(&self.constraints, &self.state) {
+            for (row, e) in rows.iter_mut().zip(column) {
+                row.push(e);
+            }
+        }
+        rows
     }
 }
 

@@ -91,32 +91,37 @@ fn describe(t: &Tok) -> String {
 
 fn lex(text: &str) -> Result<Vec<(usize, Tok)>, ParseError> {
     let chars: Vec<char> = text.chars().collect();
+    let at = |k: usize| chars.get(k).copied();
+    // The first offset at or after `from` whose character fails `keep` (or the end).
+    let run = |from: usize, keep: fn(char) -> bool| {
+        from + chars.iter().skip(from).take_while(|&&c| keep(c)).count()
+    };
+    let text_of = |from: usize, to: usize| -> String {
+        chars
+            .iter()
+            .skip(from)
+            .take(to.saturating_sub(from))
+            .collect()
+    };
     let mut out = Vec::new();
     let mut i = 0;
-    while i < chars.len() {
-        let c = chars[i];
+    while let Some(c) = at(i) {
         if c.is_whitespace() {
             i += 1;
-        } else if c.is_ascii_digit()
-            || (c == '.' && chars.get(i + 1).is_some_and(char::is_ascii_digit))
+        } else if c.is_ascii_digit() || (c == '.' && at(i + 1).is_some_and(|d| d.is_ascii_digit()))
         {
             let start = i;
-            while i < chars.len() && (chars[i].is_ascii_digit() || chars[i] == '.') {
-                i += 1;
-            }
-            if i < chars.len() && (chars[i] == 'e' || chars[i] == 'E') {
+            i = run(i, |d| d.is_ascii_digit() || d == '.');
+            if matches!(at(i), Some('e' | 'E')) {
                 let mut j = i + 1;
-                if j < chars.len() && (chars[j] == '+' || chars[j] == '-') {
+                if matches!(at(j), Some('+' | '-')) {
                     j += 1;
                 }
-                if j < chars.len() && chars[j].is_ascii_digit() {
-                    i = j;
-                    while i < chars.len() && chars[i].is_ascii_digit() {
-                        i += 1;
-                    }
+                if at(j).is_some_and(|d| d.is_ascii_digit()) {
+                    i = run(j, |d| d.is_ascii_digit());
                 }
             }
-            let s: String = chars[start..i].iter().collect();
+            let s = text_of(start, i);
             let v = s.parse::<f64>().map_err(|_| ParseError::Unexpected {
                 position: start,
                 expected: "a number",
@@ -134,10 +139,8 @@ fn lex(text: &str) -> Result<Vec<(usize, Tok)>, ParseError> {
             out.push((start, Tok::Num(v)));
         } else if c.is_alphabetic() || c == '_' {
             let start = i;
-            while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_') {
-                i += 1;
-            }
-            out.push((start, Tok::Name(chars[start..i].iter().collect())));
+            i = run(i, |d| d.is_alphanumeric() || d == '_');
+            out.push((start, Tok::Name(text_of(start, i))));
         } else if "+-*/^(),".contains(c) {
             out.push((i, Tok::Op(c)));
             i += 1;
@@ -161,9 +164,10 @@ struct Parser<'a> {
 }
 
 impl Parser<'_> {
+    /// The current token; past the end, the final `End` (which [`lex`] always pushes).
     fn peek(&self) -> &(usize, Tok) {
-        let last = self.toks.len().saturating_sub(1);
-        &self.toks[self.at.min(last)]
+        const END: &(usize, Tok) = &(0, Tok::End);
+        self.toks.get(self.at).or(self.toks.last()).unwrap_or(END)
     }
     fn bump(&mut self) -> (usize, Tok) {
         let t = self.peek().clone();

@@ -177,8 +177,18 @@ fn mul(a: &Poly, b: &Poly) -> Option<Poly> {
 
 type Term = (Vec<(String, usize, i32)>, f64);
 
+/// The atom numbered `a` in `atoms` (`Ctx::atoms`).
+#[allow(
+    clippy::indexing_slicing,
+    reason = "atom numbers are handed out only by `Ctx::atom`, which pushes the atom before \
+              returning its number, and `Ctx::atoms` never shrinks"
+)]
+fn atom_at(atoms: &[Expr], a: usize) -> &Expr {
+    &atoms[a]
+}
+
 fn to_expr(p: &Poly, atoms: &[Expr]) -> Expr {
-    let key = |a: usize| atoms[a].to_string();
+    let key = |a: usize| atom_at(atoms, a).to_string();
     let mut terms: Vec<Term> = p
         .iter()
         .map(|(m, c)| {
@@ -195,11 +205,10 @@ fn to_expr(p: &Poly, atoms: &[Expr]) -> Expr {
             ka.cmp(&kb)
         })
     });
-    if terms.is_empty() {
-        return Expr::zero();
-    }
     // A common coefficient (all |c| equal) is factored out, with the leading sign.
-    let c0 = terms[0].1;
+    let Some(&(_, c0)) = terms.first() else {
+        return Expr::zero();
+    };
     let common = terms
         .iter()
         .all(|(_, c)| c.abs().to_bits() == c0.abs().to_bits());
@@ -208,7 +217,7 @@ fn to_expr(p: &Poly, atoms: &[Expr]) -> Expr {
     for (f, c) in &terms {
         let c = c / factor;
         let mono = f.iter().fold(Expr::one(), |acc, (_, a, k)| {
-            acc * atoms[*a].clone().powi(*k)
+            acc * atom_at(atoms, *a).clone().powi(*k)
         });
         let (neg, mag) = (c < 0.0, c.abs());
         let term = if mag.to_bits() == 1f64.to_bits() {

@@ -151,7 +151,7 @@ pub fn load_str(text: &str) -> Result<Loaded, SpecError> {
 fn user_system(file: UserFile) -> Result<Loaded, SpecError> {
     let n = file.state.len();
     for (i, s) in file.state.iter().enumerate() {
-        if file.state[..i].contains(s) || file.parameters.contains_key(s) {
+        if file.state.iter().take(i).any(|t| t == s) || file.parameters.contains_key(s) {
             return Err(SpecError::Duplicate {
                 field: format!("state[{i}]"),
                 name: s.clone(),
@@ -202,29 +202,36 @@ fn user_system(file: UserFile) -> Result<Loaded, SpecError> {
         .enumerate()
         .map(|(i, c)| formula(format!("constraints[{i}]"), c))
         .collect::<Result<Vec<_>, _>>()?;
-    let states = || file.state.join(", ");
-    let index = |field: &str, name: &str| {
-        file.state
+    // The entry of `per_state` (one per state) for the state `name`.
+    fn slot<'v, T>(
+        per_state: &'v mut [T],
+        states: &[String],
+        field: &str,
+        name: &str,
+    ) -> Result<&'v mut T, SpecError> {
+        states
             .iter()
             .position(|s| s == name)
+            .and_then(|i| per_state.get_mut(i))
             .ok_or_else(|| SpecError::UnknownState {
                 field: field.into(),
                 name: name.into(),
-                states: states(),
+                states: states.join(", "),
             })
-    };
+    }
     let mut bounds = vec![[-1.0, 1.0]; n];
     if let Some(sample) = &file.sample {
         for (name, b) in &sample.bounds {
-            let i = index("sample.box", name)?;
-            if b[0].is_nan() || b[1].is_nan() || b[0] > b[1] {
+            let entry = slot(&mut bounds, &file.state, "sample.box", name)?;
+            let [lo, hi] = *b;
+            if lo.is_nan() || hi.is_nan() || lo > hi {
                 return Err(SpecError::Interval {
                     name: name.clone(),
-                    lo: b[0],
-                    hi: b[1],
+                    lo,
+                    hi,
                 });
             }
-            bounds[i] = *b;
+            *entry = *b;
         }
     }
     let equilibrium = match &file.equilibrium {
@@ -232,7 +239,7 @@ fn user_system(file: UserFile) -> Result<Loaded, SpecError> {
         Some(map) => {
             let mut q = vec![0.0; n];
             for (name, v) in map {
-                q[index("equilibrium", name)?] = *v;
+                *slot(&mut q, &file.state, "equilibrium", name)? = *v;
             }
             Some(q)
         }
@@ -290,13 +297,15 @@ fn constraint_sampler(system: &SymbolicSystem, bounds: Vec<[f64; 2]>) -> Sampler
             }
             for _ in 0..60 {
                 tape.eval(&q, &mut out, &mut scratch);
-                let c = DVector::from_column_slice(&out[..k]);
+                // `out` is `c` (k values), then `grad c` (k rows of n): `outputs` above.
+                let (c, grad) = out.split_at_checked(k)?;
+                let c = DVector::from_column_slice(c);
                 let scale = q.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
                 // Converged to a few ulps of the state's size.
                 if c.amax() <= 1e-13 * scale {
                     return Some(q);
                 }
-                let j = DMatrix::from_row_slice(k, n, &out[k..k + k * n]);
+                let j = DMatrix::from_row_slice(k, n, grad.get(..k * n)?);
                 let jjt = &j * j.transpose();
                 let Ok(step) = jjt.pseudo_inverse(1e-14) else {
                     break;

@@ -16,7 +16,7 @@
 //! otherwise "not shown" (the condition is sufficient, not necessary).
 
 use crate::analysis::{Analysis, AnalysisError};
-use crate::basis::lyndon_basis;
+use crate::basis::{BracketTerm, lyndon_basis};
 use crate::field::SymbolicSystem;
 use crate::rank::{RankOptions, RankWorkspace};
 use serde::Serialize;
@@ -128,16 +128,17 @@ pub fn sussmann(
     // Tangent vector of every bracket (zero for identically zero ones).
     let mut vec_of = vec![vec![0.0; d]; brackets.len()];
     for (slot, &i) in analysis.active().iter().enumerate() {
-        if let Some(c) = coords.get(slot) {
-            vec_of[i] = c.clone();
+        if let (Some(c), Some(v)) = (coords.get(slot), vec_of.get_mut(i)) {
+            v.clone_from(c);
         }
     }
     let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
     let scale = vec_of.iter().map(|v| norm(v)).fold(0.0, f64::max);
     let drift_norm = brackets
         .iter()
-        .position(|b| b.drift_degree == 1 && b.length == 1)
-        .map_or(0.0, |i| norm(&vec_of[i]));
+        .zip(&vec_of)
+        .find(|(b, _)| b.drift_degree == 1 && b.length == 1)
+        .map_or(0.0, |(_, v)| norm(v));
     let tol = options.tolerance * scale.max(f64::MIN_POSITIVE);
     if drift_norm > tol.max(1e-12) {
         return Err(AnalysisError::NotEquilibrium {
@@ -177,15 +178,15 @@ pub fn sussmann(
     let mut spanning_length = None;
     let mut spanning_good = Vec::new();
     for length in 1..=depth + 1 {
-        let at_length: Vec<usize> = (0..brackets.len())
-            .filter(|&i| brackets[i].length == length)
+        let at_length: Vec<(&BracketTerm, &Vec<f64>)> = brackets
+            .iter()
+            .zip(&vec_of)
+            .filter(|(b, _)| b.length == length)
             .collect();
-        for &i in &at_length {
-            let b = &brackets[i];
+        for &(b, v) in &at_length {
             if !b.is_bad() {
                 continue;
             }
-            let v = &vec_of[i];
             let nv = norm(v);
             let res = norm(&residual_of(&good_basis, v));
             let (neutralised, reason) = if spanning_length.is_some() {
@@ -208,11 +209,11 @@ pub fn sussmann(
                 reason: reason.into(),
             });
         }
-        for &i in &at_length {
-            if !brackets[i].is_bad() && try_add(&mut good_basis, &vec_of[i]) {
-                spanning_good.push(brackets[i].label.clone());
+        for &(b, v) in &at_length {
+            if !b.is_bad() && try_add(&mut good_basis, v) {
+                spanning_good.push(b.label.clone());
             }
-            try_add(&mut all_basis, &vec_of[i]);
+            try_add(&mut all_basis, v);
         }
         if spanning_length.is_none() && good_basis.len() == d {
             spanning_length = Some(length);
