@@ -111,14 +111,17 @@ impl Analysis {
                 });
             }
         }
-        let active: Vec<usize> = (0..brackets.len())
-            .filter(|&i| !brackets[i].is_identically_zero())
+        let active: Vec<usize> = brackets
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| !b.is_identically_zero())
+            .map(|(i, _)| i)
             .collect();
         let jac = system.constraint_jacobian();
         let k = jac.len();
         let mut outputs = Vec::with_capacity(active.len() * n + k * n + k);
-        for &i in &active {
-            outputs.extend(brackets[i].field.iter().cloned());
+        for b in brackets.iter().filter(|b| !b.is_identically_zero()) {
+            outputs.extend(b.field.iter().cloned());
         }
         for row in &jac {
             outputs.extend(row.iter().cloned());
@@ -155,9 +158,11 @@ impl Analysis {
 
     /// The labels of the evaluated (not identically zero) brackets.
     pub fn active_labels(&self) -> Vec<String> {
+        // `active` holds indices into `brackets` (made so by `new`).
         self.active
             .iter()
-            .map(|&i| self.brackets[i].label.clone())
+            .filter_map(|&i| self.brackets.get(i))
+            .map(|b| b.label.clone())
             .collect()
     }
 
@@ -247,6 +252,7 @@ impl Analysis {
 
     /// Rank summaries at many points (`points` holds `m` states of length `n`
     /// consecutively), appended to `out`; evaluated [`LANES`] points per tape pass.
+    /// A trailing partial state (`points.len()` not a multiple of `n`) is ignored.
     pub fn rank_batch(
         &self,
         points: &[f64],
@@ -256,15 +262,25 @@ impl Analysis {
     ) {
         let n = self.n;
         let p = self.active.len();
+        if n == 0 {
+            // No state has coordinates: nothing to evaluate (and no chunk size).
+            return;
+        }
         for chunk in points.chunks(n * LANES) {
             let m = chunk.len() / n;
+            if m == 0 {
+                break;
+            }
             {
                 let inputs = self.tape.batch_inputs(&mut ws.scratch);
                 for (i, lane) in inputs.iter_mut().enumerate() {
                     for (l, v) in lane.iter_mut().enumerate() {
                         // Unused lanes repeat the first point (valid input, ignored).
                         let src = if l < m { l } else { 0 };
-                        *v = chunk[src * n + i];
+                        // In range: `src < m` and `i < n`, `m * n <= chunk.len()`.
+                        if let Some(&x) = chunk.get(src * n + i) {
+                            *v = x;
+                        }
                     }
                 }
             }
@@ -277,16 +293,33 @@ impl Analysis {
             let mut summaries = [RankSummary::default(); LANES];
             if LaneRank::<GROUP>::applies(n, self.k) {
                 let (tape, scratch) = (&self.tape, &ws.scratch);
-                for g in 0..m.div_ceil(GROUP) {
-                    let lanes = g * GROUP..(g + 1) * GROUP;
+                let groups = ok
+                    .chunks_exact_mut(GROUP)
+                    .zip(summaries.chunks_exact_mut(GROUP))
+                    .enumerate()
+                    .take(m.div_ceil(GROUP));
+                for (g, (group_ok, group_summaries)) in groups {
+                    #[allow(
+                        clippy::indexing_slicing,
+                        reason = "`g < m.div_ceil(GROUP) <= LANES / GROUP` (`m <= LANES`, \
+                                  `GROUP` divides `LANES`), so the group's lanes lie in the \
+                                  `LANES` of an output; kept as a slice copy, which the \
+                                  compiler inlines into `load` (a checked copy does not)"
+                    )]
                     let pick = |o: usize| {
                         let mut v = [0.0; GROUP];
-                        v.copy_from_slice(&tape.batch_output(scratch, o)[lanes.clone()]);
+                        v.copy_from_slice(
+                            &tape.batch_output(scratch, o)[g * GROUP..(g + 1) * GROUP],
+                        );
                         v
                     };
                     ws.lanes.load(n, self.k, p, pick, |o| pick(p * n + o));
-                    ok[lanes.clone()].copy_from_slice(&ws.lanes.run(options));
-                    summaries[lanes].copy_from_slice(&ws.lanes.summaries[..GROUP]);
+                    let lanes_ok = ws.lanes.run(options);
+                    // `run` leaves one summary per lane; lanes without one stay not ok.
+                    if let Some(lane_summaries) = ws.lanes.summaries.get(..GROUP) {
+                        group_ok.copy_from_slice(&lanes_ok);
+                        group_summaries.copy_from_slice(lane_summaries);
+                    }
                 }
             }
             for (l, lane_ok) in ok.iter().enumerate().take(m) {
@@ -436,6 +469,22 @@ mod tests {
         for (q, r) in pts.chunks(3).zip(&out) {
             let single = a.rank_at(q, &RankOptions::default());
             assert!(matches!(single, Ok(ref s) if s.summary == *r));
+        }
+    }
+
+    #[test]
+    fn batch_ignores_a_trailing_partial_state() {
+        let s = system(&[["1", "0", "-y/2"], ["0", "1", "x/2"]]);
+        let Ok(a) = Analysis::lyndon(&s, 1) else {
+            return;
+        };
+        let mut ws = a.workspace();
+        // 32 states and one coordinate more (a full batch), then 2 and 2 more.
+        for (len, states) in [(97, 32), (8, 2), (2, 0)] {
+            let pts: Vec<f64> = (0..len).map(|i| f64::from(i) * 0.01).collect();
+            let mut out = Vec::new();
+            a.rank_batch(&pts, &RankOptions::default(), &mut ws, &mut out);
+            assert_eq!(out.len(), states, "{len} values");
         }
     }
 }

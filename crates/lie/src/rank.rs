@@ -119,6 +119,12 @@ impl RankWorkspace {
 
     /// [`tangent_coordinates`](Self::tangent_coordinates) for ambient dimension `N`;
     /// `None` when there are more constraints than `N` (the dynamic path handles it).
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "the arrays are `[_; N]` and every index or range bound is a pivot row \
+                  `r <= k <= N` (`k > N` returns early), a single index `r < k`; and \
+                  `p * N <= fields.len()` as `p = fields.len() / N`"
+    )]
     fn tangent_fixed<const N: usize>(
         &mut self,
         fields: &[f64],
@@ -188,6 +194,13 @@ impl RankWorkspace {
         Some((N - r, residual))
     }
 
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "`k = jacobian.len() / n` and `p = fields.len() / n`, so the column `j` \
+                  (`j * n..(j + 1) * n`, `j < k` or `j < p`) lies in `jacobian` (copied to \
+                  `cols`) or `fields`; pivot rows `r, s < min(k, n)`; Householder vector \
+                  `s` is `s * n..(s + 1) * n` of `householder`, one pushed per pivot"
+    )]
     fn tangent_dynamic(
         &mut self,
         n: usize,
@@ -288,11 +301,11 @@ impl RankWorkspace {
             let k = jacobian.len() / n;
             let p = fields.len() / n;
             let lanes = &mut self.lanes;
-            lanes.load(n, k, p, |o| [fields[o]], |o| [jacobian[o]]);
-            let ok = lanes.run(options);
-            if ok[0] {
+            lanes.load_point(n, k, p, fields, jacobian);
+            let [ok] = lanes.run(options);
+            if let (true, Some(&summary)) = (ok, lanes.summaries.first()) {
                 lanes.singular_values_into(0, &mut self.sv);
-                return lanes.summaries[0];
+                return summary;
             }
         }
         self.rank_general(n, fields, jacobian, options)
@@ -336,8 +349,9 @@ impl RankWorkspace {
             (d, d)
         };
         jacobi(&mut self.x, cols, len, &mut self.betas);
+        // `len = d > 0` here.
         self.sv
-            .extend((0..cols).map(|j| norm2(&self.x[j * len..(j + 1) * len]).sqrt()));
+            .extend(self.x.chunks_exact(len).take(cols).map(|c| norm2(c).sqrt()));
         self.sv.sort_by(|a, b| b.total_cmp(a));
         self.sv.resize(d, 0.0);
         let s_max = self.sv.first().copied().unwrap_or(0.0);
@@ -387,6 +401,10 @@ pub struct LaneRank<const W: usize> {
 }
 
 /// Descending by `total_cmp` (insertion sort: a handful of values).
+#[allow(
+    clippy::indexing_slicing,
+    reason = "`1 <= j <= i < v.len()` in the inner loop"
+)]
 fn sort_descending(v: &mut [f64]) {
     for i in 1..v.len() {
         let mut j = i;
@@ -411,8 +429,8 @@ fn lanes_map<const W: usize>(f: impl Fn(usize) -> f64) -> [f64; W] {
 fn lanes_dot<const W: usize>(a: &[[f64; W]], b: &[[f64; W]]) -> [f64; W] {
     let mut s = [0.0; W];
     for (x, y) in a.iter().zip(b) {
-        for l in 0..W {
-            s[l] += x[l] * y[l];
+        for ((s, x), y) in s.iter_mut().zip(x).zip(y) {
+            *s += x * y;
         }
     }
     s
@@ -421,12 +439,26 @@ fn lanes_dot<const W: usize>(a: &[[f64; W]], b: &[[f64; W]]) -> [f64; W] {
 /// `c <- c - (beta v . c) v` per lane.
 #[inline(always)]
 fn lanes_reflect<const W: usize>(v: &[[f64; W]], beta: &[f64; W], c: &mut [[f64; W]]) {
-    let dot = lanes_dot(v, c);
-    let s: [f64; W] = lanes_map(|l| beta[l] * dot[l]);
+    let mut s = lanes_dot(v, c);
+    for (s, beta) in s.iter_mut().zip(beta) {
+        *s *= beta;
+    }
     for (ci, vi) in c.iter_mut().zip(v) {
-        for l in 0..W {
-            ci[l] -= s[l] * vi[l];
+        for ((ci, s), vi) in ci.iter_mut().zip(&s).zip(vi) {
+            *ci -= s * vi;
         }
+    }
+}
+
+impl LaneRank<1> {
+    /// [`load`](Self::load) of one point straight from its slices: the first `p * n`
+    /// values of `fields` and `k * n` of `jacobian`.
+    fn load_point(&mut self, n: usize, k: usize, p: usize, fields: &[f64], jacobian: &[f64]) {
+        (self.n, self.k, self.p) = (n, k, p);
+        self.fields.clear();
+        self.fields.extend(fields.iter().take(p * n).map(|&x| [x]));
+        self.cols.clear();
+        self.cols.extend(jacobian.iter().take(k * n).map(|&x| [x]));
     }
 }
 
@@ -458,6 +490,13 @@ impl<const W: usize> LaneRank<W> {
     /// returns per lane whether the result is valid (`false`: rank-deficient or
     /// non-finite constraint gradients, use the general path for that lane).
     /// Requires [`applies`](Self::applies)`(n, k)`.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "lane indices `l < W` index `[_; W]` lane vectors; `cols` (`k * n`, from \
+                  `load`) and `hh` (resized to `k * n`) are indexed at `j * n + i` with \
+                  `r <= j < k`, `r <= i < n`, `betas` (resized to `k`) at `r < k`, and \
+                  `k <= n` (`applies`) makes `f[..k]`, `f[k..]` fit a field of length `n`"
+    )]
     pub fn run(&mut self, options: &RankOptions) -> [bool; W] {
         let (n, k, p) = (self.n, self.k, self.p);
         let mut ok = [true; W];
@@ -614,13 +653,20 @@ impl<const W: usize> LaneRank<W> {
         if d == 0 || lane >= W {
             return;
         }
-        out.extend(self.norms.iter().map(|s| s[lane]));
+        out.extend(self.norms.iter().filter_map(|s| s.get(lane)));
         sort_descending(out);
         out.resize(d, 0.0);
     }
 
     /// The `p` tangent coordinate vectors (rows of a `p x d` matrix, `p > d`) replaced
     /// by the `d x d` triangular factor of its QR, column-major in `x`.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "lane indices `l < W` index `[_; W]` lane vectors; `fields` holds `p` \
+                  fields of length `n = k + d` (from `load`), `tmp` the `d` columns of \
+                  length `p` pushed here (`s * p + s..(s + 1) * p`, `s < d < p`, as \
+                  `p > d`), `norms` is resized to `p` (`norms[s..]`, `s < p`)"
+    )]
     fn reduce_to_r(&mut self, d: usize) {
         let (n, k, p) = (self.n, self.k, self.p);
         // Column c (length p) = component c of every field.
@@ -663,6 +709,13 @@ impl<const W: usize> LaneRank<W> {
 
     /// One-sided Jacobi on the `cols` columns of length `len` in `x`, per lane until
     /// the lane's columns are orthogonal to `1e-13` (the general path's criterion).
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "lane indices `l < W` index `[_; W]` lane vectors; `x` holds `cols` \
+                  columns of length `len` (built by `run` or `reduce_to_r`) and `norms` one \
+                  entry per column, so `i < j < cols` and the ranges of columns `i` and \
+                  `j` (split at `j * len`) are in range"
+    )]
     fn jacobi(&mut self, cols: usize, len: usize) {
         const EPS: f64 = 1e-13;
         let x = &mut self.x;
@@ -755,15 +808,21 @@ fn norm2(v: &[f64]) -> f64 {
 
 /// `c <- (I - beta v v^T) c`, with `v` zero above row `from`.
 fn reflect(v: &[f64], beta: f64, c: &mut [f64], from: usize) {
-    let dot: f64 = v[from..].iter().zip(&c[from..]).map(|(a, b)| a * b).sum();
+    let dot: f64 = v.iter().zip(&*c).skip(from).map(|(a, b)| a * b).sum();
     let s = beta * dot;
-    for (ci, vi) in c[from..].iter_mut().zip(&v[from..]) {
+    for (ci, vi) in c.iter_mut().zip(v).skip(from) {
         *ci -= s * vi;
     }
 }
 
 /// `x` holds a `p x d` matrix row-major (row j = field j). Replaces it by the `d x d`
 /// triangular factor `R` of its QR, stored column-major (column c at `c * d`).
+#[allow(
+    clippy::indexing_slicing,
+    reason = "`x` holds `p * d` values (`p` tangent coordinate vectors of length `d`), \
+              `tmp` the `d` columns of length `p` built here and `v` is resized to `p`, so \
+              `j * d + c`, `c * p..(c + 1) * p` (`c < d`) and `s < min(d, p)` are in range"
+)]
 fn householder_r(x: &mut Vec<f64>, p: usize, d: usize, tmp: &mut Vec<f64>, v: &mut Vec<f64>) {
     // Work column-major: column c (length p) = component c of every field.
     tmp.clear();
@@ -815,6 +874,11 @@ fn jacobi(x: &mut [f64], cols: usize, len: usize, norms: &mut Vec<f64>) {
 }
 
 #[inline(always)]
+#[allow(
+    clippy::indexing_slicing,
+    reason = "`x` holds `cols` columns of length `len` (the caller's layout) and `norms` one \
+              entry per column, so columns `i < j < cols` are in range"
+)]
 fn jacobi_impl(x: &mut [f64], cols: usize, len: usize, norms: &mut Vec<f64>) {
     // Columns whose cosine is below 1e-13 count as orthogonal: a residual cosine c
     // perturbs the singular values by at most ~c relative, far below any rank tolerance

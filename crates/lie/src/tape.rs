@@ -179,44 +179,51 @@ impl Tape {
             .iter()
             .map(|o| slot.get(o).map(enc).unwrap_or(0))
             .collect();
-        // Last use of each operation's value; outputs live to the end.
+        // Last use of each operation's value; outputs live to the end. (Operation numbers
+        // are indices into `pending`, so every `get_mut` below finds its entry.)
         let mut last_use: Vec<usize> = (0..pending.len()).collect();
         for (k, (_, op)) in pending.iter().enumerate() {
             for a in operands(op).into_iter().flatten() {
                 if a & OPBIT != 0 {
-                    last_use[(a & !OPBIT) as usize] = k;
+                    if let Some(u) = last_use.get_mut((a & !OPBIT) as usize) {
+                        *u = k;
+                    }
                 }
             }
         }
         for &o in &output_codes {
             if o & OPBIT != 0 {
-                last_use[(o & !OPBIT) as usize] = usize::MAX;
+                if let Some(u) = last_use.get_mut((o & !OPBIT) as usize) {
+                    *u = usize::MAX;
+                }
             }
         }
-        // Linear-scan register allocation.
-        let mut reg_of = vec![0u32; pending.len()];
+        // Linear-scan register allocation. `reg_of[k]` is pushed when operation `k` is
+        // placed; operands are earlier operations (topological order), already placed.
+        let mut reg_of: Vec<u32> = Vec::with_capacity(pending.len());
         let mut free: Vec<u32> = Vec::new();
         let mut n_registers = fixed;
         let mut instrs = Vec::with_capacity(pending.len());
         let resolve = |a: u32, reg_of: &[u32]| {
             if a & OPBIT != 0 {
-                reg_of[(a & !OPBIT) as usize]
+                reg_of.get((a & !OPBIT) as usize).copied().unwrap_or(0)
             } else {
                 a
             }
         };
         let mut dying: Vec<Vec<usize>> = vec![Vec::new(); pending.len()];
         for (k, &l) in last_use.iter().enumerate() {
-            if l != usize::MAX && l < pending.len() {
-                dying[l].push(k);
+            // Outputs (`usize::MAX`) never die.
+            if let Some(d) = dying.get_mut(l) {
+                d.push(k);
             }
         }
-        for (k, (_, op)) in pending.iter().enumerate() {
+        for ((_, op), dying_here) in pending.iter().zip(&dying) {
             let dst = free.pop().unwrap_or_else(|| {
                 n_registers += 1;
                 n_registers - 1
             });
-            reg_of[k] = dst;
+            reg_of.push(dst);
             let r = |a: u32| resolve(a, &reg_of);
             let op = match *op {
                 Op::Add(a, b) => Op::Add(r(a), r(b)),
@@ -238,9 +245,7 @@ impl Tape {
             instrs.push(Instr { op, dst });
             // Values whose last use was this instruction free their registers; a value
             // never used (and not an output) is freed right away.
-            for &d in &dying[k] {
-                free.push(reg_of[d]);
-            }
+            free.extend(dying_here.iter().filter_map(|&d| reg_of.get(d)));
         }
         let outputs = output_codes.iter().map(|&o| resolve(o, &reg_of)).collect();
         Ok(Self {
@@ -279,6 +284,12 @@ impl Tape {
 
     /// Evaluates at one point: `inputs` (length `n_inputs`) into `out` (length
     /// `n_outputs`), using `scratch` as the register file.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "every register named by the tape (constants, operands, destinations, \
+                  outputs) is below `n_registers` (`compile` numbers them so), and `scratch` \
+                  is resized to `n_registers` first"
+    )]
     pub fn eval(&self, inputs: &[f64], out: &mut [f64], scratch: &mut Vec<f64>) {
         scratch.clear();
         scratch.resize(self.n_registers, 0.0);
@@ -317,21 +328,44 @@ impl Tape {
 
     /// A register file for [`eval_batch`](Self::eval_batch) with the constants loaded.
     pub fn batch_scratch(&self) -> BatchScratch {
-        let mut regs = vec![[0.0; LANES]; self.n_registers];
-        for &(r, v) in &self.constants {
-            regs[r as usize] = [v; LANES];
+        let mut scratch = BatchScratch { regs: Vec::new() };
+        self.fit(&mut scratch);
+        scratch
+    }
+
+    /// Makes `scratch` hold at least this tape's registers: a register file made by
+    /// another (smaller) tape is grown and gets this tape's constants, so that indexing
+    /// it by this tape's register numbers stays in range. (Its values are meaningful only
+    /// if it was made by [`batch_scratch`](Self::batch_scratch) of this tape.)
+    fn fit(&self, scratch: &mut BatchScratch) {
+        if scratch.regs.len() < self.n_registers {
+            scratch.regs.resize(self.n_registers, [0.0; LANES]);
+            for &(r, v) in &self.constants {
+                if let Some(reg) = scratch.regs.get_mut(r as usize) {
+                    *reg = [v; LANES];
+                }
+            }
         }
-        BatchScratch { regs }
     }
 
     /// Mutable access to the input lanes of `scratch`: fill input `i`, lane `l` with the
     /// `i`-th coordinate of point `l`, then call [`run_batch`](Self::run_batch).
     pub fn batch_inputs<'a>(&self, scratch: &'a mut BatchScratch) -> &'a mut [Lanes] {
-        &mut scratch.regs[..self.n_inputs]
+        self.fit(scratch);
+        // In range after `fit`: the inputs are the first registers.
+        scratch.regs.get_mut(..self.n_inputs).unwrap_or_default()
     }
 
     /// Runs the tape on the inputs loaded into `scratch` for [`LANES`] points.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "operand registers are below `n_registers` (`compile` numbers them so) and \
+                  `fit` makes `regs` that long; an operand is never its own instruction's \
+                  destination (a register is freed only after the instruction that last \
+                  reads it), so `a > d` in the `hi` branch"
+    )]
     pub fn run_batch(&self, scratch: &mut BatchScratch) {
+        self.fit(scratch);
         let regs = &mut scratch.regs;
         for ins in &self.instrs {
             let d = ins.dst as usize;
@@ -375,29 +409,43 @@ impl Tape {
     ) {
         let lane = lane.min(LANES - 1);
         if let Some(regs) = self.outputs.get(outputs) {
-            out.extend(regs.iter().map(|&r| scratch.regs[r as usize][lane]));
+            out.extend(regs.iter().map(|&r| {
+                scratch
+                    .regs
+                    .get(r as usize)
+                    .and_then(|reg| reg.get(lane))
+                    .map_or(f64::NAN, |&v| v)
+            }));
         }
     }
 
-    /// Output `o` of the last [`run_batch`](Self::run_batch), for all lanes.
+    /// Output `o` of the last [`run_batch`](Self::run_batch), for all lanes (NaN for an
+    /// `o` past [`n_outputs`](Self::n_outputs), or a `scratch` of another, smaller tape).
     pub fn batch_output<'a>(&self, scratch: &'a BatchScratch, o: usize) -> &'a Lanes {
-        let r = self.outputs.get(o).map_or(0, |&r| r as usize);
-        &scratch.regs[r]
+        static NAN_LANES: Lanes = [f64::NAN; LANES];
+        self.outputs
+            .get(o)
+            .and_then(|&r| scratch.regs.get(r as usize))
+            .unwrap_or(&NAN_LANES)
     }
 
     /// Evaluates at up to [`LANES`] points: `points[l]` is point `l`, `out[l]` receives
     /// its outputs (convenience wrapper over [`run_batch`](Self::run_batch)).
     pub fn eval_batch(&self, points: &[&[f64]], out: &mut [Vec<f64>], scratch: &mut BatchScratch) {
         let inputs = self.batch_inputs(scratch);
-        for (l, p) in points.iter().enumerate().take(LANES) {
-            for (i, lane) in inputs.iter_mut().enumerate() {
-                lane[l] = p.get(i).copied().unwrap_or(0.0);
+        for (i, lane) in inputs.iter_mut().enumerate() {
+            for (v, p) in lane.iter_mut().zip(points) {
+                *v = p.get(i).copied().unwrap_or(0.0);
             }
         }
         self.run_batch(scratch);
-        for (l, o) in out.iter_mut().enumerate().take(points.len().min(LANES)) {
+        for (l, (o, _)) in out.iter_mut().zip(points).take(LANES).enumerate() {
             o.clear();
-            o.extend((0..self.outputs.len()).map(|k| self.batch_output(scratch, k)[l]));
+            o.extend((0..self.outputs.len()).map(|k| {
+                self.batch_output(scratch, k)
+                    .get(l)
+                    .map_or(f64::NAN, |&v| v)
+            }));
         }
     }
 }
@@ -426,6 +474,31 @@ pub struct BatchScratch {
 mod tests {
     use super::*;
     use crate::parse::parse;
+
+    #[test]
+    fn a_scratch_of_a_smaller_tape_does_not_panic() {
+        let vars: Vec<String> = ["x", "y"].iter().map(|s| (*s).to_string()).collect();
+        let small = Tape::compile(&[Expr::symbol("x")], &vars, &|_| None);
+        let big = ["(x*y + 2)^2 - sin(x)", "x/y"]
+            .iter()
+            .map(|t| parse(t).unwrap_or_else(|_| Expr::constant(f64::NAN)))
+            .collect::<Vec<_>>();
+        let big = Tape::compile(&big, &vars, &|_| None);
+        let (Ok(small), Ok(big)) = (small, big) else {
+            return;
+        };
+        assert!(small.n_registers() < big.n_registers());
+        let mut scratch = small.batch_scratch();
+        for lane in big.batch_inputs(&mut scratch) {
+            *lane = [0.5; LANES];
+        }
+        big.run_batch(&mut scratch);
+        let mut out = vec![0.0; 2];
+        big.eval(&[0.5, 0.5], &mut out, &mut Vec::new());
+        // Grown and given `big`'s constants: the same values as a scratch of its own.
+        assert_eq!(big.batch_output(&scratch, 0)[0].to_bits(), out[0].to_bits());
+        assert!(big.batch_output(&scratch, 2).iter().all(|v| v.is_nan()));
+    }
 
     #[test]
     fn batch_equals_scalar_equals_tree() {
