@@ -116,10 +116,10 @@ pub fn matrix3_rows(value: &Value, field: &str) -> Result<Matrix3<f64>, CliError
         return Err(wrong());
     }
     let mut m = Matrix3::zeros();
-    for (i, row) in rows.iter().enumerate() {
+    for ((i, row), mut m_row) in rows.iter().enumerate().zip(m.row_iter_mut()) {
         let r = numbers::<3>(row, &format!("{field}[{i}]"))?;
-        for (j, v) in r.into_iter().enumerate() {
-            m[(i, j)] = v;
+        for (entry, v) in m_row.iter_mut().zip(r) {
+            *entry = v;
         }
     }
     Ok(m)

@@ -535,8 +535,10 @@ fn excerpt(text: &str, line: usize, column: usize) -> String {
     let chars: Vec<char> = l.chars().collect();
     let end = column.saturating_add(AFTER).min(chars.len());
     let start = column.min(chars.len()).saturating_sub(BEFORE);
-    chars[start..end]
+    chars
         .iter()
+        .skip(start)
+        .take(end.saturating_sub(start))
         .collect::<String>()
         .trim()
         .to_owned()

@@ -443,12 +443,12 @@ fn rolling_sphere<M: ClosedForms>(
         result.map_err(|e| integration_error(e, &system.state_names()))
     };
     let mut resolved: Vec<Segment<2>> = Vec::with_capacity(segments.len());
-    // `q` is the state at the end of `resolved[..done]`.
+    // `q` is the state at the end of `resolved[..done]`; `resolved` holds segments `..i`.
     let mut q = *q0;
     let mut done = 0;
     for (i, segment) in segments.iter().enumerate() {
         if matches!(segment.controls, SphereControls::Axis { .. }) && i > done {
-            q = run(&q, &resolved[done..i], None)?.final_state;
+            q = run(&q, resolved.get(done..).unwrap_or_default(), None)?.final_state;
             done = i;
         }
         resolved.push(resolve(system, &q, segment, i)?);

@@ -168,8 +168,7 @@ fn time<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &TimeChart) -> Res
             .map_err(err)?;
     }
     let mut entries = Vec::new();
-    for (i, s) in c.series.iter().enumerate() {
-        let color = COLORS[i % COLORS.len()];
+    for (s, &color) in c.series.iter().zip(COLORS.iter().cycle()) {
         chart
             .draw_series(LineSeries::new(
                 s.points
@@ -195,8 +194,8 @@ fn path_legend(p: &PathChart) -> Vec<(String, Key)> {
         entries.push(("switch".to_owned(), Key::Dot(WHITE)));
     }
     if !p.body_axes.is_empty() {
-        for (k, name) in ["b₁", "b₂", "b₃"].iter().enumerate() {
-            entries.push(((*name).to_owned(), Key::Line(AXES[k])));
+        for (name, &color) in ["b₁", "b₂", "b₃"].iter().zip(&AXES) {
+            entries.push(((*name).to_owned(), Key::Line(color)));
         }
     }
     entries
@@ -267,13 +266,13 @@ fn path_2d<DB: DrawingBackend>(
     let length = 0.07 * (a1 - a0).max(b1 - b0);
     for frame in &p.body_axes {
         let at = flat(&frame.at);
-        for (k, b) in frame.axes.iter().enumerate() {
+        for (b, color) in frame.axes.iter().zip(&AXES) {
             let b = Vector3::new(b[0], b[1], b[2]);
             let tip = (at.0 + length * b.dot(&ea), at.1 + length * b.dot(&eb));
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![at, tip],
-                    AXES[k].stroke_width(2),
+                    color.stroke_width(2),
                 )))
                 .map_err(err)?;
         }
@@ -323,14 +322,18 @@ fn normal(surface: &BuiltinSurface, q: &[f64; 3]) -> Vector3<f64> {
     with_surface!(surface, |m| m.normal(&x))
 }
 
-/// Splits a polyline into runs drawn alike: `front(i)` tells for segment `i..i+1`.
-fn runs(points: &[[f64; 3]], front: &dyn Fn(usize) -> bool) -> Vec<(bool, Vec<[f64; 3]>)> {
+/// Splits a polyline into runs drawn alike: `front(a, b)` tells for the segment `a..b`.
+fn runs(
+    points: &[[f64; 3]],
+    front: &dyn Fn(&[f64; 3], &[f64; 3]) -> bool,
+) -> Vec<(bool, Vec<[f64; 3]>)> {
     let mut out: Vec<(bool, Vec<[f64; 3]>)> = Vec::new();
-    for i in 0..points.len().saturating_sub(1) {
-        let f = front(i);
+    for segment in points.windows(2) {
+        let &[a, b] = segment else { continue };
+        let f = front(&a, &b);
         match out.last_mut() {
-            Some((g, run)) if *g == f => run.push(points[i + 1]),
-            _ => out.push((f, vec![points[i], points[i + 1]])),
+            Some((g, run)) if *g == f => run.push(b),
+            _ => out.push((f, vec![a, b])),
         }
     }
     out
@@ -387,11 +390,11 @@ fn path_3d<DB: DrawingBackend>(
         }
     };
     let classify = |line: &[[f64; 3]]| {
-        runs(line, &|i| {
+        runs(line, &|a, b| {
             let m = [
-                0.5 * (line[i][0] + line[i + 1][0]),
-                0.5 * (line[i][1] + line[i + 1][1]),
-                0.5 * (line[i][2] + line[i + 1][2]),
+                0.5 * (a[0] + b[0]),
+                0.5 * (a[1] + b[1]),
+                0.5 * (a[2] + b[2]),
             ];
             facing(&m, &normal(&p.surface, &m))
         })
@@ -424,7 +427,7 @@ fn path_3d<DB: DrawingBackend>(
     }
     let length = 0.18 * half;
     for frame in &p.body_axes {
-        for (k, b) in frame.axes.iter().enumerate() {
+        for (b, color) in frame.axes.iter().zip(&AXES) {
             let tip = [
                 frame.at[0] + length * b[0],
                 frame.at[1] + length * b[1],
@@ -433,7 +436,7 @@ fn path_3d<DB: DrawingBackend>(
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![to(&frame.at), to(&tip)],
-                    AXES[k].stroke_width(2),
+                    color.stroke_width(2),
                 )))
                 .map_err(err)?;
         }

@@ -118,19 +118,19 @@ pub(crate) fn cube(wire: &[Vec<[f64; 3]>], path: &[[f64; 3]]) -> ([f64; 3], f64)
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for p in wire.iter().flatten().chain(path) {
-        for k in 0..3 {
-            if p[k].is_finite() {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
+        for ((lo, hi), &x) in lo.iter_mut().zip(hi.iter_mut()).zip(p) {
+            if x.is_finite() {
+                *lo = lo.min(x);
+                *hi = hi.max(x);
             }
         }
     }
     let mut centre = [0.0; 3];
     let mut half: f64 = 0.0;
-    for k in 0..3 {
-        if lo[k] <= hi[k] {
-            centre[k] = 0.5 * (lo[k] + hi[k]);
-            half = half.max(0.5 * (hi[k] - lo[k]));
+    for ((centre, lo), hi) in centre.iter_mut().zip(lo).zip(hi) {
+        if lo <= hi {
+            *centre = 0.5 * (lo + hi);
+            half = half.max(0.5 * (hi - lo));
         }
     }
     if !(half > 0.0 && half.is_finite()) {

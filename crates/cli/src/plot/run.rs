@@ -54,15 +54,19 @@ fn series<const K: usize>(
     names: [&str; K],
     f: impl Fn(&Row) -> [f64; K],
 ) -> Vec<Series> {
-    let values: Vec<(f64, [f64; K])> = rows.iter().map(|r| (r.t, f(r))).collect();
-    names
+    let mut out: Vec<Series> = names
         .iter()
-        .enumerate()
-        .map(|(k, name)| Series {
+        .map(|name| Series {
             label: (*name).to_owned(),
-            points: values.iter().map(|(t, v)| (*t, v[k])).collect(),
+            points: Vec::with_capacity(rows.len()),
         })
-        .collect()
+        .collect();
+    for r in rows {
+        for (series, value) in out.iter_mut().zip(f(r)) {
+            series.points.push((r.t, value));
+        }
+    }
+    out
 }
 
 impl RunPlot<'_> {
@@ -104,15 +108,15 @@ impl RunPlot<'_> {
                 .iter()
                 .map(|s| {
                     let q = RollingSphereState::from_vector(&s.state);
-                    let r = q.attitude;
-                    let column = |k: usize| [r[(0, k)], r[(1, k)], r[(2, k)]];
+                    // Column-major: the three columns of `R`.
+                    let columns: [[f64; 3]; 3] = q.attitude.into();
                     Row {
                         t: s.t,
                         x: q.x,
                         gamma: q.gamma,
                         sigma: q.sigma,
                         rates: None,
-                        attitude: Some([column(0), column(1), column(2)]),
+                        attitude: Some(columns),
                     }
                 })
                 .collect(),
@@ -169,7 +173,8 @@ impl RunPlot<'_> {
         let mut t = 0.0;
         let mut points = Vec::with_capacity(2 * self.segments.len());
         for s in self.segments {
-            let value = s.controls[k];
+            // NaN (not drawn) for a control the system does not have.
+            let value = s.controls.get(k).copied().unwrap_or(f64::NAN);
             points.push((t, value));
             t += s.duration;
             points.push((t, value));
