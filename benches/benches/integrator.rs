@@ -1,7 +1,9 @@
 //! One integrator step of each method, and the T = 1000 torus run of
 //! `chaplygin_integrator::reference::torus_knife_edge` (the drift test's problem).
 
-#![allow(missing_docs)] // criterion_group! generates undocumented functions
+// criterion_group! generates undocumented functions; indices are into the fixed
+// reference problems, where a bad one is a bug that fails the bench.
+#![allow(clippy::indexing_slicing, missing_docs)]
 
 use chaplygin_integrator::ode::{AdaptiveOptions, AdaptiveScheme, AdaptiveSolver, rk4_step};
 use chaplygin_integrator::reference::torus_knife_edge;

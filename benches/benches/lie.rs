@@ -1,7 +1,9 @@
 //! Brackets + rank + margin (the audit's inner loop) for the knife edge on the torus and the
 //! rolling disk on the sphere, batched and at a single point.
 
-#![allow(missing_docs, clippy::expect_used)]
+// criterion_group! generates undocumented functions; indices and expects are on the
+// fixed reference problems, where a failure is a bug that fails the bench.
+#![allow(clippy::indexing_slicing, missing_docs, clippy::expect_used)]
 
 use chaplygin_lie::analysis::Analysis;
 use chaplygin_lie::builtin::{BuiltinRequest, SplitMix, SurfaceSpec, build};

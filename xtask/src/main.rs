@@ -13,7 +13,9 @@
 //! - `soak [--steps N] [--only SYSTEM|SURFACE] [--json OUT|-]`: 10^7 projected steps of
 //!   every system on the torus and the ellipsoid, residuals below 1e-12 (see `soak.rs`).
 
-#![allow(clippy::print_stdout, clippy::print_stderr)]
+// A developer tool, not a library: it indexes its own generated data (sample batches of
+// known shape, the three phases of a plan), where a bad index is a bug that fails the run.
+#![allow(clippy::indexing_slicing, clippy::print_stdout, clippy::print_stderr)]
 
 use anyhow::{Context, Result, anyhow, bail};
 use chaplygin_lie::analysis::Analysis;

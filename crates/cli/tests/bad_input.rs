@@ -1,6 +1,7 @@
 //! One test per class of bad input: each gets exit code 1, nothing on standard output,
 //! and one line on standard error that names the field and the value. None of these
 //! needs the integrator: every check runs before integration starts.
+#![allow(clippy::indexing_slicing)] // in a test an out-of-range index is a failed test
 
 mod common;
 use common::{assert_rejected, chaplygin, simulate};

@@ -1,7 +1,12 @@
 //! `chaplygin brackets` and `chaplygin stlc` (the real binary): brackets printed and
 //! evaluated with their rank, Sussmann's two cases of issue 3, and one-line errors that
 //! name the field and the position.
-#![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
+#![allow(
+    clippy::indexing_slicing,
+    clippy::expect_used,
+    clippy::unwrap_used,
+    clippy::panic
+)]
 
 mod common;
 use common::chaplygin;

@@ -4,7 +4,7 @@
 //! class of bad request is refused with one line naming the field.
 
 // Helpers outside `#[test]` functions are test code too: failing loudly is their job.
-#![allow(clippy::expect_used, clippy::panic)]
+#![allow(clippy::indexing_slicing, clippy::expect_used, clippy::panic)]
 mod common;
 use common::{chaplygin, example, example_text, simulate, vec_of};
 use serde_json::{Value, json};

@@ -2,7 +2,7 @@
 //! format fed back as a start, sampling, methods and the integrator's own errors.
 
 // Helpers outside `#[test]` functions are test code too: failing loudly is their job.
-#![allow(clippy::expect_used, clippy::panic)]
+#![allow(clippy::indexing_slicing, clippy::expect_used, clippy::panic)]
 mod common;
 use common::{chaplygin, example, example_text, parse_response, simulate, simulate_ok, vec_of};
 use serde_json::{Value, json};

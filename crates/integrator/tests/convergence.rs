@@ -8,7 +8,7 @@
 //! DOP853 with fixed steps h = 0.004 (error ~3e-14, checked against h = 0.002), which is
 //! itself checked against the adaptive 1e-13 run.
 
-#![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
+#![allow(clippy::indexing_slicing, clippy::unwrap_used)] // in tests a failed unwrap is a failed test
 
 use chaplygin_geometry::Torus;
 use chaplygin_integrator::ode::{AdaptiveOptions, AdaptiveScheme, AdaptiveSolver};

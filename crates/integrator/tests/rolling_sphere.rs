@@ -1,7 +1,7 @@
 //! The rolling sphere: DOP853 and RKMK4 against the closed-form flows on the plane and
 //! the sphere; on an ellipsoid, staying on M, rolling without slip and without twist.
 
-#![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
+#![allow(clippy::indexing_slicing, clippy::unwrap_used)] // in tests a failed unwrap is a failed test
 
 use approx::assert_relative_eq;
 use chaplygin_geometry::{Ellipsoid, Plane, Sphere, Surface, so3};

@@ -3,7 +3,12 @@
 //! and Chapter 5, checked at seeded random points of Q.
 
 // Helpers shared by the tests abort on failure like the tests themselves.
-#![allow(clippy::expect_used, clippy::unwrap_used, clippy::print_stdout)]
+#![allow(
+    clippy::indexing_slicing,
+    clippy::expect_used,
+    clippy::unwrap_used,
+    clippy::print_stdout
+)]
 
 use chaplygin_geometry::Real;
 use chaplygin_lie::Expr;

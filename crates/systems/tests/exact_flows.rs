@@ -1,7 +1,7 @@
 //! The closed-form flows: they start with the system's velocity, stay on `Q`, and
 //! compose (flow for s then t = flow for s + t).
 
-#![allow(clippy::unwrap_used, clippy::panic)] // test helpers outside #[test] fns
+#![allow(clippy::indexing_slicing, clippy::unwrap_used, clippy::panic)] // test helpers outside #[test] fns
 
 mod common;
 

@@ -2,7 +2,7 @@
 //! to the thesis's specialised forms on the plane and the sphere, and (for the ball)
 //! rolling without slip or twist.
 
-#![allow(clippy::unwrap_used, clippy::panic)] // test helpers outside #[test] fns
+#![allow(clippy::indexing_slicing, clippy::unwrap_used, clippy::panic)] // test helpers outside #[test] fns
 
 mod common;
 
