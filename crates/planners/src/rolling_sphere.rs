@@ -24,16 +24,20 @@ use crate::verify::verify_rolling_sphere;
 use chaplygin_geometry::{Plane, Sphere, Surface, s2, so3};
 use chaplygin_systems::{ExactFlow, RollingSphere, RollingSphereState};
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
+use std::collections::BTreeSet;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// The most full ball turns per slip leg searched for on the sphere.
 pub const MAX_SLIP_TURNS: u32 = 1000;
 
-/// The twist solve's grid: `GRID + 1` angles over `[-SPAN, SPAN]`, and the number of
-/// slip counts tried beyond each smallest one seen on the grid.
-const GRID: usize = 128;
-const SPAN: f64 = 2.0 * PI;
-const EXTRA_TURNS: u32 = 6;
+/// The twist solve's grid: the angles `k GRID_STEP`, searched in the windows
+/// `|k| <= n` for `n` in `TWIST_WINDOWS` (`|phi| <= 2 pi, 4 pi, 8 pi`), a wider one only
+/// when the last has no root.
+const GRID_STEP: f64 = PI / 32.0;
+const TWIST_WINDOWS: [usize; 3] = [64, 128, 256];
+
+/// Slip contact angles (rad) closer than this are the same slip to the twist search.
+const ALPHA_QUANTUM: f64 = 1e-12;
 
 /// The residual twist (rad) the sphere-on-sphere twist solve must reach: ~100 ulps of
 /// an angle, leaving the attitude 1e-13 from the goal, four orders under 1e-9.
@@ -371,14 +375,28 @@ const L_SPHERE: [&str; 10] = [
     "5.4.1 step 10: final roll to (xf, Rf), chi10 = S(nf) b3f/|..|",
 ];
 
+/// Which of the two slip midpoints `n3 = a m +- sqrt(1 - a^2) p` (see [`slip_axes`]):
+/// both are at the leg's contact angle from either end, and they give the two different
+/// attitudes a slip with `l` turns can reach at `x^4` (the `+` root is the one printed).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Midpoint {
+    Plus,
+    Minus,
+}
+
+/// Both midpoints, the printed one first.
+const SIDES: [Midpoint; 2] = [Midpoint::Plus, Midpoint::Minus];
+
 /// The two slip legs from the unit normal `na` to `nb` with `l` full ball turns each
-/// (contact angle `alpha = 2 pi l r_s / R_s` per leg): the spatial axes of the two legs,
-/// or `None` when no midpoint exists (`|a| > 1` below: the corrected (5.19)).
+/// (contact angle `alpha = 2 pi l r_s / R_s` per leg) through the midpoint `side`: the
+/// spatial axes of the two legs, or `None` when no midpoint exists (`|a| > 1` below: the
+/// corrected (5.19)).
 fn slip_axes(
     na: &Vector3<f64>,
     nb: &Vector3<f64>,
     l: u32,
     ratio: f64,
+    side: Midpoint,
 ) -> Option<(Vector3<f64>, Vector3<f64>)> {
     let alpha = TAU * (f64::from(l) * ratio).fract();
     let (sin_a, cos_a) = alpha.sin_cos();
@@ -387,7 +405,7 @@ fn slip_axes(
     if half_cos <= NULL_TOLERANCE {
         return None;
     }
-    // n3 . na = n3 . nb = cos(alpha): n3 = a m/|m| + sqrt(1 - a^2) p.
+    // n3 . na = n3 . nb = cos(alpha): n3 = a m/|m| +- sqrt(1 - a^2) p.
     let a = cos_a / half_cos;
     if a.is_nan() || a.abs() > 1.0 {
         return None;
@@ -398,7 +416,11 @@ fn slip_axes(
     } else {
         s2::any_perpendicular(na)
     };
-    let n3 = m.normalize() * a + p * (1.0 - a * a).sqrt();
+    let h = match side {
+        Midpoint::Plus => (1.0 - a * a).sqrt(),
+        Midpoint::Minus => -(1.0 - a * a).sqrt(),
+    };
+    let n3 = m.normalize() * a + p * h;
     let sign = if sin_a >= 0.0 { 1.0 } else { -1.0 };
     let leg = |from: &Vector3<f64>, to: &Vector3<f64>| {
         let c = from.cross(to);
@@ -406,15 +428,6 @@ fn slip_axes(
         (len > 0.0).then(|| c * (sign / len))
     };
     Some((leg(na, &n3)?, leg(&n3, nb)?))
-}
-
-/// The smallest `l` in `1..=MAX_SLIP_TURNS` for which the slip exists (0 when the two
-/// points coincide).
-fn slip_turns(na: &Vector3<f64>, nb: &Vector3<f64>, ratio: f64) -> Option<u32> {
-    if s2::angle_between(na, nb) <= NULL_TOLERANCE {
-        return Some(0);
-    }
-    (1..=MAX_SLIP_TURNS).find(|&l| slip_axes(na, nb, l, ratio).is_some())
 }
 
 /// One flow of the ball by reduced angle `psi` about the spatial tangent `axis`.
@@ -427,6 +440,15 @@ fn flow(
     let s = RollingSphereState::from_vector(q);
     let u = Vector2::new(axis.dot(&s.gamma), axis.dot(&s.sigma)) * psi;
     system.exact_flow(q, &u, 1.0)
+}
+
+/// The state the rectangle ends in at a grid angle, with the angle from its contact to
+/// `x^4` and the rotation angle of `R^a R'^T`, the attitude change the slip must make.
+#[derive(Clone, Copy)]
+struct Sample {
+    q: SVector<f64, 18>,
+    delta: f64,
+    theta: f64,
 }
 
 /// The end of "twist by `phi` at the state `q2`, then slip with `l` turns to `n4`":
@@ -458,18 +480,54 @@ impl TwistProblem<'_> {
         Some(q)
     }
 
-    /// `l` for the slip after twisting by `phi`.
-    fn turns(&self, phi: f64) -> Option<u32> {
+    /// The [`Sample`] after twisting by `phi`.
+    fn sample(&self, phi: f64) -> Option<Sample> {
         let q = self.after_twist(phi)?;
-        slip_turns(&self.normal(&q), &self.n4, self.ratio)
+        let attitude = RollingSphereState::from_vector(&q).attitude;
+        Some(Sample {
+            q,
+            delta: s2::angle_between(&self.normal(&q), &self.n4),
+            theta: so3::log(&(self.r_a * attitude.transpose())).norm(),
+        })
     }
 
-    /// The residual twist after twisting by `phi` and slipping with `l` turns.
-    fn residual(&self, phi: f64, l: u32) -> Option<f64> {
-        let mut q = self.after_twist(phi)?;
+    /// Whether a slip with `l` turns exists after twisting by `phi` (for either
+    /// midpoint: they exist together).
+    fn has_slip(&self, phi: f64, l: u32) -> bool {
+        self.after_twist(phi).is_some_and(|q| {
+            slip_axes(&self.normal(&q), &self.n4, l, self.ratio, Midpoint::Plus).is_some()
+        })
+    }
+
+    /// The last twist angle from `inside` (a slip with `l` turns exists) towards
+    /// `outside` (none does) that still has a slip, by bisection: where the two
+    /// midpoints meet.
+    fn slip_edge(&self, mut inside: f64, mut outside: f64, l: u32) -> f64 {
+        loop {
+            let mid = 0.5 * (inside + outside);
+            if mid == inside || mid == outside {
+                return inside;
+            }
+            if self.has_slip(mid, l) {
+                inside = mid;
+            } else {
+                outside = mid;
+            }
+        }
+    }
+
+    /// The residual twist after twisting by `phi` and slipping with `l` turns through
+    /// the midpoint `side` (ignored for `l = 0`, no slip).
+    fn residual(&self, phi: f64, l: u32, side: Midpoint) -> Option<f64> {
+        self.residual_after(self.after_twist(phi)?, l, side)
+    }
+
+    /// The residual twist of the slip with `l` turns through `side` from the state `q`
+    /// the rectangle ended in.
+    fn residual_after(&self, mut q: SVector<f64, 18>, l: u32, side: Midpoint) -> Option<f64> {
         let n2 = self.normal(&q);
         if l > 0 {
-            let (chi3, chi4) = slip_axes(&n2, &self.n4, l, self.ratio)?;
+            let (chi3, chi4) = slip_axes(&n2, &self.n4, l, self.ratio, side)?;
             let psi = TAU * f64::from(l);
             q = flow(self.system, &q, &chi3, psi)?;
             q = flow(self.system, &q, &chi4, psi)?;
@@ -483,6 +541,72 @@ impl TwistProblem<'_> {
             &self.n4,
         );
         e.is_finite().then_some(e)
+    }
+
+    /// The brackets `(from, to, midpoint)` of roots in the grid interval from `a` to `b`,
+    /// given the residuals through both midpoints at its ends (`None`: no slip with `l`
+    /// turns there). Where both ends have a slip: a sign change without a wrap. Where
+    /// only one has, the slip ends inside, at an edge where the two midpoints meet with
+    /// equal residuals: a sign change between that end and the edge.
+    fn brackets_in(
+        &self,
+        (a, va): (f64, [Option<f64>; 2]),
+        (b, vb): (f64, [Option<f64>; 2]),
+        l: u32,
+    ) -> Vec<(f64, f64, Midpoint)> {
+        let mut found = Vec::new();
+        match (va[0].is_some(), vb[0].is_some()) {
+            (true, true) => {
+                for (k, side) in SIDES.into_iter().enumerate() {
+                    if let (Some(ea), Some(eb)) = (va[k], vb[k]) {
+                        if brackets(ea, eb) {
+                            found.push((a, b, side));
+                        }
+                    }
+                }
+            }
+            (true, false) | (false, true) => {
+                let (inside, outside, v) = if va[0].is_some() {
+                    (a, b, va)
+                } else {
+                    (b, a, vb)
+                };
+                let edge = self.slip_edge(inside, outside, l);
+                for (k, side) in SIDES.into_iter().enumerate() {
+                    if let (Some(ei), Some(ee)) = (v[k], self.residual(edge, l, side)) {
+                        if brackets(ei, ee) {
+                            found.push((inside.min(edge), inside.max(edge), side));
+                        }
+                    }
+                }
+            }
+            (false, false) => {}
+        }
+        found
+    }
+
+    /// Why no twist closes the plan: [`PlanError::NoSlip`] when no grid angle had a slip
+    /// for any `l <= MAX_SLIP_TURNS`, else [`PlanError::TwistNotFound`] with the smallest
+    /// residual twist seen.
+    fn no_root(&self, any_slip: bool, best_residual: f64) -> PlanError {
+        let (r_s, big_r) = (self.system.radius(), self.system.surface().radius());
+        if any_slip {
+            PlanError::TwistNotFound {
+                ratio: big_r / r_s,
+                best_residual,
+            }
+        } else {
+            PlanError::NoSlip {
+                ball_radius: r_s,
+                surface_radius: big_r,
+                ratio: big_r / r_s,
+                delta: s2::angle_between(&self.normal(&self.q2), &self.n4),
+                max_turns: MAX_SLIP_TURNS,
+                reason: "from no point the twist rectangle reaches does an l give a slip \
+                         midpoint: every contact angle 2 pi l r_s / R_s (mod 2 pi) is within \
+                         delta/2 of 0 or of pi, delta the angle left to x4",
+            }
+        }
     }
 }
 
@@ -550,73 +674,169 @@ fn brent<F: Fn(f64) -> Option<f64>>(f: F, mut a: f64, mut b: f64, tol: f64) -> O
     Some(b)
 }
 
-/// Solves "residual twist at x4 = 0" for the twist angle. For each candidate `l` (the
-/// smallest `l` with a slip at some grid angle, and the next few), in increasing order:
-/// the residual on a grid over `[-SPAN, SPAN]`, brackets with a sign change and no wrap
-/// (the two values less than `pi` apart), Brent on each; the first `l` with a root below
-/// [`TWIST_TOLERANCE`] wins, and of its roots the one of smallest `|phi|`.
-fn solve_twist(problem: &TwistProblem<'_>) -> Result<(f64, u32), PlanError> {
-    if let Some(l) = problem.turns(0.0) {
-        if let Some(e) = problem.residual(0.0, l) {
-            if e.abs() <= TWIST_TOLERANCE {
-                return Ok((0.0, l));
+/// The twist angle and the slip that close the plan.
+#[derive(Clone, Copy, Debug)]
+struct TwistSolution {
+    phi: f64,
+    turns: u32,
+    side: Midpoint,
+}
+
+/// The grid angle of index `i` (index `N` is `phi = 0`, `N` the widest window).
+fn grid_angle(i: usize) -> f64 {
+    let n = TWIST_WINDOWS[TWIST_WINDOWS.len() - 1];
+    (i as f64 - n as f64) * GRID_STEP
+}
+
+/// A sign change of the residual twist between two values that is a root, not a wrap
+/// through `+-pi` (the two values less than `pi` apart).
+fn brackets(ea: f64, eb: f64) -> bool {
+    (ea > 0.0) != (eb > 0.0) && (ea - eb).abs() < PI
+}
+
+/// Solves "residual twist at x4 = 0" for the twist angle, the slip turns and the slip
+/// midpoint, the free choices of the corrected 5.4.1. The rectangle's end states are
+/// sampled once per grid angle of a window; for each `l` in `1..=MAX_SLIP_TURNS` the
+/// residual twist through each midpoint is sampled from them, and every grid interval
+/// where one brackets a root ([`brackets`]) is refined by Brent. Where the slip stops
+/// existing inside an interval the two midpoints meet (equal residuals at the edge,
+/// found by bisection), so each is bracketed between the grid angle and the edge.
+/// Intervals that no slip with this `l` can close are skipped (the two bounds below).
+/// The first window with a root decides; in it the smallest `l`, the printed midpoint
+/// ([`Midpoint::Plus`]) before the other, and the smallest `|phi|`. Why both midpoints,
+/// every `l` and the wider windows are needed: docs/planners.md, "The sphere's twist
+/// search".
+fn solve_twist(problem: &TwistProblem<'_>) -> Result<TwistSolution, PlanError> {
+    // x2 = x4 and R2 = R^a already: no twist, no slip.
+    if problem
+        .residual(0.0, 0, Midpoint::Plus)
+        .is_some_and(|e| e.abs() <= TWIST_TOLERANCE)
+    {
+        return Ok(TwistSolution {
+            phi: 0.0,
+            turns: 0,
+            side: Midpoint::Plus,
+        });
+    }
+    let centre = TWIST_WINDOWS[TWIST_WINDOWS.len() - 1];
+    let mut samples: Vec<Option<Sample>> = vec![None; 2 * centre + 1];
+    // The residuals through both midpoints at a grid angle, and the `l` they are for.
+    let mut values: Vec<(u32, [Option<f64>; 2])> = vec![(0, [None; 2]); 2 * centre + 1];
+    // Between grid angles theta moves by at most (1 + r_s/R_s) per radian of phi
+    // (docs/planners.md), so by `drift` from the nearer end.
+    let drift = (1.0 + problem.ratio) * GRID_STEP / 2.0 + 1e-9;
+    let (mut any_slip, mut best_residual) = (false, f64::INFINITY);
+    // `(theta - 2 beta, grid index, l)` of the reached end nearest to closing among the
+    // intervals skipped, for the residual the error reports.
+    let mut closest: Option<(f64, usize, u32)> = None;
+    let mut searched: Option<usize> = None;
+    for window in TWIST_WINDOWS {
+        // Only the grid points and intervals outside the last window are new.
+        let is_new = |i: usize| searched.is_none_or(|n| i.abs_diff(centre) > n);
+        for i in (centre - window..=centre + window).filter(|&i| is_new(i)) {
+            samples[i] = problem.sample(grid_angle(i));
+        }
+        let intervals: Vec<(usize, Sample, Sample)> = (centre - window..centre + window)
+            .filter(|&i| is_new(i) || is_new(i + 1))
+            .filter_map(|i| Some((i, samples[i]?, samples[i + 1]?)))
+            .collect();
+        let nearest = intervals.iter().fold(f64::INFINITY, |d, (_, sa, sb)| {
+            d.min(sa.delta).min(sb.delta)
+        });
+        // The contact angles (in units of ALPHA_QUANTUM) already searched in this window:
+        // a slip depends on l only through alpha (a leg moves the ball by Rot(chi, alpha)),
+        // so an l with the same alpha as a smaller one (l + q for R_s / r_s = q / p) has
+        // the same residuals, and no root either.
+        let mut searched_alpha = BTreeSet::new();
+        for l in 1..=MAX_SLIP_TURNS {
+            let alpha = TAU * (f64::from(l) * problem.ratio).fract();
+            let key = (alpha / ALPHA_QUANTUM).round() as i64;
+            if (key - 1..=key + 1).any(|k| searched_alpha.contains(&k)) {
+                continue;
+            }
+            searched_alpha.insert(key);
+            // A leg turns the contact and the ball by alpha, `beta = acos(cos alpha)` in
+            // [0, pi]: the slip spans at most 2 acos|cos alpha| between its ends (the
+            // corrected (5.19)) and turns the ball by at most 2 beta. Intervals out of
+            // reach at both ends (by more than the drift) cannot hold a root.
+            let cos_a = alpha.cos();
+            let (span, turn) = (2.0 * cos_a.abs().acos(), 2.0 * cos_a.acos());
+            if nearest > span + 1e-9 {
+                continue;
+            }
+            any_slip = true;
+            let mut best: Option<TwistSolution> = None;
+            for &(i, sa, sb) in &intervals {
+                if sa.delta.min(sb.delta) > span + 1e-9 {
+                    continue;
+                }
+                if sa.theta.min(sb.theta) - drift > turn {
+                    // Kept for the error: the end a slip reaches that is nearest to closing.
+                    for (j, s) in [(i, sa), (i + 1, sb)] {
+                        let gap = s.theta - turn;
+                        if s.delta <= span + 1e-9 && closest.is_none_or(|c| gap < c.0) {
+                            closest = Some((gap, j, l));
+                        }
+                    }
+                    continue;
+                }
+                for (j, s) in [(i, sa), (i + 1, sb)] {
+                    if values[j].0 != l {
+                        values[j] = (l, SIDES.map(|side| problem.residual_after(s.q, l, side)));
+                    }
+                }
+                let (va, vb) = (values[i].1, values[i + 1].1);
+                let found = problem.brackets_in((grid_angle(i), va), (grid_angle(i + 1), vb), l);
+                for e in va.iter().chain(&vb).flatten() {
+                    best_residual = best_residual.min(e.abs());
+                }
+                for (from, to, side) in found {
+                    let f = |p: f64| problem.residual(p, l, side);
+                    let Some(phi) = brent(f, from, to, 1e-15) else {
+                        continue;
+                    };
+                    let Some(e) = f(phi) else {
+                        continue;
+                    };
+                    best_residual = best_residual.min(e.abs());
+                    let preferred = |s: TwistSolution| (side, phi.abs()) < (s.side, s.phi.abs());
+                    if e.abs() <= TWIST_TOLERANCE && best.is_none_or(preferred) {
+                        best = Some(TwistSolution {
+                            phi,
+                            turns: l,
+                            side,
+                        });
+                    }
+                }
+            }
+            if let Some(b) = best {
+                return Ok(b);
+            }
+        }
+        searched = Some(window);
+    }
+    if let Some((_, j, l)) = closest {
+        let q = samples[j].map(|s| s.q);
+        for side in SIDES {
+            if let Some(e) = q.and_then(|q| problem.residual_after(q, l, side)) {
+                best_residual = best_residual.min(e.abs());
             }
         }
     }
-    let phis: Vec<f64> = (0..=GRID)
-        .map(|k| -SPAN + 2.0 * SPAN * k as f64 / GRID as f64)
-        .collect();
-    let mut candidates: Vec<u32> = phis.iter().filter_map(|&p| problem.turns(p)).collect();
-    candidates.sort_unstable();
-    candidates.dedup();
-    let extra: Vec<u32> = candidates
-        .iter()
-        .flat_map(|&l| (1..=EXTRA_TURNS).map(move |k| l + k))
-        .collect();
-    candidates.extend(extra);
-    candidates.sort_unstable();
-    candidates.dedup();
-    let mut best_residual = f64::INFINITY;
-    for l in candidates.into_iter().filter(|&l| l <= MAX_SLIP_TURNS) {
-        let values: Vec<Option<f64>> = phis.iter().map(|&p| problem.residual(p, l)).collect();
-        let mut best: Option<f64> = None;
-        for k in 0..GRID {
-            let (Some(ea), Some(eb)) = (values[k], values[k + 1]) else {
-                continue;
-            };
-            best_residual = best_residual.min(ea.abs());
-            if (ea > 0.0) == (eb > 0.0) || (ea - eb).abs() >= PI {
-                continue;
-            }
-            let Some(phi) = brent(|p| problem.residual(p, l), phis[k], phis[k + 1], 1e-15) else {
-                continue;
-            };
-            let Some(e) = problem.residual(phi, l) else {
-                continue;
-            };
-            best_residual = best_residual.min(e.abs());
-            if e.abs() <= TWIST_TOLERANCE && best.is_none_or(|p| phi.abs() < p.abs()) {
-                best = Some(phi);
-            }
-        }
-        if let Some(phi) = best {
-            return Ok((phi, l));
-        }
-    }
-    Err(PlanError::TwistNotFound {
-        ratio: problem.system.surface().radius() / problem.system.radius(),
-        best_residual,
-    })
+    Err(problem.no_root(any_slip, best_residual))
 }
 
 /// The ball on a stationary sphere, Section 5.4.1 corrected: roll along the great circle
 /// to `x^f`; roll `b3` onto the normal (reduced angle = the angle between them); then
 /// the twist rectangle *at x^2* with an unknown angle `phi`; the two-leg slip (each leg
 /// `l` full ball turns, contact angle `alpha = 2 pi l r_s / R_s`) from wherever the
-/// rectangle ended to `x^4`; `phi` solved so that the residual twist about `n(x^4)` is
-/// zero; then the final roll. Errors: [`PlanError::NoSlip`] (e.g. `R_s / r_s` in
-/// `{1, 2}`, or `x^2`, `x^4` too close to antipodal for `l <= MAX_SLIP_TURNS`),
-/// [`PlanError::TwistNotFound`].
+/// rectangle ended to `x^4`, through either slip midpoint; `phi`, `l` and the midpoint
+/// solved so that the residual twist about `n(x^4)` is zero; then the
+/// final roll. Errors: [`PlanError::NoSlip`] (`2 r_s / R_s` an integer, e.g.
+/// `R_s / r_s` in `{1, 2}`; or every contact angle `alpha` of `l <= MAX_SLIP_TURNS` too
+/// near 0 or `pi` for the points the rectangle reaches, as within ~1e-4 of those
+/// ratios), [`PlanError::TwistNotFound`] (slips exist but none closes, seen only within
+/// ~1e-3 of `R_s / r_s = 1` or `2`; docs/planners.md, "Limits and open items").
 pub fn sphere(
     surface: &Sphere,
     ball_radius: f64,
@@ -680,7 +900,7 @@ pub fn sphere(
         let delta = s2::angle_between(&normal(&k.state().x), &n4);
         if delta > NULL_TOLERANCE
             || problem
-                .residual(0.0, 0)
+                .residual(0.0, 0, Midpoint::Plus)
                 .is_none_or(|e| e.abs() > TWIST_TOLERANCE)
         {
             return Err(PlanError::NoSlip {
@@ -693,28 +913,7 @@ pub fn sphere(
             });
         }
     }
-    let (phi, turns) = match solve_twist(&problem) {
-        Ok(v) => v,
-        Err(e) => {
-            // Distinguish "no slip at all" from "no twist root".
-            let delta = s2::angle_between(&normal(&k.state().x), &n4);
-            if (0..=GRID).all(|i| {
-                problem
-                    .turns(-SPAN + 2.0 * SPAN * i as f64 / GRID as f64)
-                    .is_none()
-            }) {
-                return Err(PlanError::NoSlip {
-                    ball_radius,
-                    surface_radius: big_r,
-                    ratio: 1.0 / ratio,
-                    delta,
-                    max_turns: MAX_SLIP_TURNS,
-                    reason: "no l gives a slip midpoint (x2 and x4 too close to antipodal for this ratio)",
-                });
-            }
-            return Err(e);
-        }
-    };
+    let TwistSolution { phi, turns, side } = solve_twist(&problem)?;
     // Steps: the twist (slots 3-7), the slip (slots 8-9), the final roll (slot 10).
     k.twist(
         3,
@@ -745,7 +944,7 @@ pub fn sphere(
         )?;
     } else {
         let (chi3, chi4) =
-            slip_axes(&n2, &n4, turns, ratio).ok_or(PlanError::NonFinite { what: "slip" })?;
+            slip_axes(&n2, &n4, turns, ratio, side).ok_or(PlanError::NonFinite { what: "slip" })?;
         k.roll(8, L_SPHERE[7], &chi3, TAU * f64::from(turns), "")?;
         k.roll(9, L_SPHERE[8], &chi4, TAU * f64::from(turns), "")?;
     }
@@ -765,7 +964,7 @@ pub fn sphere(
 }
 
 /// A rolling-sphere state with the default transported frame at `x` (see
-/// [`default_frame`]), for building starts and goals.
+/// [`default_frame`](chaplygin_systems::default_frame)), for building starts and goals.
 pub fn ball_state<M: Surface>(
     surface: &M,
     x: Vector3<f64>,
