@@ -233,7 +233,7 @@ proptest! {
 
     #[test]
     fn rolling_sphere_sphere(
-        r_s in 0.1..2.0f64, ratio in 1.5..20.0f64,
+        r_s in 0.1..2.0f64, ratio in 1.05..20.0f64,
         (t0, p0, tf, pf) in (0.0..2.0 * PI, -1.5..1.5f64, 0.0..2.0 * PI, -1.5..1.5f64),
         (w0, wf) in ((-2.0..2.0f64, -2.0..2.0f64, -2.0..2.0f64), (-2.0..2.0f64, -2.0..2.0f64, -2.0..2.0f64)),
         t in 0.5..3.0f64,
@@ -248,8 +248,9 @@ proptest! {
                 let v = plan.verification.unwrap();
                 prop_assert!(v.error.max() < TOL, "{:?}", v.error);
             }
-            // Documented: no slip midpoint for any l <= 1000 (x2, x4 near antipodal),
-            // or no root of the twist equation.
+            // Documented: no slip for any l <= 1000 from where the rectangle reaches, or
+            // no root of the twist equation (seen near R_s/r_s = 2 and at a few exact
+            // rationals such as 6/5; docs/planners.md, "Limits and open items").
             Err(PlanError::NoSlip { .. } | PlanError::TwistNotFound { .. }) => {}
             Err(other) => prop_assert!(false, "undocumented error {other:?}"),
         }
