@@ -34,7 +34,8 @@ pub const MAX_SLIP_TURNS: u32 = 1000;
 /// `|k| <= n` for `n` in `TWIST_WINDOWS` (`|phi| <= 2 pi, 4 pi, 8 pi`), a wider one only
 /// when the last has no root.
 const GRID_STEP: f64 = PI / 32.0;
-const TWIST_WINDOWS: [usize; 3] = [64, 128, 256];
+const WIDEST: usize = 256;
+const TWIST_WINDOWS: [usize; 3] = [WIDEST / 4, WIDEST / 2, WIDEST];
 
 /// Slip contact angles (rad) closer than this are the same slip to the twist search.
 const ALPHA_QUANTUM: f64 = 1e-12;
@@ -557,8 +558,8 @@ impl TwistProblem<'_> {
         let mut found = Vec::new();
         match (va[0].is_some(), vb[0].is_some()) {
             (true, true) => {
-                for (k, side) in SIDES.into_iter().enumerate() {
-                    if let (Some(ea), Some(eb)) = (va[k], vb[k]) {
+                for ((side, ea), eb) in SIDES.into_iter().zip(va).zip(vb) {
+                    if let (Some(ea), Some(eb)) = (ea, eb) {
                         if brackets(ea, eb) {
                             found.push((a, b, side));
                         }
@@ -572,8 +573,8 @@ impl TwistProblem<'_> {
                     (b, a, vb)
                 };
                 let edge = self.slip_edge(inside, outside, l);
-                for (k, side) in SIDES.into_iter().enumerate() {
-                    if let (Some(ei), Some(ee)) = (v[k], self.residual(edge, l, side)) {
+                for (side, ei) in SIDES.into_iter().zip(v) {
+                    if let (Some(ei), Some(ee)) = (ei, self.residual(edge, l, side)) {
                         if brackets(ei, ee) {
                             found.push((inside.min(edge), inside.max(edge), side));
                         }
@@ -682,10 +683,9 @@ struct TwistSolution {
     side: Midpoint,
 }
 
-/// The grid angle of index `i` (index `N` is `phi = 0`, `N` the widest window).
+/// The grid angle of index `i` (index `WIDEST` is `phi = 0`).
 fn grid_angle(i: usize) -> f64 {
-    let n = TWIST_WINDOWS[TWIST_WINDOWS.len() - 1];
-    (i as f64 - n as f64) * GRID_STEP
+    (i as f64 - WIDEST as f64) * GRID_STEP
 }
 
 /// A sign change of the residual twist between two values that is a root, not a wrap
@@ -718,7 +718,7 @@ fn solve_twist(problem: &TwistProblem<'_>) -> Result<TwistSolution, PlanError> {
             side: Midpoint::Plus,
         });
     }
-    let centre = TWIST_WINDOWS[TWIST_WINDOWS.len() - 1];
+    let centre = WIDEST;
     let mut samples: Vec<Option<Sample>> = vec![None; 2 * centre + 1];
     // The residuals through both midpoints at a grid angle, and the `l` they are for.
     let mut values: Vec<(u32, [Option<f64>; 2])> = vec![(0, [None; 2]); 2 * centre + 1];
@@ -733,12 +733,21 @@ fn solve_twist(problem: &TwistProblem<'_>) -> Result<TwistSolution, PlanError> {
     for window in TWIST_WINDOWS {
         // Only the grid points and intervals outside the last window are new.
         let is_new = |i: usize| searched.is_none_or(|n| i.abs_diff(centre) > n);
-        for i in (centre - window..=centre + window).filter(|&i| is_new(i)) {
-            samples[i] = problem.sample(grid_angle(i));
+        for (i, slot) in samples.iter_mut().enumerate() {
+            if i.abs_diff(centre) <= window && is_new(i) {
+                *slot = problem.sample(grid_angle(i));
+            }
         }
-        let intervals: Vec<(usize, Sample, Sample)> = (centre - window..centre + window)
-            .filter(|&i| is_new(i) || is_new(i + 1))
-            .filter_map(|i| Some((i, samples[i]?, samples[i + 1]?)))
+        let intervals: Vec<(usize, Sample, Sample)> = samples
+            .windows(2)
+            .enumerate()
+            .filter(|&(i, _)| {
+                (centre - window..centre + window).contains(&i) && (is_new(i) || is_new(i + 1))
+            })
+            .filter_map(|(i, ends)| match ends {
+                [Some(sa), Some(sb)] => Some((i, *sa, *sb)),
+                _ => None,
+            })
             .collect();
         let nearest = intervals.iter().fold(f64::INFINITY, |d, (_, sa, sb)| {
             d.min(sa.delta).min(sb.delta)
@@ -781,11 +790,13 @@ fn solve_twist(problem: &TwistProblem<'_>) -> Result<TwistSolution, PlanError> {
                     continue;
                 }
                 for (j, s) in [(i, sa), (i + 1, sb)] {
-                    if values[j].0 != l {
-                        values[j] = (l, SIDES.map(|side| problem.residual_after(s.q, l, side)));
+                    if let Some(v) = values.get_mut(j).filter(|v| v.0 != l) {
+                        *v = (l, SIDES.map(|side| problem.residual_after(s.q, l, side)));
                     }
                 }
-                let (va, vb) = (values[i].1, values[i + 1].1);
+                let (Some(&(_, va)), Some(&(_, vb))) = (values.get(i), values.get(i + 1)) else {
+                    continue;
+                };
                 let found = problem.brackets_in((grid_angle(i), va), (grid_angle(i + 1), vb), l);
                 for e in va.iter().chain(&vb).flatten() {
                     best_residual = best_residual.min(e.abs());
@@ -816,7 +827,7 @@ fn solve_twist(problem: &TwistProblem<'_>) -> Result<TwistSolution, PlanError> {
         searched = Some(window);
     }
     if let Some((_, j, l)) = closest {
-        let q = samples[j].map(|s| s.q);
+        let q = samples.get(j).copied().flatten().map(|s| s.q);
         for side in SIDES {
             if let Some(e) = q.and_then(|q| problem.residual_after(q, l, side)) {
                 best_residual = best_residual.min(e.abs());
