@@ -43,7 +43,7 @@ fn rotation(rng: &mut StdRng) -> Matrix3<f64> {
         let v = Vector4::from_fn(|_, _| rng.random_range(-1.0..1.0));
         let n = v.norm();
         if n > 1e-3 && n <= 1.0 {
-            let q = Quaternion::new(v[0], v[1], v[2], v[3]);
+            let q = Quaternion::new(v.x, v.y, v.z, v.w);
             return UnitQuaternion::from_quaternion(q)
                 .to_rotation_matrix()
                 .into_inner();
