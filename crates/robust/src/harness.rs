@@ -10,6 +10,9 @@ use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
 use std::f64::consts::PI;
 
+pub mod general;
+pub use general::general_planners;
+
 /// Step limit of the fuzzed `simulate` runs: every run ends quickly (a `MaxSteps` error
 /// is a valid answer), so the fuzzer spends its time on inputs, not on integration.
 pub const SIMULATE_MAX_STEPS: usize = 2_000;

@@ -21,6 +21,10 @@
 //! - [`harness::planners`]: the dissertation's planners on structured random valid inputs
 //!   (via `arbitrary`), near-degenerate ones included: the goal is reached or a documented
 //!   typed error is returned.
+//! - [`harness::general_planners`]: the planners on any surface (geodesic three-step plans,
+//!   the solved 11-roll ball plan) on the ellipsoid, torus, hyperboloid and a formula
+//!   surface: the goal is reached (rechecked from the final state) or a documented typed
+//!   error is returned.
 
 pub mod harness;
 
@@ -54,4 +58,5 @@ pub const TARGETS: &[(&str, Harness)] = &[
     ("plan_request", harness::plan_request),
     ("so3_log", harness::so3_log),
     ("planners", harness::planners),
+    ("general_planners", harness::general_planners),
 ];
