@@ -41,6 +41,11 @@ pub struct GeneralOptions {
     pub ball_tolerance: f64,
     /// Rolling sphere: Levenberg-Marquardt iterations per initial guess (default 60).
     pub ball_max_iterations: usize,
+    /// Rolling sphere: the tolerance of the model's geodesic integrations (default
+    /// `1e-14`). Tighter than `geodesic.integration_tolerance`: a plan may roll tens of
+    /// radians, and the model's local errors add up along it (general-3: 42 rad on a fat
+    /// torus missed the goal's attitude by `1.26e-8` at `1e-13`, `1.25e-9` at `1e-14`).
+    pub ball_model_tolerance: f64,
 }
 
 impl Default for GeneralOptions {
@@ -49,6 +54,7 @@ impl Default for GeneralOptions {
             geodesic: GeodesicOptions::default(),
             ball_tolerance: 1e-10,
             ball_max_iterations: 60,
+            ball_model_tolerance: 1e-14,
         }
     }
 }
@@ -724,7 +730,7 @@ pub fn rolling_sphere<M: Surface + Clone>(
         surface,
         radius: ball_radius,
         durations: durations.clone(),
-        tolerance: general.geodesic.integration_tolerance,
+        tolerance: general.ball_model_tolerance,
         max_steps: general.geodesic.max_steps,
     };
     let frame0 = Matrix3::from_columns(&[s.gamma, s.sigma, surface.normal(&s.x)]);

@@ -31,6 +31,7 @@
 //! in principle miss a shorter geodesic no fan ray came near).
 
 use chaplygin_geometry::Surface;
+use chaplygin_geometry::surface::relative_distance;
 use chaplygin_integrator::IntegratorError;
 use chaplygin_integrator::ode::{AdaptiveOptions, AdaptiveScheme, AdaptiveSolver, solve_adaptive};
 use chaplygin_systems::default_frame;
@@ -41,7 +42,8 @@ use thiserror::Error;
 /// Limits and tolerances of the geodesic solver.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GeodesicOptions {
-    /// Converged when `|x(L) - x^f| <= tolerance * max(1, |x^0|, |x^f|)`. Default `1e-11`:
+    /// Converged when `|x(L) - x^f| <= tolerance * max(|x^0|, |x^f|, length_scale)`
+    /// (relative at every scale; general-2). Default `1e-11`:
     /// two orders above the integration error of a geodesic at `rtol = 1e-13`, three
     /// under the planners' `1e-8` goal tolerance.
     pub tolerance: f64,
@@ -155,12 +157,15 @@ pub enum GeodesicError {
         /// Iterations over all starts.
         iterations: usize,
     },
-    /// An end point is not on the surface (`|phi| > tolerance`) or has no normal.
-    #[error("the {which} point is off the surface: |phi| = {residual:e}")]
+    /// An end point is not on the surface (relative distance
+    /// `|phi| / (|grad phi| max(|x|, L))` above `1e-9`) or has no normal.
+    #[error(
+        "the {which} point is off the surface: relative distance {residual:e} > tolerance 1e-9"
+    )]
     OffSurface {
         /// `"start"` or `"goal"`.
         which: &'static str,
-        /// `|phi(x)|` (NaN when the normal is not defined).
+        /// The relative distance (NaN when the normal is not defined).
         residual: f64,
     },
     /// An option is out of range.
@@ -210,16 +215,27 @@ fn geodesic_field<M: Surface>(surface: &M, y: &SVector<f64, 6>) -> SVector<f64, 
     SVector::from([gamma.x, gamma.y, gamma.z, a.x, a.y, a.z])
 }
 
-fn adaptive(tolerance: f64, max_steps: usize) -> AdaptiveOptions {
+/// DOP853 at `rtol = tolerance` and `atol = tolerance * min(1, length)`: the state mixes
+/// the point (of size `length`, the problem's scale) and the unit heading, so below unit
+/// size an absolute `tolerance` on the point would be a relative `tolerance / length`
+/// (general-2: plans at scale `1e-3` missed their goals by up to `5e-7`).
+fn adaptive(tolerance: f64, length: f64, max_steps: usize) -> AdaptiveOptions {
+    let atol = tolerance * length.min(1.0);
     AdaptiveOptions {
         max_steps,
-        ..AdaptiveOptions::new(AdaptiveScheme::Dop853, tolerance, tolerance)
+        ..AdaptiveOptions::new(AdaptiveScheme::Dop853, tolerance, atol)
     }
+}
+
+/// The length scale of a problem at `x` on `surface`: `max(|x|, length_scale)`.
+fn scale_at<M: Surface>(surface: &M, x: &Vector3<f64>) -> f64 {
+    x.norm().max(surface.length_scale())
 }
 
 /// The point and unit heading reached by the geodesic from `x` with heading `heading`
 /// (unit, tangent) after arclength `length >= 0` (the knife edge at `V = 1`,
-/// `omega = 0`), integrated by DOP853 at `rtol = atol = tolerance`.
+/// `omega = 0`), integrated by DOP853 at `rtol = tolerance`, `atol = tolerance` times
+/// the problem's scale `max(|x|, length_scale)` where that is below 1.
 ///
 /// ```
 /// use chaplygin_planners::geodesic::geodesic_flow;
@@ -259,7 +275,7 @@ pub fn geodesic_flow<M: Surface>(
         0.0,
         y0,
         length,
-        &adaptive(tolerance, max_steps),
+        &adaptive(tolerance, scale_at(surface, x), max_steps),
         None,
     )?;
     let y = sol.y;
@@ -299,7 +315,11 @@ impl<M: Surface> Problem<'_, M> {
         let x0 = self.x0;
         let y0 = SVector::from([x0.x, x0.y, x0.z, h.x, h.y, h.z, 0.0, 1.0]);
         let f = |_t: f64, y: &SVector<f64, 8>| shooting_field(self.surface, y);
-        let options = adaptive(self.options.integration_tolerance, self.options.max_steps);
+        let options = adaptive(
+            self.options.integration_tolerance,
+            scale_at(self.surface, &self.x0),
+            self.options.max_steps,
+        );
         let y = solve_adaptive(AdaptiveScheme::Dop853, f, 0.0, y0, length, &options, None)?.y;
         // (x, heading, the Jacobi field's length J and its rate J').
         let [x1, x2, x3, h1, h2, h3, jacobi, _] = y.data.0[0];
@@ -325,7 +345,11 @@ impl<M: Surface> Problem<'_, M> {
         let y0 = SVector::from([x0.x, x0.y, x0.z, h.x, h.y, h.z]);
         let f = |_t: f64, y: &SVector<f64, 6>| geodesic_field(self.surface, y);
         // Guesses only: a loose tolerance is enough (LM refines at the tight one).
-        let options = adaptive(1e-8, self.options.max_steps);
+        let options = adaptive(
+            1e-8,
+            scale_at(self.surface, &self.x0),
+            self.options.max_steps,
+        );
         let mut solver = AdaptiveSolver::new(AdaptiveScheme::Dop853, f, 0.0, y0, options)?;
         let distance = |y: &SVector<f64, 6>| (Vector3::new(y[0], y[1], y[2]) - self.xf).norm();
         // (s, d) of the last two samples.
@@ -422,9 +446,10 @@ fn surface_residual<M: Surface>(
     x: &Vector3<f64>,
     which: &'static str,
 ) -> Result<Vector3<f64>, GeodesicError> {
-    let residual = surface.phi(x).abs();
+    let residual = relative_distance(surface, x);
     let n = surface.normal(x);
-    // The planners refuse states off Q by more than 1e-9; the same bound here.
+    // The planners refuse states off Q by more than 1e-9 (the systems' relative check);
+    // the same bound here (general-1: an absolute |phi| refused exact points at 1e3).
     if residual.is_nan() || residual > 1e-9 || n.iter().any(|c| !c.is_finite()) {
         return Err(GeodesicError::OffSurface {
             which,
@@ -438,7 +463,7 @@ fn surface_residual<M: Surface>(
     Ok(n)
 }
 
-/// The shortest geodesic from `x0` to `xf` (both on `surface`, `|phi| <= 1e-9`) that the
+/// The shortest geodesic from `x0` to `xf` (both on `surface` to a relative 1e-9) that the
 /// shooting solver converges to from its starts (module docs).
 ///
 /// ```
@@ -468,7 +493,7 @@ pub fn solve_geodesic<M: Surface>(
     surface_residual(surface, xf, "goal")?;
     let (e1, e2) = default_frame(&n0);
     let chord = xf - x0;
-    let scale = x0.norm().max(xf.norm()).max(1.0);
+    let scale = scale_at(surface, x0).max(xf.norm());
     let tolerance = options.tolerance * scale;
     if chord.norm() <= tolerance {
         // x0 = xf: the null geodesic; its heading is left to the caller (e1 here).
