@@ -424,9 +424,9 @@ fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
 /// half a turn round the torus). Every plan must reach its goal to
 /// [`PLANNER_TOLERANCE`] (position relative to the length scale); the only errors
 /// accepted are the documented ones for inputs a planner cannot serve: `NoSlip` and
-/// `TwistNotFound` (ball on a sphere), `OffManifold` (a start or goal off `Q` by more
-/// than `1e-9` in absolute terms, which the parametrisation's rounding can exceed at
-/// large scale without projection).
+/// `TwistNotFound` (ball on a sphere). `OffManifold` and projection failures are
+/// violations since planners-1 and planners-2 were fixed (the start and goal are on `Q`
+/// to rounding, and the on-`Q` check and the projection are relative to the scale).
 pub fn planners(data: &[u8]) -> Result<(), Violation> {
     const T: &str = "planners";
     let Ok(input) = PlannerInput::arbitrary(&mut Unstructured::new(data)) else {
@@ -618,13 +618,6 @@ pub fn planners(data: &[u8]) -> Result<(), Violation> {
         {
             Ok(())
         }
-        // Open findings planners-1 / planners-2 (docs/reliability.md): typed errors that
-        // say why, from the absolute on-Q tolerance and the projection's stopping rule at
-        // large scale; accepted here so that the fuzzer looks past them.
-        Err(PlanError::OffManifold { .. }) => Ok(()),
-        Err(PlanError::Verification(chaplygin_integrator::IntegratorError::Projection {
-            ..
-        })) => Ok(()),
         Err(e) => Err(Violation::new(T, format!("{e} for {}", describe()))),
     }
 }

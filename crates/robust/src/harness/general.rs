@@ -228,8 +228,6 @@ pub enum Outcome {
     ZeroDurationStep,
     /// A step limit of the work bound ([`GEODESIC_MAX_STEPS`], [`VERIFY_MAX_STEPS`]).
     WorkBound,
-    /// Exempted open finding general-1 (the geodesic solver's absolute on-M check).
-    General1,
     /// The bytes are not an input.
     Skipped,
 }
@@ -252,9 +250,9 @@ pub enum Outcome {
 /// reports. Otherwise the error must be one of the documented typed ones ([`Outcome`]):
 /// a geodesic or ball solve that did not converge (with a finite or infinite best
 /// residual, never NaN), an empty time slot for a step that must move, a step limit of
-/// the work bound; and, exempted narrowly while it is open, general-1
-/// (docs/reliability.md). Anything else is a [`Violation`] (`OffManifold` and a
-/// projection failure included: planners-1 and planners-2 are fixed).
+/// the work bound. Anything else is a [`Violation`] (`OffManifold`, an `OffSurface` of the
+/// geodesic solver and a projection failure included: planners-1, planners-2 and
+/// general-1 are fixed).
 pub fn general_planners(data: &[u8]) -> Result<(), Violation> {
     general_planners_outcome(data).map(|_| ())
 }
@@ -404,11 +402,6 @@ fn chord_heading(
     Some(so3::exp(&(n * angle)) * d)
 }
 
-/// The relative distance of `x` to `M` to first order, `|phi| / (|grad phi| max(|x|, L))`.
-fn relative_distance<M: Surface>(surface: &M, x: &Vector3<f64>, length: f64) -> f64 {
-    surface.phi(x).abs() / (surface.gradient(x).norm() * x.norm().max(length))
-}
-
 fn run<M: Surface + Clone>(
     surface: &M,
     shape: &Shape,
@@ -503,7 +496,7 @@ fn run<M: Surface + Clone>(
     );
     let outcome = match &result {
         Ok(response) => check_plan(case, response, &goal, &describe).map(|()| Outcome::Reached),
-        Err(e) => classify(surface, case, e)
+        Err(e) => classify(case, e)
             .ok_or_else(|| Violation::new(T, format!("{e} ({e:?}) for {}", describe()))),
     };
     let what = match &result {
@@ -633,7 +626,7 @@ fn check_plan(
 }
 
 /// The typed errors accepted (see [`general_planners`]), or `None`.
-fn classify<M: Surface>(surface: &M, case: &Case<'_>, e: &PlanError) -> Option<Outcome> {
+fn classify(case: &Case<'_>, e: &PlanError) -> Option<Outcome> {
     match e {
         PlanError::Geodesic(GeodesicError::NotConverged { best_residual, .. })
             if !best_residual.is_nan() =>
@@ -652,16 +645,6 @@ fn classify<M: Surface>(surface: &M, case: &Case<'_>, e: &PlanError) -> Option<O
             if *max_steps == VERIFY_MAX_STEPS =>
         {
             Some(Outcome::WorkBound)
-        }
-        // Open finding general-1 (docs/reliability.md): the geodesic solver's own on-M check
-        // (`surface_residual` in planners/src/geodesic.rs) is absolute, `|phi| <= 1e-9`, as
-        // the systems' check was before planners-1 was fixed: at scale 1e3 it refuses torus
-        // and hyperboloid points that are on M to rounding (|phi| has units of length^2
-        // there). Exempted only when the point's relative distance to M is at rounding level
-        // (1e-13): the harness never generates a point genuinely off M.
-        PlanError::Geodesic(GeodesicError::OffSurface { which, .. }) => {
-            let x = if *which == "start" { case.x0 } else { case.xf };
-            (relative_distance(surface, &x, case.length) <= 1e-13).then_some(Outcome::General1)
         }
         _ => None,
     }
