@@ -232,10 +232,12 @@ pub fn so3_log(data: &[u8]) -> Result<(), Violation> {
         return Ok(());
     };
     let mut v = [0.0f64; 9];
-    for (i, c) in rest.chunks(8).take(9).enumerate() {
+    for (slot, c) in v.iter_mut().zip(rest.chunks(8)) {
         let mut b = [0u8; 8];
-        b[..c.len()].copy_from_slice(c);
-        v[i] = f64::from_le_bytes(b);
+        for (byte, x) in b.iter_mut().zip(c) {
+            *byte = *x;
+        }
+        *slot = f64::from_le_bytes(b);
     }
     let finite3 = |x: f64| if x.is_finite() { x } else { 0.0 };
     let r = match mode % 3 {
@@ -445,7 +447,7 @@ pub fn planners(data: &[u8]) -> Result<(), Violation> {
             format!("valid surface refused: {input:?}"),
         ));
     };
-    let offset = [0.0, 1e-6, 1e-9, 1e-12, 1e-15][usize::from(input.offset % 5)];
+    let offset = crate::pick([0.0, 1e-6, 1e-9, 1e-12, 1e-15], usize::from(input.offset));
     let (s, g) = (&input.start, &input.goal);
     let (a0, b0) = (unit_interval(s.a), unit_interval(s.b));
     let (mut af, mut bf) = (unit_interval(g.a), unit_interval(g.b));
@@ -511,7 +513,7 @@ pub fn planners(data: &[u8]) -> Result<(), Violation> {
             // b3 = n (up to `offset`): R = [e1 e2 n] exp(angle e3), tilted by `offset`.
             let (e1, e2) = default_frame(n);
             let f = Matrix3::from_columns(&[e1, e2, *n]);
-            f * so3::exp(&Vector3::new(offset, 0.0, w[2]))
+            f * so3::exp(&Vector3::new(offset, 0.0, w.z))
         } else {
             so3::exp(&w)
         }

@@ -60,3 +60,13 @@ pub const TARGETS: &[(&str, Harness)] = &[
     ("planners", harness::planners),
     ("general_planners", harness::general_planners),
 ];
+
+/// `options[k mod N]`: one of a fixed list of options chosen by a fuzzed number.
+pub(crate) fn pick<T: Copy, const N: usize>(options: [T; N], k: usize) -> T {
+    const { assert!(N > 0, "pick from a non-empty list") };
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "k % N < N, and N > 0 at compile time"
+    )]
+    options[k % N]
+}

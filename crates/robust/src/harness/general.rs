@@ -276,7 +276,7 @@ pub fn general_planners_explained(data: &[u8]) -> (Result<Outcome, Violation>, S
 
 fn decoded(input: &GeneralInput) -> Result<(Result<Outcome, Violation>, String), Violation> {
     let scale = 10f64.powi(i32::from(input.scale % 7) - 3);
-    let offset = [0.0, 1e-6, 1e-9, 1e-12, 1e-15][usize::from(input.offset % 5)];
+    let offset = crate::pick([0.0, 1e-6, 1e-9, 1e-12, 1e-15], usize::from(input.offset));
     let (shape, length) = Shape::new(input, scale, offset)?;
     let (s, g) = (&input.start, &input.goal);
     let (mut u0, mut v0) = (unit_interval(s.a), unit_interval(s.b));
@@ -356,8 +356,8 @@ fn decoded(input: &GeneralInput) -> Result<(Result<Outcome, Violation>, String),
     };
     let mut general = GeneralOptions::default();
     general.geodesic.max_steps = GEODESIC_MAX_STEPS;
-    general.geodesic.fan_headings = [16, 8, 24, 4][usize::from(input.solver % 4)];
-    general.geodesic.max_starts = [8, 4, 2, 8][usize::from(input.solver / 4 % 4)];
+    general.geodesic.fan_headings = crate::pick([16, 8, 24, 4], usize::from(input.solver));
+    general.geodesic.max_starts = crate::pick([8, 4, 2, 8], usize::from(input.solver / 4));
     general.ball_max_iterations = BALL_MAX_ITERATIONS;
     let case = Case {
         input,
@@ -429,7 +429,7 @@ fn run<M: Surface + Clone>(
         );
         if b3n {
             let (e1, e2) = default_frame(n);
-            Matrix3::from_columns(&[e1, e2, *n]) * so3::exp(&Vector3::new(case.offset, 0.0, w[2]))
+            Matrix3::from_columns(&[e1, e2, *n]) * so3::exp(&Vector3::new(case.offset, 0.0, w.z))
         } else {
             so3::exp(&w)
         }
@@ -557,7 +557,7 @@ fn errors(a: &StateSpec, b: &StateSpec) -> Option<(f64, f64, f64)> {
                 ..
             },
         ) => {
-            let m = |r: &[[f64; 3]; 3]| Matrix3::from_fn(|i, j| r[i][j]);
+            let m = |r: &[[f64; 3]; 3]| Matrix3::from_row_iterator(r.iter().flatten().copied());
             let att = so3::log(&(m(attitude).transpose() * m(rg))).norm();
             Some(((v(x) - v(xg)).norm(), att, 0.0))
         }
