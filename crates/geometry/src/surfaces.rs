@@ -257,6 +257,13 @@ impl Torus {
     pub fn minor_radius(&self) -> f64 {
         self.minor
     }
+
+    /// The point at angle `u` about the axis `e3` and `v` about the tube (`v = 0` on the
+    /// outer equator): `((R + r cos v) cos u, (R + r cos v) sin u, r sin v)`.
+    pub fn point(&self, u: f64, v: f64) -> Vector3<f64> {
+        let rho = self.major + self.minor * v.cos();
+        Vector3::new(rho * u.cos(), rho * u.sin(), self.minor * v.sin())
+    }
 }
 
 impl Surface for Torus {

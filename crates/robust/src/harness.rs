@@ -381,15 +381,7 @@ impl Setup {
                 let (u, v) = (2.0 * PI * a, 6.0 * b - 3.0);
                 Vector3::new(u.cos() - v * u.sin(), u.sin() + v * u.cos(), v) * m.waist()
             }
-            SurfaceKind::Torus(m) => {
-                let (u, v) = (2.0 * PI * a, 2.0 * PI * b - PI);
-                let (big, r) = (m.major_radius(), m.minor_radius());
-                Vector3::new(
-                    (big + r * v.cos()) * u.cos(),
-                    (big + r * v.cos()) * u.sin(),
-                    r * v.sin(),
-                )
-            }
+            SurfaceKind::Torus(m) => m.point(2.0 * PI * a, 2.0 * PI * b - PI),
             _ => Vector3::zeros(),
         }
     }

@@ -153,15 +153,7 @@ impl Shape {
                     ax[2] * t.cos(),
                 )
             }
-            Self::Torus(m) => {
-                let (u, v) = (2.0 * PI * u, 2.0 * PI * v - PI);
-                let (big, r) = (m.major_radius(), m.minor_radius());
-                Vector3::new(
-                    (big + r * v.cos()) * u.cos(),
-                    (big + r * v.cos()) * u.sin(),
-                    r * v.sin(),
-                )
-            }
+            Self::Torus(m) => m.point(2.0 * PI * u, 2.0 * PI * v - PI),
             Self::Hyperboloid(m) => {
                 let (u, v) = (2.0 * PI * u, 6.0 * v - 3.0);
                 Vector3::new(u.cos() - v * u.sin(), u.sin() + v * u.cos(), v) * m.waist()
