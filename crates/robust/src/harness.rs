@@ -317,6 +317,23 @@ fn unit_interval(v: u16) -> f64 {
 }
 
 /// `v` mapped to `[lo, hi]`.
+/// The ball's attitude from a point's three angle parameters: `exp(w)`, or with `b3n`
+/// the attitude with `b3` on the normal `n` up to a tilt `offset`:
+/// `R = [e1 e2 n] exp(offset e1 + w3 e3)` (shared by both planner harnesses).
+fn point_attitude(p: &PointInput, n: &Vector3<f64>, b3n: bool, offset: f64) -> Matrix3<f64> {
+    let w = Vector3::new(
+        range(p.attitude[0], -PI, PI),
+        range(p.attitude[1], -PI, PI),
+        range(p.attitude[2], -PI, PI),
+    );
+    if b3n {
+        let (e1, e2) = default_frame(n);
+        Matrix3::from_columns(&[e1, e2, *n]) * so3::exp(&Vector3::new(offset, 0.0, w.z))
+    } else {
+        so3::exp(&w)
+    }
+}
+
 fn range(v: u16, lo: f64, hi: f64) -> f64 {
     lo + (hi - lo) * unit_interval(v)
 }
@@ -495,21 +512,7 @@ pub fn planners(data: &[u8]) -> Result<(), Violation> {
         ..PlanOptions::default()
     };
     let radius = setup.length * range(input.params[2], 0.02, 0.5);
-    let attitude = |p: &PointInput, n: &Vector3<f64>, b3n: bool| {
-        let w = Vector3::new(
-            range(p.attitude[0], -PI, PI),
-            range(p.attitude[1], -PI, PI),
-            range(p.attitude[2], -PI, PI),
-        );
-        if b3n {
-            // b3 = n (up to `offset`): R = [e1 e2 n] exp(angle e3), tilted by `offset`.
-            let (e1, e2) = default_frame(n);
-            let f = Matrix3::from_columns(&[e1, e2, *n]);
-            f * so3::exp(&Vector3::new(offset, 0.0, w.z))
-        } else {
-            so3::exp(&w)
-        }
-    };
+    let attitude = |p: &PointInput, n: &Vector3<f64>, b3n: bool| point_attitude(p, n, b3n, offset);
     let (system, start, goal) = match input.system % 3 {
         0 => (
             SystemSpec::KnifeEdge,

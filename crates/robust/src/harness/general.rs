@@ -3,7 +3,7 @@
 //! `general::rolling_disk`, `general::rolling_sphere` with the geodesic solver) on
 //! structured random valid inputs.
 
-use super::{PLANNER_TOLERANCE, PointInput, range, rows, tangent, unit_interval};
+use super::{PLANNER_TOLERANCE, PointInput, point_attitude, range, rows, tangent, unit_interval};
 use crate::Violation;
 use arbitrary::{Arbitrary, Unstructured};
 use chaplygin_geometry::project::project_to_tangent;
@@ -16,7 +16,6 @@ use chaplygin_planners::request::{
 use chaplygin_planners::{
     GeneralOptions, GeodesicError, PlanError, PlanOptions, Timing, VerifyMode, default_integrator,
 };
-use chaplygin_systems::default_frame;
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::PI;
 
@@ -413,19 +412,8 @@ fn run<M: Surface + Clone>(
             headingf = h;
         }
     }
-    let attitude = |p: &PointInput, n: &Vector3<f64>, b3n: bool| -> Matrix3<f64> {
-        let w = Vector3::new(
-            range(p.attitude[0], -PI, PI),
-            range(p.attitude[1], -PI, PI),
-            range(p.attitude[2], -PI, PI),
-        );
-        if b3n {
-            let (e1, e2) = default_frame(n);
-            Matrix3::from_columns(&[e1, e2, *n]) * so3::exp(&Vector3::new(case.offset, 0.0, w.z))
-        } else {
-            so3::exp(&w)
-        }
-    };
+    let attitude =
+        |p: &PointInput, n: &Vector3<f64>, b3n: bool| point_attitude(p, n, b3n, case.offset);
     let (start, goal) = match case.system {
         SystemSpec::KnifeEdge => (
             StateSpec::KnifeEdge {
