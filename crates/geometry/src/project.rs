@@ -1,7 +1,7 @@
 //! Projection of points onto a surface and of vectors onto its tangent planes.
 
 use crate::error::GeometryError;
-use crate::surface::Surface;
+use crate::surface::{Surface, scale_at};
 use nalgebra::Vector3;
 
 /// Limits for [`project_point`].
@@ -66,10 +66,9 @@ pub fn project_point<M: Surface>(
     x: &Vector3<f64>,
     options: &ProjectionOptions,
 ) -> Result<Vector3<f64>, GeometryError> {
-    let length = surface.length_scale();
     let mut p = *x;
     let mut step = f64::INFINITY;
-    let mut tolerance = options.relative_tolerance * x.norm().max(length);
+    let mut tolerance = options.relative_tolerance * scale_at(surface, x);
     let mut best = (f64::INFINITY, p);
     for _ in 0..options.max_iterations {
         let phi = surface.phi(&p);
@@ -83,7 +82,7 @@ pub fn project_point<M: Surface>(
         }
         let previous = step;
         step = phi.abs() / g2.sqrt();
-        let scale = p.norm().max(length);
+        let scale = scale_at(surface, &p);
         tolerance = options.relative_tolerance * scale;
         if step < best.0 {
             best = (step, p);

@@ -151,7 +151,13 @@ pub fn relative_distance<M: Surface + ?Sized>(surface: &M, x: &Vector3<f64>) -> 
     if g == 0.0 {
         return f64::INFINITY;
     }
-    phi.abs() / (g * x.norm().max(surface.length_scale()))
+    phi.abs() / (g * scale_at(surface, x))
+}
+
+/// The length a distance near `x` is judged against: `max(|x|, length_scale)` (the
+/// size of the coordinates, or of the surface's features where those are larger).
+pub fn scale_at<M: Surface + ?Sized>(surface: &M, x: &Vector3<f64>) -> f64 {
+    x.norm().max(surface.length_scale())
 }
 
 /// `n = g / |g|` and `N = (I - n n^T) H / |g|` from the gradient `g` and Hessian `H` of

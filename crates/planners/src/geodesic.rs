@@ -31,7 +31,7 @@
 //! in principle miss a shorter geodesic no fan ray came near).
 
 use chaplygin_geometry::Surface;
-use chaplygin_geometry::surface::relative_distance;
+use chaplygin_geometry::surface::{relative_distance, scale_at};
 use chaplygin_integrator::IntegratorError;
 use chaplygin_integrator::ode::{AdaptiveOptions, AdaptiveScheme, AdaptiveSolver, solve_adaptive};
 use chaplygin_systems::default_frame;
@@ -225,11 +225,6 @@ fn adaptive(tolerance: f64, length: f64, max_steps: usize) -> AdaptiveOptions {
         max_steps,
         ..AdaptiveOptions::new(AdaptiveScheme::Dop853, tolerance, atol)
     }
-}
-
-/// The length scale of a problem at `x` on `surface`: `max(|x|, length_scale)`.
-fn scale_at<M: Surface>(surface: &M, x: &Vector3<f64>) -> f64 {
-    x.norm().max(surface.length_scale())
 }
 
 /// The point and unit heading reached by the geodesic from `x` with heading `heading`
