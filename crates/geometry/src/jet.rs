@@ -31,7 +31,7 @@
     reason = "fixed-size arrays indexed by from_fn's index or by the constant PAIRS"
 )]
 
-use crate::real::Real;
+use crate::Real;
 use nalgebra::{Matrix3, Vector3};
 use num_traits::{One, Zero};
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};

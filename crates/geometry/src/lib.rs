@@ -4,7 +4,7 @@
 //! dissertation live on, written without local coordinates.
 //!
 //! - [`Real`]: the scalar every equation is written over (`f64`, [`jet::Jet`], or a
-//!   symbolic expression in `chaplygin-lie`).
+//!   symbolic expression of `chaplygin-expr`, which defines the trait).
 //! - [`Surface`]: `M = {phi(x) = 0}` with its normal `n(x)` and `N(x) = dn/dx`
 //!   (Eq. (3.2)); built-ins in [`surfaces`].
 //! - [`so3`]: the hat map, exp/log and their Jacobians; [`s2`]: unit-sphere helpers.
@@ -16,7 +16,6 @@
 pub mod error;
 pub mod jet;
 pub mod project;
-pub mod real;
 pub mod s2;
 pub mod sample;
 pub mod so3;
@@ -25,6 +24,6 @@ pub mod surfaces;
 pub mod vector;
 
 pub use error::GeometryError;
-pub use real::Real;
+pub use chaplygin_expr::Real;
 pub use surface::Surface;
 pub use surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus};

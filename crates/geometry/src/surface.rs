@@ -11,8 +11,8 @@
 //! off the surface, so it must agree with the default on the tangent plane, where the
 //! dynamics live (`tests/closed_forms.rs` checks this for every built-in).
 
+use crate::Real;
 use crate::jet::value_gradient_hessian;
-use crate::real::Real;
 use crate::vector::{norm, outer};
 use nalgebra::{Matrix3, Vector3};
 use std::fmt::Debug;

@@ -6,8 +6,8 @@
 //! `tests/closed_forms.rs` checks it against the derivative of `phi` on the tangent
 //! plane. Constructors validate their parameters and return a typed error.
 
+use crate::Real;
 use crate::error::GeometryError;
-use crate::real::Real;
 use crate::surface::{Surface, normal_and_jacobian_from_derivatives};
 use crate::vector::norm;
 use nalgebra::{Matrix3, Vector3};

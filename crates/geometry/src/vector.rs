@@ -1,7 +1,7 @@
 //! Small generic vector helpers: the hat map S(v) of Section 2.3, its inverse, and the
 //! norm written over any [`Real`].
 
-use crate::real::Real;
+use crate::Real;
 use nalgebra::{Matrix3, Vector3};
 
 /// The hat map `S(v)`: the skew-symmetric matrix with `S(v) y = v x y` (Section 2.3).

@@ -342,7 +342,8 @@ impl Analysis {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::parse::parse;
+    use chaplygin_expr::Expr;
+    use chaplygin_expr::parse::parse;
 
     fn system(controls: &[[&str; 3]]) -> SymbolicSystem {
         SymbolicSystem {
@@ -353,7 +354,7 @@ mod tests {
                 .iter()
                 .map(|g| {
                     g.iter()
-                        .map(|t| parse(t).unwrap_or_else(|_| crate::Expr::constant(f64::NAN)))
+                        .map(|t| parse(t).unwrap_or_else(|_| Expr::constant(f64::NAN)))
                         .collect()
                 })
                 .collect(),

@@ -8,8 +8,8 @@
 //! or the Jacobi identity. "Depth" counts the nested brackets: depth 0 is the fields
 //! themselves, depth 1 adds `[g1, g2]`, depth 3 reaches `[g2, [f, [g1, f]]]` (Section 4.3).
 
-use crate::expr::Expr;
 use crate::field::{SymbolicSystem, bracket};
+use chaplygin_expr::Expr;
 use std::collections::HashMap;
 use thiserror::Error;
 
@@ -118,7 +118,8 @@ fn label(w: &[usize], names: &[String]) -> String {
 /// The Lyndon basis of `system`'s fields up to `depth` nested brackets.
 ///
 /// ```
-/// use chaplygin_lie::{basis::lyndon_basis, field::SymbolicSystem, parse::parse};
+/// use chaplygin_expr::parse::parse;
+/// use chaplygin_lie::{basis::lyndon_basis, field::SymbolicSystem};
 /// let s = SymbolicSystem {
 ///     name: "depth2".into(),
 ///     state: vec!["x".into(), "y".into(), "z".into()],

@@ -12,9 +12,9 @@
 //! `i` uses its own generator seeded from `(seed, i)`, so a sample does not depend on
 //! threads or shards.
 
-use crate::expr::{EvalError, Expr};
 use crate::field::SymbolicSystem;
-use crate::parse::{ParseError, parse_with};
+use chaplygin_expr::expr::{EvalError, Expr};
+use chaplygin_expr::parse::{ParseError, parse_with};
 use chaplygin_geometry::{
     Cylinder, Ellipsoid, GeometryError, Hyperboloid, Plane, Real, Sphere, Surface, Torus,
 };

@@ -1,7 +1,7 @@
 //! Vector fields on `R^n` as vectors of expressions, the Lie bracket of Section 2.9, and
 //! symbolic systems traced from the one generic definition of a built-in.
 
-use crate::expr::Expr;
+use chaplygin_expr::Expr;
 use chaplygin_geometry::Real;
 use chaplygin_systems::{ConfigurationManifold, ControlAffine};
 use nalgebra::SVector;
@@ -16,7 +16,8 @@ pub fn jacobian_columns(v: &[Expr], vars: &[String]) -> Vec<Vec<Expr>> {
 /// `[f, g] = Dg f - Df g` (Section 2.9), the components taken in the order of `vars`.
 ///
 /// ```
-/// use chaplygin_lie::{field::bracket, Expr};
+/// use chaplygin_expr::Expr;
+/// use chaplygin_lie::field::bracket;
 /// use num_traits::{One, Zero};
 /// // Section 2.9: [(1, 0), (0, x)] = (0, 1).
 /// let vars = ["x".to_string(), "y".to_string()];
@@ -150,7 +151,7 @@ pub fn scale(v: &[Expr], s: &Expr) -> Vec<Expr> {
 pub fn eval_field(
     v: &[Expr],
     value: &dyn Fn(&str) -> Option<f64>,
-) -> Result<Vec<f64>, crate::expr::EvalError> {
+) -> Result<Vec<f64>, chaplygin_expr::expr::EvalError> {
     v.iter().map(|c| c.eval(value)).collect()
 }
 

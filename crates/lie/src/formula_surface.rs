@@ -19,8 +19,8 @@
 //! assert!(FormulaSurface::new("x1 + y").is_err());
 //! ```
 
-use crate::expr::{Expr, Node};
-use crate::parse::{ParseError, parse_with};
+use chaplygin_expr::expr::{Expr, Node};
+use chaplygin_expr::parse::{ParseError, parse_with};
 use chaplygin_geometry::{Real, Surface};
 use nalgebra::Vector3;
 use std::collections::HashMap;
@@ -61,7 +61,7 @@ enum Op {
 
 /// `M = {phi(x) = 0}` for a formula `phi` in `x1, x2, x3` (functions `sqrt sin cos tan
 /// exp ln log atan2`, constant `pi`, integer powers: the grammar of
-/// [`parse`](crate::parse)).
+/// [`chaplygin_expr::parse`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FormulaSurface {
     formula: String,

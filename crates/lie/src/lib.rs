@@ -5,9 +5,9 @@
 //! symbolically from the one generic definition of every surface and system and then
 //! evaluated numerically at many points.
 //!
-//! - [`expr`]: hash-consed symbolic scalars ([`Expr`] implements
-//!   [`Real`](chaplygin_geometry::Real)), simplification, exact derivatives, a printer;
-//!   [`parse`]: the parser.
+//! The symbolic scalars ([`Expr`](chaplygin_expr::Expr)), their parser and compiler are
+//! `chaplygin-expr`'s.
+//!
 //! - [`field`]: vector fields, the bracket `[f, g] = Dg f - Df g` (Section 2.9) and
 //!   [`SymbolicSystem`], traced from a built-in system or read from a file ([`spec`]).
 //! - [`basis`]: the Lyndon basis of brackets up to a depth, with degrees.
@@ -22,15 +22,12 @@ pub mod analysis;
 pub mod audit;
 pub mod basis;
 pub mod builtin;
-pub mod expr;
 pub mod field;
 pub mod formula_surface;
-pub mod parse;
 pub mod poly;
 pub mod rank;
 pub mod spec;
 pub mod sussmann;
 pub mod tape;
 
-pub use expr::Expr;
 pub use field::SymbolicSystem;

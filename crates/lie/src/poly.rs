@@ -4,13 +4,14 @@
 //! normalised, and factors a common coefficient out (`0.5*(gamma2*x3 - gamma3*x2)`).
 //!
 //! ```
-//! use chaplygin_lie::{parse::parse, poly::normal_form};
+//! use chaplygin_expr::parse::parse;
+//! use chaplygin_lie::poly::normal_form;
 //! let e = parse("g1*(x2*g3 - x3*g2) + g2*(x3*g1 - x1*g3) + g3*(x1*g2 - x2*g1)").unwrap();
 //! assert_eq!(normal_form(&e).to_string(), "0");
 //! assert_eq!(normal_form(&parse("(x/2 - y/2)*2*z").unwrap()).to_string(), "x*z - y*z");
 //! ```
 
-use crate::expr::{Expr, Node};
+use chaplygin_expr::expr::{Expr, Node};
 use chaplygin_geometry::Real;
 use num_traits::{One, Zero};
 use std::collections::HashMap;
@@ -262,7 +263,7 @@ pub fn normal_form_field(v: &[Expr]) -> Vec<Expr> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::parse::parse;
+    use chaplygin_expr::parse::parse;
 
     #[test]
     fn negative_terms_print_as_subtraction() {

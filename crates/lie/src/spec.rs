@@ -26,10 +26,10 @@
 //! ```
 
 use crate::builtin::{Built, BuiltinError, BuiltinRequest, Sampler, SplitMix, build};
-use crate::expr::Expr;
 use crate::field::SymbolicSystem;
-use crate::parse::{ParseError, parse_with};
 use crate::tape::Tape;
+use chaplygin_expr::Expr;
+use chaplygin_expr::parse::{ParseError, parse_with};
 use nalgebra::{DMatrix, DVector};
 use serde::Deserialize;
 use std::collections::BTreeMap;

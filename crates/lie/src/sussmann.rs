@@ -92,7 +92,8 @@ pub struct SussmannReport {
 /// Sussmann's check for `system` at the equilibrium `q0` with brackets up to `depth`.
 ///
 /// ```
-/// use chaplygin_lie::{field::SymbolicSystem, parse::parse, rank::RankOptions};
+/// use chaplygin_expr::parse::parse;
+/// use chaplygin_lie::{field::SymbolicSystem, rank::RankOptions};
 /// use chaplygin_lie::sussmann::{sussmann, Verdict};
 /// // x1' = u, x2' = x1^2 at the origin: the bad bracket [g1,[g1,f]] = (0, 2) is not
 /// // neutralised, so the condition is not shown (the system is indeed not STLC).

@@ -8,7 +8,8 @@
 //! [`BatchScratch`]), then temporaries, which are reused after their last use.
 //!
 //! ```
-//! use chaplygin_lie::{parse::parse, tape::Tape};
+//! use chaplygin_expr::parse::parse;
+//! use chaplygin_lie::tape::Tape;
 //! use approx::assert_relative_eq;
 //! let e = [parse("x*y + sin(x)").unwrap(), parse("(x*y)^2").unwrap()];
 //! let tape = Tape::compile(&e, &["x".into(), "y".into()], &|_| None).unwrap();
@@ -18,7 +19,7 @@
 //! assert_relative_eq!(out[1], 36.0);
 //! ```
 
-use crate::expr::{Expr, Node};
+use chaplygin_expr::expr::{Expr, Node};
 use std::collections::HashMap;
 use thiserror::Error;
 
@@ -473,7 +474,7 @@ pub struct BatchScratch {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::parse::parse;
+    use chaplygin_expr::parse::parse;
 
     #[test]
     fn a_scratch_of_a_smaller_tape_does_not_panic() {

@@ -1,8 +1,8 @@
 //! Regression tests for findings of the `expr` fuzz target (docs/reliability.md).
 
-use chaplygin_lie::parse::{ParseError, parse};
+use chaplygin_expr::parse::{ParseError, parse};
 
-fn value(e: &chaplygin_lie::Expr) -> f64 {
+fn value(e: &chaplygin_expr::Expr) -> f64 {
     e.eval(&|_| Some(0.5)).unwrap_or(f64::NAN)
 }
 

@@ -10,13 +10,13 @@
     clippy::print_stdout
 )]
 
+use chaplygin_expr::Expr;
+use chaplygin_expr::parse::parse;
 use chaplygin_geometry::Real;
-use chaplygin_lie::Expr;
 use chaplygin_lie::analysis::Analysis;
 use chaplygin_lie::basis::bracket_from_text;
 use chaplygin_lie::builtin::{BuiltinRequest, SplitMix, SurfaceSpec, build};
 use chaplygin_lie::field::{SymbolicSystem, bracket, format_field, format_field_normal};
-use chaplygin_lie::parse::parse;
 use chaplygin_lie::rank::RankOptions;
 use chaplygin_lie::sussmann::{Verdict, sussmann};
 use nalgebra::Vector3;

@@ -46,14 +46,14 @@ pub fn expr(data: &[u8]) -> Result<(), Violation> {
     let Some(text) = text(data) else {
         return Ok(());
     };
-    let Ok(e) = chaplygin_lie::parse::parse(text) else {
+    let Ok(e) = chaplygin_expr::parse::parse(text) else {
         return Ok(());
     };
     let symbols = e.symbols();
     let value = |name: &str| symbols.iter().position(|s| s == name).map(symbol_value);
     let v = e.eval(&value);
     let printed = e.to_string();
-    let again = chaplygin_lie::parse::parse(&printed).map_err(|err| {
+    let again = chaplygin_expr::parse::parse(&printed).map_err(|err| {
         Violation::new(
             T,
             format!("{text:?} printed as {printed:?}, which does not parse: {err}"),

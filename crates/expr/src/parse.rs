@@ -16,15 +16,15 @@
 //! symbols is decided by the caller ([`parse_with`]); [`parse`] accepts any name.
 //!
 //! ```
-//! use chaplygin_lie::parse::{parse, ParseError};
+//! use chaplygin_expr::parse::{parse, ParseError};
 //! let e = parse("(R - sqrt(x1^2 + x2^2))^2 + x3^2 - r^2").unwrap();
 //! assert_eq!(e.symbols(), ["R", "r", "x1", "x2", "x3"]);
 //! let err = parse("x1 + * 2").unwrap_err();
 //! assert_eq!(err, ParseError::Unexpected { position: 5, expected: "a number, a name or '('", found: "'*'".into() });
 //! ```
 
+use crate::Real;
 use crate::expr::Expr;
-use chaplygin_geometry::Real;
 use thiserror::Error;
 
 /// A parse error; `position` is the 0-based character offset in the input.

@@ -4,7 +4,8 @@
 //! node is built through one global interner, so two structurally equal expressions are
 //! the *same* node: equality is a pointer comparison, common subexpressions are stored
 //! once, and a traced vector field is already in common-subexpression-eliminated form
-//! when it is compiled to a [`Tape`](crate::tape::Tape).
+//! when it is compiled (to a [`Program`](crate::Program), or to `chaplygin-lie`'s
+//! 32-lane tape).
 //!
 //! The smart constructors simplify as they build: constants are folded, the identities of
 //! 0 and 1 are removed (`x + 0`, `x * 1`, `x * 0`, `x - x`, `x / 1`, `x^0`, `x^1`, ...),
@@ -16,8 +17,7 @@
 //! fields, written once over `Real`, evaluated on symbols yield their formulas.
 //!
 //! ```
-//! use chaplygin_lie::Expr;
-//! use chaplygin_geometry::Real;
+//! use chaplygin_expr::{Expr, Real};
 //! use approx::assert_relative_eq;
 //! let x = Expr::symbol("x");
 //! let e = (x.clone() * Expr::from_f64(3.0) + Expr::from_f64(0.0)).powi(2);
@@ -29,9 +29,10 @@
 //! assert_eq!(x.clone() + Expr::symbol("y"), Expr::symbol("y") + x);
 //! ```
 
-use chaplygin_geometry::Real;
+use crate::Real;
+use crate::compile::Program;
 use num_traits::{One, Zero};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::fmt;
 use std::hash::{BuildHasherDefault, Hasher};
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -248,6 +249,14 @@ pub enum EvalError {
         /// The symbol.
         name: String,
     },
+    /// A compiled [`Program`] was run on fewer inputs than it reads.
+    #[error("{found} input value(s) given, the program reads {expected}")]
+    Inputs {
+        /// The inputs the program reads.
+        expected: usize,
+        /// The values given.
+        found: usize,
+    },
 }
 
 impl Expr {
@@ -452,40 +461,57 @@ impl Expr {
     }
 
     /// Evaluates at `f64` with symbol values from `value`.
+    ///
+    /// # Errors
+    ///
+    /// [`EvalError::UnboundSymbol`] for the first symbol (children before parents) that
+    /// `value` has no value for.
     pub fn eval(&self, value: &dyn Fn(&str) -> Option<f64>) -> Result<f64, EvalError> {
-        self.eval_generic(&|name: &str| value(name))
+        self.eval_generic(value)
     }
 
     /// Evaluates over any [`Real`] scalar (`f64`, a jet, another expression), with
-    /// symbol values from `value`: how an implicit surface given as a formula is
-    /// differentiated by the geometry layer's jets.
+    /// symbol values from `value`, by compiling to a [`Program`] and running it once.
+    ///
+    /// # Errors
+    ///
+    /// As [`eval`](Self::eval).
     pub fn eval_generic<S: Real>(&self, value: &dyn Fn(&str) -> Option<S>) -> Result<S, EvalError> {
-        let order = Self::topological(std::slice::from_ref(self));
-        let mut v: HashMap<*const Inner, S> = HashMap::with_capacity(order.len());
-        for e in &order {
-            let get = |c: &Expr| v.get(&Arc::as_ptr(&c.0)).cloned().unwrap_or_else(S::zero);
-            use Node::*;
-            let r = match e.node() {
-                Const(c) => S::from_f64(*c),
-                Sym(s) => value(s).ok_or_else(|| EvalError::UnboundSymbol {
-                    name: s.to_string(),
-                })?,
-                Add(a, b) => get(a) + get(b),
-                Sub(a, b) => get(a) - get(b),
-                Mul(a, b) => get(a) * get(b),
-                Div(a, b) => get(a) / get(b),
-                Neg(a) => -get(a),
-                Powi(a, n) => get(a).powi(*n),
-                Sqrt(a) => get(a).sqrt(),
-                Sin(a) => get(a).sin(),
-                Cos(a) => get(a).cos(),
-                Exp(a) => get(a).exp(),
-                Ln(a) => get(a).ln(),
-                Atan2(y, x) => get(y).atan2(get(x)),
-            };
-            v.insert(Arc::as_ptr(&e.0), r);
+        let (mut inputs, mut unbound) = (Vec::new(), None);
+        let program = Program::compile(std::slice::from_ref(self), &mut |name| {
+            match value(name) {
+                Some(v) => inputs.push(v),
+                None => {
+                    unbound.get_or_insert_with(|| name.to_owned());
+                }
+            }
+            inputs.len().saturating_sub(1)
+        });
+        if let Some(name) = unbound {
+            return Err(EvalError::UnboundSymbol { name });
         }
-        Ok(v.remove(&Arc::as_ptr(&self.0)).unwrap_or_else(S::zero))
+        Ok(program.run(&inputs)?.pop().unwrap_or_else(S::zero))
+    }
+
+    /// The first part of this expression (children before parents) that depends on no
+    /// symbol and is not a finite constant. The constructors fold every operation on
+    /// constants whose result is finite, so such a part has an infinite or NaN value:
+    /// `1e308*10` (folded to infinity), `1/0`, `ln(0)`, `sqrt(-1)`.
+    pub fn non_finite_part(&self) -> Option<Expr> {
+        let mut symbolic: HashSet<*const Inner> = HashSet::new();
+        for e in Self::topological(std::slice::from_ref(self)) {
+            let depends = e.as_symbol().is_some()
+                || e.node()
+                    .children()
+                    .iter()
+                    .any(|c| symbolic.contains(&Arc::as_ptr(&c.0)));
+            if depends {
+                symbolic.insert(Arc::as_ptr(&e.0));
+            } else if !e.as_const().is_some_and(f64::is_finite) {
+                return Some(e);
+            }
+        }
+        None
     }
 
     fn order_key(&self) -> (u8, &str, u64) {
@@ -981,6 +1007,20 @@ mod tests {
         assert_eq!(e.to_string(), "(x - (y - x))*(x + y)/(x*y)");
         assert_eq!((-(x() + y())).to_string(), "-(x + y)");
         assert_eq!((x() + y()).powi(-2).to_string(), "(x + y)^(-2)");
+    }
+
+    #[test]
+    fn non_finite_parts_are_found() {
+        let c = Expr::constant;
+        assert_eq!(
+            (x() + c(1e308) * c(10.0)).non_finite_part(),
+            Some(c(f64::INFINITY))
+        );
+        let recip = c(1.0) / c(0.0);
+        assert_eq!((x() * recip.clone()).non_finite_part(), Some(recip));
+        let ln0 = c(0.0).ln();
+        assert_eq!((ln0.clone().exp() * y()).non_finite_part(), Some(ln0));
+        assert_eq!((x() * c(0.0).sqrt() + y().ln()).non_finite_part(), None);
     }
 
     #[test]

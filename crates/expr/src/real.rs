@@ -1,9 +1,9 @@
 //! The scalar abstraction every equation in chaplygin is written over.
 //!
 //! A surface's `phi` and a system's vector fields are written once, generic over
-//! [`Real`]. Evaluated at `f64` they are the numeric fields the integrator steps; at a
-//! [`Jet`](crate::jet::Jet) they give exact derivatives (gradient, Hessian, Jacobians);
-//! at a symbolic expression (the `chaplygin-lie` crate) they give the formulas that Lie
+//! [`Real`]. Evaluated at `f64` they are the numeric fields the integrator steps; at
+//! `chaplygin_geometry::jet::Jet` they give exact derivatives (gradient, Hessian,
+//! Jacobians); at a symbolic [`Expr`](crate::Expr) they give the formulas that Lie
 //! brackets are taken of. Only operations every such scalar can provide are required:
 //! field arithmetic and a few elementary functions, no comparisons.
 
@@ -12,7 +12,8 @@ use num_traits::{One, Zero};
 use std::ops::Neg;
 
 /// A scalar that the one generic definition of a surface or a vector field can be
-/// evaluated on: `f64`, a [`Jet`](crate::jet::Jet) or a symbolic expression.
+/// evaluated on: `f64`, a jet (`chaplygin_geometry::jet::Jet`) or a symbolic
+/// [`Expr`](crate::Expr).
 ///
 /// The trait asks for arithmetic and elementary functions only; there is no ordering,
 /// so generic code cannot branch on values and the same code is valid symbolically.
