@@ -4,8 +4,7 @@
 
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
 
-use chaplygin_geometry::{Ellipsoid, Surface, Torus, so3};
-use chaplygin_lie::formula_surface::FormulaSurface;
+use chaplygin_geometry::{Ellipsoid, FormulaSurface, Surface, Torus, so3};
 use chaplygin_planners::general::{GeneralOptions, knife_edge, rolling_disk, rolling_sphere};
 use chaplygin_planners::geodesic::{GeodesicOptions, solve_geodesic};
 use chaplygin_planners::{PlanOptions, Timing, VerifyMode};

@@ -14,11 +14,12 @@ use crate::request::{
 };
 use crate::state::{self, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, StateJson};
 use crate::with_surface;
-use chaplygin_geometry::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Surface, Torus};
+use chaplygin_geometry::{
+    Cylinder, Ellipsoid, FormulaSurface, Hyperboloid, Plane, Sphere, Surface, Torus,
+};
 use chaplygin_integrator::{
     IntegratorError, Sample, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
 };
-use chaplygin_lie::formula_surface::FormulaSurface;
 use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingSphere, RollingSphereState,
 };

@@ -12,7 +12,7 @@
 use crate::error::CliError;
 use crate::json::{self, quote_vector};
 use chaplygin_geometry::{Cylinder, Ellipsoid, GeometryError, Hyperboloid, Plane, Sphere, Torus};
-use chaplygin_lie::formula_surface::{FormulaError, FormulaSurface};
+use chaplygin_geometry::{FormulaError, FormulaSurface};
 use nalgebra::Vector3;
 use serde::Deserialize;
 use serde_json::Value;

@@ -6,7 +6,7 @@
 //! - [`Real`]: the scalar every equation is written over (`f64`, [`jet::Jet`], or a
 //!   symbolic expression of `chaplygin-expr`, which defines the trait).
 //! - [`Surface`]: `M = {phi(x) = 0}` with its normal `n(x)` and `N(x) = dn/dx`
-//!   (Eq. (3.2)); built-ins in [`surfaces`].
+//!   (Eq. (3.2)); built-ins in [`surfaces`], a surface from a formula in [`formula`].
 //! - [`so3`]: the hat map, exp/log and their Jacobians; [`s2`]: unit-sphere helpers.
 //! - [`project`]: Newton projection onto `M`; [`sample`]: seeded random points, tangent
 //!   vectors and rotations.
@@ -14,6 +14,7 @@
 //! This crate knows nothing of systems, controls or planners.
 
 pub mod error;
+pub mod formula;
 pub mod jet;
 pub mod project;
 pub mod s2;
@@ -23,7 +24,8 @@ pub mod surface;
 pub mod surfaces;
 pub mod vector;
 
-pub use error::GeometryError;
 pub use chaplygin_expr::Real;
+pub use error::GeometryError;
+pub use formula::{FormulaError, FormulaSurface};
 pub use surface::Surface;
 pub use surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus};

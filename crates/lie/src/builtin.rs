@@ -13,10 +13,9 @@
 //! threads or shards.
 
 use crate::field::SymbolicSystem;
-use chaplygin_expr::expr::{EvalError, Expr};
-use chaplygin_expr::parse::{ParseError, parse_with};
 use chaplygin_geometry::{
-    Cylinder, Ellipsoid, GeometryError, Hyperboloid, Plane, Real, Sphere, Surface, Torus,
+    Cylinder, Ellipsoid, FormulaError, FormulaSurface, GeometryError, Hyperboloid, Plane, Real,
+    Sphere, Surface, Torus,
 };
 use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, Fields, KnifeEdge, KnifeEdgeSigma, Residuals,
@@ -41,9 +40,10 @@ pub enum BuiltinError {
         "unknown system `{0}` (known: knife_edge, knife_edge_sigma, rolling_disk, rolling_sphere, rolling_sphere_framed)"
     )]
     UnknownSystem(String),
-    /// The implicit surface formula does not parse.
+    /// The implicit surface formula is not a surface (it does not parse, or is
+    /// constant).
     #[error("surface.phi: {0}")]
-    Phi(ParseError),
+    Phi(FormulaError),
 }
 
 /// A surface as written in a request.
@@ -145,44 +145,6 @@ impl SurfaceSpec {
             Self::Cylinder { radius: r } => [[-r, *r], [-r, *r], [-2.0, 2.0]],
             Self::Implicit { sample_box, .. } => *sample_box,
         }
-    }
-}
-
-/// `M = {phi(x) = 0}` with `phi` an expression in `x1, x2, x3`; evaluated over any
-/// [`Real`] (so its gradient and Hessian come from the geometry layer's jets like any
-/// other surface).
-#[derive(Debug, Clone)]
-pub struct ImplicitSurface {
-    phi: Expr,
-}
-
-impl ImplicitSurface {
-    /// Parses `phi` (symbols `x1, x2, x3` only).
-    pub fn new(phi: &str) -> Result<Self, ParseError> {
-        let resolve = |n: &str| matches!(n, "x1" | "x2" | "x3").then(|| Expr::symbol(n));
-        let phi = parse_with(phi, &resolve, &|| "x1, x2, x3".into())?;
-        Ok(Self { phi })
-    }
-
-    /// The formula.
-    pub fn phi_expr(&self) -> &Expr {
-        &self.phi
-    }
-}
-
-impl Surface for ImplicitSurface {
-    fn phi<S: Real>(&self, x: &Vector3<S>) -> S {
-        let value = |n: &str| match n {
-            "x1" => Some(x[0].clone()),
-            "x2" => Some(x[1].clone()),
-            "x3" => Some(x[2].clone()),
-            _ => None,
-        };
-        // Only x1..x3 can occur (checked in `new`), so evaluation cannot fail; NaN would
-        // mark the impossible case rather than a panic.
-        self.phi
-            .eval_generic(&value)
-            .unwrap_or_else(|_: EvalError| S::from_f64(f64::NAN))
     }
 }
 
@@ -495,7 +457,7 @@ pub fn build(request: &BuiltinRequest) -> Result<Built, BuiltinError> {
         }
         SurfaceSpec::Cylinder { radius } => build_on(request, Cylinder::new(*radius)?, label, bx),
         SurfaceSpec::Implicit { phi, .. } => {
-            let m = ImplicitSurface::new(phi).map_err(BuiltinError::Phi)?;
+            let m = FormulaSurface::new(phi).map_err(BuiltinError::Phi)?;
             build_on(request, m, label, bx)
         }
     }

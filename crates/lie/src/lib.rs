@@ -23,7 +23,6 @@ pub mod audit;
 pub mod basis;
 pub mod builtin;
 pub mod field;
-pub mod formula_surface;
 pub mod poly;
 pub mod rank;
 pub mod spec;

@@ -25,8 +25,8 @@ const GOAL_TOL: f64 = 1e-8;
 const CLOSED_FORM_TOL: f64 = 1e-10;
 
 /// The graph `x3 = 0.3 sin(x1) cos(x2)` as `phi = x3 - 0.3 sin(x1) cos(x2)` (the same
-/// function `chaplygin_lie::formula_surface::FormulaSurface` compiles from that text; the
-/// equivalence is tested there).
+/// function `chaplygin_geometry::FormulaSurface` compiles from that text; the equivalence
+/// is tested there).
 #[derive(Debug, Clone)]
 struct Graph;
 impl Surface for Graph {

@@ -7,9 +7,8 @@ use super::{PLANNER_TOLERANCE, PointInput, point_attitude, range, rows, tangent,
 use crate::Violation;
 use arbitrary::{Arbitrary, Unstructured};
 use chaplygin_geometry::project::project_to_tangent;
-use chaplygin_geometry::{Ellipsoid, Hyperboloid, Surface, Torus, s2, so3};
+use chaplygin_geometry::{Ellipsoid, FormulaSurface, Hyperboloid, Surface, Torus, s2, so3};
 use chaplygin_integrator::{IntegratorConfig, IntegratorError};
-use chaplygin_lie::formula_surface::FormulaSurface;
 use chaplygin_planners::request::{
     ControlValue, PlanResponse, StateSpec, SystemSpec, plan_on_surface,
 };
