@@ -15,7 +15,7 @@ use crate::parts::{
 use crate::traits::{ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals};
 use chaplygin_geometry::surface::relative_distance;
 use chaplygin_geometry::vector::hat;
-use chaplygin_geometry::{Plane, Real, Sphere, Surface, so3};
+use chaplygin_geometry::{Plane, Real, Sphere, Surface, s2, so3};
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 
 /// Ambient layout of a rolling-sphere state: `x` (3), `R` column-major (9), `gamma` (3),
@@ -76,13 +76,14 @@ impl RollingSphereState {
     }
 }
 
-/// A tangent frame `(gamma, sigma)` at a point with unit normal `n`, `n = gamma x sigma`:
-/// `gamma` is the projection of the standard basis vector least aligned with `n`.
+/// The tangent frame `(gamma, sigma)` at a point with unit normal `n`, `n = gamma x sigma`,
+/// chosen by the one rule [`s2::any_perpendicular`](chaplygin_geometry::s2::any_perpendicular)
+/// (`n x e_k` normalised, `e_k` the standard basis vector least aligned with `n`):
+/// `sigma = any_perpendicular(n)` and `gamma = sigma x n`, which is the tangent projection
+/// of `e_k` normalised. Total and deterministic: every unit `n` has a frame.
 pub fn default_frame(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let k = n.iamin();
-    let e = Vector3::ith(k, 1.0);
-    let gamma = (e - n * n.dot(&e)).normalize();
-    (gamma, n.cross(&gamma))
+    let sigma = s2::any_perpendicular(n);
+    (sigma.cross(n), sigma)
 }
 
 /// The sphere of radius `r_s` rolling on `M`, (5.1)-(5.4) with
