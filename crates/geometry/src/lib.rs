@@ -6,13 +6,15 @@
 //! - [`Real`]: the scalar every equation is written over (`f64`, [`jet::Jet`], or a
 //!   symbolic expression of `chaplygin-expr`, which defines the trait).
 //! - [`Surface`]: `M = {phi(x) = 0}` with its normal `n(x)` and `N(x) = dn/dx`
-//!   (Eq. (3.2)); built-ins in [`surfaces`], a surface from a formula in [`formula`].
+//!   (Eq. (3.2)); built-ins in [`surfaces`], a surface from a formula in [`formula`],
+//!   and [`AnySurface`] ([`any`]), the one enum of all of them.
 //! - [`so3`]: the hat map, exp/log and their Jacobians; [`s2`]: unit-sphere helpers.
 //! - [`project`]: Newton projection onto `M`; [`sample`]: seeded random points, tangent
 //!   vectors and rotations.
 //!
 //! This crate knows nothing of systems, controls or planners.
 
+pub mod any;
 pub mod error;
 pub mod formula;
 pub mod jet;
@@ -24,6 +26,7 @@ pub mod surface;
 pub mod surfaces;
 pub mod vector;
 
+pub use any::AnySurface;
 pub use chaplygin_expr::Real;
 pub use error::GeometryError;
 pub use formula::{FormulaError, FormulaSurface};
