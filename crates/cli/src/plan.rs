@@ -19,10 +19,10 @@ use crate::state::{
 };
 use crate::surface::BuiltinSurface;
 use crate::with_surface;
-use chaplygin_geometry::Surface;
+use chaplygin_geometry::{AnySurface, Surface};
 use chaplygin_planners::request::{self as planner, ControlValue, PlanResponse, StateSpec};
 use chaplygin_planners::{
-    GeneralOptions, PlanError, PlanOptions, RulingFamily, SurfaceKind, Timing, VerifyMode,
+    GeneralOptions, PlanError, PlanOptions, RulingFamily, Timing, VerifyMode,
 };
 use chaplygin_systems::{
     KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere, SystemError,
@@ -468,14 +468,14 @@ fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
 }
 
 /// The dissertation planners' surface (`None` for a surface from a formula).
-fn surface_kind(surface: &BuiltinSurface) -> Option<SurfaceKind> {
+fn surface_kind(surface: &BuiltinSurface) -> Option<AnySurface> {
     Some(match surface.clone() {
-        BuiltinSurface::Plane(m) => SurfaceKind::Plane(m),
-        BuiltinSurface::Sphere(m) => SurfaceKind::Sphere(m),
-        BuiltinSurface::Hyperboloid(m) => SurfaceKind::Hyperboloid(m),
-        BuiltinSurface::Torus(m) => SurfaceKind::Torus(m),
-        BuiltinSurface::Ellipsoid(m) => SurfaceKind::Ellipsoid(m),
-        BuiltinSurface::Cylinder(m) => SurfaceKind::Cylinder(m),
+        BuiltinSurface::Plane(m) => AnySurface::Plane(m),
+        BuiltinSurface::Sphere(m) => AnySurface::Sphere(m),
+        BuiltinSurface::Hyperboloid(m) => AnySurface::Hyperboloid(m),
+        BuiltinSurface::Torus(m) => AnySurface::Torus(m),
+        BuiltinSurface::Ellipsoid(m) => AnySurface::Ellipsoid(m),
+        BuiltinSurface::Cylinder(m) => AnySurface::Cylinder(m),
         BuiltinSurface::Implicit { .. } => return None,
     })
 }

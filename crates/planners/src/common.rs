@@ -1,42 +1,10 @@
-//! Shared pieces: the surface selector, input validation/projection, and small angle
-//! helpers (always `atan2`, see `docs/planners.md`).
+//! Shared pieces: input validation/projection and small angle helpers (always `atan2`,
+//! see `docs/planners.md`).
 
 use crate::error::PlanError;
 use crate::plan::{Flag, FlagKind, NULL_TOLERANCE, PlanOptions};
-use chaplygin_geometry::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus};
 use chaplygin_systems::ConfigurationManifold;
 use nalgebra::{SVector, Vector3};
-
-/// The surfaces the thesis plans on.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SurfaceKind {
-    /// A plane (3.4, 4.4, 5.3).
-    Plane(Plane),
-    /// A sphere (3.5, 4.5, 5.4).
-    Sphere(Sphere),
-    /// A one-sheet circular hyperboloid (3.6; the thesis's is [`Hyperboloid::unit`]).
-    Hyperboloid(Hyperboloid),
-    /// A ring torus (3.7).
-    Torus(Torus),
-    /// An ellipsoid (no planner: every planner returns `UnsupportedSurface`).
-    Ellipsoid(Ellipsoid),
-    /// A cylinder (no planner: every planner returns `UnsupportedSurface`).
-    Cylinder(Cylinder),
-}
-
-impl SurfaceKind {
-    /// `"plane"`, `"sphere"`, `"hyperboloid"`, `"torus"`, `"ellipsoid"` or `"cylinder"`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Self::Plane(_) => "plane",
-            Self::Sphere(_) => "sphere",
-            Self::Hyperboloid(_) => "hyperboloid",
-            Self::Torus(_) => "torus",
-            Self::Ellipsoid(_) => "ellipsoid",
-            Self::Cylinder(_) => "cylinder",
-        }
-    }
-}
 
 /// Checks `q` against `Q`; off by more than the tolerance, projects it when the options
 /// allow (recording the distance in `flags`), else refuses with the residual.

@@ -10,7 +10,7 @@
 //! computed in surface parameters (exact on the waist and the equators, where the
 //! printed vector formulas are 0/0). See `docs/planners.md` for every correction.
 
-use crate::common::{SurfaceKind, prepare, sign, turn_angle};
+use crate::common::{prepare, sign, turn_angle};
 use crate::error::PlanError;
 use crate::plan::{
     Builder, KnifeEdgeControls, KnifeEdgePlan, NULL_TOLERANCE, Plan, PlanInfo, PlanOptions,
@@ -18,7 +18,7 @@ use crate::plan::{
 };
 use crate::timing::Timing;
 use crate::verify::verify_knife_edge;
-use chaplygin_geometry::{Hyperboloid, Plane, Sphere, Surface, Torus, s2};
+use chaplygin_geometry::{AnySurface, Hyperboloid, Plane, Sphere, Surface, Torus, s2};
 use chaplygin_systems::{KnifeEdge, KnifeEdgeState};
 use nalgebra::Vector3;
 
@@ -28,14 +28,14 @@ type Steps = Builder<KnifeEdgeControls>;
 /// [`sphere`], [`hyperboloid`], [`torus`]).
 ///
 /// ```
-/// use chaplygin_planners::{plan_knife_edge, PlanOptions, SurfaceKind, Timing};
-/// use chaplygin_geometry::Plane;
+/// use chaplygin_planners::{plan_knife_edge, PlanOptions, Timing};
+/// use chaplygin_geometry::{AnySurface, Plane};
 /// use chaplygin_systems::KnifeEdgeState;
 /// use nalgebra::Vector3;
 /// use approx::assert_relative_eq;
 /// // Example 3.4.2.
 /// let plan = plan_knife_edge(
-///     &SurfaceKind::Plane(Plane::horizontal()),
+///     &AnySurface::Plane(Plane::horizontal()),
 ///     &KnifeEdgeState { x: Vector3::new(2.0, 2.0, 0.0), heading: Vector3::y() },
 ///     &KnifeEdgeState { x: Vector3::zeros(), heading: Vector3::x() },
 ///     &Timing::StepDuration(2.0),
@@ -46,17 +46,17 @@ type Steps = Builder<KnifeEdgeControls>;
 /// assert!(plan.verification.unwrap().error.max() < 1e-12);
 /// ```
 pub fn plan_knife_edge(
-    surface: &SurfaceKind,
+    surface: &AnySurface,
     start: &KnifeEdgeState,
     goal: &KnifeEdgeState,
     timing: &Timing,
     options: &PlanOptions,
 ) -> Result<KnifeEdgePlan, PlanError> {
     match surface {
-        SurfaceKind::Plane(m) => plane(m, start, goal, timing, options),
-        SurfaceKind::Sphere(m) => sphere(m, start, goal, timing, options),
-        SurfaceKind::Hyperboloid(m) => hyperboloid(m, start, goal, timing, options),
-        SurfaceKind::Torus(m) => torus(m, start, goal, timing, options),
+        AnySurface::Plane(m) => plane(m, start, goal, timing, options),
+        AnySurface::Sphere(m) => sphere(m, start, goal, timing, options),
+        AnySurface::Hyperboloid(m) => hyperboloid(m, start, goal, timing, options),
+        AnySurface::Torus(m) => torus(m, start, goal, timing, options),
         other => Err(PlanError::UnsupportedSurface {
             planner: "knife edge",
             surface: other.name(),
@@ -146,7 +146,7 @@ fn finish(
     goal: KnifeEdgeState,
     waypoints: Vec<KnifeEdgeState>,
     info: PlanInfo,
-    surface: SurfaceKind,
+    surface: AnySurface,
     options: &PlanOptions,
 ) -> Result<KnifeEdgePlan, PlanError> {
     let mut plan = Plan {
@@ -211,7 +211,7 @@ pub fn plane(
     };
     let h = turn(&mut b, 3, L_PLANE[2], &heading, &g.heading, &n)?;
     waypoints.push(state(g.x, h));
-    let surface_kind = SurfaceKind::Plane(surface.clone());
+    let surface_kind = AnySurface::Plane(surface.clone());
     finish(
         b,
         s,
@@ -292,7 +292,7 @@ pub fn sphere(
     };
     let h = turn(&mut b, 3, L_SPHERE[2], &heading, &g.heading, &nf)?;
     waypoints.push(state(g.x, h));
-    let surface_kind = SurfaceKind::Sphere(surface.clone());
+    let surface_kind = AnySurface::Sphere(surface.clone());
     finish(
         b,
         s,
@@ -422,7 +422,7 @@ pub fn hyperboloid(
         ruling_family: Some(family),
         ..PlanInfo::default()
     };
-    let surface_kind = SurfaceKind::Hyperboloid(surface.clone());
+    let surface_kind = AnySurface::Hyperboloid(surface.clone());
     finish(b, s, g, waypoints, info, surface_kind, options)
 }
 
@@ -566,7 +566,7 @@ pub fn torus(
         &surface.normal(&g.x),
     )?;
     waypoints.push(state(g.x, h));
-    let surface_kind = SurfaceKind::Torus(surface.clone());
+    let surface_kind = AnySurface::Torus(surface.clone());
     finish(
         b,
         s,

@@ -11,7 +11,8 @@
 //! the plan integrated from its start and the terminal error against the goal.
 //!
 //! Entry points: [`plan_knife_edge`], [`plan_rolling_disk`], [`plan_rolling_sphere`]
-//! (each dispatching on a [`SurfaceKind`]); the per-surface planners live in
+//! (each dispatching on an [`AnySurface`](chaplygin_geometry::AnySurface)); the
+//! per-surface planners live in
 //! [`knife_edge`], [`rolling_disk`], [`rolling_sphere`]. [`request::plan`] takes and
 //! returns plain structs mirroring the JSON of `chaplygin plan`. Beyond the thesis,
 //! [`general`] plans all three systems on any surface (generic over `Surface`, e.g. one
@@ -31,7 +32,6 @@ pub mod thesis;
 pub mod timing;
 pub mod verify;
 
-pub use common::SurfaceKind;
 pub use error::PlanError;
 pub use general::{BallSolve, GeneralOptions, SurfacePlan};
 pub use geodesic::{Geodesic, GeodesicError, GeodesicOptions, solve_geodesic};

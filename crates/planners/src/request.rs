@@ -1,12 +1,11 @@
 //! Plain structs mirroring the request and response JSON of `chaplygin plan` (issue 4),
 //! so that the CLI only (de)serialises: [`plan`] does the rest. Serde-free.
 
-use crate::common::SurfaceKind;
 use crate::error::PlanError;
 use crate::plan::{Flag, Plan, PlanInfo, PlanOptions, PlanSegment, RulingFamily, TerminalError};
 use crate::timing::Timing;
 use crate::{plan_knife_edge, plan_rolling_disk, plan_rolling_sphere};
-use chaplygin_geometry::Surface;
+use chaplygin_geometry::{AnySurface, Surface};
 use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState, default_frame};
 use nalgebra::{Matrix3, Vector3};
 
@@ -65,7 +64,7 @@ pub struct PlanRequest {
     /// The system and its radius.
     pub system: SystemSpec,
     /// The surface.
-    pub surface: SurfaceKind,
+    pub surface: AnySurface,
     /// The start state.
     pub start: StateSpec,
     /// `"goal"`.
@@ -182,18 +181,7 @@ fn disk(s: &StateSpec) -> Result<RollingDiskState, PlanError> {
     }
 }
 
-fn normal(surface: &SurfaceKind, x: &Vector3<f64>) -> Vector3<f64> {
-    match surface {
-        SurfaceKind::Plane(m) => m.normal(x),
-        SurfaceKind::Sphere(m) => m.normal(x),
-        SurfaceKind::Hyperboloid(m) => m.normal(x),
-        SurfaceKind::Torus(m) => m.normal(x),
-        SurfaceKind::Ellipsoid(m) => m.normal(x),
-        SurfaceKind::Cylinder(m) => m.normal(x),
-    }
-}
-
-fn ball(surface: &SurfaceKind, s: &StateSpec) -> Result<RollingSphereState, PlanError> {
+fn ball(surface: &AnySurface, s: &StateSpec) -> Result<RollingSphereState, PlanError> {
     match s {
         StateSpec::RollingSphere { x, attitude, frame } => {
             let x = Vector3::from(*x);
@@ -203,7 +191,7 @@ fn ball(surface: &SurfaceKind, s: &StateSpec) -> Result<RollingSphereState, Plan
             );
             let (gamma, sigma) = match frame {
                 Some((g, s)) => (Vector3::from(*g), Vector3::from(*s)),
-                None => default_frame(&normal(surface, &x)),
+                None => default_frame(&surface.normal(&x)),
             };
             Ok(RollingSphereState {
                 x,
@@ -278,11 +266,11 @@ fn respond<S, C>(
 ///
 /// ```
 /// use chaplygin_planners::request::{plan, PlanRequest, StateSpec, SystemSpec};
-/// use chaplygin_planners::{PlanOptions, SurfaceKind, Timing};
-/// use chaplygin_geometry::Plane;
+/// use chaplygin_planners::{PlanOptions, Timing};
+/// use chaplygin_geometry::{AnySurface, Plane};
 /// let response = plan(&PlanRequest {
 ///     system: SystemSpec::KnifeEdge,
-///     surface: SurfaceKind::Plane(Plane::horizontal()),
+///     surface: AnySurface::Plane(Plane::horizontal()),
 ///     start: StateSpec::KnifeEdge { x: [2.0, 2.0, 0.0], heading: [0.0, 1.0, 0.0] },
 ///     goal: StateSpec::KnifeEdge { x: [0.0, 0.0, 0.0], heading: [1.0, 0.0, 0.0] },
 ///     timing: Timing::StepDuration(2.0),
@@ -410,7 +398,7 @@ pub fn plan_on_surface<M: Surface + Clone>(
                 }
                 other => *other,
             };
-            let plane = SurfaceKind::Plane(chaplygin_geometry::Plane::horizontal());
+            let plane = AnySurface::Plane(chaplygin_geometry::Plane::horizontal());
             // Every frame is explicit now, so `ball` never consults the surface.
             let (s, g) = (ball(&plane, &on(start))?, ball(&plane, &on(goal))?);
             let p = crate::general::rolling_sphere(

@@ -3,12 +3,12 @@
 //! `-2 w*/T` for the other half, which turns (or rolls) by `w* T / 2` and ends at rest.
 //! Six constant-acceleration segments in all.
 
-use crate::common::{SurfaceKind, prepare, turn_angle};
+use crate::common::{prepare, turn_angle};
 use crate::error::PlanError;
 use crate::plan::{Builder, DiskControls, DiskPlan, NULL_TOLERANCE, Plan, PlanInfo, PlanOptions};
 use crate::timing::Timing;
 use crate::verify::{compose_exact, verify_rolling_disk};
-use chaplygin_geometry::{Plane, Sphere, Surface};
+use chaplygin_geometry::{AnySurface, Plane, Sphere, Surface};
 use chaplygin_integrator::Segment;
 use chaplygin_systems::{ExactFlow, RollingDisk, RollingDiskState};
 use nalgebra::Vector3;
@@ -36,14 +36,14 @@ const L_SPHERE: [&str; 6] = [
 /// ends `t1, t2, tf`; each phase switches at its midpoint).
 ///
 /// ```
-/// use chaplygin_planners::{plan_rolling_disk, PlanOptions, SurfaceKind, Timing};
-/// use chaplygin_geometry::Plane;
+/// use chaplygin_planners::{plan_rolling_disk, PlanOptions, Timing};
+/// use chaplygin_geometry::{AnySurface, Plane};
 /// use chaplygin_systems::RollingDiskState;
 /// use nalgebra::Vector3;
 /// // Example 4.4.3: r = 0.2, T = 2.
 /// let at = |x: Vector3<f64>, heading: Vector3<f64>| RollingDiskState { x, heading, roll_rate: 0.0, steer_rate: 0.0 };
 /// let plan = plan_rolling_disk(
-///     &SurfaceKind::Plane(Plane::horizontal()), 0.2,
+///     &AnySurface::Plane(Plane::horizontal()), 0.2,
 ///     &at(Vector3::zeros(), Vector3::y()),
 ///     &at(Vector3::new(5.0, 10.0, 0.0), Vector3::x()),
 ///     &Timing::StepDuration(2.0), &PlanOptions::default(),
@@ -52,7 +52,7 @@ const L_SPHERE: [&str; 6] = [
 /// assert!(plan.verification.unwrap().error.max() < 1e-12);
 /// ```
 pub fn plan_rolling_disk(
-    surface: &SurfaceKind,
+    surface: &AnySurface,
     disk_radius: f64,
     start: &RollingDiskState,
     goal: &RollingDiskState,
@@ -60,8 +60,8 @@ pub fn plan_rolling_disk(
     options: &PlanOptions,
 ) -> Result<DiskPlan, PlanError> {
     match surface {
-        SurfaceKind::Plane(m) => plane(m, disk_radius, start, goal, timing, options),
-        SurfaceKind::Sphere(m) => sphere(m, disk_radius, start, goal, timing, options),
+        AnySurface::Plane(m) => plane(m, disk_radius, start, goal, timing, options),
+        AnySurface::Sphere(m) => sphere(m, disk_radius, start, goal, timing, options),
         other => Err(PlanError::UnsupportedSurface {
             planner: "rolling disk",
             surface: other.name(),
@@ -173,7 +173,7 @@ fn build<M: Surface + Clone>(
     (gamma1, gamma2): (Vector3<f64>, Vector3<f64>),
     (n0, nf): (Vector3<f64>, Vector3<f64>),
     roll_angle: f64,
-    surface: SurfaceKind,
+    surface: AnySurface,
     options: &PlanOptions,
 ) -> Result<DiskPlan, PlanError>
 where
@@ -254,7 +254,7 @@ pub fn plane(
     } else {
         (d / dist, dist / radius)
     };
-    let surface_kind = SurfaceKind::Plane(surface.clone());
+    let surface_kind = AnySurface::Plane(surface.clone());
     build(
         &system,
         b,
@@ -306,7 +306,7 @@ pub fn sphere(
             big_r * arc / radius,
         )
     };
-    let surface_kind = SurfaceKind::Sphere(surface.clone());
+    let surface_kind = AnySurface::Sphere(surface.clone());
     build(
         &system,
         b,

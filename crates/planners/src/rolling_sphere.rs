@@ -16,12 +16,12 @@
 //! by `2 pi l` leaves `Q` unchanged, and the twist rectangle turns `Q` about `e3` by its
 //! twist angle exactly; only the position (and on the sphere the frame) differs.
 
-use crate::common::{SurfaceKind, prepare, turn_angle};
+use crate::common::{prepare, turn_angle};
 use crate::error::PlanError;
 use crate::plan::{BallControls, BallPlan, Builder, NULL_TOLERANCE, Plan, PlanInfo, PlanOptions};
 use crate::timing::Timing;
 use crate::verify::verify_rolling_sphere;
-use chaplygin_geometry::{Plane, Sphere, Surface, s2, so3};
+use chaplygin_geometry::{AnySurface, Plane, Sphere, Surface, s2, so3};
 use chaplygin_systems::{ExactFlow, RollingSphere, RollingSphereState};
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 use std::collections::BTreeSet;
@@ -49,8 +49,8 @@ const TWIST_TOLERANCE: f64 = 1e-13;
 /// and `R^f` are goals); the start's frame is the one the controls are expressed in.
 ///
 /// ```
-/// use chaplygin_planners::{plan_rolling_sphere, PlanOptions, SurfaceKind, Timing};
-/// use chaplygin_geometry::Plane;
+/// use chaplygin_planners::{plan_rolling_sphere, PlanOptions, Timing};
+/// use chaplygin_geometry::{AnySurface, Plane};
 /// use chaplygin_systems::RollingSphereState;
 /// use nalgebra::{Matrix3, Vector3};
 /// let plane = Plane::horizontal();
@@ -58,13 +58,13 @@ const TWIST_TOLERANCE: f64 = 1e-13;
 /// let goal = RollingSphereState::with_default_frame(
 ///     &plane, Vector3::new(3.0, 1.0, 0.0),
 ///     chaplygin_geometry::so3::exp(&Vector3::new(0.3, -1.0, 2.0)));
-/// let plan = plan_rolling_sphere(&SurfaceKind::Plane(plane), 0.5, &start, &goal,
+/// let plan = plan_rolling_sphere(&AnySurface::Plane(plane), 0.5, &start, &goal,
 ///     &Timing::StepDuration(1.0), &PlanOptions::default()).unwrap();
 /// assert_eq!(plan.segments.len(), 10);
 /// assert!(plan.verification.unwrap().error.max() < 1e-10);
 /// ```
 pub fn plan_rolling_sphere(
-    surface: &SurfaceKind,
+    surface: &AnySurface,
     ball_radius: f64,
     start: &RollingSphereState,
     goal: &RollingSphereState,
@@ -72,8 +72,8 @@ pub fn plan_rolling_sphere(
     options: &PlanOptions,
 ) -> Result<BallPlan, PlanError> {
     match surface {
-        SurfaceKind::Plane(m) => plane(m, ball_radius, start, goal, timing, options),
-        SurfaceKind::Sphere(m) => sphere(m, ball_radius, start, goal, timing, options),
+        AnySurface::Plane(m) => plane(m, ball_radius, start, goal, timing, options),
+        AnySurface::Sphere(m) => sphere(m, ball_radius, start, goal, timing, options),
         other => Err(PlanError::UnsupportedSurface {
             planner: "rolling sphere",
             surface: other.name(),
@@ -189,7 +189,7 @@ where
         start: RollingSphereState,
         goal: RollingSphereState,
         info: PlanInfo,
-        surface: SurfaceKind,
+        surface: AnySurface,
         options: &PlanOptions,
     ) -> Result<BallPlan, PlanError> {
         let mut plan = Plan {
@@ -360,7 +360,7 @@ pub fn plane(
         twist_angle: Some(phi),
         ..PlanInfo::default()
     };
-    k.finish(s, g, info, SurfaceKind::Plane(surface.clone()), options)
+    k.finish(s, g, info, AnySurface::Plane(surface.clone()), options)
 }
 
 const L_SPHERE: [&str; 10] = [
@@ -971,7 +971,7 @@ pub fn sphere(
         twist_angle: Some(phi),
         ..PlanInfo::default()
     };
-    k.finish(s, g, info, SurfaceKind::Sphere(surface.clone()), options)
+    k.finish(s, g, info, AnySurface::Sphere(surface.clone()), options)
 }
 
 /// A rolling-sphere state with the default transported frame at `x` (see

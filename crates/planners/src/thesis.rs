@@ -2,11 +2,10 @@
 //! timing exactly as printed (with the projection the printed inputs need). One source for
 //! the tests, `cargo xtask reproduce` and the criterion benches.
 
-use crate::common::SurfaceKind;
 use crate::plan::PlanOptions;
 use crate::rolling_sphere::ball_state;
 use crate::timing::Timing;
-use chaplygin_geometry::{GeometryError, Hyperboloid, Plane, Sphere, Torus};
+use chaplygin_geometry::{AnySurface, GeometryError, Hyperboloid, Plane, Sphere, Torus};
 use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState};
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2};
@@ -17,7 +16,7 @@ pub struct Example<S> {
     /// The example's number in the thesis (`"3.4.2"`).
     pub number: &'static str,
     /// The surface.
-    pub surface: SurfaceKind,
+    pub surface: AnySurface,
     /// The disk or ball radius (`None` for the knife edge).
     pub radius: Option<f64>,
     /// The start state, as printed.
@@ -67,7 +66,7 @@ pub fn knife_edge() -> Result<[Example<KnifeEdgeState>; 4], GeometryError> {
     Ok([
         Example {
             number: "3.4.2",
-            surface: SurfaceKind::Plane(Plane::horizontal()),
+            surface: AnySurface::Plane(Plane::horizontal()),
             radius: None,
             start: knife([2.0, 2.0, 0.0], [0.0, 1.0, 0.0]),
             goal: knife([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
@@ -76,7 +75,7 @@ pub fn knife_edge() -> Result<[Example<KnifeEdgeState>; 4], GeometryError> {
         },
         Example {
             number: "3.5.3",
-            surface: SurfaceKind::Sphere(Sphere::centered(2.0)?),
+            surface: AnySurface::Sphere(Sphere::centered(2.0)?),
             radius: None,
             start: knife([0.0, 0.0, 2.0], [0.0, 1.0, 0.0]),
             goal: knife([-SQRT_2, SQRT_2, 0.0], [-h, -h, 0.0]),
@@ -85,7 +84,7 @@ pub fn knife_edge() -> Result<[Example<KnifeEdgeState>; 4], GeometryError> {
         },
         Example {
             number: "3.6.2",
-            surface: SurfaceKind::Hyperboloid(Hyperboloid::unit()),
+            surface: AnySurface::Hyperboloid(Hyperboloid::unit()),
             radius: None,
             start: knife([2.828, 3.0, 4.0], [0.0, 0.8, 0.6]),
             goal: knife([2.828, -3.0, -4.0], [0.0, 0.8, 0.6]),
@@ -94,7 +93,7 @@ pub fn knife_edge() -> Result<[Example<KnifeEdgeState>; 4], GeometryError> {
         },
         Example {
             number: "3.7.2",
-            surface: SurfaceKind::Torus(Torus::new(5.0, 2.0)?),
+            surface: AnySurface::Torus(Torus::new(5.0, 2.0)?),
             radius: None,
             start: knife([-3.0, 4.0, 2.0], printed_heading),
             goal: knife([5.0, 0.0, 2.0], printed_heading),
@@ -110,7 +109,7 @@ pub fn rolling_disk() -> Result<[Example<RollingDiskState>; 2], GeometryError> {
     Ok([
         Example {
             number: "4.4.3",
-            surface: SurfaceKind::Plane(Plane::horizontal()),
+            surface: AnySurface::Plane(Plane::horizontal()),
             radius: Some(0.2),
             start: disk([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
             goal: disk([5.0, 10.0, 0.0], [1.0, 0.0, 0.0]),
@@ -119,7 +118,7 @@ pub fn rolling_disk() -> Result<[Example<RollingDiskState>; 2], GeometryError> {
         },
         Example {
             number: "4.5.3",
-            surface: SurfaceKind::Sphere(Sphere::centered(2.0)?),
+            surface: AnySurface::Sphere(Sphere::centered(2.0)?),
             radius: Some(0.2),
             start: disk([0.0, 0.0, 2.0], [1.0, 0.0, 0.0]),
             goal: disk([SQRT_2, -SQRT_2, 0.0], [h, h, 0.0]),
@@ -150,7 +149,7 @@ pub fn rolling_sphere() -> Result<[Example<RollingSphereState>; 2], GeometryErro
                 Vector3::new(5.0, 8.0, 0.0),
                 Matrix3::new(-h, 0.0, h, -h, 0.0, -h, 0.0, -1.0, 0.0),
             ),
-            surface: SurfaceKind::Plane(plane),
+            surface: AnySurface::Plane(plane),
             timing: Timing::StepDuration(2.0),
             options: PlanOptions::default(),
         },
@@ -163,7 +162,7 @@ pub fn rolling_sphere() -> Result<[Example<RollingSphereState>; 2], GeometryErro
                 Matrix3::new(h, h, 0.0, -h, h, 0.0, 0.0, 0.0, 1.0),
             ),
             goal: ball_state(&sphere, Vector3::new(xf, xf, xf), Matrix3::identity()),
-            surface: SurfaceKind::Sphere(sphere),
+            surface: AnySurface::Sphere(sphere),
             timing: Timing::StepDuration(2.0),
             options: PlanOptions::default(),
         },

@@ -2,14 +2,13 @@
 //! closed-form flows where they exist, otherwise `simulate`) and measure the distance of
 //! the end state from the goal.
 
-use crate::common::SurfaceKind;
 use crate::error::PlanError;
 use crate::knife_edge::heading_error;
 use crate::plan::{
     BallPlan, DiskPlan, KnifeEdgePlan, TerminalError, Verification, VerifiedBy, VerifyMode,
     default_integrator,
 };
-use chaplygin_geometry::{Surface, so3};
+use chaplygin_geometry::{AnySurface, Surface, so3};
 use chaplygin_integrator::{
     IntegratorConfig, IntegratorError, Segment, simulate, simulate_rolling_sphere,
 };
@@ -122,20 +121,23 @@ fn run_knife_numeric<M: Surface + Clone>(
 /// the exact flow on the plane and the sphere and DOP853 (1e-13) on the hyperboloid and
 /// the torus; `None` returns `Ok(None)`.
 pub fn verify_knife_edge(
-    surface: &SurfaceKind,
+    surface: &AnySurface,
     plan: &KnifeEdgePlan,
     mode: VerifyMode,
 ) -> Result<Option<Verification<KnifeEdgeState>>, PlanError> {
-    let has_exact = matches!(surface, SurfaceKind::Plane(_) | SurfaceKind::Sphere(_));
+    let has_exact = matches!(surface, AnySurface::Plane(_) | AnySurface::Sphere(_));
     let Some(run) = run_mode(mode, has_exact) else {
         return Ok(None);
     };
     let end = match (surface, &run) {
-        (SurfaceKind::Plane(m), _) => run_knife(m, &run, plan)?,
-        (SurfaceKind::Sphere(m), _) => run_knife(m, &run, plan)?,
-        (SurfaceKind::Hyperboloid(m), Run::Integrate(c)) => run_knife_numeric(m, c, plan)?,
-        (SurfaceKind::Torus(m), Run::Integrate(c)) => run_knife_numeric(m, c, plan)?,
-        (other @ (SurfaceKind::Ellipsoid(_) | SurfaceKind::Cylinder(_)), _) => {
+        (AnySurface::Plane(m), _) => run_knife(m, &run, plan)?,
+        (AnySurface::Sphere(m), _) => run_knife(m, &run, plan)?,
+        (AnySurface::Hyperboloid(m), Run::Integrate(c)) => run_knife_numeric(m, c, plan)?,
+        (AnySurface::Torus(m), Run::Integrate(c)) => run_knife_numeric(m, c, plan)?,
+        (
+            other @ (AnySurface::Ellipsoid(_) | AnySurface::Cylinder(_) | AnySurface::Formula(_)),
+            _,
+        ) => {
             return Err(PlanError::UnsupportedSurface {
                 planner: "knife edge",
                 surface: other.name(),
@@ -179,7 +181,7 @@ where
 /// Integrates a rolling-disk plan (disk of `radius`) and compares with its goal,
 /// including the rest condition `omega_r = omega_s = 0`.
 pub fn verify_rolling_disk(
-    surface: &SurfaceKind,
+    surface: &AnySurface,
     radius: f64,
     plan: &DiskPlan,
     mode: VerifyMode,
@@ -188,8 +190,8 @@ pub fn verify_rolling_disk(
         return Ok(None);
     };
     let end = match surface {
-        SurfaceKind::Plane(m) => run_disk(m, radius, &run, plan)?,
-        SurfaceKind::Sphere(m) => run_disk(m, radius, &run, plan)?,
+        AnySurface::Plane(m) => run_disk(m, radius, &run, plan)?,
+        AnySurface::Sphere(m) => run_disk(m, radius, &run, plan)?,
         other => {
             return Err(PlanError::UnsupportedSurface {
                 planner: "rolling disk",
@@ -237,7 +239,7 @@ pub(crate) fn attitude_error(r: &nalgebra::Matrix3<f64>, goal: &nalgebra::Matrix
 /// Integrates a rolling-sphere plan (ball of `radius`) and compares position and
 /// attitude with its goal (the transported frame is not part of the goal).
 pub fn verify_rolling_sphere(
-    surface: &SurfaceKind,
+    surface: &AnySurface,
     radius: f64,
     plan: &BallPlan,
     mode: VerifyMode,
@@ -246,8 +248,8 @@ pub fn verify_rolling_sphere(
         return Ok(None);
     };
     let end = match surface {
-        SurfaceKind::Plane(m) => run_ball(m, radius, &run, plan)?,
-        SurfaceKind::Sphere(m) => run_ball(m, radius, &run, plan)?,
+        AnySurface::Plane(m) => run_ball(m, radius, &run, plan)?,
+        AnySurface::Sphere(m) => run_ball(m, radius, &run, plan)?,
         other => {
             return Err(PlanError::UnsupportedSurface {
                 planner: "rolling sphere",

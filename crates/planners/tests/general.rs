@@ -4,12 +4,14 @@
 use chaplygin_geometry::sample::{
     sample_hyperboloid_point, sample_rotation, sample_unit_tangent, sample_unit_vector,
 };
-use chaplygin_geometry::{Ellipsoid, Hyperboloid, Plane, Real, Sphere, Surface, Torus, s2};
+use chaplygin_geometry::{
+    AnySurface, Ellipsoid, Hyperboloid, Plane, Real, Sphere, Surface, Torus, s2,
+};
 use chaplygin_planners::general::{
     GeneralOptions, knife_edge, path_length, rolling_disk, rolling_sphere,
 };
 use chaplygin_planners::geodesic::{GeodesicError, GeodesicOptions, solve_geodesic};
-use chaplygin_planners::{PlanError, PlanOptions, SurfaceKind, Timing, plan_knife_edge};
+use chaplygin_planners::{PlanError, PlanOptions, Timing, plan_knife_edge};
 use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState};
 use nalgebra::Vector3;
 use rand::rngs::StdRng;
@@ -285,11 +287,11 @@ fn geodesic_routes_are_shorter_than_the_seven_step_routes() -> TestResult {
     let t = Timing::StepDuration(1.0);
     for _ in 0..20 {
         for kind in [
-            SurfaceKind::Torus(torus.clone()),
-            SurfaceKind::Hyperboloid(hyperboloid.clone()),
+            AnySurface::Torus(torus.clone()),
+            AnySurface::Hyperboloid(hyperboloid.clone()),
         ] {
             let (a, b) = match &kind {
-                SurfaceKind::Torus(_) => (
+                AnySurface::Torus(_) => (
                     torus_point(
                         5.0,
                         2.0,
@@ -309,7 +311,7 @@ fn geodesic_routes_are_shorter_than_the_seven_step_routes() -> TestResult {
                 ),
             };
             let (s, g, route) = match &kind {
-                SurfaceKind::Torus(m) => {
+                AnySurface::Torus(m) => {
                     let s = KnifeEdgeState {
                         x: a,
                         heading: sample_unit_tangent(m, &a, &mut rng)?,
@@ -321,7 +323,7 @@ fn geodesic_routes_are_shorter_than_the_seven_step_routes() -> TestResult {
                     let route = knife_edge(m, &s, &g, &t, &options, &general)?;
                     (s, g, route)
                 }
-                SurfaceKind::Hyperboloid(m) => {
+                AnySurface::Hyperboloid(m) => {
                     let s = KnifeEdgeState {
                         x: a,
                         heading: sample_unit_tangent(m, &a, &mut rng)?,

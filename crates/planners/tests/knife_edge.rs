@@ -5,10 +5,10 @@
 mod support;
 
 use approx::assert_relative_eq;
-use chaplygin_geometry::{Hyperboloid, Plane, Sphere, Torus};
+use chaplygin_geometry::{AnySurface, Hyperboloid, Plane, Sphere, Torus};
 use chaplygin_planners::{
-    FlagKind, KnifeEdgeControls, PlanError, PlanOptions, RulingFamily, SurfaceKind, Timing,
-    VerifyMode, default_integrator, knife_edge, plan_knife_edge, verify_knife_edge,
+    FlagKind, KnifeEdgeControls, PlanError, PlanOptions, RulingFamily, Timing, VerifyMode,
+    default_integrator, knife_edge, plan_knife_edge, verify_knife_edge,
 };
 use chaplygin_systems::{KnifeEdge, KnifeEdgeState};
 use nalgebra::Vector3;
@@ -239,7 +239,7 @@ fn bad_timing_is_a_typed_error() {
 
 /// The plan integrated by the RK4 cross-check and, once it exists, by the project's
 /// DOP853 at 1e-13.
-fn check_numeric(surface: &SurfaceKind, plan: &chaplygin_planners::KnifeEdgePlan) {
+fn check_numeric(surface: &AnySurface, plan: &chaplygin_planners::KnifeEdgePlan) {
     let segs: Vec<_> = plan
         .segments
         .iter()
@@ -247,10 +247,10 @@ fn check_numeric(surface: &SurfaceKind, plan: &chaplygin_planners::KnifeEdgePlan
         .collect();
     let q0 = plan.start.to_vector();
     let end = match surface {
-        SurfaceKind::Hyperboloid(m) => rk4(&KnifeEdge::new(m.clone()), &q0, &segs, 2e-3),
-        SurfaceKind::Torus(m) => rk4(&KnifeEdge::new(m.clone()), &q0, &segs, 2e-3),
-        SurfaceKind::Plane(m) => rk4(&KnifeEdge::new(m.clone()), &q0, &segs, 2e-3),
-        SurfaceKind::Sphere(m) => rk4(&KnifeEdge::new(m.clone()), &q0, &segs, 2e-3),
+        AnySurface::Hyperboloid(m) => rk4(&KnifeEdge::new(m.clone()), &q0, &segs, 2e-3),
+        AnySurface::Torus(m) => rk4(&KnifeEdge::new(m.clone()), &q0, &segs, 2e-3),
+        AnySurface::Plane(m) => rk4(&KnifeEdge::new(m.clone()), &q0, &segs, 2e-3),
+        AnySurface::Sphere(m) => rk4(&KnifeEdge::new(m.clone()), &q0, &segs, 2e-3),
         other => panic!("no knife-edge planner on {}", other.name()),
     };
     let end = KnifeEdgeState::from_vector(&end);
@@ -277,7 +277,7 @@ fn no_verify() -> PlanOptions {
 
 #[test]
 fn example_3_6_2_hyperboloid_with_projection() {
-    let surface = SurfaceKind::Hyperboloid(Hyperboloid::unit());
+    let surface = AnySurface::Hyperboloid(Hyperboloid::unit());
     let start = ke([2.828, 3.0, 4.0], [0.0, 0.8, 0.6]);
     let goal = ke([2.828, -3.0, -4.0], [0.0, 0.8, 0.6]);
     let timing = Timing::SwitchTimes((1..=7).map(|i| 2.0 * i as f64).collect());
@@ -324,7 +324,7 @@ fn example_3_6_2_hyperboloid_with_projection() {
 
 #[test]
 fn hyperboloid_start_and_goal_on_the_waist() {
-    let surface = SurfaceKind::Hyperboloid(Hyperboloid::new(1.5).unwrap());
+    let surface = AnySurface::Hyperboloid(Hyperboloid::new(1.5).unwrap());
     let plan = plan_knife_edge(
         &surface,
         &ke([1.5, 0.0, 0.0], [0.0, 1.0, 0.0]),
@@ -349,7 +349,7 @@ fn hyperboloid_start_and_goal_on_the_waist() {
 
 #[test]
 fn example_3_7_2_torus() {
-    let surface = SurfaceKind::Torus(Torus::new(5.0, 2.0).unwrap());
+    let surface = AnySurface::Torus(Torus::new(5.0, 2.0).unwrap());
     let timing = Timing::SwitchTimes((1..=7).map(|i| 2.0 * i as f64).collect());
     let h = [FRAC_1_SQRT_2, -FRAC_1_SQRT_2, 0.0];
     let plan = plan_knife_edge(
@@ -387,7 +387,7 @@ fn example_3_7_2_torus() {
 #[test]
 fn torus_on_the_equators_and_same_meridian() {
     let torus = Torus::new(3.0, 1.0).unwrap();
-    let surface = SurfaceKind::Torus(torus);
+    let surface = AnySurface::Torus(torus);
     // Outer equator to outer equator.
     let plan = plan_knife_edge(
         &surface,

@@ -7,9 +7,9 @@
 //! docs/reliability.md.
 #![allow(clippy::unwrap_used, clippy::panic, clippy::print_stderr)]
 
-use chaplygin_geometry::{Hyperboloid, Plane, Sphere, Surface, Torus, so3};
+use chaplygin_geometry::{AnySurface, Hyperboloid, Plane, Sphere, Surface, Torus, so3};
 use chaplygin_planners::{
-    PlanError, PlanOptions, SurfaceKind, TerminalError, Timing, plan_knife_edge, plan_rolling_disk,
+    PlanError, PlanOptions, TerminalError, Timing, plan_knife_edge, plan_rolling_disk,
     plan_rolling_sphere,
 };
 use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState, default_frame};
@@ -121,7 +121,7 @@ fn tangent(n: &Vector3<f64>, h: f64) -> Vector3<f64> {
 
 /// A surface at scale `s` with its length scale and a point map from two parameters.
 struct Case {
-    surface: SurfaceKind,
+    surface: AnySurface,
     length: f64,
 }
 
@@ -130,13 +130,13 @@ impl Case {
         let n = Vector3::new(0.3, -0.4, 0.866_025_403_784_438_6).normalize();
         let p = Vector3::new(1.0, -2.0, 0.5) * s;
         Self {
-            surface: SurfaceKind::Plane(Plane::new(p, n).unwrap()),
+            surface: AnySurface::Plane(Plane::new(p, n).unwrap()),
             length: 4.0 * s,
         }
     }
     fn sphere(s: f64) -> Self {
         Self {
-            surface: SurfaceKind::Sphere(
+            surface: AnySurface::Sphere(
                 Sphere::new(Vector3::new(0.5, -1.0, 2.0) * s, 2.0 * s).unwrap(),
             ),
             length: 4.5 * s,
@@ -144,13 +144,13 @@ impl Case {
     }
     fn hyperboloid(s: f64) -> Self {
         Self {
-            surface: SurfaceKind::Hyperboloid(Hyperboloid::new(1.5 * s).unwrap()),
+            surface: AnySurface::Hyperboloid(Hyperboloid::new(1.5 * s).unwrap()),
             length: 6.0 * s,
         }
     }
     fn torus(s: f64) -> Self {
         Self {
-            surface: SurfaceKind::Torus(Torus::new(5.0 * s, 2.0 * s).unwrap()),
+            surface: AnySurface::Torus(Torus::new(5.0 * s, 2.0 * s).unwrap()),
             length: 7.0 * s,
         }
     }
@@ -158,18 +158,18 @@ impl Case {
     /// sphere: longitude, latitude; hyperboloid / torus: `(u, v)`.
     fn point(&self, a: f64, b: f64) -> Vector3<f64> {
         match &self.surface {
-            SurfaceKind::Plane(m) => {
+            AnySurface::Plane(m) => {
                 let (e1, e2) = default_frame(m.unit_normal());
                 m.point() + (e1 * a + e2 * b) * self.length
             }
-            SurfaceKind::Sphere(m) => {
+            AnySurface::Sphere(m) => {
                 m.center()
                     + Vector3::new(b.cos() * a.cos(), b.cos() * a.sin(), b.sin()) * m.radius()
             }
-            SurfaceKind::Hyperboloid(m) => {
+            AnySurface::Hyperboloid(m) => {
                 Vector3::new(a.cos() - b * a.sin(), a.sin() + b * a.cos(), b) * m.waist()
             }
-            SurfaceKind::Torus(m) => {
+            AnySurface::Torus(m) => {
                 let (big, r) = (m.major_radius(), m.minor_radius());
                 Vector3::new(
                     (big + r * b.cos()) * a.cos(),
@@ -182,10 +182,10 @@ impl Case {
     }
     fn normal(&self, x: &Vector3<f64>) -> Vector3<f64> {
         match &self.surface {
-            SurfaceKind::Plane(m) => m.normal(x),
-            SurfaceKind::Sphere(m) => m.normal(x),
-            SurfaceKind::Hyperboloid(m) => m.normal(x),
-            SurfaceKind::Torus(m) => m.normal(x),
+            AnySurface::Plane(m) => m.normal(x),
+            AnySurface::Sphere(m) => m.normal(x),
+            AnySurface::Hyperboloid(m) => m.normal(x),
+            AnySurface::Torus(m) => m.normal(x),
             _ => unreachable!(),
         }
     }
@@ -413,8 +413,8 @@ fn rolling_sphere_near_degenerate_and_scaled() {
                 ];
                 for (class, xs, rs0, xg, rg) in classes {
                     let st = |x: Vector3<f64>, r: Matrix3<f64>| match &c.surface {
-                        SurfaceKind::Plane(m) => RollingSphereState::with_default_frame(m, x, r),
-                        SurfaceKind::Sphere(m) => RollingSphereState::with_default_frame(m, x, r),
+                        AnySurface::Plane(m) => RollingSphereState::with_default_frame(m, x, r),
+                        AnySurface::Sphere(m) => RollingSphereState::with_default_frame(m, x, r),
                         _ => unreachable!(),
                     };
                     let res = plan_rolling_sphere(

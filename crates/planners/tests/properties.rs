@@ -6,10 +6,10 @@
 //! for the long run (proptest reads it).
 #![allow(clippy::unwrap_used, clippy::panic)] // test helpers outside #[test] fns
 
-use chaplygin_geometry::{Hyperboloid, Plane, Sphere, Surface, Torus, so3};
+use chaplygin_geometry::{AnySurface, Hyperboloid, Plane, Sphere, Surface, Torus, so3};
 use chaplygin_planners::rolling_sphere::ball_state;
 use chaplygin_planners::{
-    PlanError, PlanOptions, RulingFamily, SurfaceKind, Timing, plan_knife_edge, plan_rolling_disk,
+    PlanError, PlanOptions, RulingFamily, Timing, plan_knife_edge, plan_rolling_disk,
     plan_rolling_sphere,
 };
 use chaplygin_systems::{KnifeEdgeState, RollingDiskState, default_frame};
@@ -48,7 +48,7 @@ fn timing(t: f64, explicit: bool, n: usize) -> Timing {
     }
 }
 
-fn knife(surface: &SurfaceKind, start: KnifeEdgeState, goal: KnifeEdgeState, t: Timing) {
+fn knife(surface: &AnySurface, start: KnifeEdgeState, goal: KnifeEdgeState, t: Timing) {
     let options = PlanOptions {
         ruling_family: RulingFamily::First,
         ..PlanOptions::default()
@@ -81,7 +81,7 @@ proptest! {
         let p = |u: f64, v: f64| plane.point() + e1 * u + e2 * v;
         let (x0, xf) = (p(a, b), p(c, d));
         knife(
-            &SurfaceKind::Plane(plane.clone()),
+            &AnySurface::Plane(plane.clone()),
             KnifeEdgeState { x: x0, heading: tangent(&plane, &x0, h0) },
             KnifeEdgeState { x: xf, heading: tangent(&plane, &xf, hf) },
             timing(t, explicit, 3),
@@ -99,7 +99,7 @@ proptest! {
         let x = |t: f64, p: f64| sphere.center() + unit(t, p) * radius;
         let (x0, xf) = (x(t0, p0), x(tf, pf));
         knife(
-            &SurfaceKind::Sphere(sphere.clone()),
+            &AnySurface::Sphere(sphere.clone()),
             KnifeEdgeState { x: x0, heading: tangent(&sphere, &x0, h0) },
             KnifeEdgeState { x: xf, heading: tangent(&sphere, &xf, hf) },
             timing(t, explicit, 3),
@@ -125,7 +125,7 @@ proptest! {
         };
         let start = KnifeEdgeState { x: x0, heading: tangent(&m, &x0, h0) };
         let goal = KnifeEdgeState { x: xf, heading: tangent(&m, &xf, hf) };
-        let plan = plan_knife_edge(&SurfaceKind::Hyperboloid(m), &start, &goal,
+        let plan = plan_knife_edge(&AnySurface::Hyperboloid(m), &start, &goal,
             &Timing::StepDuration(t), &options).unwrap();
         let v = plan.verification.unwrap();
         prop_assert!(v.error.max() < TOL, "{:?}", v.error);
@@ -144,7 +144,7 @@ proptest! {
             (major + minor * v.cos()) * u.cos(), (major + minor * v.cos()) * u.sin(), minor * v.sin());
         let (x0, xf) = (x(u0, v0), x(uf, vf));
         knife(
-            &SurfaceKind::Torus(m.clone()),
+            &AnySurface::Torus(m.clone()),
             KnifeEdgeState { x: x0, heading: tangent(&m, &x0, h0) },
             KnifeEdgeState { x: xf, heading: tangent(&m, &xf, hf) },
             Timing::StepDuration(t),
@@ -153,7 +153,7 @@ proptest! {
 }
 
 fn disk(
-    surface: &SurfaceKind,
+    surface: &AnySurface,
     r: f64,
     x0: Vector3<f64>,
     g0: Vector3<f64>,
@@ -191,7 +191,7 @@ proptest! {
     ) {
         let m = Plane::horizontal();
         let (x0, xf) = (Vector3::new(a, b, 0.0), Vector3::new(c, d, 0.0));
-        disk(&SurfaceKind::Plane(m.clone()), r, x0, tangent(&m, &x0, h0), xf,
+        disk(&AnySurface::Plane(m.clone()), r, x0, tangent(&m, &x0, h0), xf,
             tangent(&m, &xf, hf), timing(t, explicit, 3));
     }
 
@@ -204,7 +204,7 @@ proptest! {
     ) {
         let m = Sphere::centered(radius).unwrap();
         let (x0, xf) = (unit(t0, p0) * radius, unit(tf, pf) * radius);
-        disk(&SurfaceKind::Sphere(m.clone()), r, x0, tangent(&m, &x0, h0), xf,
+        disk(&AnySurface::Sphere(m.clone()), r, x0, tangent(&m, &x0, h0), xf,
             tangent(&m, &xf, hf), timing(t, explicit, 3));
     }
 }
@@ -225,7 +225,7 @@ proptest! {
         let m = Plane::horizontal();
         let start = ball_state(&m, Vector3::new(a, b, 0.0), rotation(w0.0, w0.1, w0.2));
         let goal = ball_state(&m, Vector3::new(c, d, 0.0), rotation(wf.0, wf.1, wf.2));
-        let plan = plan_rolling_sphere(&SurfaceKind::Plane(m), r_s, &start, &goal,
+        let plan = plan_rolling_sphere(&AnySurface::Plane(m), r_s, &start, &goal,
             &timing(t, explicit, 10), &PlanOptions::default()).unwrap();
         let v = plan.verification.unwrap();
         prop_assert!(v.error.max() < TOL, "{:?}", v.error);
@@ -242,7 +242,7 @@ proptest! {
         let m = Sphere::centered(radius).unwrap();
         let start = ball_state(&m, unit(t0, p0) * radius, rotation(w0.0, w0.1, w0.2));
         let goal = ball_state(&m, unit(tf, pf) * radius, rotation(wf.0, wf.1, wf.2));
-        match plan_rolling_sphere(&SurfaceKind::Sphere(m), r_s, &start, &goal,
+        match plan_rolling_sphere(&AnySurface::Sphere(m), r_s, &start, &goal,
             &Timing::StepDuration(t), &PlanOptions::default()) {
             Ok(plan) => {
                 let v = plan.verification.unwrap();

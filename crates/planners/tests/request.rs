@@ -2,14 +2,12 @@
 //! integrator as `chaplygin simulate` would (by control name), end where `final` says.
 #![allow(clippy::unwrap_used, clippy::panic)] // test helpers outside #[test] fns
 
-use chaplygin_geometry::{Plane, Sphere, Torus};
+use chaplygin_geometry::{AnySurface, Plane, Sphere, Torus};
 use chaplygin_integrator::{Segment, simulate};
 use chaplygin_planners::request::{
     ControlValue, PlanRequest, PlanResponse, StateSpec, SystemSpec, plan,
 };
-use chaplygin_planners::{
-    PlanError, PlanOptions, RulingFamily, SurfaceKind, Timing, default_integrator,
-};
+use chaplygin_planners::{PlanError, PlanOptions, RulingFamily, Timing, default_integrator};
 use chaplygin_systems::{KnifeEdge, RollingDisk, RollingSphere, RollingSphereState};
 use nalgebra::{SVector, Vector2, Vector3};
 
@@ -36,7 +34,7 @@ fn knife_edge_torus_response_feeds_simulate() {
     let surface = Torus::new(4.0, 1.5).unwrap();
     let request = PlanRequest {
         system: SystemSpec::KnifeEdge,
-        surface: SurfaceKind::Torus(surface.clone()),
+        surface: AnySurface::Torus(surface.clone()),
         start: StateSpec::KnifeEdge {
             x: [5.5, 0.0, 0.0],
             heading: [0.0, 1.0, 0.0],
@@ -79,7 +77,7 @@ fn disk_response_feeds_simulate() {
     let surface = Sphere::centered(3.0).unwrap();
     let request = PlanRequest {
         system: SystemSpec::RollingDisk { disk_radius: 0.4 },
-        surface: SurfaceKind::Sphere(surface.clone()),
+        surface: AnySurface::Sphere(surface.clone()),
         start: StateSpec::RollingDisk {
             x: [0.0, 0.0, 3.0],
             heading: [1.0, 0.0, 0.0],
@@ -126,7 +124,7 @@ fn ball_response_axis_rate_feeds_simulate() {
     };
     let request = PlanRequest {
         system: SystemSpec::RollingSphere { ball_radius: 1.0 },
-        surface: SurfaceKind::Sphere(surface.clone()),
+        surface: AnySurface::Sphere(surface.clone()),
         start: StateSpec::RollingSphere {
             x: [0.0, 0.0, 8.0],
             attitude: rz(0.0),
@@ -190,7 +188,7 @@ fn request_errors() {
     ));
     let bad = PlanRequest {
         system: SystemSpec::RollingDisk { disk_radius: 1.0 },
-        surface: SurfaceKind::Plane(Plane::horizontal()),
+        surface: AnySurface::Plane(Plane::horizontal()),
         start: StateSpec::KnifeEdge {
             x: [0.0; 3],
             heading: [1.0, 0.0, 0.0],

@@ -4,10 +4,10 @@
 mod support;
 
 use approx::assert_relative_eq;
-use chaplygin_geometry::{Plane, Sphere, Torus};
+use chaplygin_geometry::{AnySurface, Plane, Sphere, Torus};
 use chaplygin_planners::{
-    DiskPlan, PlanError, PlanOptions, SurfaceKind, Timing, VerifyMode, default_integrator,
-    plan_rolling_disk, verify_rolling_disk,
+    DiskPlan, PlanError, PlanOptions, Timing, VerifyMode, default_integrator, plan_rolling_disk,
+    verify_rolling_disk,
 };
 use chaplygin_systems::{RollingDisk, RollingDiskState};
 use nalgebra::Vector3;
@@ -25,7 +25,7 @@ fn at(x: [f64; 3], h: [f64; 3]) -> RollingDiskState {
 
 /// Exact-flow verification (the default) plus the RK4 cross-check and, once available,
 /// the project's DOP853.
-fn check(surface: &SurfaceKind, r: f64, plan: &DiskPlan) {
+fn check(surface: &AnySurface, r: f64, plan: &DiskPlan) {
     let v = plan.verification.as_ref().unwrap();
     assert!(v.error.max() < GOAL_TOL, "exact: {:?}", v.error);
     let segs: Vec<_> = plan
@@ -35,8 +35,8 @@ fn check(surface: &SurfaceKind, r: f64, plan: &DiskPlan) {
         .collect();
     let q0 = plan.start.to_vector();
     let end = match surface {
-        SurfaceKind::Plane(m) => rk4(&RollingDisk::new(m.clone(), r).unwrap(), &q0, &segs, 1e-3),
-        SurfaceKind::Sphere(m) => rk4(&RollingDisk::new(m.clone(), r).unwrap(), &q0, &segs, 1e-3),
+        AnySurface::Plane(m) => rk4(&RollingDisk::new(m.clone(), r).unwrap(), &q0, &segs, 1e-3),
+        AnySurface::Sphere(m) => rk4(&RollingDisk::new(m.clone(), r).unwrap(), &q0, &segs, 1e-3),
         _ => unreachable!(),
     };
     let end = RollingDiskState::from_vector(&end);
@@ -55,7 +55,7 @@ fn check(surface: &SurfaceKind, r: f64, plan: &DiskPlan) {
 
 #[test]
 fn example_4_4_3_plane() {
-    let surface = SurfaceKind::Plane(Plane::horizontal());
+    let surface = AnySurface::Plane(Plane::horizontal());
     let plan = plan_rolling_disk(
         &surface,
         0.2,
@@ -84,7 +84,7 @@ fn example_4_4_3_plane() {
 
 #[test]
 fn example_4_5_3_sphere() {
-    let surface = SurfaceKind::Sphere(Sphere::centered(2.0).unwrap());
+    let surface = AnySurface::Sphere(Sphere::centered(2.0).unwrap());
     let plan = plan_rolling_disk(
         &surface,
         0.2,
@@ -105,7 +105,7 @@ fn example_4_5_3_sphere() {
 
 #[test]
 fn disk_same_point_antipodal_aligned() {
-    let plane = SurfaceKind::Plane(Plane::horizontal());
+    let plane = AnySurface::Plane(Plane::horizontal());
     let same = plan_rolling_disk(
         &plane,
         0.5,
@@ -128,7 +128,7 @@ fn disk_same_point_antipodal_aligned() {
     .unwrap();
     assert_eq!(aligned.null_steps(), vec![1, 3]);
     check(&plane, 0.5, &aligned);
-    let sphere = SurfaceKind::Sphere(Sphere::centered(1.5).unwrap());
+    let sphere = AnySurface::Sphere(Sphere::centered(1.5).unwrap());
     let antipodal = plan_rolling_disk(
         &sphere,
         0.3,
@@ -144,7 +144,7 @@ fn disk_same_point_antipodal_aligned() {
 
 #[test]
 fn disk_typed_errors() {
-    let plane = SurfaceKind::Plane(Plane::horizontal());
+    let plane = AnySurface::Plane(Plane::horizontal());
     let moving = RollingDiskState {
         roll_rate: 1.0,
         ..at([0.0, 0.0, 0.0], [1.0, 0.0, 0.0])
@@ -160,7 +160,7 @@ fn disk_typed_errors() {
     let start = at([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]);
     let err = plan_rolling_disk(&plane, -1.0, &start, &goal, &t, &o).unwrap_err();
     assert!(matches!(err, PlanError::System(_)), "{err:?}");
-    let torus = SurfaceKind::Torus(Torus::new(3.0, 1.0).unwrap());
+    let torus = AnySurface::Torus(Torus::new(3.0, 1.0).unwrap());
     let err = plan_rolling_disk(&torus, 0.5, &start, &goal, &t, &o).unwrap_err();
     assert!(
         matches!(err, PlanError::UnsupportedSurface { .. }),
@@ -187,7 +187,7 @@ fn disk_typed_errors() {
 
 #[test]
 fn disk_explicit_switch_times() {
-    let plane = SurfaceKind::Plane(Plane::horizontal());
+    let plane = AnySurface::Plane(Plane::horizontal());
     let plan = plan_rolling_disk(
         &plane,
         0.25,

@@ -3,18 +3,18 @@
 
 mod support;
 
-use chaplygin_geometry::{Plane, Sphere, so3};
+use chaplygin_geometry::{AnySurface, Plane, Sphere, so3};
 use chaplygin_planners::rolling_sphere::ball_state;
 use chaplygin_planners::{
-    BallPlan, PlanError, PlanOptions, SurfaceKind, Timing, VerifyMode, default_integrator,
-    plan_rolling_sphere, verify_rolling_sphere,
+    BallPlan, PlanError, PlanOptions, Timing, VerifyMode, default_integrator, plan_rolling_sphere,
+    verify_rolling_sphere,
 };
 use chaplygin_systems::RollingSphereState;
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::FRAC_1_SQRT_2 as H;
 use support::GOAL_TOL;
 
-fn check(surface: &SurfaceKind, r_s: f64, plan: &BallPlan) {
+fn check(surface: &AnySurface, r_s: f64, plan: &BallPlan) {
     let v = plan.verification.as_ref().unwrap();
     assert!(v.error.max() < GOAL_TOL, "exact flow: {:?}", v.error);
     // The project's DOP853 at 1e-13 with projection, as an independent check.
@@ -25,17 +25,17 @@ fn check(surface: &SurfaceKind, r_s: f64, plan: &BallPlan) {
     assert!(v.error.max() < GOAL_TOL, "DOP853: {:?}", v.error);
 }
 
-fn state(surface: &SurfaceKind, x: [f64; 3], r: Matrix3<f64>) -> RollingSphereState {
+fn state(surface: &AnySurface, x: [f64; 3], r: Matrix3<f64>) -> RollingSphereState {
     match surface {
-        SurfaceKind::Plane(p) => ball_state(p, Vector3::from(x), r),
-        SurfaceKind::Sphere(s) => ball_state(s, Vector3::from(x), r),
+        AnySurface::Plane(p) => ball_state(p, Vector3::from(x), r),
+        AnySurface::Sphere(s) => ball_state(s, Vector3::from(x), r),
         _ => unreachable!(),
     }
 }
 
 #[test]
 fn example_5_3_2_plane() {
-    let surface = SurfaceKind::Plane(Plane::horizontal());
+    let surface = AnySurface::Plane(Plane::horizontal());
     let r0 = Matrix3::new(0.0, H, H, 0.0, H, -H, -1.0, 0.0, 0.0);
     let rf = Matrix3::new(-H, 0.0, H, -H, 0.0, -H, 0.0, -1.0, 0.0);
     let plan = plan_rolling_sphere(
@@ -60,7 +60,7 @@ fn example_5_3_2_plane() {
 
 #[test]
 fn example_5_4_2_sphere() {
-    let surface = SurfaceKind::Sphere(Sphere::centered(10.0).unwrap());
+    let surface = AnySurface::Sphere(Sphere::centered(10.0).unwrap());
     let r0 = Matrix3::new(H, H, 0.0, -H, H, 0.0, 0.0, 0.0, 1.0);
     let xf = 10.0 / 3f64.sqrt();
     let plan = plan_rolling_sphere(
@@ -85,7 +85,7 @@ fn example_5_4_2_sphere() {
 #[test]
 fn sphere_ratio_one_and_two_have_no_slip() {
     for big_r in [2.0, 4.0] {
-        let surface = SurfaceKind::Sphere(Sphere::centered(big_r).unwrap());
+        let surface = AnySurface::Sphere(Sphere::centered(big_r).unwrap());
         let err = plan_rolling_sphere(
             &surface,
             2.0,
@@ -105,7 +105,7 @@ fn sphere_ratio_one_and_two_have_no_slip() {
 
 #[test]
 fn plane_everything_aligned_is_ten_null_steps() {
-    let surface = SurfaceKind::Plane(Plane::horizontal());
+    let surface = AnySurface::Plane(Plane::horizontal());
     let s = state(&surface, [1.0, 2.0, 0.0], Matrix3::identity());
     let plan = plan_rolling_sphere(
         &surface,
@@ -124,7 +124,7 @@ fn plane_everything_aligned_is_ten_null_steps() {
 
 #[test]
 fn plane_twist_of_pi_only() {
-    let surface = SurfaceKind::Plane(Plane::horizontal());
+    let surface = AnySurface::Plane(Plane::horizontal());
     let s = state(&surface, [0.0, 0.0, 0.0], Matrix3::identity());
     let g = state(
         &surface,
@@ -149,7 +149,7 @@ fn plane_twist_of_pi_only() {
 
 #[test]
 fn plane_b3_opposite_the_normal() {
-    let surface = SurfaceKind::Plane(Plane::horizontal());
+    let surface = AnySurface::Plane(Plane::horizontal());
     let upside_down = so3::exp(&Vector3::new(std::f64::consts::PI, 0.0, 0.0));
     let s = state(&surface, [0.0, 0.0, 0.0], upside_down);
     let g = state(&surface, [0.0, 0.0, 0.0], upside_down);
@@ -170,7 +170,7 @@ fn plane_b3_opposite_the_normal() {
 
 #[test]
 fn sphere_degenerate_inputs() {
-    let surface = SurfaceKind::Sphere(Sphere::new(Vector3::new(1.0, 0.0, -1.0), 5.0).unwrap());
+    let surface = AnySurface::Sphere(Sphere::new(Vector3::new(1.0, 0.0, -1.0), 5.0).unwrap());
     let x = [1.0, 0.0, 4.0];
     // b3 = n at x: everything null.
     let s = state(&surface, x, Matrix3::identity());
@@ -219,7 +219,7 @@ fn sphere_degenerate_inputs() {
 
 #[test]
 fn unsupported_surface_and_bad_radius() {
-    let torus = SurfaceKind::Torus(chaplygin_geometry::Torus::new(3.0, 1.0).unwrap());
+    let torus = AnySurface::Torus(chaplygin_geometry::Torus::new(3.0, 1.0).unwrap());
     let p = Plane::horizontal();
     let s = ball_state(&p, Vector3::zeros(), Matrix3::identity());
     let err = plan_rolling_sphere(
@@ -232,7 +232,7 @@ fn unsupported_surface_and_bad_radius() {
     )
     .unwrap_err();
     assert!(matches!(err, PlanError::UnsupportedSurface { .. }));
-    let plane = SurfaceKind::Plane(p);
+    let plane = AnySurface::Plane(p);
     let err = plan_rolling_sphere(
         &plane,
         0.0,
@@ -256,7 +256,7 @@ fn printed_sphere_twist_order_misses_the_goal() {
     use nalgebra::{SVector, Vector2};
     use std::f64::consts::{PI, TAU};
     let sphere = Sphere::centered(10.0).unwrap();
-    let surface = SurfaceKind::Sphere(sphere.clone());
+    let surface = AnySurface::Sphere(sphere.clone());
     let r_s = 2.0;
     let rho = r_s / 10.0;
     let r0 = Matrix3::new(H, H, 0.0, -H, H, 0.0, 0.0, 0.0, 1.0);

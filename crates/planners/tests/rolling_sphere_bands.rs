@@ -13,11 +13,11 @@
 
 mod support;
 
-use chaplygin_geometry::Sphere;
+use chaplygin_geometry::{AnySurface, Sphere};
 use chaplygin_planners::rolling_sphere::ball_state;
 use chaplygin_planners::{
-    PlanError, PlanOptions, SurfaceKind, Timing, VerifyMode, default_integrator,
-    plan_rolling_sphere, verify_rolling_sphere,
+    PlanError, PlanOptions, Timing, VerifyMode, default_integrator, plan_rolling_sphere,
+    verify_rolling_sphere,
 };
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3, Vector4};
 use rand::rngs::StdRng;
@@ -92,7 +92,7 @@ fn run(band: (f64, f64), cases: usize, seed: u64, dop853: bool) -> Tally {
             centre + unit_vector(&mut rng) * big_r,
             rotation(&mut rng),
         );
-        let surface = SurfaceKind::Sphere(m);
+        let surface = AnySurface::Sphere(m);
         let clock = Instant::now();
         let result = plan_rolling_sphere(
             &surface,

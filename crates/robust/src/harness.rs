@@ -2,9 +2,9 @@
 
 use crate::Violation;
 use arbitrary::{Arbitrary, Unstructured};
-use chaplygin_geometry::{Hyperboloid, Plane, Sphere, Surface, Torus, so3};
+use chaplygin_geometry::{AnySurface, Hyperboloid, Plane, Sphere, Surface, Torus, so3};
 use chaplygin_planners::request::{PlanRequest, StateSpec, SystemSpec, plan};
-use chaplygin_planners::{PlanError, PlanOptions, RulingFamily, SurfaceKind, Timing};
+use chaplygin_planners::{PlanError, PlanOptions, RulingFamily, Timing};
 use chaplygin_systems::default_frame;
 use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
@@ -345,7 +345,7 @@ pub const PLANNER_TOLERANCE: f64 = 1e-8;
 
 /// A surface, its length scale and a point on it from two parameters in `[0, 1]`.
 struct Setup {
-    surface: SurfaceKind,
+    surface: AnySurface,
     length: f64,
 }
 
@@ -357,22 +357,22 @@ impl Setup {
                 let np = range(p[1], -1.5, 1.5);
                 let n = Vector3::new(np.cos() * nt.cos(), np.cos() * nt.sin(), np.sin());
                 let point = Vector3::new(1.0, -2.0, 0.5) * scale * range(p[2], -1.0, 1.0);
-                (SurfaceKind::Plane(Plane::new(point, n).ok()?), scale)
+                (AnySurface::Plane(Plane::new(point, n).ok()?), scale)
             }
             1 => {
                 let r = scale * range(p[0], 0.2, 5.0);
                 let c = Vector3::new(0.5, -1.0, 2.0) * scale * range(p[1], -1.0, 1.0);
-                (SurfaceKind::Sphere(Sphere::new(c, r).ok()?), r + c.norm())
+                (AnySurface::Sphere(Sphere::new(c, r).ok()?), r + c.norm())
             }
             2 => {
                 let a = scale * range(p[0], 0.3, 3.0);
-                (SurfaceKind::Hyperboloid(Hyperboloid::new(a).ok()?), 4.0 * a)
+                (AnySurface::Hyperboloid(Hyperboloid::new(a).ok()?), 4.0 * a)
             }
             _ => {
                 let big = scale * range(p[0], 1.0, 6.0);
                 let ratio = range(p[1], 0.05, 0.95);
                 (
-                    SurfaceKind::Torus(Torus::new(big, big * ratio).ok()?),
+                    AnySurface::Torus(Torus::new(big, big * ratio).ok()?),
                     big * (1.0 + ratio),
                 )
             }
@@ -384,33 +384,27 @@ impl Setup {
     /// sphere: longitude and latitude; hyperboloid `(u, v)`, `v in [-3, 3]`; torus `(u, v)`).
     fn point(&self, a: f64, b: f64) -> Vector3<f64> {
         match &self.surface {
-            SurfaceKind::Plane(m) => {
+            AnySurface::Plane(m) => {
                 let (e1, e2) = default_frame(m.unit_normal());
                 let s = self.length * 10.0;
                 m.point() + e1 * (s * (2.0 * a - 1.0)) + e2 * (s * (2.0 * b - 1.0))
             }
-            SurfaceKind::Sphere(m) => {
+            AnySurface::Sphere(m) => {
                 let (t, p) = (2.0 * PI * a, PI * (b - 0.5));
                 m.center()
                     + Vector3::new(p.cos() * t.cos(), p.cos() * t.sin(), p.sin()) * m.radius()
             }
-            SurfaceKind::Hyperboloid(m) => {
+            AnySurface::Hyperboloid(m) => {
                 let (u, v) = (2.0 * PI * a, 6.0 * b - 3.0);
                 Vector3::new(u.cos() - v * u.sin(), u.sin() + v * u.cos(), v) * m.waist()
             }
-            SurfaceKind::Torus(m) => m.point(2.0 * PI * a, 2.0 * PI * b - PI),
+            AnySurface::Torus(m) => m.point(2.0 * PI * a, 2.0 * PI * b - PI),
             _ => Vector3::zeros(),
         }
     }
 
     fn normal(&self, x: &Vector3<f64>) -> Vector3<f64> {
-        match &self.surface {
-            SurfaceKind::Plane(m) => m.normal(x),
-            SurfaceKind::Sphere(m) => m.normal(x),
-            SurfaceKind::Hyperboloid(m) => m.normal(x),
-            SurfaceKind::Torus(m) => m.normal(x),
-            _ => Vector3::z(),
-        }
+        self.surface.normal(x)
     }
 }
 
@@ -611,7 +605,7 @@ pub fn planners(data: &[u8]) -> Result<(), Violation> {
             Ok(())
         }
         Err(PlanError::NoSlip { .. } | PlanError::TwistNotFound { .. })
-            if is_ball && matches!(request.surface, SurfaceKind::Sphere(_)) =>
+            if is_ball && matches!(request.surface, AnySurface::Sphere(_)) =>
         {
             Ok(())
         }

@@ -4,11 +4,12 @@
 use anyhow::{Result, anyhow};
 use chaplygin_cli::BuiltinSurface;
 use chaplygin_cli::plot::{Figure, Panel, PathChart, RunPlot, Samples, TimeChart};
+use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::{Sample, Segment, simulate, simulate_exact};
 use chaplygin_planners::thesis as worked;
 use chaplygin_planners::{
-    BallPlan, DiskPlan, FlagKind, KnifeEdgePlan, Plan, SurfaceKind, VerifiedBy, VerifyMode,
-    default_integrator, plan_knife_edge, plan_rolling_disk, plan_rolling_sphere, verify_knife_edge,
+    BallPlan, DiskPlan, FlagKind, KnifeEdgePlan, Plan, VerifiedBy, VerifyMode, default_integrator,
+    plan_knife_edge, plan_rolling_disk, plan_rolling_sphere, verify_knife_edge,
     verify_rolling_disk, verify_rolling_sphere,
 };
 use chaplygin_systems::{
@@ -170,14 +171,18 @@ fn thesis(number: &'static str, caption: &str) -> (String, Option<&'static str>,
     )
 }
 
-fn builtin(surface: &SurfaceKind) -> BuiltinSurface {
+fn builtin(surface: &AnySurface) -> BuiltinSurface {
     match surface {
-        SurfaceKind::Plane(m) => BuiltinSurface::Plane(m.clone()),
-        SurfaceKind::Sphere(m) => BuiltinSurface::Sphere(m.clone()),
-        SurfaceKind::Hyperboloid(m) => BuiltinSurface::Hyperboloid(m.clone()),
-        SurfaceKind::Torus(m) => BuiltinSurface::Torus(m.clone()),
-        SurfaceKind::Ellipsoid(m) => BuiltinSurface::Ellipsoid(m.clone()),
-        SurfaceKind::Cylinder(m) => BuiltinSurface::Cylinder(m.clone()),
+        AnySurface::Plane(m) => BuiltinSurface::Plane(m.clone()),
+        AnySurface::Sphere(m) => BuiltinSurface::Sphere(m.clone()),
+        AnySurface::Hyperboloid(m) => BuiltinSurface::Hyperboloid(m.clone()),
+        AnySurface::Torus(m) => BuiltinSurface::Torus(m.clone()),
+        AnySurface::Ellipsoid(m) => BuiltinSurface::Ellipsoid(m.clone()),
+        AnySurface::Cylinder(m) => BuiltinSurface::Cylinder(m.clone()),
+        AnySurface::Formula(m) => BuiltinSurface::Implicit {
+            surface: m.clone(),
+            sample_box: None,
+        },
     }
 }
 
@@ -199,34 +204,34 @@ fn samples_of<const N: usize>(
 
 // ---------------------------------------------------------------- knife edge
 
-fn knife_samples(surface: &SurfaceKind, plan: &KnifeEdgePlan) -> Result<Vec<Sample<6>>> {
+fn knife_samples(surface: &AnySurface, plan: &KnifeEdgePlan) -> Result<Vec<Sample<6>>> {
     let q0 = plan.start.to_vector();
     let segs = schedule(plan, |c| c.to_vector());
     let dt = Some(SAMPLE_DT);
     match surface {
-        SurfaceKind::Plane(m) => {
+        AnySurface::Plane(m) => {
             samples_of(simulate_exact(&KnifeEdge::new(m.clone()), &q0, &segs, dt))
         }
-        SurfaceKind::Sphere(m) => {
+        AnySurface::Sphere(m) => {
             samples_of(simulate_exact(&KnifeEdge::new(m.clone()), &q0, &segs, dt))
         }
-        SurfaceKind::Hyperboloid(m) => samples_of(simulate(
+        AnySurface::Hyperboloid(m) => samples_of(simulate(
             &KnifeEdge::new(m.clone()),
             &q0,
             &segs,
             &default_integrator(),
             dt,
         )),
-        SurfaceKind::Torus(m) => samples_of(simulate(
+        AnySurface::Torus(m) => samples_of(simulate(
             &KnifeEdge::new(m.clone()),
             &q0,
             &segs,
             &default_integrator(),
             dt,
         )),
-        SurfaceKind::Ellipsoid(_) | SurfaceKind::Cylinder(_) => Err(anyhow!(
-            "no worked example of the knife edge on this surface"
-        )),
+        AnySurface::Ellipsoid(_) | AnySurface::Cylinder(_) | AnySurface::Formula(_) => Err(
+            anyhow!("no worked example of the knife edge on this surface"),
+        ),
     }
 }
 
@@ -417,13 +422,13 @@ fn disk_example(
     let segs = schedule(&plan, |c| c.to_vector());
     let dt = Some(SAMPLE_DT);
     let samples = match &surface {
-        SurfaceKind::Plane(m) => samples_of(simulate_exact(
+        AnySurface::Plane(m) => samples_of(simulate_exact(
             &RollingDisk::new(m.clone(), r)?,
             &q0,
             &segs,
             dt,
         ))?,
-        SurfaceKind::Sphere(m) => samples_of(simulate_exact(
+        AnySurface::Sphere(m) => samples_of(simulate_exact(
             &RollingDisk::new(m.clone(), r)?,
             &q0,
             &segs,
@@ -442,7 +447,7 @@ fn disk_example(
         segments: &segs,
         goal: Some([plan.goal.x.x, plan.goal.x.y, plan.goal.x.z]),
     };
-    let where_ = if matches!(surface, SurfaceKind::Plane(_)) {
+    let where_ = if matches!(surface, AnySurface::Plane(_)) {
         "flat surface case"
     } else {
         "spherical surface case"
@@ -570,13 +575,13 @@ fn ball_example(
     let segs = schedule(&plan, |c| c.to_vector());
     let dt = Some(SAMPLE_DT);
     let samples = match &surface {
-        SurfaceKind::Plane(m) => samples_of(simulate_exact(
+        AnySurface::Plane(m) => samples_of(simulate_exact(
             &RollingSphere::new(m.clone(), r_s)?,
             &q0,
             &segs,
             dt,
         ))?,
-        SurfaceKind::Sphere(m) => samples_of(simulate_exact(
+        AnySurface::Sphere(m) => samples_of(simulate_exact(
             &RollingSphere::new(m.clone(), r_s)?,
             &q0,
             &segs,
