@@ -14,12 +14,12 @@
 
 use crate::field::SymbolicSystem;
 use chaplygin_geometry::{
-    Cylinder, Ellipsoid, FormulaError, FormulaSurface, GeometryError, Hyperboloid, Plane, Real,
-    Sphere, Surface, Torus,
+    Cylinder, Ellipsoid, FormulaError, FormulaSurface, GeometryError, Hyperboloid, Plane, Sphere,
+    Surface, Torus,
 };
 use chaplygin_systems::{
-    ConfigurationManifold, ControlAffine, Fields, KnifeEdge, KnifeEdgeSigma, Residuals,
-    RollingDisk, RollingSphere, SystemError,
+    ConfigurationManifold, KnifeEdge, KnifeEdgeSigma, RollingDisk, RollingSphere,
+    RollingSphereAttitude, SystemError,
 };
 use nalgebra::{SVector, Vector3};
 use serde::{Deserialize, Serialize};
@@ -145,105 +145,6 @@ impl SurfaceSpec {
             Self::Cylinder { radius: r } => [[-r, *r], [-r, *r], [-2.0, 2.0]],
             Self::Implicit { sample_box, .. } => *sample_box,
         }
-    }
-}
-
-/// The rolling sphere on `M x SO(3)` (state `x, R`, `dim Q = 5`): the transported frame
-/// of [`RollingSphere`] is dropped by using the three globally defined spanning fields
-/// `h_k` = rolling about the tangent axis `chi_k = (I - n n^T) e_k` (`k = 1, 2, 3`),
-/// which span the two-dimensional rolling distribution at every point without a frame.
-///
-/// Each `h_k` is [`RollingSphere::fields`]' first field evaluated with the frame
-/// `(gamma, sigma) = (chi_k, n x chi_k)` (rolling about `gamma` at unit reduced rate),
-/// its `(x, R)` part: no second copy of the kinematics (5.1)-(5.4).
-#[derive(Debug, Clone)]
-pub struct RollingSphereAttitude<M> {
-    inner: RollingSphere<M>,
-}
-
-impl<M: Surface> RollingSphereAttitude<M> {
-    /// The ball of `radius` on `surface`.
-    pub fn new(surface: M, radius: f64) -> Result<Self, SystemError> {
-        Ok(Self {
-            inner: RollingSphere::new(surface, radius)?,
-        })
-    }
-
-    fn lift<S: Real>(q: &SVector<S, 12>, gamma: &Vector3<S>, sigma: &Vector3<S>) -> SVector<S, 18> {
-        SVector::from_fn(|i, _| match i {
-            0..12 => q[i].clone(),
-            12..15 => gamma[i - 12].clone(),
-            _ => sigma[i - 15].clone(),
-        })
-    }
-}
-
-impl<M: Surface> ControlAffine<12, 3> for RollingSphereAttitude<M> {
-    fn has_drift(&self) -> bool {
-        false
-    }
-    fn control_names(&self) -> [&'static str; 3] {
-        ["chi1", "chi2", "chi3"]
-    }
-    fn state_names(&self) -> [&'static str; 12] {
-        // The first 12 of the framed ball's 18: `x`, `v`, the two columns of `R`.
-        let mut names = [""; 12];
-        for (name, inner) in names.iter_mut().zip(self.inner.state_names()) {
-            *name = inner;
-        }
-        names
-    }
-    #[allow(
-        clippy::indexing_slicing,
-        reason = "`k < 3` and `i < 12` come from `from_fn` over the same fixed sizes (3 \
-                  controls of a 3-vector normal, 12 states of the 18 of `RollingSphere`)"
-    )]
-    fn fields<S: Real>(&self, q: &SVector<S, 12>) -> Fields<S, 12, 3> {
-        let x = Vector3::new(q[0].clone(), q[1].clone(), q[2].clone());
-        let n = self.inner.surface().normal(&x);
-        let controls = std::array::from_fn(|k| {
-            let chi = Vector3::from_fn(|i, _| if i == k { S::one() } else { S::zero() })
-                - &n * n[k].clone();
-            let sigma = n.cross(&chi);
-            let g = self.inner.fields(&Self::lift(q, &chi, &sigma));
-            SVector::from_fn(|i, _| g.controls[0][i].clone())
-        });
-        Fields {
-            drift: SVector::zeros(),
-            controls,
-        }
-    }
-}
-
-impl<M: Surface> ConfigurationManifold<12> for RollingSphereAttitude<M> {
-    fn dimension(&self) -> usize {
-        5
-    }
-    fn residuals(&self, q: &SVector<f64, 12>) -> Residuals {
-        let x = Vector3::new(q[0], q[1], q[2]);
-        let (gamma, sigma) = chaplygin_systems::default_frame(&self.inner.surface().normal(&x));
-        Residuals {
-            unit: None,
-            tangent: None,
-            frame: None,
-            ..self.inner.residuals(&Self::lift(q, &gamma, &sigma))
-        }
-    }
-    /// `phi(x)` and the upper triangle of `R^T R - I`: the first seven constraints of
-    /// [`RollingSphere`]'s.
-    fn constraints<S: Real>(&self, q: &SVector<S, 12>) -> Vec<S> {
-        let z = Vector3::zeros();
-        let mut c = self.inner.constraints(&Self::lift(q, &z, &z));
-        c.truncate(7);
-        c
-    }
-    fn project(&self, q: &SVector<f64, 12>) -> Result<SVector<f64, 12>, SystemError> {
-        // Any heading not along the normal will do; it is discarded.
-        let x = Vector3::new(q[0], q[1], q[2]);
-        let probe = Vector3::new(0.6, -0.48, 0.64) + x * 0.1;
-        let lifted = Self::lift(q, &probe, &probe.cross(&Vector3::z()));
-        let p = self.inner.project(&lifted)?;
-        Ok(p.fixed_rows::<12>(0).into_owned())
     }
 }
 

@@ -11,7 +11,8 @@
 //! - [`RollingDisk`] (4.4)-(4.7): the knife edge with a dynamic extension, controls the
 //!   rolling and steering accelerations (a system with drift);
 //! - [`RollingSphere`] (5.1)-(5.4): `(x, R)` and the transported frame, rolling without
-//!   slip or twist.
+//!   slip or twist; [`RollingSphereAttitude`], the same ball on `M x SO(3)` without the
+//!   frame (`dim Q = 5`).
 //!
 //! Where constant controls have a closed-form flow (plane and sphere), [`ExactFlow`]
 //! gives it. This crate knows nothing of integrators, brackets or planners.
@@ -26,7 +27,10 @@ pub mod traits;
 pub use error::{Constraint, SystemError};
 pub use knife_edge::{KnifeEdge, KnifeEdgeSigma, KnifeEdgeState};
 pub use rolling_disk::{RollingDisk, RollingDiskState};
-pub use rolling_sphere::{RollingSphere, RollingSphereState, default_frame};
+pub use rolling_sphere::{
+    RollingSphere, RollingSphereAttitude, RollingSphereAttitudeState, RollingSphereState,
+    default_frame,
+};
 pub use traits::{ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals};
 
 /// The README's library example, compiled and run as a doc test.

@@ -18,6 +18,10 @@ use chaplygin_geometry::vector::hat;
 use chaplygin_geometry::{Plane, Real, Sphere, Surface, s2, so3};
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 
+mod attitude;
+
+pub use attitude::{RollingSphereAttitude, RollingSphereAttitudeState};
+
 /// Ambient layout of a rolling-sphere state: `x` (3), `R` column-major (9), `gamma` (3),
 /// `sigma` (3).
 const X: usize = 0;

@@ -11,7 +11,8 @@ use chaplygin_geometry::jet::Jet;
 use chaplygin_geometry::{Plane, Sphere, vector::hat};
 use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, KnifeEdge, KnifeEdgeSigma, KnifeEdgeState, RollingDisk,
-    RollingDiskState, RollingSphere, RollingSphereState,
+    RollingDiskState, RollingSphere, RollingSphereAttitude, RollingSphereAttitudeState,
+    RollingSphereState,
 };
 use common::{Parametrised, point_and_heading, rng, rotation, surfaces};
 use nalgebra::{SVector, Vector2, Vector3};
@@ -86,6 +87,16 @@ fn tangency_on<M: Parametrised + Clone>(surface: M, seed: u64) {
         .to_vector();
         ball.check(&qb, 1e-12).unwrap();
         assert_tangent(&ball, &qb);
+
+        let unframed = RollingSphereAttitude::new(surface.clone(), 0.4).unwrap();
+        let s = RollingSphereState::from_vector(&qb);
+        let qa = RollingSphereAttitudeState {
+            x: s.x,
+            attitude: s.attitude,
+        }
+        .to_vector();
+        unframed.check(&qa, 1e-12).unwrap();
+        assert_tangent(&unframed, &qa);
     }
 }
 
