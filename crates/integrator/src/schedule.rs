@@ -16,9 +16,9 @@ use crate::ode::{
 use crate::rkmk::rkmk4_step;
 use chaplygin_geometry::Surface;
 use chaplygin_systems::{
-    ConfigurationManifold, ControlAffine, ExactFlow, Residuals, RollingSphere,
+    ConfigurationManifold, ControlAffine, ExactFlow, Residuals, RollingSphere, rolling_sphere,
 };
-use nalgebra::{Matrix3, SVector, Vector3};
+use nalgebra::{Matrix3, SVector};
 
 /// The most samples one integration may ask for (`sample_dt` against the total time):
 /// beyond this `sample_dt` is rejected as [`IntegratorError::InvalidConfig`] rather than
@@ -565,36 +565,10 @@ where
     Ok(rec.finish(q))
 }
 
-/// Ambient layout of the rolling-sphere state: `x` (0..3), `R` column-major (3..12),
-/// `gamma` (12..15), `sigma` (15..18).
-const SPHERE_ATTITUDE: usize = 3;
-
-/// The Euclidean part `(x, gamma, sigma)` of a rolling-sphere state.
-fn sphere_euclidean(q: &SVector<f64, 18>) -> SVector<f64, 9> {
-    let mut z = SVector::<f64, 9>::zeros();
-    z.fixed_rows_mut::<3>(0).copy_from(&q.fixed_rows::<3>(0));
-    z.fixed_rows_mut::<6>(3).copy_from(&q.fixed_rows::<6>(12));
-    z
-}
-
-/// The attitude of a rolling-sphere state.
-fn sphere_attitude(q: &SVector<f64, 18>) -> Matrix3<f64> {
-    Matrix3::from_column_slice(q.fixed_rows::<9>(SPHERE_ATTITUDE).as_slice())
-}
-
-/// A rolling-sphere state from its Euclidean part and attitude.
-fn sphere_state(z: &SVector<f64, 9>, r: &Matrix3<f64>) -> SVector<f64, 18> {
-    let mut q = SVector::<f64, 18>::zeros();
-    q.fixed_rows_mut::<3>(0).copy_from(&z.fixed_rows::<3>(0));
-    q.fixed_rows_mut::<9>(SPHERE_ATTITUDE)
-        .copy_from_slice(r.as_slice());
-    q.fixed_rows_mut::<6>(12).copy_from(&z.fixed_rows::<6>(3));
-    q
-}
-
-/// One RKMK4 step of the rolling sphere under controls `u`: the Euclidean part by the RK4
-/// stages of [`ControlAffine::velocity`], the attitude by `exp` of the dexp^-1-corrected
-/// angular velocity [`RollingSphere::angular_velocity`].
+/// One RKMK4 step of the rolling sphere under controls `u` on `R^9 x SO(3)` (the state's
+/// [`split`](rolling_sphere::split)): the Euclidean part by the RK4 stages of its
+/// velocity, the attitude by `exp` of the dexp^-1-corrected angular velocity, both from
+/// [`RollingSphere::group_velocity`].
 pub fn rolling_sphere_rkmk4_step<M: Surface>(
     system: &RollingSphere<M>,
     u: &SVector<f64, 2>,
@@ -602,14 +576,11 @@ pub fn rolling_sphere_rkmk4_step<M: Surface>(
     q: &SVector<f64, 18>,
     h: f64,
 ) -> SVector<f64, 18> {
-    let mut f = |_t: f64, z: &SVector<f64, 9>, r: &Matrix3<f64>| {
-        let qdot = system.velocity(&sphere_state(z, r), u);
-        let xdot: Vector3<f64> = qdot.fixed_rows::<3>(0).into_owned();
-        let x: Vector3<f64> = z.fixed_rows::<3>(0).into_owned();
-        (sphere_euclidean(&qdot), system.angular_velocity(&x, &xdot))
-    };
-    let (z, r) = rkmk4_step(&mut f, t, &sphere_euclidean(q), &sphere_attitude(q), h);
-    sphere_state(&z, &r)
+    let mut f =
+        |_t: f64, z: &SVector<f64, 9>, r: &Matrix3<f64>| system.group_velocity(z, r, u);
+    let (z, r) = rolling_sphere::split(q);
+    let (z, r) = rkmk4_step(&mut f, t, &z, &r, h);
+    rolling_sphere::join(&z, &r)
 }
 
 /// The rolling sphere with any method of `config`, including `Rkmk4` (the attitude

@@ -23,11 +23,35 @@ mod attitude;
 pub use attitude::{RollingSphereAttitude, RollingSphereAttitudeState};
 
 /// Ambient layout of a rolling-sphere state: `x` (3), `R` column-major (9), `gamma` (3),
-/// `sigma` (3).
+/// `sigma` (3). Other crates go through [`RollingSphereState`], [`split`] and [`join`].
 const X: usize = 0;
 const ATTITUDE: usize = 3;
 const GAMMA: usize = 12;
 const SIGMA: usize = 15;
+
+/// The rolling-sphere state `q in R^18` as a point of `R^9 x SO(3)`, the form a Lie-group
+/// integrator steps: the Euclidean part `z = (x, gamma, sigma)` and the attitude `R`.
+/// Inverse of [`join`].
+pub fn split(q: &SVector<f64, 18>) -> (SVector<f64, 9>, Matrix3<f64>) {
+    let s = RollingSphereState::from_vector(q);
+    let mut z = SVector::zeros();
+    put3(&mut z, 0, &s.x);
+    put3(&mut z, 3, &s.gamma);
+    put3(&mut z, 6, &s.sigma);
+    (z, s.attitude)
+}
+
+/// The rolling-sphere state with Euclidean part `z = (x, gamma, sigma)` and attitude `R`.
+/// Inverse of [`split`].
+pub fn join(z: &SVector<f64, 9>, attitude: &Matrix3<f64>) -> SVector<f64, 18> {
+    RollingSphereState {
+        x: vec3(z, 0),
+        attitude: *attitude,
+        gamma: vec3(z, 3),
+        sigma: vec3(z, 6),
+    }
+    .to_vector()
+}
 
 /// A rolling-sphere state: contact point, attitude and the tangent frame `(gamma, sigma)`
 /// with `n = gamma x sigma` in which the controls `(omega1, omega2)` of (5.1) act.
@@ -123,6 +147,21 @@ impl<M: Surface> RollingSphere<M> {
     pub fn angular_velocity<S: Real>(&self, x: &Vector3<S>, xdot: &Vector3<S>) -> Vector3<S> {
         let (n, big_n) = self.surface.normal_and_jacobian(x);
         angular_velocity(&n, &big_n, S::from_f64(self.radius), xdot)
+    }
+
+    /// The equations on `R^9 x SO(3)` (see [`split`]) under controls `u`: `(zdot, Omega)`
+    /// with `zdot` the Euclidean part of [`velocity`](ControlAffine::velocity) and
+    /// `Rdot = S(Omega) R`, `Omega` from [`angular_velocity`](Self::angular_velocity).
+    pub fn group_velocity(
+        &self,
+        z: &SVector<f64, 9>,
+        attitude: &Matrix3<f64>,
+        u: &Vector2<f64>,
+    ) -> (SVector<f64, 9>, Vector3<f64>) {
+        let q = join(z, attitude);
+        let qdot = self.velocity(&q, u);
+        let omega = self.angular_velocity(&vec3(&q, X), &vec3(&qdot, X));
+        (split(&qdot).0, omega)
     }
 
     /// The field of one control: contact velocity `xdot`, then (5.2)-(5.4).

@@ -1,15 +1,19 @@
 //! The ball on `M x SO(3)` ([`RollingSphereAttitude`]): every state off `Q` by a little
 //! projects onto `Q` (the contact point onto `M`, the attitude onto SO(3)), whatever the
-//! normal is.
+//! normal is; the state layout `split` / `join` of the framed ball round-trips.
 
 #![allow(clippy::indexing_slicing, clippy::unwrap_used)] // test helpers outside #[test] fns
 
 mod common;
 
-use chaplygin_geometry::{Plane, so3};
-use chaplygin_systems::{ConfigurationManifold, RollingSphereAttitude, RollingSphereAttitudeState};
+use chaplygin_geometry::{Plane, Surface, so3};
+use chaplygin_systems::rolling_sphere::{join, split};
+use chaplygin_systems::{
+    ConfigurationManifold, ControlAffine, RollingSphere, RollingSphereAttitude,
+    RollingSphereAttitudeState, RollingSphereState,
+};
 use common::{Parametrised, point_and_heading, rng, rotation, surfaces};
-use nalgebra::{Matrix3, SVector, Vector3};
+use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 use rand::Rng;
 
 /// A projection that lifted the state to the framed ball with a fixed probe heading,
@@ -80,5 +84,41 @@ fn every_perturbed_state_projects_onto_q_on_every_surface() {
             .to_vector();
             ball.check(&ball.project(&q).unwrap(), 1e-13).unwrap();
         }
+    }
+}
+
+/// `split` then `join` is the identity on the framed ball's state, and
+/// [`RollingSphere::group_velocity`] is the same motion as `velocity`: `zdot` is its
+/// Euclidean part and `S(Omega) R` its attitude part.
+#[test]
+fn split_join_and_the_group_velocity_agree_with_the_state_layout() {
+    let (_, _, torus, ..) = surfaces();
+    let ball = RollingSphere::new(torus.clone(), 0.5).unwrap();
+    let mut r = rng(21);
+    for _ in 0..20 {
+        let (x, gamma) = point_and_heading(&torus, &mut r);
+        let s = RollingSphereState {
+            x,
+            attitude: rotation(&mut r),
+            gamma,
+            sigma: torus.normal(&x).cross(&gamma),
+        };
+        let q = s.to_vector();
+        let (z, attitude) = split(&q);
+        assert_eq!(attitude, s.attitude);
+        assert_eq!(z.fixed_rows::<3>(0), s.x);
+        assert_eq!(join(&z, &attitude), q);
+
+        let u = Vector2::new(r.random::<f64>() - 0.5, r.random::<f64>() - 0.5);
+        let (zdot, omega) = ball.group_velocity(&z, &attitude, &u);
+        let qdot = ball.velocity(&q, &u);
+        let (zdot_expected, rdot) = split(&qdot);
+        assert_eq!(zdot, zdot_expected);
+        let rdot_group = so3::hat(&omega) * attitude;
+        assert!(
+            (rdot_group - rdot).amax() < 1e-14,
+            "{}",
+            (rdot_group - rdot).amax()
+        );
     }
 }
