@@ -45,17 +45,11 @@ fn torus_run(c: &mut Criterion) {
         ("dop853_1e-12_projected", IntegratorConfig::default()),
         (
             "dopri5_1e-12_projected",
-            IntegratorConfig {
-                method: Method::Dopri5,
-                ..IntegratorConfig::default()
-            },
+            IntegratorConfig::default().with_method(Method::Dopri5),
         ),
         (
             "rk4_dt0.01_projected",
-            IntegratorConfig {
-                method: Method::Rk4 { dt: 0.01 },
-                ..IntegratorConfig::default()
-            },
+            IntegratorConfig::default().with_method(Method::Rk4 { dt: 0.01 }),
         ),
     ] {
         group.bench_function(name, |b| {

@@ -52,12 +52,10 @@ impl Outcome {
 }
 
 fn config(method: Method, steps: usize) -> IntegratorConfig {
-    IntegratorConfig {
-        method,
-        project: true,
-        max_steps: steps + SEGMENTS,
-        ..IntegratorConfig::default()
-    }
+    IntegratorConfig::default()
+        .with_method(method)
+        .with_project(true)
+        .with_max_steps(steps + SEGMENTS)
 }
 
 /// `SEGMENTS` segments of `steps / SEGMENTS` steps each, controls `u(k)`.

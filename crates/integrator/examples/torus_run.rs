@@ -36,32 +36,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("DOP853 1e-12, projection", IntegratorConfig::default()),
         (
             "DOP853 1e-12, no projection",
-            IntegratorConfig {
-                project: false,
-                ..IntegratorConfig::default()
-            },
+            IntegratorConfig::default().with_project(false),
         ),
         (
             "DOPRI5 1e-12, projection",
-            IntegratorConfig {
-                method: Method::Dopri5,
-                ..IntegratorConfig::default()
-            },
+            IntegratorConfig::default().with_method(Method::Dopri5),
         ),
         (
             "RK4 dt=0.01, projection",
-            IntegratorConfig {
-                method: Method::Rk4 { dt: 0.01 },
-                ..IntegratorConfig::default()
-            },
+            IntegratorConfig::default().with_method(Method::Rk4 { dt: 0.01 }),
         ),
         (
             "RK4 dt=0.01, no projection",
-            IntegratorConfig {
-                method: Method::Rk4 { dt: 0.01 },
-                project: false,
-                ..IntegratorConfig::default()
-            },
+            IntegratorConfig::default()
+                .with_method(Method::Rk4 { dt: 0.01 })
+                .with_project(false),
         ),
     ] {
         let (traj, seconds) = match run(&knife, &q0, &segments, &config) {
@@ -85,11 +74,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     // Accuracy of the headline run: against DOP853 at 1e-13 (both projected).
     let a = simulate(&knife, &q0, &segments, &IntegratorConfig::default(), None)?;
-    let tight = IntegratorConfig {
-        rtol: 1e-13,
-        atol: 1e-13,
-        ..IntegratorConfig::default()
-    };
+    let tight = IntegratorConfig::default()
+        .with_rtol(1e-13)
+        .with_atol(1e-13);
     let b = simulate(&knife, &q0, &segments, &tight, None)?;
     println!(
         "final state at 1e-12 vs 1e-13: max difference {:.2e}",

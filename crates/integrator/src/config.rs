@@ -1,4 +1,6 @@
-//! Integrator configuration: the method and its limits, in one struct.
+//! Integrator configuration: the method and its limits, in one struct, built from
+//! [`IntegratorConfig::default`] by its `with_*` setters (the struct is
+//! `#[non_exhaustive]`: a setting can be added without breaking a caller).
 
 /// The integration method.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -25,6 +27,7 @@ pub enum Method {
 
 /// Method, tolerances and limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct IntegratorConfig {
     /// The method.
     pub method: Method,
@@ -40,6 +43,57 @@ pub struct IntegratorConfig {
     pub min_step: f64,
     /// The first trial step of an adaptive method (`None`: chosen automatically).
     pub initial_step: Option<f64>,
+}
+
+impl IntegratorConfig {
+    /// Sets [`method`](Self::method).
+    #[must_use]
+    pub fn with_method(mut self, method: Method) -> Self {
+        self.method = method;
+        self
+    }
+
+    /// Sets [`rtol`](Self::rtol).
+    #[must_use]
+    pub fn with_rtol(mut self, rtol: f64) -> Self {
+        self.rtol = rtol;
+        self
+    }
+
+    /// Sets [`atol`](Self::atol).
+    #[must_use]
+    pub fn with_atol(mut self, atol: f64) -> Self {
+        self.atol = atol;
+        self
+    }
+
+    /// Sets [`project`](Self::project).
+    #[must_use]
+    pub fn with_project(mut self, project: bool) -> Self {
+        self.project = project;
+        self
+    }
+
+    /// Sets [`max_steps`](Self::max_steps).
+    #[must_use]
+    pub fn with_max_steps(mut self, max_steps: usize) -> Self {
+        self.max_steps = max_steps;
+        self
+    }
+
+    /// Sets [`min_step`](Self::min_step).
+    #[must_use]
+    pub fn with_min_step(mut self, min_step: f64) -> Self {
+        self.min_step = min_step;
+        self
+    }
+
+    /// Sets [`initial_step`](Self::initial_step).
+    #[must_use]
+    pub fn with_initial_step(mut self, initial_step: Option<f64>) -> Self {
+        self.initial_step = initial_step;
+        self
+    }
 }
 
 impl Default for IntegratorConfig {

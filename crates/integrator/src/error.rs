@@ -5,6 +5,7 @@ use thiserror::Error;
 
 /// Why an integration stopped before the end of its schedule.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum IntegratorError {
     /// The step budget `max_steps` was used up.
     #[error("step limit reached: {steps} steps (max_steps = {max_steps}) at t = {t} of {t_end}")]

@@ -114,6 +114,7 @@ impl AdaptiveScheme {
 ///
 /// [`AdaptiveOptions::new`] gives Hairer's defaults for each scheme.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct AdaptiveOptions {
     /// Relative tolerance (`> 10 eps`, Hairer's lower limit).
     pub rtol: f64,
@@ -137,6 +138,78 @@ pub struct AdaptiveOptions {
     pub max_steps: usize,
     /// The first trial step (`None`: Hairer's automatic choice `hinit`).
     pub initial_step: Option<f64>,
+}
+
+impl AdaptiveOptions {
+    /// Sets [`rtol`](Self::rtol).
+    #[must_use]
+    pub fn with_rtol(mut self, rtol: f64) -> Self {
+        self.rtol = rtol;
+        self
+    }
+
+    /// Sets [`atol`](Self::atol).
+    #[must_use]
+    pub fn with_atol(mut self, atol: f64) -> Self {
+        self.atol = atol;
+        self
+    }
+
+    /// Sets [`safety`](Self::safety).
+    #[must_use]
+    pub fn with_safety(mut self, safety: f64) -> Self {
+        self.safety = safety;
+        self
+    }
+
+    /// Sets [`facmin`](Self::facmin).
+    #[must_use]
+    pub fn with_facmin(mut self, facmin: f64) -> Self {
+        self.facmin = facmin;
+        self
+    }
+
+    /// Sets [`facmax`](Self::facmax).
+    #[must_use]
+    pub fn with_facmax(mut self, facmax: f64) -> Self {
+        self.facmax = facmax;
+        self
+    }
+
+    /// Sets [`beta`](Self::beta).
+    #[must_use]
+    pub fn with_beta(mut self, beta: f64) -> Self {
+        self.beta = beta;
+        self
+    }
+
+    /// Sets [`max_step`](Self::max_step).
+    #[must_use]
+    pub fn with_max_step(mut self, max_step: f64) -> Self {
+        self.max_step = max_step;
+        self
+    }
+
+    /// Sets [`min_step`](Self::min_step).
+    #[must_use]
+    pub fn with_min_step(mut self, min_step: f64) -> Self {
+        self.min_step = min_step;
+        self
+    }
+
+    /// Sets [`max_steps`](Self::max_steps).
+    #[must_use]
+    pub fn with_max_steps(mut self, max_steps: usize) -> Self {
+        self.max_steps = max_steps;
+        self
+    }
+
+    /// Sets [`initial_step`](Self::initial_step).
+    #[must_use]
+    pub fn with_initial_step(mut self, initial_step: Option<f64>) -> Self {
+        self.initial_step = initial_step;
+        self
+    }
 }
 
 impl AdaptiveOptions {

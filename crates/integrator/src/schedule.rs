@@ -576,8 +576,7 @@ pub fn rolling_sphere_rkmk4_step<M: Surface>(
     q: &SVector<f64, 18>,
     h: f64,
 ) -> SVector<f64, 18> {
-    let mut f =
-        |_t: f64, z: &SVector<f64, 9>, r: &Matrix3<f64>| system.group_velocity(z, r, u);
+    let mut f = |_t: f64, z: &SVector<f64, 9>, r: &Matrix3<f64>| system.group_velocity(z, r, u);
     let (z, r) = rolling_sphere::split(q);
     let (z, r) = rkmk4_step(&mut f, t, &z, &r, h);
     rolling_sphere::join(&z, &r)
@@ -596,7 +595,7 @@ pub fn rolling_sphere_rkmk4_step<M: Surface>(
 /// use approx::assert_relative_eq;
 /// let ball = RollingSphere::new(Plane::horizontal(), 0.5).unwrap();
 /// let q0 = RollingSphereState::with_default_frame(ball.surface(), Vector3::zeros(), Matrix3::identity()).to_vector();
-/// let config = IntegratorConfig { method: Method::Rkmk4 { dt: 0.01 }, project: false, ..IntegratorConfig::default() };
+/// let config = IntegratorConfig::default().with_method(Method::Rkmk4 { dt: 0.01 }).with_project(false);
 /// let traj = simulate_rolling_sphere(&ball, &q0, &[Segment::new(3.0, Vector2::new(1.0, -0.5))], &config, None)?;
 /// assert!(traj.max_residuals.rotation.unwrap() < 1e-13); // R stays in SO(3)
 /// # Ok::<(), chaplygin_integrator::IntegratorError>(())

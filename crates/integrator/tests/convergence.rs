@@ -37,13 +37,11 @@ fn slope(points: &[(f64, f64)]) -> f64 {
 /// the methods' own.
 fn reference() -> SVector<f64, 6> {
     let (knife, q0, u) = setup();
-    let config = IntegratorConfig {
-        method: Method::Dop853,
-        rtol: 1e-13,
-        atol: 1e-13,
-        project: false,
-        ..IntegratorConfig::default()
-    };
+    let config = IntegratorConfig::default()
+        .with_method(Method::Dop853)
+        .with_rtol(1e-13)
+        .with_atol(1e-13)
+        .with_project(false);
     simulate(&knife, &q0, &[Segment::new(T, u)], &config, None)
         .unwrap()
         .final_state
@@ -56,11 +54,9 @@ fn rk4_has_order_4_on_the_torus() {
     let points: Vec<_> = [0.2, 0.1, 0.05, 0.025]
         .iter()
         .map(|&dt| {
-            let config = IntegratorConfig {
-                method: Method::Rk4 { dt },
-                project: false,
-                ..IntegratorConfig::default()
-            };
+            let config = IntegratorConfig::default()
+                .with_method(Method::Rk4 { dt })
+                .with_project(false);
             let traj = simulate(&knife, &q0, &[Segment::new(T, u)], &config, None).unwrap();
             (dt, (traj.final_state - reference).amax())
         })

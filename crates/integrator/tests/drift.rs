@@ -31,10 +31,7 @@ fn run(
 #[test]
 fn projection_keeps_every_residual_below_1e_12() {
     for method in [Method::Dop853, Method::Dopri5, Method::Rk4 { dt: 0.01 }] {
-        let config = IntegratorConfig {
-            method,
-            ..IntegratorConfig::default()
-        };
+        let config = IntegratorConfig::default().with_method(method);
         let traj = run(&config, 1000.0).unwrap();
         let m = traj.max_residuals;
         // The brief's bound. Newton projection leaves |phi| at a few ulps of |x|^2 ~ 50
@@ -61,20 +58,15 @@ fn plain_rk4_drifts_off_q() {
     // the local errors grow exponentially (measured: x10 every ~25 time units with
     // DOP853 at 1e-12) until the field blows up near the torus axis.
     let projected = run(
-        &IntegratorConfig {
-            method: Method::Rk4 { dt: 0.01 },
-            ..IntegratorConfig::default()
-        },
+        &IntegratorConfig::default().with_method(Method::Rk4 { dt: 0.01 }),
         100.0,
     )
     .unwrap()
     .max_residuals
     .max();
-    let plain_config = IntegratorConfig {
-        method: Method::Rk4 { dt: 0.01 },
-        project: false,
-        ..IntegratorConfig::default()
-    };
+    let plain_config = IntegratorConfig::default()
+        .with_method(Method::Rk4 { dt: 0.01 })
+        .with_project(false);
     let plain = run(&plain_config, 100.0).unwrap().max_residuals.max();
     println!("T = 100: projected {projected:e}, plain {plain:e}");
     // Over T = 100 plain RK4 is already 10^4 times further off Q than projected RK4
@@ -100,10 +92,7 @@ fn dop853_without_projection_drifts_more_than_with() {
         &knife,
         &q0,
         &segments,
-        &IntegratorConfig {
-            project: false,
-            ..IntegratorConfig::default()
-        },
+        &IntegratorConfig::default().with_project(false),
         None,
     )
     .unwrap();
@@ -131,11 +120,9 @@ fn the_unit_normal_extension_keeps_an_unprojected_run_near_q() {
     let unit = KnifeEdge::new(UnitNormal(knife.surface().clone()));
     let controls = [Segment::new(1000.0, Vector2::new(1.0, 0.3))];
     for (method, bound) in [(Method::Dop853, 1e-7), (Method::Rk4 { dt: 0.01 }, 1e-5)] {
-        let config = IntegratorConfig {
-            method,
-            project: false,
-            ..IntegratorConfig::default()
-        };
+        let config = IntegratorConfig::default()
+            .with_method(method)
+            .with_project(false);
         let closed = simulate(&knife, &q0, &controls, &config, Some(10.0));
         assert!(
             closed

@@ -77,58 +77,15 @@ fn non_finite_initial_state() {
 fn invalid_config_values() {
     let base = IntegratorConfig::default();
     for (config, setting) in [
-        (IntegratorConfig { rtol: 0.0, ..base }, "rtol"),
-        (
-            IntegratorConfig {
-                rtol: f64::NAN,
-                ..base
-            },
-            "rtol",
-        ),
-        (IntegratorConfig { atol: -1.0, ..base }, "atol"),
-        (
-            IntegratorConfig {
-                max_steps: 0,
-                ..base
-            },
-            "max_steps",
-        ),
-        (
-            IntegratorConfig {
-                min_step: f64::NAN,
-                ..base
-            },
-            "min_step",
-        ),
-        (
-            IntegratorConfig {
-                initial_step: Some(-0.1),
-                ..base
-            },
-            "initial_step",
-        ),
-        (
-            IntegratorConfig {
-                method: Method::Rk4 { dt: 0.0 },
-                ..base
-            },
-            "dt",
-        ),
-        (
-            IntegratorConfig {
-                method: Method::Rk4 { dt: f64::INFINITY },
-                ..base
-            },
-            "dt",
-        ),
-        (
-            IntegratorConfig {
-                method: Method::Dopri5,
-                atol: 0.0,
-                ..base
-            },
-            "atol",
-        ),
+        (base.with_rtol(0.0), "rtol"),
+        (base.with_rtol(f64::NAN), "rtol"),
+        (base.with_atol(-1.0), "atol"),
+        (base.with_max_steps(0), "max_steps"),
+        (base.with_min_step(f64::NAN), "min_step"),
+        (base.with_initial_step(Some(-0.1)), "initial_step"),
+        (base.with_method(Method::Rk4 { dt: 0.0 }), "dt"),
+        (base.with_method(Method::Rk4 { dt: f64::INFINITY }), "dt"),
+        (base.with_method(Method::Dopri5).with_atol(0.0), "atol"),
     ] {
         match run(&[seg(1.0, 1.0, 0.0)], &config) {
             Err(IntegratorError::InvalidConfig { setting: s, .. }) => assert_eq!(s, setting),
@@ -148,10 +105,7 @@ fn invalid_config_values() {
             "{dt}: {err}"
         );
     }
-    let rkmk = IntegratorConfig {
-        method: Method::Rkmk4 { dt: -1.0 },
-        ..base
-    };
+    let rkmk = base.with_method(Method::Rkmk4 { dt: -1.0 });
     let ball = RollingSphere::new(Plane::horizontal(), 1.0).unwrap();
     let q = RollingSphereState::with_default_frame(
         ball.surface(),
@@ -169,11 +123,9 @@ fn invalid_config_values() {
 #[test]
 fn max_steps_stops_every_method() {
     for method in [Method::Rk4 { dt: 0.01 }, Method::Dopri5, Method::Dop853] {
-        let config = IntegratorConfig {
-            method,
-            max_steps: 5,
-            ..IntegratorConfig::default()
-        };
+        let config = IntegratorConfig::default()
+            .with_method(method)
+            .with_max_steps(5);
         match run(&[seg(10.0, 1.0, 2.0)], &config) {
             Err(IntegratorError::MaxSteps {
                 steps: 5,
@@ -187,11 +139,9 @@ fn max_steps_stops_every_method() {
         }
     }
     // The budget covers the whole schedule, not each segment.
-    let config = IntegratorConfig {
-        method: Method::Rk4 { dt: 0.1 },
-        max_steps: 15,
-        ..IntegratorConfig::default()
-    };
+    let config = IntegratorConfig::default()
+        .with_method(Method::Rk4 { dt: 0.1 })
+        .with_max_steps(15);
     assert!(run(&[seg(1.0, 1.0, 0.0)], &config).is_ok());
     assert!(matches!(
         run(&[seg(1.0, 1.0, 0.0), seg(1.0, 1.0, 0.0)], &config),
@@ -233,10 +183,7 @@ fn non_finite_field() {
         heading: Vector3::x(),
     }
     .to_vector();
-    let config = IntegratorConfig {
-        project: false,
-        ..IntegratorConfig::default()
-    };
+    let config = IntegratorConfig::default().with_project(false);
     let err = simulate(&knife, &q, &[seg(1.0, 1.0, 0.0)], &config, None).unwrap_err();
     assert!(
         matches!(err, IntegratorError::NonFinite { t: 0.0, .. }),
@@ -263,10 +210,7 @@ fn non_finite_field() {
 
 #[test]
 fn method_not_applicable() {
-    let config = IntegratorConfig {
-        method: Method::Rkmk4 { dt: 0.1 },
-        ..IntegratorConfig::default()
-    };
+    let config = IntegratorConfig::default().with_method(Method::Rkmk4 { dt: 0.1 });
     assert!(matches!(
         run(&[seg(1.0, 1.0, 0.0)], &config),
         Err(IntegratorError::MethodNotApplicable {
@@ -274,10 +218,7 @@ fn method_not_applicable() {
             ..
         })
     ));
-    let config = IntegratorConfig {
-        method: Method::Exact,
-        ..IntegratorConfig::default()
-    };
+    let config = IntegratorConfig::default().with_method(Method::Exact);
     let ball = RollingSphere::new(Plane::horizontal(), 1.0).unwrap();
     let q = RollingSphereState::with_default_frame(
         ball.surface(),

@@ -18,22 +18,13 @@ use nalgebra::{SVector, Vector2, Vector3};
 /// DOP853 and DOPRI5 at 1e-13 have global errors ~1e-12 (1e-10 allowed); RK4 at
 /// dt = 1e-3 has C dt^4 T ~ 1e-12 (1e-10 allowed); with and without projection.
 fn methods() -> Vec<(IntegratorConfig, f64)> {
-    let base = IntegratorConfig {
-        rtol: 1e-13,
-        atol: 1e-13,
-        ..IntegratorConfig::default()
-    };
+    let base = IntegratorConfig::default()
+        .with_rtol(1e-13)
+        .with_atol(1e-13);
     let mut out = Vec::new();
     for project in [true, false] {
         for method in [Method::Dop853, Method::Dopri5, Method::Rk4 { dt: 1e-3 }] {
-            out.push((
-                IntegratorConfig {
-                    method,
-                    project,
-                    ..base
-                },
-                1e-10,
-            ));
+            out.push((base.with_method(method).with_project(project), 1e-10));
         }
     }
     out
@@ -176,10 +167,7 @@ fn exact_is_not_applicable_where_there_is_no_closed_form() {
         "{err}"
     );
     // `Method::Exact` through `simulate` points to `simulate_exact`.
-    let config = IntegratorConfig {
-        method: Method::Exact,
-        ..IntegratorConfig::default()
-    };
+    let config = IntegratorConfig::default().with_method(Method::Exact);
     let err = simulate(
         &disk,
         &q0,

@@ -25,11 +25,9 @@ fn attitude0() -> Matrix3<f64> {
 }
 
 fn rkmk(dt: f64) -> IntegratorConfig {
-    IntegratorConfig {
-        method: Method::Rkmk4 { dt },
-        project: false,
-        ..IntegratorConfig::default()
-    }
+    IntegratorConfig::default()
+        .with_method(Method::Rkmk4 { dt })
+        .with_project(false)
 }
 
 fn assert_samples_close(a: &Trajectory<18>, b: &Trajectory<18>, tol: f64, label: &str) {
@@ -103,11 +101,9 @@ fn rkmk4_keeps_the_attitude_in_so3_where_rk4_does_not() {
         &ball,
         &q0,
         &long,
-        &IntegratorConfig {
-            method: Method::Rk4 { dt: 0.01 },
-            project: false,
-            ..IntegratorConfig::default()
-        },
+        &IntegratorConfig::default()
+            .with_method(Method::Rk4 { dt: 0.01 })
+            .with_project(false),
         None,
     )
     .unwrap();
@@ -162,10 +158,7 @@ fn rolls_on_an_ellipsoid_without_slip_or_twist() {
         ("dop853", IntegratorConfig::default()),
         (
             "rkmk4",
-            IntegratorConfig {
-                method: Method::Rkmk4 { dt: 1e-3 },
-                ..IntegratorConfig::default()
-            },
+            IntegratorConfig::default().with_method(Method::Rkmk4 { dt: 1e-3 }),
         ),
     ] {
         let traj = simulate_rolling_sphere(&ball, &q0, &schedule(), &config, Some(1e-3)).unwrap();

@@ -46,11 +46,9 @@ fn switching_times() -> Vec<f64> {
 fn every_method_lands_on_the_switching_times() {
     let exact = simulate_exact(&knife(), &q0(), &segments(), None).unwrap();
     for method in [Method::Rk4 { dt: 0.05 }, Method::Dopri5, Method::Dop853] {
-        let config = IntegratorConfig {
-            method,
-            project: false,
-            ..IntegratorConfig::default()
-        };
+        let config = IntegratorConfig::default()
+            .with_method(method)
+            .with_project(false);
         let traj = simulate(&knife(), &q0(), &segments(), &config, None).unwrap();
         assert_eq!(traj.segment_ends.len(), 5);
         assert_eq!(traj.segment_ends.last(), Some(&traj.final_state));
@@ -72,10 +70,7 @@ fn every_method_lands_on_the_switching_times() {
 #[test]
 fn samples_cover_the_grid_and_every_segment_end() {
     for method in [Method::Rk4 { dt: 0.01 }, Method::Dopri5, Method::Dop853] {
-        let config = IntegratorConfig {
-            method,
-            ..IntegratorConfig::default()
-        };
+        let config = IntegratorConfig::default().with_method(method);
         let traj = simulate(&knife(), &q0(), &segments(), &config, Some(0.1)).unwrap();
         let times: Vec<f64> = traj.samples.iter().map(|s| s.t).collect();
         assert_eq!(times.first(), Some(&0.0));
@@ -105,20 +100,14 @@ fn samples_cover_the_grid_and_every_segment_end() {
 
 #[test]
 fn counters_add_up() {
-    let config = IntegratorConfig {
-        project: false,
-        ..IntegratorConfig::default()
-    };
+    let config = IntegratorConfig::default().with_project(false);
     let traj = simulate(&knife(), &q0(), &segments(), &config, None).unwrap();
     // DOP853: 12 evaluations per accepted or rejected trial step (11 new stages + FSAL on
     // acceptance), plus per non-empty segment 1 initial evaluation and 1 for hinit.
     assert!(traj.steps >= 4);
     let lower = 11 * (traj.steps + traj.rejected_steps) + traj.steps + 2 * 4;
     assert_eq!(traj.evaluations, lower);
-    let rk4 = IntegratorConfig {
-        method: Method::Rk4 { dt: 0.25 },
-        ..config
-    };
+    let rk4 = config.with_method(Method::Rk4 { dt: 0.25 });
     let traj = simulate(&knife(), &q0(), &segments(), &rk4, None).unwrap();
     // ceil(0.3333/0.25) + ceil(0.679/0.25) + 0 + ceil(1.6877/0.25) + ceil(0.4/0.25)
     assert_eq!(traj.steps, 2 + 3 + 7 + 2);

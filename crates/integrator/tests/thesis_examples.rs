@@ -23,29 +23,14 @@ const TOL: f64 = 1e-10;
 type Pose = (Vector3<f64>, Vector3<f64>, Vector3<f64>);
 
 fn configs() -> Vec<IntegratorConfig> {
-    let base = IntegratorConfig {
-        rtol: 1e-13,
-        atol: 1e-13,
-        ..IntegratorConfig::default()
-    };
+    let base = IntegratorConfig::default()
+        .with_rtol(1e-13)
+        .with_atol(1e-13);
     vec![
-        IntegratorConfig {
-            method: Method::Dop853,
-            ..base
-        },
-        IntegratorConfig {
-            method: Method::Dop853,
-            project: false,
-            ..base
-        },
-        IntegratorConfig {
-            method: Method::Dopri5,
-            ..base
-        },
-        IntegratorConfig {
-            method: Method::Rk4 { dt: 1e-3 },
-            ..base
-        },
+        base.with_method(Method::Dop853),
+        base.with_method(Method::Dop853).with_project(false),
+        base.with_method(Method::Dopri5),
+        base.with_method(Method::Rk4 { dt: 1e-3 }),
     ]
 }
 

@@ -221,10 +221,7 @@ fn geodesic_field<M: Surface>(surface: &M, y: &SVector<f64, 6>) -> SVector<f64, 
 /// (general-2: plans at scale `1e-3` missed their goals by up to `5e-7`).
 fn adaptive(tolerance: f64, length: f64, max_steps: usize) -> AdaptiveOptions {
     let atol = tolerance * length.min(1.0);
-    AdaptiveOptions {
-        max_steps,
-        ..AdaptiveOptions::new(AdaptiveScheme::Dop853, tolerance, atol)
-    }
+    AdaptiveOptions::new(AdaptiveScheme::Dop853, tolerance, atol).with_max_steps(max_steps)
 }
 
 /// The point and unit heading reached by the geodesic from `x` with heading `heading`

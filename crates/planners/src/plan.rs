@@ -174,13 +174,11 @@ pub enum VerifyMode {
 /// integration error of a 14-segment plan stays below 1e-10, the margin under the 1e-9
 /// goal tolerance.
 pub fn default_integrator() -> IntegratorConfig {
-    IntegratorConfig {
-        method: Method::Dop853,
-        rtol: 1e-13,
-        atol: 1e-13,
-        project: true,
-        ..IntegratorConfig::default()
-    }
+    IntegratorConfig::default()
+        .with_method(Method::Dop853)
+        .with_rtol(1e-13)
+        .with_atol(1e-13)
+        .with_project(true)
 }
 
 /// Options common to all planners.

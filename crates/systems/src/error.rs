@@ -40,6 +40,7 @@ impl std::fmt::Display for Constraint {
 
 /// What can go wrong in the systems layer.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum SystemError {
     /// A state is off its configuration manifold by more than the tolerance.
     #[error(

@@ -8,7 +8,7 @@ use crate::Violation;
 use arbitrary::{Arbitrary, Unstructured};
 use chaplygin_geometry::project::project_to_tangent;
 use chaplygin_geometry::{Ellipsoid, FormulaSurface, Hyperboloid, Surface, Torus, s2, so3};
-use chaplygin_integrator::{IntegratorConfig, IntegratorError};
+use chaplygin_integrator::IntegratorError;
 use chaplygin_planners::request::{
     ControlValue, PlanResponse, StateSpec, SystemSpec, plan_on_surface,
 };
@@ -338,10 +338,7 @@ fn decoded(input: &GeneralInput) -> Result<(Result<Outcome, Violation>, String),
     };
     let options = PlanOptions {
         project_onto_manifold: input.project,
-        verify: VerifyMode::Integrate(IntegratorConfig {
-            max_steps: VERIFY_MAX_STEPS,
-            ..default_integrator()
-        }),
+        verify: VerifyMode::Integrate(default_integrator().with_max_steps(VERIFY_MAX_STEPS)),
         ..PlanOptions::default()
     };
     let mut general = GeneralOptions::default();
