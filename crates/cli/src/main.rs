@@ -1,169 +1,138 @@
-//! The `chaplygin` command-line tool: a thin dispatcher over its subcommands.
+//! The `chaplygin` command: argument parsing and I/O over `chaplygin-api` (the requests,
+//! the runs and their responses) and `chaplygin-plot` (the figures).
+//!
+//! Exit status: 0 on success, 1 for a bad request or a failed run (one line on standard
+//! error naming the field and the value), 2 for a bad command line.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
-use chaplygin_cli::CliError;
-use std::io::Write;
+use chaplygin_api::brackets::{self, Which};
+use chaplygin_api::{ApiError, Request, plan, simulate};
+use chaplygin_plot::{PlotError, RunPlot, Samples};
+use clap::{CommandFactory, Parser, Subcommand};
+use serde::Serialize;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-const HELP: &str = "\
-chaplygin: nonholonomic systems (knife edge, rolling disk, rolling sphere) on surfaces
+const EXAMPLES: &str = "\
+Examples:
+  chaplygin simulate examples/knife_edge_torus.json --plot run.svg
+  chaplygin plan examples/plan_rolling_sphere_sphere.json --pretty
+  chaplygin brackets SPEC.json --depth 3 --at x=0.3,y=-0.1
+  chaplygin stlc SPEC.json --depth 3
+  chaplygin completions bash > /etc/bash_completion.d/chaplygin
 
-Usage:
-  chaplygin simulate [--pretty] REQUEST.json   integrate a request, print the response JSON
-  chaplygin simulate [--pretty] -              read the request from standard input
-  chaplygin simulate ... --plot OUT.svg        also draw position, directions, controls
-                                               and the path (OUT.png: a PNG)
-  chaplygin plan [--pretty] REQUEST.json | -   plan from start to goal, print the plan JSON
-  chaplygin plan ... --plot OUT.svg            also draw the integrated plan, goal marked
-  chaplygin brackets SPEC.json [--depth K] [--at name=value,...] [--json]
-                                               Lie brackets, and their rank at a point
-  chaplygin stlc SPEC.json [--depth K] [--at name=value,...] [--json]
-                                               Sussmann's check at the equilibrium
-  chaplygin help [simulate|plan|brackets|stlc] this text, or a command's format
-  chaplygin --version
+Exit status: 0 on success, 1 for a bad request or a failed run (one line on standard
+error naming the field and the value), 2 for a bad command line.";
 
-Exit status: 0 on success, 1 for a bad request or a failed integration (one line on
-standard error naming the field and the value), 2 for a bad command line.
-";
-
-const SIMULATE_HELP: &str = "\
-chaplygin simulate [--pretty] [--plot OUT.svg|OUT.png] REQUEST.json | -
-
---plot FILE: also draw the run into FILE (SVG, or PNG if it ends in .png): the
-position x, the direction vectors gamma and sigma, the controls against time (for the
-disk also its rates omega_r, omega_s), and the path of the contact point: in the plane,
-or in 3D on a wire-frame of the surface with the start, the end and the switching points
-marked (the rolling sphere's body axes b1, b2, b3 at each). Without \"sample_dt\" the plot
-samples the run 600 times; the response is unchanged.
-
-Request (JSON object; unknown fields are refused):
-  \"system\":   \"knife_edge\" | \"rolling_disk\" | \"rolling_sphere\"
-  \"surface\":  {\"type\": \"plane\", \"point\"?: [..], \"normal\"?: [..]}
-            | {\"type\": \"sphere\", \"radius\": R, \"center\"?: [..]}
-            | {\"type\": \"hyperboloid\", \"waist\"?: a}          (default a = 1)
-            | {\"type\": \"torus\", \"major_radius\": R, \"minor_radius\": r}   (0 < r < R)
-            | {\"type\": \"ellipsoid\", \"semi_axes\": [a, b, c]}
-            | {\"type\": \"cylinder\", \"radius\": r}
-  \"disk_radius\": r                                 (rolling_disk only, required)
-  \"ball_radius\": r                                 (rolling_sphere only, required)
-  \"start\":    knife_edge:     {\"x\": [..], \"heading\": [..]}
-              rolling_disk:   {\"x\", \"heading\", \"roll_rate\", \"steer_rate\"}
-              rolling_sphere: {\"x\", \"attitude\": [[R11,R12,R13],[..],[..]] (rows),
-                               \"frame\"?: {\"gamma\": [..], \"sigma\": [..]}}
-            on Q to 1e-9 (x on the surface, unit tangent heading/frame, R in SO(3),
-            gamma x sigma = n)
-  \"segments\": [{\"duration\": T >= 0, \"controls\": {..}}, ..]  (at least one)
-              knife_edge:     {\"speed\": V, \"turn_rate\": omega}
-              rolling_disk:   {\"roll_accel\": u1, \"steer_accel\": u2}
-              rolling_sphere: {\"omega1\": w1, \"omega2\": w2}
-                            | {\"axis\": [..] (unit, tangent at the segment start), \"rate\": w}
-  \"sample_dt\"?: dt      samples every dt plus every segment end
-  \"integrator\"?: {\"method\"?: \"dop853\" (default) | \"dopri5\" | \"rk4\" | \"exact\" | \"rkmk4\",
-                  \"rtol\"?: 1e-12, \"atol\"?: 1e-12, \"dt\"?: 1e-3 (rk4, rkmk4),
-                  \"project\"?: true, \"max_steps\"?: 10000000}
-              exact: plane and sphere only; rkmk4: rolling_sphere only
-
-Response: {\"final\", \"segment_ends\", \"trajectory\": [{\"t\", ..state}], \"residuals\",
-           \"max_residuals\", \"steps\", \"rejected_steps\", \"evaluations\"}
-See docs/simulate.md for the full description.
-";
-
-/// What the command line asks for.
-enum Command {
-    Help(&'static str),
-    Version,
-    Simulate {
-        input: String,
-        pretty: bool,
-        plot: Option<String>,
-    },
-    Plan {
-        input: String,
-        pretty: bool,
-        plot: Option<String>,
-    },
-    Lie(chaplygin_cli::brackets::Which, Vec<String>),
+/// chaplygin: nonholonomic systems (knife edge, rolling disk, rolling sphere) on surfaces.
+#[derive(Debug, Parser)]
+#[command(name = "chaplygin", version, after_help = EXAMPLES)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
 }
 
-fn parse_args(args: &[String]) -> Result<Command, CliError> {
-    let Some((sub, rest)) = args.split_first() else {
-        return Ok(Command::Help(HELP));
-    };
-    match sub.as_str() {
-        "-h" | "--help" => Ok(Command::Help(HELP)),
-        "help" => match rest.first().map(String::as_str) {
-            None => Ok(Command::Help(HELP)),
-            Some("simulate") => Ok(Command::Help(SIMULATE_HELP)),
-            Some("plan") => Ok(Command::Help(chaplygin_cli::plan::HELP)),
-            Some("brackets" | "stlc") => Ok(Command::Help(chaplygin_cli::brackets::HELP)),
-            Some(other) => Err(CliError::Usage(format!("no help for `{other}`"))),
-        },
-        "-V" | "--version" => Ok(Command::Version),
-        "simulate" => {
-            let mut pretty = false;
-            let mut input = None;
-            let mut plot = None;
-            let mut args = rest.iter();
-            while let Some(arg) = args.next() {
-                match arg.as_str() {
-                    "-h" | "--help" => return Ok(Command::Help(SIMULATE_HELP)),
-                    "--pretty" => pretty = true,
-                    "--plot" => {
-                        let out = args.next().ok_or_else(|| {
-                            CliError::Usage("simulate: --plot needs a file name (OUT.svg)".into())
-                        })?;
-                        if plot.replace(out.clone()).is_some() {
-                            return Err(CliError::Usage("simulate: give --plot once".into()));
-                        }
-                    }
-                    flag if flag.starts_with("--") => {
-                        return Err(CliError::Usage(format!(
-                            "simulate: unknown option `{flag}`"
-                        )));
-                    }
-                    path => {
-                        if input.replace(path.to_owned()).is_some() {
-                            return Err(CliError::Usage(
-                                "simulate: give exactly one REQUEST.json (or -)".to_owned(),
-                            ));
-                        }
-                    }
-                }
-            }
-            let input = input.ok_or_else(|| {
-                CliError::Usage("simulate: missing REQUEST.json (or - for standard input)".into())
-            })?;
-            Ok(Command::Simulate {
-                input,
-                pretty,
-                plot,
-            })
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Integrate a request and print the response JSON.
+    #[command(after_help = simulate::FORMAT)]
+    Simulate(RunArgs),
+    /// Plan a motion from "start" to "goal", verify it by integration, print the plan JSON.
+    ///
+    /// Planners: the dissertation's (corrected, see docs/planners.md) where it has one,
+    /// otherwise the geodesic planner, which plans on any surface (turn, geodesic, turn
+    /// for the knife edge and the disk; eleven rolls with solved rates for the ball).
+    #[command(after_help = plan::FORMAT)]
+    Plan(RunArgs),
+    /// Lie brackets of a system up to a depth, and their rank at a point.
+    #[command(after_help = brackets::FORMAT)]
+    Brackets(LieArgs),
+    /// Sussmann's sufficient condition for small-time local controllability at the
+    /// equilibrium.
+    #[command(after_help = brackets::FORMAT)]
+    Stlc(LieArgs),
+    /// Print a shell completion script.
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+}
+
+#[derive(Debug, clap::Args)]
+struct RunArgs {
+    /// The request: a JSON file, or `-` for standard input.
+    #[arg(value_name = "REQUEST.json")]
+    request: String,
+    /// Indent the response JSON.
+    #[arg(long)]
+    pretty: bool,
+    /// Also draw the run into FILE (SVG, or PNG if it ends in .png): the position x, the
+    /// direction vectors gamma and sigma, the controls against time (for the disk also
+    /// its rates), and the path of the contact point in the plane or on a wire-frame of
+    /// the surface, with the start, the end (a plan: the goal) and the switching points
+    /// marked. Without "sample_dt" the figure samples the run 600 times; the response
+    /// is unchanged.
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+struct LieArgs {
+    /// The spec: a system file or a built-in system request, or `-` for standard input.
+    #[arg(value_name = "SPEC.json")]
+    spec: String,
+    #[command(flatten)]
+    options: brackets::Options,
+}
+
+/// Why a command failed.
+#[derive(Debug, thiserror::Error)]
+enum Failure {
+    /// The request or an option does not fit.
+    #[error(transparent)]
+    Api(#[from] ApiError),
+    /// The input could not be read.
+    #[error("cannot read the request from {source_name}: {message}")]
+    Read {
+        source_name: String,
+        message: String,
+    },
+    /// The figure could not be drawn or written.
+    #[error("--plot: {0}")]
+    Plot(#[from] PlotError),
+    /// The response could not be written.
+    #[error("cannot write the response: {0}")]
+    Output(String),
+}
+
+impl Failure {
+    fn exit_code(&self) -> u8 {
+        match self {
+            Self::Api(ApiError::Option { .. }) => 2,
+            _ => 1,
         }
-        "plan" => Ok(match chaplygin_cli::plan::parse_args(rest)? {
-            chaplygin_cli::plan::Args::Help => Command::Help(chaplygin_cli::plan::HELP),
-            chaplygin_cli::plan::Args::Run {
-                input,
-                pretty,
-                plot,
-            } => Command::Plan {
-                input,
-                pretty,
-                plot,
-            },
-        }),
-        "brackets" => Ok(Command::Lie(
-            chaplygin_cli::brackets::Which::Brackets,
-            rest.to_vec(),
-        )),
-        "stlc" => Ok(Command::Lie(
-            chaplygin_cli::brackets::Which::Stlc,
-            rest.to_vec(),
-        )),
-        other => Err(CliError::Usage(format!("unknown command `{other}`"))),
     }
 }
 
-fn print(text: &str) -> Result<(), CliError> {
+/// The text at `input`: a file, or standard input for `-`.
+fn read_input(input: &str) -> Result<String, Failure> {
+    let read = |r: std::io::Result<String>, source_name: &str| {
+        r.map_err(|e| Failure::Read {
+            source_name: source_name.to_owned(),
+            message: e.to_string(),
+        })
+    };
+    if input == "-" {
+        let mut text = String::new();
+        let r = std::io::stdin().read_to_string(&mut text).map(|_| text);
+        read(r, "standard input")
+    } else {
+        read(std::fs::read_to_string(input), input)
+    }
+}
+
+fn print(text: &str) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
     out.write_all(text.as_bytes())
         .and_then(|()| {
@@ -177,42 +146,133 @@ fn print(text: &str) -> Result<(), CliError> {
         .or_else(|e| match e.kind() {
             // The reader went away (`| head`): nothing more to say.
             std::io::ErrorKind::BrokenPipe => Ok(()),
-            _ => Err(CliError::Output(e.to_string())),
+            _ => Err(Failure::Output(e.to_string())),
         })
 }
 
-fn run(args: &[String]) -> Result<(), CliError> {
-    match parse_args(args)? {
-        Command::Help(text) => print(text),
-        Command::Version => print(concat!("chaplygin ", env!("CARGO_PKG_VERSION"))),
-        Command::Simulate {
-            input,
-            pretty,
-            plot,
-        } => print(&chaplygin_cli::simulate::command_with_plot(
-            &input,
-            pretty,
-            plot.as_deref().map(std::path::Path::new),
-        )?),
-        Command::Plan {
-            input,
-            pretty,
-            plot,
-        } => print(&chaplygin_cli::plan::command_with_plot(
-            &input,
-            pretty,
-            plot.as_deref().map(std::path::Path::new),
-        )?),
-        Command::Lie(which, args) => print(&chaplygin_cli::brackets::command(which, &args)?),
+fn json<T: Serialize>(value: &T, pretty: bool) -> Result<String, Failure> {
+    let text = if pretty {
+        serde_json::to_string_pretty(value)
+    } else {
+        serde_json::to_string(value)
+    };
+    text.map_err(|e| Failure::Output(e.to_string()))
+}
+
+/// Runs `request` with the samples a figure needs and draws it into `path`.
+fn draw(request: &Request, goal: Option<[f64; 3]>, path: &Path) -> Result<(), Failure> {
+    let (run, samples) = simulate::run_with_samples(request)?;
+    let figure = RunPlot {
+        surface: &request.surface,
+        samples: Samples::of(&samples),
+        segments: &run.schedule,
+        goal,
+    }
+    .overview();
+    Ok(chaplygin_plot::write(&figure, path)?)
+}
+
+fn run(command: Command) -> Result<(), Failure> {
+    match command {
+        Command::Simulate(args) => {
+            let request = Request::from_json_text(&read_input(&args.request)?)?;
+            let text = json(&simulate::run(&request)?.response, args.pretty)?;
+            if let Some(path) = &args.plot {
+                draw(&request, None, path)?;
+            }
+            print(&text)
+        }
+        Command::Plan(args) => {
+            let request = plan::Request::from_json_text(&read_input(&args.request)?)?;
+            let out = plan::run(&request)?;
+            let text = json(&out, args.pretty)?;
+            if let Some(path) = &args.plot {
+                let (replay, goal) = plan::replay_request(&request, &out)?;
+                draw(&replay, Some(goal), path)?;
+            }
+            print(&text)
+        }
+        Command::Brackets(args) => lie(Which::Brackets, &args),
+        Command::Stlc(args) => lie(Which::Stlc, &args),
+        Command::Completions { shell } => {
+            let mut out = std::io::stdout().lock();
+            clap_complete::generate(shell, &mut Cli::command(), "chaplygin", &mut out);
+            Ok(())
+        }
     }
 }
 
+/// `brackets` / `stlc`: the text report, or JSON with `--json`.
+fn lie(which: Which, args: &LieArgs) -> Result<(), Failure> {
+    let text = read_input(&args.spec)?;
+    let source = if args.spec == "-" {
+        "standard input"
+    } else {
+        &args.spec
+    };
+    let spec = brackets::load(&text, source)?;
+    let options = &args.options;
+    let out = match which {
+        Which::Brackets => {
+            let report = brackets::brackets(&spec, options)?;
+            if options.json {
+                json(&report, true)?
+            } else {
+                report.to_string()
+            }
+        }
+        Which::Stlc => {
+            let report = brackets::stlc(&spec, options)?;
+            if options.json {
+                json(&report, true)?
+            } else {
+                report.to_string()
+            }
+        }
+    };
+    print(&out)
+}
+
+/// A command-line error as one line: clap's message with its tips, without the usage
+/// block.
+fn usage_line(error: &clap::Error) -> String {
+    let rendered = error.render().to_string();
+    let message: Vec<&str> = rendered
+        .lines()
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    format!("{} (try `chaplygin --help`)", message.join(" "))
+}
+
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match run(&args) {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            return if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                // Help and version go to standard output.
+                let _ = e.print();
+                ExitCode::SUCCESS
+            } else {
+                eprintln!("{}", usage_line(&e));
+                ExitCode::from(2)
+            };
+        }
+    };
+    let Some(command) = cli.command else {
+        let _ = print(&Cli::command().render_help().to_string());
+        return ExitCode::SUCCESS;
+    };
+    match run(command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", e.one_line());
+            let line = match &e {
+                Failure::Api(api) => api.one_line(),
+                other => other.to_string(),
+            };
+            eprintln!("error: {line}");
             ExitCode::from(e.exit_code())
         }
     }

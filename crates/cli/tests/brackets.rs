@@ -200,15 +200,15 @@ fn errors_name_the_field_and_the_position() {
         &["brackets", "-", "--depth", "two"],
         HEISENBERG,
         2,
-        &["--depth two"],
+        &["--depth", "two"],
     );
     refused(
         &["brackets", "-", "--deep", "2"],
         HEISENBERG,
         2,
-        &["unknown option `--deep`"],
+        &["unexpected argument '--deep'", "--depth"],
     );
-    refused(&["stlc"], "", 2, &["missing SPEC.json"]);
+    refused(&["stlc"], "", 2, &["required", "SPEC.json"]);
     let no_eq = r#"{"name": "flat", "state": ["x", "y"], "controls": [["1", "0"]]}"#;
     refused(&["stlc", "-"], no_eq, 1, &["no equilibrium", "--at"]);
     let knife = r#"{"system": "knife_edge", "surface": {"type": "torus", "major_radius": 5, "minor_radius": 2}}"#;

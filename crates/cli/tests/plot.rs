@@ -202,7 +202,7 @@ fn plot_usage_errors() {
     let run = chaplygin(&["simulate", "-", "--plot"], "");
     assert_eq!(run.code, 2, "{}", run.stderr);
     assert!(
-        run.stderr.contains("--plot needs a file name"),
+        run.stderr.contains("a value is required for '--plot"),
         "{}",
         run.stderr
     );
@@ -347,7 +347,7 @@ fn plan_plot_usage_errors() {
     let run = chaplygin(&["plan", "-", "--plot"], "");
     assert_eq!(run.code, 2, "{}", run.stderr);
     assert!(
-        run.stderr.contains("--plot needs a file name"),
+        run.stderr.contains("a value is required for '--plot"),
         "{}",
         run.stderr
     );

@@ -155,20 +155,34 @@ fn check_response(target: &'static str, input: &str, out: &str) -> Result<(), Vi
     Ok(())
 }
 
-/// An error is one non-empty line with exit code 1 or 2.
+/// An error is one non-empty line.
 fn check_error(
     target: &'static str,
     input: &str,
-    e: &chaplygin_cli::CliError,
+    e: &chaplygin_api::ApiError,
 ) -> Result<(), Violation> {
     let line = e.one_line();
-    if line.is_empty() || line.contains(['\n', '\r']) || !matches!(e.exit_code(), 1 | 2) {
+    if line.is_empty() || line.contains(['\n', '\r']) {
         return Err(Violation::new(
             target,
-            format!("bad error {line:?} (exit {}) for {input:?}", e.exit_code()),
+            format!("bad error {line:?} for {input:?}"),
         ));
     }
     Ok(())
+}
+
+/// A typed response, serialised as the command line prints it.
+fn response_text<T: serde::Serialize>(
+    target: &'static str,
+    input: &str,
+    out: &T,
+) -> Result<String, Violation> {
+    serde_json::to_string(out).map_err(|e| {
+        Violation::new(
+            target,
+            format!("response cannot be serialised ({e}) for {input:?}"),
+        )
+    })
 }
 
 /// `chaplygin simulate`: the request parser, then (for a valid request) the run with the
@@ -179,14 +193,14 @@ pub fn simulate_request(data: &[u8]) -> Result<(), Violation> {
     let Some(text) = text(data) else {
         return Ok(());
     };
-    let mut request = match chaplygin_cli::Request::from_json_text(text) {
+    let mut request = match chaplygin_api::Request::from_json_text(text) {
         Ok(r) => r,
         Err(e) => return check_error(T, text, &e),
     };
     let config = &mut request.integrator.config;
     config.max_steps = config.max_steps.min(SIMULATE_MAX_STEPS);
     if let Some(dt) = request.sample_dt {
-        use chaplygin_cli::request::SystemSpec as S;
+        use chaplygin_api::request::SystemSpec as S;
         let total: f64 = match &request.system {
             S::KnifeEdge { segments, .. } | S::RollingDisk { segments, .. } => {
                 segments.iter().map(|s| s.duration).sum()
@@ -197,8 +211,8 @@ pub fn simulate_request(data: &[u8]) -> Result<(), Violation> {
             return Ok(());
         }
     }
-    match chaplygin_cli::simulate::run_request(&request, false) {
-        Ok(out) => check_response(T, text, &out),
+    match chaplygin_api::simulate::run(&request) {
+        Ok(out) => check_response(T, text, &response_text(T, text, &out.response)?),
         Err(e) => check_error(T, text, &e),
     }
 }
@@ -209,12 +223,12 @@ pub fn plan_request(data: &[u8]) -> Result<(), Violation> {
     let Some(text) = text(data) else {
         return Ok(());
     };
-    let request = match chaplygin_cli::plan::Request::from_json_text(text) {
+    let request = match chaplygin_api::plan::Request::from_json_text(text) {
         Ok(r) => r,
         Err(e) => return check_error(T, text, &e),
     };
-    match chaplygin_cli::plan::run_request(&request, false) {
-        Ok(out) => check_response(T, text, &out),
+    match chaplygin_api::plan::run(&request) {
+        Ok(out) => check_response(T, text, &response_text(T, text, &out)?),
         Err(e) => check_error(T, text, &e),
     }
 }

@@ -1,23 +1,14 @@
-//! The one error type of the command line: every failure becomes one line on standard
-//! error that names the request field and the offending value.
+//! The one error type of the contract: every failure is one line that names the request
+//! field and the offending value. How a front end reports it (an exit code, a Python
+//! exception) is the front end's business.
 
 use chaplygin_integrator::IntegratorError;
 use thiserror::Error;
 
-/// Why a command failed.
+/// Why a request failed.
 #[derive(Debug, Clone, PartialEq, Error)]
-pub enum CliError {
-    /// The command line itself is wrong (unknown subcommand, missing argument).
-    #[error("{0} (try `chaplygin --help`)")]
-    Usage(String),
-    /// The request could not be read.
-    #[error("cannot read the request from {source_name}: {message}")]
-    Read {
-        /// The path, or `standard input`.
-        source_name: String,
-        /// The operating system's message.
-        message: String,
-    },
+#[non_exhaustive]
+pub enum ApiError {
     /// A field of the request is malformed or out of range.
     #[error("{field}: {message}")]
     Invalid {
@@ -26,10 +17,19 @@ pub enum CliError {
         /// What is wrong, with the value.
         message: String,
     },
+    /// An option given beside the request (a command-line flag such as `--at`) does not
+    /// fit the request.
+    #[error("{option}: {message}")]
+    Option {
+        /// The option (`--at`).
+        option: String,
+        /// What is wrong, with the value.
+        message: String,
+    },
     /// The integrator stopped before the end of the schedule.
     #[error("integration failed: {0}")]
     Integration(#[from] IntegratorError),
-    /// The integration produced a non-finite number (never printed as a result).
+    /// The integration produced a non-finite number (never returned as a result).
     #[error("integration produced a non-finite value in {what} (t = {t})")]
     NonFinite {
         /// Which part of the response.
@@ -37,16 +37,10 @@ pub enum CliError {
         /// The time of the offending state.
         t: f64,
     },
-    /// The plot could not be drawn or written (`--plot`).
-    #[error("--plot: {0}")]
-    Plot(#[from] crate::plot::PlotError),
-    /// The response could not be written.
-    #[error("cannot write the response: {0}")]
-    Output(String),
 }
 
-impl CliError {
-    /// A [`CliError::Invalid`] for `field`.
+impl ApiError {
+    /// An [`ApiError::Invalid`] for `field`.
     pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self::Invalid {
             field: field.into(),
@@ -54,11 +48,19 @@ impl CliError {
         }
     }
 
-    /// The process exit code: 2 for a usage error, 1 for everything else.
-    pub fn exit_code(&self) -> u8 {
+    /// An [`ApiError::Option`] for `option`.
+    pub fn option(option: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::Option {
+            option: option.into(),
+            message: message.into(),
+        }
+    }
+
+    /// The request field the error concerns, if it concerns one.
+    pub fn field(&self) -> Option<&str> {
         match self {
-            Self::Usage(_) => 2,
-            _ => 1,
+            Self::Invalid { field, .. } => Some(field),
+            _ => None,
         }
     }
 

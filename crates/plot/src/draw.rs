@@ -1,8 +1,8 @@
 //! Drawing the panels on any plotters backend.
 
 use super::{FAMILY, Figure, Panel, PathChart, PlotError, TimeChart, mesh};
-use crate::surface::BuiltinSurface;
-use crate::with_surface;
+use chaplygin_api::surface::BuiltinSurface;
+use chaplygin_api::with_surface;
 use chaplygin_geometry::Surface;
 use nalgebra::Vector3;
 use plotters::coord::Shift;

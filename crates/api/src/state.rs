@@ -10,7 +10,7 @@
 //! The attitude is written row by row; `"frame"` is optional in a start (default:
 //! [`default_frame`]) and always present in a response.
 
-use crate::error::CliError;
+use crate::error::ApiError;
 use crate::json::{self, quote_vector};
 use chaplygin_geometry::Surface;
 use chaplygin_systems::{
@@ -59,7 +59,7 @@ struct RawFrame {
 }
 
 /// Reads a knife-edge state `{"x", "heading"}` at `field` (not yet checked against `Q`).
-pub fn parse_knife_edge(value: Value, field: &str) -> Result<KnifeEdgeState, CliError> {
+pub fn parse_knife_edge(value: Value, field: &str) -> Result<KnifeEdgeState, ApiError> {
     let raw: RawKnifeEdgeStart = json::parse(value, field)?;
     Ok(KnifeEdgeState {
         x: json::vector3(&raw.x, &format!("{field}.x"))?,
@@ -68,7 +68,7 @@ pub fn parse_knife_edge(value: Value, field: &str) -> Result<KnifeEdgeState, Cli
 }
 
 /// Reads a rolling-disk state `{"x", "heading", "roll_rate", "steer_rate"}` at `field`.
-pub fn parse_rolling_disk(value: Value, field: &str) -> Result<RollingDiskState, CliError> {
+pub fn parse_rolling_disk(value: Value, field: &str) -> Result<RollingDiskState, ApiError> {
     let raw: RawRollingDiskStart = json::parse(value, field)?;
     Ok(RollingDiskState {
         x: json::vector3(&raw.x, &format!("{field}.x"))?,
@@ -90,7 +90,7 @@ pub struct RollingSphereStart {
 }
 
 /// Reads a rolling-sphere state `{"x", "attitude", "frame"?}` at `field`.
-pub fn parse_rolling_sphere(value: Value, field: &str) -> Result<RollingSphereStart, CliError> {
+pub fn parse_rolling_sphere(value: Value, field: &str) -> Result<RollingSphereStart, ApiError> {
     let raw: RawRollingSphereStart = json::parse(value, field)?;
     let frame = match raw.frame {
         None => None,
@@ -116,7 +116,7 @@ fn off_manifold(
     error: SystemError,
     field: &str,
     locate: impl Fn(&str) -> (String, String),
-) -> CliError {
+) -> ApiError {
     match error {
         SystemError::OffManifold {
             constraint: Constraint::Finite,
@@ -124,7 +124,7 @@ fn off_manifold(
             ..
         } => {
             let (f, v) = locate(part);
-            CliError::invalid(
+            ApiError::invalid(
                 f,
                 format!("{v}: a residual is not finite (is the surface normal defined at x?)"),
             )
@@ -136,7 +136,7 @@ fn off_manifold(
             tolerance,
         } => {
             let (f, v) = locate(part);
-            CliError::invalid(
+            ApiError::invalid(
                 f,
                 format!(
                     "{v} is off the configuration manifold: {constraint} = {} > tolerance {}",
@@ -145,17 +145,17 @@ fn off_manifold(
                 ),
             )
         }
-        other => CliError::invalid(field, other.to_string()),
+        other => ApiError::invalid(field, other.to_string()),
     }
 }
 
 /// Checks that `normal(x)` is a finite unit vector, i.e. the surface is regular at `x`.
-fn regular_at<M: Surface>(surface: &M, x: &Vector3<f64>, field: &str) -> Result<(), CliError> {
+fn regular_at<M: Surface>(surface: &M, x: &Vector3<f64>, field: &str) -> Result<(), ApiError> {
     let n = surface.normal(x);
     if n.iter().all(|c| c.is_finite()) && (n.norm() - 1.0).abs() < 1e-6 {
         Ok(())
     } else {
-        Err(CliError::invalid(
+        Err(ApiError::invalid(
             format!("{field}.x"),
             format!(
                 "{}: the surface has no normal there (grad phi vanishes)",
@@ -173,7 +173,7 @@ fn heading_start<Sys: ConfigurationManifold<N>, M: Surface, const N: usize>(
     q: SVector<f64, N>,
     (x, heading): (&Vector3<f64>, &Vector3<f64>),
     field: &str,
-) -> Result<SVector<f64, N>, CliError> {
+) -> Result<SVector<f64, N>, ApiError> {
     system.check(&q, START_TOLERANCE).map_err(|e| {
         off_manifold(e, field, |part| match part {
             "x" => (format!("{field}.x"), quote_vector(x)),
@@ -190,7 +190,7 @@ pub fn knife_edge_start<M: Surface>(
     system: &KnifeEdge<M>,
     start: &KnifeEdgeState,
     field: &str,
-) -> Result<SVector<f64, 6>, CliError> {
+) -> Result<SVector<f64, 6>, ApiError> {
     let parts = (&start.x, &start.heading);
     heading_start(system, system.surface(), start.to_vector(), parts, field)
 }
@@ -200,7 +200,7 @@ pub fn rolling_disk_start<M: Surface>(
     system: &RollingDisk<M>,
     start: &RollingDiskState,
     field: &str,
-) -> Result<SVector<f64, 8>, CliError> {
+) -> Result<SVector<f64, 8>, ApiError> {
     let parts = (&start.x, &start.heading);
     heading_start(system, system.surface(), start.to_vector(), parts, field)
 }
@@ -212,7 +212,7 @@ pub fn rolling_sphere_start<M: Surface>(
     system: &RollingSphere<M>,
     start: &RollingSphereStart,
     field: &str,
-) -> Result<SVector<f64, 18>, CliError> {
+) -> Result<SVector<f64, 18>, ApiError> {
     let surface = system.surface();
     regular_at(surface, &start.x, field)?;
     let n = surface.normal(&start.x);

@@ -6,13 +6,12 @@
 //! exist only for some surface types; [`ClosedForms`] says which, so that
 //! `"method": "exact"` dispatches to them without a trait object.
 
-use crate::error::CliError;
+use crate::error::ApiError;
 use crate::output::{self, Response};
-use crate::plot::{self, RunPlot, Samples};
 use crate::request::{
     self, IntegratorSpec, MethodName, Request, SphereControls, SphereSegment, SystemSpec,
 };
-use crate::state::{self, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, StateJson};
+use crate::state::{self, KnifeEdgeJson, RollingDiskJson, RollingSphereJson};
 use crate::with_surface;
 use chaplygin_geometry::{
     Cylinder, Ellipsoid, FormulaSurface, Hyperboloid, Plane, Sphere, Surface, Torus,
@@ -24,7 +23,43 @@ use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingSphere, RollingSphereState,
 };
 use nalgebra::{SVector, Vector2};
-use std::path::Path;
+use serde::Serialize;
+
+/// The request and response format of `simulate`, as the command line's help shows it.
+pub const FORMAT: &str = "\
+Request (JSON object; unknown fields are refused):
+  \"system\":   \"knife_edge\" | \"rolling_disk\" | \"rolling_sphere\"
+  \"surface\":  {\"type\": \"plane\", \"point\"?: [..], \"normal\"?: [..]}
+            | {\"type\": \"sphere\", \"radius\": R, \"center\"?: [..]}
+            | {\"type\": \"hyperboloid\", \"waist\"?: a}          (default a = 1)
+            | {\"type\": \"torus\", \"major_radius\": R, \"minor_radius\": r}   (0 < r < R)
+            | {\"type\": \"ellipsoid\", \"semi_axes\": [a, b, c]}
+            | {\"type\": \"cylinder\", \"radius\": r}
+            | {\"type\": \"implicit\", \"phi\": \"x1^2/4 + x2^2 + x3^2 - 1\",
+               \"sample_box\"?: [[lo, hi], [lo, hi], [lo, hi]]}  (M = {phi = 0})
+  \"disk_radius\": r                                 (rolling_disk only, required)
+  \"ball_radius\": r                                 (rolling_sphere only, required)
+  \"start\":    knife_edge:     {\"x\": [..], \"heading\": [..]}
+              rolling_disk:   {\"x\", \"heading\", \"roll_rate\", \"steer_rate\"}
+              rolling_sphere: {\"x\", \"attitude\": [[R11,R12,R13],[..],[..]] (rows),
+                               \"frame\"?: {\"gamma\": [..], \"sigma\": [..]}}
+            on Q to 1e-9 (x on the surface, unit tangent heading/frame, R in SO(3),
+            gamma x sigma = n)
+  \"segments\": [{\"duration\": T >= 0, \"controls\": {..}}, ..]  (at least one)
+              knife_edge:     {\"speed\": V, \"turn_rate\": omega}
+              rolling_disk:   {\"roll_accel\": u1, \"steer_accel\": u2}
+              rolling_sphere: {\"omega1\": w1, \"omega2\": w2}
+                            | {\"axis\": [..] (unit, tangent at the segment start), \"rate\": w}
+  \"sample_dt\"?: dt      samples every dt plus every segment end
+  \"integrator\"?: {\"method\"?: \"dop853\" (default) | \"dopri5\" | \"rk4\" | \"exact\" | \"rkmk4\",
+                  \"rtol\"?: 1e-12, \"atol\"?: 1e-12, \"dt\"?: 1e-3 (rk4, rkmk4),
+                  \"project\"?: true, \"max_steps\"?: 10000000}
+              exact: plane and sphere only; rkmk4: rolling_sphere only
+
+Response: {\"final\", \"segment_ends\", \"trajectory\": [{\"t\", ..state}], \"residuals\",
+           \"max_residuals\", \"steps\", \"rejected_steps\", \"evaluations\"}
+See docs/simulate.md for the full description.
+";
 
 /// The result of a closed-form run, where the surface has one.
 pub type ExactResult<const N: usize> = Option<Result<Trajectory<N>, IntegratorError>>;
@@ -104,51 +139,52 @@ impl ClosedForms for Ellipsoid {}
 impl ClosedForms for Cylinder {}
 impl ClosedForms for FormulaSurface {}
 
-/// Runs a request and returns the response as JSON text (indented if `pretty`), its
-/// fields in the documented order.
-pub fn run_request(request: &Request, pretty: bool) -> Result<String, CliError> {
-    run_request_with_plot(request, pretty, None)
+/// A finished run: the response, and the samples a figure of it draws.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulation {
+    /// The response, as `chaplygin simulate` prints it.
+    pub response: SimulateResponse,
+    /// The schedule as integrated (a ball segment given by an axis resolved into its
+    /// constant rates `(omega1, omega2)`).
+    pub schedule: Vec<Segment<2>>,
 }
 
-/// Runs a request like [`run_request`] and, if `plot` is given, also draws the run
-/// ([`RunPlot::overview`]: position, direction vectors, controls and the path) into
-/// that file (PNG if it ends in `.png`, SVG otherwise). The plot is drawn only after
-/// the response was built, so a bad request fails exactly as without `plot`.
-pub fn run_request_with_plot(
-    request: &Request,
-    pretty: bool,
-    plot: Option<&Path>,
-) -> Result<String, CliError> {
-    run_request_with_plot_and_goal(request, pretty, plot, None)
+/// The response of one system's run, serialised as the state format of that system.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum SimulateResponse {
+    /// `"knife_edge"`.
+    KnifeEdge(Response<KnifeEdgeJson>),
+    /// `"rolling_disk"`.
+    RollingDisk(Response<RollingDiskJson>),
+    /// `"rolling_sphere"`.
+    RollingSphere(Response<RollingSphereJson>),
 }
 
-/// [`run_request_with_plot`] with the path's last point marked as `goal` (the contact
-/// point of a plan's goal: `chaplygin plan --plot`) instead of as the run's end.
-pub fn run_request_with_plot_and_goal(
-    request: &Request,
-    pretty: bool,
-    plot: Option<&Path>,
-    goal: Option<[f64; 3]>,
-) -> Result<String, CliError> {
-    let plot = plot.map(|path| (path, goal));
-    with_surface!(request.surface.clone(), |m| run(m, request, pretty, plot))
+/// The samples of a run on a figure's time grid, from the start.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunSamples {
+    /// The knife edge `(x, gamma)`.
+    KnifeEdge(Vec<Sample<6>>),
+    /// The rolling disk `(x, gamma, omega_r, omega_s)`.
+    RollingDisk(Vec<Sample<8>>),
+    /// The rolling sphere `(x, R, gamma, sigma)`.
+    RollingSphere(Vec<Sample<18>>),
 }
 
-/// Reads the request at `input` (a path, or `-` for standard input), runs it and
-/// returns the response text.
-pub fn command(input: &str, pretty: bool) -> Result<String, CliError> {
-    command_with_plot(input, pretty, None)
+/// Runs a validated request.
+pub fn run(request: &Request) -> Result<Simulation, ApiError> {
+    Ok(with_surface!(request.surface.clone(), |m| run_on(m, request, false))?.0)
 }
 
-/// [`command`], also drawing the run into `plot` if given.
-pub fn command_with_plot(
-    input: &str,
-    pretty: bool,
-    plot: Option<&Path>,
-) -> Result<String, CliError> {
-    let text = read_input(input)?;
-    let request = Request::from_json_text(&text)?;
-    run_request_with_plot(&request, pretty, plot)
+/// Runs a request like [`run`] and also returns the samples a figure draws: the
+/// response's own trajectory when it was sampled, else the run again on a grid of
+/// [`PLOT_SAMPLES`] steps. A bad request fails exactly as in [`run`].
+pub fn run_with_samples(request: &Request) -> Result<(Simulation, RunSamples), ApiError> {
+    let (simulation, samples) =
+        with_surface!(request.surface.clone(), |m| run_on(m, request, true))?;
+    let samples = samples.ok_or_else(|| ApiError::invalid("sample_dt", "no samples were taken"))?;
+    Ok((simulation, samples))
 }
 
 /// Samples per run in a plot of a request without `sample_dt`.
@@ -161,38 +197,12 @@ fn plot_dt(request_dt: Option<f64>, segments: impl Iterator<Item = f64>) -> Opti
     request_dt.or((total > 0.0).then(|| total / PLOT_SAMPLES))
 }
 
-/// Draws `run` into `path`.
-fn draw(run: &RunPlot<'_>, path: &Path) -> Result<(), CliError> {
-    plot::write(&run.overview(), path).map_err(CliError::from)
-}
-
-/// The text at `input`: a file, or standard input for `-`.
-pub fn read_input(input: &str) -> Result<String, CliError> {
-    use std::io::Read;
-    if input == "-" {
-        let mut text = String::new();
-        std::io::stdin()
-            .read_to_string(&mut text)
-            .map_err(|e| CliError::Read {
-                source_name: "standard input".to_owned(),
-                message: e.to_string(),
-            })?;
-        Ok(text)
-    } else {
-        std::fs::read_to_string(input).map_err(|e| CliError::Read {
-            source_name: input.to_owned(),
-            message: e.to_string(),
-        })
-    }
-}
-
 /// The generic run over a concrete surface `M`.
-fn run<M: ClosedForms>(
+fn run_on<M: ClosedForms>(
     surface: M,
     request: &Request,
-    pretty: bool,
-    plot: Option<(&Path, Option<[f64; 3]>)>,
-) -> Result<String, CliError> {
+    with_samples: bool,
+) -> Result<(Simulation, Option<RunSamples>), ApiError> {
     let spec = &request.integrator;
     let sample_dt = request.sample_dt;
     match &request.system {
@@ -200,28 +210,23 @@ fn run<M: ClosedForms>(
             let system = KnifeEdge::new(surface);
             let q0 = state::knife_edge_start(&system, start, "start")?;
             let q0 = project_start(&system, q0, spec)?;
-            let trajectory = integrate(&system, &q0, segments, spec, sample_dt, || {
-                M::knife_edge_exact(&system, &q0, segments, sample_dt)
-            })?;
-            let text =
-                to_json::<KnifeEdgeJson, 6>(&trajectory, &q0, &ends(segments), false, pretty)?;
-            if let Some((path, goal)) = plot {
-                let samples = plot_samples(trajectory, sample_dt, &q0, segments, |dt| {
-                    integrate(&system, &q0, segments, spec, dt, || {
-                        M::knife_edge_exact(&system, &q0, segments, dt)
-                    })
-                })?;
-                draw(
-                    &RunPlot {
-                        surface: &request.surface,
-                        samples: Samples::KnifeEdge(&samples),
-                        segments,
-                        goal,
-                    },
-                    path,
-                )?;
-            }
-            Ok(text)
+            let run = |dt| {
+                integrate(&system, &q0, segments, spec, dt, || {
+                    M::knife_edge_exact(&system, &q0, segments, dt)
+                })
+            };
+            let trajectory = run(sample_dt)?;
+            let response = output::response(&trajectory, &q0, &ends(segments), false)?;
+            let samples = with_samples
+                .then(|| plot_samples(trajectory, sample_dt, &q0, segments, run))
+                .transpose()?;
+            Ok((
+                Simulation {
+                    response: SimulateResponse::KnifeEdge(response),
+                    schedule: segments.clone(),
+                },
+                samples.map(RunSamples::KnifeEdge),
+            ))
         }
         SystemSpec::RollingDisk {
             disk_radius,
@@ -229,31 +234,26 @@ fn run<M: ClosedForms>(
             segments,
         } => {
             let system = RollingDisk::new(surface, *disk_radius)
-                .map_err(|e| CliError::invalid("disk_radius", e.to_string()))?;
+                .map_err(|e| ApiError::invalid("disk_radius", e.to_string()))?;
             let q0 = state::rolling_disk_start(&system, start, "start")?;
             let q0 = project_start(&system, q0, spec)?;
-            let trajectory = integrate(&system, &q0, segments, spec, sample_dt, || {
-                M::rolling_disk_exact(&system, &q0, segments, sample_dt)
-            })?;
-            let text =
-                to_json::<RollingDiskJson, 8>(&trajectory, &q0, &ends(segments), false, pretty)?;
-            if let Some((path, goal)) = plot {
-                let samples = plot_samples(trajectory, sample_dt, &q0, segments, |dt| {
-                    integrate(&system, &q0, segments, spec, dt, || {
-                        M::rolling_disk_exact(&system, &q0, segments, dt)
-                    })
-                })?;
-                draw(
-                    &RunPlot {
-                        surface: &request.surface,
-                        samples: Samples::RollingDisk(&samples),
-                        segments,
-                        goal,
-                    },
-                    path,
-                )?;
-            }
-            Ok(text)
+            let run = |dt| {
+                integrate(&system, &q0, segments, spec, dt, || {
+                    M::rolling_disk_exact(&system, &q0, segments, dt)
+                })
+            };
+            let trajectory = run(sample_dt)?;
+            let response = output::response(&trajectory, &q0, &ends(segments), false)?;
+            let samples = with_samples
+                .then(|| plot_samples(trajectory, sample_dt, &q0, segments, run))
+                .transpose()?;
+            Ok((
+                Simulation {
+                    response: SimulateResponse::RollingDisk(response),
+                    schedule: segments.clone(),
+                },
+                samples.map(RunSamples::RollingDisk),
+            ))
         }
         SystemSpec::RollingSphere {
             ball_radius,
@@ -261,27 +261,26 @@ fn run<M: ClosedForms>(
             segments,
         } => {
             let system = RollingSphere::new(surface, *ball_radius)
-                .map_err(|e| CliError::invalid("ball_radius", e.to_string()))?;
+                .map_err(|e| ApiError::invalid("ball_radius", e.to_string()))?;
             let q0 = state::rolling_sphere_start(&system, start, "start")?;
             let q0 = project_start(&system, q0, spec)?;
             let (trajectory, resolved) = rolling_sphere(&system, &q0, segments, spec, sample_dt)?;
             let times = cumulative(segments.iter().map(|s| s.duration));
-            let text = to_json::<RollingSphereJson, 18>(&trajectory, &q0, &times, true, pretty)?;
-            if let Some((path, goal)) = plot {
-                let samples = plot_samples(trajectory, sample_dt, &q0, segments, |dt| {
-                    Ok(rolling_sphere(&system, &q0, segments, spec, dt)?.0)
-                })?;
-                draw(
-                    &RunPlot {
-                        surface: &request.surface,
-                        samples: Samples::RollingSphere(&samples),
-                        segments: &resolved,
-                        goal,
-                    },
-                    path,
-                )?;
-            }
-            Ok(text)
+            let response = output::response(&trajectory, &q0, &times, true)?;
+            let samples = with_samples
+                .then(|| {
+                    plot_samples(trajectory, sample_dt, &q0, segments, |dt| {
+                        Ok(rolling_sphere(&system, &q0, segments, spec, dt)?.0)
+                    })
+                })
+                .transpose()?;
+            Ok((
+                Simulation {
+                    response: SimulateResponse::RollingSphere(response),
+                    schedule: resolved,
+                },
+                samples.map(RunSamples::RollingSphere),
+            ))
         }
     }
 }
@@ -293,8 +292,8 @@ fn plot_samples<T, const N: usize>(
     sample_dt: Option<f64>,
     q0: &SVector<f64, N>,
     segments: &[T],
-    rerun: impl FnOnce(Option<f64>) -> Result<Trajectory<N>, CliError>,
-) -> Result<Vec<Sample<N>>, CliError>
+    rerun: impl FnOnce(Option<f64>) -> Result<Trajectory<N>, ApiError>,
+) -> Result<Vec<Sample<N>>, ApiError>
 where
     T: HasDuration,
 {
@@ -330,11 +329,11 @@ fn project_start<Sys: ConfigurationManifold<N>, const N: usize>(
     system: &Sys,
     q0: SVector<f64, N>,
     spec: &IntegratorSpec,
-) -> Result<SVector<f64, N>, CliError> {
+) -> Result<SVector<f64, N>, ApiError> {
     if spec.config.project {
         system
             .project(&q0)
-            .map_err(|e| CliError::invalid("start", e.to_string()))
+            .map_err(|e| ApiError::invalid("start", e.to_string()))
     } else {
         Ok(q0)
     }
@@ -366,26 +365,10 @@ fn ends(segments: &[Segment<2>]) -> Vec<f64> {
     cumulative(segments.iter().map(|s| s.duration))
 }
 
-fn to_json<S: StateJson<N>, const N: usize>(
-    trajectory: &Trajectory<N>,
-    q0: &SVector<f64, N>,
-    times: &[f64],
-    has_frame: bool,
-    pretty: bool,
-) -> Result<String, CliError> {
-    let response: Response<S> = output::response(trajectory, q0, times, has_frame)?;
-    let text = if pretty {
-        serde_json::to_string_pretty(&response)
-    } else {
-        serde_json::to_string(&response)
-    };
-    text.map_err(|e| CliError::Output(e.to_string()))
-}
-
 /// A closed form that does not exist here (refused when the request was read, so this
 /// is a second line of defence).
-fn no_closed_form() -> CliError {
-    CliError::invalid(
+fn no_closed_form() -> ApiError {
+    ApiError::invalid(
         "integrator.method",
         "\"exact\" has no closed form on this surface",
     )
@@ -399,7 +382,7 @@ fn integrate<Sys, const N: usize>(
     spec: &IntegratorSpec,
     sample_dt: Option<f64>,
     exact: impl FnOnce() -> ExactResult<N>,
-) -> Result<Trajectory<N>, CliError>
+) -> Result<Trajectory<N>, ApiError>
 where
     Sys: ControlAffine<N, 2> + ConfigurationManifold<N>,
 {
@@ -411,16 +394,16 @@ where
 }
 
 /// An integrator error, with a non-finite state component named (`x1`, `R12`, ...).
-fn integration_error(error: IntegratorError, names: &[&'static str]) -> CliError {
+fn integration_error(error: IntegratorError, names: &[&'static str]) -> ApiError {
     match error {
-        IntegratorError::NonFinite { index, t } => CliError::NonFinite {
+        IntegratorError::NonFinite { index, t } => ApiError::NonFinite {
             what: format!(
                 "state component {}",
                 names.get(index).copied().unwrap_or("?")
             ),
             t,
         },
-        other => CliError::Integration(other),
+        other => ApiError::Integration(other),
     }
 }
 
@@ -434,7 +417,7 @@ fn rolling_sphere<M: ClosedForms>(
     segments: &[SphereSegment],
     spec: &IntegratorSpec,
     sample_dt: Option<f64>,
-) -> Result<(Trajectory<18>, Vec<Segment<2>>), CliError> {
+) -> Result<(Trajectory<18>, Vec<Segment<2>>), ApiError> {
     let run = |q: &SVector<f64, 18>, schedule: &[Segment<2>], sample_dt: Option<f64>| {
         let result = match spec.method {
             MethodName::Exact => M::rolling_sphere_exact(system, q, schedule, sample_dt)
@@ -463,7 +446,7 @@ fn resolve<M: Surface>(
     q: &SVector<f64, 18>,
     segment: &SphereSegment,
     index: usize,
-) -> Result<Segment<2>, CliError> {
+) -> Result<Segment<2>, ApiError> {
     let controls = match segment.controls {
         SphereControls::Rates(u) => u,
         SphereControls::Axis { axis, rate } => {

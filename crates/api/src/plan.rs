@@ -3,17 +3,17 @@
 //! with [`chaplygin_planners::request::plan`] (which also verifies the plan by
 //! integration) and write the response JSON.
 //!
-//! Every failure is a one-line [`CliError`] naming the request field: the shape of the
+//! Every failure is a one-line [`ApiError`] naming the request field: the shape of the
 //! request is checked here (unknown fields, missing timing, a state of the wrong
 //! system), the start and goal against `Q` with the checks of `simulate`
 //! ([`crate::state`]), and every [`PlanError`] is mapped onto the field it concerns.
 //! The response is checked for non-finite numbers before it is printed.
 
-use crate::error::CliError;
+use crate::error::ApiError;
 use crate::json::{self, quote};
 use crate::request as sim;
 use crate::request::{SystemName, system_parameter};
-use crate::simulate::{self, read_input};
+use crate::simulate;
 use crate::state::{
     self, FrameJson, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, RollingSphereStart,
 };
@@ -32,12 +32,9 @@ use nalgebra::{Matrix3, Vector3};
 use serde::ser::{SerializeMap, Serializer};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use std::path::Path;
 
-/// The text of `chaplygin help plan` and `chaplygin plan --help`.
-pub const HELP: &str = "\
-chaplygin plan [--pretty] [--plot OUT.svg|OUT.png] REQUEST.json | -
-
+/// The request and response format of `plan`, as the command line's help shows it.
+pub const FORMAT: &str = "\
 Plans a motion from \"start\" to \"goal\", integrates the plan and prints the segments,
 the waypoints, the state reached and its error. Planners: the dissertation's (corrected,
 see docs/planners.md) where it has one, otherwise the geodesic planner, which plans on
@@ -75,62 +72,6 @@ Response: {\"segments\": [{\"duration\", \"controls\", \"label\"}, ..], \"waypoi
             rolling_sphere {\"axis\", \"rate\"}: \"segments\" with \"start\" feed `chaplygin simulate`.
 See docs/plan.md for the full description.
 ";
-
-/// What `chaplygin plan ARGS` asks for.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Args {
-    /// `--help`: print [`HELP`].
-    Help,
-    /// Plan the request at `input` (a path or `-`), indented if `pretty`.
-    Run {
-        /// The path, or `-` for standard input.
-        input: String,
-        /// Indent the response.
-        pretty: bool,
-        /// `--plot FILE`: also draw the integrated plan into FILE.
-        plot: Option<String>,
-    },
-}
-
-/// Reads the arguments after `plan`.
-pub fn parse_args(args: &[String]) -> Result<Args, CliError> {
-    let mut pretty = false;
-    let mut input = None;
-    let mut plot = None;
-    let mut args = args.iter();
-    while let Some(arg) = args.next() {
-        match arg.as_str() {
-            "-h" | "--help" => return Ok(Args::Help),
-            "--pretty" => pretty = true,
-            "--plot" => {
-                let out = args.next().ok_or_else(|| {
-                    CliError::Usage("plan: --plot needs a file name (OUT.svg)".into())
-                })?;
-                if plot.replace(out.clone()).is_some() {
-                    return Err(CliError::Usage("plan: give --plot once".into()));
-                }
-            }
-            flag if flag.starts_with("--") => {
-                return Err(CliError::Usage(format!("plan: unknown option `{flag}`")));
-            }
-            path => {
-                if input.replace(path.to_owned()).is_some() {
-                    return Err(CliError::Usage(
-                        "plan: give exactly one REQUEST.json (or -)".to_owned(),
-                    ));
-                }
-            }
-        }
-    }
-    let input = input.ok_or_else(|| {
-        CliError::Usage("plan: missing REQUEST.json (or - for standard input)".to_owned())
-    })?;
-    Ok(Args::Run {
-        input,
-        pretty,
-        plot,
-    })
-}
 
 /// The system with its radius, start and goal (read, not yet checked against `Q`).
 #[derive(Debug, Clone, PartialEq)]
@@ -265,8 +206,8 @@ pub fn has_dissertation_planner(system: SystemName, surface: &BuiltinSurface) ->
     }
 }
 
-fn unsupported(system: SystemName, surface: &str) -> CliError {
-    CliError::invalid(
+fn unsupported(system: SystemName, surface: &str) -> ApiError {
+    ApiError::invalid(
         "options.planner",
         format!(
             "\"dissertation\": the dissertation has no {} planner on the {surface} (it has one on: {}); omit \"planner\" or give \"geodesic\" to plan on any surface",
@@ -276,13 +217,13 @@ fn unsupported(system: SystemName, surface: &str) -> CliError {
     )
 }
 
-fn timing(step_duration: Option<Value>, switch_times: Option<Value>) -> Result<Timing, CliError> {
+fn timing(step_duration: Option<Value>, switch_times: Option<Value>) -> Result<Timing, ApiError> {
     match (step_duration, switch_times) {
-        (Some(_), Some(_)) => Err(CliError::invalid(
+        (Some(_), Some(_)) => Err(ApiError::invalid(
             "step_duration",
             "and \"switch_times\" are both given: give exactly one",
         )),
-        (None, None) => Err(CliError::invalid(
+        (None, None) => Err(ApiError::invalid(
             "step_duration",
             "missing: give exactly one of \"step_duration\": T (every step T) or \"switch_times\": [t1, .., tf]",
         )),
@@ -290,7 +231,7 @@ fn timing(step_duration: Option<Value>, switch_times: Option<Value>) -> Result<T
         (None, Some(v)) => {
             let items = json::array(&v, "switch_times")?;
             if items.is_empty() {
-                return Err(CliError::invalid(
+                return Err(ApiError::invalid(
                     "switch_times",
                     "[] is empty: give one switching time per step",
                 ));
@@ -308,7 +249,7 @@ fn timing(step_duration: Option<Value>, switch_times: Option<Value>) -> Result<T
 fn options(
     value: Option<Value>,
     surface: &BuiltinSurface,
-) -> Result<(PlanOptions, PlannerChoice), CliError> {
+) -> Result<(PlanOptions, PlannerChoice), ApiError> {
     let mut options = PlanOptions::default();
     let Some(value) = value else {
         return Ok((options, PlannerChoice::Auto));
@@ -320,7 +261,7 @@ fn options(
             Some("dissertation") => PlannerChoice::Dissertation,
             Some("geodesic") => PlannerChoice::Geodesic,
             _ => {
-                return Err(CliError::invalid(
+                return Err(ApiError::invalid(
                     "options.planner",
                     format!(
                         "{} must be \"dissertation\" or \"geodesic\" (or omitted: the dissertation's where it has one)",
@@ -339,7 +280,7 @@ fn options(
             .as_i64()
             .and_then(|i| RulingFamily::from_index(i).ok())
             .ok_or_else(|| {
-                CliError::invalid(
+                ApiError::invalid(
                     field,
                     format!(
                         "{} must be 1 or 2 (the two families of rulings of the hyperboloid)",
@@ -348,7 +289,7 @@ fn options(
                 )
             })?;
         if !matches!(surface, BuiltinSurface::Hyperboloid(_)) {
-            return Err(CliError::invalid(
+            return Err(ApiError::invalid(
                 field,
                 format!(
                     "{} given, but it applies to the hyperboloid only, not the {}",
@@ -364,17 +305,17 @@ fn options(
 
 impl Request {
     /// Parses and validates a request from JSON text.
-    pub fn from_json_text(text: &str) -> Result<Self, CliError> {
+    pub fn from_json_text(text: &str) -> Result<Self, ApiError> {
         let value: Value =
-            serde_json::from_str(text).map_err(|e| CliError::invalid("request", e.to_string()))?;
+            serde_json::from_str(text).map_err(|e| ApiError::invalid("request", e.to_string()))?;
         Self::from_value(value)
     }
 
     /// Parses and validates a request from a JSON value (everything but the check
     /// against `Q`, which [`run_request`] does).
-    pub fn from_value(value: Value) -> Result<Self, CliError> {
+    pub fn from_value(value: Value) -> Result<Self, ApiError> {
         if !value.is_object() {
-            return Err(CliError::invalid(
+            return Err(ApiError::invalid(
                 "request",
                 format!("expected a JSON object, got {}", quote(&value)),
             ));
@@ -428,7 +369,7 @@ impl Request {
 
 /// Checks the start and the goal against `Q` to [`state::START_TOLERANCE`] (the error
 /// names the field, e.g. `goal.heading`, and the residual).
-fn check_on_q<M: Surface>(surface: M, endpoints: &Endpoints) -> Result<(), CliError> {
+fn check_on_q<M: Surface>(surface: M, endpoints: &Endpoints) -> Result<(), ApiError> {
     match endpoints {
         Endpoints::KnifeEdge { start, goal } => {
             let system = KnifeEdge::new(surface);
@@ -441,7 +382,7 @@ fn check_on_q<M: Surface>(surface: M, endpoints: &Endpoints) -> Result<(), CliEr
             goal,
         } => {
             let system = RollingDisk::new(surface, *disk_radius)
-                .map_err(|e| CliError::invalid("disk_radius", e.to_string()))?;
+                .map_err(|e| ApiError::invalid("disk_radius", e.to_string()))?;
             state::rolling_disk_start(&system, start, "start")?;
             state::rolling_disk_start(&system, goal, "goal")?;
         }
@@ -451,7 +392,7 @@ fn check_on_q<M: Surface>(surface: M, endpoints: &Endpoints) -> Result<(), CliEr
             goal,
         } => {
             let system = RollingSphere::new(surface, *ball_radius)
-                .map_err(|e| CliError::invalid("ball_radius", e.to_string()))?;
+                .map_err(|e| ApiError::invalid("ball_radius", e.to_string()))?;
             state::rolling_sphere_start(&system, start, "start")?;
             state::rolling_sphere_start(&system, goal, "goal")?;
         }
@@ -658,7 +599,7 @@ pub fn path_length(plan: &PlanResponse, endpoints: &Endpoints) -> f64 {
 /// reported; a failure of the other planner is reported, not raised).
 fn plan_and_compare(
     request: &Request,
-) -> Result<(PlanResponse, PlannerUsed, Option<ComparedOut>), CliError> {
+) -> Result<(PlanResponse, PlannerUsed, Option<ComparedOut>), ApiError> {
     let used = request.planner_used();
     if used == PlannerUsed::Dissertation
         && !has_dissertation_planner(request.endpoints.name(), &request.surface)
@@ -709,7 +650,7 @@ fn state_field(which: &str, source: &SystemError) -> String {
 }
 
 /// A [`PlanError`] as a one-line error naming the request field it concerns.
-pub fn plan_error(error: PlanError, request: &Request) -> CliError {
+pub fn plan_error(error: PlanError, request: &Request) -> ApiError {
     let radius = match request.endpoints {
         Endpoints::RollingSphere { .. } => "ball_radius",
         Endpoints::RollingDisk { .. } => "disk_radius",
@@ -722,9 +663,9 @@ pub fn plan_error(error: PlanError, request: &Request) -> CliError {
             value,
         } => match request.timing {
             Timing::StepDuration(_) => {
-                CliError::invalid("step_duration", format!("{}: {reason}", json::num(value)))
+                ApiError::invalid("step_duration", format!("{}: {reason}", json::num(value)))
             }
-            Timing::SwitchTimes(_) => CliError::invalid(
+            Timing::SwitchTimes(_) => ApiError::invalid(
                 format!("switch_times[{index}]"),
                 format!("{}: {reason}", json::num(value)),
             ),
@@ -733,7 +674,7 @@ pub fn plan_error(error: PlanError, request: &Request) -> CliError {
             planner,
             expected,
             got,
-        } => CliError::invalid(
+        } => ApiError::invalid(
             "switch_times",
             format!(
                 "{got} switching times given, but the {planner} planner has {expected} steps: give t1..tf, one per step"
@@ -743,7 +684,7 @@ pub fn plan_error(error: PlanError, request: &Request) -> CliError {
             step,
             label,
             amount,
-        } => CliError::invalid(
+        } => ApiError::invalid(
             format!("switch_times[{}]", step.saturating_sub(1)),
             format!(
                 "step {step} ({label}) must cover {} but its time slot has zero duration",
@@ -751,9 +692,9 @@ pub fn plan_error(error: PlanError, request: &Request) -> CliError {
             ),
         ),
         PlanError::OffManifold { which, source } => {
-            CliError::invalid(state_field(which, &source), source.to_string())
+            ApiError::invalid(state_field(which, &source), source.to_string())
         }
-        PlanError::Projection { which, source } => CliError::invalid(
+        PlanError::Projection { which, source } => ApiError::invalid(
             which,
             format!("projection onto the configuration manifold failed: {source}"),
         ),
@@ -770,7 +711,7 @@ pub fn plan_error(error: PlanError, request: &Request) -> CliError {
             } else {
                 "steer_rate"
             };
-            CliError::invalid(
+            ApiError::invalid(
                 format!("{which}.{part}"),
                 format!(
                     "roll_rate = {}, steer_rate = {}: the rolling-disk planner is rest to rest (both must be 0 to 1e-9)",
@@ -783,11 +724,11 @@ pub fn plan_error(error: PlanError, request: &Request) -> CliError {
             option,
             value,
             requirement,
-        } => CliError::invalid(
+        } => ApiError::invalid(
             format!("options.{option}"),
             format!("{}: {requirement}", json::num(value)),
         ),
-        PlanError::System(source) => CliError::invalid(radius, source.to_string()),
+        PlanError::System(source) => ApiError::invalid(radius, source.to_string()),
         PlanError::UnsupportedSurface { surface, .. } => {
             unsupported(request.endpoints.name(), surface)
         }
@@ -798,7 +739,7 @@ pub fn plan_error(error: PlanError, request: &Request) -> CliError {
             delta,
             max_turns,
             reason,
-        } => CliError::invalid(
+        } => ApiError::invalid(
             radius,
             format!(
                 "{}: no slip exists for this ball on the sphere of radius {} (R_s/r_s = {}; contact angle to cover {} rad, searched l = 1..={max_turns} turns per leg): {reason}",
@@ -811,7 +752,7 @@ pub fn plan_error(error: PlanError, request: &Request) -> CliError {
         PlanError::TwistNotFound {
             ratio,
             best_residual,
-        } => CliError::invalid(
+        } => ApiError::invalid(
             radius,
             format!(
                 "no twist angle closes the sphere-on-sphere plan for R_s/r_s = {} and this start and goal (smallest residual twist {} rad)",
@@ -820,17 +761,17 @@ pub fn plan_error(error: PlanError, request: &Request) -> CliError {
             ),
         ),
         e @ PlanError::NonFinite { .. } => {
-            CliError::invalid("request", format!("the planner stopped: {e}"))
+            ApiError::invalid("request", format!("the planner stopped: {e}"))
         }
-        PlanError::Verification(e) => CliError::Integration(e),
-        e @ PlanError::Geodesic(_) => CliError::invalid(
+        PlanError::Verification(e) => ApiError::Integration(e),
+        e @ PlanError::Geodesic(_) => ApiError::invalid(
             "goal.x",
             format!("{e} (the geodesic planner shoots from start.x; see docs/planners.md)"),
         ),
-        e @ PlanError::BallNotConverged { .. } => CliError::invalid("goal", e.to_string()),
+        e @ PlanError::BallNotConverged { .. } => ApiError::invalid("goal", e.to_string()),
         // Variants the planners may add later: the message still names the numbers.
         #[allow(unreachable_patterns)]
-        other => CliError::invalid("request", other.to_string()),
+        other => ApiError::invalid("request", other.to_string()),
     }
 }
 
@@ -994,7 +935,7 @@ pub fn response(
     request: &Request,
     used: PlannerUsed,
     compared: Option<ComparedOut>,
-) -> Result<PlanOut, CliError> {
+) -> Result<PlanOut, ApiError> {
     let surface = &request.surface;
     let normal = |x: &Vector3<f64>| with_surface!(surface, |m| m.normal(x));
     let start = state_out(&plan.start, &normal);
@@ -1032,7 +973,7 @@ pub fn response(
         })
         .collect();
     let (Some(final_state), Some(error)) = (&plan.final_state, &plan.error) else {
-        return Err(CliError::invalid(
+        return Err(ApiError::invalid(
             "request",
             "the plan was not verified (no final state): nothing to report",
         ));
@@ -1069,7 +1010,7 @@ pub fn response(
 
 /// Refuses a response holding a non-finite number (serde_json writes one as `null`),
 /// naming where it is.
-fn finite(out: &PlanOut) -> Result<(), CliError> {
+fn finite(out: &PlanOut) -> Result<(), ApiError> {
     fn find_null(value: &Value, path: &str) -> Option<String> {
         match value {
             Value::Null => Some(path.to_owned()),
@@ -1088,31 +1029,19 @@ fn finite(out: &PlanOut) -> Result<(), CliError> {
             _ => None,
         }
     }
-    let value = serde_json::to_value(out).map_err(|e| CliError::Output(e.to_string()))?;
+    let value = to_value(out)?;
     match find_null(&value, "") {
         None => Ok(()),
-        Some(path) => Err(CliError::invalid(
+        Some(path) => Err(ApiError::invalid(
             "request",
             format!("the plan holds a non-finite value at {path}: refused"),
         )),
     }
 }
 
-/// Plans a validated request and returns the response as JSON text.
-pub fn run_request(request: &Request, pretty: bool) -> Result<String, CliError> {
-    run_request_with_plot(request, pretty, None)
-}
-
-/// [`run_request`], and with `plot` also draws the plan into that file (PNG if it ends
-/// in `.png`, SVG otherwise): the plan's segments from its start, integrated like a
-/// `simulate` request (DOP853 at `1e-12` with projection, sampled 600 times), drawn as
-/// by `simulate --plot` with the goal marked. The plot is drawn only after the response
-/// was built, so a bad request fails exactly as without `plot`.
-pub fn run_request_with_plot(
-    request: &Request,
-    pretty: bool,
-    plot: Option<&Path>,
-) -> Result<String, CliError> {
+/// Plans a validated request: checks the start and the goal against `Q` (unless they
+/// are to be projected), plans, verifies the plan by integration and builds the response.
+pub fn run(request: &Request) -> Result<PlanOut, ApiError> {
     if !request.options.project_onto_manifold {
         with_surface!(request.surface.clone(), |m| check_on_q(
             m,
@@ -1120,27 +1049,21 @@ pub fn run_request_with_plot(
         ))?;
     }
     let (plan, used, compared) = plan_and_compare(request)?;
-    let out = response(&plan, request, used, compared)?;
-    let text = if pretty {
-        serde_json::to_string_pretty(&out)
-    } else {
-        serde_json::to_string(&out)
-    };
-    let text = text.map_err(|e| CliError::Output(e.to_string()))?;
-    if let Some(path) = plot {
-        draw(request, &out, path)?;
-    }
-    Ok(text)
+    response(&plan, request, used, compared)
 }
 
-fn to_value<T: Serialize>(v: &T) -> Result<Value, CliError> {
-    serde_json::to_value(v).map_err(|e| CliError::Output(e.to_string()))
+fn to_value<T: Serialize>(v: &T) -> Result<Value, ApiError> {
+    serde_json::to_value(v).map_err(|e| ApiError::invalid("response", e.to_string()))
 }
 
 /// The plan's segments from its start as a `simulate` request (read back through the
-/// `simulate` parsers, so the plot integrates exactly what `simulate` would), sampled
-/// [`simulate::PLOT_SAMPLES`] times, drawn with the goal's contact point marked.
-fn draw(request: &Request, out: &PlanOut, path: &Path) -> Result<(), CliError> {
+/// `simulate` parsers, so that it integrates exactly what `simulate` would), sampled
+/// [`simulate::PLOT_SAMPLES`] times with the default integrator; and the goal's contact
+/// point, which a figure of the replay marks.
+pub fn replay_request(
+    request: &Request,
+    out: &PlanOut,
+) -> Result<(sim::Request, [f64; 3]), ApiError> {
     let start = to_value(&out.start)?;
     let segments = to_value(&out.segments)?;
     let system = match &request.endpoints {
@@ -1174,24 +1097,7 @@ fn draw(request: &Request, out: &PlanOut, path: &Path) -> Result<(), CliError> {
         StateOut::RollingDisk(s) => s.x,
         StateOut::RollingSphere(s) => s.x,
     };
-    simulate::run_request_with_plot_and_goal(&run, false, Some(path), Some(goal)).map(|_| ())
-}
-
-/// Reads the request at `input` (a path, or `-` for standard input), plans it and
-/// returns the response text.
-pub fn command(input: &str, pretty: bool) -> Result<String, CliError> {
-    command_with_plot(input, pretty, None)
-}
-
-/// [`command`], also drawing the plan into `plot` if given.
-pub fn command_with_plot(
-    input: &str,
-    pretty: bool,
-    plot: Option<&Path>,
-) -> Result<String, CliError> {
-    let text = read_input(input)?;
-    let request = Request::from_json_text(&text)?;
-    run_request_with_plot(&request, pretty, plot)
+    Ok((run, goal))
 }
 
 #[cfg(test)]
@@ -1212,9 +1118,9 @@ mod tests {
         r
     }
 
-    fn field_of(result: Result<Request, CliError>) -> Option<String> {
+    fn field_of(result: Result<Request, ApiError>) -> Option<String> {
         match result {
-            Err(CliError::Invalid { field, .. }) => Some(field),
+            Err(ApiError::Invalid { field, .. }) => Some(field),
             _ => None,
         }
     }

@@ -1,7 +1,7 @@
 //! Small helpers that read typed values out of a `serde_json::Value` and, on failure,
 //! name the field (as a path into the request) and the value.
 
-use crate::error::CliError;
+use crate::error::ApiError;
 use nalgebra::{Matrix3, Vector3};
 use serde::de::DeserializeOwned;
 use serde_json::Value;
@@ -38,15 +38,15 @@ pub fn quote_vector(v: &Vector3<f64>) -> String {
 }
 
 /// Deserializes `value` into `T`; a serde error is reported against `field`.
-pub fn parse<T: DeserializeOwned>(value: Value, field: &str) -> Result<T, CliError> {
-    serde_json::from_value(value).map_err(|e| CliError::invalid(field, e.to_string()))
+pub fn parse<T: DeserializeOwned>(value: Value, field: &str) -> Result<T, ApiError> {
+    serde_json::from_value(value).map_err(|e| ApiError::invalid(field, e.to_string()))
 }
 
 /// A finite number.
-pub fn number(value: &Value, field: &str) -> Result<f64, CliError> {
+pub fn number(value: &Value, field: &str) -> Result<f64, ApiError> {
     match value.as_f64() {
         Some(v) if v.is_finite() => Ok(v),
-        _ => Err(CliError::invalid(
+        _ => Err(ApiError::invalid(
             field,
             format!("expected a finite number, got {}", quote(value)),
         )),
@@ -54,19 +54,19 @@ pub fn number(value: &Value, field: &str) -> Result<f64, CliError> {
 }
 
 /// A finite number `> 0`.
-pub fn positive(value: &Value, field: &str) -> Result<f64, CliError> {
+pub fn positive(value: &Value, field: &str) -> Result<f64, ApiError> {
     let v = number(value, field)?;
     if v > 0.0 {
         Ok(v)
     } else {
-        Err(CliError::invalid(field, format!("{} must be > 0", num(v))))
+        Err(ApiError::invalid(field, format!("{} must be > 0", num(v))))
     }
 }
 
 /// A boolean.
-pub fn boolean(value: &Value, field: &str) -> Result<bool, CliError> {
+pub fn boolean(value: &Value, field: &str) -> Result<bool, ApiError> {
     value.as_bool().ok_or_else(|| {
-        CliError::invalid(
+        ApiError::invalid(
             field,
             format!("expected true or false, got {}", quote(value)),
         )
@@ -74,9 +74,9 @@ pub fn boolean(value: &Value, field: &str) -> Result<bool, CliError> {
 }
 
 /// An array of exactly `N` finite numbers.
-fn numbers<const N: usize>(value: &Value, field: &str) -> Result<[f64; N], CliError> {
+fn numbers<const N: usize>(value: &Value, field: &str) -> Result<[f64; N], ApiError> {
     let wrong = || {
-        CliError::invalid(
+        ApiError::invalid(
             field,
             format!(
                 "expected an array of {N} finite numbers, got {}",
@@ -96,14 +96,14 @@ fn numbers<const N: usize>(value: &Value, field: &str) -> Result<[f64; N], CliEr
 }
 
 /// A 3-vector `[a, b, c]` of finite numbers.
-pub fn vector3(value: &Value, field: &str) -> Result<Vector3<f64>, CliError> {
+pub fn vector3(value: &Value, field: &str) -> Result<Vector3<f64>, ApiError> {
     numbers::<3>(value, field).map(Vector3::from)
 }
 
 /// A 3x3 matrix given row by row, `[[m11, m12, m13], [m21, ..], [m31, ..]]`.
-pub fn matrix3_rows(value: &Value, field: &str) -> Result<Matrix3<f64>, CliError> {
+pub fn matrix3_rows(value: &Value, field: &str) -> Result<Matrix3<f64>, ApiError> {
     let wrong = || {
-        CliError::invalid(
+        ApiError::invalid(
             field,
             format!(
                 "expected 3 rows of 3 finite numbers ([[R11, R12, R13], [R21, ..], [R31, ..]]), got {}",
@@ -126,11 +126,11 @@ pub fn matrix3_rows(value: &Value, field: &str) -> Result<Matrix3<f64>, CliError
 }
 
 /// A JSON array.
-pub fn array<'a>(value: &'a Value, field: &str) -> Result<&'a [Value], CliError> {
+pub fn array<'a>(value: &'a Value, field: &str) -> Result<&'a [Value], ApiError> {
     value
         .as_array()
         .map(Vec::as_slice)
-        .ok_or_else(|| CliError::invalid(field, format!("expected an array, got {}", quote(value))))
+        .ok_or_else(|| ApiError::invalid(field, format!("expected an array, got {}", quote(value))))
 }
 
 /// `value <= bound`, false for NaN (so `!at_most(..)` refuses NaN as well).
@@ -159,9 +159,9 @@ mod tests {
             Some(Vector3::new(1.0, 2.5, -3.0))
         );
         let err = vector3(&json!([1, 2]), "start.x").err();
-        assert!(matches!(err, Some(CliError::Invalid { field, .. }) if field == "start.x"));
+        assert!(matches!(err, Some(ApiError::Invalid { field, .. }) if field == "start.x"));
         let err = vector3(&json!([1, true, 3]), "start.x").err();
-        assert!(matches!(err, Some(CliError::Invalid { field, .. }) if field == "start.x[1]"));
+        assert!(matches!(err, Some(ApiError::Invalid { field, .. }) if field == "start.x[1]"));
         // Row-major: m[(0, 1)] is the second number of the first row.
         let m = matrix3_rows(&json!([[1, 2, 3], [4, 5, 6], [7, 8, 9]]), "R").ok();
         assert_eq!(m.map(|m| m[(0, 1)]), Some(2.0));

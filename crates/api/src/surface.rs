@@ -9,7 +9,7 @@
 //! surface `M = {phi = 0}` from a formula in `x1, x2, x3`, compiled once by
 //! [`FormulaSurface`] (its `n` and `N` come exactly from jets, like a built-in's).
 
-use crate::error::CliError;
+use crate::error::ApiError;
 use crate::json::{self, quote_vector};
 use chaplygin_geometry::{Cylinder, Ellipsoid, GeometryError, Hyperboloid, Plane, Sphere, Torus};
 use chaplygin_geometry::{FormulaError, FormulaSurface};
@@ -47,7 +47,7 @@ pub enum BuiltinSurface {
 /// (by value), so that generic code is monomorphised per built-in.
 ///
 /// ```
-/// use chaplygin_cli::{surface::BuiltinSurface, with_surface};
+/// use chaplygin_api::{surface::BuiltinSurface, with_surface};
 /// use chaplygin_geometry::{Surface, Sphere};
 /// use nalgebra::Vector3;
 /// let s = BuiltinSurface::Sphere(Sphere::centered(2.0).unwrap());
@@ -125,11 +125,11 @@ impl BuiltinSurface {
     }
 
     /// Reads and validates the surface object found at `field` (usually `"surface"`).
-    pub fn from_json(value: Value, field: &str) -> Result<Self, CliError> {
+    pub fn from_json(value: Value, field: &str) -> Result<Self, ApiError> {
         let raw: RawSurface = json::parse(value, field)?;
         let at = |name: &str| format!("{field}.{name}");
         // Maps a constructor's error onto the request field it came from.
-        let geometry = |e: GeometryError| -> CliError {
+        let geometry = |e: GeometryError| -> ApiError {
             match e {
                 GeometryError::InvalidParameter {
                     parameter,
@@ -137,11 +137,11 @@ impl BuiltinSurface {
                     requirement,
                     ..
                 } => {
-                    CliError::invalid(at(parameter), format!("{} {requirement}", json::num(value)))
+                    ApiError::invalid(at(parameter), format!("{} {requirement}", json::num(value)))
                 }
                 GeometryError::DegenerateVector { what, value } => {
                     let name = what.rsplit(' ').next().unwrap_or(what);
-                    CliError::invalid(
+                    ApiError::invalid(
                         at(name),
                         format!(
                             "{} must be a finite non-zero vector",
@@ -149,7 +149,7 @@ impl BuiltinSurface {
                         ),
                     )
                 }
-                other => CliError::invalid(field, other.to_string()),
+                other => ApiError::invalid(field, other.to_string()),
             }
         };
         Ok(match raw {
@@ -197,7 +197,7 @@ impl BuiltinSurface {
             }
             RawSurface::Implicit { phi, sample_box } => {
                 let text = phi.as_str().ok_or_else(|| {
-                    CliError::invalid(
+                    ApiError::invalid(
                         at("phi"),
                         format!(
                             "expected a formula in x1, x2, x3 as a string, got {}",
@@ -208,9 +208,9 @@ impl BuiltinSurface {
                 let surface = FormulaSurface::new(text).map_err(|e| match e {
                     // "at position P: expected ..., found ..." (P: 0-based character offset).
                     FormulaError::Parse(p) => {
-                        CliError::invalid(at("phi"), format!("{} in {}", p, json::quote(&phi)))
+                        ApiError::invalid(at("phi"), format!("{} in {}", p, json::quote(&phi)))
                     }
-                    other => CliError::invalid(at("phi"), other.to_string()),
+                    other => ApiError::invalid(at("phi"), other.to_string()),
                 })?;
                 let sample_box = sample_box
                     .map(|v| parse_box(&v, &at("sample_box")))
@@ -225,9 +225,9 @@ impl BuiltinSurface {
 }
 
 /// `[[lo, hi], [lo, hi], [lo, hi]]`, finite with `lo < hi` on every axis.
-fn parse_box(value: &Value, field: &str) -> Result<[[f64; 2]; 3], CliError> {
+fn parse_box(value: &Value, field: &str) -> Result<[[f64; 2]; 3], ApiError> {
     let wrong = || {
-        CliError::invalid(
+        ApiError::invalid(
             field,
             format!(
                 "expected [[lo, hi], [lo, hi], [lo, hi]] (one interval per axis), got {}",
@@ -251,7 +251,7 @@ fn parse_box(value: &Value, field: &str) -> Result<[[f64; 2]; 3], CliError> {
             json::number(hi, &format!("{here}[1]"))?,
         );
         if lo >= hi {
-            return Err(CliError::invalid(
+            return Err(ApiError::invalid(
                 here,
                 format!(
                     "[{}, {}] is not an interval (need lo < hi)",

@@ -1,8 +1,9 @@
 //! The panels of a run, built from its samples and its piecewise-constant controls.
 
 use super::{BodyAxes, Figure, Panel, PathChart, Series, TimeChart};
-use crate::surface::BuiltinSurface;
-use crate::with_surface;
+use chaplygin_api::simulate::RunSamples;
+use chaplygin_api::surface::BuiltinSurface;
+use chaplygin_api::with_surface;
 use chaplygin_geometry::Surface;
 use chaplygin_integrator::{Sample, Segment};
 use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState};
@@ -18,6 +19,17 @@ pub enum Samples<'a> {
     RollingDisk(&'a [Sample<8>]),
     /// Rolling-sphere states `(x, R, gamma, sigma)`.
     RollingSphere(&'a [Sample<18>]),
+}
+
+impl<'a> Samples<'a> {
+    /// The samples of a finished `simulate` run.
+    pub fn of(samples: &'a RunSamples) -> Self {
+        match samples {
+            RunSamples::KnifeEdge(s) => Self::KnifeEdge(s),
+            RunSamples::RollingDisk(s) => Self::RollingDisk(s),
+            RunSamples::RollingSphere(s) => Self::RollingSphere(s),
+        }
+    }
 }
 
 /// A run to plot: the samples, the constant controls of each segment (in the system's

@@ -8,7 +8,7 @@
 //! value. Everything that does not need the surface is validated here; the check that
 //! the start lies on `Q` needs the concrete surface and is done in [`crate::simulate`].
 
-use crate::error::CliError;
+use crate::error::ApiError;
 use crate::json::{self, quote, quote_vector};
 use crate::state::{self, RollingSphereStart};
 use crate::surface::BuiltinSurface;
@@ -253,14 +253,14 @@ pub fn system_parameter(
     name: &str,
     owner: SystemName,
     system: SystemName,
-) -> Result<Option<f64>, CliError> {
+) -> Result<Option<f64>, ApiError> {
     match (value, owner == system) {
         (Some(v), true) => json::positive(&v, name).map(Some),
-        (None, true) => Err(CliError::invalid(
+        (None, true) => Err(ApiError::invalid(
             name,
             format!("missing (required for {})", owner.as_str()),
         )),
-        (Some(v), false) => Err(CliError::invalid(
+        (Some(v), false) => Err(ApiError::invalid(
             name,
             format!(
                 "{} given, but it applies to {} only, not {}",
@@ -278,11 +278,11 @@ pub fn system_parameter(
 /// [`rolling_disk_controls`], [`rolling_sphere_controls`]).
 pub fn segments<C>(
     value: &Value,
-    controls: impl Fn(Value, &str) -> Result<C, CliError>,
-) -> Result<Vec<(f64, C)>, CliError> {
+    controls: impl Fn(Value, &str) -> Result<C, ApiError>,
+) -> Result<Vec<(f64, C)>, ApiError> {
     let items = json::array(value, "segments")?;
     if items.is_empty() {
-        return Err(CliError::invalid(
+        return Err(ApiError::invalid(
             "segments",
             "[] is empty: give at least one segment",
         ));
@@ -294,14 +294,14 @@ pub fn segments<C>(
             let field = format!("segments[{i}]");
             let raw: RawSegment = json::parse(item.clone(), &field)?;
             if let Some(label) = raw.label.as_ref().filter(|l| !l.is_string()) {
-                return Err(CliError::invalid(
+                return Err(ApiError::invalid(
                     format!("{field}.label"),
                     format!("expected a string, got {}", quote(label)),
                 ));
             }
             let duration = json::number(&raw.duration, &format!("{field}.duration"))?;
             if duration < 0.0 {
-                return Err(CliError::invalid(
+                return Err(ApiError::invalid(
                     format!("{field}.duration"),
                     format!("{} is negative (must be >= 0)", json::num(duration)),
                 ));
@@ -313,7 +313,7 @@ pub fn segments<C>(
 }
 
 /// Knife-edge controls `{"speed", "turn_rate"}` at `field`.
-pub fn knife_edge_controls(value: Value, field: &str) -> Result<Vector2<f64>, CliError> {
+pub fn knife_edge_controls(value: Value, field: &str) -> Result<Vector2<f64>, ApiError> {
     let raw: RawKnifeEdgeControls = json::parse(value, field)?;
     Ok(Vector2::new(
         json::number(&raw.speed, &format!("{field}.speed"))?,
@@ -322,7 +322,7 @@ pub fn knife_edge_controls(value: Value, field: &str) -> Result<Vector2<f64>, Cl
 }
 
 /// Rolling-disk controls `{"roll_accel", "steer_accel"}` at `field`.
-pub fn rolling_disk_controls(value: Value, field: &str) -> Result<Vector2<f64>, CliError> {
+pub fn rolling_disk_controls(value: Value, field: &str) -> Result<Vector2<f64>, ApiError> {
     let raw: RawRollingDiskControls = json::parse(value, field)?;
     Ok(Vector2::new(
         json::number(&raw.roll_accel, &format!("{field}.roll_accel"))?,
@@ -331,7 +331,7 @@ pub fn rolling_disk_controls(value: Value, field: &str) -> Result<Vector2<f64>, 
 }
 
 /// Rolling-sphere controls `{"omega1", "omega2"}` or `{"axis", "rate"}` at `field`.
-pub fn rolling_sphere_controls(value: Value, field: &str) -> Result<SphereControls, CliError> {
+pub fn rolling_sphere_controls(value: Value, field: &str) -> Result<SphereControls, ApiError> {
     let is_axis = value
         .as_object()
         .is_some_and(|o| o.contains_key("axis") || o.contains_key("rate"));
@@ -362,7 +362,7 @@ pub fn to_segments(raw: Vec<(f64, Vector2<f64>)>) -> Vec<Segment<2>> {
 pub fn parse_integrator(
     value: Option<Value>,
     system: SystemName,
-) -> Result<IntegratorSpec, CliError> {
+) -> Result<IntegratorSpec, ApiError> {
     let Some(value) = value else {
         return Ok(IntegratorSpec::default());
     };
@@ -385,7 +385,7 @@ pub fn parse_integrator(
         config.max_steps = match v.as_u64() {
             Some(n) if n >= 1 => usize::try_from(n).unwrap_or(usize::MAX),
             _ => {
-                return Err(CliError::invalid(
+                return Err(ApiError::invalid(
                     "integrator.max_steps",
                     format!("expected an integer >= 1, got {}", quote(&v)),
                 ));
@@ -402,7 +402,7 @@ pub fn parse_integrator(
         MethodName::Rk4 => Method::Rk4 { dt },
         MethodName::Rkmk4 => {
             if system != SystemName::RollingSphere {
-                return Err(CliError::invalid(
+                return Err(ApiError::invalid(
                     "integrator.method",
                     format!(
                         "\"rkmk4\" integrates the attitude on SO(3) and applies to rolling_sphere only, not {}",
@@ -421,18 +421,18 @@ pub fn parse_integrator(
 
 impl Request {
     /// Parses and validates a request from JSON text.
-    pub fn from_json_text(text: &str) -> Result<Self, CliError> {
+    pub fn from_json_text(text: &str) -> Result<Self, ApiError> {
         let value: Value = serde_json::from_str(text).map_err(|e| {
             let near = excerpt(text, e.line(), e.column());
-            CliError::invalid("request", format!("{e} (near `{near}`)"))
+            ApiError::invalid("request", format!("{e} (near `{near}`)"))
         })?;
         Self::from_value(value)
     }
 
     /// Parses and validates a request from a JSON value.
-    pub fn from_value(value: Value) -> Result<Self, CliError> {
+    pub fn from_value(value: Value) -> Result<Self, ApiError> {
         if !value.is_object() {
-            return Err(CliError::invalid(
+            return Err(ApiError::invalid(
                 "request",
                 format!("expected a JSON object, got {}", quote(&value)),
             ));
@@ -477,7 +477,7 @@ impl Request {
         };
         let integrator = parse_integrator(raw.integrator, system)?;
         if integrator.method == MethodName::Exact && !surface.has_closed_form() {
-            return Err(CliError::invalid(
+            return Err(ApiError::invalid(
                 "integrator.method",
                 format!(
                     "\"exact\" needs a closed-form flow, which exists on the plane and the sphere only, not on the {}",
@@ -492,7 +492,7 @@ impl Request {
             SystemSpec::RollingSphere { segments, .. } => segments.iter().map(|s| s.duration).sum(),
         };
         if !total.is_finite() {
-            return Err(CliError::invalid(
+            return Err(ApiError::invalid(
                 "segments",
                 format!("the total duration {} is not finite", json::num(total)),
             ));
@@ -503,7 +503,7 @@ impl Request {
                 let dt = json::positive(&v, "sample_dt")?;
                 let samples = total / dt;
                 if !json::at_most(samples, MAX_SAMPLES) {
-                    return Err(CliError::invalid(
+                    return Err(ApiError::invalid(
                         "sample_dt",
                         format!(
                             "{} gives {samples:e} samples over the total duration {}, more than the limit {MAX_SAMPLES:e}",
@@ -551,11 +551,11 @@ pub fn check_axis(
     n: &Vector3<f64>,
     x: &Vector3<f64>,
     field: &str,
-) -> Result<(), CliError> {
+) -> Result<(), ApiError> {
     let unit = (axis.norm() - 1.0).abs();
     let tangent = axis.dot(n).abs();
     if !json::at_most(unit, AXIS_TOLERANCE) {
-        return Err(CliError::invalid(
+        return Err(ApiError::invalid(
             field,
             format!(
                 "{} is not a unit vector: ||axis| - 1| = {} > tolerance {}",
@@ -566,7 +566,7 @@ pub fn check_axis(
         ));
     }
     if !json::at_most(tangent, AXIS_TOLERANCE) {
-        return Err(CliError::invalid(
+        return Err(ApiError::invalid(
             field,
             format!(
                 "{} is not tangent at the segment's start x = {} (normal {}): |n . axis| = {} > tolerance {}",

@@ -1,6 +1,6 @@
 //! Wire-frames of the built-in surfaces (parameter lines) and the box they fill.
 
-use crate::surface::BuiltinSurface;
+use chaplygin_api::surface::BuiltinSurface;
 use std::f64::consts::{PI, TAU};
 
 /// Points along each parameter line.

@@ -1,3 +1,5 @@
+//! # chaplygin-plot
+//!
 //! Plots of a run: time series (position, direction vectors, controls) and the path of
 //! the contact point, in the plane or on a wire-frame of the surface, drawn with
 //! [`plotters`] into SVG or PNG.
@@ -21,13 +23,13 @@ mod run;
 
 pub use run::{RunPlot, Samples};
 
-use crate::surface::BuiltinSurface;
+use chaplygin_api::surface::BuiltinSurface;
 use plotters::prelude::*;
 use std::sync::OnceLock;
 use thiserror::Error;
 
 /// DejaVu Sans (Bitstream Vera license, `assets/DejaVuSans-LICENSE.txt`).
-static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 /// The font family every text uses.
 pub(crate) const FAMILY: &str = "sans-serif";

@@ -3,7 +3,7 @@
 //! "rejected_steps", "evaluations"}`, with every state in its system's JSON format
 //! ([`crate::state`]) and no non-finite number anywhere.
 
-use crate::error::CliError;
+use crate::error::ApiError;
 use crate::state::StateJson;
 use chaplygin_integrator::{Sample, Trajectory};
 use chaplygin_systems::Residuals;
@@ -116,11 +116,11 @@ pub struct Response<S> {
     pub evaluations: usize,
 }
 
-fn finite<const N: usize>(q: &SVector<f64, N>, what: &str, t: f64) -> Result<(), CliError> {
+fn finite<const N: usize>(q: &SVector<f64, N>, what: &str, t: f64) -> Result<(), ApiError> {
     if q.iter().all(|c| c.is_finite()) && t.is_finite() {
         Ok(())
     } else {
-        Err(CliError::NonFinite {
+        Err(ApiError::NonFinite {
             what: what.to_owned(),
             t,
         })
@@ -134,7 +134,7 @@ pub fn response<S: StateJson<N>, const N: usize>(
     q0: &SVector<f64, N>,
     segment_times: &[f64],
     has_frame: bool,
-) -> Result<Response<S>, CliError> {
+) -> Result<Response<S>, ApiError> {
     let t_end = segment_times.last().copied().unwrap_or(0.0);
     finite(&trajectory.final_state, "final", t_end)?;
     for (i, (q, t)) in trajectory
@@ -168,7 +168,7 @@ pub fn response<S: StateJson<N>, const N: usize>(
         .chain(max_residuals.values())
         .any(|r| !r.is_finite())
     {
-        return Err(CliError::NonFinite {
+        return Err(ApiError::NonFinite {
             what: "residuals".to_owned(),
             t: t_end,
         });

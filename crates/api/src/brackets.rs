@@ -1,0 +1,388 @@
+//! `chaplygin brackets` and `chaplygin stlc`: the Lie brackets of a system up to a depth
+//! (printed symbolically and, at a point, evaluated with the rank of their span in
+//! `T_q Q`, the singular values and the margin), and Sussmann's sufficient condition for
+//! small-time local controllability at an equilibrium (Section 4.3).
+//!
+//! `SPEC.json` is a system file or a built-in system request, read by
+//! [`chaplygin_lie::spec::load_str`] (docs/lie.md, "System files"); the analysis is
+//! [`Analysis::lyndon`] with [`Analysis::rank_at`] and [`sussmann`]. `cargo xtask
+//! brackets` / `cargo xtask stlc` call [`run`] too.
+
+use crate::error::ApiError;
+use chaplygin_lie::analysis::{Analysis, RankReport};
+use chaplygin_lie::builtin::SplitMix;
+use chaplygin_lie::field::format_field_normal;
+use chaplygin_lie::rank::RankOptions;
+use chaplygin_lie::spec::{Loaded, load_str};
+use chaplygin_lie::sussmann::{SussmannReport, sussmann};
+use serde::Serialize;
+use std::fmt;
+
+/// The spec format and what `brackets` and `stlc` print, as the command line's help
+/// shows it.
+pub const FORMAT: &str = "\
+SPEC.json: a system file {\"name\", \"state\", \"parameters\"?, \"drift\"?, \"controls\",
+\"constraints\"?, \"sample\"?, \"equilibrium\"?, \"depth\"?} or a built-in system request
+{\"system\": \"knife_edge\" | \"knife_edge_sigma\" | \"rolling_disk\" | \"rolling_sphere\" |
+\"rolling_sphere_framed\", \"surface\": {..}, \"disk_radius\"?, \"ball_radius\"?, \"depth\"?}
+(surfaces as for `chaplygin simulate`, and {\"type\": \"implicit\", \"phi\": \"..\",
+\"sample_box\": [[lo, hi], [lo, hi], [lo, hi]]}); see docs/lie.md, \"System files\".
+
+brackets: every bracket of the Lyndon basis up to depth K (default: the file's \"depth\",
+  else the system's), tagged with its degrees in f and each g_i, printed simplified.
+  With --at: each bracket's value at that point, the rank of their span in T_q Q, its
+  dimension, the margin (smallest over largest singular value) and the singular values.
+stlc: Sussmann's sufficient condition at the equilibrium (the file's \"equilibrium\",
+  changed by --at): the bad brackets (odd degree in f, even in each g_i), whether each
+  is neutralised by good brackets of lower degree, and the verdict.
+
+";
+
+/// Which command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Which {
+    /// `brackets`.
+    Brackets,
+    /// `stlc`.
+    Stlc,
+}
+
+/// One state set at the point: `name=value`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assignment {
+    /// The state's name.
+    pub name: String,
+    /// Its value (finite).
+    pub value: f64,
+}
+
+/// The states `--at name=value,...` sets; an empty list is the file's equilibrium or the
+/// first seeded sample of `Q` itself.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Point(pub Vec<Assignment>);
+
+impl std::str::FromStr for Point {
+    type Err = String;
+
+    /// `name=value,...` with finite values; empty parts are skipped.
+    fn from_str(text: &str) -> Result<Self, String> {
+        text.split(',')
+            .filter(|p| !p.trim().is_empty())
+            .map(|part| {
+                let (name, value) = part
+                    .split_once('=')
+                    .ok_or_else(|| format!("expected name=value, found `{part}`"))?;
+                let v = value
+                    .trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        format!(
+                            "--at {}: `{}` is not a finite number",
+                            name.trim(),
+                            value.trim()
+                        )
+                    })?;
+                Ok(Assignment {
+                    name: name.trim().to_owned(),
+                    value: v,
+                })
+            })
+            .collect::<Result<_, _>>()
+            .map(Point)
+    }
+}
+
+/// A relative rank tolerance: a finite number `> 0`.
+pub fn parse_tolerance(text: &str) -> Result<f64, String> {
+    text.parse::<f64>()
+        .ok()
+        .filter(|t| t.is_finite() && *t > 0.0)
+        .ok_or_else(|| format!("expected a number > 0, got `{text}`"))
+}
+
+/// What to analyse and how (the options of `brackets` and `stlc` after the spec).
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[non_exhaustive]
+pub struct Options {
+    /// Bracket depth (default: the spec's "depth", else the system's).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "K"))]
+    pub depth: Option<usize>,
+    /// States set at the point (name=value,...); the others are the spec's equilibrium
+    /// or, without one, the first seeded sample of Q.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "NAME=VALUE,..."))]
+    pub at: Option<Point>,
+    /// Print JSON instead of text.
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub json: bool,
+    /// Relative rank tolerance: a singular value counts when above TOL times the largest
+    /// [default: 1e-8].
+    #[cfg_attr(feature = "clap", arg(long, value_name = "TOL", value_parser = parse_tolerance))]
+    pub tolerance: Option<f64>,
+}
+
+/// The point `at` asks for: the spec's equilibrium (else the first seeded sample of
+/// `Q`, else the origin) with the named states set; `None` without `at` and without an
+/// equilibrium.
+pub fn point(loaded: &Loaded, at: Option<&Point>) -> Result<Option<Vec<f64>>, ApiError> {
+    let Some(at) = at else {
+        return Ok(loaded.equilibrium.clone());
+    };
+    let state = &loaded.built.symbolic.state;
+    let mut q = loaded
+        .equilibrium
+        .clone()
+        .or_else(|| (loaded.built.sampler)(SplitMix::for_sample(0, 0).next_u64()))
+        .unwrap_or_else(|| vec![0.0; state.len()]);
+    for Assignment { name, value } in &at.0 {
+        let i = state.iter().position(|s| s == name).ok_or_else(|| {
+            ApiError::option(
+                "--at",
+                format!("`{name}` is not a state (states: {})", state.join(", ")),
+            )
+        })?;
+        if let Some(slot) = q.get_mut(i) {
+            *slot = *value;
+        }
+    }
+    Ok(Some(q))
+}
+
+/// A loaded spec and where it came from (errors about the spec name it).
+#[derive(Debug, Clone)]
+pub struct Spec {
+    /// The system, its sampler and its equilibrium.
+    pub loaded: Loaded,
+    /// The file, or `standard input`.
+    pub source: String,
+}
+
+/// Reads a spec (a system file or a built-in system request) from `text`; an error
+/// names `source` (the file, or `standard input`) and the field.
+pub fn load(text: &str, source: &str) -> Result<Spec, ApiError> {
+    let loaded = load_str(text).map_err(|e| ApiError::invalid(source, e.to_string()))?;
+    Ok(Spec {
+        loaded,
+        source: source.to_owned(),
+    })
+}
+
+/// One bracket of the basis, with its value at the point if one was given.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BracketItem {
+    /// Whether it is bad in Sussmann's sense (odd degree in `f`, even in each `g_i`).
+    pub bad: bool,
+    /// Its label (`[g1,[f,g2]]`).
+    pub bracket: String,
+    /// Its degree in each control field.
+    pub control_degrees: Vec<usize>,
+    /// Its degree in the drift.
+    pub drift_degree: usize,
+    /// The field, simplified and printed.
+    pub field: String,
+    /// Its value at the point.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub value: Option<Vec<f64>>,
+}
+
+/// What `brackets` reports (JSON keys in alphabetical order, as before).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BracketsReport {
+    /// The point, if one was given.
+    pub at: Option<Vec<f64>>,
+    /// Every bracket of the Lyndon basis up to the depth.
+    pub brackets: Vec<BracketItem>,
+    /// The depth.
+    pub depth: usize,
+    /// The rank of their span at the point.
+    pub rank: Option<RankReport>,
+    /// The system's name.
+    pub system: String,
+    /// The state names (printed in the text form).
+    #[serde(skip)]
+    pub state: Vec<String>,
+}
+
+impl fmt::Display for BracketsReport {
+    fn fmt(&self, out: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            out,
+            "{} (state {}), depth {}",
+            self.system,
+            self.state.join(", "),
+            self.depth
+        )?;
+        for b in &self.brackets {
+            writeln!(out, "{:<24} = {}", b.bracket, b.field)?;
+            if let Some(v) = &b.value {
+                writeln!(out, "{:<24}   at q: {v:?}", "")?;
+            }
+        }
+        if let (Some(r), Some(q)) = (&self.rank, &self.at) {
+            writeln!(
+                out,
+                "at {q:?}: rank {} of {} (T_qQ dim {}), margin {:.3e}, singular values {:?}",
+                r.summary.rank,
+                r.dimension,
+                r.summary.tangent_dimension,
+                r.summary.margin,
+                r.singular_values
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// What `stlc` reports: Sussmann's check at a point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StlcReport {
+    /// The system's name.
+    #[serde(skip)]
+    pub system: String,
+    /// The point.
+    #[serde(skip)]
+    pub at: Vec<f64>,
+    /// The depth.
+    #[serde(skip)]
+    pub depth: usize,
+    /// The check.
+    #[serde(flatten)]
+    pub check: SussmannReport,
+}
+
+impl fmt::Display for StlcReport {
+    fn fmt(&self, out: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let r = &self.check;
+        writeln!(
+            out,
+            "{} at {:?}, depth {}",
+            self.system, self.at, self.depth
+        )?;
+        writeln!(
+            out,
+            "accessibility rank {} of {}; good brackets span {}",
+            r.accessibility_rank, r.dimension, r.good_rank
+        )?;
+        for b in &r.bad {
+            writeln!(
+                out,
+                "  bad {:<24} |B| = {:.3e}  residual {:.3e}  {}",
+                b.label, b.norm, b.residual, b.reason
+            )?;
+        }
+        writeln!(out, "verdict: {} ({})", r.verdict, r.explanation)
+    }
+}
+
+fn rank_options(options: &Options) -> RankOptions {
+    let mut rank = RankOptions::default();
+    if let Some(t) = options.tolerance {
+        rank.tolerance = t;
+    }
+    rank
+}
+
+/// `brackets`: every bracket of the Lyndon basis up to the depth and, at the point
+/// `options.at`, their values and the rank of their span in `T_q Q`.
+pub fn brackets(spec: &Spec, options: &Options) -> Result<BracketsReport, ApiError> {
+    let loaded = &spec.loaded;
+    let depth = options.depth.unwrap_or(loaded.built.depth);
+    let system = &loaded.built.symbolic;
+    let analysis = Analysis::lyndon(system, depth)
+        .map_err(|e| ApiError::invalid(&spec.source, e.to_string()))?;
+    let at = match &options.at {
+        Some(at) => point(loaded, Some(at))?,
+        None => None,
+    };
+    // At the point: the rank report and the value of every evaluated bracket.
+    let evaluated = match &at {
+        Some(q) => {
+            // On Q to 1e-9 (a configuration typed with ~10 significant digits):
+            // a rank in T_q Q means nothing off Q.
+            analysis
+                .check_on_manifold(q, 1e-9)
+                .map_err(|e| ApiError::invalid("--at", e.to_string()))?;
+            let rank = analysis
+                .rank_at(q, &rank_options(options))
+                .map_err(|e| ApiError::invalid("--at", e.to_string()))?;
+            let (fields, _, _) = analysis
+                .evaluate(q)
+                .map_err(|e| ApiError::invalid("--at", e.to_string()))?;
+            let n = q.len();
+            let values: Vec<(String, Vec<f64>)> = analysis
+                .active()
+                .iter()
+                .enumerate()
+                .filter_map(|(k, &i)| {
+                    let b = analysis.brackets().get(i)?;
+                    let v = fields.get(k * n..(k + 1) * n)?;
+                    Some((b.label.clone(), v.to_vec()))
+                })
+                .collect();
+            Some((rank, values))
+        }
+        None => None,
+    };
+    if let Some((_, values)) = &evaluated {
+        if let Some((label, _)) = values
+            .iter()
+            .find(|(_, v)| v.iter().any(|x| !x.is_finite()))
+        {
+            return Err(ApiError::invalid(
+                "--at",
+                format!("the bracket {label} is not finite at this point"),
+            ));
+        }
+    }
+    let value_of = |label: &str| {
+        evaluated.as_ref().and_then(|(_, values)| {
+            values
+                .iter()
+                .find(|(l, _)| l == label)
+                .map(|(_, v)| v.clone())
+        })
+    };
+    let brackets = analysis
+        .brackets()
+        .iter()
+        .map(|b| BracketItem {
+            bad: b.is_bad(),
+            bracket: b.label.clone(),
+            control_degrees: b.control_degrees.clone(),
+            drift_degree: b.drift_degree,
+            field: format_field_normal(&b.field),
+            value: value_of(&b.label),
+        })
+        .collect();
+    Ok(BracketsReport {
+        at,
+        brackets,
+        depth,
+        rank: evaluated.map(|(r, _)| r),
+        system: system.name.clone(),
+        state: system.state.clone(),
+    })
+}
+
+/// `stlc`: Sussmann's sufficient condition at the equilibrium (changed by `options.at`).
+pub fn stlc(spec: &Spec, options: &Options) -> Result<StlcReport, ApiError> {
+    let loaded = &spec.loaded;
+    let depth = options.depth.unwrap_or(loaded.built.depth);
+    let system = &loaded.built.symbolic;
+    let q0 = point(loaded, options.at.as_ref())?.ok_or_else(|| {
+        ApiError::invalid(
+            &spec.source,
+            "no equilibrium: give \"equilibrium\" in the file or --at name=value,...",
+        )
+    })?;
+    let check = sussmann(system, &q0, depth, &rank_options(options))
+        .map_err(|e| ApiError::invalid("equilibrium", e.to_string()))?;
+    Ok(StlcReport {
+        system: system.name.clone(),
+        at: q0,
+        depth,
+        check,
+    })
+}
