@@ -293,13 +293,14 @@ fn bench(raw: &[String]) -> Result<()> {
             .flat_map(|i| base[(i % m) * n..(i % m + 1) * n].iter().copied())
             .collect();
         let options = RankOptions::default();
-        let run = |chunk: &[f64]| -> usize {
+        let run = |chunk: &[f64]| -> Result<usize> {
             let mut ws = analysis.workspace();
             let mut out: Vec<RankSummary> = Vec::with_capacity(chunk.len() / n);
-            analysis.rank_batch(chunk, &options, &mut ws, &mut out);
-            out.iter()
+            analysis.rank_batch(chunk, &options, &mut ws, &mut out)?;
+            Ok(out
+                .iter()
                 .filter(|r| r.rank == built.symbolic.dimension)
-                .count()
+                .count())
         };
         // Single thread, evaluation only (tape) and evaluation + rank.
         let tape = analysis.tape();
@@ -318,14 +319,14 @@ fn bench(raw: &[String]) -> Result<()> {
         }
         let eval1 = count as f64 / t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let full1 = run(&points);
+        let full1 = run(&points)?;
         let rank1 = count as f64 / t.elapsed().as_secs_f64();
         let t = Instant::now();
         let per = (count / 64).max(1) * n;
         let fullp: usize = pool.install(|| {
             use rayon::prelude::*;
-            points.par_chunks(per).map(run).sum()
-        });
+            points.par_chunks(per).map(run).sum::<Result<usize>>()
+        })?;
         let rankp = count as f64 / t.elapsed().as_secs_f64();
         // Single-point cost through the scalar tape path.
         let t = Instant::now();

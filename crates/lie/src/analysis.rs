@@ -8,7 +8,7 @@
 
 use crate::basis::{BracketTerm, lyndon_basis};
 use crate::field::SymbolicSystem;
-use crate::rank::{LaneRank, RankOptions, RankSummary, RankWorkspace};
+use crate::rank::{LaneRank, RankError, RankOptions, RankSummary, RankWorkspace};
 use crate::tape::{BatchScratch, LANES, Tape, TapeError};
 use serde::Serialize;
 use thiserror::Error;
@@ -46,6 +46,15 @@ pub enum AnalysisError {
         residual: f64,
         /// The tolerance.
         tolerance: f64,
+    },
+    /// The rank computation failed at a point.
+    #[error("rank at point {point}: {source}")]
+    Rank {
+        /// Which point: its index in the batch ([`Analysis::rank_batch`]), in the sweep
+        /// (the audit), 0 for [`Analysis::rank_at`].
+        point: usize,
+        /// Why.
+        source: RankError,
     },
 }
 
@@ -217,19 +226,26 @@ impl Analysis {
     }
 
     /// The rank of the brackets at `q` in `T_q Q`, with singular values and margin.
+    ///
+    /// # Errors
+    ///
+    /// [`AnalysisError::Dimension`] for a state of the wrong length,
+    /// [`AnalysisError::Rank`] when the rank computation fails ([`RankError`]).
     pub fn rank_at(&self, q: &[f64], options: &RankOptions) -> Result<RankReport, AnalysisError> {
         let (fields, jac, _) = self.evaluate(q)?;
         // One workspace per thread: no allocation per point once warmed up.
-        let (summary, singular_values) = RANK_WORKSPACE.with(|cell| {
-            let mut fresh = RankWorkspace::default();
-            let mut guard = cell.try_borrow_mut();
-            let ws = match guard {
-                Ok(ref mut ws) => &mut **ws,
-                Err(_) => &mut fresh,
-            };
-            let summary = ws.rank(self.n, &fields, &jac, options);
-            (summary, ws.singular_values().to_vec())
-        });
+        let (summary, singular_values) = RANK_WORKSPACE
+            .with(|cell| {
+                let mut fresh = RankWorkspace::default();
+                let mut guard = cell.try_borrow_mut();
+                let ws = match guard {
+                    Ok(ref mut ws) => &mut **ws,
+                    Err(_) => &mut fresh,
+                };
+                let summary = ws.rank(self.n, &fields, &jac, options);
+                summary.map(|s| (s, ws.singular_values().to_vec()))
+            })
+            .map_err(|source| AnalysisError::Rank { point: 0, source })?;
         Ok(RankReport {
             dimension: self.system.dimension,
             summary,
@@ -253,19 +269,25 @@ impl Analysis {
     /// Rank summaries at many points (`points` holds `m` states of length `n`
     /// consecutively), appended to `out`; evaluated [`LANES`] points per tape pass.
     /// A trailing partial state (`points.len()` not a multiple of `n`) is ignored.
+    ///
+    /// # Errors
+    ///
+    /// [`AnalysisError::Rank`] with the index of the first point whose rank computation
+    /// fails ([`RankError`]); `out` then holds the summaries of the points before it.
     pub fn rank_batch(
         &self,
         points: &[f64],
         options: &RankOptions,
         ws: &mut BatchWorkspace,
         out: &mut Vec<RankSummary>,
-    ) {
+    ) -> Result<(), AnalysisError> {
         let n = self.n;
         let p = self.active.len();
         if n == 0 {
             // No state has coordinates: nothing to evaluate (and no chunk size).
-            return;
+            return Ok(());
         }
+        let first = out.len();
         for chunk in points.chunks(n * LANES) {
             let m = chunk.len() / n;
             if m == 0 {
@@ -286,12 +308,12 @@ impl Analysis {
             }
             self.tape.run_batch(&mut ws.scratch);
             // All lanes at once (structure of arrays, straight from the registers);
-            // lanes the kernel cannot take (rank-deficient constraint gradients) go
-            // through the general scalar path, exactly as `rank_at` does.
+            // lanes flagged by the kernel (constraint gradients of a lower rank than the
+            // other lanes') are recomputed alone, exactly as `rank_at` does.
             // Groups of GROUP lanes: a group's lane vectors stay in registers.
             let mut ok = [false; LANES];
-            let mut summaries = [RankSummary::default(); LANES];
-            if LaneRank::<GROUP>::applies(n, self.k) {
+            let mut summaries = [Ok(RankSummary::default()); LANES];
+            {
                 let (tape, scratch) = (&self.tape, &ws.scratch);
                 let groups = ok
                     .chunks_exact_mut(GROUP)
@@ -323,19 +345,22 @@ impl Analysis {
                 }
             }
             for (l, lane_ok) in ok.iter().enumerate().take(m) {
-                match summaries.get(l) {
-                    Some(s) if *lane_ok => out.push(*s),
+                let summary = match summaries.get(l) {
+                    Some(s) if *lane_ok => *s,
                     _ => {
                         ws.fields.clear();
                         self.tape.gather(&ws.scratch, 0..p * n, l, &mut ws.fields);
                         ws.jac.clear();
                         self.tape
                             .gather(&ws.scratch, p * n..(p + self.k) * n, l, &mut ws.jac);
-                        out.push(ws.rank.rank_general(n, &ws.fields, &ws.jac, options));
+                        ws.rank.rank(n, &ws.fields, &ws.jac, options)
                     }
-                }
+                };
+                let point = out.len() - first;
+                out.push(summary.map_err(|source| AnalysisError::Rank { point, source })?);
             }
         }
+        Ok(())
     }
 }
 
@@ -395,7 +420,7 @@ mod tests {
     }
 
     #[test]
-    fn lane_kernel_equals_general_path_on_every_builtin() {
+    fn batch_equals_single_point_and_the_reference_on_every_builtin() {
         use crate::builtin::{BuiltinRequest, SplitMix, SurfaceSpec, build, default_requests};
         let mut requests = default_requests();
         for system in ["knife_edge_sigma", "rolling_sphere_framed"] {
@@ -422,9 +447,8 @@ mod tests {
                 .collect();
             let mut ws = a.workspace();
             let mut out = Vec::new();
-            a.rank_batch(&points, &options, &mut ws, &mut out);
+            assert_eq!(a.rank_batch(&points, &options, &mut ws, &mut out), Ok(()));
             assert_eq!(out.len() * a.n, points.len());
-            let mut general = RankWorkspace::default();
             for (q, fast) in points.chunks(a.n).zip(&out) {
                 let single = a.rank_at(q, &options);
                 assert!(
@@ -435,22 +459,24 @@ mod tests {
                 let Ok((fields, jac, _)) = a.evaluate(q) else {
                     continue;
                 };
-                let g = general.rank_general(a.n, &fields, &jac, &options);
+                // An independent reference (nalgebra's SVDs of `C` and `P F`).
+                let (d, sv, normal) =
+                    crate::rank::reference(a.n, &fields, &jac, options.constraint_tolerance);
                 let what = format!("{} on {} at {q:?}", built.system, built.surface);
-                assert_eq!(
-                    (fast.tangent_dimension, fast.rank),
-                    (g.tangent_dimension, g.rank),
-                    "{what}"
-                );
-                for (x, y) in single.singular_values.iter().zip(general.singular_values()) {
-                    assert!((x - y).abs() <= 1e-12 * g.s_max, "{what}: {x} vs {y}");
+                assert_eq!(fast.tangent_dimension, d, "{what}");
+                let s_max = sv.first().copied().unwrap_or(0.0);
+                let rank = sv
+                    .iter()
+                    .filter(|s| **s > options.tolerance * s_max)
+                    .count();
+                assert_eq!(fast.rank, rank, "{what}");
+                for (x, y) in single.singular_values.iter().zip(&sv) {
+                    assert!((x - y).abs() <= 1e-12 * s_max, "{what}: {x} vs {y}");
                 }
-                assert!((fast.margin - g.margin).abs() <= 1e-10, "{what}");
-                assert!((fast.s_max - g.s_max).abs() <= 1e-12 * g.s_max, "{what}");
-                assert!(
-                    (fast.normal_residual - g.normal_residual).abs() <= 1e-12,
-                    "{what}"
-                );
+                let margin = sv.last().copied().unwrap_or(0.0) / s_max;
+                assert!((fast.margin - margin).abs() <= 1e-10, "{what}");
+                assert!((fast.s_max - s_max).abs() <= 1e-12 * s_max, "{what}");
+                assert!((fast.normal_residual - normal).abs() <= 1e-12, "{what}");
             }
         }
     }
@@ -465,7 +491,10 @@ mod tests {
         let pts = &pts[..99];
         let mut ws = a.workspace();
         let mut out = Vec::new();
-        a.rank_batch(pts, &RankOptions::default(), &mut ws, &mut out);
+        assert_eq!(
+            a.rank_batch(pts, &RankOptions::default(), &mut ws, &mut out),
+            Ok(())
+        );
         assert_eq!(out.len(), 33);
         for (q, r) in pts.chunks(3).zip(&out) {
             let single = a.rank_at(q, &RankOptions::default());
@@ -484,7 +513,10 @@ mod tests {
         for (len, states) in [(97, 32), (8, 2), (2, 0)] {
             let pts: Vec<f64> = (0..len).map(|i| f64::from(i) * 0.01).collect();
             let mut out = Vec::new();
-            a.rank_batch(&pts, &RankOptions::default(), &mut ws, &mut out);
+            assert_eq!(
+                a.rank_batch(&pts, &RankOptions::default(), &mut ws, &mut out),
+                Ok(())
+            );
             assert_eq!(out.len(), states, "{len} values");
         }
     }

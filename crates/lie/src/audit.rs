@@ -214,6 +214,23 @@ impl Partial {
     }
 }
 
+/// [`Partial::join`], or the error of the lowest sample index (so the error reported does
+/// not depend on the threads or the shards).
+fn join_results(
+    a: Result<Partial, AnalysisError>,
+    b: Result<Partial, AnalysisError>,
+) -> Result<Partial, AnalysisError> {
+    let point = |e: &AnalysisError| match e {
+        AnalysisError::Rank { point, .. } => *point,
+        _ => 0,
+    };
+    match (a, b) {
+        (Ok(a), Ok(b)) => Ok(a.join(b)),
+        (Err(a), Err(b)) => Err(if point(&b) < point(&a) { b } else { a }),
+        (Err(e), Ok(_)) | (Ok(_), Err(e)) => Err(e),
+    }
+}
+
 type WorstCandidate = Option<(f64, usize, Vec<f64>, usize)>;
 
 /// The smaller margin; ties go to the lower sample index (independent of sharding).
@@ -232,6 +249,11 @@ fn better_worst(a: WorstCandidate, b: WorstCandidate) -> WorstCandidate {
 
 /// Runs the sweep for one system. `progress(done)` is called (from worker threads) with
 /// the number of samples finished so far in this run.
+///
+/// # Errors
+///
+/// Compilation errors of the analysis; [`AnalysisError::Rank`] naming the lowest sample
+/// index whose rank computation failed.
 pub fn audit(
     built: &Built,
     options: &AuditOptions,
@@ -267,7 +289,16 @@ pub fn audit(
             let t = Instant::now();
             let mut ws = analysis.workspace();
             let mut out: Vec<RankSummary> = Vec::with_capacity(index.len());
-            analysis.rank_batch(&points, &options.rank, &mut ws, &mut out);
+            analysis
+                .rank_batch(&points, &options.rank, &mut ws, &mut out)
+                .map_err(|e| match e {
+                    // The batch's point is the sweep's sample `index[point]`.
+                    AnalysisError::Rank { point, source } => AnalysisError::Rank {
+                        point: index.get(point).copied().unwrap_or(point),
+                        source,
+                    },
+                    other => other,
+                })?;
             part.eval_seconds = t.elapsed().as_secs_f64();
             // One summary per sampled state, in order (`n.max(1)`: with `n = 0` there
             // are no points and no summaries).
@@ -294,9 +325,9 @@ pub fn audit(
             }
             let so_far = done.fetch_add(c1 - c0, Ordering::Relaxed) + (c1 - c0);
             progress(so_far);
-            part
+            Ok(part)
         })
-        .reduce(Partial::empty, Partial::join);
+        .reduce(|| Ok(Partial::empty()), join_results)?;
     let mut margins = partial.margins;
     margins.sort_by(f64::total_cmp);
     let seconds = start.elapsed().as_secs_f64();

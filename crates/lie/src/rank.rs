@@ -12,12 +12,36 @@
 //! relative accuracy; the rank counts those above `tolerance * s_max`, and the margin is
 //! `s_d / s_1` (0 when fewer than `d` fields are given).
 //!
+//! There is one implementation of each kernel, [`LaneRank`], written for `W` points at
+//! once; a single point ([`RankWorkspace`]) runs it with one lane.
+//!
+//! * **Pivoted Householder QR** (Golub & Van Loan, *Matrix Computations*, 4th ed.,
+//!   §5.1.2-5.1.3 for the reflection, §5.4.2 Algorithm 5.4.1 for the column pivoting):
+//!   at step `r` the remaining column with the largest norm below row `r` is swapped in
+//!   (the first one on ties); the factorisation stops at the numerical rank, when that
+//!   norm is at most `constraint_tolerance` times the largest gradient norm (or NaN).
+//!   *Sign rule*, the same for every reflection here (the constraints' QR and the
+//!   reduction to `d x d`): the column `x` is mapped to `alpha e_1` with
+//!   `alpha = -|x|` when the head entry `x_0 > 0` and `alpha = +|x|` otherwise (both
+//!   zeros and NaN included), so `v_0 = x_0 - alpha` adds two numbers of the same sign
+//!   and never cancels. The basis of `T_q Q`, and so the tangent coordinates, depend
+//!   only on the data, not on the dimension or on the width of the kernel.
+//! * **One-sided Jacobi SVD** (Hestenes 1958; Demmel & Veselić, "Jacobi's method is
+//!   more accurate than QR", SIAM J. Matrix Anal. Appl. 13 (1992) §4; GVL §8.6.3): the
+//!   columns are rotated pairwise, cyclically by rows, with the rotation of the 2x2
+//!   symmetric Schur decomposition of their Gram block (GVL Algorithm 8.5.1, the
+//!   smaller root `t`), until every pair has cosine at most `1e-13`; the column norms
+//!   are then the singular values. A pair below that cosine is not rotated, and a sweep
+//!   without a rotation ends the iteration. After [`RankOptions::max_sweeps`] sweeps with
+//!   rotations left, the point is [`RankError::NotConverged`] with the largest remaining
+//!   cosine: never a silent stop.
+//!
 //! ```
 //! use chaplygin_lie::rank::{RankOptions, RankWorkspace};
 //! use approx::assert_relative_eq;
 //! // The unit circle in R^2 at (1, 0): T_q Q = span(e2). Fields e1 (normal) and e2.
 //! let mut ws = RankWorkspace::default();
-//! let r = ws.rank(2, &[1.0, 0.0, 0.0, 2.0], &[2.0, 0.0], &RankOptions::default());
+//! let r = ws.rank(2, &[1.0, 0.0, 0.0, 2.0], &[2.0, 0.0], &RankOptions::default()).unwrap();
 //! assert_eq!((r.tangent_dimension, r.rank), (1, 1));
 //! assert_relative_eq!(ws.singular_values()[0], 2.0);
 //! assert_relative_eq!(r.margin, 1.0);
@@ -25,8 +49,10 @@
 //! ```
 
 use serde::{Deserialize, Serialize};
+use std::cmp::Ordering;
+use thiserror::Error;
 
-/// Tolerances of the rank computation.
+/// Tolerances and limits of the rank computation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RankOptions {
     /// A singular value counts towards the rank when it exceeds `tolerance * s_max`.
@@ -34,6 +60,17 @@ pub struct RankOptions {
     /// A constraint gradient counts towards the normal space when its remaining norm
     /// exceeds `constraint_tolerance` times the largest constraint gradient norm.
     pub constraint_tolerance: f64,
+    /// Jacobi sweeps before a point is [`RankError::NotConverged`] (default 60).
+    #[serde(default = "default_max_sweeps")]
+    pub max_sweeps: usize,
+}
+
+/// One-sided Jacobi converges quadratically once the cosines are small: 3-6 sweeps for
+/// the built-in systems' matrices, about 10 for random `30 x 30` ones; 60 is far beyond.
+const DEFAULT_MAX_SWEEPS: usize = 60;
+
+fn default_max_sweeps() -> usize {
+    DEFAULT_MAX_SWEEPS
 }
 
 impl Default for RankOptions {
@@ -44,9 +81,34 @@ impl Default for RankOptions {
         Self {
             tolerance: 1e-8,
             constraint_tolerance: 1e-10,
+            max_sweeps: DEFAULT_MAX_SWEEPS,
         }
     }
 }
+
+/// Why a rank could not be computed.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+#[non_exhaustive]
+pub enum RankError {
+    /// The one-sided Jacobi SVD still had to rotate after its sweep limit.
+    #[error(
+        "one-sided Jacobi SVD not converged after {sweeps} sweeps: largest cosine between \
+         columns {off_diagonal:e} (> {JACOBI_COSINE:e})"
+    )]
+    NotConverged {
+        /// The sweeps done ([`RankOptions::max_sweeps`]).
+        sweeps: usize,
+        /// The off-diagonal residual: the largest `|c_i . c_j| / (|c_i| |c_j|)` over the
+        /// column pairs after the last sweep.
+        off_diagonal: f64,
+    },
+}
+
+/// Columns whose cosine is at most this count as orthogonal: a residual cosine `c`
+/// perturbs the singular values by at most ~`c` relative, far below any rank tolerance
+/// (>= 1e-12 in practice), while a stricter bound can stall on rounding (rotations cannot
+/// push cosines much below ~`1e-15 len`).
+pub const JACOBI_COSINE: f64 = 1e-13;
 
 /// The result of one rank computation (singular values in the workspace).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -64,13 +126,9 @@ pub struct RankSummary {
     pub normal_residual: f64,
 }
 
-/// Reusable buffers (no allocation per point once warmed up).
+/// Reusable buffers for one point at a time (no allocation per point once warmed up).
 #[derive(Debug, Clone, Default)]
 pub struct RankWorkspace {
-    householder: Vec<f64>,
-    betas: Vec<f64>,
-    cols: Vec<f64>,
-    fields: Vec<f64>,
     x: Vec<f64>,
     sv: Vec<f64>,
     lanes: LaneRank<1>,
@@ -100,267 +158,48 @@ impl RankWorkspace {
         jacobian: &[f64],
         options: &RankOptions,
     ) -> (usize, f64) {
-        // Fixed-size paths for the built-ins' ambient dimensions: the same algorithm with
-        // loops of compile-time length (unrolled, no bounds checks); tiny dynamic loops
-        // were dominated by their setup cost.
-        let fixed = match n {
-            3 => self.tangent_fixed::<3>(fields, jacobian, options),
-            6 => self.tangent_fixed::<6>(fields, jacobian, options),
-            8 => self.tangent_fixed::<8>(fields, jacobian, options),
-            12 => self.tangent_fixed::<12>(fields, jacobian, options),
-            18 => self.tangent_fixed::<18>(fields, jacobian, options),
-            _ => None,
-        };
-        if let Some(result) = fixed {
-            return result;
-        }
-        self.tangent_dynamic(n, fields, jacobian, options)
-    }
-
-    /// [`tangent_coordinates`](Self::tangent_coordinates) for ambient dimension `N`;
-    /// `None` when there are more constraints than `N` (the dynamic path handles it).
-    #[allow(
-        clippy::indexing_slicing,
-        reason = "the arrays are `[_; N]` and every index or range bound is a pivot row \
-                  `r <= k <= N` (`k > N` returns early), a single index `r < k`; and \
-                  `p * N <= fields.len()` as `p = fields.len() / N`"
-    )]
-    fn tangent_fixed<const N: usize>(
-        &mut self,
-        fields: &[f64],
-        jacobian: &[f64],
-        options: &RankOptions,
-    ) -> Option<(usize, f64)> {
-        let k = jacobian.len() / N;
-        let p = fields.len() / N;
-        if k > N {
-            return None;
-        }
-        let mut cols = [[0.0f64; N]; N];
-        for (c, src) in cols.iter_mut().zip(jacobian.chunks_exact(N)) {
-            c.copy_from_slice(src);
-        }
-        let mut hh = [[0.0f64; N]; N];
-        let mut betas = [0.0f64; N];
-        let scale2 = cols[..k].iter().map(|c| dot_n(c, c)).fold(0.0, f64::max);
-        let threshold2 = options.constraint_tolerance * options.constraint_tolerance * scale2;
-        let mut r = 0;
-        while r < k {
-            let mut best = r;
-            let mut best_norm = -1.0;
-            for (j, c) in cols.iter().enumerate().take(k).skip(r) {
-                let s: f64 = c[r..].iter().map(|x| x * x).sum();
-                if s > best_norm {
-                    best_norm = s;
-                    best = j;
-                }
-            }
-            if best_norm.is_nan() || best_norm <= threshold2 {
-                break;
-            }
-            cols.swap(r, best);
-            let nrm = best_norm.sqrt();
-            let alpha = if cols[r][r] > 0.0 { -nrm } else { nrm };
-            let mut v = [0.0f64; N];
-            v[r..].copy_from_slice(&cols[r][r..]);
-            v[r] -= alpha;
-            let vv = dot_n(&v, &v);
-            let beta = if vv > 0.0 { 2.0 / vv } else { 0.0 };
-            for c in cols.iter_mut().take(k).skip(r + 1) {
-                reflect_n(&v, beta, c);
-            }
-            hh[r] = v;
-            betas[r] = beta;
-            r += 1;
-        }
-        self.fields.clear();
-        self.fields.extend_from_slice(&fields[..p * N]);
+        let lanes = &mut self.lanes;
+        lanes.load_point(n, fields, jacobian);
+        // One lane: the factorisation stops at its own numerical rank, never flagged.
+        let _ = lanes.reduce_constraints(options);
+        let [residual] = lanes.reflect_fields();
+        let rc = lanes.rc;
         self.x.clear();
-        let (mut total, mut normal) = (0.0, 0.0);
-        for f in self.fields.chunks_exact_mut(N) {
-            let f: &mut [f64; N] = f.try_into().ok()?;
-            total += dot_n(f, f);
-            for (v, beta) in hh.iter().zip(&betas).take(r) {
-                reflect_n(v, *beta, f);
-            }
-            normal += f[..r].iter().map(|x| x * x).sum::<f64>();
-            self.x.extend_from_slice(&f[r..]);
+        for f in lanes.fields.chunks_exact(n.max(1)) {
+            self.x.extend(f.iter().skip(rc).map(|[v]| *v));
         }
-        let residual = if total > 0.0 {
-            (normal / total).sqrt()
-        } else {
-            0.0
-        };
-        Some((N - r, residual))
-    }
-
-    #[allow(
-        clippy::indexing_slicing,
-        reason = "`k = jacobian.len() / n` and `p = fields.len() / n`, so the column `j` \
-                  (`j * n..(j + 1) * n`, `j < k` or `j < p`) lies in `jacobian` (copied to \
-                  `cols`) or `fields`; pivot rows `r, s < min(k, n)`; Householder vector \
-                  `s` is `s * n..(s + 1) * n` of `householder`, one pushed per pivot"
-    )]
-    fn tangent_dynamic(
-        &mut self,
-        n: usize,
-        fields: &[f64],
-        jacobian: &[f64],
-        options: &RankOptions,
-    ) -> (usize, f64) {
-        let k = jacobian.len() / n.max(1);
-        let p = fields.len() / n.max(1);
-        // Pivoted Householder QR of C^T: columns are constraint gradients.
-        self.cols.clear();
-        self.cols.extend_from_slice(&jacobian[..k * n]);
-        self.householder.clear();
-        self.betas.clear();
-        let scale = (0..k)
-            .map(|j| norm2(&self.cols[j * n..(j + 1) * n]))
-            .fold(0.0, f64::max)
-            .sqrt();
-        let mut r = 0;
-        while r < k.min(n) {
-            // Pivot: the remaining column with the largest norm below row r.
-            let (best, best_norm) = (r..k)
-                .map(|j| (j, norm2(&self.cols[j * n + r..(j + 1) * n])))
-                .fold((r, -1.0), |acc, c| if c.1 > acc.1 { c } else { acc });
-            if best_norm.is_nan() || best_norm.sqrt() <= options.constraint_tolerance * scale {
-                break;
-            }
-            if best != r {
-                for i in 0..n {
-                    self.cols.swap(r * n + i, best * n + i);
-                }
-            }
-            // Householder vector v (length n, zeros above r), H = I - beta v v^T.
-            let col = &self.cols[r * n..(r + 1) * n];
-            let alpha = -col[r].signum() * best_norm.sqrt();
-            let alpha = if alpha == 0.0 {
-                -best_norm.sqrt()
-            } else {
-                alpha
-            };
-            let start = self.householder.len();
-            self.householder
-                .extend((0..n).map(|i| if i < r { 0.0 } else { col[i] }));
-            self.householder[start + r] -= alpha;
-            let vv = norm2(&self.householder[start..]);
-            let beta = if vv > 0.0 { 2.0 / vv } else { 0.0 };
-            self.betas.push(beta);
-            for j in r + 1..k {
-                let (v, c) = (
-                    &self.householder[start..start + n],
-                    &mut self.cols[j * n..(j + 1) * n],
-                );
-                reflect(v, beta, c, r);
-            }
-            r += 1;
-        }
-        let d = n - r;
-        // Reflect the fields.
-        self.fields.clear();
-        self.fields.extend_from_slice(&fields[..p * n]);
-        let mut total = 0.0;
-        let mut normal = 0.0;
-        for j in 0..p {
-            let f = &mut self.fields[j * n..(j + 1) * n];
-            total += norm2(f);
-            for s in 0..r {
-                reflect(&self.householder[s * n..(s + 1) * n], self.betas[s], f, s);
-            }
-            normal += norm2(&f[..r]);
-        }
-        self.x.clear();
-        for j in 0..p {
-            self.x
-                .extend_from_slice(&self.fields[j * n + r..(j + 1) * n]);
-        }
-        let residual = if total > 0.0 {
-            (normal / total).sqrt()
-        } else {
-            0.0
-        };
-        (d, residual)
+        (n - rc, residual)
     }
 
     /// Rank, margin and singular values of `p` fields at a point of `Q` (see
     /// [`tangent_coordinates`](Self::tangent_coordinates) for the layout).
     ///
     /// Runs the lane kernel ([`LaneRank`]) with one lane, so a point gives bitwise the
-    /// same summary here as in a batch of [`LANES`](crate::tape::LANES); a point whose
-    /// constraint gradients are rank-deficient (or not finite) takes the general path.
+    /// same summary here as in a batch of [`LANES`](crate::tape::LANES).
+    ///
+    /// # Errors
+    ///
+    /// [`RankError::NotConverged`] when the Jacobi SVD needs more than
+    /// [`RankOptions::max_sweeps`] sweeps.
     pub fn rank(
         &mut self,
         n: usize,
         fields: &[f64],
         jacobian: &[f64],
         options: &RankOptions,
-    ) -> RankSummary {
-        if LaneRank::<1>::applies(n, jacobian.len() / n.max(1)) {
-            let k = jacobian.len() / n;
-            let p = fields.len() / n;
-            let lanes = &mut self.lanes;
-            lanes.load_point(n, k, p, fields, jacobian);
-            let [ok] = lanes.run(options);
-            if let (true, Some(&summary)) = (ok, lanes.summaries.first()) {
-                lanes.singular_values_into(0, &mut self.sv);
-                return summary;
-            }
-        }
-        self.rank_general(n, fields, jacobian, options)
-    }
-
-    /// [`rank`](Self::rank) by the general scalar path (pivoted Householder that stops
-    /// at the numerical rank of the constraints, then Jacobi).
-    pub(crate) fn rank_general(
-        &mut self,
-        n: usize,
-        fields: &[f64],
-        jacobian: &[f64],
-        options: &RankOptions,
-    ) -> RankSummary {
-        let (d, normal_residual) = self.tangent_coordinates(n, fields, jacobian, options);
-        let p = fields.len() / n.max(1);
-        let (rank, margin, s_max) = self.rank_of_coordinates(d, p, options.tolerance);
-        RankSummary {
-            tangent_dimension: d,
-            rank,
-            margin,
-            s_max,
-            normal_residual,
-        }
-    }
-
-    /// Rank, margin and `s_max` of the `p` coordinate vectors of length `d` in
-    /// [`coordinates`](Self::coordinates) (consumed).
-    fn rank_of_coordinates(&mut self, d: usize, p: usize, tolerance: f64) -> (usize, f64, f64) {
-        self.sv.clear();
-        if d == 0 {
-            return (0, 1.0, 0.0);
-        }
-        let (cols, len) = if p <= d {
-            // Columns = the p fields (length d).
-            (p, d)
-        } else {
-            // x holds p rows of length d (row j = field j). QR-reduce the d columns of
-            // that p x d matrix to R (d x d) by Householder, then Jacobi on R's columns.
-            householder_r(&mut self.x, p, d, &mut self.cols, &mut self.householder);
-            (d, d)
-        };
-        jacobi(&mut self.x, cols, len, &mut self.betas);
-        // `len = d > 0` here.
-        self.sv
-            .extend(self.x.chunks_exact(len).take(cols).map(|c| norm2(c).sqrt()));
-        self.sv.sort_by(|a, b| b.total_cmp(a));
-        self.sv.resize(d, 0.0);
-        let s_max = self.sv.first().copied().unwrap_or(0.0);
-        if s_max.is_nan() || s_max <= 0.0 {
-            return (0, 0.0, s_max);
-        }
-        let rank = self.sv.iter().filter(|s| **s > tolerance * s_max).count();
-        let margin = self.sv.last().copied().unwrap_or(0.0) / s_max;
-        (rank, margin, s_max)
+    ) -> Result<RankSummary, RankError> {
+        let lanes = &mut self.lanes;
+        lanes.load_point(n, fields, jacobian);
+        // One lane is never flagged (it sets the group's constraint rank itself), and
+        // `run` leaves one summary per lane.
+        let _ = lanes.run(options);
+        let summary = lanes
+            .summaries
+            .first()
+            .copied()
+            .unwrap_or(Ok(RankSummary::default()))?;
+        lanes.singular_values_into(0, &mut self.sv);
+        Ok(summary)
     }
 }
 
@@ -369,23 +208,25 @@ impl RankWorkspace {
 /// vectorises, so the latency chains of one point (square roots and divisions of the
 /// reflections and rotations) overlap with those of the other lanes.
 ///
-/// The algorithm is the one of the general path with data-dependent branches turned into
-/// per-lane selects: the pivot is chosen per lane and swapped by a select, a Jacobi
-/// rotation that a lane does not need is not applied to that lane (its values are kept,
-/// not multiplied by an identity rotation), and the sweeps run until no lane rotates.
-/// A lane that has converged sees its unchanged columns again and rotates nothing, so
-/// every lane gets bitwise the result it would get alone (`W = 1`, which
-/// [`RankWorkspace::rank`] uses). It assumes full-rank constraint gradients (every
-/// built-in system): a lane where a pivot falls below the constraint tolerance is
-/// flagged by [`run`](Self::run) and must be recomputed by the general path.
+/// Data-dependent branches are per-lane selects: the pivot is chosen per lane and
+/// swapped by a select, a Jacobi rotation that a lane does not need is not applied to
+/// that lane (its values are kept, not multiplied by an identity rotation), and the
+/// sweeps run until no lane rotates. A lane that has converged sees its unchanged
+/// columns again and rotates nothing, so every lane gets bitwise the result it gets
+/// alone (`W = 1`, which [`RankWorkspace::rank`] uses). The constraints' QR stops at the
+/// numerical rank when it is reached in every lane at once; a lane that reaches it while
+/// another does not (a lane with rank-deficient constraint gradients in a group of
+/// full-rank ones) is flagged by [`run`](Self::run) and must be recomputed alone.
 #[derive(Debug, Clone, Default)]
 pub struct LaneRank<const W: usize> {
     n: usize,
     k: usize,
     p: usize,
+    /// The numerical rank of the constraint gradients (common to the lanes).
+    rc: usize,
     /// Constraint gradients (`k x n`), reduced in place.
     cols: Vec<[f64; W]>,
-    /// Householder vectors (`k x n`, zero above their row).
+    /// Householder vectors (`rc x n`, zero above their row).
     hh: Vec<[f64; W]>,
     betas: Vec<[f64; W]>,
     /// The fields (`p x n`), reflected in place.
@@ -396,8 +237,8 @@ pub struct LaneRank<const W: usize> {
     x: Vec<[f64; W]>,
     norms: Vec<[f64; W]>,
     sv: Vec<f64>,
-    /// The summaries of the last [`run`](Self::run), one per lane.
-    pub summaries: Vec<RankSummary>,
+    /// The results of the last [`run`](Self::run), one per lane.
+    pub summaries: Vec<Result<RankSummary, RankError>>,
 }
 
 /// Descending by `total_cmp` (insertion sort: a handful of values).
@@ -450,10 +291,29 @@ fn lanes_reflect<const W: usize>(v: &[[f64; W]], beta: &[f64; W], c: &mut [[f64;
     }
 }
 
+/// The Householder vector of the column `x` in place (`x <- x - alpha e_1`, with the
+/// module's sign rule) and its `beta = 2 / |v|^2` (0 for `v = 0`), per lane; `norm2` is
+/// `|x|^2`.
+#[inline(always)]
+fn lanes_householder<const W: usize>(x: &mut [[f64; W]], norm2: &[f64; W]) -> [f64; W] {
+    if let Some(head) = x.first_mut() {
+        for (h, nn) in head.iter_mut().zip(norm2) {
+            let nrm = nn.sqrt();
+            *h -= if *h > 0.0 { -nrm } else { nrm };
+        }
+    }
+    let vv = lanes_dot(x, x);
+    lanes_map(|l| {
+        let vv = vv.get(l).copied().unwrap_or(0.0);
+        if vv > 0.0 { 2.0 / vv } else { 0.0 }
+    })
+}
+
 impl LaneRank<1> {
-    /// [`load`](Self::load) of one point straight from its slices: the first `p * n`
-    /// values of `fields` and `k * n` of `jacobian`.
-    fn load_point(&mut self, n: usize, k: usize, p: usize, fields: &[f64], jacobian: &[f64]) {
+    /// [`load`](Self::load) of one point straight from its slices: `p = fields.len() / n`
+    /// fields and `k = jacobian.len() / n` constraint gradients.
+    fn load_point(&mut self, n: usize, fields: &[f64], jacobian: &[f64]) {
+        let (k, p) = (jacobian.len() / n.max(1), fields.len() / n.max(1));
         (self.n, self.k, self.p) = (n, k, p);
         self.fields.clear();
         self.fields.extend(fields.iter().take(p * n).map(|&x| [x]));
@@ -463,12 +323,6 @@ impl LaneRank<1> {
 }
 
 impl<const W: usize> LaneRank<W> {
-    /// Whether the kernel handles `n` ambient dimensions with `k` constraints
-    /// (`0 < n`, `k <= n`); otherwise use the general path.
-    pub fn applies(n: usize, k: usize) -> bool {
-        n > 0 && k <= n
-    }
-
     /// Loads `p` fields and `k` constraint gradients in `R^n`: `field(o)` is component
     /// `o % n` of field `o / n` for every lane, `jacobian(o)` likewise for the gradients.
     pub fn load(
@@ -486,26 +340,107 @@ impl<const W: usize> LaneRank<W> {
         self.cols.extend((0..k * n).map(jacobian));
     }
 
-    /// Computes the summaries of the loaded lanes ([`summaries`](Self::summaries));
-    /// returns per lane whether the result is valid (`false`: rank-deficient or
-    /// non-finite constraint gradients, use the general path for that lane).
-    /// Requires [`applies`](Self::applies)`(n, k)`.
+    /// Computes the results of the loaded lanes ([`summaries`](Self::summaries));
+    /// returns per lane whether it is valid (`false`: the lane's constraint gradients
+    /// reached their numerical rank before the other lanes' did; recompute it alone,
+    /// with [`RankWorkspace::rank`]). With one lane every lane is valid.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "lane indices `l < W` index `[_; W]` lane vectors"
+    )]
+    pub fn run(&mut self, options: &RankOptions) -> [bool; W] {
+        let ok = self.reduce_constraints(options);
+        let residual = self.reflect_fields();
+        let (n, p, rc) = (self.n, self.p, self.rc);
+        let d = n - rc;
+        self.summaries.clear();
+        if d == 0 {
+            self.summaries.extend((0..W).map(|l| {
+                Ok(RankSummary {
+                    tangent_dimension: 0,
+                    rank: 0,
+                    margin: 1.0,
+                    s_max: 0.0,
+                    normal_residual: residual[l],
+                })
+            }));
+            return ok;
+        }
+        // Singular values of the d x p coordinates (QR to d x d first when p > d).
+        let ncols = if p <= d {
+            self.x.clear();
+            for f in self.fields.chunks_exact(n) {
+                self.x.extend_from_slice(&f[rc..]);
+            }
+            p
+        } else {
+            self.reduce_to_r(d);
+            d
+        };
+        let converged = self.jacobi(ncols, d, options.max_sweeps);
+        let tol = options.tolerance;
+        // Column norms for all lanes at once, then per lane: sort, count, margin.
+        self.norms.clear();
+        self.norms.extend(
+            self.x
+                .chunks_exact(d)
+                .map(|c| lanes_dot(c, c).map(f64::sqrt)),
+        );
+        for l in 0..W {
+            if let Err(e) = converged[l] {
+                self.summaries.push(Err(e));
+                continue;
+            }
+            self.sv.clear();
+            self.sv.extend(self.norms.iter().map(|s| s[l]));
+            sort_descending(&mut self.sv);
+            self.sv.resize(d, 0.0);
+            let s_max = self.sv.first().copied().unwrap_or(0.0);
+            let (rank, margin) = if s_max.is_nan() || s_max <= 0.0 {
+                (0, 0.0)
+            } else {
+                let rank = self.sv.iter().filter(|s| **s > tol * s_max).count();
+                (rank, self.sv.last().copied().unwrap_or(0.0) / s_max)
+            };
+            self.summaries.push(Ok(RankSummary {
+                tangent_dimension: d,
+                rank,
+                margin,
+                s_max,
+                normal_residual: residual[l],
+            }));
+        }
+        ok
+    }
+
+    /// The singular values of lane `lane` of the last [`run`](Self::run), descending,
+    /// `tangent_dimension` of them.
+    pub fn singular_values_into(&self, lane: usize, out: &mut Vec<f64>) {
+        out.clear();
+        let d = self.n - self.rc;
+        if d == 0 || lane >= W {
+            return;
+        }
+        out.extend(self.norms.iter().filter_map(|s| s.get(lane)));
+        sort_descending(out);
+        out.resize(d, 0.0);
+    }
+
+    /// Pivoted Householder QR of `C^T` (columns = the constraint gradients), up to the
+    /// numerical rank `rc` common to the lanes; returns per lane whether that is its own
+    /// numerical rank.
     #[allow(
         clippy::indexing_slicing,
         reason = "lane indices `l < W` index `[_; W]` lane vectors; `cols` (`k * n`, from \
                   `load`) and `hh` (resized to `k * n`) are indexed at `j * n + i` with \
-                  `r <= j < k`, `r <= i < n`, `betas` (resized to `k`) at `r < k`, and \
-                  `k <= n` (`applies`) makes `f[..k]`, `f[k..]` fit a field of length `n`"
+                  `r <= j < k`, `r <= i < n` (`r < min(k, n)`), `betas` (resized to `k`) at \
+                  `r < k`"
     )]
-    pub fn run(&mut self, options: &RankOptions) -> [bool; W] {
-        let (n, k, p) = (self.n, self.k, self.p);
+    fn reduce_constraints(&mut self, options: &RankOptions) -> [bool; W] {
+        let (n, k) = (self.n, self.k);
         let mut ok = [true; W];
-        if !Self::applies(n, k) {
-            return [false; W];
-        }
-        // Pivoted Householder QR of C^T (columns = constraint gradients).
         let mut scale2 = [0.0; W];
-        for c in self.cols.chunks_exact(n) {
+        for c in self.cols.chunks_exact(n.max(1)) {
             let s = lanes_dot(c, c);
             for l in 0..W {
                 scale2[l] = f64::max(scale2[l], s[l]);
@@ -517,7 +452,8 @@ impl<const W: usize> LaneRank<W> {
         self.hh.resize(k * n, [0.0; W]);
         self.betas.clear();
         self.betas.resize(k, [0.0; W]);
-        for r in 0..k {
+        self.rc = 0;
+        for r in 0..k.min(n) {
             let mut best_norm = [-1.0; W];
             let mut best = [r; W];
             for j in r..k {
@@ -530,8 +466,16 @@ impl<const W: usize> LaneRank<W> {
                     }
                 }
             }
+            // At the numerical rank (or NaN): not `norm > threshold`.
+            let mut done = [false; W];
             for l in 0..W {
-                ok[l] &= best_norm[l] > threshold2[l];
+                done[l] = best_norm[l].partial_cmp(&threshold2[l]) != Some(Ordering::Greater);
+            }
+            if done.iter().all(|d| *d) {
+                break;
+            }
+            for l in 0..W {
+                ok[l] &= !done[l];
             }
             for j in r + 1..k {
                 for i in r..n {
@@ -546,134 +490,71 @@ impl<const W: usize> LaneRank<W> {
                     self.cols[j * n + i] = *nb;
                 }
             }
-            let head = self.cols[r * n + r];
-            let alpha: [f64; W] = lanes_map(|l| {
-                let nrm = best_norm[l].sqrt();
-                if head[l] > 0.0 { -nrm } else { nrm }
-            });
             let v = &mut self.hh[r * n + r..(r + 1) * n];
             v.copy_from_slice(&self.cols[r * n + r..(r + 1) * n]);
-            for l in 0..W {
-                v[0][l] -= alpha[l];
-            }
-            let vv = lanes_dot(v, v);
-            let beta: [f64; W] = lanes_map(|l| if vv[l] > 0.0 { 2.0 / vv[l] } else { 0.0 });
+            let beta = lanes_householder(v, &best_norm);
             self.betas[r] = beta;
             let v = &self.hh[r * n + r..(r + 1) * n];
             for c in self.cols.chunks_exact_mut(n).skip(r + 1) {
                 lanes_reflect(v, &beta, &mut c[r..]);
             }
+            self.rc = r + 1;
         }
-        // The fields in the basis: normal parts (first k rows), tangent coordinates.
-        let d = n - k;
+        ok
+    }
+
+    /// Applies the constraints' reflections to the fields: normal parts in the first
+    /// `rc` rows, tangent coordinates below. Returns the normal residual per lane.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "lane indices `l < W` index `[_; W]` lane vectors; `hh` holds `k * n >= \
+                  rc * n` vectors and `betas` `k >= rc` (`reduce_constraints`), `rc <= n` \
+                  fits a field of length `n`"
+    )]
+    fn reflect_fields(&mut self) -> [f64; W] {
+        let (n, rc) = (self.n, self.rc);
         let mut total = [0.0; W];
         let mut normal = [0.0; W];
-        for f in self.fields.chunks_exact_mut(n) {
+        for f in self.fields.chunks_exact_mut(n.max(1)) {
             let s = lanes_dot(f, f);
-            for r in 0..k {
+            for r in 0..rc {
                 lanes_reflect(
                     &self.hh[r * n + r..(r + 1) * n],
                     &self.betas[r],
                     &mut f[r..],
                 );
             }
-            let t = lanes_dot(&f[..k], &f[..k]);
+            let t = lanes_dot(&f[..rc], &f[..rc]);
             for l in 0..W {
                 total[l] += s[l];
                 normal[l] += t[l];
             }
         }
-        let residual: [f64; W] = lanes_map(|l| {
+        lanes_map(|l| {
             if total[l] > 0.0 {
                 (normal[l] / total[l]).sqrt()
             } else {
                 0.0
             }
-        });
-        self.summaries.clear();
-        if d == 0 {
-            self.summaries.extend((0..W).map(|l| RankSummary {
-                tangent_dimension: 0,
-                rank: 0,
-                margin: 1.0,
-                s_max: 0.0,
-                normal_residual: residual[l],
-            }));
-            self.sv.clear();
-            return ok;
-        }
-        // Singular values of the d x p coordinates (QR to d x d first when p > d).
-        let ncols = if p <= d {
-            self.x.clear();
-            for f in self.fields.chunks_exact(n) {
-                self.x.extend_from_slice(&f[k..]);
-            }
-            p
-        } else {
-            self.reduce_to_r(d);
-            d
-        };
-        self.jacobi(ncols, d);
-        let tol = options.tolerance;
-        // Column norms for all lanes at once, then per lane: sort, count, margin.
-        self.norms.clear();
-        self.norms.extend(
-            self.x
-                .chunks_exact(d)
-                .map(|c| lanes_dot(c, c).map(f64::sqrt)),
-        );
-        for l in 0..W {
-            self.sv.clear();
-            self.sv.extend(self.norms.iter().map(|s| s[l]));
-            sort_descending(&mut self.sv);
-            self.sv.resize(d, 0.0);
-            let s_max = self.sv.first().copied().unwrap_or(0.0);
-            let (rank, margin) = if s_max.is_nan() || s_max <= 0.0 {
-                (0, 0.0)
-            } else {
-                let rank = self.sv.iter().filter(|s| **s > tol * s_max).count();
-                (rank, self.sv.last().copied().unwrap_or(0.0) / s_max)
-            };
-            self.summaries.push(RankSummary {
-                tangent_dimension: d,
-                rank,
-                margin,
-                s_max,
-                normal_residual: residual[l],
-            });
-        }
-        ok
-    }
-
-    /// The singular values of lane `lane` of the last [`run`](Self::run), descending,
-    /// `tangent_dimension` of them.
-    pub fn singular_values_into(&self, lane: usize, out: &mut Vec<f64>) {
-        out.clear();
-        let d = self.n.saturating_sub(self.k);
-        if d == 0 || lane >= W {
-            return;
-        }
-        out.extend(self.norms.iter().filter_map(|s| s.get(lane)));
-        sort_descending(out);
-        out.resize(d, 0.0);
+        })
     }
 
     /// The `p` tangent coordinate vectors (rows of a `p x d` matrix, `p > d`) replaced
-    /// by the `d x d` triangular factor of its QR, column-major in `x`.
+    /// by the `d x d` triangular factor of its Householder QR (GVL §5.2.1, the module's
+    /// sign rule), column-major in `x`.
     #[allow(
         clippy::indexing_slicing,
-        reason = "lane indices `l < W` index `[_; W]` lane vectors; `fields` holds `p` \
-                  fields of length `n = k + d` (from `load`), `tmp` the `d` columns of \
-                  length `p` pushed here (`s * p + s..(s + 1) * p`, `s < d < p`, as \
-                  `p > d`), `norms` is resized to `p` (`norms[s..]`, `s < p`)"
+        reason = "`fields` holds `p` fields of length `n = rc + d` (from `load`), `tmp` \
+                  the `d` columns of length `p` pushed here (`s * p + s..(s + 1) * p`, \
+                  `s < d < p`, as `p > d`), `norms` is resized to `p` (`norms[s..]`, `s < p`)"
     )]
     fn reduce_to_r(&mut self, d: usize) {
-        let (n, k, p) = (self.n, self.k, self.p);
+        let (n, rc, p) = (self.n, self.rc, self.p);
         // Column c (length p) = component c of every field.
         self.tmp.clear();
         for c in 0..d {
             for j in 0..p {
-                self.tmp.push(self.fields[j * n + k + c]);
+                self.tmp.push(self.fields[j * n + rc + c]);
             }
         }
         self.norms.clear();
@@ -681,15 +562,9 @@ impl<const W: usize> LaneRank<W> {
         for s in 0..d {
             let col = &self.tmp[s * p + s..(s + 1) * p];
             let nn = lanes_dot(col, col);
-            let head = col[0];
             let v = &mut self.norms[s..];
             v.copy_from_slice(col);
-            for l in 0..W {
-                let nrm = nn[l].sqrt();
-                v[0][l] -= if head[l] > 0.0 { -nrm } else { nrm };
-            }
-            let vv = lanes_dot(v, v);
-            let beta: [f64; W] = lanes_map(|l| if vv[l] > 0.0 { 2.0 / vv[l] } else { 0.0 });
+            let beta = lanes_householder(v, &nn);
             let v = &self.norms[s..];
             for c in self.tmp.chunks_exact_mut(p).skip(s) {
                 lanes_reflect(v, &beta, &mut c[s..]);
@@ -708,7 +583,8 @@ impl<const W: usize> LaneRank<W> {
     }
 
     /// One-sided Jacobi on the `cols` columns of length `len` in `x`, per lane until
-    /// the lane's columns are orthogonal to `1e-13` (the general path's criterion).
+    /// the lane's columns are orthogonal to [`JACOBI_COSINE`], at most `max_sweeps`
+    /// sweeps; per lane `Err` when the limit was reached first.
     #[allow(
         clippy::indexing_slicing,
         reason = "lane indices `l < W` index `[_; W]` lane vectors; `x` holds `cols` \
@@ -716,19 +592,22 @@ impl<const W: usize> LaneRank<W> {
                   entry per column, so `i < j < cols` and the ranges of columns `i` and \
                   `j` (split at `j * len`) are in range"
     )]
-    fn jacobi(&mut self, cols: usize, len: usize) {
-        const EPS: f64 = 1e-13;
+    fn jacobi(&mut self, cols: usize, len: usize, max_sweeps: usize) -> [Result<(), RankError>; W] {
+        const EPS: f64 = JACOBI_COSINE;
         let x = &mut self.x;
+        // Squared column norms, updated by each rotation (a' = a - t g, b' = b + t g, the
+        // eigenvalues of the 2x2 Gram block) and recomputed once per sweep against drift.
         self.norms.clear();
         self.norms
             .extend(x.chunks_exact(len).map(|c| lanes_dot(c, c)));
-        for sweep in 0..60 {
+        let mut rotated = true;
+        for sweep in 0..max_sweeps {
             if sweep > 0 {
                 for (a, c) in self.norms.iter_mut().zip(x.chunks_exact(len)) {
                     *a = lanes_dot(c, c);
                 }
             }
-            let mut rotated = false;
+            rotated = false;
             for i in 0..cols {
                 for j in i + 1..cols {
                     let (a, b) = (self.norms[i], self.norms[j]);
@@ -743,8 +622,8 @@ impl<const W: usize> LaneRank<W> {
                         rot[l] = !(gg.is_nan() || gg <= EPS * EPS * (a[l] * b[l]) || g[l] == 0.0);
                         any |= rot[l];
                     }
-                    // The confirming sweeps (and pairs every lane has converged on)
-                    // cost only the dot products.
+                    // The confirming sweep (and pairs every lane has converged on) costs
+                    // only the dot products.
                     if !any {
                         continue;
                     }
@@ -785,151 +664,71 @@ impl<const W: usize> LaneRank<W> {
                 break;
             }
         }
-    }
-}
-
-#[inline(always)]
-fn dot_n<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// `c <- (I - beta v v^T) c` on fixed-size vectors.
-#[inline(always)]
-fn reflect_n<const N: usize>(v: &[f64; N], beta: f64, c: &mut [f64; N]) {
-    let s = beta * dot_n(v, c);
-    for (ci, vi) in c.iter_mut().zip(v) {
-        *ci -= s * vi;
-    }
-}
-
-fn norm2(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum()
-}
-
-/// `c <- (I - beta v v^T) c`, with `v` zero above row `from`.
-fn reflect(v: &[f64], beta: f64, c: &mut [f64], from: usize) {
-    let dot: f64 = v.iter().zip(&*c).skip(from).map(|(a, b)| a * b).sum();
-    let s = beta * dot;
-    for (ci, vi) in c.iter_mut().zip(v).skip(from) {
-        *ci -= s * vi;
-    }
-}
-
-/// `x` holds a `p x d` matrix row-major (row j = field j). Replaces it by the `d x d`
-/// triangular factor `R` of its QR, stored column-major (column c at `c * d`).
-#[allow(
-    clippy::indexing_slicing,
-    reason = "`x` holds `p * d` values (`p` tangent coordinate vectors of length `d`), \
-              `tmp` the `d` columns of length `p` built here and `v` is resized to `p`, so \
-              `j * d + c`, `c * p..(c + 1) * p` (`c < d`) and `s < min(d, p)` are in range"
-)]
-fn householder_r(x: &mut Vec<f64>, p: usize, d: usize, tmp: &mut Vec<f64>, v: &mut Vec<f64>) {
-    // Work column-major: column c (length p) = component c of every field.
-    tmp.clear();
-    tmp.extend(
-        (0..d)
-            .flat_map(|c| (0..p).map(move |j| (j, c)))
-            .map(|(j, c)| x[j * d + c]),
-    );
-    v.clear();
-    v.resize(p, 0.0);
-    for s in 0..d.min(p) {
-        let col = &tmp[s * p..(s + 1) * p];
-        let nrm = norm2(&col[s..]).sqrt();
-        if nrm == 0.0 {
-            continue;
+        let mut out = [Ok(()); W];
+        if !rotated {
+            return out;
         }
-        let alpha = if col[s] > 0.0 { -nrm } else { nrm };
-        for i in 0..p {
-            v[i] = if i < s { 0.0 } else { col[i] };
-        }
-        v[s] -= alpha;
-        let vv = norm2(&v[s..]);
-        if vv == 0.0 {
-            continue;
-        }
-        let beta = 2.0 / vv;
-        for c in s..d {
-            reflect(v, beta, &mut tmp[c * p..(c + 1) * p], s);
-        }
-    }
-    x.clear();
-    for c in 0..d {
-        x.extend((0..d).map(|i| if i <= c && i < p { tmp[c * p + i] } else { 0.0 }));
-    }
-}
-
-/// One-sided Jacobi: rotates the `cols` columns (each of length `len`, stored
-/// consecutively) until they are mutually orthogonal to rounding; their norms are then
-/// the singular values.
-fn jacobi(x: &mut [f64], cols: usize, len: usize, norms: &mut Vec<f64>) {
-    // Constant lengths let the compiler unroll the short inner loops.
-    match len {
-        2 => jacobi_impl(x, cols, 2, norms),
-        3 => jacobi_impl(x, cols, 3, norms),
-        5 => jacobi_impl(x, cols, 5, norms),
-        6 => jacobi_impl(x, cols, 6, norms),
-        _ => jacobi_impl(x, cols, len, norms),
-    }
-}
-
-#[inline(always)]
-#[allow(
-    clippy::indexing_slicing,
-    reason = "`x` holds `cols` columns of length `len` (the caller's layout) and `norms` one \
-              entry per column, so columns `i < j < cols` are in range"
-)]
-fn jacobi_impl(x: &mut [f64], cols: usize, len: usize, norms: &mut Vec<f64>) {
-    // Columns whose cosine is below 1e-13 count as orthogonal: a residual cosine c
-    // perturbs the singular values by at most ~c relative, far below any rank tolerance
-    // (>= 1e-12 in practice), while a stricter bound can stall on rounding (rotations
-    // cannot push cosines much below ~1e-15 * len). 60 sweeps is far beyond the
-    // quadratic convergence (typically 3-6 sweeps).
-    const EPS: f64 = 1e-13;
-    // Squared column norms, updated by each rotation (a' = a - t g, b' = b + t g, the
-    // eigenvalues of the 2x2 Gram block) and recomputed once per sweep against drift.
-    norms.clear();
-    norms.extend((0..cols).map(|j| norm2(&x[j * len..(j + 1) * len])));
-    for sweep in 0..60 {
-        if sweep > 0 {
-            for (j, a) in norms.iter_mut().enumerate() {
-                *a = norm2(&x[j * len..(j + 1) * len]);
-            }
-        }
-        let mut rotated = false;
+        // The sweep limit with rotations in the last sweep: the lanes whose columns are
+        // still not orthogonal have not converged.
+        let mut worst = [None::<f64>; W];
+        let norms: Vec<[f64; W]> = x.chunks_exact(len).map(|c| lanes_dot(c, c)).collect();
         for i in 0..cols {
             for j in i + 1..cols {
+                let g = lanes_dot(&x[i * len..(i + 1) * len], &x[j * len..(j + 1) * len]);
                 let (a, b) = (norms[i], norms[j]);
-                let (lo, hi) = x.split_at_mut(j * len);
-                let ci = &mut lo[i * len..(i + 1) * len];
-                let cj = &mut hi[..len];
-                let g: f64 = ci.iter().zip(cj.iter()).map(|(p, q)| p * q).sum();
-                let gg = g * g;
-                if gg.is_nan() || gg <= EPS * EPS * (a * b) || g == 0.0 {
-                    continue;
+                for l in 0..W {
+                    let gg = g[l] * g[l];
+                    if !(gg.is_nan() || gg <= EPS * EPS * (a[l] * b[l]) || g[l] == 0.0) {
+                        let cosine = g[l].abs() / (a[l] * b[l]).sqrt();
+                        worst[l] = Some(worst[l].map_or(cosine, |w| w.max(cosine)));
+                    }
                 }
-                rotated = true;
-                let zeta = (b - a) / (2.0 * g);
-                let t = if zeta == 0.0 {
-                    1.0
-                } else {
-                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
-                };
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
-                for (p, q) in ci.iter_mut().zip(cj.iter_mut()) {
-                    let (u, w) = (*p, *q);
-                    *p = c * u - s * w;
-                    *q = s * u + c * w;
-                }
-                norms[i] = a - t * g;
-                norms[j] = b + t * g;
             }
         }
-        if !rotated {
-            break;
+        for l in 0..W {
+            if let Some(off_diagonal) = worst[l] {
+                out[l] = Err(RankError::NotConverged {
+                    sweeps: max_sweeps,
+                    off_diagonal,
+                });
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+#[allow(
+    clippy::indexing_slicing,
+    reason = "test reference on well-formed input"
+)]
+/// An independent reference: `(d, singular values, normal residual)` from nalgebra's
+/// SVD of `C` (the projector `P` onto `ker C`) and of `P F`.
+pub(crate) fn reference(n: usize, fields: &[f64], jac: &[f64], ct: f64) -> (usize, Vec<f64>, f64) {
+    let (k, p) = (jac.len() / n, fields.len() / n);
+    let f = nalgebra::DMatrix::from_column_slice(n, p, fields);
+    let mut proj = nalgebra::DMatrix::<f64>::identity(n, n);
+    let mut r = 0;
+    if k > 0 {
+        let svd = nalgebra::DMatrix::from_row_slice(k, n, jac).svd(false, true);
+        let Some(v_t) = svd.v_t else {
+            return (n, Vec::new(), f64::NAN);
+        };
+        let s_max = svd.singular_values.max();
+        for (i, s) in svd.singular_values.iter().enumerate() {
+            if *s > ct * s_max {
+                let row = v_t.row(i);
+                proj -= row.transpose() * row;
+                r += 1;
+            }
         }
     }
+    let d = n - r;
+    let pf = &proj * &f;
+    let mut sv: Vec<f64> = pf.singular_values().iter().copied().collect();
+    sv.truncate(d.min(p));
+    sv.resize(d, 0.0);
+    (d, sv, (&f - &pf).norm() / f.norm())
 }
 
 #[cfg(test)]
@@ -938,13 +737,19 @@ mod tests {
     use nalgebra::DMatrix;
     use rand::{Rng, SeedableRng, rngs::StdRng};
 
+    fn random(rng: &mut StdRng, len: usize) -> Vec<f64> {
+        (0..len).map(|_| rng.random_range(-1.0..1.0)).collect()
+    }
+
     #[test]
     fn singular_values_match_nalgebra() {
         let mut rng = StdRng::seed_from_u64(7);
         let mut ws = RankWorkspace::default();
         for (n, p) in [(3, 3), (5, 2), (5, 9), (8, 8), (12, 20)] {
-            let fields: Vec<f64> = (0..n * p).map(|_| rng.random_range(-1.0..1.0)).collect();
-            let r = ws.rank(n, &fields, &[], &RankOptions::default());
+            let fields = random(&mut rng, n * p);
+            let r = ws
+                .rank(n, &fields, &[], &RankOptions::default())
+                .expect("converges");
             assert_eq!(r.tangent_dimension, n);
             let m = DMatrix::from_column_slice(n, p, &fields);
             let mut reference: Vec<f64> = m.singular_values().iter().copied().collect();
@@ -958,33 +763,23 @@ mod tests {
     }
 
     #[test]
-    fn fixed_size_path_equals_dynamic_path() {
+    fn kernel_matches_reference_and_every_lane_equals_the_point_alone() {
         let mut rng = StdRng::seed_from_u64(11);
-        for (n, k, p) in [(6, 3, 3), (8, 3, 13), (12, 7, 14), (18, 12, 2), (3, 1, 4)] {
-            let jac: Vec<f64> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
-            let fields: Vec<f64> = (0..p * n).map(|_| rng.random_range(-1.0..1.0)).collect();
-            let opts = RankOptions::default();
-            let mut a = RankWorkspace::default();
-            let mut b = RankWorkspace::default();
-            let fixed = a.rank(n, &fields, &jac, &opts);
-            b.tangent_dynamic(n, &fields, &jac, &opts);
-            let d = n - k;
-            let (rank, margin, s_max) = b.rank_of_coordinates(d, p, opts.tolerance);
-            assert_eq!((fixed.tangent_dimension, fixed.rank), (d, rank));
-            for (x, y) in a.singular_values().iter().zip(b.singular_values()) {
-                // Two orthonormal bases of the same kernel: equal singular values up to
-                // rounding of the two reflection sequences.
-                assert!((x - y).abs() < 1e-12 * s_max, "{x} vs {y}");
-            }
-            assert!((fixed.margin - margin).abs() < 1e-10);
-            // The lane kernel on 32 different problems at once: every lane equal to the
-            // general path to rounding, and bitwise equal to the same problem alone.
+        let opts = RankOptions::default();
+        let mut alone = RankWorkspace::default();
+        // (n, k, p): the built-ins' shapes, d = 0, more constraints than dimensions.
+        for (n, k, p) in [
+            (6, 3, 3),
+            (8, 3, 13),
+            (12, 7, 14),
+            (18, 12, 2),
+            (3, 1, 4),
+            (5, 5, 2),
+            (4, 6, 3),
+            (7, 0, 4),
+        ] {
             let problems: Vec<(Vec<f64>, Vec<f64>)> = (0..32)
-                .map(|_| {
-                    let jac: Vec<f64> = (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
-                    let f: Vec<f64> = (0..p * n).map(|_| rng.random_range(-1.0..1.0)).collect();
-                    (jac, f)
-                })
+                .map(|_| (random(&mut rng, k * n), random(&mut rng, p * n)))
                 .collect();
             let mut lanes = LaneRank::<32>::default();
             lanes.load(
@@ -997,40 +792,56 @@ mod tests {
             let ok = lanes.run(&opts);
             let mut sv = Vec::new();
             for (l, (jac, f)) in problems.iter().enumerate() {
-                assert!(ok[l]);
-                let alone = a.rank(n, f, jac, &opts);
-                assert_eq!(lanes.summaries[l], alone);
+                assert!(ok[l], "{n} {k} {p}");
+                let single = alone.rank(n, f, jac, &opts);
+                assert_eq!(lanes.summaries[l], single);
                 lanes.singular_values_into(l, &mut sv);
-                assert_eq!(sv.as_slice(), a.singular_values());
-                let general = b.rank_general(n, f, jac, &opts);
-                assert_eq!(
-                    (alone.tangent_dimension, alone.rank),
-                    (general.tangent_dimension, general.rank)
-                );
-                for (x, y) in sv.iter().zip(b.singular_values()) {
-                    assert!((x - y).abs() < 1e-12 * general.s_max, "{x} vs {y}");
+                assert_eq!(sv.as_slice(), alone.singular_values());
+                let single = single.expect("converges");
+                let (d, reference_sv, normal) = reference(n, f, jac, opts.constraint_tolerance);
+                assert_eq!(single.tangent_dimension, d, "{n} {k} {p}");
+                let s_max = reference_sv.first().copied().unwrap_or(0.0);
+                for (x, y) in sv.iter().zip(&reference_sv) {
+                    assert!((x - y).abs() < 1e-12 * s_max, "{n} {k} {p}: {x} vs {y}");
                 }
-                assert!((alone.margin - general.margin).abs() < 1e-10);
-                assert!((alone.normal_residual - general.normal_residual).abs() < 1e-12);
+                if d > 0 {
+                    let margin = reference_sv[d - 1] / s_max;
+                    assert!((single.margin - margin).abs() < 1e-10, "{n} {k} {p}");
+                    assert_eq!(single.rank, d.min(p), "{n} {k} {p}");
+                }
+                assert!(
+                    (single.normal_residual - normal).abs() < 1e-12,
+                    "{n} {k} {p}"
+                );
             }
         }
     }
 
     #[test]
-    fn lane_kernel_flags_rank_deficient_constraints() {
-        // The sphere's constraint written twice: the kernel declines, `rank` falls back
-        // to the general path (tested above for its result).
-        let jac = [0.0, 0.0, 2.0, 0.0, 0.0, 4.0];
+    fn rank_deficient_constraints_stop_at_their_rank_or_are_flagged() {
+        // The sphere's constraint written twice next to one written once: in one group
+        // lane 0 is flagged (its rank 1 is reached before lane 1's rank 2), alone it
+        // gets its own rank.
+        let deficient = [0.0, 0.0, 2.0, 0.0, 0.0, 4.0];
+        let full = [0.0, 0.0, 2.0, 1.0, 0.0, 0.0];
         let fields = [1.0, 0.0, 0.0, 1.0, 1.0, 0.0];
-        let mut lanes = LaneRank::<1>::default();
-        lanes.load(3, 2, 2, |o| [fields[o]], |o| [jac[o]]);
-        assert_eq!(lanes.run(&RankOptions::default()), [false]);
+        let opts = RankOptions::default();
+        let mut lanes = LaneRank::<2>::default();
+        lanes.load(3, 2, 2, |o| [fields[o]; 2], |o| [deficient[o], full[o]]);
+        assert_eq!(lanes.run(&opts), [false, true]);
+        let mut ws = RankWorkspace::default();
+        assert_eq!(lanes.summaries[1], ws.rank(3, &fields, &full, &opts));
+        let r = ws.rank(3, &fields, &deficient, &opts).expect("converges");
+        assert_eq!((r.tangent_dimension, r.rank), (2, 2));
+        // Both lanes deficient: the group stops at their common rank, none flagged.
+        lanes.load(3, 2, 2, |o| [fields[o]; 2], |o| [deficient[o]; 2]);
+        assert_eq!(lanes.run(&opts), [true, true]);
+        assert_eq!(lanes.summaries[0], Ok(r));
         // Tiny margins survive (no Gram matrix): diag(1, 1e-12, 1) in the plane x3 = 0
         // of R^4 minus one constraint.
         let jac = [0.0, 0.0, 0.0, 3.0];
         let fields = [1.0, 0.0, 0.0, 0.0, 0.0, 1e-12, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
-        let mut ws = RankWorkspace::default();
-        let r = ws.rank(4, &fields, &jac, &RankOptions::default());
+        let r = ws.rank(4, &fields, &jac, &opts).expect("converges");
         assert_eq!((r.tangent_dimension, r.rank), (3, 2));
         assert!((r.margin - 1e-12).abs() < 1e-26, "{}", r.margin);
     }
@@ -1041,7 +852,9 @@ mod tests {
         let jac = [0.0, 0.0, 2.0, 0.0, 0.0, 4.0];
         let fields = [1.0, 0.0, 0.0, 1.0, 1.0, 0.0];
         let mut ws = RankWorkspace::default();
-        let r = ws.rank(3, &fields, &jac, &RankOptions::default());
+        let r = ws
+            .rank(3, &fields, &jac, &RankOptions::default())
+            .expect("converges");
         assert_eq!((r.tangent_dimension, r.rank), (2, 2));
         // Exact orthonormal projection: normal part exactly 0.
         assert!(r.normal_residual < 1e-15);
@@ -1049,5 +862,127 @@ mod tests {
         // e1 and e1 + e2: singular values sqrt((3 +- sqrt 5) / 2), rounding only.
         assert!((s[0] - ((3.0 + 5f64.sqrt()) / 2.0).sqrt()).abs() < 1e-14);
         assert!((s[1] - ((3.0 - 5f64.sqrt()) / 2.0).sqrt()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn tangent_coordinates_at_a_zero_head_do_not_depend_on_the_dimension() {
+        // The gradient e2 has head entry +0.0 (and -0.0): alpha = +1, v = e2 - e1, so H
+        // swaps e1 and e2 and the field (a0, a1, a2, ..) has coordinates (a0, a2, ..)
+        // exactly, in every dimension (the rule does not depend on n).
+        let mut ws = RankWorkspace::default();
+        for head in [0.0, -0.0] {
+            for n in 2..=20 {
+                let mut jac = vec![0.0; n];
+                jac[0] = head;
+                jac[1] = 1.0;
+                let field: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+                let (d, residual) =
+                    ws.tangent_coordinates(n, &field, &jac, &RankOptions::default());
+                assert_eq!(d, n - 1);
+                let expected: Vec<f64> = field
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != 1)
+                    .map(|(_, a)| *a)
+                    .collect();
+                assert_eq!(
+                    ws.coordinates(),
+                    expected.as_slice(),
+                    "n = {n}, head {head}"
+                );
+                let total: f64 = field.iter().map(|a| a * a).sum();
+                assert_eq!(residual, (4.0 / total).sqrt(), "n = {n}");
+            }
+        }
+    }
+
+    /// The fewest sweeps with which `rank` converges, with its result.
+    fn sweeps_needed(n: usize, fields: &[f64]) -> (usize, RankSummary) {
+        let mut ws = RankWorkspace::default();
+        for max_sweeps in 0..=DEFAULT_MAX_SWEEPS {
+            let options = RankOptions {
+                max_sweeps,
+                ..RankOptions::default()
+            };
+            if let Ok(r) = ws.rank(n, fields, &[], &options) {
+                return (max_sweeps, r);
+            }
+        }
+        panic!("no convergence in {DEFAULT_MAX_SWEEPS} sweeps");
+    }
+
+    #[test]
+    fn slow_jacobi_converges_and_a_sweep_limit_is_a_typed_error() {
+        let mut rng = StdRng::seed_from_u64(3);
+        // A random 30 x 30 matrix (7 sweeps), and U diag(10^(-i/2)) V^T of 18 x 18 with
+        // random orthogonal U, V (singular values graded over 8.5 orders of magnitude
+        // behind mixed columns: 13 sweeps), every sweep needed.
+        let random30 = random(&mut rng, 900);
+        let orthogonal = |rng: &mut StdRng| DMatrix::from_vec(18, 18, random(rng, 324)).qr().q();
+        let (u, v) = (orthogonal(&mut rng), orthogonal(&mut rng));
+        let sigma = nalgebra::DVector::from_fn(18, |i, _| 10f64.powf(-0.5 * i as f64));
+        let graded = (u * DMatrix::from_diagonal(&sigma) * v.transpose())
+            .as_slice()
+            .to_vec();
+        let mut ws = RankWorkspace::default();
+        for (n, fields, slow) in [(30, &random30, 5), (18, &graded, 10)] {
+            let (needed, summary) = sweeps_needed(n, fields);
+            assert!(needed >= slow, "{n}: {needed} sweeps");
+            // The default limit converges to the same result, against nalgebra.
+            let full = ws.rank(n, fields, &[], &RankOptions::default());
+            assert_eq!(full, Ok(summary));
+            let m = DMatrix::from_column_slice(n, n, fields);
+            let reference = m.singular_values();
+            for (a, b) in ws.singular_values().iter().zip(reference.iter()) {
+                assert!((a - b).abs() < 1e-12 * reference[0], "{n}: {a} vs {b}");
+            }
+            // One sweep fewer: the error names the limit and the residual cosine.
+            let options = RankOptions {
+                max_sweeps: needed - 1,
+                ..RankOptions::default()
+            };
+            match ws.rank(n, fields, &[], &options) {
+                Err(RankError::NotConverged {
+                    sweeps,
+                    off_diagonal,
+                }) => {
+                    assert_eq!(sweeps, needed - 1);
+                    assert!(off_diagonal > JACOBI_COSINE && off_diagonal <= 1.0);
+                }
+                other => panic!("{n}: {other:?}"),
+            }
+        }
+        // In a group, only the lane that needs more sweeps fails: three orthogonal
+        // problems (no sweep needed) beside the random 30 x 30 one.
+        let options = RankOptions {
+            max_sweeps: 2,
+            ..RankOptions::default()
+        };
+        let eye: Vec<f64> = (0..900)
+            .map(|o| {
+                if o % 31 == 0 {
+                    1.0 + (o / 31) as f64
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let mut lanes = LaneRank::<4>::default();
+        lanes.load(
+            30,
+            0,
+            30,
+            |o| [eye[o], random30[o], eye[o], eye[o]],
+            |_| [0.0; 4],
+        );
+        assert_eq!(lanes.run(&options), [true; 4]);
+        let alone = ws.rank(30, &eye, &[], &options);
+        assert!(alone.is_ok());
+        assert_eq!(lanes.summaries[0], alone);
+        assert_eq!(lanes.summaries[1], ws.rank(30, &random30, &[], &options));
+        assert!(matches!(
+            lanes.summaries[1],
+            Err(RankError::NotConverged { sweeps: 2, .. })
+        ));
     }
 }
