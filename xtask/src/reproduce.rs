@@ -1,7 +1,7 @@
 //! `cargo xtask reproduce [--out DIR] [--check]`: every worked example of the
 //! dissertation (3.4.2, 3.5.3, 3.6.2, 3.7.2, 4.4.3, 4.5.3, 5.3.2, 5.4.2) planned by
-//! `chaplygin-planners`, integrated by `chaplygin-integrator`, and drawn by the plot
-//! module of `chaplygin-cli`:
+//! `chaplygin-planners`, integrated by `chaplygin-integrator`, and drawn by
+//! `chaplygin-plot`:
 //!
 //! - `DIR/figures/fig-C-K.svg` and `.png`: the dissertation's Figure C.K, same content
 //!   and axes (position, direction vectors, controls against time, the path); paths on
@@ -17,8 +17,10 @@
 
 mod examples;
 
-use anyhow::{Context, Result, anyhow, bail};
-use chaplygin_cli::plot::{self, Figure};
+use crate::progress::Progress;
+use anyhow::{Context, Result, bail};
+use chaplygin_plot::{self as plot, Figure};
+use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -32,34 +34,40 @@ fn workspace_root() -> PathBuf {
         .map_or_else(|| manifest.to_path_buf(), Path::to_path_buf)
 }
 
-/// `cargo xtask reproduce [--out DIR] [--check]`.
-pub(crate) fn command(raw: &[String]) -> Result<()> {
-    let mut out = None;
-    let mut check_only = false;
-    let mut args = raw.iter();
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--check" => check_only = true,
-            "--out" => {
-                let dir = args.next().ok_or_else(|| anyhow!("--out needs a folder"))?;
-                out = Some(PathBuf::from(dir));
-            }
-            other => bail!(
-                "reproduce: unknown argument `{other}` (usage: cargo xtask reproduce [--out DIR] [--check])"
-            ),
-        }
-    }
-    let docs = out.unwrap_or_else(|| workspace_root().join("docs"));
-    if check_only {
-        let report = check(&docs)?;
+/// Every worked example and figure of the dissertation, and examples.md.
+///
+/// The examples 3.4.2, 3.5.3, 3.6.2, 3.7.2, 4.4.3, 4.5.3, 5.3.2 and 5.4.2 planned,
+/// integrated and drawn: DIR/figures/fig-C-K.{svg,png} (the thesis's Figure C.K, same
+/// content and axes), DIR/figures/ex-*.{svg,png} (paths the thesis does not draw) and
+/// DIR/examples.md (the table of the examples and one section per example). The output
+/// is deterministic. A progress bar on stderr counts the figures drawn.
+#[derive(Debug, clap::Args)]
+pub(crate) struct Args {
+    /// The folder to write into [default: docs/ of the workspace].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Write nothing: regenerate into a temporary folder and fail if any file under DIR
+    /// differs, is missing or is not generated any more.
+    #[arg(long)]
+    check: bool,
+}
+
+/// `cargo xtask reproduce`.
+pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
+    let docs = args
+        .out
+        .clone()
+        .unwrap_or_else(|| workspace_root().join("docs"));
+    let bar = progress.bar(0, "figures")?;
+    if args.check {
+        let report = check(&docs, &bar)?;
         eprintln!("{report}");
-        Ok(())
     } else {
-        let files = generate()?;
+        let files = generate(&bar)?;
         write_all(&docs, &files)?;
         eprintln!("wrote {} files under {}", files.len(), docs.display());
-        Ok(())
     }
+    Ok(())
 }
 
 /// One generated file: its path relative to the docs folder, and its bytes.
@@ -68,18 +76,23 @@ pub(crate) struct File {
     pub(crate) bytes: Vec<u8>,
 }
 
-/// Every file: the figures (SVG and PNG) and `examples.md`.
-pub(crate) fn generate() -> Result<Vec<File>> {
+/// Every file: the figures (SVG and PNG) and `examples.md`; `bar` counts the figures
+/// drawn.
+pub(crate) fn generate(bar: &ProgressBar) -> Result<Vec<File>> {
+    bar.set_message("planning and integrating the examples");
     let examples = examples::all()?;
     let figures: Vec<(&FigureSpec, &Figure)> = examples
         .iter()
         .flat_map(|e| e.figures.iter().map(|f| (f, &f.figure)))
         .collect();
+    bar.set_message(format!("{} examples; drawing figures", examples.len()));
+    bar.set_length(figures.len() as u64);
     let mut files: Vec<File> = figures
         .par_iter()
         .map(|(spec, figure)| -> Result<Vec<File>> {
             let svg = plot::render_svg(figure).with_context(|| format!("figure {}", spec.stem))?;
             let png = plot::render_png(figure).with_context(|| format!("figure {}", spec.stem))?;
+            bar.inc(1);
             Ok(vec![
                 File {
                     path: format!("figures/{}.svg", spec.stem),
@@ -99,6 +112,7 @@ pub(crate) fn generate() -> Result<Vec<File>> {
         path: "examples.md".to_owned(),
         bytes: examples::markdown(&examples).into_bytes(),
     });
+    bar.finish_and_clear();
     Ok(files)
 }
 
@@ -138,8 +152,8 @@ fn write_all(dir: &Path, files: &[File]) -> Result<()> {
 /// Regenerates into a temporary folder and compares with `docs`: `Ok` with a one-line
 /// summary if every file is identical, an error listing what differs otherwise (the
 /// temporary folder is then kept for inspection).
-pub(crate) fn check(docs: &Path) -> Result<String> {
-    let files = generate()?;
+pub(crate) fn check(docs: &Path, bar: &ProgressBar) -> Result<String> {
+    let files = generate(bar)?;
     let tmp = std::env::temp_dir().join(format!("chaplygin-reproduce-{}", std::process::id()));
     write_all(&tmp, &files)?;
     let mut differ = Vec::new();
@@ -179,7 +193,7 @@ mod tests {
     /// The checked-in figures and `docs/examples.md` are what the code produces now.
     #[test]
     fn checked_in_docs_are_current() -> Result<()> {
-        check(&workspace_root().join("docs")).map(|_| ())
+        check(&workspace_root().join("docs"), &ProgressBar::hidden()).map(|_| ())
     }
 
     /// Two runs give the same bytes (no timestamps, no unordered iteration).
@@ -191,6 +205,35 @@ mod tests {
         let (fa, fb) = (&a[6].figures[0].figure, &b[6].figures[0].figure);
         assert_eq!(plot::render_svg(fa)?, plot::render_svg(fb)?);
         assert_eq!(plot::render_png(fa)?, plot::render_png(fb)?);
+        Ok(())
+    }
+
+    fn parse(argv: &[&str]) -> Result<Args, clap::Error> {
+        use clap::Parser;
+        let argv = ["xtask", "reproduce"].iter().chain(argv);
+        match crate::Cli::try_parse_from(argv)?.command {
+            crate::Command::Reproduce(args) => Ok(args),
+            other => panic!("parsed as {other:?}"),
+        }
+    }
+
+    /// `--out DIR` and `--check`, in either order; docs/ by default.
+    #[test]
+    fn options() -> Result<()> {
+        let args = parse(&[])?;
+        assert_eq!((args.out, args.check), (None, false));
+        let args = parse(&["--check", "--out", "/tmp/x"])?;
+        assert_eq!(
+            (args.out, args.check),
+            (Some(PathBuf::from("/tmp/x")), true)
+        );
+        for argv in [&["--out"][..], &["extra"], &["--chek"]] {
+            assert_eq!(
+                parse(argv).err().map(|e| e.exit_code()),
+                Some(2),
+                "{argv:?}"
+            );
+        }
         Ok(())
     }
 

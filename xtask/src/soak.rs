@@ -1,4 +1,4 @@
-//! `cargo xtask soak [--steps N] [--only SYSTEM] [--json OUT|-]`: long runs of every
+//! `cargo xtask soak [--steps N] [--only SYSTEM|SURFACE] [--json OUT|-]`: long runs of every
 //! system (knife edge, rolling disk, rolling sphere) on the torus `R = 5, r = 2` and the
 //! ellipsoid `(2, 1.5, 1)`, `N = 10^7` fixed steps each (RK4; RKMK4 for the ball) with
 //! projection onto `Q` after every step. Every residual the integrator records (at the
@@ -10,7 +10,8 @@
 //! rates stay bounded. The step is `2^-7` (exact in binary, so every segment is a whole
 //! number of steps and the step count is exactly `N`).
 
-use anyhow::{Result, bail};
+use crate::progress::Progress;
+use anyhow::{Context, Result, bail};
 use chaplygin_geometry::{Ellipsoid, Surface, Torus};
 use chaplygin_integrator::{IntegratorConfig, Method, Segment, simulate, simulate_rolling_sphere};
 use chaplygin_systems::{
@@ -31,6 +32,46 @@ const DT: f64 = 1.0 / 128.0;
 
 /// Segments per run.
 const SEGMENTS: usize = 100;
+
+/// The systems and the surfaces of the runs: what `--only` selects.
+const ONLY: [&str; 5] = [
+    "knife_edge",
+    "rolling_disk",
+    "rolling_sphere",
+    "torus",
+    "ellipsoid",
+];
+
+/// Long projected runs of every system; every residual must stay below 1e-12.
+///
+/// The knife edge, the rolling disk and the rolling sphere on the torus R = 5, r = 2 and
+/// the ellipsoid (2, 1.5, 1): N fixed steps of 2^-7 each (RK4; RKMK4 for the ball) with
+/// projection onto Q after every step and 100 segments of varying controls. Every
+/// residual (|phi|, unit and tangent headings and frames, R^T R - I) must stay below
+/// 1e-12 at the start and after every step; fails otherwise. Prints a table of the runs
+/// (steps/s, max residual) and, with --json, the same as JSON. A progress bar on stderr
+/// counts the runs done.
+#[derive(Debug, clap::Args)]
+pub(crate) struct Args {
+    /// Steps per run.
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 10_000_000,
+        value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
+    )]
+    steps: usize,
+    /// Only the runs of this system, or only those on this surface.
+    #[arg(
+        long,
+        value_name = "SYSTEM|SURFACE",
+        value_parser = clap::builder::PossibleValuesParser::new(ONLY)
+    )]
+    only: Option<String>,
+    /// Write the JSON report to OUT, or with - print it on stdout after the table.
+    #[arg(long, value_name = "OUT|-")]
+    json: Option<String>,
+}
 
 struct Outcome {
     system: &'static str,
@@ -174,65 +215,68 @@ fn residuals_json(r: &Residuals) -> serde_json::Value {
     serde_json::Value::Object(o)
 }
 
-/// `cargo xtask soak`.
-pub(crate) fn run(raw: &[String]) -> Result<()> {
-    let args = crate::Args::parse(raw, &[])?;
-    args.check_known(&["steps", "only", "json"])?;
-    let steps: usize = args.number("steps")?.unwrap_or(10_000_000);
-    if steps == 0 {
-        bail!("--steps must be >= 1");
-    }
-    let only = args.get("only");
-    let torus = Torus::new(5.0, 2.0)?;
-    let ellipsoid = Ellipsoid::new([2.0, 1.5, 1.0])?;
+/// One run: system, surface, method, and the run (max residuals, steps, evaluations,
+/// seconds).
+type Job<'a> = (
+    &'static str,
+    &'static str,
+    &'static str,
+    Box<dyn Fn() -> Result<(Residuals, usize, usize, f64)> + 'a>,
+);
+
+/// Every run, `steps` steps each.
+fn jobs<'a>(torus: &'a Torus, ellipsoid: &'a Ellipsoid, steps: usize) -> Vec<Job<'a>> {
     // Starts: on the outer equator of the torus / the tip of the ellipsoid's long axis,
     // heading tilted out of the horizontal (both normals are e1 there).
     let (xt, xe) = (Vector3::new(7.0, 0.0, 0.0), Vector3::new(2.0, 0.0, 0.0));
     let heading = Vector3::new(0.0, 0.6, 0.8);
-    type Job<'a> = (
-        &'static str,
-        &'static str,
-        &'static str,
-        Box<dyn Fn() -> Result<(Residuals, usize, usize, f64)> + 'a>,
-    );
-    let jobs: Vec<Job<'_>> = vec![
+    vec![
         (
             "knife_edge",
             "torus",
             "rk4",
-            Box::new(|| knife_edge(&torus, xt, heading, steps)),
+            Box::new(move || knife_edge(torus, xt, heading, steps)),
         ),
         (
             "knife_edge",
             "ellipsoid",
             "rk4",
-            Box::new(|| knife_edge(&ellipsoid, xe, heading, steps)),
+            Box::new(move || knife_edge(ellipsoid, xe, heading, steps)),
         ),
         (
             "rolling_disk",
             "torus",
             "rk4",
-            Box::new(|| rolling_disk(&torus, xt, heading, steps)),
+            Box::new(move || rolling_disk(torus, xt, heading, steps)),
         ),
         (
             "rolling_disk",
             "ellipsoid",
             "rk4",
-            Box::new(|| rolling_disk(&ellipsoid, xe, heading, steps)),
+            Box::new(move || rolling_disk(ellipsoid, xe, heading, steps)),
         ),
         (
             "rolling_sphere",
             "torus",
             "rkmk4",
-            Box::new(|| rolling_sphere(&torus, xt, steps)),
+            Box::new(move || rolling_sphere(torus, xt, steps)),
         ),
         (
             "rolling_sphere",
             "ellipsoid",
             "rkmk4",
-            Box::new(|| rolling_sphere(&ellipsoid, xe, steps)),
+            Box::new(move || rolling_sphere(ellipsoid, xe, steps)),
         ),
-    ];
+    ]
+}
+
+/// `cargo xtask soak`.
+pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
+    let steps = args.steps;
+    let only = args.only.as_deref();
+    let torus = Torus::new(5.0, 2.0)?;
+    let ellipsoid = Ellipsoid::new([2.0, 1.5, 1.0])?;
+    let jobs = jobs(&torus, &ellipsoid, steps);
     println!(
         "soak: {steps} steps per run, dt = 2^-7, projection after every step, tolerance {TOLERANCE:e}"
     );
@@ -240,12 +284,16 @@ pub(crate) fn run(raw: &[String]) -> Result<()> {
         "| system | surface | method | steps | seconds | steps/s | max residual | worst kind | pass |"
     );
     println!("|---|---|---|---|---|---|---|---|---|");
+    let jobs: Vec<Job<'_>> = jobs
+        .into_iter()
+        .filter(|(system, surface, _, _)| only.is_none_or(|o| o == *system || o == *surface))
+        .collect();
+    let bar = progress.steps(jobs.len() as u64, "runs")?;
     let mut outcomes = Vec::new();
     for (system, surface, method, job) in &jobs {
-        if only.is_some_and(|o| o != *system && o != *surface) {
-            continue;
-        }
+        bar.set_message(format!("{system} on the {surface}"));
         let (max, steps_done, evaluations, seconds) = job()?;
+        bar.inc(1);
         let o = Outcome {
             system,
             surface,
@@ -266,20 +314,23 @@ pub(crate) fn run(raw: &[String]) -> Result<()> {
             ("phi", f64::NEG_INFINITY),
             |a, b| if b.1 > a.1 { b } else { a },
         );
-        println!(
-            "| {} | {} | {} | {} | {:.2} | {:.3e} | {:.2e} | {} | {} |",
-            o.system,
-            o.surface,
-            o.method,
-            o.steps,
-            o.seconds,
-            o.steps_per_second(),
-            o.max.max(),
-            worst.0,
-            if o.passes() { "yes" } else { "NO" }
-        );
+        bar.suspend(|| {
+            println!(
+                "| {} | {} | {} | {} | {:.2} | {:.3e} | {:.2e} | {} | {} |",
+                o.system,
+                o.surface,
+                o.method,
+                o.steps,
+                o.seconds,
+                o.steps_per_second(),
+                o.max.max(),
+                worst.0,
+                if o.passes() { "yes" } else { "NO" }
+            );
+        });
         outcomes.push(o);
     }
+    bar.finish_and_clear();
     let report = serde_json::json!({
         "steps_requested": steps,
         "dt": DT,
@@ -297,9 +348,12 @@ pub(crate) fn run(raw: &[String]) -> Result<()> {
             "pass": o.passes(),
         })).collect::<Vec<_>>(),
     });
-    match args.get("json") {
+    match args.json.as_deref() {
         Some("-") => println!("{report}"),
-        Some(path) => std::fs::write(path, format!("{report:#}\n"))?,
+        Some(path) => {
+            std::fs::write(path, format!("{report:#}\n"))
+                .with_context(|| format!("writing {path}"))?;
+        }
         None => {}
     }
     let failed: Vec<String> = outcomes
@@ -319,4 +373,58 @@ pub(crate) fn run(raw: &[String]) -> Result<()> {
         bail!("soak failed: {}", failed.join("; "));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Cli, Command};
+    use clap::Parser;
+
+    fn parse(argv: &[&str]) -> Result<Args, clap::Error> {
+        let argv = ["xtask", "soak"].iter().chain(argv);
+        match Cli::try_parse_from(argv)?.command {
+            Command::Soak(args) => Ok(args),
+            other => panic!("parsed as {other:?}"),
+        }
+    }
+
+    #[test]
+    fn options() -> Result<()> {
+        let args = parse(&[])?;
+        assert_eq!((args.steps, args.only, args.json), (10_000_000, None, None));
+        let args = parse(&["--steps", "1000", "--only", "torus", "--json", "-"])?;
+        assert_eq!(args.steps, 1000);
+        assert_eq!(args.only.as_deref(), Some("torus"));
+        assert_eq!(args.json.as_deref(), Some("-"));
+        Ok(())
+    }
+
+    /// `--only` takes exactly the systems and surfaces of the runs; zero steps or an
+    /// unknown name is a command-line error.
+    #[test]
+    fn only_and_bad_values() -> Result<()> {
+        let (torus, ellipsoid) = (Torus::new(5.0, 2.0)?, Ellipsoid::new([2.0, 1.5, 1.0])?);
+        let mut names: Vec<&str> = jobs(&torus, &ellipsoid, 1)
+            .iter()
+            .flat_map(|(system, surface, _, _)| [*system, *surface])
+            .collect();
+        names.sort_unstable();
+        names.dedup();
+        let mut only = ONLY.to_vec();
+        only.sort_unstable();
+        assert_eq!(names, only);
+        for argv in [
+            &["--steps", "0"][..],
+            &["--only", "sphere"],
+            &["--steps", "1e7"],
+        ] {
+            assert_eq!(
+                parse(argv).err().map(|e| e.exit_code()),
+                Some(2),
+                "{argv:?}"
+            );
+        }
+        Ok(())
+    }
 }

@@ -2,8 +2,7 @@
 //! the markdown of `docs/examples.md`.
 
 use anyhow::{Result, anyhow};
-use chaplygin_cli::BuiltinSurface;
-use chaplygin_cli::plot::{Figure, Panel, PathChart, RunPlot, Samples, TimeChart};
+use chaplygin_api::BuiltinSurface;
 use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::{Sample, Segment, simulate, simulate_exact};
 use chaplygin_planners::thesis as worked;
@@ -12,6 +11,7 @@ use chaplygin_planners::{
     plan_knife_edge, plan_rolling_disk, plan_rolling_sphere, verify_knife_edge,
     verify_rolling_disk, verify_rolling_sphere,
 };
+use chaplygin_plot::{Figure, Panel, PathChart, RunPlot, Samples, TimeChart};
 use chaplygin_systems::{
     KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere, RollingSphereState,
 };

@@ -1,0 +1,292 @@
+//! `cargo xtask controllability-audit`: the seeded rank sweep of `chaplygin_lie::audit`
+//! over every built-in system (or the given system files), with a Markdown table on
+//! stdout, one summary line per system and a progress bar on stderr, and the JSON report
+//! with `--json`.
+
+use crate::progress::Progress;
+use anyhow::{Context, Result};
+use chaplygin_lie::audit::{AuditFile, AuditOptions, audit, markdown_table, shard_range};
+use chaplygin_lie::builtin::{Built, build, default_requests};
+use chaplygin_lie::rank::RankOptions;
+use chaplygin_lie::spec::load_path;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// Rank sweeps over seeded configurations of every built-in system, or of system files.
+///
+/// Chow's rank condition or the accessibility rank at each sample: the rank, the margin
+/// (smallest over largest singular value) and the worst sample. Markdown table on stdout;
+/// a progress bar and one line per system on stderr; the JSON report with --json. Every
+/// number is reproducible from the seed and the sample index alone, whatever the threads
+/// and shards.
+#[derive(Debug, clap::Args)]
+pub(crate) struct Args {
+    /// System files or built-in system requests (docs/lie.md, "System files") to audit
+    /// instead of every built-in system on every built-in surface.
+    #[arg(value_name = "SPEC.json")]
+    specs: Vec<PathBuf>,
+    /// Samples per system in the whole (unsharded) sweep.
+    #[arg(long, value_name = "N", default_value_t = AuditOptions::default().samples)]
+    samples: usize,
+    /// Bracket depth [default: each system's own].
+    #[arg(long, value_name = "K")]
+    depth: Option<usize>,
+    /// The seed of the sampled configurations.
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (0: rayon's default, RAYON_NUM_THREADS or one per core).
+    #[arg(long, value_name = "T", default_value_t = 0)]
+    threads: usize,
+    /// Run only shard I of N, 0-based (I in 0..N): the samples
+    /// [floor(samples I / N), floor(samples (I+1) / N)); merge the shards' reports with
+    /// `audit-merge`.
+    #[arg(long, value_name = "I/N", default_value = "0/1", value_parser = parse_shard)]
+    shard: (usize, usize),
+    /// Write the JSON report to OUT.
+    #[arg(long, value_name = "OUT")]
+    json: Option<PathBuf>,
+    /// Relative rank tolerance: a singular value counts when above TOL times the largest
+    /// [default: 1e-8].
+    #[arg(long, value_name = "TOL", value_parser = parse_tolerance)]
+    tolerance: Option<f64>,
+    /// Keep the sorted margins in the JSON report (a shard's report always keeps them,
+    /// for the exact merge).
+    #[arg(long)]
+    keep_margins: bool,
+}
+
+impl Args {
+    /// The sweep these options ask for.
+    fn options(&self) -> AuditOptions {
+        let default = AuditOptions::default();
+        AuditOptions {
+            samples: self.samples,
+            depth: self.depth,
+            seed: self.seed,
+            shard: self.shard,
+            rank: RankOptions {
+                tolerance: self.tolerance.unwrap_or(default.rank.tolerance),
+                ..default.rank
+            },
+            keep_margins: self.keep_margins,
+        }
+    }
+}
+
+/// `I/N` with `0 <= I < N`.
+fn parse_shard(text: &str) -> Result<(usize, usize), String> {
+    let (i, n) = text
+        .split_once('/')
+        .ok_or_else(|| "expected I/N, e.g. 0/4 for the first of four shards".to_owned())?;
+    let count = |s: &str, what: &str| {
+        s.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("{what} `{s}` is not an integer >= 0"))
+    };
+    let (i, n) = (count(i, "shard index")?, count(n, "shard count")?);
+    match n {
+        0 => Err("the shard count N must be at least 1".to_owned()),
+        _ if i >= n => Err(format!(
+            "shard index {i} is out of range for {n} shard(s): I is 0-based, from 0 to {}",
+            n - 1
+        )),
+        _ => Ok((i, n)),
+    }
+}
+
+/// A finite number > 0.
+fn parse_tolerance(text: &str) -> Result<f64, String> {
+    text.parse::<f64>()
+        .ok()
+        .filter(|t| t.is_finite() && *t > 0.0)
+        .ok_or_else(|| "expected a finite number > 0".to_owned())
+}
+
+/// `cargo xtask controllability-audit`.
+pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
+    let options = args.options();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build()?;
+    let systems: Vec<Built> = if args.specs.is_empty() {
+        default_requests()
+            .iter()
+            .map(build)
+            .collect::<Result<_, _>>()?
+    } else {
+        args.specs
+            .iter()
+            .map(|p| {
+                load_path(p)
+                    .map(|l| l.built)
+                    .with_context(|| format!("in {}", p.display()))
+            })
+            .collect::<Result<_>>()?
+    };
+    let [lo, hi] = shard_range(options.samples, options.shard);
+    let per_system = hi - lo;
+    let bar = progress.bar((per_system * systems.len()) as u64, "samples")?;
+    let mut reports = Vec::new();
+    let t0 = Instant::now();
+    for (k, built) in systems.iter().enumerate() {
+        let label = format!(
+            "[{}/{}] {} on {}",
+            k + 1,
+            systems.len(),
+            built.system,
+            built.surface
+        );
+        bar.set_message(label.clone());
+        // `audit` reports the samples done after each chunk of its work, from the worker
+        // threads and so possibly out of order: the bar shows the largest count seen.
+        let base = (k * per_system) as u64;
+        let done = AtomicUsize::new(0);
+        let report = pool.install(|| {
+            audit(built, &options, &|so_far| {
+                let high = done.fetch_max(so_far, Ordering::Relaxed).max(so_far);
+                bar.set_position(base + high as u64);
+            })
+        })?;
+        bar.set_position(base + per_system as u64);
+        bar.suspend(|| {
+            eprintln!(
+                "{label}: rank {}..{} of {}, margin min {:.2e}, {:.3e} samples/s",
+                report.rank_min,
+                report.rank_max,
+                report.dimension,
+                report.margin_min,
+                report.samples_per_second
+            );
+        });
+        reports.push(report);
+    }
+    bar.finish_and_clear();
+    eprintln!(
+        "audit finished in {:.2} s on {} thread(s)",
+        t0.elapsed().as_secs_f64(),
+        pool.current_num_threads()
+    );
+    println!("{}", markdown_table(&reports));
+    let file = AuditFile { reports };
+    if let Some(path) = &args.json {
+        std::fs::write(path, serde_json::to_string_pretty(&file)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Cli, Command};
+    use clap::Parser;
+    use clap::error::ErrorKind;
+
+    fn parse(argv: &[&str]) -> Result<Args, clap::Error> {
+        let argv = ["xtask", "controllability-audit"].iter().chain(argv);
+        match Cli::try_parse_from(argv)?.command {
+            Command::ControllabilityAudit(args) => Ok(args),
+            other => panic!("parsed as {other:?}"),
+        }
+    }
+
+    /// The defaults are the library's.
+    #[test]
+    fn defaults() -> Result<()> {
+        let args = parse(&[])?;
+        assert_eq!(args.options(), AuditOptions::default());
+        assert!(args.specs.is_empty() && args.json.is_none() && args.threads == 0);
+        Ok(())
+    }
+
+    /// Every option, in any order, with positional system files among them.
+    #[test]
+    fn every_option() -> Result<()> {
+        let args = parse(&[
+            "a.json",
+            "--samples",
+            "5000",
+            "--depth",
+            "3",
+            "--seed",
+            "7",
+            "--threads",
+            "2",
+            "b.json",
+            "--shard",
+            "1/3",
+            "--json",
+            "out.json",
+            "--tolerance",
+            "1e-6",
+            "--keep-margins",
+        ])?;
+        assert_eq!(
+            args.specs,
+            [PathBuf::from("a.json"), PathBuf::from("b.json")]
+        );
+        assert_eq!(args.threads, 2);
+        assert_eq!(args.json, Some(PathBuf::from("out.json")));
+        let o = args.options();
+        assert_eq!(
+            (o.samples, o.depth, o.seed, o.shard, o.keep_margins),
+            (5000, Some(3), 7, (1, 3), true)
+        );
+        assert_eq!(o.rank.tolerance, 1e-6);
+        assert_eq!(
+            o.rank.constraint_tolerance,
+            RankOptions::default().constraint_tolerance
+        );
+        Ok(())
+    }
+
+    /// A malformed or out-of-range `--shard` is a command-line error (exit 2) that says
+    /// what is valid; so is a value that does not parse.
+    #[test]
+    fn bad_values_are_command_line_errors() {
+        for (argv, says) in [
+            (
+                &["--shard", "3/3"][..],
+                "out of range for 3 shard(s): I is 0-based, from 0 to 2",
+            ),
+            (&["--shard", "1/1"], "from 0 to 0"),
+            (&["--shard", "0/0"], "at least 1"),
+            (&["--shard", "2"], "expected I/N"),
+            (&["--shard", "a/2"], "shard index `a`"),
+            (&["--shard=-1/2"], "shard index `-1`"),
+            (&["--samples", "many"], "many"),
+            (&["--samples"], "--samples"),
+            (&["--tolerance", "0"], "finite number > 0"),
+            (&["--tolerance", "NaN"], "finite number > 0"),
+            (&["--deep", "2"], "--depth"),
+        ] {
+            let err = parse(argv).err();
+            let err = err.unwrap_or_else(|| panic!("{argv:?} accepted"));
+            assert_eq!(err.exit_code(), 2, "{argv:?}");
+            assert!(err.to_string().contains(says), "{argv:?}: {err}");
+            assert_ne!(err.kind(), ErrorKind::DisplayHelp);
+        }
+    }
+
+    /// The help states the library's default tolerance.
+    #[test]
+    fn help_states_the_default_tolerance() {
+        use clap::CommandFactory;
+        let help = Cli::command()
+            .find_subcommand_mut("controllability-audit")
+            .map(|c| c.render_help().to_string())
+            .unwrap_or_default();
+        let default = format!("[default: {:e}]", RankOptions::default().tolerance);
+        assert!(help.contains(&default), "{help}");
+    }
+
+    /// The last shard, and spaces around the numbers.
+    #[test]
+    fn shards() {
+        assert_eq!(parse_shard("2/3"), Ok((2, 3)));
+        assert_eq!(parse_shard("0/1"), Ok((0, 1)));
+        assert_eq!(parse_shard(" 1 / 2 "), Ok((1, 2)));
+    }
+}

@@ -1,0 +1,78 @@
+//! `cargo xtask audit-merge`: shard reports of `controllability-audit --shard I/N` merged
+//! exactly (`chaplygin_lie::audit::merge`).
+
+use anyhow::{Context, Result};
+use chaplygin_lie::audit::{AuditFile, markdown_table, merge};
+use std::path::PathBuf;
+
+/// Merge the JSON reports of audit shards exactly.
+///
+/// The reports of `controllability-audit --shard I/N --json OUT` carry their sorted
+/// margins, so the merge is exact; overlapping or missing shards are an error. Markdown
+/// table on stdout, then the merged JSON report (on stdout, or in OUT with --json).
+#[derive(Debug, clap::Args)]
+pub(crate) struct Args {
+    /// The shard reports.
+    #[arg(value_name = "A.json", required = true)]
+    reports: Vec<PathBuf>,
+    /// Write the merged JSON report to OUT instead of stdout.
+    #[arg(long, value_name = "OUT")]
+    json: Option<PathBuf>,
+}
+
+/// `cargo xtask audit-merge`.
+pub(crate) fn run(args: &Args) -> Result<()> {
+    let files = args
+        .reports
+        .iter()
+        .map(|p| -> Result<AuditFile> {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            serde_json::from_str(&text).with_context(|| format!("parsing {}", p.display()))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let merged = merge(&files)?;
+    println!("{}", markdown_table(&merged.reports));
+    let text = serde_json::to_string_pretty(&merged)?;
+    match &args.json {
+        Some(path) => {
+            std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+        }
+        None => println!("{text}"),
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Cli, Command};
+    use clap::Parser;
+
+    fn parse(argv: &[&str]) -> Result<Args, clap::Error> {
+        let argv = ["xtask", "audit-merge"].iter().chain(argv);
+        match Cli::try_parse_from(argv)?.command {
+            Command::AuditMerge(args) => Ok(args),
+            other => panic!("parsed as {other:?}"),
+        }
+    }
+
+    #[test]
+    fn reports_and_output() -> Result<()> {
+        let args = parse(&["a.json", "b.json", "--json", "m.json", "c.json"])?;
+        assert_eq!(
+            args.reports,
+            ["a.json", "b.json", "c.json"].map(PathBuf::from)
+        );
+        assert_eq!(args.json, Some(PathBuf::from("m.json")));
+        assert_eq!(parse(&["a.json"])?.json, None);
+        Ok(())
+    }
+
+    /// Nothing to merge is a command-line error.
+    #[test]
+    fn needs_a_report() {
+        let err = parse(&["--json", "m.json"]).err();
+        assert_eq!(err.map(|e| e.exit_code()), Some(2));
+    }
+}

@@ -1,0 +1,214 @@
+//! `cargo xtask bench-lie`: the bracket + rank throughput of the audit's inner loop
+//! (docs/performance.md, docs/lie.md "Measured figures").
+
+use anyhow::Result;
+use chaplygin_lie::analysis::Analysis;
+use chaplygin_lie::builtin::{BuiltinRequest, SurfaceSpec, build, sample_seed};
+use chaplygin_lie::rank::{RankOptions, RankSummary};
+use clap::ValueEnum;
+use std::time::Instant;
+
+/// The bracket + rank throughput of the audit's inner loop.
+///
+/// The knife edge on the torus (R = 2, r = 1), the rolling disk and the rolling sphere on
+/// the unit sphere: the compiled tape alone on one thread, tape + rank on one thread and
+/// on the pool, and the single-point path.
+#[derive(Debug, clap::Args)]
+pub(crate) struct Args {
+    /// Points per measurement (4096 seeded states, cycled).
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 1 << 20,
+        value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
+    )]
+    points: usize,
+    /// Worker threads of the parallel measurement (0: rayon's default,
+    /// RAYON_NUM_THREADS or one per core).
+    #[arg(long, value_name = "T", default_value_t = 0)]
+    threads: usize,
+    /// Only this system.
+    #[arg(long, value_name = "SYSTEM")]
+    only: Option<System>,
+}
+
+/// The benchmarked systems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[value(rename_all = "snake_case")]
+enum System {
+    /// On the torus.
+    KnifeEdge,
+    /// On the sphere.
+    RollingDisk,
+    /// On the sphere.
+    RollingSphere,
+}
+
+impl System {
+    fn request(self) -> BuiltinRequest {
+        let (system, surface) = match self {
+            Self::KnifeEdge => (
+                "knife_edge",
+                SurfaceSpec::Torus {
+                    major_radius: 2.0,
+                    minor_radius: 1.0,
+                },
+            ),
+            Self::RollingDisk => ("rolling_disk", SurfaceSpec::Sphere { radius: 1.0 }),
+            Self::RollingSphere => ("rolling_sphere", SurfaceSpec::Sphere { radius: 1.0 }),
+        };
+        BuiltinRequest {
+            system: system.into(),
+            surface,
+            disk_radius: None,
+            ball_radius: None,
+            depth: None,
+        }
+    }
+}
+
+/// `cargo xtask bench-lie`.
+pub(crate) fn run(args: &Args) -> Result<()> {
+    let count = args.points;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build()?;
+    for system in System::value_variants() {
+        if args.only.is_some_and(|o| o != *system) {
+            continue;
+        }
+        let built = build(&system.request())?;
+        let t = Instant::now();
+        let analysis = Analysis::lyndon(&built.symbolic, built.depth)?;
+        let compile = t.elapsed().as_secs_f64();
+        let n = built.symbolic.state.len();
+        // 4096 distinct sampled states, cycled: the cost measured is the evaluation.
+        let base: Vec<f64> = (0..4096u64)
+            .filter_map(|i| (built.sampler)(sample_seed(9, i)))
+            .flatten()
+            .collect();
+        let m = base.len() / n;
+        let points: Vec<f64> = (0..count)
+            .flat_map(|i| base[(i % m) * n..(i % m + 1) * n].iter().copied())
+            .collect();
+        let options = RankOptions::default();
+        let run = |chunk: &[f64]| -> Result<usize> {
+            let mut ws = analysis.workspace();
+            let mut out: Vec<RankSummary> = Vec::with_capacity(chunk.len() / n);
+            analysis.rank_batch(chunk, &options, &mut ws, &mut out)?;
+            Ok(out
+                .iter()
+                .filter(|r| r.rank == built.symbolic.dimension)
+                .count())
+        };
+        // Single thread, evaluation only (tape) and evaluation + rank.
+        let tape = analysis.tape();
+        let mut scratch = tape.batch_scratch();
+        let t = Instant::now();
+        let mut acc = 0.0;
+        for chunk in points.chunks(n * chaplygin_lie::tape::LANES) {
+            let lanes = chunk.len() / n;
+            for (i, lane) in tape.batch_inputs(&mut scratch).iter_mut().enumerate() {
+                for l in 0..lanes {
+                    lane[l] = chunk[l * n + i];
+                }
+            }
+            tape.run_batch(&mut scratch);
+            acc += tape.batch_output(&scratch, 0)[0];
+        }
+        let eval1 = count as f64 / t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let full1 = run(&points)?;
+        let rank1 = count as f64 / t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let per = (count / 64).max(1) * n;
+        let fullp: usize = pool.install(|| {
+            use rayon::prelude::*;
+            points.par_chunks(per).map(run).sum::<Result<usize>>()
+        })?;
+        let rankp = count as f64 / t.elapsed().as_secs_f64();
+        // Single-point cost through the scalar tape path.
+        let t = Instant::now();
+        let single: u32 = 2000;
+        for i in 0..single as usize {
+            let q = &base[(i % m) * n..(i % m + 1) * n];
+            let _ = analysis.rank_at(q, &options)?;
+        }
+        let single_us = t.elapsed().as_secs_f64() / f64::from(single) * 1e6;
+        println!(
+            "{} on {}: {} brackets, tape {} instrs / {} regs (compile {:.1} ms); \
+             tape only {:.2} M pts/s; tape+rank 1 thread {:.2} M/s, {} threads {:.2} M/s; \
+             single point {:.2} us; full rank {}/{} {}/{} [{acc:.1}]",
+            built.system,
+            built.surface,
+            analysis.active().len(),
+            tape.len(),
+            tape.n_registers(),
+            compile * 1e3,
+            eval1 / 1e6,
+            rank1 / 1e6,
+            pool.current_num_threads(),
+            rankp / 1e6,
+            single_us,
+            full1,
+            count,
+            fullp,
+            count
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Cli, Command};
+    use clap::Parser;
+
+    fn parse(argv: &[&str]) -> Result<Args, clap::Error> {
+        let argv = ["xtask", "bench-lie"].iter().chain(argv);
+        match Cli::try_parse_from(argv)?.command {
+            Command::BenchLie(args) => Ok(args),
+            other => panic!("parsed as {other:?}"),
+        }
+    }
+
+    #[test]
+    fn options() -> Result<()> {
+        let args = parse(&[])?;
+        assert_eq!((args.points, args.threads, args.only), (1 << 20, 0, None));
+        let args = parse(&[
+            "--points",
+            "2000",
+            "--threads",
+            "1",
+            "--only",
+            "rolling_disk",
+        ])?;
+        assert_eq!(
+            (args.points, args.threads, args.only),
+            (2000, 1, Some(System::RollingDisk))
+        );
+        Ok(())
+    }
+
+    /// The system names are the library's; a wrong one or zero points is a command-line
+    /// error.
+    #[test]
+    fn names_and_bad_values() -> Result<()> {
+        for system in System::value_variants() {
+            assert_eq!(
+                system.to_possible_value().map(|v| v.get_name().to_owned()),
+                Some(build(&system.request())?.system)
+            );
+        }
+        for argv in [&["--only", "knife-edge"][..], &["--points", "0"]] {
+            assert_eq!(
+                parse(argv).err().map(|e| e.exit_code()),
+                Some(2),
+                "{argv:?}"
+            );
+        }
+        Ok(())
+    }
+}
