@@ -4,6 +4,7 @@ use thiserror::Error;
 
 /// What can go wrong in the geometry layer; every variant carries the numbers involved.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum GeometryError {
     /// A surface parameter is out of its valid range.
     #[error("invalid {surface} parameter `{parameter}` = {value}: {requirement}")]

@@ -9,6 +9,7 @@ use nalgebra::Vector3;
 /// Distances are judged relative to the scale `L = max(|p|, surface.length_scale())`
 /// at the current iterate `p` (see [`Surface::length_scale`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct ProjectionOptions {
     /// Stop once the Newton step `|phi| / |grad phi|` (a distance) is at most
     /// `relative_tolerance * L`.
@@ -21,6 +22,29 @@ pub struct ProjectionOptions {
     pub stagnation_tolerance: f64,
     /// Give up (with [`GeometryError::ProjectionNotConverged`]) after this many steps.
     pub max_iterations: usize,
+}
+
+impl ProjectionOptions {
+    /// Sets [`relative_tolerance`](Self::relative_tolerance).
+    #[must_use]
+    pub fn with_relative_tolerance(mut self, relative_tolerance: f64) -> Self {
+        self.relative_tolerance = relative_tolerance;
+        self
+    }
+
+    /// Sets [`stagnation_tolerance`](Self::stagnation_tolerance).
+    #[must_use]
+    pub fn with_stagnation_tolerance(mut self, stagnation_tolerance: f64) -> Self {
+        self.stagnation_tolerance = stagnation_tolerance;
+        self
+    }
+
+    /// Sets [`max_iterations`](Self::max_iterations).
+    #[must_use]
+    pub fn with_max_iterations(mut self, max_iterations: usize) -> Self {
+        self.max_iterations = max_iterations;
+        self
+    }
 }
 
 impl Default for ProjectionOptions {

@@ -163,10 +163,7 @@ fn too_few_iterations_is_a_typed_error() {
     let s = Sphere::centered(1.0).unwrap();
     let start = Vector3::new(0.0, 0.0, 1.5);
     for max_iterations in [0, 1, 2] {
-        let o = ProjectionOptions {
-            max_iterations,
-            ..ProjectionOptions::default()
-        };
+        let o = ProjectionOptions::default().with_max_iterations(max_iterations);
         match project_point(&s, &start, &o) {
             Err(GeometryError::ProjectionNotConverged {
                 iterations,
@@ -201,10 +198,7 @@ fn too_few_iterations_is_a_typed_error() {
     }
     // Newton's quadratic convergence: from 0.5 off the unit sphere, a handful of steps
     // suffice (0.5, 0.1, 5e-3, 1e-5, 5e-11, 1e-21 in distance); 7 are enough.
-    let o = ProjectionOptions {
-        max_iterations: 7,
-        ..ProjectionOptions::default()
-    };
+    let o = ProjectionOptions::default().with_max_iterations(7);
     assert!(project_point(&s, &start, &o).is_ok());
 }
 
