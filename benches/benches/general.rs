@@ -70,10 +70,7 @@ fn planners(c: &mut Criterion) {
         ("plan", VerifyMode::None),
         ("plan+verify", VerifyMode::Auto),
     ] {
-        let options = PlanOptions {
-            verify,
-            ..PlanOptions::default()
-        };
+        let options = PlanOptions::default().with_verify(verify);
         let s = KnifeEdgeState {
             x: a,
             heading: e.normal(&a).cross(&Vector3::z()).normalize(),

@@ -20,10 +20,7 @@ fn pair<R>(
     options: &PlanOptions,
     plan: impl Fn(&PlanOptions) -> R,
 ) {
-    let quick = PlanOptions {
-        verify: VerifyMode::None,
-        ..*options
-    };
+    let quick = options.with_verify(VerifyMode::None);
     group.bench_function(name.clone(), |b| b.iter(|| plan(black_box(&quick))));
     group.bench_function(format!("{name}_verified"), |b| {
         b.iter(|| plan(black_box(options)))

@@ -621,10 +621,7 @@ fn plan_and_compare(
             PlannerUsed::Dissertation => PlannerUsed::Geodesic,
             PlannerUsed::Geodesic => PlannerUsed::Dissertation,
         };
-        let options = PlanOptions {
-            verify: VerifyMode::None,
-            ..request.options
-        };
+        let options = request.options.with_verify(VerifyMode::None);
         match plan_with(request, other, &Timing::StepDuration(1.0), &options) {
             Ok(p) => ComparedOut {
                 planner: other,
@@ -768,6 +765,7 @@ pub fn plan_error(error: PlanError, request: &Request) -> ApiError {
             "goal.x",
             format!("{e} (the geodesic planner shoots from start.x; see docs/planners.md)"),
         ),
+        e @ PlanError::WrongSystemState { .. } => ApiError::invalid("system", e.to_string()),
         e @ PlanError::BallNotConverged { .. } => ApiError::invalid("goal", e.to_string()),
         // Variants the planners may add later: the message still names the numbers.
         #[allow(unreachable_patterns)]

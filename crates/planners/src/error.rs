@@ -7,6 +7,7 @@ use thiserror::Error;
 
 /// Why a plan could not be made (or verified). Never a NaN plan: impossible inputs end here.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum PlanError {
     /// The timing does not fit the planner (wrong number of switching times, a negative or
     /// non-finite duration, decreasing switching times).
@@ -66,8 +67,7 @@ pub enum PlanError {
         /// Its largest rate.
         rate: f64,
     },
-    /// A request option or field is invalid (e.g. `ruling_family` not 1 or 2, or a state
-    /// of the wrong system).
+    /// A request option or field is invalid (e.g. `ruling_family` not 1 or 2).
     #[error("invalid `{option}` = {value}: {requirement}")]
     InvalidOption {
         /// Which option.
@@ -76,6 +76,17 @@ pub enum PlanError {
         value: f64,
         /// What it must be.
         requirement: &'static str,
+    },
+    /// A start or goal state of another system than the one planned for, told apart by
+    /// the dimension of the ambient state (6 knife edge, 8 rolling disk, 18 rolling sphere).
+    #[error(
+        "wrong system state: a state of dimension {given} for a system whose states have dimension {expected}"
+    )]
+    WrongSystemState {
+        /// The dimension of the planned system's state.
+        expected: usize,
+        /// The dimension of the state given.
+        given: usize,
     },
     /// A system parameter (radius) is invalid.
     #[error("invalid system: {0}")]

@@ -32,6 +32,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, SVector, Vector2, Vector3};
 
 /// Options of the planners on any surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct GeneralOptions {
     /// The geodesic solver's tolerances and limits.
     pub geodesic: GeodesicOptions,
@@ -46,6 +47,36 @@ pub struct GeneralOptions {
     /// radians, and the model's local errors add up along it (general-3: 42 rad on a fat
     /// torus missed the goal's attitude by `1.26e-8` at `1e-13`, `1.25e-9` at `1e-14`).
     pub ball_model_tolerance: f64,
+}
+
+impl GeneralOptions {
+    /// Sets [`geodesic`](Self::geodesic).
+    #[must_use]
+    pub fn with_geodesic(mut self, geodesic: GeodesicOptions) -> Self {
+        self.geodesic = geodesic;
+        self
+    }
+
+    /// Sets [`ball_tolerance`](Self::ball_tolerance).
+    #[must_use]
+    pub fn with_ball_tolerance(mut self, ball_tolerance: f64) -> Self {
+        self.ball_tolerance = ball_tolerance;
+        self
+    }
+
+    /// Sets [`ball_max_iterations`](Self::ball_max_iterations).
+    #[must_use]
+    pub fn with_ball_max_iterations(mut self, ball_max_iterations: usize) -> Self {
+        self.ball_max_iterations = ball_max_iterations;
+        self
+    }
+
+    /// Sets [`ball_model_tolerance`](Self::ball_model_tolerance).
+    #[must_use]
+    pub fn with_ball_model_tolerance(mut self, ball_model_tolerance: f64) -> Self {
+        self.ball_model_tolerance = ball_model_tolerance;
+        self
+    }
 }
 
 impl Default for GeneralOptions {

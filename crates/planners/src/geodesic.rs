@@ -41,6 +41,7 @@ use thiserror::Error;
 
 /// Limits and tolerances of the geodesic solver.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct GeodesicOptions {
     /// Converged when `|x(L) - x^f| <= tolerance * max(|x^0|, |x^f|, length_scale)`
     /// (relative at every scale; general-2). Default `1e-11`:
@@ -62,6 +63,57 @@ pub struct GeodesicOptions {
     pub max_iterations: usize,
     /// The most integrator steps per integration (default 200,000).
     pub max_steps: usize,
+}
+
+impl GeodesicOptions {
+    /// Sets [`tolerance`](Self::tolerance).
+    #[must_use]
+    pub fn with_tolerance(mut self, tolerance: f64) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+
+    /// Sets [`integration_tolerance`](Self::integration_tolerance).
+    #[must_use]
+    pub fn with_integration_tolerance(mut self, integration_tolerance: f64) -> Self {
+        self.integration_tolerance = integration_tolerance;
+        self
+    }
+
+    /// Sets [`fan_headings`](Self::fan_headings).
+    #[must_use]
+    pub fn with_fan_headings(mut self, fan_headings: usize) -> Self {
+        self.fan_headings = fan_headings;
+        self
+    }
+
+    /// Sets [`fan_length_factor`](Self::fan_length_factor).
+    #[must_use]
+    pub fn with_fan_length_factor(mut self, fan_length_factor: f64) -> Self {
+        self.fan_length_factor = fan_length_factor;
+        self
+    }
+
+    /// Sets [`max_starts`](Self::max_starts).
+    #[must_use]
+    pub fn with_max_starts(mut self, max_starts: usize) -> Self {
+        self.max_starts = max_starts;
+        self
+    }
+
+    /// Sets [`max_iterations`](Self::max_iterations).
+    #[must_use]
+    pub fn with_max_iterations(mut self, max_iterations: usize) -> Self {
+        self.max_iterations = max_iterations;
+        self
+    }
+
+    /// Sets [`max_steps`](Self::max_steps).
+    #[must_use]
+    pub fn with_max_steps(mut self, max_steps: usize) -> Self {
+        self.max_steps = max_steps;
+        self
+    }
 }
 
 impl Default for GeodesicOptions {
@@ -142,6 +194,7 @@ pub struct Geodesic {
 
 /// Why no geodesic was returned.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum GeodesicError {
     /// No start converged within the limits.
     #[error(

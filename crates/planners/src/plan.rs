@@ -183,6 +183,7 @@ pub fn default_integrator() -> IntegratorConfig {
 
 /// Options common to all planners.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct PlanOptions {
     /// Hyperboloid only: which family of rulings (default the thesis's).
     pub ruling_family: RulingFamily,
@@ -193,6 +194,36 @@ pub struct PlanOptions {
     pub manifold_tolerance: f64,
     /// Verification after planning.
     pub verify: VerifyMode,
+}
+
+impl PlanOptions {
+    /// Sets [`ruling_family`](Self::ruling_family).
+    #[must_use]
+    pub fn with_ruling_family(mut self, ruling_family: RulingFamily) -> Self {
+        self.ruling_family = ruling_family;
+        self
+    }
+
+    /// Sets [`project_onto_manifold`](Self::project_onto_manifold).
+    #[must_use]
+    pub fn with_project_onto_manifold(mut self, project_onto_manifold: bool) -> Self {
+        self.project_onto_manifold = project_onto_manifold;
+        self
+    }
+
+    /// Sets [`manifold_tolerance`](Self::manifold_tolerance).
+    #[must_use]
+    pub fn with_manifold_tolerance(mut self, manifold_tolerance: f64) -> Self {
+        self.manifold_tolerance = manifold_tolerance;
+        self
+    }
+
+    /// Sets [`verify`](Self::verify).
+    #[must_use]
+    pub fn with_verify(mut self, verify: VerifyMode) -> Self {
+        self.verify = verify;
+        self
+    }
 }
 
 impl Default for PlanOptions {

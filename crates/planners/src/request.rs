@@ -132,20 +132,14 @@ impl RulingFamily {
     }
 }
 
-/// A state of the wrong system. `PlanError::InvalidOption` carries a number: here the
-/// dimension of the ambient state given (6 knife edge, 8 rolling disk, 18 rolling
-/// sphere), never NaN; `expected` names the state wanted and its dimension.
-fn mismatch(given: &StateSpec, expected: &'static str) -> PlanError {
-    let dimension = match given {
-        StateSpec::KnifeEdge { .. } => 6.0,
-        StateSpec::RollingDisk { .. } => 8.0,
-        StateSpec::RollingSphere { .. } => 18.0,
+/// A state of the wrong system: the planned system's state has dimension `expected`.
+fn mismatch(given: &StateSpec, expected: usize) -> PlanError {
+    let given = match given {
+        StateSpec::KnifeEdge { .. } => 6,
+        StateSpec::RollingDisk { .. } => 8,
+        StateSpec::RollingSphere { .. } => 18,
     };
-    PlanError::InvalidOption {
-        option: "state (dimension of the state given)",
-        value: dimension,
-        requirement: expected,
-    }
+    PlanError::WrongSystemState { expected, given }
 }
 
 fn knife(s: &StateSpec) -> Result<KnifeEdgeState, PlanError> {
@@ -154,10 +148,7 @@ fn knife(s: &StateSpec) -> Result<KnifeEdgeState, PlanError> {
             x: Vector3::from(*x),
             heading: Vector3::from(*heading),
         }),
-        _ => Err(mismatch(
-            s,
-            "must be a knife-edge state {x, heading} (dimension 6)",
-        )),
+        _ => Err(mismatch(s, 6)),
     }
 }
 
@@ -174,10 +165,7 @@ fn disk(s: &StateSpec) -> Result<RollingDiskState, PlanError> {
             roll_rate: *roll_rate,
             steer_rate: *steer_rate,
         }),
-        _ => Err(mismatch(
-            s,
-            "must be a rolling-disk state {x, heading, roll_rate, steer_rate} (dimension 8)",
-        )),
+        _ => Err(mismatch(s, 8)),
     }
 }
 
@@ -200,10 +188,7 @@ fn ball(surface: &AnySurface, s: &StateSpec) -> Result<RollingSphereState, PlanE
                 sigma,
             })
         }
-        _ => Err(mismatch(
-            s,
-            "must be a rolling-sphere state {x, attitude, frame?} (dimension 18)",
-        )),
+        _ => Err(mismatch(s, 18)),
     }
 }
 

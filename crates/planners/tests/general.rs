@@ -178,12 +178,10 @@ fn geodesic_errors_are_typed() -> TestResult {
     ));
     // A tolerance no integration can reach, one iteration, no fan: the best residual is
     // reported.
-    let strict = GeodesicOptions {
-        tolerance: 1e-300,
-        max_iterations: 1,
-        fan_headings: 0,
-        ..GeodesicOptions::default()
-    };
+    let strict = GeodesicOptions::default()
+        .with_tolerance(1e-300)
+        .with_max_iterations(1)
+        .with_fan_headings(0);
     match solve_geodesic(&sphere, &Vector3::z(), &Vector3::x(), &strict) {
         Err(GeodesicError::NotConverged {
             best_residual,
@@ -193,10 +191,7 @@ fn geodesic_errors_are_typed() -> TestResult {
         }) => assert!(best_residual.is_finite() && best_residual < 1.0),
         other => return Err(format!("expected NotConverged, got {other:?}").into()),
     }
-    let bad = GeodesicOptions {
-        max_starts: 0,
-        ..GeodesicOptions::default()
-    };
+    let bad = GeodesicOptions::default().with_max_starts(0);
     assert!(matches!(
         solve_geodesic(&sphere, &Vector3::z(), &Vector3::x(), &bad),
         Err(GeodesicError::InvalidOption {
@@ -438,10 +433,7 @@ fn planner_errors_are_typed() -> TestResult {
         Vector3::new(0.0, 0.0, 1.0),
         sample_rotation(&mut rng),
     );
-    let tight = GeneralOptions {
-        ball_max_iterations: 1,
-        ..GeneralOptions::default()
-    };
+    let tight = GeneralOptions::default().with_ball_max_iterations(1);
     match rolling_sphere(&e, 0.3, &s, &g, &t, &options, &tight) {
         Err(PlanError::BallNotConverged {
             best_residual,

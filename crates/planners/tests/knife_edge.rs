@@ -269,10 +269,7 @@ fn check_numeric(surface: &AnySurface, plan: &chaplygin_planners::KnifeEdgePlan)
 }
 
 fn no_verify() -> PlanOptions {
-    PlanOptions {
-        verify: VerifyMode::None,
-        ..PlanOptions::default()
-    }
+    PlanOptions::default().with_verify(VerifyMode::None)
 }
 
 #[test]
@@ -288,15 +285,9 @@ fn example_3_6_2_hyperboloid_with_projection() {
         "{err:?}"
     );
     // ...and planned once projected.
-    let options = PlanOptions {
-        project_onto_manifold: true,
-        ..no_verify()
-    };
+    let options = no_verify().with_project_onto_manifold(true);
     for family in [RulingFamily::First, RulingFamily::Second] {
-        let options = PlanOptions {
-            ruling_family: family,
-            ..options
-        };
+        let options = options.with_ruling_family(family);
         let plan = plan_knife_edge(&surface, &start, &goal, &timing, &options).unwrap();
         let projected: Vec<_> = plan
             .flags

@@ -49,10 +49,7 @@ fn timing(t: f64, explicit: bool, n: usize) -> Timing {
 }
 
 fn knife(surface: &AnySurface, start: KnifeEdgeState, goal: KnifeEdgeState, t: Timing) {
-    let options = PlanOptions {
-        ruling_family: RulingFamily::First,
-        ..PlanOptions::default()
-    };
+    let options = PlanOptions::default().with_ruling_family(RulingFamily::First);
     let plan = plan_knife_edge(surface, &start, &goal, &t, &options).unwrap();
     assert!(
         plan.segments
@@ -119,10 +116,7 @@ proptest! {
         let m = Hyperboloid::new(waist).unwrap();
         let x = |u: f64, v: f64| Vector3::new(u.cos() - v * u.sin(), u.sin() + v * u.cos(), v) * waist;
         let (x0, xf) = (x(u0, v0), x(uf, vf));
-        let options = PlanOptions {
-            ruling_family: if second { RulingFamily::Second } else { RulingFamily::First },
-            ..PlanOptions::default()
-        };
+        let options = PlanOptions::default().with_ruling_family(if second { RulingFamily::Second } else { RulingFamily::First });
         let start = KnifeEdgeState { x: x0, heading: tangent(&m, &x0, h0) };
         let goal = KnifeEdgeState { x: xf, heading: tangent(&m, &xf, hf) };
         let plan = plan_knife_edge(&AnySurface::Hyperboloid(m), &start, &goal,

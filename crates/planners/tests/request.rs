@@ -200,5 +200,12 @@ fn request_errors() {
         timing: Timing::StepDuration(1.0),
         options: PlanOptions::default(),
     };
-    assert!(matches!(plan(&bad), Err(PlanError::InvalidOption { .. })));
+    // Knife-edge states (dimension 6) for the rolling disk (8).
+    assert!(matches!(
+        plan(&bad),
+        Err(PlanError::WrongSystemState {
+            expected: 8,
+            given: 6
+        })
+    ));
 }

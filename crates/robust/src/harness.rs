@@ -510,15 +510,13 @@ pub fn planners(data: &[u8]) -> Result<(), Violation> {
     } else {
         Timing::StepDuration(t)
     };
-    let options = PlanOptions {
-        ruling_family: if input.second_family {
+    let options = PlanOptions::default()
+        .with_ruling_family(if input.second_family {
             RulingFamily::Second
         } else {
             RulingFamily::First
-        },
-        project_onto_manifold: input.project,
-        ..PlanOptions::default()
-    };
+        })
+        .with_project_onto_manifold(input.project);
     let radius = setup.length * range(input.params[2], 0.02, 0.5);
     let attitude = |p: &PointInput, n: &Vector3<f64>, b3n: bool| point_attitude(p, n, b3n, offset);
     let (system, start, goal) = match input.system % 3 {

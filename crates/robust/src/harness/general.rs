@@ -336,11 +336,11 @@ fn decoded(input: &GeneralInput) -> Result<(Result<Outcome, Violation>, String),
             (Timing::SwitchTimes(times), at, zero)
         }
     };
-    let options = PlanOptions {
-        project_onto_manifold: input.project,
-        verify: VerifyMode::Integrate(default_integrator().with_max_steps(VERIFY_MAX_STEPS)),
-        ..PlanOptions::default()
-    };
+    let options = PlanOptions::default()
+        .with_project_onto_manifold(input.project)
+        .with_verify(VerifyMode::Integrate(
+            default_integrator().with_max_steps(VERIFY_MAX_STEPS),
+        ));
     let mut general = GeneralOptions::default();
     general.geodesic.max_steps = GEODESIC_MAX_STEPS;
     general.geodesic.fan_headings = crate::pick([16, 8, 24, 4], usize::from(input.solver));
