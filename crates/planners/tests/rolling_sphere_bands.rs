@@ -5,8 +5,9 @@
 //!
 //! `small_ratio_band` (default run, a few seconds in the test profile) plans 300 cases
 //! with `R_s / r_s` in `[1.05, 1.5]`, each also checked by the integrator's DOP853. The
-//! ignored `bands` plans 2000 cases in each of `[1.05, 1.5]`, `[1.5, 3]`, `[3, 20]` and
-//! prints the figures quoted in docs/planners.md ("Limits and open items"):
+//! ignored `bands` plans 2000 cases in each of `[1.05, 1.5]`, `[1.5, 3]`, `[3, 20]`,
+//! asserts that all are planned, and prints the figures quoted in docs/planners.md
+//! ("Limits and open items"):
 //! `cargo test -p chaplygin-planners --release --test rolling_sphere_bands -- --ignored
 //! --nocapture`.
 #![allow(clippy::unwrap_used, clippy::panic, clippy::print_stderr)]
@@ -182,6 +183,12 @@ fn exact_rational_ratios() {
     assert!(t.planned >= 55, "planned {} of 60", t.planned);
 }
 
+/// Measured: every one of the 2000 seeded cases of each band is planned; the worst goal
+/// errors by the exact flow are 1.0e-12, 6.7e-12 and 2.9e-14 (test profile; 9.4e-12 at
+/// most in release, docs/planners.md, "Limits and open items"). A `TwistNotFound` or
+/// `NoSlip` here is a regression of the twist search; a worst error over 1e-10 (ten
+/// times the largest measured, a hundredth of the goal tolerance) one of the plans'
+/// accuracy.
 #[test]
 #[ignore = "2000 cases per band; run with --release --ignored --nocapture"]
 fn bands() {
@@ -190,6 +197,16 @@ fn bands() {
         ((1.5, 3.0), 0x5403),
         ((3.0, 20.0), 0x5404),
     ] {
-        run(band, 2000, seed, false);
+        let t = run(band, 2000, seed, false);
+        assert_eq!(
+            (t.planned, t.twist_not_found, t.no_slip),
+            (2000, 0, 0),
+            "band {band:?}: planned, TwistNotFound, NoSlip"
+        );
+        assert!(
+            t.worst_error < 1e-10,
+            "band {band:?}: worst goal error {:e}",
+            t.worst_error
+        );
     }
 }
