@@ -6,7 +6,7 @@
 #![allow(clippy::indexing_slicing, missing_docs, clippy::expect_used)]
 
 use chaplygin_lie::analysis::Analysis;
-use chaplygin_lie::builtin::{BuiltinRequest, SplitMix, SurfaceSpec, build};
+use chaplygin_lie::builtin::{BuiltinRequest, SurfaceSpec, build, sample_seed};
 use chaplygin_lie::rank::{RankOptions, RankSummary};
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -22,7 +22,7 @@ fn setup(system: &str, surface: SurfaceSpec) -> (Analysis, Vec<f64>, usize) {
     .expect("builds");
     let analysis = Analysis::lyndon(&built.symbolic, built.depth).expect("compiles");
     let points: Vec<f64> = (0..4096u64)
-        .filter_map(|i| (built.sampler)(SplitMix::for_sample(3, i).next_u64()))
+        .filter_map(|i| (built.sampler)(sample_seed(3, i)))
         .flatten()
         .collect();
     let n = built.symbolic.state.len();

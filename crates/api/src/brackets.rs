@@ -10,7 +10,7 @@
 
 use crate::error::ApiError;
 use chaplygin_lie::analysis::{Analysis, RankReport};
-use chaplygin_lie::builtin::SplitMix;
+use chaplygin_lie::builtin::sample_seed;
 use chaplygin_lie::field::format_field_normal;
 use chaplygin_lie::rank::RankOptions;
 use chaplygin_lie::spec::{Loaded, load_str};
@@ -134,7 +134,7 @@ pub fn point(loaded: &Loaded, at: Option<&Point>) -> Result<Option<Vec<f64>>, Ap
     let mut q = loaded
         .equilibrium
         .clone()
-        .or_else(|| (loaded.built.sampler)(SplitMix::for_sample(0, 0).next_u64()))
+        .or_else(|| (loaded.built.sampler)(sample_seed(0, 0)))
         .unwrap_or_else(|| vec![0.0; state.len()]);
     for Assignment { name, value } in &at.0 {
         let i = state.iter().position(|s| s == name).ok_or_else(|| {

@@ -421,7 +421,7 @@ mod tests {
 
     #[test]
     fn batch_equals_single_point_and_the_reference_on_every_builtin() {
-        use crate::builtin::{BuiltinRequest, SplitMix, SurfaceSpec, build, default_requests};
+        use crate::builtin::{BuiltinRequest, SurfaceSpec, build, default_requests, sample_seed};
         let mut requests = default_requests();
         for system in ["knife_edge_sigma", "rolling_sphere_framed"] {
             requests.push(BuiltinRequest {
@@ -442,7 +442,7 @@ mod tests {
             let Ok(a) = a else { continue };
             // 40 points: one full batch of 32 and a partial one.
             let points: Vec<f64> = (0..40u64)
-                .filter_map(|i| (built.sampler)(SplitMix::for_sample(5, i).next_u64()))
+                .filter_map(|i| (built.sampler)(sample_seed(5, i)))
                 .flatten()
                 .collect();
             let mut ws = a.workspace();

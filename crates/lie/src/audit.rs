@@ -9,7 +9,7 @@
 //! quantiles are recomputed.
 
 use crate::analysis::{Analysis, AnalysisError};
-use crate::builtin::{Built, SplitMix};
+use crate::builtin::{Built, sample_seed};
 use crate::rank::{RankOptions, RankSummary};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -277,7 +277,7 @@ pub fn audit(
             let mut points = Vec::with_capacity((c1 - c0) * n);
             let mut index = Vec::with_capacity(c1 - c0);
             for i in c0..c1 {
-                let seed = SplitMix::for_sample(key, i as u64).next_u64();
+                let seed = sample_seed(key, i as u64);
                 match (built.sampler)(seed) {
                     Some(q) if q.len() == n => {
                         points.extend_from_slice(&q);

@@ -2,17 +2,18 @@
 //! formula), traced into [`SymbolicSystem`]s, with seeded samplers of configurations on
 //! `Q` for the audit.
 //!
-//! Sampling (own code: `chaplygin_geometry` has no sampling module yet): a point drawn
-//! uniformly in a box around the surface, heading / frame vectors and attitudes drawn
-//! from isotropic Gaussians, then the system's own
+//! Sampling: a point drawn uniformly in a box around the surface, heading / frame vectors
+//! uniform on `S^2` ([`sample_unit_vector`]) and attitudes uniform on `SO(3)` (Haar,
+//! [`sample_rotation`]), then the system's own
 //! [`project`](chaplygin_systems::ConfigurationManifold::project) (Newton onto `M`,
-//! tangent projection, polar decomposition). Gaussian directions projected to `T_x M` are
-//! uniform on the unit circle, and the polar factor of a Gaussian matrix is uniform on
-//! `SO(3)` (Haar); the contact point is spread over `M` but not area-uniform. Each sample
-//! `i` uses its own generator seeded from `(seed, i)`, so a sample does not depend on
-//! threads or shards.
+//! tangent projection): isotropic directions projected to `T_x M` are uniform on the unit
+//! circle; the contact point is spread over `M` but not area-uniform. Sample `i` of a
+//! sweep seeded `seed` draws from its own Xoshiro256++ ([`sample_rng`]; `rand_xoshiro`,
+//! whose streams are fixed across versions) seeded by [`sample_seed`]`(seed, i)`, so a
+//! sample is a function of `(seed, i)` alone: it does not depend on threads or shards.
 
 use crate::field::SymbolicSystem;
+use chaplygin_geometry::sample::{sample_rotation, sample_unit_vector};
 use chaplygin_geometry::{
     Cylinder, Ellipsoid, FormulaError, FormulaSurface, GeometryError, Hyperboloid, Plane, Sphere,
     Surface, Torus,
@@ -22,6 +23,8 @@ use chaplygin_systems::{
     RollingSphereAttitude, SystemError,
 };
 use nalgebra::{SVector, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use thiserror::Error;
@@ -197,49 +200,32 @@ impl std::fmt::Debug for Built {
     }
 }
 
-/// SplitMix64: a tiny, portable generator for reproducible sampling.
-#[derive(Debug, Clone)]
-pub struct SplitMix(u64);
-
-impl SplitMix {
-    /// The generator for sample `index` of the sweep seeded `seed`.
-    pub fn for_sample(seed: u64, index: u64) -> Self {
-        let mut s = Self(seed ^ 0x9e37_79b9_7f4a_7c15);
-        let k = s.next_u64() ^ index.wrapping_mul(0xd1b5_4a32_d192_ed03);
-        Self(k)
-    }
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+/// The seed of sample `index` of the sweep seeded `seed`: the SplitMix64 finaliser
+/// (Steele, Lea & Flood 2014) of `seed`, combined with `index` and finalised again, so
+/// neighbouring `(seed, index)` give unrelated seeds. Samplers take this seed.
+pub fn sample_seed(seed: u64, index: u64) -> u64 {
+    fn mix(z: u64) -> u64 {
+        let z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        let z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
         z ^ (z >> 31)
     }
-    /// Uniform in `[0, 1)`.
-    pub fn uniform(&mut self) -> f64 {
-        // The top 53 bits as a fraction: exactly representable.
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    /// Uniform in `[lo, hi)`.
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-    /// Standard normal (Box-Muller).
-    pub fn normal(&mut self) -> f64 {
-        let u = 1.0 - self.uniform();
-        let v = self.uniform();
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
+    let key = mix(seed.wrapping_add(0x9e37_79b9_7f4a_7c15));
+    mix(key ^ index.wrapping_mul(0xd1b5_4a32_d192_ed03))
+}
+
+/// The generator a sampler draws from for the per-sample `seed` ([`sample_seed`]):
+/// Xoshiro256++ with its state filled by `seed_from_u64` (SplitMix64 in `rand_xoshiro`).
+pub fn sample_rng(seed: u64) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(seed)
 }
 
 /// Draws `q` by `draw` and projects it with `system`, retrying a few times.
 fn projected<const N: usize, T: ConfigurationManifold<N>>(
     system: &T,
     seed: u64,
-    draw: &dyn Fn(&mut SplitMix) -> SVector<f64, N>,
+    draw: &dyn Fn(&mut Xoshiro256PlusPlus) -> SVector<f64, N>,
 ) -> Option<Vec<f64>> {
-    let mut rng = SplitMix(seed);
+    let mut rng = sample_rng(seed);
     // 16 attempts: a box draw fails only near a singular point of phi (the centre of a
     // sphere, the axis of a torus), a set of small measure.
     for _ in 0..16 {
@@ -253,22 +239,23 @@ fn projected<const N: usize, T: ConfigurationManifold<N>>(
     None
 }
 
-fn in_box(rng: &mut SplitMix, b: &[[f64; 2]; 3]) -> Vector3<f64> {
-    // `map` draws in index order, as `from_fn` did.
-    Vector3::from(b.map(|[lo, hi]| rng.range(lo, hi)))
+/// Uniform in the box `b` (`lo + (hi - lo) u`, `u` uniform in `[0, 1)`).
+fn in_box<R: Rng + ?Sized>(rng: &mut R, b: &[[f64; 2]; 3]) -> Vector3<f64> {
+    // `map` draws in index order.
+    Vector3::from(b.map(|[lo, hi]| lo + (hi - lo) * rng.random::<f64>()))
 }
 
-/// `x` in the first three coordinates, then standard normal draws in index order.
-fn point_then_normals<const N: usize>(x: &Vector3<f64>, rng: &mut SplitMix) -> SVector<f64, N> {
-    let mut q = SVector::<f64, N>::zeros();
-    for (i, c) in q.iter_mut().enumerate() {
-        *c = x.get(i).copied().unwrap_or_else(|| rng.normal());
+/// `x`, then a Haar attitude (column-major), then unit vectors up to length `N`.
+fn point_attitude_frames<const N: usize, R: Rng + ?Sized>(
+    x: &Vector3<f64>,
+    rng: &mut R,
+) -> SVector<f64, N> {
+    let attitude = sample_rotation(rng);
+    let mut parts: Vec<f64> = x.iter().chain(attitude.iter()).copied().collect();
+    while parts.len() < N {
+        parts.extend(sample_unit_vector(rng).iter());
     }
-    q
-}
-
-fn gaussian3(rng: &mut SplitMix) -> Vector3<f64> {
-    Vector3::from_fn(|_, _| rng.normal())
+    SVector::<f64, N>::from_iterator(parts)
 }
 
 fn build_on<M: Surface + Clone + 'static>(
@@ -288,8 +275,8 @@ fn build_on<M: Surface + Clone + 'static>(
     let title = format!("{name} on {label}");
     Ok(match name {
         "knife_edge" | "knife_edge_sigma" => {
-            let draw = move |rng: &mut SplitMix| {
-                let (x, v) = (in_box(rng, &bx), gaussian3(rng));
+            let draw = move |rng: &mut Xoshiro256PlusPlus| {
+                let (x, v) = (in_box(rng, &bx), sample_unit_vector(rng));
                 SVector::<f64, 6>::from_iterator(x.iter().chain(&v).copied())
             };
             if name == "knife_edge" {
@@ -305,14 +292,14 @@ fn build_on<M: Surface + Clone + 'static>(
         "rolling_disk" => {
             let sys = RollingDisk::new(surface, request.disk_radius.unwrap_or(0.25))?;
             let symbolic = SymbolicSystem::trace(&title, &sys);
-            let draw = move |rng: &mut SplitMix| {
-                let (x, v) = (in_box(rng, &bx), gaussian3(rng));
+            let draw = move |rng: &mut Xoshiro256PlusPlus| {
+                let (x, v) = (in_box(rng, &bx), sample_unit_vector(rng));
                 // One sample in four at rest (an equilibrium), the others moving.
-                let rest = rng.uniform() < 0.25;
+                let rest = rng.random::<f64>() < 0.25;
                 let (wr, ws) = if rest {
                     (0.0, 0.0)
                 } else {
-                    (rng.range(-1.0, 1.0), rng.range(-1.0, 1.0))
+                    (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
                 };
                 SVector::<f64, 8>::from_iterator(x.iter().chain(&v).copied().chain([wr, ws]))
             };
@@ -321,13 +308,17 @@ fn build_on<M: Surface + Clone + 'static>(
         "rolling_sphere" => {
             let sys = RollingSphereAttitude::new(surface, request.ball_radius.unwrap_or(0.5))?;
             let symbolic = SymbolicSystem::trace(&title, &sys);
-            let draw = move |rng: &mut SplitMix| point_then_normals::<12>(&in_box(rng, &bx), rng);
+            let draw = move |rng: &mut Xoshiro256PlusPlus| {
+                point_attitude_frames::<12, _>(&in_box(rng, &bx), rng)
+            };
             with(symbolic, 2, Arc::new(move |s| projected(&sys, s, &draw)))
         }
         "rolling_sphere_framed" => {
             let sys = RollingSphere::new(surface, request.ball_radius.unwrap_or(0.5))?;
             let symbolic = SymbolicSystem::trace(&title, &sys);
-            let draw = move |rng: &mut SplitMix| point_then_normals::<18>(&in_box(rng, &bx), rng);
+            let draw = move |rng: &mut Xoshiro256PlusPlus| {
+                point_attitude_frames::<18, _>(&in_box(rng, &bx), rng)
+            };
             with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
         }
         other => return Err(BuiltinError::UnknownSystem(other.to_string())),

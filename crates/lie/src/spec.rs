@@ -25,12 +25,13 @@
 //! assert!(err.to_string().starts_with("controls[1][2]: at position 6: unknown symbol `w`"), "{err}");
 //! ```
 
-use crate::builtin::{Built, BuiltinError, BuiltinRequest, Sampler, SplitMix, build};
+use crate::builtin::{Built, BuiltinError, BuiltinRequest, Sampler, build, sample_rng};
 use crate::field::SymbolicSystem;
 use crate::tape::Tape;
 use chaplygin_expr::Expr;
 use chaplygin_expr::parse::{ParseError, parse_with};
 use nalgebra::{DMatrix, DVector};
+use rand::Rng;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -284,14 +285,17 @@ fn constraint_sampler(system: &SymbolicSystem, bounds: Vec<[f64; 2]>) -> Sampler
         params.iter().find(|(p, _)| p == name).map(|(_, v)| *v)
     });
     Arc::new(move |seed| {
-        let mut rng = SplitMix::for_sample(seed, 0);
+        let mut rng = sample_rng(seed);
         let tape = tape.as_ref().ok()?;
         let mut out = vec![0.0; tape.n_outputs()];
         let mut scratch = Vec::new();
         // 16 restarts of 60 Gauss-Newton steps: quadratic convergence needs ~6 from a
         // good start; restarts cover starts near singular points of the constraints.
         for _ in 0..16 {
-            let mut q: Vec<f64> = bounds.iter().map(|b| rng.range(b[0], b[1])).collect();
+            let mut q: Vec<f64> = bounds
+                .iter()
+                .map(|b| b[0] + (b[1] - b[0]) * rng.random::<f64>())
+                .collect();
             if k == 0 {
                 return Some(q);
             }

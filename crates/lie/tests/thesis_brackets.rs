@@ -15,12 +15,13 @@ use chaplygin_expr::parse::parse;
 use chaplygin_geometry::Real;
 use chaplygin_lie::analysis::Analysis;
 use chaplygin_lie::basis::bracket_from_text;
-use chaplygin_lie::builtin::{BuiltinRequest, SplitMix, SurfaceSpec, build};
+use chaplygin_lie::builtin::{BuiltinRequest, SurfaceSpec, build, sample_rng, sample_seed};
 use chaplygin_lie::field::{SymbolicSystem, bracket, format_field, format_field_normal};
 use chaplygin_lie::rank::RankOptions;
 use chaplygin_lie::sussmann::{Verdict, sussmann};
 use nalgebra::Vector3;
 use num_traits::Zero;
+use rand::Rng;
 
 fn request(system: &str, surface: SurfaceSpec) -> BuiltinRequest {
     BuiltinRequest {
@@ -35,7 +36,7 @@ fn request(system: &str, surface: SurfaceSpec) -> BuiltinRequest {
 fn samples(req: &BuiltinRequest, count: u64) -> (SymbolicSystem, Vec<Vec<f64>>) {
     let built = build(req).expect("built-in system builds");
     let pts = (0..count)
-        .filter_map(|i| (built.sampler)(SplitMix::for_sample(42, i).next_u64()))
+        .filter_map(|i| (built.sampler)(sample_seed(42, i)))
         .collect::<Vec<_>>();
     assert_eq!(pts.len() as u64, count, "every sample projects onto Q");
     (built.symbolic, pts)
@@ -94,12 +95,12 @@ fn antisymmetry_and_jacobi_on_random_fields() {
             .map(|i| a[i].clone() + b[i].clone() + c[i].clone())
             .collect()
     };
-    let mut rng = SplitMix::for_sample(1, 0);
+    let mut rng = sample_rng(sample_seed(1, 0));
     for _ in 0..20 {
         let q = [
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
         ];
         let at = |n: &str| vars.iter().position(|v| v == n).map(|i| q[i]);
         for i in 0..3 {
