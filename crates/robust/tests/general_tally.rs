@@ -1,8 +1,11 @@
-//! Tallies of the `general_planners` harness (for docs/reliability.md), not run by
-//! default: `cargo test -p chaplygin-robust --release --test general_tally -- --ignored
-//! --nocapture`. `TALLY_DIR=<dir>` tallies the inputs in a directory (default: the
-//! committed corpus); `TALLY_RANDOM=<n>` adds `n` pseudo-random inputs (fixed seed);
-//! `TALLY_VERBOSE=1` prints every decoded request and its outcome.
+//! Tallies of the `general_planners` harness (for docs/reliability.md):
+//! `cargo test -p chaplygin-robust --release --test general_tally -- --nocapture`.
+//! `TALLY_DIR=<dir>` tallies the inputs in a directory (default: the committed corpus);
+//! `TALLY_RANDOM=<n>` adds `n` pseudo-random inputs (fixed seed); `TALLY_VERBOSE=1`
+//! prints every decoded request and its outcome.
+//!
+//! Every tally asserts that there were inputs and no violation. The tally of the
+//! committed corpus also asserts its measured outcomes as bounds (below).
 #![allow(clippy::panic, clippy::print_stderr)] // a test reports by printing and panicking
 
 use chaplygin_robust::harness::general::{Outcome, general_planners_explained};
@@ -43,8 +46,18 @@ fn inputs() -> Vec<(String, Vec<u8>)> {
     out
 }
 
+/// The committed corpus (157 inputs), measured: reached 112, `BallNotConverged` 14,
+/// `Geodesic(NotConverged)` 5, `ZeroDurationStep` 26, no work bound hit, none skipped,
+/// no violation (9 s in the test profile on a loaded machine). Asserted: at least as many
+/// reached and at most as many solver failures (an input that reached its goal and no
+/// longer does is a regression; one that newly reaches it is not), exactly the 26
+/// empty time slots the inputs ask for, and no work bound or skipped input.
+const CORPUS_REACHED: usize = 112;
+const CORPUS_BALL_NOT_CONVERGED: usize = 14;
+const CORPUS_GEODESIC_NOT_CONVERGED: usize = 5;
+const CORPUS_ZERO_DURATION_STEP: usize = 26;
+
 #[test]
-#[ignore = "a measurement for the docs"]
 fn general_planners_tally() {
     let mut tally: BTreeMap<Outcome, usize> = BTreeMap::new();
     let mut failures = Vec::new();
@@ -80,5 +93,29 @@ fn general_planners_tally() {
     eprintln!("violations: {}", failures.len());
     for f in &failures {
         eprintln!("{f}");
+    }
+    assert!(!all.is_empty(), "no input to tally");
+    assert!(failures.is_empty(), "{} violations", failures.len());
+    let custom =
+        std::env::var_os("TALLY_DIR").is_some() || std::env::var_os("TALLY_RANDOM").is_some();
+    if !custom {
+        let count = |o: Outcome| tally.get(&o).copied().unwrap_or(0);
+        let figures = format!("{tally:?}");
+        assert!(count(Outcome::Reached) >= CORPUS_REACHED, "{figures}");
+        assert!(
+            count(Outcome::BallNotConverged) <= CORPUS_BALL_NOT_CONVERGED,
+            "{figures}"
+        );
+        assert!(
+            count(Outcome::GeodesicNotConverged) <= CORPUS_GEODESIC_NOT_CONVERGED,
+            "{figures}"
+        );
+        assert_eq!(
+            count(Outcome::ZeroDurationStep),
+            CORPUS_ZERO_DURATION_STEP,
+            "{figures}"
+        );
+        assert_eq!(count(Outcome::WorkBound), 0, "{figures}");
+        assert_eq!(count(Outcome::Skipped), 0, "{figures}");
     }
 }
