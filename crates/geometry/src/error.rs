@@ -38,6 +38,27 @@ pub enum GeometryError {
         /// The tolerance asked for.
         tolerance: f64,
     },
+    /// A matrix with `det < 0` where a rotation was asked for: its nearest orthogonal
+    /// matrix is a reflection ([`so3::nearest_rotation`](crate::so3::nearest_rotation)).
+    #[error("the matrix is a reflection, not near a rotation: det = {determinant:e} < 0")]
+    Reflection {
+        /// Its determinant.
+        determinant: f64,
+    },
+    /// A singular or non-finite matrix where a rotation was asked for (no polar factor).
+    #[error("the matrix is singular or not finite (det = {determinant:e}): no nearest rotation")]
+    SingularMatrix {
+        /// Its determinant.
+        determinant: f64,
+    },
+    /// The polar decomposition's Newton iteration did not converge within its limit.
+    #[error("polar decomposition not converged in {iterations} iterations: last step {residual:e}")]
+    PolarNotConverged {
+        /// Iterations performed.
+        iterations: usize,
+        /// The last step `|X_(k+1) - X_k|_F`.
+        residual: f64,
+    },
     /// The gradient of `phi` vanished (or was not finite) where a normal was needed.
     #[error("grad phi vanishes at [{}, {}, {}] (|grad phi| = {gradient_norm:e}): no normal there", .point[0], .point[1], .point[2])]
     SingularPoint {

@@ -1,5 +1,6 @@
-//! The rotation group SO(3): exponential (Rodrigues), logarithm, and the left and right
-//! Jacobians with their inverses.
+//! The rotation group SO(3): exponential (Rodrigues), logarithm, the left and right
+//! Jacobians with their inverses, and the rotation nearest to a matrix
+//! ([`nearest_rotation`], the polar decomposition).
 //!
 //! # Conventions
 //! - `exp(w) = I + sin(t)/t S(w) + (1 - cos t)/t^2 S(w)^2`, `t = |w|`: the rotation by
@@ -26,6 +27,7 @@
 //! `2.4e-16` from a correctly rounded rotation); at `|w| = pi` the sign of the axis is
 //! arbitrary. `exp(-w) = exp(w)^T` and `Jr(w) = Jl(w)^T` hold bit for bit.
 
+use crate::error::GeometryError;
 pub use crate::vector::{hat, vee};
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
@@ -204,8 +206,8 @@ pub fn exp(w: &Vector3<f64>) -> Matrix3<f64> {
 /// `r` is assumed to be a rotation; for an input that is not orthogonal the result is
 /// the log of a nearby rotation (the formulas use only its skew and symmetric parts), and
 /// where those formulas leave their domain (`|vee(r)| > 1`, entries so large that the
-/// trace overflows, ...) the log of the nearest rotation (polar decomposition of `r`
-/// scaled to entries at most 1). So every finite input gives a finite `w` with
+/// trace overflows, ...) the log of [`nearest_rotation`], or 0 where there is none (a
+/// reflection, a singular matrix). So every finite input gives a finite `w` with
 /// `|w| <= pi`; an input holding a NaN or an infinity gives a non-finite `w`.
 /// At exactly `pi` the sign of the axis is arbitrary.
 pub fn log(r: &Matrix3<f64>) -> Vector3<f64> {
@@ -215,27 +217,76 @@ pub fn log(r: &Matrix3<f64>) -> Vector3<f64> {
     if w.norm_squared() <= LIMIT || !r.iter().all(|x| x.is_finite()) {
         return w;
     }
-    nearest_rotation(r).map_or_else(Vector3::zeros, |q| log_near_rotation(&q))
+    nearest_rotation(r).map_or_else(|_| Vector3::zeros(), |q| log_near_rotation(&q))
 }
 
-/// The rotation nearest to the finite `r` in the Frobenius norm (`U diag(1, 1, +-1) V^T`
-/// from the SVD of `r / max |r_ij|`, the sign flipping the smallest singular value);
-/// `None` for the zero matrix or if the SVD does not converge.
-fn nearest_rotation(r: &Matrix3<f64>) -> Option<Matrix3<f64>> {
-    let scale = r.amax();
-    if scale == 0.0 {
-        return None;
+/// Newton steps of [`nearest_rotation`] before it reports
+/// [`GeometryError::PolarNotConverged`]: the scaled iteration needs at most about 10 for
+/// any nonsingular double-precision input (Higham 2008, §8.6), 2-3 near a rotation.
+pub const POLAR_MAX_ITERATIONS: usize = 30;
+
+/// [`nearest_rotation`] stops after a step `|X_(k+1) - X_k|_F` at most this: the next
+/// one would be of order its square (quadratic convergence), i.e. rounding.
+pub const POLAR_TOLERANCE: f64 = 1e-14;
+
+/// The rotation nearest to `m` in the Frobenius norm: the orthogonal factor `U V^T` of
+/// the polar decomposition `m = (U V^T)(V S V^T)` (`m = U S V^T` its SVD), which is a
+/// rotation when `det m > 0` (Higham, *Functions of Matrices*, SIAM 2008, Theorem 8.4).
+///
+/// Computed by Newton's iteration `X_(k+1) = (g X_k + (g X_k)^-T) / 2` from
+/// `X_0 = m / max |m_ij|` (Higham, "Computing the polar decomposition — with
+/// applications", SIAM J. Sci. Stat. Comput. 7 (1986); *Functions of Matrices* §8.3,
+/// §8.6), with the Frobenius-norm scaling `g = sqrt(|X_k^-1|_F / |X_k|_F)` while the
+/// steps are above `1e-2` and `g = 1` after (the quadratic phase), until a step is at
+/// most [`POLAR_TOLERANCE`], for at most [`POLAR_MAX_ITERATIONS`] steps. The iteration
+/// keeps the singular vectors and the sign of the determinant, so a reflection is
+/// detected up front rather than flipped into some rotation.
+///
+/// # Errors
+///
+/// [`GeometryError::Reflection`] for `det m < 0`; [`GeometryError::SingularMatrix`] for a
+/// singular matrix or one with a NaN or an infinity; [`GeometryError::PolarNotConverged`]
+/// when the iteration limit is reached.
+pub fn nearest_rotation(m: &Matrix3<f64>) -> Result<Matrix3<f64>, GeometryError> {
+    let singular = || GeometryError::SingularMatrix {
+        determinant: m.determinant(),
+    };
+    let scale = m.amax();
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(singular());
     }
-    let svd = (r / scale).try_svd(true, true, f64::EPSILON, 1000)?;
-    let (u, v_t) = (svd.u?, svd.v_t?);
-    let mut d = Matrix3::identity();
-    if (u * v_t).determinant() < 0.0 {
-        let k = svd.singular_values.imin();
-        if let Some(e) = d.get_mut((k, k)) {
-            *e = -1.0;
+    let mut x = m / scale;
+    let det = x.determinant();
+    if det.is_nan() || det == 0.0 {
+        return Err(singular());
+    }
+    if det < 0.0 {
+        return Err(GeometryError::Reflection {
+            determinant: m.determinant(),
+        });
+    }
+    let mut step = f64::INFINITY;
+    for _ in 0..POLAR_MAX_ITERATIONS {
+        let inverse = x.try_inverse().ok_or_else(singular)?;
+        let g = if step > 1e-2 {
+            (inverse.norm() / x.norm()).sqrt()
+        } else {
+            1.0
+        };
+        let next = (x * g + inverse.transpose() / g) * 0.5;
+        step = (next - x).norm();
+        x = next;
+        if !step.is_finite() {
+            return Err(singular());
+        }
+        if step <= POLAR_TOLERANCE {
+            return Ok(x);
         }
     }
-    Some(u * d * v_t)
+    Err(GeometryError::PolarNotConverged {
+        iterations: POLAR_MAX_ITERATIONS,
+        residual: step,
+    })
 }
 
 /// [`log`] by the closed forms, for a rotation or a matrix near one.

@@ -3,6 +3,8 @@
 
 use crate::error::SystemError;
 use chaplygin_geometry::project::{ProjectionOptions, project_point, project_to_tangent};
+/// The attitude's projection onto SO(3) (a reflection or a singular matrix is refused).
+pub(crate) use chaplygin_geometry::so3::nearest_rotation;
 use chaplygin_geometry::{GeometryError, Real, Surface};
 use nalgebra::{Matrix3, SVector, Vector3};
 
@@ -51,26 +53,6 @@ pub(crate) fn project_direction(
         }));
     }
     Ok(t / len)
-}
-
-/// The rotation nearest to `m` in the Frobenius norm (polar decomposition by SVD).
-pub(crate) fn nearest_rotation(m: &Matrix3<f64>) -> Result<Matrix3<f64>, SystemError> {
-    let svd = m.svd(true, true);
-    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
-        return Err(SystemError::Projection(GeometryError::DegenerateVector {
-            what: "attitude",
-            value: [m[(0, 0)], m[(1, 1)], m[(2, 2)]],
-        }));
-    };
-    // nalgebra sorts the singular values in decreasing order: a reflection flips the
-    // smallest, the last.
-    let last = if (u * v_t).determinant() < 0.0 {
-        -1.0
-    } else {
-        1.0
-    };
-    let d = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, last));
-    Ok(u * d * v_t)
 }
 
 /// `||R^T R - I||_F`, with a reflection (`det R < 0`) counted as far from SO(3).
