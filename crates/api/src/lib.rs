@@ -41,4 +41,3 @@ pub mod surface;
 
 pub use error::ApiError;
 pub use request::Request;
-pub use surface::BuiltinSurface;

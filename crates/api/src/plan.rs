@@ -17,8 +17,7 @@ use crate::simulate;
 use crate::state::{
     self, FrameJson, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, RollingSphereStart,
 };
-use crate::surface::BuiltinSurface;
-use crate::with_surface;
+use crate::surface;
 use chaplygin_geometry::{AnySurface, Surface};
 use chaplygin_planners::request::{self as planner, ControlValue, PlanResponse, StateSpec};
 use chaplygin_planners::{
@@ -118,7 +117,7 @@ impl Endpoints {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Request {
     /// The surface.
-    pub surface: BuiltinSurface,
+    pub surface: AnySurface,
     /// The system, start and goal.
     pub endpoints: Endpoints,
     /// `"step_duration"` or `"switch_times"`.
@@ -194,15 +193,11 @@ fn supported_list(system: SystemName) -> &'static str {
 }
 
 /// Whether the dissertation has a planner for `system` on `surface`.
-pub fn has_dissertation_planner(system: SystemName, surface: &BuiltinSurface) -> bool {
+pub fn has_dissertation_planner(system: SystemName, surface: &AnySurface) -> bool {
     match surface {
-        BuiltinSurface::Plane(_) | BuiltinSurface::Sphere(_) => true,
-        BuiltinSurface::Hyperboloid(_) | BuiltinSurface::Torus(_) => {
-            system == SystemName::KnifeEdge
-        }
-        BuiltinSurface::Ellipsoid(_)
-        | BuiltinSurface::Cylinder(_)
-        | BuiltinSurface::Implicit { .. } => false,
+        AnySurface::Plane(_) | AnySurface::Sphere(_) => true,
+        AnySurface::Hyperboloid(_) | AnySurface::Torus(_) => system == SystemName::KnifeEdge,
+        AnySurface::Ellipsoid(_) | AnySurface::Cylinder(_) | AnySurface::Formula(_) => false,
     }
 }
 
@@ -248,7 +243,7 @@ fn timing(step_duration: Option<Value>, switch_times: Option<Value>) -> Result<T
 
 fn options(
     value: Option<Value>,
-    surface: &BuiltinSurface,
+    surface: &AnySurface,
 ) -> Result<(PlanOptions, PlannerChoice), ApiError> {
     let mut options = PlanOptions::default();
     let Some(value) = value else {
@@ -288,7 +283,7 @@ fn options(
                     ),
                 )
             })?;
-        if !matches!(surface, BuiltinSurface::Hyperboloid(_)) {
+        if !matches!(surface, AnySurface::Hyperboloid(_)) {
             return Err(ApiError::invalid(
                 field,
                 format!(
@@ -326,7 +321,7 @@ impl Request {
         }
         let raw: RawRequest = json::parse(value, "request")?;
         let system: SystemName = json::parse(raw.system, "system")?;
-        let surface = BuiltinSurface::from_json(raw.surface, "surface")?;
+        let surface = surface::from_json(raw.surface, "surface")?;
         let disk_radius = system_parameter(
             raw.disk_radius,
             "disk_radius",
@@ -409,16 +404,8 @@ fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
 }
 
 /// The dissertation planners' surface (`None` for a surface from a formula).
-fn surface_kind(surface: &BuiltinSurface) -> Option<AnySurface> {
-    Some(match surface.clone() {
-        BuiltinSurface::Plane(m) => AnySurface::Plane(m),
-        BuiltinSurface::Sphere(m) => AnySurface::Sphere(m),
-        BuiltinSurface::Hyperboloid(m) => AnySurface::Hyperboloid(m),
-        BuiltinSurface::Torus(m) => AnySurface::Torus(m),
-        BuiltinSurface::Ellipsoid(m) => AnySurface::Ellipsoid(m),
-        BuiltinSurface::Cylinder(m) => AnySurface::Cylinder(m),
-        BuiltinSurface::Implicit { .. } => return None,
-    })
+fn surface_kind(surface: &AnySurface) -> Option<AnySurface> {
+    (!matches!(surface, AnySurface::Formula(_))).then(|| surface.clone())
 }
 
 impl Request {
@@ -524,15 +511,15 @@ fn plan_with(
                 options: *options,
             })
         }
-        PlannerUsed::Geodesic => with_surface!(&request.surface, |m| planner::plan_on_surface(
-            m,
+        PlannerUsed::Geodesic => planner::plan_on_surface(
+            &request.surface,
             &system,
             &start,
             &goal,
             timing,
             options,
             &GeneralOptions::default(),
-        )),
+        ),
     }
 }
 
@@ -614,7 +601,7 @@ fn plan_and_compare(
     let both = request.endpoints.name() == SystemName::KnifeEdge
         && matches!(
             request.surface,
-            BuiltinSurface::Torus(_) | BuiltinSurface::Hyperboloid(_)
+            AnySurface::Torus(_) | AnySurface::Hyperboloid(_)
         );
     let compared = both.then(|| {
         let other = match used {
@@ -935,7 +922,7 @@ pub fn response(
     compared: Option<ComparedOut>,
 ) -> Result<PlanOut, ApiError> {
     let surface = &request.surface;
-    let normal = |x: &Vector3<f64>| with_surface!(surface, |m| m.normal(x));
+    let normal = |x: &Vector3<f64>| surface.normal(x);
     let start = state_out(&plan.start, &normal);
     let waypoints: Vec<StateOut> = plan
         .waypoints
@@ -1041,10 +1028,7 @@ fn finite(out: &PlanOut) -> Result<(), ApiError> {
 /// are to be projected), plans, verifies the plan by integration and builds the response.
 pub fn run(request: &Request) -> Result<PlanOut, ApiError> {
     if !request.options.project_onto_manifold {
-        with_surface!(request.surface.clone(), |m| check_on_q(
-            m,
-            &request.endpoints
-        ))?;
+        check_on_q(request.surface.clone(), &request.endpoints)?;
     }
     let (plan, used, compared) = plan_and_compare(request)?;
     response(&plan, request, used, compared)

@@ -11,7 +11,8 @@
 use crate::error::ApiError;
 use crate::json::{self, quote, quote_vector};
 use crate::state::{self, RollingSphereStart};
-use crate::surface::BuiltinSurface;
+use crate::surface;
+use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::{IntegratorConfig, Method, Segment};
 use chaplygin_systems::{KnifeEdgeState, RollingDiskState};
 use nalgebra::{Vector2, Vector3};
@@ -165,7 +166,7 @@ impl Default for IntegratorSpec {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Request {
     /// The surface.
-    pub surface: BuiltinSurface,
+    pub surface: AnySurface,
     /// The system, its start and schedule.
     pub system: SystemSpec,
     /// The sampling interval of the trajectory, if any.
@@ -443,7 +444,7 @@ impl Request {
         }
         let raw: RawRequest = json::parse(value, "request")?;
         let system: SystemName = json::parse(raw.system, "system")?;
-        let surface = BuiltinSurface::from_json(raw.surface, "surface")?;
+        let surface = surface::from_json(raw.surface, "surface")?;
         let disk_radius = system_parameter(
             raw.disk_radius,
             "disk_radius",
@@ -476,7 +477,7 @@ impl Request {
             },
         };
         let integrator = parse_integrator(raw.integrator, system)?;
-        if integrator.method == MethodName::Exact && !surface.has_closed_form() {
+        if integrator.method == MethodName::Exact && !surface::has_closed_form(&surface) {
             return Err(ApiError::invalid(
                 "integrator.method",
                 format!(

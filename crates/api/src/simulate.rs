@@ -1,10 +1,8 @@
 //! `chaplygin simulate`: check the start against `Q`, integrate the schedule with the
 //! chosen method, and build the response.
 //!
-//! Each system is run by a generic function over the concrete surface, monomorphised
-//! per built-in through [`with_surface!`](crate::with_surface). The closed-form flows
-//! exist only for some surface types; [`ClosedForms`] says which, so that
-//! `"method": "exact"` dispatches to them without a trait object.
+//! Every system runs on the request's [`AnySurface`]; `"method": "exact"` steps the
+//! systems' [`ExactFlow`] on it, which has closed forms on the plane and the sphere.
 
 use crate::error::ApiError;
 use crate::output::{self, Response};
@@ -12,15 +10,13 @@ use crate::request::{
     self, IntegratorSpec, MethodName, Request, SphereControls, SphereSegment, SystemSpec,
 };
 use crate::state::{self, KnifeEdgeJson, RollingDiskJson, RollingSphereJson};
-use crate::with_surface;
-use chaplygin_geometry::{
-    Cylinder, Ellipsoid, FormulaSurface, Hyperboloid, Plane, Sphere, Surface, Torus,
-};
+use chaplygin_geometry::{AnySurface, Surface};
 use chaplygin_integrator::{
     IntegratorError, Sample, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
 };
 use chaplygin_systems::{
-    ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingSphere, RollingSphereState,
+    ConfigurationManifold, ControlAffine, ExactFlow, KnifeEdge, RollingDisk, RollingSphere,
+    RollingSphereState,
 };
 use nalgebra::{SVector, Vector2};
 use serde::Serialize;
@@ -61,84 +57,6 @@ Response: {\"final\", \"segment_ends\", \"trajectory\": [{\"t\", ..state}], \"re
 See docs/simulate.md for the full description.
 ";
 
-/// The result of a closed-form run, where the surface has one.
-pub type ExactResult<const N: usize> = Option<Result<Trajectory<N>, IntegratorError>>;
-
-/// The closed-form flows a surface type offers (`None`: none). Implemented for every
-/// built-in; the plane and the sphere override every method.
-pub trait ClosedForms: Surface + Sized {
-    /// The knife edge's closed-form run.
-    fn knife_edge_exact(
-        system: &KnifeEdge<Self>,
-        q0: &SVector<f64, 6>,
-        segments: &[Segment<2>],
-        sample_dt: Option<f64>,
-    ) -> ExactResult<6> {
-        let _ = (system, q0, segments, sample_dt);
-        None
-    }
-
-    /// The rolling disk's closed-form run.
-    fn rolling_disk_exact(
-        system: &RollingDisk<Self>,
-        q0: &SVector<f64, 8>,
-        segments: &[Segment<2>],
-        sample_dt: Option<f64>,
-    ) -> ExactResult<8> {
-        let _ = (system, q0, segments, sample_dt);
-        None
-    }
-
-    /// The rolling sphere's closed-form run.
-    fn rolling_sphere_exact(
-        system: &RollingSphere<Self>,
-        q0: &SVector<f64, 18>,
-        segments: &[Segment<2>],
-        sample_dt: Option<f64>,
-    ) -> ExactResult<18> {
-        let _ = (system, q0, segments, sample_dt);
-        None
-    }
-}
-
-macro_rules! closed_forms {
-    ($($t:ty),*) => {$(
-        impl ClosedForms for $t {
-            fn knife_edge_exact(
-                system: &KnifeEdge<Self>,
-                q0: &SVector<f64, 6>,
-                segments: &[Segment<2>],
-                sample_dt: Option<f64>,
-            ) -> ExactResult<6> {
-                Some(simulate_exact(system, q0, segments, sample_dt))
-            }
-            fn rolling_disk_exact(
-                system: &RollingDisk<Self>,
-                q0: &SVector<f64, 8>,
-                segments: &[Segment<2>],
-                sample_dt: Option<f64>,
-            ) -> ExactResult<8> {
-                Some(simulate_exact(system, q0, segments, sample_dt))
-            }
-            fn rolling_sphere_exact(
-                system: &RollingSphere<Self>,
-                q0: &SVector<f64, 18>,
-                segments: &[Segment<2>],
-                sample_dt: Option<f64>,
-            ) -> ExactResult<18> {
-                Some(simulate_exact(system, q0, segments, sample_dt))
-            }
-        }
-    )*};
-}
-
-closed_forms!(Plane, Sphere);
-impl ClosedForms for Hyperboloid {}
-impl ClosedForms for Torus {}
-impl ClosedForms for Ellipsoid {}
-impl ClosedForms for Cylinder {}
-impl ClosedForms for FormulaSurface {}
-
 /// A finished run: the response, and the samples a figure of it draws.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Simulation {
@@ -174,15 +92,14 @@ pub enum RunSamples {
 
 /// Runs a validated request.
 pub fn run(request: &Request) -> Result<Simulation, ApiError> {
-    Ok(with_surface!(request.surface.clone(), |m| run_on(m, request, false))?.0)
+    Ok(run_on(request.surface.clone(), request, false)?.0)
 }
 
 /// Runs a request like [`run`] and also returns the samples a figure draws: the
 /// response's own trajectory when it was sampled, else the run again on a grid of
 /// [`PLOT_SAMPLES`] steps. A bad request fails exactly as in [`run`].
 pub fn run_with_samples(request: &Request) -> Result<(Simulation, RunSamples), ApiError> {
-    let (simulation, samples) =
-        with_surface!(request.surface.clone(), |m| run_on(m, request, true))?;
+    let (simulation, samples) = run_on(request.surface.clone(), request, true)?;
     let samples = samples.ok_or_else(|| ApiError::invalid("sample_dt", "no samples were taken"))?;
     Ok((simulation, samples))
 }
@@ -198,8 +115,8 @@ fn plot_dt(request_dt: Option<f64>, segments: impl Iterator<Item = f64>) -> Opti
 }
 
 /// The generic run over a concrete surface `M`.
-fn run_on<M: ClosedForms>(
-    surface: M,
+fn run_on(
+    surface: AnySurface,
     request: &Request,
     with_samples: bool,
 ) -> Result<(Simulation, Option<RunSamples>), ApiError> {
@@ -210,11 +127,7 @@ fn run_on<M: ClosedForms>(
             let system = KnifeEdge::new(surface);
             let q0 = state::knife_edge_start(&system, start, "start")?;
             let q0 = project_start(&system, q0, spec)?;
-            let run = |dt| {
-                integrate(&system, &q0, segments, spec, dt, || {
-                    M::knife_edge_exact(&system, &q0, segments, dt)
-                })
-            };
+            let run = |dt| integrate(&system, &q0, segments, spec, dt);
             let trajectory = run(sample_dt)?;
             let response = output::response(&trajectory, &q0, &ends(segments), false)?;
             let samples = with_samples
@@ -237,11 +150,7 @@ fn run_on<M: ClosedForms>(
                 .map_err(|e| ApiError::invalid("disk_radius", e.to_string()))?;
             let q0 = state::rolling_disk_start(&system, start, "start")?;
             let q0 = project_start(&system, q0, spec)?;
-            let run = |dt| {
-                integrate(&system, &q0, segments, spec, dt, || {
-                    M::rolling_disk_exact(&system, &q0, segments, dt)
-                })
-            };
+            let run = |dt| integrate(&system, &q0, segments, spec, dt);
             let trajectory = run(sample_dt)?;
             let response = output::response(&trajectory, &q0, &ends(segments), false)?;
             let samples = with_samples
@@ -365,15 +274,6 @@ fn ends(segments: &[Segment<2>]) -> Vec<f64> {
     cumulative(segments.iter().map(|s| s.duration))
 }
 
-/// A closed form that does not exist here (refused when the request was read, so this
-/// is a second line of defence).
-fn no_closed_form() -> ApiError {
-    ApiError::invalid(
-        "integrator.method",
-        "\"exact\" has no closed form on this surface",
-    )
-}
-
 /// The knife edge and the rolling disk: one integrator call for the whole schedule.
 fn integrate<Sys, const N: usize>(
     system: &Sys,
@@ -381,13 +281,13 @@ fn integrate<Sys, const N: usize>(
     segments: &[Segment<2>],
     spec: &IntegratorSpec,
     sample_dt: Option<f64>,
-    exact: impl FnOnce() -> ExactResult<N>,
 ) -> Result<Trajectory<N>, ApiError>
 where
-    Sys: ControlAffine<N, 2> + ConfigurationManifold<N>,
+    Sys: ControlAffine<N, 2> + ConfigurationManifold<N> + ExactFlow<N, 2>,
 {
+    // `"exact"` is refused when the request is read on a surface without closed forms.
     let result = match spec.method {
-        MethodName::Exact => exact().ok_or_else(no_closed_form)?,
+        MethodName::Exact => simulate_exact(system, q0, segments, sample_dt),
         _ => simulate(system, q0, segments, &spec.config, sample_dt),
     };
     result.map_err(|e| integration_error(e, &system.state_names()))
@@ -411,8 +311,8 @@ fn integration_error(error: IntegratorError, names: &[&'static str]) -> ApiError
 /// start: the schedule up to each such segment is integrated first (without samples) to
 /// find it, and then the whole resolved schedule is integrated in one call, so that the
 /// samples lie on one grid `k sample_dt` as for the other systems.
-fn rolling_sphere<M: ClosedForms>(
-    system: &RollingSphere<M>,
+fn rolling_sphere(
+    system: &RollingSphere<AnySurface>,
     q0: &SVector<f64, 18>,
     segments: &[SphereSegment],
     spec: &IntegratorSpec,
@@ -420,8 +320,7 @@ fn rolling_sphere<M: ClosedForms>(
 ) -> Result<(Trajectory<18>, Vec<Segment<2>>), ApiError> {
     let run = |q: &SVector<f64, 18>, schedule: &[Segment<2>], sample_dt: Option<f64>| {
         let result = match spec.method {
-            MethodName::Exact => M::rolling_sphere_exact(system, q, schedule, sample_dt)
-                .ok_or_else(no_closed_form)?,
+            MethodName::Exact => simulate_exact(system, q, schedule, sample_dt),
             _ => simulate_rolling_sphere(system, q, schedule, &spec.config, sample_dt),
         };
         result.map_err(|e| integration_error(e, &system.state_names()))

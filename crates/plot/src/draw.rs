@@ -1,8 +1,7 @@
 //! Drawing the panels on any plotters backend.
 
 use super::{FAMILY, Figure, Panel, PathChart, PlotError, TimeChart, mesh};
-use chaplygin_api::surface::BuiltinSurface;
-use chaplygin_api::with_surface;
+use chaplygin_geometry::AnySurface;
 use chaplygin_geometry::Surface;
 use nalgebra::Vector3;
 use plotters::coord::Shift;
@@ -98,9 +97,7 @@ pub(crate) fn figure<DB: DrawingBackend>(
         match panel {
             Panel::Time(c) => time(area, c)?,
             Panel::Path(p) => match &p.surface {
-                BuiltinSurface::Plane(plane) => {
-                    path_2d(area, p, *plane.point(), *plane.unit_normal())?
-                }
+                AnySurface::Plane(plane) => path_2d(area, p, *plane.point(), *plane.unit_normal())?,
                 _ => path_3d(area, p)?,
             },
         }
@@ -317,9 +314,9 @@ fn markers_2d<DB: DrawingBackend>(
 }
 
 /// The unit normal of `surface` at `q`.
-fn normal(surface: &BuiltinSurface, q: &[f64; 3]) -> Vector3<f64> {
+fn normal(surface: &AnySurface, q: &[f64; 3]) -> Vector3<f64> {
     let x = Vector3::new(q[0], q[1], q[2]);
-    with_surface!(surface, |m| m.normal(&x))
+    surface.normal(&x)
 }
 
 /// Splits a polyline into runs drawn alike: `front(a, b)` tells for the segment `a..b`.

@@ -23,7 +23,7 @@ mod run;
 
 pub use run::{RunPlot, Samples};
 
-use chaplygin_api::surface::BuiltinSurface;
+use chaplygin_geometry::AnySurface;
 use plotters::prelude::*;
 use std::sync::OnceLock;
 use thiserror::Error;
@@ -97,7 +97,7 @@ pub struct PathChart {
     /// The caption.
     pub title: String,
     /// The surface the path lies on.
-    pub surface: BuiltinSurface,
+    pub surface: AnySurface,
     /// The contact point, in order.
     pub path: Vec<[f64; 3]>,
     /// The start.

@@ -1,6 +1,6 @@
 //! Wire-frames of the built-in surfaces (parameter lines) and the box they fill.
 
-use chaplygin_api::surface::BuiltinSurface;
+use chaplygin_geometry::AnySurface;
 use std::f64::consts::{PI, TAU};
 
 /// Points along each parameter line.
@@ -40,10 +40,10 @@ fn height(path: &[[f64; 3]], c3: f64) -> f64 {
 
 /// The wire-frame of `surface` (empty for a plane, drawn in 2D, and for a surface from a
 /// formula, which has no parametrisation to draw lines of), covering `path`.
-pub(crate) fn wireframe(surface: &BuiltinSurface, path: &[[f64; 3]]) -> Vec<Vec<[f64; 3]>> {
+pub(crate) fn wireframe(surface: &AnySurface, path: &[[f64; 3]]) -> Vec<Vec<[f64; 3]>> {
     match surface {
-        BuiltinSurface::Plane(_) | BuiltinSurface::Implicit { .. } => Vec::new(),
-        BuiltinSurface::Sphere(s) => {
+        AnySurface::Plane(_) | AnySurface::Formula(_) => Vec::new(),
+        AnySurface::Sphere(s) => {
             let (c, r) = (*s.center(), s.radius());
             let f = move |theta: f64, phi: f64| {
                 [
@@ -59,7 +59,7 @@ pub(crate) fn wireframe(surface: &BuiltinSurface, path: &[[f64; 3]]) -> Vec<Vec<
             }));
             out
         }
-        BuiltinSurface::Ellipsoid(e) => {
+        AnySurface::Ellipsoid(e) => {
             let a = *e.semi_axes();
             let f = move |theta: f64, phi: f64| {
                 [
@@ -74,7 +74,7 @@ pub(crate) fn wireframe(surface: &BuiltinSurface, path: &[[f64; 3]]) -> Vec<Vec<
             }));
             out
         }
-        BuiltinSurface::Hyperboloid(h) => {
+        AnySurface::Hyperboloid(h) => {
             let a = h.waist();
             // Up to a little past the path's height, at least to |x3| = a.
             let v_max = (height(path, 0.0) / a).max(1.0) * 1.1;
@@ -88,7 +88,7 @@ pub(crate) fn wireframe(surface: &BuiltinSurface, path: &[[f64; 3]]) -> Vec<Vec<
             }));
             out
         }
-        BuiltinSurface::Torus(t) => {
+        AnySurface::Torus(t) => {
             let (big, small) = (t.major_radius(), t.minor_radius());
             let f = move |u: f64, v: f64| {
                 let rho = big + small * v.cos();
@@ -99,7 +99,7 @@ pub(crate) fn wireframe(surface: &BuiltinSurface, path: &[[f64; 3]]) -> Vec<Vec<
             out.extend(lines(12, (0.0, TAU), true, (0.0, TAU), &|v, u| f(u, v)));
             out
         }
-        BuiltinSurface::Cylinder(c) => {
+        AnySurface::Cylinder(c) => {
             let r = c.radius();
             let z_max = height(path, 0.0).max(r) * 1.1;
             let f = move |z: f64, t: f64| [r * t.cos(), r * t.sin(), z];

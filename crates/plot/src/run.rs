@@ -2,8 +2,7 @@
 
 use super::{BodyAxes, Figure, Panel, PathChart, Series, TimeChart};
 use chaplygin_api::simulate::RunSamples;
-use chaplygin_api::surface::BuiltinSurface;
-use chaplygin_api::with_surface;
+use chaplygin_geometry::AnySurface;
 use chaplygin_geometry::Surface;
 use chaplygin_integrator::{Sample, Segment};
 use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState};
@@ -37,7 +36,7 @@ impl<'a> Samples<'a> {
 #[derive(Debug, Clone, Copy)]
 pub struct RunPlot<'a> {
     /// The surface.
-    pub surface: &'a BuiltinSurface,
+    pub surface: &'a AnySurface,
     /// The states, in time order, starting at `t = 0`.
     pub samples: Samples<'a>,
     /// The schedule the samples follow.
@@ -84,9 +83,7 @@ fn series<const K: usize>(
 impl RunPlot<'_> {
     fn rows(&self) -> Vec<Row> {
         let surface = self.surface;
-        let sigma_of = |x: &Vector3<f64>, gamma: &Vector3<f64>| {
-            with_surface!(surface, |m| m.normal(x)).cross(gamma)
-        };
+        let sigma_of = |x: &Vector3<f64>, gamma: &Vector3<f64>| surface.normal(x).cross(gamma);
         match self.samples {
             Samples::KnifeEdge(samples) => samples
                 .iter()

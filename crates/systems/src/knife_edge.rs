@@ -6,7 +6,7 @@ use crate::error::SystemError;
 use crate::parts::{project_contact, project_direction, put3, vec3};
 use crate::traits::{ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals};
 use chaplygin_geometry::surface::relative_distance;
-use chaplygin_geometry::{Plane, Real, Sphere, Surface, so3};
+use chaplygin_geometry::{AnySurface, Plane, Real, Sphere, Surface, so3};
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 
 /// A knife-edge state `(x, gamma)` in `Q = {x in M, |gamma| = 1, gamma in T_x M}` (3.3).
@@ -266,5 +266,22 @@ impl ExactFlow<6, 2> for KnifeEdge<Sphere> {
         let s = KnifeEdgeState::from_vector(q);
         let (x, heading) = sphere_flow(&self.surface, &s.x, &s.heading, u[0] * t, u[1] * t);
         Some(KnifeEdgeState { x, heading }.to_vector())
+    }
+}
+
+/// The closed form of the surface inside: the plane's and the sphere's, none elsewhere.
+impl ExactFlow<6, 2> for KnifeEdge<AnySurface> {
+    fn exact_flow(&self, q: &SVector<f64, 6>, u: &Vector2<f64>, t: f64) -> Option<SVector<f64, 6>> {
+        match &self.surface {
+            AnySurface::Plane(plane) => KnifeEdge {
+                surface: plane.clone(),
+            }
+            .exact_flow(q, u, t),
+            AnySurface::Sphere(sphere) => KnifeEdge {
+                surface: sphere.clone(),
+            }
+            .exact_flow(q, u, t),
+            _ => None,
+        }
     }
 }

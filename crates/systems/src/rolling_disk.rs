@@ -8,7 +8,7 @@ use crate::knife_edge::{
 };
 use crate::parts::{positive_radius, put3, vec3};
 use crate::traits::{ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals};
-use chaplygin_geometry::{Plane, Real, Sphere, Surface};
+use chaplygin_geometry::{AnySurface, Plane, Real, Sphere, Surface};
 use nalgebra::{SVector, Vector2, Vector3};
 
 /// A rolling-disk state `z = (x, gamma, omega_r, omega_s)` (Section 4.3).
@@ -181,5 +181,24 @@ impl ExactFlow<8, 2> for RollingDisk<Sphere> {
         let (distance, angle) = disk_segment(self.radius, &s, u, t)?;
         let (x, heading) = sphere_flow(&self.surface, &s.x, &s.heading, distance, angle);
         Some(advance(&s, u, t, x, heading))
+    }
+}
+
+/// The closed form of the surface inside: the plane's and the sphere's, none elsewhere.
+impl ExactFlow<8, 2> for RollingDisk<AnySurface> {
+    fn exact_flow(&self, q: &SVector<f64, 8>, u: &Vector2<f64>, t: f64) -> Option<SVector<f64, 8>> {
+        match &self.surface {
+            AnySurface::Plane(plane) => RollingDisk {
+                surface: plane.clone(),
+                radius: self.radius,
+            }
+            .exact_flow(q, u, t),
+            AnySurface::Sphere(sphere) => RollingDisk {
+                surface: sphere.clone(),
+                radius: self.radius,
+            }
+            .exact_flow(q, u, t),
+            _ => None,
+        }
     }
 }

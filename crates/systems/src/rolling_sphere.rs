@@ -15,7 +15,7 @@ use crate::parts::{
 use crate::traits::{ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals};
 use chaplygin_geometry::surface::relative_distance;
 use chaplygin_geometry::vector::hat;
-use chaplygin_geometry::{Plane, Real, Sphere, Surface, s2, so3};
+use chaplygin_geometry::{AnySurface, Plane, Real, Sphere, Surface, s2, so3};
 use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 
 mod attitude;
@@ -338,5 +338,29 @@ impl ExactFlow<18, 2> for RollingSphere<Sphere> {
             }
             .to_vector(),
         )
+    }
+}
+
+/// The closed form of the surface inside: the plane's and the sphere's, none elsewhere.
+impl ExactFlow<18, 2> for RollingSphere<AnySurface> {
+    fn exact_flow(
+        &self,
+        q: &SVector<f64, 18>,
+        u: &Vector2<f64>,
+        t: f64,
+    ) -> Option<SVector<f64, 18>> {
+        match &self.surface {
+            AnySurface::Plane(plane) => RollingSphere {
+                surface: plane.clone(),
+                radius: self.radius,
+            }
+            .exact_flow(q, u, t),
+            AnySurface::Sphere(sphere) => RollingSphere {
+                surface: sphere.clone(),
+                radius: self.radius,
+            }
+            .exact_flow(q, u, t),
+            _ => None,
+        }
     }
 }

@@ -2,7 +2,6 @@
 //! the markdown of `docs/examples.md`.
 
 use anyhow::{Result, anyhow};
-use chaplygin_api::BuiltinSurface;
 use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::{Sample, Segment, simulate, simulate_exact};
 use chaplygin_planners::thesis as worked;
@@ -171,21 +170,6 @@ fn thesis(number: &'static str, caption: &str) -> (String, Option<&'static str>,
     )
 }
 
-fn builtin(surface: &AnySurface) -> BuiltinSurface {
-    match surface {
-        AnySurface::Plane(m) => BuiltinSurface::Plane(m.clone()),
-        AnySurface::Sphere(m) => BuiltinSurface::Sphere(m.clone()),
-        AnySurface::Hyperboloid(m) => BuiltinSurface::Hyperboloid(m.clone()),
-        AnySurface::Torus(m) => BuiltinSurface::Torus(m.clone()),
-        AnySurface::Ellipsoid(m) => BuiltinSurface::Ellipsoid(m.clone()),
-        AnySurface::Cylinder(m) => BuiltinSurface::Cylinder(m.clone()),
-        AnySurface::Formula(m) => BuiltinSurface::Implicit {
-            surface: m.clone(),
-            sample_box: None,
-        },
-    }
-}
-
 fn schedule<S, C>(
     plan: &Plan<S, C>,
     to_vector: impl Fn(&C) -> nalgebra::Vector2<f64>,
@@ -285,7 +269,7 @@ fn knife(case: KnifeCase) -> Result<Example> {
     )?
     .ok_or_else(|| anyhow!("{}: no DOP853 verification", e.number))?;
     let samples = knife_samples(&e.surface, &plan)?;
-    let surface = builtin(&e.surface);
+    let surface = e.surface.clone();
     let segs = schedule(&plan, |c| c.to_vector());
     let run = RunPlot {
         surface: &surface,
@@ -440,9 +424,8 @@ fn disk_example(
             ));
         }
     };
-    let builtin_surface = builtin(&surface);
     let run = RunPlot {
-        surface: &builtin_surface,
+        surface: &surface,
         samples: Samples::RollingDisk(&samples),
         segments: &segs,
         goal: Some([plan.goal.x.x, plan.goal.x.y, plan.goal.x.z]),
@@ -593,9 +576,8 @@ fn ball_example(
             ));
         }
     };
-    let builtin_surface = builtin(&surface);
     let run = RunPlot {
-        surface: &builtin_surface,
+        surface: &surface,
         samples: Samples::RollingSphere(&samples),
         segments: &segs,
         goal: Some([plan.goal.x.x, plan.goal.x.y, plan.goal.x.z]),
