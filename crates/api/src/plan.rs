@@ -993,35 +993,99 @@ pub fn response(
     Ok(out)
 }
 
-/// Refuses a response holding a non-finite number (serde_json writes one as `null`),
-/// naming where it is.
+/// Refuses a response holding a non-finite number (JSON has none: serde_json would write
+/// `null`), naming where it is: the first one in the order the response is written
+/// (`segments[2].controls.rate`, `waypoints[0].heading[1]`, `final.x[1]`,
+/// `error.heading`, `info.compared.path_length`, ...).
 fn finite(out: &PlanOut) -> Result<(), ApiError> {
-    fn find_null(value: &Value, path: &str) -> Option<String> {
-        match value {
-            Value::Null => Some(path.to_owned()),
-            Value::Array(items) => items
-                .iter()
-                .enumerate()
-                .find_map(|(i, v)| find_null(v, &format!("{path}[{i}]"))),
-            Value::Object(map) => map.iter().find_map(|(k, v)| {
-                let p = if path.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{path}.{k}")
-                };
-                find_null(v, &p)
-            }),
-            _ => None,
-        }
-    }
-    let value = to_value(out)?;
-    match find_null(&value, "") {
+    match non_finite_path(out) {
         None => Ok(()),
         Some(path) => Err(ApiError::invalid(
             "request",
             format!("the plan holds a non-finite value at {path}: refused"),
         )),
     }
+}
+
+/// The path of the first non-finite number of `out` (its JSON path: fields by their
+/// serialised names, array items by index), walking the typed fields in the order they
+/// are written; `None` when every number is finite. Paths are built only for the one
+/// found.
+fn non_finite_path(out: &PlanOut) -> Option<String> {
+    /// `path` when `v` is not finite.
+    fn number(v: f64, path: impl FnOnce() -> String) -> Option<String> {
+        (!v.is_finite()).then(path)
+    }
+    /// `path[i]` for the first non-finite `values[i]`.
+    fn numbers(values: &[f64], path: impl FnOnce() -> String) -> Option<String> {
+        let i = values.iter().position(|v| !v.is_finite())?;
+        Some(format!("{}[{i}]", path()))
+    }
+    fn state(s: &StateOut, at: &dyn Fn() -> String) -> Option<String> {
+        let field = |name: &str| format!("{}.{name}", at());
+        match s {
+            StateOut::KnifeEdge(k) => {
+                numbers(&k.x, || field("x")).or_else(|| numbers(&k.heading, || field("heading")))
+            }
+            StateOut::RollingDisk(d) => numbers(&d.x, || field("x"))
+                .or_else(|| numbers(&d.heading, || field("heading")))
+                .or_else(|| number(d.roll_rate, || field("roll_rate")))
+                .or_else(|| number(d.steer_rate, || field("steer_rate"))),
+            StateOut::RollingSphere(b) => numbers(&b.x, || field("x"))
+                .or_else(|| {
+                    b.attitude
+                        .iter()
+                        .enumerate()
+                        .find_map(|(i, row)| numbers(row, || format!("{}[{i}]", field("attitude"))))
+                })
+                .or_else(|| numbers(&b.frame.gamma, || field("frame.gamma")))
+                .or_else(|| numbers(&b.frame.sigma, || field("frame.sigma"))),
+        }
+    }
+    fn segment(i: usize, s: &SegmentOut) -> Option<String> {
+        let field = |name: &str| format!("segments[{i}].{name}");
+        number(s.duration, || field("duration")).or_else(|| {
+            s.controls.0.iter().find_map(|(name, value)| {
+                let path = || field(&format!("controls.{name}"));
+                match value {
+                    ControlValue::Scalar(v) => number(*v, path),
+                    ControlValue::Vector(v) => numbers(v, path),
+                }
+            })
+        })
+    }
+    fn error(e: &ErrorOut) -> Option<String> {
+        let optional =
+            |v: Option<f64>, name: &str| v.and_then(|v| number(v, || format!("error.{name}")));
+        number(e.position, || "error.position".to_owned())
+            .or_else(|| optional(e.heading, "heading"))
+            .or_else(|| optional(e.attitude, "attitude"))
+            .or_else(|| optional(e.rest, "rest"))
+    }
+    fn info(info: &InfoOut) -> Option<String> {
+        info.twist_angle
+            .and_then(|v| number(v, || "info.twist_angle".to_owned()))
+            .or_else(|| number(info.path_length, || "info.path_length".to_owned()))
+            .or_else(|| {
+                let length = info.compared.as_ref()?.path_length?;
+                number(length, || "info.compared.path_length".to_owned())
+            })
+    }
+    out.segments
+        .iter()
+        .enumerate()
+        .find_map(|(i, s)| segment(i, s))
+        .or_else(|| {
+            out.waypoints
+                .iter()
+                .enumerate()
+                .find_map(|(i, w)| state(w, &|| format!("waypoints[{i}]")))
+        })
+        .or_else(|| state(&out.final_state, &|| "final".to_owned()))
+        .or_else(|| error(&out.error))
+        .or_else(|| info(&out.info))
+        .or_else(|| state(&out.start, &|| "start".to_owned()))
+        .or_else(|| state(&out.goal, &|| "goal".to_owned()))
 }
 
 /// Plans a validated request: checks the start and the goal against `Q` (unless they
@@ -1143,6 +1207,223 @@ mod tests {
         assert_eq!(
             field_of(Request::from_value(typo)).as_deref(),
             Some("options")
+        );
+    }
+
+    /// A finite response: a knife-edge segment and a ball segment, a disk and a ball
+    /// waypoint (the check walks each state as it is, whatever the system).
+    fn finite_plan() -> PlanOut {
+        let knife = StateOut::KnifeEdge(KnifeEdgeJson {
+            x: [0.0, 1.0, 2.0],
+            heading: [1.0, 0.0, 0.0],
+        });
+        let disk = StateOut::RollingDisk(RollingDiskJson {
+            x: [0.0, 1.0, 2.0],
+            heading: [1.0, 0.0, 0.0],
+            roll_rate: 0.0,
+            steer_rate: 0.0,
+        });
+        let ball = StateOut::RollingSphere(RollingSphereJson {
+            x: [0.0, 0.0, 0.0],
+            attitude: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            frame: FrameJson {
+                gamma: [1.0, 0.0, 0.0],
+                sigma: [0.0, 1.0, 0.0],
+            },
+        });
+        let segment = |controls| SegmentOut {
+            duration: 1.0,
+            controls: ControlsOut(controls),
+            label: "step".to_owned(),
+        };
+        PlanOut {
+            segments: vec![
+                segment(vec![
+                    ("speed", ControlValue::Scalar(1.0)),
+                    ("turn_rate", ControlValue::Scalar(0.5)),
+                ]),
+                segment(vec![
+                    ("axis", ControlValue::Vector([1.0, 0.0, 0.0])),
+                    ("rate", ControlValue::Scalar(2.0)),
+                ]),
+            ],
+            waypoints: vec![disk, ball],
+            final_state: knife,
+            error: ErrorOut {
+                position: 0.0,
+                heading: Some(0.0),
+                attitude: None,
+                rest: Some(0.0),
+            },
+            flags: vec!["a flag".to_owned()],
+            info: InfoOut {
+                slip_turns: Some(1),
+                twist_angle: Some(0.25),
+                ruling_family: None,
+                planner: PlannerUsed::Dissertation,
+                path_length: 3.0,
+                compared: Some(ComparedOut {
+                    planner: PlannerUsed::Geodesic,
+                    path_length: Some(4.0),
+                    error: None,
+                }),
+            },
+            start: knife,
+            goal: ball,
+        }
+    }
+
+    /// The path of the first `null` of the serialised response: what the check named
+    /// when it walked the JSON (the oracle for one non-finite number).
+    fn null_path(value: &Value, path: &str) -> Option<String> {
+        match value {
+            Value::Null => Some(path.to_owned()),
+            Value::Array(items) => items
+                .iter()
+                .enumerate()
+                .find_map(|(i, v)| null_path(v, &format!("{path}[{i}]"))),
+            Value::Object(map) => map.iter().find_map(|(k, v)| {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                null_path(v, &p)
+            }),
+            _ => None,
+        }
+    }
+
+    fn message(out: &PlanOut) -> Option<String> {
+        match finite(out) {
+            Err(ApiError::Invalid { field, message }) if field == "request" => Some(message),
+            _ => None,
+        }
+    }
+
+    #[test]
+    fn finite_names_the_path_of_a_non_finite_value() {
+        let plan = finite_plan();
+        assert!(finite(&plan).is_ok());
+        let scalar = |value: &mut ControlValue, v| {
+            if let ControlValue::Scalar(s) = value {
+                *s = v;
+            }
+        };
+        type Edit = Box<dyn Fn(&mut PlanOut)>;
+        let cases: Vec<(&str, Edit)> = vec![
+            (
+                "segments[0].duration",
+                Box::new(|p| p.segments[0].duration = f64::NAN),
+            ),
+            (
+                "segments[0].controls.turn_rate",
+                Box::new(move |p| scalar(&mut p.segments[0].controls.0[1].1, f64::NAN)),
+            ),
+            (
+                "segments[1].controls.axis[2]",
+                Box::new(|p| {
+                    p.segments[1].controls.0[0].1 = ControlValue::Vector([0.0, 1.0, f64::INFINITY])
+                }),
+            ),
+            (
+                "segments[1].controls.rate",
+                Box::new(move |p| scalar(&mut p.segments[1].controls.0[1].1, f64::NEG_INFINITY)),
+            ),
+            (
+                "waypoints[0].steer_rate",
+                Box::new(|p| {
+                    if let StateOut::RollingDisk(d) = &mut p.waypoints[0] {
+                        d.steer_rate = f64::NAN;
+                    }
+                }),
+            ),
+            (
+                "waypoints[1].attitude[2][1]",
+                Box::new(|p| {
+                    if let StateOut::RollingSphere(b) = &mut p.waypoints[1] {
+                        b.attitude[2][1] = f64::NAN;
+                    }
+                }),
+            ),
+            (
+                "waypoints[1].frame.sigma[0]",
+                Box::new(|p| {
+                    if let StateOut::RollingSphere(b) = &mut p.waypoints[1] {
+                        b.frame.sigma[0] = f64::NAN;
+                    }
+                }),
+            ),
+            (
+                "final.x[1]",
+                Box::new(|p| {
+                    if let StateOut::KnifeEdge(k) = &mut p.final_state {
+                        k.x[1] = f64::NAN;
+                    }
+                }),
+            ),
+            (
+                "error.heading",
+                Box::new(|p| p.error.heading = Some(f64::NAN)),
+            ),
+            (
+                "error.rest",
+                Box::new(|p| p.error.rest = Some(f64::INFINITY)),
+            ),
+            (
+                "info.twist_angle",
+                Box::new(|p| p.info.twist_angle = Some(f64::NAN)),
+            ),
+            (
+                "info.path_length",
+                Box::new(|p| p.info.path_length = f64::NAN),
+            ),
+            (
+                "info.compared.path_length",
+                Box::new(|p| {
+                    if let Some(c) = &mut p.info.compared {
+                        c.path_length = Some(f64::NAN);
+                    }
+                }),
+            ),
+            (
+                "start.heading[0]",
+                Box::new(|p| {
+                    if let StateOut::KnifeEdge(k) = &mut p.start {
+                        k.heading[0] = f64::NAN;
+                    }
+                }),
+            ),
+            (
+                "goal.frame.gamma[2]",
+                Box::new(|p| {
+                    if let StateOut::RollingSphere(b) = &mut p.goal {
+                        b.frame.gamma[2] = f64::NAN;
+                    }
+                }),
+            ),
+        ];
+        for (path, edit) in &cases {
+            let mut plan = finite_plan();
+            edit(&mut plan);
+            let expected = format!("the plan holds a non-finite value at {path}: refused");
+            assert_eq!(message(&plan).as_deref(), Some(expected.as_str()), "{path}");
+            // The same path as the walk of the serialised response names.
+            let json = to_value(&plan).ok();
+            assert_eq!(
+                json.and_then(|v| null_path(&v, "")).as_deref(),
+                Some(*path),
+                "{path}"
+            );
+        }
+        // Several at once: the first in the order the response is written.
+        let mut plan = finite_plan();
+        for edit in [&cases[12].1, &cases[7].1, &cases[3].1] {
+            edit(&mut plan);
+        }
+        assert_eq!(
+            message(&plan).as_deref(),
+            Some("the plan holds a non-finite value at segments[1].controls.rate: refused")
         );
     }
 
