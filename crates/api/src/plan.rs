@@ -500,7 +500,7 @@ fn plan_with(
         PlannerUsed::Dissertation => {
             let surface = surface_kind(&request.surface).ok_or(PlanError::UnsupportedSurface {
                 planner: "dissertation",
-                surface: "implicit",
+                surface: request.surface.name(),
             })?;
             planner::plan(&planner::PlanRequest {
                 system,

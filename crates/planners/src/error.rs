@@ -91,8 +91,12 @@ pub enum PlanError {
     /// A system parameter (radius) is invalid.
     #[error("invalid system: {0}")]
     System(#[from] SystemError),
-    /// The planner does not exist for this surface.
-    #[error("the {planner} planner is not available on a {surface}")]
+    /// The planner does not exist for this surface ("... on a torus", "... on an
+    /// ellipsoid", "... on an implicit surface").
+    #[error(
+        "the {planner} planner is not available on {} {surface}",
+        indefinite_article(surface)
+    )]
     UnsupportedSurface {
         /// The planner.
         planner: &'static str,
@@ -156,4 +160,40 @@ pub enum PlanError {
         /// Initial guesses tried.
         guesses: usize,
     },
+}
+
+/// "an" before a word that starts with a vowel letter ("an ellipsoid", "an implicit
+/// surface"), else "a" ("a torus", "a cylinder"). The letter rule is right for every
+/// surface name (`AnySurface::name`); it is not English's sound rule ("a unit", "an hour").
+pub(crate) fn indefinite_article(word: &str) -> &'static str {
+    match word.chars().next().map(|c| c.to_ascii_lowercase()) {
+        Some('a' | 'e' | 'i' | 'o' | 'u') => "an",
+        _ => "a",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unsupported_surface_reads_with_the_right_article() {
+        for (surface, phrase) in [
+            ("torus", "a torus"),
+            ("ellipsoid", "an ellipsoid"),
+            ("cylinder", "a cylinder"),
+            ("implicit surface", "an implicit surface"),
+        ] {
+            let e = PlanError::UnsupportedSurface {
+                planner: "rolling disk",
+                surface,
+            };
+            assert_eq!(
+                e.to_string(),
+                format!("the rolling disk planner is not available on {phrase}")
+            );
+        }
+        assert_eq!(indefinite_article(""), "a");
+        assert_eq!(indefinite_article("Ellipsoid"), "an");
+    }
 }

@@ -5,7 +5,9 @@
 mod support;
 
 use approx::assert_relative_eq;
-use chaplygin_geometry::{AnySurface, Hyperboloid, Plane, Sphere, Torus};
+use chaplygin_geometry::{
+    AnySurface, Ellipsoid, FormulaSurface, Hyperboloid, Plane, Sphere, Torus,
+};
 use chaplygin_planners::{
     FlagKind, KnifeEdgeControls, PlanError, PlanOptions, RulingFamily, Timing, VerifyMode,
     default_integrator, knife_edge, plan_knife_edge, verify_knife_edge,
@@ -448,4 +450,32 @@ fn printed_plain_atan_misses_example_3_4_2() {
         });
     let miss = KnifeEdgeState::from_vector(&q).x.norm();
     assert!((miss - 4.0 * SQRT_2).abs() < 1e-12, "{miss}");
+}
+
+/// Where the dissertation has no knife-edge planner, the error says so, with the article
+/// the surface's name takes.
+#[test]
+fn no_planner_on_the_ellipsoid_or_an_implicit_surface() {
+    let start = ke([2.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+    let goal = ke([-2.0, 0.0, 0.0], [0.0, -1.0, 0.0]);
+    let timing = Timing::StepDuration(1.0);
+    let ellipsoid = AnySurface::Ellipsoid(Ellipsoid::new([2.0, 1.0, 1.0]).unwrap());
+    let implicit = AnySurface::Formula(FormulaSurface::new("x1^2/4 + x2^2 + x3^2 - 1").unwrap());
+    for (surface, message) in [
+        (
+            &ellipsoid,
+            "the knife edge planner is not available on an ellipsoid",
+        ),
+        (
+            &implicit,
+            "the knife edge planner is not available on an implicit surface",
+        ),
+    ] {
+        let err = plan_knife_edge(surface, &start, &goal, &timing, &no_verify()).unwrap_err();
+        assert!(
+            matches!(err, PlanError::UnsupportedSurface { .. }),
+            "{err:?}"
+        );
+        assert_eq!(err.to_string(), message);
+    }
 }

@@ -166,6 +166,10 @@ fn disk_typed_errors() {
         matches!(err, PlanError::UnsupportedSurface { .. }),
         "{err:?}"
     );
+    assert_eq!(
+        err.to_string(),
+        "the rolling disk planner is not available on a torus"
+    );
     let err = plan_rolling_disk(
         &plane,
         0.5,

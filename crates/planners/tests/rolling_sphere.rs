@@ -232,6 +232,10 @@ fn unsupported_surface_and_bad_radius() {
     )
     .unwrap_err();
     assert!(matches!(err, PlanError::UnsupportedSurface { .. }));
+    assert_eq!(
+        err.to_string(),
+        "the rolling sphere planner is not available on a torus"
+    );
     let plane = AnySurface::Plane(p);
     let err = plan_rolling_sphere(
         &plane,
