@@ -18,7 +18,7 @@ use crate::state::{
     self, FrameJson, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, RollingSphereStart,
 };
 use crate::surface;
-use chaplygin_geometry::{AnySurface, Surface};
+use chaplygin_geometry::{AnySurface, Surface, SurfaceVisitor};
 use chaplygin_planners::request::{self as planner, ControlValue, PlanResponse, StateSpec};
 use chaplygin_planners::{
     GeneralOptions, PlanError, PlanOptions, RulingFamily, Timing, VerifyMode,
@@ -511,15 +511,37 @@ fn plan_with(
                 options: *options,
             })
         }
-        PlannerUsed::Geodesic => planner::plan_on_surface(
-            &request.surface,
-            &system,
-            &start,
-            &goal,
+        PlannerUsed::Geodesic => request.surface.visit(Geodesic {
+            system: &system,
+            start: &start,
+            goal: &goal,
             timing,
             options,
+        }),
+    }
+}
+
+/// The geodesic planner on the concrete surface of the request.
+struct Geodesic<'a> {
+    system: &'a planner::SystemSpec,
+    start: &'a StateSpec,
+    goal: &'a StateSpec,
+    timing: &'a Timing,
+    options: &'a PlanOptions,
+}
+
+impl SurfaceVisitor for Geodesic<'_> {
+    type Output = Result<PlanResponse, PlanError>;
+    fn visit<M: Surface + Clone + 'static>(self, surface: &M) -> Self::Output {
+        planner::plan_on_surface(
+            surface,
+            self.system,
+            self.start,
+            self.goal,
+            self.timing,
+            self.options,
             &GeneralOptions::default(),
-        ),
+        )
     }
 }
 

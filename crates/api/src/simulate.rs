@@ -10,13 +10,13 @@ use crate::request::{
     self, IntegratorSpec, MethodName, Request, SphereControls, SphereSegment, SystemSpec,
 };
 use crate::state::{self, KnifeEdgeJson, RollingDiskJson, RollingSphereJson};
-use chaplygin_geometry::{AnySurface, Surface};
+use chaplygin_geometry::{AnySurface, Surface, SurfaceVisitor};
 use chaplygin_integrator::{
     IntegratorError, Sample, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
 };
 use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, ExactFlow, KnifeEdge, RollingDisk, RollingSphere,
-    RollingSphereState,
+    RollingSphereState, SystemError,
 };
 use nalgebra::{SVector, Vector2};
 use serde::Serialize;
@@ -92,14 +92,36 @@ pub enum RunSamples {
 
 /// Runs a validated request.
 pub fn run(request: &Request) -> Result<Simulation, ApiError> {
-    Ok(run_on(request.surface.clone(), request, false)?.0)
+    Ok(request
+        .surface
+        .visit(Run {
+            request,
+            with_samples: false,
+        })?
+        .0)
+}
+
+/// The run on the concrete surface of the request (one match, then monomorphised code).
+struct Run<'a> {
+    request: &'a Request,
+    with_samples: bool,
+}
+
+impl SurfaceVisitor for Run<'_> {
+    type Output = Result<(Simulation, Option<RunSamples>), ApiError>;
+    fn visit<M: Surface + Clone + 'static>(self, surface: &M) -> Self::Output {
+        run_on(surface, self.request, self.with_samples)
+    }
 }
 
 /// Runs a request like [`run`] and also returns the samples a figure draws: the
 /// response's own trajectory when it was sampled, else the run again on a grid of
 /// [`PLOT_SAMPLES`] steps. A bad request fails exactly as in [`run`].
 pub fn run_with_samples(request: &Request) -> Result<(Simulation, RunSamples), ApiError> {
-    let (simulation, samples) = run_on(request.surface.clone(), request, true)?;
+    let (simulation, samples) = request.surface.visit(Run {
+        request,
+        with_samples: true,
+    })?;
     let samples = samples.ok_or_else(|| ApiError::invalid("sample_dt", "no samples were taken"))?;
     Ok((simulation, samples))
 }
@@ -115,8 +137,8 @@ fn plot_dt(request_dt: Option<f64>, segments: impl Iterator<Item = f64>) -> Opti
 }
 
 /// The generic run over a concrete surface `M`.
-fn run_on(
-    surface: AnySurface,
+fn run_on<M: Surface + Clone>(
+    surface: &M,
     request: &Request,
     with_samples: bool,
 ) -> Result<(Simulation, Option<RunSamples>), ApiError> {
@@ -124,10 +146,11 @@ fn run_on(
     let sample_dt = request.sample_dt;
     match &request.system {
         SystemSpec::KnifeEdge { start, segments } => {
-            let system = KnifeEdge::new(surface);
+            let system = KnifeEdge::new(surface.clone());
+            let exact = KnifeEdge::new(request.surface.clone());
             let q0 = state::knife_edge_start(&system, start, "start")?;
             let q0 = project_start(&system, q0, spec)?;
-            let run = |dt| integrate(&system, &q0, segments, spec, dt);
+            let run = |dt| integrate(&system, &exact, &q0, segments, spec, dt);
             let trajectory = run(sample_dt)?;
             let response = output::response(&trajectory, &q0, &ends(segments), false)?;
             let samples = with_samples
@@ -146,11 +169,13 @@ fn run_on(
             start,
             segments,
         } => {
-            let system = RollingDisk::new(surface, *disk_radius)
-                .map_err(|e| ApiError::invalid("disk_radius", e.to_string()))?;
+            let radius_error = |e: SystemError| ApiError::invalid("disk_radius", e.to_string());
+            let system = RollingDisk::new(surface.clone(), *disk_radius).map_err(radius_error)?;
+            let exact =
+                RollingDisk::new(request.surface.clone(), *disk_radius).map_err(radius_error)?;
             let q0 = state::rolling_disk_start(&system, start, "start")?;
             let q0 = project_start(&system, q0, spec)?;
-            let run = |dt| integrate(&system, &q0, segments, spec, dt);
+            let run = |dt| integrate(&system, &exact, &q0, segments, spec, dt);
             let trajectory = run(sample_dt)?;
             let response = output::response(&trajectory, &q0, &ends(segments), false)?;
             let samples = with_samples
@@ -169,17 +194,23 @@ fn run_on(
             start,
             segments,
         } => {
-            let system = RollingSphere::new(surface, *ball_radius)
-                .map_err(|e| ApiError::invalid("ball_radius", e.to_string()))?;
+            let radius_error = |e: SystemError| ApiError::invalid("ball_radius", e.to_string());
+            let system = RollingSphere::new(surface.clone(), *ball_radius).map_err(radius_error)?;
+            let exact =
+                RollingSphere::new(request.surface.clone(), *ball_radius).map_err(radius_error)?;
+            let ball = Ball {
+                system: &system,
+                exact: &exact,
+            };
             let q0 = state::rolling_sphere_start(&system, start, "start")?;
             let q0 = project_start(&system, q0, spec)?;
-            let (trajectory, resolved) = rolling_sphere(&system, &q0, segments, spec, sample_dt)?;
+            let (trajectory, resolved) = rolling_sphere(&ball, &q0, segments, spec, sample_dt)?;
             let times = cumulative(segments.iter().map(|s| s.duration));
             let response = output::response(&trajectory, &q0, &times, true)?;
             let samples = with_samples
                 .then(|| {
                     plot_samples(trajectory, sample_dt, &q0, segments, |dt| {
-                        Ok(rolling_sphere(&system, &q0, segments, spec, dt)?.0)
+                        Ok(rolling_sphere(&ball, &q0, segments, spec, dt)?.0)
                     })
                 })
                 .transpose()?;
@@ -275,19 +306,23 @@ fn ends(segments: &[Segment<2>]) -> Vec<f64> {
 }
 
 /// The knife edge and the rolling disk: one integrator call for the whole schedule.
-fn integrate<Sys, const N: usize>(
+/// `system` on the concrete surface is integrated; `exact` is the same system on the
+/// request's [`AnySurface`], whose [`ExactFlow`] steps `"method": "exact"` (refused when
+/// the request is read on a surface without closed forms).
+fn integrate<Sys, Exact, const N: usize>(
     system: &Sys,
+    exact: &Exact,
     q0: &SVector<f64, N>,
     segments: &[Segment<2>],
     spec: &IntegratorSpec,
     sample_dt: Option<f64>,
 ) -> Result<Trajectory<N>, ApiError>
 where
-    Sys: ControlAffine<N, 2> + ConfigurationManifold<N> + ExactFlow<N, 2>,
+    Sys: ControlAffine<N, 2> + ConfigurationManifold<N>,
+    Exact: ConfigurationManifold<N> + ExactFlow<N, 2>,
 {
-    // `"exact"` is refused when the request is read on a surface without closed forms.
     let result = match spec.method {
-        MethodName::Exact => simulate_exact(system, q0, segments, sample_dt),
+        MethodName::Exact => simulate_exact(exact, q0, segments, sample_dt),
         _ => simulate(system, q0, segments, &spec.config, sample_dt),
     };
     result.map_err(|e| integration_error(e, &system.state_names()))
@@ -311,16 +346,24 @@ fn integration_error(error: IntegratorError, names: &[&'static str]) -> ApiError
 /// start: the schedule up to each such segment is integrated first (without samples) to
 /// find it, and then the whole resolved schedule is integrated in one call, so that the
 /// samples lie on one grid `k sample_dt` as for the other systems.
-fn rolling_sphere(
-    system: &RollingSphere<AnySurface>,
+/// The ball on the concrete surface, and on the request's [`AnySurface`] for its closed
+/// forms.
+struct Ball<'a, M> {
+    system: &'a RollingSphere<M>,
+    exact: &'a RollingSphere<AnySurface>,
+}
+
+fn rolling_sphere<M: Surface>(
+    ball: &Ball<'_, M>,
     q0: &SVector<f64, 18>,
     segments: &[SphereSegment],
     spec: &IntegratorSpec,
     sample_dt: Option<f64>,
 ) -> Result<(Trajectory<18>, Vec<Segment<2>>), ApiError> {
+    let system = ball.system;
     let run = |q: &SVector<f64, 18>, schedule: &[Segment<2>], sample_dt: Option<f64>| {
         let result = match spec.method {
-            MethodName::Exact => simulate_exact(system, q, schedule, sample_dt),
+            MethodName::Exact => simulate_exact(ball.exact, q, schedule, sample_dt),
             _ => simulate_rolling_sphere(system, q, schedule, &spec.config, sample_dt),
         };
         result.map_err(|e| integration_error(e, &system.state_names()))

@@ -74,6 +74,42 @@ impl AnySurface {
     }
 }
 
+/// Generic code run on the concrete surface inside an [`AnySurface`]
+/// ([`AnySurface::visit`]).
+///
+/// Every call through [`AnySurface`]'s own [`Surface`] impl matches on the variant. That
+/// is free for a call now and then, but in a hot loop (an integration, a planner's
+/// shooting) the seven inlined arms keep the compiler from inlining the surface into the
+/// vector field. A visitor matches once and runs the whole computation on the concrete
+/// type, monomorphised per surface.
+pub trait SurfaceVisitor {
+    /// What the computation returns.
+    type Output;
+    /// Runs the computation on `surface`.
+    fn visit<M: Surface + Clone + 'static>(self, surface: &M) -> Self::Output;
+}
+
+impl AnySurface {
+    /// Runs `visitor` on the concrete surface inside.
+    ///
+    /// ```
+    /// use chaplygin_geometry::{AnySurface, Sphere, Surface, SurfaceVisitor};
+    /// use nalgebra::Vector3;
+    /// struct Phi(Vector3<f64>);
+    /// impl SurfaceVisitor for Phi {
+    ///     type Output = f64;
+    ///     fn visit<M: Surface + Clone + 'static>(self, surface: &M) -> f64 {
+    ///         surface.phi(&self.0)
+    ///     }
+    /// }
+    /// let any = AnySurface::from(Sphere::centered(2.0).unwrap());
+    /// assert_eq!(any.visit(Phi(Vector3::new(0.0, 0.0, 2.0))), 0.0);
+    /// ```
+    pub fn visit<V: SurfaceVisitor>(&self, visitor: V) -> V::Output {
+        each!(self, |m| visitor.visit(m))
+    }
+}
+
 impl Surface for AnySurface {
     fn phi<S: Real>(&self, x: &Vector3<S>) -> S {
         each!(self, |m| m.phi(x))

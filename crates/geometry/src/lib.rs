@@ -26,7 +26,7 @@ pub mod surface;
 pub mod surfaces;
 pub mod vector;
 
-pub use any::AnySurface;
+pub use any::{AnySurface, SurfaceVisitor};
 pub use chaplygin_expr::Real;
 pub use error::GeometryError;
 pub use formula::{FormulaError, FormulaSurface};
