@@ -8,6 +8,8 @@
 //! - [`Surface`]: `M = {phi(x) = 0}` with its normal `n(x)` and `N(x) = dn/dx`
 //!   (Eq. (3.2)); built-ins in [`surfaces`], a surface from a formula in [`formula`],
 //!   and [`AnySurface`] ([`any`]), the one enum of all of them.
+//! - [`SurfaceSpec`] ([`spec`]): a surface as a request writes it, with its one table of
+//!   defaults; `Serialize`/`Deserialize` with the `serde` feature.
 //! - [`so3`]: the hat map, exp/log and their Jacobians; [`s2`]: unit-sphere helpers.
 //! - [`project`]: Newton projection onto `M`; [`sample`]: seeded random points, tangent
 //!   vectors and rotations.
@@ -22,6 +24,7 @@ pub mod project;
 pub mod s2;
 pub mod sample;
 pub mod so3;
+pub mod spec;
 pub mod surface;
 pub mod surfaces;
 pub mod vector;
@@ -30,5 +33,6 @@ pub use any::{AnySurface, SurfaceVisitor};
 pub use chaplygin_expr::Real;
 pub use error::GeometryError;
 pub use formula::{FormulaError, FormulaSurface};
+pub use spec::{SurfaceSpec, SurfaceSpecError};
 pub use surface::Surface;
 pub use surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus};

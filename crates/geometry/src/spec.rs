@@ -1,0 +1,269 @@
+//! [`SurfaceSpec`]: the `"surface"` object of every request, as data, with its one table
+//! of defaults ([`defaults`]), the surface it builds ([`SurfaceSpec::build`]), its report
+//! label and the box its points are sampled from.
+//!
+//! With the `serde` feature it (de)serialises as the JSON object
+//! `{"type": "torus", "major_radius": 2, "minor_radius": 1}` (tag `type`, lowercase,
+//! unknown fields refused, every missing optional field taken from [`defaults`]). A front
+//! end that reads the raw JSON itself, to name the field of a bad value, takes its missing
+//! fields from the same [`defaults`] and builds through [`SurfaceSpec::build`] too.
+//!
+//! ```
+//! use chaplygin_geometry::{AnySurface, SurfaceSpec};
+//! let torus = SurfaceSpec::Torus { major_radius: 2.0, minor_radius: 1.0 };
+//! assert_eq!(torus.label(), "torus(R=2, r=1)");
+//! assert!(matches!(torus.build(), Ok(AnySurface::Torus(_))));
+//! assert_eq!(SurfaceSpec::sphere(1.0).label(), "sphere(R=1)");
+//! ```
+
+use crate::{
+    AnySurface, Cylinder, Ellipsoid, FormulaError, FormulaSurface, GeometryError, Hyperboloid,
+    Plane, Sphere, Torus,
+};
+use nalgebra::Vector3;
+use thiserror::Error;
+
+/// The default of every optional field of a [`SurfaceSpec`], one function per field.
+pub mod defaults {
+    /// The plane's `point`: the origin.
+    pub fn plane_point() -> [f64; 3] {
+        [0.0; 3]
+    }
+    /// The plane's `normal`: `e3` (the plane `x3 = 0`).
+    pub fn plane_normal() -> [f64; 3] {
+        [0.0, 0.0, 1.0]
+    }
+    /// The sphere's `radius`: 1.
+    pub fn sphere_radius() -> f64 {
+        1.0
+    }
+    /// The sphere's `center`: the origin.
+    pub fn sphere_center() -> [f64; 3] {
+        [0.0; 3]
+    }
+    /// The hyperboloid's `waist`: 1.
+    pub fn hyperboloid_waist() -> f64 {
+        1.0
+    }
+    /// The torus's `major_radius` `R`: 2.
+    pub fn torus_major_radius() -> f64 {
+        2.0
+    }
+    /// The torus's `minor_radius` `r`: 1.
+    pub fn torus_minor_radius() -> f64 {
+        1.0
+    }
+    /// The ellipsoid's `semi_axes`: `(2, 1, 0.5)`.
+    pub fn ellipsoid_semi_axes() -> [f64; 3] {
+        [2.0, 1.0, 0.5]
+    }
+    /// The cylinder's `radius`: 1.
+    pub fn cylinder_radius() -> f64 {
+        1.0
+    }
+}
+
+/// A surface as a request writes it.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)
+)]
+pub enum SurfaceSpec {
+    /// The plane through `point` normal to `normal`.
+    Plane {
+        /// A point of the plane (default the origin).
+        #[cfg_attr(feature = "serde", serde(default = "defaults::plane_point"))]
+        point: [f64; 3],
+        /// The normal, any finite non-zero vector (default `e3`).
+        #[cfg_attr(feature = "serde", serde(default = "defaults::plane_normal"))]
+        normal: [f64; 3],
+    },
+    /// The sphere of `radius` about `center`.
+    Sphere {
+        /// Radius (default 1).
+        #[cfg_attr(feature = "serde", serde(default = "defaults::sphere_radius"))]
+        radius: f64,
+        /// Centre (default the origin).
+        #[cfg_attr(feature = "serde", serde(default = "defaults::sphere_center"))]
+        center: [f64; 3],
+    },
+    /// The one-sheet hyperboloid (3.17) with waist radius `waist`.
+    Hyperboloid {
+        /// Waist radius (default 1).
+        #[cfg_attr(feature = "serde", serde(default = "defaults::hyperboloid_waist"))]
+        waist: f64,
+    },
+    /// The torus (3.23).
+    Torus {
+        /// Major radius `R` (default 2).
+        #[cfg_attr(feature = "serde", serde(default = "defaults::torus_major_radius"))]
+        major_radius: f64,
+        /// Minor radius `r` (default 1).
+        #[cfg_attr(feature = "serde", serde(default = "defaults::torus_minor_radius"))]
+        minor_radius: f64,
+    },
+    /// The ellipsoid with semi-axes `(a, b, c)`.
+    Ellipsoid {
+        /// Semi-axes (default `(2, 1, 0.5)`).
+        #[cfg_attr(feature = "serde", serde(default = "defaults::ellipsoid_semi_axes"))]
+        semi_axes: [f64; 3],
+    },
+    /// The cylinder about `e3`.
+    Cylinder {
+        /// Radius (default 1).
+        #[cfg_attr(feature = "serde", serde(default = "defaults::cylinder_radius"))]
+        radius: f64,
+    },
+    /// `M = {phi(x) = 0}` from a formula in `x1, x2, x3`.
+    Implicit {
+        /// The formula.
+        phi: String,
+        /// The box `[[lo, hi]; 3]` that sampled points are drawn from (then projected
+        /// onto `M`); needed only where points are sampled.
+        #[cfg_attr(
+            feature = "serde",
+            serde(default, skip_serializing_if = "Option::is_none")
+        )]
+        sample_box: Option<[[f64; 2]; 3]>,
+    },
+}
+
+/// Why a [`SurfaceSpec`] is not a surface.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SurfaceSpecError {
+    /// A parameter of a built-in is out of range (the constructor's error).
+    #[error(transparent)]
+    Geometry(#[from] GeometryError),
+    /// The implicit surface's formula is not a surface.
+    #[error(transparent)]
+    Phi(#[from] FormulaError),
+}
+
+/// `[a, b, c]` with each number as `f64`'s `Display` writes it.
+fn vector_label(v: &[f64; 3]) -> String {
+    format!("[{}, {}, {}]", v[0], v[1], v[2])
+}
+
+impl SurfaceSpec {
+    /// The plane `x3 = 0`: every field at its default.
+    pub fn plane() -> Self {
+        Self::Plane {
+            point: defaults::plane_point(),
+            normal: defaults::plane_normal(),
+        }
+    }
+
+    /// The sphere of `radius` about the origin.
+    pub fn sphere(radius: f64) -> Self {
+        Self::Sphere {
+            radius,
+            center: defaults::sphere_center(),
+        }
+    }
+
+    /// The surface: the built-in's constructor, or [`FormulaSurface::new`].
+    ///
+    /// # Errors
+    /// [`SurfaceSpecError::Geometry`] with the constructor's error for a parameter out of
+    /// range; [`SurfaceSpecError::Phi`] for a formula that is not a surface.
+    pub fn build(&self) -> Result<AnySurface, SurfaceSpecError> {
+        Ok(match self {
+            Self::Plane { point, normal } => {
+                Plane::new(Vector3::from(*point), Vector3::from(*normal))?.into()
+            }
+            Self::Sphere { radius, center } => Sphere::new(Vector3::from(*center), *radius)?.into(),
+            Self::Hyperboloid { waist } => Hyperboloid::new(*waist)?.into(),
+            Self::Torus {
+                major_radius,
+                minor_radius,
+            } => Torus::new(*major_radius, *minor_radius)?.into(),
+            Self::Ellipsoid { semi_axes } => Ellipsoid::new(*semi_axes)?.into(),
+            Self::Cylinder { radius } => Cylinder::new(*radius)?.into(),
+            Self::Implicit { phi, .. } => FormulaSurface::new(phi)?.into(),
+        })
+    }
+
+    /// A short name for reports: `plane`, `sphere(R=1)`, `hyperboloid(a=1)`,
+    /// `torus(R=2, r=1)`, `ellipsoid(2, 1, 0.5)`, `cylinder(r=1)`, `implicit(<phi>)`; a
+    /// plane's `point` / `normal` and a sphere's `center` are added only when not the
+    /// default (`plane(point=[0, 0, 1])`, `sphere(R=1, center=[1, 0, 0])`).
+    pub fn label(&self) -> String {
+        match self {
+            Self::Plane { point, normal } => {
+                let mut parts = Vec::new();
+                if *point != defaults::plane_point() {
+                    parts.push(format!("point={}", vector_label(point)));
+                }
+                if *normal != defaults::plane_normal() {
+                    parts.push(format!("normal={}", vector_label(normal)));
+                }
+                if parts.is_empty() {
+                    "plane".into()
+                } else {
+                    format!("plane({})", parts.join(", "))
+                }
+            }
+            Self::Sphere { radius, center } => {
+                if *center == defaults::sphere_center() {
+                    format!("sphere(R={radius})")
+                } else {
+                    format!("sphere(R={radius}, center={})", vector_label(center))
+                }
+            }
+            Self::Hyperboloid { waist } => format!("hyperboloid(a={waist})"),
+            Self::Torus {
+                major_radius,
+                minor_radius,
+            } => format!("torus(R={major_radius}, r={minor_radius})"),
+            Self::Ellipsoid {
+                semi_axes: [a, b, c],
+            } => format!("ellipsoid({a}, {b}, {c})"),
+            Self::Cylinder { radius } => format!("cylinder(r={radius})"),
+            Self::Implicit { phi, .. } => format!("implicit({phi})"),
+        }
+    }
+
+    /// The box `[[lo, hi]; 3]` around the surface that sampled points are drawn from
+    /// (before projection onto `M`); `None` for an implicit surface given without
+    /// `sample_box`.
+    ///
+    /// The plane `x3 = 0` gives `[-2, 2] x [-2, 2] x [-1, 1]`, shifted by `point` (and
+    /// `[-2, 2]` on every axis about `point` when `normal` is not along `e3`); a sphere
+    /// its bounding cube; the hyperboloid `[-w, w]^2 x [-2, 2]` with `w = sqrt(a^2 + 4)`
+    /// (its extent at `|x3| = 2`); the torus `[-(R + r), R + r]^2 x [-r, r]`; the
+    /// ellipsoid its bounding box; the cylinder `[-r, r]^2 x [-2, 2]`.
+    pub fn sample_box(&self) -> Option<[[f64; 2]; 3]> {
+        let about = |&[x, y, z]: &[f64; 3], [hx, hy, hz]: [f64; 3]| {
+            [[x - hx, x + hx], [y - hy, y + hy], [z - hz, z + hz]]
+        };
+        Some(match self {
+            Self::Plane { point, normal } => {
+                let half = if normal[0] == 0.0 && normal[1] == 0.0 {
+                    [2.0, 2.0, 1.0]
+                } else {
+                    [2.0; 3]
+                };
+                about(point, half)
+            }
+            Self::Sphere { radius: r, center } => about(center, [*r; 3]),
+            Self::Hyperboloid { waist } => {
+                let w = (waist * waist + 4.0).sqrt();
+                [[-w, w], [-w, w], [-2.0, 2.0]]
+            }
+            Self::Torus {
+                major_radius: big,
+                minor_radius: r,
+            } => {
+                let a = big + r;
+                [[-a, a], [-a, a], [-r, *r]]
+            }
+            Self::Ellipsoid {
+                semi_axes: [a, b, c],
+            } => [[-a, *a], [-b, *b], [-c, *c]],
+            Self::Cylinder { radius: r } => [[-r, *r], [-r, *r], [-2.0, 2.0]],
+            Self::Implicit { sample_box, .. } => return *sample_box,
+        })
+    }
+}
