@@ -42,7 +42,7 @@ fn bench(c: &mut Criterion) {
         (
             "rolling_disk_sphere",
             "rolling_disk",
-            SurfaceSpec::Sphere { radius: 1.0 },
+            SurfaceSpec::sphere(1.0),
         ),
     ];
     let options = RankOptions::default();

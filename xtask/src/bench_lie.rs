@@ -54,8 +54,8 @@ impl System {
                     minor_radius: 1.0,
                 },
             ),
-            Self::RollingDisk => ("rolling_disk", SurfaceSpec::Sphere { radius: 1.0 }),
-            Self::RollingSphere => ("rolling_sphere", SurfaceSpec::Sphere { radius: 1.0 }),
+            Self::RollingDisk => ("rolling_disk", SurfaceSpec::sphere(1.0)),
+            Self::RollingSphere => ("rolling_sphere", SurfaceSpec::sphere(1.0)),
         };
         BuiltinRequest {
             system: system.into(),

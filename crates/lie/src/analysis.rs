@@ -426,7 +426,7 @@ mod tests {
         for system in ["knife_edge_sigma", "rolling_sphere_framed"] {
             requests.push(BuiltinRequest {
                 system: system.into(),
-                surface: SurfaceSpec::Sphere { radius: 1.0 },
+                surface: SurfaceSpec::sphere(1.0),
                 disk_radius: None,
                 ball_radius: None,
                 depth: None,

@@ -13,11 +13,9 @@
 //! sample is a function of `(seed, i)` alone: it does not depend on threads or shards.
 
 use crate::field::SymbolicSystem;
+pub use chaplygin_geometry::SurfaceSpec;
 use chaplygin_geometry::sample::{sample_rotation, sample_unit_vector};
-use chaplygin_geometry::{
-    Cylinder, Ellipsoid, FormulaError, FormulaSurface, GeometryError, Hyperboloid, Plane, Sphere,
-    Surface, Torus,
-};
+use chaplygin_geometry::{FormulaError, GeometryError, Surface, SurfaceSpecError, SurfaceVisitor};
 use chaplygin_systems::{
     ConfigurationManifold, KnifeEdge, KnifeEdgeSigma, RollingDisk, RollingSphere,
     RollingSphereAttitude, SystemError,
@@ -47,106 +45,18 @@ pub enum BuiltinError {
     /// constant).
     #[error("surface.phi: {0}")]
     Phi(FormulaError),
+    /// An implicit surface without the box its samples are drawn from.
+    #[error(
+        "surface.sample_box: missing; an implicit surface needs [[lo, hi], [lo, hi], [lo, hi]], the box sampled points are drawn from before projection onto M"
+    )]
+    NoSampleBox,
 }
 
-/// A surface as written in a request.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
-pub enum SurfaceSpec {
-    /// The plane `x3 = 0`.
-    Plane,
-    /// The sphere about the origin.
-    Sphere {
-        /// Radius (default 1).
-        #[serde(default = "one")]
-        radius: f64,
-    },
-    /// The one-sheet hyperboloid (3.17) with waist radius `waist`.
-    Hyperboloid {
-        /// Waist radius (default 1).
-        #[serde(default = "one")]
-        waist: f64,
-    },
-    /// The torus (3.23).
-    Torus {
-        /// Major radius `R` (default 2).
-        #[serde(default = "two")]
-        major_radius: f64,
-        /// Minor radius `r` (default 1).
-        #[serde(default = "one")]
-        minor_radius: f64,
-    },
-    /// The ellipsoid with semi-axes `(a, b, c)`.
-    Ellipsoid {
-        /// Semi-axes (default `(2, 1, 0.5)`).
-        #[serde(default = "default_axes")]
-        semi_axes: [f64; 3],
-    },
-    /// The cylinder about `e3`.
-    Cylinder {
-        /// Radius (default 1).
-        #[serde(default = "one")]
-        radius: f64,
-    },
-    /// `M = {phi(x) = 0}` from a formula in `x1, x2, x3`.
-    Implicit {
-        /// The formula.
-        phi: String,
-        /// The box `[[lo, hi]; 3]` sampled (then projected onto `M`).
-        sample_box: [[f64; 2]; 3],
-    },
-}
-
-fn one() -> f64 {
-    1.0
-}
-fn two() -> f64 {
-    2.0
-}
-fn default_axes() -> [f64; 3] {
-    [2.0, 1.0, 0.5]
-}
-
-impl SurfaceSpec {
-    /// A short name for reports (`torus(R=2, r=1)`).
-    pub fn label(&self) -> String {
-        match self {
-            Self::Plane => "plane".into(),
-            Self::Sphere { radius } => format!("sphere(R={radius})"),
-            Self::Hyperboloid { waist } => format!("hyperboloid(a={waist})"),
-            Self::Torus {
-                major_radius,
-                minor_radius,
-            } => format!("torus(R={major_radius}, r={minor_radius})"),
-            Self::Ellipsoid {
-                semi_axes: [a, b, c],
-            } => format!("ellipsoid({a}, {b}, {c})"),
-            Self::Cylinder { radius } => format!("cylinder(r={radius})"),
-            Self::Implicit { phi, .. } => format!("implicit({phi})"),
-        }
-    }
-
-    /// The box the contact point is drawn from before projection.
-    pub fn sample_box(&self) -> [[f64; 2]; 3] {
-        match self {
-            Self::Plane => [[-2.0, 2.0], [-2.0, 2.0], [-1.0, 1.0]],
-            Self::Sphere { radius: r } => [[-r, *r], [-r, *r], [-r, *r]],
-            Self::Hyperboloid { waist } => {
-                let w = (waist * waist + 4.0).sqrt();
-                [[-w, w], [-w, w], [-2.0, 2.0]]
-            }
-            Self::Torus {
-                major_radius: big,
-                minor_radius: r,
-            } => {
-                let a = big + r;
-                [[-a, a], [-a, a], [-r, *r]]
-            }
-            Self::Ellipsoid {
-                semi_axes: [a, b, c],
-            } => [[-a, *a], [-b, *b], [-c, *c]],
-            Self::Cylinder { radius: r } => [[-r, *r], [-r, *r], [-2.0, 2.0]],
-            Self::Implicit { sample_box, .. } => *sample_box,
+impl From<SurfaceSpecError> for BuiltinError {
+    fn from(e: SurfaceSpecError) -> Self {
+        match e {
+            SurfaceSpecError::Geometry(e) => Self::Geometry(e),
+            SurfaceSpecError::Phi(e) => Self::Phi(e),
         }
     }
 }
@@ -173,7 +83,7 @@ pub struct BuiltinRequest {
 }
 
 fn default_surface() -> SurfaceSpec {
-    SurfaceSpec::Plane
+    SurfaceSpec::plane()
 }
 
 /// Draws a sample state from a per-sample seed; `None` when projection failed.
@@ -325,34 +235,35 @@ fn build_on<M: Surface + Clone + 'static>(
     })
 }
 
+/// [`build_on`] on the concrete surface inside an `AnySurface`.
+struct BuildOn<'a> {
+    request: &'a BuiltinRequest,
+    label: String,
+    bx: [[f64; 2]; 3],
+}
+
+impl SurfaceVisitor for BuildOn<'_> {
+    type Output = Result<Built, BuiltinError>;
+    fn visit<M: Surface + Clone + 'static>(self, surface: &M) -> Self::Output {
+        build_on(self.request, surface.clone(), self.label, self.bx)
+    }
+}
+
 /// Builds (traces) a built-in system on its surface.
+///
+/// # Errors
+/// [`BuiltinError::Geometry`] / [`BuiltinError::Phi`] for a surface that does not build,
+/// [`BuiltinError::NoSampleBox`] for an implicit surface without `sample_box`, and the
+/// system's own errors.
 pub fn build(request: &BuiltinRequest) -> Result<Built, BuiltinError> {
     let s = &request.surface;
-    let (label, bx) = (s.label(), s.sample_box());
-    match s {
-        SurfaceSpec::Plane => build_on(request, Plane::horizontal(), label, bx),
-        SurfaceSpec::Sphere { radius } => build_on(request, Sphere::centered(*radius)?, label, bx),
-        SurfaceSpec::Hyperboloid { waist } => {
-            build_on(request, Hyperboloid::new(*waist)?, label, bx)
-        }
-        SurfaceSpec::Torus {
-            major_radius,
-            minor_radius,
-        } => build_on(
-            request,
-            Torus::new(*major_radius, *minor_radius)?,
-            label,
-            bx,
-        ),
-        SurfaceSpec::Ellipsoid { semi_axes } => {
-            build_on(request, Ellipsoid::new(*semi_axes)?, label, bx)
-        }
-        SurfaceSpec::Cylinder { radius } => build_on(request, Cylinder::new(*radius)?, label, bx),
-        SurfaceSpec::Implicit { phi, .. } => {
-            let m = FormulaSurface::new(phi).map_err(BuiltinError::Phi)?;
-            build_on(request, m, label, bx)
-        }
-    }
+    let surface = s.build()?;
+    let bx = s.sample_box().ok_or(BuiltinError::NoSampleBox)?;
+    surface.visit(BuildOn {
+        request,
+        label: s.label(),
+        bx,
+    })
 }
 
 /// The default audit set: the knife edge and the rolling disk on the plane, sphere,
@@ -360,8 +271,8 @@ pub fn build(request: &BuiltinRequest) -> Result<Built, BuiltinError> {
 /// radius ratios 2 and 1 (equal radii: not controllable, which the audit must show).
 pub fn default_requests() -> Vec<BuiltinRequest> {
     let surfaces = [
-        SurfaceSpec::Plane,
-        SurfaceSpec::Sphere { radius: 1.0 },
+        SurfaceSpec::plane(),
+        SurfaceSpec::sphere(1.0),
         SurfaceSpec::Hyperboloid { waist: 1.0 },
         SurfaceSpec::Torus {
             major_radius: 2.0,
@@ -384,9 +295,9 @@ pub fn default_requests() -> Vec<BuiltinRequest> {
         }
     }
     for (surface, ball) in [
-        (SurfaceSpec::Plane, 0.5),
-        (SurfaceSpec::Sphere { radius: 1.0 }, 0.5),
-        (SurfaceSpec::Sphere { radius: 1.0 }, 1.0),
+        (SurfaceSpec::plane(), 0.5),
+        (SurfaceSpec::sphere(1.0), 0.5),
+        (SurfaceSpec::sphere(1.0), 1.0),
     ] {
         out.push(BuiltinRequest {
             system: "rolling_sphere".into(),

@@ -149,7 +149,7 @@ fn shards_merged_equal_one_unsharded_run() {
                 minor_radius: 1.0,
             },
         ),
-        ("rolling_disk", SurfaceSpec::Sphere { radius: 1.0 }),
+        ("rolling_disk", SurfaceSpec::sphere(1.0)),
     ] {
         let built = build(&BuiltinRequest {
             system: system.into(),

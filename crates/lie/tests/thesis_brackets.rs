@@ -119,7 +119,7 @@ fn antisymmetry_and_jacobi_on_random_fields() {
 
 #[test]
 fn knife_edge_plane_bracket_3_4() {
-    let (sys, pts) = samples(&request("knife_edge", SurfaceSpec::Plane), 50);
+    let (sys, pts) = samples(&request("knife_edge", SurfaceSpec::plane()), 50);
     let b = bracket_from_text(&sys, "[g1,g2]").expect("bracket");
     // (3.4): [g1, g2] = (-S(e3) gamma, 0), printed simplified.
     assert_eq!(format_field(&b.field), "(gamma2, -gamma1, 0, 0, 0, 0)");
@@ -135,7 +135,7 @@ fn knife_edge_plane_bracket_3_4() {
 #[test]
 fn knife_edge_sphere_bracket_3_5() {
     let radius = 2.0;
-    let (sys, pts) = samples(&request("knife_edge", SurfaceSpec::Sphere { radius }), 50);
+    let (sys, pts) = samples(&request("knife_edge", SurfaceSpec::sphere(radius)), 50);
     let b = bracket_from_text(&sys, "[g1,g2]").expect("bracket");
     println!("3.5 [g1,g2] = {}", format_field_normal(&b.field));
     // In normal form: (1/R)(-S(x) gamma, 0) exactly (the gamma part cancels symbolically).
@@ -186,17 +186,17 @@ fn disk_brackets(surface: SurfaceSpec, big_r: Option<f64>) {
 
 #[test]
 fn rolling_disk_plane_brackets_4_4_1() {
-    disk_brackets(SurfaceSpec::Plane, None);
+    disk_brackets(SurfaceSpec::plane(), None);
 }
 
 #[test]
 fn rolling_disk_sphere_brackets_4_5_1() {
-    disk_brackets(SurfaceSpec::Sphere { radius: 2.0 }, Some(2.0));
+    disk_brackets(SurfaceSpec::sphere(2.0), Some(2.0));
 }
 
 #[test]
 fn disk_plane_printed_forms() {
-    let built = build(&request("rolling_disk", SurfaceSpec::Plane)).expect("builds");
+    let built = build(&request("rolling_disk", SurfaceSpec::plane())).expect("builds");
     let sys = &built.symbolic;
     let text = |t: &str| format_field(&bracket_from_text(sys, t).expect("bracket").field);
     assert_eq!(
@@ -214,8 +214,8 @@ fn disk_plane_printed_forms() {
 fn thesis_rank_claims_at_seeded_samples() {
     let opts = RankOptions::default();
     let cases: Vec<(&str, SurfaceSpec, usize)> = vec![
-        ("knife_edge", SurfaceSpec::Plane, 3),
-        ("knife_edge", SurfaceSpec::Sphere { radius: 1.0 }, 3),
+        ("knife_edge", SurfaceSpec::plane(), 3),
+        ("knife_edge", SurfaceSpec::sphere(1.0), 3),
         ("knife_edge", SurfaceSpec::Hyperboloid { waist: 1.0 }, 3),
         (
             "knife_edge",
@@ -232,8 +232,8 @@ fn thesis_rank_claims_at_seeded_samples() {
             },
             3,
         ),
-        ("rolling_disk", SurfaceSpec::Plane, 5),
-        ("rolling_disk", SurfaceSpec::Sphere { radius: 1.0 }, 5),
+        ("rolling_disk", SurfaceSpec::plane(), 5),
+        ("rolling_disk", SurfaceSpec::sphere(1.0), 5),
         (
             "rolling_disk",
             SurfaceSpec::Torus {
@@ -242,8 +242,8 @@ fn thesis_rank_claims_at_seeded_samples() {
             },
             5,
         ),
-        ("rolling_sphere", SurfaceSpec::Plane, 5),
-        ("rolling_sphere", SurfaceSpec::Sphere { radius: 1.0 }, 5),
+        ("rolling_sphere", SurfaceSpec::plane(), 5),
+        ("rolling_sphere", SurfaceSpec::sphere(1.0), 5),
     ];
     for (system, surface, dim) in cases {
         let req = request(system, surface);
@@ -274,7 +274,7 @@ fn equal_balls_are_not_controllable() {
     // A ball rolling on a fixed ball of the same radius stays the mirror image of the
     // fixed ball in the common tangent plane, so its attitude is a function of the
     // contact point: the distribution is integrable, rank 2 at every sample and depth.
-    let mut req = request("rolling_sphere", SurfaceSpec::Sphere { radius: 1.0 });
+    let mut req = request("rolling_sphere", SurfaceSpec::sphere(1.0));
     req.ball_radius = Some(1.0);
     let (sys, pts) = samples(&req, 20);
     let a = Analysis::lyndon(&sys, 3).expect("compiles");
@@ -286,7 +286,7 @@ fn equal_balls_are_not_controllable() {
 
 #[test]
 fn sussmann_holds_for_the_rolling_disk_at_rest() {
-    for surface in [SurfaceSpec::Plane, SurfaceSpec::Sphere { radius: 2.0 }] {
+    for surface in [SurfaceSpec::plane(), SurfaceSpec::sphere(2.0)] {
         let (sys, pts) = samples(&request("rolling_disk", surface), 16);
         for q in pts {
             let mut q0 = q.clone();
