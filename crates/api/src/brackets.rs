@@ -25,8 +25,18 @@ SPEC.json: a system file {\"name\", \"state\", \"parameters\"?, \"drift\"?, \"co
 \"constraints\"?, \"sample\"?, \"equilibrium\"?, \"depth\"?} or a built-in system request
 {\"system\": \"knife_edge\" | \"knife_edge_sigma\" | \"rolling_disk\" | \"rolling_sphere\" |
 \"rolling_sphere_framed\", \"surface\": {..}, \"disk_radius\"?, \"ball_radius\"?, \"depth\"?}
-(surfaces as for `chaplygin simulate`, and {\"type\": \"implicit\", \"phi\": \"..\",
-\"sample_box\": [[lo, hi], [lo, hi], [lo, hi]]}); see docs/lie.md, \"System files\".
+with the surface schema of `chaplygin simulate` (same fields, same defaults):
+  \"surface\":  {\"type\": \"plane\", \"point\"?: [0, 0, 0], \"normal\"?: [0, 0, 1]}
+            | {\"type\": \"sphere\", \"radius\"?: 1, \"center\"?: [0, 0, 0]}
+            | {\"type\": \"hyperboloid\", \"waist\"?: 1}
+            | {\"type\": \"torus\", \"major_radius\"?: 2, \"minor_radius\"?: 1}   (0 < r < R)
+            | {\"type\": \"ellipsoid\", \"semi_axes\"?: [2, 1, 0.5]}
+            | {\"type\": \"cylinder\", \"radius\"?: 1}
+            | {\"type\": \"implicit\", \"phi\": \"x1^2/4 + x2^2 + x3^2 - 1\",
+               \"sample_box\"?: [[lo, hi], [lo, hi], [lo, hi]]}   (M = {phi = 0})
+            (\"field\"?: v: optional, v when left out; \"sample_box\" is needed here
+            for an implicit surface: sampled points are drawn in it, then projected)
+See docs/lie.md, \"System files\".
 
 brackets: every bracket of the Lyndon basis up to depth K (default: the file's \"depth\",
   else the system's), tagged with its degrees in f and each g_i, printed simplified.

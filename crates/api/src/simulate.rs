@@ -25,14 +25,16 @@ use serde::Serialize;
 pub const FORMAT: &str = "\
 Request (JSON object; unknown fields are refused):
   \"system\":   \"knife_edge\" | \"rolling_disk\" | \"rolling_sphere\"
-  \"surface\":  {\"type\": \"plane\", \"point\"?: [..], \"normal\"?: [..]}
-            | {\"type\": \"sphere\", \"radius\": R, \"center\"?: [..]}
-            | {\"type\": \"hyperboloid\", \"waist\"?: a}          (default a = 1)
-            | {\"type\": \"torus\", \"major_radius\": R, \"minor_radius\": r}   (0 < r < R)
-            | {\"type\": \"ellipsoid\", \"semi_axes\": [a, b, c]}
-            | {\"type\": \"cylinder\", \"radius\": r}
+  \"surface\":  {\"type\": \"plane\", \"point\"?: [0, 0, 0], \"normal\"?: [0, 0, 1]}
+            | {\"type\": \"sphere\", \"radius\"?: 1, \"center\"?: [0, 0, 0]}
+            | {\"type\": \"hyperboloid\", \"waist\"?: 1}
+            | {\"type\": \"torus\", \"major_radius\"?: 2, \"minor_radius\"?: 1}   (0 < r < R)
+            | {\"type\": \"ellipsoid\", \"semi_axes\"?: [2, 1, 0.5]}
+            | {\"type\": \"cylinder\", \"radius\"?: 1}
             | {\"type\": \"implicit\", \"phi\": \"x1^2/4 + x2^2 + x3^2 - 1\",
-               \"sample_box\"?: [[lo, hi], [lo, hi], [lo, hi]]}  (M = {phi = 0})
+               \"sample_box\"?: [[lo, hi], [lo, hi], [lo, hi]]}   (M = {phi = 0})
+            (\"field\"?: v: optional, v when left out; the schema of the system files
+            of `chaplygin brackets`, which need \"sample_box\" for an implicit surface)
   \"disk_radius\": r                                 (rolling_disk only, required)
   \"ball_radius\": r                                 (rolling_sphere only, required)
   \"start\":    knife_edge:     {\"x\": [..], \"heading\": [..]}

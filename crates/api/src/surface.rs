@@ -1,18 +1,21 @@
 //! The `"surface"` object of a request: it selects one of the built-in surfaces, or a
 //! formula, as an [`AnySurface`].
 //!
+//! The schema is geometry's [`SurfaceSpec`], the one shared with the lie crate's system
+//! files: [`from_json`] reads each field itself (so that an error names the field and the
+//! value), takes a missing one from [`defaults`], and builds through
+//! [`SurfaceSpec::build`].
+//!
 //! Besides the built-ins, `{"type": "implicit", "phi": "x1^2/4 + x2^2 + x3^2 - 1"}` is a
 //! surface `M = {phi = 0}` from a formula in `x1, x2, x3`, compiled once by
 //! [`FormulaSurface`] (its `n` and `N` come exactly from jets, like a built-in's).
 
 use crate::error::ApiError;
 use crate::json::{self, quote_vector};
-use chaplygin_geometry::{
-    AnySurface, Cylinder, Ellipsoid, GeometryError, Hyperboloid, Plane, Sphere, Torus,
-};
-use chaplygin_geometry::{FormulaError, FormulaSurface};
+use chaplygin_geometry::spec::defaults;
+use chaplygin_geometry::{AnySurface, FormulaError, GeometryError, SurfaceSpec, SurfaceSpecError};
 use nalgebra::Vector3;
-use serde::Deserialize;
+use serde::{Deserialize, Deserializer};
 use serde_json::Value;
 
 /// The JSON form, with every number kept raw so that errors can name the field.
@@ -26,7 +29,8 @@ enum RawSurface {
         normal: Option<Value>,
     },
     Sphere {
-        radius: Value,
+        #[serde(default, deserialize_with = "present")]
+        radius: Option<Value>,
         #[serde(default)]
         center: Option<Value>,
     },
@@ -35,20 +39,30 @@ enum RawSurface {
         waist: Option<Value>,
     },
     Torus {
-        major_radius: Value,
-        minor_radius: Value,
+        #[serde(default, deserialize_with = "present")]
+        major_radius: Option<Value>,
+        #[serde(default, deserialize_with = "present")]
+        minor_radius: Option<Value>,
     },
     Ellipsoid {
-        semi_axes: Value,
+        #[serde(default, deserialize_with = "present")]
+        semi_axes: Option<Value>,
     },
     Cylinder {
-        radius: Value,
+        #[serde(default, deserialize_with = "present")]
+        radius: Option<Value>,
     },
     Implicit {
         phi: Value,
         #[serde(default)]
         sample_box: Option<Value>,
     },
+}
+
+/// A field that is there, `null` included (so that `null` is refused as a number, as it
+/// was when the field was required); an absent one is `None` by `default`.
+fn present<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Value>, D::Error> {
+    Value::deserialize(d).map(Some)
 }
 
 /// Whether constant controls have a closed-form flow on `surface` (`"method":
@@ -84,49 +98,43 @@ pub fn from_json(value: Value, field: &str) -> Result<AnySurface, ApiError> {
             other => ApiError::invalid(field, other.to_string()),
         }
     };
-    Ok(match raw {
-        RawSurface::Plane { point, normal } => {
-            let point = match point {
-                Some(v) => json::vector3(&v, &at("point"))?,
-                None => Vector3::zeros(),
-            };
-            let normal = match normal {
-                Some(v) => json::vector3(&v, &at("normal"))?,
-                None => Vector3::z(),
-            };
-            AnySurface::Plane(Plane::new(point, normal).map_err(geometry)?)
-        }
-        RawSurface::Sphere { radius, center } => {
-            let radius = json::number(&radius, &at("radius"))?;
-            let center = match center {
-                Some(v) => json::vector3(&v, &at("center"))?,
-                None => Vector3::zeros(),
-            };
-            AnySurface::Sphere(Sphere::new(center, radius).map_err(geometry)?)
-        }
-        RawSurface::Hyperboloid { waist } => {
-            let waist = match waist {
-                Some(v) => json::number(&v, &at("waist"))?,
-                None => 1.0,
-            };
-            AnySurface::Hyperboloid(Hyperboloid::new(waist).map_err(geometry)?)
-        }
+    // A field given is read (its error names it); a missing one is the shared default.
+    let number = |v: Option<Value>, name: &str, default: fn() -> f64| match v {
+        Some(v) => json::number(&v, &at(name)),
+        None => Ok(default()),
+    };
+    let vector = |v: Option<Value>, name: &str, default: fn() -> [f64; 3]| match v {
+        Some(v) => json::vector3(&v, &at(name)).map(|a| [a.x, a.y, a.z]),
+        None => Ok(default()),
+    };
+    // The sample box is checked after the formula compiles (a bad formula is reported
+    // first), so its reading is held until then.
+    let mut held_box = Ok(());
+    let spec = match raw {
+        RawSurface::Plane { point, normal } => SurfaceSpec::Plane {
+            point: vector(point, "point", defaults::plane_point)?,
+            normal: vector(normal, "normal", defaults::plane_normal)?,
+        },
+        RawSurface::Sphere { radius, center } => SurfaceSpec::Sphere {
+            radius: number(radius, "radius", defaults::sphere_radius)?,
+            center: vector(center, "center", defaults::sphere_center)?,
+        },
+        RawSurface::Hyperboloid { waist } => SurfaceSpec::Hyperboloid {
+            waist: number(waist, "waist", defaults::hyperboloid_waist)?,
+        },
         RawSurface::Torus {
             major_radius,
             minor_radius,
-        } => {
-            let major = json::number(&major_radius, &at("major_radius"))?;
-            let minor = json::number(&minor_radius, &at("minor_radius"))?;
-            AnySurface::Torus(Torus::new(major, minor).map_err(geometry)?)
-        }
-        RawSurface::Ellipsoid { semi_axes } => {
-            let a = json::vector3(&semi_axes, &at("semi_axes"))?;
-            AnySurface::Ellipsoid(Ellipsoid::new([a.x, a.y, a.z]).map_err(geometry)?)
-        }
-        RawSurface::Cylinder { radius } => {
-            let radius = json::number(&radius, &at("radius"))?;
-            AnySurface::Cylinder(Cylinder::new(radius).map_err(geometry)?)
-        }
+        } => SurfaceSpec::Torus {
+            major_radius: number(major_radius, "major_radius", defaults::torus_major_radius)?,
+            minor_radius: number(minor_radius, "minor_radius", defaults::torus_minor_radius)?,
+        },
+        RawSurface::Ellipsoid { semi_axes } => SurfaceSpec::Ellipsoid {
+            semi_axes: vector(semi_axes, "semi_axes", defaults::ellipsoid_semi_axes)?,
+        },
+        RawSurface::Cylinder { radius } => SurfaceSpec::Cylinder {
+            radius: number(radius, "radius", defaults::cylinder_radius)?,
+        },
         RawSurface::Implicit { phi, sample_box } => {
             let text = phi.as_str().ok_or_else(|| {
                 ApiError::invalid(
@@ -137,21 +145,36 @@ pub fn from_json(value: Value, field: &str) -> Result<AnySurface, ApiError> {
                     ),
                 )
             })?;
-            let surface = FormulaSurface::new(text).map_err(|e| match e {
-                // "at position P: expected ..., found ..." (P: 0-based character offset).
-                FormulaError::Parse(p) => {
-                    ApiError::invalid(at("phi"), format!("{} in {}", p, json::quote(&phi)))
-                }
-                other => ApiError::invalid(at("phi"), other.to_string()),
-            })?;
-            // Accepted as in the lie crate's system files, where it bounds the audit's
+            // Kept as in the lie crate's system files, where it bounds the audit's
             // samples; simulate and plan have no use for it beyond checking it.
-            if let Some(v) = sample_box {
-                parse_box(&v, &at("sample_box"))?;
+            let sample_box = match sample_box.map(|v| parse_box(&v, &at("sample_box"))) {
+                Some(Ok(b)) => Some(b),
+                Some(Err(e)) => {
+                    held_box = Err(e);
+                    None
+                }
+                None => None,
+            };
+            SurfaceSpec::Implicit {
+                phi: text.to_string(),
+                sample_box,
             }
-            AnySurface::Formula(surface)
         }
-    })
+    };
+    let surface = spec.build().map_err(|e| match e {
+        SurfaceSpecError::Geometry(e) => geometry(e),
+        // "at position P: expected ..., found ..." (P: 0-based character offset).
+        SurfaceSpecError::Phi(FormulaError::Parse(p)) => {
+            let phi = match &spec {
+                SurfaceSpec::Implicit { phi, .. } => Value::from(phi.as_str()),
+                _ => Value::Null,
+            };
+            ApiError::invalid(at("phi"), format!("{} in {}", p, json::quote(&phi)))
+        }
+        SurfaceSpecError::Phi(other) => ApiError::invalid(at("phi"), other.to_string()),
+    })?;
+    held_box?;
+    Ok(surface)
 }
 
 /// `[[lo, hi], [lo, hi], [lo, hi]]`, finite with `lo < hi` on every axis.
