@@ -19,9 +19,11 @@ use crate::state::{
 };
 use crate::surface;
 use chaplygin_geometry::{AnySurface, Surface, SurfaceVisitor};
-use chaplygin_planners::request::{self as planner, ControlValue, PlanResponse, StateSpec};
+use chaplygin_planners::request::{
+    self as planner, ControlValue, PlanResponse, SegmentControls, StateSpec,
+};
 use chaplygin_planners::{
-    GeneralOptions, PlanError, PlanOptions, RulingFamily, Timing, VerifyMode,
+    GeneralOptions, GeodesicError, PlanError, PlanOptions, RulingFamily, Timing, VerifyMode,
 };
 use chaplygin_systems::{
     KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere, SystemError,
@@ -560,46 +562,27 @@ fn abs_integral(w0: f64, u: f64, duration: f64) -> f64 {
 /// The length of the contact point's path: `sum |V| T` (knife edge), `r int |omega_r|`
 /// (disk, its roll rate linear in each segment), `r_s sum |w| T` (ball).
 pub fn path_length(plan: &PlanResponse, endpoints: &Endpoints) -> f64 {
-    let scalar = |controls: &[(&'static str, ControlValue)], name: &str| {
-        controls
-            .iter()
-            .find_map(|(n, v)| match v {
-                ControlValue::Scalar(x) if *n == name => Some(*x),
-                _ => None,
-            })
-            .unwrap_or(0.0)
+    // Each segment starts at the plan's start or at the waypoint before it.
+    let starts = std::iter::once(Some(&plan.start))
+        .chain(plan.waypoints.iter().map(Some))
+        .chain(std::iter::repeat(None));
+    let length = |(s, q): (&planner::ResponseSegment, Option<&StateSpec>)| match (s.controls, q) {
+        (SegmentControls::KnifeEdge { speed, .. }, _) => speed.abs() * s.duration,
+        (SegmentControls::RollingSphere { rate, .. }, _) => rate.abs() * s.duration,
+        (
+            SegmentControls::RollingDisk { roll_accel, .. },
+            Some(StateSpec::RollingDisk { roll_rate, .. }),
+        ) => abs_integral(*roll_rate, roll_accel, s.duration),
+        // The planners give every disk segment a disk state to start from; without one
+        // the length is unknown (and the response refused as non-finite).
+        (SegmentControls::RollingDisk { .. }, _) => f64::NAN,
     };
-    match endpoints {
-        Endpoints::KnifeEdge { .. } => plan
-            .segments
-            .iter()
-            .map(|s| scalar(&s.controls, "speed").abs() * s.duration)
-            .sum(),
-        Endpoints::RollingSphere { ball_radius, .. } => {
-            ball_radius
-                * plan
-                    .segments
-                    .iter()
-                    .map(|s| scalar(&s.controls, "rate").abs() * s.duration)
-                    .sum::<f64>()
-        }
-        Endpoints::RollingDisk { disk_radius, .. } => {
-            let roll_rate = |s: &StateSpec| match s {
-                StateSpec::RollingDisk { roll_rate, .. } => *roll_rate,
-                _ => 0.0,
-            };
-            let starts = std::iter::once(&plan.start).chain(&plan.waypoints);
-            disk_radius
-                * plan
-                    .segments
-                    .iter()
-                    .zip(starts)
-                    .map(|(s, q)| {
-                        abs_integral(roll_rate(q), scalar(&s.controls, "roll_accel"), s.duration)
-                    })
-                    .sum::<f64>()
-        }
-    }
+    let scale = match endpoints {
+        Endpoints::KnifeEdge { .. } => 1.0,
+        Endpoints::RollingDisk { disk_radius, .. } => *disk_radius,
+        Endpoints::RollingSphere { ball_radius, .. } => *ball_radius,
+    };
+    scale * plan.segments.iter().zip(starts).map(length).sum::<f64>()
 }
 
 /// The plan and, for the knife edge on the torus and the hyperboloid (where both the
@@ -770,15 +753,29 @@ pub fn plan_error(error: PlanError, request: &Request) -> ApiError {
             ApiError::invalid("request", format!("the planner stopped: {e}"))
         }
         PlanError::Verification(e) => ApiError::Integration(e),
-        e @ PlanError::Geodesic(_) => ApiError::invalid(
-            "goal.x",
-            format!("{e} (the geodesic planner shoots from start.x; see docs/planners.md)"),
-        ),
+        PlanError::Geodesic(e) => geodesic_error(e),
         e @ PlanError::WrongSystemState { .. } => ApiError::invalid("system", e.to_string()),
         e @ PlanError::BallNotConverged { .. } => ApiError::invalid("goal", e.to_string()),
         // Variants the planners may add later: the message still names the numbers.
-        #[allow(unreachable_patterns)]
         other => ApiError::invalid("request", other.to_string()),
+    }
+}
+
+/// A geodesic solver's error, against the field it concerns: an endpoint off the surface
+/// names that endpoint's `x`; a solve that did not converge names `goal.x` (the solver
+/// shoots from `start.x`).
+fn geodesic_error(error: GeodesicError) -> ApiError {
+    match error {
+        GeodesicError::OffSurface { which, .. } => {
+            ApiError::invalid(format!("{which}.x"), error.to_string())
+        }
+        GeodesicError::Integration(e) => ApiError::Integration(e),
+        e @ GeodesicError::NotConverged { .. } => ApiError::invalid(
+            "goal.x",
+            format!("{e} (the geodesic planner shoots from start.x; see docs/planners.md)"),
+        ),
+        // The solver's own options are not part of a request.
+        other => ApiError::invalid("request", format!("the geodesic planner failed: {other}")),
     }
 }
 
@@ -794,14 +791,15 @@ pub enum StateOut {
     RollingSphere(RollingSphereJson),
 }
 
-/// The controls of one segment: names and values in the order of `simulate`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ControlsOut(pub Vec<(&'static str, ControlValue)>);
+/// The controls of one segment, written with the names and in the order of `simulate`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlsOut(pub SegmentControls);
 
 impl Serialize for ControlsOut {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut map = serializer.serialize_map(Some(self.0.len()))?;
-        for (name, value) in &self.0 {
+        let named = self.0.named();
+        let mut map = serializer.serialize_map(Some(named.len()))?;
+        for (name, value) in &named {
             match value {
                 ControlValue::Scalar(v) => map.serialize_entry(name, v)?,
                 ControlValue::Vector(v) => map.serialize_entry(name, v)?,
@@ -961,17 +959,15 @@ pub fn response(
             } else {
                 waypoints.get(i - 1)
             };
-            let controls = s
-                .controls
-                .iter()
-                .map(|&(name, value)| match value {
-                    ControlValue::Vector(v) if name == "axis" && v == [0.0; 3] => (
-                        name,
-                        ControlValue::Vector(at_start.and_then(frame_gamma).unwrap_or(v)),
-                    ),
-                    other => (name, other),
-                })
-                .collect();
+            let controls = match s.controls {
+                SegmentControls::RollingSphere { axis, rate } if axis == [0.0; 3] => {
+                    SegmentControls::RollingSphere {
+                        axis: at_start.and_then(frame_gamma).unwrap_or(axis),
+                        rate,
+                    }
+                }
+                other => other,
+            };
             SegmentOut {
                 duration: s.duration,
                 controls: ControlsOut(controls),
@@ -1067,7 +1063,7 @@ fn non_finite_path(out: &PlanOut) -> Option<String> {
     fn segment(i: usize, s: &SegmentOut) -> Option<String> {
         let field = |name: &str| format!("segments[{i}].{name}");
         number(s.duration, || field("duration")).or_else(|| {
-            s.controls.0.iter().find_map(|(name, value)| {
+            s.controls.0.named().iter().find_map(|(name, value)| {
                 let path = || field(&format!("controls.{name}"));
                 match value {
                     ControlValue::Scalar(v) => number(*v, path),
@@ -1171,6 +1167,24 @@ pub fn replay_request(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn geodesic_errors_name_their_field() {
+        let off = GeodesicError::OffSurface {
+            which: "start",
+            residual: 1e-3,
+        };
+        assert_eq!(geodesic_error(off).field(), Some("start.x"));
+        let stuck = GeodesicError::NotConverged {
+            best_residual: 1.0,
+            tolerance: 1e-12,
+            starts: 8,
+            iterations: 40,
+        };
+        let e = geodesic_error(stuck);
+        assert_eq!(e.field(), Some("goal.x"));
+        assert!(e.to_string().contains("shoots from start.x"), "{e}");
+    }
     use serde_json::json;
 
     fn knife_request(extra: Value) -> Value {
@@ -1260,14 +1274,14 @@ mod tests {
         };
         PlanOut {
             segments: vec![
-                segment(vec![
-                    ("speed", ControlValue::Scalar(1.0)),
-                    ("turn_rate", ControlValue::Scalar(0.5)),
-                ]),
-                segment(vec![
-                    ("axis", ControlValue::Vector([1.0, 0.0, 0.0])),
-                    ("rate", ControlValue::Scalar(2.0)),
-                ]),
+                segment(SegmentControls::KnifeEdge {
+                    speed: 1.0,
+                    turn_rate: 0.5,
+                }),
+                segment(SegmentControls::RollingSphere {
+                    axis: [1.0, 0.0, 0.0],
+                    rate: 2.0,
+                }),
             ],
             waypoints: vec![disk, ball],
             final_state: knife,
@@ -1327,11 +1341,6 @@ mod tests {
     fn finite_names_the_path_of_a_non_finite_value() {
         let plan = finite_plan();
         assert!(finite(&plan).is_ok());
-        let scalar = |value: &mut ControlValue, v| {
-            if let ControlValue::Scalar(s) = value {
-                *s = v;
-            }
-        };
         type Edit = Box<dyn Fn(&mut PlanOut)>;
         let cases: Vec<(&str, Edit)> = vec![
             (
@@ -1340,17 +1349,33 @@ mod tests {
             ),
             (
                 "segments[0].controls.turn_rate",
-                Box::new(move |p| scalar(&mut p.segments[0].controls.0[1].1, f64::NAN)),
+                Box::new(|p| {
+                    if let SegmentControls::KnifeEdge { turn_rate, .. } =
+                        &mut p.segments[0].controls.0
+                    {
+                        *turn_rate = f64::NAN;
+                    }
+                }),
             ),
             (
                 "segments[1].controls.axis[2]",
                 Box::new(|p| {
-                    p.segments[1].controls.0[0].1 = ControlValue::Vector([0.0, 1.0, f64::INFINITY])
+                    if let SegmentControls::RollingSphere { axis, .. } =
+                        &mut p.segments[1].controls.0
+                    {
+                        *axis = [0.0, 1.0, f64::INFINITY];
+                    }
                 }),
             ),
             (
                 "segments[1].controls.rate",
-                Box::new(move |p| scalar(&mut p.segments[1].controls.0[1].1, f64::NEG_INFINITY)),
+                Box::new(|p| {
+                    if let SegmentControls::RollingSphere { rate, .. } =
+                        &mut p.segments[1].controls.0
+                    {
+                        *rate = f64::NEG_INFINITY;
+                    }
+                }),
             ),
             (
                 "waypoints[0].steer_rate",
@@ -1451,10 +1476,10 @@ mod tests {
 
     #[test]
     fn controls_keep_their_order() {
-        let c = ControlsOut(vec![
-            ("speed", ControlValue::Scalar(1.5)),
-            ("turn_rate", ControlValue::Scalar(0.0)),
-        ]);
+        let c = ControlsOut(SegmentControls::KnifeEdge {
+            speed: 1.5,
+            turn_rate: 0.0,
+        });
         assert_eq!(
             serde_json::to_string(&c).ok().as_deref(),
             Some(r#"{"speed":1.5,"turn_rate":0.0}"#)

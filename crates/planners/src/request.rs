@@ -85,13 +85,64 @@ pub enum ControlValue {
     Vector([f64; 3]),
 }
 
+/// The constant controls of one segment, typed per system (the fields of
+/// `chaplygin simulate`'s `"controls"`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SegmentControls {
+    /// `{"speed", "turn_rate"}`.
+    KnifeEdge {
+        /// `V`.
+        speed: f64,
+        /// `omega`.
+        turn_rate: f64,
+    },
+    /// `{"roll_accel", "steer_accel"}`.
+    RollingDisk {
+        /// `u1`.
+        roll_accel: f64,
+        /// `u2`.
+        steer_accel: f64,
+    },
+    /// `{"axis", "rate"}`: a unit tangent axis at the segment's start and the rate about it
+    /// (`[0, 0, 0]` and 0 for a null roll).
+    RollingSphere {
+        /// The axis.
+        axis: [f64; 3],
+        /// The rate.
+        rate: f64,
+    },
+}
+
+impl SegmentControls {
+    /// Each control's name and value, in the order of `chaplygin simulate`.
+    pub fn named(&self) -> [(&'static str, ControlValue); 2] {
+        match *self {
+            Self::KnifeEdge { speed, turn_rate } => [
+                ("speed", ControlValue::Scalar(speed)),
+                ("turn_rate", ControlValue::Scalar(turn_rate)),
+            ],
+            Self::RollingDisk {
+                roll_accel,
+                steer_accel,
+            } => [
+                ("roll_accel", ControlValue::Scalar(roll_accel)),
+                ("steer_accel", ControlValue::Scalar(steer_accel)),
+            ],
+            Self::RollingSphere { axis, rate } => [
+                ("axis", ControlValue::Vector(axis)),
+                ("rate", ControlValue::Scalar(rate)),
+            ],
+        }
+    }
+}
+
 /// One response segment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ResponseSegment {
     /// `"duration"`.
     pub duration: f64,
-    /// `"controls"`: name and value, with the names of `chaplygin simulate`.
-    pub controls: Vec<(&'static str, ControlValue)>,
+    /// `"controls"`.
+    pub controls: SegmentControls,
     /// `"label"`.
     pub label: String,
 }
@@ -228,7 +279,7 @@ fn ball_out(s: &RollingSphereState) -> StateSpec {
 fn respond<S, C>(
     plan: &Plan<S, C>,
     state: fn(&S) -> StateSpec,
-    controls: fn(&C) -> Vec<(&'static str, ControlValue)>,
+    controls: fn(&C) -> SegmentControls,
 ) -> PlanResponse {
     let segment = |s: &PlanSegment<C>| ResponseSegment {
         duration: s.duration,
@@ -250,7 +301,7 @@ fn respond<S, C>(
 /// Plans the request: the library side of `chaplygin plan`.
 ///
 /// ```
-/// use chaplygin_planners::request::{plan, PlanRequest, StateSpec, SystemSpec};
+/// use chaplygin_planners::request::{plan, PlanRequest, SegmentControls, StateSpec, SystemSpec};
 /// use chaplygin_planners::{PlanOptions, Timing};
 /// use chaplygin_geometry::{AnySurface, Plane};
 /// let response = plan(&PlanRequest {
@@ -262,7 +313,7 @@ fn respond<S, C>(
 ///     options: PlanOptions::default(),
 /// }).unwrap();
 /// assert_eq!(response.segments.len(), 3);
-/// assert_eq!(response.segments[0].controls[1].0, "turn_rate");
+/// assert!(matches!(response.segments[0].controls, SegmentControls::KnifeEdge { speed, .. } if speed == 0.0));
 /// assert!(response.error.unwrap().position < 1e-12);
 /// ```
 pub fn plan(request: &PlanRequest) -> Result<PlanResponse, PlanError> {
@@ -271,21 +322,17 @@ pub fn plan(request: &PlanRequest) -> Result<PlanResponse, PlanError> {
         SystemSpec::KnifeEdge => {
             let (s, g) = (knife(&request.start)?, knife(&request.goal)?);
             let p = plan_knife_edge(surface, &s, &g, timing, options)?;
-            Ok(respond(&p, knife_out, |c| {
-                vec![
-                    ("speed", ControlValue::Scalar(c.speed)),
-                    ("turn_rate", ControlValue::Scalar(c.turn_rate)),
-                ]
+            Ok(respond(&p, knife_out, |c| SegmentControls::KnifeEdge {
+                speed: c.speed,
+                turn_rate: c.turn_rate,
             }))
         }
         SystemSpec::RollingDisk { disk_radius } => {
             let (s, g) = (disk(&request.start)?, disk(&request.goal)?);
             let p = plan_rolling_disk(surface, disk_radius, &s, &g, timing, options)?;
-            Ok(respond(&p, disk_out, |c| {
-                vec![
-                    ("roll_accel", ControlValue::Scalar(c.roll_accel)),
-                    ("steer_accel", ControlValue::Scalar(c.steer_accel)),
-                ]
+            Ok(respond(&p, disk_out, |c| SegmentControls::RollingDisk {
+                roll_accel: c.roll_accel,
+                steer_accel: c.steer_accel,
             }))
         }
         SystemSpec::RollingSphere { ball_radius } => {
@@ -294,11 +341,9 @@ pub fn plan(request: &PlanRequest) -> Result<PlanResponse, PlanError> {
                 ball(surface, &request.goal)?,
             );
             let p = plan_rolling_sphere(surface, ball_radius, &s, &g, timing, options)?;
-            Ok(respond(&p, ball_out, |c| {
-                vec![
-                    ("axis", ControlValue::Vector(arr(&c.axis))),
-                    ("rate", ControlValue::Scalar(c.rate)),
-                ]
+            Ok(respond(&p, ball_out, |c| SegmentControls::RollingSphere {
+                axis: arr(&c.axis),
+                rate: c.rate,
             }))
         }
     }
@@ -341,10 +386,10 @@ pub fn plan_on_surface<M: Surface + Clone>(
             let (s, g) = (knife(start)?, knife(goal)?);
             let p = crate::general::knife_edge(surface, &s, &g, timing, options, general)?;
             Ok(respond(&p.plan, knife_out, |c| {
-                vec![
-                    ("speed", ControlValue::Scalar(c.speed)),
-                    ("turn_rate", ControlValue::Scalar(c.turn_rate)),
-                ]
+                SegmentControls::KnifeEdge {
+                    speed: c.speed,
+                    turn_rate: c.turn_rate,
+                }
             }))
         }
         SystemSpec::RollingDisk { disk_radius } => {
@@ -359,10 +404,10 @@ pub fn plan_on_surface<M: Surface + Clone>(
                 general,
             )?;
             Ok(respond(&p.plan, disk_out, |c| {
-                vec![
-                    ("roll_accel", ControlValue::Scalar(c.roll_accel)),
-                    ("steer_accel", ControlValue::Scalar(c.steer_accel)),
-                ]
+                SegmentControls::RollingDisk {
+                    roll_accel: c.roll_accel,
+                    steer_accel: c.steer_accel,
+                }
             }))
         }
         SystemSpec::RollingSphere { ball_radius } => {
@@ -396,10 +441,10 @@ pub fn plan_on_surface<M: Surface + Clone>(
                 general,
             )?;
             Ok(respond(&p.plan, ball_out, |c| {
-                vec![
-                    ("axis", ControlValue::Vector(arr(&c.axis))),
-                    ("rate", ControlValue::Scalar(c.rate)),
-                ]
+                SegmentControls::RollingSphere {
+                    axis: arr(&c.axis),
+                    rate: c.rate,
+                }
             }))
         }
     }

@@ -5,7 +5,7 @@
 use chaplygin_geometry::{AnySurface, Plane, Sphere, Torus};
 use chaplygin_integrator::{Segment, simulate};
 use chaplygin_planners::request::{
-    ControlValue, PlanRequest, PlanResponse, StateSpec, SystemSpec, plan,
+    PlanRequest, PlanResponse, SegmentControls, StateSpec, SystemSpec, plan,
 };
 use chaplygin_planners::{PlanError, PlanOptions, RulingFamily, Timing, default_integrator};
 use chaplygin_systems::{KnifeEdge, RollingDisk, RollingSphere, RollingSphereState};
@@ -14,10 +14,15 @@ use nalgebra::{SVector, Vector2, Vector3};
 /// Integration tolerance of DOP853 at 1e-13 over the plans below: < 1e-10.
 const TOL: f64 = 1e-9;
 
-fn scalar(controls: &[(&'static str, ControlValue)], name: &str) -> f64 {
-    match controls.iter().find(|(n, _)| *n == name).unwrap().1 {
-        ControlValue::Scalar(v) => v,
-        ControlValue::Vector(_) => panic!("{name} is a vector"),
+/// The two scalar controls of a knife-edge or disk segment, in the order of `simulate`.
+fn pair(controls: &SegmentControls) -> Vector2<f64> {
+    match *controls {
+        SegmentControls::KnifeEdge { speed, turn_rate } => Vector2::new(speed, turn_rate),
+        SegmentControls::RollingDisk {
+            roll_accel,
+            steer_accel,
+        } => Vector2::new(roll_accel, steer_accel),
+        SegmentControls::RollingSphere { .. } => panic!("a ball segment"),
     }
 }
 
@@ -53,10 +58,7 @@ fn knife_edge_torus_response_feeds_simulate() {
         .iter()
         .map(|s| Segment {
             duration: s.duration,
-            controls: Vector2::new(
-                scalar(&s.controls, "speed"),
-                scalar(&s.controls, "turn_rate"),
-            ),
+            controls: pair(&s.controls),
         })
         .collect();
     let q0 = SVector::<f64, 6>::from([5.5, 0.0, 0.0, 0.0, 1.0, 0.0]);
@@ -99,10 +101,7 @@ fn disk_response_feeds_simulate() {
         .iter()
         .map(|s| Segment {
             duration: s.duration,
-            controls: Vector2::new(
-                scalar(&s.controls, "roll_accel"),
-                scalar(&s.controls, "steer_accel"),
-            ),
+            controls: pair(&s.controls),
         })
         .collect();
     let q0 = SVector::<f64, 8>::from([0.0, 0.0, 3.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
@@ -159,10 +158,9 @@ fn ball_response_axis_rate_feeds_simulate() {
     )
     .to_vector();
     for seg in &r.segments {
-        let ControlValue::Vector(axis) = seg.controls[0].1 else {
-            panic!()
+        let SegmentControls::RollingSphere { axis, rate } = seg.controls else {
+            panic!("not a ball segment")
         };
-        let rate = scalar(&seg.controls, "rate");
         let st = RollingSphereState::from_vector(&q);
         let axis = Vector3::from(axis);
         let u = Vector2::new(axis.dot(&st.gamma), axis.dot(&st.sigma)) * rate;

@@ -577,7 +577,7 @@ pub fn planners(data: &[u8]) -> Result<(), Violation> {
         Ok(response) => {
             for seg in &response.segments {
                 let finite = seg.duration.is_finite()
-                    && seg.controls.iter().all(|(_, c)| match c {
+                    && seg.controls.named().iter().all(|(_, c)| match c {
                         chaplygin_planners::request::ControlValue::Scalar(v) => v.is_finite(),
                         chaplygin_planners::request::ControlValue::Vector(v) => {
                             v.iter().all(|x| x.is_finite())

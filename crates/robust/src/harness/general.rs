@@ -551,7 +551,7 @@ fn check_plan(
     let mut sum = 0.0;
     for seg in &response.segments {
         let finite = seg.duration.is_finite()
-            && seg.controls.iter().all(|(_, c)| match c {
+            && seg.controls.named().iter().all(|(_, c)| match c {
                 ControlValue::Scalar(v) => v.is_finite(),
                 ControlValue::Vector(v) => v.iter().all(|x| x.is_finite()),
             });
