@@ -27,7 +27,7 @@ error naming the field and the value), 2 for a bad command line.";
 
 /// chaplygin: nonholonomic systems (knife edge, rolling disk, rolling sphere) on surfaces.
 #[derive(Debug, Parser)]
-#[command(name = "chaplygin", version, after_help = EXAMPLES)]
+#[command(name = "chaplygin", bin_name = "chaplygin", version, after_help = EXAMPLES)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -275,5 +275,15 @@ fn main() -> ExitCode {
             eprintln!("error: {line}");
             ExitCode::from(e.exit_code())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_definition_is_consistent() {
+        Cli::command().debug_assert();
     }
 }
