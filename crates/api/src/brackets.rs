@@ -6,7 +6,7 @@
 //! `SPEC.json` is a system file or a built-in system request, read by
 //! [`chaplygin_lie::spec::load_str`] (docs/lie.md, "System files"); the analysis is
 //! [`Analysis::lyndon`] with [`Analysis::rank_at`] and [`sussmann`]. `cargo xtask
-//! brackets` / `cargo xtask stlc` call [`run`] too.
+//! brackets` / `cargo xtask stlc` call [`brackets`] and [`stlc`] too.
 
 use crate::error::ApiError;
 use chaplygin_lie::analysis::{Analysis, RankReport};

@@ -309,7 +309,7 @@ impl Request {
     }
 
     /// Parses and validates a request from a JSON value (everything but the check
-    /// against `Q`, which [`run_request`] does).
+    /// against `Q`, which [`run`] does).
     pub fn from_value(value: Value) -> Result<Self, ApiError> {
         if !value.is_object() {
             return Err(ApiError::invalid(
@@ -934,7 +934,7 @@ fn frame_gamma(s: &StateOut) -> Option<[f64; 3]> {
 /// Builds the response. A null roll of the ball has no axis (`[0, 0, 0]`, rate 0),
 /// which `simulate` would refuse; it is given the frame's `gamma` at the segment's
 /// start (any unit tangent does: the rate is 0).
-/// `used` and `compared` are what [`plan_and_compare`] did.
+/// `used` and `compared` say which planner made the plan and what the other one gave.
 pub fn response(
     plan: &PlanResponse,
     request: &Request,

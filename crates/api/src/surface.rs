@@ -8,7 +8,7 @@
 //!
 //! Besides the built-ins, `{"type": "implicit", "phi": "x1^2/4 + x2^2 + x3^2 - 1"}` is a
 //! surface `M = {phi = 0}` from a formula in `x1, x2, x3`, compiled once by
-//! [`FormulaSurface`] (its `n` and `N` come exactly from jets, like a built-in's).
+//! [`FormulaSurface`](chaplygin_geometry::FormulaSurface) (its `n` and `N` come exactly from jets, like a built-in's).
 
 use crate::error::ApiError;
 use crate::json::{self, quote_vector};
