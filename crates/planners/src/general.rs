@@ -17,6 +17,7 @@ use crate::common::{prepare, turn_angle};
 use crate::error::PlanError;
 use crate::geodesic::{Geodesic, GeodesicOptions, geodesic_flow, solve_geodesic};
 use crate::knife_edge::heading_error;
+use crate::lm::{self, LmOptions, Stop};
 use crate::plan::{
     BallControls, Builder, DiskControls, FlagKind, KnifeEdgeControls, KnifeEdgePlan, Plan,
     PlanInfo, PlanOptions, TerminalError, Verification, VerifiedBy, VerifyMode, default_integrator,
@@ -28,7 +29,7 @@ use chaplygin_integrator::{IntegratorConfig, Segment, simulate, simulate_rolling
 use chaplygin_systems::{
     KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere, RollingSphereState,
 };
-use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, SVector, Vector2, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, SVector, Vector2, Vector3};
 
 /// Options of the planners on any surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -533,8 +534,7 @@ fn ball_error<M: Surface>(
     ((end.x - goal_x).norm() / radius).max(att)
 }
 
-/// Levenberg-Marquardt (minimum-norm steps, forward-difference Jacobian on the model)
-/// on the rates of the segments with positive duration.
+/// The ball's rate solve: the model, the ends and the limits of [`RateSolve::run`].
 struct RateSolve<'a, 'm, M> {
     model: &'a BallModel<'m, M>,
     start: Node,
@@ -558,117 +558,123 @@ impl<M: Surface> RateSolve<'_, '_, M> {
         })
     }
 
-    /// Returns the converged rates (or the best residual) and the iterations used.
-    fn run(&self, mut rates: Vec<Vector2<f64>>) -> (Solved, usize) {
-        let surface = self.model.surface;
-        let radius = self.model.radius;
+    /// The residual (for the solver) and the error `max(|x - x^f| / r_s, |log(R^T
+    /// R^f)|)` (for the tolerance) at the end of `nodes`.
+    fn residual_of(&self, nodes: &[Node]) -> Result<(SVector<f64, 5>, f64), PlanError> {
+        let (surface, radius) = (self.model.surface, self.model.radius);
+        let end = Self::end(nodes)?;
+        Ok((
+            ball_residual(
+                surface,
+                radius,
+                end,
+                &self.goal_x,
+                &self.goal_r,
+                &self.basis,
+            ),
+            ball_error(surface, radius, end, &self.goal_x, &self.goal_r),
+        ))
+    }
+
+    /// Levenberg-Marquardt (`crate::lm`) on the rates of the segments with positive
+    /// duration: the converged rates (or the best error) and the iterations used.
+    fn run(&self, rates: Vec<Vector2<f64>>) -> (Solved, usize) {
         let active: Vec<usize> = (0..rates.len())
             .filter(|&k| self.model.durations.get(k).is_some_and(|t| *t > 0.0))
             .collect();
-        let Ok(mut nodes) = self.nodes(&rates) else {
+        let p0 = DVector::from_iterator(
+            2 * active.len(),
+            active
+                .iter()
+                .filter_map(|&k| rates.get(k))
+                .flat_map(|v| [v.x, v.y]),
+        );
+        let problem = RateProblem {
+            solve: self,
+            template: rates,
+            active,
+        };
+        let options = LmOptions::with_max_iterations(self.max_iterations);
+        let Some(report) = lm::minimize(&problem, p0, &options) else {
             return (Err(f64::INFINITY), 0);
         };
-        let residual_of = |nodes: &[Node]| -> Result<(SVector<f64, 5>, f64), PlanError> {
-            let end = Self::end(nodes)?;
-            Ok((
-                ball_residual(
-                    surface,
-                    radius,
-                    end,
-                    &self.goal_x,
-                    &self.goal_r,
-                    &self.basis,
-                ),
-                ball_error(surface, radius, end, &self.goal_x, &self.goal_r),
-            ))
-        };
-        let Ok((mut r, mut err)) = residual_of(&nodes) else {
-            return (Err(f64::INFINITY), 0);
-        };
-        let mut lambda = 1e-4;
-        let mut iterations = 0;
-        while iterations < self.max_iterations {
-            if err <= self.tolerance {
-                return (Ok((rates, err)), iterations);
-            }
-            iterations += 1;
-            // Forward differences: a change in segment k only moves nodes k+1.. .
-            let mut jac = DMatrix::<f64>::zeros(5, 2 * active.len());
-            let mut scratch = nodes.clone();
-            let mut failed = false;
-            for (col, &k) in active.iter().enumerate() {
-                for c in 0..2 {
-                    let mut trial = rates.clone();
-                    let Some(v) = trial.get_mut(k) else { continue };
-                    // ~sqrt(eps) relative, against model noise ~1e-13.
-                    let h = 1e-7 * v[c].abs().max(1.0);
-                    v[c] += h;
-                    for (s, n) in scratch.iter_mut().zip(&nodes).take(k + 1) {
-                        *s = *n;
-                    }
-                    let column = self
-                        .model
-                        .rollout(&trial, k, &mut scratch)
-                        .and_then(|()| residual_of(&scratch));
-                    match column {
-                        Ok((rk, _)) => {
-                            let d = (rk - r) / h;
-                            jac.column_mut(2 * col + c).copy_from(&d);
-                        }
-                        Err(_) => failed = true,
-                    }
-                }
-            }
-            if failed {
-                break;
-            }
-            let jjt: SMatrix<f64, 5, 5> =
-                SMatrix::from_iterator((&jac * jac.transpose()).iter().copied());
-            let scale = jjt.trace() / 5.0;
-            let mut accepted = false;
-            while lambda <= 1e10 {
-                let system = jjt + SMatrix::<f64, 5, 5>::identity() * (lambda * scale.max(1e-300));
-                let Some(y) = system.lu().solve(&-r) else {
-                    lambda *= 4.0;
-                    continue;
-                };
-                let step: DVector<f64> = jac.transpose() * DVector::from_column_slice(y.as_slice());
-                let mut trial = rates.clone();
-                for (pair, &k) in step.as_slice().chunks_exact(2).zip(&active) {
-                    if let (Some(v), &[d0, d1]) = (trial.get_mut(k), pair) {
-                        v[0] += d0;
-                        v[1] += d1;
-                    }
-                }
-                let outcome = self
-                    .nodes(&trial)
-                    .and_then(|n| residual_of(&n).map(|r| (n, r)));
-                match outcome {
-                    Ok((n, (r_new, e_new))) if r_new.norm() < r.norm() => {
-                        rates = trial;
-                        nodes = n;
-                        r = r_new;
-                        err = e_new;
-                        lambda = (lambda / 5.0).max(1e-12);
-                        accepted = true;
-                        break;
-                    }
-                    _ => lambda *= 4.0,
-                }
-            }
-            if !accepted {
-                break;
-            }
-        }
-        if err <= self.tolerance {
-            (Ok((rates, err)), iterations)
+        let (_, err) = report.eval;
+        if report.stop == Stop::Converged {
+            (Ok((problem.rates(&report.p), err)), report.iterations)
         } else {
-            (Err(err), iterations)
+            (Err(err), report.iterations)
         }
     }
 }
 
-/// Converged rates and residual, or the best residual.
+/// The rate solve as an [`lm::Problem`]: `p` holds the rates of the `active` segments
+/// (the others keep those of `template`); the Jacobian is by forward differences on the
+/// model (`h = 1e-7 max(1, |p_i|)`, a change of roll `k` re-integrates rolls `k..` only).
+struct RateProblem<'s, 'a, 'm, M> {
+    solve: &'s RateSolve<'a, 'm, M>,
+    template: Vec<Vector2<f64>>,
+    active: Vec<usize>,
+}
+
+impl<M: Surface> RateProblem<'_, '_, '_, M> {
+    fn rates(&self, p: &DVector<f64>) -> Vec<Vector2<f64>> {
+        let mut rates = self.template.clone();
+        for (pair, &k) in p.as_slice().chunks_exact(2).zip(&self.active) {
+            if let (Some(v), &[a, b]) = (rates.get_mut(k), pair) {
+                *v = Vector2::new(a, b);
+            }
+        }
+        rates
+    }
+}
+
+impl<M: Surface> lm::Problem for RateProblem<'_, '_, '_, M> {
+    /// The model's nodes and the error at their end.
+    type Eval = (Vec<Node>, f64);
+
+    fn evaluate(&self, p: &DVector<f64>) -> Option<(DVector<f64>, Self::Eval)> {
+        let nodes = self.solve.nodes(&self.rates(p)).ok()?;
+        let (r, err) = self.solve.residual_of(&nodes).ok()?;
+        Some((DVector::from_column_slice(r.as_slice()), (nodes, err)))
+    }
+
+    fn jacobian(
+        &self,
+        p: &DVector<f64>,
+        r: &DVector<f64>,
+        (nodes, _): &Self::Eval,
+    ) -> Option<DMatrix<f64>> {
+        let rates = self.rates(p);
+        let mut jac = DMatrix::<f64>::zeros(5, 2 * self.active.len());
+        let mut scratch = nodes.clone();
+        for (col, &k) in self.active.iter().enumerate() {
+            for c in 0..2 {
+                let mut trial = rates.clone();
+                let Some(v) = trial.get_mut(k) else { continue };
+                // ~sqrt(eps) relative, against model noise ~1e-13.
+                let h = 1e-7 * v[c].abs().max(1.0);
+                v[c] += h;
+                for (s, n) in scratch.iter_mut().zip(nodes).take(k + 1) {
+                    *s = *n;
+                }
+                let (rk, _) = self
+                    .solve
+                    .model
+                    .rollout(&trial, k, &mut scratch)
+                    .and_then(|()| self.solve.residual_of(&scratch))
+                    .ok()?;
+                let d = (DVector::from_column_slice(rk.as_slice()) - r) / h;
+                jac.column_mut(2 * col + c).copy_from(&d);
+            }
+        }
+        Some(jac)
+    }
+
+    fn converged(&self, _: &DVector<f64>, (_, err): &Self::Eval) -> bool {
+        *err <= self.solve.tolerance
+    }
+}
+
 type Solved = Result<(Vec<Vector2<f64>>, f64), f64>;
 /// Rolls as (rates, label).
 type Rolls = Vec<(Vector2<f64>, &'static str)>;

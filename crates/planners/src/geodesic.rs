@@ -30,12 +30,13 @@
 //! its basin; the solver does not prove global minimality (on a torus, say, it could
 //! in principle miss a shorter geodesic no fan ray came near).
 
+use crate::lm::{self, LmOptions, Stop};
 use chaplygin_geometry::Surface;
 use chaplygin_geometry::surface::{relative_distance, scale_at};
 use chaplygin_integrator::IntegratorError;
 use chaplygin_integrator::ode::{AdaptiveOptions, AdaptiveScheme, AdaptiveSolver, solve_adaptive};
 use chaplygin_systems::default_frame;
-use nalgebra::{Matrix2, SVector, Vector2, Vector3};
+use nalgebra::{DMatrix, DVector, SVector, Vector3};
 use std::f64::consts::TAU;
 use thiserror::Error;
 
@@ -427,61 +428,66 @@ impl<M: Surface> Problem<'_, M> {
         Ok(())
     }
 
-    /// Levenberg-Marquardt from `(theta, length)`: the converged `(theta, L, shot,
-    /// residual)` or the best residual, and the iterations used.
+    /// Levenberg-Marquardt (`crate::lm`) from `(theta, length)`: the converged
+    /// `(theta, L, shot, residual)` or the best residual, and the iterations used.
     fn refine(&self, theta: f64, length: f64, tolerance: f64) -> (Refined, usize) {
-        let mut p = Vector2::new(theta, length.max(tolerance));
-        let Ok(mut shot) = self.shoot(p.x, p.y) else {
+        let shooting = Shooting {
+            problem: self,
+            tolerance,
+        };
+        let p0 = DVector::from_vec(vec![theta, length.max(tolerance)]);
+        let options = LmOptions::with_max_iterations(self.options.max_iterations);
+        let Some(report) = lm::minimize(&shooting, p0, &options) else {
             return (Err(f64::INFINITY), 0);
         };
-        let mut r = shot.x - self.xf;
-        let mut lambda = 1e-3;
-        let mut iterations = 0;
-        while iterations < self.options.max_iterations {
-            let res = r.norm();
-            if res <= tolerance {
-                return (Ok((p.x, p.y, shot, res)), iterations);
+        let res = report.r.norm();
+        match (report.stop, report.p.as_slice()) {
+            (Stop::Converged, &[theta, length]) => {
+                (Ok((theta, length, report.eval, res)), report.iterations)
             }
-            iterations += 1;
-            let [a, b] = shot.jacobian;
-            let jtj = Matrix2::new(a.dot(&a), a.dot(&b), a.dot(&b), b.dot(&b));
-            let g = Vector2::new(a.dot(&r), b.dot(&r));
-            // Marquardt's scaling, floored so that a conjugate end point (dx/dtheta = 0)
-            // still gets a damped step.
-            let floor = 1e-12 * jtj.trace().max(1e-300);
-            let scale = Matrix2::new(jtj.m11.max(floor), 0.0, 0.0, jtj.m22.max(floor));
-            let mut accepted = false;
-            while lambda <= 1e12 {
-                let Some(delta) = (jtj + scale * lambda).lu().solve(&-g) else {
-                    lambda *= 4.0;
-                    continue;
-                };
-                let mut q = p + delta;
-                if q.y <= 0.0 {
-                    // Keep the length positive: halve it instead.
-                    q.y = 0.5 * p.y;
-                }
-                match self.shoot(q.x, q.y) {
-                    Ok(s) if (s.x - self.xf).norm() < res => {
-                        p = q;
-                        r = s.x - self.xf;
-                        shot = s;
-                        lambda = (lambda / 3.0).max(1e-12);
-                        accepted = true;
-                        break;
-                    }
-                    _ => lambda *= 4.0,
-                }
-            }
-            if !accepted {
-                break;
-            }
+            _ => (Err(res), report.iterations),
         }
-        let res = r.norm();
-        if res <= tolerance {
-            (Ok((p.x, p.y, shot, res)), iterations)
-        } else {
-            (Err(res), iterations)
+    }
+}
+
+/// The shooting residual `x(L; theta) - x^f` on `p = (theta, L)` for [`lm::minimize`],
+/// with the exact sensitivities `(J(L), gamma(L))` as its Jacobian; `L` is kept positive
+/// (a step to `L <= 0` halves `L` instead).
+struct Shooting<'p, 'a, M> {
+    problem: &'p Problem<'a, M>,
+    tolerance: f64,
+}
+
+impl<M: Surface> lm::Problem for Shooting<'_, '_, M> {
+    type Eval = Shot;
+
+    fn evaluate(&self, p: &DVector<f64>) -> Option<(DVector<f64>, Shot)> {
+        let &[theta, length] = p.as_slice() else {
+            return None;
+        };
+        let shot = self.problem.shoot(theta, length).ok()?;
+        let r = shot.x - self.problem.xf;
+        Some((DVector::from_column_slice(r.as_slice()), shot))
+    }
+
+    fn jacobian(&self, _: &DVector<f64>, _: &DVector<f64>, shot: &Shot) -> Option<DMatrix<f64>> {
+        let [a, b] = shot.jacobian;
+        Some(DMatrix::from_column_slice(
+            3,
+            2,
+            &[a.x, a.y, a.z, b.x, b.y, b.z],
+        ))
+    }
+
+    fn converged(&self, r: &DVector<f64>, _: &Shot) -> bool {
+        r.norm() <= self.tolerance
+    }
+
+    fn constrain(&self, from: &DVector<f64>, to: &mut DVector<f64>) {
+        if let (Some(&before), Some(length)) = (from.get(1), to.get_mut(1))
+            && *length <= 0.0
+        {
+            *length = 0.5 * before;
         }
     }
 }

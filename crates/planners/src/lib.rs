@@ -24,6 +24,7 @@ pub mod error;
 pub mod general;
 pub mod geodesic;
 pub mod knife_edge;
+pub(crate) mod lm;
 pub mod plan;
 pub mod request;
 pub mod rolling_disk;
