@@ -20,21 +20,16 @@ use std::fmt;
 
 /// The spec format and what `brackets` and `stlc` print, as the command line's help
 /// shows it.
-pub const FORMAT: &str = "\
+pub const FORMAT: &str = concat!(
+    "\
 SPEC.json: a system file {\"name\", \"state\", \"parameters\"?, \"drift\"?, \"controls\",
 \"constraints\"?, \"sample\"?, \"equilibrium\"?, \"depth\"?} or a built-in system request
 {\"system\": \"knife_edge\" | \"knife_edge_sigma\" | \"rolling_disk\" | \"rolling_sphere\" |
 \"rolling_sphere_framed\", \"surface\": {..}, \"disk_radius\"?, \"ball_radius\"?, \"depth\"?}
 with the surface schema of `chaplygin simulate` (same fields, same defaults):
-  \"surface\":  {\"type\": \"plane\", \"point\"?: [0, 0, 0], \"normal\"?: [0, 0, 1]}
-            | {\"type\": \"sphere\", \"radius\"?: 1, \"center\"?: [0, 0, 0]}
-            | {\"type\": \"hyperboloid\", \"waist\"?: 1}
-            | {\"type\": \"torus\", \"major_radius\"?: 2, \"minor_radius\"?: 1}   (0 < r < R)
-            | {\"type\": \"ellipsoid\", \"semi_axes\"?: [2, 1, 0.5]}
-            | {\"type\": \"cylinder\", \"radius\"?: 1}
-            | {\"type\": \"implicit\", \"phi\": \"x1^2/4 + x2^2 + x3^2 - 1\",
-               \"sample_box\"?: [[lo, hi], [lo, hi], [lo, hi]]}   (M = {phi = 0})
-            (\"field\"?: v: optional, v when left out; \"sample_box\" is needed here
+",
+    crate::surface::surface_format!(),
+    "            (\"field\"?: v: optional, v when left out; \"sample_box\" is needed here
             for an implicit surface: sampled points are drawn in it, then projected)
 See docs/lie.md, \"System files\".
 
@@ -46,7 +41,8 @@ stlc: Sussmann's sufficient condition at the equilibrium (the file's \"equilibri
   changed by --at): the bad brackets (odd degree in f, even in each g_i), whether each
   is neutralised by good brackets of lower degree, and the verdict.
 
-";
+"
+);
 
 /// Which command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

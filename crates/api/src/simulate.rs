@@ -22,18 +22,13 @@ use nalgebra::{SVector, Vector2};
 use serde::Serialize;
 
 /// The request and response format of `simulate`, as the command line's help shows it.
-pub const FORMAT: &str = "\
+pub const FORMAT: &str = concat!(
+    "\
 Request (JSON object; unknown fields are refused):
   \"system\":   \"knife_edge\" | \"rolling_disk\" | \"rolling_sphere\"
-  \"surface\":  {\"type\": \"plane\", \"point\"?: [0, 0, 0], \"normal\"?: [0, 0, 1]}
-            | {\"type\": \"sphere\", \"radius\"?: 1, \"center\"?: [0, 0, 0]}
-            | {\"type\": \"hyperboloid\", \"waist\"?: 1}
-            | {\"type\": \"torus\", \"major_radius\"?: 2, \"minor_radius\"?: 1}   (0 < r < R)
-            | {\"type\": \"ellipsoid\", \"semi_axes\"?: [2, 1, 0.5]}
-            | {\"type\": \"cylinder\", \"radius\"?: 1}
-            | {\"type\": \"implicit\", \"phi\": \"x1^2/4 + x2^2 + x3^2 - 1\",
-               \"sample_box\"?: [[lo, hi], [lo, hi], [lo, hi]]}   (M = {phi = 0})
-            (\"field\"?: v: optional, v when left out; the schema of the system files
+",
+    crate::surface::surface_format!(),
+    "            (\"field\"?: v: optional, v when left out; the schema of the system files
             of `chaplygin brackets`, which need \"sample_box\" for an implicit surface)
   \"disk_radius\": r                                 (rolling_disk only, required)
   \"ball_radius\": r                                 (rolling_sphere only, required)
@@ -57,7 +52,8 @@ Request (JSON object; unknown fields are refused):
 Response: {\"final\", \"segment_ends\", \"trajectory\": [{\"t\", ..state}], \"residuals\",
            \"max_residuals\", \"steps\", \"rejected_steps\", \"evaluations\"}
 See docs/simulate.md for the full description.
-";
+"
+);
 
 /// A finished run: the response, and the samples a figure of it draws.
 #[derive(Debug, Clone, PartialEq)]

@@ -65,6 +65,23 @@ fn present<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Value>, D::Error> {
     Value::deserialize(d).map(Some)
 }
 
+/// The `"surface"` schema as the help of `simulate`, `plan`, `brackets` and `stlc` shows
+/// it, with the defaults of [`chaplygin_geometry::spec::defaults`] (a test checks them).
+macro_rules! surface_format {
+    () => {
+        "  \"surface\":  {\"type\": \"plane\", \"point\"?: [0, 0, 0], \"normal\"?: [0, 0, 1]}
+            | {\"type\": \"sphere\", \"radius\"?: 1, \"center\"?: [0, 0, 0]}
+            | {\"type\": \"hyperboloid\", \"waist\"?: 1}
+            | {\"type\": \"torus\", \"major_radius\"?: 2, \"minor_radius\"?: 1}   (0 < r < R)
+            | {\"type\": \"ellipsoid\", \"semi_axes\"?: [2, 1, 0.5]}
+            | {\"type\": \"cylinder\", \"radius\"?: 1}
+            | {\"type\": \"implicit\", \"phi\": \"x1^2/4 + x2^2 + x3^2 - 1\",
+               \"sample_box\"?: [[lo, hi], [lo, hi], [lo, hi]]}   (M = {phi = 0})
+"
+    };
+}
+pub(crate) use surface_format;
+
 /// Whether constant controls have a closed-form flow on `surface` (`"method":
 /// "exact"`): the systems' [`ExactFlow`](chaplygin_systems::ExactFlow) on an
 /// [`AnySurface`] has one on the plane and the sphere.
@@ -216,4 +233,38 @@ fn parse_box(value: &Value, field: &str) -> Result<[[f64; 2]; 3], ApiError> {
         *slot = [lo, hi];
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use chaplygin_geometry::spec::defaults;
+
+    fn vector(v: [f64; 3]) -> String {
+        format!("[{}, {}, {}]", v[0], v[1], v[2])
+    }
+
+    /// The help shows the defaults the parsers use.
+    #[test]
+    fn the_help_shows_the_defaults_of_the_one_table() {
+        let text = surface_format!();
+        for shown in [
+            format!("\"point\"?: {}", vector(defaults::plane_point())),
+            format!("\"normal\"?: {}", vector(defaults::plane_normal())),
+            format!("\"radius\"?: {}, ", defaults::sphere_radius()),
+            format!("\"center\"?: {}", vector(defaults::sphere_center())),
+            format!("\"waist\"?: {}", defaults::hyperboloid_waist()),
+            format!("\"major_radius\"?: {}", defaults::torus_major_radius()),
+            format!("\"minor_radius\"?: {}", defaults::torus_minor_radius()),
+            format!(
+                "\"semi_axes\"?: {}",
+                vector(defaults::ellipsoid_semi_axes())
+            ),
+            format!("\"cylinder\", \"radius\"?: {}", defaults::cylinder_radius()),
+        ] {
+            assert!(text.contains(&shown), "the help lacks {shown}");
+        }
+        for format in [crate::simulate::FORMAT, crate::brackets::FORMAT] {
+            assert!(format.contains(text));
+        }
+    }
 }
