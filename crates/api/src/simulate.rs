@@ -9,7 +9,7 @@ use crate::output::{self, Response};
 use crate::request::{
     self, IntegratorSpec, MethodName, Request, SphereControls, SphereSegment, SystemSpec,
 };
-use crate::state::{self, KnifeEdgeJson, RollingDiskJson, RollingSphereJson};
+use crate::state::{self, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, StateJson};
 use chaplygin_geometry::{AnySurface, Surface, SurfaceVisitor};
 use chaplygin_integrator::{
     IntegratorError, Sample, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
@@ -147,13 +147,8 @@ fn run_on<M: Surface + Clone>(
             let system = KnifeEdge::new(surface.clone());
             let exact = KnifeEdge::new(request.surface.clone());
             let q0 = state::knife_edge_start(&system, start, "start")?;
-            let q0 = project_start(&system, q0, spec)?;
-            let run = |dt| integrate(&system, &exact, &q0, segments, spec, dt);
-            let trajectory = run(sample_dt)?;
-            let response = output::response(&trajectory, &q0, &ends(segments), false)?;
-            let samples = with_samples
-                .then(|| plot_samples(trajectory, sample_dt, &q0, segments, run))
-                .transpose()?;
+            let (response, samples) =
+                run_plain(&system, &exact, q0, segments, request, with_samples)?;
             Ok((
                 Simulation {
                     response: SimulateResponse::KnifeEdge(response),
@@ -172,13 +167,8 @@ fn run_on<M: Surface + Clone>(
             let exact =
                 RollingDisk::new(request.surface.clone(), *disk_radius).map_err(radius_error)?;
             let q0 = state::rolling_disk_start(&system, start, "start")?;
-            let q0 = project_start(&system, q0, spec)?;
-            let run = |dt| integrate(&system, &exact, &q0, segments, spec, dt);
-            let trajectory = run(sample_dt)?;
-            let response = output::response(&trajectory, &q0, &ends(segments), false)?;
-            let samples = with_samples
-                .then(|| plot_samples(trajectory, sample_dt, &q0, segments, run))
-                .transpose()?;
+            let (response, samples) =
+                run_plain(&system, &exact, q0, segments, request, with_samples)?;
             Ok((
                 Simulation {
                     response: SimulateResponse::RollingDisk(response),
@@ -221,6 +211,33 @@ fn run_on<M: Surface + Clone>(
             ))
         }
     }
+}
+
+/// The knife edge and the rolling disk from `q0` (checked on `Q`): projected onto `Q` if
+/// asked, integrated in one call, the response, and with `with_samples` the samples a
+/// figure draws.
+fn run_plain<Sys, Exact, S, const N: usize>(
+    system: &Sys,
+    exact: &Exact,
+    q0: SVector<f64, N>,
+    segments: &[Segment<2>],
+    request: &Request,
+    with_samples: bool,
+) -> Result<(Response<S>, Option<Vec<Sample<N>>>), ApiError>
+where
+    Sys: ControlAffine<N, 2> + ConfigurationManifold<N>,
+    Exact: ConfigurationManifold<N> + ExactFlow<N, 2>,
+    S: StateJson<N>,
+{
+    let (spec, sample_dt) = (&request.integrator, request.sample_dt);
+    let q0 = project_start(system, q0, spec)?;
+    let run = |dt| integrate(system, exact, &q0, segments, spec, dt);
+    let trajectory = run(sample_dt)?;
+    let response = output::response(&trajectory, &q0, &ends(segments), false)?;
+    let samples = with_samples
+        .then(|| plot_samples(trajectory, sample_dt, &q0, segments, run))
+        .transpose()?;
+    Ok((response, samples))
 }
 
 /// The samples a plot draws, from the start: the response's own trajectory when it was
