@@ -12,7 +12,7 @@
 use crate::error::ApiError;
 use crate::json::{self, quote};
 use crate::request as sim;
-use crate::request::{SystemName, system_parameter};
+use crate::request::SystemName;
 use crate::simulate;
 use crate::state::{
     self, FrameJson, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, RollingSphereStart,
@@ -311,31 +311,11 @@ impl Request {
     /// Parses and validates a request from a JSON value (everything but the check
     /// against `Q`, which [`run`] does).
     pub fn from_value(value: Value) -> Result<Self, ApiError> {
-        if !value.is_object() {
-            return Err(ApiError::invalid(
-                "request",
-                format!("expected a JSON object, got {}", quote(&value)),
-            ));
-        }
-        // An unknown system is the first thing to report.
-        if let Some(system) = value.get("system") {
-            json::parse::<SystemName>(system.clone(), "system")?;
-        }
+        sim::check_object_and_system(&value)?;
         let raw: RawRequest = json::parse(value, "request")?;
         let system: SystemName = json::parse(raw.system, "system")?;
         let surface = surface::from_json(raw.surface, "surface")?;
-        let disk_radius = system_parameter(
-            raw.disk_radius,
-            "disk_radius",
-            SystemName::RollingDisk,
-            system,
-        )?;
-        let ball_radius = system_parameter(
-            raw.ball_radius,
-            "ball_radius",
-            SystemName::RollingSphere,
-            system,
-        )?;
+        let (disk_radius, ball_radius) = sim::radii(raw.disk_radius, raw.ball_radius, system)?;
         let endpoints = match system {
             SystemName::KnifeEdge => Endpoints::KnifeEdge {
                 start: state::parse_knife_edge(raw.start, "start")?,

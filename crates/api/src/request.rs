@@ -247,9 +247,42 @@ struct RawIntegrator {
     max_steps: Option<Value>,
 }
 
+/// What every request is checked for first: a JSON object whose `"system"`, if given,
+/// is known (an unknown system is the first thing to report).
+pub(crate) fn check_object_and_system(value: &Value) -> Result<(), ApiError> {
+    if !value.is_object() {
+        return Err(ApiError::invalid(
+            "request",
+            format!("expected a JSON object, got {}", quote(value)),
+        ));
+    }
+    if let Some(system) = value.get("system") {
+        json::parse::<SystemName>(system.clone(), "system")?;
+    }
+    Ok(())
+}
+
+/// `disk_radius` and `ball_radius` of a request for `system`: each required for its own
+/// system and refused for the others.
+pub(crate) fn radii(
+    disk_radius: Option<Value>,
+    ball_radius: Option<Value>,
+    system: SystemName,
+) -> Result<(Option<f64>, Option<f64>), ApiError> {
+    Ok((
+        system_parameter(disk_radius, "disk_radius", SystemName::RollingDisk, system)?,
+        system_parameter(
+            ball_radius,
+            "ball_radius",
+            SystemName::RollingSphere,
+            system,
+        )?,
+    ))
+}
+
 /// A parameter (`disk_radius`, `ball_radius`) that belongs to one system only:
 /// required (finite, `> 0`) for `owner`, refused for any other `system`.
-pub fn system_parameter(
+fn system_parameter(
     value: Option<Value>,
     name: &str,
     owner: SystemName,
@@ -432,31 +465,11 @@ impl Request {
 
     /// Parses and validates a request from a JSON value.
     pub fn from_value(value: Value) -> Result<Self, ApiError> {
-        if !value.is_object() {
-            return Err(ApiError::invalid(
-                "request",
-                format!("expected a JSON object, got {}", quote(&value)),
-            ));
-        }
-        // The system first: an unknown system is the first thing to report.
-        if let Some(system) = value.get("system") {
-            json::parse::<SystemName>(system.clone(), "system")?;
-        }
+        check_object_and_system(&value)?;
         let raw: RawRequest = json::parse(value, "request")?;
         let system: SystemName = json::parse(raw.system, "system")?;
         let surface = surface::from_json(raw.surface, "surface")?;
-        let disk_radius = system_parameter(
-            raw.disk_radius,
-            "disk_radius",
-            SystemName::RollingDisk,
-            system,
-        )?;
-        let ball_radius = system_parameter(
-            raw.ball_radius,
-            "ball_radius",
-            SystemName::RollingSphere,
-            system,
-        )?;
+        let (disk_radius, ball_radius) = radii(raw.disk_radius, raw.ball_radius, system)?;
         let spec = match system {
             SystemName::KnifeEdge => SystemSpec::KnifeEdge {
                 start: state::parse_knife_edge(raw.start, "start")?,
