@@ -86,7 +86,7 @@ pub(crate) use surface_format;
 /// "exact"`): the systems' [`ExactFlow`](chaplygin_systems::ExactFlow) on an
 /// [`AnySurface`] has one on the plane and the sphere.
 pub fn has_closed_form(surface: &AnySurface) -> bool {
-    matches!(surface, AnySurface::Plane(_) | AnySurface::Sphere(_))
+    chaplygin_systems::has_exact_flow(surface)
 }
 
 /// Reads and validates the surface object found at `field` (usually `"surface"`).

@@ -125,7 +125,7 @@ pub fn verify_knife_edge(
     plan: &KnifeEdgePlan,
     mode: VerifyMode,
 ) -> Result<Option<Verification<KnifeEdgeState>>, PlanError> {
-    let has_exact = matches!(surface, AnySurface::Plane(_) | AnySurface::Sphere(_));
+    let has_exact = chaplygin_systems::has_exact_flow(surface);
     let Some(run) = run_mode(mode, has_exact) else {
         return Ok(None);
     };

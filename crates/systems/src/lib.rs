@@ -31,7 +31,9 @@ pub use rolling_sphere::{
     RollingSphere, RollingSphereAttitude, RollingSphereAttitudeState, RollingSphereState,
     default_frame,
 };
-pub use traits::{ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals};
+pub use traits::{
+    ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals, has_exact_flow,
+};
 
 /// The README's library example, compiled and run as a doc test.
 #[cfg(doctest)]

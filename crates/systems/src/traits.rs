@@ -150,3 +150,11 @@ pub trait ExactFlow<const N: usize, const M: usize> {
         t: f64,
     ) -> Option<SVector<f64, N>>;
 }
+
+/// Whether every system's [`ExactFlow`] on `surface` has closed forms: on the plane and
+/// the sphere (their impls on [`AnySurface`](chaplygin_geometry::AnySurface) return `None`
+/// on every other surface).
+pub fn has_exact_flow(surface: &chaplygin_geometry::AnySurface) -> bool {
+    use chaplygin_geometry::AnySurface;
+    matches!(surface, AnySurface::Plane(_) | AnySurface::Sphere(_))
+}
