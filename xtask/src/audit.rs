@@ -48,7 +48,7 @@ pub(crate) struct Args {
     json: Option<PathBuf>,
     /// Relative rank tolerance: a singular value counts when above TOL times the largest
     /// [default: 1e-8].
-    #[arg(long, value_name = "TOL", value_parser = parse_tolerance)]
+    #[arg(long, value_name = "TOL", allow_hyphen_values = true, value_parser = chaplygin_api::brackets::parse_tolerance)]
     tolerance: Option<f64>,
     /// Keep the sorted margins in the JSON report (a shard's report always keeps them,
     /// for the exact merge).
@@ -93,14 +93,6 @@ fn parse_shard(text: &str) -> Result<(usize, usize), String> {
         )),
         _ => Ok((i, n)),
     }
-}
-
-/// A finite number > 0.
-fn parse_tolerance(text: &str) -> Result<f64, String> {
-    text.parse::<f64>()
-        .ok()
-        .filter(|t| t.is_finite() && *t > 0.0)
-        .ok_or_else(|| "expected a finite number > 0".to_owned())
 }
 
 /// `cargo xtask controllability-audit`.
@@ -258,8 +250,10 @@ mod tests {
             (&["--shard=-1/2"], "shard index `-1`"),
             (&["--samples", "many"], "many"),
             (&["--samples"], "--samples"),
-            (&["--tolerance", "0"], "finite number > 0"),
-            (&["--tolerance", "NaN"], "finite number > 0"),
+            (&["--tolerance", "0"], "in (0, 1)"),
+            (&["--tolerance", "NaN"], "in (0, 1)"),
+            (&["--tolerance", "-1"], "in (0, 1)"),
+            (&["--tolerance", "2"], "in (0, 1)"),
             (&["--deep", "2"], "--depth"),
         ] {
             let err = parse(argv).err();

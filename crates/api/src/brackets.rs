@@ -77,6 +77,7 @@ impl std::str::FromStr for Point {
             .map(|part| {
                 let (name, value) = part
                     .split_once('=')
+                    .filter(|(name, _)| !name.trim().is_empty())
                     .ok_or_else(|| format!("expected name=value, found `{part}`"))?;
                 let v = value
                     .trim()
@@ -100,12 +101,13 @@ impl std::str::FromStr for Point {
     }
 }
 
-/// A relative rank tolerance: a finite number `> 0`.
+/// A relative rank tolerance: a number in `(0, 1)` (a singular value counts when above
+/// the tolerance times the largest, so 1 or more would count none).
 pub fn parse_tolerance(text: &str) -> Result<f64, String> {
     text.parse::<f64>()
         .ok()
-        .filter(|t| t.is_finite() && *t > 0.0)
-        .ok_or_else(|| format!("expected a number > 0, got `{text}`"))
+        .filter(|t| *t > 0.0 && *t < 1.0)
+        .ok_or_else(|| format!("expected a number in (0, 1), got `{text}`"))
 }
 
 /// What to analyse and how (the options of `brackets` and `stlc` after the spec).
@@ -114,7 +116,10 @@ pub fn parse_tolerance(text: &str) -> Result<f64, String> {
 #[non_exhaustive]
 pub struct Options {
     /// Bracket depth (default: the spec's "depth", else the system's).
-    #[cfg_attr(feature = "clap", arg(long, value_name = "K"))]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "K", allow_hyphen_values = true)
+    )]
     pub depth: Option<usize>,
     /// States set at the point (name=value,...); the others are the spec's equilibrium
     /// or, without one, the first seeded sample of Q.
@@ -125,7 +130,7 @@ pub struct Options {
     pub json: bool,
     /// Relative rank tolerance: a singular value counts when above TOL times the largest
     /// [default: 1e-8].
-    #[cfg_attr(feature = "clap", arg(long, value_name = "TOL", value_parser = parse_tolerance))]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "TOL", allow_hyphen_values = true, value_parser = parse_tolerance))]
     pub tolerance: Option<f64>,
 }
 

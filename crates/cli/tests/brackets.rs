@@ -209,6 +209,32 @@ fn errors_name_the_field_and_the_position() {
         &["unexpected argument '--deep'", "--depth"],
     );
     refused(&["stlc"], "", 2, &["required", "SPEC.json"]);
+    for tolerance in ["0", "-1", "1", "2", "nan", "1e400"] {
+        refused(
+            &["brackets", "-", "--tolerance", tolerance],
+            HEISENBERG,
+            2,
+            &["--tolerance", "in (0, 1)", tolerance],
+        );
+    }
+    refused(
+        &["brackets", "-", "--at", "=1"],
+        HEISENBERG,
+        2,
+        &["expected name=value", "`=1`"],
+    );
+    refused(
+        &["brackets", "-", "--at", "x=1", "--at", "y=2"],
+        HEISENBERG,
+        2,
+        &["--at", "cannot be used multiple times"],
+    );
+    refused(
+        &["brackets", "-", "--depth", "-1"],
+        HEISENBERG,
+        2,
+        &["--depth", "-1"],
+    );
     let no_eq = r#"{"name": "flat", "state": ["x", "y"], "controls": [["1", "0"]]}"#;
     refused(&["stlc", "-"], no_eq, 1, &["no equilibrium", "--at"]);
     let knife = r#"{"system": "knife_edge", "surface": {"type": "torus", "major_radius": 5, "minor_radius": 2}}"#;
