@@ -30,6 +30,7 @@
 //! ```
 
 pub mod brackets;
+pub mod checked;
 pub mod error;
 pub mod json;
 pub mod output;

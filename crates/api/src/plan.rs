@@ -9,13 +9,15 @@
 //! ([`crate::state`]), and every [`PlanError`] is mapped onto the field it concerns.
 //! The response is checked for non-finite numbers before it is printed.
 
+use crate::checked::{Finite, Flag, Positive, from_value_at, present};
 use crate::error::ApiError;
 use crate::json::{self, quote};
 use crate::request as sim;
 use crate::request::SystemName;
 use crate::simulate;
 use crate::state::{
-    self, FrameJson, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, RollingSphereStart,
+    self, FrameJson, KnifeEdgeJson, KnifeEdgeStateJson, RollingDiskJson, RollingDiskStateJson,
+    RollingSphereJson, RollingSphereStart,
 };
 use crate::surface;
 use chaplygin_geometry::{AnySurface, Surface, SurfaceVisitor};
@@ -30,6 +32,7 @@ use chaplygin_systems::{
     default_frame,
 };
 use nalgebra::{Matrix3, Vector3};
+use serde::de::{self, Deserializer, IgnoredAny};
 use serde::ser::{SerializeMap, Serializer};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -131,34 +134,119 @@ pub struct Request {
     pub planner: PlannerChoice,
 }
 
+/// A `plan` request as written, for a system with state `S` (`"system"` and
+/// `"surface"` are read before it, as for `simulate`).
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRequest {
-    system: Value,
-    surface: Value,
+#[serde(deny_unknown_fields, expecting = "a request object")]
+struct Body<S> {
+    #[serde(rename = "system")]
+    _system: IgnoredAny,
+    #[serde(rename = "surface")]
+    _surface: IgnoredAny,
+    #[serde(default, deserialize_with = "present")]
+    disk_radius: Option<Positive>,
+    #[serde(default, deserialize_with = "present")]
+    ball_radius: Option<Positive>,
+    start: S,
+    goal: S,
     #[serde(default)]
-    disk_radius: Option<Value>,
+    step_duration: Option<Positive>,
     #[serde(default)]
-    ball_radius: Option<Value>,
-    start: Value,
-    goal: Value,
+    switch_times: Option<SwitchTimes>,
     #[serde(default)]
-    step_duration: Option<Value>,
-    #[serde(default)]
-    switch_times: Option<Value>,
-    #[serde(default)]
-    options: Option<Value>,
+    options: Option<OptionsJson>,
 }
 
+/// The top-level fields of a `plan` request: read first, so that a misspelt or a
+/// missing field is what is reported, before the values of the others.
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawOptions {
+#[serde(deny_unknown_fields, expecting = "a request object")]
+struct Fields {
+    #[serde(rename = "system")]
+    _system: IgnoredAny,
+    #[serde(rename = "surface")]
+    _surface: IgnoredAny,
+    #[serde(default, rename = "disk_radius")]
+    _disk_radius: Option<IgnoredAny>,
+    #[serde(default, rename = "ball_radius")]
+    _ball_radius: Option<IgnoredAny>,
+    #[serde(rename = "start")]
+    _start: IgnoredAny,
+    #[serde(rename = "goal")]
+    _goal: IgnoredAny,
+    #[serde(default, rename = "step_duration")]
+    _step_duration: Option<IgnoredAny>,
+    #[serde(default, rename = "switch_times")]
+    _switch_times: Option<IgnoredAny>,
+    #[serde(default, rename = "options")]
+    _options: Option<IgnoredAny>,
+}
+
+/// `"switch_times"`: at least one time.
+#[derive(Deserialize)]
+#[serde(try_from = "Vec<Finite>")]
+struct SwitchTimes(Vec<f64>);
+
+impl TryFrom<Vec<Finite>> for SwitchTimes {
+    type Error = &'static str;
+
+    fn try_from(times: Vec<Finite>) -> Result<Self, Self::Error> {
+        if times.is_empty() {
+            return Err("[] is empty: give one switching time per step");
+        }
+        Ok(Self(times.into_iter().map(Finite::get).collect()))
+    }
+}
+
+/// `"options"` as written.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "options {\"planner\"?, \"ruling_family\"?, \"project_onto_manifold\"?}"
+)]
+struct OptionsJson {
     #[serde(default)]
-    planner: Option<Value>,
+    planner: Option<PlannerName>,
     #[serde(default)]
-    ruling_family: Option<Value>,
+    ruling_family: Option<Family>,
     #[serde(default)]
-    project_onto_manifold: Option<Value>,
+    project_onto_manifold: Option<Flag>,
+}
+
+/// `"planner"`: `"dissertation"` or `"geodesic"`.
+struct PlannerName(PlannerChoice);
+
+impl<'de> Deserialize<'de> for PlannerName {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let value = Value::deserialize(d)?;
+        match value.as_str() {
+            Some("dissertation") => Ok(Self(PlannerChoice::Dissertation)),
+            Some("geodesic") => Ok(Self(PlannerChoice::Geodesic)),
+            _ => Err(de::Error::custom(format!(
+                "{} must be \"dissertation\" or \"geodesic\" (or omitted: the dissertation's where it has one)",
+                quote(&value)
+            ))),
+        }
+    }
+}
+
+/// `"ruling_family"`: 1 or 2.
+struct Family(RulingFamily);
+
+impl<'de> Deserialize<'de> for Family {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let value = Value::deserialize(d)?;
+        value
+            .as_i64()
+            .and_then(|i| RulingFamily::from_index(i).ok())
+            .map(Self)
+            .ok_or_else(|| {
+                de::Error::custom(format!(
+                    "{} must be 1 or 2 (the two families of rulings of the hyperboloid)",
+                    quote(&value)
+                ))
+            })
+    }
 }
 
 /// `"options": {"planner": ..}`: which planner plans the request.
@@ -214,7 +302,10 @@ fn unsupported(system: SystemName, surface: &str) -> ApiError {
     )
 }
 
-fn timing(step_duration: Option<Value>, switch_times: Option<Value>) -> Result<Timing, ApiError> {
+fn timing(
+    step_duration: Option<Positive>,
+    switch_times: Option<SwitchTimes>,
+) -> Result<Timing, ApiError> {
     match (step_duration, switch_times) {
         (Some(_), Some(_)) => Err(ApiError::invalid(
             "step_duration",
@@ -224,73 +315,33 @@ fn timing(step_duration: Option<Value>, switch_times: Option<Value>) -> Result<T
             "step_duration",
             "missing: give exactly one of \"step_duration\": T (every step T) or \"switch_times\": [t1, .., tf]",
         )),
-        (Some(v), None) => Ok(Timing::StepDuration(json::positive(&v, "step_duration")?)),
-        (None, Some(v)) => {
-            let items = json::array(&v, "switch_times")?;
-            if items.is_empty() {
-                return Err(ApiError::invalid(
-                    "switch_times",
-                    "[] is empty: give one switching time per step",
-                ));
-            }
-            let times = items
-                .iter()
-                .enumerate()
-                .map(|(i, t)| json::number(t, &format!("switch_times[{i}]")))
-                .collect::<Result<Vec<_>, _>>()?;
-            Ok(Timing::SwitchTimes(times))
-        }
+        (Some(t), None) => Ok(Timing::StepDuration(t.get())),
+        (None, Some(times)) => Ok(Timing::SwitchTimes(times.0)),
     }
 }
 
 fn options(
-    value: Option<Value>,
+    raw: Option<OptionsJson>,
     surface: &AnySurface,
 ) -> Result<(PlanOptions, PlannerChoice), ApiError> {
     let mut options = PlanOptions::default();
-    let Some(value) = value else {
+    let Some(raw) = raw else {
         return Ok((options, PlannerChoice::Auto));
     };
-    let raw: RawOptions = json::parse(value, "options")?;
-    let planner = match raw.planner {
-        None => PlannerChoice::Auto,
-        Some(v) => match v.as_str() {
-            Some("dissertation") => PlannerChoice::Dissertation,
-            Some("geodesic") => PlannerChoice::Geodesic,
-            _ => {
-                return Err(ApiError::invalid(
-                    "options.planner",
-                    format!(
-                        "{} must be \"dissertation\" or \"geodesic\" (or omitted: the dissertation's where it has one)",
-                        quote(&v)
-                    ),
-                ));
-            }
-        },
-    };
+    let planner = raw.planner.map_or(PlannerChoice::Auto, |p| p.0);
     if let Some(v) = raw.project_onto_manifold {
-        options.project_onto_manifold = json::boolean(&v, "options.project_onto_manifold")?;
+        options.project_onto_manifold = v.0;
     }
-    if let Some(v) = raw.ruling_family {
-        let field = "options.ruling_family";
-        let family = v
-            .as_i64()
-            .and_then(|i| RulingFamily::from_index(i).ok())
-            .ok_or_else(|| {
-                ApiError::invalid(
-                    field,
-                    format!(
-                        "{} must be 1 or 2 (the two families of rulings of the hyperboloid)",
-                        quote(&v)
-                    ),
-                )
-            })?;
+    if let Some(Family(family)) = raw.ruling_family {
         if !matches!(surface, AnySurface::Hyperboloid(_)) {
             return Err(ApiError::invalid(
-                field,
+                "options.ruling_family",
                 format!(
                     "{} given, but it applies to the hyperboloid only, not the {}",
-                    quote(&v),
+                    match family {
+                        RulingFamily::First => 1,
+                        RulingFamily::Second => 2,
+                    },
                     surface.name()
                 ),
             ));
@@ -312,28 +363,46 @@ impl Request {
     /// against `Q`, which [`run`] does).
     pub fn from_value(value: Value) -> Result<Self, ApiError> {
         sim::check_object_and_system(&value)?;
-        let raw: RawRequest = json::parse(value, "request")?;
-        let system: SystemName = json::parse(raw.system, "system")?;
-        let surface = surface::from_json(raw.surface, "surface")?;
-        let (disk_radius, ball_radius) = sim::radii(raw.disk_radius, raw.ball_radius, system)?;
-        let endpoints = match system {
-            SystemName::KnifeEdge => Endpoints::KnifeEdge {
-                start: state::parse_knife_edge(raw.start, "start")?,
-                goal: state::parse_knife_edge(raw.goal, "goal")?,
-            },
-            SystemName::RollingDisk => Endpoints::RollingDisk {
-                disk_radius: disk_radius.unwrap_or(1.0),
-                start: state::parse_rolling_disk(raw.start, "start")?,
-                goal: state::parse_rolling_disk(raw.goal, "goal")?,
-            },
-            SystemName::RollingSphere => Endpoints::RollingSphere {
-                ball_radius: ball_radius.unwrap_or(1.0),
-                start: state::parse_rolling_sphere(raw.start, "start")?,
-                goal: state::parse_rolling_sphere(raw.goal, "goal")?,
-            },
+        from_value_at::<Fields>(value.clone(), "")?;
+        let system = sim::system_of(&value)?;
+        let surface = surface::from_json(
+            value
+                .get("surface")
+                .cloned()
+                .ok_or_else(|| ApiError::invalid("request", "missing field `surface`"))?,
+            "surface",
+        )?;
+        sim::check_radii(&value, system)?;
+        let (endpoints, step_duration, switch_times, raw_options) = match system {
+            SystemName::KnifeEdge => {
+                let b: Body<KnifeEdgeStateJson> = from_value_at(value, "")?;
+                let endpoints = Endpoints::KnifeEdge {
+                    start: b.start.into(),
+                    goal: b.goal.into(),
+                };
+                (endpoints, b.step_duration, b.switch_times, b.options)
+            }
+            SystemName::RollingDisk => {
+                let b: Body<RollingDiskStateJson> = from_value_at(value, "")?;
+                let endpoints = Endpoints::RollingDisk {
+                    disk_radius: sim::radius(b.disk_radius, "disk_radius")?,
+                    start: b.start.into(),
+                    goal: b.goal.into(),
+                };
+                (endpoints, b.step_duration, b.switch_times, b.options)
+            }
+            SystemName::RollingSphere => {
+                let b: Body<RollingSphereStart> = from_value_at(value, "")?;
+                let endpoints = Endpoints::RollingSphere {
+                    ball_radius: sim::radius(b.ball_radius, "ball_radius")?,
+                    start: b.start,
+                    goal: b.goal,
+                };
+                (endpoints, b.step_duration, b.switch_times, b.options)
+            }
         };
-        let timing = timing(raw.step_duration, raw.switch_times)?;
-        let (options, planner) = options(raw.options, &surface)?;
+        let timing = timing(step_duration, switch_times)?;
+        let (options, planner) = options(raw_options, &surface)?;
         Ok(Self {
             surface,
             endpoints,
@@ -1112,21 +1181,18 @@ pub fn replay_request(
     let segments = to_value(&out.segments)?;
     let system = match &request.endpoints {
         Endpoints::KnifeEdge { .. } => sim::SystemSpec::KnifeEdge {
-            start: state::parse_knife_edge(start, "start")?,
-            segments: sim::to_segments(sim::segments(&segments, sim::knife_edge_controls)?),
+            start: from_value_at::<KnifeEdgeStateJson>(start, "start")?.into(),
+            segments: sim::segments::<sim::KnifeEdgeControls>(segments)?.schedule(),
         },
         Endpoints::RollingDisk { disk_radius, .. } => sim::SystemSpec::RollingDisk {
             disk_radius: *disk_radius,
-            start: state::parse_rolling_disk(start, "start")?,
-            segments: sim::to_segments(sim::segments(&segments, sim::rolling_disk_controls)?),
+            start: from_value_at::<RollingDiskStateJson>(start, "start")?.into(),
+            segments: sim::segments::<sim::RollingDiskControls>(segments)?.schedule(),
         },
         Endpoints::RollingSphere { ball_radius, .. } => sim::SystemSpec::RollingSphere {
             ball_radius: *ball_radius,
-            start: state::parse_rolling_sphere(start, "start")?,
-            segments: sim::segments(&segments, sim::rolling_sphere_controls)?
-                .into_iter()
-                .map(|(duration, controls)| sim::SphereSegment { duration, controls })
-                .collect(),
+            start: from_value_at::<RollingSphereStart>(start, "start")?,
+            segments: sim::segments::<sim::SphereControls>(segments)?.schedule(),
         },
     };
     let total: f64 = out.segments.iter().map(|s| s.duration).sum();

@@ -1,22 +1,28 @@
 //! The request of `chaplygin simulate` (and, later, `chaplygin plan`): which system, on
 //! which surface, from which start, under which controls, integrated how.
 //!
-//! Parsing happens in two stages. [`serde`] checks the shape of each object
-//! (`deny_unknown_fields`, missing fields, unknown variant names) with every number kept
-//! as a raw JSON value; then each value is read by the helpers of [`json`] with
-//! its full path, so that every error names the field (`segments[1].duration`) and the
-//! value. Everything that does not need the surface is validated here; the check that
-//! the start lies on `Q` needs the concrete surface and is done in [`crate::simulate`].
+//! The request is read in one typed pass per system: `"system"` first (it decides the
+//! shape of `"start"` and `"controls"`), then the surface ([`crate::surface`]), then a
+//! struct of [`checked`](crate::checked) values with `deny_unknown_fields`, through
+//! [`from_value_at`], so that every error names the field (`segments[1].duration`) and
+//! the value. What involves several fields (the radius of the right system, `rkmk4`
+//! for the ball only, `exact` on a surface with a closed-form flow, the number of
+//! samples) is checked after it. The check that the start lies on `Q` needs the
+//! concrete surface and is done in [`crate::simulate`].
 
+use crate::checked::{
+    Count, Finite, Flag, NonNegative, Positive, Text, Vec3, from_value_at, present,
+};
 use crate::error::ApiError;
 use crate::json::{self, quote, quote_vector};
-use crate::state::{self, RollingSphereStart};
+use crate::state::{KnifeEdgeStateJson, RollingDiskStateJson, RollingSphereStart};
 use crate::surface;
 use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::{IntegratorConfig, Method, Segment};
 use chaplygin_systems::{KnifeEdgeState, RollingDiskState};
 use nalgebra::{Vector2, Vector3};
 use serde::Deserialize;
+use serde::de::{DeserializeOwned, IgnoredAny};
 use serde_json::Value;
 
 /// The most trajectory samples a request may ask for (`total duration / sample_dt`).
@@ -46,7 +52,8 @@ impl SystemName {
 }
 
 /// The controls of one rolling-sphere segment.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(try_from = "SphereControlsJson")]
 pub enum SphereControls {
     /// `{"omega1": w1, "omega2": w2}`: rates about the transported frame `(gamma, sigma)`.
     Rates(Vector2<f64>),
@@ -175,263 +182,318 @@ pub struct Request {
     pub integrator: IntegratorSpec,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRequest {
-    system: Value,
-    surface: Value,
-    #[serde(default)]
-    disk_radius: Option<Value>,
-    #[serde(default)]
-    ball_radius: Option<Value>,
-    start: Value,
-    segments: Value,
-    #[serde(default)]
-    sample_dt: Option<Value>,
-    #[serde(default)]
-    integrator: Option<Value>,
-}
+/// The knife edge's controls `{"speed", "turn_rate"}`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(from = "KnifeEdgeControlsJson")]
+pub struct KnifeEdgeControls(pub Vector2<f64>);
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawSegment {
-    duration: Value,
-    controls: Value,
-    /// A name for the segment (`chaplygin plan` writes one), ignored; a string if given.
-    #[serde(default)]
-    label: Option<Value>,
+#[serde(
+    deny_unknown_fields,
+    expecting = "knife-edge controls {\"speed\", \"turn_rate\"}"
+)]
+struct KnifeEdgeControlsJson {
+    speed: Finite,
+    turn_rate: Finite,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawKnifeEdgeControls {
-    speed: Value,
-    turn_rate: Value,
+impl From<KnifeEdgeControlsJson> for KnifeEdgeControls {
+    fn from(c: KnifeEdgeControlsJson) -> Self {
+        Self(Vector2::new(c.speed.get(), c.turn_rate.get()))
+    }
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRollingDiskControls {
-    roll_accel: Value,
-    steer_accel: Value,
-}
+/// The rolling disk's controls `{"roll_accel", "steer_accel"}`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(from = "RollingDiskControlsJson")]
+pub struct RollingDiskControls(pub Vector2<f64>);
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRates {
-    omega1: Value,
-    omega2: Value,
+#[serde(
+    deny_unknown_fields,
+    expecting = "rolling-disk controls {\"roll_accel\", \"steer_accel\"}"
+)]
+struct RollingDiskControlsJson {
+    roll_accel: Finite,
+    steer_accel: Finite,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawAxis {
-    axis: Value,
-    rate: Value,
+impl From<RollingDiskControlsJson> for RollingDiskControls {
+    fn from(c: RollingDiskControlsJson) -> Self {
+        Self(Vector2::new(c.roll_accel.get(), c.steer_accel.get()))
+    }
 }
 
+/// The rolling sphere's controls as written: the rates, or an axis and a rate.
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawIntegrator {
+#[serde(
+    deny_unknown_fields,
+    expecting = "rolling-sphere controls {\"omega1\", \"omega2\"} or {\"axis\", \"rate\"}"
+)]
+struct SphereControlsJson {
+    #[serde(default, deserialize_with = "present")]
+    omega1: Option<Finite>,
+    #[serde(default, deserialize_with = "present")]
+    omega2: Option<Finite>,
+    #[serde(default, deserialize_with = "present")]
+    axis: Option<Vec3>,
+    #[serde(default, deserialize_with = "present")]
+    rate: Option<Finite>,
+}
+
+impl TryFrom<SphereControlsJson> for SphereControls {
+    type Error = String;
+
+    /// `{"omega1", "omega2"}` or `{"axis", "rate"}`, nothing of the other form.
+    fn try_from(c: SphereControlsJson) -> Result<Self, String> {
+        let missing = |name: &str| format!("missing field `{name}`");
+        if c.axis.is_some() || c.rate.is_some() {
+            if let Some(name) = [("omega1", c.omega1), ("omega2", c.omega2)]
+                .iter()
+                .find_map(|(name, v)| v.map(|_| *name))
+            {
+                return Err(format!(
+                    "`{name}` given with `axis` / `rate`: give either {{\"omega1\", \"omega2\"}} or {{\"axis\", \"rate\"}}"
+                ));
+            }
+            Ok(Self::Axis {
+                axis: c.axis.ok_or_else(|| missing("axis"))?.get(),
+                rate: c.rate.ok_or_else(|| missing("rate"))?.get(),
+            })
+        } else {
+            Ok(Self::Rates(Vector2::new(
+                c.omega1.ok_or_else(|| missing("omega1"))?.get(),
+                c.omega2.ok_or_else(|| missing("omega2"))?.get(),
+            )))
+        }
+    }
+}
+
+/// One segment as a request writes it: `{"duration", "controls", "label"?}` (the label,
+/// which `chaplygin plan` writes, is read and ignored).
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a segment {\"duration\", \"controls\", \"label\"?}"
+)]
+struct SegmentJson<C> {
+    duration: NonNegative,
+    controls: C,
+    #[serde(default, rename = "label")]
+    _label: Option<Text>,
+}
+
+/// The `"segments"` array: at least one `(duration, controls)`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(try_from = "Vec<SegmentJson<C>>", bound = "C: Deserialize<'de>")]
+pub struct Segments<C>(pub Vec<(f64, C)>);
+
+impl<C> TryFrom<Vec<SegmentJson<C>>> for Segments<C> {
+    type Error = &'static str;
+
+    fn try_from(segments: Vec<SegmentJson<C>>) -> Result<Self, Self::Error> {
+        if segments.is_empty() {
+            return Err("[] is empty: give at least one segment");
+        }
+        Ok(Self(
+            segments
+                .into_iter()
+                .map(|s| (s.duration.get(), s.controls))
+                .collect(),
+        ))
+    }
+}
+
+impl Segments<KnifeEdgeControls> {
+    /// As integrator segments.
+    pub fn schedule(self) -> Vec<Segment<2>> {
+        self.0
+            .into_iter()
+            .map(|(duration, c)| Segment {
+                duration,
+                controls: c.0,
+            })
+            .collect()
+    }
+}
+
+impl Segments<RollingDiskControls> {
+    /// As integrator segments.
+    pub fn schedule(self) -> Vec<Segment<2>> {
+        self.0
+            .into_iter()
+            .map(|(duration, c)| Segment {
+                duration,
+                controls: c.0,
+            })
+            .collect()
+    }
+}
+
+impl Segments<SphereControls> {
+    /// As the ball's segments.
+    pub fn schedule(self) -> Vec<SphereSegment> {
+        self.0
+            .into_iter()
+            .map(|(duration, controls)| SphereSegment { duration, controls })
+            .collect()
+    }
+}
+
+/// The `"integrator"` object as written.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "an integrator {\"method\"?, \"rtol\"?, \"atol\"?, \"dt\"?, \"project\"?, \"max_steps\"?}"
+)]
+struct IntegratorJson {
     #[serde(default)]
-    method: Option<Value>,
+    method: Option<MethodName>,
     #[serde(default)]
-    rtol: Option<Value>,
+    rtol: Option<Positive>,
     #[serde(default)]
-    atol: Option<Value>,
+    atol: Option<Positive>,
     #[serde(default)]
-    dt: Option<Value>,
+    dt: Option<Positive>,
     #[serde(default)]
-    project: Option<Value>,
+    project: Option<Flag>,
     #[serde(default)]
-    max_steps: Option<Value>,
+    max_steps: Option<Count>,
+}
+
+/// A `simulate` request as written, for a system with state `Start` and controls `C`
+/// (`"system"` and `"surface"` are read before it, the radii's owners checked by
+/// [`radii`]).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a request object")]
+struct Body<Start, C> {
+    #[serde(rename = "system")]
+    _system: IgnoredAny,
+    #[serde(rename = "surface")]
+    _surface: IgnoredAny,
+    #[serde(default, deserialize_with = "present")]
+    disk_radius: Option<Positive>,
+    #[serde(default, deserialize_with = "present")]
+    ball_radius: Option<Positive>,
+    start: Start,
+    segments: Segments<C>,
+    #[serde(default)]
+    sample_dt: Option<Positive>,
+    #[serde(default)]
+    integrator: Option<IntegratorJson>,
+}
+
+/// The top-level fields of a `simulate` request: read first, so that a misspelt or a
+/// missing field is what is reported, before the values of the others.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a request object")]
+struct Fields {
+    #[serde(rename = "system")]
+    _system: IgnoredAny,
+    #[serde(rename = "surface")]
+    _surface: IgnoredAny,
+    #[serde(default, rename = "disk_radius")]
+    _disk_radius: Option<IgnoredAny>,
+    #[serde(default, rename = "ball_radius")]
+    _ball_radius: Option<IgnoredAny>,
+    #[serde(rename = "start")]
+    _start: IgnoredAny,
+    #[serde(rename = "segments")]
+    _segments: IgnoredAny,
+    #[serde(default, rename = "sample_dt")]
+    _sample_dt: Option<IgnoredAny>,
+    #[serde(default, rename = "integrator")]
+    _integrator: Option<IgnoredAny>,
 }
 
 /// What every request is checked for first: a JSON object whose `"system"`, if given,
 /// is known (an unknown system is the first thing to report).
-pub(crate) fn check_object_and_system(value: &Value) -> Result<(), ApiError> {
+pub(crate) fn check_object_and_system(value: &Value) -> Result<Option<SystemName>, ApiError> {
     if !value.is_object() {
         return Err(ApiError::invalid(
             "request",
             format!("expected a JSON object, got {}", quote(value)),
         ));
     }
-    if let Some(system) = value.get("system") {
-        json::parse::<SystemName>(system.clone(), "system")?;
+    value
+        .get("system")
+        .map(|system| from_value_at::<SystemName>(system.clone(), "system"))
+        .transpose()
+}
+
+/// Checks that `disk_radius` and `ball_radius` are each given for their own system and
+/// for no other.
+pub(crate) fn check_radii(value: &Value, system: SystemName) -> Result<(), ApiError> {
+    for (name, owner) in [
+        ("disk_radius", SystemName::RollingDisk),
+        ("ball_radius", SystemName::RollingSphere),
+    ] {
+        match (value.get(name), owner == system) {
+            (None, true) => {
+                return Err(ApiError::invalid(
+                    name,
+                    format!("missing (required for {})", owner.as_str()),
+                ));
+            }
+            (Some(v), false) => {
+                return Err(ApiError::invalid(
+                    name,
+                    format!(
+                        "{} given, but it applies to {} only, not {}",
+                        quote(v),
+                        owner.as_str(),
+                        system.as_str()
+                    ),
+                ));
+            }
+            _ => {}
+        }
     }
     Ok(())
 }
 
-/// `disk_radius` and `ball_radius` of a request for `system`: each required for its own
-/// system and refused for the others.
-pub(crate) fn radii(
-    disk_radius: Option<Value>,
-    ball_radius: Option<Value>,
-    system: SystemName,
-) -> Result<(Option<f64>, Option<f64>), ApiError> {
-    Ok((
-        system_parameter(disk_radius, "disk_radius", SystemName::RollingDisk, system)?,
-        system_parameter(
-            ball_radius,
-            "ball_radius",
-            SystemName::RollingSphere,
-            system,
-        )?,
-    ))
+/// The radius a checked request has for its system (see [`check_radii`]).
+pub(crate) fn radius(value: Option<Positive>, name: &str) -> Result<f64, ApiError> {
+    value
+        .map(Positive::get)
+        .ok_or_else(|| ApiError::invalid(name, "missing"))
 }
 
-/// A parameter (`disk_radius`, `ball_radius`) that belongs to one system only:
-/// required (finite, `> 0`) for `owner`, refused for any other `system`.
-fn system_parameter(
-    value: Option<Value>,
-    name: &str,
-    owner: SystemName,
-    system: SystemName,
-) -> Result<Option<f64>, ApiError> {
-    match (value, owner == system) {
-        (Some(v), true) => json::positive(&v, name).map(Some),
-        (None, true) => Err(ApiError::invalid(
-            name,
-            format!("missing (required for {})", owner.as_str()),
-        )),
-        (Some(v), false) => Err(ApiError::invalid(
-            name,
-            format!(
-                "{} given, but it applies to {} only, not {}",
-                quote(&v),
-                owner.as_str(),
-                system.as_str()
-            ),
-        )),
-        (None, false) => Ok(None),
-    }
+/// The `"system"` of a request: it must be given.
+pub(crate) fn system_of(value: &Value) -> Result<SystemName, ApiError> {
+    check_object_and_system(value)?
+        .ok_or_else(|| ApiError::invalid("request", "missing field `system`"))
 }
 
-/// The `"segments"` array: each `{"duration", "controls"}`, the duration finite and
-/// `>= 0`, the controls read by `controls` (one of [`knife_edge_controls`],
-/// [`rolling_disk_controls`], [`rolling_sphere_controls`]).
-pub fn segments<C>(
-    value: &Value,
-    controls: impl Fn(Value, &str) -> Result<C, ApiError>,
-) -> Result<Vec<(f64, C)>, ApiError> {
-    let items = json::array(value, "segments")?;
-    if items.is_empty() {
-        return Err(ApiError::invalid(
-            "segments",
-            "[] is empty: give at least one segment",
-        ));
-    }
-    items
-        .iter()
-        .enumerate()
-        .map(|(i, item)| {
-            let field = format!("segments[{i}]");
-            let raw: RawSegment = json::parse(item.clone(), &field)?;
-            if let Some(label) = raw.label.as_ref().filter(|l| !l.is_string()) {
-                return Err(ApiError::invalid(
-                    format!("{field}.label"),
-                    format!("expected a string, got {}", quote(label)),
-                ));
-            }
-            let duration = json::number(&raw.duration, &format!("{field}.duration"))?;
-            if duration < 0.0 {
-                return Err(ApiError::invalid(
-                    format!("{field}.duration"),
-                    format!("{} is negative (must be >= 0)", json::num(duration)),
-                ));
-            }
-            let c = controls(raw.controls, &format!("{field}.controls"))?;
-            Ok((duration, c))
-        })
-        .collect()
+/// The `"segments"` of a request (or of a plan's response) for the controls `C`.
+pub fn segments<C: DeserializeOwned>(value: Value) -> Result<Segments<C>, ApiError> {
+    from_value_at(value, "segments")
 }
 
-/// Knife-edge controls `{"speed", "turn_rate"}` at `field`.
-pub fn knife_edge_controls(value: Value, field: &str) -> Result<Vector2<f64>, ApiError> {
-    let raw: RawKnifeEdgeControls = json::parse(value, field)?;
-    Ok(Vector2::new(
-        json::number(&raw.speed, &format!("{field}.speed"))?,
-        json::number(&raw.turn_rate, &format!("{field}.turn_rate"))?,
-    ))
-}
-
-/// Rolling-disk controls `{"roll_accel", "steer_accel"}` at `field`.
-pub fn rolling_disk_controls(value: Value, field: &str) -> Result<Vector2<f64>, ApiError> {
-    let raw: RawRollingDiskControls = json::parse(value, field)?;
-    Ok(Vector2::new(
-        json::number(&raw.roll_accel, &format!("{field}.roll_accel"))?,
-        json::number(&raw.steer_accel, &format!("{field}.steer_accel"))?,
-    ))
-}
-
-/// Rolling-sphere controls `{"omega1", "omega2"}` or `{"axis", "rate"}` at `field`.
-pub fn rolling_sphere_controls(value: Value, field: &str) -> Result<SphereControls, ApiError> {
-    let is_axis = value
-        .as_object()
-        .is_some_and(|o| o.contains_key("axis") || o.contains_key("rate"));
-    if is_axis {
-        let raw: RawAxis = json::parse(value, field)?;
-        Ok(SphereControls::Axis {
-            axis: json::vector3(&raw.axis, &format!("{field}.axis"))?,
-            rate: json::number(&raw.rate, &format!("{field}.rate"))?,
-        })
-    } else {
-        let raw: RawRates = json::parse(value, field)?;
-        Ok(SphereControls::Rates(Vector2::new(
-            json::number(&raw.omega1, &format!("{field}.omega1"))?,
-            json::number(&raw.omega2, &format!("{field}.omega2"))?,
-        )))
-    }
-}
-
-/// The knife edge's or the disk's `(duration, controls)` as integrator segments.
-pub fn to_segments(raw: Vec<(f64, Vector2<f64>)>) -> Vec<Segment<2>> {
-    raw.into_iter()
-        .map(|(duration, controls)| Segment { duration, controls })
-        .collect()
-}
-
-/// The optional `"integrator"` object (default: DOP853 at `1e-12` with projection);
-/// `rkmk4` is refused for systems other than `system = rolling_sphere`.
-pub fn parse_integrator(
-    value: Option<Value>,
-    system: SystemName,
-) -> Result<IntegratorSpec, ApiError> {
-    let Some(value) = value else {
+/// The `"integrator"` object (default: DOP853 at `1e-12` with projection); `rkmk4` is
+/// refused for systems other than `rolling_sphere`.
+fn integrator(raw: Option<IntegratorJson>, system: SystemName) -> Result<IntegratorSpec, ApiError> {
+    let Some(raw) = raw else {
         return Ok(IntegratorSpec::default());
     };
-    let raw: RawIntegrator = json::parse(value, "integrator")?;
-    let method = match raw.method {
-        Some(v) => json::parse::<MethodName>(v, "integrator.method")?,
-        None => MethodName::Dop853,
-    };
+    let method = raw.method.unwrap_or(MethodName::Dop853);
     let mut config = IntegratorConfig::default();
     if let Some(v) = raw.rtol {
-        config.rtol = json::positive(&v, "integrator.rtol")?;
+        config.rtol = v.get();
     }
     if let Some(v) = raw.atol {
-        config.atol = json::positive(&v, "integrator.atol")?;
+        config.atol = v.get();
     }
     if let Some(v) = raw.project {
-        config.project = json::boolean(&v, "integrator.project")?;
+        config.project = v.0;
     }
     if let Some(v) = raw.max_steps {
-        config.max_steps = match v.as_u64() {
-            Some(n) if n >= 1 => usize::try_from(n).unwrap_or(usize::MAX),
-            _ => {
-                return Err(ApiError::invalid(
-                    "integrator.max_steps",
-                    format!("expected an integer >= 1, got {}", quote(&v)),
-                ));
-            }
-        };
+        config.max_steps = v.get();
     }
-    let dt = match raw.dt {
-        Some(v) => json::positive(&v, "integrator.dt")?,
-        None => IntegratorSpec::DEFAULT_DT,
-    };
+    let dt = raw.dt.map_or(IntegratorSpec::DEFAULT_DT, Positive::get);
     config.method = match method {
-        MethodName::Dop853 | MethodName::Exact => Method::Dop853,
+        MethodName::Dop853 => Method::Dop853,
+        MethodName::Exact => Method::Exact,
         MethodName::Dopri5 => Method::Dopri5,
         MethodName::Rk4 => Method::Rk4 { dt },
         MethodName::Rkmk4 => {
@@ -447,9 +509,6 @@ pub fn parse_integrator(
             Method::Rkmk4 { dt }
         }
     };
-    if method == MethodName::Exact {
-        config.method = Method::Exact;
-    }
     Ok(IntegratorSpec { method, config })
 }
 
@@ -466,30 +525,45 @@ impl Request {
     /// Parses and validates a request from a JSON value.
     pub fn from_value(value: Value) -> Result<Self, ApiError> {
         check_object_and_system(&value)?;
-        let raw: RawRequest = json::parse(value, "request")?;
-        let system: SystemName = json::parse(raw.system, "system")?;
-        let surface = surface::from_json(raw.surface, "surface")?;
-        let (disk_radius, ball_radius) = radii(raw.disk_radius, raw.ball_radius, system)?;
-        let spec = match system {
-            SystemName::KnifeEdge => SystemSpec::KnifeEdge {
-                start: state::parse_knife_edge(raw.start, "start")?,
-                segments: to_segments(segments(&raw.segments, knife_edge_controls)?),
-            },
-            SystemName::RollingDisk => SystemSpec::RollingDisk {
-                disk_radius: disk_radius.unwrap_or(1.0),
-                start: state::parse_rolling_disk(raw.start, "start")?,
-                segments: to_segments(segments(&raw.segments, rolling_disk_controls)?),
-            },
-            SystemName::RollingSphere => SystemSpec::RollingSphere {
-                ball_radius: ball_radius.unwrap_or(1.0),
-                start: state::parse_rolling_sphere(raw.start, "start")?,
-                segments: segments(&raw.segments, rolling_sphere_controls)?
-                    .into_iter()
-                    .map(|(duration, controls)| SphereSegment { duration, controls })
-                    .collect(),
-            },
+        from_value_at::<Fields>(value.clone(), "")?;
+        let system = system_of(&value)?;
+        let surface = surface::from_json(
+            value
+                .get("surface")
+                .cloned()
+                .ok_or_else(|| ApiError::invalid("request", "missing field `surface`"))?,
+            "surface",
+        )?;
+        check_radii(&value, system)?;
+        let (spec, sample_dt, raw_integrator) = match system {
+            SystemName::KnifeEdge => {
+                let b: Body<KnifeEdgeStateJson, KnifeEdgeControls> = from_value_at(value, "")?;
+                let spec = SystemSpec::KnifeEdge {
+                    start: b.start.into(),
+                    segments: b.segments.schedule(),
+                };
+                (spec, b.sample_dt, b.integrator)
+            }
+            SystemName::RollingDisk => {
+                let b: Body<RollingDiskStateJson, RollingDiskControls> = from_value_at(value, "")?;
+                let spec = SystemSpec::RollingDisk {
+                    disk_radius: radius(b.disk_radius, "disk_radius")?,
+                    start: b.start.into(),
+                    segments: b.segments.schedule(),
+                };
+                (spec, b.sample_dt, b.integrator)
+            }
+            SystemName::RollingSphere => {
+                let b: Body<RollingSphereStart, SphereControls> = from_value_at(value, "")?;
+                let spec = SystemSpec::RollingSphere {
+                    ball_radius: radius(b.ball_radius, "ball_radius")?,
+                    start: b.start,
+                    segments: b.segments.schedule(),
+                };
+                (spec, b.sample_dt, b.integrator)
+            }
         };
-        let integrator = parse_integrator(raw.integrator, system)?;
+        let integrator = integrator(raw_integrator, system)?;
         if integrator.method == MethodName::Exact && !surface::has_closed_form(&surface) {
             return Err(ApiError::invalid(
                 "integrator.method",
@@ -511,10 +585,9 @@ impl Request {
                 format!("the total duration {} is not finite", json::num(total)),
             ));
         }
-        let sample_dt = match raw.sample_dt {
+        let sample_dt = match sample_dt.map(Positive::get) {
             None => None,
-            Some(v) => {
-                let dt = json::positive(&v, "sample_dt")?;
+            Some(dt) => {
                 let samples = total / dt;
                 if !json::at_most(samples, MAX_SAMPLES) {
                     return Err(ApiError::invalid(

@@ -10,6 +10,7 @@
 //! The attitude is written row by row; `"frame"` is optional in a start (default:
 //! [`default_frame`]) and always present in a response.
 
+use crate::checked::{Finite, Rows3, Vec3};
 use crate::error::ApiError;
 use crate::json::{self, quote_vector};
 use chaplygin_geometry::Surface;
@@ -19,67 +20,80 @@ use chaplygin_systems::{
 };
 use nalgebra::{Matrix3, SVector, Vector3};
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 
 /// How far a start may be off `Q`: each residual (the relative distance to the surface
 /// `|phi| / (|grad phi| max(|x|, L))`, `||gamma| - 1|`,
 /// `|n . gamma|`, `|gamma . sigma|`, `||R^T R - I||_F`, `|gamma x sigma - n|`) at most this.
 pub const START_TOLERANCE: f64 = 1e-9;
 
+/// A knife-edge state `{"x", "heading"}` (not yet checked against `Q`).
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawKnifeEdgeStart {
-    x: Value,
-    heading: Value,
+#[serde(
+    deny_unknown_fields,
+    expecting = "a knife-edge state {\"x\", \"heading\"}"
+)]
+pub(crate) struct KnifeEdgeStateJson {
+    x: Vec3,
+    heading: Vec3,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRollingDiskStart {
-    x: Value,
-    heading: Value,
-    roll_rate: Value,
-    steer_rate: Value,
+impl From<KnifeEdgeStateJson> for KnifeEdgeState {
+    fn from(s: KnifeEdgeStateJson) -> Self {
+        Self {
+            x: s.x.get(),
+            heading: s.heading.get(),
+        }
+    }
 }
 
+/// A rolling-disk state `{"x", "heading", "roll_rate", "steer_rate"}`.
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRollingSphereStart {
-    x: Value,
-    attitude: Value,
+#[serde(
+    deny_unknown_fields,
+    expecting = "a rolling-disk state {\"x\", \"heading\", \"roll_rate\", \"steer_rate\"}"
+)]
+pub(crate) struct RollingDiskStateJson {
+    x: Vec3,
+    heading: Vec3,
+    roll_rate: Finite,
+    steer_rate: Finite,
+}
+
+impl From<RollingDiskStateJson> for RollingDiskState {
+    fn from(s: RollingDiskStateJson) -> Self {
+        Self {
+            x: s.x.get(),
+            heading: s.heading.get(),
+            roll_rate: s.roll_rate.get(),
+            steer_rate: s.steer_rate.get(),
+        }
+    }
+}
+
+/// A tangent frame `{"gamma", "sigma"}` as a start gives it.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a frame {\"gamma\", \"sigma\"}")]
+struct FrameStartJson {
+    gamma: Vec3,
+    sigma: Vec3,
+}
+
+/// A rolling-sphere state `{"x", "attitude", "frame"?}`.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a rolling-sphere state {\"x\", \"attitude\", \"frame\"?}"
+)]
+struct RollingSphereStateJson {
+    x: Vec3,
+    attitude: Rows3,
     #[serde(default)]
-    frame: Option<Value>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawFrame {
-    gamma: Value,
-    sigma: Value,
-}
-
-/// Reads a knife-edge state `{"x", "heading"}` at `field` (not yet checked against `Q`).
-pub fn parse_knife_edge(value: Value, field: &str) -> Result<KnifeEdgeState, ApiError> {
-    let raw: RawKnifeEdgeStart = json::parse(value, field)?;
-    Ok(KnifeEdgeState {
-        x: json::vector3(&raw.x, &format!("{field}.x"))?,
-        heading: json::vector3(&raw.heading, &format!("{field}.heading"))?,
-    })
-}
-
-/// Reads a rolling-disk state `{"x", "heading", "roll_rate", "steer_rate"}` at `field`.
-pub fn parse_rolling_disk(value: Value, field: &str) -> Result<RollingDiskState, ApiError> {
-    let raw: RawRollingDiskStart = json::parse(value, field)?;
-    Ok(RollingDiskState {
-        x: json::vector3(&raw.x, &format!("{field}.x"))?,
-        heading: json::vector3(&raw.heading, &format!("{field}.heading"))?,
-        roll_rate: json::number(&raw.roll_rate, &format!("{field}.roll_rate"))?,
-        steer_rate: json::number(&raw.steer_rate, &format!("{field}.steer_rate"))?,
-    })
+    frame: Option<FrameStartJson>,
 }
 
 /// A rolling-sphere start: the frame may be left to [`default_frame`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(from = "RollingSphereStateJson")]
 pub struct RollingSphereStart {
     /// The contact point.
     pub x: Vector3<f64>,
@@ -89,25 +103,14 @@ pub struct RollingSphereStart {
     pub frame: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
-/// Reads a rolling-sphere state `{"x", "attitude", "frame"?}` at `field`.
-pub fn parse_rolling_sphere(value: Value, field: &str) -> Result<RollingSphereStart, ApiError> {
-    let raw: RawRollingSphereStart = json::parse(value, field)?;
-    let frame = match raw.frame {
-        None => None,
-        Some(v) => {
-            let frame_field = format!("{field}.frame");
-            let f: RawFrame = json::parse(v, &frame_field)?;
-            Some((
-                json::vector3(&f.gamma, &format!("{frame_field}.gamma"))?,
-                json::vector3(&f.sigma, &format!("{frame_field}.sigma"))?,
-            ))
+impl From<RollingSphereStateJson> for RollingSphereStart {
+    fn from(s: RollingSphereStateJson) -> Self {
+        Self {
+            x: s.x.get(),
+            attitude: s.attitude.get(),
+            frame: s.frame.map(|f| (f.gamma.get(), f.sigma.get())),
         }
-    };
-    Ok(RollingSphereStart {
-        x: json::vector3(&raw.x, &format!("{field}.x"))?,
-        attitude: json::matrix3_rows(&raw.attitude, &format!("{field}.attitude"))?,
-        frame,
-    })
+    }
 }
 
 /// Turns a failed [`ConfigurationManifold::check`] into an error naming the field:

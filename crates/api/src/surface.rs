@@ -2,67 +2,144 @@
 //! formula, as an [`AnySurface`].
 //!
 //! The schema is geometry's [`SurfaceSpec`], the one shared with the lie crate's system
-//! files: [`from_json`] reads each field itself (so that an error names the field and the
-//! value), takes a missing one from [`defaults`], and builds through
-//! [`SurfaceSpec::build`].
+//! files: [`from_json`] dispatches on `"type"` and reads that type's fields as
+//! [`checked`](crate::checked) values (so that an error names the field and the value),
+//! takes a missing one from [`defaults`], and builds through [`SurfaceSpec::build`].
 //!
 //! Besides the built-ins, `{"type": "implicit", "phi": "x1^2/4 + x2^2 + x3^2 - 1"}` is a
 //! surface `M = {phi = 0}` from a formula in `x1, x2, x3`, compiled once by
 //! [`FormulaSurface`](chaplygin_geometry::FormulaSurface) (its `n` and `N` come exactly from jets, like a built-in's).
 
+use crate::checked::{Box3, Finite, Vec3, from_value_at, present};
 use crate::error::ApiError;
 use crate::json::{self, quote_vector};
 use chaplygin_geometry::spec::defaults;
 use chaplygin_geometry::{AnySurface, FormulaError, GeometryError, SurfaceSpec, SurfaceSpecError};
 use nalgebra::Vector3;
+use serde::de::{self, IgnoredAny};
 use serde::{Deserialize, Deserializer};
 use serde_json::Value;
 
-/// The JSON form, with every number kept raw so that errors can name the field.
+/// The surface types, by `"type"`.
 #[derive(Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-enum RawSurface {
-    Plane {
-        #[serde(default)]
-        point: Option<Value>,
-        #[serde(default)]
-        normal: Option<Value>,
-    },
-    Sphere {
-        #[serde(default, deserialize_with = "present")]
-        radius: Option<Value>,
-        #[serde(default)]
-        center: Option<Value>,
-    },
-    Hyperboloid {
-        #[serde(default)]
-        waist: Option<Value>,
-    },
-    Torus {
-        #[serde(default, deserialize_with = "present")]
-        major_radius: Option<Value>,
-        #[serde(default, deserialize_with = "present")]
-        minor_radius: Option<Value>,
-    },
-    Ellipsoid {
-        #[serde(default, deserialize_with = "present")]
-        semi_axes: Option<Value>,
-    },
-    Cylinder {
-        #[serde(default, deserialize_with = "present")]
-        radius: Option<Value>,
-    },
-    Implicit {
-        phi: Value,
-        #[serde(default)]
-        sample_box: Option<Value>,
-    },
+#[serde(rename_all = "lowercase")]
+enum SurfaceType {
+    Plane,
+    Sphere,
+    Hyperboloid,
+    Torus,
+    Ellipsoid,
+    Cylinder,
+    Implicit,
 }
 
-/// A field that is there, `null` included (so that `null` is refused as a number, as it
-/// was when the field was required); an absent one is `None` by `default`.
-fn present<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Value>, D::Error> {
-    Value::deserialize(d).map(Some)
+/// The fields of each surface type as written; a missing one is taken from
+/// [`defaults`], a `null` is refused.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a plane {\"type\": \"plane\", \"point\"?, \"normal\"?}"
+)]
+struct PlaneJson {
+    #[serde(rename = "type")]
+    _type: IgnoredAny,
+    #[serde(default, deserialize_with = "present")]
+    point: Option<Vec3>,
+    #[serde(default, deserialize_with = "present")]
+    normal: Option<Vec3>,
+}
+
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a sphere {\"type\": \"sphere\", \"radius\"?, \"center\"?}"
+)]
+struct SphereJson {
+    #[serde(rename = "type")]
+    _type: IgnoredAny,
+    #[serde(default, deserialize_with = "present")]
+    radius: Option<Finite>,
+    #[serde(default, deserialize_with = "present")]
+    center: Option<Vec3>,
+}
+
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a hyperboloid {\"type\": \"hyperboloid\", \"waist\"?}"
+)]
+struct HyperboloidJson {
+    #[serde(rename = "type")]
+    _type: IgnoredAny,
+    #[serde(default, deserialize_with = "present")]
+    waist: Option<Finite>,
+}
+
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a torus {\"type\": \"torus\", \"major_radius\"?, \"minor_radius\"?}"
+)]
+struct TorusJson {
+    #[serde(rename = "type")]
+    _type: IgnoredAny,
+    #[serde(default, deserialize_with = "present")]
+    major_radius: Option<Finite>,
+    #[serde(default, deserialize_with = "present")]
+    minor_radius: Option<Finite>,
+}
+
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "an ellipsoid {\"type\": \"ellipsoid\", \"semi_axes\"?}"
+)]
+struct EllipsoidJson {
+    #[serde(rename = "type")]
+    _type: IgnoredAny,
+    #[serde(default, deserialize_with = "present")]
+    semi_axes: Option<Vec3>,
+}
+
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a cylinder {\"type\": \"cylinder\", \"radius\"?}"
+)]
+struct CylinderJson {
+    #[serde(rename = "type")]
+    _type: IgnoredAny,
+    #[serde(default, deserialize_with = "present")]
+    radius: Option<Finite>,
+}
+
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "an implicit surface {\"type\": \"implicit\", \"phi\", \"sample_box\"?}"
+)]
+struct ImplicitJson {
+    #[serde(rename = "type")]
+    _type: IgnoredAny,
+    phi: Formula,
+    /// Read after the formula compiles (a bad formula is reported first).
+    #[serde(default)]
+    sample_box: Option<Value>,
+}
+
+/// `"phi"`: a formula as a string.
+struct Formula(String);
+
+impl<'de> Deserialize<'de> for Formula {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match Value::deserialize(d)? {
+            Value::String(s) => Ok(Self(s)),
+            other => Err(de::Error::custom(format!(
+                "expected a formula in x1, x2, x3 as a string, got {}",
+                json::quote(&other)
+            ))),
+        }
+    }
 }
 
 /// The `"surface"` schema as the help of `simulate`, `plan`, `brackets` and `stlc` shows
@@ -91,95 +168,83 @@ pub fn has_closed_form(surface: &AnySurface) -> bool {
 
 /// Reads and validates the surface object found at `field` (usually `"surface"`).
 pub fn from_json(value: Value, field: &str) -> Result<AnySurface, ApiError> {
-    let raw: RawSurface = json::parse(value, field)?;
     let at = |name: &str| format!("{field}.{name}");
-    // Maps a constructor's error onto the request field it came from.
-    let geometry = |e: GeometryError| -> ApiError {
-        match e {
-            GeometryError::InvalidParameter {
-                parameter,
-                value,
-                requirement,
-                ..
-            } => ApiError::invalid(at(parameter), format!("{} {requirement}", json::num(value))),
-            GeometryError::DegenerateVector { what, value } => {
-                let name = what.rsplit(' ').next().unwrap_or(what);
-                ApiError::invalid(
-                    at(name),
-                    format!(
-                        "{} must be a finite non-zero vector",
-                        quote_vector(&Vector3::from(value))
-                    ),
-                )
-            }
-            other => ApiError::invalid(field, other.to_string()),
+    if !value.is_object() {
+        return Err(ApiError::invalid(
+            field,
+            format!(
+                "expected an object {{\"type\": ..}}, got {}",
+                json::quote(&value)
+            ),
+        ));
+    }
+    let kind: SurfaceType = match value.get("type") {
+        Some(t @ Value::String(_)) => from_value_at(t.clone(), &at("type"))?,
+        Some(t) => {
+            return Err(ApiError::invalid(
+                at("type"),
+                format!(
+                    "expected a surface type as a string (\"plane\", \"sphere\", \"hyperboloid\", \"torus\", \"ellipsoid\", \"cylinder\", \"implicit\"), got {}",
+                    json::quote(t)
+                ),
+            ));
         }
+        None => return Err(ApiError::invalid(field, "missing field `type`")),
     };
-    // A field given is read (its error names it); a missing one is the shared default.
-    let number = |v: Option<Value>, name: &str, default: fn() -> f64| match v {
-        Some(v) => json::number(&v, &at(name)),
-        None => Ok(default()),
-    };
-    let vector = |v: Option<Value>, name: &str, default: fn() -> [f64; 3]| match v {
-        Some(v) => json::vector3(&v, &at(name)).map(|a| [a.x, a.y, a.z]),
-        None => Ok(default()),
-    };
-    // The sample box is checked after the formula compiles (a bad formula is reported
-    // first), so its reading is held until then.
-    let mut held_box = Ok(());
-    let spec = match raw {
-        RawSurface::Plane { point, normal } => SurfaceSpec::Plane {
-            point: vector(point, "point", defaults::plane_point)?,
-            normal: vector(normal, "normal", defaults::plane_normal)?,
-        },
-        RawSurface::Sphere { radius, center } => SurfaceSpec::Sphere {
-            radius: number(radius, "radius", defaults::sphere_radius)?,
-            center: vector(center, "center", defaults::sphere_center)?,
-        },
-        RawSurface::Hyperboloid { waist } => SurfaceSpec::Hyperboloid {
-            waist: number(waist, "waist", defaults::hyperboloid_waist)?,
-        },
-        RawSurface::Torus {
-            major_radius,
-            minor_radius,
-        } => SurfaceSpec::Torus {
-            major_radius: number(major_radius, "major_radius", defaults::torus_major_radius)?,
-            minor_radius: number(minor_radius, "minor_radius", defaults::torus_minor_radius)?,
-        },
-        RawSurface::Ellipsoid { semi_axes } => SurfaceSpec::Ellipsoid {
-            semi_axes: vector(semi_axes, "semi_axes", defaults::ellipsoid_semi_axes)?,
-        },
-        RawSurface::Cylinder { radius } => SurfaceSpec::Cylinder {
-            radius: number(radius, "radius", defaults::cylinder_radius)?,
-        },
-        RawSurface::Implicit { phi, sample_box } => {
-            let text = phi.as_str().ok_or_else(|| {
-                ApiError::invalid(
-                    at("phi"),
-                    format!(
-                        "expected a formula in x1, x2, x3 as a string, got {}",
-                        json::quote(&phi)
-                    ),
-                )
-            })?;
-            // Kept as in the lie crate's system files, where it bounds the audit's
-            // samples; simulate and plan have no use for it beyond checking it.
-            let sample_box = match sample_box.map(|v| parse_box(&v, &at("sample_box"))) {
-                Some(Ok(b)) => Some(b),
-                Some(Err(e)) => {
-                    held_box = Err(e);
-                    None
-                }
-                None => None,
-            };
+    let number = |v: Option<Finite>, default: fn() -> f64| v.map_or_else(default, Finite::get);
+    let vector = |v: Option<Vec3>, default: fn() -> [f64; 3]| v.map_or_else(default, |v| v.array());
+    let mut sample_box = None;
+    let spec = match kind {
+        SurfaceType::Plane => {
+            let s: PlaneJson = from_value_at(value, field)?;
+            SurfaceSpec::Plane {
+                point: vector(s.point, defaults::plane_point),
+                normal: vector(s.normal, defaults::plane_normal),
+            }
+        }
+        SurfaceType::Sphere => {
+            let s: SphereJson = from_value_at(value, field)?;
+            SurfaceSpec::Sphere {
+                radius: number(s.radius, defaults::sphere_radius),
+                center: vector(s.center, defaults::sphere_center),
+            }
+        }
+        SurfaceType::Hyperboloid => {
+            let s: HyperboloidJson = from_value_at(value, field)?;
+            SurfaceSpec::Hyperboloid {
+                waist: number(s.waist, defaults::hyperboloid_waist),
+            }
+        }
+        SurfaceType::Torus => {
+            let s: TorusJson = from_value_at(value, field)?;
+            SurfaceSpec::Torus {
+                major_radius: number(s.major_radius, defaults::torus_major_radius),
+                minor_radius: number(s.minor_radius, defaults::torus_minor_radius),
+            }
+        }
+        SurfaceType::Ellipsoid => {
+            let s: EllipsoidJson = from_value_at(value, field)?;
+            SurfaceSpec::Ellipsoid {
+                semi_axes: vector(s.semi_axes, defaults::ellipsoid_semi_axes),
+            }
+        }
+        SurfaceType::Cylinder => {
+            let s: CylinderJson = from_value_at(value, field)?;
+            SurfaceSpec::Cylinder {
+                radius: number(s.radius, defaults::cylinder_radius),
+            }
+        }
+        SurfaceType::Implicit => {
+            let s: ImplicitJson = from_value_at(value, field)?;
+            sample_box = s.sample_box;
             SurfaceSpec::Implicit {
-                phi: text.to_string(),
-                sample_box,
+                phi: s.phi.0,
+                sample_box: None,
             }
         }
     };
     let surface = spec.build().map_err(|e| match e {
-        SurfaceSpecError::Geometry(e) => geometry(e),
+        SurfaceSpecError::Geometry(e) => geometry_error(e, field),
         // "at position P: expected ..., found ..." (P: 0-based character offset).
         SurfaceSpecError::Phi(FormulaError::Parse(p)) => {
             let phi = match &spec {
@@ -190,49 +255,38 @@ pub fn from_json(value: Value, field: &str) -> Result<AnySurface, ApiError> {
         }
         SurfaceSpecError::Phi(other) => ApiError::invalid(at("phi"), other.to_string()),
     })?;
-    held_box?;
+    // Kept as in the lie crate's system files, where it bounds the audit's samples;
+    // simulate and plan have no use for it beyond checking it.
+    if let Some(b) = sample_box {
+        from_value_at::<Box3>(b, &at("sample_box"))?;
+    }
     Ok(surface)
 }
 
-/// `[[lo, hi], [lo, hi], [lo, hi]]`, finite with `lo < hi` on every axis.
-fn parse_box(value: &Value, field: &str) -> Result<[[f64; 2]; 3], ApiError> {
-    let wrong = || {
-        ApiError::invalid(
-            field,
-            format!(
-                "expected [[lo, hi], [lo, hi], [lo, hi]] (one interval per axis), got {}",
-                json::quote(value)
-            ),
-        )
-    };
-    let rows = json::array(value, field)?;
-    if rows.len() != 3 {
-        return Err(wrong());
-    }
-    let mut out = [[0.0; 2]; 3];
-    for (i, (slot, row)) in out.iter_mut().zip(rows).enumerate() {
-        let here = format!("{field}[{i}]");
-        let pair = json::array(row, &here)?;
-        let [lo, hi] = pair else {
-            return Err(wrong());
-        };
-        let (lo, hi) = (
-            json::number(lo, &format!("{here}[0]"))?,
-            json::number(hi, &format!("{here}[1]"))?,
-        );
-        if lo >= hi {
-            return Err(ApiError::invalid(
-                here,
+/// A constructor's error mapped onto the request field it came from.
+fn geometry_error(e: GeometryError, field: &str) -> ApiError {
+    match e {
+        GeometryError::InvalidParameter {
+            parameter,
+            value,
+            requirement,
+            ..
+        } => ApiError::invalid(
+            format!("{field}.{parameter}"),
+            format!("{} {requirement}", json::num(value)),
+        ),
+        GeometryError::DegenerateVector { what, value } => {
+            let name = what.rsplit(' ').next().unwrap_or(what);
+            ApiError::invalid(
+                format!("{field}.{name}"),
                 format!(
-                    "[{}, {}] is not an interval (need lo < hi)",
-                    json::num(lo),
-                    json::num(hi)
+                    "{} must be a finite non-zero vector",
+                    quote_vector(&Vector3::from(value))
                 ),
-            ));
+            )
         }
-        *slot = [lo, hi];
+        other => ApiError::invalid(field, other.to_string()),
     }
-    Ok(out)
 }
 
 #[cfg(test)]
