@@ -350,12 +350,9 @@ impl<'de> Deserialize<'de> for Rows3 {
             d,
             "3 rows of 3 finite numbers ([[R11, R12, R13], [R21, ..], [R31, ..]])",
         )?;
-        Ok(Self(Matrix3::from_fn(|i, j| {
-            rows.get(i)
-                .and_then(|r| r.0.get(j))
-                .copied()
-                .unwrap_or(f64::NAN)
-        })))
+        Ok(Self(Matrix3::from_row_iterator(
+            rows.iter().flat_map(|r| r.0),
+        )))
     }
 }
 
