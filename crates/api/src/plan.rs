@@ -13,7 +13,6 @@ use crate::checked::{Finite, Flag, Positive, from_value_at, present};
 use crate::error::ApiError;
 use crate::json::{self, quote};
 use crate::request as sim;
-use crate::request::SystemName;
 use crate::simulate;
 use crate::state::{
     self, FrameJson, KnifeEdgeJson, KnifeEdgeStateJson, RollingDiskJson, RollingDiskStateJson,
@@ -29,7 +28,7 @@ use chaplygin_planners::{
 };
 use chaplygin_systems::{
     KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere, SystemError,
-    default_frame,
+    SystemKind, default_frame,
 };
 use nalgebra::{Matrix3, Vector3};
 use serde::de::{self, Deserializer, IgnoredAny};
@@ -109,11 +108,11 @@ pub enum Endpoints {
 
 impl Endpoints {
     /// The system's name.
-    pub fn name(&self) -> SystemName {
+    pub fn name(&self) -> SystemKind {
         match self {
-            Self::KnifeEdge { .. } => SystemName::KnifeEdge,
-            Self::RollingDisk { .. } => SystemName::RollingDisk,
-            Self::RollingSphere { .. } => SystemName::RollingSphere,
+            Self::KnifeEdge { .. } => SystemKind::KnifeEdge,
+            Self::RollingDisk { .. } => SystemKind::RollingDisk,
+            Self::RollingSphere { .. } => SystemKind::RollingSphere,
         }
     }
 }
@@ -275,23 +274,23 @@ pub enum PlannerUsed {
 }
 
 /// The surfaces each system has a dissertation planner on (for messages).
-fn supported_list(system: SystemName) -> &'static str {
+fn supported_list(system: SystemKind) -> &'static str {
     match system {
-        SystemName::KnifeEdge => "plane, sphere, hyperboloid, torus",
-        SystemName::RollingDisk | SystemName::RollingSphere => "plane, sphere",
+        SystemKind::KnifeEdge => "plane, sphere, hyperboloid, torus",
+        SystemKind::RollingDisk | SystemKind::RollingSphere => "plane, sphere",
     }
 }
 
 /// Whether the dissertation has a planner for `system` on `surface`.
-pub fn has_dissertation_planner(system: SystemName, surface: &AnySurface) -> bool {
+pub fn has_dissertation_planner(system: SystemKind, surface: &AnySurface) -> bool {
     match surface {
         AnySurface::Plane(_) | AnySurface::Sphere(_) => true,
-        AnySurface::Hyperboloid(_) | AnySurface::Torus(_) => system == SystemName::KnifeEdge,
+        AnySurface::Hyperboloid(_) | AnySurface::Torus(_) => system == SystemKind::KnifeEdge,
         AnySurface::Ellipsoid(_) | AnySurface::Cylinder(_) | AnySurface::Formula(_) => false,
     }
 }
 
-fn unsupported(system: SystemName, surface: &str) -> ApiError {
+fn unsupported(system: SystemKind, surface: &str) -> ApiError {
     ApiError::invalid(
         "options.planner",
         format!(
@@ -374,7 +373,7 @@ impl Request {
         )?;
         sim::check_radii(&value, system)?;
         let (endpoints, step_duration, switch_times, raw_options) = match system {
-            SystemName::KnifeEdge => {
+            SystemKind::KnifeEdge => {
                 let b: Body<KnifeEdgeStateJson> = from_value_at(value, "")?;
                 let endpoints = Endpoints::KnifeEdge {
                     start: b.start.into(),
@@ -382,7 +381,7 @@ impl Request {
                 };
                 (endpoints, b.step_duration, b.switch_times, b.options)
             }
-            SystemName::RollingDisk => {
+            SystemKind::RollingDisk => {
                 let b: Body<RollingDiskStateJson> = from_value_at(value, "")?;
                 let endpoints = Endpoints::RollingDisk {
                     disk_radius: sim::radius(b.disk_radius, "disk_radius")?,
@@ -391,7 +390,7 @@ impl Request {
                 };
                 (endpoints, b.step_duration, b.switch_times, b.options)
             }
-            SystemName::RollingSphere => {
+            SystemKind::RollingSphere => {
                 let b: Body<RollingSphereStart> = from_value_at(value, "")?;
                 let endpoints = Endpoints::RollingSphere {
                     ball_radius: sim::radius(b.ball_radius, "ball_radius")?,
@@ -652,7 +651,7 @@ fn plan_and_compare(
     }
     let plan = plan_with(request, used, &request.timing, &request.options)
         .map_err(|e| plan_error(e, request))?;
-    let both = request.endpoints.name() == SystemName::KnifeEdge
+    let both = request.endpoints.name() == SystemKind::KnifeEdge
         && matches!(
             request.surface,
             AnySurface::Torus(_) | AnySurface::Hyperboloid(_)

@@ -19,7 +19,7 @@ use crate::state::{KnifeEdgeStateJson, RollingDiskStateJson, RollingSphereStart}
 use crate::surface;
 use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::{IntegratorConfig, Method, Segment};
-use chaplygin_systems::{KnifeEdgeState, RollingDiskState};
+use chaplygin_systems::{KnifeEdgeState, RollingDiskState, SystemKind};
 use nalgebra::{Vector2, Vector3};
 use serde::Deserialize;
 use serde::de::{DeserializeOwned, IgnoredAny};
@@ -27,29 +27,6 @@ use serde_json::Value;
 
 /// The most trajectory samples a request may ask for (`total duration / sample_dt`).
 pub const MAX_SAMPLES: f64 = 1e6;
-
-/// The system names.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SystemName {
-    /// The knife edge (Chapter 3).
-    KnifeEdge,
-    /// The rolling disk with its dynamic extension (Chapter 4).
-    RollingDisk,
-    /// The rolling sphere (Chapter 5).
-    RollingSphere,
-}
-
-impl SystemName {
-    /// The JSON name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::KnifeEdge => "knife_edge",
-            Self::RollingDisk => "rolling_disk",
-            Self::RollingSphere => "rolling_sphere",
-        }
-    }
-}
 
 /// The controls of one rolling-sphere segment.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -108,11 +85,11 @@ pub enum SystemSpec {
 
 impl SystemSpec {
     /// The system's name.
-    pub fn name(&self) -> SystemName {
+    pub fn name(&self) -> SystemKind {
         match self {
-            Self::KnifeEdge { .. } => SystemName::KnifeEdge,
-            Self::RollingDisk { .. } => SystemName::RollingDisk,
-            Self::RollingSphere { .. } => SystemName::RollingSphere,
+            Self::KnifeEdge { .. } => SystemKind::KnifeEdge,
+            Self::RollingDisk { .. } => SystemKind::RollingDisk,
+            Self::RollingSphere { .. } => SystemKind::RollingSphere,
         }
     }
 }
@@ -408,7 +385,7 @@ struct Fields {
 
 /// What every request is checked for first: a JSON object whose `"system"`, if given,
 /// is known (an unknown system is the first thing to report).
-pub(crate) fn check_object_and_system(value: &Value) -> Result<Option<SystemName>, ApiError> {
+pub(crate) fn check_object_and_system(value: &Value) -> Result<Option<SystemKind>, ApiError> {
     if !value.is_object() {
         return Err(ApiError::invalid(
             "request",
@@ -417,16 +394,16 @@ pub(crate) fn check_object_and_system(value: &Value) -> Result<Option<SystemName
     }
     value
         .get("system")
-        .map(|system| from_value_at::<SystemName>(system.clone(), "system"))
+        .map(|system| from_value_at::<SystemKind>(system.clone(), "system"))
         .transpose()
 }
 
 /// Checks that `disk_radius` and `ball_radius` are each given for their own system and
 /// for no other.
-pub(crate) fn check_radii(value: &Value, system: SystemName) -> Result<(), ApiError> {
+pub(crate) fn check_radii(value: &Value, system: SystemKind) -> Result<(), ApiError> {
     for (name, owner) in [
-        ("disk_radius", SystemName::RollingDisk),
-        ("ball_radius", SystemName::RollingSphere),
+        ("disk_radius", SystemKind::RollingDisk),
+        ("ball_radius", SystemKind::RollingSphere),
     ] {
         match (value.get(name), owner == system) {
             (None, true) => {
@@ -460,7 +437,7 @@ pub(crate) fn radius(value: Option<Positive>, name: &str) -> Result<f64, ApiErro
 }
 
 /// The `"system"` of a request: it must be given.
-pub(crate) fn system_of(value: &Value) -> Result<SystemName, ApiError> {
+pub(crate) fn system_of(value: &Value) -> Result<SystemKind, ApiError> {
     check_object_and_system(value)?
         .ok_or_else(|| ApiError::invalid("request", "missing field `system`"))
 }
@@ -472,7 +449,7 @@ pub fn segments<C: DeserializeOwned>(value: Value) -> Result<Segments<C>, ApiErr
 
 /// The `"integrator"` object (default: DOP853 at `1e-12` with projection); `rkmk4` is
 /// refused for systems other than `rolling_sphere`.
-fn integrator(raw: Option<IntegratorJson>, system: SystemName) -> Result<IntegratorSpec, ApiError> {
+fn integrator(raw: Option<IntegratorJson>, system: SystemKind) -> Result<IntegratorSpec, ApiError> {
     let Some(raw) = raw else {
         return Ok(IntegratorSpec::default());
     };
@@ -497,7 +474,7 @@ fn integrator(raw: Option<IntegratorJson>, system: SystemName) -> Result<Integra
         MethodName::Dopri5 => Method::Dopri5,
         MethodName::Rk4 => Method::Rk4 { dt },
         MethodName::Rkmk4 => {
-            if system != SystemName::RollingSphere {
+            if system != SystemKind::RollingSphere {
                 return Err(ApiError::invalid(
                     "integrator.method",
                     format!(
@@ -536,7 +513,7 @@ impl Request {
         )?;
         check_radii(&value, system)?;
         let (spec, sample_dt, raw_integrator) = match system {
-            SystemName::KnifeEdge => {
+            SystemKind::KnifeEdge => {
                 let b: Body<KnifeEdgeStateJson, KnifeEdgeControls> = from_value_at(value, "")?;
                 let spec = SystemSpec::KnifeEdge {
                     start: b.start.into(),
@@ -544,7 +521,7 @@ impl Request {
                 };
                 (spec, b.sample_dt, b.integrator)
             }
-            SystemName::RollingDisk => {
+            SystemKind::RollingDisk => {
                 let b: Body<RollingDiskStateJson, RollingDiskControls> = from_value_at(value, "")?;
                 let spec = SystemSpec::RollingDisk {
                     disk_radius: radius(b.disk_radius, "disk_radius")?,
@@ -553,7 +530,7 @@ impl Request {
                 };
                 (spec, b.sample_dt, b.integrator)
             }
-            SystemName::RollingSphere => {
+            SystemKind::RollingSphere => {
                 let b: Body<RollingSphereStart, SphereControls> = from_value_at(value, "")?;
                 let spec = SystemSpec::RollingSphere {
                     ball_radius: radius(b.ball_radius, "ball_radius")?,

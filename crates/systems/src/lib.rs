@@ -18,6 +18,7 @@
 //! gives it. This crate knows nothing of integrators, brackets or planners.
 
 pub mod error;
+mod kind;
 pub mod knife_edge;
 mod parts;
 pub mod rolling_disk;
@@ -25,6 +26,7 @@ pub mod rolling_sphere;
 pub mod traits;
 
 pub use error::{Constraint, SystemError};
+pub use kind::SystemKind;
 pub use knife_edge::{KnifeEdge, KnifeEdgeSigma, KnifeEdgeState};
 pub use rolling_disk::{RollingDisk, RollingDiskState};
 pub use rolling_sphere::{
