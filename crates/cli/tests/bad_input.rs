@@ -257,14 +257,25 @@ fn nan_literal() {
 
 #[test]
 fn huge_finite_numbers_overflowing_the_residuals() {
-    // radius^2 overflows to infinity: the start check must refuse it, not print NaN.
+    // radius^2 would overflow to infinity: the radius itself is refused, by name.
     let request = json!({
         "system": "knife_edge",
         "surface": {"type": "sphere", "radius": 1e300},
         "start": {"x": [0.0, 0.0, 1e300], "heading": [1.0, 0.0, 0.0]},
         "segments": [{"duration": 1.0, "controls": {"speed": 1.0, "turn_rate": 0.0}}]
     });
-    assert_rejected(&request.to_string(), &["start"]);
+    assert_rejected(
+        &request.to_string(),
+        &["surface.radius", "1e300", "[1e-100, 1e100]"],
+    );
+    // A start far off a unit sphere: |x|^2 overflows in phi; the start check refuses it.
+    let request = json!({
+        "system": "knife_edge",
+        "surface": {"type": "sphere", "radius": 1.0},
+        "start": {"x": [0.0, 0.0, 1e300], "heading": [1.0, 0.0, 0.0]},
+        "segments": [{"duration": 1.0, "controls": {"speed": 1.0, "turn_rate": 0.0}}]
+    });
+    assert_rejected(&request.to_string(), &["start.x"]);
 }
 
 #[test]

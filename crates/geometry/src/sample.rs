@@ -30,7 +30,7 @@
 use crate::error::GeometryError;
 use crate::s2::any_perpendicular;
 use crate::surface::Surface;
-use crate::surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus, positive};
+use crate::surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus, length};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rand::Rng;
 use std::f64::consts::PI;
@@ -129,13 +129,14 @@ pub fn sample_unit_tangent<M: Surface, R: Rng + ?Sized>(
 /// [`Plane::point`] with sides along `a = any_perpendicular(n)` and `n x a`.
 ///
 /// # Errors
-/// [`GeometryError::InvalidParameter`] unless `half_width` is finite and positive.
+/// [`GeometryError::InvalidParameter`] unless `half_width` is a length in
+/// `[MIN_LENGTH, MAX_LENGTH]` ([`crate::surfaces::MIN_LENGTH`]).
 pub fn sample_plane_point<R: Rng + ?Sized>(
     plane: &Plane,
     half_width: f64,
     rng: &mut R,
 ) -> Result<Vector3<f64>, GeometryError> {
-    let h = positive("plane", "half_width", half_width)?;
+    let h = length("plane", "half_width", half_width)?;
     Ok(plane_square(plane, h, rng))
 }
 
@@ -151,13 +152,14 @@ fn plane_square<R: Rng + ?Sized>(plane: &Plane, h: f64, rng: &mut R) -> Vector3<
 /// uniform).
 ///
 /// # Errors
-/// [`GeometryError::InvalidParameter`] unless `half_height` is finite and positive.
+/// [`GeometryError::InvalidParameter`] unless `half_height` is a length in
+/// `[MIN_LENGTH, MAX_LENGTH]` ([`crate::surfaces::MIN_LENGTH`]).
 pub fn sample_cylinder_point<R: Rng + ?Sized>(
     cylinder: &Cylinder,
     half_height: f64,
     rng: &mut R,
 ) -> Result<Vector3<f64>, GeometryError> {
-    let h = positive("cylinder", "half_height", half_height)?;
+    let h = length("cylinder", "half_height", half_height)?;
     Ok(cylinder_band(cylinder, h, rng))
 }
 
@@ -174,13 +176,14 @@ fn cylinder_band<R: Rng + ?Sized>(cylinder: &Cylinder, h: f64, rng: &mut R) -> V
 /// `(sqrt(a^2 + x3^2) cos u, sqrt(a^2 + x3^2) sin u, x3)` of (3.17).
 ///
 /// # Errors
-/// [`GeometryError::InvalidParameter`] unless `half_height` is finite and positive.
+/// [`GeometryError::InvalidParameter`] unless `half_height` is a length in
+/// `[MIN_LENGTH, MAX_LENGTH]` ([`crate::surfaces::MIN_LENGTH`]).
 pub fn sample_hyperboloid_point<R: Rng + ?Sized>(
     hyperboloid: &Hyperboloid,
     half_height: f64,
     rng: &mut R,
 ) -> Result<Vector3<f64>, GeometryError> {
-    let h = positive("hyperboloid", "half_height", half_height)?;
+    let h = length("hyperboloid", "half_height", half_height)?;
     Ok(hyperboloid_band(hyperboloid, h, rng))
 }
 

@@ -12,20 +12,30 @@ use crate::surface::{Surface, normal_and_jacobian_from_derivatives};
 use crate::vector::norm;
 use nalgebra::{Matrix3, Vector3};
 
-/// `value` if finite and positive, else the typed error naming the surface parameter.
-pub(crate) fn positive(
+/// The lengths a surface parameter may have: between [`MIN_LENGTH`] and
+/// [`MAX_LENGTH`], so that the cubes of lengths the closed forms take (the torus's
+/// `rho^3` in (3.25)) stay normal floats and `n`, `N` come out right; beyond them a
+/// closed form would silently overflow or flush to zero.
+pub const MIN_LENGTH: f64 = 1e-100;
+
+/// See [`MIN_LENGTH`].
+pub const MAX_LENGTH: f64 = 1e100;
+
+/// `value` if a length in `[MIN_LENGTH, MAX_LENGTH]`, else the typed error naming the
+/// surface parameter.
+pub(crate) fn length(
     surface: &'static str,
     parameter: &'static str,
     value: f64,
 ) -> Result<f64, GeometryError> {
-    if value.is_finite() && value > 0.0 {
+    if (MIN_LENGTH..=MAX_LENGTH).contains(&value) {
         Ok(value)
     } else {
         Err(GeometryError::InvalidParameter {
             surface,
             parameter,
             value,
-            requirement: "must be finite and > 0",
+            requirement: "must be a length in [1e-100, 1e100] (finite and > 0; cubes of lengths must stay normal floats)",
         })
     }
 }
@@ -121,20 +131,22 @@ impl Sphere {
     /// The sphere of `radius` about `center`.
     ///
     /// # Errors
-    /// [`GeometryError::InvalidParameter`] unless `radius` is finite and positive;
+    /// [`GeometryError::InvalidParameter`] unless `radius` is a length in
+    /// `[MIN_LENGTH, MAX_LENGTH]`;
     /// [`GeometryError::DegenerateVector`] for a non-finite `center`.
     pub fn new(center: Vector3<f64>, radius: f64) -> Result<Self, GeometryError> {
         finite_vector("sphere center", &center)?;
         Ok(Self {
             center,
-            radius: positive("sphere", "radius", radius)?,
+            radius: length("sphere", "radius", radius)?,
         })
     }
 
     /// The sphere of `radius` about the origin.
     ///
     /// # Errors
-    /// [`GeometryError::InvalidParameter`] unless `radius` is finite and positive.
+    /// [`GeometryError::InvalidParameter`] unless `radius` is a length in
+    /// `[MIN_LENGTH, MAX_LENGTH]`.
     pub fn centered(radius: f64) -> Result<Self, GeometryError> {
         Self::new(Vector3::zeros(), radius)
     }
@@ -177,10 +189,11 @@ impl Hyperboloid {
     /// The hyperboloid with waist radius `waist`.
     ///
     /// # Errors
-    /// [`GeometryError::InvalidParameter`] unless `waist` is finite and positive.
+    /// [`GeometryError::InvalidParameter`] unless `waist` is a length in
+    /// `[MIN_LENGTH, MAX_LENGTH]`.
     pub fn new(waist: f64) -> Result<Self, GeometryError> {
         Ok(Self {
-            waist: positive("hyperboloid", "waist", waist)?,
+            waist: length("hyperboloid", "waist", waist)?,
         })
     }
 
@@ -235,8 +248,8 @@ impl Torus {
     /// [`GeometryError::InvalidParameter`] unless both are finite and positive and
     /// `minor < major` (a ring torus; `minor >= major` touches or crosses the axis).
     pub fn new(major: f64, minor: f64) -> Result<Self, GeometryError> {
-        let major = positive("torus", "major_radius", major)?;
-        let minor = positive("torus", "minor_radius", minor)?;
+        let major = length("torus", "major_radius", major)?;
+        let minor = length("torus", "minor_radius", minor)?;
         if minor >= major {
             return Err(GeometryError::InvalidParameter {
                 surface: "torus",
@@ -309,14 +322,15 @@ pub struct Ellipsoid {
 }
 
 impl Ellipsoid {
-    /// The ellipsoid with semi-axes `(a, b, c)`, each finite and positive.
+    /// The ellipsoid with semi-axes `(a, b, c)`, each a length in
+    /// `[MIN_LENGTH, MAX_LENGTH]`.
     ///
     /// # Errors
     /// [`GeometryError::InvalidParameter`] naming the first offending semi-axis.
     pub fn new(semi_axes: [f64; 3]) -> Result<Self, GeometryError> {
         let names = ["semi_axes[0]", "semi_axes[1]", "semi_axes[2]"];
         for (a, name) in semi_axes.iter().zip(names) {
-            positive("ellipsoid", name, *a)?;
+            length("ellipsoid", name, *a)?;
         }
         Ok(Self {
             semi_axes: Vector3::from(semi_axes),
@@ -362,10 +376,11 @@ impl Cylinder {
     /// The cylinder of `radius` about the `e3` axis.
     ///
     /// # Errors
-    /// [`GeometryError::InvalidParameter`] unless `radius` is finite and positive.
+    /// [`GeometryError::InvalidParameter`] unless `radius` is a length in
+    /// `[MIN_LENGTH, MAX_LENGTH]`.
     pub fn new(radius: f64) -> Result<Self, GeometryError> {
         Ok(Self {
-            radius: positive("cylinder", "radius", radius)?,
+            radius: length("cylinder", "radius", radius)?,
         })
     }
 

@@ -143,3 +143,86 @@ fn valid_parameters_are_kept() {
     assert!((p.unit_normal() - Vector3::new(0.0, 0.6, 0.8)).norm() <= 2.0 * f64::EPSILON);
     assert!(Hyperboloid::unit().waist().to_bits() == 1f64.to_bits());
 }
+
+/// Lengths outside `[MIN_LENGTH, MAX_LENGTH]` are refused: their squares or cubes would
+/// overflow or flush to zero in the closed forms, and `n`, `N` would be silently wrong.
+#[test]
+fn lengths_must_stay_within_the_float_range() {
+    use chaplygin_geometry::surfaces::{MAX_LENGTH, MIN_LENGTH};
+    for bad in [
+        MAX_LENGTH * 1.000_001,
+        1e200,
+        MIN_LENGTH / 1.000_001,
+        1e-200,
+        5e-324,
+    ] {
+        let e = Sphere::centered(bad).unwrap_err();
+        assert!(is_invalid(&e, "sphere", "radius", bad), "{e:?}");
+        let e = Torus::new(bad, bad / 2.0).unwrap_err();
+        assert!(is_invalid(&e, "torus", "major_radius", bad), "{e:?}");
+    }
+    assert!(Sphere::centered(MAX_LENGTH).is_ok());
+    assert!(Sphere::centered(MIN_LENGTH).is_ok());
+}
+
+/// The scaling law at both ends of the length range: the surface scaled by `L` has, at
+/// `L p`, the normal it has at `p` and the shape operator `N(p) / L`. Checked for every
+/// built-in with a length, at `L = 2 MIN_LENGTH` and `MAX_LENGTH / 2`, to 1e-12 relative
+/// (a few roundings of the closed forms; a flushed or overflowed `rho^3` would be off
+/// by O(1)).
+#[test]
+fn closed_forms_scale_at_the_ends_of_the_length_range() {
+    use chaplygin_geometry::Surface;
+    use chaplygin_geometry::surfaces::{MAX_LENGTH, MIN_LENGTH};
+    let at = |l: f64| -> Vec<(
+        Box<dyn Fn(&Vector3<f64>) -> (Vector3<f64>, nalgebra::Matrix3<f64>)>,
+        Vector3<f64>,
+    )> {
+        let sphere = Sphere::centered(l).unwrap();
+        let torus = Torus::new(2.0 * l, l).unwrap();
+        let hyperboloid = Hyperboloid::new(l).unwrap();
+        let ellipsoid = Ellipsoid::new([2.0 * l, l, 0.5 * l]).unwrap();
+        let cylinder = Cylinder::new(l).unwrap();
+        let (u, v) = (0.7_f64, 2.1_f64);
+        let s3 = 1.0 / 3.0_f64.sqrt();
+        vec![
+            (
+                Box::new(move |x| sphere.normal_and_jacobian(x)),
+                Vector3::new(s3, s3, s3) * l,
+            ),
+            (
+                Box::new(move |x| torus.normal_and_jacobian(x)),
+                Torus::new(2.0, 1.0).unwrap().point(u, v) * l,
+            ),
+            (
+                Box::new(move |x| hyperboloid.normal_and_jacobian(x)),
+                Vector3::new(2.0_f64.sqrt() * u.cos(), 2.0_f64.sqrt() * u.sin(), 1.0) * l,
+            ),
+            (
+                Box::new(move |x| ellipsoid.normal_and_jacobian(x)),
+                Vector3::new(2.0 * u.cos() * v.sin(), u.sin() * v.sin(), 0.5 * v.cos()) * l,
+            ),
+            (
+                Box::new(move |x| cylinder.normal_and_jacobian(x)),
+                Vector3::new(u.cos(), u.sin(), 3.0) * l,
+            ),
+        ]
+    };
+    let unit = at(1.0);
+    // Every length of every surface (from l / 2 to 2 l) inside the range.
+    for l in [2.0 * MIN_LENGTH, MAX_LENGTH / 2.0] {
+        let scaled = at(l);
+        assert_eq!(scaled.len(), unit.len());
+        for ((f1, p1), (fl, pl)) in unit.iter().zip(&scaled) {
+            let (n1, big_n1) = f1(p1);
+            let (nl, big_nl) = fl(pl);
+            assert!((nl - n1).norm() <= 1e-12, "L = {l:e}: n {nl} vs {n1}");
+            let scale = big_n1.norm();
+            assert!(
+                (big_nl * l - big_n1).norm() <= 1e-12 * scale,
+                "L = {l:e}: N L {} vs {big_n1}",
+                big_nl * l
+            );
+        }
+    }
+}
