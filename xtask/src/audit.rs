@@ -1,14 +1,13 @@
-//! `cargo xtask controllability-audit`: the seeded rank sweep of `chaplygin_lie::audit`
-//! over every built-in system (or the given system files), with a Markdown table on
-//! stdout, one summary line per system and a progress bar on stderr, and the JSON report
-//! with `--json`.
+//! `cargo xtask controllability-audit`: the audit of `chaplygin_api::audit` over every
+//! built-in system (or the given system files), with a Markdown table on stdout, one
+//! summary line per system and a progress bar on stderr, and the JSON report with
+//! `--json`.
 
-use crate::progress::Progress;
+use crate::progress::Progress as Bars;
 use anyhow::{Context, Result};
-use chaplygin_lie::audit::{AuditFile, AuditOptions, audit, markdown_table, shard_range};
-use chaplygin_lie::builtin::{Built, build, default_requests};
-use chaplygin_lie::rank::RankOptions;
-use chaplygin_lie::spec::load_path;
+use chaplygin_api::audit::{
+    AuditOptions, AuditRequest, Progress, Shard, System, run_with_progress,
+};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -41,8 +40,8 @@ pub(crate) struct Args {
     /// Run only shard I of N, 0-based (I in 0..N): the samples
     /// [floor(samples I / N), floor(samples (I+1) / N)); merge the shards' reports with
     /// `audit-merge`.
-    #[arg(long, value_name = "I/N", default_value = "0/1", value_parser = parse_shard)]
-    shard: (usize, usize),
+    #[arg(long, value_name = "I/N", default_value = "0/1")]
+    shard: Shard,
     /// Write the JSON report to OUT.
     #[arg(long, value_name = "OUT")]
     json: Option<PathBuf>,
@@ -59,110 +58,102 @@ pub(crate) struct Args {
 impl Args {
     /// The sweep these options ask for.
     fn options(&self) -> AuditOptions {
-        let default = AuditOptions::default();
-        AuditOptions {
-            samples: self.samples,
-            depth: self.depth,
-            seed: self.seed,
-            shard: self.shard,
-            rank: RankOptions {
-                tolerance: self.tolerance.unwrap_or(default.rank.tolerance),
-                ..default.rank
-            },
-            keep_margins: self.keep_margins,
+        let mut o = AuditOptions::default();
+        o.samples = self.samples;
+        o.depth = self.depth;
+        o.seed = self.seed;
+        o.shard = self.shard;
+        if let Some(t) = self.tolerance {
+            o.tolerance = t;
         }
+        o.keep_margins = self.keep_margins;
+        o
     }
-}
 
-/// `I/N` with `0 <= I < N`.
-fn parse_shard(text: &str) -> Result<(usize, usize), String> {
-    let (i, n) = text
-        .split_once('/')
-        .ok_or_else(|| "expected I/N, e.g. 0/4 for the first of four shards".to_owned())?;
-    let count = |s: &str, what: &str| {
-        s.trim()
-            .parse::<usize>()
-            .map_err(|_| format!("{what} `{s}` is not an integer >= 0"))
-    };
-    let (i, n) = (count(i, "shard index")?, count(n, "shard count")?);
-    match n {
-        0 => Err("the shard count N must be at least 1".to_owned()),
-        _ if i >= n => Err(format!(
-            "shard index {i} is out of range for {n} shard(s): I is 0-based, from 0 to {}",
-            n - 1
-        )),
-        _ => Ok((i, n)),
+    /// The systems: the spec files, or the default set.
+    fn systems(&self) -> Result<Vec<System>> {
+        if self.specs.is_empty() {
+            return Ok(System::defaults()?);
+        }
+        self.specs
+            .iter()
+            .map(|p| {
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("cannot read {}", p.display()))?;
+                Ok(System::from_json_text(
+                    &text,
+                    Some(&p.display().to_string()),
+                )?)
+            })
+            .collect()
     }
 }
 
 /// `cargo xtask controllability-audit`.
-pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
-    let options = args.options();
+pub(crate) fn run(args: &Args, bars: Bars) -> Result<()> {
+    let request = AuditRequest::new(args.systems()?, args.options());
+    request.options.check()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads)
         .build()?;
-    let systems: Vec<Built> = if args.specs.is_empty() {
-        default_requests()
-            .iter()
-            .map(build)
-            .collect::<Result<_, _>>()?
-    } else {
-        args.specs
-            .iter()
-            .map(|p| {
-                load_path(p)
-                    .map(|l| l.built)
-                    .with_context(|| format!("in {}", p.display()))
-            })
-            .collect::<Result<_>>()?
-    };
-    let [lo, hi] = shard_range(options.samples, options.shard);
+    let o = &request.options;
+    let [lo, hi] = chaplygin_lie::audit::shard_range(o.samples, (o.shard.index, o.shard.count));
     let per_system = hi - lo;
-    let bar = progress.bar((per_system * systems.len()) as u64, "samples")?;
-    let mut reports = Vec::new();
+    let bar = bars.bar((per_system * request.systems.len()) as u64, "samples")?;
+    // The samples done are reported from the worker threads and so possibly out of
+    // order: the bar shows the largest count seen for the running system.
+    let done = AtomicUsize::new(0);
+    let labels: Vec<String> = request.systems.iter().map(System::label).collect();
     let t0 = Instant::now();
-    for (k, built) in systems.iter().enumerate() {
-        let label = format!(
-            "[{}/{}] {} on {}",
-            k + 1,
-            systems.len(),
-            built.system,
-            built.surface
-        );
-        bar.set_message(label.clone());
-        // `audit` reports the samples done after each chunk of its work, from the worker
-        // threads and so possibly out of order: the bar shows the largest count seen.
-        let base = (k * per_system) as u64;
-        let done = AtomicUsize::new(0);
-        let report = pool.install(|| {
-            audit(built, &options, &|so_far| {
+    let report = pool.install(|| {
+        run_with_progress(&request, &|p| match p {
+            Progress::Started {
+                index,
+                count,
+                label,
+                ..
+            } => {
+                done.store(0, Ordering::Relaxed);
+                bar.set_message(format!("[{}/{count}] {label}", index + 1));
+                bar.set_position((index * per_system) as u64);
+            }
+            Progress::Samples {
+                index,
+                done: so_far,
+            } => {
                 let high = done.fetch_max(so_far, Ordering::Relaxed).max(so_far);
-                bar.set_position(base + high as u64);
-            })
-        })?;
-        bar.set_position(base + per_system as u64);
-        bar.suspend(|| {
-            eprintln!(
-                "{label}: rank {}..{} of {}, margin min {:.2e}, {:.3e} samples/s",
-                report.rank_min,
-                report.rank_max,
-                report.dimension,
-                report.margin_min,
-                report.samples_per_second
-            );
-        });
-        reports.push(report);
-    }
+                bar.set_position((index * per_system + high) as u64);
+            }
+            Progress::Finished { index, row } => {
+                bar.set_position(((index + 1) * per_system) as u64);
+                let label = labels.get(index).map_or("", String::as_str);
+                let margin = row
+                    .margin_min
+                    .map_or_else(|| "-".to_owned(), |m| format!("{m:.2e}"));
+                bar.suspend(|| {
+                    eprintln!(
+                        "[{}/{}] {label}: rank {}..{} of {}, margin min {margin}, {:.3e} samples/s",
+                        index + 1,
+                        labels.len(),
+                        row.rank_min,
+                        row.rank_max,
+                        row.dimension,
+                        row.samples_per_second
+                    );
+                });
+            }
+            _ => {}
+        })
+    })?;
     bar.finish_and_clear();
     eprintln!(
         "audit finished in {:.2} s on {} thread(s)",
         t0.elapsed().as_secs_f64(),
         pool.current_num_threads()
     );
-    println!("{}", markdown_table(&reports));
-    let file = AuditFile { reports };
+    println!("{report}");
     if let Some(path) = &args.json {
-        std::fs::write(path, serde_json::to_string_pretty(&file)?)
+        std::fs::write(path, serde_json::to_string_pretty(&report)?)
             .with_context(|| format!("writing {}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
@@ -224,13 +215,9 @@ mod tests {
         let o = args.options();
         assert_eq!(
             (o.samples, o.depth, o.seed, o.shard, o.keep_margins),
-            (5000, Some(3), 7, (1, 3), true)
+            (5000, Some(3), 7, Shard { index: 1, count: 3 }, true)
         );
-        assert_eq!(o.rank.tolerance, 1e-6);
-        assert_eq!(
-            o.rank.constraint_tolerance,
-            RankOptions::default().constraint_tolerance
-        );
+        assert_eq!(o.tolerance, 1e-6);
         Ok(())
     }
 
@@ -272,15 +259,16 @@ mod tests {
             .find_subcommand_mut("controllability-audit")
             .map(|c| c.render_help().to_string())
             .unwrap_or_default();
-        let default = format!("[default: {:e}]", RankOptions::default().tolerance);
+        let default = format!("[default: {:e}]", AuditOptions::default().tolerance);
         assert!(help.contains(&default), "{help}");
     }
 
     /// The last shard, and spaces around the numbers.
     #[test]
     fn shards() {
-        assert_eq!(parse_shard("2/3"), Ok((2, 3)));
-        assert_eq!(parse_shard("0/1"), Ok((0, 1)));
-        assert_eq!(parse_shard(" 1 / 2 "), Ok((1, 2)));
+        let shard = |index, count| Ok(Shard { index, count });
+        assert_eq!("2/3".parse(), shard(2, 3));
+        assert_eq!("0/1".parse(), shard(0, 1));
+        assert_eq!(" 1 / 2 ".parse(), shard(1, 2));
     }
 }

@@ -1,14 +1,16 @@
 //! `cargo xtask audit-merge`: shard reports of `controllability-audit --shard I/N` merged
-//! exactly (`chaplygin_lie::audit::merge`).
+//! exactly (`chaplygin_api::audit::merge`).
 
 use anyhow::{Context, Result};
-use chaplygin_lie::audit::{AuditFile, markdown_table, merge};
+use chaplygin_api::audit::{AuditReport, merge};
 use std::path::PathBuf;
 
 /// Merge the JSON reports of audit shards exactly.
 ///
 /// The reports of `controllability-audit --shard I/N --json OUT` carry their sorted
-/// margins, so the merge is exact; overlapping or missing shards are an error. Markdown
+/// margins, so the merge is exact. Rows are matched by system, surface, every parameter
+/// and spec file; overlapping or missing shards, and shards that disagree on the sweep,
+/// are an error; a report that already covers every sample is taken as it is. Markdown
 /// table on stdout, then the merged JSON report (on stdout, or in OUT with --json).
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
@@ -25,14 +27,25 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     let files = args
         .reports
         .iter()
-        .map(|p| -> Result<AuditFile> {
+        .map(|p| -> Result<AuditReport> {
             let text =
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            serde_json::from_str(&text).with_context(|| format!("parsing {}", p.display()))
+            serde_json::from_str(&text)
+                .map_err(|e| anyhow::anyhow!("{}: not an audit report: {e}", p.display()))
         })
         .collect::<Result<Vec<_>>>()?;
-    let merged = merge(&files)?;
-    println!("{}", markdown_table(&merged.reports));
+    let merged = merge(&files).map_err(|e| {
+        // `reports[i]` is the i-th file.
+        let named = args
+            .reports
+            .iter()
+            .enumerate()
+            .fold(e.to_string(), |s, (i, p)| {
+                s.replace(&format!("reports[{i}]"), &p.display().to_string())
+            });
+        anyhow::anyhow!(named)
+    })?;
+    println!("{merged}");
     let text = serde_json::to_string_pretty(&merged)?;
     match &args.json {
         Some(path) => {

@@ -4,16 +4,17 @@
 //! small-time local controllability at an equilibrium (Section 4.3).
 //!
 //! `SPEC.json` is a system file or a built-in system request, read by
-//! [`chaplygin_lie::spec::load_str`] (docs/lie.md, "System files"); the analysis is
+//! [`System::from_json_text`] (docs/lie.md, "System files"); the analysis is
 //! [`Analysis::lyndon`] with [`Analysis::rank_at`] and [`sussmann`]. `cargo xtask
 //! brackets` / `cargo xtask stlc` call [`brackets`] and [`stlc`] too.
 
+use crate::audit::System;
 use crate::error::ApiError;
 use chaplygin_lie::analysis::{Analysis, RankReport};
 use chaplygin_lie::builtin::sample_seed;
 use chaplygin_lie::field::format_field_normal;
 use chaplygin_lie::rank::RankOptions;
-use chaplygin_lie::spec::{Loaded, load_str};
+use chaplygin_lie::spec::Loaded;
 use chaplygin_lie::sussmann::{SussmannReport, sussmann};
 use serde::Serialize;
 use std::fmt;
@@ -173,9 +174,9 @@ pub struct Spec {
 /// Reads a spec (a system file or a built-in system request) from `text`; an error
 /// names `source` (the file, or `standard input`) and the field.
 pub fn load(text: &str, source: &str) -> Result<Spec, ApiError> {
-    let loaded = load_str(text).map_err(|e| ApiError::invalid(source, e.to_string()))?;
+    let system = System::from_json_text(text, Some(source))?;
     Ok(Spec {
-        loaded,
+        loaded: system.loaded,
         source: source.to_owned(),
     })
 }

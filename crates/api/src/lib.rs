@@ -11,7 +11,8 @@
 //! - [`request`], [`surface`], [`state`]: the `simulate` request and the formats shared
 //!   by every command (system, surface, states, segments, integrator);
 //! - [`simulate`] and its response ([`output`]); [`plan`]; [`brackets`] (Lie brackets,
-//!   rank at a point, Sussmann's check).
+//!   rank at a point, Sussmann's check); [`audit`] (the controllability audit: its
+//!   request, report and the merge of shard reports).
 //!
 //! Every failure is an [`ApiError`] that prints as one line naming the field and the
 //! value.
@@ -29,6 +30,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod audit;
 pub mod brackets;
 pub mod checked;
 pub mod error;

@@ -1,22 +1,23 @@
 //! One surface schema: the same JSON `"surface"` objects give the same `AnySurface`
-//! through the lie crate's serde path (`BuiltinRequest`, geometry's `SurfaceSpec`) and
+//! through the serde path of the built-in system request (`audit::BuiltinSystemRequest`,
+//! geometry's `SurfaceSpec`) and
 //! through the api's field-by-field `surface::from_json`; a missing field is the one
 //! default of `chaplygin_geometry::spec::defaults` on both; the labels.
 
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
 
+use chaplygin_api::audit::{BuiltinSystemRequest, System};
 use chaplygin_api::surface::from_json;
 use chaplygin_geometry::spec::defaults;
 use chaplygin_geometry::{
     AnySurface, Cylinder, Ellipsoid, FormulaSurface, Hyperboloid, Plane, Sphere, SurfaceSpec, Torus,
 };
-use chaplygin_lie::builtin::{BuiltinError, BuiltinRequest, build};
 use nalgebra::Vector3;
 use serde_json::{Value, json};
 
-/// The surface through the lie crate's request.
+/// The surface through the built-in system request.
 fn via_lie(surface: &Value) -> (SurfaceSpec, AnySurface) {
-    let request: BuiltinRequest =
+    let request: BuiltinSystemRequest =
         serde_json::from_value(json!({"system": "knife_edge", "surface": surface}))
             .unwrap_or_else(|e| panic!("lie refuses {surface}: {e}"));
     let built = request
@@ -194,18 +195,25 @@ fn labels_keep_the_audit_names_and_add_only_non_defaults() {
 
 #[test]
 fn the_sampler_needs_a_box_for_an_implicit_surface_and_builds_on_a_moved_sphere() {
-    let request = |surface: Value| -> BuiltinRequest {
-        serde_json::from_value(json!({"system": "knife_edge", "surface": surface})).unwrap()
+    let request = |surface: Value| {
+        System::from_value(
+            json!({"system": "knife_edge", "surface": surface}),
+            "spec",
+            None,
+        )
     };
-    let err = build(&request(json!({"type": "implicit", "phi": "x3 - x1^2"}))).unwrap_err();
-    assert_eq!(err, BuiltinError::NoSampleBox);
-    assert!(err.to_string().starts_with("surface.sample_box: "), "{err}");
+    let err = request(json!({"type": "implicit", "phi": "x3 - x1^2"})).unwrap_err();
+    assert!(
+        err.to_string()
+            .starts_with("spec: surface.sample_box: missing"),
+        "{err}"
+    );
     // A moved sphere and a tilted plane, refused by brackets before, now build and sample.
     for surface in [
         json!({"type": "sphere", "radius": 2, "center": [1, 2, 3]}),
         json!({"type": "plane", "point": [0, 0, 1], "normal": [1, 1, 1]}),
     ] {
-        let built = build(&request(surface.clone())).expect("builds");
+        let built = request(surface.clone()).expect("builds").loaded.built;
         assert!((built.sampler)(7).is_some(), "samples on {surface}");
     }
 }
@@ -234,7 +242,7 @@ fn a_null_radius_is_still_refused_on_both_paths() {
             err.contains(name) && err.contains("null"),
             "{surface}: {err}"
         );
-        let lie = serde_json::from_value::<BuiltinRequest>(
+        let lie = serde_json::from_value::<BuiltinSystemRequest>(
             json!({"system": "knife_edge", "surface": surface}),
         );
         assert!(lie.is_err(), "lie accepts {surface}");

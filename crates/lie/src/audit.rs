@@ -1,21 +1,20 @@
-//! The controllability audit: the rank of a system's bracket set at many seeded sample
+//! The controllability sweep: the rank of a system's bracket set at many seeded sample
 //! configurations on `Q`, in parallel (rayon), summarised without hiding failures
-//! (`rank_min`, `full_rank_fraction`, the worst sample), with exact sharding.
+//! (`rank_min`, the full-rank count, the worst sample), with exact sharding.
 //!
 //! Sample `i` of a sweep is drawn from a generator seeded by `(seed, system, surface, i)`
-//! alone, so `--shard I/N` (the contiguous `I`-th of `N` slices of `0..samples`) draws
-//! exactly the samples the unsharded run draws, and [`merge`] recombines shard reports
-//! exactly: the shard reports carry their sorted margins, from which the merged
-//! quantiles are recomputed.
+//! alone, so a shard (the contiguous `I`-th of `N` slices of `0..samples`,
+//! [`shard_range`]) draws exactly the samples the unsharded run draws. A [`Sweep`] keeps
+//! its sorted margins, from which the quantiles of several shards together are
+//! recomputed exactly ([`quantile`]). The report built from sweeps, its merge and its
+//! table are `chaplygin_api`'s.
 
 use crate::analysis::{Analysis, AnalysisError};
 use crate::builtin::{Built, sample_seed};
 use crate::rank::{RankOptions, RankSummary};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
-use thiserror::Error;
 
 /// Options of a sweep.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,8 +29,6 @@ pub struct AuditOptions {
     pub shard: (usize, usize),
     /// Rank tolerances.
     pub rank: RankOptions,
-    /// Keep the sorted margins in the report (always for a shard).
-    pub keep_margins: bool,
 }
 
 impl Default for AuditOptions {
@@ -42,13 +39,12 @@ impl Default for AuditOptions {
             seed: 0,
             shard: (0, 1),
             rank: RankOptions::default(),
-            keep_margins: false,
         }
     }
 }
 
 /// The sample with the smallest margin.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Worst {
     /// Its index in the sweep.
     pub index: usize,
@@ -60,41 +56,44 @@ pub struct Worst {
     pub rank: usize,
 }
 
-/// One system's audit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct AuditReport {
-    /// The system.
-    pub system: String,
-    /// The surface.
-    pub surface: String,
+impl Worst {
+    /// The worse of two candidates: the smaller margin, ties to the lower sample index
+    /// (so the worst sample does not depend on threads or shards).
+    pub fn worse(a: Option<Self>, b: Option<Self>) -> Option<Self> {
+        match (a, b) {
+            (None, x) | (x, None) => x,
+            (Some(a), Some(b)) => {
+                if b.margin < a.margin
+                    || (b.margin.total_cmp(&a.margin).is_eq() && b.index < a.index)
+                {
+                    Some(b)
+                } else {
+                    Some(a)
+                }
+            }
+        }
+    }
+}
+
+/// One system's sweep over the samples of one shard.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sweep {
     /// `dim Q`.
     pub dimension: usize,
     /// Bracket depth.
     pub depth: usize,
-    /// The seed.
-    pub seed: u64,
-    /// Samples in the whole sweep.
-    pub total_samples: usize,
-    /// The sample indices `[start, end)` covered by this report.
+    /// The sample indices `[start, end)` covered.
     pub sample_range: [usize; 2],
     /// Samples evaluated (projection onto `Q` succeeded).
     pub samples: usize,
     /// Samples whose projection onto `Q` failed (not evaluated).
     pub failed_samples: usize,
-    /// Smallest rank.
+    /// Smallest rank (0 when no sample was evaluated).
     pub rank_min: usize,
     /// Largest rank.
     pub rank_max: usize,
     /// Samples of full rank.
     pub full_rank_count: usize,
-    /// `full_rank_count / samples`.
-    pub full_rank_fraction: f64,
-    /// Smallest margin `s_min / s_max`.
-    pub margin_min: f64,
-    /// The 1% quantile of the margin (lower nearest rank).
-    pub margin_p01: f64,
-    /// The median margin (lower nearest rank).
-    pub margin_median: f64,
     /// Largest normal residual of the fields (0 for fields tangent to `Q`).
     pub normal_residual_max: f64,
     /// Samples where `dim T_q Q` from the constraints differs from `dimension`.
@@ -103,58 +102,20 @@ pub struct AuditReport {
     pub worst: Option<Worst>,
     /// The brackets evaluated.
     pub brackets: Vec<String>,
+    /// The margins `s_min / s_max` of the evaluated samples, sorted by `total_cmp`.
+    pub margins: Vec<f64>,
     /// Wall-clock seconds (sampling + brackets + rank).
     pub seconds: f64,
-    /// `samples / seconds`.
-    pub samples_per_second: f64,
     /// Seconds in the bracket + rank evaluation alone (summed over threads).
     pub eval_seconds: f64,
-    /// The sorted margins (shard reports; omitted otherwise).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub margins: Option<Vec<f64>>,
 }
 
-/// The JSON file written by the audit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct AuditFile {
-    /// One report per system.
-    pub reports: Vec<AuditReport>,
-}
-
-/// Errors of [`merge`].
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum MergeError {
-    /// Shards of one system overlap or leave gaps.
-    #[error("{system} on {surface}: shards do not tile 0..{total}: {detail}")]
-    Coverage {
-        /// The system.
-        system: String,
-        /// The surface.
-        surface: String,
-        /// The sweep size.
-        total: usize,
-        /// What is wrong.
-        detail: String,
-    },
-    /// A shard report without its margins.
-    #[error("{system} on {surface}: shard report {start}..{end} has no margins (run with --shard)")]
-    NoMargins {
-        /// The system.
-        system: String,
-        /// The surface.
-        surface: String,
-        /// Range start.
-        start: usize,
-        /// Range end.
-        end: usize,
-    },
-}
-
-fn quantile(sorted: &[f64], q: f64) -> f64 {
+/// The `q`-quantile of `sorted` by the lower nearest rank (index `floor(q (n - 1))`),
+/// exact under merging; NaN for no values.
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }
-    // Lower nearest rank: index floor(q (n - 1)); exact under merging.
     let i = (q * (sorted.len() - 1) as f64).floor() as usize;
     sorted.get(i).or(sorted.last()).copied().unwrap_or(f64::NAN)
 }
@@ -180,7 +141,7 @@ struct Partial {
     normal_max: f64,
     mismatches: usize,
     margins: Vec<f64>,
-    worst: Option<(f64, usize, Vec<f64>, usize)>,
+    worst: Option<Worst>,
     eval_seconds: f64,
 }
 
@@ -209,7 +170,7 @@ impl Partial {
         self.mismatches += other.mismatches;
         self.margins.extend(other.margins);
         self.eval_seconds += other.eval_seconds;
-        self.worst = better_worst(self.worst, other.worst);
+        self.worst = Worst::worse(self.worst, other.worst);
         self
     }
 }
@@ -231,22 +192,6 @@ fn join_results(
     }
 }
 
-type WorstCandidate = Option<(f64, usize, Vec<f64>, usize)>;
-
-/// The smaller margin; ties go to the lower sample index (independent of sharding).
-fn better_worst(a: WorstCandidate, b: WorstCandidate) -> WorstCandidate {
-    match (a, b) {
-        (None, x) | (x, None) => x,
-        (Some(a), Some(b)) => {
-            if b.0 < a.0 || (b.0.total_cmp(&a.0).is_eq() && b.1 < a.1) {
-                Some(b)
-            } else {
-                Some(a)
-            }
-        }
-    }
-}
-
 /// Runs the sweep for one system. `progress(done)` is called (from worker threads) with
 /// the number of samples finished so far in this run.
 ///
@@ -258,7 +203,7 @@ pub fn audit(
     built: &Built,
     options: &AuditOptions,
     progress: &(dyn Fn(usize) + Sync),
-) -> Result<AuditReport, AnalysisError> {
+) -> Result<Sweep, AnalysisError> {
     let start = Instant::now();
     let depth = options.depth.unwrap_or(built.depth);
     let analysis = Analysis::lyndon(&built.symbolic, depth)?;
@@ -317,10 +262,15 @@ pub fn audit(
                 part.margins.push(r.margin);
                 let better = match &part.worst {
                     None => true,
-                    Some((m, _, _, _)) => r.margin < *m,
+                    Some(w) => r.margin < w.margin,
                 };
                 if better {
-                    part.worst = Some((r.margin, i, q.to_vec(), r.rank));
+                    part.worst = Some(Worst {
+                        index: i,
+                        state: q.to_vec(),
+                        margin: r.margin,
+                        rank: r.rank,
+                    });
                 }
             }
             let so_far = done.fetch_add(c1 - c0, Ordering::Relaxed) + (c1 - c0);
@@ -330,187 +280,22 @@ pub fn audit(
         .reduce(|| Ok(Partial::empty()), join_results)?;
     let mut margins = partial.margins;
     margins.sort_by(f64::total_cmp);
-    let seconds = start.elapsed().as_secs_f64();
     let evaluated = partial.evaluated;
-    let keep = options.keep_margins || options.shard.1 > 1;
-    Ok(AuditReport {
-        system: built.system.clone(),
-        surface: built.surface.clone(),
+    Ok(Sweep {
         dimension,
         depth,
-        seed: options.seed,
-        total_samples: options.samples,
         sample_range: [lo, hi],
         samples: evaluated,
         failed_samples: partial.failed,
         rank_min: if evaluated == 0 { 0 } else { partial.rank_min },
         rank_max: partial.rank_max,
         full_rank_count: partial.full,
-        full_rank_fraction: if evaluated == 0 {
-            0.0
-        } else {
-            partial.full as f64 / evaluated as f64
-        },
-        margin_min: margins.first().copied().unwrap_or(f64::NAN),
-        margin_p01: quantile(&margins, 0.01),
-        margin_median: quantile(&margins, 0.5),
         normal_residual_max: partial.normal_max,
         tangent_dimension_mismatches: partial.mismatches,
-        worst: partial.worst.map(|(margin, index, state, rank)| Worst {
-            index,
-            state,
-            margin,
-            rank,
-        }),
+        worst: partial.worst,
         brackets: analysis.active_labels(),
-        seconds,
-        samples_per_second: evaluated as f64 / seconds.max(1e-12),
+        margins,
+        seconds: start.elapsed().as_secs_f64(),
         eval_seconds: partial.eval_seconds,
-        margins: keep.then_some(margins),
     })
-}
-
-/// Combines shard reports (of any number of files) into one report per system, exactly
-/// as the unsharded run would have reported (timings are summed).
-pub fn merge(files: &[AuditFile]) -> Result<AuditFile, MergeError> {
-    let mut groups: Vec<Vec<&AuditReport>> = Vec::new();
-    for r in files.iter().flat_map(|f| &f.reports) {
-        let same = |g: &Vec<&AuditReport>| {
-            g.first().is_some_and(|x| {
-                x.system == r.system
-                    && x.surface == r.surface
-                    && x.depth == r.depth
-                    && x.seed == r.seed
-                    && x.total_samples == r.total_samples
-            })
-        };
-        match groups.iter_mut().find(|g| same(g)) {
-            Some(g) => g.push(r),
-            None => groups.push(vec![r]),
-        }
-    }
-    let mut reports = Vec::new();
-    for mut g in groups {
-        g.sort_by_key(|r| r.sample_range[0]);
-        // Every group was started with one report.
-        let Some(&first) = g.first() else {
-            continue;
-        };
-        let err = |detail: String| MergeError::Coverage {
-            system: first.system.clone(),
-            surface: first.surface.clone(),
-            total: first.total_samples,
-            detail,
-        };
-        let mut next = 0;
-        for r in &g {
-            if r.sample_range[0] != next {
-                return Err(err(format!(
-                    "expected a shard starting at {next}, found {}..{}",
-                    r.sample_range[0], r.sample_range[1]
-                )));
-            }
-            next = r.sample_range[1];
-        }
-        if next != first.total_samples {
-            return Err(err(format!("covered only 0..{next}")));
-        }
-        let mut margins = Vec::new();
-        for r in &g {
-            match &r.margins {
-                Some(m) => margins.extend_from_slice(m),
-                None if g.len() == 1 => {}
-                None => {
-                    return Err(MergeError::NoMargins {
-                        system: r.system.clone(),
-                        surface: r.surface.clone(),
-                        start: r.sample_range[0],
-                        end: r.sample_range[1],
-                    });
-                }
-            }
-        }
-        if g.len() == 1 {
-            reports.push(first.clone());
-            continue;
-        }
-        margins.sort_by(f64::total_cmp);
-        let samples: usize = g.iter().map(|r| r.samples).sum();
-        let full: usize = g.iter().map(|r| r.full_rank_count).sum();
-        let seconds: f64 = g.iter().map(|r| r.seconds).sum();
-        let worst = g
-            .iter()
-            .filter_map(|r| r.worst.clone())
-            .map(|w| Some((w.margin, w.index, w.state, w.rank)))
-            .fold(None, better_worst)
-            .map(|(margin, index, state, rank)| Worst {
-                index,
-                state,
-                margin,
-                rank,
-            });
-        let nonempty: Vec<&&AuditReport> = g.iter().filter(|r| r.samples > 0).collect();
-        reports.push(AuditReport {
-            sample_range: [0, first.total_samples],
-            samples,
-            failed_samples: g.iter().map(|r| r.failed_samples).sum(),
-            rank_min: nonempty.iter().map(|r| r.rank_min).min().unwrap_or(0),
-            rank_max: g.iter().map(|r| r.rank_max).max().unwrap_or(0),
-            full_rank_count: full,
-            full_rank_fraction: if samples == 0 {
-                0.0
-            } else {
-                full as f64 / samples as f64
-            },
-            margin_min: margins.first().copied().unwrap_or(f64::NAN),
-            margin_p01: quantile(&margins, 0.01),
-            margin_median: quantile(&margins, 0.5),
-            normal_residual_max: g.iter().map(|r| r.normal_residual_max).fold(0.0, f64::max),
-            tangent_dimension_mismatches: g.iter().map(|r| r.tangent_dimension_mismatches).sum(),
-            worst,
-            seconds,
-            samples_per_second: samples as f64 / seconds.max(1e-12),
-            eval_seconds: g.iter().map(|r| r.eval_seconds).sum(),
-            margins: None,
-            ..first.clone()
-        });
-    }
-    Ok(AuditFile { reports })
-}
-
-/// The Markdown table of a set of reports.
-pub fn markdown_table(reports: &[AuditReport]) -> String {
-    let mut s = String::from(
-        "| system | surface | dim | depth | samples | rank min..max | full rank | margin min | p01 | median | samples/s |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
-    );
-    for r in reports {
-        let flag = if r.rank_min < r.dimension {
-            " **NOT FULL**"
-        } else {
-            ""
-        };
-        s.push_str(&format!(
-            "| {} | {} | {} | {} | {}{} | {}..{}{} | {:.2}% | {:.2e} | {:.2e} | {:.2e} | {:.3e} |\n",
-            r.system,
-            r.surface,
-            r.dimension,
-            r.depth,
-            r.samples,
-            if r.failed_samples > 0 {
-                format!(" ({} failed)", r.failed_samples)
-            } else {
-                String::new()
-            },
-            r.rank_min,
-            r.rank_max,
-            flag,
-            100.0 * r.full_rank_fraction,
-            r.margin_min,
-            r.margin_p01,
-            r.margin_median,
-            r.samples_per_second,
-        ));
-    }
-    s
 }

@@ -23,7 +23,6 @@ use chaplygin_systems::{
 use nalgebra::{SVector, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use thiserror::Error;
 
@@ -61,29 +60,27 @@ impl From<SurfaceSpecError> for BuiltinError {
     }
 }
 
-/// A built-in system request: `{"system": "knife_edge", "surface": {"type": "torus"}}`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// The disk radius `r` of the rolling disk when a request gives none.
+pub const DEFAULT_DISK_RADIUS: f64 = 0.25;
+
+/// The ball radius `r_s` of the rolling sphere when a request gives none.
+pub const DEFAULT_BALL_RADIUS: f64 = 0.5;
+
+/// What to build: a built-in system by name on a surface, with its parameters. The JSON
+/// form of this request, with its checks, is `chaplygin_api`'s.
+#[derive(Debug, Clone, PartialEq)]
 pub struct BuiltinRequest {
     /// `knife_edge`, `knife_edge_sigma`, `rolling_disk`, `rolling_sphere` (on
     /// `M x SO(3)`, dim 5) or `rolling_sphere_framed` (with the transported frame, dim 6).
     pub system: String,
-    /// The surface (default: the plane).
-    #[serde(default = "default_surface")]
+    /// The surface.
     pub surface: SurfaceSpec,
-    /// The disk radius `r` (rolling disk; default 0.25).
-    #[serde(default)]
+    /// The disk radius `r` (rolling disk; default [`DEFAULT_DISK_RADIUS`]).
     pub disk_radius: Option<f64>,
-    /// The ball radius `r_s` (rolling sphere; default 0.5).
-    #[serde(default)]
+    /// The ball radius `r_s` (rolling sphere; default [`DEFAULT_BALL_RADIUS`]).
     pub ball_radius: Option<f64>,
     /// Bracket depth for this system (default: 1 knife edge, 3 disk, 2 sphere).
-    #[serde(default)]
     pub depth: Option<usize>,
-}
-
-fn default_surface() -> SurfaceSpec {
-    SurfaceSpec::plane()
 }
 
 /// Draws a sample state from a per-sample seed; `None` when projection failed.
@@ -96,6 +93,9 @@ pub struct Built {
     pub system: String,
     /// The surface label (`torus(R=2, r=1)`).
     pub surface: String,
+    /// The system's own parameters with the values used (`disk_radius`, `ball_radius`, a
+    /// system file's `parameters`), by name; the surface's are in its spec.
+    pub parameters: Vec<(String, f64)>,
     /// The traced system.
     pub symbolic: SymbolicSystem,
     /// The default bracket depth.
@@ -175,9 +175,19 @@ fn build_on<M: Surface + Clone + 'static>(
     bx: [[f64; 2]; 3],
 ) -> Result<Built, BuiltinError> {
     let name = request.system.as_str();
+    let disk_radius = request.disk_radius.unwrap_or(DEFAULT_DISK_RADIUS);
+    let ball_radius = request.ball_radius.unwrap_or(DEFAULT_BALL_RADIUS);
+    let parameters = match name {
+        "rolling_disk" => vec![("disk_radius".to_string(), disk_radius)],
+        "rolling_sphere" | "rolling_sphere_framed" => {
+            vec![("ball_radius".to_string(), ball_radius)]
+        }
+        _ => Vec::new(),
+    };
     let with = |symbolic: SymbolicSystem, depth: usize, sampler: Sampler| Built {
         system: name.to_string(),
         surface: label.clone(),
+        parameters: parameters.clone(),
         depth: request.depth.unwrap_or(depth),
         symbolic,
         sampler,
@@ -200,7 +210,7 @@ fn build_on<M: Surface + Clone + 'static>(
             }
         }
         "rolling_disk" => {
-            let sys = RollingDisk::new(surface, request.disk_radius.unwrap_or(0.25))?;
+            let sys = RollingDisk::new(surface, disk_radius)?;
             let symbolic = SymbolicSystem::trace(&title, &sys);
             let draw = move |rng: &mut Xoshiro256PlusPlus| {
                 let (x, v) = (in_box(rng, &bx), sample_unit_vector(rng));
@@ -216,7 +226,7 @@ fn build_on<M: Surface + Clone + 'static>(
             with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
         }
         "rolling_sphere" => {
-            let sys = RollingSphereAttitude::new(surface, request.ball_radius.unwrap_or(0.5))?;
+            let sys = RollingSphereAttitude::new(surface, ball_radius)?;
             let symbolic = SymbolicSystem::trace(&title, &sys);
             let draw = move |rng: &mut Xoshiro256PlusPlus| {
                 point_attitude_frames::<12, _>(&in_box(rng, &bx), rng)
@@ -224,7 +234,7 @@ fn build_on<M: Surface + Clone + 'static>(
             with(symbolic, 2, Arc::new(move |s| projected(&sys, s, &draw)))
         }
         "rolling_sphere_framed" => {
-            let sys = RollingSphere::new(surface, request.ball_radius.unwrap_or(0.5))?;
+            let sys = RollingSphere::new(surface, ball_radius)?;
             let symbolic = SymbolicSystem::trace(&title, &sys);
             let draw = move |rng: &mut Xoshiro256PlusPlus| {
                 point_attitude_frames::<18, _>(&in_box(rng, &bx), rng)

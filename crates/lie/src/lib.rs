@@ -16,7 +16,8 @@
 //! - [`analysis`]: the compiled bracket set of a system, Chow / accessibility rank at a
 //!   point and Sussmann's check ([`sussmann`]).
 //! - [`builtin`] and [`audit`]: the built-in systems and surfaces, seeded sampling on `Q`
-//!   and the parallel controllability sweep behind `cargo xtask controllability-audit`.
+//!   and the parallel rank sweep; the audit's requests, report and shard merge built on
+//!   it are `chaplygin_api::audit`'s.
 
 pub mod analysis;
 pub mod audit;

@@ -1,4 +1,4 @@
-//! System files: a user-defined system in JSON, or a built-in system request.
+//! System files: a user-defined system in JSON.
 //!
 //! ```json
 //! { "name": "heisenberg",
@@ -13,9 +13,9 @@
 //! ```
 //!
 //! `drift`, `constraints`, `parameters`, `equilibrium`, `sample` and `depth` are optional.
-//! A file with a `"system"` key is a [`BuiltinRequest`] instead
-//! (`{"system": "rolling_disk", "surface": {"type": "sphere", "radius": 2}, "disk_radius": 0.5}`).
-//! Errors name the field and, for formulas, the position in it.
+//! Errors name the field and, for formulas, the position in it. A front end that also
+//! takes built-in system requests (`{"system": "rolling_disk", ..}`) tells the two apart
+//! itself and builds those with [`crate::builtin::build`].
 //!
 //! ```
 //! use chaplygin_lie::spec::{load_str, SpecError};
@@ -25,7 +25,7 @@
 //! assert!(err.to_string().starts_with("controls[1][2]: at position 6: unknown symbol `w`"), "{err}");
 //! ```
 
-use crate::builtin::{Built, BuiltinError, BuiltinRequest, Sampler, build, sample_rng};
+use crate::builtin::{Built, Sampler, sample_rng};
 use crate::field::SymbolicSystem;
 use crate::tape::Tape;
 use chaplygin_expr::Expr;
@@ -79,9 +79,6 @@ pub enum SpecError {
         /// The name.
         name: String,
     },
-    /// An invalid built-in request.
-    #[error("built-in system: {0}")]
-    Builtin(#[from] BuiltinError),
     /// The sample box is empty or inverted.
     #[error("sample.box.{name}: [{lo}, {hi}] is not an interval")]
     Interval {
@@ -136,14 +133,11 @@ pub struct Loaded {
 pub fn load_str(text: &str) -> Result<Loaded, SpecError> {
     let value: serde_json::Value =
         serde_json::from_str(text).map_err(|e| SpecError::Json(format!("invalid JSON: {e}")))?;
-    if value.get("system").is_some() {
-        let request: BuiltinRequest = serde_json::from_value(value)
-            .map_err(|e| SpecError::Json(format!("built-in system request: {e}")))?;
-        return Ok(Loaded {
-            built: build(&request)?,
-            equilibrium: None,
-        });
-    }
+    load_value(value)
+}
+
+/// Loads a system file already read as JSON.
+pub fn load_value(value: serde_json::Value) -> Result<Loaded, SpecError> {
     let file: UserFile =
         serde_json::from_value(value).map_err(|e| SpecError::Json(format!("system file: {e}")))?;
     user_system(file)
@@ -265,6 +259,11 @@ fn user_system(file: UserFile) -> Result<Loaded, SpecError> {
         built: Built {
             system: file.name.clone(),
             surface: "-".into(),
+            parameters: file
+                .parameters
+                .iter()
+                .map(|(k, v)| (k.clone(), *v))
+                .collect(),
             depth: file.depth.unwrap_or(2),
             symbolic,
             sampler,
@@ -325,11 +324,4 @@ fn constraint_sampler(system: &SymbolicSystem, bounds: Vec<[f64; 2]>) -> Sampler
         }
         None
     })
-}
-
-/// Loads a system file from disk.
-pub fn load_path(path: &std::path::Path) -> Result<Loaded, SpecError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| SpecError::Json(format!("cannot read {}: {e}", path.display())))?;
-    load_str(&text)
 }

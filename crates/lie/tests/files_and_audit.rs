@@ -1,11 +1,11 @@
-//! User-defined systems from JSON, their errors, and the audit: sharded runs merged
-//! equal one unsharded run.
+//! User-defined systems from JSON, their errors, and the sweep: the shards of a sweep
+//! draw exactly the samples of the unsharded one.
 
 // Helpers shared by the tests abort on failure like the tests themselves.
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::print_stdout)]
 
 use chaplygin_lie::analysis::Analysis;
-use chaplygin_lie::audit::{AuditFile, AuditOptions, AuditReport, audit, merge};
+use chaplygin_lie::audit::{AuditOptions, Worst, audit};
 use chaplygin_lie::builtin::{BuiltinRequest, SurfaceSpec, build};
 use chaplygin_lie::rank::RankOptions;
 use chaplygin_lie::spec::{SpecError, load_str};
@@ -86,25 +86,21 @@ fn file_errors_name_the_field_and_position() {
         err(&bad_box)
     );
     assert!(err("{ nope").starts_with("invalid JSON"));
-    let bad_builtin = r#"{"system": "rolling_disk", "surface": {"type": "torus", "major_radius": 1, "minor_radius": 2}}"#;
-    assert!(
-        err(bad_builtin).contains("minor_radius"),
-        "{}",
-        err(bad_builtin)
-    );
-    let implicit = r#"{"system": "knife_edge", "surface": {"type": "implicit", "phi": "x1^2/4 + x2^2 + x4^2 - 1", "sample_box": [[-2,2],[-1,1],[-1,1]]}}"#;
-    assert!(
-        err(implicit).contains("surface.phi: at position 16: unknown symbol `x4`"),
-        "{}",
-        err(implicit)
-    );
 }
 
 #[test]
 fn implicit_surface_matches_the_built_in_ellipsoid() {
-    let implicit = r#"{"system": "knife_edge", "surface": {"type": "implicit",
-        "phi": "x1^2/4 + x2^2 + x3^2/0.25 - 1", "sample_box": [[-2,2],[-1,1],[-0.5,0.5]]}}"#;
-    let loaded = load_str(implicit).expect("loads");
+    let implicit = build(&BuiltinRequest {
+        system: "knife_edge".into(),
+        surface: SurfaceSpec::Implicit {
+            phi: "x1^2/4 + x2^2 + x3^2/0.25 - 1".into(),
+            sample_box: Some([[-2.0, 2.0], [-1.0, 1.0], [-0.5, 0.5]]),
+        },
+        disk_radius: None,
+        ball_radius: None,
+        depth: None,
+    })
+    .expect("builds");
     let built = build(&BuiltinRequest {
         system: "knife_edge".into(),
         surface: SurfaceSpec::Ellipsoid {
@@ -115,7 +111,7 @@ fn implicit_surface_matches_the_built_in_ellipsoid() {
         depth: None,
     })
     .expect("builds");
-    let a = Analysis::lyndon(&loaded.built.symbolic, 1).expect("compiles");
+    let a = Analysis::lyndon(&implicit.symbolic, 1).expect("compiles");
     let b = Analysis::lyndon(&built.symbolic, 1).expect("compiles");
     for i in 0..20 {
         let q = (built.sampler)(i).expect("sample");
@@ -129,14 +125,6 @@ fn implicit_surface_matches_the_built_in_ellipsoid() {
             assert!((x - y).abs() < 1e-12, "{x} vs {y}");
         }
     }
-}
-
-fn without_timing(mut r: AuditReport) -> AuditReport {
-    r.seconds = 0.0;
-    r.samples_per_second = 0.0;
-    r.eval_seconds = 0.0;
-    r.margins = None;
-    r
 }
 
 #[test]
@@ -167,33 +155,33 @@ fn shards_merged_equal_one_unsharded_run() {
         let whole = audit(&built, &base, &|_| {}).expect("audit");
         assert_eq!(whole.samples + whole.failed_samples, 5000);
         assert_eq!(whole.rank_min, whole.dimension);
-        let shards: Vec<AuditFile> = (0..3)
-            .map(|i| AuditFile {
-                reports: vec![
-                    audit(
-                        &built,
-                        &AuditOptions {
-                            shard: (i, 3),
-                            ..base
-                        },
-                        &|_| {},
-                    )
-                    .expect("shard"),
-                ],
+        let shards: Vec<_> = (0..3)
+            .map(|i| {
+                let options = AuditOptions {
+                    shard: (i, 3),
+                    ..base
+                };
+                audit(&built, &options, &|_| {}).expect("shard")
             })
             .collect();
-        // Round trip through JSON, as the files would be.
-        let shards: Vec<AuditFile> = shards
+        let mut next = 0;
+        for s in &shards {
+            assert_eq!(s.sample_range[0], next);
+            next = s.sample_range[1];
+        }
+        assert_eq!(next, 5000);
+        let sum =
+            |f: fn(&chaplygin_lie::audit::Sweep) -> usize| shards.iter().map(f).sum::<usize>();
+        assert_eq!(sum(|s| s.samples), whole.samples);
+        assert_eq!(sum(|s| s.failed_samples), whole.failed_samples);
+        assert_eq!(sum(|s| s.full_rank_count), whole.full_rank_count);
+        let mut margins: Vec<f64> = shards.iter().flat_map(|s| s.margins.clone()).collect();
+        margins.sort_by(f64::total_cmp);
+        assert_eq!(margins, whole.margins);
+        let worst = shards
             .iter()
-            .map(|f| serde_json::from_str(&serde_json::to_string(f).expect("ser")).expect("de"))
-            .collect();
-        let merged = merge(&shards).expect("merge");
-        assert_eq!(merged.reports.len(), 1);
-        assert_eq!(
-            without_timing(merged.reports[0].clone()),
-            without_timing(whole)
-        );
-        // Missing a shard is an error, not a silent partial report.
-        assert!(merge(&shards[..2]).is_err());
+            .map(|s| s.worst.clone())
+            .fold(None, Worst::worse);
+        assert_eq!(worst, whole.worst);
     }
 }

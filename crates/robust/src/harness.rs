@@ -83,7 +83,8 @@ pub fn expr(data: &[u8]) -> Result<(), Violation> {
     Ok(())
 }
 
-/// The system-file parser (`chaplygin_lie::spec::load_str`): any text is an error or a
+/// The system-file parser (`chaplygin_api::audit::System::from_json_text`, system files and
+/// built-in system requests): any text is an error or a
 /// system whose fields have one component per state and whose dimension is at most the
 /// number of states.
 pub fn system_file(data: &[u8]) -> Result<(), Violation> {
@@ -91,7 +92,9 @@ pub fn system_file(data: &[u8]) -> Result<(), Violation> {
     let Some(text) = text(data) else {
         return Ok(());
     };
-    let Ok(loaded) = chaplygin_lie::spec::load_str(text) else {
+    let Ok(chaplygin_api::audit::System { loaded, .. }) =
+        chaplygin_api::audit::System::from_json_text(text, None)
+    else {
         return Ok(());
     };
     let s = &loaded.built.symbolic;

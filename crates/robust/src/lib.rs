@@ -11,7 +11,7 @@
 //!
 //! - [`harness::expr`]: the expression parser; a parsed expression prints to text that
 //!   parses back to the same value, and differentiates.
-//! - [`harness::system_file`]: `chaplygin_lie::spec::load_str` (system files and built-in
+//! - [`harness::system_file`]: `chaplygin_api::audit::System` (system files and built-in
 //!   requests): an error or a consistent system.
 //! - [`harness::simulate_request`], [`harness::plan_request`]: the `chaplygin simulate`
 //!   and `chaplygin plan` requests, parsed and run (with a small step limit): the response

@@ -1,0 +1,1090 @@
+//! The controllability audit as a contract: which systems to sweep ([`System`], from a
+//! built-in system request or a system file), how ([`AuditOptions`]), the typed report
+//! with one [`AuditRow`] per system ([`AuditReport`]: `Serialize`, and a Markdown table
+//! by `Display`), and the exact merge of shard reports ([`merge`]).
+//!
+//! The sweep itself (seeded sampling on `Q`, brackets and rank in parallel on the current
+//! rayon pool) is [`chaplygin_lie::audit::audit`]; this module checks the request, names
+//! every row by its identity (system, surface, every parameter of both, spec file) and
+//! does no I/O: `cargo xtask controllability-audit`, `cargo xtask audit-merge` and any
+//! other front end read the files and print the results.
+//!
+//! ```
+//! use chaplygin_api::audit::{AuditOptions, AuditRequest, System, run};
+//! let system = System::from_json_text(
+//!     r#"{"system": "rolling_sphere", "surface": {"type": "sphere"}, "ball_radius": 1}"#,
+//!     None,
+//! )?;
+//! let mut options = AuditOptions::default();
+//! options.samples = 200;
+//! let report = run(&AuditRequest::new(vec![system], options))?;
+//! let row = &report.rows[0];
+//! // The equal-radius ball on the sphere: never full rank.
+//! assert!(row.rank_max < row.dimension);
+//! assert_eq!(row.parameters["ball_radius"], 1.0);
+//! assert_eq!(row.parameters["sphere_radius"], 1.0);
+//! assert!(report.to_string().contains("| rolling_sphere | sphere(R=1) | ball_radius=1 |"));
+//! # Ok::<(), chaplygin_api::ApiError>(())
+//! ```
+
+use crate::error::ApiError;
+use chaplygin_geometry::SurfaceSpec;
+use chaplygin_lie::audit::{self as engine, Sweep, Worst, quantile, shard_range};
+use chaplygin_lie::builtin::{BuiltinRequest, build, default_requests};
+use chaplygin_lie::rank::RankOptions;
+use chaplygin_lie::spec::{Loaded, load_value};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::fmt;
+use std::str::FromStr;
+
+/// `value` as `T` through the contract's one reader ([`crate::checked::from_value_at`]);
+/// an error names `source`, then the field inside the value (`surface.radius: ..`).
+fn typed<T: DeserializeOwned>(value: Value, source: &str) -> Result<T, ApiError> {
+    crate::checked::from_value_at(value, "").map_err(|e| match e {
+        ApiError::Invalid { field, message } if field == "request" => {
+            ApiError::invalid(source, message)
+        }
+        ApiError::Invalid { field, message } => {
+            ApiError::invalid(source, format!("{field}: {message}"))
+        }
+        other => other,
+    })
+}
+
+/// `text` as JSON; a syntax error names `source`.
+fn json_value(text: &str, source: &str) -> Result<Value, ApiError> {
+    serde_json::from_str(text.trim_start_matches('\u{feff}'))
+        .map_err(|e| ApiError::invalid(source, format!("invalid JSON: {e}")))
+}
+
+/// The built-in systems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum BuiltinSystem {
+    /// The knife edge (dim 3).
+    KnifeEdge,
+    /// The knife edge with the turning rate as a state (dim 4, with drift).
+    KnifeEdgeSigma,
+    /// The rolling disk (dim 5, with drift).
+    RollingDisk,
+    /// The rolling sphere on `M x SO(3)` (dim 5).
+    RollingSphere,
+    /// The rolling sphere with the transported frame (dim 6).
+    RollingSphereFramed,
+}
+
+impl BuiltinSystem {
+    /// The name in requests and reports (`knife_edge`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::KnifeEdge => "knife_edge",
+            Self::KnifeEdgeSigma => "knife_edge_sigma",
+            Self::RollingDisk => "rolling_disk",
+            Self::RollingSphere => "rolling_sphere",
+            Self::RollingSphereFramed => "rolling_sphere_framed",
+        }
+    }
+}
+
+/// A built-in system request:
+/// `{"system": "rolling_disk", "surface": {"type": "sphere", "radius": 2}, "disk_radius": 0.5}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[non_exhaustive]
+pub struct BuiltinSystemRequest {
+    /// The system.
+    pub system: BuiltinSystem,
+    /// The surface (default: the plane `x3 = 0`).
+    #[serde(default = "SurfaceSpec::plane")]
+    pub surface: SurfaceSpec,
+    /// The disk radius `r`, rolling disk only (default
+    /// [`chaplygin_lie::builtin::DEFAULT_DISK_RADIUS`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disk_radius: Option<f64>,
+    /// The ball radius `r_s`, rolling spheres only (default
+    /// [`chaplygin_lie::builtin::DEFAULT_BALL_RADIUS`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_radius: Option<f64>,
+    /// Bracket depth (default: 1 knife edge, 3 disk and framed sphere, 2 sphere).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth: Option<usize>,
+}
+
+impl BuiltinSystemRequest {
+    /// `system` on `surface` with the default parameters.
+    pub fn new(system: BuiltinSystem, surface: SurfaceSpec) -> Self {
+        Self {
+            system,
+            surface,
+            disk_radius: None,
+            ball_radius: None,
+            depth: None,
+        }
+    }
+
+    /// The request the lie crate builds from, after the checks a JSON value cannot
+    /// express: a radius is finite and positive, and given only to the system it belongs
+    /// to.
+    fn checked(&self, source: &str) -> Result<BuiltinRequest, ApiError> {
+        let name = self.system.name();
+        let radius = |field: &str, value: Option<f64>, owners: &[BuiltinSystem]| {
+            let Some(v) = value else {
+                return Ok(());
+            };
+            if !owners.contains(&self.system) {
+                let owners: Vec<&str> = owners.iter().map(|s| s.name()).collect();
+                return Err(ApiError::invalid(
+                    source,
+                    format!(
+                        "{field}: only {} take {field}, not {name}",
+                        owners.join(" and ")
+                    ),
+                ));
+            }
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ApiError::invalid(
+                    source,
+                    format!("{field}: expected a finite number > 0, got {v}"),
+                ))
+            }
+        };
+        radius(
+            "disk_radius",
+            self.disk_radius,
+            &[BuiltinSystem::RollingDisk],
+        )?;
+        radius(
+            "ball_radius",
+            self.ball_radius,
+            &[
+                BuiltinSystem::RollingSphere,
+                BuiltinSystem::RollingSphereFramed,
+            ],
+        )?;
+        Ok(BuiltinRequest {
+            system: name.to_owned(),
+            surface: self.surface.clone(),
+            disk_radius: self.disk_radius,
+            ball_radius: self.ball_radius,
+            depth: self.depth,
+        })
+    }
+}
+
+/// Every parameter of a surface as data, named `<type>_<field>` (`sphere_radius`,
+/// `sphere_center`, `implicit_phi`, `implicit_sample_box`).
+fn surface_parameters(
+    surface: &SurfaceSpec,
+    source: &str,
+) -> Result<BTreeMap<String, Value>, ApiError> {
+    let value = serde_json::to_value(surface)
+        .map_err(|e| ApiError::invalid(source, format!("surface: {e}")))?;
+    let Value::Object(fields) = value else {
+        return Err(ApiError::invalid(source, "surface: not an object"));
+    };
+    let kind = fields
+        .get("type")
+        .and_then(Value::as_str)
+        .unwrap_or("surface")
+        .to_owned();
+    Ok(fields
+        .into_iter()
+        .filter(|(k, _)| k != "type")
+        .map(|(k, v)| (format!("{kind}_{k}"), v))
+        .collect())
+}
+
+/// A system ready to audit or analyse: built (traced, with its sampler) and named by
+/// what identifies its report row.
+#[derive(Debug, Clone)]
+pub struct System {
+    /// The traced system, its sampler and equilibrium.
+    pub loaded: Loaded,
+    /// The system's name (`rolling_disk`, a system file's `name`).
+    pub system: String,
+    /// The surface label (`sphere(R=1)`; `-` for a system file).
+    pub surface: String,
+    /// Every parameter of the system and of its surface, as data.
+    pub parameters: BTreeMap<String, Value>,
+    /// The spec file it was read from, if any.
+    pub spec: Option<String>,
+}
+
+impl System {
+    /// A built-in system.
+    ///
+    /// # Errors
+    /// A radius out of range or given to the wrong system, a surface that does not build,
+    /// an implicit surface without `sample_box`; each names `source` and the field.
+    pub fn builtin(request: &BuiltinSystemRequest, source: &str) -> Result<Self, ApiError> {
+        let request = request.checked(source)?;
+        Self::from_lie_request(&request, source, None)
+    }
+
+    fn from_lie_request(
+        request: &BuiltinRequest,
+        source: &str,
+        spec: Option<String>,
+    ) -> Result<Self, ApiError> {
+        let built = build(request).map_err(|e| ApiError::invalid(source, e.to_string()))?;
+        let mut parameters = surface_parameters(&request.surface, source)?;
+        parameters.extend(
+            built
+                .parameters
+                .iter()
+                .map(|(k, v)| (k.clone(), Value::from(*v))),
+        );
+        Ok(Self {
+            system: built.system.clone(),
+            surface: built.surface.clone(),
+            loaded: Loaded {
+                built,
+                equilibrium: None,
+            },
+            parameters,
+            spec,
+        })
+    }
+
+    /// A system from a JSON value: a built-in system request (an object with a
+    /// `"system"` key, [`BuiltinSystemRequest`]) or a system file
+    /// ([`chaplygin_lie::spec`]). Errors name `source` (the file, `standard input`,
+    /// `systems[2]`) and the field inside the value.
+    ///
+    /// # Errors
+    /// Any malformed or out-of-range field.
+    pub fn from_value(value: Value, source: &str, spec: Option<String>) -> Result<Self, ApiError> {
+        if value.get("system").is_some() {
+            let request: BuiltinSystemRequest = typed(value, source)?;
+            let request = request.checked(source)?;
+            return Self::from_lie_request(&request, source, spec);
+        }
+        let loaded = load_value(value).map_err(|e| ApiError::invalid(source, e.to_string()))?;
+        let parameters = loaded
+            .built
+            .parameters
+            .iter()
+            .map(|(k, v)| (k.clone(), Value::from(*v)))
+            .collect();
+        Ok(Self {
+            system: loaded.built.system.clone(),
+            surface: loaded.built.surface.clone(),
+            loaded,
+            parameters,
+            spec,
+        })
+    }
+
+    /// A system from JSON text, read from the spec file `spec` (which errors name; else
+    /// `system`).
+    ///
+    /// # Errors
+    /// Invalid JSON, or as [`System::from_value`].
+    pub fn from_json_text(text: &str, spec: Option<&str>) -> Result<Self, ApiError> {
+        let source = spec.unwrap_or("system");
+        Self::from_value(json_value(text, source)?, source, spec.map(str::to_owned))
+    }
+
+    /// The default audit set: the knife edge and the rolling disk on the plane, sphere,
+    /// hyperboloid, torus and ellipsoid; the rolling sphere on the plane and on spheres
+    /// with radius ratios 2 and 1 (equal radii: not controllable, which the audit must
+    /// show).
+    ///
+    /// # Errors
+    /// None for the built-in set (a failure would be a bug reported as an error).
+    pub fn defaults() -> Result<Vec<Self>, ApiError> {
+        default_requests()
+            .iter()
+            .map(|r| Self::from_lie_request(r, "default audit set", None))
+            .collect()
+    }
+
+    /// How reports and errors name the row: `rolling_disk on sphere(R=1)
+    /// (disk_radius=0.25)`, with the spec file when there is one.
+    pub fn label(&self) -> String {
+        row_label(
+            &self.system,
+            &self.surface,
+            &self.parameters,
+            self.spec.as_deref(),
+        )
+    }
+}
+
+fn value_text(v: &Value) -> String {
+    match v {
+        Value::Number(n) => n.as_f64().map_or_else(|| n.to_string(), |f| f.to_string()),
+        Value::String(s) => s.clone(),
+        Value::Array(items) => {
+            let parts: Vec<String> = items.iter().map(value_text).collect();
+            format!("[{}]", parts.join(", "))
+        }
+        other => other.to_string(),
+    }
+}
+
+/// The parameters a surface label does not show: the system's own, and an implicit
+/// surface's sampling box (`k=v, ..`; `-` for none).
+fn shown_parameters(surface: &str, parameters: &BTreeMap<String, Value>) -> String {
+    let kind = surface.split('(').next().unwrap_or(surface);
+    let of_surface = |k: &str| {
+        surface != "-"
+            && k.strip_prefix(kind)
+                .is_some_and(|rest| rest.starts_with('_') && rest != "_sample_box")
+    };
+    let parts: Vec<String> = parameters
+        .iter()
+        .filter(|(k, _)| !of_surface(k))
+        .map(|(k, v)| format!("{k}={}", value_text(v)))
+        .collect();
+    if parts.is_empty() {
+        "-".to_owned()
+    } else {
+        parts.join(", ")
+    }
+}
+
+fn row_label(
+    system: &str,
+    surface: &str,
+    parameters: &BTreeMap<String, Value>,
+    spec: Option<&str>,
+) -> String {
+    let mut s = format!("{system} on {surface}");
+    let shown = shown_parameters(surface, parameters);
+    if shown != "-" {
+        s.push_str(&format!(" ({shown})"));
+    }
+    if let Some(spec) = spec {
+        s.push_str(&format!(" [{spec}]"));
+    }
+    s
+}
+
+/// A shard: the `index`-th (0-based) of `count` contiguous slices of the samples, written
+/// `I/N`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct Shard {
+    /// `I`, from 0 to `count - 1`.
+    pub index: usize,
+    /// `N`, at least 1.
+    pub count: usize,
+}
+
+impl Default for Shard {
+    fn default() -> Self {
+        Self { index: 0, count: 1 }
+    }
+}
+
+impl FromStr for Shard {
+    type Err = String;
+
+    /// `I/N` with `0 <= I < N`.
+    fn from_str(text: &str) -> Result<Self, String> {
+        let (i, n) = text
+            .split_once('/')
+            .ok_or_else(|| "expected I/N, e.g. 0/4 for the first of four shards".to_owned())?;
+        let count = |s: &str, what: &str| {
+            s.trim()
+                .parse::<usize>()
+                .map_err(|_| format!("{what} `{s}` is not an integer >= 0"))
+        };
+        let (index, count) = (count(i, "shard index")?, count(n, "shard count")?);
+        match count {
+            0 => Err("the shard count N must be at least 1".to_owned()),
+            _ if index >= count => Err(format!(
+                "shard index {index} is out of range for {count} shard(s): I is 0-based, from 0 to {}",
+                count - 1
+            )),
+            _ => Ok(Self { index, count }),
+        }
+    }
+}
+
+impl TryFrom<String> for Shard {
+    type Error = String;
+    fn try_from(text: String) -> Result<Self, String> {
+        text.parse()
+    }
+}
+
+impl From<Shard> for String {
+    fn from(s: Shard) -> Self {
+        s.to_string()
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// How the audit sweeps: `{"samples": 100000, "depth": 2, "seed": 0, "shard": "0/1",
+/// "tolerance": 1e-8, "keep_margins": false}` (every field optional).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+#[non_exhaustive]
+pub struct AuditOptions {
+    /// Samples per system in the whole (unsharded) sweep, at least 1.
+    pub samples: usize,
+    /// Bracket depth for every system (`None`: each system's own).
+    pub depth: Option<usize>,
+    /// The seed of the sampled configurations.
+    pub seed: u64,
+    /// The shard to run.
+    pub shard: Shard,
+    /// Relative rank tolerance in `(0, 1)`: a singular value counts when above it times
+    /// the largest.
+    pub tolerance: f64,
+    /// Keep the sorted margins in every row (a shard's rows always keep them, for the
+    /// exact merge).
+    pub keep_margins: bool,
+}
+
+impl Default for AuditOptions {
+    fn default() -> Self {
+        let engine = engine::AuditOptions::default();
+        Self {
+            samples: engine.samples,
+            depth: engine.depth,
+            seed: engine.seed,
+            shard: Shard::default(),
+            tolerance: engine.rank.tolerance,
+            keep_margins: false,
+        }
+    }
+}
+
+impl AuditOptions {
+    /// Checks what the types cannot: at least one sample, a tolerance in `(0, 1)`, a
+    /// shard that holds samples.
+    ///
+    /// # Errors
+    /// [`ApiError::Invalid`] naming the option and its value.
+    pub fn check(&self) -> Result<(), ApiError> {
+        if self.samples == 0 {
+            return Err(ApiError::invalid(
+                "samples",
+                "0: the audit needs at least 1 sample",
+            ));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return Err(ApiError::invalid(
+                "tolerance",
+                format!("expected a number in (0, 1), got {}", self.tolerance),
+            ));
+        }
+        let Shard { index, count } = self.shard;
+        if count == 0 || index >= count {
+            return Err(ApiError::invalid(
+                "shard",
+                format!("{}: I must be in 0..N and N at least 1", self.shard),
+            ));
+        }
+        let [lo, hi] = shard_range(self.samples, (index, count));
+        if lo == hi {
+            return Err(ApiError::invalid(
+                "shard",
+                format!(
+                    "{} of {} samples holds no samples: at most {} shards",
+                    self.shard, self.samples, self.samples
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn engine(&self) -> engine::AuditOptions {
+        engine::AuditOptions {
+            samples: self.samples,
+            depth: self.depth,
+            seed: self.seed,
+            shard: (self.shard.index, self.shard.count),
+            rank: RankOptions {
+                tolerance: self.tolerance,
+                ..RankOptions::default()
+            },
+        }
+    }
+}
+
+/// What to audit and how.
+#[derive(Debug, Clone)]
+#[non_exhaustive]
+pub struct AuditRequest {
+    /// The systems, one report row each.
+    pub systems: Vec<System>,
+    /// The sweep.
+    pub options: AuditOptions,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRequest {
+    #[serde(default)]
+    systems: Option<Vec<Value>>,
+    #[serde(default)]
+    options: AuditOptions,
+}
+
+impl AuditRequest {
+    /// `systems` swept with `options`.
+    pub fn new(systems: Vec<System>, options: AuditOptions) -> Self {
+        Self { systems, options }
+    }
+
+    /// `{"systems": [..], "options": {..}}`: each system a built-in system request or a
+    /// system file; without `systems`, the default set ([`System::defaults`]).
+    ///
+    /// # Errors
+    /// Invalid JSON, an unknown field, or a bad system (named `systems[i]`).
+    pub fn from_json_text(text: &str) -> Result<Self, ApiError> {
+        let raw: RawRequest = typed(json_value(text, "request")?, "request")?;
+        let systems = match raw.systems {
+            None => System::defaults()?,
+            Some(values) => values
+                .into_iter()
+                .enumerate()
+                .map(|(i, v)| System::from_value(v, &format!("systems[{i}]"), None))
+                .collect::<Result<_, _>>()?,
+        };
+        Ok(Self::new(systems, raw.options))
+    }
+}
+
+/// The sample with the smallest margin.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorstSample {
+    /// Its index in the sweep.
+    pub index: usize,
+    /// Its state.
+    pub state: Vec<f64>,
+    /// Its margin.
+    pub margin: f64,
+    /// Its rank.
+    pub rank: usize,
+}
+
+impl From<Worst> for WorstSample {
+    fn from(w: Worst) -> Self {
+        Self {
+            index: w.index,
+            state: w.state,
+            margin: w.margin,
+            rank: w.rank,
+        }
+    }
+}
+
+impl From<WorstSample> for Worst {
+    fn from(w: WorstSample) -> Self {
+        Self {
+            index: w.index,
+            state: w.state,
+            margin: w.margin,
+            rank: w.rank,
+        }
+    }
+}
+
+/// One system's audit. The first four fields are the row's identity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[non_exhaustive]
+pub struct AuditRow {
+    /// The system (`rolling_disk`, a system file's `name`).
+    pub system: String,
+    /// The surface label (`sphere(R=1)`; `-` for a system file).
+    pub surface: String,
+    /// Every parameter of the system and the surface
+    /// (`{"ball_radius": 1, "sphere_center": [0, 0, 0], "sphere_radius": 1}`).
+    pub parameters: BTreeMap<String, Value>,
+    /// The spec file the system was read from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spec: Option<String>,
+    /// `dim Q`.
+    pub dimension: usize,
+    /// Bracket depth.
+    pub depth: usize,
+    /// The seed.
+    pub seed: u64,
+    /// The relative rank tolerance.
+    pub tolerance: f64,
+    /// Samples in the whole sweep.
+    pub total_samples: usize,
+    /// The sample indices `[start, end)` covered by this row.
+    pub sample_range: [usize; 2],
+    /// Samples evaluated (projection onto `Q` succeeded).
+    pub samples: usize,
+    /// Samples whose projection onto `Q` failed (not evaluated).
+    pub failed_samples: usize,
+    /// Smallest rank (0 when no sample was evaluated).
+    pub rank_min: usize,
+    /// Largest rank.
+    pub rank_max: usize,
+    /// Samples of full rank.
+    pub full_rank_count: usize,
+    /// `full_rank_count / samples` (0 for no samples).
+    pub full_rank_fraction: f64,
+    /// Smallest margin `s_min / s_max` (`None`: no sample evaluated).
+    pub margin_min: Option<f64>,
+    /// The 1% quantile of the margin (lower nearest rank).
+    pub margin_p01: Option<f64>,
+    /// The median margin (lower nearest rank).
+    pub margin_median: Option<f64>,
+    /// Largest normal residual of the fields (0 for fields tangent to `Q`).
+    pub normal_residual_max: f64,
+    /// Samples where `dim T_q Q` from the constraints differs from `dimension`.
+    pub tangent_dimension_mismatches: usize,
+    /// The worst sample.
+    pub worst: Option<WorstSample>,
+    /// The brackets evaluated.
+    pub brackets: Vec<String>,
+    /// Wall-clock seconds (sampling + brackets + rank).
+    pub seconds: f64,
+    /// `samples / seconds`.
+    pub samples_per_second: f64,
+    /// Seconds in the bracket + rank evaluation alone (summed over threads).
+    pub eval_seconds: f64,
+    /// The sorted margins (shard rows, and with `keep_margins`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margins: Option<Vec<f64>>,
+}
+
+impl AuditRow {
+    /// How reports and errors name the row (as [`System::label`]).
+    pub fn label(&self) -> String {
+        row_label(
+            &self.system,
+            &self.surface,
+            &self.parameters,
+            self.spec.as_deref(),
+        )
+    }
+
+    fn same_identity(&self, other: &Self) -> bool {
+        self.system == other.system
+            && self.surface == other.surface
+            && self.parameters == other.parameters
+            && self.spec == other.spec
+    }
+
+    /// The row of `sweep` over the samples of all `margins`.
+    fn new(system: &System, options: &AuditOptions, sweep: Sweep, keep: bool) -> Self {
+        let margins = sweep.margins;
+        let samples = sweep.samples;
+        Self {
+            system: system.system.clone(),
+            surface: system.surface.clone(),
+            parameters: system.parameters.clone(),
+            spec: system.spec.clone(),
+            dimension: sweep.dimension,
+            depth: sweep.depth,
+            seed: options.seed,
+            tolerance: options.tolerance,
+            total_samples: options.samples,
+            sample_range: sweep.sample_range,
+            samples,
+            failed_samples: sweep.failed_samples,
+            rank_min: sweep.rank_min,
+            rank_max: sweep.rank_max,
+            full_rank_count: sweep.full_rank_count,
+            full_rank_fraction: fraction(sweep.full_rank_count, samples),
+            margin_min: margins.first().copied(),
+            margin_p01: quantile_of(&margins, 0.01),
+            margin_median: quantile_of(&margins, 0.5),
+            normal_residual_max: sweep.normal_residual_max,
+            tangent_dimension_mismatches: sweep.tangent_dimension_mismatches,
+            worst: sweep.worst.map(WorstSample::from),
+            brackets: sweep.brackets,
+            seconds: sweep.seconds,
+            samples_per_second: samples as f64 / sweep.seconds.max(1e-12),
+            eval_seconds: sweep.eval_seconds,
+            margins: keep.then_some(margins),
+        }
+    }
+}
+
+fn fraction(part: usize, whole: usize) -> f64 {
+    if whole == 0 {
+        0.0
+    } else {
+        part as f64 / whole as f64
+    }
+}
+
+fn quantile_of(sorted: &[f64], q: f64) -> Option<f64> {
+    (!sorted.is_empty()).then(|| quantile(sorted, q))
+}
+
+/// The audit's report: one row per system. `Display` writes the Markdown table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[non_exhaustive]
+pub struct AuditReport {
+    /// The rows, in the order of the request's systems.
+    pub rows: Vec<AuditRow>,
+}
+
+impl AuditReport {
+    /// A report of `rows`.
+    pub fn new(rows: Vec<AuditRow>) -> Self {
+        Self { rows }
+    }
+
+    /// Whether every evaluated sample of every row is of full rank.
+    pub fn all_full_rank(&self) -> bool {
+        self.rows
+            .iter()
+            .all(|r| r.samples > 0 && r.rank_min == r.dimension)
+    }
+}
+
+fn sci(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".to_owned(), |v| format!("{v:.digits$e}"))
+}
+
+impl fmt::Display for AuditReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "| system | surface | parameters | dim | depth | samples | rank min..max | full rank | margin min | p01 | median | samples/s |"
+        )?;
+        writeln!(f, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
+        for r in &self.rows {
+            let system = match &r.spec {
+                Some(spec) => format!("{} ({spec})", r.system),
+                None => r.system.clone(),
+            };
+            let failed = if r.failed_samples > 0 {
+                format!(" ({} failed)", r.failed_samples)
+            } else {
+                String::new()
+            };
+            let flag = if r.samples == 0 || r.rank_min < r.dimension {
+                " **NOT FULL**"
+            } else {
+                ""
+            };
+            writeln!(
+                f,
+                "| {system} | {} | {} | {} | {} | {}{failed} | {}..{}{flag} | {:.2}% | {} | {} | {} | {:.3e} |",
+                r.surface,
+                shown_parameters(&r.surface, &r.parameters),
+                r.dimension,
+                r.depth,
+                r.samples,
+                r.rank_min,
+                r.rank_max,
+                100.0 * r.full_rank_fraction,
+                sci(r.margin_min, 2),
+                sci(r.margin_p01, 2),
+                sci(r.margin_median, 2),
+                r.samples_per_second,
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Where a sweep is, for a progress display.
+#[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
+pub enum Progress<'a> {
+    /// System `index` of `count` starts: `samples` to draw in this shard.
+    Started {
+        /// Its position in the request.
+        index: usize,
+        /// Systems in the request.
+        count: usize,
+        /// Its label ([`System::label`]).
+        label: &'a str,
+        /// Samples in this shard.
+        samples: usize,
+    },
+    /// `done` samples of system `index` are finished (reported from the worker threads,
+    /// so possibly out of order).
+    Samples {
+        /// Its position in the request.
+        index: usize,
+        /// Samples finished so far.
+        done: usize,
+    },
+    /// System `index` is finished.
+    Finished {
+        /// Its position in the request.
+        index: usize,
+        /// Its row.
+        row: &'a AuditRow,
+    },
+}
+
+/// Runs the audit (see [`run_with_progress`]).
+///
+/// # Errors
+/// As [`run_with_progress`].
+pub fn run(request: &AuditRequest) -> Result<AuditReport, ApiError> {
+    run_with_progress(request, &|_| {})
+}
+
+/// Sweeps every system of the request on the current rayon pool, reporting to
+/// `progress` as it goes.
+///
+/// # Errors
+/// Bad options ([`AuditOptions::check`]), two systems with one identity, and an analysis
+/// that fails (a tape that does not compile, a rank that does not converge at a sample:
+/// the lowest such sample index), named `systems[i]`.
+pub fn run_with_progress(
+    request: &AuditRequest,
+    progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> Result<AuditReport, ApiError> {
+    let options = &request.options;
+    options.check()?;
+    for (i, a) in request.systems.iter().enumerate() {
+        if let Some(j) = request.systems.iter().take(i).position(|b| {
+            a.system == b.system
+                && a.surface == b.surface
+                && a.parameters == b.parameters
+                && a.spec == b.spec
+        }) {
+            return Err(ApiError::invalid(
+                format!("systems[{i}]"),
+                format!(
+                    "{} is systems[{j}] again: every row of a report is a different system",
+                    a.label()
+                ),
+            ));
+        }
+    }
+    let engine_options = options.engine();
+    let [lo, hi] = shard_range(options.samples, (options.shard.index, options.shard.count));
+    let keep = options.keep_margins || options.shard.count > 1;
+    let count = request.systems.len();
+    let mut rows = Vec::with_capacity(count);
+    for (index, system) in request.systems.iter().enumerate() {
+        let label = system.label();
+        progress(Progress::Started {
+            index,
+            count,
+            label: &label,
+            samples: hi - lo,
+        });
+        let sweep = engine::audit(&system.loaded.built, &engine_options, &|done| {
+            progress(Progress::Samples { index, done });
+        })
+        .map_err(|e| ApiError::invalid(format!("systems[{index}]"), format!("{label}: {e}")))?;
+        let row = AuditRow::new(system, options, sweep, keep);
+        progress(Progress::Finished { index, row: &row });
+        rows.push(row);
+    }
+    Ok(AuditReport::new(rows))
+}
+
+/// Merges the reports of the shards of one audit (any number of reports, rows in any
+/// order) into the report of the unsharded run: the same rows, in order of first
+/// appearance, with the same numbers (timings are summed). Rows are matched by identity
+/// (system, surface, parameters, spec file); a row alone that covers every sample is
+/// taken as it is.
+///
+/// # Errors
+/// No reports; shards of one row that disagree on the sweep (dimension, depth, seed,
+/// tolerance, samples, brackets); shards that overlap or leave gaps (and, if that is
+/// because a row's parameters differ between reports, says so); several shards of a row
+/// without their margins. Each names the report and row (`reports[1].rows[0]`).
+pub fn merge(reports: &[AuditReport]) -> Result<AuditReport, ApiError> {
+    if reports.is_empty() {
+        return Err(ApiError::invalid(
+            "reports",
+            "nothing to merge: no report given",
+        ));
+    }
+    // (report, row) positions of each identity, in order of first appearance.
+    let mut groups: Vec<Vec<(usize, usize, &AuditRow)>> = Vec::new();
+    for (i, report) in reports.iter().enumerate() {
+        for (j, row) in report.rows.iter().enumerate() {
+            match groups
+                .iter_mut()
+                .find(|g| g.first().is_some_and(|(_, _, r)| r.same_identity(row)))
+            {
+                Some(g) => g.push((i, j, row)),
+                None => groups.push(vec![(i, j, row)]),
+            }
+        }
+    }
+    if groups.is_empty() {
+        return Err(ApiError::invalid(
+            "reports",
+            "nothing to merge: the reports have no rows",
+        ));
+    }
+    let at = |i: usize, j: usize| format!("reports[{i}].rows[{j}]");
+    let mut rows = Vec::with_capacity(groups.len());
+    for group in &groups {
+        let Some(&(i0, j0, first)) = group.first() else {
+            continue;
+        };
+        for &(i, j, r) in group {
+            let differs = [
+                (
+                    "dimension",
+                    r.dimension != first.dimension,
+                    r.dimension.to_string(),
+                    first.dimension.to_string(),
+                ),
+                (
+                    "depth",
+                    r.depth != first.depth,
+                    r.depth.to_string(),
+                    first.depth.to_string(),
+                ),
+                (
+                    "seed",
+                    r.seed != first.seed,
+                    r.seed.to_string(),
+                    first.seed.to_string(),
+                ),
+                (
+                    "tolerance",
+                    r.tolerance.total_cmp(&first.tolerance).is_ne(),
+                    r.tolerance.to_string(),
+                    first.tolerance.to_string(),
+                ),
+                (
+                    "total_samples",
+                    r.total_samples != first.total_samples,
+                    r.total_samples.to_string(),
+                    first.total_samples.to_string(),
+                ),
+                (
+                    "brackets",
+                    r.brackets != first.brackets,
+                    r.brackets.join(" "),
+                    first.brackets.join(" "),
+                ),
+            ];
+            if let Some((field, _, v, v0)) = differs.into_iter().find(|d| d.1) {
+                return Err(ApiError::invalid(
+                    format!("{}.{field}", at(i, j)),
+                    format!(
+                        "{}: {v} where {} has {v0}; shards of one audit share it",
+                        r.label(),
+                        at(i0, j0)
+                    ),
+                ));
+            }
+        }
+        let mut sorted: Vec<(usize, usize, &AuditRow)> = group.clone();
+        sorted.sort_by_key(|(_, _, r)| r.sample_range);
+        let total = first.total_samples;
+        let mut next = 0;
+        let mut gap = None;
+        for &(i, j, r) in &sorted {
+            if r.sample_range[0] != next {
+                gap = Some(format!(
+                    "{} covers {}..{} where a shard starting at {next} was expected",
+                    at(i, j),
+                    r.sample_range[0],
+                    r.sample_range[1]
+                ));
+                break;
+            }
+            next = r.sample_range[1];
+        }
+        if gap.is_none() && next != total {
+            gap = Some(format!("the shards cover only 0..{next}"));
+        }
+        if let Some(gap) = gap {
+            let other = groups.iter().filter_map(|g| g.first()).find(|(_, _, r)| {
+                r.system == first.system
+                    && r.surface == first.surface
+                    && r.spec == first.spec
+                    && r.parameters != first.parameters
+            });
+            let hint = match other {
+                Some(&(i, j, r)) => format!(
+                    "; its parameters differ from those of {} ({}), which is not merged with it",
+                    at(i, j),
+                    r.label()
+                ),
+                None => String::new(),
+            };
+            return Err(ApiError::invalid(
+                at(i0, j0),
+                format!(
+                    "{}: the shards do not tile 0..{total}: {gap}{hint}",
+                    first.label()
+                ),
+            ));
+        }
+        if let [(_, _, only)] = sorted.as_slice() {
+            rows.push((*only).clone());
+            continue;
+        }
+        let mut margins = Vec::new();
+        for &(i, j, r) in &sorted {
+            match &r.margins {
+                Some(m) => margins.extend_from_slice(m),
+                None => {
+                    return Err(ApiError::invalid(
+                        at(i, j),
+                        format!(
+                            "{}: the shard {}..{} has no margins (a shard run keeps them; run with --shard I/N)",
+                            r.label(),
+                            r.sample_range[0],
+                            r.sample_range[1]
+                        ),
+                    ));
+                }
+            }
+        }
+        margins.sort_by(f64::total_cmp);
+        let part = |f: fn(&AuditRow) -> usize| sorted.iter().map(|(_, _, r)| f(r)).sum::<usize>();
+        let samples = part(|r| r.samples);
+        let full = part(|r| r.full_rank_count);
+        let seconds: f64 = sorted.iter().map(|(_, _, r)| r.seconds).sum();
+        let worst = sorted
+            .iter()
+            .map(|(_, _, r)| r.worst.clone().map(Worst::from))
+            .fold(None, Worst::worse)
+            .map(WorstSample::from);
+        rows.push(AuditRow {
+            sample_range: [0, total],
+            samples,
+            failed_samples: part(|r| r.failed_samples),
+            rank_min: sorted
+                .iter()
+                .filter(|(_, _, r)| r.samples > 0)
+                .map(|(_, _, r)| r.rank_min)
+                .min()
+                .unwrap_or(0),
+            rank_max: sorted.iter().map(|(_, _, r)| r.rank_max).max().unwrap_or(0),
+            full_rank_count: full,
+            full_rank_fraction: fraction(full, samples),
+            margin_min: margins.first().copied(),
+            margin_p01: quantile_of(&margins, 0.01),
+            margin_median: quantile_of(&margins, 0.5),
+            normal_residual_max: sorted
+                .iter()
+                .map(|(_, _, r)| r.normal_residual_max)
+                .fold(0.0, f64::max),
+            tangent_dimension_mismatches: part(|r| r.tangent_dimension_mismatches),
+            worst,
+            seconds,
+            samples_per_second: samples as f64 / seconds.max(1e-12),
+            eval_seconds: sorted.iter().map(|(_, _, r)| r.eval_seconds).sum(),
+            margins: None,
+            ..first.clone()
+        });
+    }
+    Ok(AuditReport::new(rows))
+}

@@ -1,0 +1,332 @@
+//! The audit's contract: every row names its system, surface and parameters; the shards
+//! of every built-in row merge to the unsharded run bit for bit (apart from timing); the
+//! merge refuses what does not tile or does not belong together; bad requests and
+//! options are one-line errors that name the field and the value.
+
+#![allow(
+    clippy::expect_used,
+    clippy::unwrap_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
+
+use chaplygin_api::audit::{
+    AuditOptions, AuditReport, AuditRequest, AuditRow, Shard, System, merge, run,
+};
+use serde_json::{Value, json};
+
+fn options(samples: usize, shard: (usize, usize)) -> AuditOptions {
+    let mut o = AuditOptions::default();
+    o.samples = samples;
+    o.seed = 11;
+    o.shard = Shard {
+        index: shard.0,
+        count: shard.1,
+    };
+    o
+}
+
+/// The report as JSON text with the timings zeroed: equal text is equal bits
+/// (serde_json writes the shortest round-trip form of every float).
+fn without_timing(report: &AuditReport) -> String {
+    let mut v = serde_json::to_value(report).expect("serialises");
+    for row in v["rows"].as_array_mut().expect("rows") {
+        for key in ["seconds", "samples_per_second", "eval_seconds"] {
+            row[key] = json!(0);
+        }
+    }
+    v.to_string()
+}
+
+/// Through JSON text, as the files are.
+fn round_trip(report: &AuditReport) -> AuditReport {
+    serde_json::from_str(&serde_json::to_string(report).expect("ser")).expect("de")
+}
+
+#[test]
+fn shards_of_every_builtin_row_merge_to_the_unsharded_run() {
+    let systems = System::defaults().expect("the default set builds");
+    assert_eq!(systems.len(), 13);
+    // 600 samples: every system draws full chunks and a partial one in every shard.
+    let whole = run(&AuditRequest::new(systems.clone(), options(600, (0, 1)))).expect("runs");
+    assert_eq!(whole.rows.len(), systems.len());
+    let shards: Vec<AuditReport> = (0..3)
+        .map(|i| {
+            round_trip(
+                &run(&AuditRequest::new(systems.clone(), options(600, (i, 3)))).expect("shard"),
+            )
+        })
+        .collect();
+    // Given in any order.
+    let shuffled = [shards[2].clone(), shards[0].clone(), shards[1].clone()];
+    let merged = merge(&shuffled).expect("merges");
+    assert_eq!(without_timing(&merged), without_timing(&whole));
+    // An unsharded report, and a single 0/1 shard, merge to themselves.
+    assert_eq!(merge(&[round_trip(&whole)]).expect("merges"), whole);
+    let mut kept = options(600, (0, 1));
+    kept.keep_margins = true;
+    let single = run(&AuditRequest::new(systems, kept)).expect("runs");
+    assert_eq!(
+        without_timing(&merge(std::slice::from_ref(&single)).expect("merges")),
+        without_timing(&single)
+    );
+    // A missing shard is an error, not a silent partial report.
+    let err = merge(&shards[..2]).unwrap_err().to_string();
+    assert!(err.contains("do not tile 0..600"), "{err}");
+    // A shard given twice overlaps.
+    let twice = [
+        shards[0].clone(),
+        shards[0].clone(),
+        shards[1].clone(),
+        shards[2].clone(),
+    ];
+    let err = merge(&twice).unwrap_err().to_string();
+    assert!(err.contains("covers 0..200"), "{err}");
+}
+
+#[test]
+fn every_row_carries_its_parameters_and_no_two_default_rows_read_alike() {
+    let report = run(&AuditRequest::new(
+        System::defaults().expect("builds"),
+        options(40, (0, 1)),
+    ))
+    .expect("runs");
+    let sphere_rows: Vec<&AuditRow> = report
+        .rows
+        .iter()
+        .filter(|r| r.system == "rolling_sphere" && r.surface == "sphere(R=1)")
+        .collect();
+    assert_eq!(sphere_rows.len(), 2);
+    for (row, ball) in sphere_rows.iter().zip([0.5, 1.0]) {
+        assert_eq!(row.parameters["ball_radius"], json!(ball));
+        assert_eq!(row.parameters["sphere_radius"], json!(1.0));
+        assert_eq!(row.parameters["sphere_center"], json!([0.0, 0.0, 0.0]));
+    }
+    // The equal-radius ball is the one that is not full rank.
+    assert_eq!(sphere_rows[0].rank_min, sphere_rows[0].dimension);
+    assert!(sphere_rows[1].rank_max < sphere_rows[1].dimension);
+    let disk = report
+        .rows
+        .iter()
+        .find(|r| r.system == "rolling_disk")
+        .expect("a disk row");
+    assert_eq!(disk.parameters["disk_radius"], json!(0.25));
+    let table = report.to_string();
+    let lines: Vec<&str> = table.lines().skip(2).collect();
+    assert_eq!(lines.len(), report.rows.len());
+    for (i, a) in lines.iter().enumerate() {
+        // The row without its measured numbers (dim onwards).
+        let name = |l: &str| l.split('|').take(4).collect::<Vec<_>>().join("|");
+        for b in lines.iter().skip(i + 1) {
+            assert_ne!(name(a), name(b), "two rows read alike:\n{table}");
+        }
+    }
+    assert!(
+        table.contains("| rolling_sphere | sphere(R=1) | ball_radius=1 |"),
+        "{table}"
+    );
+    assert!(
+        table.contains("| knife_edge | torus(R=2, r=1) | - |"),
+        "{table}"
+    );
+}
+
+#[test]
+fn a_user_system_and_an_implicit_surface_name_their_parameters() {
+    let heisenberg = r#"{"name": "heisenberg", "state": ["x", "y", "z"], "parameters": {"a": 2},
+        "controls": [["1", "0", "-a*y/2"], ["0", "1", "a*x/2"]]}"#;
+    let user = System::from_json_text(heisenberg, Some("h.json")).expect("loads");
+    let implicit = System::from_json_text(
+        r#"{"system": "knife_edge", "surface": {"type": "implicit", "phi": "x3 - 0.3*x1^2",
+            "sample_box": [[-1, 1], [-1, 1], [-1, 1]]}}"#,
+        Some("i.json"),
+    )
+    .expect("loads");
+    let report = run(&AuditRequest::new(
+        vec![user, implicit],
+        options(64, (0, 1)),
+    ))
+    .expect("runs");
+    let v = serde_json::to_value(&report).expect("ser");
+    assert_eq!(v["rows"][0]["parameters"], json!({"a": 2.0}));
+    assert_eq!(v["rows"][0]["spec"], json!("h.json"));
+    assert_eq!(
+        v["rows"][1]["parameters"]["implicit_phi"],
+        json!("x3 - 0.3*x1^2")
+    );
+    assert_eq!(
+        v["rows"][1]["parameters"]["implicit_sample_box"],
+        json!([[-1.0, 1.0], [-1.0, 1.0], [-1.0, 1.0]])
+    );
+    let table = report.to_string();
+    assert!(
+        table.contains("| heisenberg (h.json) | - | a=2 |"),
+        "{table}"
+    );
+    assert!(
+        table.contains("| knife_edge (i.json) | implicit(x3 - 0.3*x1^2) | implicit_sample_box=[[-1, 1], [-1, 1], [-1, 1]] |"),
+        "{table}"
+    );
+}
+
+#[test]
+fn merge_refuses_rows_that_do_not_belong_together() {
+    let one = |ball: f64, shard: (usize, usize), seed: u64| {
+        let system = System::from_value(
+            json!({"system": "rolling_sphere", "surface": {"type": "sphere"}, "ball_radius": ball}),
+            "spec",
+            None,
+        )
+        .expect("builds");
+        let mut o = options(100, shard);
+        o.seed = seed;
+        run(&AuditRequest::new(vec![system], o)).expect("runs")
+    };
+    let a = one(1.0, (0, 2), 0);
+    // The second half of another ball.
+    let err = merge(&[a.clone(), one(0.5, (1, 2), 0)])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("do not tile 0..100"), "{err}");
+    assert!(err.contains("parameters differ"), "{err}");
+    assert!(err.contains("ball_radius=0.5"), "{err}");
+    // Another seed.
+    let err = merge(&[a.clone(), one(1.0, (1, 2), 3)])
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("reports[1].rows[0].seed: "), "{err}");
+    assert!(err.contains("3 where reports[0].rows[0] has 0"), "{err}");
+    // A shard without margins.
+    let mut bare = one(1.0, (1, 2), 0);
+    bare.rows[0].margins = None;
+    let err = merge(&[a.clone(), bare]).unwrap_err().to_string();
+    assert!(err.contains("has no margins"), "{err}");
+    // Nothing to merge.
+    let err = merge(&[]).unwrap_err().to_string();
+    assert!(err.contains("no report"), "{err}");
+    let err = merge(&[AuditReport::new(Vec::new())])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("no rows"), "{err}");
+    // The two halves of one ball merge.
+    let merged = merge(&[one(1.0, (1, 2), 0), a]).expect("merges");
+    assert_eq!(merged.rows[0].sample_range, [0, 100]);
+}
+
+#[test]
+fn bad_systems_name_the_field_and_the_value() {
+    let err = |text: &str| {
+        System::from_json_text(text, Some("s.json"))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    for (text, says) in [
+        (
+            r#"{"system": "unicycle"}"#,
+            "s.json: system: unknown variant `unicycle`, expected one of `knife_edge`",
+        ),
+        (
+            r#"{"system": "knife_edge", "ball_radius": 2}"#,
+            "s.json: ball_radius: only rolling_sphere and rolling_sphere_framed take ball_radius, not knife_edge",
+        ),
+        (
+            r#"{"system": "rolling_disk", "disk_radius": -1}"#,
+            "s.json: disk_radius: expected a finite number > 0, got -1",
+        ),
+        (
+            r#"{"system": "rolling_disk", "radius": 1}"#,
+            "s.json: unknown field `radius`, expected one of `system`, `surface`",
+        ),
+        (
+            r#"{"system": "rolling_disk", "surface": {"type": "sphere", "radius": "big"}}"#,
+            "s.json: surface: invalid type: string \"big\", expected f64",
+        ),
+        (
+            r#"{"system": "rolling_disk", "surface": {"type": "torus", "major_radius": 1, "minor_radius": 2}}"#,
+            "minor_radius",
+        ),
+        (
+            r#"{"system": "knife_edge", "surface": {"type": "implicit", "phi": "x1^2/4 + x2^2 + x4^2 - 1", "sample_box": [[-2,2],[-1,1],[-1,1]]}}"#,
+            "s.json: surface.phi: at position 16: unknown symbol `x4`",
+        ),
+        (
+            r#"{"name": "h", "state": ["x"], "controls": [["y"]]}"#,
+            "s.json: controls[0][0]: at position 0: unknown symbol `y`",
+        ),
+        ("{ nope", "s.json: invalid JSON"),
+    ] {
+        let e = err(text);
+        assert!(e.contains(says), "{text}: {e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+    // A BOM before the JSON is not an error.
+    assert!(System::from_json_text("\u{feff}{\"system\": \"knife_edge\"}", None).is_ok());
+}
+
+#[test]
+fn bad_options_and_requests_are_refused() {
+    let systems =
+        vec![System::from_json_text(r#"{"system": "knife_edge"}"#, None).expect("builds")];
+    let refused = |o: AuditOptions, says: &str| {
+        let e = run(&AuditRequest::new(systems.clone(), o))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(says), "{e}");
+    };
+    refused(
+        options(0, (0, 1)),
+        "samples: 0: the audit needs at least 1 sample",
+    );
+    refused(options(3, (4, 4)), "shard: 4/4: I must be in 0..N");
+    refused(
+        options(3, (0, 4)),
+        "shard: 0/4 of 3 samples holds no samples: at most 3 shards",
+    );
+    for t in [0.0, 1.0, -1.0, f64::NAN] {
+        let mut o = options(10, (0, 1));
+        o.tolerance = t;
+        refused(o, "tolerance: expected a number in (0, 1)");
+    }
+    // The same system twice would give two rows of one identity.
+    let twice = vec![systems[0].clone(), systems[0].clone()];
+    let e = run(&AuditRequest::new(twice, options(10, (0, 1))))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("systems[1]: knife_edge on plane is systems[0] again"),
+        "{e}"
+    );
+    // The JSON request.
+    let request = AuditRequest::from_json_text(
+        r#"{"systems": [{"system": "knife_edge"}], "options": {"samples": 50, "shard": "1/2"}}"#,
+    )
+    .expect("parses");
+    assert_eq!(request.options.shard, Shard { index: 1, count: 2 });
+    let report = run(&request).expect("runs");
+    assert_eq!(report.rows[0].sample_range, [25, 50]);
+    for (text, says) in [
+        (
+            r#"{"options": {"samples": 5, "threads": 2}}"#,
+            "request: options: unknown field `threads`, expected one of `samples`",
+        ),
+        (
+            r#"{"options": {"shard": "2/2"}}"#,
+            "request: options.shard: shard index 2 is out of range for 2 shard(s)",
+        ),
+        (
+            r#"{"systems": [{"system": "knife_edge", "depth": -1}]}"#,
+            "systems[0]: depth: invalid value: integer `-1`",
+        ),
+    ] {
+        let e = AuditRequest::from_json_text(text)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(says), "{text}: {e}");
+    }
+    // Without systems: the default set.
+    let request = AuditRequest::from_json_text("{}").expect("parses");
+    assert_eq!(request.systems.len(), 13);
+    let _: Value = serde_json::to_value(request.options).expect("options serialise");
+}
