@@ -1,0 +1,226 @@
+"""chaplygin: nonholonomic systems on surfaces, from Python.
+
+A thin layer over the Rust crate ``chaplygin-api``, the one contract that the
+``chaplygin`` command line also calls: a request is a dict in the command line's JSON
+format (or keyword arguments naming its fields), the api reads and validates it, and the
+result is a typed object whose arrays are numpy and whose ``to_dict()`` is exactly the
+command line's JSON response.
+
+- ``simulate(request)``, ``plan(request)``: ``Simulation`` (``t`` of shape (k,),
+  ``states`` (k, n)) and ``Plan``;
+- ``brackets(spec)``, ``stlc(spec)``: Lie brackets with the rank at a point, and
+  Sussmann's check;
+- ``audit(specs)`` and ``chaplygin.dask.audit``: the seeded controllability audit;
+- surfaces ``Plane``, ``Sphere``, ``Hyperboloid``, ``Torus``, ``Ellipsoid``,
+  ``Cylinder``, ``Implicit(phi)`` and systems ``KnifeEdge``, ``RollingDisk``,
+  ``RollingSphere``, vectorised over numpy arrays;
+- errors: ``chaplygin.Error`` and its subclasses, with the command line's one-line
+  message and the request field as ``.field``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+from . import _chaplygin
+from ._chaplygin import (
+    BracketsReport,
+    Error,
+    IntegrationError,
+    KnifeEdge,
+    ManifoldError,
+    NonFiniteError,
+    Plan,
+    PlanError,
+    RequestError,
+    RollingDisk,
+    RollingSphere,
+    Simulation,
+    StlcReport,
+    Surface,
+    System,
+)
+
+__version__: str = _chaplygin.__version__
+
+__all__ = [
+    "BracketsReport",
+    "Cylinder",
+    "Ellipsoid",
+    "Error",
+    "Hyperboloid",
+    "Implicit",
+    "IntegrationError",
+    "KnifeEdge",
+    "ManifoldError",
+    "NonFiniteError",
+    "Plan",
+    "PlanError",
+    "Plane",
+    "RequestError",
+    "RollingDisk",
+    "RollingSphere",
+    "Simulation",
+    "Sphere",
+    "StlcReport",
+    "Surface",
+    "System",
+    "Torus",
+    "brackets",
+    "plan",
+    "simulate",
+    "stlc",
+]
+
+
+def _given(kind: str, **fields: Any) -> dict[str, Any]:
+    """The surface object of ``kind`` with the fields given (the rest take the api's
+    defaults, which live in Rust only)."""
+    spec: dict[str, Any] = {"type": kind}
+    spec.update({k: v for k, v in fields.items() if v is not None})
+    return spec
+
+
+class Plane(Surface):
+    """The plane through ``point`` normal to ``normal`` (default: ``x3 = 0``)."""
+
+    def __new__(cls, point: Any = None, normal: Any = None) -> "Plane":
+        return super().__new__(cls, _plain(_given("plane", point=point, normal=normal)))
+
+
+class Sphere(Surface):
+    """The sphere of ``radius`` about ``center`` (default: the unit sphere)."""
+
+    def __new__(cls, radius: float | None = None, center: Any = None) -> "Sphere":
+        return super().__new__(cls, _plain(_given("sphere", radius=radius, center=center)))
+
+
+class Hyperboloid(Surface):
+    """The one-sheet hyperboloid (3.17) with waist radius ``waist``."""
+
+    def __new__(cls, waist: float | None = None) -> "Hyperboloid":
+        return super().__new__(cls, _plain(_given("hyperboloid", waist=waist)))
+
+
+class Torus(Surface):
+    """The torus (3.23) with major radius ``R`` and minor radius ``r``."""
+
+    def __new__(
+        cls, major_radius: float | None = None, minor_radius: float | None = None
+    ) -> "Torus":
+        spec = _given("torus", major_radius=major_radius, minor_radius=minor_radius)
+        return super().__new__(cls, _plain(spec))
+
+
+class Ellipsoid(Surface):
+    """The ellipsoid with semi-axes ``(a, b, c)``."""
+
+    def __new__(cls, semi_axes: Any = None) -> "Ellipsoid":
+        return super().__new__(cls, _plain(_given("ellipsoid", semi_axes=semi_axes)))
+
+
+class Cylinder(Surface):
+    """The cylinder of ``radius`` about ``e3``."""
+
+    def __new__(cls, radius: float | None = None) -> "Cylinder":
+        return super().__new__(cls, _plain(_given("cylinder", radius=radius)))
+
+
+class Implicit(Surface):
+    """``M = {phi(x) = 0}`` from a formula in ``x1, x2, x3``
+    (``Implicit("x1^2/4 + x2^2 + x3^2 - 1")``); ``sample_box`` ``[[lo, hi]] * 3`` is
+    needed only where points are sampled (``brackets``, ``audit``)."""
+
+    def __new__(cls, phi: str, sample_box: Any = None) -> "Implicit":
+        return super().__new__(cls, _plain(_given("implicit", phi=phi, sample_box=sample_box)))
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with numpy arrays and scalars, tuples, surfaces and systems turned into
+    the JSON-like objects the api reads (no field is checked here)."""
+    if isinstance(value, (Surface, System)):
+        return value.to_dict()
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    tolist = getattr(value, "tolist", None)
+    if tolist is not None and not isinstance(value, (str, bytes)):
+        return _plain(tolist())
+    return value
+
+
+def _request(request: Mapping[str, Any] | None, fields: Mapping[str, Any]) -> dict[str, Any]:
+    """The request dict: ``request`` with ``fields`` added; a ``system`` given as a
+    ``System`` object stands for its fields (``system``, ``surface``, the radius)."""
+    body: dict[str, Any] = dict(request or {})
+    for key, value in fields.items():
+        if key in body:
+            raise TypeError(f"{key} given both in the request dict and as a keyword")
+        body[key] = value
+    system = body.get("system")
+    if isinstance(system, System):
+        named = system.to_dict()
+        clash = sorted(k for k in named if k != "system" and k in body)
+        if clash:
+            raise TypeError(f"{', '.join(clash)} given beside a System, which names it")
+        body.update(named)
+    plain: dict[str, Any] = _plain(body)
+    return plain
+
+
+def simulate(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Simulation:
+    """Integrates a schedule of constant controls: ``simulate(request_dict)`` or
+    ``simulate(system=KnifeEdge(Torus(5, 2)), start={...}, segments=[...])``.
+
+    The request is ``chaplygin simulate``'s (docs/simulate.md). Returns a
+    ``Simulation``; raises ``RequestError`` (``.field`` names the field),
+    ``IntegrationError`` or ``NonFiniteError``. The GIL is released while it runs."""
+    return _chaplygin.simulate(_request(request, fields))
+
+
+def plan(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Plan:
+    """Plans a maneuver between two states: ``plan(request_dict)`` or
+    ``plan(system=RollingSphere(Sphere(2), 1), start={...}, goal={...})``.
+
+    The request is ``chaplygin plan``'s (docs/plan.md). Returns a ``Plan`` whose
+    segments ``simulate`` accepts unchanged; raises ``RequestError`` for a malformed
+    request and ``PlanError`` when planning fails. The GIL is released while it runs."""
+    return _chaplygin.plan(_request(request, fields))
+
+
+def _spec(spec: Any) -> Any:
+    """A spec dict made plain (surfaces and systems as their dicts); a path as it is."""
+    return _plain(spec) if isinstance(spec, (Mapping, System)) else spec
+
+
+def brackets(
+    spec: Any,
+    *,
+    depth: int | None = None,
+    at: Mapping[str, float] | str | None = None,
+    tolerance: float | None = None,
+) -> BracketsReport:
+    """Every bracket of the Lyndon basis up to ``depth`` and, at the point ``at``
+    (``{"x1": 0.5}`` or ``"x1=0.5,..."``, the other states from the spec's equilibrium
+    or its first seeded sample), their values and the rank of their span in ``T_q Q``.
+
+    ``spec``: a system file or built-in system request as a dict, a ``System``
+    (``KnifeEdge(Torus())``), or the path of a JSON file (docs/lie.md). ``tolerance``:
+    the relative rank tolerance in (0, 1). ``str(report)`` is ``chaplygin brackets``'s
+    text, ``report.to_dict()`` its ``--json``. The GIL is released while it runs."""
+    return _chaplygin.brackets(_spec(spec), depth=depth, at=at, tolerance=tolerance)
+
+
+def stlc(
+    spec: Any,
+    *,
+    depth: int | None = None,
+    at: Mapping[str, float] | str | None = None,
+    tolerance: float | None = None,
+) -> StlcReport:
+    """Sussmann's sufficient condition for small-time local controllability at the
+    spec's equilibrium (changed by ``at``), brackets up to ``depth``; arguments as for
+    ``brackets``. ``str(report)`` is ``chaplygin stlc``'s text, ``to_dict()`` its
+    ``--json``. The GIL is released while it runs."""
+    return _chaplygin.stlc(_spec(spec), depth=depth, at=at, tolerance=tolerance)

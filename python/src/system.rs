@@ -1,0 +1,407 @@
+//! `chaplygin.System`: the built-in systems of `chaplygin-systems` on a `Surface` (the
+//! knife edge, the rolling disk, the rolling sphere), their equations read from
+//! `ControlAffine::fields` and their configuration manifold's `check`, `project` and
+//! residuals, vectorised over (k, n) states. `KnifeEdge`, `RollingDisk` and
+//! `RollingSphere` in Python are its subclasses that only name the system.
+
+use crate::shape::{ArrayArg, Rows, vectors};
+use crate::surface::Surface;
+use chaplygin_api::output::ResidualsJson;
+use chaplygin_api::request::SystemName;
+use chaplygin_api::state::START_TOLERANCE;
+use chaplygin_geometry::AnySurface;
+use chaplygin_systems::{
+    ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingSphere, SystemError,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use serde_json::{Map, Value};
+
+/// One of the three systems on an [`AnySurface`].
+enum Model {
+    KnifeEdge(KnifeEdge<AnySurface>),
+    RollingDisk(RollingDisk<AnySurface>),
+    RollingSphere(RollingSphere<AnySurface>),
+}
+
+/// Runs `$body` with `$s` the concrete system of `$model`.
+macro_rules! with_model {
+    ($model:expr, $s:ident => $body:expr) => {
+        match $model {
+            Model::KnifeEdge($s) => $body,
+            Model::RollingDisk($s) => $body,
+            Model::RollingSphere($s) => $body,
+        }
+    };
+}
+
+/// A control-affine system with two controls on its configuration manifold.
+trait Dynamics<const N: usize>: ControlAffine<N, 2> + ConfigurationManifold<N> + Sync {}
+impl<const N: usize, S: ControlAffine<N, 2> + ConfigurationManifold<N> + Sync> Dynamics<N> for S {}
+
+/// `(f(q), [g_1(q), g_2(q)])` for each row.
+fn fields<'py, const N: usize, S: Dynamics<N>>(
+    py: Python<'py>,
+    s: &S,
+    q: &ArrayArg<'py>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let rows = Rows::read(q, N, "q")?;
+    let qs = vectors::<N>(&rows);
+    let (drift, controls): (Vec<f64>, Vec<f64>) = py.detach(|| {
+        let mut drift = Vec::with_capacity(qs.len() * N);
+        let mut controls = Vec::with_capacity(qs.len() * 2 * N);
+        for q in &qs {
+            let f = s.fields(q);
+            drift.extend_from_slice(f.drift.as_slice());
+            for g in &f.controls {
+                controls.extend_from_slice(g.as_slice());
+            }
+        }
+        (drift, controls)
+    });
+    Ok((
+        rows.shaped(py, drift, &[N])?,
+        rows.shaped(py, controls, &[2, N])?,
+    ))
+}
+
+/// `qdot = f(q) + g_1(q) u_1 + g_2(q) u_2` for each row (one `q` or one `u` is used
+/// for every row of the other).
+fn velocity<'py, const N: usize, S: Dynamics<N>>(
+    py: Python<'py>,
+    s: &S,
+    q: &ArrayArg<'py>,
+    u: &ArrayArg<'py>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let q_rows = Rows::read(q, N, "q")?;
+    let u_rows = Rows::read(u, 2, "u")?;
+    let batch = match (q_rows.batch, u_rows.batch) {
+        (Some(a), Some(b)) if a != b => {
+            return Err(PyValueError::new_err(format!(
+                "q has {a} rows and u has {b}: give as many, or one of either"
+            )));
+        }
+        (a, b) => a.or(b),
+    };
+    let qs = vectors::<N>(&q_rows);
+    let us = vectors::<2>(&u_rows);
+    let out: Vec<f64> = py.detach(|| {
+        (0..batch.unwrap_or(1))
+            .flat_map(|i| {
+                let q = qs.get(i).or(qs.first());
+                let u = us.get(i).or(us.first());
+                match (q, u) {
+                    (Some(q), Some(u)) => s.velocity(q, u).as_slice().to_vec(),
+                    _ => Vec::new(),
+                }
+            })
+            .collect()
+    });
+    let shape = Rows {
+        data: Vec::new(),
+        batch,
+    };
+    shape.shaped(py, out, &[N])
+}
+
+/// The row index in a field path, for a batch.
+fn at(rows: &Rows, i: usize, part: &str) -> String {
+    match rows.batch {
+        Some(_) => format!("q[{i}].{part}"),
+        None => part.to_owned(),
+    }
+}
+
+/// The first row that fails, with its error.
+fn first_failure<const N: usize>(
+    qs: &[nalgebra::SVector<f64, N>],
+    f: impl Fn(&nalgebra::SVector<f64, N>) -> Result<(), SystemError> + Sync,
+) -> Option<(usize, SystemError)> {
+    qs.iter()
+        .enumerate()
+        .find_map(|(i, q)| f(q).err().map(|e| (i, e)))
+}
+
+/// Raises a systems error of row `i`, its field with the row index in a batch.
+fn row_error(py: Python<'_>, rows: &Rows, i: usize, e: &SystemError) -> PyErr {
+    let err = crate::errors::system(py, e);
+    let part: Option<String> = err
+        .value(py)
+        .getattr("field")
+        .and_then(|f| f.extract())
+        .ok()
+        .flatten();
+    let field = at(rows, i, part.as_deref().unwrap_or("q"));
+    match err.value(py).setattr("field", field) {
+        Ok(()) => err,
+        Err(e) => e,
+    }
+}
+
+fn check<const N: usize, S: Dynamics<N>>(
+    py: Python<'_>,
+    s: &S,
+    q: &ArrayArg<'_>,
+    tolerance: f64,
+) -> PyResult<()> {
+    let rows = Rows::read(q, N, "q")?;
+    let qs = vectors::<N>(&rows);
+    match py.detach(|| first_failure(&qs, |q| s.check(q, tolerance))) {
+        None => Ok(()),
+        Some((i, e)) => Err(row_error(py, &rows, i, &e)),
+    }
+}
+
+fn project<'py, const N: usize, S: Dynamics<N>>(
+    py: Python<'py>,
+    s: &S,
+    q: &ArrayArg<'py>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let rows = Rows::read(q, N, "q")?;
+    let qs = vectors::<N>(&rows);
+    let projected = py.detach(|| {
+        qs.iter()
+            .enumerate()
+            .map(|(i, q)| s.project(q).map_err(|e| (i, e)))
+            .collect::<Result<Vec<_>, _>>()
+    });
+    let projected = projected.map_err(|(i, e)| row_error(py, &rows, i, &e))?;
+    let out = projected
+        .iter()
+        .flat_map(|q| q.as_slice().to_vec())
+        .collect();
+    rows.shaped(py, out, &[N])
+}
+
+fn residuals<'py, const N: usize, S: Dynamics<N>>(
+    py: Python<'py>,
+    s: &S,
+    q: &ArrayArg<'py>,
+    has_frame: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let rows = Rows::read(q, N, "q")?;
+    let named: Vec<ResidualsJson> = vectors::<N>(&rows)
+        .iter()
+        .map(|q| ResidualsJson::new(&s.residuals(q), has_frame))
+        .collect();
+    match (rows.batch, named.as_slice()) {
+        (None, [one]) => crate::to_python(py, one),
+        _ => crate::to_python(py, &named),
+    }
+}
+
+/// A built-in system on a surface (the base of `KnifeEdge`, `RollingDisk` and
+/// `RollingSphere`, which take a `Surface` or its dict). States are ambient vectors in
+/// the order of `state_names`, one (n,) or a batch (k, n).
+#[pyclass(module = "chaplygin", subclass, frozen)]
+pub(crate) struct System {
+    model: Model,
+    name: SystemName,
+    radius: Option<f64>,
+    /// The surface.
+    #[pyo3(get)]
+    surface: Py<Surface>,
+}
+
+/// The surface argument: a `Surface`, or a dict the api reads as one.
+fn surface_arg(py: Python<'_>, surface: &Bound<'_, PyAny>) -> PyResult<Py<Surface>> {
+    match surface.cast::<Surface>() {
+        Ok(s) => Ok(s.clone().unbind()),
+        Err(_) => Py::new(py, Surface::from_spec(py, surface)?),
+    }
+}
+
+impl System {
+    /// The system `name` built by `build` on `surface`.
+    fn build(
+        py: Python<'_>,
+        name: SystemName,
+        surface: &Bound<'_, PyAny>,
+        radius: Option<f64>,
+        build: impl FnOnce(AnySurface) -> Result<Model, SystemError>,
+    ) -> PyResult<Self> {
+        let surface = surface_arg(py, surface)?;
+        let model =
+            build(surface.get().surface.clone()).map_err(|e| crate::errors::system(py, &e))?;
+        Ok(Self {
+            model,
+            name,
+            radius,
+            surface,
+        })
+    }
+}
+
+/// The knife edge (Chapter 3) on `surface`: state `(x, gamma)` in R^6, controls
+/// `(speed, turn_rate)`.
+#[pyclass(module = "chaplygin", name = "KnifeEdge", extends = System, frozen)]
+pub(crate) struct KnifeEdgeSystem;
+
+#[pymethods]
+impl KnifeEdgeSystem {
+    #[new]
+    fn new(py: Python<'_>, surface: &Bound<'_, PyAny>) -> PyResult<PyClassInitializer<Self>> {
+        let base = System::build(py, SystemName::KnifeEdge, surface, None, |m| {
+            Ok(Model::KnifeEdge(KnifeEdge::new(m)))
+        })?;
+        Ok(PyClassInitializer::from(base).add_subclass(Self))
+    }
+}
+
+/// The rolling disk of `radius` with its dynamic extension (Chapter 4) on `surface`:
+/// state `(x, gamma, omega_r, omega_s)` in R^8, controls `(roll_accel, steer_accel)`.
+#[pyclass(module = "chaplygin", name = "RollingDisk", extends = System, frozen)]
+pub(crate) struct RollingDiskSystem;
+
+#[pymethods]
+impl RollingDiskSystem {
+    #[new]
+    fn new(
+        py: Python<'_>,
+        surface: &Bound<'_, PyAny>,
+        radius: f64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let base = System::build(py, SystemName::RollingDisk, surface, Some(radius), |m| {
+            RollingDisk::new(m, radius).map(Model::RollingDisk)
+        })?;
+        Ok(PyClassInitializer::from(base).add_subclass(Self))
+    }
+}
+
+/// The ball of `radius` rolling on `surface` (Chapter 5): state `(x, R, gamma, sigma)`
+/// in R^18 (`R` row by row), controls `(omega1, omega2)`.
+#[pyclass(module = "chaplygin", name = "RollingSphere", extends = System, frozen)]
+pub(crate) struct RollingSphereSystem;
+
+#[pymethods]
+impl RollingSphereSystem {
+    #[new]
+    fn new(
+        py: Python<'_>,
+        surface: &Bound<'_, PyAny>,
+        radius: f64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let base = System::build(py, SystemName::RollingSphere, surface, Some(radius), |m| {
+            RollingSphere::new(m, radius).map(Model::RollingSphere)
+        })?;
+        Ok(PyClassInitializer::from(base).add_subclass(Self))
+    }
+}
+
+#[pymethods]
+impl System {
+    /// The system's name in requests (`"knife_edge"`, `"rolling_disk"`,
+    /// `"rolling_sphere"`).
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.name.as_str()
+    }
+
+    /// The disk or ball radius (None for the knife edge).
+    #[getter]
+    fn radius(&self) -> Option<f64> {
+        self.radius
+    }
+
+    /// The names of the ambient state coordinates, in the order of every state array.
+    #[getter]
+    fn state_names(&self) -> Vec<&'static str> {
+        with_model!(&self.model, s => s.state_names().to_vec())
+    }
+
+    /// The control names, in the order of `u`.
+    #[getter]
+    fn control_names(&self) -> Vec<&'static str> {
+        with_model!(&self.model, s => s.control_names().to_vec())
+    }
+
+    /// `dim Q`.
+    #[getter]
+    fn dimension(&self) -> usize {
+        with_model!(&self.model, s => s.dimension())
+    }
+
+    /// Whether the system has a drift (the rolling disk).
+    #[getter]
+    fn has_drift(&self) -> bool {
+        with_model!(&self.model, s => s.has_drift())
+    }
+
+    /// The drift `f(q)` and the control fields `g_i(q)` of `qdot = f(q) + sum_i g_i(q) u_i`
+    /// (Eq. (2.1)): shapes (n,) and (2, n), or (k, n) and (k, 2, n) for k states.
+    fn fields<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        with_model!(&self.model, s => fields(py, s, &q))
+    }
+
+    /// `qdot = f(q) + g_1(q) u_1 + g_2(q) u_2`: q (n,) or (k, n), u (2,) or (k, 2);
+    /// shape (n,) or (k, n).
+    fn velocity<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+        u: ArrayArg<'py>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        with_model!(&self.model, s => velocity(py, s, &q, &u))
+    }
+
+    /// Returns None when every state lies on `Q` to `tolerance` (each residual at most
+    /// it; default: the tolerance `simulate` checks a start to), else raises
+    /// `ManifoldError` naming the first state and part that fails (`.field`,
+    /// `heading` or `q[3].heading`).
+    #[pyo3(signature = (q, tolerance = START_TOLERANCE))]
+    fn check(&self, py: Python<'_>, q: ArrayArg<'_>, tolerance: f64) -> PyResult<()> {
+        with_model!(&self.model, s => check(py, s, &q, tolerance))
+    }
+
+    /// The nearest point of `Q` (contact point by Newton onto the surface, heading and
+    /// frame by projection and normalisation, attitude by polar decomposition): shape
+    /// (n,) or (k, n). Raises `ManifoldError` where it fails.
+    fn project<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyAny>> {
+        with_model!(&self.model, s => project(py, s, &q))
+    }
+
+    /// The constraint residuals by name, as `simulate` reports them (`phi`,
+    /// `surface_distance`, `heading_norm`, ...): a dict, or a list of dicts for k states.
+    fn residuals<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let has_frame = self.name == SystemName::RollingSphere;
+        with_model!(&self.model, s => residuals(py, s, &q, has_frame))
+    }
+
+    /// The request fields that name this system: `{"system", "surface"}` and
+    /// `"disk_radius"` or `"ball_radius"`.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let mut map = Map::new();
+        map.insert("system".to_owned(), Value::from(self.name.as_str()));
+        map.insert("surface".to_owned(), self.surface.get().spec().clone());
+        let key = match self.name {
+            SystemName::RollingDisk => Some("disk_radius"),
+            SystemName::RollingSphere => Some("ball_radius"),
+            _ => None,
+        };
+        if let (Some(key), Some(r)) = (key, self.radius) {
+            map.insert(key.to_owned(), Value::from(r));
+        }
+        crate::to_python(py, &Value::Object(map))
+    }
+
+    fn __repr__(&self) -> String {
+        let surface = self.surface.get().spec().to_string();
+        match self.radius {
+            Some(r) => format!("System({}, {surface}, radius={r})", self.name.as_str()),
+            None => format!("System({}, {surface})", self.name.as_str()),
+        }
+    }
+}
+
+/// Adds the classes to the module.
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<System>()?;
+    m.add_class::<KnifeEdgeSystem>()?;
+    m.add_class::<RollingDiskSystem>()?;
+    m.add_class::<RollingSphereSystem>()?;
+    Ok(())
+}
