@@ -5,8 +5,31 @@ from typing import Any, Mapping, final
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Self, disjoint_base
 
 __version__: str
+__all__ = [
+    "BracketsReport",
+    "Error",
+    "IntegrationError",
+    "KnifeEdge",
+    "ManifoldError",
+    "NonFiniteError",
+    "Plan",
+    "PlanError",
+    "RequestError",
+    "RollingDisk",
+    "RollingSphere",
+    "Simulation",
+    "StlcReport",
+    "Surface",
+    "System",
+    "__version__",
+    "brackets",
+    "plan",
+    "simulate",
+    "stlc",
+]
 
 _Array = npt.NDArray[np.float64]
 _ArrayLike = npt.ArrayLike
@@ -96,8 +119,9 @@ class StlcReport:
     def to_dict(self) -> dict[str, Any]: ...
     def to_json(self, pretty: bool = True) -> str: ...
 
+@disjoint_base
 class Surface:
-    def __new__(cls, spec: Mapping[str, Any]) -> Surface: ...
+    def __new__(cls, spec: Mapping[str, Any]) -> Self: ...
     @property
     def name(self) -> str: ...
     def to_dict(self) -> dict[str, Any]: ...
@@ -106,6 +130,7 @@ class Surface:
     def shape_operator(self, x: _ArrayLike) -> _Array: ...
     def project(self, x: _ArrayLike) -> _Array: ...
 
+@disjoint_base
 class System:
     @property
     def surface(self) -> Surface: ...
@@ -123,7 +148,7 @@ class System:
     def has_drift(self) -> bool: ...
     def fields(self, q: _ArrayLike) -> tuple[_Array, _Array]: ...
     def velocity(self, q: _ArrayLike, u: _ArrayLike) -> _Array: ...
-    def check(self, q: _ArrayLike, tolerance: float = 1e-9) -> None: ...
+    def check(self, q: _ArrayLike, tolerance: float = ...) -> None: ...
     def project(self, q: _ArrayLike) -> _Array: ...
     def residuals(self, q: _ArrayLike) -> Any: ...
     def to_dict(self) -> dict[str, Any]: ...
