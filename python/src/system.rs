@@ -7,9 +7,9 @@
 use crate::shape::{ArrayArg, Rows, vectors};
 use crate::surface::Surface;
 use chaplygin_api::output::ResidualsJson;
-use chaplygin_api::request::SystemName;
 use chaplygin_api::state::START_TOLERANCE;
 use chaplygin_geometry::AnySurface;
+use chaplygin_systems::SystemKind;
 use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingSphere, SystemError,
 };
@@ -196,7 +196,7 @@ fn residuals<'py, const N: usize, S: Dynamics<N>>(
 #[pyclass(module = "chaplygin", subclass, frozen)]
 pub(crate) struct System {
     model: Model,
-    name: SystemName,
+    name: SystemKind,
     radius: Option<f64>,
     /// The surface.
     #[pyo3(get)]
@@ -215,7 +215,7 @@ impl System {
     /// The system `name` built by `build` on `surface`.
     fn build(
         py: Python<'_>,
-        name: SystemName,
+        name: SystemKind,
         surface: &Bound<'_, PyAny>,
         radius: Option<f64>,
         build: impl FnOnce(AnySurface) -> Result<Model, SystemError>,
@@ -241,7 +241,7 @@ pub(crate) struct KnifeEdgeSystem;
 impl KnifeEdgeSystem {
     #[new]
     fn new(py: Python<'_>, surface: &Bound<'_, PyAny>) -> PyResult<PyClassInitializer<Self>> {
-        let base = System::build(py, SystemName::KnifeEdge, surface, None, |m| {
+        let base = System::build(py, SystemKind::KnifeEdge, surface, None, |m| {
             Ok(Model::KnifeEdge(KnifeEdge::new(m)))
         })?;
         Ok(PyClassInitializer::from(base).add_subclass(Self))
@@ -261,7 +261,7 @@ impl RollingDiskSystem {
         surface: &Bound<'_, PyAny>,
         radius: f64,
     ) -> PyResult<PyClassInitializer<Self>> {
-        let base = System::build(py, SystemName::RollingDisk, surface, Some(radius), |m| {
+        let base = System::build(py, SystemKind::RollingDisk, surface, Some(radius), |m| {
             RollingDisk::new(m, radius).map(Model::RollingDisk)
         })?;
         Ok(PyClassInitializer::from(base).add_subclass(Self))
@@ -281,7 +281,7 @@ impl RollingSphereSystem {
         surface: &Bound<'_, PyAny>,
         radius: f64,
     ) -> PyResult<PyClassInitializer<Self>> {
-        let base = System::build(py, SystemName::RollingSphere, surface, Some(radius), |m| {
+        let base = System::build(py, SystemKind::RollingSphere, surface, Some(radius), |m| {
             RollingSphere::new(m, radius).map(Model::RollingSphere)
         })?;
         Ok(PyClassInitializer::from(base).add_subclass(Self))
@@ -367,7 +367,7 @@ impl System {
     /// The constraint residuals by name, as `simulate` reports them (`phi`,
     /// `surface_distance`, `heading_norm`, ...): a dict, or a list of dicts for k states.
     fn residuals<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let has_frame = self.name == SystemName::RollingSphere;
+        let has_frame = self.name == SystemKind::RollingSphere;
         with_model!(&self.model, s => residuals(py, s, &q, has_frame))
     }
 
@@ -378,8 +378,8 @@ impl System {
         map.insert("system".to_owned(), Value::from(self.name.as_str()));
         map.insert("surface".to_owned(), self.surface.get().spec().clone());
         let key = match self.name {
-            SystemName::RollingDisk => Some("disk_radius"),
-            SystemName::RollingSphere => Some("ball_radius"),
+            SystemKind::RollingDisk => Some("disk_radius"),
+            SystemKind::RollingSphere => Some("ball_radius"),
             _ => None,
         };
         if let (Some(key), Some(r)) = (key, self.radius) {
