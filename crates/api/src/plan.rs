@@ -353,9 +353,7 @@ fn options(
 impl Request {
     /// Parses and validates a request from JSON text.
     pub fn from_json_text(text: &str) -> Result<Self, ApiError> {
-        let value: Value =
-            serde_json::from_str(text).map_err(|e| ApiError::invalid("request", e.to_string()))?;
-        Self::from_value(value)
+        Self::from_value(json::parse_text(text)?)
     }
 
     /// Parses and validates a request from a JSON value (everything but the check

@@ -492,11 +492,7 @@ fn integrator(raw: Option<IntegratorJson>, system: SystemKind) -> Result<Integra
 impl Request {
     /// Parses and validates a request from JSON text.
     pub fn from_json_text(text: &str) -> Result<Self, ApiError> {
-        let value: Value = serde_json::from_str(text).map_err(|e| {
-            let near = excerpt(text, e.line(), e.column());
-            ApiError::invalid("request", format!("{e} (near `{near}`)"))
-        })?;
-        Self::from_value(value)
+        Self::from_value(json::parse_text(text)?)
     }
 
     /// Parses and validates a request from a JSON value.
@@ -586,26 +582,6 @@ impl Request {
             integrator,
         })
     }
-}
-
-/// The text just before (1-based) `line`, `column`, where a JSON syntax error was found:
-/// it shows the field and the value that could not be read.
-fn excerpt(text: &str, line: usize, column: usize) -> String {
-    const BEFORE: usize = 40;
-    const AFTER: usize = 10;
-    let Some(l) = text.lines().nth(line.saturating_sub(1)) else {
-        return String::new();
-    };
-    let chars: Vec<char> = l.chars().collect();
-    let end = column.saturating_add(AFTER).min(chars.len());
-    let start = column.min(chars.len()).saturating_sub(BEFORE);
-    chars
-        .iter()
-        .skip(start)
-        .take(end.saturating_sub(start))
-        .collect::<String>()
-        .trim()
-        .to_owned()
 }
 
 /// Checks that a rolling-sphere axis is a unit tangent vector at `x` (normal `n`) to

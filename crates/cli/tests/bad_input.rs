@@ -541,3 +541,23 @@ fn every_error_is_one_line_without_panic() {
         assert!(!run.stderr.contains("panicked"));
     }
 }
+
+#[test]
+fn a_field_named_twice() {
+    // A plain JSON parse keeps the last of two; the request is refused instead.
+    let text = knife_edge(&[]).replacen(
+        "\"system\":\"knife_edge\"",
+        "\"system\":\"knife_edge\",\"system\":\"rolling_disk\"",
+        1,
+    );
+    assert!(text.contains("rolling_disk"), "{text}");
+    assert_rejected(&text, &["request", "duplicate field `system`"]);
+    let start = "\"start\":{\"heading\":[1.0,0.0,0.0],\"x\":[0.0,0.0,0.0]}";
+    let text = knife_edge(&[]).replacen(
+        start,
+        "\"start\":{\"heading\":[1.0,0.0,0.0],\"x\":[0.0,0.0,0.0],\"x\":[1.0,0.0,0.0]}",
+        1,
+    );
+    assert!(text.contains("\"x\":[1.0"), "{text}");
+    assert_rejected(&text, &["start", "duplicate field `x`"]);
+}
