@@ -1,0 +1,181 @@
+//! The step API and the closed-loop simulator built on it (docs/control.md,
+//! "Closed loop").
+//!
+//! A [`Controller`] maps a time and a measured state to typed controls; nothing else of
+//! it is seen by the simulator, so the same object runs inside a user's own loop or on
+//! hardware. [`simulate_closed_loop`] samples the plant's state every `control_period`,
+//! asks the controller, holds the answer constant for the period (sample and hold) and
+//! integrates the plant with the integrator's [`simulate`]. The plant is any system
+//! with the same state layout: the model's, or one on another surface or with another
+//! radius (a mismatch the controller does not know about).
+
+use crate::chart::local;
+use crate::error::ControlError;
+use crate::model::{ControlVector, TrackedSystem};
+use crate::reference::Reference;
+use chaplygin_integrator::{IntegratorConfig, Segment, simulate};
+use chaplygin_systems::{ConfigurationManifold, ControlAffine};
+use nalgebra::SVector;
+
+/// A feedback law: typed controls from the time and the measured ambient state.
+pub trait Controller<const N: usize, const M: usize> {
+    /// The typed controls (the planners' control structs).
+    type Controls: ControlVector<M>;
+
+    /// The controls to apply from `t` on, given the measured state.
+    fn control(
+        &mut self,
+        t: f64,
+        measured: &SVector<f64, N>,
+    ) -> Result<Self::Controls, ControlError>;
+}
+
+/// The settings of a closed-loop run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct ClosedLoopOptions {
+    /// The sample-and-hold period (finite, > 0, at most the horizon).
+    pub control_period: f64,
+    /// The run's length (finite, > 0, at most the reference's duration).
+    pub horizon: f64,
+    /// How the plant is integrated over each period.
+    pub integrator: IntegratorConfig,
+}
+
+impl ClosedLoopOptions {
+    /// `control_period` and `horizon` with the integrator's default configuration.
+    pub fn new(control_period: f64, horizon: f64) -> Self {
+        Self {
+            control_period,
+            horizon,
+            integrator: IntegratorConfig::default(),
+        }
+    }
+
+    /// Sets [`integrator`](Self::integrator).
+    #[must_use]
+    pub fn with_integrator(mut self, integrator: IntegratorConfig) -> Self {
+        self.integrator = integrator;
+        self
+    }
+
+    fn validate(&self, reference_duration: f64) -> Result<(), ControlError> {
+        if !(self.horizon.is_finite() && self.horizon > 0.0) {
+            return Err(ControlError::InvalidSetting {
+                setting: "horizon",
+                value: self.horizon,
+                requirement: "must be finite and > 0",
+            });
+        }
+        // A horizon longer than the reference by rounding is the reference's end.
+        if self.horizon > reference_duration * (1.0 + 1e-12) {
+            return Err(ControlError::InvalidSetting {
+                setting: "horizon",
+                value: self.horizon,
+                requirement: "must not exceed the reference's duration",
+            });
+        }
+        if !(self.control_period.is_finite() && self.control_period > 0.0) {
+            return Err(ControlError::InvalidSetting {
+                setting: "control_period",
+                value: self.control_period,
+                requirement: "must be finite and > 0",
+            });
+        }
+        if self.control_period > self.horizon {
+            return Err(ControlError::InvalidSetting {
+                setting: "control_period",
+                value: self.control_period,
+                requirement: "must not exceed the horizon",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A closed-loop run: one entry per control instant `t_k = k h` and the horizon.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClosedLoopRun<const N: usize, const M: usize, const D: usize> {
+    /// `t_0 = 0, t_1, ..., T`.
+    pub times: Vec<f64>,
+    /// The plant's state at each time.
+    pub states: Vec<SVector<f64, N>>,
+    /// `q_ref` at each time.
+    pub reference_states: Vec<SVector<f64, N>>,
+    /// `e = local(q_ref, q)` in the model's frame at each time.
+    pub errors: Vec<SVector<f64, D>>,
+    /// What the plant received: one constant segment per control period (the last one
+    /// shortened to land on the horizon), in the format `simulate` takes.
+    pub segments: Vec<Segment<M>>,
+}
+
+impl<const N: usize, const M: usize, const D: usize> ClosedLoopRun<N, M, D> {
+    /// `|e|` at each time.
+    pub fn error_norms(&self) -> Vec<f64> {
+        self.errors.iter().map(|e| e.norm()).collect()
+    }
+
+    /// `|e(T)|`.
+    pub fn final_error(&self) -> f64 {
+        self.errors.last().map_or(0.0, |e| e.norm())
+    }
+}
+
+/// Runs `controller` in closed loop on `plant` from `q0` (see the module documentation),
+/// reporting errors against `reference` in its model's chart.
+///
+/// Errors: [`ControlError::InvalidSetting`] (period, horizon), the controller's errors,
+/// and the integrator's.
+pub fn simulate_closed_loop<Plant, Sys, C, const N: usize, const M: usize, const D: usize>(
+    plant: &Plant,
+    controller: &mut C,
+    reference: &Reference<Sys, N, M>,
+    q0: &SVector<f64, N>,
+    options: &ClosedLoopOptions,
+) -> Result<ClosedLoopRun<N, M, D>, ControlError>
+where
+    Plant: ControlAffine<N, M> + ConfigurationManifold<N>,
+    Sys: TrackedSystem<N, M, D>,
+    C: Controller<N, M>,
+{
+    options.validate(reference.duration())?;
+    let horizon = options.horizon.min(reference.duration());
+    let h = options.control_period;
+    let mut run = ClosedLoopRun {
+        times: Vec::new(),
+        states: Vec::new(),
+        reference_states: Vec::new(),
+        errors: Vec::new(),
+        segments: Vec::new(),
+    };
+    let record = |run: &mut ClosedLoopRun<N, M, D>, t: f64, q: SVector<f64, N>| {
+        let (q_ref, _) = reference.at(t)?;
+        run.times.push(t);
+        run.states.push(q);
+        run.reference_states.push(q_ref);
+        run.errors.push(local(reference.system(), &q_ref, &q));
+        Ok::<(), ControlError>(())
+    };
+    let mut q = *q0;
+    let mut k = 0u32;
+    let mut t = 0.0;
+    record(&mut run, t, q)?;
+    // A last period shorter than 1e-9 of a period is rounding of `k h`: absorbed.
+    while t < horizon - 1e-9 * h {
+        let t_next = (f64::from(k + 1) * h).min(horizon);
+        let t_next = if horizon - t_next < 1e-9 * h {
+            horizon
+        } else {
+            t_next
+        };
+        let u = controller.control(t, &q)?.to_vector();
+        let segment = Segment::new(t_next - t, u);
+        let trajectory = simulate(plant, &q, &[segment], &options.integrator, None)?;
+        q = trajectory.final_state;
+        run.segments.push(segment);
+        record(&mut run, t_next, q)?;
+        t = t_next;
+        k += 1;
+    }
+    Ok(run)
+}

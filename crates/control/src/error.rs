@@ -1,0 +1,95 @@
+//! The typed errors of the control layer.
+
+use chaplygin_integrator::IntegratorError;
+use chaplygin_systems::SystemError;
+use thiserror::Error;
+
+/// Why a reference, a linearisation, a controller or a closed-loop run failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ControlError {
+    /// A setting or a weight is out of range.
+    #[error("invalid `{setting}` = {value}: {requirement}")]
+    InvalidSetting {
+        /// Which setting (`control_period`, `weights.control`, ...).
+        setting: &'static str,
+        /// The offending number.
+        value: f64,
+        /// What it must satisfy.
+        requirement: &'static str,
+    },
+    /// A controller or a reference was asked for a time outside the reference.
+    #[error("time t = {t} is outside the reference [{start}, {end}]")]
+    OutsideReference {
+        /// The time asked for.
+        t: f64,
+        /// The reference's first time.
+        start: f64,
+        /// Its last time.
+        end: f64,
+    },
+    /// The measured state has a non-finite component.
+    #[error("measured state component {index} is not finite (got {value})")]
+    NonFiniteMeasurement {
+        /// Which component of the ambient state.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// The chart's inverse (Newton along the normal space at the reference point) did not
+    /// reach the configuration manifold.
+    #[error(
+        "chart inverse did not converge: constraint residual {residual:e} after {iterations} Newton steps"
+    )]
+    ChartNotConverged {
+        /// The largest constraint residual left.
+        residual: f64,
+        /// The Newton steps taken.
+        iterations: usize,
+    },
+    /// The Riccati solution grew beyond the limit (or stopped being finite): the
+    /// reference is not trackable with these weights.
+    #[error(
+        "Riccati blow-up at t = {t}: ||P|| = {norm:e} > max_riccati_norm = {limit:e} (the reference is not trackable with these weights)"
+    )]
+    RiccatiBlowUp {
+        /// The reference time where it happened.
+        t: f64,
+        /// `||P||_F` there (NaN or infinite if the integration failed).
+        norm: f64,
+        /// The limit.
+        limit: f64,
+    },
+    /// The linearisation along the reference is not controllable over the horizon.
+    #[error(
+        "linearisation is not controllable over [0, {horizon}]: controllability Gramian rank {rank} < dim Q = {dimension} (singular values {singular_values:?})"
+    )]
+    Uncontrollable {
+        /// The numerical rank of the Gramian.
+        rank: usize,
+        /// `dim Q`.
+        dimension: usize,
+        /// The horizon.
+        horizon: f64,
+        /// The Gramian's singular values, descending.
+        singular_values: Vec<f64>,
+    },
+    /// The geometric tracker needs a moving reference.
+    #[error(
+        "the geometric tracker needs a reference speed |V_ref| >= {min_speed} (got {speed} at t = {t})"
+    )]
+    ReferenceAtRest {
+        /// The reference speed.
+        speed: f64,
+        /// The smallest speed accepted.
+        min_speed: f64,
+        /// Where.
+        t: f64,
+    },
+    /// Integrating the reference, the plant or an auxiliary equation failed.
+    #[error("integration failed: {0}")]
+    Integrator(#[from] IntegratorError),
+    /// A state is off its configuration manifold, or its projection failed.
+    #[error("{0}")]
+    System(#[from] SystemError),
+}

@@ -1,0 +1,30 @@
+//! # chaplygin-control
+//!
+//! Closed-loop tracking of the knife edge and the rolling disk on any surface, written
+//! on each system's one definition (its [`ControlAffine`](chaplygin_systems::ControlAffine)
+//! fields and its constraints, evaluated at jets for exact derivatives); no equation is
+//! typed twice. Every law is derived in `docs/control.md`.
+//!
+//! - [`model`]: [`TrackedSystem`], the typed controls and smooth tangent directions of a
+//!   system;
+//! - [`chart`]: the orthonormal frame of `T_q Q`, the error `e = local(q_ref, q)` and its
+//!   inverse [`retract`](chart::retract);
+//! - [`reference`]: a schedule integrated once and looked up in O(1);
+//! - [`linearise`](mod@linearise): `A(t)`, `B(t)` of the error dynamics;
+//! - [`lqr`]: the time-varying LQR tracker (backward Riccati, Gramian check);
+//! - [`closed_loop`]: the step API [`Controller`] and the sample-and-hold simulator.
+
+pub mod chart;
+pub mod closed_loop;
+pub mod error;
+pub mod linearise;
+pub mod lqr;
+pub mod model;
+pub mod reference;
+
+pub use closed_loop::{ClosedLoopOptions, ClosedLoopRun, Controller, simulate_closed_loop};
+pub use error::ControlError;
+pub use linearise::{Linearisation, linearise};
+pub use lqr::{DiskLqr, KnifeEdgeLqr, LqrOptions, LqrTracker, LqrWeights};
+pub use model::{ControlVector, TrackedSystem};
+pub use reference::{Located, Reference};

@@ -1,0 +1,92 @@
+//! What the control layer needs of a system beyond its one definition: typed controls,
+//! and `dim Q` ambient directions that span `T_q Q` once projected onto it, smooth in `q`
+//! (the chart of [`chart`](crate::chart) orthonormalises them against the constraint
+//! normals).
+
+use chaplygin_geometry::{Real, Surface};
+use chaplygin_planners::{DiskControls, KnifeEdgeControls};
+use chaplygin_systems::{ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk};
+use nalgebra::{SVector, Vector2, Vector3};
+
+/// A system's controls as a typed struct and as the vector `u` of its
+/// [`ControlAffine`] fields.
+pub trait ControlVector<const M: usize>: Copy + std::fmt::Debug {
+    /// `u`, in the order of the system's `control_names`.
+    fn to_vector(&self) -> SVector<f64, M>;
+    /// The typed controls of `u`.
+    fn from_vector(u: &SVector<f64, M>) -> Self;
+}
+
+impl ControlVector<2> for KnifeEdgeControls {
+    fn to_vector(&self) -> Vector2<f64> {
+        KnifeEdgeControls::to_vector(self)
+    }
+    fn from_vector(u: &Vector2<f64>) -> Self {
+        Self {
+            speed: u.x,
+            turn_rate: u.y,
+        }
+    }
+}
+
+impl ControlVector<2> for DiskControls {
+    fn to_vector(&self) -> Vector2<f64> {
+        DiskControls::to_vector(self)
+    }
+    fn from_vector(u: &Vector2<f64>) -> Self {
+        Self {
+            roll_accel: u.x,
+            steer_accel: u.y,
+        }
+    }
+}
+
+/// A system that can be tracked: `qdot = f(q) + G(q) u` on `Q` (`dim Q = D`) with typed
+/// controls, and `D` smooth ambient directions spanning `T_q Q` after projection.
+pub trait TrackedSystem<const N: usize, const M: usize, const D: usize>:
+    ControlAffine<N, M> + ConfigurationManifold<N> + Clone
+{
+    /// The typed controls (the planners' control structs).
+    type Controls: ControlVector<M>;
+
+    /// `D` ambient vectors, smooth in `q`, whose projections onto `T_q Q` are a basis of
+    /// it. Written over any [`Real`] so that the chart can be differentiated.
+    fn frame_candidates<S: Real>(&self, q: &SVector<S, N>) -> [SVector<S, N>; D];
+}
+
+fn part<S: Real, const N: usize>(q: &SVector<S, N>, offset: usize) -> Vector3<S> {
+    q.fixed_rows::<3>(offset).into_owned()
+}
+
+fn embed<S: Real, const N: usize>(offset: usize, v: &Vector3<S>) -> SVector<S, N> {
+    let mut out = SVector::<S, N>::zeros();
+    out.fixed_rows_mut::<3>(offset).copy_from(v);
+    out
+}
+
+/// `(gamma, 0)`, `(sigma, 0)`, `(0, sigma)` with `sigma = n x gamma`: the along-track,
+/// cross-track and heading directions of a unit tangent bundle state `(x, gamma, ...)`.
+fn heading_directions<M: Surface, S: Real, const N: usize>(
+    surface: &M,
+    q: &SVector<S, N>,
+) -> [SVector<S, N>; 3] {
+    let (x, gamma) = (part(q, 0), part(q, 3));
+    let sigma = surface.normal(&x).cross(&gamma);
+    [embed(0, &gamma), embed(0, &sigma), embed(3, &sigma)]
+}
+
+impl<M: Surface + Clone> TrackedSystem<6, 2, 3> for KnifeEdge<M> {
+    type Controls = KnifeEdgeControls;
+    fn frame_candidates<S: Real>(&self, q: &SVector<S, 6>) -> [SVector<S, 6>; 3] {
+        heading_directions(self.surface(), q)
+    }
+}
+
+impl<M: Surface + Clone> TrackedSystem<8, 2, 5> for RollingDisk<M> {
+    type Controls = DiskControls;
+    fn frame_candidates<S: Real>(&self, q: &SVector<S, 8>) -> [SVector<S, 8>; 5] {
+        let [along, cross, turn] = heading_directions(self.surface(), q);
+        let unit = |k: usize| SVector::from_fn(|i, _| if i == k { S::one() } else { S::zero() });
+        [along, cross, turn, unit(6), unit(7)]
+    }
+}
