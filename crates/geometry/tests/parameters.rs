@@ -165,6 +165,9 @@ fn lengths_must_stay_within_the_float_range() {
     assert!(Sphere::centered(MIN_LENGTH).is_ok());
 }
 
+/// A surface's `x -> (n(x), N(x))`.
+type ClosedForm = Box<dyn Fn(&Vector3<f64>) -> (Vector3<f64>, nalgebra::Matrix3<f64>)>;
+
 /// The scaling law at both ends of the length range: the surface scaled by `L` has, at
 /// `L p`, the normal it has at `p` and the shape operator `N(p) / L`. Checked for every
 /// built-in with a length, at `L = 2 MIN_LENGTH` and `MAX_LENGTH / 2`, to 1e-12 relative
@@ -174,10 +177,7 @@ fn lengths_must_stay_within_the_float_range() {
 fn closed_forms_scale_at_the_ends_of_the_length_range() {
     use chaplygin_geometry::Surface;
     use chaplygin_geometry::surfaces::{MAX_LENGTH, MIN_LENGTH};
-    let at = |l: f64| -> Vec<(
-        Box<dyn Fn(&Vector3<f64>) -> (Vector3<f64>, nalgebra::Matrix3<f64>)>,
-        Vector3<f64>,
-    )> {
+    let at = |l: f64| -> Vec<(ClosedForm, Vector3<f64>)> {
         let sphere = Sphere::centered(l).unwrap();
         let torus = Torus::new(2.0 * l, l).unwrap();
         let hyperboloid = Hyperboloid::new(l).unwrap();
