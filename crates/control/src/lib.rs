@@ -12,11 +12,13 @@
 //! - [`reference`]: a schedule integrated once and looked up in O(1);
 //! - [`linearise`](mod@linearise): `A(t)`, `B(t)` of the error dynamics;
 //! - [`lqr`]: the time-varying LQR tracker (backward Riccati, Gramian check);
+//! - [`geometric`]: Kanayama's tracker written intrinsically (knife edge, disk);
 //! - [`closed_loop`]: the step API [`Controller`] and the sample-and-hold simulator.
 
 pub mod chart;
 pub mod closed_loop;
 pub mod error;
+pub mod geometric;
 pub mod linearise;
 pub mod lqr;
 pub mod model;
@@ -24,6 +26,7 @@ pub mod reference;
 
 pub use closed_loop::{ClosedLoopOptions, ClosedLoopRun, Controller, simulate_closed_loop};
 pub use error::ControlError;
+pub use geometric::{GeometricTracker, KanayamaGains};
 pub use linearise::{Linearisation, linearise};
 pub use lqr::{DiskLqr, KnifeEdgeLqr, LqrOptions, LqrTracker, LqrWeights};
 pub use model::{ControlVector, TrackedSystem};

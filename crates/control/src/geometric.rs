@@ -1,0 +1,229 @@
+//! The geometric tracker: Kanayama's unicycle law written intrinsically on the surface
+//! (docs/control.md, "Geometric tracker"), closed form, no Riccati.
+//!
+//! At the measured contact point `x` with heading `gamma` and `sigma = n(x) x gamma`, the
+//! errors to the reference `(x_r, gamma_r)` are read in the moving frame
+//! `(gamma, sigma, n)`:
+//!
+//! - along track `x_e = gamma . (x_r - x)`;
+//! - cross track `y_e = sigma . (x_r - x)`;
+//! - heading `theta_e`, the signed angle about `n(x)` from `gamma` to the reference
+//!   heading transported to `T_x M` (the rotation taking `n(x_r)` to `n(x)`:
+//!   [`s2::parallel_transport`]).
+//!
+//! With the reference speed `V_r > 0` and turn rate `omega_r`, Kanayama's law is
+//!
+//! `V = V_r cos theta_e + k_x x_e`,  `omega = omega_r + V_r (k_y y_e + k_theta sin theta_e)`.
+//!
+//! On the plane it makes `(x_e^2 + y_e^2) / 2 + (1 - cos theta_e) / k_y` a Lyapunov
+//! function (docs/control.md proves it). The rolling disk follows the same desired speed
+//! and turn rate through its rates: `u = u_r + k_rate (w_d - w)`, `w = (omega_r, omega_s)`,
+//! `w_d = (V / r, omega)`.
+
+use crate::closed_loop::Controller;
+use crate::error::ControlError;
+use crate::model::ControlVector;
+use crate::reference::Reference;
+use chaplygin_geometry::{Surface, s2};
+use chaplygin_planners::{DiskControls, KnifeEdgeControls};
+use chaplygin_systems::{KnifeEdge, RollingDisk, RollingDiskState};
+use nalgebra::{SVector, Vector2, Vector3};
+
+/// The gains of the geometric tracker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct KanayamaGains {
+    /// `k_x` (1/s): along-track gain.
+    pub along: f64,
+    /// `k_y` (1/length^2): cross-track gain.
+    pub cross: f64,
+    /// `k_theta` (1/length): heading gain.
+    pub heading: f64,
+    /// `k_rate` (1/s): the disk's rate loop.
+    pub rate: f64,
+    /// The smallest reference speed accepted (the law needs `V_r > 0`).
+    pub min_speed: f64,
+}
+
+impl KanayamaGains {
+    /// `k_x`, `k_y`, `k_theta` and the disk's `k_rate`, with `min_speed = 1e-6`.
+    pub fn new(along: f64, cross: f64, heading: f64, rate: f64) -> Self {
+        Self {
+            along,
+            cross,
+            heading,
+            rate,
+            min_speed: 1e-6,
+        }
+    }
+
+    /// Checks that every gain is finite and > 0, naming the first that is not.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        for (setting, value) in [
+            ("gains.along", self.along),
+            ("gains.cross", self.cross),
+            ("gains.heading", self.heading),
+            ("gains.rate", self.rate),
+            ("gains.min_speed", self.min_speed),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ControlError::InvalidSetting {
+                    setting,
+                    value,
+                    requirement: "must be finite and > 0",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for KanayamaGains {
+    /// `k_x = 2`, `k_y = 4`, `k_theta = 4`, `k_rate = 10`: at unit reference speed the
+    /// heading / cross-track pair is critically damped (`s^2 + 4 s + 4`, double root at
+    /// -2), the along-track error decays at 2/s, and the disk's rate loop is five times
+    /// faster.
+    fn default() -> Self {
+        Self::new(2.0, 4.0, 4.0, 10.0)
+    }
+}
+
+/// `(x_e, y_e, theta_e)`: the reference's offset and heading in the frame of the
+/// measured `(x, gamma)` (see the module documentation).
+///
+/// ```
+/// use chaplygin_control::geometric::frame_errors;
+/// use chaplygin_geometry::Plane;
+/// use nalgebra::Vector3;
+/// use approx::assert_relative_eq;
+/// // At the origin heading e1; the reference 1 ahead, 2 to the left, heading e2.
+/// let (x_e, y_e, theta_e) = frame_errors(
+///     &Plane::horizontal(),
+///     &Vector3::zeros(),
+///     &Vector3::x(),
+///     &Vector3::new(1.0, 2.0, 0.0),
+///     &Vector3::y(),
+/// );
+/// assert_relative_eq!(x_e, 1.0);
+/// assert_relative_eq!(y_e, 2.0);
+/// assert_relative_eq!(theta_e, std::f64::consts::FRAC_PI_2);
+/// ```
+pub fn frame_errors<S: Surface>(
+    surface: &S,
+    x: &Vector3<f64>,
+    gamma: &Vector3<f64>,
+    x_ref: &Vector3<f64>,
+    gamma_ref: &Vector3<f64>,
+) -> (f64, f64, f64) {
+    let n = surface.normal(x);
+    let sigma = n.cross(gamma);
+    let d = x_ref - x;
+    let transported = s2::parallel_transport(&surface.normal(x_ref), &n, gamma_ref);
+    let theta = sigma.dot(&transported).atan2(gamma.dot(&transported));
+    (gamma.dot(&d), sigma.dot(&d), theta)
+}
+
+/// The geometric tracker of a reference of the knife edge or the rolling disk.
+#[derive(Debug, Clone)]
+pub struct GeometricTracker<Sys, const N: usize, const M: usize> {
+    reference: Reference<Sys, N, M>,
+    gains: KanayamaGains,
+}
+
+impl<Sys, const N: usize, const M: usize> GeometricTracker<Sys, N, M> {
+    /// The tracker of `reference` with `gains` (checked).
+    pub fn new(
+        reference: Reference<Sys, N, M>,
+        gains: KanayamaGains,
+    ) -> Result<Self, ControlError> {
+        gains.validate()?;
+        Ok(Self { reference, gains })
+    }
+
+    /// The reference tracked.
+    pub fn reference(&self) -> &Reference<Sys, N, M> {
+        &self.reference
+    }
+
+    /// Kanayama's `(V, omega)` from the measured `(x, gamma)` and the reference's
+    /// `(x_r, gamma_r, V_r, omega_r)`.
+    fn law<S: Surface>(
+        &self,
+        surface: &S,
+        t: f64,
+        measured: &SVector<f64, N>,
+        q_ref: &SVector<f64, N>,
+        speed: f64,
+        turn_rate: f64,
+    ) -> Result<(f64, f64), ControlError> {
+        if let Some((index, value)) = measured.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(ControlError::NonFiniteMeasurement {
+                index,
+                value: *value,
+            });
+        }
+        if speed.is_nan() || speed < self.gains.min_speed {
+            return Err(ControlError::ReferenceAtRest {
+                speed,
+                min_speed: self.gains.min_speed,
+                t,
+            });
+        }
+        let part = |q: &SVector<f64, N>, offset: usize| -> Vector3<f64> {
+            q.fixed_rows::<3>(offset).into_owned()
+        };
+        let (x_e, y_e, theta_e) = frame_errors(
+            surface,
+            &part(measured, 0),
+            &part(measured, 3),
+            &part(q_ref, 0),
+            &part(q_ref, 3),
+        );
+        let g = &self.gains;
+        Ok((
+            speed * theta_e.cos() + g.along * x_e,
+            turn_rate + speed * (g.cross * y_e + g.heading * theta_e.sin()),
+        ))
+    }
+}
+
+impl<S: Surface + Clone> Controller<6, 2> for GeometricTracker<KnifeEdge<S>, 6, 2> {
+    type Controls = KnifeEdgeControls;
+    fn control(
+        &mut self,
+        t: f64,
+        measured: &SVector<f64, 6>,
+    ) -> Result<KnifeEdgeControls, ControlError> {
+        let (q_ref, u_ref) = self.reference.at(t)?;
+        let surface = self.reference.system().surface();
+        let (speed, turn_rate) = self.law(surface, t, measured, &q_ref, u_ref.x, u_ref.y)?;
+        Ok(KnifeEdgeControls { speed, turn_rate })
+    }
+}
+
+impl<S: Surface + Clone> Controller<8, 2> for GeometricTracker<RollingDisk<S>, 8, 2> {
+    type Controls = DiskControls;
+    fn control(
+        &mut self,
+        t: f64,
+        measured: &SVector<f64, 8>,
+    ) -> Result<DiskControls, ControlError> {
+        let (q_ref, u_ref) = self.reference.at(t)?;
+        let disk = self.reference.system();
+        let r = disk.radius();
+        let reference = RollingDiskState::from_vector(&q_ref);
+        let (speed, turn_rate) = self.law(
+            disk.surface(),
+            t,
+            measured,
+            &q_ref,
+            r * reference.roll_rate,
+            reference.steer_rate,
+        )?;
+        let desired = Vector2::new(speed / r, turn_rate);
+        let state = RollingDiskState::from_vector(measured);
+        let rates = Vector2::new(state.roll_rate, state.steer_rate);
+        let u = u_ref + (desired - rates) * self.gains.rate;
+        Ok(DiskControls::from_vector(&u))
+    }
+}
