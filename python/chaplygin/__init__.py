@@ -24,6 +24,7 @@ from typing import Any, Mapping
 
 from . import _chaplygin
 from ._chaplygin import (
+    AuditReport,
     BracketsReport,
     Error,
     IntegrationError,
@@ -39,11 +40,13 @@ from ._chaplygin import (
     StlcReport,
     Surface,
     System,
+    merge,
 )
 
 __version__: str = _chaplygin.__version__
 
 __all__ = [
+    "AuditReport",
     "BracketsReport",
     "Cylinder",
     "Ellipsoid",
@@ -66,7 +69,9 @@ __all__ = [
     "Surface",
     "System",
     "Torus",
+    "audit",
     "brackets",
+    "merge",
     "plan",
     "simulate",
     "stlc",
@@ -224,3 +229,42 @@ def stlc(
     ``brackets``. ``str(report)`` is ``chaplygin stlc``'s text, ``to_dict()`` its
     ``--json``. The GIL is released while it runs."""
     return _chaplygin.stlc(_spec(spec), depth=depth, at=at, tolerance=tolerance)
+
+
+def _audit_options(**given: Any) -> dict[str, Any]:
+    """The audit's options object with the options given (the rest take the api's
+    defaults)."""
+    return {k: v for k, v in given.items() if v is not None}
+
+
+def _audit_specs(specs: Any) -> Any:
+    """The systems to audit made plain: dicts and ``System`` objects as dicts, paths as
+    they are; None for the default set."""
+    if specs is None:
+        return None
+    return [_spec(s) for s in specs]
+
+
+def audit(
+    specs: Any = None,
+    *,
+    samples: int | None = None,
+    depth: int | None = None,
+    seed: int | None = None,
+    shard: str | None = None,
+    tolerance: float | None = None,
+    keep_margins: bool | None = None,
+    threads: int = 0,
+) -> AuditReport:
+    """The controllability audit of ``cargo xtask controllability-audit``: Chow's rank
+    condition (or the accessibility rank) at ``samples`` seeded configurations of each
+    system, in parallel on ``threads`` threads (0: one per core).
+
+    ``specs``: a list of built-in system requests or system files (dicts), ``System``
+    objects, or paths of JSON files; None for every built-in system on every built-in
+    surface. ``shard="I/N"`` runs the I-th of N slices of the samples (``merge`` joins
+    them exactly). Options left None take the api's defaults. ``str(report)`` is the
+    Markdown table, ``to_dict()`` the JSON report. The GIL is released while it runs."""
+    options = _audit_options(samples=samples, depth=depth, seed=seed, shard=shard,
+                             tolerance=tolerance, keep_margins=keep_margins)
+    return _chaplygin.audit(_audit_specs(specs), options, threads)

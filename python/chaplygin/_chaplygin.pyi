@@ -9,6 +9,7 @@ from typing_extensions import Self, disjoint_base
 
 __version__: str
 __all__ = [
+    "AuditReport",
     "BracketsReport",
     "Error",
     "IntegrationError",
@@ -25,7 +26,9 @@ __all__ = [
     "Surface",
     "System",
     "__version__",
+    "audit",
     "brackets",
+    "merge",
     "plan",
     "simulate",
     "stlc",
@@ -119,6 +122,18 @@ class StlcReport:
     def to_dict(self) -> dict[str, Any]: ...
     def to_json(self, pretty: bool = True) -> str: ...
 
+@final
+class AuditReport:
+    @classmethod
+    def from_json(cls, text: str) -> AuditReport: ...
+    @property
+    def rows(self) -> list[dict[str, Any]]: ...
+    @property
+    def all_full_rank(self) -> bool: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    def to_json(self, pretty: bool = False) -> str: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]: ...
+
 @disjoint_base
 class Surface:
     def __new__(cls, spec: Mapping[str, Any]) -> Self: ...
@@ -181,3 +196,9 @@ def stlc(
     at: _At = None,
     tolerance: float | None = None,
 ) -> StlcReport: ...
+def audit(
+    specs: Any = None,
+    options: Mapping[str, Any] | None = None,
+    threads: int = 0,
+) -> AuditReport: ...
+def merge(reports: list[AuditReport]) -> AuditReport: ...

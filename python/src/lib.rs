@@ -9,6 +9,7 @@
 //! as numpy arrays. Every [`ApiError`] becomes a `chaplygin.Error` subclass carrying the
 //! api's one-line message and its field path. Long calls release the GIL.
 
+mod audit;
 mod errors;
 mod reports;
 mod results;
@@ -102,6 +103,9 @@ fn _chaplygin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(reports::brackets, m)?)?;
     m.add_function(wrap_pyfunction!(reports::stlc, m)?)?;
+    m.add_function(wrap_pyfunction!(audit::audit, m)?)?;
+    m.add_function(wrap_pyfunction!(audit::merge, m)?)?;
+    m.add_class::<audit::AuditReport>()?;
     m.add_class::<results::Simulation>()?;
     m.add_class::<results::Plan>()?;
     m.add_class::<reports::BracketsReport>()?;
