@@ -1,5 +1,7 @@
 //! Brackets + rank + margin (the audit's inner loop) for the knife edge on the torus and the
-//! rolling disk on the sphere, batched and at a single point.
+//! rolling disk on the sphere, batched and at a single point; the reference systems (the
+//! car with 6 trailers at depth 7, the chained form with 10 states at depth 8): compile,
+//! a batch of 64 samples, and the double-double recheck of one sample.
 
 // criterion_group! generates undocumented functions; indices and expects are on the
 // fixed reference problems, where a failure is a bug that fails the bench.
@@ -71,5 +73,42 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+fn reference(c: &mut Criterion) {
+    use chaplygin_lie::reference::{car_trailers, chained_10};
+    let options = RankOptions::default();
+    for loaded in [car_trailers(6), chained_10()] {
+        let built = loaded.expect("ships").built;
+        let mut group = c.benchmark_group(built.system.as_str());
+        group.sample_size(10);
+        group.bench_function("compile", |b| {
+            b.iter(|| Analysis::lyndon(black_box(&built.symbolic), built.depth).expect("compiles"))
+        });
+        let analysis = Analysis::lyndon(&built.symbolic, built.depth).expect("compiles");
+        let points: Vec<f64> = (0..64u64)
+            .filter_map(|i| (built.sampler)(sample_seed(3, i)))
+            .flatten()
+            .collect();
+        let n = built.symbolic.state.len();
+        group.throughput(Throughput::Elements((points.len() / n) as u64));
+        group.bench_function("batch_rank_64", |b| {
+            let mut ws = analysis.workspace();
+            b.iter_batched_ref(
+                || Vec::<RankSummary>::with_capacity(64),
+                |out| analysis.rank_batch(black_box(&points), &options, &mut ws, out),
+                BatchSize::SmallInput,
+            );
+        });
+        group.throughput(Throughput::Elements(1));
+        group.bench_function("double_double_rank", |b| {
+            b.iter(|| {
+                analysis
+                    .rank_at_double_double(black_box(&points[..n]), &options)
+                    .expect("rank")
+            });
+        });
+        group.finish();
+    }
+}
+
+criterion_group!(benches, bench, reference);
 criterion_main!(benches);

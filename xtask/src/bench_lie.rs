@@ -1,10 +1,13 @@
 //! `cargo xtask bench-lie`: the bracket + rank throughput of the audit's inner loop
-//! (docs/performance.md, docs/lie.md "Measured figures").
+//! (docs/performance.md, docs/lie.md "Measured figures"), and with `--only` the
+//! reference systems of `chaplygin_lie::reference` (the car with 6 trailers, the chained
+//! form with 10 states).
 
 use anyhow::Result;
 use chaplygin_lie::analysis::Analysis;
-use chaplygin_lie::builtin::{BuiltinRequest, SurfaceSpec, build, sample_seed};
+use chaplygin_lie::builtin::{Built, BuiltinRequest, SurfaceSpec, build, sample_seed};
 use chaplygin_lie::rank::{RankOptions, RankSummary};
+use chaplygin_lie::reference::{car_trailers, chained_10};
 use clap::ValueEnum;
 use std::time::Instant;
 
@@ -12,7 +15,8 @@ use std::time::Instant;
 ///
 /// The knife edge on the torus (R = 2, r = 1), the rolling disk and the rolling sphere on
 /// the unit sphere: the compiled tape alone on one thread, tape + rank on one thread and
-/// on the pool, and the single-point path.
+/// on the pool, and the single-point path. The reference systems (car_6_trailers at depth
+/// 7, chained_10 at depth 8) only with --only: their compile alone takes seconds.
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
     /// Points per measurement (4096 seeded states, cycled).
@@ -42,28 +46,48 @@ enum System {
     RollingDisk,
     /// On the sphere.
     RollingSphere,
+    /// The car with 6 trailers (crates/lie/systems/car_6_trailers.json).
+    #[value(name = "car_6_trailers")]
+    Car6Trailers,
+    /// The chained form with 10 states (crates/lie/systems/chained_10.json).
+    #[value(name = "chained_10")]
+    Chained10,
 }
 
 impl System {
-    fn request(self) -> BuiltinRequest {
-        let (system, surface) = match self {
-            Self::KnifeEdge => (
-                "knife_edge",
-                SurfaceSpec::Torus {
+    /// Whether the default run (no --only) measures it.
+    fn in_default_run(self) -> bool {
+        !matches!(self, Self::Car6Trailers | Self::Chained10)
+    }
+
+    fn built(self) -> Result<Built> {
+        let builtin = |system: &str, surface| {
+            build(&BuiltinRequest {
+                system: system.into(),
+                surface,
+                disk_radius: None,
+                ball_radius: None,
+                depth: None,
+            })
+        };
+        let reference = match self {
+            Self::KnifeEdge => {
+                let torus = SurfaceSpec::Torus {
                     major_radius: 2.0,
                     minor_radius: 1.0,
-                },
-            ),
-            Self::RollingDisk => ("rolling_disk", SurfaceSpec::sphere(1.0)),
-            Self::RollingSphere => ("rolling_sphere", SurfaceSpec::sphere(1.0)),
+                };
+                return Ok(builtin("knife_edge", torus)?);
+            }
+            Self::RollingDisk => return Ok(builtin("rolling_disk", SurfaceSpec::sphere(1.0))?),
+            Self::RollingSphere => {
+                return Ok(builtin("rolling_sphere", SurfaceSpec::sphere(1.0))?);
+            }
+            Self::Car6Trailers => car_trailers(6),
+            Self::Chained10 => chained_10(),
         };
-        BuiltinRequest {
-            system: system.into(),
-            surface,
-            disk_radius: None,
-            ball_radius: None,
-            depth: None,
-        }
+        reference
+            .map(|l| l.built)
+            .ok_or_else(|| anyhow::anyhow!("the shipped reference system does not load"))
     }
 }
 
@@ -74,10 +98,14 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         .num_threads(args.threads)
         .build()?;
     for system in System::value_variants() {
-        if args.only.is_some_and(|o| o != *system) {
+        let selected = match args.only {
+            Some(o) => o == *system,
+            None => system.in_default_run(),
+        };
+        if !selected {
             continue;
         }
-        let built = build(&system.request())?;
+        let built = system.built()?;
         let t = Instant::now();
         let analysis = Analysis::lyndon(&built.symbolic, built.depth)?;
         let compile = t.elapsed().as_secs_f64();
@@ -199,7 +227,7 @@ mod tests {
         for system in System::value_variants() {
             assert_eq!(
                 system.to_possible_value().map(|v| v.get_name().to_owned()),
-                Some(build(&system.request())?.system)
+                Some(system.built()?.system)
             );
         }
         for argv in [&["--only", "knife-edge"][..], &["--points", "0"]] {

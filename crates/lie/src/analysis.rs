@@ -7,9 +7,11 @@
 //! `T_q Q`, compared with `dim Q`.
 
 use crate::basis::{BracketTerm, lyndon_basis};
+use crate::double_double::DoubleDouble;
 use crate::field::SymbolicSystem;
 use crate::rank::{LaneRank, RankError, RankOptions, RankSummary, RankWorkspace};
 use crate::tape::{BatchScratch, LANES, Tape, TapeError};
+use chaplygin_expr::Real;
 use serde::Serialize;
 use thiserror::Error;
 
@@ -105,6 +107,11 @@ pub struct Analysis {
     k: usize,
 }
 
+thread_local! {
+    static WIDE_WORKSPACE: std::cell::RefCell<RankWorkspace<DoubleDouble>> =
+        std::cell::RefCell::new(RankWorkspace::default());
+}
+
 impl Analysis {
     /// Compiles `brackets` of `system` together with its constraint Jacobian.
     /// Identically zero brackets are kept in [`brackets`](Self::brackets) but not
@@ -180,6 +187,12 @@ impl Analysis {
         &self.active
     }
 
+    /// The number of constraints `c(q) = 0` defining `Q` (0: `Q` is an open set of
+    /// `R^n`).
+    pub fn constraint_count(&self) -> usize {
+        self.k
+    }
+
     /// The compiled tape.
     pub fn tape(&self) -> &Tape {
         &self.tape
@@ -253,6 +266,60 @@ impl Analysis {
             brackets: self.active_labels(),
             full_rank: summary.rank == self.system.dimension,
         })
+    }
+
+    /// [`evaluate`](Self::evaluate) in double-double: the same tape run on
+    /// [`DoubleDouble`] ([`Tape::eval`]; `q` is taken as exact): the active brackets and
+    /// the constraint Jacobian.
+    ///
+    /// # Errors
+    ///
+    /// [`AnalysisError::Dimension`] for a state of the wrong length.
+    pub fn evaluate_double_double(
+        &self,
+        q: &[f64],
+    ) -> Result<(Vec<DoubleDouble>, Vec<DoubleDouble>), AnalysisError> {
+        self.check_len(q)?;
+        let inputs: Vec<DoubleDouble> = q.iter().map(|&x| DoubleDouble::from_f64(x)).collect();
+        let mut out = vec![DoubleDouble::default(); self.tape.n_outputs()];
+        self.tape.eval(&inputs, &mut out, &mut Vec::new());
+        let nf = self.active.len() * self.n;
+        out.truncate(nf + self.k * self.n);
+        let jac = out.split_off(nf);
+        Ok((out, jac))
+    }
+
+    /// The rank at `q` with the brackets and the constraint Jacobian evaluated in
+    /// double-double ([`evaluate_double_double`](Self::evaluate_double_double)) and the
+    /// rank kernel run on [`DoubleDouble`], its tolerances scaled to that precision
+    /// ([`KernelScalar`](crate::rank::KernelScalar)): how a point that `f64` leaves
+    /// [`Ambiguous`](crate::rank::RankVerdict::Ambiguous) is re-decided.
+    ///
+    /// Meaningful only where `q` is on `Q` to double-double precision: with constraints,
+    /// an `f64` sample is on `Q` only to `f64` rounding, and brackets that depend on each
+    /// other on `Q` do not off it, so the callers here recheck only systems without
+    /// constraints ([`constraint_count`](Self::constraint_count) 0).
+    ///
+    /// # Errors
+    ///
+    /// As [`rank_at`](Self::rank_at).
+    pub fn rank_at_double_double(
+        &self,
+        q: &[f64],
+        options: &RankOptions,
+    ) -> Result<RankSummary, AnalysisError> {
+        let (fields, jac) = self.evaluate_double_double(q)?;
+        WIDE_WORKSPACE
+            .with(|cell| {
+                let mut fresh = RankWorkspace::default();
+                let mut guard = cell.try_borrow_mut();
+                let ws = match guard {
+                    Ok(ref mut ws) => &mut **ws,
+                    Err(_) => &mut fresh,
+                };
+                ws.rank(self.n, &fields, &jac, options)
+            })
+            .map_err(|source| AnalysisError::Rank { point: 0, source })
     }
 
     /// Buffers for [`rank_batch`](Self::rank_batch).

@@ -11,8 +11,9 @@
 
 use crate::analysis::{Analysis, AnalysisError};
 use crate::builtin::{Built, sample_seed};
-use crate::rank::{RankOptions, RankSummary};
+use crate::rank::{RankOptions, RankSummary, RankVerdict};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -44,7 +45,7 @@ impl Default for AuditOptions {
 }
 
 /// The sample with the smallest margin.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Worst {
     /// Its index in the sweep.
     pub index: usize,
@@ -72,6 +73,108 @@ impl Worst {
                 }
             }
         }
+    }
+}
+
+/// The rank verdicts of a sweep ([`RankVerdict`]): in `f64`, and after every sample
+/// that `f64` did not find full was re-decided in double-double
+/// ([`Analysis::rank_at_double_double`]) — for systems without constraints only (a
+/// sample is on `Q` only to `f64` rounding; elsewhere the final verdicts are the `f64`
+/// ones and `rechecked` is 0).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct VerdictCounts {
+    /// Full in `f64`.
+    pub full_f64: usize,
+    /// Ambiguous in `f64`.
+    pub ambiguous_f64: usize,
+    /// Deficient in `f64`.
+    pub deficient_f64: usize,
+    /// Re-evaluated in double-double (the `f64` ambiguous and deficient samples).
+    pub rechecked: usize,
+    /// Of those, decided (full or deficient) in double-double.
+    pub decided_by_recheck: usize,
+    /// Full after the recheck.
+    pub full: usize,
+    /// Still ambiguous after the recheck.
+    pub ambiguous: usize,
+    /// Deficient after the recheck.
+    pub deficient: usize,
+    /// The smallest equilibrated margin (after the recheck; 0 for no sample).
+    pub margin_equilibrated_min: f64,
+    /// The deficient samples after the recheck, lowest index first, at most
+    /// [`DEFICIENT_LISTED`] (`margin` is the equilibrated one).
+    pub deficient_samples: Vec<Worst>,
+}
+
+/// How many deficient samples a report lists.
+pub const DEFICIENT_LISTED: usize = 20;
+
+impl VerdictCounts {
+    fn total(&self) -> usize {
+        self.full + self.ambiguous + self.deficient
+    }
+
+    /// Counts sample `index` at `q`: `first` the `f64` summary, `last` the final one
+    /// (`rechecked`: computed in double-double).
+    fn add(
+        &mut self,
+        first: &RankSummary,
+        last: &RankSummary,
+        rechecked: bool,
+        index: usize,
+        q: &[f64],
+    ) {
+        if self.total() == 0 || last.margin_equilibrated < self.margin_equilibrated_min {
+            self.margin_equilibrated_min = last.margin_equilibrated;
+        }
+        match first.verdict {
+            RankVerdict::Full => self.full_f64 += 1,
+            RankVerdict::Ambiguous => self.ambiguous_f64 += 1,
+            RankVerdict::Deficient => self.deficient_f64 += 1,
+        }
+        match last.verdict {
+            RankVerdict::Full => self.full += 1,
+            RankVerdict::Ambiguous => self.ambiguous += 1,
+            RankVerdict::Deficient => self.deficient += 1,
+        }
+        if rechecked {
+            self.rechecked += 1;
+            if last.verdict != RankVerdict::Ambiguous {
+                self.decided_by_recheck += 1;
+            }
+        }
+        if last.verdict == RankVerdict::Deficient && self.deficient_samples.len() < DEFICIENT_LISTED
+        {
+            self.deficient_samples.push(Worst {
+                index,
+                state: q.to_vec(),
+                margin: last.margin_equilibrated,
+                rank: last.rank,
+            });
+        }
+    }
+
+    /// The counts of two disjoint sets of samples (two shards of a sweep).
+    pub fn join(mut self, other: Self) -> Self {
+        self.margin_equilibrated_min = match (self.total(), other.total()) {
+            (0, _) => other.margin_equilibrated_min,
+            (_, 0) => self.margin_equilibrated_min,
+            _ => self
+                .margin_equilibrated_min
+                .min(other.margin_equilibrated_min),
+        };
+        self.full_f64 += other.full_f64;
+        self.ambiguous_f64 += other.ambiguous_f64;
+        self.deficient_f64 += other.deficient_f64;
+        self.rechecked += other.rechecked;
+        self.decided_by_recheck += other.decided_by_recheck;
+        self.full += other.full;
+        self.ambiguous += other.ambiguous;
+        self.deficient += other.deficient;
+        self.deficient_samples.extend(other.deficient_samples);
+        self.deficient_samples.sort_by_key(|w| w.index);
+        self.deficient_samples.truncate(DEFICIENT_LISTED);
+        self
     }
 }
 
@@ -108,6 +211,8 @@ pub struct Sweep {
     pub seconds: f64,
     /// Seconds in the bracket + rank evaluation alone (summed over threads).
     pub eval_seconds: f64,
+    /// Full, ambiguous and deficient samples, in `f64` and after the recheck.
+    pub verdicts: VerdictCounts,
 }
 
 /// The `q`-quantile of `sorted` by the lower nearest rank (index `floor(q (n - 1))`),
@@ -124,6 +229,12 @@ fn label_hash(s: &str) -> u64 {
     s.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, c| {
         (h ^ u64::from(c)).wrapping_mul(0x0100_0000_01b3)
     })
+}
+
+/// The key of `built`'s samples with seed `seed`: sample `i` is drawn from
+/// `sample_seed(key, i)`.
+pub fn sample_key(built: &Built, seed: u64) -> u64 {
+    seed ^ label_hash(&built.system).rotate_left(17) ^ label_hash(&built.surface)
 }
 
 /// The sample range of shard `index` of `count` over `0..samples`.
@@ -143,6 +254,7 @@ struct Partial {
     margins: Vec<f64>,
     worst: Option<Worst>,
     eval_seconds: f64,
+    verdicts: VerdictCounts,
 }
 
 impl Partial {
@@ -158,6 +270,7 @@ impl Partial {
             margins: Vec::new(),
             worst: None,
             eval_seconds: 0.0,
+            verdicts: VerdictCounts::default(),
         }
     }
     fn join(mut self, other: Self) -> Self {
@@ -171,6 +284,7 @@ impl Partial {
         self.margins.extend(other.margins);
         self.eval_seconds += other.eval_seconds;
         self.worst = Worst::worse(self.worst, other.worst);
+        self.verdicts = self.verdicts.join(other.verdicts);
         self
     }
 }
@@ -210,7 +324,9 @@ pub fn audit(
     let dimension = built.symbolic.dimension;
     let n = built.symbolic.state.len();
     let [lo, hi] = shard_range(options.samples, options.shard);
-    let key = options.seed ^ label_hash(&built.system).rotate_left(17) ^ label_hash(&built.surface);
+    let key = sample_key(built, options.seed);
+    // A sample is on Q only to f64 rounding: no recheck for systems with constraints.
+    let recheck = analysis.constraint_count() == 0;
     const CHUNK: usize = 2048;
     let done = AtomicUsize::new(0);
     let chunks: Vec<usize> = (lo..hi).step_by(CHUNK).collect();
@@ -248,7 +364,23 @@ pub fn audit(
             // One summary per sampled state, in order (`n.max(1)`: with `n = 0` there
             // are no points and no summaries).
             let sampled = index.iter().zip(points.chunks_exact(n.max(1)));
-            for (r, (&i, q)) in out.iter().zip(sampled) {
+            for (first, (&i, q)) in out.iter().zip(sampled) {
+                // What f64 does not find full is re-decided in double-double.
+                let again = recheck && first.verdict != RankVerdict::Full;
+                let rechecked =
+                    match again {
+                        false => *first,
+                        true => analysis
+                            .rank_at_double_double(q, &options.rank)
+                            .map_err(|e| match e {
+                                AnalysisError::Rank { source, .. } => {
+                                    AnalysisError::Rank { point: i, source }
+                                }
+                                other => other,
+                            })?,
+                    };
+                let r = &rechecked;
+                part.verdicts.add(first, r, again, i, q);
                 part.evaluated += 1;
                 part.rank_min = part.rank_min.min(r.rank);
                 part.rank_max = part.rank_max.max(r.rank);
@@ -297,5 +429,6 @@ pub fn audit(
         margins,
         seconds: start.elapsed().as_secs_f64(),
         eval_seconds: partial.eval_seconds,
+        verdicts: partial.verdicts,
     })
 }

@@ -18,14 +18,20 @@
 //! - [`builtin`] and [`audit`]: the built-in systems and surfaces, seeded sampling on `Q`
 //!   and the parallel rank sweep; the audit's requests, report and shard merge built on
 //!   it are `chaplygin_api::audit`'s.
+//! - [`growth`]: the growth vector, degree of nonholonomy and regular points.
+//! - [`reference`]: larger reference systems (the car with `n` trailers, a chained form)
+//!   as shipped system files.
 
 pub mod analysis;
 pub mod audit;
 pub mod basis;
 pub mod builtin;
+pub mod double_double;
 pub mod field;
+pub mod growth;
 pub mod poly;
 pub mod rank;
+pub mod reference;
 pub mod spec;
 pub mod sussmann;
 pub mod tape;

@@ -63,6 +63,23 @@ pub struct RankOptions {
     /// Jacobi sweeps before a point is [`RankError::NotConverged`] (default 60).
     #[serde(default = "default_max_sweeps")]
     pub max_sweeps: usize,
+    /// A field whose tangent part has a norm at most this is zero (up to rounding) and
+    /// stays zero when the fields are scaled to unit norm (default `1e-13`).
+    #[serde(default = "default_zero_floor")]
+    pub zero_floor: f64,
+    /// A rank-deficient point whose equilibrated margin exceeds
+    /// `tolerance / ambiguity_band` is [`RankVerdict::Ambiguous`], below it
+    /// [`RankVerdict::Deficient`] (default `1e6`: down to `1e-14`, ~45 units of rounding).
+    #[serde(default = "default_ambiguity_band")]
+    pub ambiguity_band: f64,
+}
+
+fn default_zero_floor() -> f64 {
+    1e-13
+}
+
+fn default_ambiguity_band() -> f64 {
+    1e6
 }
 
 /// One-sided Jacobi converges quadratically once the cosines are small: 3-6 sweeps for
@@ -82,6 +99,8 @@ impl Default for RankOptions {
             tolerance: 1e-8,
             constraint_tolerance: 1e-10,
             max_sweeps: DEFAULT_MAX_SWEEPS,
+            zero_floor: default_zero_floor(),
+            ambiguity_band: default_ambiguity_band(),
         }
     }
 }
@@ -110,16 +129,100 @@ pub enum RankError {
 /// push cosines much below ~`1e-15 len`).
 pub const JACOBI_COSINE: f64 = 1e-13;
 
+/// A scalar the rank kernel runs on: `f64`, or a wider one
+/// ([`DoubleDouble`](crate::double_double::DoubleDouble)) to re-decide ambiguous points.
+/// The kernel's tolerances ([`RankOptions`] and [`JACOBI_COSINE`]) are stated for `f64`
+/// and scaled by `EPSILON / f64::EPSILON`.
+pub trait KernelScalar:
+    Copy
+    + PartialOrd
+    + std::fmt::Debug
+    + Send
+    + Sync
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + std::ops::Neg<Output = Self>
+    + std::ops::AddAssign
+    + std::ops::SubAssign
+    + std::ops::MulAssign
+    + 'static
+{
+    /// 0.
+    const ZERO: Self;
+    /// 1.
+    const ONE: Self;
+    /// The unit roundoff times two (`f64::EPSILON` for `f64`).
+    const EPSILON: f64;
+    /// The constant `v`.
+    fn from_f64(v: f64) -> Self;
+    /// The nearest `f64`.
+    fn to_f64(self) -> f64;
+    /// Square root.
+    fn sqrt(self) -> Self;
+    /// Absolute value.
+    fn abs(self) -> Self;
+    /// Whether the value is NaN.
+    fn is_nan(self) -> bool;
+}
+
+impl KernelScalar for f64 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    const EPSILON: f64 = f64::EPSILON;
+    #[inline(always)]
+    fn from_f64(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn is_nan(self) -> bool {
+        f64::is_nan(self)
+    }
+}
+
+/// What a rank computation says about `rank == dim T_q Q`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RankVerdict {
+    /// The equilibrated margin is above the tolerance: full rank.
+    Full,
+    /// Below the tolerance but above `tolerance / ambiguity_band`: the precision used
+    /// cannot tell (re-decide it in a wider scalar).
+    Ambiguous,
+    /// At or below `tolerance / ambiguity_band` (or fewer fields than dimensions).
+    #[default]
+    Deficient,
+}
+
 /// The result of one rank computation (singular values in the workspace).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct RankSummary {
     /// `dim T_q Q` found from the constraints (`n - rank C`).
     pub tangent_dimension: usize,
-    /// The numerical rank of the fields in `T_q Q`.
+    /// The numerical rank of the fields in `T_q Q`: the singular values of the
+    /// equilibrated fields above `tolerance` times the largest.
     pub rank: usize,
-    /// `s_min / s_max` over the `tangent_dimension` singular values (0 if rank-deficient
-    /// by construction).
+    /// `s_min / s_max` over the `tangent_dimension` singular values of the fields as
+    /// given (0 if rank-deficient by construction).
     pub margin: f64,
+    /// The same ratio for the fields scaled to unit tangent norm (the rank of their span
+    /// does not depend on that scaling, the margin does): what the rank is decided on.
+    pub margin_equilibrated: f64,
+    /// Full, ambiguous or deficient.
+    pub verdict: RankVerdict,
     /// The largest singular value.
     pub s_max: f64,
     /// `|normal parts| / |fields|` (Frobenius): 0 for fields tangent to `Q`.
@@ -127,14 +230,24 @@ pub struct RankSummary {
 }
 
 /// Reusable buffers for one point at a time (no allocation per point once warmed up).
-#[derive(Debug, Clone, Default)]
-pub struct RankWorkspace {
-    x: Vec<f64>,
+#[derive(Debug, Clone)]
+pub struct RankWorkspace<T = f64> {
+    x: Vec<T>,
     sv: Vec<f64>,
-    lanes: LaneRank<1>,
+    lanes: LaneRank<1, T>,
 }
 
-impl RankWorkspace {
+impl<T: KernelScalar> Default for RankWorkspace<T> {
+    fn default() -> Self {
+        Self {
+            x: Vec::new(),
+            sv: Vec::new(),
+            lanes: LaneRank::default(),
+        }
+    }
+}
+
+impl<T: KernelScalar> RankWorkspace<T> {
     /// The singular values of the last computation, descending, `tangent_dimension` of
     /// them (zeros where fewer fields than dimensions were given).
     pub fn singular_values(&self) -> &[f64] {
@@ -144,7 +257,7 @@ impl RankWorkspace {
     /// The tangent coordinates of the fields from the last call of
     /// [`tangent_coordinates`](Self::tangent_coordinates): field `j` is
     /// `coords[j * d..(j + 1) * d]`.
-    pub fn coordinates(&self) -> &[f64] {
+    pub fn coordinates(&self) -> &[T] {
         &self.x
     }
 
@@ -154,8 +267,8 @@ impl RankWorkspace {
     pub fn tangent_coordinates(
         &mut self,
         n: usize,
-        fields: &[f64],
-        jacobian: &[f64],
+        fields: &[T],
+        jacobian: &[T],
         options: &RankOptions,
     ) -> (usize, f64) {
         let lanes = &mut self.lanes;
@@ -168,7 +281,7 @@ impl RankWorkspace {
         for f in lanes.fields.chunks_exact(n.max(1)) {
             self.x.extend(f.iter().skip(rc).map(|[v]| *v));
         }
-        (n - rc, residual)
+        (n - rc, residual.to_f64())
     }
 
     /// Rank, margin and singular values of `p` fields at a point of `Q` (see
@@ -184,8 +297,8 @@ impl RankWorkspace {
     pub fn rank(
         &mut self,
         n: usize,
-        fields: &[f64],
-        jacobian: &[f64],
+        fields: &[T],
+        jacobian: &[T],
         options: &RankOptions,
     ) -> Result<RankSummary, RankError> {
         let lanes = &mut self.lanes;
@@ -204,7 +317,7 @@ impl RankWorkspace {
 }
 
 /// The rank computation for `W` points at once, structure of arrays: every scalar of
-/// the algorithm is a `[f64; W]` and every step a loop over the lanes that the compiler
+/// the algorithm is a `[T; W]` and every step a loop over the lanes that the compiler
 /// vectorises, so the latency chains of one point (square roots and divisions of the
 /// reflections and rotations) overlap with those of the other lanes.
 ///
@@ -217,28 +330,51 @@ impl RankWorkspace {
 /// numerical rank when it is reached in every lane at once; a lane that reaches it while
 /// another does not (a lane with rank-deficient constraint gradients in a group of
 /// full-rank ones) is flagged by [`run`](Self::run) and must be recomputed alone.
-#[derive(Debug, Clone, Default)]
-pub struct LaneRank<const W: usize> {
+#[derive(Debug, Clone)]
+pub struct LaneRank<const W: usize, T = f64> {
     n: usize,
     k: usize,
     p: usize,
     /// The numerical rank of the constraint gradients (common to the lanes).
     rc: usize,
     /// Constraint gradients (`k x n`), reduced in place.
-    cols: Vec<[f64; W]>,
+    cols: Vec<[T; W]>,
     /// Householder vectors (`rc x n`, zero above their row).
-    hh: Vec<[f64; W]>,
-    betas: Vec<[f64; W]>,
+    hh: Vec<[T; W]>,
+    betas: Vec<[T; W]>,
     /// The fields (`p x n`), reflected in place.
-    fields: Vec<[f64; W]>,
+    fields: Vec<[T; W]>,
     /// The QR work array when `p > d`.
-    tmp: Vec<[f64; W]>,
+    tmp: Vec<[T; W]>,
     /// Jacobi columns.
-    x: Vec<[f64; W]>,
-    norms: Vec<[f64; W]>,
+    x: Vec<[T; W]>,
+    norms: Vec<[T; W]>,
+    /// The singular values (column norms after Jacobi) of the fields as given.
+    raw: Vec<[T; W]>,
     sv: Vec<f64>,
     /// The results of the last [`run`](Self::run), one per lane.
     pub summaries: Vec<Result<RankSummary, RankError>>,
+}
+
+impl<const W: usize, T: KernelScalar> Default for LaneRank<W, T> {
+    fn default() -> Self {
+        Self {
+            n: 0,
+            k: 0,
+            p: 0,
+            rc: 0,
+            cols: Vec::new(),
+            hh: Vec::new(),
+            betas: Vec::new(),
+            fields: Vec::new(),
+            tmp: Vec::new(),
+            x: Vec::new(),
+            norms: Vec::new(),
+            raw: Vec::new(),
+            sv: Vec::new(),
+            summaries: Vec::new(),
+        }
+    }
 }
 
 /// Descending by `total_cmp` (insertion sort: a handful of values).
@@ -257,8 +393,8 @@ fn sort_descending(v: &mut [f64]) {
 }
 
 #[inline(always)]
-fn lanes_map<const W: usize>(f: impl Fn(usize) -> f64) -> [f64; W] {
-    let mut out = [0.0; W];
+fn lanes_map<const W: usize, T: KernelScalar>(f: impl Fn(usize) -> T) -> [T; W] {
+    let mut out = [T::ZERO; W];
     for (l, o) in out.iter_mut().enumerate() {
         *o = f(l);
     }
@@ -267,11 +403,11 @@ fn lanes_map<const W: usize>(f: impl Fn(usize) -> f64) -> [f64; W] {
 
 /// `sum_i a[i] * b[i]` per lane, in index order.
 #[inline(always)]
-fn lanes_dot<const W: usize>(a: &[[f64; W]], b: &[[f64; W]]) -> [f64; W] {
-    let mut s = [0.0; W];
+fn lanes_dot<const W: usize, T: KernelScalar>(a: &[[T; W]], b: &[[T; W]]) -> [T; W] {
+    let mut s = [T::ZERO; W];
     for (x, y) in a.iter().zip(b) {
         for ((s, x), y) in s.iter_mut().zip(x).zip(y) {
-            *s += x * y;
+            *s += *x * *y;
         }
     }
     s
@@ -279,14 +415,14 @@ fn lanes_dot<const W: usize>(a: &[[f64; W]], b: &[[f64; W]]) -> [f64; W] {
 
 /// `c <- c - (beta v . c) v` per lane.
 #[inline(always)]
-fn lanes_reflect<const W: usize>(v: &[[f64; W]], beta: &[f64; W], c: &mut [[f64; W]]) {
+fn lanes_reflect<const W: usize, T: KernelScalar>(v: &[[T; W]], beta: &[T; W], c: &mut [[T; W]]) {
     let mut s = lanes_dot(v, c);
     for (s, beta) in s.iter_mut().zip(beta) {
-        *s *= beta;
+        *s *= *beta;
     }
     for (ci, vi) in c.iter_mut().zip(v) {
         for ((ci, s), vi) in ci.iter_mut().zip(&s).zip(vi) {
-            *ci -= s * vi;
+            *ci -= *s * *vi;
         }
     }
 }
@@ -295,24 +431,28 @@ fn lanes_reflect<const W: usize>(v: &[[f64; W]], beta: &[f64; W], c: &mut [[f64;
 /// module's sign rule) and its `beta = 2 / |v|^2` (0 for `v = 0`), per lane; `norm2` is
 /// `|x|^2`.
 #[inline(always)]
-fn lanes_householder<const W: usize>(x: &mut [[f64; W]], norm2: &[f64; W]) -> [f64; W] {
+fn lanes_householder<const W: usize, T: KernelScalar>(x: &mut [[T; W]], norm2: &[T; W]) -> [T; W] {
     if let Some(head) = x.first_mut() {
         for (h, nn) in head.iter_mut().zip(norm2) {
             let nrm = nn.sqrt();
-            *h -= if *h > 0.0 { -nrm } else { nrm };
+            *h -= if *h > T::ZERO { -nrm } else { nrm };
         }
     }
     let vv = lanes_dot(x, x);
     lanes_map(|l| {
-        let vv = vv.get(l).copied().unwrap_or(0.0);
-        if vv > 0.0 { 2.0 / vv } else { 0.0 }
+        let vv = vv.get(l).copied().unwrap_or(T::ZERO);
+        if vv > T::ZERO {
+            T::from_f64(2.0) / vv
+        } else {
+            T::ZERO
+        }
     })
 }
 
-impl LaneRank<1> {
+impl<T: KernelScalar> LaneRank<1, T> {
     /// [`load`](Self::load) of one point straight from its slices: `p = fields.len() / n`
     /// fields and `k = jacobian.len() / n` constraint gradients.
-    fn load_point(&mut self, n: usize, fields: &[f64], jacobian: &[f64]) {
+    fn load_point(&mut self, n: usize, fields: &[T], jacobian: &[T]) {
         let (k, p) = (jacobian.len() / n.max(1), fields.len() / n.max(1));
         (self.n, self.k, self.p) = (n, k, p);
         self.fields.clear();
@@ -322,7 +462,7 @@ impl LaneRank<1> {
     }
 }
 
-impl<const W: usize> LaneRank<W> {
+impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
     /// Loads `p` fields and `k` constraint gradients in `R^n`: `field(o)` is component
     /// `o % n` of field `o / n` for every lane, `jacobian(o)` likewise for the gradients.
     pub fn load(
@@ -330,8 +470,8 @@ impl<const W: usize> LaneRank<W> {
         n: usize,
         k: usize,
         p: usize,
-        field: impl Fn(usize) -> [f64; W],
-        jacobian: impl Fn(usize) -> [f64; W],
+        field: impl Fn(usize) -> [T; W],
+        jacobian: impl Fn(usize) -> [T; W],
     ) {
         (self.n, self.k, self.p) = (n, k, p);
         self.fields.clear();
@@ -351,7 +491,7 @@ impl<const W: usize> LaneRank<W> {
     pub fn run(&mut self, options: &RankOptions) -> [bool; W] {
         let ok = self.reduce_constraints(options);
         let residual = self.reflect_fields();
-        let (n, p, rc) = (self.n, self.p, self.rc);
+        let (n, rc) = (self.n, self.rc);
         let d = n - rc;
         self.summaries.clear();
         if d == 0 {
@@ -360,13 +500,90 @@ impl<const W: usize> LaneRank<W> {
                     tangent_dimension: 0,
                     rank: 0,
                     margin: 1.0,
+                    margin_equilibrated: 1.0,
+                    verdict: RankVerdict::Full,
                     s_max: 0.0,
-                    normal_residual: residual[l],
+                    normal_residual: residual[l].to_f64(),
                 })
             }));
             return ok;
         }
-        // Singular values of the d x p coordinates (QR to d x d first when p > d).
+        // The singular values of the fields as given, then of the fields scaled to unit
+        // tangent norm (those below the floor set to zero), on which the rank is decided.
+        let raw_converged = self.singular_values_pass(d, options.max_sweeps);
+        std::mem::swap(&mut self.raw, &mut self.norms);
+        let unit = T::EPSILON / f64::EPSILON;
+        let floor = T::from_f64(options.zero_floor * unit);
+        for f in self.fields.chunks_exact_mut(n) {
+            let t = &mut f[rc..];
+            let norm2 = lanes_dot(t, t);
+            let inverse: [T; W] = lanes_map(|l| {
+                let norm = norm2[l].sqrt();
+                if norm > floor { T::ONE / norm } else { T::ZERO }
+            });
+            for c in t.iter_mut() {
+                for l in 0..W {
+                    c[l] *= inverse[l];
+                }
+            }
+        }
+        let converged = self.singular_values_pass(d, options.max_sweeps);
+        let tol = options.tolerance * unit;
+        let band = options.ambiguity_band.max(1.0);
+        for l in 0..W {
+            if let Err(e) = raw_converged[l].and(converged[l]) {
+                self.summaries.push(Err(e));
+                continue;
+            }
+            let sorted = |sv: &mut Vec<f64>, norms: &[[T; W]]| {
+                sv.clear();
+                sv.extend(norms.iter().map(|s| s[l].to_f64()));
+                sort_descending(sv);
+                sv.resize(d, 0.0);
+                let s_max = sv.first().copied().unwrap_or(0.0);
+                let margin = if s_max.is_nan() || s_max <= 0.0 {
+                    0.0
+                } else {
+                    sv.last().copied().unwrap_or(0.0) / s_max
+                };
+                (s_max, margin)
+            };
+            let (eq_max, margin_equilibrated) = sorted(&mut self.sv, &self.norms);
+            let rank = if eq_max.is_nan() || eq_max <= 0.0 {
+                0
+            } else {
+                self.sv.iter().filter(|s| **s > tol * eq_max).count()
+            };
+            let (s_max, margin) = sorted(&mut self.sv, &self.raw);
+            let verdict = if rank == d {
+                RankVerdict::Full
+            } else if margin_equilibrated > tol / band {
+                RankVerdict::Ambiguous
+            } else {
+                RankVerdict::Deficient
+            };
+            self.summaries.push(Ok(RankSummary {
+                tangent_dimension: d,
+                rank,
+                margin,
+                margin_equilibrated,
+                verdict,
+                s_max,
+                normal_residual: residual[l].to_f64(),
+            }));
+        }
+        ok
+    }
+
+    /// The singular values (unsorted, in `norms`) of the `d x p` tangent coordinates of
+    /// the fields: one-sided Jacobi on them, or on the triangular factor of their QR when
+    /// `p > d`.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "the fields hold `p` vectors of length `n = rc + d` (from `load`)"
+    )]
+    fn singular_values_pass(&mut self, d: usize, max_sweeps: usize) -> [Result<(), RankError>; W] {
+        let (n, p, rc) = (self.n, self.p, self.rc);
         let ncols = if p <= d {
             self.x.clear();
             for f in self.fields.chunks_exact(n) {
@@ -377,40 +594,14 @@ impl<const W: usize> LaneRank<W> {
             self.reduce_to_r(d);
             d
         };
-        let converged = self.jacobi(ncols, d, options.max_sweeps);
-        let tol = options.tolerance;
-        // Column norms for all lanes at once, then per lane: sort, count, margin.
+        let converged = self.jacobi(ncols, d, max_sweeps);
         self.norms.clear();
         self.norms.extend(
             self.x
                 .chunks_exact(d)
-                .map(|c| lanes_dot(c, c).map(f64::sqrt)),
+                .map(|c| lanes_dot(c, c).map(KernelScalar::sqrt)),
         );
-        for l in 0..W {
-            if let Err(e) = converged[l] {
-                self.summaries.push(Err(e));
-                continue;
-            }
-            self.sv.clear();
-            self.sv.extend(self.norms.iter().map(|s| s[l]));
-            sort_descending(&mut self.sv);
-            self.sv.resize(d, 0.0);
-            let s_max = self.sv.first().copied().unwrap_or(0.0);
-            let (rank, margin) = if s_max.is_nan() || s_max <= 0.0 {
-                (0, 0.0)
-            } else {
-                let rank = self.sv.iter().filter(|s| **s > tol * s_max).count();
-                (rank, self.sv.last().copied().unwrap_or(0.0) / s_max)
-            };
-            self.summaries.push(Ok(RankSummary {
-                tangent_dimension: d,
-                rank,
-                margin,
-                s_max,
-                normal_residual: residual[l],
-            }));
-        }
-        ok
+        converged
     }
 
     /// The singular values of lane `lane` of the last [`run`](Self::run), descending,
@@ -421,7 +612,12 @@ impl<const W: usize> LaneRank<W> {
         if d == 0 || lane >= W {
             return;
         }
-        out.extend(self.norms.iter().filter_map(|s| s.get(lane)));
+        out.extend(
+            self.raw
+                .iter()
+                .filter_map(|s| s.get(lane))
+                .map(|s| s.to_f64()),
+        );
         sort_descending(out);
         out.resize(d, 0.0);
     }
@@ -439,22 +635,24 @@ impl<const W: usize> LaneRank<W> {
     fn reduce_constraints(&mut self, options: &RankOptions) -> [bool; W] {
         let (n, k) = (self.n, self.k);
         let mut ok = [true; W];
-        let mut scale2 = [0.0; W];
+        let mut scale2 = [T::ZERO; W];
         for c in self.cols.chunks_exact(n.max(1)) {
             let s = lanes_dot(c, c);
             for l in 0..W {
-                scale2[l] = f64::max(scale2[l], s[l]);
+                if s[l] > scale2[l] {
+                    scale2[l] = s[l];
+                }
             }
         }
-        let ct2 = options.constraint_tolerance * options.constraint_tolerance;
-        let threshold2: [f64; W] = lanes_map(|l| ct2 * scale2[l]);
+        let ct2 = T::from_f64(options.constraint_tolerance * options.constraint_tolerance);
+        let threshold2: [T; W] = lanes_map(|l| ct2 * scale2[l]);
         self.hh.clear();
-        self.hh.resize(k * n, [0.0; W]);
+        self.hh.resize(k * n, [T::ZERO; W]);
         self.betas.clear();
-        self.betas.resize(k, [0.0; W]);
+        self.betas.resize(k, [T::ZERO; W]);
         self.rc = 0;
         for r in 0..k.min(n) {
-            let mut best_norm = [-1.0; W];
+            let mut best_norm = [T::from_f64(-1.0); W];
             let mut best = [r; W];
             for j in r..k {
                 let c = &self.cols[j * n + r..(j + 1) * n];
@@ -480,7 +678,7 @@ impl<const W: usize> LaneRank<W> {
             for j in r + 1..k {
                 for i in r..n {
                     let (a, b) = (self.cols[r * n + i], self.cols[j * n + i]);
-                    let (na, nb) = (&mut [0.0; W], &mut [0.0; W]);
+                    let (na, nb) = (&mut [T::ZERO; W], &mut [T::ZERO; W]);
                     for l in 0..W {
                         let swap = best[l] == j;
                         na[l] = if swap { b[l] } else { a[l] };
@@ -511,10 +709,10 @@ impl<const W: usize> LaneRank<W> {
                   rc * n` vectors and `betas` `k >= rc` (`reduce_constraints`), `rc <= n` \
                   fits a field of length `n`"
     )]
-    fn reflect_fields(&mut self) -> [f64; W] {
+    fn reflect_fields(&mut self) -> [T; W] {
         let (n, rc) = (self.n, self.rc);
-        let mut total = [0.0; W];
-        let mut normal = [0.0; W];
+        let mut total = [T::ZERO; W];
+        let mut normal = [T::ZERO; W];
         for f in self.fields.chunks_exact_mut(n.max(1)) {
             let s = lanes_dot(f, f);
             for r in 0..rc {
@@ -531,10 +729,10 @@ impl<const W: usize> LaneRank<W> {
             }
         }
         lanes_map(|l| {
-            if total[l] > 0.0 {
+            if total[l] > T::ZERO {
                 (normal[l] / total[l]).sqrt()
             } else {
-                0.0
+                T::ZERO
             }
         })
     }
@@ -558,7 +756,7 @@ impl<const W: usize> LaneRank<W> {
             }
         }
         self.norms.clear();
-        self.norms.resize(p, [0.0; W]);
+        self.norms.resize(p, [T::ZERO; W]);
         for s in 0..d {
             let col = &self.tmp[s * p + s..(s + 1) * p];
             let nn = lanes_dot(col, col);
@@ -576,7 +774,7 @@ impl<const W: usize> LaneRank<W> {
                 self.x.push(if i <= c {
                     self.tmp[c * p + i]
                 } else {
-                    [0.0; W]
+                    [T::ZERO; W]
                 });
             }
         }
@@ -593,7 +791,7 @@ impl<const W: usize> LaneRank<W> {
                   `j` (split at `j * len`) are in range"
     )]
     fn jacobi(&mut self, cols: usize, len: usize, max_sweeps: usize) -> [Result<(), RankError>; W] {
-        const EPS: f64 = JACOBI_COSINE;
+        let eps = T::from_f64(JACOBI_COSINE * T::EPSILON / f64::EPSILON);
         let x = &mut self.x;
         // Squared column norms, updated by each rotation (a' = a - t g, b' = b + t g, the
         // eigenvalues of the 2x2 Gram block) and recomputed once per sweep against drift.
@@ -619,7 +817,8 @@ impl<const W: usize> LaneRank<W> {
                     let mut any = false;
                     for l in 0..W {
                         let gg = g[l] * g[l];
-                        rot[l] = !(gg.is_nan() || gg <= EPS * EPS * (a[l] * b[l]) || g[l] == 0.0);
+                        rot[l] =
+                            !(gg.is_nan() || gg <= eps * eps * (a[l] * b[l]) || g[l] == T::ZERO);
                         any |= rot[l];
                     }
                     // The confirming sweep (and pairs every lane has converged on) costs
@@ -628,17 +827,18 @@ impl<const W: usize> LaneRank<W> {
                         continue;
                     }
                     rotated = true;
-                    let mut cs = [1.0; W];
-                    let mut sn = [0.0; W];
-                    let mut tg = [0.0; W];
+                    let mut cs = [T::ONE; W];
+                    let mut sn = [T::ZERO; W];
+                    let mut tg = [T::ZERO; W];
                     for l in 0..W {
-                        let zeta = (b[l] - a[l]) / (2.0 * g[l]);
-                        let t = if zeta == 0.0 {
-                            1.0
+                        let zeta = (b[l] - a[l]) / (T::from_f64(2.0) * g[l]);
+                        let t = if zeta == T::ZERO {
+                            T::ONE
                         } else {
-                            1f64.copysign(zeta) / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+                            let sign = if zeta < T::ZERO { -T::ONE } else { T::ONE };
+                            sign / (zeta.abs() + (T::ONE + zeta * zeta).sqrt())
                         };
-                        let c = 1.0 / (1.0 + t * t).sqrt();
+                        let c = T::ONE / (T::ONE + t * t).sqrt();
                         cs[l] = c;
                         sn[l] = c * t;
                         tg[l] = t * g[l];
@@ -671,15 +871,15 @@ impl<const W: usize> LaneRank<W> {
         // The sweep limit with rotations in the last sweep: the lanes whose columns are
         // still not orthogonal have not converged.
         let mut worst = [None::<f64>; W];
-        let norms: Vec<[f64; W]> = x.chunks_exact(len).map(|c| lanes_dot(c, c)).collect();
+        let norms: Vec<[T; W]> = x.chunks_exact(len).map(|c| lanes_dot(c, c)).collect();
         for i in 0..cols {
             for j in i + 1..cols {
                 let g = lanes_dot(&x[i * len..(i + 1) * len], &x[j * len..(j + 1) * len]);
                 let (a, b) = (norms[i], norms[j]);
                 for l in 0..W {
                     let gg = g[l] * g[l];
-                    if !(gg.is_nan() || gg <= EPS * EPS * (a[l] * b[l]) || g[l] == 0.0) {
-                        let cosine = g[l].abs() / (a[l] * b[l]).sqrt();
+                    if !(gg.is_nan() || gg <= eps * eps * (a[l] * b[l]) || g[l] == T::ZERO) {
+                        let cosine = (g[l].abs() / (a[l] * b[l]).sqrt()).to_f64();
                         worst[l] = Some(worst[l].map_or(cosine, |w| w.max(cosine)));
                     }
                 }
@@ -739,6 +939,34 @@ mod tests {
 
     fn random(rng: &mut StdRng, len: usize) -> Vec<f64> {
         (0..len).map(|_| rng.random_range(-1.0..1.0)).collect()
+    }
+
+    #[test]
+    fn verdicts_follow_the_equilibrated_margin_and_scale_with_the_precision() {
+        use crate::double_double::DoubleDouble;
+        // Columns e1, e2 and e1 + m e3 in R^3: equilibrated margin ~ m / 2.
+        let opts = RankOptions::default();
+        let mut ws = RankWorkspace::default();
+        let mut wide = RankWorkspace::<DoubleDouble>::default();
+        for (m, f64_verdict) in [
+            (1e-3, RankVerdict::Full),
+            (1e-11, RankVerdict::Ambiguous),
+            (1e-16, RankVerdict::Deficient),
+        ] {
+            let fields = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, m];
+            let r = ws.rank(3, &fields, &[], &opts).expect("converges");
+            assert_eq!(r.verdict, f64_verdict, "{m}");
+            // Exactly representable data: both precisions agree on the margin, and
+            // double-double, whose tolerance is 2^-52 times smaller, decides full.
+            let dd: Vec<DoubleDouble> = fields.iter().map(|&x| DoubleDouble::from(x)).collect();
+            let w = wide.rank(3, &dd, &[], &opts).expect("converges");
+            assert_eq!(w.verdict, RankVerdict::Full, "{m}");
+            assert!(
+                (w.margin_equilibrated / r.margin_equilibrated - 1.0).abs() < 1e-6,
+                "{m}"
+            );
+            assert!((w.margin_equilibrated - m / 2.0).abs() < 1e-3 * m, "{m}");
+        }
     }
 
     #[test]
@@ -838,12 +1066,21 @@ mod tests {
         assert_eq!(lanes.run(&opts), [true, true]);
         assert_eq!(lanes.summaries[0], Ok(r));
         // Tiny margins survive (no Gram matrix): diag(1, 1e-12, 1) in the plane x3 = 0
-        // of R^4 minus one constraint.
+        // of R^4 minus one constraint. Scaled to unit columns the fields are orthonormal:
+        // full rank, equilibrated margin 1; a column at the zero floor stays zero.
         let jac = [0.0, 0.0, 0.0, 3.0];
-        let fields = [1.0, 0.0, 0.0, 0.0, 0.0, 1e-12, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+        let mut fields = [1.0, 0.0, 0.0, 0.0, 0.0, 1e-12, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
         let r = ws.rank(4, &fields, &jac, &opts).expect("converges");
-        assert_eq!((r.tangent_dimension, r.rank), (3, 2));
+        assert_eq!((r.tangent_dimension, r.rank), (3, 3));
+        assert_eq!(r.verdict, RankVerdict::Full);
         assert!((r.margin - 1e-12).abs() < 1e-26, "{}", r.margin);
+        assert!((r.margin_equilibrated - 1.0).abs() < 1e-15);
+        fields[5] = 1e-14;
+        let r = ws.rank(4, &fields, &jac, &opts).expect("converges");
+        assert_eq!(
+            (r.rank, r.margin_equilibrated, r.verdict),
+            (2, 0.0, RankVerdict::Deficient)
+        );
     }
 
     #[test]

@@ -19,6 +19,7 @@
 //! assert_relative_eq!(out[1], 36.0);
 //! ```
 
+use chaplygin_expr::Real;
 use chaplygin_expr::expr::{Expr, Node};
 use std::collections::HashMap;
 use thiserror::Error;
@@ -284,23 +285,26 @@ impl Tape {
     }
 
     /// Evaluates at one point: `inputs` (length `n_inputs`) into `out` (length
-    /// `n_outputs`), using `scratch` as the register file.
+    /// `n_outputs`), using `scratch` as the register file, on any [`Real`] scalar that is
+    /// `Copy` (`f64`, or [`DoubleDouble`](crate::double_double::DoubleDouble) to
+    /// re-evaluate the same code in higher precision; the constants are the `f64` ones
+    /// the expressions hold).
     #[allow(
         clippy::indexing_slicing,
         reason = "every register named by the tape (constants, operands, destinations, \
                   outputs) is below `n_registers` (`compile` numbers them so), and `scratch` \
                   is resized to `n_registers` first"
     )]
-    pub fn eval(&self, inputs: &[f64], out: &mut [f64], scratch: &mut Vec<f64>) {
+    pub fn eval<S: Real + Copy>(&self, inputs: &[S], out: &mut [S], scratch: &mut Vec<S>) {
         scratch.clear();
-        scratch.resize(self.n_registers, 0.0);
+        scratch.resize(self.n_registers, S::zero());
         for (r, v) in scratch.iter_mut().zip(inputs.iter().take(self.n_inputs)) {
             *r = *v;
         }
         for &(r, v) in &self.constants {
-            scratch[r as usize] = v;
+            scratch[r as usize] = S::from_f64(v);
         }
-        let g = |s: &[f64], a: u32| s[a as usize];
+        let g = |s: &[S], a: u32| s[a as usize];
         for ins in &self.instrs {
             let s = scratch.as_slice();
             let v = match ins.op {
@@ -312,7 +316,7 @@ impl Tape {
                 Op::Neg(a) => -g(s, a),
                 Op::Square(a) => g(s, a) * g(s, a),
                 Op::Cube(a) => g(s, a) * g(s, a) * g(s, a),
-                Op::Recip(a) => 1.0 / g(s, a),
+                Op::Recip(a) => S::one() / g(s, a),
                 Op::Powi(a, n) => g(s, a).powi(n),
                 Op::Sqrt(a) => g(s, a).sqrt(),
                 Op::Sin(a) => g(s, a).sin(),

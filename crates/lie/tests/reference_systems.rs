@@ -1,0 +1,82 @@
+//! The shipped reference systems (the car with n trailers, the chained form with 10
+//! states): the audit's verdicts at their generic degree and their growth vectors.
+
+#![allow(clippy::expect_used, clippy::unwrap_used, clippy::indexing_slicing)]
+
+use chaplygin_lie::audit::{AuditOptions, audit};
+use chaplygin_lie::reference::{car_trailers, chained_10};
+
+/// The smallest `|cos|` of a hitch angle at a car state `(x, y, theta_0, .., theta_n)`:
+/// near 0 the configuration is near the singular set (a hitch at a right angle).
+fn min_hitch_cosine(q: &[f64]) -> f64 {
+    q[2..]
+        .windows(2)
+        .map(|w| (w[0] - w[1]).cos().abs())
+        .fold(1.0, f64::min)
+}
+
+#[test]
+fn car_with_up_to_four_trailers_is_full_rank_after_the_recheck() {
+    // 1000 seeded samples each (the 5 and 6 trailer cars are measured by
+    // `cargo xtask bench-lie`, too slow for a debug test).
+    for n in 1..=4 {
+        let built = car_trailers(n).expect("ships").built;
+        let options = AuditOptions {
+            samples: 1000,
+            ..AuditOptions::default()
+        };
+        let report = audit(&built, &options, &|_| {}).expect("runs");
+        let v = &report.verdicts;
+        assert_eq!(v.full + v.ambiguous + v.deficient, 1000, "{n}");
+        assert_eq!(v.full_f64 + v.ambiguous_f64 + v.deficient_f64, 1000, "{n}");
+        assert_eq!(v.rechecked, v.ambiguous_f64 + v.deficient_f64, "{n}");
+        assert!(v.full >= 990, "{n}: {v:?}");
+        assert_eq!(report.full_rank_count, v.full, "{n}");
+        // Deficient samples of this controllable system lie near the singular set.
+        for s in &v.deficient_samples {
+            assert!(min_hitch_cosine(&s.state) < 0.05, "{n}: {s:?}");
+        }
+    }
+}
+
+#[test]
+fn chained_form_is_full_rank_everywhere_in_f64() {
+    let built = chained_10().expect("ships").built;
+    let options = AuditOptions {
+        samples: 300,
+        ..AuditOptions::default()
+    };
+    let report = audit(&built, &options, &|_| {}).expect("runs");
+    assert_eq!(report.depth, 8);
+    assert_eq!(
+        (report.verdicts.full_f64, report.verdicts.rechecked),
+        (300, 0)
+    );
+}
+
+#[test]
+fn a_dependent_bracket_set_on_a_constrained_q_stays_deficient() {
+    // Equal radii: the ball's attitude is a function of the contact point, rank 2 of 5 at
+    // every sample. f64 samples are on Q only to rounding, so no double-double recheck
+    // (off Q the brackets are not dependent and would read as full).
+    use chaplygin_lie::builtin::{BuiltinRequest, SurfaceSpec, build};
+    let built = build(&BuiltinRequest {
+        system: "rolling_sphere".into(),
+        surface: SurfaceSpec::sphere(1.0),
+        disk_radius: None,
+        ball_radius: Some(1.0),
+        depth: None,
+    })
+    .expect("builds");
+    let options = AuditOptions {
+        samples: 40,
+        ..AuditOptions::default()
+    };
+    let sweep = audit(&built, &options, &|_| {}).expect("runs");
+    assert!(sweep.rank_max < sweep.dimension);
+    assert_eq!((sweep.verdicts.rechecked, sweep.verdicts.full), (0, 0));
+    assert_eq!(
+        sweep.verdicts.deficient_f64 + sweep.verdicts.ambiguous_f64,
+        40
+    );
+}
