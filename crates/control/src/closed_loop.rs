@@ -8,6 +8,13 @@
 //! integrates the plant with the integrator's [`simulate`]. The plant is any system
 //! with the same state layout: the model's, or one on another surface or with another
 //! radius (a mismatch the controller does not know about).
+//!
+//! A seeded [`Disturbance`] adds, every period, Gaussian noise to the measurement
+//! (each ambient coordinate) and to the controls (relative and additive), then
+//! saturates them; the segments reported are what the plant received. The noise is
+//! drawn from Xoshiro256++ seeded by `seed` (`rand_xoshiro`), Gaussian by Box-Muller,
+//! in a fixed order per period (measurement, then relative, then additive), so a run
+//! is reproducible from its seed.
 
 use crate::chart::local;
 use crate::error::ControlError;
@@ -16,6 +23,8 @@ use crate::reference::Reference;
 use chaplygin_integrator::{IntegratorConfig, Segment, simulate};
 use chaplygin_systems::{ConfigurationManifold, ControlAffine};
 use nalgebra::SVector;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// A feedback law: typed controls from the time and the measured ambient state.
 pub trait Controller<const N: usize, const M: usize> {
@@ -30,26 +39,105 @@ pub trait Controller<const N: usize, const M: usize> {
     ) -> Result<Self::Controls, ControlError>;
 }
 
+/// Seeded disturbances of a closed-loop run (all off by default).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct Disturbance<const M: usize> {
+    /// The seed of the noise stream.
+    pub seed: u64,
+    /// Standard deviation of the Gaussian noise added to each measured ambient
+    /// coordinate (the controller sees the state off `Q` by that much).
+    pub measurement: f64,
+    /// Standard deviation of the relative noise on each control: `u_i (1 + eps_i)`.
+    pub control_relative: f64,
+    /// Standard deviation of the Gaussian noise added to each control.
+    pub control_additive: f64,
+    /// `|u_i| <= limit_i` after the noise (`None`: no saturation).
+    pub saturation: Option<SVector<f64, M>>,
+}
+
+impl<const M: usize> Default for Disturbance<M> {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            measurement: 0.0,
+            control_relative: 0.0,
+            control_additive: 0.0,
+            saturation: None,
+        }
+    }
+}
+
+impl<const M: usize> Disturbance<M> {
+    fn validate(&self) -> Result<(), ControlError> {
+        for (setting, value) in [
+            ("disturbance.measurement", self.measurement),
+            ("disturbance.control_relative", self.control_relative),
+            ("disturbance.control_additive", self.control_additive),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ControlError::InvalidSetting {
+                    setting,
+                    value,
+                    requirement: "must be finite and >= 0",
+                });
+            }
+        }
+        if let Some(limits) = &self.saturation {
+            if let Some(value) = limits
+                .iter()
+                .copied()
+                .find(|l| !(l.is_finite() && *l > 0.0))
+            {
+                return Err(ControlError::InvalidSetting {
+                    setting: "disturbance.saturation",
+                    value,
+                    requirement: "every limit must be finite and > 0",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A standard Gaussian draw (Box-Muller on two uniforms; `1 - u` in `(0, 1]` keeps the
+/// logarithm finite).
+fn gaussian(rng: &mut Xoshiro256PlusPlus) -> f64 {
+    let (u1, u2) = (rng.random::<f64>(), rng.random::<f64>());
+    (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
 /// The settings of a closed-loop run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
-pub struct ClosedLoopOptions {
+pub struct ClosedLoopOptions<const M: usize> {
     /// The sample-and-hold period (finite, > 0, at most the horizon).
     pub control_period: f64,
     /// The run's length (finite, > 0, at most the reference's duration).
     pub horizon: f64,
     /// How the plant is integrated over each period.
     pub integrator: IntegratorConfig,
+    /// The disturbances (none by default).
+    pub disturbance: Disturbance<M>,
 }
 
-impl ClosedLoopOptions {
-    /// `control_period` and `horizon` with the integrator's default configuration.
+impl<const M: usize> ClosedLoopOptions<M> {
+    /// `control_period` and `horizon` with the integrator's default configuration and no
+    /// disturbance.
     pub fn new(control_period: f64, horizon: f64) -> Self {
         Self {
             control_period,
             horizon,
             integrator: IntegratorConfig::default(),
+            disturbance: Disturbance::default(),
         }
+    }
+
+    /// Sets [`disturbance`](Self::disturbance).
+    #[must_use]
+    pub fn with_disturbance(mut self, disturbance: Disturbance<M>) -> Self {
+        self.disturbance = disturbance;
+        self
     }
 
     /// Sets [`integrator`](Self::integrator).
@@ -89,7 +177,7 @@ impl ClosedLoopOptions {
                 requirement: "must not exceed the horizon",
             });
         }
-        Ok(())
+        self.disturbance.validate()
     }
 }
 
@@ -131,7 +219,7 @@ pub fn simulate_closed_loop<Plant, Sys, C, const N: usize, const M: usize, const
     controller: &mut C,
     reference: &Reference<Sys, N, M>,
     q0: &SVector<f64, N>,
-    options: &ClosedLoopOptions,
+    options: &ClosedLoopOptions<M>,
 ) -> Result<ClosedLoopRun<N, M, D>, ControlError>
 where
     Plant: ControlAffine<N, M> + ConfigurationManifold<N>,
@@ -156,6 +244,7 @@ where
         run.errors.push(local(reference.system(), &q_ref, &q));
         Ok::<(), ControlError>(())
     };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.disturbance.seed);
     let mut q = *q0;
     let mut k = 0u32;
     let mut t = 0.0;
@@ -168,7 +257,27 @@ where
         } else {
             t_next
         };
-        let u = controller.control(t, &q)?.to_vector();
+        let noise = &options.disturbance;
+        let mut measured = q;
+        if noise.measurement > 0.0 {
+            measured
+                .iter_mut()
+                .for_each(|c| *c += noise.measurement * gaussian(&mut rng));
+        }
+        let mut u = controller.control(t, &measured)?.to_vector();
+        if noise.control_relative > 0.0 {
+            u.iter_mut()
+                .for_each(|c| *c *= 1.0 + noise.control_relative * gaussian(&mut rng));
+        }
+        if noise.control_additive > 0.0 {
+            u.iter_mut()
+                .for_each(|c| *c += noise.control_additive * gaussian(&mut rng));
+        }
+        if let Some(limits) = &noise.saturation {
+            u.iter_mut()
+                .zip(limits.iter())
+                .for_each(|(c, l)| *c = c.clamp(-l, *l));
+        }
         let segment = Segment::new(t_next - t, u);
         let trajectory = simulate(plant, &q, &[segment], &options.integrator, None)?;
         q = trajectory.final_state;
@@ -178,4 +287,35 @@ where
         k += 1;
     }
     Ok(run)
+}
+
+/// The open-loop replay of a reference: `u_ref(t)` whatever the measurement (the
+/// baseline a feedback law is compared with). `D = dim Q` names the system's
+/// [`TrackedSystem`] impl.
+#[derive(Debug, Clone)]
+pub struct OpenLoop<Sys, const N: usize, const M: usize, const D: usize> {
+    reference: Reference<Sys, N, M>,
+}
+
+impl<Sys, const N: usize, const M: usize, const D: usize> OpenLoop<Sys, N, M, D> {
+    /// The replay of `reference`.
+    pub fn new(reference: Reference<Sys, N, M>) -> Self {
+        Self { reference }
+    }
+}
+
+impl<Sys, const N: usize, const M: usize, const D: usize> Controller<N, M>
+    for OpenLoop<Sys, N, M, D>
+where
+    Sys: TrackedSystem<N, M, D>,
+{
+    type Controls = Sys::Controls;
+    fn control(
+        &mut self,
+        t: f64,
+        _measured: &SVector<f64, N>,
+    ) -> Result<Sys::Controls, ControlError> {
+        let (_, u) = self.reference.at(t)?;
+        Ok(Sys::Controls::from_vector(&u))
+    }
 }

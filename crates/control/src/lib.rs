@@ -13,7 +13,8 @@
 //! - [`linearise`](mod@linearise): `A(t)`, `B(t)` of the error dynamics;
 //! - [`lqr`]: the time-varying LQR tracker (backward Riccati, Gramian check);
 //! - [`geometric`]: Kanayama's tracker written intrinsically (knife edge, disk);
-//! - [`closed_loop`]: the step API [`Controller`] and the sample-and-hold simulator.
+//! - [`closed_loop`]: the step API [`Controller`], the sample-and-hold simulator with
+//!   seeded [`Disturbance`]s, and the [`OpenLoop`] baseline.
 
 pub mod chart;
 pub mod closed_loop;
@@ -24,7 +25,9 @@ pub mod lqr;
 pub mod model;
 pub mod reference;
 
-pub use closed_loop::{ClosedLoopOptions, ClosedLoopRun, Controller, simulate_closed_loop};
+pub use closed_loop::{
+    ClosedLoopOptions, ClosedLoopRun, Controller, Disturbance, OpenLoop, simulate_closed_loop,
+};
 pub use error::ControlError;
 pub use geometric::{GeometricTracker, KanayamaGains};
 pub use linearise::{Linearisation, linearise};
