@@ -10,7 +10,9 @@
 
 use crate::audit::System;
 use crate::error::ApiError;
+use chaplygin_lie::SymbolicSystem;
 use chaplygin_lie::analysis::{Analysis, RankReport};
+use chaplygin_lie::basis::lyndon_count;
 use chaplygin_lie::builtin::sample_seed;
 use chaplygin_lie::field::format_field_normal;
 use chaplygin_lie::rank::RankOptions;
@@ -133,6 +135,38 @@ pub struct Options {
     /// [default: 1e-8].
     #[cfg_attr(feature = "clap", arg(long, value_name = "TOL", allow_hyphen_values = true, value_parser = parse_tolerance))]
     pub tolerance: Option<f64>,
+    /// The most brackets a depth may give (Witt's formula, counted before anything is
+    /// built) [default: 100000].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))
+    )]
+    pub max_brackets: Option<u64>,
+}
+
+/// The default of [`Options::max_brackets`]: about 100 MB and a few seconds of symbolic
+/// brackets (measured in docs/brackets.md).
+pub const DEFAULT_MAX_BRACKETS: u64 = 100_000;
+
+/// Refuses a depth whose Lyndon basis has more than `options.max_brackets` brackets.
+fn check_size(system: &SymbolicSystem, depth: usize, options: &Options) -> Result<(), ApiError> {
+    let letters = system.letters().len();
+    let count = lyndon_count(letters, depth.saturating_add(1));
+    let limit = options.max_brackets.unwrap_or(DEFAULT_MAX_BRACKETS);
+    if count <= limit as f64 {
+        return Ok(());
+    }
+    let shown = if count.is_finite() {
+        format!("{count:.0}")
+    } else {
+        "more than 1e308".to_owned()
+    };
+    Err(ApiError::option(
+        "--depth",
+        format!(
+            "{depth} gives {shown} brackets of {letters} fields (Witt's formula), more than the limit {limit}; give a smaller --depth, or raise --max-brackets"
+        ),
+    ))
 }
 
 /// The point `at` asks for: the spec's equilibrium (else the first seeded sample of
@@ -302,6 +336,7 @@ pub fn brackets(spec: &Spec, options: &Options) -> Result<BracketsReport, ApiErr
     let loaded = &spec.loaded;
     let depth = options.depth.unwrap_or(loaded.built.depth);
     let system = &loaded.built.symbolic;
+    check_size(system, depth, options)?;
     let analysis = Analysis::lyndon(system, depth)
         .map_err(|e| ApiError::invalid(&spec.source, e.to_string()))?;
     let at = match &options.at {
@@ -383,6 +418,7 @@ pub fn stlc(spec: &Spec, options: &Options) -> Result<StlcReport, ApiError> {
     let loaded = &spec.loaded;
     let depth = options.depth.unwrap_or(loaded.built.depth);
     let system = &loaded.built.symbolic;
+    check_size(system, depth, options)?;
     let q0 = point(loaded, options.at.as_ref())?.ok_or_else(|| {
         ApiError::invalid(
             &spec.source,

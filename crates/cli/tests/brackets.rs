@@ -267,3 +267,36 @@ fn help() {
     let top = ok(&["--help"], "");
     assert!(top.contains("chaplygin brackets") && top.contains("chaplygin stlc"));
 }
+
+/// A depth whose basis is too large is refused before anything is built, naming the
+/// count; `--max-brackets` raises the limit, and 0 is not a limit.
+#[test]
+fn a_depth_beyond_the_bracket_limit_is_refused_up_front() {
+    let spec = r#"{"system": "knife_edge", "surface": {"type": "plane"}}"#;
+    let run = chaplygin(&["brackets", "-", "--depth", "100000"], spec);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert_eq!(run.stderr.lines().count(), 1, "{}", run.stderr);
+    assert!(run.stderr.contains("--depth"), "{}", run.stderr);
+    assert!(
+        run.stderr.contains("more than 1e308 brackets"),
+        "{}",
+        run.stderr
+    );
+    assert!(run.stderr.contains("--max-brackets"), "{}", run.stderr);
+    // Two fields, words up to length 12: 747 brackets; a limit of 300 refuses them.
+    let run = chaplygin(
+        &["brackets", "-", "--depth", "11", "--max-brackets", "300"],
+        spec,
+    );
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("11 gives 747 brackets"),
+        "{}",
+        run.stderr
+    );
+    let run = chaplygin(&["stlc", "-", "--depth", "100000"], spec);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    let run = chaplygin(&["brackets", "-", "--max-brackets", "0"], spec);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(run.stderr.contains("--max-brackets"), "{}", run.stderr);
+}

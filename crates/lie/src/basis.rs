@@ -93,6 +93,58 @@ pub fn lyndon_words(k: usize, max_len: usize) -> Vec<Vec<usize>> {
     out
 }
 
+/// How many Lyndon words of length `1..=max_len` there are over `k` letters: the size of
+/// [`lyndon_words`] and of the basis [`lyndon_basis`] builds, by Witt's formula
+/// `L(k, n) = (1/n) sum_{d | n} mu(d) k^(n/d)`, in floating point (exact below `2^53`,
+/// `inf` where it overflows), so that a caller can refuse a depth before building it.
+///
+/// ```
+/// use chaplygin_lie::basis::{lyndon_count, lyndon_words};
+/// assert_eq!(lyndon_count(2, 5), 14.0); // 2 + 1 + 2 + 3 + 6
+/// assert_eq!(lyndon_count(3, 4) as usize, lyndon_words(3, 4).len());
+/// assert!(lyndon_count(2, 100_001).is_infinite());
+/// ```
+pub fn lyndon_count(k: usize, max_len: usize) -> f64 {
+    match (k, max_len) {
+        (0, _) | (_, 0) => return 0.0,
+        // One letter: the single word `a`.
+        (1, _) => return 1.0,
+        _ => {}
+    }
+    let k = k as f64;
+    let mut total = 0.0;
+    for n in 1..=max_len {
+        let sum: f64 = (1..=n)
+            .filter(|d| n % d == 0)
+            .map(|d| mobius(d) * k.powf((n / d) as f64))
+            .sum();
+        total += sum / n as f64;
+        // k^n overflows near n = 1024 (k >= 2): no need to go on.
+        if !total.is_finite() {
+            return f64::INFINITY;
+        }
+    }
+    total
+}
+
+/// The Moebius function `mu(n)`: 0 if a square divides `n`, else `(-1)^(number of prime
+/// factors)`.
+fn mobius(mut n: usize) -> f64 {
+    let mut sign = 1.0;
+    let mut p = 2;
+    while p * p <= n {
+        if n % p == 0 {
+            n /= p;
+            if n % p == 0 {
+                return 0.0;
+            }
+            sign = -sign;
+        }
+        p += 1;
+    }
+    if n > 1 { -sign } else { sign }
+}
+
 fn is_lyndon(w: &[usize]) -> bool {
     !w.is_empty() && (1..w.len()).all(|i| w.get(i..).is_some_and(|suffix| w < suffix))
 }
@@ -244,6 +296,32 @@ fn parse_bracket(
             name,
             known: names.join(", "),
         }),
+    }
+}
+
+#[cfg(test)]
+mod count_tests {
+    use super::*;
+
+    /// Witt's formula counts exactly the words Duval's algorithm lists.
+    #[test]
+    fn witt_counts_the_words() {
+        let mut checked = 0;
+        for k in 0..=4 {
+            for max_len in 0..=8 {
+                assert_eq!(
+                    lyndon_count(k, max_len),
+                    lyndon_words(k, max_len).len() as f64,
+                    "k = {k}, max_len = {max_len}"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 45);
+        assert_eq!(mobius(1), 1.0);
+        assert_eq!(mobius(6), 1.0);
+        assert_eq!(mobius(12), 0.0);
+        assert_eq!(mobius(30), -1.0);
     }
 }
 
