@@ -49,8 +49,8 @@ pub(crate) struct Args {
     /// [default: 1e-8].
     #[arg(long, value_name = "TOL", allow_hyphen_values = true, value_parser = chaplygin_api::brackets::parse_tolerance)]
     tolerance: Option<f64>,
-    /// Keep the sorted margins in the JSON report (a shard's report always keeps them,
-    /// for the exact merge).
+    /// Keep every margin, sorted, in the JSON report (memory and report then grow with
+    /// the samples; the percentiles and `audit-merge` need only the margin sketch).
     #[arg(long)]
     keep_margins: bool,
 }

@@ -7,8 +7,9 @@ use std::path::PathBuf;
 
 /// Merge the JSON reports of audit shards exactly.
 ///
-/// The reports of `controllability-audit --shard I/N --json OUT` carry their sorted
-/// margins, so the merge is exact. Rows are matched by system, surface, every parameter
+/// The reports of `controllability-audit --shard I/N --json OUT` carry a sketch of their
+/// margins (exact count, minimum and maximum; quantiles within 0.5%), which merges
+/// exactly: the merged report equals the unsharded one. Rows are matched by system, surface, every parameter
 /// and spec file; overlapping or missing shards, and shards that disagree on the sweep,
 /// are an error; a report that already covers every sample is taken as it is. Markdown
 /// table on stdout, then the merged JSON report (on stdout, or in OUT with --json).

@@ -29,9 +29,10 @@
 
 use crate::error::ApiError;
 use chaplygin_geometry::SurfaceSpec;
-use chaplygin_lie::audit::{self as engine, Sweep, Worst, quantile, shard_range};
+use chaplygin_lie::audit::{self as engine, Sweep, Worst, shard_range};
 use chaplygin_lie::builtin::{BuiltinRequest, build, default_requests};
 use chaplygin_lie::rank::RankOptions;
+use chaplygin_lie::sketch::{QuantileSketch, RELATIVE_ERROR};
 use chaplygin_lie::spec::{Loaded, load_value};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -445,8 +446,8 @@ pub struct AuditOptions {
     /// Relative rank tolerance in `(0, 1)`: a singular value counts when above it times
     /// the largest.
     pub tolerance: f64,
-    /// Keep the sorted margins in every row (a shard's rows always keep them, for the
-    /// exact merge).
+    /// Keep every margin, sorted, in every row (the report then grows with the samples;
+    /// the quantiles and the merge need only the sketch).
     pub keep_margins: bool,
 }
 
@@ -513,6 +514,7 @@ impl AuditOptions {
                 tolerance: self.tolerance,
                 ..RankOptions::default()
             },
+            keep_margins: self.keep_margins,
         }
     }
 }
@@ -636,12 +638,19 @@ pub struct AuditRow {
     pub full_rank_count: usize,
     /// `full_rank_count / samples` (0 for no samples).
     pub full_rank_fraction: f64,
-    /// Smallest margin `s_min / s_max` (`None`: no sample evaluated).
+    /// Smallest margin `s_min / s_max`, exact (`None`: no sample evaluated).
     pub margin_min: Option<f64>,
-    /// The 1% quantile of the margin (lower nearest rank).
+    /// The 1% quantile of the margin (lower nearest rank), within relative error
+    /// `margin_quantile_error` of the exact one.
     pub margin_p01: Option<f64>,
-    /// The median margin (lower nearest rank).
+    /// The median margin (lower nearest rank), within relative error
+    /// `margin_quantile_error`.
     pub margin_median: Option<f64>,
+    /// The relative error bound of the quantiles from the sketch
+    /// ([`chaplygin_lie::sketch::RELATIVE_ERROR`]).
+    pub margin_quantile_error: f64,
+    /// The sketch of every margin: constant size, merged exactly by [`merge`].
+    pub margin_sketch: QuantileSketch,
     /// Largest normal residual of the fields (0 for fields tangent to `Q`).
     pub normal_residual_max: f64,
     /// Samples where `dim T_q Q` from the constraints differs from `dimension`.
@@ -656,7 +665,7 @@ pub struct AuditRow {
     pub samples_per_second: f64,
     /// Seconds in the bracket + rank evaluation alone (summed over threads).
     pub eval_seconds: f64,
-    /// The sorted margins (shard rows, and with `keep_margins`).
+    /// Every margin, sorted (with `keep_margins`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margins: Option<Vec<f64>>,
 }
@@ -679,9 +688,9 @@ impl AuditRow {
             && self.spec == other.spec
     }
 
-    /// The row of `sweep` over the samples of all `margins`.
-    fn new(system: &System, options: &AuditOptions, sweep: Sweep, keep: bool) -> Self {
-        let margins = sweep.margins;
+    /// The row of `sweep`.
+    fn new(system: &System, options: &AuditOptions, sweep: Sweep) -> Self {
+        let sketch = sweep.sketch;
         let samples = sweep.samples;
         Self {
             system: system.system.clone(),
@@ -700,9 +709,11 @@ impl AuditRow {
             rank_max: sweep.rank_max,
             full_rank_count: sweep.full_rank_count,
             full_rank_fraction: fraction(sweep.full_rank_count, samples),
-            margin_min: margins.first().copied(),
-            margin_p01: quantile_of(&margins, 0.01),
-            margin_median: quantile_of(&margins, 0.5),
+            margin_min: sketch.min(),
+            margin_p01: sketch.quantile(0.01),
+            margin_median: sketch.quantile(0.5),
+            margin_quantile_error: RELATIVE_ERROR,
+            margin_sketch: sketch,
             normal_residual_max: sweep.normal_residual_max,
             tangent_dimension_mismatches: sweep.tangent_dimension_mismatches,
             worst: sweep.worst.map(WorstSample::from),
@@ -710,7 +721,7 @@ impl AuditRow {
             seconds: sweep.seconds,
             samples_per_second: samples as f64 / sweep.seconds.max(1e-12),
             eval_seconds: sweep.eval_seconds,
-            margins: keep.then_some(margins),
+            margins: sweep.margins,
         }
     }
 }
@@ -721,10 +732,6 @@ fn fraction(part: usize, whole: usize) -> f64 {
     } else {
         part as f64 / whole as f64
     }
-}
-
-fn quantile_of(sorted: &[f64], q: f64) -> Option<f64> {
-    (!sorted.is_empty()).then(|| quantile(sorted, q))
 }
 
 /// The audit's report: one row per system. `Display` writes the Markdown table.
@@ -756,9 +763,10 @@ fn sci(v: Option<f64>, digits: usize) -> String {
 
 impl fmt::Display for AuditReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let err = 100.0 * RELATIVE_ERROR;
         writeln!(
             f,
-            "| system | surface | parameters | dim | depth | samples | rank min..max | full rank | margin min | p01 | median | samples/s |"
+            "| system | surface | parameters | dim | depth | samples | rank min..max | full rank | margin min | p01 (±{err}%) | median (±{err}%) | samples/s |"
         )?;
         writeln!(f, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
         for r in &self.rows {
@@ -868,7 +876,6 @@ pub fn run_with_progress(
     }
     let engine_options = options.engine();
     let [lo, hi] = shard_range(options.samples, (options.shard.index, options.shard.count));
-    let keep = options.keep_margins || options.shard.count > 1;
     let count = request.systems.len();
     let mut rows = Vec::with_capacity(count);
     for (index, system) in request.systems.iter().enumerate() {
@@ -883,7 +890,7 @@ pub fn run_with_progress(
             progress(Progress::Samples { index, done });
         })
         .map_err(|e| ApiError::invalid(format!("systems[{index}]"), format!("{label}: {e}")))?;
-        let row = AuditRow::new(system, options, sweep, keep);
+        let row = AuditRow::new(system, options, sweep);
         progress(Progress::Finished { index, row: &row });
         rows.push(row);
     }
@@ -892,15 +899,16 @@ pub fn run_with_progress(
 
 /// Merges the reports of the shards of one audit (any number of reports, rows in any
 /// order) into the report of the unsharded run: the same rows, in order of first
-/// appearance, with the same numbers (timings are summed). Rows are matched by identity
+/// appearance, with the same numbers (timings are summed): the margin sketches are added,
+/// and the exact margins concatenated when every shard kept them. Rows are matched by identity
 /// (system, surface, parameters, spec file); a row alone that covers every sample is
 /// taken as it is.
 ///
 /// # Errors
 /// No reports; shards of one row that disagree on the sweep (dimension, depth, seed,
-/// tolerance, samples, brackets); shards that overlap or leave gaps (and, if that is
-/// because a row's parameters differ between reports, says so); several shards of a row
-/// without their margins. Each names the report and row (`reports[1].rows[0]`).
+/// tolerance, quantile error, samples, brackets); shards that overlap or leave gaps (and,
+/// if that is because a row's parameters differ between reports, says so). Each names
+/// the report and row (`reports[1].rows[0]`).
 pub fn merge(reports: &[AuditReport]) -> Result<AuditReport, ApiError> {
     if reports.is_empty() {
         return Err(ApiError::invalid(
@@ -958,6 +966,14 @@ pub fn merge(reports: &[AuditReport]) -> Result<AuditReport, ApiError> {
                     r.tolerance.total_cmp(&first.tolerance).is_ne(),
                     r.tolerance.to_string(),
                     first.tolerance.to_string(),
+                ),
+                (
+                    "margin_quantile_error",
+                    r.margin_quantile_error
+                        .total_cmp(&first.margin_quantile_error)
+                        .is_ne(),
+                    r.margin_quantile_error.to_string(),
+                    first.margin_quantile_error.to_string(),
                 ),
                 (
                     "total_samples",
@@ -1030,24 +1046,19 @@ pub fn merge(reports: &[AuditReport]) -> Result<AuditReport, ApiError> {
             rows.push((*only).clone());
             continue;
         }
-        let mut margins = Vec::new();
-        for &(i, j, r) in &sorted {
-            match &r.margins {
-                Some(m) => margins.extend_from_slice(m),
-                None => {
-                    return Err(ApiError::invalid(
-                        at(i, j),
-                        format!(
-                            "{}: the shard {}..{} has no margins (a shard run keeps them; run with --shard I/N)",
-                            r.label(),
-                            r.sample_range[0],
-                            r.sample_range[1]
-                        ),
-                    ));
-                }
-            }
+        let mut sketch = QuantileSketch::new();
+        for (_, _, r) in &sorted {
+            sketch.merge(&r.margin_sketch);
         }
-        margins.sort_by(f64::total_cmp);
+        let margins = sorted
+            .iter()
+            .map(|(_, _, r)| r.margins.clone())
+            .collect::<Option<Vec<Vec<f64>>>>()
+            .map(|parts| {
+                let mut m: Vec<f64> = parts.into_iter().flatten().collect();
+                m.sort_by(f64::total_cmp);
+                m
+            });
         let part = |f: fn(&AuditRow) -> usize| sorted.iter().map(|(_, _, r)| f(r)).sum::<usize>();
         let samples = part(|r| r.samples);
         let full = part(|r| r.full_rank_count);
@@ -1070,9 +1081,10 @@ pub fn merge(reports: &[AuditReport]) -> Result<AuditReport, ApiError> {
             rank_max: sorted.iter().map(|(_, _, r)| r.rank_max).max().unwrap_or(0),
             full_rank_count: full,
             full_rank_fraction: fraction(full, samples),
-            margin_min: margins.first().copied(),
-            margin_p01: quantile_of(&margins, 0.01),
-            margin_median: quantile_of(&margins, 0.5),
+            margin_min: sketch.min(),
+            margin_p01: sketch.quantile(0.01),
+            margin_median: sketch.quantile(0.5),
+            margin_sketch: sketch,
             normal_residual_max: sorted
                 .iter()
                 .map(|(_, _, r)| r.normal_residual_max)
@@ -1082,7 +1094,7 @@ pub fn merge(reports: &[AuditReport]) -> Result<AuditReport, ApiError> {
             seconds,
             samples_per_second: samples as f64 / seconds.max(1e-12),
             eval_seconds: sorted.iter().map(|(_, _, r)| r.eval_seconds).sum(),
-            margins: None,
+            margins,
             ..first.clone()
         });
     }

@@ -65,9 +65,21 @@ fn shards_of_every_builtin_row_merge_to_the_unsharded_run() {
     assert_eq!(merge(&[round_trip(&whole)]).expect("merges"), whole);
     let mut kept = options(600, (0, 1));
     kept.keep_margins = true;
-    let single = run(&AuditRequest::new(systems, kept)).expect("runs");
+    let single = run(&AuditRequest::new(systems.clone(), kept)).expect("runs");
     assert_eq!(
         without_timing(&merge(std::slice::from_ref(&single)).expect("merges")),
+        without_timing(&single)
+    );
+    // Shards that keep their margins merge to the margins of the whole run.
+    let kept_shards: Vec<AuditReport> = (0..3)
+        .map(|i| {
+            let mut o = options(600, (i, 3));
+            o.keep_margins = true;
+            run(&AuditRequest::new(systems.clone(), o)).expect("shard")
+        })
+        .collect();
+    assert_eq!(
+        without_timing(&merge(&kept_shards).expect("merges")),
         without_timing(&single)
     );
     // A missing shard is an error, not a silent partial report.
@@ -196,11 +208,10 @@ fn merge_refuses_rows_that_do_not_belong_together() {
         .to_string();
     assert!(err.starts_with("reports[1].rows[0].seed: "), "{err}");
     assert!(err.contains("3 where reports[0].rows[0] has 0"), "{err}");
-    // A shard without margins.
-    let mut bare = one(1.0, (1, 2), 0);
-    bare.rows[0].margins = None;
-    let err = merge(&[a.clone(), bare]).unwrap_err().to_string();
-    assert!(err.contains("has no margins"), "{err}");
+    // The margins themselves only when every shard kept them: the sketch is enough.
+    let merged = merge(&[a.clone(), one(1.0, (1, 2), 0)]).expect("merges");
+    assert_eq!(merged.rows[0].margins, None);
+    assert_eq!(merged.rows[0].margin_sketch.count(), 100);
     // Nothing to merge.
     let err = merge(&[]).unwrap_err().to_string();
     assert!(err.contains("no report"), "{err}");

@@ -49,6 +49,14 @@ pub enum AnalysisError {
         /// The tolerance.
         tolerance: f64,
     },
+    /// The rank kernel gave a margin that is not a finite number `>= 0` at a point.
+    #[error("rank at point {point}: margin {margin} is not a finite number >= 0")]
+    Margin {
+        /// Which point (as for [`AnalysisError::Rank`]).
+        point: usize,
+        /// The margin.
+        margin: f64,
+    },
     /// The rank computation failed at a point.
     #[error("rank at point {point}: {source}")]
     Rank {

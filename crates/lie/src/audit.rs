@@ -5,13 +5,16 @@
 //! Sample `i` of a sweep is drawn from a generator seeded by `(seed, system, surface, i)`
 //! alone, so a shard (the contiguous `I`-th of `N` slices of `0..samples`,
 //! [`shard_range`]) draws exactly the samples the unsharded run draws. A [`Sweep`] keeps
-//! its sorted margins, from which the quantiles of several shards together are
-//! recomputed exactly ([`quantile`]). The report built from sweeps, its merge and its
-//! table are `chaplygin_api`'s.
+//! its margins in a [`QuantileSketch`] (constant memory, exact count, minimum and maximum,
+//! quantiles within a stated relative error), which merges exactly: the sketch of several
+//! shards merged is the sketch of the unsharded run. The exact sorted margins are kept
+//! only on request ([`AuditOptions::keep_margins`]). The report built from sweeps, its
+//! merge and its table are `chaplygin_api`'s.
 
 use crate::analysis::{Analysis, AnalysisError};
 use crate::builtin::{Built, sample_seed};
 use crate::rank::{RankOptions, RankSummary, RankVerdict};
+use crate::sketch::QuantileSketch;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -30,6 +33,8 @@ pub struct AuditOptions {
     pub shard: (usize, usize),
     /// Rank tolerances.
     pub rank: RankOptions,
+    /// Keep every margin, sorted, beside the sketch (memory grows with the samples).
+    pub keep_margins: bool,
 }
 
 impl Default for AuditOptions {
@@ -40,6 +45,7 @@ impl Default for AuditOptions {
             seed: 0,
             shard: (0, 1),
             rank: RankOptions::default(),
+            keep_margins: false,
         }
     }
 }
@@ -205,24 +211,16 @@ pub struct Sweep {
     pub worst: Option<Worst>,
     /// The brackets evaluated.
     pub brackets: Vec<String>,
-    /// The margins `s_min / s_max` of the evaluated samples, sorted by `total_cmp`.
-    pub margins: Vec<f64>,
+    /// The margins `s_min / s_max` of the evaluated samples.
+    pub sketch: QuantileSketch,
+    /// Every margin, sorted (with [`AuditOptions::keep_margins`]).
+    pub margins: Option<Vec<f64>>,
     /// Wall-clock seconds (sampling + brackets + rank).
     pub seconds: f64,
     /// Seconds in the bracket + rank evaluation alone (summed over threads).
     pub eval_seconds: f64,
     /// Full, ambiguous and deficient samples, in `f64` and after the recheck.
     pub verdicts: VerdictCounts,
-}
-
-/// The `q`-quantile of `sorted` by the lower nearest rank (index `floor(q (n - 1))`),
-/// exact under merging; NaN for no values.
-pub fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let i = (q * (sorted.len() - 1) as f64).floor() as usize;
-    sorted.get(i).or(sorted.last()).copied().unwrap_or(f64::NAN)
 }
 
 fn label_hash(s: &str) -> u64 {
@@ -251,6 +249,7 @@ struct Partial {
     full: usize,
     normal_max: f64,
     mismatches: usize,
+    sketch: QuantileSketch,
     margins: Vec<f64>,
     worst: Option<Worst>,
     eval_seconds: f64,
@@ -267,6 +266,7 @@ impl Partial {
             full: 0,
             normal_max: 0.0,
             mismatches: 0,
+            sketch: QuantileSketch::new(),
             margins: Vec::new(),
             worst: None,
             eval_seconds: 0.0,
@@ -281,6 +281,7 @@ impl Partial {
         self.full += other.full;
         self.normal_max = self.normal_max.max(other.normal_max);
         self.mismatches += other.mismatches;
+        self.sketch.merge(&other.sketch);
         self.margins.extend(other.margins);
         self.eval_seconds += other.eval_seconds;
         self.worst = Worst::worse(self.worst, other.worst);
@@ -296,7 +297,7 @@ fn join_results(
     b: Result<Partial, AnalysisError>,
 ) -> Result<Partial, AnalysisError> {
     let point = |e: &AnalysisError| match e {
-        AnalysisError::Rank { point, .. } => *point,
+        AnalysisError::Rank { point, .. } | AnalysisError::Margin { point, .. } => *point,
         _ => 0,
     };
     match (a, b) {
@@ -391,7 +392,15 @@ pub fn audit(
                     part.mismatches += 1;
                 }
                 part.normal_max = part.normal_max.max(r.normal_residual);
-                part.margins.push(r.margin);
+                part.sketch
+                    .add(r.margin)
+                    .map_err(|_| AnalysisError::Margin {
+                        point: i,
+                        margin: r.margin,
+                    })?;
+                if options.keep_margins {
+                    part.margins.push(r.margin);
+                }
                 let better = match &part.worst {
                     None => true,
                     Some(w) => r.margin < w.margin,
@@ -410,8 +419,11 @@ pub fn audit(
             Ok(part)
         })
         .reduce(|| Ok(Partial::empty()), join_results)?;
-    let mut margins = partial.margins;
-    margins.sort_by(f64::total_cmp);
+    let margins = options.keep_margins.then(|| {
+        let mut m = partial.margins;
+        m.sort_by(f64::total_cmp);
+        m
+    });
     let evaluated = partial.evaluated;
     Ok(Sweep {
         dimension,
@@ -426,6 +438,7 @@ pub fn audit(
         tangent_dimension_mismatches: partial.mismatches,
         worst: partial.worst,
         brackets: analysis.active_labels(),
+        sketch: partial.sketch,
         margins,
         seconds: start.elapsed().as_secs_f64(),
         eval_seconds: partial.eval_seconds,

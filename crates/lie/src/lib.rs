@@ -15,6 +15,7 @@
 //! - [`rank`]: the rank in an orthonormal basis of `T_q Q`, singular values and margin.
 //! - [`analysis`]: the compiled bracket set of a system, Chow / accessibility rank at a
 //!   point and Sussmann's check ([`sussmann`]).
+//! - [`sketch`]: a mergeable quantile sketch with exact count, minimum and maximum.
 //! - [`builtin`] and [`audit`]: the built-in systems and surfaces, seeded sampling on `Q`
 //!   and the parallel rank sweep; the audit's requests, report and shard merge built on
 //!   it are `chaplygin_api::audit`'s.
@@ -32,6 +33,7 @@ pub mod growth;
 pub mod poly;
 pub mod rank;
 pub mod reference;
+pub mod sketch;
 pub mod spec;
 pub mod sussmann;
 pub mod tape;

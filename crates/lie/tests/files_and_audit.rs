@@ -175,9 +175,12 @@ fn shards_merged_equal_one_unsharded_run() {
         assert_eq!(sum(|s| s.samples), whole.samples);
         assert_eq!(sum(|s| s.failed_samples), whole.failed_samples);
         assert_eq!(sum(|s| s.full_rank_count), whole.full_rank_count);
-        let mut margins: Vec<f64> = shards.iter().flat_map(|s| s.margins.clone()).collect();
-        margins.sort_by(f64::total_cmp);
-        assert_eq!(margins, whole.margins);
+        let mut sketch = chaplygin_lie::sketch::QuantileSketch::new();
+        for s in &shards {
+            sketch.merge(&s.sketch);
+        }
+        assert_eq!(sketch, whole.sketch);
+        assert_eq!(whole.margins, None);
         let worst = shards
             .iter()
             .map(|s| s.worst.clone())
