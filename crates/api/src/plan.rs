@@ -18,7 +18,6 @@ use crate::state::{
     self, FrameJson, KnifeEdgeJson, KnifeEdgeStateJson, RollingDiskJson, RollingDiskStateJson,
     RollingSphereJson, RollingSphereStart,
 };
-use crate::surface;
 use chaplygin_geometry::{AnySurface, Surface, SurfaceVisitor};
 use chaplygin_planners::request::{
     self as planner, ControlValue, PlanResponse, SegmentControls, StateSpec,
@@ -359,17 +358,7 @@ impl Request {
     /// Parses and validates a request from a JSON value (everything but the check
     /// against `Q`, which [`run`] does).
     pub fn from_value(value: Value) -> Result<Self, ApiError> {
-        sim::check_object_and_system(&value)?;
-        from_value_at::<Fields>(value.clone(), "")?;
-        let system = sim::system_of(&value)?;
-        let surface = surface::from_json(
-            value
-                .get("surface")
-                .cloned()
-                .ok_or_else(|| ApiError::invalid("request", "missing field `surface`"))?,
-            "surface",
-        )?;
-        sim::check_radii(&value, system)?;
+        let (system, surface) = sim::head::<Fields>(&value)?;
         let (endpoints, step_duration, switch_times, raw_options) = match system {
             SystemKind::KnifeEdge => {
                 let b: Body<KnifeEdgeStateJson> = from_value_at(value, "")?;

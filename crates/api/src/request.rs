@@ -385,7 +385,7 @@ struct Fields {
 
 /// What every request is checked for first: a JSON object whose `"system"`, if given,
 /// is known (an unknown system is the first thing to report).
-pub(crate) fn check_object_and_system(value: &Value) -> Result<Option<SystemKind>, ApiError> {
+fn check_object_and_system(value: &Value) -> Result<Option<SystemKind>, ApiError> {
     if !value.is_object() {
         return Err(ApiError::invalid(
             "request",
@@ -400,7 +400,7 @@ pub(crate) fn check_object_and_system(value: &Value) -> Result<Option<SystemKind
 
 /// Checks that `disk_radius` and `ball_radius` are each given for their own system and
 /// for no other.
-pub(crate) fn check_radii(value: &Value, system: SystemKind) -> Result<(), ApiError> {
+fn check_radii(value: &Value, system: SystemKind) -> Result<(), ApiError> {
     for (name, owner) in [
         ("disk_radius", SystemKind::RollingDisk),
         ("ball_radius", SystemKind::RollingSphere),
@@ -437,9 +437,29 @@ pub(crate) fn radius(value: Option<Positive>, name: &str) -> Result<f64, ApiErro
 }
 
 /// The `"system"` of a request: it must be given.
-pub(crate) fn system_of(value: &Value) -> Result<SystemKind, ApiError> {
+fn system_of(value: &Value) -> Result<SystemKind, ApiError> {
     check_object_and_system(value)?
         .ok_or_else(|| ApiError::invalid("request", "missing field `system`"))
+}
+
+/// What a request of every command reads first: its top-level fields `F` (a misspelt or
+/// missing one is reported before any value), its `"system"`, its surface, and whether
+/// `disk_radius` / `ball_radius` belong to the system.
+pub(crate) fn head<F: DeserializeOwned>(
+    value: &Value,
+) -> Result<(SystemKind, AnySurface), ApiError> {
+    check_object_and_system(value)?;
+    from_value_at::<F>(value.clone(), "")?;
+    let system = system_of(value)?;
+    let surface = surface::from_json(
+        value
+            .get("surface")
+            .cloned()
+            .ok_or_else(|| ApiError::invalid("request", "missing field `surface`"))?,
+        "surface",
+    )?;
+    check_radii(value, system)?;
+    Ok((system, surface))
 }
 
 /// The `"segments"` of a request (or of a plan's response) for the controls `C`.
@@ -497,17 +517,7 @@ impl Request {
 
     /// Parses and validates a request from a JSON value.
     pub fn from_value(value: Value) -> Result<Self, ApiError> {
-        check_object_and_system(&value)?;
-        from_value_at::<Fields>(value.clone(), "")?;
-        let system = system_of(&value)?;
-        let surface = surface::from_json(
-            value
-                .get("surface")
-                .cloned()
-                .ok_or_else(|| ApiError::invalid("request", "missing field `surface`"))?,
-            "surface",
-        )?;
-        check_radii(&value, system)?;
+        let (system, surface) = head::<Fields>(&value)?;
         let (spec, sample_dt, raw_integrator) = match system {
             SystemKind::KnifeEdge => {
                 let b: Body<KnifeEdgeStateJson, KnifeEdgeControls> = from_value_at(value, "")?;
