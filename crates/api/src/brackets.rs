@@ -139,7 +139,7 @@ pub struct Options {
     /// built) [default: 100000].
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))
+        arg(long, value_name = "N", allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))
     )]
     pub max_brackets: Option<u64>,
 }
