@@ -12,11 +12,14 @@
 //!   rolling and steering accelerations (a system with drift);
 //! - [`RollingSphere`] (5.1)-(5.4): `(x, R)` and the transported frame, rolling without
 //!   slip or twist; [`RollingSphereAttitude`], the same ball on `M x SO(3)` without the
-//!   frame (`dim Q = 5`).
+//!   frame (`dim Q = 5`);
+//! - [`KnifeEdgeDynamic`] and [`RollingSphereDynamic`]: the knife edge and the ball with
+//!   dynamic extension ([`DynamicExtension`]), controls the accelerations.
 //!
 //! Where constant controls have a closed-form flow (plane and sphere), [`ExactFlow`]
 //! gives it. This crate knows nothing of integrators, brackets or planners.
 
+pub mod dynamic;
 pub mod error;
 mod kind;
 pub mod knife_edge;
@@ -25,6 +28,10 @@ pub mod rolling_disk;
 pub mod rolling_sphere;
 pub mod traits;
 
+pub use dynamic::{
+    DynamicExtension, KnifeEdgeDynamic, KnifeEdgeDynamicState, RollingSphereDynamic,
+    RollingSphereDynamicState,
+};
 pub use error::{Constraint, SystemError};
 pub use kind::SystemKind;
 pub use knife_edge::{KnifeEdge, KnifeEdgeSigma, KnifeEdgeState};
