@@ -15,7 +15,7 @@ use std::hint::black_box;
 
 fn setup(system: &str, surface: SurfaceSpec) -> (Analysis, Vec<f64>, usize) {
     let built = build(&BuiltinRequest {
-        system: system.into(),
+        system: system.parse().expect("a built-in system"),
         surface,
         disk_radius: None,
         ball_radius: None,

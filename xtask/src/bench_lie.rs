@@ -5,7 +5,9 @@
 
 use anyhow::Result;
 use chaplygin_lie::analysis::Analysis;
-use chaplygin_lie::builtin::{Built, BuiltinRequest, SurfaceSpec, build, sample_seed};
+use chaplygin_lie::builtin::{
+    Built, BuiltinRequest, BuiltinSystem, SurfaceSpec, build, sample_seed,
+};
 use chaplygin_lie::rank::{RankOptions, RankSummary};
 use chaplygin_lie::reference::{car_trailers, chained_10};
 use clap::ValueEnum;
@@ -61,9 +63,9 @@ impl System {
     }
 
     fn built(self) -> Result<Built> {
-        let builtin = |system: &str, surface| {
+        let builtin = |system: BuiltinSystem, surface| {
             build(&BuiltinRequest {
-                system: system.into(),
+                system,
                 surface,
                 disk_radius: None,
                 ball_radius: None,
@@ -76,11 +78,19 @@ impl System {
                     major_radius: 2.0,
                     minor_radius: 1.0,
                 };
-                return Ok(builtin("knife_edge", torus)?);
+                return Ok(builtin(BuiltinSystem::KNIFE_EDGE, torus)?);
             }
-            Self::RollingDisk => return Ok(builtin("rolling_disk", SurfaceSpec::sphere(1.0))?),
+            Self::RollingDisk => {
+                return Ok(builtin(
+                    BuiltinSystem::ROLLING_DISK,
+                    SurfaceSpec::sphere(1.0),
+                )?);
+            }
             Self::RollingSphere => {
-                return Ok(builtin("rolling_sphere", SurfaceSpec::sphere(1.0))?);
+                return Ok(builtin(
+                    BuiltinSystem::ROLLING_SPHERE,
+                    SurfaceSpec::sphere(1.0),
+                )?);
             }
             Self::Car6Trailers => car_trailers(6),
             Self::Chained10 => chained_10(),

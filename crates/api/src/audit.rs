@@ -27,6 +27,7 @@
 //! # Ok::<(), chaplygin_api::ApiError>(())
 //! ```
 
+use crate::checked::{Positive, present};
 use crate::error::ApiError;
 use chaplygin_geometry::SurfaceSpec;
 use chaplygin_lie::audit::{self as engine, Sweep, Worst, shard_range};
@@ -34,6 +35,7 @@ use chaplygin_lie::builtin::{BuiltinRequest, build, default_requests};
 use chaplygin_lie::rank::RankOptions;
 use chaplygin_lie::sketch::{QuantileSketch, RELATIVE_ERROR};
 use chaplygin_lie::spec::{Loaded, load_value};
+use chaplygin_systems::SystemKind;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -44,7 +46,13 @@ use std::str::FromStr;
 /// `value` as `T` through the contract's one reader ([`crate::checked::from_value_at`]);
 /// an error names `source`, then the field inside the value (`surface.radius: ..`).
 fn typed<T: DeserializeOwned>(value: Value, source: &str) -> Result<T, ApiError> {
-    crate::checked::from_value_at(value, "").map_err(|e| match e {
+    crate::checked::from_value_at(value, "").map_err(|e| within(e, source))
+}
+
+/// An error about a field of the value read from `source`, named `source` then the
+/// field inside the value.
+fn within(e: ApiError, source: &str) -> ApiError {
+    match e {
         ApiError::Invalid { field, message } if field == "request" => {
             ApiError::invalid(source, message)
         }
@@ -52,7 +60,7 @@ fn typed<T: DeserializeOwned>(value: Value, source: &str) -> Result<T, ApiError>
             ApiError::invalid(source, format!("{field}: {message}"))
         }
         other => other,
-    })
+    }
 }
 
 /// `text` as JSON; a syntax error names `source`.
@@ -61,58 +69,47 @@ fn json_value(text: &str, source: &str) -> Result<Value, ApiError> {
         .map_err(|e| ApiError::invalid(source, format!("invalid JSON: {e}")))
 }
 
-/// The built-in systems.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-#[non_exhaustive]
-pub enum BuiltinSystem {
-    /// The knife edge (dim 3).
-    KnifeEdge,
-    /// The knife edge with the turning rate as a state (dim 4, with drift).
-    KnifeEdgeSigma,
-    /// The rolling disk (dim 5, with drift).
-    RollingDisk,
-    /// The rolling sphere on `M x SO(3)` (dim 5).
-    RollingSphere,
-    /// The rolling sphere with the transported frame (dim 6).
-    RollingSphereFramed,
-}
-
-impl BuiltinSystem {
-    /// The name in requests and reports (`knife_edge`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::KnifeEdge => "knife_edge",
-            Self::KnifeEdgeSigma => "knife_edge_sigma",
-            Self::RollingDisk => "rolling_disk",
-            Self::RollingSphere => "rolling_sphere",
-            Self::RollingSphereFramed => "rolling_sphere_framed",
-        }
-    }
-}
+pub use chaplygin_lie::builtin::{BuiltinSystem, Formulation};
 
 /// A built-in system request:
 /// `{"system": "rolling_disk", "surface": {"type": "sphere", "radius": 2}, "disk_radius": 0.5}`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+///
+/// `"system"` is a [`BuiltinSystem`] name; `"surface"` is read by the api's one surface
+/// reader ([`crate::surface::spec_from_json`]: the defaults and errors of `simulate`
+/// and `plan`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[non_exhaustive]
 pub struct BuiltinSystemRequest {
     /// The system.
     pub system: BuiltinSystem,
     /// The surface (default: the plane `x3 = 0`).
-    #[serde(default = "SurfaceSpec::plane")]
     pub surface: SurfaceSpec,
     /// The disk radius `r`, rolling disk only (default
     /// [`chaplygin_lie::builtin::DEFAULT_DISK_RADIUS`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub disk_radius: Option<f64>,
     /// The ball radius `r_s`, rolling spheres only (default
     /// [`chaplygin_lie::builtin::DEFAULT_BALL_RADIUS`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub ball_radius: Option<f64>,
     /// Bracket depth (default: 1 knife edge, 3 disk and framed sphere, 2 sphere).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub depth: Option<usize>,
+}
+
+/// A built-in system request as written; the surface is read by the surface reader.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BuiltinSystemJson {
+    system: BuiltinSystem,
+    #[serde(default, deserialize_with = "present")]
+    surface: Option<Value>,
+    #[serde(default, deserialize_with = "present")]
+    disk_radius: Option<Positive>,
+    #[serde(default, deserialize_with = "present")]
+    ball_radius: Option<Positive>,
+    #[serde(default, deserialize_with = "present")]
+    depth: Option<usize>,
 }
 
 impl BuiltinSystemRequest {
@@ -127,17 +124,46 @@ impl BuiltinSystemRequest {
         }
     }
 
+    /// Reads a built-in system request; errors name `source` and the field inside it
+    /// (`systems[1]: surface.radius: -1 must be ...`).
+    ///
+    /// # Errors
+    /// An unknown system or field, a value of the wrong type, a surface the surface
+    /// reader refuses, a radius that is not a finite number > 0.
+    pub fn from_value(value: Value, source: &str) -> Result<Self, ApiError> {
+        let raw: BuiltinSystemJson = typed(value, source)?;
+        let surface = match raw.surface {
+            None => SurfaceSpec::plane(),
+            Some(v) => {
+                crate::surface::spec_from_json(v, "surface")
+                    .map_err(|e| within(e, source))?
+                    .0
+            }
+        };
+        Ok(Self {
+            system: raw.system,
+            surface,
+            disk_radius: raw.disk_radius.map(Positive::get),
+            ball_radius: raw.ball_radius.map(Positive::get),
+            depth: raw.depth,
+        })
+    }
+
     /// The request the lie crate builds from, after the checks a JSON value cannot
     /// express: a radius is finite and positive, and given only to the system it belongs
     /// to.
     fn checked(&self, source: &str) -> Result<BuiltinRequest, ApiError> {
         let name = self.system.name();
-        let radius = |field: &str, value: Option<f64>, owners: &[BuiltinSystem]| {
+        let radius = |field: &str, value: Option<f64>, owner: SystemKind| {
             let Some(v) = value else {
                 return Ok(());
             };
-            if !owners.contains(&self.system) {
-                let owners: Vec<&str> = owners.iter().map(|s| s.name()).collect();
+            if self.system.kind != owner {
+                let owners: Vec<&str> = BuiltinSystem::all()
+                    .into_iter()
+                    .filter(|s| s.kind == owner)
+                    .map(BuiltinSystem::name)
+                    .collect();
                 return Err(ApiError::invalid(
                     source,
                     format!(
@@ -155,21 +181,10 @@ impl BuiltinSystemRequest {
                 ))
             }
         };
-        radius(
-            "disk_radius",
-            self.disk_radius,
-            &[BuiltinSystem::RollingDisk],
-        )?;
-        radius(
-            "ball_radius",
-            self.ball_radius,
-            &[
-                BuiltinSystem::RollingSphere,
-                BuiltinSystem::RollingSphereFramed,
-            ],
-        )?;
+        radius("disk_radius", self.disk_radius, SystemKind::RollingDisk)?;
+        radius("ball_radius", self.ball_radius, SystemKind::RollingSphere)?;
         Ok(BuiltinRequest {
-            system: name.to_owned(),
+            system: self.system,
             surface: self.surface.clone(),
             disk_radius: self.disk_radius,
             ball_radius: self.ball_radius,
@@ -262,8 +277,7 @@ impl System {
     /// Any malformed or out-of-range field.
     pub fn from_value(value: Value, source: &str, spec: Option<String>) -> Result<Self, ApiError> {
         if value.get("system").is_some() {
-            let request: BuiltinSystemRequest = typed(value, source)?;
-            let request = request.checked(source)?;
+            let request = BuiltinSystemRequest::from_value(value, source)?.checked(source)?;
             return Self::from_lie_request(&request, source, spec);
         }
         let loaded = load_value(value).map_err(|e| ApiError::invalid(source, e.to_string()))?;

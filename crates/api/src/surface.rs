@@ -167,7 +167,22 @@ pub fn has_closed_form(surface: &AnySurface) -> bool {
 }
 
 /// Reads and validates the surface object found at `field` (usually `"surface"`).
+///
+/// # Errors
+/// As [`spec_from_json`].
 pub fn from_json(value: Value, field: &str) -> Result<AnySurface, ApiError> {
+    spec_from_json(value, field).map(|(_, surface)| surface)
+}
+
+/// Reads and validates the surface object found at `field`: the spec as written, every
+/// missing field taken from [`defaults`] (an implicit surface keeps its checked
+/// `sample_box`), and the surface it builds.
+///
+/// # Errors
+/// [`ApiError::Invalid`] naming the field (`surface.radius`, `surface.phi`) and its
+/// value: not an object, an unknown type or field, a parameter out of range, a formula
+/// that is not a surface, a malformed `sample_box`.
+pub fn spec_from_json(value: Value, field: &str) -> Result<(SurfaceSpec, AnySurface), ApiError> {
     let at = |name: &str| format!("{field}.{name}");
     if !value.is_object() {
         return Err(ApiError::invalid(
@@ -194,7 +209,7 @@ pub fn from_json(value: Value, field: &str) -> Result<AnySurface, ApiError> {
     let number = |v: Option<Finite>, default: fn() -> f64| v.map_or_else(default, Finite::get);
     let vector = |v: Option<Vec3>, default: fn() -> [f64; 3]| v.map_or_else(default, |v| v.array());
     let mut sample_box = None;
-    let spec = match kind {
+    let mut spec = match kind {
         SurfaceType::Plane => {
             let s: PlaneJson = from_value_at(value, field)?;
             SurfaceSpec::Plane {
@@ -255,12 +270,12 @@ pub fn from_json(value: Value, field: &str) -> Result<AnySurface, ApiError> {
         }
         SurfaceSpecError::Phi(other) => ApiError::invalid(at("phi"), other.to_string()),
     })?;
-    // Kept as in the lie crate's system files, where it bounds the audit's samples;
-    // simulate and plan have no use for it beyond checking it.
-    if let Some(b) = sample_box {
-        from_value_at::<Box3>(b, &at("sample_box"))?;
+    // Read after the formula compiles; it bounds the audit's samples, and simulate and
+    // plan have no use for it beyond checking it.
+    if let (Some(b), SurfaceSpec::Implicit { sample_box, .. }) = (sample_box, &mut spec) {
+        *sample_box = Some(from_value_at::<Box3>(b, &at("sample_box"))?.0);
     }
-    Ok(surface)
+    Ok((spec, surface))
 }
 
 /// A constructor's error mapped onto the request field it came from.

@@ -235,7 +235,7 @@ fn bad_systems_name_the_field_and_the_value() {
     for (text, says) in [
         (
             r#"{"system": "unicycle"}"#,
-            "s.json: system: unknown variant `unicycle`, expected one of `knife_edge`",
+            "s.json: system: unknown system `unicycle` (known: knife_edge, knife_edge_sigma, rolling_disk, rolling_sphere, rolling_sphere_framed)",
         ),
         (
             r#"{"system": "knife_edge", "ball_radius": 2}"#,
@@ -243,7 +243,7 @@ fn bad_systems_name_the_field_and_the_value() {
         ),
         (
             r#"{"system": "rolling_disk", "disk_radius": -1}"#,
-            "s.json: disk_radius: expected a finite number > 0, got -1",
+            "s.json: disk_radius: -1 must be > 0",
         ),
         (
             r#"{"system": "rolling_disk", "radius": 1}"#,
@@ -251,7 +251,7 @@ fn bad_systems_name_the_field_and_the_value() {
         ),
         (
             r#"{"system": "rolling_disk", "surface": {"type": "sphere", "radius": "big"}}"#,
-            "s.json: surface: invalid type: string \"big\", expected f64",
+            "s.json: surface.radius: expected a finite number, got \"big\"",
         ),
         (
             r#"{"system": "rolling_disk", "surface": {"type": "torus", "major_radius": 1, "minor_radius": 2}}"#,

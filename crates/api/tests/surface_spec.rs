@@ -1,8 +1,8 @@
 //! One surface schema: the same JSON `"surface"` objects give the same `AnySurface`
-//! through the serde path of the built-in system request (`audit::BuiltinSystemRequest`,
-//! geometry's `SurfaceSpec`) and
-//! through the api's field-by-field `surface::from_json`; a missing field is the one
-//! default of `chaplygin_geometry::spec::defaults` on both; the labels.
+//! through the audit's built-in system request (`audit::BuiltinSystemRequest`, which
+//! keeps geometry's `SurfaceSpec`) and through `surface::from_json` that simulate and plan
+//! use; a missing field is the one default of `chaplygin_geometry::spec::defaults` on
+//! both; the errors are the same, with the audit's source in front; the labels.
 
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
 
@@ -17,9 +17,11 @@ use serde_json::{Value, json};
 
 /// The surface through the built-in system request.
 fn via_lie(surface: &Value) -> (SurfaceSpec, AnySurface) {
-    let request: BuiltinSystemRequest =
-        serde_json::from_value(json!({"system": "knife_edge", "surface": surface}))
-            .unwrap_or_else(|e| panic!("lie refuses {surface}: {e}"));
+    let request = BuiltinSystemRequest::from_value(
+        json!({"system": "knife_edge", "surface": surface}),
+        "spec",
+    )
+    .unwrap_or_else(|e| panic!("the audit refuses {surface}: {e}"));
     let built = request
         .surface
         .build()
@@ -242,9 +244,46 @@ fn a_null_radius_is_still_refused_on_both_paths() {
             err.contains(name) && err.contains("null"),
             "{surface}: {err}"
         );
-        let lie = serde_json::from_value::<BuiltinSystemRequest>(
+        let audit = BuiltinSystemRequest::from_value(
             json!({"system": "knife_edge", "surface": surface}),
-        );
-        assert!(lie.is_err(), "lie accepts {surface}");
+            "systems[0]",
+        )
+        .unwrap_err()
+        .to_string();
+        assert_eq!(audit, format!("systems[0]: {err}"), "{surface}");
+    }
+}
+
+/// A report's surface (geometry's `Serialize`) reads back, through the one reader, as the
+/// same spec.
+#[test]
+fn a_serialised_spec_reads_back_as_itself() {
+    for spec in [
+        SurfaceSpec::plane(),
+        SurfaceSpec::Plane {
+            point: [1.0, 2.0, 3.0],
+            normal: [0.0, 1.0, 1.0],
+        },
+        SurfaceSpec::Sphere {
+            radius: 2.5,
+            center: [1.0, 0.0, -1.0],
+        },
+        SurfaceSpec::Hyperboloid { waist: 0.5 },
+        SurfaceSpec::Torus {
+            major_radius: 3.0,
+            minor_radius: 0.5,
+        },
+        SurfaceSpec::Ellipsoid {
+            semi_axes: [1.0, 2.0, 3.0],
+        },
+        SurfaceSpec::Cylinder { radius: 0.25 },
+        SurfaceSpec::Implicit {
+            phi: "x3 - x1^2".into(),
+            sample_box: Some([[-1.0, 1.0], [-2.0, 2.0], [-0.5, 0.5]]),
+        },
+    ] {
+        let value = serde_json::to_value(&spec).unwrap();
+        let (back, _) = chaplygin_api::surface::spec_from_json(value, "surface").unwrap();
+        assert_eq!(back, spec);
     }
 }

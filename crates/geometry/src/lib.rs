@@ -9,7 +9,7 @@
 //!   (Eq. (3.2)); built-ins in [`surfaces`], a surface from a formula in [`formula`],
 //!   and [`AnySurface`] ([`any`]), the one enum of all of them.
 //! - [`SurfaceSpec`] ([`spec`]): a surface as a request writes it, with its one table of
-//!   defaults; `Serialize`/`Deserialize` with the `serde` feature.
+//!   defaults; `Serialize` with the `serde` feature.
 //! - [`so3`]: the hat map, exp/log and their Jacobians; [`s2`]: unit-sphere helpers.
 //! - [`project`]: Newton projection onto `M`; [`sample`]: seeded random points, tangent
 //!   vectors and rotations.

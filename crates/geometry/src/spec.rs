@@ -2,11 +2,11 @@
 //! of defaults ([`defaults`]), the surface it builds ([`SurfaceSpec::build`]), its report
 //! label and the box its points are sampled from.
 //!
-//! With the `serde` feature it (de)serialises as the JSON object
-//! `{"type": "torus", "major_radius": 2, "minor_radius": 1}` (tag `type`, lowercase,
-//! unknown fields refused, every missing optional field taken from [`defaults`]). A front
-//! end that reads the raw JSON itself, to name the field of a bad value, takes its missing
-//! fields from the same [`defaults`] and builds through [`SurfaceSpec::build`] too.
+//! It is read from JSON by one reader, `chaplygin_api::surface::spec_from_json`, which
+//! names the field of a bad value, takes every missing field from [`defaults`] and builds
+//! through [`SurfaceSpec::build`]. With the `serde` feature it serialises (for reports)
+//! as the JSON object `{"type": "torus", "major_radius": 2, "minor_radius": 1}` (tag
+//! `type`, lowercase), which that reader reads back as the same spec.
 //!
 //! ```
 //! use chaplygin_geometry::{AnySurface, SurfaceSpec};
@@ -67,53 +67,44 @@ pub mod defaults {
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(
     feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)
+    derive(serde::Serialize),
+    serde(tag = "type", rename_all = "lowercase")
 )]
 pub enum SurfaceSpec {
     /// The plane through `point` normal to `normal`.
     Plane {
         /// A point of the plane (default the origin).
-        #[cfg_attr(feature = "serde", serde(default = "defaults::plane_point"))]
         point: [f64; 3],
         /// The normal, any finite non-zero vector (default `e3`).
-        #[cfg_attr(feature = "serde", serde(default = "defaults::plane_normal"))]
         normal: [f64; 3],
     },
     /// The sphere of `radius` about `center`.
     Sphere {
         /// Radius (default 1).
-        #[cfg_attr(feature = "serde", serde(default = "defaults::sphere_radius"))]
         radius: f64,
         /// Centre (default the origin).
-        #[cfg_attr(feature = "serde", serde(default = "defaults::sphere_center"))]
         center: [f64; 3],
     },
     /// The one-sheet hyperboloid (3.17) with waist radius `waist`.
     Hyperboloid {
         /// Waist radius (default 1).
-        #[cfg_attr(feature = "serde", serde(default = "defaults::hyperboloid_waist"))]
         waist: f64,
     },
     /// The torus (3.23).
     Torus {
         /// Major radius `R` (default 2).
-        #[cfg_attr(feature = "serde", serde(default = "defaults::torus_major_radius"))]
         major_radius: f64,
         /// Minor radius `r` (default 1).
-        #[cfg_attr(feature = "serde", serde(default = "defaults::torus_minor_radius"))]
         minor_radius: f64,
     },
     /// The ellipsoid with semi-axes `(a, b, c)`.
     Ellipsoid {
         /// Semi-axes (default `(2, 1, 0.5)`).
-        #[cfg_attr(feature = "serde", serde(default = "defaults::ellipsoid_semi_axes"))]
         semi_axes: [f64; 3],
     },
     /// The cylinder about `e3`.
     Cylinder {
         /// Radius (default 1).
-        #[cfg_attr(feature = "serde", serde(default = "defaults::cylinder_radius"))]
         radius: f64,
     },
     /// `M = {phi(x) = 0}` from a formula in `x1, x2, x3`.
@@ -122,10 +113,7 @@ pub enum SurfaceSpec {
         phi: String,
         /// The box `[[lo, hi]; 3]` that sampled points are drawn from (then projected
         /// onto `M`); needed only where points are sampled.
-        #[cfg_attr(
-            feature = "serde",
-            serde(default, skip_serializing_if = "Option::is_none")
-        )]
+        #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
         sample_box: Option<[[f64; 2]; 3]>,
     },
 }

@@ -496,11 +496,16 @@ mod tests {
 
     #[test]
     fn batch_equals_single_point_and_the_reference_on_every_builtin() {
-        use crate::builtin::{BuiltinRequest, SurfaceSpec, build, default_requests, sample_seed};
+        use crate::builtin::{
+            BuiltinRequest, BuiltinSystem, SurfaceSpec, build, default_requests, sample_seed,
+        };
         let mut requests = default_requests();
-        for system in ["knife_edge_sigma", "rolling_sphere_framed"] {
+        for system in [
+            BuiltinSystem::KNIFE_EDGE_SIGMA,
+            BuiltinSystem::ROLLING_SPHERE_FRAMED,
+        ] {
             requests.push(BuiltinRequest {
-                system: system.into(),
+                system,
                 surface: SurfaceSpec::sphere(1.0),
                 disk_radius: None,
                 ball_radius: None,

@@ -18,16 +18,20 @@ use chaplygin_geometry::sample::{sample_rotation, sample_unit_vector};
 use chaplygin_geometry::{FormulaError, GeometryError, Surface, SurfaceSpecError, SurfaceVisitor};
 use chaplygin_systems::{
     ConfigurationManifold, KnifeEdge, KnifeEdgeSigma, RollingDisk, RollingSphere,
-    RollingSphereAttitude, SystemError,
+    RollingSphereAttitude, SystemError, SystemKind,
 };
 use nalgebra::{SVector, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
 use std::sync::Arc;
 use thiserror::Error;
 
 /// Errors building a built-in system.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum BuiltinError {
     /// An invalid surface parameter.
     #[error("surface: {0}")]
@@ -35,15 +39,14 @@ pub enum BuiltinError {
     /// An invalid system parameter.
     #[error("system: {0}")]
     System(#[from] SystemError),
-    /// An unknown system name.
-    #[error(
-        "unknown system `{0}` (known: knife_edge, knife_edge_sigma, rolling_disk, rolling_sphere, rolling_sphere_framed)"
-    )]
-    UnknownSystem(String),
     /// The implicit surface formula is not a surface (it does not parse, or is
     /// constant).
     #[error("surface.phi: {0}")]
     Phi(FormulaError),
+    /// A system without the formulation asked for (a [`BuiltinSystem`] built by hand
+    /// rather than from [`BuiltinSystem::all`]).
+    #[error("{0} has no formulation {1:?}")]
+    NoFormulation(SystemKind, Formulation),
     /// An implicit surface without the box its samples are drawn from.
     #[error(
         "surface.sample_box: missing; an implicit surface needs [[lo, hi], [lo, hi], [lo, hi]], the box sampled points are drawn from before projection onto M"
@@ -60,19 +63,145 @@ impl From<SurfaceSpecError> for BuiltinError {
     }
 }
 
+/// The state a built-in system is analysed in. The system itself is a
+/// [`SystemKind`] (the one name of each built-in system); a formulation says which of
+/// its equivalent descriptions the brackets are taken in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Formulation {
+    /// The state the system is integrated in (`simulate`'s state): the knife edge's
+    /// `(x, gamma)`, the rolling disk's `(x, gamma, omega_r, omega_s)`, the rolling
+    /// sphere's `(x, R, gamma, sigma)` (with the transported frame, `dim Q = 6`).
+    State,
+    /// The knife edge in its sigma form (3.4)-(3.5): the turning rate as a state
+    /// (`dim Q = 4`, with drift).
+    Sigma,
+    /// The rolling sphere on `M x SO(3)` without the frame (`dim Q = 5`,
+    /// [`RollingSphereAttitude`]).
+    Attitude,
+}
+
+impl Formulation {
+    /// Every formulation.
+    pub const ALL: [Self; 3] = [Self::State, Self::Sigma, Self::Attitude];
+}
+
+/// A built-in system as the audit, `brackets` and `stlc` name it: a [`SystemKind`] in
+/// one of its [`Formulation`]s. The names are those of [`SystemKind::as_str`] for the
+/// integrated state, except that `rolling_sphere` names the ball on `M x SO(3)` (the
+/// audit's ball since its first report) and `rolling_sphere_framed` the ball with its
+/// frame; `knife_edge_sigma` is the sigma form. A kind added to [`SystemKind`] is
+/// named by its own name in [`Formulation::State`] without any change here.
+///
+/// ```
+/// use chaplygin_lie::builtin::{BuiltinSystem, Formulation};
+/// use chaplygin_systems::SystemKind;
+/// let ball: BuiltinSystem = "rolling_sphere".parse().unwrap();
+/// assert_eq!((ball.kind, ball.formulation), (SystemKind::RollingSphere, Formulation::Attitude));
+/// assert_eq!(BuiltinSystem::KNIFE_EDGE_SIGMA.name(), "knife_edge_sigma");
+/// assert!("rolling_cube".parse::<BuiltinSystem>().is_err());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct BuiltinSystem {
+    /// The system.
+    pub kind: SystemKind,
+    /// The state it is analysed in.
+    pub formulation: Formulation,
+}
+
+impl BuiltinSystem {
+    /// `knife_edge`.
+    pub const KNIFE_EDGE: Self = Self::of(SystemKind::KnifeEdge, Formulation::State);
+    /// `knife_edge_sigma`.
+    pub const KNIFE_EDGE_SIGMA: Self = Self::of(SystemKind::KnifeEdge, Formulation::Sigma);
+    /// `rolling_disk`.
+    pub const ROLLING_DISK: Self = Self::of(SystemKind::RollingDisk, Formulation::State);
+    /// `rolling_sphere`: on `M x SO(3)`.
+    pub const ROLLING_SPHERE: Self = Self::of(SystemKind::RollingSphere, Formulation::Attitude);
+    /// `rolling_sphere_framed`: with the transported frame.
+    pub const ROLLING_SPHERE_FRAMED: Self = Self::of(SystemKind::RollingSphere, Formulation::State);
+
+    const fn of(kind: SystemKind, formulation: Formulation) -> Self {
+        Self { kind, formulation }
+    }
+
+    /// The name of `kind` in `formulation`, `None` where it has no such formulation.
+    fn name_of(kind: SystemKind, formulation: Formulation) -> Option<&'static str> {
+        use Formulation::{Attitude, Sigma, State};
+        match (kind, formulation) {
+            (SystemKind::RollingSphere, Attitude) => Some("rolling_sphere"),
+            (SystemKind::RollingSphere, State) => Some("rolling_sphere_framed"),
+            (SystemKind::KnifeEdge, Sigma) => Some("knife_edge_sigma"),
+            (kind, State) => Some(kind.as_str()),
+            _ => None,
+        }
+    }
+
+    /// Every built-in system, by name.
+    pub fn all() -> Vec<Self> {
+        let mut all: Vec<Self> = SystemKind::ALL
+            .iter()
+            .flat_map(|&kind| Formulation::ALL.map(|f| Self::of(kind, f)))
+            .filter(|s| Self::name_of(s.kind, s.formulation).is_some())
+            .collect();
+        all.sort_by_key(|s| s.name());
+        all
+    }
+
+    /// The name in requests and reports (`knife_edge_sigma`).
+    pub fn name(self) -> &'static str {
+        Self::name_of(self.kind, self.formulation).unwrap_or("unnamed")
+    }
+}
+
+impl fmt::Display for BuiltinSystem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for BuiltinSystem {
+    type Err = String;
+
+    /// A name of [`BuiltinSystem::all`]; an unknown one is refused with the list.
+    fn from_str(text: &str) -> Result<Self, String> {
+        let all = Self::all();
+        all.iter()
+            .find(|s| s.name() == text)
+            .copied()
+            .ok_or_else(|| {
+                let names: Vec<&str> = all.iter().map(|s| s.name()).collect();
+                format!("unknown system `{text}` (known: {})", names.join(", "))
+            })
+    }
+}
+
+impl TryFrom<String> for BuiltinSystem {
+    type Error = String;
+    fn try_from(text: String) -> Result<Self, String> {
+        text.parse()
+    }
+}
+
+impl From<BuiltinSystem> for String {
+    fn from(s: BuiltinSystem) -> Self {
+        s.name().to_owned()
+    }
+}
+
 /// The disk radius `r` of the rolling disk when a request gives none.
 pub const DEFAULT_DISK_RADIUS: f64 = 0.25;
 
 /// The ball radius `r_s` of the rolling sphere when a request gives none.
 pub const DEFAULT_BALL_RADIUS: f64 = 0.5;
 
-/// What to build: a built-in system by name on a surface, with its parameters. The JSON
-/// form of this request, with its checks, is `chaplygin_api`'s.
+/// What to build: a built-in system on a surface, with its parameters. The JSON form of
+/// this request, with its checks, is `chaplygin_api`'s.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BuiltinRequest {
-    /// `knife_edge`, `knife_edge_sigma`, `rolling_disk`, `rolling_sphere` (on
-    /// `M x SO(3)`, dim 5) or `rolling_sphere_framed` (with the transported frame, dim 6).
-    pub system: String,
+    /// The system.
+    pub system: BuiltinSystem,
     /// The surface.
     pub surface: SurfaceSpec,
     /// The disk radius `r` (rolling disk; default [`DEFAULT_DISK_RADIUS`]).
@@ -174,15 +303,14 @@ fn build_on<M: Surface + Clone + 'static>(
     label: String,
     bx: [[f64; 2]; 3],
 ) -> Result<Built, BuiltinError> {
-    let name = request.system.as_str();
+    let system = request.system;
+    let name = system.name();
     let disk_radius = request.disk_radius.unwrap_or(DEFAULT_DISK_RADIUS);
     let ball_radius = request.ball_radius.unwrap_or(DEFAULT_BALL_RADIUS);
-    let parameters = match name {
-        "rolling_disk" => vec![("disk_radius".to_string(), disk_radius)],
-        "rolling_sphere" | "rolling_sphere_framed" => {
-            vec![("ball_radius".to_string(), ball_radius)]
-        }
-        _ => Vec::new(),
+    let parameters = match system.kind {
+        SystemKind::RollingDisk => vec![("disk_radius".to_string(), disk_radius)],
+        SystemKind::RollingSphere => vec![("ball_radius".to_string(), ball_radius)],
+        SystemKind::KnifeEdge => Vec::new(),
     };
     let with = |symbolic: SymbolicSystem, depth: usize, sampler: Sampler| Built {
         system: name.to_string(),
@@ -193,23 +321,31 @@ fn build_on<M: Surface + Clone + 'static>(
         sampler,
     };
     let title = format!("{name} on {label}");
-    Ok(match name {
-        "knife_edge" | "knife_edge_sigma" => {
-            let draw = move |rng: &mut Xoshiro256PlusPlus| {
-                let (x, v) = (in_box(rng, &bx), sample_unit_vector(rng));
-                SVector::<f64, 6>::from_iterator(x.iter().chain(&v).copied())
-            };
-            if name == "knife_edge" {
-                let sys = KnifeEdge::new(surface);
-                let symbolic = SymbolicSystem::trace(&title, &sys);
-                with(symbolic, 1, Arc::new(move |s| projected(&sys, s, &draw)))
-            } else {
-                let sys = KnifeEdgeSigma::new(surface);
-                let symbolic = SymbolicSystem::trace(&title, &sys);
-                with(symbolic, 1, Arc::new(move |s| projected(&sys, s, &draw)))
-            }
+    let heading_draw = move |rng: &mut Xoshiro256PlusPlus| {
+        let (x, v) = (in_box(rng, &bx), sample_unit_vector(rng));
+        SVector::<f64, 6>::from_iterator(x.iter().chain(&v).copied())
+    };
+    use Formulation::{Attitude, Sigma, State};
+    Ok(match (system.kind, system.formulation) {
+        (SystemKind::KnifeEdge, State) => {
+            let sys = KnifeEdge::new(surface);
+            let symbolic = SymbolicSystem::trace(&title, &sys);
+            with(
+                symbolic,
+                1,
+                Arc::new(move |s| projected(&sys, s, &heading_draw)),
+            )
         }
-        "rolling_disk" => {
+        (SystemKind::KnifeEdge, Sigma) => {
+            let sys = KnifeEdgeSigma::new(surface);
+            let symbolic = SymbolicSystem::trace(&title, &sys);
+            with(
+                symbolic,
+                1,
+                Arc::new(move |s| projected(&sys, s, &heading_draw)),
+            )
+        }
+        (SystemKind::RollingDisk, State) => {
             let sys = RollingDisk::new(surface, disk_radius)?;
             let symbolic = SymbolicSystem::trace(&title, &sys);
             let draw = move |rng: &mut Xoshiro256PlusPlus| {
@@ -225,7 +361,7 @@ fn build_on<M: Surface + Clone + 'static>(
             };
             with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
         }
-        "rolling_sphere" => {
+        (SystemKind::RollingSphere, Attitude) => {
             let sys = RollingSphereAttitude::new(surface, ball_radius)?;
             let symbolic = SymbolicSystem::trace(&title, &sys);
             let draw = move |rng: &mut Xoshiro256PlusPlus| {
@@ -233,7 +369,7 @@ fn build_on<M: Surface + Clone + 'static>(
             };
             with(symbolic, 2, Arc::new(move |s| projected(&sys, s, &draw)))
         }
-        "rolling_sphere_framed" => {
+        (SystemKind::RollingSphere, State) => {
             let sys = RollingSphere::new(surface, ball_radius)?;
             let symbolic = SymbolicSystem::trace(&title, &sys);
             let draw = move |rng: &mut Xoshiro256PlusPlus| {
@@ -241,7 +377,12 @@ fn build_on<M: Surface + Clone + 'static>(
             };
             with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
         }
-        other => return Err(BuiltinError::UnknownSystem(other.to_string())),
+        // `BuiltinSystem`s are made only from `BuiltinSystem::all`, which names none of
+        // these.
+        (SystemKind::KnifeEdge | SystemKind::RollingDisk, Attitude)
+        | (SystemKind::RollingDisk | SystemKind::RollingSphere, Sigma) => {
+            return Err(BuiltinError::NoFormulation(system.kind, system.formulation));
+        }
     })
 }
 
@@ -293,10 +434,10 @@ pub fn default_requests() -> Vec<BuiltinRequest> {
         },
     ];
     let mut out = Vec::new();
-    for system in ["knife_edge", "rolling_disk"] {
+    for system in [BuiltinSystem::KNIFE_EDGE, BuiltinSystem::ROLLING_DISK] {
         for surface in &surfaces {
             out.push(BuiltinRequest {
-                system: system.into(),
+                system,
                 surface: surface.clone(),
                 disk_radius: None,
                 ball_radius: None,
@@ -310,7 +451,7 @@ pub fn default_requests() -> Vec<BuiltinRequest> {
         (SurfaceSpec::sphere(1.0), 1.0),
     ] {
         out.push(BuiltinRequest {
-            system: "rolling_sphere".into(),
+            system: BuiltinSystem::ROLLING_SPHERE,
             surface,
             disk_radius: None,
             ball_radius: Some(ball),

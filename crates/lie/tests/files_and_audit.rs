@@ -6,7 +6,7 @@
 
 use chaplygin_lie::analysis::Analysis;
 use chaplygin_lie::audit::{AuditOptions, Worst, audit};
-use chaplygin_lie::builtin::{BuiltinRequest, SurfaceSpec, build};
+use chaplygin_lie::builtin::{BuiltinRequest, BuiltinSystem, SurfaceSpec, build};
 use chaplygin_lie::rank::RankOptions;
 use chaplygin_lie::spec::{SpecError, load_str};
 use chaplygin_lie::sussmann::{Verdict, sussmann};
@@ -91,7 +91,7 @@ fn file_errors_name_the_field_and_position() {
 #[test]
 fn implicit_surface_matches_the_built_in_ellipsoid() {
     let implicit = build(&BuiltinRequest {
-        system: "knife_edge".into(),
+        system: BuiltinSystem::KNIFE_EDGE,
         surface: SurfaceSpec::Implicit {
             phi: "x1^2/4 + x2^2 + x3^2/0.25 - 1".into(),
             sample_box: Some([[-2.0, 2.0], [-1.0, 1.0], [-0.5, 0.5]]),
@@ -102,7 +102,7 @@ fn implicit_surface_matches_the_built_in_ellipsoid() {
     })
     .expect("builds");
     let built = build(&BuiltinRequest {
-        system: "knife_edge".into(),
+        system: BuiltinSystem::KNIFE_EDGE,
         surface: SurfaceSpec::Ellipsoid {
             semi_axes: [2.0, 1.0, 0.5],
         },
@@ -140,7 +140,7 @@ fn shards_merged_equal_one_unsharded_run() {
         ("rolling_disk", SurfaceSpec::sphere(1.0)),
     ] {
         let built = build(&BuiltinRequest {
-            system: system.into(),
+            system: system.parse().expect("a built-in system"),
             surface,
             disk_radius: None,
             ball_radius: None,

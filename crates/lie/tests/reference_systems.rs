@@ -59,9 +59,9 @@ fn a_dependent_bracket_set_on_a_constrained_q_stays_deficient() {
     // Equal radii: the ball's attitude is a function of the contact point, rank 2 of 5 at
     // every sample. f64 samples are on Q only to rounding, so no double-double recheck
     // (off Q the brackets are not dependent and would read as full).
-    use chaplygin_lie::builtin::{BuiltinRequest, SurfaceSpec, build};
+    use chaplygin_lie::builtin::{BuiltinRequest, BuiltinSystem, SurfaceSpec, build};
     let built = build(&BuiltinRequest {
-        system: "rolling_sphere".into(),
+        system: BuiltinSystem::ROLLING_SPHERE,
         surface: SurfaceSpec::sphere(1.0),
         disk_radius: None,
         ball_radius: Some(1.0),

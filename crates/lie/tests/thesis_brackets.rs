@@ -25,7 +25,7 @@ use rand::Rng;
 
 fn request(system: &str, surface: SurfaceSpec) -> BuiltinRequest {
     BuiltinRequest {
-        system: system.into(),
+        system: system.parse().expect("a built-in system"),
         surface,
         disk_radius: Some(0.5),
         ball_radius: Some(0.5),
