@@ -84,12 +84,11 @@ pub struct BuiltinSystemRequest {
     pub system: BuiltinSystem,
     /// The surface (default: the plane `x3 = 0`).
     pub surface: SurfaceSpec,
-    /// The disk radius `r`, rolling disk only (default
-    /// [`chaplygin_lie::builtin::DEFAULT_DISK_RADIUS`]).
+    /// The disk radius `r`: required for the rolling disk, refused for the others (as
+    /// in `simulate`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub disk_radius: Option<f64>,
-    /// The ball radius `r_s`, rolling spheres only (default
-    /// [`chaplygin_lie::builtin::DEFAULT_BALL_RADIUS`]).
+    /// The ball radius `r_s`: required for the rolling spheres, refused for the others.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ball_radius: Option<f64>,
     /// Bracket depth (default: 1 knife edge, 3 disk and framed sphere, 2 sphere).
@@ -156,7 +155,13 @@ impl BuiltinSystemRequest {
         let name = self.system.name();
         let radius = |field: &str, value: Option<f64>, owner: SystemKind| {
             let Some(v) = value else {
-                return Ok(());
+                return match self.system.kind == owner {
+                    true => Err(ApiError::invalid(
+                        source,
+                        format!("{field}: missing (required for {name})"),
+                    )),
+                    false => Ok(()),
+                };
             };
             if self.system.kind != owner {
                 let owners: Vec<&str> = BuiltinSystem::all()

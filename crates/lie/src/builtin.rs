@@ -439,7 +439,7 @@ pub fn default_requests() -> Vec<BuiltinRequest> {
             out.push(BuiltinRequest {
                 system,
                 surface: surface.clone(),
-                disk_radius: None,
+                disk_radius: (system == BuiltinSystem::ROLLING_DISK).then_some(DEFAULT_DISK_RADIUS),
                 ball_radius: None,
                 depth: None,
             });
