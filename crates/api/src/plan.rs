@@ -1,7 +1,7 @@
 //! `chaplygin plan`: read a planning request (the `simulate` system, surface and state
 //! formats plus a goal and a timing), check the start and the goal against `Q`, plan
-//! with [`chaplygin_planners::request::plan`] (which also verifies the plan by
-//! integration) and write the response JSON.
+//! with [`chaplygin_planners::any`] (which also verifies the plan by integration) and
+//! build the typed response.
 //!
 //! Every failure is a one-line [`ApiError`] naming the request field: the shape of the
 //! request is checked here (unknown fields, missing timing, a state of the wrong
@@ -19,19 +19,17 @@ use crate::state::{
     RollingSphereJson, RollingSphereStart,
 };
 use chaplygin_geometry::{AnySurface, Surface, SurfaceVisitor};
-use chaplygin_planners::request::{
-    self as planner, ControlValue, PlanResponse, SegmentControls, StateSpec,
-};
+use chaplygin_planners::any::{self, AnyPlan};
 use chaplygin_planners::{
-    GeneralOptions, GeodesicError, PlanError, PlanOptions, RulingFamily, Timing, VerifyMode,
+    BallControls, DiskControls, GeneralOptions, GeodesicError, KnifeEdgeControls, Plan, PlanError,
+    PlanOptions, RulingFamily, Timing, VerifyMode,
 };
 use chaplygin_systems::{
-    KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere, SystemError,
-    SystemKind, default_frame,
+    KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere, RollingSphereState,
+    SystemError, SystemKind, default_frame,
 };
 use nalgebra::{Matrix3, Vector3};
 use serde::de::{self, Deserializer, IgnoredAny};
-use serde::ser::{SerializeMap, Serializer};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -440,71 +438,45 @@ fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
     [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]])
 }
 
-/// The dissertation planners' surface (`None` for a surface from a formula).
-fn surface_kind(surface: &AnySurface) -> Option<AnySurface> {
-    (!matches!(surface, AnySurface::Formula(_))).then(|| surface.clone())
-}
-
 impl Request {
-    /// The planners' system, start and goal.
-    pub fn planner_parts(&self) -> (planner::SystemSpec, StateSpec, StateSpec) {
-        let knife = |s: &KnifeEdgeState| StateSpec::KnifeEdge {
-            x: arr(&s.x),
-            heading: arr(&s.heading),
-        };
-        let disk = |s: &RollingDiskState| StateSpec::RollingDisk {
-            x: arr(&s.x),
-            heading: arr(&s.heading),
-            roll_rate: s.roll_rate,
-            steer_rate: s.steer_rate,
-        };
-        let ball = |s: &RollingSphereStart| StateSpec::RollingSphere {
-            x: arr(&s.x),
-            attitude: rows(&s.attitude),
-            frame: s.frame.map(|(g, s)| (arr(&g), arr(&s))),
-        };
-        let (system, start, goal) = match &self.endpoints {
-            Endpoints::KnifeEdge { start, goal } => {
-                (planner::SystemSpec::KnifeEdge, knife(start), knife(goal))
+    /// The planners' system, start and goal: a ball state without a frame gets the
+    /// systems' `default_frame` of the surface normal at its `x`.
+    pub fn planner_endpoints(&self) -> any::Endpoints {
+        let ball = |s: &RollingSphereStart| {
+            let (gamma, sigma) = s
+                .frame
+                .unwrap_or_else(|| default_frame(&self.surface.normal(&s.x)));
+            RollingSphereState {
+                x: s.x,
+                attitude: s.attitude,
+                gamma,
+                sigma,
             }
+        };
+        match &self.endpoints {
+            Endpoints::KnifeEdge { start, goal } => any::Endpoints::KnifeEdge {
+                start: *start,
+                goal: *goal,
+            },
             Endpoints::RollingDisk {
                 disk_radius,
                 start,
                 goal,
-            } => (
-                planner::SystemSpec::RollingDisk {
-                    disk_radius: *disk_radius,
-                },
-                disk(start),
-                disk(goal),
-            ),
+            } => any::Endpoints::RollingDisk {
+                disk_radius: *disk_radius,
+                start: *start,
+                goal: *goal,
+            },
             Endpoints::RollingSphere {
                 ball_radius,
                 start,
                 goal,
-            } => (
-                planner::SystemSpec::RollingSphere {
-                    ball_radius: *ball_radius,
-                },
-                ball(start),
-                ball(goal),
-            ),
-        };
-        (system, start, goal)
-    }
-
-    /// The dissertation planners' request (`None` on a surface from a formula, which
-    /// only the geodesic planner takes).
-    pub fn to_planner(&self) -> Option<planner::PlanRequest> {
-        let (system, start, goal) = self.planner_parts();
-        Some(planner::PlanRequest {
-            system,
-            surface: surface_kind(&self.surface)?,
-            start,
-            goal,
-            timing: self.timing.clone(),
-            options: self.options,
-        })
+            } => any::Endpoints::RollingSphere {
+                ball_radius: *ball_radius,
+                start: ball(start),
+                goal: ball(goal),
+            },
+        }
     }
 
     /// The planner [`Request::planner`] selects here: an explicit choice, else the
@@ -531,27 +503,12 @@ fn plan_with(
     which: PlannerUsed,
     timing: &Timing,
     options: &PlanOptions,
-) -> Result<PlanResponse, PlanError> {
-    let (system, start, goal) = request.planner_parts();
+) -> Result<AnyPlan, PlanError> {
+    let endpoints = request.planner_endpoints();
     match which {
-        PlannerUsed::Dissertation => {
-            let surface = surface_kind(&request.surface).ok_or(PlanError::UnsupportedSurface {
-                planner: "dissertation",
-                surface: request.surface.name(),
-            })?;
-            planner::plan(&planner::PlanRequest {
-                system,
-                surface,
-                start,
-                goal,
-                timing: timing.clone(),
-                options: *options,
-            })
-        }
+        PlannerUsed::Dissertation => any::plan(&request.surface, &endpoints, timing, options),
         PlannerUsed::Geodesic => request.surface.visit(Geodesic {
-            system: &system,
-            start: &start,
-            goal: &goal,
+            endpoints: &endpoints,
             timing,
             options,
         }),
@@ -560,64 +517,22 @@ fn plan_with(
 
 /// The geodesic planner on the concrete surface of the request.
 struct Geodesic<'a> {
-    system: &'a planner::SystemSpec,
-    start: &'a StateSpec,
-    goal: &'a StateSpec,
+    endpoints: &'a any::Endpoints,
     timing: &'a Timing,
     options: &'a PlanOptions,
 }
 
 impl SurfaceVisitor for Geodesic<'_> {
-    type Output = Result<PlanResponse, PlanError>;
+    type Output = Result<AnyPlan, PlanError>;
     fn visit<M: Surface + Clone + 'static>(self, surface: &M) -> Self::Output {
-        planner::plan_on_surface(
+        any::plan_on_surface(
             surface,
-            self.system,
-            self.start,
-            self.goal,
+            self.endpoints,
             self.timing,
             self.options,
             &GeneralOptions::default(),
         )
     }
-}
-
-/// `int_0^T |w0 + u t| dt`: the rolling angle of a segment of constant acceleration.
-fn abs_integral(w0: f64, u: f64, duration: f64) -> f64 {
-    let w1 = w0 + u * duration;
-    if w0 * w1 >= 0.0 {
-        0.5 * (w0.abs() + w1.abs()) * duration
-    } else {
-        // The rate changes sign at t* = -w0 / u inside the segment: two triangles.
-        let t_star = -w0 / u;
-        0.5 * (w0.abs() * t_star + w1.abs() * (duration - t_star))
-    }
-}
-
-/// The length of the contact point's path: `sum |V| T` (knife edge), `r int |omega_r|`
-/// (disk, its roll rate linear in each segment), `r_s sum |w| T` (ball).
-pub fn path_length(plan: &PlanResponse, endpoints: &Endpoints) -> f64 {
-    // Each segment starts at the plan's start or at the waypoint before it.
-    let starts = std::iter::once(Some(&plan.start))
-        .chain(plan.waypoints.iter().map(Some))
-        .chain(std::iter::repeat(None));
-    let length = |(s, q): (&planner::ResponseSegment, Option<&StateSpec>)| match (s.controls, q) {
-        (SegmentControls::KnifeEdge { speed, .. }, _) => speed.abs() * s.duration,
-        (SegmentControls::RollingSphere { rate, .. }, _) => rate.abs() * s.duration,
-        (
-            SegmentControls::RollingDisk { roll_accel, .. },
-            Some(StateSpec::RollingDisk { roll_rate, .. }),
-        ) => abs_integral(*roll_rate, roll_accel, s.duration),
-        // The planners give every disk segment a disk state to start from; without one
-        // the length is unknown (and the response refused as non-finite).
-        (SegmentControls::RollingDisk { .. }, _) => f64::NAN,
-    };
-    let scale = match endpoints {
-        Endpoints::KnifeEdge { .. } => 1.0,
-        Endpoints::RollingDisk { disk_radius, .. } => *disk_radius,
-        Endpoints::RollingSphere { ball_radius, .. } => *ball_radius,
-    };
-    scale * plan.segments.iter().zip(starts).map(length).sum::<f64>()
 }
 
 /// The plan and, for the knife edge on the torus and the hyperboloid (where both the
@@ -626,7 +541,7 @@ pub fn path_length(plan: &PlanResponse, endpoints: &Endpoints) -> f64 {
 /// reported; a failure of the other planner is reported, not raised).
 fn plan_and_compare(
     request: &Request,
-) -> Result<(PlanResponse, PlannerUsed, Option<ComparedOut>), ApiError> {
+) -> Result<(AnyPlan, PlannerUsed, Option<ComparedOut>), ApiError> {
     let used = request.planner_used();
     if used == PlannerUsed::Dissertation
         && !has_dissertation_planner(request.endpoints.name(), &request.surface)
@@ -652,7 +567,7 @@ fn plan_and_compare(
         match plan_with(request, other, &Timing::StepDuration(1.0), &options) {
             Ok(p) => ComparedOut {
                 planner: other,
-                path_length: Some(path_length(&p, &request.endpoints)),
+                path_length: Some(p.path_length(&request.planner_endpoints())),
                 error: None,
             },
             Err(e) => ComparedOut {
@@ -789,7 +704,6 @@ pub fn plan_error(error: PlanError, request: &Request) -> ApiError {
         }
         PlanError::Verification(e) => ApiError::Integration(e),
         PlanError::Geodesic(e) => geodesic_error(e),
-        e @ PlanError::WrongSystemState { .. } => ApiError::invalid("system", e.to_string()),
         e @ PlanError::BallNotConverged { .. } => ApiError::invalid("goal", e.to_string()),
         // Variants the planners may add later: the message still names the numbers.
         other => ApiError::invalid("request", other.to_string()),
@@ -827,20 +741,53 @@ pub enum StateOut {
 }
 
 /// The controls of one segment, written with the names and in the order of `simulate`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControlsOut(pub SegmentControls);
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum ControlsOut {
+    /// `{"speed", "turn_rate"}`.
+    KnifeEdge {
+        /// `V`.
+        speed: f64,
+        /// `omega`.
+        turn_rate: f64,
+    },
+    /// `{"roll_accel", "steer_accel"}`.
+    RollingDisk {
+        /// `u1`.
+        roll_accel: f64,
+        /// `u2`.
+        steer_accel: f64,
+    },
+    /// `{"axis", "rate"}`: a unit tangent axis at the segment's start and the rate about it.
+    RollingSphere {
+        /// The axis.
+        axis: [f64; 3],
+        /// The rate.
+        rate: f64,
+    },
+}
 
-impl Serialize for ControlsOut {
-    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let named = self.0.named();
-        let mut map = serializer.serialize_map(Some(named.len()))?;
-        for (name, value) in &named {
-            match value {
-                ControlValue::Scalar(v) => map.serialize_entry(name, v)?,
-                ControlValue::Vector(v) => map.serialize_entry(name, v)?,
+impl ControlsOut {
+    /// Each number with its field name (`"axis"` as three), in the order written.
+    fn numbers(&self) -> Vec<(String, f64)> {
+        match *self {
+            Self::KnifeEdge { speed, turn_rate } => {
+                vec![("speed".into(), speed), ("turn_rate".into(), turn_rate)]
             }
+            Self::RollingDisk {
+                roll_accel,
+                steer_accel,
+            } => vec![
+                ("roll_accel".into(), roll_accel),
+                ("steer_accel".into(), steer_accel),
+            ],
+            Self::RollingSphere { axis, rate } => axis
+                .iter()
+                .enumerate()
+                .map(|(i, a)| (format!("axis[{i}]"), *a))
+                .chain([("rate".into(), rate)])
+                .collect(),
         }
-        map.end()
     }
 }
 
@@ -928,106 +875,133 @@ pub struct PlanOut {
     pub goal: StateOut,
 }
 
-/// Converts a planner state, with `normal` giving the surface normal for a ball state
-/// without a frame (the planner always gives one).
-fn state_out(s: &StateSpec, normal: &impl Fn(&Vector3<f64>) -> Vector3<f64>) -> StateOut {
-    match *s {
-        StateSpec::KnifeEdge { x, heading } => StateOut::KnifeEdge(KnifeEdgeJson { x, heading }),
-        StateSpec::RollingDisk {
-            x,
-            heading,
-            roll_rate,
-            steer_rate,
-        } => StateOut::RollingDisk(RollingDiskJson {
-            x,
-            heading,
-            roll_rate,
-            steer_rate,
-        }),
-        StateSpec::RollingSphere { x, attitude, frame } => {
-            let (gamma, sigma) = frame.unwrap_or_else(|| {
-                let (g, s) = default_frame(&normal(&Vector3::from(x)));
-                (arr(&g), arr(&s))
-            });
-            StateOut::RollingSphere(RollingSphereJson {
-                x,
-                attitude,
-                frame: FrameJson { gamma, sigma },
-            })
-        }
-    }
+fn knife_out(s: &KnifeEdgeState) -> StateOut {
+    StateOut::KnifeEdge(KnifeEdgeJson {
+        x: arr(&s.x),
+        heading: arr(&s.heading),
+    })
 }
 
-/// The `gamma` of a ball state's frame.
-fn frame_gamma(s: &StateOut) -> Option<[f64; 3]> {
-    match s {
-        StateOut::RollingSphere(b) => Some(b.frame.gamma),
-        _ => None,
-    }
+fn disk_out(s: &RollingDiskState) -> StateOut {
+    StateOut::RollingDisk(RollingDiskJson {
+        x: arr(&s.x),
+        heading: arr(&s.heading),
+        roll_rate: s.roll_rate,
+        steer_rate: s.steer_rate,
+    })
 }
 
-/// Builds the response. A null roll of the ball has no axis (`[0, 0, 0]`, rate 0),
-/// which `simulate` would refuse; it is given the frame's `gamma` at the segment's
-/// start (any unit tangent does: the rate is 0).
-/// `used` and `compared` say which planner made the plan and what the other one gave.
-pub fn response(
-    plan: &PlanResponse,
-    request: &Request,
-    used: PlannerUsed,
-    compared: Option<ComparedOut>,
-) -> Result<PlanOut, ApiError> {
-    let surface = &request.surface;
-    let normal = |x: &Vector3<f64>| surface.normal(x);
-    let start = state_out(&plan.start, &normal);
-    let waypoints: Vec<StateOut> = plan
-        .waypoints
-        .iter()
-        .map(|s| state_out(s, &normal))
-        .collect();
-    let segments = plan
-        .segments
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let at_start = if i == 0 {
-                Some(&start)
-            } else {
-                waypoints.get(i - 1)
-            };
-            let controls = match s.controls {
-                SegmentControls::RollingSphere { axis, rate } if axis == [0.0; 3] => {
-                    SegmentControls::RollingSphere {
-                        axis: at_start.and_then(frame_gamma).unwrap_or(axis),
-                        rate,
-                    }
-                }
-                other => other,
-            };
-            SegmentOut {
-                duration: s.duration,
-                controls: ControlsOut(controls),
-                label: s.label.clone(),
-            }
-        })
-        .collect();
-    let (Some(final_state), Some(error)) = (&plan.final_state, &plan.error) else {
+fn ball_out(s: &RollingSphereState) -> StateOut {
+    StateOut::RollingSphere(RollingSphereJson {
+        x: arr(&s.x),
+        attitude: rows(&s.attitude),
+        frame: FrameJson {
+            gamma: arr(&s.gamma),
+            sigma: arr(&s.sigma),
+        },
+    })
+}
+
+/// The response's segments, states and error of a typed plan; `controls` writes a
+/// segment's controls given the state it starts from.
+fn plan_out<S, C>(
+    plan: &Plan<S, C>,
+    state: fn(&S) -> StateOut,
+    controls: impl Fn(&C, &S) -> ControlsOut,
+) -> Result<(Vec<SegmentOut>, Vec<StateOut>, StateOut, ErrorOut), ApiError> {
+    let Some(verified) = &plan.verification else {
         return Err(ApiError::invalid(
             "request",
             "the plan was not verified (no final state): nothing to report",
         ));
     };
-    let info = &plan.info;
+    let starts = std::iter::once(&plan.start).chain(&plan.waypoints);
+    let segments = plan
+        .segments
+        .iter()
+        .zip(starts)
+        .map(|(s, at)| SegmentOut {
+            duration: s.duration,
+            controls: controls(&s.controls, at),
+            label: s.label.to_owned(),
+        })
+        .collect();
+    let e = verified.error;
+    let error = ErrorOut {
+        position: e.position,
+        heading: e.heading,
+        attitude: e.attitude,
+        rest: e.rest,
+    };
+    Ok((
+        segments,
+        plan.waypoints.iter().map(state).collect(),
+        state(&verified.final_state),
+        error,
+    ))
+}
+
+fn knife_controls(c: &KnifeEdgeControls, _: &KnifeEdgeState) -> ControlsOut {
+    ControlsOut::KnifeEdge {
+        speed: c.speed,
+        turn_rate: c.turn_rate,
+    }
+}
+
+fn disk_controls(c: &DiskControls, _: &RollingDiskState) -> ControlsOut {
+    ControlsOut::RollingDisk {
+        roll_accel: c.roll_accel,
+        steer_accel: c.steer_accel,
+    }
+}
+
+/// A null roll of the ball has no axis (`[0, 0, 0]`, rate 0), which `simulate` would
+/// refuse; it is given the frame's `gamma` at the segment's start (any unit tangent
+/// does: the rate is 0).
+fn ball_controls(c: &BallControls, at: &RollingSphereState) -> ControlsOut {
+    let axis = if c.axis == Vector3::zeros() {
+        at.gamma
+    } else {
+        c.axis
+    };
+    ControlsOut::RollingSphere {
+        axis: arr(&axis),
+        rate: c.rate,
+    }
+}
+
+/// Builds the response of a verified plan.
+/// `used` and `compared` say which planner made the plan and what the other one gave.
+pub fn response(
+    plan: &AnyPlan,
+    request: &Request,
+    used: PlannerUsed,
+    compared: Option<ComparedOut>,
+) -> Result<PlanOut, ApiError> {
+    let ((segments, waypoints, final_state, error), start, goal) = match plan {
+        AnyPlan::KnifeEdge(p) => (
+            plan_out(p, knife_out, knife_controls)?,
+            knife_out(&p.start),
+            knife_out(&p.goal),
+        ),
+        AnyPlan::RollingDisk(p) => (
+            plan_out(p, disk_out, disk_controls)?,
+            disk_out(&p.start),
+            disk_out(&p.goal),
+        ),
+        AnyPlan::RollingSphere(p) => (
+            plan_out(p, ball_out, ball_controls)?,
+            ball_out(&p.start),
+            ball_out(&p.goal),
+        ),
+    };
+    let info = plan.info();
     let out = PlanOut {
         segments,
         waypoints,
-        final_state: state_out(final_state, &normal),
-        error: ErrorOut {
-            position: error.position,
-            heading: error.heading,
-            attitude: error.attitude,
-            rest: error.rest,
-        },
-        flags: plan.flags.clone(),
+        final_state,
+        error,
+        flags: plan.flags().iter().map(ToString::to_string).collect(),
         info: InfoOut {
             slip_turns: info.slip_turns,
             twist_angle: info.twist_angle,
@@ -1036,11 +1010,11 @@ pub fn response(
                 RulingFamily::Second => 2,
             }),
             planner: used,
-            path_length: path_length(plan, &request.endpoints),
+            path_length: plan.path_length(&request.planner_endpoints()),
             compared,
         },
         start,
-        goal: state_out(&plan.goal, &normal),
+        goal,
     };
     finite(&out)?;
     Ok(out)
@@ -1098,13 +1072,10 @@ fn non_finite_path(out: &PlanOut) -> Option<String> {
     fn segment(i: usize, s: &SegmentOut) -> Option<String> {
         let field = |name: &str| format!("segments[{i}].{name}");
         number(s.duration, || field("duration")).or_else(|| {
-            s.controls.0.named().iter().find_map(|(name, value)| {
-                let path = || field(&format!("controls.{name}"));
-                match value {
-                    ControlValue::Scalar(v) => number(*v, path),
-                    ControlValue::Vector(v) => numbers(v, path),
-                }
-            })
+            s.controls
+                .numbers()
+                .into_iter()
+                .find_map(|(name, v)| number(v, || field(&format!("controls.{name}"))))
         })
     }
     fn error(e: &ErrorOut) -> Option<String> {
@@ -1301,16 +1272,16 @@ mod tests {
         });
         let segment = |controls| SegmentOut {
             duration: 1.0,
-            controls: ControlsOut(controls),
+            controls,
             label: "step".to_owned(),
         };
         PlanOut {
             segments: vec![
-                segment(SegmentControls::KnifeEdge {
+                segment(ControlsOut::KnifeEdge {
                     speed: 1.0,
                     turn_rate: 0.5,
                 }),
-                segment(SegmentControls::RollingSphere {
+                segment(ControlsOut::RollingSphere {
                     axis: [1.0, 0.0, 0.0],
                     rate: 2.0,
                 }),
@@ -1382,9 +1353,7 @@ mod tests {
             (
                 "segments[0].controls.turn_rate",
                 Box::new(|p| {
-                    if let SegmentControls::KnifeEdge { turn_rate, .. } =
-                        &mut p.segments[0].controls.0
-                    {
+                    if let ControlsOut::KnifeEdge { turn_rate, .. } = &mut p.segments[0].controls {
                         *turn_rate = f64::NAN;
                     }
                 }),
@@ -1392,9 +1361,7 @@ mod tests {
             (
                 "segments[1].controls.axis[2]",
                 Box::new(|p| {
-                    if let SegmentControls::RollingSphere { axis, .. } =
-                        &mut p.segments[1].controls.0
-                    {
+                    if let ControlsOut::RollingSphere { axis, .. } = &mut p.segments[1].controls {
                         *axis = [0.0, 1.0, f64::INFINITY];
                     }
                 }),
@@ -1402,9 +1369,7 @@ mod tests {
             (
                 "segments[1].controls.rate",
                 Box::new(|p| {
-                    if let SegmentControls::RollingSphere { rate, .. } =
-                        &mut p.segments[1].controls.0
-                    {
+                    if let ControlsOut::RollingSphere { rate, .. } = &mut p.segments[1].controls {
                         *rate = f64::NEG_INFINITY;
                     }
                 }),
@@ -1508,10 +1473,10 @@ mod tests {
 
     #[test]
     fn controls_keep_their_order() {
-        let c = ControlsOut(SegmentControls::KnifeEdge {
+        let c = ControlsOut::KnifeEdge {
             speed: 1.5,
             turn_rate: 0.0,
-        });
+        };
         assert_eq!(
             serde_json::to_string(&c).ok().as_deref(),
             Some(r#"{"speed":1.5,"turn_rate":0.0}"#)

@@ -77,17 +77,6 @@ pub enum PlanError {
         /// What it must be.
         requirement: &'static str,
     },
-    /// A start or goal state of another system than the one planned for, told apart by
-    /// the dimension of the ambient state (6 knife edge, 8 rolling disk, 18 rolling sphere).
-    #[error(
-        "wrong system state: a state of dimension {given} for a system whose states have dimension {expected}"
-    )]
-    WrongSystemState {
-        /// The dimension of the planned system's state.
-        expected: usize,
-        /// The dimension of the state given.
-        given: usize,
-    },
     /// A system parameter (radius) is invalid.
     #[error("invalid system: {0}")]
     System(#[from] SystemError),

@@ -13,12 +13,13 @@
 //! Entry points: [`plan_knife_edge`], [`plan_rolling_disk`], [`plan_rolling_sphere`]
 //! (each dispatching on an [`AnySurface`](chaplygin_geometry::AnySurface)); the
 //! per-surface planners live in
-//! [`knife_edge`], [`rolling_disk`], [`rolling_sphere`]. [`request::plan`] takes and
-//! returns plain structs mirroring the JSON of `chaplygin plan`. Beyond the thesis,
+//! [`knife_edge`], [`rolling_disk`], [`rolling_sphere`]. [`any`] plans any of the three
+//! systems through one entry point, typed states in and an [`AnyPlan`] out. Beyond the thesis,
 //! [`general`] plans all three systems on any surface (generic over `Surface`, e.g. one
 //! given by a formula) with the geodesic solver of [`geodesic`]. The derivation of every
 //! correction to the printed formulas is in `docs/planners.md`.
 
+pub mod any;
 pub mod common;
 pub mod error;
 pub mod general;
@@ -26,13 +27,13 @@ pub mod geodesic;
 pub mod knife_edge;
 pub(crate) mod lm;
 pub mod plan;
-pub mod request;
 pub mod rolling_disk;
 pub mod rolling_sphere;
 pub mod thesis;
 pub mod timing;
 pub mod verify;
 
+pub use any::{AnyPlan, Endpoints};
 pub use error::PlanError;
 pub use general::{BallSolve, GeneralOptions, SurfacePlan};
 pub use geodesic::{Geodesic, GeodesicError, GeodesicOptions, solve_geodesic};

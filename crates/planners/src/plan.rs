@@ -96,6 +96,21 @@ pub enum RulingFamily {
     Second,
 }
 
+impl RulingFamily {
+    /// `1` -> `First`, `2` -> `Second` (the JSON's `"ruling_family"`).
+    pub fn from_index(index: i64) -> Result<Self, PlanError> {
+        match index {
+            1 => Ok(Self::First),
+            2 => Ok(Self::Second),
+            other => Err(PlanError::InvalidOption {
+                option: "ruling_family",
+                value: other as f64,
+                requirement: "must be 1 or 2",
+            }),
+        }
+    }
+}
+
 /// What a flag reports about a plan.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FlagKind {

@@ -3,9 +3,12 @@
 use crate::Violation;
 use arbitrary::{Arbitrary, Unstructured};
 use chaplygin_geometry::{AnySurface, Hyperboloid, Plane, Sphere, Surface, Torus, so3};
-use chaplygin_planners::request::{PlanRequest, StateSpec, SystemSpec, plan};
-use chaplygin_planners::{PlanError, PlanOptions, RulingFamily, Timing};
-use chaplygin_systems::default_frame;
+use chaplygin_planners::any::{self, AnyPlan, Endpoints};
+use chaplygin_planners::{
+    BallControls, DiskControls, KnifeEdgeControls, Plan, PlanError, PlanOptions, RulingFamily,
+    Timing,
+};
+use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState, default_frame};
 use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
 use std::f64::consts::PI;
@@ -426,20 +429,53 @@ impl Setup {
 }
 
 /// The unit tangent at angle `h` in the default frame of `n`.
+/// Whether every number of a segment's controls is finite.
+pub(crate) trait FiniteControls: std::fmt::Debug {
+    /// Every number finite.
+    fn finite(&self) -> bool;
+}
+
+impl FiniteControls for KnifeEdgeControls {
+    fn finite(&self) -> bool {
+        self.speed.is_finite() && self.turn_rate.is_finite()
+    }
+}
+
+impl FiniteControls for DiskControls {
+    fn finite(&self) -> bool {
+        self.roll_accel.is_finite() && self.steer_accel.is_finite()
+    }
+}
+
+impl FiniteControls for BallControls {
+    fn finite(&self) -> bool {
+        self.rate.is_finite()
+            && self.axis.iter().all(|v| v.is_finite())
+            && self.omega.iter().all(|v| v.is_finite())
+    }
+}
+
+/// The first segment of `plan` with a non-finite duration or control, as text.
+pub(crate) fn non_finite_segment(plan: &AnyPlan) -> Option<String> {
+    fn first<S, C: FiniteControls>(plan: &Plan<S, C>) -> Option<String> {
+        plan.segments
+            .iter()
+            .find(|s| !(s.duration.is_finite() && s.controls.finite()))
+            .map(|s| format!("{s:?}"))
+    }
+    match plan {
+        AnyPlan::KnifeEdge(p) => first(p),
+        AnyPlan::RollingDisk(p) => first(p),
+        AnyPlan::RollingSphere(p) => first(p),
+    }
+}
+
 fn tangent(n: &Vector3<f64>, h: f64) -> Vector3<f64> {
     let (e1, e2) = default_frame(n);
     e1 * h.cos() + e2 * h.sin()
 }
 
-fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
-    [
-        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
-    ]
-}
-
-/// The planners (`chaplygin_planners::request::plan`, i.e. every thesis planner) on a
+/// The planners (`chaplygin_planners::any::plan`, i.e. every thesis planner) on a
 /// structured random valid request: a surface of scale 1e-3 .. 1e3, start and goal on
 /// `Q`, the goal optionally moved to within `1e-6 .. 1e-15` of a degenerate class
 /// (same point, antipodal, same heading, on the waist / equator, `b3` on the normal,
@@ -522,78 +558,62 @@ pub fn planners(data: &[u8]) -> Result<(), Violation> {
         .with_project_onto_manifold(input.project);
     let radius = setup.length * range(input.params[2], 0.02, 0.5);
     let attitude = |p: &PointInput, n: &Vector3<f64>, b3n: bool| point_attitude(p, n, b3n, offset);
-    let (system, start, goal) = match input.system % 3 {
-        0 => (
-            SystemSpec::KnifeEdge,
-            StateSpec::KnifeEdge {
-                x: x0.into(),
-                heading: tangent(&n0, h0).into(),
+    let ball = |x: Vector3<f64>, attitude: Matrix3<f64>| {
+        let (gamma, sigma) = default_frame(&setup.surface.normal(&x));
+        RollingSphereState {
+            x,
+            attitude,
+            gamma,
+            sigma,
+        }
+    };
+    let endpoints = match input.system % 3 {
+        0 => Endpoints::KnifeEdge {
+            start: KnifeEdgeState {
+                x: x0,
+                heading: tangent(&n0, h0),
             },
-            StateSpec::KnifeEdge {
-                x: xf.into(),
-                heading: tangent(&nf, hf).into(),
+            goal: KnifeEdgeState {
+                x: xf,
+                heading: tangent(&nf, hf),
             },
-        ),
-        1 => (
-            SystemSpec::RollingDisk {
-                disk_radius: radius,
-            },
-            StateSpec::RollingDisk {
-                x: x0.into(),
-                heading: tangent(&n0, h0).into(),
+        },
+        1 => Endpoints::RollingDisk {
+            disk_radius: radius,
+            start: RollingDiskState {
+                x: x0,
+                heading: tangent(&n0, h0),
                 roll_rate: 0.0,
                 steer_rate: 0.0,
             },
-            StateSpec::RollingDisk {
-                x: xf.into(),
-                heading: tangent(&nf, hf).into(),
+            goal: RollingDiskState {
+                x: xf,
+                heading: tangent(&nf, hf),
                 roll_rate: 0.0,
                 steer_rate: 0.0,
             },
-        ),
-        _ => (
-            SystemSpec::RollingSphere {
-                ball_radius: radius,
-            },
-            StateSpec::RollingSphere {
-                x: x0.into(),
-                attitude: rows(&attitude(s, &n0, b3_normal && input.explicit)),
-                frame: None,
-            },
-            StateSpec::RollingSphere {
-                x: xf.into(),
-                attitude: rows(&attitude(g, &nf, b3_normal)),
-                frame: None,
-            },
-        ),
+        },
+        _ => Endpoints::RollingSphere {
+            ball_radius: radius,
+            start: ball(x0, attitude(s, &n0, b3_normal && input.explicit)),
+            goal: ball(xf, attitude(g, &nf, b3_normal)),
+        },
     };
-    let request = PlanRequest {
-        system,
-        surface: setup.surface.clone(),
-        start,
-        goal,
-        timing,
-        options,
+    let describe = || {
+        format!(
+            "{:?} on {:?}, {timing:?}, {options:?}",
+            endpoints, setup.surface
+        )
     };
-    let describe = || format!("{request:?}");
-    match plan(&request) {
-        Ok(response) => {
-            for seg in &response.segments {
-                let finite = seg.duration.is_finite()
-                    && seg.controls.named().iter().all(|(_, c)| match c {
-                        chaplygin_planners::request::ControlValue::Scalar(v) => v.is_finite(),
-                        chaplygin_planners::request::ControlValue::Vector(v) => {
-                            v.iter().all(|x| x.is_finite())
-                        }
-                    });
-                if !finite {
-                    return Err(Violation::new(
-                        T,
-                        format!("non-finite segment {seg:?} for {}", describe()),
-                    ));
-                }
+    match any::plan(&setup.surface, &endpoints, &timing, &options) {
+        Ok(plan) => {
+            if let Some(segment) = non_finite_segment(&plan) {
+                return Err(Violation::new(
+                    T,
+                    format!("non-finite segment {segment} for {}", describe()),
+                ));
             }
-            let Some(err) = response.error else {
+            let Some(err) = plan.error() else {
                 return Err(Violation::new(
                     T,
                     format!("unverified plan for {}", describe()),
@@ -620,7 +640,7 @@ pub fn planners(data: &[u8]) -> Result<(), Violation> {
             Ok(())
         }
         Err(PlanError::NoSlip { .. } | PlanError::TwistNotFound { .. })
-            if is_ball && matches!(request.surface, AnySurface::Sphere(_)) =>
+            if is_ball && matches!(setup.surface, AnySurface::Sphere(_)) =>
         {
             Ok(())
         }

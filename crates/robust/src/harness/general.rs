@@ -1,19 +1,24 @@
 //! The `general_planners` harness: the planners on any surface
-//! (`chaplygin_planners::request::plan_on_surface`, i.e. `general::knife_edge`,
+//! (`chaplygin_planners::any::plan_on_surface`, i.e. `general::knife_edge`,
 //! `general::rolling_disk`, `general::rolling_sphere` with the geodesic solver) on
 //! structured random valid inputs.
 
-use super::{PLANNER_TOLERANCE, PointInput, point_attitude, range, rows, tangent, unit_interval};
+use super::{
+    FiniteControls, PLANNER_TOLERANCE, PointInput, non_finite_segment, point_attitude, range,
+    tangent, unit_interval,
+};
 use crate::Violation;
 use arbitrary::{Arbitrary, Unstructured};
 use chaplygin_geometry::project::project_to_tangent;
 use chaplygin_geometry::{Ellipsoid, FormulaSurface, Hyperboloid, Surface, Torus, s2, so3};
 use chaplygin_integrator::IntegratorError;
-use chaplygin_planners::request::{
-    ControlValue, PlanResponse, StateSpec, SystemSpec, plan_on_surface,
-};
+use chaplygin_planners::any::{self, AnyPlan, Endpoints};
 use chaplygin_planners::{
-    GeneralOptions, GeodesicError, PlanError, PlanOptions, Timing, VerifyMode, default_integrator,
+    GeneralOptions, GeodesicError, Plan, PlanError, PlanOptions, Timing, VerifyMode,
+    default_integrator,
+};
+use chaplygin_systems::{
+    KnifeEdgeState, RollingDiskState, RollingSphereState, SystemKind, default_frame,
 };
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::PI;
@@ -185,7 +190,7 @@ impl Shape {
 struct Case<'a> {
     input: &'a GeneralInput,
     length: f64,
-    system: SystemSpec,
+    system: SystemKind,
     /// Ball or disk radius (0 for the knife edge).
     radius: f64,
     x0: Vector3<f64>,
@@ -222,7 +227,7 @@ pub enum Outcome {
     Skipped,
 }
 
-/// The planners on any surface (`chaplygin_planners::request::plan_on_surface`) on a
+/// The planners on any surface (`chaplygin_planners::any::plan_on_surface`) on a
 /// structured random valid request: an ellipsoid (axis ratios up to 16, spheroids,
 /// spheres, near-spheres), a torus, a hyperboloid or the graph
 /// `x3 = a sin(b x1) cos(c x2)` (a [`FormulaSurface`], `a` small, `a = 0` the plane) at
@@ -304,19 +309,9 @@ fn decoded(input: &GeneralInput) -> Result<(Result<Outcome, Violation>, String),
     let (x0, xf) = (shape.point(u0, v0), shape.point(uf, vf));
     let radius = length * range(input.params[3], 0.02, 0.5);
     let (system, steps) = match input.system % 3 {
-        0 => (SystemSpec::KnifeEdge, 3),
-        1 => (
-            SystemSpec::RollingDisk {
-                disk_radius: radius,
-            },
-            3,
-        ),
-        _ => (
-            SystemSpec::RollingSphere {
-                ball_radius: radius,
-            },
-            11,
-        ),
+        0 => (SystemKind::KnifeEdge, 3),
+        1 => (SystemKind::RollingDisk, 3),
+        _ => (SystemKind::RollingSphere, 11),
     };
     let t = range(input.duration, 0.1, 5.0);
     let (timing, total, zero_slot) = match &input.slots {
@@ -410,166 +405,167 @@ fn run<M: Surface + Clone>(
     }
     let attitude =
         |p: &PointInput, n: &Vector3<f64>, b3n: bool| point_attitude(p, n, b3n, case.offset);
-    let (start, goal) = match case.system {
-        SystemSpec::KnifeEdge => (
-            StateSpec::KnifeEdge {
-                x: x0.into(),
-                heading: heading0.into(),
+    let ball = |x: Vector3<f64>, attitude: Matrix3<f64>| {
+        let (gamma, sigma) = default_frame(&surface.normal(&x));
+        RollingSphereState {
+            x,
+            attitude,
+            gamma,
+            sigma,
+        }
+    };
+    let disk = |x: Vector3<f64>, heading: Vector3<f64>| RollingDiskState {
+        x,
+        heading,
+        roll_rate: 0.0,
+        steer_rate: 0.0,
+    };
+    let endpoints = match case.system {
+        SystemKind::KnifeEdge => Endpoints::KnifeEdge {
+            start: KnifeEdgeState {
+                x: x0,
+                heading: heading0,
             },
-            StateSpec::KnifeEdge {
-                x: xf.into(),
-                heading: headingf.into(),
+            goal: KnifeEdgeState {
+                x: xf,
+                heading: headingf,
             },
-        ),
-        SystemSpec::RollingDisk { .. } => (
-            StateSpec::RollingDisk {
-                x: x0.into(),
-                heading: heading0.into(),
-                roll_rate: 0.0,
-                steer_rate: 0.0,
-            },
-            StateSpec::RollingDisk {
-                x: xf.into(),
-                heading: headingf.into(),
-                roll_rate: 0.0,
-                steer_rate: 0.0,
-            },
-        ),
-        SystemSpec::RollingSphere { .. } => (
-            StateSpec::RollingSphere {
-                x: x0.into(),
-                attitude: rows(&attitude(&case.input.start, &n0, false)),
-                frame: None,
-            },
-            StateSpec::RollingSphere {
-                x: xf.into(),
-                attitude: rows(&attitude(&case.input.goal, &nf, case.b3_normal)),
-                frame: None,
-            },
-        ),
+        },
+        SystemKind::RollingDisk => Endpoints::RollingDisk {
+            disk_radius: case.radius,
+            start: disk(x0, heading0),
+            goal: disk(xf, headingf),
+        },
+        _ => Endpoints::RollingSphere {
+            ball_radius: case.radius,
+            start: ball(x0, attitude(&case.input.start, &n0, false)),
+            goal: ball(xf, attitude(&case.input.goal, &nf, case.b3_normal)),
+        },
     };
     let describe = || {
         format!(
-            "{} (length {:e}) {:?}, {:?}, start {start:?}, goal {goal:?}, {:?}, project {}, fan {} starts {}",
+            "{} (length {:e}) {:?}, {endpoints:?}, {:?}, project {}, fan {} starts {}",
             shape.name(),
             case.length,
             shape,
-            case.system,
             case.timing,
             case.options.project_onto_manifold,
             case.general.geodesic.fan_headings,
             case.general.geodesic.max_starts,
         )
     };
-    let result = plan_on_surface(
+    let result = any::plan_on_surface(
         surface,
-        &case.system,
-        &start,
-        &goal,
+        &endpoints,
         &case.timing,
         &case.options,
         &case.general,
     );
     let outcome = match &result {
-        Ok(response) => check_plan(case, response, &goal, &describe).map(|()| Outcome::Reached),
+        Ok(plan) => check_any(case, plan, &endpoints, &describe).map(|()| Outcome::Reached),
         Err(e) => classify(case, e)
             .ok_or_else(|| Violation::new(T, format!("{e} ({e:?}) for {}", describe()))),
     };
     let what = match &result {
-        Ok(r) => format!("{}; reported error {:?}", describe(), r.error),
+        Ok(plan) => format!("{}; reported error {:?}", describe(), plan.error()),
         Err(e) => format!("{}; error {e:?}", describe()),
     };
     (outcome, what)
 }
 
-fn finite_state(s: &StateSpec) -> bool {
-    let ok = |v: &[f64]| v.iter().all(|x| x.is_finite());
-    match s {
-        StateSpec::KnifeEdge { x, heading } => ok(x) && ok(heading),
-        StateSpec::RollingDisk {
-            x,
-            heading,
-            roll_rate,
-            steer_rate,
-        } => ok(x) && ok(heading) && roll_rate.is_finite() && steer_rate.is_finite(),
-        StateSpec::RollingSphere { x, attitude, frame } => {
-            ok(x) && attitude.iter().all(|r| ok(r)) && frame.is_none_or(|(g, s)| ok(&g) && ok(&s))
-        }
+/// What the checks need of a planned state: finiteness, and its errors against a goal.
+trait Planned: std::fmt::Debug {
+    /// Every number finite.
+    fn finite(&self) -> bool;
+    /// Position (absolute), heading or attitude angle, rest rate against `goal`.
+    fn errors(&self, goal: &Self) -> (f64, f64, f64);
+}
+
+impl Planned for KnifeEdgeState {
+    fn finite(&self) -> bool {
+        self.to_vector().iter().all(|v| v.is_finite())
+    }
+    fn errors(&self, goal: &Self) -> (f64, f64, f64) {
+        (
+            (self.x - goal.x).norm(),
+            s2::angle_between(&self.heading, &goal.heading),
+            0.0,
+        )
     }
 }
 
-/// The errors of `a` against the goal `b`: position (absolute), heading or attitude
-/// angle, rest rate.
-fn errors(a: &StateSpec, b: &StateSpec) -> Option<(f64, f64, f64)> {
-    let v = |x: &[f64; 3]| Vector3::from(*x);
-    match (a, b) {
-        (StateSpec::KnifeEdge { x, heading }, StateSpec::KnifeEdge { x: xg, heading: hg }) => {
-            Some((
-                (v(x) - v(xg)).norm(),
-                s2::angle_between(&v(heading), &v(hg)),
-                0.0,
-            ))
-        }
+impl Planned for RollingDiskState {
+    fn finite(&self) -> bool {
+        self.to_vector().iter().all(|v| v.is_finite())
+    }
+    fn errors(&self, goal: &Self) -> (f64, f64, f64) {
         (
-            StateSpec::RollingDisk {
-                x,
-                heading,
-                roll_rate,
-                steer_rate,
-            },
-            StateSpec::RollingDisk {
-                x: xg, heading: hg, ..
-            },
-        ) => Some((
-            (v(x) - v(xg)).norm(),
-            s2::angle_between(&v(heading), &v(hg)),
-            roll_rate.abs().max(steer_rate.abs()),
-        )),
-        (
-            StateSpec::RollingSphere { x, attitude, .. },
-            StateSpec::RollingSphere {
-                x: xg,
-                attitude: rg,
-                ..
-            },
-        ) => {
-            let m = |r: &[[f64; 3]; 3]| Matrix3::from_row_iterator(r.iter().flatten().copied());
-            let att = so3::log(&(m(attitude).transpose() * m(rg))).norm();
-            Some(((v(x) - v(xg)).norm(), att, 0.0))
-        }
-        _ => None,
+            (self.x - goal.x).norm(),
+            s2::angle_between(&self.heading, &goal.heading),
+            self.roll_rate.abs().max(self.steer_rate.abs()),
+        )
     }
 }
 
-fn check_plan(
+impl Planned for RollingSphereState {
+    fn finite(&self) -> bool {
+        self.to_vector().iter().all(|v| v.is_finite())
+    }
+    fn errors(&self, goal: &Self) -> (f64, f64, f64) {
+        let attitude = so3::log(&(self.attitude.transpose() * goal.attitude)).norm();
+        ((self.x - goal.x).norm(), attitude, 0.0)
+    }
+}
+
+/// [`check_plan`] on the plan of the endpoints' system, against the goal asked.
+fn check_any(
     case: &Case<'_>,
-    response: &PlanResponse,
-    asked: &StateSpec,
+    plan: &AnyPlan,
+    endpoints: &Endpoints,
+    describe: &dyn Fn() -> String,
+) -> Result<(), Violation> {
+    if let Some(segment) = non_finite_segment(plan) {
+        return Err(Violation::new(
+            T,
+            format!("non-finite segment {segment} for {}", describe()),
+        ));
+    }
+    match (plan, endpoints) {
+        (AnyPlan::KnifeEdge(p), Endpoints::KnifeEdge { goal, .. }) => {
+            check_plan(case, p, goal, describe)
+        }
+        (AnyPlan::RollingDisk(p), Endpoints::RollingDisk { goal, .. }) => {
+            check_plan(case, p, goal, describe)
+        }
+        (AnyPlan::RollingSphere(p), Endpoints::RollingSphere { goal, .. }) => {
+            check_plan(case, p, goal, describe)
+        }
+        _ => Err(Violation::new(
+            T,
+            format!("a plan of another system for {}", describe()),
+        )),
+    }
+}
+
+fn check_plan<S: Planned, C: FiniteControls>(
+    case: &Case<'_>,
+    plan: &Plan<S, C>,
+    asked: &S,
     describe: &dyn Fn() -> String,
 ) -> Result<(), Violation> {
     let fail = |what: String| Err(Violation::new(T, format!("{what} for {}", describe())));
-    let mut sum = 0.0;
-    for seg in &response.segments {
-        let finite = seg.duration.is_finite()
-            && seg.controls.named().iter().all(|(_, c)| match c {
-                ControlValue::Scalar(v) => v.is_finite(),
-                ControlValue::Vector(v) => v.iter().all(|x| x.is_finite()),
-            });
-        if !finite {
-            return fail(format!("non-finite segment {seg:?}"));
-        }
-        sum += seg.duration;
-    }
+    let sum: f64 = plan.segments.iter().map(|s| s.duration).sum();
     if (sum - case.total).abs() > 1e-12 * case.total.max(1.0) {
         return fail(format!("segments last {sum} but the timing {}", case.total));
     }
-    if let Some(w) = response.waypoints.iter().find(|w| !finite_state(w)) {
+    if let Some(w) = plan.waypoints.iter().find(|w| !w.finite()) {
         return fail(format!("non-finite waypoint {w:?}"));
     }
-    let (Some(reported), Some(last)) = (response.error, response.final_state) else {
+    let Some(verified) = &plan.verification else {
         return fail("unverified plan".into());
     };
-    if !finite_state(&last) {
+    let (reported, last) = (verified.error, &verified.final_state);
+    if !last.finite() {
         return fail(format!("non-finite final state {last:?}"));
     }
     // Relative errors: position over the surface's size, angles absolute, the disk's
@@ -577,10 +573,7 @@ fn check_plan(
     let slot = case.total / 3.0;
     let rest_scale = slot / (1.0 + case.length / case.radius.max(f64::MIN_POSITIVE));
     let relative = |(p, a, r): (f64, f64, f64)| (p / case.length).max(a).max(r * rest_scale);
-    let (Some(to_planned), Some(to_asked)) = (errors(&last, &response.goal), errors(&last, asked))
-    else {
-        return fail(format!("final state {last:?} of another system"));
-    };
+    let (to_planned, to_asked) = (last.errors(&plan.goal), last.errors(asked));
     let worst = relative(to_planned).max(relative(to_asked));
     if worst.is_nan() || worst > PLANNER_TOLERANCE {
         return fail(format!(
