@@ -138,8 +138,31 @@ pub fn load_str(text: &str) -> Result<Loaded, SpecError> {
 
 /// Loads a system file already read as JSON.
 pub fn load_value(value: serde_json::Value) -> Result<Loaded, SpecError> {
-    let file: UserFile =
-        serde_json::from_value(value).map_err(|e| SpecError::Json(format!("system file: {e}")))?;
+    let file: UserFile = serde_path_to_error::deserialize(value).map_err(|e| {
+        let message = e.inner().to_string();
+        // An unknown field is named in the message: the path is its object's.
+        let path: Vec<String> = e.path().iter().map(ToString::to_string).collect();
+        let keep = if message.starts_with("unknown field") {
+            path.len().saturating_sub(1)
+        } else {
+            path.len()
+        };
+        let field = path
+            .iter()
+            .take(keep)
+            .fold(String::new(), |mut at, segment| {
+                if !(at.is_empty() || segment.starts_with('[')) {
+                    at.push('.');
+                }
+                at.push_str(segment);
+                at
+            });
+        if field.is_empty() {
+            SpecError::Json(format!("system file: {message}"))
+        } else {
+            SpecError::Json(format!("system file: {field}: {message}"))
+        }
+    })?;
     user_system(file)
 }
 
@@ -324,4 +347,37 @@ fn constraint_sampler(system: &SymbolicSystem, bounds: Vec<[f64; 2]>) -> Sampler
         }
         None
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn json_error(text: &str) -> String {
+        match load_str(text) {
+            Err(SpecError::Json(message)) => message,
+            other => format!("not a JSON error: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn json_errors_name_the_field() {
+        let wrong_type = json_error(r#"{"name": "h", "state": ["x"], "controls": [["1"], [2]]}"#);
+        assert!(
+            wrong_type.starts_with("system file: controls[1][0]: invalid type: integer `2`"),
+            "{wrong_type}"
+        );
+        let unknown = json_error(
+            r#"{"name": "h", "state": ["x"], "controls": [["1"]], "sample": {"bx": {}}}"#,
+        );
+        assert!(
+            unknown.starts_with("system file: sample: unknown field `bx`"),
+            "{unknown}"
+        );
+        let top = json_error(r#"{"name": "h", "states": ["x"], "controls": [["1"]]}"#);
+        assert!(
+            top.starts_with("system file: unknown field `states`"),
+            "{top}"
+        );
+    }
 }
