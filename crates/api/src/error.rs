@@ -30,7 +30,7 @@ pub enum ApiError {
     #[error("integration failed: {0}")]
     Integration(#[from] IntegratorError),
     /// The integration produced a non-finite number (never returned as a result).
-    #[error("integration produced a non-finite value in {what} (t = {t})")]
+    #[error("integration produced a non-finite value in {what} (t = {})", crate::json::num(*t))]
     NonFinite {
         /// Which part of the response.
         what: String,

@@ -43,6 +43,8 @@ pub fn quote_vector(v: &Vector3<f64>) -> String {
 /// (where a plain parse would keep the last silently): `start: duplicate field `x``.
 /// A syntax error says where it is and quotes the text just before it.
 pub fn parse_text(text: &str) -> Result<Value, ApiError> {
+    // A byte-order mark is an encoding marker, not JSON (editors on Windows write one).
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let syntax = |e: serde_json::Error| {
         let near = excerpt(text, e.line(), e.column());
         ApiError::invalid("request", format!("{e} (near `{near}`)"))

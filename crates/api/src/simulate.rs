@@ -340,19 +340,38 @@ where
         MethodName::Exact => simulate_exact(exact, q0, segments, sample_dt),
         _ => simulate(system, q0, segments, &spec.config, sample_dt),
     };
-    result.map_err(|e| integration_error(e, &system.state_names()))
+    result.map_err(|e| integration_error(e, &system.state_names(), &ends(segments)))
 }
 
-/// An integrator error, with a non-finite state component named (`x1`, `R12`, ...).
-fn integration_error(error: IntegratorError, names: &[&'static str]) -> ApiError {
+/// An integrator error. A non-finite state is reported against the segment it arose in
+/// (`segments[k]`, from the segments' `ends`), with the state component named (`x1`,
+/// `R12`, ...).
+fn integration_error(error: IntegratorError, names: &[&'static str], ends: &[f64]) -> ApiError {
     match error {
-        IntegratorError::NonFinite { index, t } => ApiError::NonFinite {
-            what: format!(
-                "state component {}",
-                names.get(index).copied().unwrap_or("?")
-            ),
-            t,
-        },
+        IntegratorError::NonFinite { index, t } => {
+            // The segment whose interval [start, end) holds t: the integrator reports the
+            // start of the step that failed.
+            let k = ends
+                .iter()
+                .position(|&end| t < end)
+                .unwrap_or(ends.len().saturating_sub(1));
+            let from = k
+                .checked_sub(1)
+                .and_then(|j| ends.get(j))
+                .copied()
+                .unwrap_or(0.0);
+            let to = ends.get(k).copied().unwrap_or(t);
+            ApiError::invalid(
+                format!("segments[{k}]"),
+                format!(
+                    "the integration produced a non-finite value in state component {} at t = {} (this segment runs over t = {} .. {}): its controls or its duration are too large",
+                    names.get(index).copied().unwrap_or("?"),
+                    crate::json::num(t),
+                    crate::json::num(from),
+                    crate::json::num(to),
+                ),
+            )
+        }
         other => ApiError::Integration(other),
     }
 }
@@ -381,7 +400,7 @@ fn rolling_sphere<M: Surface>(
             MethodName::Exact => simulate_exact(ball.exact, q, schedule, sample_dt),
             _ => simulate_rolling_sphere(system, q, schedule, &spec.config, sample_dt),
         };
-        result.map_err(|e| integration_error(e, &system.state_names()))
+        result.map_err(|e| integration_error(e, &system.state_names(), &ends(schedule)))
     };
     let mut resolved: Vec<Segment<2>> = Vec::with_capacity(segments.len());
     // `q` is the state at the end of `resolved[..done]`; `resolved` holds segments `..i`.

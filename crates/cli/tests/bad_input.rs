@@ -4,7 +4,7 @@
 #![allow(clippy::indexing_slicing)] // in a test an out-of-range index is a failed test
 
 mod common;
-use common::{assert_rejected, chaplygin, simulate};
+use common::{assert_rejected, chaplygin, parse_response, simulate};
 
 /// A valid knife-edge request on the plane with `patch` applied to its JSON object.
 fn knife_edge(patch: &[(&str, serde_json::Value)]) -> String {
@@ -560,4 +560,46 @@ fn a_field_named_twice() {
     );
     assert!(text.contains("\"x\":[1.0"), "{text}");
     assert_rejected(&text, &["start", "duplicate field `x`"]);
+}
+
+#[test]
+fn a_non_finite_integration_names_its_segment() {
+    // The second segment's speed overflows the state: the error names it, not a state
+    // component alone, and its time is short.
+    let segments = json!([
+        {"duration": 1.0, "controls": {"speed": 1.0, "turn_rate": 0.0}},
+        {"duration": 1.0, "controls": {"speed": 1e308, "turn_rate": 0.0}}
+    ]);
+    assert_rejected(
+        &knife_edge(&[("segments", segments)]),
+        &[
+            "segments[1]: ",
+            "non-finite value in state component x1",
+            "this segment runs over t = 1 .. 2",
+            "too large",
+        ],
+    );
+}
+
+#[test]
+fn a_byte_order_mark_is_not_json_but_is_accepted() {
+    let run = simulate(&format!("\u{feff}{}", knife_edge(&[])));
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert_eq!(
+        parse_response(&run.stdout),
+        parse_response(&simulate(&knife_edge(&[])).stdout)
+    );
+}
+
+#[test]
+fn a_real_power_other_than_one_half_is_refused() {
+    let surface = |phi: &str| json!({"type": "implicit", "phi": phi});
+    assert_rejected(
+        &knife_edge(&[("surface", surface("x3 - x1^1.5"))]),
+        &[
+            "surface.phi",
+            "integer constant exponent (or 0.5, the square root)",
+            "1.5",
+        ],
+    );
 }

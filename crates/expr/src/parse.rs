@@ -8,7 +8,7 @@
 //! expr    := term (('+' | '-') term)*
 //! term    := unary (('*' | '/') unary)*
 //! unary   := ('-' | '+') unary | power
-//! power   := primary ('^' unary)?          exponent: an integer constant
+//! power   := primary ('^' unary)?          exponent: an integer constant, or 0.5 (sqrt)
 //! primary := number | name | name '(' expr (',' expr)* ')' | '(' expr ')'
 //! ```
 //!
@@ -63,7 +63,9 @@ pub enum ParseError {
         found: usize,
     },
     /// An exponent that is not an integer constant.
-    #[error("at position {position}: expected an integer constant exponent, found `{found}`")]
+    #[error(
+        "at position {position}: expected an integer constant exponent (or 0.5, the square root), found `{found}`"
+    )]
     Exponent {
         /// Character offset of the exponent.
         position: usize,
