@@ -43,11 +43,10 @@ pub(crate) fn run(which: Which, args: &Args) -> Result<()> {
 /// The report as pretty JSON or as text.
 fn print<R: serde::Serialize + std::fmt::Display>(report: &R, json: bool) -> Result<()> {
     if json {
-        println!("{}", serde_json::to_string_pretty(report)?);
+        crate::stdout::line(serde_json::to_string_pretty(report)?)
     } else {
-        print!("{report}");
+        crate::stdout::line(report.to_string().trim_end_matches('\n'))
     }
-    Ok(())
 }
 
 #[cfg(test)]

@@ -17,6 +17,7 @@ mod brackets;
 mod progress;
 mod reproduce;
 mod soak;
+mod stdout;
 
 use progress::Progress;
 

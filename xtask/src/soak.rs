@@ -277,13 +277,13 @@ pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
     let torus = Torus::new(5.0, 2.0)?;
     let ellipsoid = Ellipsoid::new([2.0, 1.5, 1.0])?;
     let jobs = jobs(&torus, &ellipsoid, steps);
-    println!(
+    crate::stdout::line(format!(
         "soak: {steps} steps per run, dt = 2^-7, projection after every step, tolerance {TOLERANCE:e}"
-    );
-    println!(
-        "| system | surface | method | steps | seconds | steps/s | max residual | worst kind | pass |"
-    );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    ))?;
+    crate::stdout::line(
+        "| system | surface | method | steps | seconds | steps/s | max residual | worst kind | pass |",
+    )?;
+    crate::stdout::line("|---|---|---|---|---|---|---|---|---|")?;
     let jobs: Vec<Job<'_>> = jobs
         .into_iter()
         .filter(|(system, surface, _, _)| only.is_none_or(|o| o == *system || o == *surface))
@@ -315,7 +315,7 @@ pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
             |a, b| if b.1 > a.1 { b } else { a },
         );
         bar.suspend(|| {
-            println!(
+            crate::stdout::line(format!(
                 "| {} | {} | {} | {} | {:.2} | {:.3e} | {:.2e} | {} | {} |",
                 o.system,
                 o.surface,
@@ -326,8 +326,8 @@ pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
                 o.max.max(),
                 worst.0,
                 if o.passes() { "yes" } else { "NO" }
-            );
-        });
+            ))
+        })?;
         outcomes.push(o);
     }
     bar.finish_and_clear();
@@ -349,7 +349,7 @@ pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
         })).collect::<Vec<_>>(),
     });
     match args.json.as_deref() {
-        Some("-") => println!("{report}"),
+        Some("-") => crate::stdout::line(&report)?,
         Some(path) => {
             std::fs::write(path, format!("{report:#}\n"))
                 .with_context(|| format!("writing {path}"))?;
