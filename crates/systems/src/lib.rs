@@ -14,11 +14,14 @@
 //!   slip or twist; [`RollingSphereAttitude`], the same ball on `M x SO(3)` without the
 //!   frame (`dim Q = 5`);
 //! - [`KnifeEdgeDynamic`] and [`RollingSphereDynamic`]: the knife edge and the ball with
-//!   dynamic extension ([`DynamicExtension`]), controls the accelerations.
+//!   dynamic extension ([`DynamicExtension`]), controls the accelerations;
+//! - [`BallGravity`]: the homogeneous ball rolling under gravity (`x, R, Omega`), with
+//!   optional tangent torques.
 //!
 //! Where constant controls have a closed-form flow (plane and sphere), [`ExactFlow`]
 //! gives it. This crate knows nothing of integrators, brackets or planners.
 
+pub mod ball_gravity;
 pub mod dynamic;
 pub mod error;
 mod kind;
@@ -28,6 +31,7 @@ pub mod rolling_disk;
 pub mod rolling_sphere;
 pub mod traits;
 
+pub use ball_gravity::{BallGravity, BallGravityState};
 pub use dynamic::{
     DynamicExtension, KnifeEdgeDynamic, KnifeEdgeDynamicState, RollingSphereDynamic,
     RollingSphereDynamicState,

@@ -70,6 +70,11 @@ impl<M: Surface> RollingSphereAttitude<M> {
         self.framed.radius()
     }
 
+    /// The framed ball whose fields these are (its kinematics, `Omega` included).
+    pub fn rolling(&self) -> &RollingSphere<M> {
+        &self.framed
+    }
+
     /// The framed ball's state with `(x, R)` from `q` and the frame `(gamma, sigma)`.
     fn with_frame<S: Real>(
         q: &SVector<S, 12>,
