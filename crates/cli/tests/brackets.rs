@@ -300,3 +300,28 @@ fn a_depth_beyond_the_bracket_limit_is_refused_up_front() {
     assert_eq!(run.code, 2, "{}", run.stderr);
     assert!(run.stderr.contains("--max-brackets"), "{}", run.stderr);
 }
+
+#[test]
+fn a_bracket_singular_at_the_point_is_refused_by_both_commands() {
+    // f = (1/x, 0) at x = 0: infinite there; no rank and no verdict can be given.
+    let singular = r#"{"name": "inv", "state": ["x", "y"], "drift": ["1/x", "0"],
+        "controls": [["0", "1"]], "equilibrium": {"x": 0, "y": 0}}"#;
+    refused(
+        &["stlc", "-"],
+        singular,
+        1,
+        &["the bracket f is not finite at this point"],
+    );
+    refused(
+        &["brackets", "-", "--at", ""],
+        singular,
+        1,
+        &["--at", "the bracket f is not finite at this point"],
+    );
+    refused(
+        &["brackets", "-"],
+        r#"{"name": "e", "state": [], "controls": []}"#,
+        1,
+        &["state: [] is empty"],
+    );
+}

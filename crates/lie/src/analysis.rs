@@ -41,6 +41,13 @@ pub enum AnalysisError {
         /// The tolerance.
         tolerance: f64,
     },
+    /// A bracket that is not finite at the point (a field singular there, e.g. `1/x` at
+    /// `x = 0`): no rank or verdict can be given.
+    #[error("the bracket {bracket} is not finite at this point")]
+    NotFinite {
+        /// The bracket's label.
+        bracket: String,
+    },
     /// Sussmann's check needs an equilibrium: `f(q0) = 0`.
     #[error("not an equilibrium: |f(q0)| = {residual:e} (tolerance {tolerance:e})")]
     NotEquilibrium {

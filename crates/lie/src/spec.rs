@@ -79,6 +79,14 @@ pub enum SpecError {
         /// The name.
         name: String,
     },
+    /// `state` or `controls` with nothing in it.
+    #[error("{field}: [] is empty: a system needs at least one {what}")]
+    Empty {
+        /// `state` or `controls`.
+        field: &'static str,
+        /// `state` or `control field`.
+        what: &'static str,
+    },
     /// The sample box is empty or inverted.
     #[error("sample.box.{name}: [{lo}, {hi}] is not an interval")]
     Interval {
@@ -168,6 +176,18 @@ pub fn load_value(value: serde_json::Value) -> Result<Loaded, SpecError> {
 
 fn user_system(file: UserFile) -> Result<Loaded, SpecError> {
     let n = file.state.len();
+    if n == 0 {
+        return Err(SpecError::Empty {
+            field: "state",
+            what: "state",
+        });
+    }
+    if file.controls.is_empty() {
+        return Err(SpecError::Empty {
+            field: "controls",
+            what: "control field",
+        });
+    }
     for (i, s) in file.state.iter().enumerate() {
         if file.state.iter().take(i).any(|t| t == s) || file.parameters.contains_key(s) {
             return Err(SpecError::Duplicate {
@@ -375,6 +395,16 @@ mod tests {
             "{unknown}"
         );
         let top = json_error(r#"{"name": "h", "states": ["x"], "controls": [["1"]]}"#);
+        let empty = load_str(r#"{"name": "h", "state": [], "controls": []}"#).map(|_| ());
+        assert_eq!(
+            empty.map_err(|e| e.to_string()),
+            Err("state: [] is empty: a system needs at least one state".to_owned())
+        );
+        let none = load_str(r#"{"name": "h", "state": ["x"], "controls": []}"#).map(|_| ());
+        assert_eq!(
+            none.map_err(|e| e.to_string()),
+            Err("controls: [] is empty: a system needs at least one control field".to_owned())
+        );
         assert!(
             top.starts_with("system file: unknown field `states`"),
             "{top}"

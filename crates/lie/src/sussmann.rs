@@ -118,6 +118,18 @@ pub fn sussmann(
     analysis.check_on_manifold(q0, 1e-9)?;
     let (values, jac, _) = analysis.evaluate(q0)?;
     let n = system.state.len();
+    let brackets = analysis.brackets();
+    if let Some(slot) = values
+        .chunks(n.max(1))
+        .position(|v| v.iter().any(|x| !x.is_finite()))
+    {
+        let bracket = analysis
+            .active()
+            .get(slot)
+            .and_then(|&i| brackets.get(i))
+            .map_or_else(|| format!("#{slot}"), |b| b.label.clone());
+        return Err(AnalysisError::NotFinite { bracket });
+    }
     let mut ws = RankWorkspace::default();
     let (d, _) = ws.tangent_coordinates(n, &values, &jac, options);
     let coords: Vec<Vec<f64>> = ws
@@ -125,7 +137,6 @@ pub fn sussmann(
         .chunks(d.max(1))
         .map(<[f64]>::to_vec)
         .collect();
-    let brackets = analysis.brackets();
     // Tangent vector of every bracket (zero for identically zero ones).
     let mut vec_of = vec![vec![0.0; d]; brackets.len()];
     for (slot, &i) in analysis.active().iter().enumerate() {
