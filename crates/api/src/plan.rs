@@ -43,6 +43,9 @@ solved rates for the ball).
 
 --plot FILE: also draw the plan, integrated, into FILE (SVG, or PNG if it ends in .png):
 the figure of `chaplygin simulate --plot`, with the goal marked.
+--simulate-request: print, instead of the plan, the `simulate` request that replays it
+(system, surface and radius as given, the start planned from, the segments):
+`chaplygin plan R.json --simulate-request | chaplygin simulate -`.
 
 Request (JSON object; unknown fields are refused):
   \"system\", \"surface\", \"disk_radius\" / \"ball_radius\", \"start\": as for `chaplygin simulate`,
@@ -1124,6 +1127,22 @@ pub fn run(request: &Request) -> Result<PlanOut, ApiError> {
 
 fn to_value<T: Serialize>(v: &T) -> Result<Value, ApiError> {
     serde_json::to_value(v).map_err(|e| ApiError::invalid("response", e.to_string()))
+}
+
+/// The `simulate` request that replays a plan, as JSON: `"system"`, `"surface"` and the
+/// radius exactly as the plan request gave them (`request`, the JSON of a request that
+/// [`Request::from_value`] accepted), the start planned from and the plan's segments.
+/// `chaplygin plan R.json --simulate-request | chaplygin simulate -` integrates the plan.
+pub fn simulate_request(request: &Value, out: &PlanOut) -> Result<Value, ApiError> {
+    let mut replay = serde_json::Map::new();
+    for field in ["system", "surface", "disk_radius", "ball_radius"] {
+        if let Some(v) = request.get(field) {
+            replay.insert(field.to_owned(), v.clone());
+        }
+    }
+    replay.insert("start".to_owned(), to_value(&out.start)?);
+    replay.insert("segments".to_owned(), to_value(&out.segments)?);
+    Ok(Value::Object(replay))
 }
 
 /// The plan's segments from its start as a `simulate` request (read back through the

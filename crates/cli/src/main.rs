@@ -44,7 +44,7 @@ enum Command {
     /// otherwise the geodesic planner, which plans on any surface (turn, geodesic, turn
     /// for the knife edge and the disk; eleven rolls with solved rates for the ball).
     #[command(after_help = plan::FORMAT)]
-    Plan(RunArgs),
+    Plan(PlanArgs),
     /// Lie brackets of a system up to a depth, and their rank at a point.
     #[command(after_help = brackets::FORMAT)]
     Brackets(LieArgs),
@@ -75,6 +75,17 @@ struct RunArgs {
     /// is unchanged.
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+struct PlanArgs {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Print, instead of the plan, the `simulate` request that replays it: "system",
+    /// "surface" and the radius as given, the start planned from and the plan's
+    /// segments (`chaplygin plan R.json --simulate-request | chaplygin simulate -`).
+    #[arg(long)]
+    simulate_request: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -182,10 +193,18 @@ fn run(command: Command) -> Result<(), Failure> {
             }
             print(&text)
         }
-        Command::Plan(args) => {
-            let request = plan::Request::from_json_text(&read_input(&args.request)?)?;
+        Command::Plan(PlanArgs {
+            run: args,
+            simulate_request,
+        }) => {
+            let value = chaplygin_api::json::parse_text(&read_input(&args.request)?)?;
+            let request = plan::Request::from_value(value.clone())?;
             let out = plan::run(&request)?;
-            let text = json(&out, args.pretty)?;
+            let text = if simulate_request {
+                json(&plan::simulate_request(&value, &out)?, args.pretty)?
+            } else {
+                json(&out, args.pretty)?
+            };
             if let Some(path) = &args.plot {
                 let (replay, goal) = plan::replay_request(&request, &out)?;
                 draw(&replay, Some(goal), path)?;

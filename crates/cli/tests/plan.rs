@@ -289,6 +289,27 @@ fn round_trip_through_simulate() {
 }
 
 #[test]
+fn simulate_request_is_the_replay_and_simulate_takes_it() {
+    for (name, _) in EXAMPLES {
+        let path = example(name);
+        let path = path.to_str().expect("utf-8 path");
+        let run = chaplygin(&["plan", path, "--simulate-request"], "");
+        assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+        let replay: Value = serde_json::from_str(&run.stdout).expect("JSON");
+        let request = request_of(name);
+        let plan = plan_ok(&request.to_string());
+        // Exactly the request built by hand from the plan request and its response.
+        assert_eq!(replay, simulate_request(&request, &plan, None), "{name}");
+        // Taken as it is by simulate, which ends at the plan's goal (1e-9, as above).
+        let run = simulate(&run.stdout);
+        assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+        let response: Value = serde_json::from_str(&run.stdout).expect("JSON");
+        let d = state_distance(&response["final"], &plan["goal"]);
+        assert!(d < GOAL_TOL, "{name}: {d:e}");
+    }
+}
+
+#[test]
 fn degenerate_input_plans_with_null_steps_that_feed_simulate() {
     // x0 = xf for the ball on the plane: step 1 is null (zero rate, an axis simulate
     // accepts), and the round trip still closes.
