@@ -42,8 +42,8 @@ pub(crate) struct Args {
     /// `audit-merge`.
     #[arg(long, value_name = "I/N", default_value = "0/1")]
     shard: Shard,
-    /// Write the JSON report to OUT.
-    #[arg(long, value_name = "OUT")]
+    /// Write the JSON report to OUT (a file name; `-` is refused: the table is on stdout).
+    #[arg(long, value_name = "OUT", value_parser = crate::output::file)]
     json: Option<PathBuf>,
     /// Relative rank tolerance: a singular value counts when above TOL times the largest
     /// [default: 1e-8].

@@ -18,8 +18,9 @@ pub(crate) struct Args {
     /// The shard reports.
     #[arg(value_name = "A.json", required = true)]
     reports: Vec<PathBuf>,
-    /// Write the merged JSON report to OUT instead of stdout.
-    #[arg(long, value_name = "OUT")]
+    /// Write the merged JSON report to OUT instead of stdout (a file name; `-` is
+    /// refused: without --json the report is on stdout).
+    #[arg(long, value_name = "OUT", value_parser = crate::output::file)]
     json: Option<PathBuf>,
 }
 

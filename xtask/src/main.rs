@@ -14,6 +14,7 @@ mod audit;
 mod audit_merge;
 mod bench_lie;
 mod brackets;
+mod output;
 mod progress;
 mod reproduce;
 mod soak;

@@ -1,9 +1,9 @@
-//! `cargo xtask soak [--steps N] [--only SYSTEM|SURFACE] [--json OUT|-]`: long runs of every
+//! `cargo xtask soak [--steps N] [--only SYSTEM|SURFACE] [--json OUT]`: long runs of every
 //! system (knife edge, rolling disk, rolling sphere) on the torus `R = 5, r = 2` and the
 //! ellipsoid `(2, 1.5, 1)`, `N = 10^7` fixed steps each (RK4; RKMK4 for the ball) with
 //! projection onto `Q` after every step. Every residual the integrator records (at the
 //! start and after every step) must stay below [`TOLERANCE`]; the run prints its
-//! throughput as a table and, with `--json`, as JSON (`-`: on stdout after the table).
+//! throughput as a table and, with `--json`, as JSON in a file.
 //!
 //! The controls change every `N / 100` steps (seeded by the segment index, no RNG), so the
 //! paths wander over the surfaces; the disk's accelerations alternate in sign, so its
@@ -68,9 +68,9 @@ pub(crate) struct Args {
         value_parser = clap::builder::PossibleValuesParser::new(ONLY)
     )]
     only: Option<String>,
-    /// Write the JSON report to OUT, or with - print it on stdout after the table.
-    #[arg(long, value_name = "OUT|-")]
-    json: Option<String>,
+    /// Write the JSON report to OUT (a file name; `-` is refused: the table is on stdout).
+    #[arg(long, value_name = "OUT", value_parser = crate::output::file)]
+    json: Option<std::path::PathBuf>,
 }
 
 struct Outcome {
@@ -348,13 +348,9 @@ pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
             "pass": o.passes(),
         })).collect::<Vec<_>>(),
     });
-    match args.json.as_deref() {
-        Some("-") => crate::stdout::line(&report)?,
-        Some(path) => {
-            std::fs::write(path, format!("{report:#}\n"))
-                .with_context(|| format!("writing {path}"))?;
-        }
-        None => {}
+    if let Some(path) = &args.json {
+        std::fs::write(path, format!("{report:#}\n"))
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     let failed: Vec<String> = outcomes
         .iter()
@@ -393,10 +389,11 @@ mod tests {
     fn options() -> Result<()> {
         let args = parse(&[])?;
         assert_eq!((args.steps, args.only, args.json), (10_000_000, None, None));
-        let args = parse(&["--steps", "1000", "--only", "torus", "--json", "-"])?;
+        let args = parse(&["--steps", "1000", "--only", "torus", "--json", "s.json"])?;
         assert_eq!(args.steps, 1000);
         assert_eq!(args.only.as_deref(), Some("torus"));
-        assert_eq!(args.json.as_deref(), Some("-"));
+        assert_eq!(args.json, Some(std::path::PathBuf::from("s.json")));
+        assert!(parse(&["--json", "-"]).is_err());
         Ok(())
     }
 

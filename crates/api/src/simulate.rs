@@ -112,9 +112,10 @@ impl SurfaceVisitor for Run<'_> {
     }
 }
 
-/// Runs a request like [`run`] and also returns the samples a figure draws: the
-/// response's own trajectory when it was sampled, else the run again on a grid of
-/// [`PLOT_SAMPLES`] steps. A bad request fails exactly as in [`run`].
+/// Runs a request like [`run`] and also returns the samples a figure draws: the run on
+/// a grid of [`PLOT_SAMPLES`] steps whatever the request's `sample_dt` (the response's
+/// own trajectory when it is on that grid, else the run again). A bad request fails
+/// exactly as in [`run`].
 pub fn run_with_samples(request: &Request) -> Result<(Simulation, RunSamples), ApiError> {
     let (simulation, samples) = request.surface.visit(Run {
         request,
@@ -124,14 +125,14 @@ pub fn run_with_samples(request: &Request) -> Result<(Simulation, RunSamples), A
     Ok((simulation, samples))
 }
 
-/// Samples per run in a plot of a request without `sample_dt`.
+/// Samples per run in a plot.
 pub const PLOT_SAMPLES: f64 = 600.0;
 
-/// The sampling interval of a plot: the request's, or the run's duration over
-/// [`PLOT_SAMPLES`] (`None` for a run of zero duration).
-fn plot_dt(request_dt: Option<f64>, segments: impl Iterator<Item = f64>) -> Option<f64> {
+/// The sampling interval of a plot: the run's duration over [`PLOT_SAMPLES`] (`None`
+/// for a run of zero duration).
+fn plot_dt(segments: impl Iterator<Item = f64>) -> Option<f64> {
     let total: f64 = segments.sum();
-    request_dt.or((total > 0.0).then(|| total / PLOT_SAMPLES))
+    (total > 0.0).then(|| total / PLOT_SAMPLES)
 }
 
 /// The generic run over a concrete surface `M`.
@@ -252,7 +253,7 @@ fn plot_samples<T, const N: usize>(
 where
     T: HasDuration,
 {
-    let dt = plot_dt(sample_dt, segments.iter().map(HasDuration::duration));
+    let dt = plot_dt(segments.iter().map(HasDuration::duration));
     let dense = if dt == sample_dt {
         trajectory
     } else {

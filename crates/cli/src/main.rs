@@ -11,7 +11,7 @@ use chaplygin_plot::{PlotError, RunPlot, Samples};
 use clap::{CommandFactory, Parser, Subcommand};
 use serde::Serialize;
 use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 const EXAMPLES: &str = "\
@@ -67,14 +67,22 @@ struct RunArgs {
     /// Indent the response JSON.
     #[arg(long)]
     pretty: bool,
-    /// Also draw the run into FILE (SVG, or PNG if it ends in .png): the position x, the
-    /// direction vectors gamma and sigma, the controls against time (for the disk also
-    /// its rates), and the path of the contact point in the plane or on a wire-frame of
-    /// the surface, with the start, the end (a plan: the goal) and the switching points
-    /// marked. Without "sample_dt" the figure samples the run 600 times; the response
-    /// is unchanged.
-    #[arg(long, value_name = "FILE")]
+    /// Also draw the run into FILE, in the format its name ends in: .svg or .png, a
+    /// figure of the position x, the direction vectors gamma and sigma, the controls
+    /// against time (for the disk also its rates) and the path of the contact point in
+    /// the plane or on a wire-frame of the surface, with the start, the end (a plan: the
+    /// goal) and the switching points marked; .html, an interactive 3D view of the same
+    /// path on the surface with the frame it carries (the ball's body axes), rotatable,
+    /// with a time slider (one self-contained page: nothing is fetched when it is
+    /// opened). Any other name, `-` included, is refused. The run is drawn from about
+    /// 600 samples whatever "sample_dt" is; the response is unchanged.
+    #[arg(long, value_name = "FILE", value_parser = plot_path)]
     plot: Option<PathBuf>,
+    /// The size of the --plot output in pixels, WIDTHxHEIGHT (each 200..=8192): the
+    /// whole figure for .svg and .png [default: 1280 wide, 420 per row of two panels],
+    /// the 3D view for .html [default: 960x720].
+    #[arg(long, value_name = "WxH", requires = "plot")]
+    plot_size: Option<chaplygin_plot::Size>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -170,17 +178,26 @@ fn json<T: Serialize>(value: &T, pretty: bool) -> Result<String, Failure> {
     text.map_err(|e| Failure::Output(e.to_string()))
 }
 
-/// Runs `request` with the samples a figure needs and draws it into `path`.
-fn draw(request: &Request, goal: Option<[f64; 3]>, path: &Path) -> Result<(), Failure> {
+/// `--plot`: a file name whose extension names a format.
+fn plot_path(text: &str) -> Result<PathBuf, PlotError> {
+    let path = PathBuf::from(text);
+    chaplygin_plot::Format::of(&path)?;
+    Ok(path)
+}
+
+/// Runs `request` with the samples a figure needs and draws it into `args.plot`.
+fn draw(request: &Request, goal: Option<[f64; 3]>, args: &RunArgs) -> Result<(), Failure> {
+    let Some(path) = &args.plot else {
+        return Ok(());
+    };
     let (run, samples) = simulate::run_with_samples(request)?;
-    let figure = RunPlot {
+    let plot = RunPlot {
         surface: &request.surface,
         samples: Samples::of(&samples),
         segments: &run.schedule,
         goal,
-    }
-    .overview();
-    Ok(chaplygin_plot::write(&figure, path)?)
+    };
+    Ok(chaplygin_plot::write_run(&plot, path, args.plot_size)?)
 }
 
 fn run(command: Command) -> Result<(), Failure> {
@@ -188,9 +205,7 @@ fn run(command: Command) -> Result<(), Failure> {
         Command::Simulate(args) => {
             let request = Request::from_json_text(&read_input(&args.request)?)?;
             let text = json(&simulate::run(&request)?.response, args.pretty)?;
-            if let Some(path) = &args.plot {
-                draw(&request, None, path)?;
-            }
+            draw(&request, None, &args)?;
             print(&text)
         }
         Command::Plan(PlanArgs {
@@ -205,9 +220,9 @@ fn run(command: Command) -> Result<(), Failure> {
             } else {
                 json(&out, args.pretty)?
             };
-            if let Some(path) = &args.plot {
+            if args.plot.is_some() {
                 let (replay, goal) = plan::replay_request(&request, &out)?;
-                draw(&replay, Some(goal), path)?;
+                draw(&replay, Some(goal), &args)?;
             }
             print(&text)
         }

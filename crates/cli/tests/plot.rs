@@ -372,3 +372,97 @@ fn plan_plot_usage_errors() {
         run.stderr
     );
 }
+
+/// `--plot` takes a name ending in .svg, .png or .html (any case); anything else, `-`
+/// included, is a one-line command-line error (exit 2) before anything runs or is written.
+#[test]
+fn unknown_plot_formats_and_dash_are_refused() {
+    let request = knife_edge_torus();
+    for name in ["out.pdf", "out", "-", "out.svg.txt"] {
+        let path = if name == "-" {
+            PathBuf::from("-")
+        } else {
+            out(name)
+        };
+        let run = chaplygin(
+            &["simulate", "--plot", path.to_str().unwrap(), "-"],
+            &request,
+        );
+        assert_eq!(run.code, 2, "{name}: {}", run.stderr);
+        assert!(run.stdout.is_empty());
+        assert_eq!(run.stderr.trim().lines().count(), 1, "{}", run.stderr);
+        assert!(
+            run.stderr
+                .contains("the name must end in .svg, .png or .html"),
+            "{}",
+            run.stderr
+        );
+        assert!(!path.exists() || name == "-", "{name} was written");
+    }
+    let run = chaplygin(&["simulate", "--plot", "-", "-"], &request);
+    assert!(
+        run.stderr.contains("never to standard output"),
+        "{}",
+        run.stderr
+    );
+    assert!(!std::path::Path::new("-").exists());
+}
+
+/// `--plot-size WxH` sets the whole figure's size; bad sizes, and a size without
+/// `--plot`, are command-line errors.
+#[test]
+fn plot_size_sets_the_figure_size_and_bad_sizes_are_refused() {
+    let request = knife_edge_torus();
+    let path = out("sized.svg");
+    let p = path.to_str().unwrap();
+    let run = chaplygin(
+        &["simulate", "--plot", p, "--plot-size", "1000x900", "-"],
+        &request,
+    );
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let svg = parse_svg(&std::fs::read(&path).unwrap());
+    let _ = std::fs::remove_file(&path);
+    // Six panels in two columns: 500 x 300 each.
+    assert_eq!((svg.width, svg.height), (1000, 900));
+    for bad in [
+        "100x900",
+        "1000x0",
+        "1000",
+        "axb",
+        "1000x900x2",
+        "99999x900",
+        "-1x900",
+    ] {
+        let run = chaplygin(
+            &["simulate", "--plot", p, "--plot-size", bad, "-"],
+            &request,
+        );
+        assert_eq!(run.code, 2, "{bad}: {}", run.stderr);
+        assert_eq!(run.stderr.trim().lines().count(), 1, "{}", run.stderr);
+        assert!(!path.exists());
+    }
+    let run = chaplygin(&["simulate", "--plot-size", "1000x900", "-"], &request);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+}
+
+/// `--plot OUT.html` writes one self-contained page: three.js and its licence, the run's
+/// data, no reference to anything outside the page. (That it draws is checked in
+/// headless Chromium by scripts/browser_test.py.)
+#[test]
+fn html_view_is_one_self_contained_page() {
+    for (request, name, frame) in [
+        (rolling_sphere_sphere(), "ball.HTML", "b₁"),
+        (knife_edge_torus(), "knife.html", "γ"),
+    ] {
+        let (_, bytes) = plot(&request, name);
+        let page = String::from_utf8(bytes).unwrap();
+        assert!(page.starts_with("<!DOCTYPE html>"));
+        assert!(page.contains("Copyright © 2010-2024 three.js authors"));
+        assert!(page.contains("id=\"chaplygin-data\""));
+        assert!(page.contains(frame));
+        for outside in ["src=\"http", "href=\"http", "src=\"//", "@import"] {
+            assert!(!page.contains(outside), "{outside}");
+        }
+        assert_eq!(page.matches("<script").count(), 3);
+    }
+}

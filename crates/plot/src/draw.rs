@@ -345,7 +345,9 @@ fn path_3d<DB: DrawingBackend>(
     if p.path.is_empty() {
         return Err(PlotError::Empty(format!("no point in `{}`", p.title)));
     }
-    let wire = mesh::wireframe(&p.surface, &p.path);
+    let bounds = mesh::bounds(&p.surface, &p.path);
+    let surface = mesh::isosurface(&p.surface, &bounds, mesh::CELLS);
+    let wire = mesh::wireframe(&p.surface, &surface, &bounds);
     let (c, half) = mesh::cube(&wire, &p.path);
     let (plot, key) = split(area);
     // plotters' (x, y, z) is (x1, x3, x2): its y axis is the vertical one.

@@ -13,11 +13,23 @@
 //!   that `chaplygin simulate --plot`, `chaplygin plan --plot` and `cargo xtask
 //!   reproduce` draw the same figures.
 //!
+//! [`write_run`] writes a run in the [`Format`] its file name asks for: the overview
+//! figure as SVG or PNG, or the interactive view, one self-contained HTML page (three.js
+//! and the data embedded: nothing is fetched when it is opened) with the surface mesh,
+//! the path and its markers, the frame carried along the path, rotatable, with a time
+//! slider.
+//!
+//! Every surface is drawn from a triangle mesh of `{phi = 0}` extracted from `phi` alone
+//! (marching tetrahedra over a box around the surface and the path), so a surface given
+//! by a formula is drawn like a built-in one: the figures draw its sections by planes as
+//! a wire-frame, the view draws the mesh itself.
+//!
 //! Text is measured and rasterised with the DejaVu Sans font compiled into the crate
 //! (no system font is looked up), so the output depends only on the data: the same run
 //! gives byte-identical files.
 
 mod draw;
+mod html;
 mod mesh;
 mod run;
 
@@ -25,6 +37,7 @@ pub use run::{RunPlot, Samples};
 
 use chaplygin_geometry::AnySurface;
 use plotters::prelude::*;
+use std::path::Path;
 use std::sync::OnceLock;
 use thiserror::Error;
 
@@ -49,6 +62,22 @@ pub enum PlotError {
     /// The PNG encoder failed.
     #[error("PNG encoding failed: {0}")]
     Png(String),
+    /// The file name does not say which format to write.
+    #[error("cannot tell the format of {path:?}: the name must end in .svg, .png or .html{hint}")]
+    Format {
+        /// The path.
+        path: String,
+        /// More for a path of `-`.
+        hint: &'static str,
+    },
+    /// A size that is not `WIDTHxHEIGHT` in range.
+    #[error("bad size {text:?}: {reason}")]
+    Size {
+        /// The text given.
+        text: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// The file could not be written.
     #[error("cannot write {path}: {message}")]
     Write {
@@ -155,6 +184,14 @@ impl Figure {
         }
     }
 
+    /// Sets the panel size so that the whole figure is about `size` (the panels split it
+    /// evenly).
+    pub fn fit(&mut self, size: Size) {
+        let columns = self.columns.max(1) as u32;
+        let rows = self.panels.len().div_ceil(self.columns.max(1)).max(1) as u32;
+        self.panel_size = (size.width / columns, size.height / rows);
+    }
+
     /// The size of the whole figure in pixels.
     pub fn size(&self) -> (u32, u32) {
         let columns = self.columns.max(1);
@@ -226,20 +263,174 @@ pub fn render_png(figure: &Figure) -> Result<Vec<u8>, PlotError> {
     Ok(out)
 }
 
-/// Writes the figure to `path`: PNG if the name ends in `.png`, SVG otherwise.
-pub fn write(figure: &Figure, path: &std::path::Path) -> Result<(), PlotError> {
-    let is_png = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    let bytes = if is_png {
-        render_png(figure)?
-    } else {
-        render_svg(figure)?.into_bytes()
-    };
+/// The format of an output file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Format {
+    /// A figure as SVG (`.svg`).
+    Svg,
+    /// A figure as PNG (`.png`).
+    Png,
+    /// The interactive view (`.html`, `.htm`).
+    Html,
+}
+
+impl Format {
+    /// The format a file name asks for by its extension (any case).
+    ///
+    /// # Errors
+    /// [`PlotError::Format`] for any other name, `-` included: a figure is always
+    /// written to a file (standard output carries the command's response).
+    pub fn of(path: &Path) -> Result<Self, PlotError> {
+        let extension = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match extension.as_deref() {
+            Some("svg") => Ok(Self::Svg),
+            Some("png") => Ok(Self::Png),
+            Some("html" | "htm") => Ok(Self::Html),
+            _ => Err(PlotError::Format {
+                path: path.display().to_string(),
+                hint: if path == Path::new("-") {
+                    " (a plot is written to a file, never to standard output)"
+                } else {
+                    ""
+                },
+            }),
+        }
+    }
+}
+
+/// A size in pixels, `WIDTHxHEIGHT` (each in `MIN..=MAX`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Size {
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+}
+
+impl Size {
+    /// The smallest side accepted.
+    pub const MIN: u32 = 200;
+    /// The largest side accepted.
+    pub const MAX: u32 = 8192;
+}
+
+impl std::str::FromStr for Size {
+    type Err = PlotError;
+
+    fn from_str(text: &str) -> Result<Self, PlotError> {
+        let bad = |reason: String| PlotError::Size {
+            text: text.to_owned(),
+            reason,
+        };
+        let (w, h) = text
+            .split_once(['x', 'X'])
+            .ok_or_else(|| bad("expected WIDTHxHEIGHT in pixels, e.g. 1280x960".into()))?;
+        let side = |s: &str, name: &str| -> Result<u32, PlotError> {
+            let v: u32 = s
+                .trim()
+                .parse()
+                .map_err(|_| bad(format!("the {name} {s:?} is not a whole number")))?;
+            if (Self::MIN..=Self::MAX).contains(&v) {
+                Ok(v)
+            } else {
+                Err(bad(format!(
+                    "the {name} {v} is outside {}..={}",
+                    Self::MIN,
+                    Self::MAX
+                )))
+            }
+        };
+        Ok(Self {
+            width: side(w, "width")?,
+            height: side(h, "height")?,
+        })
+    }
+}
+
+/// The 3D view's size when none is asked for.
+pub const VIEW_SIZE: Size = Size {
+    width: 960,
+    height: 720,
+};
+
+/// What the interactive view shows: the path of the contact point with its times, the
+/// frame carried along it, and the markers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// The caption.
+    pub title: String,
+    /// The surface the path lies on.
+    pub surface: AnySurface,
+    /// The time of each point of `path`.
+    pub times: Vec<f64>,
+    /// The contact point, in order.
+    pub path: Vec<[f64; 3]>,
+    /// At each point of `path`, three unit vectors drawn from it.
+    pub frames: Vec<[[f64; 3]; 3]>,
+    /// The names of the three vectors (`b₁, b₂, b₃`: the ball's body axes; `γ, σ, n`).
+    pub frame_labels: [String; 3],
+    /// The start.
+    pub start: [f64; 3],
+    /// The goal (a plan), or the end point (a simulation).
+    pub goal: [f64; 3],
+    /// The label of `goal` (`goal` or `end`).
+    pub goal_label: String,
+    /// The contact point at each switching time.
+    pub switches: Vec<[f64; 3]>,
+}
+
+/// The interactive view of `scene` as an HTML page, the 3D view `size` pixels.
+pub fn render_html(scene: &Scene, size: Size) -> Result<String, PlotError> {
+    html::page(scene, (size.width, size.height))
+}
+
+fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
     std::fs::write(path, bytes).map_err(|e| PlotError::Write {
         path: path.display().to_string(),
         message: e.to_string(),
     })
+}
+
+/// Writes the figure to `path`, as [`Format::of`] the name asks (the figure is not an
+/// interactive view: `.html` is refused too).
+pub fn write(figure: &Figure, path: &Path) -> Result<(), PlotError> {
+    let bytes = match Format::of(path)? {
+        Format::Png => render_png(figure)?,
+        Format::Svg => render_svg(figure)?.into_bytes(),
+        Format::Html => {
+            return Err(PlotError::Format {
+                path: path.display().to_string(),
+                hint: " (a figure of panels has no interactive view)",
+            });
+        }
+    };
+    write_bytes(path, &bytes)
+}
+
+/// Writes a run to `path` in the format its name asks for: the overview figure
+/// ([`RunPlot::overview`]) as SVG or PNG, its size `size` (the whole figure), or the
+/// interactive view ([`RunPlot::scene`]) as HTML, `size` the 3D view (default
+/// [`VIEW_SIZE`]).
+pub fn write_run(run: &RunPlot<'_>, path: &Path, size: Option<Size>) -> Result<(), PlotError> {
+    let bytes = match Format::of(path)? {
+        Format::Html => render_html(&run.scene(), size.unwrap_or(VIEW_SIZE))?.into_bytes(),
+        format => {
+            let mut figure = run.overview();
+            if let Some(size) = size {
+                figure.fit(size);
+            }
+            if format == Format::Png {
+                render_png(&figure)?
+            } else {
+                render_svg(&figure)?.into_bytes()
+            }
+        }
+    };
+    write_bytes(path, &bytes)
 }
 
 #[cfg(test)]

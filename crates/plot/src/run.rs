@@ -1,6 +1,6 @@
 //! The panels of a run, built from its samples and its piecewise-constant controls.
 
-use super::{BodyAxes, Figure, Panel, PathChart, Series, TimeChart};
+use super::{BodyAxes, Figure, Panel, PathChart, Scene, Series, TimeChart};
 use chaplygin_api::simulate::RunSamples;
 use chaplygin_geometry::AnySurface;
 use chaplygin_geometry::Surface;
@@ -283,6 +283,51 @@ impl RunPlot<'_> {
             goal_label: if self.goal.is_some() { "goal" } else { "end" }.to_owned(),
             path,
             body_axes,
+        }
+    }
+
+    /// The system and the surface, as a caption: `knife edge on the torus`.
+    pub fn caption(&self) -> String {
+        let system = match self.samples {
+            Samples::KnifeEdge(_) => "knife edge",
+            Samples::RollingDisk(_) => "rolling disk",
+            Samples::RollingSphere(_) => "rolling sphere",
+        };
+        format!("{system} on the {}", self.surface.name())
+    }
+
+    /// The interactive view: every sample's contact point and frame (the ball's body
+    /// axes `b₁, b₂, b₃`, the columns of `R`; otherwise the heading `γ`, `σ = n × γ` and
+    /// the normal `n`), with the markers of [`RunPlot::path`].
+    pub fn scene(&self) -> Scene {
+        let rows = self.rows();
+        let chart = self.path("");
+        let ball = rows.iter().any(|r| r.attitude.is_some());
+        let frames = rows
+            .iter()
+            .map(|r| {
+                r.attitude.unwrap_or_else(|| {
+                    let n = self.surface.normal(&r.x);
+                    [arr(&r.gamma), arr(&r.sigma), arr(&n)]
+                })
+            })
+            .collect();
+        let labels = if ball {
+            ["b₁", "b₂", "b₃"]
+        } else {
+            ["γ", "σ", "n"]
+        };
+        Scene {
+            title: self.caption(),
+            surface: self.surface.clone(),
+            times: rows.iter().map(|r| r.t).collect(),
+            path: chart.path,
+            frames,
+            frame_labels: labels.map(str::to_owned),
+            start: chart.start,
+            goal: chart.goal,
+            goal_label: chart.goal_label,
+            switches: chart.switches,
         }
     }
 
