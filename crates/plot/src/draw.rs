@@ -4,7 +4,7 @@ use super::{FAMILY, Figure, Panel, PathChart, PlotError, TimeChart, mesh};
 use chaplygin_geometry::AnySurface;
 use chaplygin_geometry::Surface;
 use nalgebra::Vector3;
-use plotters::coord::Shift;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 
 /// Any plotting-library error, as text.
@@ -336,6 +336,84 @@ fn runs(
     out
 }
 
+/// Where the axis names go: for each axis a point of the box and a pixel offset from
+/// it; and the box's front corner (the vertex lowest on the screen).
+struct AxisNames {
+    anchors: [([f64; 3], (i32, i32)); 3],
+    corner: [f64; 3],
+}
+
+/// A point in plotters' coordinates `(x1, x3, x2)`.
+type Point3 = (f64, f64, f64);
+
+/// Offset of an axis name from its edge, in pixels (past the tick labels).
+const NAME_OFFSET: f64 = 44.0;
+
+/// The axis names' places: `x1`, `x2` beside the middle of the box's lowest edge along
+/// them on the screen (where plotters puts their tick labels), `x3` beside the leftmost
+/// vertical edge, each pushed away from the box's centre.
+fn axis_names<C: CoordTranslate<From = (f64, f64, f64)>>(
+    spec: &C,
+    to: &dyn Fn(&[f64; 3]) -> Point3,
+    lo: [f64; 3],
+    hi: [f64; 3],
+) -> AxisNames {
+    let screen = |q: &[f64; 3]| {
+        let (x, y) = spec.translate(&to(q));
+        (f64::from(x), f64::from(y))
+    };
+    let mid = |a: usize| 0.5 * (lo.get(a).unwrap_or(&0.0) + hi.get(a).unwrap_or(&0.0));
+    let centre = screen(&[mid(0), mid(1), mid(2)]);
+    let pick = |q: [bool; 3]| {
+        let mut out = [0.0; 3];
+        for (((o, up), l), h) in out.iter_mut().zip(q).zip(lo).zip(hi) {
+            *o = if up { h } else { l };
+        }
+        out
+    };
+    let vertices: Vec<[f64; 3]> = (0..8u8)
+        .map(|k| pick([k & 1 != 0, k & 2 != 0, k & 4 != 0]))
+        .collect();
+    let corner = vertices
+        .iter()
+        .copied()
+        .max_by(|a, b| screen(a).1.total_cmp(&screen(b).1))
+        .unwrap_or(lo);
+    let anchor = |axis: usize| {
+        // The four edges along `axis`, by their midpoints.
+        let edges = (0..4u8).map(|k| {
+            let (u, v) = (k & 1 != 0, k & 2 != 0);
+            let mut m = pick(match axis {
+                0 => [false, u, v],
+                1 => [u, false, v],
+                _ => [u, v, false],
+            });
+            if let Some(c) = m.get_mut(axis) {
+                *c = mid(axis);
+            }
+            m
+        });
+        let at = if axis == 2 {
+            edges.min_by(|a, b| screen(a).0.total_cmp(&screen(b).0))
+        } else {
+            edges.max_by(|a, b| screen(a).1.total_cmp(&screen(b).1))
+        }
+        .unwrap_or(lo);
+        let (x, y) = screen(&at);
+        let (dx, dy) = (x - centre.0, y - centre.1);
+        let norm = dx.hypot(dy).max(1.0);
+        let offset = (
+            (NAME_OFFSET * dx / norm).round() as i32,
+            (NAME_OFFSET * dy / norm).round() as i32,
+        );
+        (at, offset)
+    };
+    AxisNames {
+        anchors: [anchor(0), anchor(1), anchor(2)],
+        corner,
+    }
+}
+
 /// A path on a curved surface, in 3D over the surface's wire-frame (`x3` up). Parts of
 /// the wire-frame and of the path on the far side are drawn faint.
 fn path_3d<DB: DrawingBackend>(
@@ -366,17 +444,45 @@ fn path_3d<DB: DrawingBackend>(
         pb.scale = 0.84;
         pb.into_matrix()
     });
+    let to = |q: &[f64; 3]| (q[0], q[2], q[1]);
+    let (lo, hi) = (
+        [c[0] - half, c[1] - half, c[2] - half],
+        [c[0] + half, c[1] + half, c[2] + half],
+    );
+    let names = axis_names(chart.as_coord_spec(), &to, lo, hi);
+    // The tick labels of x1 and x2 meet at the box's front corner: x2's is left out there.
+    let corner_x2 = names.corner[1];
+    let number = |v: &f64| {
+        let r = (v * 1000.0).round() / 1000.0;
+        if r == 0.0 {
+            "0".to_owned()
+        } else {
+            r.to_string()
+        }
+    };
+    let x2_number = |v: &f64| {
+        if (v - corner_x2).abs() < 0.1 * half {
+            String::new()
+        } else {
+            number(v)
+        }
+    };
     chart
         .configure_axes()
         .light_grid_style(GRID_LIGHT)
         .bold_grid_style(GRID_BOLD)
         .axis_panel_style(RGBColor(252, 252, 252))
         .max_light_lines(1)
+        .x_labels(5)
+        .y_labels(5)
+        .z_labels(5)
+        .x_formatter(&number)
+        .y_formatter(&number)
+        .z_formatter(&x2_number)
         .label_style((FAMILY, 11))
         .tick_size(4)
         .draw()
         .map_err(err)?;
-    let to = |q: &[f64; 3]| (q[0], q[2], q[1]);
     // Facing the viewer: a step along the outward normal comes nearer the screen.
     let step = 0.1 * half;
     let facing = {
@@ -462,22 +568,13 @@ fn path_3d<DB: DrawingBackend>(
             BLACK.stroke_width(2),
         )))
         .map_err(err)?;
-    // Axis names at the ends of the box's edges.
-    let (lo, hi) = (
-        [c[0] - half, c[1] - half, c[2] - half],
-        [c[0] + half, c[1] + half, c[2] + half],
-    );
-    let names = [
-        ("x₁", [hi[0] + 0.12 * half, lo[1], lo[2]]),
-        (
-            "x₂",
-            [lo[0] - 0.1 * half, hi[1] + 0.3 * half, lo[2] - 0.1 * half],
-        ),
-        ("x₃", [lo[0], lo[1], hi[2] + 0.08 * half]),
-    ];
-    for (name, at) in names {
+    // Axis names beside the middle of the edges that carry the tick labels, pushed out
+    // past the labels.
+    for (name, (at, (dx, dy))) in ["x₁", "x₂", "x₃"].into_iter().zip(names.anchors) {
         chart
-            .draw_series(std::iter::once(Text::new(name, to(&at), (FAMILY, 14))))
+            .draw_series(std::iter::once(
+                EmptyElement::at(to(&at)) + Text::new(name, (dx - 6, dy - 8), (FAMILY, 14)),
+            ))
             .map_err(err)?;
     }
     legend(&key, &path_legend(p))
