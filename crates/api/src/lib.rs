@@ -41,6 +41,7 @@ pub mod request;
 pub mod simulate;
 pub mod state;
 pub mod surface;
+pub mod table;
 
 pub use error::ApiError;
 pub use request::Request;

@@ -6,12 +6,13 @@
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
 use chaplygin_api::brackets::{self, Which};
+use chaplygin_api::table::Table;
 use chaplygin_api::{ApiError, Request, plan, simulate};
 use chaplygin_plot::{PlotError, RunPlot, Samples};
 use clap::{CommandFactory, Parser, Subcommand};
 use serde::Serialize;
 use std::io::{Read, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 const EXAMPLES: &str = "\
@@ -37,7 +38,7 @@ struct Cli {
 enum Command {
     /// Integrate a request and print the response JSON.
     #[command(after_help = simulate::FORMAT)]
-    Simulate(RunArgs),
+    Simulate(SimulateArgs),
     /// Plan a motion from "start" to "goal", verify it by integration, print the plan JSON.
     ///
     /// Planners: the dissertation's (corrected, see docs/planners.md) where it has one,
@@ -86,6 +87,20 @@ struct RunArgs {
 }
 
 #[derive(Debug, clap::Args)]
+struct SimulateArgs {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Also write the trajectory samples to FILE as CSV: a header `t,x1,x2,x3,...` (the
+    /// state's numbers in the order of the JSON), one line per sample.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+    /// Also write the trajectory samples to FILE as a NumPy `.npy` array of float64, of
+    /// shape (samples, columns), the columns those of --csv.
+    #[arg(long, value_name = "FILE")]
+    npy: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
 struct PlanArgs {
     #[command(flatten)]
     run: RunArgs,
@@ -120,6 +135,13 @@ enum Failure {
     /// The figure could not be drawn or written.
     #[error("--plot: {0}")]
     Plot(#[from] PlotError),
+    /// A file asked for could not be written.
+    #[error("{option}: cannot write {path}: {message}")]
+    Write {
+        option: &'static str,
+        path: String,
+        message: String,
+    },
     /// The response could not be written.
     #[error("cannot write the response: {0}")]
     Output(String),
@@ -185,6 +207,15 @@ fn plot_path(text: &str) -> Result<PathBuf, PlotError> {
     Ok(path)
 }
 
+/// Writes `bytes` to the file `path` that `option` names.
+fn write_file(option: &'static str, path: &Path, bytes: &[u8]) -> Result<(), Failure> {
+    std::fs::write(path, bytes).map_err(|e| Failure::Write {
+        option,
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
 /// Runs `request` with the samples a figure needs and draws it into `args.plot`.
 fn draw(request: &Request, goal: Option<[f64; 3]>, args: &RunArgs) -> Result<(), Failure> {
     let Some(path) = &args.plot else {
@@ -202,9 +233,21 @@ fn draw(request: &Request, goal: Option<[f64; 3]>, args: &RunArgs) -> Result<(),
 
 fn run(command: Command) -> Result<(), Failure> {
     match command {
-        Command::Simulate(args) => {
+        Command::Simulate(SimulateArgs {
+            run: args,
+            csv,
+            npy,
+        }) => {
             let request = Request::from_json_text(&read_input(&args.request)?)?;
-            let text = json(&simulate::run(&request)?.response, args.pretty)?;
+            let simulation = simulate::run(&request)?;
+            let text = json(&simulation.response, args.pretty)?;
+            let table = Table::of(&simulation.response);
+            if let Some(path) = &csv {
+                write_file("--csv", path, table.csv().as_bytes())?;
+            }
+            if let Some(path) = &npy {
+                write_file("--npy", path, &table.npy())?;
+            }
             draw(&request, None, &args)?;
             print(&text)
         }
