@@ -242,6 +242,7 @@ impl std::hash::Hash for Expr {
 
 /// Errors of numeric evaluation of an expression.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum EvalError {
     /// A symbol has no value.
     #[error("symbol `{name}` has no value")]

@@ -29,6 +29,7 @@ use thiserror::Error;
 
 /// A parse error; `position` is the 0-based character offset in the input.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum ParseError {
     /// A token other than the one the grammar allows here.
     #[error("at position {position}: expected {expected}, found {found}")]

@@ -118,7 +118,8 @@ pub enum SurfaceSpec {
     },
 }
 
-/// Why a [`SurfaceSpec`] is not a surface.
+/// Why a [`SurfaceSpec`] is not a surface: one of the two errors a surface's construction
+/// has (a closed set, matched exhaustively by the front ends that map them onto fields).
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SurfaceSpecError {
     /// A parameter of a built-in is out of range (the constructor's error).

@@ -17,6 +17,7 @@ use thiserror::Error;
 
 /// Errors of the analysis.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum AnalysisError {
     /// Compilation failed (a symbol without a value).
     #[error(transparent)]

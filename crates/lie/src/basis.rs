@@ -45,6 +45,7 @@ impl BracketTerm {
 
 /// Errors in a bracket written as text.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum BracketError {
     /// A malformed bracket expression.
     #[error("bracket `{text}` at position {position}: expected {expected}")]

@@ -39,6 +39,7 @@ use thiserror::Error;
 
 /// Errors in a system file.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum SpecError {
     /// Not valid JSON, or a field of the wrong type.
     #[error("{0}")]

@@ -32,6 +32,7 @@ pub type Lanes = [f64; LANES];
 
 /// Errors of compilation.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum TapeError {
     /// A symbol is neither an input nor a parameter with a value.
     #[error("symbol `{name}` is neither an input ({inputs}) nor a parameter with a value")]

@@ -49,6 +49,7 @@ pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Why a figure could not be drawn or written.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[non_exhaustive]
 pub enum PlotError {
     /// The compiled-in font could not be read (never seen: it is a fixed file).
     #[error("the plot font could not be loaded")]
