@@ -28,7 +28,8 @@ pub const FORMAT: &str = concat!(
 SPEC.json: a system file {\"name\", \"state\", \"parameters\"?, \"drift\"?, \"controls\",
 \"constraints\"?, \"sample\"?, \"equilibrium\"?, \"depth\"?} or a built-in system request
 {\"system\": \"knife_edge\" | \"knife_edge_sigma\" | \"rolling_disk\" | \"rolling_sphere\" |
-\"rolling_sphere_framed\", \"surface\": {..}, \"disk_radius\"?, \"ball_radius\"?, \"depth\"?}
+\"rolling_sphere_framed\" | \"knife_edge_dynamic\" | \"rolling_sphere_dynamic\",
+\"surface\": {..}, \"disk_radius\"?, \"ball_radius\"?, \"depth\"?}
 with the surface schema of `chaplygin simulate` (same fields, same defaults):
 ",
     crate::surface::surface_format!(),

@@ -46,7 +46,7 @@ fn round_trip(report: &AuditReport) -> AuditReport {
 #[test]
 fn shards_of_every_builtin_row_merge_to_the_unsharded_run() {
     let systems = System::defaults().expect("the default set builds");
-    assert_eq!(systems.len(), 13);
+    assert_eq!(systems.len(), 19);
     // 600 samples: every system draws full chunks and a partial one in every shard.
     let whole = run(&AuditRequest::new(systems.clone(), options(600, (0, 1)))).expect("runs");
     assert_eq!(whole.rows.len(), systems.len());
@@ -235,11 +235,11 @@ fn bad_systems_name_the_field_and_the_value() {
     for (text, says) in [
         (
             r#"{"system": "unicycle"}"#,
-            "s.json: system: unknown system `unicycle` (known: knife_edge, knife_edge_sigma, rolling_disk, rolling_sphere, rolling_sphere_framed)",
+            "s.json: system: unknown system `unicycle` (known: knife_edge, knife_edge_dynamic, knife_edge_sigma, rolling_disk, rolling_sphere, rolling_sphere_dynamic, rolling_sphere_framed)",
         ),
         (
             r#"{"system": "knife_edge", "ball_radius": 2}"#,
-            "s.json: ball_radius: only rolling_sphere and rolling_sphere_framed take ball_radius, not knife_edge",
+            "s.json: ball_radius: only rolling_sphere and rolling_sphere_dynamic and rolling_sphere_framed take ball_radius, not knife_edge",
         ),
         (
             r#"{"system": "rolling_disk", "disk_radius": -1}"#,
@@ -338,6 +338,6 @@ fn bad_options_and_requests_are_refused() {
     }
     // Without systems: the default set.
     let request = AuditRequest::from_json_text("{}").expect("parses");
-    assert_eq!(request.systems.len(), 13);
+    assert_eq!(request.systems.len(), 19);
     let _: Value = serde_json::to_value(request.options).expect("options serialise");
 }

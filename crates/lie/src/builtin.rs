@@ -17,8 +17,8 @@ pub use chaplygin_geometry::SurfaceSpec;
 use chaplygin_geometry::sample::{sample_rotation, sample_unit_vector};
 use chaplygin_geometry::{FormulaError, GeometryError, Surface, SurfaceSpecError, SurfaceVisitor};
 use chaplygin_systems::{
-    ConfigurationManifold, KnifeEdge, KnifeEdgeSigma, RollingDisk, RollingSphere,
-    RollingSphereAttitude, SystemError, SystemKind,
+    ConfigurationManifold, KnifeEdge, KnifeEdgeDynamic, KnifeEdgeSigma, RollingDisk, RollingSphere,
+    RollingSphereAttitude, RollingSphereDynamic, SystemError, SystemKind,
 };
 use nalgebra::{SVector, Vector3};
 use rand::{Rng, SeedableRng};
@@ -79,11 +79,17 @@ pub enum Formulation {
     /// The rolling sphere on `M x SO(3)` without the frame (`dim Q = 5`,
     /// [`RollingSphereAttitude`]).
     Attitude,
+    /// The dynamic extension of the integrated state: its velocities (the kinematic
+    /// controls) as states, the accelerations as controls
+    /// ([`DynamicExtension`](chaplygin_systems::DynamicExtension): the knife edge's
+    /// `(x, gamma, V, omega)`, `dim Q = 5`; the framed ball's
+    /// `(x, R, gamma, sigma, omega1, omega2)`, `dim Q = 8`).
+    Dynamic,
 }
 
 impl Formulation {
     /// Every formulation.
-    pub const ALL: [Self; 3] = [Self::State, Self::Sigma, Self::Attitude];
+    pub const ALL: [Self; 4] = [Self::State, Self::Sigma, Self::Attitude, Self::Dynamic];
 }
 
 /// A built-in system as the audit, `brackets` and `stlc` name it: a [`SystemKind`] in
@@ -121,6 +127,11 @@ impl BuiltinSystem {
     pub const ROLLING_SPHERE: Self = Self::of(SystemKind::RollingSphere, Formulation::Attitude);
     /// `rolling_sphere_framed`: with the transported frame.
     pub const ROLLING_SPHERE_FRAMED: Self = Self::of(SystemKind::RollingSphere, Formulation::State);
+    /// `knife_edge_dynamic`: the knife edge with dynamic extension.
+    pub const KNIFE_EDGE_DYNAMIC: Self = Self::of(SystemKind::KnifeEdge, Formulation::Dynamic);
+    /// `rolling_sphere_dynamic`: the framed ball with dynamic extension.
+    pub const ROLLING_SPHERE_DYNAMIC: Self =
+        Self::of(SystemKind::RollingSphere, Formulation::Dynamic);
 
     const fn of(kind: SystemKind, formulation: Formulation) -> Self {
         Self { kind, formulation }
@@ -128,8 +139,10 @@ impl BuiltinSystem {
 
     /// The name of `kind` in `formulation`, `None` where it has no such formulation.
     fn name_of(kind: SystemKind, formulation: Formulation) -> Option<&'static str> {
-        use Formulation::{Attitude, Sigma, State};
+        use Formulation::{Attitude, Dynamic, Sigma, State};
         match (kind, formulation) {
+            (SystemKind::KnifeEdge, Dynamic) => Some("knife_edge_dynamic"),
+            (SystemKind::RollingSphere, Dynamic) => Some("rolling_sphere_dynamic"),
             (SystemKind::RollingSphere, Attitude) => Some("rolling_sphere"),
             (SystemKind::RollingSphere, State) => Some("rolling_sphere_framed"),
             (SystemKind::KnifeEdge, Sigma) => Some("knife_edge_sigma"),
@@ -208,7 +221,8 @@ pub struct BuiltinRequest {
     pub disk_radius: Option<f64>,
     /// The ball radius `r_s` (rolling sphere; default [`DEFAULT_BALL_RADIUS`]).
     pub ball_radius: Option<f64>,
-    /// Bracket depth for this system (default: 1 knife edge, 3 disk, 2 sphere).
+    /// Bracket depth for this system (default: 1 knife edge, 3 disk, 2 sphere, 3 framed
+    /// sphere, 3 knife edge with dynamic extension, 5 sphere with dynamic extension).
     pub depth: Option<usize>,
 }
 
@@ -297,6 +311,16 @@ fn point_attitude_frames<const N: usize, R: Rng + ?Sized>(
     SVector::<f64, N>::from_iterator(parts)
 }
 
+/// The two rates of a dynamic extension: one sample in four at rest (an equilibrium), the
+/// others uniform in `[-1, 1)^2`.
+fn rates<R: Rng + ?Sized>(rng: &mut R) -> [f64; 2] {
+    if rng.random::<f64>() < 0.25 {
+        [0.0, 0.0]
+    } else {
+        [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)]
+    }
+}
+
 fn build_on<M: Surface + Clone + 'static>(
     request: &BuiltinRequest,
     surface: M,
@@ -325,7 +349,7 @@ fn build_on<M: Surface + Clone + 'static>(
         let (x, v) = (in_box(rng, &bx), sample_unit_vector(rng));
         SVector::<f64, 6>::from_iterator(x.iter().chain(&v).copied())
     };
-    use Formulation::{Attitude, Sigma, State};
+    use Formulation::{Attitude, Dynamic, Sigma, State};
     Ok(match (system.kind, system.formulation) {
         (SystemKind::KnifeEdge, State) => {
             let sys = KnifeEdge::new(surface);
@@ -377,9 +401,31 @@ fn build_on<M: Surface + Clone + 'static>(
             };
             with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
         }
+        (SystemKind::KnifeEdge, Dynamic) => {
+            let sys = KnifeEdgeDynamic::new(surface);
+            let symbolic = SymbolicSystem::trace(&title, &sys);
+            let draw = move |rng: &mut Xoshiro256PlusPlus| {
+                let (x, v) = (in_box(rng, &bx), sample_unit_vector(rng));
+                let [speed, turn] = rates(rng);
+                SVector::<f64, 8>::from_iterator(x.iter().chain(&v).copied().chain([speed, turn]))
+            };
+            // At rest [[g1, f], [g2, f]] (length 4) is the kinematic [g1, g2].
+            with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
+        }
+        (SystemKind::RollingSphere, Dynamic) => {
+            let sys = RollingSphereDynamic::new(surface, ball_radius)?;
+            let symbolic = SymbolicSystem::trace(&title, &sys);
+            let draw = move |rng: &mut Xoshiro256PlusPlus| {
+                let ball = point_attitude_frames::<18, _>(&in_box(rng, &bx), rng);
+                SVector::<f64, 20>::from_iterator(ball.iter().copied().chain(rates(rng)))
+            };
+            // At rest the framed ball's brackets appear at twice their length.
+            with(symbolic, 5, Arc::new(move |s| projected(&sys, s, &draw)))
+        }
         // `BuiltinSystem`s are made only from `BuiltinSystem::all`, which names none of
         // these.
-        (SystemKind::KnifeEdge | SystemKind::RollingDisk, Attitude)
+        (SystemKind::RollingDisk, Dynamic)
+        | (SystemKind::KnifeEdge | SystemKind::RollingDisk, Attitude)
         | (SystemKind::RollingDisk | SystemKind::RollingSphere, Sigma) => {
             return Err(BuiltinError::NoFormulation(system.kind, system.formulation));
         }
@@ -417,9 +463,11 @@ pub fn build(request: &BuiltinRequest) -> Result<Built, BuiltinError> {
     })
 }
 
-/// The default audit set: the knife edge and the rolling disk on the plane, sphere,
-/// hyperboloid, torus and ellipsoid; the rolling sphere on the plane and on spheres with
-/// radius ratios 2 and 1 (equal radii: not controllable, which the audit must show).
+/// The default audit set: the knife edge, the rolling disk and the knife edge with dynamic
+/// extension on the plane, sphere, hyperboloid, torus and ellipsoid; the rolling sphere
+/// with dynamic extension on the plane (rank 7 of 8: the transported frame is constant
+/// there); the rolling sphere on the plane and on spheres with radius ratios 2 and 1
+/// (equal radii: not controllable, which the audit must show).
 pub fn default_requests() -> Vec<BuiltinRequest> {
     let surfaces = [
         SurfaceSpec::plane(),
@@ -434,7 +482,11 @@ pub fn default_requests() -> Vec<BuiltinRequest> {
         },
     ];
     let mut out = Vec::new();
-    for system in [BuiltinSystem::KNIFE_EDGE, BuiltinSystem::ROLLING_DISK] {
+    for system in [
+        BuiltinSystem::KNIFE_EDGE,
+        BuiltinSystem::ROLLING_DISK,
+        BuiltinSystem::KNIFE_EDGE_DYNAMIC,
+    ] {
         for surface in &surfaces {
             out.push(BuiltinRequest {
                 system,
@@ -445,6 +497,14 @@ pub fn default_requests() -> Vec<BuiltinRequest> {
             });
         }
     }
+    // On the plane only: on a sphere the depth-5 brackets take seconds to build.
+    out.push(BuiltinRequest {
+        system: BuiltinSystem::ROLLING_SPHERE_DYNAMIC,
+        surface: SurfaceSpec::plane(),
+        disk_radius: None,
+        ball_radius: Some(DEFAULT_BALL_RADIUS),
+        depth: None,
+    });
     for (surface, ball) in [
         (SurfaceSpec::plane(), 0.5),
         (SurfaceSpec::sphere(1.0), 0.5),
