@@ -10,7 +10,8 @@
 //!
 //! - [`request`], [`surface`], [`state`]: the `simulate` request and the formats shared
 //!   by every command (system, surface, states, segments, integrator);
-//! - [`simulate`] and its response ([`output`]); [`plan`]; [`brackets`] (Lie brackets,
+//! - [`simulate`] and its response ([`output`]); [`plan`]; [`track`] (closed-loop
+//!   tracking over `chaplygin-control`); [`brackets`] (Lie brackets,
 //!   rank at a point, Sussmann's check); [`audit`] (the controllability audit: its
 //!   request, report and the merge of shard reports).
 //!
@@ -42,6 +43,7 @@ pub mod simulate;
 pub mod state;
 pub mod surface;
 pub mod table;
+pub mod track;
 
 pub use error::ApiError;
 pub use request::Request;

@@ -323,7 +323,7 @@ impl Segments<SphereControls> {
     deny_unknown_fields,
     expecting = "an integrator {\"method\"?, \"rtol\"?, \"atol\"?, \"dt\"?, \"project\"?, \"max_steps\"?}"
 )]
-struct IntegratorJson {
+pub(crate) struct IntegratorJson {
     #[serde(default)]
     method: Option<MethodName>,
     #[serde(default)]
@@ -469,7 +469,10 @@ pub fn segments<C: DeserializeOwned>(value: Value) -> Result<Segments<C>, ApiErr
 
 /// The `"integrator"` object (default: DOP853 at `1e-12` with projection); `rkmk4` is
 /// refused for systems other than `rolling_sphere`.
-fn integrator(raw: Option<IntegratorJson>, system: SystemKind) -> Result<IntegratorSpec, ApiError> {
+pub(crate) fn integrator(
+    raw: Option<IntegratorJson>,
+    system: SystemKind,
+) -> Result<IntegratorSpec, ApiError> {
     let Some(raw) = raw else {
         return Ok(IntegratorSpec::default());
     };

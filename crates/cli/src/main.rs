@@ -5,6 +5,8 @@
 //! error naming the field and the value), 2 for a bad command line.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
+mod track;
+
 use chaplygin_api::brackets::{self, Which};
 use chaplygin_api::table::Table;
 use chaplygin_api::{ApiError, Request, plan, simulate};
@@ -19,6 +21,7 @@ const EXAMPLES: &str = "\
 Examples:
   chaplygin simulate examples/knife_edge_torus.json --plot run.svg
   chaplygin plan examples/plan_rolling_sphere_sphere.json --pretty
+  chaplygin track examples/track_knife_edge_torus.json --plot track.svg
   chaplygin brackets SPEC.json --depth 3 --at x=0.3,y=-0.1
   chaplygin stlc SPEC.json --depth 3
   chaplygin completions bash > /etc/bash_completion.d/chaplygin
@@ -46,6 +49,10 @@ enum Command {
     /// for the knife edge and the disk; eleven rolls with solved rates for the ball).
     #[command(after_help = plan::FORMAT)]
     Plan(PlanArgs),
+    /// Track a reference in closed loop (LQR, geometric or open loop) on a plant under
+    /// seeded disturbances, and print the run JSON.
+    #[command(after_help = chaplygin_api::track::FORMAT)]
+    Track(track::TrackArgs),
     /// Lie brackets of a system up to a depth, and their rank at a point.
     #[command(after_help = brackets::FORMAT)]
     Brackets(LieArgs),
@@ -269,6 +276,7 @@ fn run(command: Command) -> Result<(), Failure> {
             }
             print(&text)
         }
+        Command::Track(args) => track::run(&args),
         Command::Brackets(args) => lie(Which::Brackets, &args),
         Command::Stlc(args) => lie(Which::Stlc, &args),
         Command::Completions { shell } => {

@@ -12,66 +12,36 @@ mod common;
 
 use chaplygin_control::chart::retract;
 use chaplygin_control::{
-    ClosedLoopOptions, ClosedLoopRun, ControlError, Controller, Disturbance, GeometricTracker,
-    KanayamaGains, OpenLoop, Reference, TrackedSystem, simulate_closed_loop,
+    ClosedLoopOptions, ControlError, Disturbance, GeometricTracker, KanayamaGains, OpenLoop,
+    simulate_closed_loop,
 };
 use chaplygin_geometry::Sphere;
-use chaplygin_integrator::{IntegratorConfig, Segment, simulate};
-use chaplygin_systems::{ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk};
+use chaplygin_systems::{ConfigurationManifold, KnifeEdge, RollingDisk};
 use nalgebra::{SVector, Vector2, Vector3};
-
-fn run<P, Sys, C, const N: usize, const M: usize, const D: usize>(
-    plant: &P,
-    controller: &mut C,
-    reference: &Reference<Sys, N, M>,
-    start: &SVector<f64, N>,
-    disturbance: Disturbance<M>,
-) -> ClosedLoopRun<N, M, D>
-where
-    P: ControlAffine<N, M> + ConfigurationManifold<N>,
-    Sys: TrackedSystem<N, M, D>,
-    C: Controller<N, M>,
-{
-    let options = ClosedLoopOptions::new(0.01, reference.duration()).with_disturbance(disturbance);
-    simulate_closed_loop(plant, controller, reference, start, &options).unwrap()
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
 
 #[test]
 fn noisy_controls_replay_to_the_reported_states() {
     let (name, surface) = common::surfaces().remove(2);
     let knife = KnifeEdge::new(surface);
     let q0 = common::knife_start(name, knife.surface());
-    let reference = Reference::from_segments(
-        &knife,
-        &q0,
-        &[Segment::new(4.0, Vector2::new(1.0, 0.5))],
-        &IntegratorConfig::default(),
-        1e-2,
-    )
-    .unwrap();
+    let reference = common::constant_reference(&knife, &q0, 4.0, Vector2::new(1.0, 0.5), 1e-2);
     let mut tracker = GeometricTracker::new(reference.clone(), KanayamaGains::default()).unwrap();
     let mut noise = Disturbance::default();
     noise.seed = 7;
     noise.control_relative = 0.01;
     noise.control_additive = 1e-3;
-    let r = run(&knife, &mut tracker, &reference, &q0, noise);
-    let replay = simulate(&knife, &q0, &r.segments, &IntegratorConfig::default(), None).unwrap();
-    for (end, state) in replay.segment_ends.iter().zip(r.states.iter().skip(1)) {
-        // The same integrator over the same segments: equal to rounding.
-        assert!((end - state).amax() <= 1e-12);
-    }
+    let r = common::closed_loop(&knife, &mut tracker, &reference, &q0, noise);
+    common::assert_replays(&knife, &q0, &r);
     // The noise was applied: the controls differ from the noise-free run.
     let mut clean = GeometricTracker::new(reference.clone(), KanayamaGains::default()).unwrap();
-    let c = run(&knife, &mut clean, &reference, &q0, Disturbance::default());
+    let c = common::closed_loop(&knife, &mut clean, &reference, &q0, Disturbance::default());
     assert!((r.segments[0].controls - c.segments[0].controls).amax() > 1e-5);
     // And the same seed gives the same run.
     let mut again = GeometricTracker::new(reference.clone(), KanayamaGains::default()).unwrap();
-    assert_eq!(run(&knife, &mut again, &reference, &q0, noise), r);
+    assert_eq!(
+        common::closed_loop(&knife, &mut again, &reference, &q0, noise),
+        r
+    );
 }
 
 /// 1 % control noise and a plant 1 % off the model (disk radius), 10 seeds: closed loop
@@ -82,14 +52,7 @@ fn disk_with_noise_and_radius_mismatch_beats_open_loop() {
     let model = RollingDisk::new(surface.clone(), 0.3).unwrap();
     let plant = RollingDisk::new(surface, 0.303).unwrap();
     let q0 = common::disk_start(name, model.surface(), 3.0, 0.5);
-    let reference = Reference::from_segments(
-        &model,
-        &q0,
-        &[Segment::new(12.0, Vector2::new(0.05, 0.0))],
-        &IntegratorConfig::default(),
-        1e-2,
-    )
-    .unwrap();
+    let reference = common::constant_reference(&model, &q0, 12.0, Vector2::new(0.05, 0.0), 1e-2);
     let start = retract(
         &model,
         &q0,
@@ -103,15 +66,19 @@ fn disk_with_noise_and_radius_mismatch_beats_open_loop() {
         noise.control_relative = 0.01;
         let mut tracker =
             GeometricTracker::new(reference.clone(), KanayamaGains::default()).unwrap();
-        closed.push(run(&plant, &mut tracker, &reference, &start, noise).final_error());
+        closed.push(
+            common::closed_loop(&plant, &mut tracker, &reference, &start, noise).final_error(),
+        );
         let mut replay = OpenLoop::new(reference.clone());
-        open.push(run(&plant, &mut replay, &reference, &start, noise).final_error());
+        open.push(
+            common::closed_loop(&plant, &mut replay, &reference, &start, noise).final_error(),
+        );
     }
     let worst = closed.iter().copied().fold(0.0, f64::max);
-    let ratio = median(open.clone()) / median(closed.clone());
+    let ratio = common::median(open.clone()) / common::median(closed.clone());
     eprintln!(
         "disk torus: open/closed median = {ratio:.1}, closed worst = {worst:e}, open median = {:e}",
-        median(open)
+        common::median(open)
     );
     // Measured 5.1: below the 20x. The error includes the rates, and tracking the
     // positions with a 1 % larger wheel needs rates 1 % off the reference's (0.03 of
@@ -132,14 +99,7 @@ fn knife_edge_with_noise_and_surface_mismatch_beats_open_loop() {
         .fixed_rows_mut::<3>(3)
         .copy_from(&Vector3::new(0.1, 1.0, -0.2));
     let q0 = model.project(&guess).unwrap();
-    let reference = Reference::from_segments(
-        &model,
-        &q0,
-        &[Segment::new(12.0, Vector2::new(1.0, 0.5))],
-        &IntegratorConfig::default(),
-        1e-2,
-    )
-    .unwrap();
+    let reference = common::constant_reference(&model, &q0, 12.0, Vector2::new(1.0, 0.5), 1e-2);
     // The plant starts on its own sphere, above the model's start.
     let start = plant.project(&q0).unwrap();
     let (mut closed, mut open) = (Vec::new(), Vec::new());
@@ -149,15 +109,19 @@ fn knife_edge_with_noise_and_surface_mismatch_beats_open_loop() {
         noise.control_relative = 0.01;
         let mut tracker =
             GeometricTracker::new(reference.clone(), KanayamaGains::default()).unwrap();
-        closed.push(run(&plant, &mut tracker, &reference, &start, noise).final_error());
+        closed.push(
+            common::closed_loop(&plant, &mut tracker, &reference, &start, noise).final_error(),
+        );
         let mut replay = OpenLoop::new(reference.clone());
-        open.push(run(&plant, &mut replay, &reference, &start, noise).final_error());
+        open.push(
+            common::closed_loop(&plant, &mut replay, &reference, &start, noise).final_error(),
+        );
     }
     let worst = closed.iter().copied().fold(0.0, f64::max);
-    let ratio = median(open.clone()) / median(closed.clone());
+    let ratio = common::median(open.clone()) / common::median(closed.clone());
     eprintln!(
         "knife sphere: open/closed median = {ratio:.1}, closed worst = {worst:e}, open median = {:e}",
-        median(open)
+        common::median(open)
     );
     // Measured 19.4, just below the 20x: the two spheres are 0.01 apart, so the
     // closed loop keeps an error of that order (worst 8.5e-3). 15 guards the figure.
@@ -169,19 +133,12 @@ fn saturation_bounds_the_applied_controls_and_bad_noise_is_refused() {
     let (name, surface) = common::surfaces().remove(0);
     let knife = KnifeEdge::new(surface);
     let q0 = common::knife_start(name, knife.surface());
-    let reference = Reference::from_segments(
-        &knife,
-        &q0,
-        &[Segment::new(3.0, Vector2::new(1.0, 0.5))],
-        &IntegratorConfig::default(),
-        1e-2,
-    )
-    .unwrap();
+    let reference = common::constant_reference(&knife, &q0, 3.0, Vector2::new(1.0, 0.5), 1e-2);
     let start = retract(&knife, &q0, &Vector3::new(0.0, 0.3, 0.0)).unwrap();
     let mut tracker = GeometricTracker::new(reference.clone(), KanayamaGains::default()).unwrap();
     let mut limits = Disturbance::default();
     limits.saturation = Some(Vector2::new(1.2, 0.6));
-    let r = run(&knife, &mut tracker, &reference, &start, limits);
+    let r = common::closed_loop(&knife, &mut tracker, &reference, &start, limits);
     assert!(
         r.segments
             .iter()

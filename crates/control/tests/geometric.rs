@@ -6,13 +6,9 @@
 mod common;
 
 use chaplygin_control::chart::retract;
-use chaplygin_control::{
-    ClosedLoopOptions, ControlError, Controller, GeometricTracker, KanayamaGains, Reference,
-    simulate_closed_loop,
-};
-use chaplygin_integrator::{IntegratorConfig, Segment};
+use chaplygin_control::{ControlError, Controller, Disturbance, GeometricTracker, KanayamaGains};
 use chaplygin_systems::{KnifeEdge, RollingDisk};
-use nalgebra::{SVector, Vector2, Vector3};
+use nalgebra::Vector2;
 
 #[test]
 fn knife_edge_geometric_tracker_on_every_surface() {
@@ -20,26 +16,19 @@ fn knife_edge_geometric_tracker_on_every_surface() {
         let knife = KnifeEdge::new(surface);
         let q0 = common::knife_start(name, knife.surface());
         let horizon = 12.0;
-        let reference = Reference::from_segments(
-            &knife,
-            &q0,
-            &[Segment::new(horizon, Vector2::new(1.0, 0.5))],
-            &IntegratorConfig::default(),
-            1e-2,
-        )
-        .unwrap();
+        let reference =
+            common::constant_reference(&knife, &q0, horizon, Vector2::new(1.0, 0.5), 1e-2);
         let mut tracker =
             GeometricTracker::new(reference.clone(), KanayamaGains::default()).unwrap();
-        let e0 = Vector3::new(0.6, -0.5, 0.62).normalize() * 1e-2;
+        let e0 = common::knife_e0();
         let start = retract(&knife, &q0, &e0).unwrap();
-        let run = simulate_closed_loop(
+        let run = common::closed_loop(
             &knife,
             &mut tracker,
             &reference,
             &start,
-            &ClosedLoopOptions::new(0.01, horizon),
-        )
-        .unwrap();
+            Disturbance::default(),
+        );
         let ratio = run.final_error() / e0.norm();
         eprintln!("geometric knife {name}: final/initial = {ratio:e}");
         assert!(ratio <= 1e-6, "knife edge on the {name}: {ratio:e}");
@@ -52,26 +41,18 @@ fn disk_geometric_tracker_on_every_surface() {
         let disk = RollingDisk::new(surface, 0.3).unwrap();
         let q0 = common::disk_start(name, disk.surface(), 3.0, 0.5);
         let horizon = 12.0;
-        let reference = Reference::from_segments(
-            &disk,
-            &q0,
-            &[Segment::new(horizon, Vector2::zeros())],
-            &IntegratorConfig::default(),
-            1e-2,
-        )
-        .unwrap();
+        let reference = common::constant_reference(&disk, &q0, horizon, Vector2::zeros(), 1e-2);
         let mut tracker =
             GeometricTracker::new(reference.clone(), KanayamaGains::default()).unwrap();
-        let e0 = SVector::<f64, 5>::from([0.5, -0.4, 0.5, 0.3, -0.3]).normalize() * 1e-2;
+        let e0 = common::disk_e0();
         let start = retract(&disk, &q0, &e0).unwrap();
-        let run = simulate_closed_loop(
+        let run = common::closed_loop(
             &disk,
             &mut tracker,
             &reference,
             &start,
-            &ClosedLoopOptions::new(0.01, horizon),
-        )
-        .unwrap();
+            Disturbance::default(),
+        );
         let ratio = run.final_error() / e0.norm();
         eprintln!("geometric disk {name}: final/initial = {ratio:e}");
         assert!(ratio <= 1e-6, "disk on the {name}: {ratio:e}");
@@ -83,14 +64,7 @@ fn geometric_tracker_typed_errors() {
     let (name, surface) = common::surfaces().remove(0);
     let knife = KnifeEdge::new(surface);
     let q0 = common::knife_start(name, knife.surface());
-    let reference = Reference::from_segments(
-        &knife,
-        &q0,
-        &[Segment::new(1.0, Vector2::zeros())],
-        &IntegratorConfig::default(),
-        1e-2,
-    )
-    .unwrap();
+    let reference = common::constant_reference(&knife, &q0, 1.0, Vector2::zeros(), 1e-2);
     let mut bad = KanayamaGains::default();
     bad.cross = -1.0;
     match GeometricTracker::new(reference.clone(), bad) {

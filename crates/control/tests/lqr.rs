@@ -12,40 +12,11 @@ mod common;
 
 use chaplygin_control::chart::retract;
 use chaplygin_control::{
-    ClosedLoopOptions, ClosedLoopRun, ControlError, DiskLqr, KnifeEdgeLqr, LqrOptions, LqrWeights,
-    Reference, simulate_closed_loop,
+    ClosedLoopOptions, ControlError, DiskLqr, Disturbance, KnifeEdgeLqr, LqrOptions, LqrWeights,
+    simulate_closed_loop,
 };
-use chaplygin_integrator::{IntegratorConfig, Segment, simulate};
-use chaplygin_systems::{ConfigurationManifold, ControlAffine};
 use chaplygin_systems::{KnifeEdge, RollingDisk};
-use nalgebra::{SMatrix, SVector, Vector2, Vector3};
-
-/// The applied controls, integrated from the same start, give the reported states (the
-/// same integrator segment by segment: equal to rounding of the projection).
-fn check_segments_reproduce<Sys, const N: usize, const M: usize, const D: usize>(
-    plant: &Sys,
-    start: &SVector<f64, N>,
-    run: &ClosedLoopRun<N, M, D>,
-) where
-    Sys: ControlAffine<N, M> + ConfigurationManifold<N>,
-{
-    let replay = simulate(
-        plant,
-        start,
-        &run.segments,
-        &IntegratorConfig::default(),
-        None,
-    )
-    .unwrap();
-    assert_eq!(replay.segment_ends.len() + 1, run.states.len());
-    for (end, state) in replay.segment_ends.iter().zip(run.states.iter().skip(1)) {
-        assert!(
-            (end - state).amax() <= 1e-12,
-            "replay differs by {:e}",
-            (end - state).amax()
-        );
-    }
-}
+use nalgebra::{SMatrix, SVector, Vector2};
 
 #[test]
 fn knife_edge_lqr_tracks_a_circle_on_every_surface() {
@@ -53,14 +24,8 @@ fn knife_edge_lqr_tracks_a_circle_on_every_surface() {
         let knife = KnifeEdge::new(surface);
         let q0 = common::knife_start(name, knife.surface());
         let horizon = 12.0;
-        let reference = Reference::from_segments(
-            &knife,
-            &q0,
-            &[Segment::new(horizon, Vector2::new(1.0, 0.5))],
-            &IntegratorConfig::default(),
-            5e-3,
-        )
-        .unwrap();
+        let reference =
+            common::constant_reference(&knife, &q0, horizon, Vector2::new(1.0, 0.5), 5e-3);
         let tracker = KnifeEdgeLqr::new(
             reference.clone(),
             LqrWeights::diagonal(1.0, 0.05, 1.0),
@@ -68,21 +33,20 @@ fn knife_edge_lqr_tracks_a_circle_on_every_surface() {
         )
         .unwrap();
         let mut controller = tracker;
-        let e0 = Vector3::new(0.6, -0.5, 0.62).normalize() * 1e-2;
+        let e0 = common::knife_e0();
         let start = retract(&knife, &q0, &e0).unwrap();
-        let run = simulate_closed_loop(
+        let run = common::closed_loop(
             &knife,
             &mut controller,
             &reference,
             &start,
-            &ClosedLoopOptions::new(0.01, horizon),
-        )
-        .unwrap();
+            Disturbance::default(),
+        );
         let ratio = run.final_error() / e0.norm();
         eprintln!("knife {name}: final/initial = {ratio:e}");
         // The figure the issue names for references that keep moving: 1e-6.
         assert!(ratio <= 1e-6, "knife edge on the {name}: {ratio:e}");
-        check_segments_reproduce(&knife, &start, &run);
+        common::assert_replays(&knife, &start, &run);
     }
 }
 
@@ -94,14 +58,7 @@ fn disk_lqr_tracks_constant_rates_on_every_surface() {
         // The slowest closed-loop mode (along-track with the rolling rate) decays at
         // about 1.1/s with these weights: 16 s for 1e-6.
         let horizon = 16.0;
-        let reference = Reference::from_segments(
-            &disk,
-            &q0,
-            &[Segment::new(horizon, Vector2::zeros())],
-            &IntegratorConfig::default(),
-            5e-3,
-        )
-        .unwrap();
+        let reference = common::constant_reference(&disk, &q0, horizon, Vector2::zeros(), 5e-3);
         let mut controller = DiskLqr::new(
             reference.clone(),
             {
@@ -113,20 +70,19 @@ fn disk_lqr_tracks_constant_rates_on_every_surface() {
             &LqrOptions::default(),
         )
         .unwrap();
-        let e0 = SVector::<f64, 5>::from([0.5, -0.4, 0.5, 0.3, -0.3]).normalize() * 1e-2;
+        let e0 = common::disk_e0();
         let start = retract(&disk, &q0, &e0).unwrap();
-        let run = simulate_closed_loop(
+        let run = common::closed_loop(
             &disk,
             &mut controller,
             &reference,
             &start,
-            &ClosedLoopOptions::new(0.01, horizon),
-        )
-        .unwrap();
+            Disturbance::default(),
+        );
         let ratio = run.final_error() / e0.norm();
         eprintln!("disk {name}: final/initial = {ratio:e}");
         assert!(ratio <= 1e-6, "disk on the {name}: {ratio:e}");
-        check_segments_reproduce(&disk, &start, &run);
+        common::assert_replays(&disk, &start, &run);
     }
 }
 
@@ -135,14 +91,7 @@ fn a_reference_at_rest_is_uncontrollable_with_the_gramian_rank() {
     let (name, surface) = common::surfaces().remove(0);
     let knife = KnifeEdge::new(surface);
     let q0 = common::knife_start(name, knife.surface());
-    let reference = Reference::from_segments(
-        &knife,
-        &q0,
-        &[Segment::new(2.0, Vector2::zeros())],
-        &IntegratorConfig::default(),
-        1e-2,
-    )
-    .unwrap();
+    let reference = common::constant_reference(&knife, &q0, 2.0, Vector2::zeros(), 1e-2);
     let err =
         KnifeEdgeLqr::new(reference, LqrWeights::default(), &LqrOptions::default()).unwrap_err();
     match err {
@@ -158,14 +107,7 @@ fn bad_weights_and_periods_are_typed_errors() {
     let (name, surface) = common::surfaces().remove(0);
     let knife = KnifeEdge::new(surface);
     let q0 = common::knife_start(name, knife.surface());
-    let reference = Reference::from_segments(
-        &knife,
-        &q0,
-        &[Segment::new(2.0, Vector2::new(1.0, 0.2))],
-        &IntegratorConfig::default(),
-        1e-2,
-    )
-    .unwrap();
+    let reference = common::constant_reference(&knife, &q0, 2.0, Vector2::new(1.0, 0.2), 1e-2);
     let bad_control = LqrWeights::diagonal(1.0, 0.0, 1.0);
     let asymmetric = LqrWeights::new(
         SMatrix::from_row_slice(&[1.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]),

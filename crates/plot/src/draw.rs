@@ -35,6 +35,9 @@ const GRID_BOLD: RGBColor = RGBColor(215, 215, 215);
 const MESH_FRONT: RGBColor = RGBColor(150, 150, 150);
 const MESH_BACK: RGBColor = RGBColor(222, 222, 222);
 const PATH_BACK: RGBColor = RGBColor(245, 190, 160);
+/// A reference path under the path.
+const REFERENCE: RGBColor = RGBColor(31, 119, 180);
+const REFERENCE_BACK: RGBColor = RGBColor(170, 200, 225);
 /// Width of the legend column at the right of each panel.
 const LEGEND_WIDTH: u32 = 86;
 
@@ -187,6 +190,9 @@ fn path_legend(p: &PathChart) -> Vec<(String, Key)> {
         ("start".to_owned(), Key::Dot(BLACK)),
         (p.goal_label.clone(), Key::Cross),
     ];
+    if !p.reference.is_empty() {
+        entries.insert(1, ("reference".to_owned(), Key::Line(REFERENCE)));
+    }
     if !p.switches.is_empty() {
         entries.push(("switch".to_owned(), Key::Dot(WHITE)));
     }
@@ -222,7 +228,13 @@ fn path_2d<DB: DrawingBackend>(
         (d.dot(&ea), d.dot(&eb))
     };
     let path: Vec<(f64, f64)> = p.path.iter().map(flat).collect();
-    let all = || path.iter().copied().chain([flat(&p.start), flat(&p.goal)]);
+    let reference: Vec<(f64, f64)> = p.reference.iter().map(flat).collect();
+    let all = || {
+        path.iter()
+            .chain(&reference)
+            .copied()
+            .chain([flat(&p.start), flat(&p.goal)])
+    };
     let empty = || PlotError::Empty(format!("no finite point in `{}`", p.title));
     let (a0, a1) = range(all().map(|q| q.0)).ok_or_else(empty)?;
     let (b0, b1) = range(all().map(|q| q.1)).ok_or_else(empty)?;
@@ -256,6 +268,12 @@ fn path_2d<DB: DrawingBackend>(
         .bold_line_style(GRID_BOLD)
         .max_light_lines(2)
         .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(LineSeries::new(
+            reference.iter().copied(),
+            REFERENCE.stroke_width(1),
+        ))
         .map_err(err)?;
     chart
         .draw_series(LineSeries::new(path.iter().copied(), PATH.stroke_width(2)))
@@ -506,6 +524,7 @@ fn path_3d<DB: DrawingBackend>(
     };
     let mesh_runs: Vec<(bool, Vec<[f64; 3]>)> = wire.iter().flat_map(|l| classify(l)).collect();
     let path_runs = classify(&p.path);
+    let reference_runs = classify(&p.reference);
     // Far side first, then the near side over it.
     for front in [false, true] {
         let (mesh_color, path_color) = if front {
@@ -518,6 +537,15 @@ fn path_3d<DB: DrawingBackend>(
                 .draw_series(LineSeries::new(
                     run.iter().map(to),
                     mesh_color.stroke_width(1),
+                ))
+                .map_err(err)?;
+        }
+        let reference_color = if front { REFERENCE } else { REFERENCE_BACK };
+        for (_, run) in reference_runs.iter().filter(|r| r.0 == front) {
+            chart
+                .draw_series(LineSeries::new(
+                    run.iter().map(to),
+                    reference_color.stroke_width(1),
                 ))
                 .map_err(err)?;
         }

@@ -32,8 +32,10 @@ mod draw;
 mod html;
 mod mesh;
 mod run;
+mod track;
 
 pub use run::{RunPlot, Samples};
+pub use track::TrackPlot;
 
 use chaplygin_geometry::AnySurface;
 use plotters::prelude::*;
@@ -130,6 +132,8 @@ pub struct PathChart {
     pub surface: AnySurface,
     /// The contact point, in order.
     pub path: Vec<[f64; 3]>,
+    /// A second path drawn under it, thinner (a tracked reference); empty for none.
+    pub reference: Vec<[f64; 3]>,
     /// The start.
     pub start: [f64; 3],
     /// The goal (a plan), or the end point (a simulation).
@@ -158,7 +162,9 @@ impl Panel {
         match self {
             Self::Time(c) => c.series.len(),
             Self::Path(p) => {
-                3 + usize::from(!p.switches.is_empty()) + 3 * usize::from(!p.body_axes.is_empty())
+                3 + usize::from(!p.reference.is_empty())
+                    + usize::from(!p.switches.is_empty())
+                    + 3 * usize::from(!p.body_axes.is_empty())
             }
         }
     }

@@ -282,6 +282,7 @@ impl RunPlot<'_> {
             goal: self.goal.unwrap_or(end),
             goal_label: if self.goal.is_some() { "goal" } else { "end" }.to_owned(),
             path,
+            reference: Vec::new(),
             body_axes,
         }
     }

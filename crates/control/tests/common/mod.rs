@@ -1,9 +1,18 @@
-//! Shared inputs of the control tests: the surfaces and a start on each.
+//! Shared parts of the control tests: the surfaces and a start on each, the initial
+//! errors, constant-control references, the closed loop with period 0.01 and the check
+//! that the applied controls replay to the reported states.
 #![allow(dead_code, clippy::unwrap_used)] // each test file uses a part; unwrap fails the test
 
+use chaplygin_control::{
+    ClosedLoopOptions, ClosedLoopRun, Controller, Disturbance, Reference, TrackedSystem,
+    simulate_closed_loop,
+};
 use chaplygin_geometry::{AnySurface, FormulaSurface, Plane, Sphere, Torus};
-use chaplygin_systems::{ConfigurationManifold, KnifeEdge, RollingDisk, RollingDiskState};
-use nalgebra::{SVector, Vector3};
+use chaplygin_integrator::{IntegratorConfig, Segment, simulate};
+use chaplygin_systems::{
+    ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingDiskState,
+};
+use nalgebra::{SVector, Vector2, Vector3};
 
 /// Plane, unit sphere, torus (2, 0.7) and an implicit quartic surface.
 pub(crate) fn surfaces() -> Vec<(&'static str, AnySurface)> {
@@ -53,4 +62,85 @@ pub(crate) fn disk_start(
         steer_rate: steer,
     };
     disk.project(&state.to_vector()).unwrap()
+}
+
+/// The knife edge's initial error of the tracking tests: `|e0| = 1e-2`, every component
+/// non-zero.
+pub(crate) fn knife_e0() -> Vector3<f64> {
+    Vector3::new(0.6, -0.5, 0.62).normalize() * 1e-2
+}
+
+/// The disk's initial error of the tracking tests: `|e0| = 1e-2`, every component
+/// non-zero.
+pub(crate) fn disk_e0() -> SVector<f64, 5> {
+    SVector::<f64, 5>::from([0.5, -0.4, 0.5, 0.3, -0.3]).normalize() * 1e-2
+}
+
+/// The reference of `system` from `q0` under the constant controls `u` for `horizon`,
+/// integrated with the default configuration and sampled every `dt`.
+pub(crate) fn constant_reference<Sys, const N: usize, const D: usize>(
+    system: &Sys,
+    q0: &SVector<f64, N>,
+    horizon: f64,
+    u: Vector2<f64>,
+    dt: f64,
+) -> Reference<Sys, N, 2>
+where
+    Sys: TrackedSystem<N, 2, D>,
+{
+    Reference::from_segments(
+        system,
+        q0,
+        &[Segment::new(horizon, u)],
+        &IntegratorConfig::default(),
+        dt,
+    )
+    .unwrap()
+}
+
+/// `controller` in closed loop on `plant` over the whole reference, period 0.01.
+pub(crate) fn closed_loop<P, Sys, C, const N: usize, const M: usize, const D: usize>(
+    plant: &P,
+    controller: &mut C,
+    reference: &Reference<Sys, N, M>,
+    start: &SVector<f64, N>,
+    disturbance: Disturbance<M>,
+) -> ClosedLoopRun<N, M, D>
+where
+    P: ControlAffine<N, M> + ConfigurationManifold<N>,
+    Sys: TrackedSystem<N, M, D>,
+    C: Controller<N, M>,
+{
+    let options = ClosedLoopOptions::new(0.01, reference.duration()).with_disturbance(disturbance);
+    simulate_closed_loop(plant, controller, reference, start, &options).unwrap()
+}
+
+/// The applied controls, integrated from the same start in one `simulate` call, give the
+/// reported states (the same integrator: equal to its tolerance, 1e-12).
+pub(crate) fn assert_replays<P, const N: usize, const M: usize, const D: usize>(
+    plant: &P,
+    start: &SVector<f64, N>,
+    run: &ClosedLoopRun<N, M, D>,
+) where
+    P: ControlAffine<N, M> + ConfigurationManifold<N>,
+{
+    let replay = simulate(
+        plant,
+        start,
+        &run.segments,
+        &IntegratorConfig::default(),
+        None,
+    )
+    .unwrap();
+    assert_eq!(replay.segment_ends.len() + 1, run.states.len());
+    for (end, state) in replay.segment_ends.iter().zip(run.states.iter().skip(1)) {
+        let gap = (end - state).amax();
+        assert!(gap <= 1e-12, "replay differs by {gap:e}");
+    }
+}
+
+/// The median of a non-empty list.
+pub(crate) fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap()
 }

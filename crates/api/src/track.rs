@@ -1,0 +1,1077 @@
+//! `chaplygin track`: closed-loop tracking of a reference by the knife edge or the
+//! rolling disk, on a plant that may differ from the model, under seeded disturbances.
+//!
+//! The request names the system, the model's surface (and disk radius), the plant's
+//! start, the reference (`{"start", "segments"}`, or a `plan` response unchanged), the
+//! controller (`"lqr"`, `"geometric"`, `"open_loop"`), the control period, the horizon,
+//! the disturbance and the integrator. It is read as typed structs of
+//! [`checked`](crate::checked) values with `deny_unknown_fields` through
+//! [`from_value_at`], so that every error names the field and the value. The run is
+//! [`chaplygin_control`]'s: the reference integrated once on the model, the controller
+//! built on it, and [`simulate_closed_loop`] on the plant. The response reports the
+//! states, the reference states and the errors at every control instant, the applied
+//! controls as one segment per period in the `simulate` format (what the plant
+//! received, noise included), and a summary.
+
+use crate::checked::{Finite, NonNegative, Positive, from_value_at, present};
+use crate::error::ApiError;
+use crate::json::{self, quote};
+use crate::request::{
+    self as sim, IntegratorJson, IntegratorSpec, KnifeEdgeControls, MethodName,
+    RollingDiskControls, Segments,
+};
+use crate::state::{
+    self, KnifeEdgeJson, KnifeEdgeStateJson, RollingDiskJson, RollingDiskStateJson, StateJson,
+};
+use crate::surface;
+use chaplygin_control::{
+    ClosedLoopOptions, ClosedLoopRun, ControlError, Controller, Disturbance, GeometricTracker,
+    KanayamaGains, LqrOptions, LqrTracker, LqrWeights, OpenLoop, Reference, TrackedSystem,
+    simulate_closed_loop,
+};
+use chaplygin_geometry::AnySurface;
+use chaplygin_integrator::Segment;
+use chaplygin_systems::{
+    ConfigurationManifold, ControlAffine, KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState,
+    SystemKind,
+};
+use nalgebra::{DMatrix, SMatrix, SVector, Vector2};
+use serde::de::{DeserializeOwned, IgnoredAny};
+use serde::ser::{SerializeMap, Serializer};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// The request and response format of `track`, as the command line's help shows it.
+pub const FORMAT: &str = "\
+Runs a feedback law in closed loop on a plant and prints the run: the states, the
+reference states and the errors at every control instant, the controls the plant
+received (one segment per control period, in the format of `chaplygin simulate`), and
+a summary.
+
+--plot FILE: also draw the run into FILE (SVG, or PNG if it ends in .png): the reference
+and the actual path of the contact point, the error against time (log10 |e| and its
+components) and the applied controls.
+
+Request (JSON object; unknown fields are refused):
+  \"system\":   \"knife_edge\" | \"rolling_disk\"
+  \"surface\":  the model's surface, as for `chaplygin simulate`
+  \"disk_radius\": r                (rolling_disk only, required): the model's radius
+  \"plant\"?:   {\"surface\"?: .., \"disk_radius\"?: r}  the plant, if it differs from the
+              model (default: the model); the controller sees only its measured state
+  \"start\":    the plant's start, a state as for `simulate`, on the plant's Q to 1e-9
+  \"reference\": {\"start\": <state>, \"segments\": [..]} (as for `simulate`, on the model's
+              Q), or a `chaplygin plan` response unchanged
+  \"controller\": {\"kind\": \"lqr\", \"weights\"?: {\"state\"?: Q, \"control\"?: R, \"terminal\"?: Q_f}}
+              each weight a number (times I), the diagonal, or the matrix (rows);
+              Q, Q_f symmetric positive semi-definite, R positive definite; default
+              knife_edge Q = Q_f = I, R = 0.05 I; rolling_disk Q = Q_f =
+              diag(100, 100, 100, 1, 1), R = 0.002 I
+            | {\"kind\": \"geometric\", \"gains\"?: {\"along\"?: 2, \"cross\"?: 4, \"heading\"?: 4,
+              \"rate\"?: 10 (rolling_disk only), \"min_speed\"?: 1e-6}}  (Kanayama's law)
+            | {\"kind\": \"open_loop\"}   (replays the reference's controls: the baseline)
+  \"control_period\": h > 0          sample and hold; at most the horizon
+  \"horizon\"?: T                   default: the reference's duration (at most that)
+  \"reference_dt\"?: 5e-3            the reference's sampling (gains, Hermite lookup)
+  \"disturbance\"?: {\"seed\"?: 0, \"measurement\"?: s, \"control_relative\"?: s,
+              \"control_additive\"?: s, \"saturation\"?: <controls> (limits > 0)}
+              Gaussian standard deviations >= 0, drawn each period from the seed
+  \"integrator\"?: as for `simulate` (not \"exact\"): the plant and the reference
+
+Response: {\"controller\", \"summary\": {\"initial_error\", \"final_error\", \"rms_error\",
+           \"max_error\", \"control_effort\"}, \"start\", \"segments\": [{\"duration\",
+           \"controls\"}, ..], \"times\", \"states\", \"reference_states\", \"errors\",
+           \"error_names\", \"gramian_singular_values\"? (lqr)}
+  errors: e = local(q_ref, q) in the model's chart at each time; \"start\" and
+  \"segments\" with the plant's surface and radius feed `chaplygin simulate`.
+See docs/track.md for the full description.
+";
+
+/// The most control periods (or reference samples) a request may ask for.
+pub const MAX_PERIODS: f64 = 1e6;
+
+/// The default sampling interval of the reference.
+pub const DEFAULT_REFERENCE_DT: f64 = 5e-3;
+
+/// Which feedback law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// The time-varying LQR tracker.
+    Lqr,
+    /// Kanayama's geometric tracker.
+    Geometric,
+    /// The open-loop replay of the reference's controls.
+    OpenLoop,
+}
+
+/// The controller with its settings, read and sized for the system (weights are
+/// `D x D` and `2 x 2`, `D = dim Q`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ControllerSpec {
+    /// `"lqr"`: the weights given (`None`: the system's default).
+    Lqr {
+        /// `Q`.
+        state: Option<DMatrix<f64>>,
+        /// `R`.
+        control: Option<DMatrix<f64>>,
+        /// `Q_f`.
+        terminal: Option<DMatrix<f64>>,
+    },
+    /// `"geometric"`.
+    Geometric(KanayamaGains),
+    /// `"open_loop"`.
+    OpenLoop,
+}
+
+impl ControllerSpec {
+    /// The kind.
+    pub fn kind(&self) -> ControllerKind {
+        match self {
+            Self::Lqr { .. } => ControllerKind::Lqr,
+            Self::Geometric(_) => ControllerKind::Geometric,
+            Self::OpenLoop => ControllerKind::OpenLoop,
+        }
+    }
+}
+
+/// The system, its model and plant parameters, the plant's start and the reference.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Tracked {
+    /// `"knife_edge"`.
+    KnifeEdge {
+        /// The plant's start.
+        start: KnifeEdgeState,
+        /// The reference's start.
+        reference_start: KnifeEdgeState,
+        /// The reference's schedule.
+        segments: Vec<Segment<2>>,
+    },
+    /// `"rolling_disk"`.
+    RollingDisk {
+        /// The model's radius.
+        disk_radius: f64,
+        /// The plant's radius.
+        plant_radius: f64,
+        /// The plant's start.
+        start: RollingDiskState,
+        /// The reference's start.
+        reference_start: RollingDiskState,
+        /// The reference's schedule.
+        segments: Vec<Segment<2>>,
+    },
+}
+
+/// A whole, validated `track` request.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Request {
+    /// The model's surface.
+    pub surface: AnySurface,
+    /// The plant's surface.
+    pub plant_surface: AnySurface,
+    /// The system, start and reference.
+    pub system: Tracked,
+    /// The controller.
+    pub controller: ControllerSpec,
+    /// The sample-and-hold period.
+    pub control_period: f64,
+    /// The run's length.
+    pub horizon: f64,
+    /// The reference's sampling interval.
+    pub reference_dt: f64,
+    /// The disturbances.
+    pub disturbance: Disturbance<2>,
+    /// How the plant and the reference are integrated.
+    pub integrator: IntegratorSpec,
+}
+
+/// The top-level fields of a `track` request, read first so that a misspelt or a
+/// missing field is reported before any value.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a request object")]
+struct Fields {
+    #[serde(rename = "system")]
+    _system: IgnoredAny,
+    #[serde(rename = "surface")]
+    _surface: IgnoredAny,
+    #[serde(default, rename = "disk_radius")]
+    _disk_radius: Option<IgnoredAny>,
+    #[serde(default, rename = "ball_radius")]
+    _ball_radius: Option<IgnoredAny>,
+    #[serde(default, rename = "plant")]
+    _plant: Option<IgnoredAny>,
+    #[serde(rename = "start")]
+    _start: IgnoredAny,
+    #[serde(rename = "reference")]
+    _reference: IgnoredAny,
+    #[serde(rename = "controller")]
+    _controller: IgnoredAny,
+    #[serde(rename = "control_period")]
+    _control_period: IgnoredAny,
+    #[serde(default, rename = "horizon")]
+    _horizon: Option<IgnoredAny>,
+    #[serde(default, rename = "reference_dt")]
+    _reference_dt: Option<IgnoredAny>,
+    #[serde(default, rename = "disturbance")]
+    _disturbance: Option<IgnoredAny>,
+    #[serde(default, rename = "integrator")]
+    _integrator: Option<IgnoredAny>,
+}
+
+/// `"plant"` as written.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a plant {\"surface\"?, \"disk_radius\"?}"
+)]
+struct PlantJson {
+    #[serde(default, deserialize_with = "present")]
+    surface: Option<Value>,
+    #[serde(default, deserialize_with = "present")]
+    disk_radius: Option<Positive>,
+}
+
+/// `"reference"`: `{"start", "segments"}`, or a `plan` response, whose other fields are
+/// read and ignored.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a reference {\"start\", \"segments\"} or a plan response"
+)]
+struct ReferenceJson<S, C> {
+    start: S,
+    segments: Segments<C>,
+    #[serde(default, rename = "waypoints")]
+    _waypoints: Option<IgnoredAny>,
+    #[serde(default, rename = "final")]
+    _final: Option<IgnoredAny>,
+    #[serde(default, rename = "error")]
+    _error: Option<IgnoredAny>,
+    #[serde(default, rename = "flags")]
+    _flags: Option<IgnoredAny>,
+    #[serde(default, rename = "info")]
+    _info: Option<IgnoredAny>,
+    #[serde(default, rename = "goal")]
+    _goal: Option<IgnoredAny>,
+}
+
+/// `"disturbance"` as written, with the saturation limits as the system's controls.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a disturbance {\"seed\"?, \"measurement\"?, \"control_relative\"?, \"control_additive\"?, \"saturation\"?}",
+    bound = "C: Deserialize<'de>"
+)]
+struct DisturbanceJson<C> {
+    #[serde(default)]
+    seed: Option<u64>,
+    #[serde(default)]
+    measurement: Option<NonNegative>,
+    #[serde(default)]
+    control_relative: Option<NonNegative>,
+    #[serde(default)]
+    control_additive: Option<NonNegative>,
+    #[serde(default, deserialize_with = "present")]
+    saturation: Option<C>,
+}
+
+/// A `track` request as written, for a system with state `S` and controls `C`
+/// (`"system"`, `"surface"` and `"controller"` are read apart).
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a request object",
+    bound = "S: Deserialize<'de>, C: Deserialize<'de>"
+)]
+struct Body<S, C> {
+    #[serde(rename = "system")]
+    _system: IgnoredAny,
+    #[serde(rename = "surface")]
+    _surface: IgnoredAny,
+    #[serde(default, deserialize_with = "present")]
+    disk_radius: Option<Positive>,
+    #[serde(default)]
+    plant: Option<PlantJson>,
+    start: S,
+    reference: ReferenceJson<S, C>,
+    #[serde(rename = "controller")]
+    _controller: IgnoredAny,
+    control_period: Positive,
+    #[serde(default)]
+    horizon: Option<Positive>,
+    #[serde(default)]
+    reference_dt: Option<Positive>,
+    #[serde(default)]
+    disturbance: Option<DisturbanceJson<C>>,
+    #[serde(default)]
+    integrator: Option<IntegratorJson>,
+}
+
+/// `{"kind": "lqr", "weights"?}`.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "an LQR controller {\"kind\", \"weights\"?}"
+)]
+struct LqrJson {
+    #[serde(rename = "kind")]
+    _kind: IgnoredAny,
+    #[serde(default)]
+    weights: Option<WeightsJson>,
+}
+
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "weights {\"state\"?, \"control\"?, \"terminal\"?}"
+)]
+struct WeightsJson {
+    #[serde(default, deserialize_with = "present")]
+    state: Option<Value>,
+    #[serde(default, deserialize_with = "present")]
+    control: Option<Value>,
+    #[serde(default, deserialize_with = "present")]
+    terminal: Option<Value>,
+}
+
+/// `{"kind": "geometric", "gains"?}`.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a geometric controller {\"kind\", \"gains\"?}"
+)]
+struct GeometricJson {
+    #[serde(rename = "kind")]
+    _kind: IgnoredAny,
+    #[serde(default)]
+    gains: Option<GainsJson>,
+}
+
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "gains {\"along\"?, \"cross\"?, \"heading\"?, \"rate\"?, \"min_speed\"?}"
+)]
+struct GainsJson {
+    #[serde(default)]
+    along: Option<Positive>,
+    #[serde(default)]
+    cross: Option<Positive>,
+    #[serde(default)]
+    heading: Option<Positive>,
+    #[serde(default, deserialize_with = "present")]
+    rate: Option<Positive>,
+    #[serde(default)]
+    min_speed: Option<Positive>,
+}
+
+/// `{"kind": "open_loop"}`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, expecting = "an open-loop controller {\"kind\"}")]
+struct OpenLoopJson {
+    #[serde(rename = "kind")]
+    _kind: IgnoredAny,
+}
+
+/// A weight at `field`: a number `w` (`w I`), `k` diagonal entries, or a `k x k` matrix
+/// given row by row.
+fn weight(value: &Value, k: usize, field: &str) -> Result<DMatrix<f64>, ApiError> {
+    let bad = || {
+        ApiError::invalid(
+            field,
+            format!(
+                "expected a number (times I), {k} diagonal entries or a {k} x {k} matrix (rows), got {}",
+                quote(value)
+            ),
+        )
+    };
+    let number = |v: &Value, at: &str| from_value_at::<Finite>(v.clone(), at).map(Finite::get);
+    match value {
+        Value::Number(_) => Ok(DMatrix::identity(k, k) * number(value, field)?),
+        Value::Array(rows) if rows.len() == k && rows.iter().all(Value::is_number) => {
+            let diagonal = rows
+                .iter()
+                .enumerate()
+                .map(|(i, v)| number(v, &format!("{field}[{i}]")))
+                .collect::<Result<Vec<f64>, _>>()?;
+            Ok(DMatrix::from_diagonal(&nalgebra::DVector::from_vec(
+                diagonal,
+            )))
+        }
+        Value::Array(rows) if rows.len() == k => {
+            let mut m = DMatrix::zeros(k, k);
+            for (i, row) in rows.iter().enumerate() {
+                let Value::Array(entries) = row else {
+                    return Err(bad());
+                };
+                if entries.len() != k {
+                    return Err(bad());
+                }
+                for (j, v) in entries.iter().enumerate() {
+                    if let Some(slot) = m.get_mut((i, j)) {
+                        *slot = number(v, &format!("{field}[{i}][{j}]"))?;
+                    }
+                }
+            }
+            Ok(m)
+        }
+        _ => Err(bad()),
+    }
+}
+
+/// The `"controller"` object for `system` (`dimension = dim Q`).
+fn controller(
+    value: &Value,
+    system: SystemKind,
+    dimension: usize,
+) -> Result<ControllerSpec, ApiError> {
+    if !value.is_object() {
+        return Err(ApiError::invalid(
+            "controller",
+            format!("expected an object {{\"kind\": ..}}, got {}", quote(value)),
+        ));
+    }
+    let kind: ControllerKind = from_value_at(
+        value
+            .get("kind")
+            .cloned()
+            .ok_or_else(|| ApiError::invalid("controller", "missing field `kind`"))?,
+        "controller.kind",
+    )?;
+    match kind {
+        ControllerKind::Lqr => {
+            let c: LqrJson = from_value_at(value.clone(), "controller")?;
+            let w = c.weights.unwrap_or(WeightsJson {
+                state: None,
+                control: None,
+                terminal: None,
+            });
+            let read = |v: &Option<Value>, k: usize, name: &str| {
+                v.as_ref()
+                    .map(|v| weight(v, k, &format!("controller.weights.{name}")))
+                    .transpose()
+            };
+            Ok(ControllerSpec::Lqr {
+                state: read(&w.state, dimension, "state")?,
+                control: read(&w.control, 2, "control")?,
+                terminal: read(&w.terminal, dimension, "terminal")?,
+            })
+        }
+        ControllerKind::Geometric => {
+            let c: GeometricJson = from_value_at(value.clone(), "controller")?;
+            let mut gains = KanayamaGains::default();
+            if let Some(g) = c.gains {
+                if let (Some(rate), false) = (g.rate, system == SystemKind::RollingDisk) {
+                    return Err(ApiError::invalid(
+                        "controller.gains.rate",
+                        format!(
+                            "{} given, but the rate loop applies to rolling_disk only, not {}",
+                            json::num(rate.get()),
+                            system.as_str()
+                        ),
+                    ));
+                }
+                let set = |slot: &mut f64, v: Option<Positive>| {
+                    if let Some(v) = v {
+                        *slot = v.get();
+                    }
+                };
+                set(&mut gains.along, g.along);
+                set(&mut gains.cross, g.cross);
+                set(&mut gains.heading, g.heading);
+                set(&mut gains.rate, g.rate);
+                set(&mut gains.min_speed, g.min_speed);
+            }
+            Ok(ControllerSpec::Geometric(gains))
+        }
+        ControllerKind::OpenLoop => {
+            from_value_at::<OpenLoopJson>(value.clone(), "controller")?;
+            Ok(ControllerSpec::OpenLoop)
+        }
+    }
+}
+
+/// What [`Request::from_value`] reads per system before the parts shared by both.
+struct Common {
+    plant: Option<PlantJson>,
+    control_period: Positive,
+    horizon: Option<Positive>,
+    reference_dt: Option<Positive>,
+    disturbance: Disturbance<2>,
+    integrator: Option<IntegratorJson>,
+}
+
+/// The controls of a system as the vector `u` (the saturation limits).
+trait ControlsVector {
+    fn vector(&self) -> Vector2<f64>;
+}
+
+impl ControlsVector for KnifeEdgeControls {
+    fn vector(&self) -> Vector2<f64> {
+        self.0
+    }
+}
+
+impl ControlsVector for RollingDiskControls {
+    fn vector(&self) -> Vector2<f64> {
+        self.0
+    }
+}
+
+fn body<S: DeserializeOwned, C: DeserializeOwned + ControlsVector>(
+    value: Value,
+) -> Result<(Body<S, C>, Common), ApiError> {
+    let mut b: Body<S, C> = from_value_at(value, "")?;
+    let mut disturbance = Disturbance::default();
+    if let Some(d) = b.disturbance.take() {
+        disturbance.seed = d.seed.unwrap_or(0);
+        disturbance.measurement = d.measurement.map_or(0.0, NonNegative::get);
+        disturbance.control_relative = d.control_relative.map_or(0.0, NonNegative::get);
+        disturbance.control_additive = d.control_additive.map_or(0.0, NonNegative::get);
+        disturbance.saturation = d.saturation.map(|c| c.vector());
+    }
+    let common = Common {
+        plant: b.plant.take(),
+        control_period: b.control_period,
+        horizon: b.horizon,
+        reference_dt: b.reference_dt,
+        disturbance,
+        integrator: b.integrator.take(),
+    };
+    Ok((b, common))
+}
+
+/// The periods (or samples) of `span / step`, refused above [`MAX_PERIODS`].
+fn count_check(span: f64, step: f64, field: &str, what: &str) -> Result<(), ApiError> {
+    let count = span / step;
+    if json::at_most(count, MAX_PERIODS) {
+        Ok(())
+    } else {
+        Err(ApiError::invalid(
+            field,
+            format!(
+                "{} gives {count:e} {what} over {}, more than the limit {MAX_PERIODS:e}",
+                json::num(step),
+                json::num(span)
+            ),
+        ))
+    }
+}
+
+impl Request {
+    /// Parses and validates a request from JSON text.
+    pub fn from_json_text(text: &str) -> Result<Self, ApiError> {
+        Self::from_value(json::parse_text(text)?)
+    }
+
+    /// Parses and validates a request from a JSON value (everything but the checks
+    /// against `Q`, which [`run`] does).
+    pub fn from_value(value: Value) -> Result<Self, ApiError> {
+        let (system, surface) = sim::head::<Fields>(&value)?;
+        let dimension = match system {
+            SystemKind::KnifeEdge => 3,
+            SystemKind::RollingDisk => 5,
+            SystemKind::RollingSphere => {
+                return Err(ApiError::invalid(
+                    "system",
+                    "\"rolling_sphere\" has no tracker yet: track \"knife_edge\" or \"rolling_disk\"",
+                ));
+            }
+        };
+        let controller = controller(
+            value.get("controller").unwrap_or(&Value::Null),
+            system,
+            dimension,
+        )?;
+        let (tracked, common) = match system {
+            SystemKind::KnifeEdge => {
+                let (b, common): (Body<KnifeEdgeStateJson, KnifeEdgeControls>, _) = body(value)?;
+                let tracked = Tracked::KnifeEdge {
+                    start: b.start.into(),
+                    reference_start: b.reference.start.into(),
+                    segments: b.reference.segments.schedule(),
+                };
+                (tracked, common)
+            }
+            _ => {
+                let (b, common): (Body<RollingDiskStateJson, RollingDiskControls>, _) =
+                    body(value)?;
+                let disk_radius = sim::radius(b.disk_radius, "disk_radius")?;
+                let plant_radius = common
+                    .plant
+                    .as_ref()
+                    .and_then(|p| p.disk_radius)
+                    .map_or(disk_radius, Positive::get);
+                let tracked = Tracked::RollingDisk {
+                    disk_radius,
+                    plant_radius,
+                    start: b.start.into(),
+                    reference_start: b.reference.start.into(),
+                    segments: b.reference.segments.schedule(),
+                };
+                (tracked, common)
+            }
+        };
+        let plant = common.plant.unwrap_or(PlantJson {
+            surface: None,
+            disk_radius: None,
+        });
+        if let (Some(r), SystemKind::KnifeEdge) = (plant.disk_radius, system) {
+            return Err(ApiError::invalid(
+                "plant.disk_radius",
+                format!(
+                    "{} given, but it applies to rolling_disk only, not knife_edge",
+                    json::num(r.get())
+                ),
+            ));
+        }
+        let plant_surface = match plant.surface {
+            Some(v) => surface::from_json(v, "plant.surface")?,
+            None => surface.clone(),
+        };
+        let integrator = sim::integrator(common.integrator, system)?;
+        if integrator.method == MethodName::Exact {
+            return Err(ApiError::invalid(
+                "integrator.method",
+                "\"exact\" steps whole segments in closed form and is not available in closed loop: give \"dop853\" (default), \"dopri5\" or \"rk4\"",
+            ));
+        }
+        let segments = match &tracked {
+            Tracked::KnifeEdge { segments, .. } | Tracked::RollingDisk { segments, .. } => segments,
+        };
+        let total: f64 = segments.iter().map(|s| s.duration).sum();
+        if !(total.is_finite() && total > 0.0) {
+            return Err(ApiError::invalid(
+                "reference.segments",
+                format!(
+                    "the total duration {} must be finite and > 0",
+                    json::num(total)
+                ),
+            ));
+        }
+        let horizon = common.horizon.map_or(total, Positive::get);
+        // A horizon longer than the reference by rounding is its end.
+        if horizon > total * (1.0 + 1e-12) {
+            return Err(ApiError::invalid(
+                "horizon",
+                format!(
+                    "{} is longer than the reference ({})",
+                    json::num(horizon),
+                    json::num(total)
+                ),
+            ));
+        }
+        let horizon = horizon.min(total);
+        let control_period = common.control_period.get();
+        if control_period > horizon {
+            return Err(ApiError::invalid(
+                "control_period",
+                format!(
+                    "{} is longer than the horizon {}",
+                    json::num(control_period),
+                    json::num(horizon)
+                ),
+            ));
+        }
+        count_check(horizon, control_period, "control_period", "periods")?;
+        let reference_dt = common
+            .reference_dt
+            .map_or(DEFAULT_REFERENCE_DT, Positive::get);
+        count_check(total, reference_dt, "reference_dt", "samples")?;
+        let disturbance = common.disturbance;
+        if let Some(limits) = &disturbance.saturation {
+            let names = match system {
+                SystemKind::KnifeEdge => ["speed", "turn_rate"],
+                _ => ["roll_accel", "steer_accel"],
+            };
+            if let Some((name, l)) = names.iter().zip(limits.iter()).find(|(_, l)| **l <= 0.0) {
+                return Err(ApiError::invalid(
+                    format!("disturbance.saturation.{name}"),
+                    format!("{} must be > 0 (a limit |u| <= limit)", json::num(*l)),
+                ));
+            }
+        }
+        Ok(Self {
+            surface,
+            plant_surface,
+            system: tracked,
+            controller,
+            control_period,
+            horizon,
+            reference_dt,
+            disturbance,
+            integrator,
+        })
+    }
+}
+
+/// The controls of one applied segment, named as the system names them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlsOut {
+    /// The system's control names.
+    pub names: [&'static str; 2],
+    /// The values.
+    pub values: [f64; 2],
+}
+
+impl Serialize for ControlsOut {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(Some(2))?;
+        for (name, value) in self.names.iter().zip(&self.values) {
+            map.serialize_entry(name, value)?;
+        }
+        map.end()
+    }
+}
+
+/// One control period: what the plant received, held for `duration`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SegmentOut {
+    /// How long.
+    pub duration: f64,
+    /// The controls.
+    pub controls: ControlsOut,
+}
+
+/// The summary of a run; errors are `|e|` in the model's chart.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Summary {
+    /// `|e(0)|`.
+    pub initial_error: f64,
+    /// `|e(T)|`.
+    pub final_error: f64,
+    /// `sqrt(mean |e(t_k)|^2)` over the control instants.
+    pub rms_error: f64,
+    /// `max |e(t_k)|`.
+    pub max_error: f64,
+    /// `int_0^T |u|^2 dt` of the applied controls.
+    pub control_effort: f64,
+}
+
+/// The response of `chaplygin track`, for a system whose states are written as `S`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrackOut<S> {
+    /// The controller that ran.
+    pub controller: ControllerKind,
+    /// The summary.
+    pub summary: Summary,
+    /// The plant's start as integrated (after any projection onto `Q`).
+    pub start: S,
+    /// The applied controls, one segment per control period.
+    pub segments: Vec<SegmentOut>,
+    /// The control instants `0, h, 2h, .., T`.
+    pub times: Vec<f64>,
+    /// The plant's state at each time.
+    pub states: Vec<S>,
+    /// The reference's state at each time.
+    pub reference_states: Vec<S>,
+    /// `e = local(q_ref, q)` at each time.
+    pub errors: Vec<Vec<f64>>,
+    /// The names of the error components.
+    pub error_names: Vec<&'static str>,
+    /// LQR: the singular values of the reachability Gramian over the reference.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gramian_singular_values: Option<Vec<f64>>,
+}
+
+/// The response of either system.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum TrackResponse {
+    /// `"knife_edge"`.
+    KnifeEdge(TrackOut<KnifeEdgeJson>),
+    /// `"rolling_disk"`.
+    RollingDisk(TrackOut<RollingDiskJson>),
+}
+
+/// A finished run: the response, and what a figure of it draws.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tracking {
+    /// The response, as `chaplygin track` prints it.
+    pub response: TrackResponse,
+    /// The applied controls as integrator segments.
+    pub schedule: Vec<Segment<2>>,
+    /// The system's control names.
+    pub control_names: [&'static str; 2],
+    /// The plant's contact point at each control instant.
+    pub actual_path: Vec<[f64; 3]>,
+    /// The reference's contact point at each of its samples up to the horizon.
+    pub reference_path: Vec<[f64; 3]>,
+    /// The control instants.
+    pub times: Vec<f64>,
+    /// The error at each control instant.
+    pub errors: Vec<Vec<f64>>,
+    /// The names of the error components.
+    pub error_names: Vec<&'static str>,
+}
+
+/// The error components of the knife edge's chart (the disk adds its two rates).
+const KNIFE_ERRORS: [&str; 3] = ["along_track", "cross_track", "heading"];
+const DISK_ERRORS: [&str; 5] = [
+    "along_track",
+    "cross_track",
+    "heading",
+    "roll_rate",
+    "steer_rate",
+];
+
+/// A control-layer error as the request field it concerns.
+fn control_error(error: ControlError) -> ApiError {
+    match error {
+        ControlError::InvalidSetting {
+            setting,
+            value,
+            requirement,
+        } => {
+            let field = if setting.starts_with("weights.") || setting.starts_with("gains.") {
+                format!("controller.{setting}")
+            } else {
+                match setting {
+                    "sample_dt" => "reference_dt".to_owned(),
+                    "reference duration" => "reference.segments".to_owned(),
+                    "control_period" | "horizon" => setting.to_owned(),
+                    s if s.starts_with("disturbance.") => s.to_owned(),
+                    _ => "controller".to_owned(),
+                }
+            };
+            ApiError::invalid(field, format!("{} {requirement}", json::num(value)))
+        }
+        e @ (ControlError::Uncontrollable { .. } | ControlError::RiccatiBlowUp { .. }) => {
+            ApiError::invalid("reference", format!("not trackable by LQR: {e}"))
+        }
+        e @ ControlError::ReferenceAtRest { .. } => {
+            ApiError::invalid("controller.kind", format!("\"geometric\": {e}"))
+        }
+        ControlError::Integrator(e) => ApiError::Integration(e),
+        ControlError::System(e) => ApiError::invalid("start", e.to_string()),
+        other => ApiError::invalid("request", other.to_string()),
+    }
+}
+
+/// `m` as a `K x L` matrix (its size was checked when it was read).
+fn fixed<const K: usize, const L: usize>(m: &DMatrix<f64>) -> SMatrix<f64, K, L> {
+    SMatrix::from_fn(|i, j| m.get((i, j)).copied().unwrap_or(0.0))
+}
+
+/// The plant's and the reference's start, each checked on its `Q` and projected when
+/// the integrator projects.
+fn project<Sys: ConfigurationManifold<N>, const N: usize>(
+    system: &Sys,
+    q: SVector<f64, N>,
+    spec: &IntegratorSpec,
+    field: &str,
+) -> Result<SVector<f64, N>, ApiError> {
+    if spec.config.project {
+        system
+            .project(&q)
+            .map_err(|e| ApiError::invalid(field, e.to_string()))
+    } else {
+        Ok(q)
+    }
+}
+
+fn x_of<const N: usize>(q: &SVector<f64, N>) -> [f64; 3] {
+    [q[0], q[1], q[2]]
+}
+
+/// The run of a checked request on `model` (the reference's system) and `plant`.
+#[allow(clippy::too_many_arguments)]
+fn run_system<Sys, Plant, S, const N: usize, const D: usize, const DD: usize>(
+    model: &Sys,
+    plant: &Plant,
+    q_ref0: SVector<f64, N>,
+    q0: SVector<f64, N>,
+    segments: &[Segment<2>],
+    request: &Request,
+    default_weights: LqrWeights<D, 2>,
+    error_names: &[&'static str],
+    wrap: fn(TrackOut<S>) -> TrackResponse,
+) -> Result<Tracking, ApiError>
+where
+    Sys: TrackedSystem<N, 2, D>,
+    Plant: ControlAffine<N, 2> + ConfigurationManifold<N>,
+    S: StateJson<N>,
+    GeometricTracker<Sys, N, 2>: Controller<N, 2>,
+{
+    let config = request.integrator.config;
+    let reference =
+        Reference::from_segments(model, &q_ref0, segments, &config, request.reference_dt)
+            .map_err(control_error)?;
+    let options = ClosedLoopOptions::new(request.control_period, request.horizon)
+        .with_integrator(config)
+        .with_disturbance(request.disturbance);
+    let (run, gramian): (ClosedLoopRun<N, 2, D>, Option<Vec<f64>>) = match &request.controller {
+        ControllerSpec::Lqr {
+            state,
+            control,
+            terminal,
+        } => {
+            let weights = LqrWeights::new(
+                state.as_ref().map_or(default_weights.state, fixed),
+                control.as_ref().map_or(default_weights.control, fixed),
+                terminal.as_ref().map_or(default_weights.terminal, fixed),
+            );
+            let mut tracker = LqrTracker::<Sys, N, 2, D, DD>::new(
+                reference.clone(),
+                weights,
+                &LqrOptions::default(),
+            )
+            .map_err(control_error)?;
+            let gramian = tracker.gramian_singular_values().to_vec();
+            let run = simulate_closed_loop(plant, &mut tracker, &reference, &q0, &options)
+                .map_err(control_error)?;
+            (run, Some(gramian))
+        }
+        ControllerSpec::Geometric(gains) => {
+            let mut tracker =
+                GeometricTracker::new(reference.clone(), *gains).map_err(control_error)?;
+            let run = simulate_closed_loop(plant, &mut tracker, &reference, &q0, &options)
+                .map_err(control_error)?;
+            (run, None)
+        }
+        ControllerSpec::OpenLoop => {
+            let mut replay = OpenLoop::<Sys, N, 2, D>::new(reference.clone());
+            let run = simulate_closed_loop(plant, &mut replay, &reference, &q0, &options)
+                .map_err(control_error)?;
+            (run, None)
+        }
+    };
+    let names = model.control_names();
+    let norms = run.error_norms();
+    let count = norms.len().max(1) as f64;
+    let summary = Summary {
+        initial_error: norms.first().copied().unwrap_or(0.0),
+        final_error: run.final_error(),
+        rms_error: (norms.iter().map(|e| e * e).sum::<f64>() / count).sqrt(),
+        max_error: norms.iter().copied().fold(0.0, f64::max),
+        control_effort: run
+            .segments
+            .iter()
+            .map(|s| s.duration * s.controls.norm_squared())
+            .sum(),
+    };
+    let errors: Vec<Vec<f64>> = run
+        .errors
+        .iter()
+        .map(|e| e.iter().copied().collect())
+        .collect();
+    let out = TrackOut {
+        controller: request.controller.kind(),
+        summary,
+        start: S::from_state(&q0),
+        segments: run
+            .segments
+            .iter()
+            .map(|s| SegmentOut {
+                duration: s.duration,
+                controls: ControlsOut {
+                    names,
+                    values: [s.controls.x, s.controls.y],
+                },
+            })
+            .collect(),
+        times: run.times.clone(),
+        states: run.states.iter().map(S::from_state).collect(),
+        reference_states: run.reference_states.iter().map(S::from_state).collect(),
+        errors: errors.clone(),
+        error_names: error_names.to_vec(),
+        gramian_singular_values: gramian,
+    };
+    let finite = [
+        summary.final_error,
+        summary.rms_error,
+        summary.max_error,
+        summary.control_effort,
+    ]
+    .iter()
+    .chain(errors.iter().flatten())
+    .chain(run.segments.iter().flat_map(|s| s.controls.iter()))
+    .all(|v| v.is_finite());
+    if !finite {
+        return Err(ApiError::NonFinite {
+            what: "the closed-loop run".to_owned(),
+            t: run.times.last().copied().unwrap_or(0.0),
+        });
+    }
+    let horizon = request.horizon;
+    let tracking = Tracking {
+        response: wrap(out),
+        schedule: run.segments.clone(),
+        control_names: names,
+        actual_path: run.states.iter().map(x_of).collect(),
+        reference_path: reference
+            .times()
+            .iter()
+            .zip(reference.states())
+            .filter(|(t, _)| **t <= horizon * (1.0 + 1e-12))
+            .map(|(_, q)| x_of(q))
+            .collect(),
+        times: run.times,
+        errors,
+        error_names: error_names.to_vec(),
+    };
+    Ok(tracking)
+}
+
+/// Runs a validated request: checks the plant's start on the plant's `Q` and the
+/// reference's start on the model's, integrates the reference, builds the controller
+/// and runs the closed loop.
+pub fn run(request: &Request) -> Result<Tracking, ApiError> {
+    let spec = &request.integrator;
+    match &request.system {
+        Tracked::KnifeEdge {
+            start,
+            reference_start,
+            segments,
+        } => {
+            let model = KnifeEdge::new(request.surface.clone());
+            let plant = KnifeEdge::new(request.plant_surface.clone());
+            let q_ref0 = state::knife_edge_start(&model, reference_start, "reference.start")?;
+            let q0 = state::knife_edge_start(&plant, start, "start")?;
+            let q_ref0 = project(&model, q_ref0, spec, "reference.start")?;
+            let q0 = project(&plant, q0, spec, "start")?;
+            let weights = LqrWeights::diagonal(1.0, 0.05, 1.0);
+            run_system::<_, _, KnifeEdgeJson, 6, 3, 9>(
+                &model,
+                &plant,
+                q_ref0,
+                q0,
+                segments,
+                request,
+                weights,
+                &KNIFE_ERRORS,
+                TrackResponse::KnifeEdge,
+            )
+        }
+        Tracked::RollingDisk {
+            disk_radius,
+            plant_radius,
+            start,
+            reference_start,
+            segments,
+        } => {
+            let model = RollingDisk::new(request.surface.clone(), *disk_radius)
+                .map_err(|e| ApiError::invalid("disk_radius", e.to_string()))?;
+            let plant = RollingDisk::new(request.plant_surface.clone(), *plant_radius)
+                .map_err(|e| ApiError::invalid("plant.disk_radius", e.to_string()))?;
+            let q_ref0 = state::rolling_disk_start(&model, reference_start, "reference.start")?;
+            let q0 = state::rolling_disk_start(&plant, start, "start")?;
+            let q_ref0 = project(&model, q_ref0, spec, "reference.start")?;
+            let q0 = project(&plant, q0, spec, "start")?;
+            let q = SMatrix::<f64, 5, 5>::from_diagonal(&SVector::from([
+                100.0, 100.0, 100.0, 1.0, 1.0,
+            ]));
+            let weights = LqrWeights::new(q, SMatrix::identity() * 0.002, q);
+            run_system::<_, _, RollingDiskJson, 8, 5, 25>(
+                &model,
+                &plant,
+                q_ref0,
+                q0,
+                segments,
+                request,
+                weights,
+                &DISK_ERRORS,
+                TrackResponse::RollingDisk,
+            )
+        }
+    }
+}

@@ -1,0 +1,37 @@
+//! `chaplygin track`: read the request, run it through `chaplygin_api::track`, print the
+//! response and, with `--plot`, draw it with `chaplygin_plot::TrackPlot`.
+
+use crate::{Failure, json, print, read_input};
+use chaplygin_api::track;
+use chaplygin_plot::TrackPlot;
+use std::path::PathBuf;
+
+#[derive(Debug, clap::Args)]
+pub(crate) struct TrackArgs {
+    /// The request: a JSON file, or `-` for standard input.
+    #[arg(value_name = "REQUEST.json")]
+    request: String,
+    /// Indent the response JSON.
+    #[arg(long)]
+    pretty: bool,
+    /// Also draw the run into FILE (SVG, or PNG if it ends in .png): the reference and
+    /// the actual path of the contact point, log10 |e| and the error components against
+    /// time, and the applied controls.
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+}
+
+pub(crate) fn run(args: &TrackArgs) -> Result<(), Failure> {
+    let request = track::Request::from_json_text(&read_input(&args.request)?)?;
+    let tracking = track::run(&request)?;
+    let text = json(&tracking.response, args.pretty)?;
+    if let Some(path) = &args.plot {
+        let figure = TrackPlot {
+            surface: &request.surface,
+            tracking: &tracking,
+        }
+        .overview();
+        chaplygin_plot::write(&figure, path)?;
+    }
+    print(&text)
+}
