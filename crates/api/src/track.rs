@@ -26,7 +26,7 @@ use crate::state::{
 use crate::surface;
 use chaplygin_control::{
     ClosedLoopOptions, ClosedLoopRun, ControlError, Controller, Disturbance, GeometricTracker,
-    KanayamaGains, LqrOptions, LqrTracker, LqrWeights, OpenLoop, Reference, TrackedSystem,
+    KanayamaGains, LqrOptions, LqrTracker, LqrWeights, OpenLoop, Reference, Slip, TrackedSystem,
     simulate_closed_loop,
 };
 use chaplygin_geometry::AnySurface;
@@ -73,14 +73,15 @@ Request (JSON object; unknown fields are refused):
   \"horizon\"?: T                   default: the reference's duration (at most that)
   \"reference_dt\"?: 5e-3            the reference's sampling (gains, Hermite lookup)
   \"disturbance\"?: {\"seed\"?: 0, \"measurement\"?: s, \"control_relative\"?: s,
-              \"control_additive\"?: s, \"saturation\"?: <controls> (limits > 0)}
+              \"control_additive\"?: s, \"saturation\"?: <controls> (limits > 0),
+              \"slip_rate\"?: kicks per unit time, \"slip_angle\"?: s (heading kicks)}
               Gaussian standard deviations >= 0, drawn each period from the seed
   \"integrator\"?: as for `simulate` (not \"exact\"): the plant and the reference
 
 Response: {\"controller\", \"summary\": {\"initial_error\", \"final_error\", \"rms_error\",
            \"max_error\", \"control_effort\"}, \"start\", \"segments\": [{\"duration\",
            \"controls\"}, ..], \"times\", \"states\", \"reference_states\", \"errors\",
-           \"error_names\", \"gramian_singular_values\"? (lqr)}
+           \"error_names\", \"slips\"?: [{\"t\", \"angle\"}], \"gramian_singular_values\"? (lqr)}
   errors: e = local(q_ref, q) in the model's chart at each time; \"start\" and
   \"segments\" with the plant's surface and radius feed `chaplygin simulate`.
 See docs/track.md for the full description.
@@ -258,7 +259,7 @@ struct ReferenceJson<S, C> {
 #[derive(Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "a disturbance {\"seed\"?, \"measurement\"?, \"control_relative\"?, \"control_additive\"?, \"saturation\"?}",
+    expecting = "a disturbance {\"seed\"?, \"measurement\"?, \"control_relative\"?, \"control_additive\"?, \"saturation\"?, \"slip_rate\"?, \"slip_angle\"?}",
     bound = "C: Deserialize<'de>"
 )]
 struct DisturbanceJson<C> {
@@ -272,6 +273,10 @@ struct DisturbanceJson<C> {
     control_additive: Option<NonNegative>,
     #[serde(default, deserialize_with = "present")]
     saturation: Option<C>,
+    #[serde(default)]
+    slip_rate: Option<NonNegative>,
+    #[serde(default)]
+    slip_angle: Option<NonNegative>,
 }
 
 /// A `track` request as written, for a system with state `S` and controls `C`
@@ -528,6 +533,8 @@ fn body<S: DeserializeOwned, C: DeserializeOwned + ControlsVector>(
         disturbance.control_relative = d.control_relative.map_or(0.0, NonNegative::get);
         disturbance.control_additive = d.control_additive.map_or(0.0, NonNegative::get);
         disturbance.saturation = d.saturation.map(|c| c.vector());
+        disturbance.slip_rate = d.slip_rate.map_or(0.0, NonNegative::get);
+        disturbance.slip_angle = d.slip_angle.map_or(0.0, NonNegative::get);
     }
     let common = Common {
         plant: b.plant.take(),
@@ -768,9 +775,22 @@ pub struct TrackOut<S> {
     pub errors: Vec<Vec<f64>>,
     /// The names of the error components.
     pub error_names: Vec<&'static str>,
+    /// The heading kicks of the slip disturbance (none: not written).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub slips: Vec<SlipOut>,
     /// LQR: the singular values of the reachability Gramian over the reference.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gramian_singular_values: Option<Vec<f64>>,
+}
+
+/// One heading kick: at the end of the period ending at `t`, by `angle` about the
+/// normal (the state reported at `t` is after it).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SlipOut {
+    /// When.
+    pub t: f64,
+    /// The angle (radians).
+    pub angle: f64,
 }
 
 /// The response of either system.
@@ -888,7 +908,7 @@ fn run_system<Sys, Plant, S, const N: usize, const D: usize, const DD: usize>(
 ) -> Result<Tracking, ApiError>
 where
     Sys: TrackedSystem<N, 2, D>,
-    Plant: ControlAffine<N, 2> + ConfigurationManifold<N>,
+    Plant: ControlAffine<N, 2> + ConfigurationManifold<N> + Slip<N>,
     S: StateJson<N>,
     GeometricTracker<Sys, N, 2>: Controller<N, 2>,
 {
@@ -974,6 +994,11 @@ where
         reference_states: run.reference_states.iter().map(S::from_state).collect(),
         errors: errors.clone(),
         error_names: error_names.to_vec(),
+        slips: run
+            .slips
+            .iter()
+            .map(|&(t, angle)| SlipOut { t, angle })
+            .collect(),
         gramian_singular_values: gramian,
     };
     let finite = [

@@ -11,14 +11,16 @@
 //!
 //! A seeded [`Disturbance`] adds, every period, Gaussian noise to the measurement
 //! (each ambient coordinate) and to the controls (relative and additive), then
-//! saturates them; the segments reported are what the plant received. The noise is
-//! drawn from Xoshiro256++ seeded by `seed` (`rand_xoshiro`), Gaussian by Box-Muller,
-//! in a fixed order per period (measurement, then relative, then additive), so a run
-//! is reproducible from its seed.
+//! saturates them; the segments reported are what the plant received. At the end of a
+//! period the plant may slip: with probability `1 - exp(-slip_rate h)` its heading is
+//! kicked by a Gaussian angle about the normal ([`Slip`]), and the kick is recorded.
+//! The noise is drawn from Xoshiro256++ seeded by `seed` (`rand_xoshiro`), Gaussian by
+//! Box-Muller, in a fixed order per period (measurement, relative, additive, slip), so
+//! a run is reproducible from its seed.
 
 use crate::chart::local;
 use crate::error::ControlError;
-use crate::model::{ControlVector, TrackedSystem};
+use crate::model::{ControlVector, Slip, TrackedSystem};
 use crate::reference::Reference;
 use chaplygin_integrator::{IntegratorConfig, Segment, simulate};
 use chaplygin_systems::{ConfigurationManifold, ControlAffine};
@@ -54,6 +56,10 @@ pub struct Disturbance<const M: usize> {
     pub control_additive: f64,
     /// `|u_i| <= limit_i` after the noise (`None`: no saturation).
     pub saturation: Option<SVector<f64, M>>,
+    /// Heading kicks per unit time (a Poisson rate; at most one kick per period).
+    pub slip_rate: f64,
+    /// Standard deviation of a kick's angle (radians).
+    pub slip_angle: f64,
 }
 
 impl<const M: usize> Default for Disturbance<M> {
@@ -64,6 +70,8 @@ impl<const M: usize> Default for Disturbance<M> {
             control_relative: 0.0,
             control_additive: 0.0,
             saturation: None,
+            slip_rate: 0.0,
+            slip_angle: 0.0,
         }
     }
 }
@@ -74,6 +82,8 @@ impl<const M: usize> Disturbance<M> {
             ("disturbance.measurement", self.measurement),
             ("disturbance.control_relative", self.control_relative),
             ("disturbance.control_additive", self.control_additive),
+            ("disturbance.slip_rate", self.slip_rate),
+            ("disturbance.slip_angle", self.slip_angle),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(ControlError::InvalidSetting {
@@ -195,6 +205,9 @@ pub struct ClosedLoopRun<const N: usize, const M: usize, const D: usize> {
     /// What the plant received: one constant segment per control period (the last one
     /// shortened to land on the horizon), in the format `simulate` takes.
     pub segments: Vec<Segment<M>>,
+    /// The slips: the time of each kick (a period's end) and its angle. The state
+    /// recorded at that time is after the kick.
+    pub slips: Vec<(f64, f64)>,
 }
 
 impl<const N: usize, const M: usize, const D: usize> ClosedLoopRun<N, M, D> {
@@ -212,8 +225,8 @@ impl<const N: usize, const M: usize, const D: usize> ClosedLoopRun<N, M, D> {
 /// Runs `controller` in closed loop on `plant` from `q0` (see the module documentation),
 /// reporting errors against `reference` in its model's chart.
 ///
-/// Errors: [`ControlError::InvalidSetting`] (period, horizon), the controller's errors,
-/// and the integrator's.
+/// Errors: [`ControlError::InvalidSetting`] (period, horizon, disturbance), the
+/// controller's errors, and the integrator's.
 pub fn simulate_closed_loop<Plant, Sys, C, const N: usize, const M: usize, const D: usize>(
     plant: &Plant,
     controller: &mut C,
@@ -222,7 +235,7 @@ pub fn simulate_closed_loop<Plant, Sys, C, const N: usize, const M: usize, const
     options: &ClosedLoopOptions<M>,
 ) -> Result<ClosedLoopRun<N, M, D>, ControlError>
 where
-    Plant: ControlAffine<N, M> + ConfigurationManifold<N>,
+    Plant: ControlAffine<N, M> + ConfigurationManifold<N> + Slip<N>,
     Sys: TrackedSystem<N, M, D>,
     C: Controller<N, M>,
 {
@@ -235,6 +248,7 @@ where
         reference_states: Vec::new(),
         errors: Vec::new(),
         segments: Vec::new(),
+        slips: Vec::new(),
     };
     let record = |run: &mut ClosedLoopRun<N, M, D>, t: f64, q: SVector<f64, N>| {
         let (q_ref, _) = reference.at(t)?;
@@ -281,6 +295,14 @@ where
         let segment = Segment::new(t_next - t, u);
         let trajectory = simulate(plant, &q, &[segment], &options.integrator, None)?;
         q = trajectory.final_state;
+        if noise.slip_rate > 0.0 {
+            let kicked = rng.random::<f64>() < 1.0 - (-noise.slip_rate * (t_next - t)).exp();
+            if kicked {
+                let angle = noise.slip_angle * gaussian(&mut rng);
+                q = plant.slip(&q, angle);
+                run.slips.push((t_next, angle));
+            }
+        }
         run.segments.push(segment);
         record(&mut run, t_next, q)?;
         t = t_next;

@@ -32,5 +32,5 @@ pub use error::ControlError;
 pub use geometric::{GeometricTracker, KanayamaGains};
 pub use linearise::{Linearisation, linearise};
 pub use lqr::{DiskLqr, KnifeEdgeLqr, LqrOptions, LqrTracker, LqrWeights};
-pub use model::{ControlVector, TrackedSystem};
+pub use model::{ControlVector, Slip, TrackedSystem};
 pub use reference::{Located, Reference};

@@ -1,7 +1,7 @@
 //! What the control layer needs of a system beyond its one definition: typed controls,
-//! and `dim Q` ambient directions that span `T_q Q` once projected onto it, smooth in `q`
+//! `dim Q` ambient directions that span `T_q Q` once projected onto it, smooth in `q`
 //! (the chart of [`chart`](crate::chart) orthonormalises them against the constraint
-//! normals).
+//! normals), and the slip of a plant ([`Slip`]).
 
 use chaplygin_geometry::{Real, Surface};
 use chaplygin_planners::{DiskControls, KnifeEdgeControls};
@@ -88,5 +88,38 @@ impl<M: Surface + Clone> TrackedSystem<8, 2, 5> for RollingDisk<M> {
         let [along, cross, turn] = heading_directions(self.surface(), q);
         let unit = |k: usize| SVector::from_fn(|i, _| if i == k { S::one() } else { S::zero() });
         [along, cross, turn, unit(6), unit(7)]
+    }
+}
+
+/// A plant that can slip: a kick of its heading by an angle about the surface normal,
+/// which keeps the state on `Q` (the closed-loop simulator's slip disturbance).
+pub trait Slip<const N: usize> {
+    /// `q` with its heading `gamma` turned by `angle` about `n(x)`:
+    /// `gamma' = cos(angle) gamma + sin(angle) n x gamma`; everything else kept.
+    fn slip(&self, q: &SVector<f64, N>, angle: f64) -> SVector<f64, N>;
+}
+
+fn turn_heading<M: Surface, const N: usize>(
+    surface: &M,
+    q: &SVector<f64, N>,
+    angle: f64,
+) -> SVector<f64, N> {
+    let (x, gamma) = (part(q, 0), part(q, 3));
+    let sigma = surface.normal(&x).cross(&gamma);
+    let mut out = *q;
+    out.fixed_rows_mut::<3>(3)
+        .copy_from(&(gamma * angle.cos() + sigma * angle.sin()));
+    out
+}
+
+impl<M: Surface> Slip<6> for KnifeEdge<M> {
+    fn slip(&self, q: &SVector<f64, 6>, angle: f64) -> SVector<f64, 6> {
+        turn_heading(self.surface(), q, angle)
+    }
+}
+
+impl<M: Surface> Slip<8> for RollingDisk<M> {
+    fn slip(&self, q: &SVector<f64, 8>, angle: f64) -> SVector<f64, 8> {
+        turn_heading(self.surface(), q, angle)
     }
 }

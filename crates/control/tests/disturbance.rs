@@ -12,10 +12,11 @@ mod common;
 
 use chaplygin_control::chart::retract;
 use chaplygin_control::{
-    ClosedLoopOptions, ControlError, Disturbance, GeometricTracker, KanayamaGains, OpenLoop,
+    ClosedLoopOptions, ControlError, Disturbance, GeometricTracker, KanayamaGains, OpenLoop, Slip,
     simulate_closed_loop,
 };
 use chaplygin_geometry::Sphere;
+use chaplygin_integrator::{IntegratorConfig, simulate};
 use chaplygin_systems::{ConfigurationManifold, KnifeEdge, RollingDisk};
 use nalgebra::{SVector, Vector2, Vector3};
 
@@ -161,5 +162,60 @@ fn saturation_bounds_the_applied_controls_and_bad_noise_is_refused() {
             Err(ControlError::InvalidSetting { setting: s, .. }) => assert_eq!(s, setting),
             other => panic!("expected InvalidSetting for {setting}, got {other:?}"),
         }
+    }
+}
+
+/// Heading kicks at 2 per second (0.1 rad): recorded, each one a jump off the integrated
+/// segment, and recovered from by the closed loop but not by the open-loop replay.
+#[test]
+fn slips_are_kicks_of_the_heading_that_the_closed_loop_recovers_from() {
+    let (name, surface) = common::surfaces().remove(1);
+    let knife = KnifeEdge::new(surface);
+    let q0 = common::knife_start(name, knife.surface());
+    let reference = common::constant_reference(&knife, &q0, 12.0, Vector2::new(1.0, 0.5), 1e-2);
+    let mut slip = Disturbance::default();
+    slip.seed = 5;
+    slip.slip_rate = 2.0;
+    slip.slip_angle = 0.1;
+    let mut tracker = GeometricTracker::new(reference.clone(), KanayamaGains::default()).unwrap();
+    let r = common::closed_loop(&knife, &mut tracker, &reference, &q0, slip);
+    // 24 kicks expected over 12 s; 10..40 is beyond four standard deviations (sqrt 24).
+    assert!(
+        (10..=40).contains(&r.slips.len()),
+        "{} kicks",
+        r.slips.len()
+    );
+    let (t, angle) = r.slips[0];
+    let k = r.times.iter().position(|&s| s == t).unwrap();
+    let end = simulate(
+        &knife,
+        &r.states[k - 1],
+        &r.segments[k - 1..k],
+        &IntegratorConfig::default(),
+        None,
+    )
+    .unwrap()
+    .final_state;
+    // The recorded state is the integrated end turned by the kick (to the integrator's
+    // tolerance).
+    let kicked = knife.slip(&end, angle);
+    assert!((kicked - r.states[k]).amax() <= 1e-12);
+    assert!((end - r.states[k]).amax() > 1e-4 * angle.abs());
+    let mut replay = OpenLoop::new(reference.clone());
+    let open = common::closed_loop(&knife, &mut replay, &reference, &q0, slip);
+    eprintln!(
+        "slips: closed final {:e}, open final {:e}",
+        r.final_error(),
+        open.final_error()
+    );
+    assert!(open.final_error() > 10.0 * r.final_error());
+    let mut bad = Disturbance::default();
+    bad.slip_rate = -1.0;
+    let options = ClosedLoopOptions::new(0.01, 3.0).with_disturbance(bad);
+    match simulate_closed_loop(&knife, &mut tracker, &reference, &q0, &options) {
+        Err(ControlError::InvalidSetting { setting, .. }) => {
+            assert_eq!(setting, "disturbance.slip_rate");
+        }
+        other => panic!("expected InvalidSetting, got {other:?}"),
     }
 }

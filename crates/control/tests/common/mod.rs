@@ -4,7 +4,7 @@
 #![allow(dead_code, clippy::unwrap_used)] // each test file uses a part; unwrap fails the test
 
 use chaplygin_control::{
-    ClosedLoopOptions, ClosedLoopRun, Controller, Disturbance, Reference, TrackedSystem,
+    ClosedLoopOptions, ClosedLoopRun, Controller, Disturbance, Reference, Slip, TrackedSystem,
     simulate_closed_loop,
 };
 use chaplygin_geometry::{AnySurface, FormulaSurface, Plane, Sphere, Torus};
@@ -107,7 +107,7 @@ pub(crate) fn closed_loop<P, Sys, C, const N: usize, const M: usize, const D: us
     disturbance: Disturbance<M>,
 ) -> ClosedLoopRun<N, M, D>
 where
-    P: ControlAffine<N, M> + ConfigurationManifold<N>,
+    P: ControlAffine<N, M> + ConfigurationManifold<N> + Slip<N>,
     Sys: TrackedSystem<N, M, D>,
     C: Controller<N, M>,
 {
