@@ -53,6 +53,11 @@ pub(crate) struct Args {
     /// the samples; the percentiles and `audit-merge` need only the margin sketch).
     #[arg(long)]
     keep_margins: bool,
+    /// Also the growth vector at every sample: the generic one, the histogram of the
+    /// degrees of nonholonomy and the seeded indices of the samples that are not regular
+    /// (after the table, and in the JSON report as "growth").
+    #[arg(long)]
+    growth: bool,
 }
 
 impl Args {
@@ -67,6 +72,7 @@ impl Args {
             o.tolerance = t;
         }
         o.keep_margins = self.keep_margins;
+        o.growth = self.growth;
         o
     }
 

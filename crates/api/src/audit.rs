@@ -30,8 +30,9 @@
 use crate::checked::{Positive, present};
 use crate::error::ApiError;
 use chaplygin_geometry::SurfaceSpec;
-use chaplygin_lie::audit::{self as engine, Sweep, Worst, shard_range};
+use chaplygin_lie::audit::{self as engine, Sweep, VerdictCounts, Worst, shard_range};
 use chaplygin_lie::builtin::{BuiltinRequest, build, default_requests};
+use chaplygin_lie::growth::GrowthSweep;
 use chaplygin_lie::rank::RankOptions;
 use chaplygin_lie::sketch::{QuantileSketch, RELATIVE_ERROR};
 use chaplygin_lie::spec::{Loaded, load_value};
@@ -449,7 +450,7 @@ impl fmt::Display for Shard {
 }
 
 /// How the audit sweeps: `{"samples": 100000, "depth": 2, "seed": 0, "shard": "0/1",
-/// "tolerance": 1e-8, "keep_margins": false}` (every field optional).
+/// "tolerance": 1e-8, "keep_margins": false, "growth": false}` (every field optional).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 #[non_exhaustive]
@@ -468,6 +469,9 @@ pub struct AuditOptions {
     /// Keep every margin, sorted, in every row (the report then grows with the samples;
     /// the quantiles and the merge need only the sketch).
     pub keep_margins: bool,
+    /// Also the growth vector at every sample: the generic one, the histogram of the
+    /// degrees of nonholonomy and the indices of the samples that are not regular.
+    pub growth: bool,
 }
 
 impl Default for AuditOptions {
@@ -480,6 +484,7 @@ impl Default for AuditOptions {
             shard: Shard::default(),
             tolerance: engine.rank.tolerance,
             keep_margins: false,
+            growth: false,
         }
     }
 }
@@ -534,6 +539,7 @@ impl AuditOptions {
                 ..RankOptions::default()
             },
             keep_margins: self.keep_margins,
+            growth: self.growth,
         }
     }
 }
@@ -687,6 +693,12 @@ pub struct AuditRow {
     /// Every margin, sorted (with `keep_margins`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margins: Option<Vec<f64>>,
+    /// The rank verdicts: full, ambiguous and deficient in `f64`, how many the
+    /// double-double recheck decided, and the counts after it.
+    pub verdicts: VerdictCounts,
+    /// The growth vectors (with `growth`), merged exactly.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub growth: Option<GrowthSweep>,
 }
 
 impl AuditRow {
@@ -741,6 +753,8 @@ impl AuditRow {
             samples_per_second: samples as f64 / sweep.seconds.max(1e-12),
             eval_seconds: sweep.eval_seconds,
             margins: sweep.margins,
+            verdicts: sweep.verdicts,
+            growth: sweep.growth,
         }
     }
 }
@@ -785,9 +799,12 @@ impl fmt::Display for AuditReport {
         let err = 100.0 * RELATIVE_ERROR;
         writeln!(
             f,
-            "| system | surface | parameters | dim | depth | samples | rank min..max | full rank | margin min | p01 (±{err}%) | median (±{err}%) | samples/s |"
+            "| system | surface | parameters | dim | depth | samples | rank min..max | full rank | f64 full / ambiguous / deficient | decided in double-double | still ambiguous | margin min | p01 (±{err}%) | median (±{err}%) | samples/s |"
         )?;
-        writeln!(f, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
+        writeln!(
+            f,
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        )?;
         for r in &self.rows {
             let system = match &r.spec {
                 Some(spec) => format!("{} ({spec})", r.system),
@@ -798,14 +815,18 @@ impl fmt::Display for AuditReport {
             } else {
                 String::new()
             };
-            let flag = if r.samples == 0 || r.rank_min < r.dimension {
+            let v = &r.verdicts;
+            // Samples neither full nor deficient are not evidence of a rank drop.
+            let flag = if r.samples == 0 || v.deficient > 0 {
                 " **NOT FULL**"
+            } else if r.rank_min < r.dimension {
+                " (ambiguous)"
             } else {
                 ""
             };
             writeln!(
                 f,
-                "| {system} | {} | {} | {} | {} | {}{failed} | {}..{}{flag} | {:.2}% | {} | {} | {} | {:.3e} |",
+                "| {system} | {} | {} | {} | {} | {}{failed} | {}..{}{flag} | {:.2}% | {} / {} / {} | {} of {} | {} | {} | {} | {} | {:.3e} |",
                 r.surface,
                 shown_parameters(&r.surface, &r.parameters),
                 r.dimension,
@@ -814,11 +835,22 @@ impl fmt::Display for AuditReport {
                 r.rank_min,
                 r.rank_max,
                 100.0 * r.full_rank_fraction,
+                v.full_f64,
+                v.ambiguous_f64,
+                v.deficient_f64,
+                v.decided_by_recheck,
+                v.rechecked,
+                v.ambiguous,
                 sci(r.margin_min, 2),
                 sci(r.margin_p01, 2),
                 sci(r.margin_median, 2),
                 r.samples_per_second,
             )?;
+        }
+        for r in &self.rows {
+            if let Some(g) = &r.growth {
+                write!(f, "\n{}: {g}", r.label())?;
+            }
         }
         Ok(())
     }
@@ -1114,6 +1146,19 @@ pub fn merge(reports: &[AuditReport]) -> Result<AuditReport, ApiError> {
             samples_per_second: samples as f64 / seconds.max(1e-12),
             eval_seconds: sorted.iter().map(|(_, _, r)| r.eval_seconds).sum(),
             margins,
+            verdicts: sorted
+                .iter()
+                .map(|(_, _, r)| r.verdicts.clone())
+                .fold(VerdictCounts::default(), VerdictCounts::join),
+            growth: sorted
+                .iter()
+                .map(|(_, _, r)| r.growth.clone())
+                .collect::<Option<Vec<GrowthSweep>>>()
+                .map(|parts| {
+                    parts
+                        .into_iter()
+                        .fold(GrowthSweep::new(first.dimension), GrowthSweep::join)
+                }),
             ..first.clone()
         });
     }

@@ -149,11 +149,17 @@ pub struct Options {
 /// brackets (measured in docs/brackets.md).
 pub const DEFAULT_MAX_BRACKETS: u64 = 100_000;
 
-/// Refuses a depth whose Lyndon basis has more than `options.max_brackets` brackets.
-fn check_size(system: &SymbolicSystem, depth: usize, options: &Options) -> Result<(), ApiError> {
+/// Refuses a depth (given by the option `flag`) whose Lyndon basis has more than
+/// `max_brackets` brackets.
+pub(crate) fn check_size(
+    system: &SymbolicSystem,
+    depth: usize,
+    max_brackets: Option<u64>,
+    flag: &str,
+) -> Result<(), ApiError> {
     let letters = system.letters().len();
     let count = lyndon_count(letters, depth.saturating_add(1));
-    let limit = options.max_brackets.unwrap_or(DEFAULT_MAX_BRACKETS);
+    let limit = max_brackets.unwrap_or(DEFAULT_MAX_BRACKETS);
     if count <= limit as f64 {
         return Ok(());
     }
@@ -163,9 +169,9 @@ fn check_size(system: &SymbolicSystem, depth: usize, options: &Options) -> Resul
         "more than 1e308".to_owned()
     };
     Err(ApiError::option(
-        "--depth",
+        flag,
         format!(
-            "{depth} gives {shown} brackets of {letters} fields (Witt's formula), more than the limit {limit}; give a smaller --depth, or raise --max-brackets"
+            "{depth} gives {shown} brackets of {letters} fields (Witt's formula), more than the limit {limit}; give a smaller {flag}, or raise --max-brackets"
         ),
     ))
 }
@@ -337,7 +343,7 @@ pub fn brackets(spec: &Spec, options: &Options) -> Result<BracketsReport, ApiErr
     let loaded = &spec.loaded;
     let depth = options.depth.unwrap_or(loaded.built.depth);
     let system = &loaded.built.symbolic;
-    check_size(system, depth, options)?;
+    check_size(system, depth, options.max_brackets, "--depth")?;
     let analysis = Analysis::lyndon(system, depth)
         .map_err(|e| ApiError::invalid(&spec.source, e.to_string()))?;
     let at = match &options.at {
@@ -419,7 +425,7 @@ pub fn stlc(spec: &Spec, options: &Options) -> Result<StlcReport, ApiError> {
     let loaded = &spec.loaded;
     let depth = options.depth.unwrap_or(loaded.built.depth);
     let system = &loaded.built.symbolic;
-    check_size(system, depth, options)?;
+    check_size(system, depth, options.max_brackets, "--depth")?;
     let q0 = point(loaded, options.at.as_ref())?.ok_or_else(|| {
         ApiError::invalid(
             &spec.source,

@@ -11,9 +11,10 @@
 //! - [`request`], [`surface`], [`state`]: the `simulate` request and the formats shared
 //!   by every command (system, surface, states, segments, integrator);
 //! - [`simulate`] and its response ([`output`]); [`plan`]; [`track`] (closed-loop
-//!   tracking over `chaplygin-control`); [`brackets`] (Lie brackets,
-//!   rank at a point, Sussmann's check); [`audit`] (the controllability audit: its
-//!   request, report and the merge of shard reports).
+//!   tracking over `chaplygin-control`); [`brackets`] (Lie brackets, rank at a point,
+//!   Sussmann's check); [`growth`] (growth vector, degree of nonholonomy, regular
+//!   points); [`audit`] (the controllability audit: its request, report and the merge of
+//!   shard reports).
 //!
 //! Every failure is an [`ApiError`] that prints as one line naming the field and the
 //! value.
@@ -35,6 +36,7 @@ pub mod audit;
 pub mod brackets;
 pub mod checked;
 pub mod error;
+pub mod growth;
 pub mod json;
 pub mod output;
 pub mod plan;

@@ -341,3 +341,62 @@ fn bad_options_and_requests_are_refused() {
     assert_eq!(request.systems.len(), 19);
     let _: Value = serde_json::to_value(request.options).expect("options serialise");
 }
+
+#[test]
+fn the_rank_verdicts_are_reported_and_merged_exactly() {
+    // The car with 4 trailers at its generic degree: a few samples are ambiguous in
+    // f64 and decided in double-double.
+    let text = chaplygin_lie::reference::car_trailers_text(4).expect("shipped");
+    let system = System::from_json_text(text, Some("car_4_trailers.json")).expect("builds");
+    let samples = 3000;
+    let whole = run(&AuditRequest::new(
+        vec![system.clone()],
+        options(samples, (0, 1)),
+    ))
+    .expect("runs");
+    let v = &whole.rows[0].verdicts;
+    assert_eq!(v.full_f64 + v.ambiguous_f64 + v.deficient_f64, samples);
+    assert_eq!(v.full + v.ambiguous + v.deficient, samples);
+    assert!(v.ambiguous_f64 > 0, "{v:?}");
+    assert_eq!(v.rechecked, v.ambiguous_f64 + v.deficient_f64);
+    assert_eq!(v.decided_by_recheck, v.rechecked - v.ambiguous);
+    assert_eq!(v.deficient, 0, "{v:?}");
+    assert_eq!(whole.rows[0].full_rank_count, v.full);
+    let table = whole.to_string();
+    assert!(
+        table.contains(
+            "| f64 full / ambiguous / deficient | decided in double-double | still ambiguous |"
+        ),
+        "{table}"
+    );
+    let cells = format!(
+        "| {} / {} / {} | {} of {} | {} |",
+        v.full_f64,
+        v.ambiguous_f64,
+        v.deficient_f64,
+        v.decided_by_recheck,
+        v.rechecked,
+        v.ambiguous
+    );
+    assert!(table.contains(&cells), "{table}");
+    let json = serde_json::to_value(&whole).expect("ser");
+    assert_eq!(
+        json["rows"][0]["verdicts"]["ambiguous_f64"],
+        json!(v.ambiguous_f64)
+    );
+    // The shards' verdicts add up to the unsharded run's, through JSON.
+    let shards: Vec<AuditReport> = (0..3)
+        .map(|i| {
+            round_trip(
+                &run(&AuditRequest::new(
+                    vec![system.clone()],
+                    options(samples, (i, 3)),
+                ))
+                .expect("shard"),
+            )
+        })
+        .collect();
+    let merged = merge(&shards).expect("merges");
+    assert_eq!(merged.rows[0].verdicts, whole.rows[0].verdicts);
+    assert_eq!(without_timing(&merged), without_timing(&whole));
+}

@@ -17,6 +17,8 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod growth;
+
 const EXAMPLES: &str = "\
 Examples:
   chaplygin simulate examples/knife_edge_torus.json --plot run.svg
@@ -24,6 +26,7 @@ Examples:
   chaplygin track examples/track_knife_edge_torus.json --plot track.svg
   chaplygin brackets SPEC.json --depth 3 --at x=0.3,y=-0.1
   chaplygin stlc SPEC.json --depth 3
+  chaplygin growth SPEC.json --max-depth 4 --at theta1=1.5
   chaplygin completions bash > /etc/bash_completion.d/chaplygin
 
 Exit status: 0 on success, 1 for a bad request or a failed run (one line on standard
@@ -60,6 +63,10 @@ enum Command {
     /// equilibrium.
     #[command(after_help = brackets::FORMAT)]
     Stlc(LieArgs),
+    /// The growth vector at a point, its degree of nonholonomy, and whether the point is
+    /// regular.
+    #[command(after_help = chaplygin_api::growth::FORMAT)]
+    Growth(growth::Args),
     /// Print a shell completion script.
     Completions {
         /// The shell.
@@ -279,6 +286,7 @@ fn run(command: Command) -> Result<(), Failure> {
         Command::Track(args) => track::run(&args),
         Command::Brackets(args) => lie(Which::Brackets, &args),
         Command::Stlc(args) => lie(Which::Stlc, &args),
+        Command::Growth(args) => growth::run(&args),
         Command::Completions { shell } => {
             let mut out = std::io::stdout().lock();
             clap_complete::generate(shell, &mut Cli::command(), "chaplygin", &mut out);

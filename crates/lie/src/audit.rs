@@ -13,6 +13,7 @@
 
 use crate::analysis::{Analysis, AnalysisError};
 use crate::builtin::{Built, sample_seed};
+use crate::growth::{GrowthSweep, growth_at};
 use crate::rank::{RankOptions, RankSummary, RankVerdict};
 use crate::sketch::QuantileSketch;
 use rayon::prelude::*;
@@ -35,6 +36,8 @@ pub struct AuditOptions {
     pub rank: RankOptions,
     /// Keep every margin, sorted, beside the sketch (memory grows with the samples).
     pub keep_margins: bool,
+    /// Also the growth vector at every sample ([`growth_at`]).
+    pub growth: bool,
 }
 
 impl Default for AuditOptions {
@@ -46,6 +49,7 @@ impl Default for AuditOptions {
             shard: (0, 1),
             rank: RankOptions::default(),
             keep_margins: false,
+            growth: false,
         }
     }
 }
@@ -88,6 +92,7 @@ impl Worst {
 /// sample is on `Q` only to `f64` rounding; elsewhere the final verdicts are the `f64`
 /// ones and `rechecked` is 0).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct VerdictCounts {
     /// Full in `f64`.
     pub full_f64: usize,
@@ -221,6 +226,8 @@ pub struct Sweep {
     pub eval_seconds: f64,
     /// Full, ambiguous and deficient samples, in `f64` and after the recheck.
     pub verdicts: VerdictCounts,
+    /// The growth vectors (with [`AuditOptions::growth`]).
+    pub growth: Option<GrowthSweep>,
 }
 
 fn label_hash(s: &str) -> u64 {
@@ -254,10 +261,11 @@ struct Partial {
     worst: Option<Worst>,
     eval_seconds: f64,
     verdicts: VerdictCounts,
+    growth: GrowthSweep,
 }
 
 impl Partial {
-    fn empty() -> Self {
+    fn empty(dimension: usize) -> Self {
         Self {
             evaluated: 0,
             failed: 0,
@@ -271,6 +279,7 @@ impl Partial {
             worst: None,
             eval_seconds: 0.0,
             verdicts: VerdictCounts::default(),
+            growth: GrowthSweep::new(dimension),
         }
     }
     fn join(mut self, other: Self) -> Self {
@@ -286,6 +295,7 @@ impl Partial {
         self.eval_seconds += other.eval_seconds;
         self.worst = Worst::worse(self.worst, other.worst);
         self.verdicts = self.verdicts.join(other.verdicts);
+        self.growth = self.growth.join(other.growth);
         self
     }
 }
@@ -335,7 +345,7 @@ pub fn audit(
         .par_iter()
         .map(|&c0| {
             let c1 = (c0 + CHUNK).min(hi);
-            let mut part = Partial::empty();
+            let mut part = Partial::empty(dimension);
             let mut points = Vec::with_capacity((c1 - c0) * n);
             let mut index = Vec::with_capacity(c1 - c0);
             for i in c0..c1 {
@@ -382,6 +392,15 @@ pub fn audit(
                     };
                 let r = &rechecked;
                 part.verdicts.add(first, r, again, i, q);
+                if options.growth {
+                    let g = growth_at(&analysis, q, &options.rank).map_err(|e| match e {
+                        AnalysisError::Rank { source, .. } => {
+                            AnalysisError::Rank { point: i, source }
+                        }
+                        other => other,
+                    })?;
+                    part.growth.add(i, &g);
+                }
                 part.evaluated += 1;
                 part.rank_min = part.rank_min.min(r.rank);
                 part.rank_max = part.rank_max.max(r.rank);
@@ -418,7 +437,7 @@ pub fn audit(
             progress(so_far);
             Ok(part)
         })
-        .reduce(|| Ok(Partial::empty()), join_results)?;
+        .reduce(|| Ok(Partial::empty(dimension)), join_results)?;
     let margins = options.keep_margins.then(|| {
         let mut m = partial.margins;
         m.sort_by(f64::total_cmp);
@@ -443,5 +462,6 @@ pub fn audit(
         seconds: start.elapsed().as_secs_f64(),
         eval_seconds: partial.eval_seconds,
         verdicts: partial.verdicts,
+        growth: options.growth.then_some(partial.growth),
     })
 }

@@ -29,12 +29,13 @@ use crate::audit::sample_key;
 use crate::builtin::{Built, sample_seed};
 use crate::double_double::DoubleDouble;
 use crate::rank::{KernelScalar, RankOptions, RankVerdict, RankWorkspace};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt;
 
 /// The growth vector at one point.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Growth {
     /// `dim Q`.
     pub dimension: usize,
@@ -150,12 +151,26 @@ pub fn growth_at(
     })
 }
 
+/// The samples sharing one growth vector.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GrowthClass {
+    /// The growth vector.
+    pub ranks: Vec<usize>,
+    /// Its degree of nonholonomy (`None`: not full within the lengths compiled).
+    pub degree: Option<usize>,
+    /// How many samples have it.
+    pub count: usize,
+    /// Their seeded indices, ascending, the lowest [`NON_GENERIC_LISTED`].
+    pub indices: Vec<usize>,
+}
+
 /// The growth vectors over seeded samples: the generic one, the histogram of degrees and
-/// the non-generic samples.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// the non-generic samples. The classes (one per growth vector met) are what merges
+/// ([`join`](Self::join)): the other fields are computed from them.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GrowthSweep {
-    /// The system.
-    pub system: String,
     /// `dim Q`.
     pub dimension: usize,
     /// Samples evaluated.
@@ -174,18 +189,124 @@ pub struct GrowthSweep {
     pub non_generic: Vec<(usize, Vec<usize>)>,
     /// How many samples are not generic in all.
     pub non_generic_count: usize,
+    /// The samples by growth vector, ascending.
+    pub classes: Vec<GrowthClass>,
 }
 
 /// How many non-generic samples a [`GrowthSweep`] lists.
 pub const NON_GENERIC_LISTED: usize = 50;
+
+impl GrowthSweep {
+    /// No samples yet, of a `Q` of dimension `dimension`.
+    pub fn new(dimension: usize) -> Self {
+        Self {
+            dimension,
+            ..Self::default()
+        }
+    }
+
+    /// Counts sample `index` with growth `growth`.
+    pub fn add(&mut self, index: usize, growth: &Growth) {
+        self.samples += 1;
+        if growth.double_double {
+            self.double_double += 1;
+        }
+        let at = self
+            .classes
+            .binary_search_by(|c| c.ranks.cmp(&growth.ranks));
+        match at {
+            Ok(i) => {
+                if let Some(c) = self.classes.get_mut(i) {
+                    c.count += 1;
+                    let k = c.indices.partition_point(|&j| j < index);
+                    c.indices.insert(k, index);
+                    c.indices.truncate(NON_GENERIC_LISTED);
+                }
+            }
+            Err(i) => self.classes.insert(
+                i,
+                GrowthClass {
+                    ranks: growth.ranks.clone(),
+                    degree: growth.degree,
+                    count: 1,
+                    indices: vec![index],
+                },
+            ),
+        }
+        self.summarise();
+    }
+
+    /// The sweep of two disjoint sets of samples (two shards): exact.
+    pub fn join(mut self, other: Self) -> Self {
+        self.dimension = self.dimension.max(other.dimension);
+        self.samples += other.samples;
+        self.double_double += other.double_double;
+        for c in other.classes {
+            match self.classes.binary_search_by(|d| d.ranks.cmp(&c.ranks)) {
+                Ok(i) => {
+                    if let Some(d) = self.classes.get_mut(i) {
+                        d.count += c.count;
+                        d.indices.extend(c.indices);
+                        d.indices.sort_unstable();
+                        d.indices.truncate(NON_GENERIC_LISTED);
+                    }
+                }
+                Err(i) => self.classes.insert(i, c),
+            }
+        }
+        self.summarise();
+        self
+    }
+
+    /// Recomputes the generic vector, the degrees and the non-generic samples from the
+    /// classes.
+    fn summarise(&mut self) {
+        let longest = self
+            .classes
+            .iter()
+            .map(|c| c.ranks.len())
+            .max()
+            .unwrap_or(0);
+        let mut generic = vec![0; longest];
+        for c in &self.classes {
+            for (m, r) in generic.iter_mut().zip(&c.ranks) {
+                *m = (*m).max(*r);
+            }
+        }
+        let mut degrees: BTreeMap<Option<usize>, usize> = BTreeMap::new();
+        let mut non_generic = Vec::new();
+        let mut non_generic_count = 0;
+        for c in &self.classes {
+            *degrees.entry(c.degree).or_default() += c.count;
+            if c.ranks != generic {
+                non_generic_count += c.count;
+                non_generic.extend(c.indices.iter().map(|&i| (i, c.ranks.clone())));
+            }
+        }
+        non_generic.sort_by_key(|(i, _)| *i);
+        non_generic.truncate(NON_GENERIC_LISTED);
+        self.generic_degree = generic
+            .iter()
+            .position(|r| *r == self.dimension)
+            .map(|i| i + 1);
+        self.generic = generic;
+        self.degrees = degrees.into_iter().collect();
+        self.non_generic = non_generic;
+        self.non_generic_count = non_generic_count;
+    }
+
+    /// Whether `growth` is the generic growth vector of these samples.
+    pub fn is_regular(&self, growth: &Growth) -> bool {
+        growth.ranks == self.generic
+    }
+}
 
 impl fmt::Display for GrowthSweep {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let generic: Vec<String> = self.generic.iter().map(ToString::to_string).collect();
         writeln!(
             f,
-            "{}: generic growth vector ({}) of dim Q = {} over {} samples; degree {}",
-            self.system,
+            "generic growth vector ({}) of dim Q = {} over {} samples; degree of nonholonomy {}",
             generic.join(", "),
             self.dimension,
             self.samples,
@@ -205,12 +326,57 @@ impl fmt::Display for GrowthSweep {
             let r: Vec<String> = ranks.iter().map(ToString::to_string).collect();
             writeln!(f, "  sample {index}: ({})", r.join(", "))?;
         }
+        if self.non_generic_count > self.non_generic.len() {
+            writeln!(
+                f,
+                "  ({} more not listed)",
+                self.non_generic_count - self.non_generic.len()
+            )?;
+        }
         Ok(())
     }
 }
 
-/// The growth vectors of `built` at the samples `0..samples` of seed `seed` (the
-/// samples the audit draws with that seed) up to bracket depth `depth`.
+/// The growth vectors at the samples `0..samples` of seed `seed` (the samples the
+/// audit draws with that seed) with the brackets `analysis` compiled for `built`.
+///
+/// # Errors
+///
+/// As [`growth_at`], naming the sample index.
+pub fn growth_sweep_of(
+    analysis: &Analysis,
+    built: &Built,
+    samples: std::ops::Range<usize>,
+    seed: u64,
+    options: &RankOptions,
+) -> Result<GrowthSweep, AnalysisError> {
+    use rayon::prelude::*;
+    let key = sample_key(built, seed);
+    let dimension = built.symbolic.dimension;
+    samples
+        .into_par_iter()
+        .filter_map(|i| {
+            let q = (built.sampler)(sample_seed(key, i as u64))?;
+            Some(
+                growth_at(analysis, &q, options)
+                    .map(|g| {
+                        let mut s = GrowthSweep::new(dimension);
+                        s.add(i, &g);
+                        s
+                    })
+                    .map_err(|e| match e {
+                        AnalysisError::Rank { source, .. } => {
+                            AnalysisError::Rank { point: i, source }
+                        }
+                        other => other,
+                    }),
+            )
+        })
+        .try_reduce(|| GrowthSweep::new(dimension), |a, b| Ok(a.join(b)))
+}
+
+/// The growth vectors of `built` at the samples `0..samples` of seed `seed` up to
+/// bracket depth `depth` ([`growth_sweep_of`] with [`Analysis::lyndon`]).
 ///
 /// # Errors
 ///
@@ -222,56 +388,8 @@ pub fn growth_sweep(
     seed: u64,
     options: &RankOptions,
 ) -> Result<GrowthSweep, AnalysisError> {
-    use rayon::prelude::*;
     let analysis = Analysis::lyndon(&built.symbolic, depth)?;
-    let key = sample_key(built, seed);
-    let growths: Vec<(usize, Growth)> = (0..samples)
-        .into_par_iter()
-        .filter_map(|i| {
-            let q = (built.sampler)(sample_seed(key, i as u64))?;
-            Some(
-                growth_at(&analysis, &q, options)
-                    .map(|g| (i, g))
-                    .map_err(|e| match e {
-                        AnalysisError::Rank { source, .. } => {
-                            AnalysisError::Rank { point: i, source }
-                        }
-                        other => other,
-                    }),
-            )
-        })
-        .collect::<Result<_, _>>()?;
-    let longest = growths.first().map_or(0, |(_, g)| g.ranks.len());
-    let mut generic = vec![0; longest];
-    for (_, g) in &growths {
-        for (m, r) in generic.iter_mut().zip(&g.ranks) {
-            *m = (*m).max(*r);
-        }
-    }
-    let dimension = built.symbolic.dimension;
-    let mut degrees: BTreeMap<Option<usize>, usize> = BTreeMap::new();
-    let mut non_generic = Vec::new();
-    let mut non_generic_count = 0;
-    for (i, g) in &growths {
-        *degrees.entry(g.degree).or_default() += 1;
-        if g.ranks != generic {
-            non_generic_count += 1;
-            if non_generic.len() < NON_GENERIC_LISTED {
-                non_generic.push((*i, g.ranks.clone()));
-            }
-        }
-    }
-    Ok(GrowthSweep {
-        system: built.system.clone(),
-        dimension,
-        samples: growths.len(),
-        generic_degree: generic.iter().position(|r| *r == dimension).map(|i| i + 1),
-        generic,
-        degrees: degrees.into_iter().collect(),
-        double_double: growths.iter().filter(|(_, g)| g.double_double).count(),
-        non_generic,
-        non_generic_count,
-    })
+    growth_sweep_of(&analysis, built, 0..samples, seed, options)
 }
 
 #[cfg(test)]
@@ -331,6 +449,23 @@ mod tests {
         assert_eq!(json.ok(), Some(serde_json::json!(5)));
         let last = at([0.0, 0.0, 0.3, 0.1, 0.1 - half_pi]);
         assert!(matches!(last, Ok(ref g) if g.degree == Some(4)), "{last:?}");
+    }
+
+    #[test]
+    fn a_prefix_with_exactly_dependent_brackets_converges() {
+        // At length 4 the car with 3 trailers has [[g1,g2],g2] = -g1 at this point: the
+        // QR of the 7 fields leaves a column at rounding level (norm^2 ~ 1e-310), which
+        // the Jacobi rotation must still handle (no overflow of zeta^2).
+        let Some(car) = car_trailers(3) else {
+            panic!("loads");
+        };
+        let a = Analysis::lyndon(&car.built.symbolic, 4);
+        let Ok(a) = a else { panic!("compiles") };
+        let g = growth_at(&a, &[0.0, 0.0, 0.0, 0.2, 0.4, 0.6], &RankOptions::default());
+        assert!(
+            matches!(g, Ok(ref g) if g.ranks == [2, 3, 4, 5, 6]),
+            "{g:?}"
+        );
     }
 
     #[test]

@@ -836,7 +836,16 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
                             T::ONE
                         } else {
                             let sign = if zeta < T::ZERO { -T::ONE } else { T::ONE };
-                            sign / (zeta.abs() + (T::ONE + zeta * zeta).sqrt())
+                            // `sqrt(1 + zeta^2)` without overflow: a column far smaller
+                            // than the other (a dependent field's rounding-level remainder)
+                            // gives |zeta| beyond 1e154, and `t = 0` would never rotate it.
+                            let z = zeta.abs();
+                            let root = if z > T::from_f64(1e100) {
+                                z
+                            } else {
+                                (T::ONE + zeta * zeta).sqrt()
+                            };
+                            sign / (z + root)
                         };
                         let c = T::ONE / (T::ONE + t * t).sqrt();
                         cs[l] = c;
