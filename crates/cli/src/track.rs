@@ -3,7 +3,7 @@
 
 use crate::{Failure, json, print, read_input};
 use chaplygin_api::track;
-use chaplygin_plot::TrackPlot;
+use chaplygin_plot::{Format, TrackPlot};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -16,9 +16,20 @@ pub(crate) struct TrackArgs {
     pretty: bool,
     /// Also draw the run into FILE (SVG, or PNG if it ends in .png): the reference and
     /// the actual path of the contact point, log10 |e| and the error components against
-    /// time, and the applied controls.
-    #[arg(long, value_name = "FILE")]
+    /// time, and the applied controls. A tracking run has no interactive view (.html).
+    #[arg(long, value_name = "FILE", value_parser = figure_path)]
     plot: Option<PathBuf>,
+}
+
+/// `--plot`: an SVG or PNG file name (refused before the run, as `--plot` elsewhere).
+fn figure_path(text: &str) -> Result<PathBuf, String> {
+    let path = PathBuf::from(text);
+    match Format::of(&path).map_err(|e| e.to_string())? {
+        Format::Svg | Format::Png => Ok(path),
+        _ => Err(format!(
+            "{text:?}: a tracking run is a figure of panels, written as .svg or .png (it has no interactive view)"
+        )),
+    }
 }
 
 pub(crate) fn run(args: &TrackArgs) -> Result<(), Failure> {

@@ -108,3 +108,21 @@ fn bad_track_requests_are_one_line() {
         help.stdout
     );
 }
+
+#[test]
+fn a_plot_name_track_cannot_write_is_refused_before_the_run() {
+    for (name, why) in [
+        (
+            "run.html",
+            "written as .svg or .png (it has no interactive view)",
+        ),
+        ("run.pdf", "the name must end in .svg, .png or .html"),
+        ("-", "cannot tell the format"),
+    ] {
+        let run = chaplygin(&["track", "-", "--plot", name], "");
+        assert_eq!(run.code, 2, "{name}: {}", run.stderr);
+        assert!(run.stdout.is_empty());
+        assert_eq!(run.stderr.lines().count(), 1, "{}", run.stderr);
+        assert!(run.stderr.contains(why), "{name}: {}", run.stderr);
+    }
+}
