@@ -6,7 +6,7 @@
 use crate::progress::Progress as Bars;
 use anyhow::{Context, Result};
 use chaplygin_api::audit::{
-    AuditOptions, AuditRequest, Progress, Shard, System, run_with_progress,
+    AuditOptions, AuditRequest, CommandOptions, Progress, System, deficient_rows, run_with_progress,
 };
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -25,55 +25,17 @@ pub(crate) struct Args {
     /// instead of every built-in system on every built-in surface.
     #[arg(value_name = "SPEC.json")]
     specs: Vec<PathBuf>,
-    /// Samples per system in the whole (unsharded) sweep.
-    #[arg(long, value_name = "N", default_value_t = AuditOptions::default().samples)]
-    samples: usize,
-    /// Bracket depth [default: each system's own].
-    #[arg(long, value_name = "K")]
-    depth: Option<usize>,
-    /// The seed of the sampled configurations.
-    #[arg(long, value_name = "S", default_value_t = 0)]
-    seed: u64,
-    /// Worker threads (0: rayon's default, RAYON_NUM_THREADS or one per core).
-    #[arg(long, value_name = "T", default_value_t = 0)]
-    threads: usize,
-    /// Run only shard I of N, 0-based (I in 0..N): the samples
-    /// [floor(samples I / N), floor(samples (I+1) / N)); merge the shards' reports with
-    /// `audit-merge`.
-    #[arg(long, value_name = "I/N", default_value = "0/1")]
-    shard: Shard,
     /// Write the JSON report to OUT (a file name; `-` is refused: the table is on stdout).
     #[arg(long, value_name = "OUT", value_parser = crate::output::file)]
     json: Option<PathBuf>,
-    /// Relative rank tolerance: a singular value counts when above TOL times the largest
-    /// [default: 1e-8].
-    #[arg(long, value_name = "TOL", allow_hyphen_values = true, value_parser = chaplygin_api::brackets::parse_tolerance)]
-    tolerance: Option<f64>,
-    /// Keep every margin, sorted, in the JSON report (memory and report then grow with
-    /// the samples; the percentiles and `audit-merge` need only the margin sketch).
-    #[arg(long)]
-    keep_margins: bool,
-    /// Also the growth vector at every sample: the generic one, the histogram of the
-    /// degrees of nonholonomy and the seeded indices of the samples that are not regular
-    /// (after the table, and in the JSON report as "growth").
-    #[arg(long)]
-    growth: bool,
+    #[command(flatten)]
+    options: CommandOptions,
 }
 
 impl Args {
     /// The sweep these options ask for.
     fn options(&self) -> AuditOptions {
-        let mut o = AuditOptions::default();
-        o.samples = self.samples;
-        o.depth = self.depth;
-        o.seed = self.seed;
-        o.shard = self.shard;
-        if let Some(t) = self.tolerance {
-            o.tolerance = t;
-        }
-        o.keep_margins = self.keep_margins;
-        o.growth = self.growth;
-        o
+        self.options.options()
     }
 
     /// The systems: the spec files, or the default set.
@@ -100,7 +62,7 @@ pub(crate) fn run(args: &Args, bars: Bars) -> Result<()> {
     let request = AuditRequest::new(args.systems()?, args.options());
     request.options.check()?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads)
+        .num_threads(args.options.threads)
         .build()?;
     let o = &request.options;
     let [lo, hi] = chaplygin_lie::audit::shard_range(o.samples, (o.shard.index, o.shard.count));
@@ -157,11 +119,16 @@ pub(crate) fn run(args: &Args, bars: Bars) -> Result<()> {
         t0.elapsed().as_secs_f64(),
         pool.current_num_threads()
     );
-    println!("{report}");
+    crate::stdout::line(&report)?;
     if let Some(path) = &args.json {
         std::fs::write(path, serde_json::to_string_pretty(&report)?)
             .with_context(|| format!("writing {}", path.display()))?;
         eprintln!("wrote {}", path.display());
+    }
+    if args.options.fail_on_deficient {
+        if let Some(rows) = deficient_rows(&report) {
+            anyhow::bail!("--fail-on-deficient: {rows}");
+        }
     }
     Ok(())
 }
@@ -170,6 +137,7 @@ pub(crate) fn run(args: &Args, bars: Bars) -> Result<()> {
 mod tests {
     use super::*;
     use crate::{Cli, Command};
+    use chaplygin_api::audit::Shard;
     use clap::Parser;
     use clap::error::ErrorKind;
 
@@ -186,7 +154,7 @@ mod tests {
     fn defaults() -> Result<()> {
         let args = parse(&[])?;
         assert_eq!(args.options(), AuditOptions::default());
-        assert!(args.specs.is_empty() && args.json.is_none() && args.threads == 0);
+        assert!(args.specs.is_empty() && args.json.is_none() && args.options.threads == 0);
         Ok(())
     }
 
@@ -216,7 +184,7 @@ mod tests {
             args.specs,
             [PathBuf::from("a.json"), PathBuf::from("b.json")]
         );
-        assert_eq!(args.threads, 2);
+        assert_eq!(args.options.threads, 2);
         assert_eq!(args.json, Some(PathBuf::from("out.json")));
         let o = args.options();
         assert_eq!(

@@ -1,24 +1,30 @@
 //! `cargo xtask bench-lie`: the bracket + rank throughput of the audit's inner loop
-//! (docs/performance.md, docs/lie.md "Measured figures"), and with `--only` the
-//! reference systems of `chaplygin_lie::reference` (the car with 6 trailers, the chained
-//! form with 10 states).
+//! beside the whole audit's (sampling included) in the same run (docs/performance.md,
+//! docs/lie.md "Measured figures"), and with `--only` the reference systems of
+//! `chaplygin_lie::reference` (the car with 6 trailers, the chained form with 10 states).
 
 use anyhow::Result;
 use chaplygin_lie::analysis::Analysis;
+use chaplygin_lie::audit::{AuditOptions, audit};
 use chaplygin_lie::builtin::{
-    Built, BuiltinRequest, BuiltinSystem, SurfaceSpec, build, sample_seed,
+    Built, BuiltinRequest, BuiltinSystem, DEFAULT_BALL_RADIUS, DEFAULT_DISK_RADIUS, SurfaceSpec,
+    build, sample_seed,
 };
 use chaplygin_lie::rank::{RankOptions, RankSummary};
 use chaplygin_lie::reference::{car_trailers, chained_10};
+use chaplygin_systems::SystemKind;
 use clap::ValueEnum;
 use std::time::Instant;
 
 /// The bracket + rank throughput of the audit's inner loop.
 ///
-/// The knife edge on the torus (R = 2, r = 1), the rolling disk and the rolling sphere on
-/// the unit sphere: the compiled tape alone on one thread, tape + rank on one thread and
-/// on the pool, and the single-point path. The reference systems (car_6_trailers at depth
-/// 7, chained_10 at depth 8) only with --only: their compile alone takes seconds.
+/// Every built-in system: the knife edge and its sigma form on the torus (R = 2, r = 1),
+/// the rolling disk, the rolling sphere and the framed rolling sphere on the unit sphere:
+/// the compiled tape alone on one thread, tape + rank on one thread and on the pool, the
+/// whole audit (seeded sampling + tape + rank + summary) of the same number of samples on
+/// the pool and its ratio to tape + rank, and the single-point path. The reference
+/// systems (car_6_trailers at depth 7, chained_10 at depth 8) only with --only: their
+/// compile alone takes seconds.
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
     /// Points per measurement (4096 seeded states, cycled).
@@ -44,10 +50,14 @@ pub(crate) struct Args {
 enum System {
     /// On the torus.
     KnifeEdge,
+    /// On the torus.
+    KnifeEdgeSigma,
     /// On the sphere.
     RollingDisk,
-    /// On the sphere.
+    /// On the sphere (ball radius 0.5).
     RollingSphere,
+    /// On the sphere (ball radius 0.5).
+    RollingSphereFramed,
     /// The car with 6 trailers (crates/lie/systems/car_6_trailers.json).
     #[value(name = "car_6_trailers")]
     Car6Trailers,
@@ -64,33 +74,31 @@ impl System {
 
     fn built(self) -> Result<Built> {
         let builtin = |system: BuiltinSystem, surface| {
+            let (disk, ball) = match system.kind {
+                SystemKind::RollingDisk => (Some(DEFAULT_DISK_RADIUS), None),
+                SystemKind::RollingSphere => (None, Some(DEFAULT_BALL_RADIUS)),
+                SystemKind::KnifeEdge => (None, None),
+            };
             build(&BuiltinRequest {
                 system,
                 surface,
-                disk_radius: None,
-                ball_radius: None,
+                disk_radius: disk,
+                ball_radius: ball,
                 depth: None,
             })
         };
+        let torus = SurfaceSpec::Torus {
+            major_radius: 2.0,
+            minor_radius: 1.0,
+        };
+        let sphere = SurfaceSpec::sphere(1.0);
         let reference = match self {
-            Self::KnifeEdge => {
-                let torus = SurfaceSpec::Torus {
-                    major_radius: 2.0,
-                    minor_radius: 1.0,
-                };
-                return Ok(builtin(BuiltinSystem::KNIFE_EDGE, torus)?);
-            }
-            Self::RollingDisk => {
-                return Ok(builtin(
-                    BuiltinSystem::ROLLING_DISK,
-                    SurfaceSpec::sphere(1.0),
-                )?);
-            }
-            Self::RollingSphere => {
-                return Ok(builtin(
-                    BuiltinSystem::ROLLING_SPHERE,
-                    SurfaceSpec::sphere(1.0),
-                )?);
+            Self::KnifeEdge => return Ok(builtin(BuiltinSystem::KNIFE_EDGE, torus)?),
+            Self::KnifeEdgeSigma => return Ok(builtin(BuiltinSystem::KNIFE_EDGE_SIGMA, torus)?),
+            Self::RollingDisk => return Ok(builtin(BuiltinSystem::ROLLING_DISK, sphere)?),
+            Self::RollingSphere => return Ok(builtin(BuiltinSystem::ROLLING_SPHERE, sphere)?),
+            Self::RollingSphereFramed => {
+                return Ok(builtin(BuiltinSystem::ROLLING_SPHERE_FRAMED, sphere)?);
             }
             Self::Car6Trailers => car_trailers(6),
             Self::Chained10 => chained_10(),
@@ -165,6 +173,18 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             points.par_chunks(per).map(run).sum::<Result<usize>>()
         })?;
         let rankp = count as f64 / t.elapsed().as_secs_f64();
+        // The whole audit of as many samples on the same pool.
+        let sweep = pool.install(|| {
+            audit(
+                &built,
+                &AuditOptions {
+                    samples: count,
+                    ..AuditOptions::default()
+                },
+                &|_| {},
+            )
+        })?;
+        let auditp = sweep.samples as f64 / sweep.seconds;
         // Single-point cost through the scalar tape path.
         let t = Instant::now();
         let single: u32 = 2000;
@@ -176,6 +196,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         println!(
             "{} on {}: {} brackets, tape {} instrs / {} regs (compile {:.1} ms); \
              tape only {:.2} M pts/s; tape+rank 1 thread {:.2} M/s, {} threads {:.2} M/s; \
+             audit {:.2} M samples/s ({:.2} x tape+rank); \
              single point {:.2} us; full rank {}/{} {}/{} [{acc:.1}]",
             built.system,
             built.surface,
@@ -187,6 +208,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             rank1 / 1e6,
             pool.current_num_threads(),
             rankp / 1e6,
+            auditp / 1e6,
+            auditp / rankp,
             single_us,
             full1,
             count,

@@ -544,6 +544,104 @@ impl AuditOptions {
     }
 }
 
+/// The audit's options as a command line gives them: `chaplygin audit` and `cargo xtask
+/// controllability-audit` take this one definition (its doc comments are their help).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[non_exhaustive]
+pub struct CommandOptions {
+    /// Samples per system in the whole (unsharded) sweep, at least 1.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "N", default_value_t = AuditOptions::default().samples))]
+    pub samples: usize,
+    /// Bracket depth for every system [default: each system's own: 1 for the knife
+    /// edge, 3 for the disk and the framed ball, 2 for the ball; a system file's
+    /// "depth"].
+    #[cfg_attr(feature = "clap", arg(long, value_name = "K"))]
+    pub depth: Option<usize>,
+    /// The seed of the sampled configurations.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "S", default_value_t = 0))]
+    pub seed: u64,
+    /// Worker threads (0: rayon's default, RAYON_NUM_THREADS or one per core).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "T", default_value_t = 0))]
+    pub threads: usize,
+    /// Run only shard I of N. 0-based: I from 0 to N-1 (`--shard 0/4` .. `--shard 3/4`);
+    /// shard I holds the samples [floor(samples I / N), floor(samples (I+1) / N)). Merge
+    /// the shards' JSON reports with `cargo xtask audit-merge`.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "I/N", default_value = "0/1"))]
+    pub shard: Shard,
+    /// Relative rank tolerance in (0, 1): a singular value counts when above TOL times
+    /// the largest [default: 1e-8].
+    #[cfg_attr(feature = "clap", arg(long, value_name = "TOL", allow_hyphen_values = true, value_parser = crate::brackets::parse_tolerance))]
+    pub tolerance: Option<f64>,
+    /// Keep every margin, sorted, in the JSON report [default: off: the report keeps a
+    /// constant-size margin sketch, enough for the percentiles and for merging; with
+    /// this the memory and the report grow with the samples].
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub keep_margins: bool,
+    /// Also the growth vector at every sample: the generic one, the histogram of the
+    /// degrees of nonholonomy and the seeded indices of the samples that are not regular
+    /// (after the table, and in the JSON report as "growth") [default: off].
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub growth: bool,
+    /// Exit with status 1 when a row is not of full rank at every sample (for CI)
+    /// [default: off: the table reports it and the exit status is 0].
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub fail_on_deficient: bool,
+}
+
+impl Default for CommandOptions {
+    fn default() -> Self {
+        let o = AuditOptions::default();
+        Self {
+            samples: o.samples,
+            depth: o.depth,
+            seed: o.seed,
+            threads: 0,
+            shard: o.shard,
+            tolerance: None,
+            keep_margins: o.keep_margins,
+            growth: o.growth,
+            fail_on_deficient: false,
+        }
+    }
+}
+
+impl CommandOptions {
+    /// The sweep these options ask for.
+    pub fn options(&self) -> AuditOptions {
+        let defaults = AuditOptions::default();
+        AuditOptions {
+            samples: self.samples,
+            depth: self.depth,
+            seed: self.seed,
+            shard: self.shard,
+            tolerance: self.tolerance.unwrap_or(defaults.tolerance),
+            keep_margins: self.keep_margins,
+            growth: self.growth,
+        }
+    }
+}
+
+/// The rows of `report` that are not of full rank at every sample, as one line for a
+/// command that fails on them (`--fail-on-deficient`); `None` when every row is.
+pub fn deficient_rows(report: &AuditReport) -> Option<String> {
+    let rows: Vec<String> = report
+        .rows
+        .iter()
+        .filter(|r| r.samples == 0 || r.rank_min < r.dimension)
+        .map(|r| {
+            format!(
+                "{} (rank {}..{} of {})",
+                r.label(),
+                r.rank_min,
+                r.rank_max,
+                r.dimension
+            )
+        })
+        .collect();
+    (!rows.is_empty()).then(|| format!("not of full rank at every sample: {}", rows.join("; ")))
+}
+
 /// What to audit and how.
 #[derive(Debug, Clone)]
 #[non_exhaustive]
@@ -886,6 +984,23 @@ pub enum Progress<'a> {
         /// Its row.
         row: &'a AuditRow,
     },
+}
+
+/// Runs the audit on a pool of `threads` worker threads (0: rayon's default,
+/// `RAYON_NUM_THREADS` or one per core), as [`run_with_progress`].
+///
+/// # Errors
+/// A pool that cannot be made (named `threads`), and as [`run_with_progress`].
+pub fn run_on_threads(
+    request: &AuditRequest,
+    threads: usize,
+    progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> Result<AuditReport, ApiError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| ApiError::option("--threads", format!("{threads}: {e}")))?;
+    pool.install(|| run_with_progress(request, progress))
 }
 
 /// Runs the audit (see [`run_with_progress`]).

@@ -5,6 +5,7 @@
 //! error naming the field and the value), 2 for a bad command line.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
+mod audit;
 mod track;
 
 use chaplygin_api::brackets::{self, Which};
@@ -27,6 +28,7 @@ Examples:
   chaplygin brackets SPEC.json --depth 3 --at x=0.3,y=-0.1
   chaplygin stlc SPEC.json --depth 3
   chaplygin growth SPEC.json --max-depth 4 --at theta1=1.5
+  chaplygin audit --samples 20000 --fail-on-deficient SPEC.json
   chaplygin completions bash > /etc/bash_completion.d/chaplygin
 
 Exit status: 0 on success, 1 for a bad request or a failed run (one line on standard
@@ -67,6 +69,15 @@ enum Command {
     /// regular.
     #[command(after_help = chaplygin_api::growth::FORMAT)]
     Growth(growth::Args),
+    /// Rank sweeps over seeded configurations (the controllability audit): every
+    /// built-in system on every built-in surface, or the given system files.
+    ///
+    /// Chow's rank condition or the accessibility rank at each sample: the rank, the
+    /// margin (smallest over largest singular value) and the worst sample, one row per
+    /// system (the Markdown table on standard output). Every number is reproducible from
+    /// the seed and the sample index alone, whatever the threads and shards. The same
+    /// code and options as `cargo xtask controllability-audit`.
+    Audit(audit::Args),
     /// Print a shell completion script.
     Completions {
         /// The shell.
@@ -287,6 +298,7 @@ fn run(command: Command) -> Result<(), Failure> {
         Command::Brackets(args) => lie(Which::Brackets, &args),
         Command::Stlc(args) => lie(Which::Stlc, &args),
         Command::Growth(args) => growth::run(&args),
+        Command::Audit(args) => audit::run(&args),
         Command::Completions { shell } => {
             let mut out = std::io::stdout().lock();
             clap_complete::generate(shell, &mut Cli::command(), "chaplygin", &mut out);

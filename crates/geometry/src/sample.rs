@@ -12,6 +12,12 @@
 //! [`DEFAULT_HEIGHT_FACTOR`]) and [`sample_plane_point`], [`sample_cylinder_point`],
 //! [`sample_hyperboloid_point`] take the region explicitly.
 //!
+//! [`PointSampler`] draws from any surface a request names (a [`SurfaceSpec`]): the
+//! closed forms above on every built-in, Newton projection of box samples only for a
+//! formula surface (whose distribution it documents). [`sample_seed`] and [`sample_rng`]
+//! make a sample a function of `(seed, index)` alone, for sweeps that must not depend on
+//! threads or shards.
+//!
 //! ```
 //! use chaplygin_geometry::sample::{SampleSurface, sample_unit_tangent};
 //! use chaplygin_geometry::{Surface, Torus};
@@ -27,13 +33,18 @@
 //! assert!(torus.normal(&x).dot(&t).abs() <= 1e-15);
 //! ```
 
+use crate::any::AnySurface;
 use crate::error::GeometryError;
+use crate::project::{ProjectionOptions, project_point};
 use crate::s2::any_perpendicular;
+use crate::spec::{SurfaceSpec, SurfaceSpecError};
 use crate::surface::Surface;
 use crate::surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus, length};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
-use rand::Rng;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
 use std::f64::consts::PI;
+use thiserror::Error;
 
 /// The half-width of the square (about [`Plane::point`], sides along
 /// [`any_perpendicular`]`(n)` and `n x` that) that [`SampleSurface::sample_point`] samples
@@ -274,4 +285,138 @@ impl SampleSurface for Ellipsoid {
         }
         u.component_mul(d)
     }
+}
+
+/// The seed of sample `index` of the sweep seeded `seed`: the SplitMix64 finaliser
+/// (Steele, Lea & Flood 2014) of `seed`, combined with `index` and finalised again, so
+/// neighbouring `(seed, index)` give unrelated seeds.
+///
+/// ```
+/// use chaplygin_geometry::sample::sample_seed;
+/// assert_ne!(sample_seed(0, 1), sample_seed(1, 0));
+/// assert_eq!(sample_seed(3, 7), sample_seed(3, 7));
+/// ```
+pub fn sample_seed(seed: u64, index: u64) -> u64 {
+    fn mix(z: u64) -> u64 {
+        let z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        let z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    let key = mix(seed.wrapping_add(0x9e37_79b9_7f4a_7c15));
+    mix(key ^ index.wrapping_mul(0xd1b5_4a32_d192_ed03))
+}
+
+/// The generator of one sample, for the per-sample `seed` ([`sample_seed`]):
+/// Xoshiro256++ with its state filled by `seed_from_u64` (SplitMix64 in `rand_xoshiro`,
+/// whose streams are fixed across versions).
+pub fn sample_rng(seed: u64) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(seed)
+}
+
+/// Why a [`PointSampler`] cannot be made.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum SamplerError {
+    /// The spec is not a surface.
+    #[error(transparent)]
+    Spec(#[from] SurfaceSpecError),
+    /// A formula surface without the box its points are drawn from.
+    #[error(
+        "surface.sample_box: missing; an implicit surface needs [[lo, hi], [lo, hi], [lo, hi]], the box sampled points are drawn from before projection onto M"
+    )]
+    NoSampleBox,
+}
+
+/// Seeded points of any surface a request names.
+///
+/// The distribution, by surface:
+/// - plane: uniform on the square of half-width [`DEFAULT_PLANE_HALF_WIDTH`] about its
+///   point ([`sample_plane_point`]);
+/// - sphere, torus, ellipsoid: uniform in area on the whole surface;
+/// - hyperboloid and cylinder: uniform in area on `|x3| <= DEFAULT_HEIGHT_FACTOR` times
+///   the waist or the radius;
+/// - formula (`implicit`): a point uniform in `sample_box`, moved onto `M` by Newton's
+///   projection ([`project_point`]), retried up to 16 times when Newton does not
+///   converge. This is not area-uniform: to first order Newton moves a point along the
+///   normal to its foot point, so a point of `M` is drawn with density proportional to
+///   the length of the normal chord through it inside the box (and its neighbourhood's
+///   share of the box's volume): parts of `M` that cross the box near its faces, or
+///   where the box is thin along the normal, are drawn less often. It covers every part
+///   of `M` inside the box.
+///
+/// ```
+/// use chaplygin_geometry::sample::{PointSampler, sample_rng};
+/// use chaplygin_geometry::{Surface, SurfaceSpec};
+/// let torus = SurfaceSpec::Torus { major_radius: 2.0, minor_radius: 1.0 };
+/// let sampler = PointSampler::new(&torus).unwrap();
+/// let x = sampler.point(&mut sample_rng(7)).unwrap();
+/// assert!(sampler.surface().phi(&x).abs() <= 1e-12);
+/// ```
+#[derive(Debug, Clone)]
+pub struct PointSampler {
+    surface: AnySurface,
+    sample_box: Option<[[f64; 2]; 3]>,
+}
+
+impl PointSampler {
+    /// The sampler of `spec`'s surface.
+    ///
+    /// # Errors
+    /// [`SamplerError::Spec`] for a spec that is not a surface,
+    /// [`SamplerError::NoSampleBox`] for an implicit surface without `sample_box`.
+    pub fn new(spec: &SurfaceSpec) -> Result<Self, SamplerError> {
+        let surface = spec.build()?;
+        let sample_box = match spec {
+            SurfaceSpec::Implicit { sample_box, .. } => {
+                Some(sample_box.ok_or(SamplerError::NoSampleBox)?)
+            }
+            _ => None,
+        };
+        Ok(Self {
+            surface,
+            sample_box,
+        })
+    }
+
+    /// The surface sampled.
+    pub fn surface(&self) -> &AnySurface {
+        &self.surface
+    }
+
+    /// A point of the surface, drawn as the type documents; `None` only for a formula
+    /// surface on which 16 Newton projections in a row failed.
+    pub fn point<R: Rng + ?Sized>(&self, rng: &mut R) -> Option<Vector3<f64>> {
+        match &self.surface {
+            AnySurface::Plane(s) => Some(s.sample_point(rng)),
+            AnySurface::Sphere(s) => Some(s.sample_point(rng)),
+            AnySurface::Hyperboloid(s) => Some(s.sample_point(rng)),
+            AnySurface::Torus(s) => Some(s.sample_point(rng)),
+            AnySurface::Ellipsoid(s) => Some(s.sample_point(rng)),
+            AnySurface::Cylinder(s) => Some(s.sample_point(rng)),
+            AnySurface::Formula(s) => {
+                let b = self.sample_box?;
+                let options = ProjectionOptions::default();
+                // 16 attempts: Newton fails only near a critical point of phi, a set of
+                // small measure.
+                (0..16).find_map(|_| {
+                    let x = Vector3::from(b.map(|[lo, hi]| lo + (hi - lo) * rng.random::<f64>()));
+                    project_point(s, &x, &options).ok()
+                })
+            }
+        }
+    }
+}
+
+/// A unit tangent frame `(gamma, n x gamma)` at `x` of `surface`, `gamma` uniform on the
+/// unit circle of `T_x M` ([`sample_unit_tangent`]).
+///
+/// # Errors
+/// [`GeometryError::SingularPoint`] where `grad phi` vanishes or is not finite.
+pub fn sample_tangent_frame<M: Surface, R: Rng + ?Sized>(
+    surface: &M,
+    x: &Vector3<f64>,
+    rng: &mut R,
+) -> Result<[Vector3<f64>; 2], GeometryError> {
+    let gamma = sample_unit_tangent(surface, x, rng)?;
+    Ok([gamma, surface.normal(x).cross(&gamma)])
 }

@@ -1,6 +1,6 @@
 //! [`SurfaceSpec`]: the `"surface"` object of every request, as data, with its one table
-//! of defaults ([`defaults`]), the surface it builds ([`SurfaceSpec::build`]), its report
-//! label and the box its points are sampled from.
+//! of defaults ([`defaults`]), the surface it builds ([`SurfaceSpec::build`]) and its
+//! report label; its points are drawn by [`crate::sample::PointSampler`].
 //!
 //! It is read from JSON by one reader, `chaplygin_api::surface::spec_from_json`, which
 //! names the field of a bad value, takes every missing field from [`defaults`] and builds
@@ -112,7 +112,8 @@ pub enum SurfaceSpec {
         /// The formula.
         phi: String,
         /// The box `[[lo, hi]; 3]` that sampled points are drawn from (then projected
-        /// onto `M`); needed only where points are sampled.
+        /// onto `M`, [`crate::sample::PointSampler`]); needed only where points are
+        /// sampled.
         #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
         sample_box: Option<[[f64; 2]; 3]>,
     },
@@ -212,47 +213,5 @@ impl SurfaceSpec {
             Self::Cylinder { radius } => format!("cylinder(r={radius})"),
             Self::Implicit { phi, .. } => format!("implicit({phi})"),
         }
-    }
-
-    /// The box `[[lo, hi]; 3]` around the surface that sampled points are drawn from
-    /// (before projection onto `M`); `None` for an implicit surface given without
-    /// `sample_box`.
-    ///
-    /// The plane `x3 = 0` gives `[-2, 2] x [-2, 2] x [-1, 1]`, shifted by `point` (and
-    /// `[-2, 2]` on every axis about `point` when `normal` is not along `e3`); a sphere
-    /// its bounding cube; the hyperboloid `[-w, w]^2 x [-2, 2]` with `w = sqrt(a^2 + 4)`
-    /// (its extent at `|x3| = 2`); the torus `[-(R + r), R + r]^2 x [-r, r]`; the
-    /// ellipsoid its bounding box; the cylinder `[-r, r]^2 x [-2, 2]`.
-    pub fn sample_box(&self) -> Option<[[f64; 2]; 3]> {
-        let about = |&[x, y, z]: &[f64; 3], [hx, hy, hz]: [f64; 3]| {
-            [[x - hx, x + hx], [y - hy, y + hy], [z - hz, z + hz]]
-        };
-        Some(match self {
-            Self::Plane { point, normal } => {
-                let half = if normal[0] == 0.0 && normal[1] == 0.0 {
-                    [2.0, 2.0, 1.0]
-                } else {
-                    [2.0; 3]
-                };
-                about(point, half)
-            }
-            Self::Sphere { radius: r, center } => about(center, [*r; 3]),
-            Self::Hyperboloid { waist } => {
-                let w = (waist * waist + 4.0).sqrt();
-                [[-w, w], [-w, w], [-2.0, 2.0]]
-            }
-            Self::Torus {
-                major_radius: big,
-                minor_radius: r,
-            } => {
-                let a = big + r;
-                [[-a, a], [-a, a], [-r, *r]]
-            }
-            Self::Ellipsoid {
-                semi_axes: [a, b, c],
-            } => [[-a, *a], [-b, *b], [-c, *c]],
-            Self::Cylinder { radius: r } => [[-r, *r], [-r, *r], [-2.0, 2.0]],
-            Self::Implicit { sample_box, .. } => return *sample_box,
-        })
     }
 }

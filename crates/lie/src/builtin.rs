@@ -2,26 +2,28 @@
 //! formula), traced into [`SymbolicSystem`]s, with seeded samplers of configurations on
 //! `Q` for the audit.
 //!
-//! Sampling: a point drawn uniformly in a box around the surface, heading / frame vectors
-//! uniform on `S^2` ([`sample_unit_vector`]) and attitudes uniform on `SO(3)` (Haar,
-//! [`sample_rotation`]), then the system's own
-//! [`project`](chaplygin_systems::ConfigurationManifold::project) (Newton onto `M`,
-//! tangent projection): isotropic directions projected to `T_x M` are uniform on the unit
-//! circle; the contact point is spread over `M` but not area-uniform. Sample `i` of a
-//! sweep seeded `seed` draws from its own Xoshiro256++ ([`sample_rng`]; `rand_xoshiro`,
-//! whose streams are fixed across versions) seeded by [`sample_seed`]`(seed, i)`, so a
-//! sample is a function of `(seed, i)` alone: it does not depend on threads or shards.
+//! Sampling is geometry's ([`chaplygin_geometry::sample`]): the contact point by
+//! [`PointSampler`] (area-uniform closed forms on the built-in surfaces, Newton
+//! projection of box samples only on a formula surface), headings uniform on the unit
+//! circle of `T_x M` ([`sample_unit_tangent`]), the ball's frame `(gamma, n x gamma)`
+//! with `gamma` so drawn, attitudes Haar on SO(3) ([`sample_rotation`]); the rolling
+//! disk's rates are 0 in one sample of four (an equilibrium) and else uniform in
+//! `[-1, 1)^2`. Sample `i` of a sweep seeded `seed` draws from its own Xoshiro256++
+//! ([`sample_rng`]) seeded by [`sample_seed`]`(seed, i)`, so a sample is a function of
+//! `(seed, i)` alone: it does not depend on threads or shards.
 
 use crate::field::SymbolicSystem;
 pub use chaplygin_geometry::SurfaceSpec;
-use chaplygin_geometry::sample::{sample_rotation, sample_unit_vector};
+use chaplygin_geometry::sample::{
+    PointSampler, SamplerError, sample_rotation, sample_tangent_frame, sample_unit_tangent,
+};
+pub use chaplygin_geometry::sample::{sample_rng, sample_seed};
 use chaplygin_geometry::{FormulaError, GeometryError, Surface, SurfaceSpecError, SurfaceVisitor};
 use chaplygin_systems::{
-    ConfigurationManifold, KnifeEdge, KnifeEdgeDynamic, KnifeEdgeSigma, RollingDisk, RollingSphere,
-    RollingSphereAttitude, RollingSphereDynamic, SystemError, SystemKind,
+    KnifeEdge, KnifeEdgeDynamic, KnifeEdgeSigma, RollingDisk, RollingSphere, RollingSphereAttitude,
+    RollingSphereDynamic, SystemError, SystemKind,
 };
-use nalgebra::{SVector, Vector3};
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -253,62 +255,31 @@ impl std::fmt::Debug for Built {
     }
 }
 
-/// The seed of sample `index` of the sweep seeded `seed`: the SplitMix64 finaliser
-/// (Steele, Lea & Flood 2014) of `seed`, combined with `index` and finalised again, so
-/// neighbouring `(seed, index)` give unrelated seeds. Samplers take this seed.
-pub fn sample_seed(seed: u64, index: u64) -> u64 {
-    fn mix(z: u64) -> u64 {
-        let z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        let z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    let key = mix(seed.wrapping_add(0x9e37_79b9_7f4a_7c15));
-    mix(key ^ index.wrapping_mul(0xd1b5_4a32_d192_ed03))
-}
-
-/// The generator a sampler draws from for the per-sample `seed` ([`sample_seed`]):
-/// Xoshiro256++ with its state filled by `seed_from_u64` (SplitMix64 in `rand_xoshiro`).
-pub fn sample_rng(seed: u64) -> Xoshiro256PlusPlus {
-    Xoshiro256PlusPlus::seed_from_u64(seed)
-}
-
-/// Draws `q` by `draw` and projects it with `system`, retrying a few times.
-fn projected<const N: usize, T: ConfigurationManifold<N>>(
-    system: &T,
-    seed: u64,
-    draw: &dyn Fn(&mut Xoshiro256PlusPlus) -> SVector<f64, N>,
-) -> Option<Vec<f64>> {
-    let mut rng = sample_rng(seed);
-    // 16 attempts: a box draw fails only near a singular point of phi (the centre of a
-    // sphere, the axis of a torus), a set of small measure.
-    for _ in 0..16 {
-        let q = draw(&mut rng);
-        if let Ok(p) = system.project(&q) {
-            if system.check(&p, 1e-9).is_ok() {
-                return Some(p.iter().copied().collect());
-            }
+impl From<SamplerError> for BuiltinError {
+    fn from(e: SamplerError) -> Self {
+        match e {
+            SamplerError::Spec(e) => e.into(),
+            _ => Self::NoSampleBox,
         }
     }
-    None
 }
 
-/// Uniform in the box `b` (`lo + (hi - lo) u`, `u` uniform in `[0, 1)`).
-fn in_box<R: Rng + ?Sized>(rng: &mut R, b: &[[f64; 2]; 3]) -> Vector3<f64> {
-    // `map` draws in index order.
-    Vector3::from(b.map(|[lo, hi]| lo + (hi - lo) * rng.random::<f64>()))
-}
-
-/// `x`, then a Haar attitude (column-major), then unit vectors up to length `N`.
-fn point_attitude_frames<const N: usize, R: Rng + ?Sized>(
-    x: &Vector3<f64>,
-    rng: &mut R,
-) -> SVector<f64, N> {
-    let attitude = sample_rotation(rng);
-    let mut parts: Vec<f64> = x.iter().chain(attitude.iter()).copied().collect();
-    while parts.len() < N {
-        parts.extend(sample_unit_vector(rng).iter());
-    }
-    SVector::<f64, N>::from_iterator(parts)
+/// A sampler drawing `x` from `points`, then the rest of the state by `rest`.
+fn sampler(
+    points: PointSampler,
+    rest: impl Fn(&nalgebra::Vector3<f64>, &mut Xoshiro256PlusPlus, &mut Vec<f64>) -> Option<()>
+    + Send
+    + Sync
+    + 'static,
+) -> Sampler {
+    Arc::new(move |seed| {
+        let mut rng = sample_rng(seed);
+        let x = points.point(&mut rng)?;
+        let mut q = Vec::with_capacity(18);
+        q.extend(x.iter());
+        rest(&x, &mut rng, &mut q)?;
+        Some(q)
+    })
 }
 
 /// The two rates of a dynamic extension: one sample in four at rest (an equilibrium), the
@@ -325,7 +296,7 @@ fn build_on<M: Surface + Clone + 'static>(
     request: &BuiltinRequest,
     surface: M,
     label: String,
-    bx: [[f64; 2]; 3],
+    points: PointSampler,
 ) -> Result<Built, BuiltinError> {
     let system = request.system;
     let name = system.name();
@@ -345,82 +316,87 @@ fn build_on<M: Surface + Clone + 'static>(
         sampler,
     };
     let title = format!("{name} on {label}");
-    let heading_draw = move |rng: &mut Xoshiro256PlusPlus| {
-        let (x, v) = (in_box(rng, &bx), sample_unit_vector(rng));
-        SVector::<f64, 6>::from_iterator(x.iter().chain(&v).copied())
-    };
+    let m = surface.clone();
+    // `(x, gamma)`: the knife edge's heading or its sigma form's `sigma`.
+    let heading =
+        move |x: &nalgebra::Vector3<f64>, rng: &mut Xoshiro256PlusPlus, q: &mut Vec<f64>| {
+            q.extend(sample_unit_tangent(&m, x, rng).ok()?.iter());
+            Some(())
+        };
     use Formulation::{Attitude, Dynamic, Sigma, State};
     Ok(match (system.kind, system.formulation) {
         (SystemKind::KnifeEdge, State) => {
-            let sys = KnifeEdge::new(surface);
-            let symbolic = SymbolicSystem::trace(&title, &sys);
-            with(
-                symbolic,
-                1,
-                Arc::new(move |s| projected(&sys, s, &heading_draw)),
-            )
+            let symbolic = SymbolicSystem::trace(&title, &KnifeEdge::new(surface));
+            with(symbolic, 1, sampler(points, heading))
         }
         (SystemKind::KnifeEdge, Sigma) => {
-            let sys = KnifeEdgeSigma::new(surface);
-            let symbolic = SymbolicSystem::trace(&title, &sys);
-            with(
-                symbolic,
-                1,
-                Arc::new(move |s| projected(&sys, s, &heading_draw)),
-            )
+            let symbolic = SymbolicSystem::trace(&title, &KnifeEdgeSigma::new(surface));
+            with(symbolic, 1, sampler(points, heading))
         }
         (SystemKind::RollingDisk, State) => {
-            let sys = RollingDisk::new(surface, disk_radius)?;
-            let symbolic = SymbolicSystem::trace(&title, &sys);
-            let draw = move |rng: &mut Xoshiro256PlusPlus| {
-                let (x, v) = (in_box(rng, &bx), sample_unit_vector(rng));
-                // One sample in four at rest (an equilibrium), the others moving.
-                let rest = rng.random::<f64>() < 0.25;
-                let (wr, ws) = if rest {
-                    (0.0, 0.0)
-                } else {
-                    (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
-                };
-                SVector::<f64, 8>::from_iterator(x.iter().chain(&v).copied().chain([wr, ws]))
+            let symbolic = SymbolicSystem::trace(&title, &RollingDisk::new(surface, disk_radius)?);
+            let moving = move |x: &nalgebra::Vector3<f64>,
+                               rng: &mut Xoshiro256PlusPlus,
+                               q: &mut Vec<f64>| {
+                heading(x, rng, q)?;
+                q.extend(rates(rng));
+                Some(())
             };
-            with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
+            with(symbolic, 3, sampler(points, moving))
         }
         (SystemKind::RollingSphere, Attitude) => {
-            let sys = RollingSphereAttitude::new(surface, ball_radius)?;
-            let symbolic = SymbolicSystem::trace(&title, &sys);
-            let draw = move |rng: &mut Xoshiro256PlusPlus| {
-                point_attitude_frames::<12, _>(&in_box(rng, &bx), rng)
-            };
-            with(symbolic, 2, Arc::new(move |s| projected(&sys, s, &draw)))
+            let symbolic =
+                SymbolicSystem::trace(&title, &RollingSphereAttitude::new(surface, ball_radius)?);
+            let attitude =
+                |_: &nalgebra::Vector3<f64>, rng: &mut Xoshiro256PlusPlus, q: &mut Vec<f64>| {
+                    q.extend(sample_rotation(rng).iter());
+                    Some(())
+                };
+            with(symbolic, 2, sampler(points, attitude))
         }
         (SystemKind::RollingSphere, State) => {
-            let sys = RollingSphere::new(surface, ball_radius)?;
-            let symbolic = SymbolicSystem::trace(&title, &sys);
-            let draw = move |rng: &mut Xoshiro256PlusPlus| {
-                point_attitude_frames::<18, _>(&in_box(rng, &bx), rng)
+            let m = surface.clone();
+            let symbolic =
+                SymbolicSystem::trace(&title, &RollingSphere::new(surface, ball_radius)?);
+            let framed = move |x: &nalgebra::Vector3<f64>,
+                               rng: &mut Xoshiro256PlusPlus,
+                               q: &mut Vec<f64>| {
+                q.extend(sample_rotation(rng).iter());
+                for v in sample_tangent_frame(&m, x, rng).ok()? {
+                    q.extend(v.iter());
+                }
+                Some(())
             };
-            with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
+            with(symbolic, 3, sampler(points, framed))
         }
         (SystemKind::KnifeEdge, Dynamic) => {
-            let sys = KnifeEdgeDynamic::new(surface);
-            let symbolic = SymbolicSystem::trace(&title, &sys);
-            let draw = move |rng: &mut Xoshiro256PlusPlus| {
-                let (x, v) = (in_box(rng, &bx), sample_unit_vector(rng));
-                let [speed, turn] = rates(rng);
-                SVector::<f64, 8>::from_iterator(x.iter().chain(&v).copied().chain([speed, turn]))
+            let symbolic = SymbolicSystem::trace(&title, &KnifeEdgeDynamic::new(surface));
+            let moving = move |x: &nalgebra::Vector3<f64>,
+                               rng: &mut Xoshiro256PlusPlus,
+                               q: &mut Vec<f64>| {
+                heading(x, rng, q)?;
+                q.extend(rates(rng));
+                Some(())
             };
             // At rest [[g1, f], [g2, f]] (length 4) is the kinematic [g1, g2].
-            with(symbolic, 3, Arc::new(move |s| projected(&sys, s, &draw)))
+            with(symbolic, 3, sampler(points, moving))
         }
         (SystemKind::RollingSphere, Dynamic) => {
-            let sys = RollingSphereDynamic::new(surface, ball_radius)?;
-            let symbolic = SymbolicSystem::trace(&title, &sys);
-            let draw = move |rng: &mut Xoshiro256PlusPlus| {
-                let ball = point_attitude_frames::<18, _>(&in_box(rng, &bx), rng);
-                SVector::<f64, 20>::from_iterator(ball.iter().copied().chain(rates(rng)))
+            let m = surface.clone();
+            let symbolic =
+                SymbolicSystem::trace(&title, &RollingSphereDynamic::new(surface, ball_radius)?);
+            let rolling = move |x: &nalgebra::Vector3<f64>,
+                                rng: &mut Xoshiro256PlusPlus,
+                                q: &mut Vec<f64>| {
+                q.extend(sample_rotation(rng).iter());
+                for v in sample_tangent_frame(&m, x, rng).ok()? {
+                    q.extend(v.iter());
+                }
+                q.extend(rates(rng));
+                Some(())
             };
             // At rest the framed ball's brackets appear at twice their length.
-            with(symbolic, 5, Arc::new(move |s| projected(&sys, s, &draw)))
+            with(symbolic, 5, sampler(points, rolling))
         }
         // `BuiltinSystem`s are made only from `BuiltinSystem::all`, which names none of
         // these.
@@ -436,17 +412,17 @@ fn build_on<M: Surface + Clone + 'static>(
 struct BuildOn<'a> {
     request: &'a BuiltinRequest,
     label: String,
-    bx: [[f64; 2]; 3],
+    points: PointSampler,
 }
 
 impl SurfaceVisitor for BuildOn<'_> {
     type Output = Result<Built, BuiltinError>;
     fn visit<M: Surface + Clone + 'static>(self, surface: &M) -> Self::Output {
-        build_on(self.request, surface.clone(), self.label, self.bx)
+        build_on(self.request, surface.clone(), self.label, self.points)
     }
 }
 
-/// Builds (traces) a built-in system on its surface.
+/// Builds (traces) a built-in system on its surface, with its sampler.
 ///
 /// # Errors
 /// [`BuiltinError::Geometry`] / [`BuiltinError::Phi`] for a surface that does not build,
@@ -454,12 +430,12 @@ impl SurfaceVisitor for BuildOn<'_> {
 /// system's own errors.
 pub fn build(request: &BuiltinRequest) -> Result<Built, BuiltinError> {
     let s = &request.surface;
-    let surface = s.build()?;
-    let bx = s.sample_box().ok_or(BuiltinError::NoSampleBox)?;
+    let points = PointSampler::new(s)?;
+    let surface = points.surface().clone();
     surface.visit(BuildOn {
         request,
         label: s.label(),
-        bx,
+        points,
     })
 }
 

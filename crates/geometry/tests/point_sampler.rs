@@ -1,0 +1,229 @@
+//! The sampler of a request's surface (`PointSampler`, seeded per sample by
+//! `sample_seed` / `sample_rng`): area-uniform on every built-in, checked by a chi-square
+//! test of equal-area cells, and reproducible from `(seed, index)`.
+//!
+//! Each check bins N = 40 000 points into 12 cells of known area fraction (in closed
+//! form, or by a 2000-point midpoint rule whose error, below 1e-6 per cell, is far under
+//! the statistic's resolution) and compares the chi-square statistic (11 degrees of
+//! freedom) with 45: a correct sampler exceeds it with probability below 1e-6, so the
+//! seeded test is deterministic in practice; a sampler that is uniform in its
+//! parameters instead of in area gives hundreds to thousands (the negative controls
+//! below show that the statistic does fail).
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
+use chaplygin_geometry::sample::{PointSampler, sample_rng, sample_seed};
+use chaplygin_geometry::{Surface, SurfaceSpec};
+use nalgebra::Vector3;
+use std::f64::consts::PI;
+
+const N: u64 = 40_000;
+const CELLS: usize = 12;
+/// The chi-square bound for 11 degrees of freedom at p = 1e-6 is 44.6.
+const BOUND: f64 = 45.0;
+
+fn points(spec: &SurfaceSpec, seed: u64) -> Vec<Vector3<f64>> {
+    let sampler = PointSampler::new(spec).unwrap();
+    (0..N)
+        .map(|i| {
+            let x = sampler
+                .point(&mut sample_rng(sample_seed(seed, i)))
+                .unwrap();
+            assert!(sampler.surface().phi(&x).abs() <= 1e-12, "{spec:?}: {x}");
+            x
+        })
+        .collect()
+}
+
+/// Chi-square of the counts of `cell(x)` against the fractions `p` (summing to 1).
+fn chi_square(xs: &[Vector3<f64>], cell: impl Fn(&Vector3<f64>) -> usize, p: &[f64]) -> f64 {
+    assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    let mut counts = vec![0usize; p.len()];
+    for x in xs {
+        counts[cell(x).min(p.len() - 1)] += 1;
+    }
+    let n = xs.len() as f64;
+    counts
+        .iter()
+        .zip(p)
+        .map(|(&c, &p)| (c as f64 - n * p).powi(2) / (n * p))
+        .sum()
+}
+
+/// The fractions of `density` on `CELLS` equal intervals of `[a, b]`.
+fn fractions(density: impl Fn(f64) -> f64, a: f64, b: f64) -> Vec<f64> {
+    let m = 2000;
+    let w = (b - a) / CELLS as f64;
+    let mass: Vec<f64> = (0..CELLS)
+        .map(|k| {
+            let lo = a + k as f64 * w;
+            (0..m)
+                .map(|j| density(lo + (j as f64 + 0.5) * w / m as f64))
+                .sum::<f64>()
+                * w
+                / m as f64
+        })
+        .collect();
+    let total: f64 = mass.iter().sum();
+    mass.iter().map(|m| m / total).collect()
+}
+
+fn bin(t: f64, a: f64, b: f64) -> usize {
+    (((t - a) / (b - a)) * CELLS as f64).floor().max(0.0) as usize
+}
+
+/// Per surface: a coordinate of the point and its area density.
+fn cases() -> Vec<(SurfaceSpec, f64)> {
+    let (big, r) = (2.0, 1.0);
+    let torus = SurfaceSpec::Torus {
+        major_radius: big,
+        minor_radius: r,
+    };
+    let sphere = SurfaceSpec::Sphere {
+        radius: 2.0,
+        center: [1.0, -1.0, 0.5],
+    };
+    let xs = points(&torus, 1);
+    // Torus: the angle v around the tube, area density R + r cos v.
+    let v = |x: &Vector3<f64>| {
+        let rho = (x.x * x.x + x.y * x.y).sqrt();
+        x.z.atan2(rho - big).rem_euclid(2.0 * PI)
+    };
+    let torus_chi = chi_square(
+        &xs,
+        |x| bin(v(x), 0.0, 2.0 * PI),
+        &fractions(|v| big + r * v.cos(), 0.0, 2.0 * PI),
+    );
+    // Sphere: the height uniform (Archimedes).
+    let ys = points(&sphere, 2);
+    let sphere_chi = chi_square(
+        &ys,
+        |x| bin(x.z - 0.5, -2.0, 2.0),
+        &fractions(|_| 1.0, -2.0, 2.0),
+    );
+    vec![(torus, torus_chi), (sphere, sphere_chi)]
+}
+
+#[test]
+fn torus_and_sphere_are_area_uniform() {
+    for (spec, chi) in cases() {
+        assert!(chi < BOUND, "{spec:?}: chi-square {chi}");
+    }
+}
+
+#[test]
+fn hyperboloid_cylinder_plane_are_area_uniform_on_their_regions() {
+    // Hyperboloid of waist a on |x3| <= 2a: x3 with density sqrt(a^2 + 2 x3^2).
+    let a = 0.75;
+    let xs = points(&SurfaceSpec::Hyperboloid { waist: a }, 3);
+    let chi = chi_square(
+        &xs,
+        |x| bin(x.z, -2.0 * a, 2.0 * a),
+        &fractions(|z| (a * a + 2.0 * z * z).sqrt(), -2.0 * a, 2.0 * a),
+    );
+    assert!(chi < BOUND, "hyperboloid: {chi}");
+    // Cylinder: longitude uniform.
+    let xs = points(&SurfaceSpec::Cylinder { radius: 1.5 }, 4);
+    let chi = chi_square(
+        &xs,
+        |x| bin(x.y.atan2(x.x), -PI, PI),
+        &fractions(|_| 1.0, -PI, PI),
+    );
+    assert!(chi < BOUND, "cylinder: {chi}");
+    // Plane x3 = 0: x1 uniform on [-1, 1].
+    let xs = points(&SurfaceSpec::plane(), 5);
+    let chi = chi_square(&xs, |x| bin(x.x, -1.0, 1.0), &fractions(|_| 1.0, -1.0, 1.0));
+    assert!(chi < BOUND, "plane: {chi}");
+}
+
+#[test]
+fn ellipsoid_is_area_uniform() {
+    // Cells in the polar angle theta of x = (a sin t cos f, b sin t sin f, c cos t); the
+    // area density in theta is the integral over f of |x_t x x_f|.
+    let [a, b, c] = [2.0, 1.0, 0.5];
+    let xs = points(
+        &SurfaceSpec::Ellipsoid {
+            semi_axes: [a, b, c],
+        },
+        6,
+    );
+    let density = |t: f64| {
+        let m = 400;
+        (0..m)
+            .map(|k| {
+                let f = (k as f64 + 0.5) * 2.0 * PI / m as f64;
+                let xt = Vector3::new(a * t.cos() * f.cos(), b * t.cos() * f.sin(), -c * t.sin());
+                let xf = Vector3::new(-a * t.sin() * f.sin(), b * t.sin() * f.cos(), 0.0);
+                xt.cross(&xf).norm()
+            })
+            .sum::<f64>()
+    };
+    let chi = chi_square(
+        &xs,
+        |x| bin((x.z / c).clamp(-1.0, 1.0).acos(), 0.0, PI),
+        &fractions(density, 0.0, PI),
+    );
+    assert!(chi < BOUND, "ellipsoid: {chi}");
+}
+
+/// The statistic fails samplers that are not area-uniform: the torus sampled uniformly
+/// in its angles, and the Newton projection of box points (a formula surface's
+/// sampler, documented as not area-uniform).
+#[test]
+fn the_statistic_fails_samplers_that_are_not_area_uniform() {
+    let (big, r) = (2.0, 1.0);
+    let p = fractions(|v| big + r * v.cos(), 0.0, 2.0 * PI);
+    let cell = |x: &Vector3<f64>| {
+        let rho = (x.x * x.x + x.y * x.y).sqrt();
+        bin(x.z.atan2(rho - big).rem_euclid(2.0 * PI), 0.0, 2.0 * PI)
+    };
+    use rand::Rng;
+    let angles: Vec<Vector3<f64>> = (0..N)
+        .map(|i| {
+            let mut rng = sample_rng(sample_seed(7, i));
+            let (u, v): (f64, f64) = (
+                rng.random_range(0.0..2.0 * PI),
+                rng.random_range(0.0..2.0 * PI),
+            );
+            let rho = big + r * v.cos();
+            Vector3::new(rho * u.cos(), rho * u.sin(), r * v.sin())
+        })
+        .collect();
+    let chi = chi_square(&angles, cell, &p);
+    assert!(chi > 10.0 * BOUND, "uniform angles: {chi}");
+    let formula = SurfaceSpec::Implicit {
+        phi: "(x1^2 + x2^2 + x3^2 + 3)^2 - 16*(x1^2 + x2^2)".into(),
+        sample_box: Some([[-3.0, 3.0], [-3.0, 3.0], [-1.0, 1.0]]),
+    };
+    let sampler = PointSampler::new(&formula).unwrap();
+    let newton: Vec<Vector3<f64>> = (0..N)
+        .filter_map(|i| sampler.point(&mut sample_rng(sample_seed(8, i))))
+        .collect();
+    let chi = chi_square(&newton, cell, &p);
+    assert!(chi > BOUND, "Newton from the box: {chi}");
+}
+
+/// A sample is a function of `(seed, index)`: drawn twice, in any order, it is the same.
+#[test]
+fn samples_depend_on_seed_and_index_alone() {
+    let spec = SurfaceSpec::Torus {
+        major_radius: 3.0,
+        minor_radius: 1.0,
+    };
+    let sampler = PointSampler::new(&spec).unwrap();
+    let at = |seed, i| {
+        sampler
+            .point(&mut sample_rng(sample_seed(seed, i)))
+            .unwrap()
+    };
+    let forward: Vec<_> = (0..50).map(|i| at(3, i)).collect();
+    let backward: Vec<_> = (0..50).rev().map(|i| at(3, i)).collect();
+    assert!(forward.iter().eq(backward.iter().rev()));
+    assert_ne!(at(3, 0), at(4, 0));
+    assert_ne!(at(3, 0), at(3, 1));
+    let missing = SurfaceSpec::Implicit {
+        phi: "x3".into(),
+        sample_box: None,
+    };
+    assert!(PointSampler::new(&missing).is_err());
+}
