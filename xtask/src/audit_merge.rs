@@ -47,13 +47,13 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             });
         anyhow::anyhow!(named)
     })?;
-    println!("{merged}");
+    crate::stdout::line(&merged)?;
     let text = serde_json::to_string_pretty(&merged)?;
     match &args.json {
         Some(path) => {
             std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
         }
-        None => println!("{text}"),
+        None => crate::stdout::line(text)?,
     }
     Ok(())
 }

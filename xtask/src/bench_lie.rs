@@ -193,7 +193,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             let _ = analysis.rank_at(q, &options)?;
         }
         let single_us = t.elapsed().as_secs_f64() / f64::from(single) * 1e6;
-        println!(
+        crate::stdout::line(format!(
             "{} on {}: {} brackets, tape {} instrs / {} regs (compile {:.1} ms); \
              tape only {:.2} M pts/s; tape+rank 1 thread {:.2} M/s, {} threads {:.2} M/s; \
              audit {:.2} M samples/s ({:.2} x tape+rank); \
@@ -215,7 +215,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             count,
             fullp,
             count
-        );
+        ))?;
     }
     Ok(())
 }
