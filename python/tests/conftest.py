@@ -22,8 +22,12 @@ def example(name: str) -> dict[str, Any]:
 
 
 def simulate_examples() -> list[str]:
-    """The simulate requests of examples/ (every file but the plan_* ones)."""
-    names = sorted(p.name for p in EXAMPLES.glob("*.json") if not p.name.startswith("plan_"))
+    """The simulate requests of examples/ (every file but the plan_* and track_* ones)."""
+    names = sorted(
+        p.name
+        for p in EXAMPLES.glob("*.json")
+        if not p.name.startswith(("plan_", "track_"))
+    )
     assert names, "no simulate example found"
     return names
 
