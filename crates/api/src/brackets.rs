@@ -210,6 +210,8 @@ pub struct Spec {
     pub loaded: Loaded,
     /// The file, or `standard input`.
     pub source: String,
+    /// Whether it is a built-in system request (which has no `"equilibrium"` field).
+    pub builtin: bool,
 }
 
 /// Reads a spec (a system file or a built-in system request) from `text`; an error
@@ -217,6 +219,7 @@ pub struct Spec {
 pub fn load(text: &str, source: &str) -> Result<Spec, ApiError> {
     let system = System::from_json_text(text, Some(source))?;
     Ok(Spec {
+        builtin: system.surface != "-",
         loaded: system.loaded,
         source: source.to_owned(),
     })
@@ -427,10 +430,15 @@ pub fn stlc(spec: &Spec, options: &Options) -> Result<StlcReport, ApiError> {
     let system = &loaded.built.symbolic;
     check_size(system, depth, options.max_brackets, "--depth")?;
     let q0 = point(loaded, options.at.as_ref())?.ok_or_else(|| {
-        ApiError::invalid(
-            &spec.source,
-            "no equilibrium: give \"equilibrium\" in the file or --at name=value,...",
-        )
+        let message = if spec.builtin {
+            format!(
+                "no equilibrium: a built-in system has none of its own; give the point with --at name=value,... (states: {})",
+                system.state.join(", ")
+            )
+        } else {
+            "no equilibrium: give \"equilibrium\" in the file or --at name=value,...".to_owned()
+        };
+        ApiError::invalid(&spec.source, message)
     })?;
     let check = sussmann(system, &q0, depth, &rank_options(options))
         .map_err(|e| ApiError::invalid("equilibrium", e.to_string()))?;

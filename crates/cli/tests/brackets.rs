@@ -325,3 +325,29 @@ fn a_bracket_singular_at_the_point_is_refused_by_both_commands() {
         &["state: [] is empty"],
     );
 }
+
+#[test]
+fn stlc_without_equilibrium_tells_a_built_in_request_to_use_at() {
+    // A built-in request refuses an "equilibrium" field: the hint must not ask for one.
+    refused(
+        &["stlc", "-"],
+        r#"{"system": "rolling_disk", "surface": {"type": "sphere"}, "disk_radius": 0.25}"#,
+        1,
+        &[
+            "no equilibrium: a built-in system has none of its own",
+            "--at",
+            "omega_r",
+        ],
+    );
+    let run = chaplygin(
+        &["stlc", "-", "--at", "omega_r=0,omega_s=0"],
+        r#"{"system": "rolling_disk", "surface": {"type": "sphere"}, "disk_radius": 0.25}"#,
+    );
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    refused(
+        &["stlc", "-"],
+        r#"{"name": "u", "state": ["x"], "controls": [["1"]]}"#,
+        1,
+        &["give \"equilibrium\" in the file or --at"],
+    );
+}
