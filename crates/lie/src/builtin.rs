@@ -292,6 +292,21 @@ fn rates<R: Rng + ?Sized>(rng: &mut R) -> [f64; 2] {
     }
 }
 
+/// The framed ball's `(R, gamma, sigma)` at the contact point `x` of `m`: `R` Haar on
+/// SO(3), the frame uniform on the tangent circle.
+fn attitude_and_frame<M: Surface>(
+    m: &M,
+    x: &nalgebra::Vector3<f64>,
+    rng: &mut Xoshiro256PlusPlus,
+    q: &mut Vec<f64>,
+) -> Option<()> {
+    q.extend(sample_rotation(rng).iter());
+    for v in sample_tangent_frame(m, x, rng).ok()? {
+        q.extend(v.iter());
+    }
+    Some(())
+}
+
 fn build_on<M: Surface + Clone + 'static>(
     request: &BuiltinRequest,
     surface: M,
@@ -358,15 +373,10 @@ fn build_on<M: Surface + Clone + 'static>(
             let m = surface.clone();
             let symbolic =
                 SymbolicSystem::trace(&title, &RollingSphere::new(surface, ball_radius)?);
-            let framed = move |x: &nalgebra::Vector3<f64>,
-                               rng: &mut Xoshiro256PlusPlus,
-                               q: &mut Vec<f64>| {
-                q.extend(sample_rotation(rng).iter());
-                for v in sample_tangent_frame(&m, x, rng).ok()? {
-                    q.extend(v.iter());
-                }
-                Some(())
-            };
+            let framed =
+                move |x: &nalgebra::Vector3<f64>,
+                      rng: &mut Xoshiro256PlusPlus,
+                      q: &mut Vec<f64>| { attitude_and_frame(&m, x, rng, q) };
             with(symbolic, 3, sampler(points, framed))
         }
         (SystemKind::KnifeEdge, Dynamic) => {
@@ -388,10 +398,7 @@ fn build_on<M: Surface + Clone + 'static>(
             let rolling = move |x: &nalgebra::Vector3<f64>,
                                 rng: &mut Xoshiro256PlusPlus,
                                 q: &mut Vec<f64>| {
-                q.extend(sample_rotation(rng).iter());
-                for v in sample_tangent_frame(&m, x, rng).ok()? {
-                    q.extend(v.iter());
-                }
+                attitude_and_frame(&m, x, rng, q)?;
                 q.extend(rates(rng));
                 Some(())
             };
