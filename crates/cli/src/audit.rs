@@ -15,8 +15,9 @@ pub(crate) struct Args {
     /// default audit set].
     #[arg(value_name = "SPEC.json")]
     specs: Vec<String>,
-    /// Write the JSON report to OUT.
-    #[arg(long, value_name = "OUT")]
+    /// Write the JSON report to OUT (a file name; `-` is refused: the table is on
+    /// standard output).
+    #[arg(long, value_name = "OUT", value_parser = crate::output_file)]
     json: Option<PathBuf>,
     #[command(flatten)]
     options: CommandOptions,

@@ -117,11 +117,11 @@ struct SimulateArgs {
     run: RunArgs,
     /// Also write the trajectory samples to FILE as CSV: a header `t,x1,x2,x3,...` (the
     /// state's numbers in the order of the JSON), one line per sample.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", value_parser = output_file)]
     csv: Option<PathBuf>,
     /// Also write the trajectory samples to FILE as a NumPy `.npy` array of float64, of
     /// shape (samples, columns), the columns those of --csv.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", value_parser = output_file)]
     npy: Option<PathBuf>,
 }
 
@@ -230,6 +230,18 @@ fn plot_path(text: &str) -> Result<PathBuf, PlotError> {
     let path = PathBuf::from(text);
     chaplygin_plot::Format::of(&path)?;
     Ok(path)
+}
+
+/// An option naming an output file: a file name, never `-` (standard output carries the
+/// command's response or report, as for `--plot`).
+pub(crate) fn output_file(text: &str) -> Result<PathBuf, String> {
+    match text {
+        "-" => Err(
+            "`-` is not accepted: the response is on standard output; give a file name".to_owned(),
+        ),
+        "" => Err("the file name is empty".to_owned()),
+        _ => Ok(PathBuf::from(text)),
+    }
 }
 
 /// Writes `bytes` to the file `path` that `option` names.

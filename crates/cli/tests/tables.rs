@@ -131,3 +131,25 @@ fn an_unwritable_table_is_one_line_and_exit_1() {
         run.stderr
     );
 }
+
+#[test]
+fn a_dash_or_an_empty_name_is_refused_for_every_output_file() {
+    let path = example("knife_edge_plane.json");
+    let path = path.to_str().unwrap();
+    for args in [
+        vec!["simulate", path, "--csv", "-"],
+        vec!["simulate", path, "--npy", "-"],
+        vec!["simulate", path, "--csv", ""],
+        vec!["audit", "--samples", "10", "--json", "-"],
+    ] {
+        let run = chaplygin(&args, "");
+        assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
+        assert!(run.stdout.is_empty(), "{args:?}");
+        assert_eq!(run.stderr.lines().count(), 1, "{}", run.stderr);
+        assert!(
+            run.stderr.contains("is not accepted") || run.stderr.contains("is empty"),
+            "{args:?}: {}",
+            run.stderr
+        );
+    }
+}
