@@ -997,6 +997,12 @@ pub fn response(
             ball_out(&p.start),
             ball_out(&p.goal),
         ),
+        AnyPlan::KnifeEdgeDynamic(_) | AnyPlan::RollingSphereDynamic(_) => {
+            return Err(ApiError::invalid(
+                "system",
+                "plan responses of the dynamic extensions are not written yet",
+            ));
+        }
     };
     let info = plan.info();
     let out = PlanOut {

@@ -23,13 +23,20 @@
 //! # Ok::<(), chaplygin_planners::PlanError>(())
 //! ```
 
+use crate::dynamic::{self, BallDynamicPlan, KnifeEdgeDynamicPlan, at_rest};
 use crate::error::PlanError;
 use crate::general::{self, GeneralOptions};
-use crate::plan::{BallPlan, DiskPlan, Flag, KnifeEdgePlan, PlanInfo, PlanOptions, TerminalError};
+use crate::plan::{
+    BallPlan, DiskPlan, Flag, KnifeEdgePlan, PlanInfo, PlanOptions, TerminalError, VerifyMode,
+};
 use crate::timing::Timing;
 use crate::{plan_knife_edge, plan_rolling_disk, plan_rolling_sphere};
 use chaplygin_geometry::{AnySurface, Surface};
-use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState, SystemKind};
+use chaplygin_systems::{
+    KnifeEdgeDynamicState, KnifeEdgeState, RollingDiskState, RollingSphereDynamicState,
+    RollingSphereState, SystemKind,
+};
+use nalgebra::Vector2;
 
 /// A system with its radius, and the start and goal to plan between.
 #[derive(Debug, Clone, PartialEq)]
@@ -59,16 +66,48 @@ pub enum Endpoints {
         /// The goal.
         goal: RollingSphereState,
     },
+    /// The knife edge with dynamic extension, rest to rest with accelerations of at most
+    /// `max_accel` ([`dynamic`](crate::dynamic)).
+    KnifeEdgeDynamic {
+        /// The acceleration bound.
+        max_accel: f64,
+        /// The start (at rest).
+        start: KnifeEdgeDynamicState,
+        /// The goal (at rest).
+        goal: KnifeEdgeDynamicState,
+    },
+    /// The rolling sphere of radius `r_s` with dynamic extension, rest to rest with
+    /// angular accelerations of at most `max_accel` (the goal's frame is not a goal).
+    RollingSphereDynamic {
+        /// `r_s`.
+        ball_radius: f64,
+        /// The acceleration bound.
+        max_accel: f64,
+        /// The start (at rest).
+        start: RollingSphereDynamicState,
+        /// The goal (at rest).
+        goal: RollingSphereDynamicState,
+    },
 }
 
 impl Endpoints {
-    /// The system planned.
+    /// The system planned (for a dynamic extension, the system extended).
     pub fn kind(&self) -> SystemKind {
         match self {
-            Self::KnifeEdge { .. } => SystemKind::KnifeEdge,
+            Self::KnifeEdge { .. } | Self::KnifeEdgeDynamic { .. } => SystemKind::KnifeEdge,
             Self::RollingDisk { .. } => SystemKind::RollingDisk,
-            Self::RollingSphere { .. } => SystemKind::RollingSphere,
+            Self::RollingSphere { .. } | Self::RollingSphereDynamic { .. } => {
+                SystemKind::RollingSphere
+            }
         }
+    }
+
+    /// Whether the system is a dynamic extension (the plan is time-scaled).
+    pub fn is_dynamic(&self) -> bool {
+        matches!(
+            self,
+            Self::KnifeEdgeDynamic { .. } | Self::RollingSphereDynamic { .. }
+        )
     }
 }
 
@@ -85,6 +124,10 @@ pub enum AnyPlan {
     RollingDisk(DiskPlan),
     /// A rolling-sphere plan.
     RollingSphere(BallPlan),
+    /// A rest-to-rest plan of the knife edge with dynamic extension.
+    KnifeEdgeDynamic(KnifeEdgeDynamicPlan),
+    /// A rest-to-rest plan of the rolling sphere with dynamic extension.
+    RollingSphereDynamic(BallDynamicPlan),
 }
 
 impl AnyPlan {
@@ -94,6 +137,8 @@ impl AnyPlan {
             Self::KnifeEdge(p) => p.segments.len(),
             Self::RollingDisk(p) => p.segments.len(),
             Self::RollingSphere(p) => p.segments.len(),
+            Self::KnifeEdgeDynamic(p) => p.plan.segments.len(),
+            Self::RollingSphereDynamic(p) => p.plan.segments.len(),
         }
     }
 
@@ -108,6 +153,8 @@ impl AnyPlan {
             Self::KnifeEdge(p) => p.duration(),
             Self::RollingDisk(p) => p.duration(),
             Self::RollingSphere(p) => p.duration(),
+            Self::KnifeEdgeDynamic(p) => p.plan.duration(),
+            Self::RollingSphereDynamic(p) => p.plan.duration(),
         }
     }
 
@@ -117,6 +164,8 @@ impl AnyPlan {
             Self::KnifeEdge(p) => p.verification.as_ref().map(|v| v.error),
             Self::RollingDisk(p) => p.verification.as_ref().map(|v| v.error),
             Self::RollingSphere(p) => p.verification.as_ref().map(|v| v.error),
+            Self::KnifeEdgeDynamic(p) => p.plan.verification.as_ref().map(|v| v.error),
+            Self::RollingSphereDynamic(p) => p.plan.verification.as_ref().map(|v| v.error),
         }
     }
 
@@ -126,6 +175,8 @@ impl AnyPlan {
             Self::KnifeEdge(p) => &p.flags,
             Self::RollingDisk(p) => &p.flags,
             Self::RollingSphere(p) => &p.flags,
+            Self::KnifeEdgeDynamic(p) => &p.plan.flags,
+            Self::RollingSphereDynamic(p) => &p.plan.flags,
         }
     }
 
@@ -135,18 +186,22 @@ impl AnyPlan {
             Self::KnifeEdge(p) => &p.info,
             Self::RollingDisk(p) => &p.info,
             Self::RollingSphere(p) => &p.info,
+            Self::KnifeEdgeDynamic(p) => &p.plan.info,
+            Self::RollingSphereDynamic(p) => &p.plan.info,
         }
     }
 
     /// The length of the contact point's path: `sum |V| T` (knife edge), `r int |omega_r|`
-    /// (disk, its roll rate linear in each segment), `r_s sum |w| T` (ball).
+    /// (disk, its roll rate linear in each segment), `r_s sum |w| T` (ball); a dynamic
+    /// extension's is its kinematic plan's (the path is the same).
     pub fn path_length(&self, endpoints: &Endpoints) -> f64 {
         match (self, endpoints) {
-            (Self::KnifeEdge(p), _) => p
-                .segments
-                .iter()
-                .map(|s| s.controls.speed.abs() * s.duration)
-                .sum(),
+            (Self::KnifeEdge(p), _) => knife_length(p),
+            (Self::KnifeEdgeDynamic(p), _) => knife_length(&p.kinematic),
+            (
+                Self::RollingSphereDynamic(p),
+                Endpoints::RollingSphereDynamic { ball_radius, .. },
+            ) => ball_length(&p.kinematic, *ball_radius),
             (Self::RollingDisk(p), Endpoints::RollingDisk { disk_radius, .. }) => {
                 let starts = std::iter::once(&p.start).chain(&p.waypoints);
                 let angle: f64 = p
@@ -158,16 +213,64 @@ impl AnyPlan {
                 disk_radius * angle
             }
             (Self::RollingSphere(p), Endpoints::RollingSphere { ball_radius, .. }) => {
-                let angle: f64 = p
-                    .segments
-                    .iter()
-                    .map(|s| s.controls.rate.abs() * s.duration)
-                    .sum();
-                ball_radius * angle
+                ball_length(p, *ball_radius)
             }
             // A plan of another system than the endpoints': no length.
             _ => f64::NAN,
         }
+    }
+}
+
+/// `sum |V| T`.
+fn knife_length(p: &KnifeEdgePlan) -> f64 {
+    p.segments
+        .iter()
+        .map(|s| s.controls.speed.abs() * s.duration)
+        .sum()
+}
+
+/// `r_s sum |w| T`.
+fn ball_length(p: &BallPlan, ball_radius: f64) -> f64 {
+    let angle: f64 = p
+        .segments
+        .iter()
+        .map(|s| s.controls.rate.abs() * s.duration)
+        .sum();
+    ball_radius * angle
+}
+
+/// The kinematic options of a dynamic plan: the kinematic plan is not verified (the
+/// dynamic plan is).
+fn kinematic_options(options: &PlanOptions) -> PlanOptions {
+    options.with_verify(VerifyMode::None)
+}
+
+const KNIFE_DYNAMIC: &str = "knife edge with dynamic extension";
+const BALL_DYNAMIC: &str = "rolling sphere with dynamic extension";
+
+/// Both states of a dynamic plan at rest.
+fn both_at_rest(
+    planner: &'static str,
+    rates: [Vector2<f64>; 2],
+    options: &PlanOptions,
+) -> Result<(), PlanError> {
+    let [start, goal] = rates;
+    at_rest(planner, "start", &start, options.manifold_tolerance)?;
+    at_rest(planner, "goal", &goal, options.manifold_tolerance)
+}
+
+fn knife_rates(s: &KnifeEdgeDynamicState) -> Vector2<f64> {
+    Vector2::new(s.speed, s.turn_rate)
+}
+
+fn ball_rates(s: &RollingSphereDynamicState) -> Vector2<f64> {
+    Vector2::new(s.omega1, s.omega2)
+}
+
+fn knife_of(s: &KnifeEdgeDynamicState) -> KnifeEdgeState {
+    KnifeEdgeState {
+        x: s.x,
+        heading: s.heading,
     }
 }
 
@@ -220,6 +323,53 @@ pub fn plan(
             timing,
             options,
         )?),
+        Endpoints::KnifeEdgeDynamic {
+            max_accel,
+            start,
+            goal,
+        } => {
+            both_at_rest(
+                KNIFE_DYNAMIC,
+                [knife_rates(start), knife_rates(goal)],
+                options,
+            )?;
+            let kinematic = plan_knife_edge(
+                surface,
+                &knife_of(start),
+                &knife_of(goal),
+                timing,
+                &kinematic_options(options),
+            )?;
+            AnyPlan::KnifeEdgeDynamic(dynamic::knife_edge(
+                surface,
+                kinematic,
+                *max_accel,
+                options.verify,
+            )?)
+        }
+        Endpoints::RollingSphereDynamic {
+            ball_radius,
+            max_accel,
+            start,
+            goal,
+        } => {
+            both_at_rest(BALL_DYNAMIC, [ball_rates(start), ball_rates(goal)], options)?;
+            let kinematic = plan_rolling_sphere(
+                surface,
+                *ball_radius,
+                &start.kinematic(),
+                &goal.kinematic(),
+                timing,
+                &kinematic_options(options),
+            )?;
+            AnyPlan::RollingSphereDynamic(dynamic::rolling_sphere(
+                surface,
+                *ball_radius,
+                kinematic,
+                *max_accel,
+                options.verify,
+            )?)
+        }
     })
 }
 
@@ -276,5 +426,56 @@ pub fn plan_on_surface<M: Surface + Clone>(
             general::rolling_sphere(surface, *ball_radius, start, goal, timing, options, general)?
                 .plan,
         ),
+        Endpoints::KnifeEdgeDynamic {
+            max_accel,
+            start,
+            goal,
+        } => {
+            both_at_rest(
+                KNIFE_DYNAMIC,
+                [knife_rates(start), knife_rates(goal)],
+                options,
+            )?;
+            let kinematic = general::knife_edge(
+                surface,
+                &knife_of(start),
+                &knife_of(goal),
+                timing,
+                &kinematic_options(options),
+                general,
+            )?
+            .plan;
+            AnyPlan::KnifeEdgeDynamic(dynamic::knife_edge_on_surface(
+                surface,
+                kinematic,
+                *max_accel,
+                options.verify,
+            )?)
+        }
+        Endpoints::RollingSphereDynamic {
+            ball_radius,
+            max_accel,
+            start,
+            goal,
+        } => {
+            both_at_rest(BALL_DYNAMIC, [ball_rates(start), ball_rates(goal)], options)?;
+            let kinematic = general::rolling_sphere(
+                surface,
+                *ball_radius,
+                &start.kinematic(),
+                &goal.kinematic(),
+                timing,
+                &kinematic_options(options),
+                general,
+            )?
+            .plan;
+            AnyPlan::RollingSphereDynamic(dynamic::rolling_sphere_on_surface(
+                surface,
+                *ball_radius,
+                kinematic,
+                *max_accel,
+                options.verify,
+            )?)
+        }
     })
 }

@@ -67,6 +67,18 @@ pub enum PlanError {
         /// Its largest rate.
         rate: f64,
     },
+    /// A dynamic extension: the time-scaled plans are rest to rest, and this state moves.
+    #[error(
+        "the {planner} planner is rest to rest: the {which} state has a rate of {rate} (largest |rate|)"
+    )]
+    MovingEndpoint {
+        /// The planner.
+        planner: &'static str,
+        /// `"start"` or `"goal"`.
+        which: &'static str,
+        /// Its largest rate.
+        rate: f64,
+    },
     /// A request option or field is invalid (e.g. `ruling_family` not 1 or 2).
     #[error("invalid `{option}` = {value}: {requirement}")]
     InvalidOption {

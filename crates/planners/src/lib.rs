@@ -21,6 +21,7 @@
 
 pub mod any;
 pub mod common;
+pub mod dynamic;
 pub mod error;
 pub mod general;
 pub mod geodesic;
@@ -34,6 +35,10 @@ pub mod timing;
 pub mod verify;
 
 pub use any::{AnyPlan, Endpoints};
+pub use dynamic::{
+    BallDynamicControls, BallDynamicPlan, DynamicPlan, KnifeEdgeDynamicControls,
+    KnifeEdgeDynamicPlan,
+};
 pub use error::PlanError;
 pub use general::{BallSolve, GeneralOptions, SurfacePlan};
 pub use geodesic::{Geodesic, GeodesicError, GeodesicOptions, solve_geodesic};

@@ -19,7 +19,7 @@ use chaplygin_systems::{
 use nalgebra::{SVector, Vector2};
 
 /// The composition of the closed-form flows of each segment.
-pub(crate) fn compose_exact<Sys: ExactFlow<N, M>, const N: usize, const M: usize>(
+pub(crate) fn compose_exact<Sys: ExactFlow<N, M> + ?Sized, const N: usize, const M: usize>(
     system: &Sys,
     q0: &SVector<f64, N>,
     segments: &[Segment<M>],

@@ -5,8 +5,8 @@ use arbitrary::{Arbitrary, Unstructured};
 use chaplygin_geometry::{AnySurface, Hyperboloid, Plane, Sphere, Surface, Torus, so3};
 use chaplygin_planners::any::{self, AnyPlan, Endpoints};
 use chaplygin_planners::{
-    BallControls, DiskControls, KnifeEdgeControls, Plan, PlanError, PlanOptions, RulingFamily,
-    Timing,
+    BallControls, BallDynamicControls, DiskControls, KnifeEdgeControls, KnifeEdgeDynamicControls,
+    Plan, PlanError, PlanOptions, RulingFamily, Timing,
 };
 use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState, default_frame};
 use nalgebra::{Matrix3, Vector3};
@@ -455,6 +455,18 @@ impl FiniteControls for BallControls {
     }
 }
 
+impl FiniteControls for KnifeEdgeDynamicControls {
+    fn finite(&self) -> bool {
+        self.accel.is_finite() && self.turn_accel.is_finite()
+    }
+}
+
+impl FiniteControls for BallDynamicControls {
+    fn finite(&self) -> bool {
+        self.alpha.iter().all(|v| v.is_finite())
+    }
+}
+
 /// The first segment of `plan` with a non-finite duration or control, as text.
 pub(crate) fn non_finite_segment(plan: &AnyPlan) -> Option<String> {
     fn first<S, C: FiniteControls>(plan: &Plan<S, C>) -> Option<String> {
@@ -467,6 +479,8 @@ pub(crate) fn non_finite_segment(plan: &AnyPlan) -> Option<String> {
         AnyPlan::KnifeEdge(p) => first(p),
         AnyPlan::RollingDisk(p) => first(p),
         AnyPlan::RollingSphere(p) => first(p),
+        AnyPlan::KnifeEdgeDynamic(p) => first(&p.plan),
+        AnyPlan::RollingSphereDynamic(p) => first(&p.plan),
     }
 }
 
