@@ -14,6 +14,7 @@ mod audit;
 mod audit_merge;
 mod bench_lie;
 mod brackets;
+mod control_bench;
 mod output;
 mod progress;
 mod reproduce;
@@ -56,6 +57,7 @@ enum Command {
     /// stlc`.
     Stlc(brackets::Args),
     BenchLie(bench_lie::Args),
+    ControlBench(control_bench::Args),
     Reproduce(reproduce::Args),
     Soak(soak::Args),
 }
@@ -69,6 +71,7 @@ fn main() -> Result<()> {
         Command::Brackets(args) => brackets::run(brackets::Which::Brackets, args),
         Command::Stlc(args) => brackets::run(brackets::Which::Stlc, args),
         Command::BenchLie(args) => bench_lie::run(args),
+        Command::ControlBench(args) => control_bench::run(args, progress),
         Command::Reproduce(args) => reproduce::run(args, progress),
         Command::Soak(args) => soak::run(args, progress),
     }

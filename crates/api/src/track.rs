@@ -67,7 +67,8 @@ Request (JSON object; unknown fields are refused):
               knife_edge Q = Q_f = I, R = 0.05 I; rolling_disk Q = Q_f =
               diag(100, 100, 100, 1, 1), R = 0.002 I
             | {\"kind\": \"geometric\", \"gains\"?: {\"along\"?: 2, \"cross\"?: 4, \"heading\"?: 4,
-              \"rate\"?: 10 (rolling_disk only), \"min_speed\"?: 1e-6}}  (Kanayama's law)
+              \"integral\"?: 0 (along-track integral action, >= 0), \"rate\"?: 10
+              (rolling_disk only), \"min_speed\"?: 1e-6}}  (Kanayama's law)
             | {\"kind\": \"open_loop\"}   (replays the reference's controls: the baseline)
   \"control_period\": h > 0          sample and hold; at most the horizon
   \"horizon\"?: T                   default: the reference's duration (at most that)
@@ -354,7 +355,7 @@ struct GeometricJson {
 #[derive(Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "gains {\"along\"?, \"cross\"?, \"heading\"?, \"rate\"?, \"min_speed\"?}"
+    expecting = "gains {\"along\"?, \"cross\"?, \"heading\"?, \"integral\"?, \"rate\"?, \"min_speed\"?}"
 )]
 struct GainsJson {
     #[serde(default)]
@@ -363,6 +364,8 @@ struct GainsJson {
     cross: Option<Positive>,
     #[serde(default)]
     heading: Option<Positive>,
+    #[serde(default)]
+    integral: Option<NonNegative>,
     #[serde(default, deserialize_with = "present")]
     rate: Option<Positive>,
     #[serde(default)]
@@ -485,6 +488,9 @@ fn controller(
                 set(&mut gains.heading, g.heading);
                 set(&mut gains.rate, g.rate);
                 set(&mut gains.min_speed, g.min_speed);
+                if let Some(k_i) = g.integral {
+                    gains.integral = k_i.get();
+                }
             }
             Ok(ControllerSpec::Geometric(gains))
         }

@@ -265,6 +265,14 @@ fn bad_requests_name_the_field_and_the_value() {
         &["-1"],
     );
     rejected(
+        knife_torus(
+            json!({"kind": "geometric", "gains": {"integral": -0.5}}),
+            json!({}),
+        ),
+        "controller.gains.integral",
+        &["-0.5"],
+    );
+    rejected(
         knife_torus(json!({"kind": "geometric", "speed": 1}), json!({})),
         "controller",
         &["unknown field `speed`"],

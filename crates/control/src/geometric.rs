@@ -11,12 +11,18 @@
 //!   heading transported to `T_x M` (the rotation taking `n(x_r)` to `n(x)`:
 //!   [`s2::parallel_transport`]).
 //!
-//! With the reference speed `V_r > 0` and turn rate `omega_r`, Kanayama's law is
+//! With the reference speed `V_r > 0` and turn rate `omega_r`, Kanayama's law with
+//! integral action on the along-track error is
 //!
-//! `V = V_r cos theta_e + k_x x_e`,  `omega = omega_r + V_r (k_y y_e + k_theta sin theta_e)`.
+//! `V = V_r cos theta_e + k_x x_e + k_i z`,  `zdot = x_e`,
+//! `omega = omega_r + V_r (k_y y_e + k_theta sin theta_e)`.
 //!
-//! On the plane it makes `(x_e^2 + y_e^2) / 2 + (1 - cos theta_e) / k_y` a Lyapunov
-//! function (docs/control.md proves it). The rolling disk follows the same desired speed
+//! With `k_i = 0` it is Kanayama's law, which on the plane makes
+//! `(x_e^2 + y_e^2) / 2 + (1 - cos theta_e) / k_y` a Lyapunov function (docs/control.md
+//! proves it). The integral removes the steady along-track offset `-eps V_r / k_x` of a
+//! plant whose speed is `1 + eps` times the commanded one (a wheel or a surface `eps`
+//! larger than the model's); `z` is accumulated between control calls by the rectangle
+//! rule and restarts when a call's time is not after the previous one. The rolling disk follows the same desired speed
 //! and turn rate through its rates: `u = u_r + k_rate (w_d - w)`, `w = (omega_r, omega_s)`,
 //! `w_d = (V / r, omega)`.
 
@@ -41,20 +47,31 @@ pub struct KanayamaGains {
     pub heading: f64,
     /// `k_rate` (1/s): the disk's rate loop.
     pub rate: f64,
+    /// `k_i` (1/s^2): integral action on the along-track error (`>= 0`; 0 turns it off).
+    pub integral: f64,
     /// The smallest reference speed accepted (the law needs `V_r > 0`).
     pub min_speed: f64,
 }
 
 impl KanayamaGains {
-    /// `k_x`, `k_y`, `k_theta` and the disk's `k_rate`, with `min_speed = 1e-6`.
+    /// `k_x`, `k_y`, `k_theta` and the disk's `k_rate`, with no integral action and
+    /// `min_speed = 1e-6`.
     pub fn new(along: f64, cross: f64, heading: f64, rate: f64) -> Self {
         Self {
             along,
             cross,
             heading,
             rate,
+            integral: 0.0,
             min_speed: 1e-6,
         }
+    }
+
+    /// Sets [`integral`](Self::integral).
+    #[must_use]
+    pub fn with_integral(mut self, integral: f64) -> Self {
+        self.integral = integral;
+        self
     }
 
     /// Checks that every gain is finite and > 0, naming the first that is not.
@@ -73,6 +90,13 @@ impl KanayamaGains {
                     requirement: "must be finite and > 0",
                 });
             }
+        }
+        if !(self.integral.is_finite() && self.integral >= 0.0) {
+            return Err(ControlError::InvalidSetting {
+                setting: "gains.integral",
+                value: self.integral,
+                requirement: "must be finite and >= 0",
+            });
         }
         Ok(())
     }
@@ -128,6 +152,27 @@ pub fn frame_errors<S: Surface>(
 pub struct GeometricTracker<Sys, const N: usize, const M: usize> {
     reference: Reference<Sys, N, M>,
     gains: KanayamaGains,
+    integral: AlongIntegral,
+}
+
+/// `z = int x_e dt`, and the time and `x_e` of the last call.
+#[derive(Debug, Clone, Copy, Default)]
+struct AlongIntegral {
+    z: f64,
+    last: Option<(f64, f64)>,
+}
+
+impl AlongIntegral {
+    /// `z(t)` by the rectangle rule from the last call; restarts at 0 when `t` is not
+    /// after the last call's time.
+    fn advance(&mut self, t: f64, x_e: f64) -> f64 {
+        self.z = match self.last {
+            Some((t_last, x_last)) if t > t_last => self.z + x_last * (t - t_last),
+            _ => 0.0,
+        };
+        self.last = Some((t, x_e));
+        self.z
+    }
 }
 
 impl<Sys, const N: usize, const M: usize> GeometricTracker<Sys, N, M> {
@@ -137,7 +182,11 @@ impl<Sys, const N: usize, const M: usize> GeometricTracker<Sys, N, M> {
         gains: KanayamaGains,
     ) -> Result<Self, ControlError> {
         gains.validate()?;
-        Ok(Self { reference, gains })
+        Ok(Self {
+            reference,
+            gains,
+            integral: AlongIntegral::default(),
+        })
     }
 
     /// The reference tracked.
@@ -147,8 +196,10 @@ impl<Sys, const N: usize, const M: usize> GeometricTracker<Sys, N, M> {
 
     /// Kanayama's `(V, omega)` from the measured `(x, gamma)` and the reference's
     /// `(x_r, gamma_r, V_r, omega_r)`.
+    #[allow(clippy::too_many_arguments)]
     fn law<S: Surface>(
-        &self,
+        gains: &KanayamaGains,
+        integral: &mut AlongIntegral,
         surface: &S,
         t: f64,
         measured: &SVector<f64, N>,
@@ -162,10 +213,10 @@ impl<Sys, const N: usize, const M: usize> GeometricTracker<Sys, N, M> {
                 value: *value,
             });
         }
-        if speed.is_nan() || speed < self.gains.min_speed {
+        if speed.is_nan() || speed < gains.min_speed {
             return Err(ControlError::ReferenceAtRest {
                 speed,
-                min_speed: self.gains.min_speed,
+                min_speed: gains.min_speed,
                 t,
             });
         }
@@ -179,9 +230,10 @@ impl<Sys, const N: usize, const M: usize> GeometricTracker<Sys, N, M> {
             &part(q_ref, 0),
             &part(q_ref, 3),
         );
-        let g = &self.gains;
+        let z = integral.advance(t, x_e);
+        let g = gains;
         Ok((
-            speed * theta_e.cos() + g.along * x_e,
+            speed * theta_e.cos() + g.along * x_e + g.integral * z,
             turn_rate + speed * (g.cross * y_e + g.heading * theta_e.sin()),
         ))
     }
@@ -195,8 +247,16 @@ impl<S: Surface + Clone> Controller<6, 2> for GeometricTracker<KnifeEdge<S>, 6, 
         measured: &SVector<f64, 6>,
     ) -> Result<KnifeEdgeControls, ControlError> {
         let (q_ref, u_ref) = self.reference.at(t)?;
-        let surface = self.reference.system().surface();
-        let (speed, turn_rate) = self.law(surface, t, measured, &q_ref, u_ref.x, u_ref.y)?;
+        let (speed, turn_rate) = Self::law(
+            &self.gains,
+            &mut self.integral,
+            self.reference.system().surface(),
+            t,
+            measured,
+            &q_ref,
+            u_ref.x,
+            u_ref.y,
+        )?;
         Ok(KnifeEdgeControls { speed, turn_rate })
     }
 }
@@ -212,7 +272,9 @@ impl<S: Surface + Clone> Controller<8, 2> for GeometricTracker<RollingDisk<S>, 8
         let disk = self.reference.system();
         let r = disk.radius();
         let reference = RollingDiskState::from_vector(&q_ref);
-        let (speed, turn_rate) = self.law(
+        let (speed, turn_rate) = Self::law(
+            &self.gains,
+            &mut self.integral,
             disk.surface(),
             t,
             measured,

@@ -219,3 +219,59 @@ fn slips_are_kicks_of_the_heading_that_the_closed_loop_recovers_from() {
         other => panic!("expected InvalidSetting, got {other:?}"),
     }
 }
+
+/// The cause of the weak ratio of the proportional law under a 1 % larger plant: a wheel
+/// `1 + eps` larger moves `1 + eps` faster than commanded, and Kanayama's law settles at
+/// the along-track offset `-eps V_r / k_x` (about 4.5e-3 here) that keeps the speeds
+/// equal. Integral action on the along-track error removes it: the pose error (contact
+/// point and heading) at the horizon is then the noise's.
+#[test]
+fn integral_action_removes_the_offset_of_a_larger_wheel() {
+    let (name, surface) = common::surfaces().remove(2);
+    let model = RollingDisk::new(surface.clone(), 0.3).unwrap();
+    let plant = RollingDisk::new(surface, 0.303).unwrap();
+    let q0 = common::disk_start(name, model.surface(), 3.0, 0.5);
+    let reference = common::constant_reference(&model, &q0, 12.0, Vector2::new(0.05, 0.0), 1e-2);
+    let pose = |r: &chaplygin_control::ClosedLoopRun<8, 2, 5>| {
+        r.errors.last().unwrap().fixed_rows::<3>(0).norm()
+    };
+    let (mut proportional, mut integral, mut open) = (Vec::new(), Vec::new(), Vec::new());
+    for seed in 0..5 {
+        let mut noise = Disturbance::default();
+        noise.seed = seed;
+        noise.control_relative = 0.01;
+        let mut p = GeometricTracker::new(reference.clone(), KanayamaGains::default()).unwrap();
+        proportional.push(pose(&common::closed_loop(
+            &plant, &mut p, &reference, &q0, noise,
+        )));
+        let gains = KanayamaGains::new(4.0, 4.0, 4.0, 10.0).with_integral(4.0);
+        let mut i = GeometricTracker::new(reference.clone(), gains).unwrap();
+        let run = common::closed_loop(&plant, &mut i, &reference, &q0, noise);
+        common::assert_replays(&plant, &q0, &run);
+        integral.push(pose(&run));
+        let mut replay = OpenLoop::new(reference.clone());
+        open.push(pose(&common::closed_loop(
+            &plant,
+            &mut replay,
+            &reference,
+            &q0,
+            noise,
+        )));
+    }
+    let (p, i, o) = (
+        common::median(proportional),
+        common::median(integral),
+        common::median(open),
+    );
+    eprintln!("disk torus pose error: open {o:e}, proportional {p:e}, integral {i:e}");
+    // The proportional law keeps the offset, within a factor 2 of eps V_r / k_x.
+    assert!((2e-3..1e-2).contains(&p), "{p:e}");
+    // The 20x against the open-loop replay, met with a margin by the integral.
+    assert!(o >= 20.0 * i, "open {o:e} against integral {i:e}");
+    let mut bad = KanayamaGains::default();
+    bad.integral = -1.0;
+    match GeometricTracker::new(reference, bad) {
+        Err(ControlError::InvalidSetting { setting, .. }) => assert_eq!(setting, "gains.integral"),
+        other => panic!("expected InvalidSetting, got {other:?}"),
+    }
+}

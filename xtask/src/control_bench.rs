@@ -1,0 +1,751 @@
+//! `cargo xtask control-bench`: the closed-loop figures of `docs/control.md` for the
+//! knife edge and the rolling disk on the plane, the unit sphere, the torus (2, 0.7), the
+//! ellipsoid (2, 1.5, 1) and a formula surface, each from seeded runs of
+//! `chaplygin-control`:
+//!
+//! - `moving`: constant controls held for the horizon (a circle of the knife edge,
+//!   constant rates of the disk), start `retract(q_ref(0), e0)` with `|e0| = 1e-2` in a
+//!   seeded random direction, no disturbance; the worst and median `|e(T)| / |e0|` (target
+//!   1e-6) and the decay rate `-ln(|e(T)| / |e0|) / T`, LQR and geometric;
+//! - `rest_to_rest`: a planned rest-to-rest maneuver as the reference (the dissertation's
+//!   planner where it has one, else turn-geodesic-turn), same perturbation, LQR; the
+//!   ratio at the plan's end (target 1e-2);
+//! - `mismatch`: 1 % relative control noise and a plant 1 % larger than the model (the
+//!   surface scaled by 1.01 for the knife edge, the disk's radius 0.303 against 0.3),
+//!   one seed per run; the median final error of the open-loop replay of the same
+//!   reference under the same seed over the closed loop's (`open_closed_ratio`, target 20).
+//!   The error is the pose (contact point and heading: the first three chart coordinates);
+//!   `open_closed_ratio_full_state` includes the disk's rates, which a 1 % larger wheel
+//!   must turn 1 % slower to keep to the path;
+//! - `cost`: one control call (reference lookup, gain, law), timed over many calls.
+//!
+//! Control period 0.01 with sample and hold, the plant DOP853 at 1e-12 (the integrator's
+//! default).
+
+use crate::progress::Progress;
+use anyhow::{Context, Result, anyhow};
+use chaplygin_control::chart::retract;
+use chaplygin_control::{
+    ClosedLoopOptions, ClosedLoopRun, ControlVector, Controller, DiskLqr, Disturbance,
+    GeometricTracker, KanayamaGains, KnifeEdgeLqr, LqrOptions, LqrWeights, OpenLoop, Reference,
+    Slip, TrackedSystem, simulate_closed_loop,
+};
+use chaplygin_geometry::{AnySurface, Ellipsoid, FormulaSurface, Plane, Sphere, Torus};
+use chaplygin_integrator::{IntegratorConfig, Segment};
+use chaplygin_planners::any::{self, AnyPlan, Endpoints};
+use chaplygin_planners::{GeneralOptions, PlanOptions, Timing};
+use chaplygin_systems::{
+    ConfigurationManifold, ControlAffine, KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState,
+};
+use nalgebra::{SMatrix, SVector, Vector2, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// The closed-loop benchmark: tracking, rest-to-rest references, noise with a 1 %
+/// mismatch against the open-loop replay, and the cost of a control call.
+///
+/// Prints a Markdown table, one row per figure, system, surface and controller.
+#[derive(Debug, clap::Args)]
+pub(crate) struct Args {
+    /// Seeded runs per case (the figure is 100).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    runs: u32,
+    /// Only the surfaces whose name contains this (plane, sphere, torus, ellipsoid,
+    /// formula).
+    #[arg(long)]
+    surface: Option<String>,
+    /// Also write the rows as JSON to this file.
+    #[arg(long, value_name = "OUT.json", value_parser = crate::output::file)]
+    json: Option<PathBuf>,
+}
+
+/// One figure of one system on one surface with one controller.
+#[derive(Debug, Clone, Serialize)]
+struct Row {
+    figure: &'static str,
+    system: &'static str,
+    surface: &'static str,
+    controller: &'static str,
+    runs: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    detail: Option<String>,
+    /// Worst `|e(T)| / |e0|` (moving, rest_to_rest) or worst closed-loop final error
+    /// (mismatch).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    worst: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    median: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    decay_rate: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    target: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pass: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    open_median: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    open_closed_ratio: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    open_closed_ratio_full_state: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ns_per_call: Option<f64>,
+}
+
+impl Row {
+    fn new(
+        figure: &'static str,
+        system: &'static str,
+        surface: &'static str,
+        controller: &'static str,
+        runs: usize,
+    ) -> Self {
+        Self {
+            figure,
+            system,
+            surface,
+            controller,
+            runs,
+            detail: None,
+            worst: None,
+            median: None,
+            decay_rate: None,
+            target: None,
+            pass: None,
+            open_median: None,
+            open_closed_ratio: None,
+            open_closed_ratio_full_state: None,
+            ns_per_call: None,
+        }
+    }
+
+    /// The final/initial ratios of `moving` and `rest_to_rest` over a horizon.
+    fn ratios(mut self, ratios: &[f64], horizon: f64, target: f64) -> Self {
+        let worst = ratios.iter().copied().fold(0.0, f64::max);
+        let median = median(ratios);
+        self.worst = Some(worst);
+        self.median = Some(median);
+        self.decay_rate = Some(-median.ln() / horizon);
+        self.target = Some(target);
+        self.pass = Some(worst <= target);
+        self
+    }
+
+    fn markdown(&self) -> String {
+        let num = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.2e}"));
+        let ratio = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.1}"));
+        format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            self.figure,
+            self.system,
+            self.surface,
+            self.controller,
+            self.runs,
+            num(self.worst),
+            num(self.median),
+            self.decay_rate.map_or(String::new(), |v| format!("{v:.2}")),
+            self.pass
+                .map_or(String::new(), |p| if p { "yes" } else { "no" }.to_owned()),
+            ratio(self.open_closed_ratio),
+            ratio(self.open_closed_ratio_full_state),
+            self.ns_per_call
+                .map_or(String::new(), |v| format!("{v:.0}")),
+            self.detail.as_deref().unwrap_or(""),
+        )
+    }
+}
+
+const HEADER: &str = "| figure | system | surface | controller | runs | worst | median | decay (1/s) | target met | open/closed | open/closed (full state) | ns/call | detail |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|";
+
+/// The median of a non-empty list (NaN for an empty one).
+fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// The surfaces: name, the model, the model scaled by 1.01 (the knife edge's mismatched
+/// plant), and a start guess `(x, heading)`.
+/// A surface of the benchmark: name, model, scaled plant, start guess.
+type BenchSurface = (&'static str, AnySurface, AnySurface, [Vector3<f64>; 2]);
+
+fn surfaces() -> Result<Vec<BenchSurface>> {
+    let quartic = |s: f64| {
+        let v = |i: usize| format!("(x{i}/{s})");
+        format!(
+            "{x}^2 + 2*{y}^2 + {z}^2 + 0.2*{x}^2*{z}^2 - 1",
+            x = v(1),
+            y = v(2),
+            z = v(3)
+        )
+    };
+    let sphere_guess = [Vector3::new(0.6, 0.3, 0.6), Vector3::new(0.1, 1.0, -0.2)];
+    Ok(vec![
+        (
+            "plane",
+            Plane::horizontal().into(),
+            Plane::horizontal().into(),
+            [Vector3::new(0.3, -0.2, 0.0), Vector3::new(1.0, 0.4, 0.0)],
+        ),
+        (
+            "sphere",
+            Sphere::centered(1.0)?.into(),
+            Sphere::centered(1.01)?.into(),
+            sphere_guess,
+        ),
+        (
+            "torus",
+            Torus::new(2.0, 0.7)?.into(),
+            Torus::new(2.02, 0.707)?.into(),
+            [Vector3::new(2.5, 0.3, 0.3), Vector3::new(0.2, 1.0, 0.1)],
+        ),
+        (
+            "ellipsoid",
+            Ellipsoid::new([2.0, 1.5, 1.0])?.into(),
+            Ellipsoid::new([2.02, 1.515, 1.01])?.into(),
+            [Vector3::new(1.2, 0.6, 0.6), Vector3::new(0.1, 1.0, -0.2)],
+        ),
+        (
+            "formula",
+            FormulaSurface::new(&quartic(1.0))?.into(),
+            FormulaSurface::new(&quartic(1.01))?.into(),
+            sphere_guess,
+        ),
+    ])
+}
+
+/// A seeded direction of `R^D` with norm `size`.
+fn direction<const D: usize>(seed: u64, size: f64) -> SVector<f64, D> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut gaussian = || {
+        let (u1, u2) = (rng.random::<f64>(), rng.random::<f64>());
+        (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    };
+    SVector::<f64, D>::from_fn(|_, _| gaussian()).normalize() * size
+}
+
+const PERIOD: f64 = 0.01;
+const PERTURBATION: f64 = 1e-2;
+
+fn closed_loop<P, Sys, C, const N: usize, const D: usize>(
+    plant: &P,
+    controller: &mut C,
+    reference: &Reference<Sys, N, 2>,
+    start: &SVector<f64, N>,
+    horizon: f64,
+    disturbance: Disturbance<2>,
+) -> Result<ClosedLoopRun<N, 2, D>>
+where
+    P: ControlAffine<N, 2> + ConfigurationManifold<N> + Slip<N>,
+    Sys: TrackedSystem<N, 2, D>,
+    C: Controller<N, 2>,
+{
+    let options = ClosedLoopOptions::new(PERIOD, horizon).with_disturbance(disturbance);
+    Ok(simulate_closed_loop(
+        plant, controller, reference, start, &options,
+    )?)
+}
+
+/// `|e(T)| / |e0|` of `runs` seeded perturbed starts, no disturbance.
+fn perturbed<Sys, C, const N: usize, const D: usize>(
+    system: &Sys,
+    reference: &Reference<Sys, N, 2>,
+    controller: &C,
+    horizon: f64,
+    runs: usize,
+) -> Result<Vec<f64>>
+where
+    Sys: TrackedSystem<N, 2, D> + Slip<N> + Sync,
+    C: Controller<N, 2> + Clone + Sync + Send,
+{
+    let q0 = reference
+        .states()
+        .first()
+        .copied()
+        .ok_or_else(|| anyhow!("empty reference"))?;
+    (0..runs)
+        .into_par_iter()
+        .map(|seed| {
+            let e0 = direction::<D>(seed as u64, PERTURBATION);
+            let start = retract(system, &q0, &e0)?;
+            let mut c = controller.clone();
+            let run = closed_loop(
+                system,
+                &mut c,
+                reference,
+                &start,
+                horizon,
+                Disturbance::default(),
+            )?;
+            Ok(run.final_error() / e0.norm())
+        })
+        .collect()
+}
+
+/// The pose error (the first three chart coordinates) and the full error at the end.
+fn final_errors<const N: usize, const D: usize>(run: &ClosedLoopRun<N, 2, D>) -> (f64, f64) {
+    run.errors.last().map_or((f64::NAN, f64::NAN), |e| {
+        (e.fixed_rows::<3>(0).norm(), e.norm())
+    })
+}
+
+/// Closed loop against the open-loop replay under the same seeds: 1 % relative control
+/// noise on the mismatched `plant` from the model's start projected onto it.
+fn mismatch<P, Sys, C, const N: usize, const D: usize>(
+    plant: &P,
+    reference: &Reference<Sys, N, 2>,
+    controller: &C,
+    runs: usize,
+    mut row: Row,
+) -> Result<Row>
+where
+    P: ControlAffine<N, 2> + ConfigurationManifold<N> + Slip<N> + Sync,
+    Sys: TrackedSystem<N, 2, D> + Sync,
+    C: Controller<N, 2> + Clone + Sync + Send,
+{
+    let q0 = reference
+        .states()
+        .first()
+        .copied()
+        .ok_or_else(|| anyhow!("empty reference"))?;
+    let start = plant.project(&q0)?;
+    let horizon = reference.duration();
+    // (closed (pose, full), open (pose, full)) per seed.
+    type Pair = ((f64, f64), (f64, f64));
+    let pairs: Vec<Pair> = (0..runs)
+        .into_par_iter()
+        .map(|seed| {
+            let mut noise = Disturbance::default();
+            noise.seed = seed as u64;
+            noise.control_relative = 0.01;
+            let mut c = controller.clone();
+            let closed = closed_loop(plant, &mut c, reference, &start, horizon, noise)?;
+            let mut replay = OpenLoop::<Sys, N, 2, D>::new(reference.clone());
+            let open = closed_loop(plant, &mut replay, reference, &start, horizon, noise)?;
+            Ok((final_errors(&closed), final_errors(&open)))
+        })
+        .collect::<Result<_>>()?;
+    let pick = |f: fn(&Pair) -> f64| pairs.iter().map(f).collect::<Vec<_>>();
+    let (closed_pose, open_pose) = (pick(|p| p.0.0), pick(|p| p.1.0));
+    let (closed_full, open_full) = (pick(|p| p.0.1), pick(|p| p.1.1));
+    row.worst = Some(closed_pose.iter().copied().fold(0.0, f64::max));
+    row.median = Some(median(&closed_pose));
+    row.open_median = Some(median(&open_pose));
+    row.open_closed_ratio = Some(median(&open_pose) / median(&closed_pose));
+    row.open_closed_ratio_full_state = Some(median(&open_full) / median(&closed_full));
+    row.target = Some(20.0);
+    row.pass = row.open_closed_ratio.map(|r| r >= 20.0);
+    Ok(row)
+}
+
+/// Nanoseconds per control call, over calls spread along the reference.
+fn cost<C: Controller<N, 2>, const N: usize>(
+    controller: &mut C,
+    measured: &SVector<f64, N>,
+    horizon: f64,
+) -> Result<f64> {
+    let calls = 200_000u32;
+    let mut sink = 0.0;
+    let started = Instant::now();
+    for k in 0..calls {
+        let t = horizon * f64::from(k) / f64::from(calls);
+        sink += controller
+            .control(t, std::hint::black_box(measured))?
+            .to_vector()
+            .x;
+    }
+    let ns = started.elapsed().as_secs_f64() * 1e9 / f64::from(calls);
+    std::hint::black_box(sink);
+    Ok(ns)
+}
+
+fn plan_segments<C: Copy>(
+    segments: &[chaplygin_planners::PlanSegment<C>],
+    to: impl Fn(&C) -> Vector2<f64>,
+) -> Vec<Segment<2>> {
+    segments
+        .iter()
+        .map(|s| Segment::new(s.duration, to(&s.controls)))
+        .collect()
+}
+
+/// The dissertation's plan where it has one, else turn-geodesic-turn, one second a step.
+fn rest_to_rest_plan(
+    surface: &AnySurface,
+    endpoints: &Endpoints,
+) -> Result<(AnyPlan, &'static str)> {
+    let timing = Timing::StepDuration(1.0);
+    match any::plan(surface, endpoints, &timing, &PlanOptions::default()) {
+        Ok(plan) => Ok((plan, "dissertation plan")),
+        Err(_) => Ok((
+            any::plan_on_surface(
+                surface,
+                endpoints,
+                &timing,
+                &PlanOptions::default(),
+                &GeneralOptions::default(),
+            )?,
+            "turn-geodesic-turn plan",
+        )),
+    }
+}
+
+struct Case<'a> {
+    name: &'static str,
+    model: &'a AnySurface,
+    scaled: &'a AnySurface,
+    guess: &'a [Vector3<f64>; 2],
+    runs: usize,
+}
+
+fn knife_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> {
+    let knife = KnifeEdge::new(case.model.clone());
+    let guess = KnifeEdgeState {
+        x: case.guess[0],
+        heading: case.guess[1],
+    };
+    let q0 = knife.project(&guess.to_vector())?;
+    let config = IntegratorConfig::default();
+    let horizon = 12.0;
+    let u = Vector2::new(1.0, 0.5);
+    let reference =
+        Reference::from_segments(&knife, &q0, &[Segment::new(horizon, u)], &config, 5e-3)?;
+    let weights = LqrWeights::diagonal(1.0, 0.05, 1.0);
+    let mut lqr = KnifeEdgeLqr::new(reference.clone(), weights, &LqrOptions::default())?;
+    let mut geometric = GeometricTracker::new(reference.clone(), KanayamaGains::default())?;
+    let mut rows = Vec::new();
+    let row = |figure, controller| Row::new(figure, "knife_edge", case.name, controller, case.runs);
+    bar.set_message(format!("knife edge on the {}: moving", case.name));
+    rows.push(row("moving", "lqr").ratios(
+        &perturbed(&knife, &reference, &lqr, horizon, case.runs)?,
+        horizon,
+        1e-6,
+    ));
+    rows.push(row("moving", "geometric").ratios(
+        &perturbed(&knife, &reference, &geometric, horizon, case.runs)?,
+        horizon,
+        1e-6,
+    ));
+    bar.set_message(format!("knife edge on the {}: rest to rest", case.name));
+    let goal_q = reference.at(1.5)?.0;
+    let endpoints = Endpoints::KnifeEdge {
+        start: KnifeEdgeState::from_vector(&q0),
+        goal: KnifeEdgeState::from_vector(&goal_q),
+    };
+    let (plan, planner) = rest_to_rest_plan(case.model, &endpoints)?;
+    let AnyPlan::KnifeEdge(plan) = plan else {
+        return Err(anyhow!("not a knife-edge plan"));
+    };
+    let segments = plan_segments(&plan.segments, |c| c.to_vector());
+    let plan_ref =
+        Reference::from_segments(&knife, &plan.start.to_vector(), &segments, &config, 5e-3)?;
+    let duration = plan_ref.duration();
+    // The plan ends with a turn on the spot, during which the cross-track error cannot
+    // be corrected: a terminal weight 100 times Q makes the straight step correct it.
+    let plan_weights = LqrWeights::diagonal(1.0, 0.05, 100.0);
+    let plan_lqr = KnifeEdgeLqr::new(plan_ref.clone(), plan_weights, &LqrOptions::default())?;
+    let mut r = row("rest_to_rest", "lqr").ratios(
+        &perturbed(&knife, &plan_ref, &plan_lqr, duration, case.runs)?,
+        duration,
+        1e-2,
+    );
+    r.detail = Some(format!(
+        "{planner}, {} segments, T = {duration}",
+        segments.len()
+    ));
+    rows.push(r);
+    bar.set_message(format!("knife edge on the {}: mismatch", case.name));
+    let plant = KnifeEdge::new(case.scaled.clone());
+    let detail = if case.name == "plane" {
+        "1 % control noise (a plane has no radius)".to_owned()
+    } else {
+        "1 % control noise, plant surface scaled by 1.01".to_owned()
+    };
+    let mut r = mismatch(
+        &plant,
+        &plan_ref,
+        &plan_lqr,
+        case.runs,
+        row("mismatch_plan", "lqr"),
+    )?;
+    r.detail = Some(format!("{detail}; the rest-to-rest {planner}"));
+    rows.push(r);
+    let integral = GeometricTracker::new(
+        reference.clone(),
+        KanayamaGains::new(4.0, 4.0, 4.0, 10.0).with_integral(4.0),
+    )?;
+    for (name, row_result) in [
+        (
+            "geometric",
+            mismatch(
+                &plant,
+                &reference,
+                &geometric,
+                case.runs,
+                row("mismatch", "geometric"),
+            ),
+        ),
+        (
+            "geometric_integral",
+            mismatch(
+                &plant,
+                &reference,
+                &integral,
+                case.runs,
+                row("mismatch", "geometric_integral"),
+            ),
+        ),
+        (
+            "lqr",
+            mismatch(&plant, &reference, &lqr, case.runs, row("mismatch", "lqr")),
+        ),
+    ] {
+        let mut r = row_result.with_context(|| format!("mismatch, {name}"))?;
+        r.detail = Some(detail.clone());
+        rows.push(r);
+    }
+    let measured = retract(&knife, &q0, &direction::<3>(0, PERTURBATION))?;
+    let mut r = row("cost", "lqr");
+    r.ns_per_call = Some(cost(&mut lqr, &measured, horizon)?);
+    rows.push(r);
+    let mut r = row("cost", "geometric");
+    r.ns_per_call = Some(cost(&mut geometric, &measured, horizon)?);
+    rows.push(r);
+    Ok(rows)
+}
+
+fn disk_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> {
+    let radius = 0.3;
+    let disk = RollingDisk::new(case.model.clone(), radius)?;
+    let moving = RollingDiskState {
+        x: case.guess[0],
+        heading: case.guess[1],
+        roll_rate: 3.0,
+        steer_rate: 0.5,
+    };
+    let q0 = disk.project(&moving.to_vector())?;
+    let config = IntegratorConfig::default();
+    // The LQR's slowest mode decays at about 1.1/s (docs/control.md): 16 s for 1e-6.
+    let horizon = 16.0;
+    let reference = Reference::from_segments(
+        &disk,
+        &q0,
+        &[Segment::new(horizon, Vector2::zeros())],
+        &config,
+        5e-3,
+    )?;
+    let q = SMatrix::from_diagonal(&SVector::from([100.0, 100.0, 100.0, 1.0, 1.0]));
+    let weights = LqrWeights::new(q, SMatrix::identity() * 0.002, q);
+    let mut lqr = DiskLqr::new(reference.clone(), weights, &LqrOptions::default())?;
+    let mut geometric = GeometricTracker::new(reference.clone(), KanayamaGains::default())?;
+    let mut rows = Vec::new();
+    let row =
+        |figure, controller| Row::new(figure, "rolling_disk", case.name, controller, case.runs);
+    bar.set_message(format!("disk on the {}: moving", case.name));
+    rows.push(row("moving", "lqr").ratios(
+        &perturbed(&disk, &reference, &lqr, horizon, case.runs)?,
+        horizon,
+        1e-6,
+    ));
+    rows.push(row("moving", "geometric").ratios(
+        &perturbed(&disk, &reference, &geometric, horizon, case.runs)?,
+        horizon,
+        1e-6,
+    ));
+    bar.set_message(format!("disk on the {}: rest to rest", case.name));
+    let at_rest = |q: &SVector<f64, 8>| RollingDiskState {
+        roll_rate: 0.0,
+        steer_rate: 0.0,
+        ..RollingDiskState::from_vector(q)
+    };
+    let goal_q = reference.at(1.5)?.0;
+    let endpoints = Endpoints::RollingDisk {
+        disk_radius: radius,
+        start: at_rest(&q0),
+        goal: at_rest(&goal_q),
+    };
+    let (plan, planner) = rest_to_rest_plan(case.model, &endpoints)?;
+    let AnyPlan::RollingDisk(plan) = plan else {
+        return Err(anyhow!("not a disk plan"));
+    };
+    let segments = plan_segments(&plan.segments, |c| c.to_vector());
+    let plan_ref =
+        Reference::from_segments(&disk, &plan.start.to_vector(), &segments, &config, 5e-3)?;
+    let duration = plan_ref.duration();
+    // As for the knife edge: the last steer phase cannot correct the cross-track error.
+    let plan_weights = LqrWeights::new(q, SMatrix::identity() * 0.002, q * 100.0);
+    let plan_lqr = DiskLqr::new(plan_ref.clone(), plan_weights, &LqrOptions::default())?;
+    let mut r = row("rest_to_rest", "lqr").ratios(
+        &perturbed(&disk, &plan_ref, &plan_lqr, duration, case.runs)?,
+        duration,
+        1e-2,
+    );
+    r.detail = Some(format!(
+        "{planner}, {} segments, T = {duration}",
+        segments.len()
+    ));
+    rows.push(r);
+    bar.set_message(format!("disk on the {}: mismatch", case.name));
+    let plant = RollingDisk::new(case.model.clone(), 1.01 * radius)?;
+    let short = Reference::from_segments(
+        &disk,
+        &q0,
+        &[Segment::new(12.0, Vector2::new(0.05, 0.0))],
+        &config,
+        5e-3,
+    )?;
+    let geometric_short = GeometricTracker::new(short.clone(), KanayamaGains::default())?;
+    let integral = GeometricTracker::new(
+        short.clone(),
+        KanayamaGains::new(4.0, 4.0, 4.0, 10.0).with_integral(4.0),
+    )?;
+    let lqr_short = DiskLqr::new(short.clone(), weights, &LqrOptions::default())?;
+    let detail = "1 % control noise, plant disk radius 0.303 (model 0.3)".to_owned();
+    let mut r = mismatch(
+        &plant,
+        &plan_ref,
+        &plan_lqr,
+        case.runs,
+        row("mismatch_plan", "lqr"),
+    )?;
+    r.detail = Some(format!("{detail}; the rest-to-rest {planner}"));
+    rows.push(r);
+    for (name, row_result) in [
+        (
+            "geometric",
+            mismatch(
+                &plant,
+                &short,
+                &geometric_short,
+                case.runs,
+                row("mismatch", "geometric"),
+            ),
+        ),
+        (
+            "geometric_integral",
+            mismatch(
+                &plant,
+                &short,
+                &integral,
+                case.runs,
+                row("mismatch", "geometric_integral"),
+            ),
+        ),
+        (
+            "lqr",
+            mismatch(
+                &plant,
+                &short,
+                &lqr_short,
+                case.runs,
+                row("mismatch", "lqr"),
+            ),
+        ),
+    ] {
+        let mut r = row_result.with_context(|| format!("mismatch, {name}"))?;
+        r.detail = Some(detail.clone());
+        rows.push(r);
+    }
+    let measured = retract(&disk, &q0, &direction::<5>(0, PERTURBATION))?;
+    let mut r = row("cost", "lqr");
+    r.ns_per_call = Some(cost(&mut lqr, &measured, horizon)?);
+    rows.push(r);
+    let mut r = row("cost", "geometric");
+    r.ns_per_call = Some(cost(&mut geometric, &measured, horizon)?);
+    rows.push(r);
+    Ok(rows)
+}
+
+/// `cargo xtask control-bench`.
+pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
+    let surfaces: Vec<_> = surfaces()?
+        .into_iter()
+        .filter(|s| {
+            args.surface
+                .as_ref()
+                .is_none_or(|f| s.0.contains(f.as_str()))
+        })
+        .collect();
+    if surfaces.is_empty() {
+        return Err(anyhow!(
+            "--surface {:?} matches none of plane, sphere, torus, ellipsoid, formula",
+            args.surface.as_deref().unwrap_or("")
+        ));
+    }
+    let bar = progress.steps(2 * surfaces.len() as u64, "cases")?;
+    let mut rows = Vec::new();
+    crate::stdout::line(HEADER)?;
+    for (name, model, scaled, guess) in &surfaces {
+        let case = Case {
+            name,
+            model,
+            scaled,
+            guess,
+            runs: args.runs as usize,
+        };
+        for system in ["knife_edge", "rolling_disk"] {
+            let started = Instant::now();
+            let new = if system == "knife_edge" {
+                knife_rows(&case, &bar)
+            } else {
+                disk_rows(&case, &bar)
+            }
+            .with_context(|| format!("{system} on the {name}"))?;
+            bar.suspend(|| {
+                for r in &new {
+                    crate::stdout::line(r.markdown())?;
+                }
+                crate::stdout::line(format!(
+                    "<!-- {system} on the {name}: {:.1} s -->",
+                    started.elapsed().as_secs_f64()
+                ))
+            })?;
+            rows.extend(new);
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    if let Some(path) = &args.json {
+        std::fs::write(path, serde_json::to_string_pretty(&rows)? + "\n")
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Cli, Command};
+    use clap::Parser;
+
+    fn parse(argv: &[&str]) -> Result<Args, clap::Error> {
+        match Cli::try_parse_from(["xtask", "control-bench"].iter().chain(argv))?.command {
+            Command::ControlBench(args) => Ok(args),
+            other => panic!("parsed as {other:?}"),
+        }
+    }
+
+    #[test]
+    fn options() -> Result<()> {
+        let a = parse(&[])?;
+        assert_eq!((a.runs, a.surface, a.json), (10, None, None));
+        let a = parse(&["--runs", "100", "--surface", "torus", "--json", "o.json"])?;
+        assert_eq!(a.runs, 100);
+        assert_eq!(a.surface.as_deref(), Some("torus"));
+        for bad in [&["--runs", "0"][..], &["--json", "-"], &["--runs", "x"]] {
+            assert_eq!(parse(bad).err().map(|e| e.exit_code()), Some(2), "{bad:?}");
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn directions_are_seeded_and_sized() {
+        let a = direction::<5>(3, 1e-2);
+        assert_eq!(a, direction::<5>(3, 1e-2));
+        assert_ne!(a, direction::<5>(4, 1e-2));
+        assert!((a.norm() - 1e-2).abs() <= 1e-15);
+    }
+}
