@@ -11,9 +11,13 @@ command line's JSON response.
 - ``brackets(spec)``, ``stlc(spec)``: Lie brackets with the rank at a point, and
   Sussmann's check;
 - ``audit(specs)`` and ``chaplygin.dask.audit``: the seeded controllability audit;
+- ``track(request)``: closed-loop tracking (``Tracking``), and ``controller(request)``:
+  the same request's feedback law as a ``Controller``, ``u = controller(t, q)`` in a
+  Python loop around any plant;
 - surfaces ``Plane``, ``Sphere``, ``Hyperboloid``, ``Torus``, ``Ellipsoid``,
   ``Cylinder``, ``Implicit(phi)`` and systems ``KnifeEdge``, ``RollingDisk``,
-  ``RollingSphere``, vectorised over numpy arrays;
+  ``RollingSphere``, vectorised over numpy arrays; user systems from a system file,
+  ``System.from_dict(spec)`` / ``System.from_file(path)`` (``UserSystem``);
 - errors: ``chaplygin.Error`` and its subclasses, with the command line's one-line
   message and the request field as ``.field``.
 """
@@ -26,6 +30,7 @@ from . import _chaplygin
 from ._chaplygin import (
     AuditReport,
     BracketsReport,
+    Controller,
     Error,
     IntegrationError,
     KnifeEdge,
@@ -40,6 +45,8 @@ from ._chaplygin import (
     StlcReport,
     Surface,
     System,
+    Tracking,
+    UserSystem,
     merge,
 )
 
@@ -48,6 +55,7 @@ __version__: str = _chaplygin.__version__
 __all__ = [
     "AuditReport",
     "BracketsReport",
+    "Controller",
     "Cylinder",
     "Ellipsoid",
     "Error",
@@ -69,12 +77,16 @@ __all__ = [
     "Surface",
     "System",
     "Torus",
+    "Tracking",
+    "UserSystem",
     "audit",
     "brackets",
+    "controller",
     "merge",
     "plan",
     "simulate",
     "stlc",
+    "track",
 ]
 
 
@@ -194,8 +206,34 @@ def plan(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Plan:
     return _chaplygin.plan(_request(request, fields))
 
 
+def track(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Tracking:
+    """Runs a feedback law in closed loop on a plant: ``track(request_dict)`` or
+    ``track(system=KnifeEdge(Torus(2, 0.7)), start={...}, reference={...},
+    controller={"kind": "lqr"}, control_period=0.01)``.
+
+    The request is ``chaplygin track``'s (docs/track.md). Returns a ``Tracking``
+    (``times`` (k,), ``states`` (k, n), ``errors`` (k, d), ``controls`` (k - 1, 2),
+    ``to_dict()`` the command line's response); raises ``RequestError`` (``.field``
+    names the field), ``IntegrationError`` or ``NonFiniteError``. The GIL is released
+    while it runs."""
+    return _chaplygin.track(_request(request, fields))
+
+
+def controller(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Controller:
+    """The feedback law of a ``track`` request, built as ``track`` builds it (the
+    reference integrated on the model, the law on it), for a loop of your own:
+    ``u = ctl(t, q)`` gives the controls (2,) to hold from ``t`` on for the measured
+    ambient state ``q`` (n,). Arguments as for ``track``; ``ctl.start``,
+    ``ctl.control_period`` and ``ctl.horizon`` are the request's, ``ctl.reference(t)``
+    and ``ctl.error(t, q)`` what ``track`` reports."""
+    return Controller(_request(request, fields))
+
+
 def _spec(spec: Any) -> Any:
-    """A spec dict made plain (surfaces and systems as their dicts); a path as it is."""
+    """A spec dict made plain (surfaces and systems as their dicts, a ``UserSystem`` as
+    the dict or the path it was read from); a path as it is."""
+    if isinstance(spec, UserSystem):
+        return spec.spec
     return _plain(spec) if isinstance(spec, (Mapping, System)) else spec
 
 

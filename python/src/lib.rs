@@ -10,12 +10,15 @@
 //! api's one-line message and its field path. Long calls release the GIL.
 
 mod audit;
+mod bench;
 mod errors;
 mod reports;
 mod results;
 mod shape;
 mod surface;
 mod system;
+mod track;
+mod user;
 
 use chaplygin_api::ApiError;
 use pyo3::prelude::*;
@@ -105,6 +108,10 @@ fn _chaplygin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(reports::stlc, m)?)?;
     m.add_function(wrap_pyfunction!(audit::audit, m)?)?;
     m.add_function(wrap_pyfunction!(audit::merge, m)?)?;
+    m.add_function(wrap_pyfunction!(track::track, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::_rust_seconds, m)?)?;
+    m.add_class::<track::TrackRun>()?;
+    m.add_class::<track::Controller>()?;
     m.add_class::<audit::AuditReport>()?;
     m.add_class::<results::Simulation>()?;
     m.add_class::<results::Plan>()?;

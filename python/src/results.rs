@@ -13,7 +13,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
 /// A response state as the system's ambient state vector.
-trait Ambient {
+pub(crate) trait Ambient {
     /// The components, in the order of the system's `state_names`.
     fn ambient(&self) -> Vec<f64>;
 }
@@ -70,7 +70,7 @@ impl Ambient for StateOut {
 }
 
 /// States as a (k, n) array.
-fn stack<'py, 'a, S: Ambient + 'a>(
+pub(crate) fn stack<'py, 'a, S: Ambient + 'a>(
     py: Python<'py>,
     states: impl Iterator<Item = &'a S>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {

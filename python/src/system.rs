@@ -7,7 +7,9 @@
 use crate::shape::{ArrayArg, Rows, vectors};
 use crate::surface::Surface;
 use chaplygin_api::output::ResidualsJson;
-use chaplygin_api::state::START_TOLERANCE;
+use chaplygin_api::state::{
+    KnifeEdgeJson, RollingDiskJson, RollingSphereJson, START_TOLERANCE, StateJson,
+};
 use chaplygin_geometry::AnySurface;
 use chaplygin_systems::SystemKind;
 use chaplygin_systems::{
@@ -190,6 +192,19 @@ fn residuals<'py, const N: usize, S: Dynamics<N>>(
     }
 }
 
+/// The rows of `q` in the request format `S`.
+fn state_json<'py, S: StateJson<N>, const N: usize>(
+    py: Python<'py>,
+    q: &ArrayArg<'py>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let rows = Rows::read(q, N, "q")?;
+    let states: Vec<S> = vectors::<N>(&rows).iter().map(S::from_state).collect();
+    match (rows.batch, states.as_slice()) {
+        (None, [one]) => crate::to_python(py, one),
+        _ => crate::to_python(py, &states),
+    }
+}
+
 /// A built-in system on a surface (the base of `KnifeEdge`, `RollingDisk` and
 /// `RollingSphere`, which take a `Surface` or its dict). States are ambient vectors in
 /// the order of `state_names`, one (n,) or a batch (k, n).
@@ -290,6 +305,22 @@ impl RollingSphereSystem {
 
 #[pymethods]
 impl System {
+    /// A user system from a system file given as a dict (docs/brackets.md, "System
+    /// files"; a built-in system request `{"system": ..}` works too): a `UserSystem`.
+    /// Raises `RequestError` naming `spec` and the field, as `brackets` does.
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, spec: &Bound<'_, PyAny>) -> PyResult<crate::user::UserSystem> {
+        crate::user::from_dict(py, spec)
+    }
+
+    /// A user system from a system file: a `UserSystem`. Raises `RequestError` naming
+    /// the path and the field, as `chaplygin brackets FILE` does; `OSError` when the file
+    /// cannot be read.
+    #[staticmethod]
+    fn from_file(py: Python<'_>, path: std::path::PathBuf) -> PyResult<crate::user::UserSystem> {
+        crate::user::from_file(py, path)
+    }
+
     /// The system's name in requests (`"knife_edge"`, `"rolling_disk"`,
     /// `"rolling_sphere"`).
     #[getter]
@@ -371,6 +402,17 @@ impl System {
         with_model!(&self.model, s => residuals(py, s, &q, has_frame))
     }
 
+    /// The state `q` (n,) in the request format of `simulate` and `track`
+    /// (`{"x", "heading"}`, ...), as the command line writes states: a dict, or a list of
+    /// dicts for k states. A `simulate` of it starts from `q`.
+    fn state<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyAny>> {
+        match &self.model {
+            Model::KnifeEdge(_) => state_json::<KnifeEdgeJson, 6>(py, &q),
+            Model::RollingDisk(_) => state_json::<RollingDiskJson, 8>(py, &q),
+            Model::RollingSphere(_) => state_json::<RollingSphereJson, 18>(py, &q),
+        }
+    }
+
     /// The request fields that name this system: `{"system", "surface"}` and
     /// `"disk_radius"` or `"ball_radius"`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
@@ -400,6 +442,7 @@ impl System {
 /// Adds the classes to the module.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<System>()?;
+    m.add_class::<crate::user::UserSystem>()?;
     m.add_class::<KnifeEdgeSystem>()?;
     m.add_class::<RollingDiskSystem>()?;
     m.add_class::<RollingSphereSystem>()?;

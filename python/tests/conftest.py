@@ -39,13 +39,33 @@ def plan_examples() -> list[str]:
     return names
 
 
+def cli_path() -> str:
+    """The `chaplygin` binary (CHAPLYGIN_CLI); skips when it is not there."""
+    path = os.environ.get("CHAPLYGIN_CLI")
+    if not path or not os.path.exists(path):
+        pytest.skip("CHAPLYGIN_CLI not set to the chaplygin binary (scripts/test sets it)")
+    return path
+
+
+@pytest.fixture(scope="session")
+def cli_error():
+    """Runs the `chaplygin` binary on arguments and stdin that it must refuse (exit
+    status 1) and returns its one line of standard error; skips without the binary."""
+    path = cli_path()
+
+    def run(args: list[str], stdin: str = "") -> str:
+        done = subprocess.run([path, *args], input=stdin, capture_output=True, text=True)
+        assert done.returncode == 1, done.stdout + done.stderr
+        return done.stderr.strip()
+
+    return run
+
+
 @pytest.fixture(scope="session")
 def cli():
     """Runs the `chaplygin` binary (CHAPLYGIN_CLI, which scripts/test sets to the one
     cargo test built) on arguments and stdin; skips when it is not there."""
-    path = os.environ.get("CHAPLYGIN_CLI")
-    if not path or not os.path.exists(path):
-        pytest.skip("CHAPLYGIN_CLI not set to the chaplygin binary (scripts/test sets it)")
+    path = cli_path()
 
     def run(args: list[str], stdin: str = "") -> str:
         done = subprocess.run(

@@ -22,6 +22,19 @@ USER = textwrap.dedent("""
     names: list[str] = knife.state_names
     report = ch.brackets(knife, depth=2, at={})
     rank: int | None = report.rank
+    ctl: ch.Controller = ch.controller(
+        system="knife_edge", surface={"type": "plane"},
+        start={"x": [0.0, 0.1, 0.0], "heading": [1.0, 0.0, 0.0]},
+        reference={"start": {"x": [0.0, 0.0, 0.0], "heading": [1.0, 0.0, 0.0]},
+                   "segments": [{"duration": 1.0, "controls": {"speed": 1.0, "turn_rate": 0.0}}]},
+        controller={"kind": "lqr"}, control_period=0.1)
+    u: np.ndarray = ctl(0.0, ctl.start)
+    state: dict[str, list[float]] = knife.state(ctl.start)
+    tracked: ch.Tracking = ch.track(
+        system="knife_edge", surface={"type": "plane"}, start=state,
+        reference={"start": state, "segments": [{"duration": 1.0, "controls": {"speed": 1.0, "turn_rate": 0.0}}]},
+        controller={"kind": "geometric"}, control_period=0.1)
+    errors: np.ndarray = tracked.errors
     try:
         ch.Sphere(-1.0)
     except ch.RequestError as e:

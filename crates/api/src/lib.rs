@@ -46,6 +46,7 @@ pub mod state;
 pub mod surface;
 pub mod table;
 pub mod track;
+pub mod user;
 
 pub use error::ApiError;
 pub use request::Request;

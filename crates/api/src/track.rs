@@ -25,9 +25,9 @@ use crate::state::{
 };
 use crate::surface;
 use chaplygin_control::{
-    ClosedLoopOptions, ClosedLoopRun, ControlError, Controller, Disturbance, GeometricTracker,
-    KanayamaGains, LqrOptions, LqrTracker, LqrWeights, OpenLoop, Reference, Slip, TrackedSystem,
-    simulate_closed_loop,
+    ClosedLoopOptions, ClosedLoopRun, ControlError, ControlVector, Controller, Disturbance,
+    GeometricTracker, KanayamaGains, LqrOptions, LqrTracker, LqrWeights, OpenLoop, Reference, Slip,
+    TrackedSystem, simulate_closed_loop,
 };
 use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::Segment;
@@ -40,6 +40,9 @@ use serde::de::{DeserializeOwned, IgnoredAny};
 use serde::ser::{SerializeMap, Serializer};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+
+mod step;
+pub use step::StepController;
 
 /// The request and response format of `track`, as the command line's help shows it.
 pub const FORMAT: &str = "\
@@ -831,8 +834,8 @@ pub struct Tracking {
 }
 
 /// The error components of the knife edge's chart (the disk adds its two rates).
-const KNIFE_ERRORS: [&str; 3] = ["along_track", "cross_track", "heading"];
-const DISK_ERRORS: [&str; 5] = [
+pub(crate) const KNIFE_ERRORS: [&str; 3] = ["along_track", "cross_track", "heading"];
+pub(crate) const DISK_ERRORS: [&str; 5] = [
     "along_track",
     "cross_track",
     "heading",
@@ -841,7 +844,7 @@ const DISK_ERRORS: [&str; 5] = [
 ];
 
 /// A control-layer error as the request field it concerns.
-fn control_error(error: ControlError) -> ApiError {
+pub(crate) fn control_error(error: ControlError) -> ApiError {
     match error {
         ControlError::InvalidSetting {
             setting,
@@ -899,6 +902,82 @@ fn x_of<const N: usize>(q: &SVector<f64, N>) -> [f64; 3] {
     [q[0], q[1], q[2]]
 }
 
+/// A feedback law of a request, built on its reference: what [`run`] steps in closed
+/// loop and what [`StepController`] steps in a caller's own loop.
+pub(crate) enum Law<Sys, const N: usize, const D: usize, const DD: usize> {
+    /// The time-varying LQR tracker.
+    Lqr(Box<LqrTracker<Sys, N, 2, D, DD>>),
+    /// Kanayama's law.
+    Geometric(GeometricTracker<Sys, N, 2>),
+    /// The replay of the reference's controls.
+    OpenLoop(OpenLoop<Sys, N, 2, D>),
+}
+
+impl<Sys, const N: usize, const D: usize, const DD: usize> Law<Sys, N, D, DD>
+where
+    Sys: TrackedSystem<N, 2, D>,
+    GeometricTracker<Sys, N, 2>: Controller<N, 2>,
+{
+    /// The law of `spec` on `reference` (the LQR weights not given are
+    /// `default_weights`), with the LQR's Gramian singular values.
+    pub(crate) fn build(
+        reference: &Reference<Sys, N, 2>,
+        spec: &ControllerSpec,
+        default_weights: LqrWeights<D, 2>,
+    ) -> Result<(Self, Option<Vec<f64>>), ApiError> {
+        match spec {
+            ControllerSpec::Lqr {
+                state,
+                control,
+                terminal,
+            } => {
+                let weights = LqrWeights::new(
+                    state.as_ref().map_or(default_weights.state, fixed),
+                    control.as_ref().map_or(default_weights.control, fixed),
+                    terminal.as_ref().map_or(default_weights.terminal, fixed),
+                );
+                let tracker = LqrTracker::<Sys, N, 2, D, DD>::new(
+                    reference.clone(),
+                    weights,
+                    &LqrOptions::default(),
+                )
+                .map_err(control_error)?;
+                let gramian = tracker.gramian_singular_values().to_vec();
+                Ok((Self::Lqr(Box::new(tracker)), Some(gramian)))
+            }
+            ControllerSpec::Geometric(gains) => {
+                let tracker =
+                    GeometricTracker::new(reference.clone(), *gains).map_err(control_error)?;
+                Ok((Self::Geometric(tracker), None))
+            }
+            ControllerSpec::OpenLoop => {
+                Ok((Self::OpenLoop(OpenLoop::new(reference.clone())), None))
+            }
+        }
+    }
+}
+
+impl<Sys, const N: usize, const D: usize, const DD: usize> Controller<N, 2> for Law<Sys, N, D, DD>
+where
+    Sys: TrackedSystem<N, 2, D>,
+    GeometricTracker<Sys, N, 2>: Controller<N, 2>,
+{
+    type Controls = Sys::Controls;
+    fn control(
+        &mut self,
+        t: f64,
+        measured: &SVector<f64, N>,
+    ) -> Result<Sys::Controls, ControlError> {
+        match self {
+            Self::Lqr(law) => law.control(t, measured),
+            Self::Geometric(law) => law
+                .control(t, measured)
+                .map(|u| Sys::Controls::from_vector(&u.to_vector())),
+            Self::OpenLoop(law) => law.control(t, measured),
+        }
+    }
+}
+
 /// The run of a checked request on `model` (the reference's system) and `plant`.
 #[allow(clippy::too_many_arguments)]
 fn run_system<Sys, Plant, S, const N: usize, const D: usize, const DD: usize>(
@@ -925,42 +1004,10 @@ where
     let options = ClosedLoopOptions::new(request.control_period, request.horizon)
         .with_integrator(config)
         .with_disturbance(request.disturbance);
-    let (run, gramian): (ClosedLoopRun<N, 2, D>, Option<Vec<f64>>) = match &request.controller {
-        ControllerSpec::Lqr {
-            state,
-            control,
-            terminal,
-        } => {
-            let weights = LqrWeights::new(
-                state.as_ref().map_or(default_weights.state, fixed),
-                control.as_ref().map_or(default_weights.control, fixed),
-                terminal.as_ref().map_or(default_weights.terminal, fixed),
-            );
-            let mut tracker = LqrTracker::<Sys, N, 2, D, DD>::new(
-                reference.clone(),
-                weights,
-                &LqrOptions::default(),
-            )
-            .map_err(control_error)?;
-            let gramian = tracker.gramian_singular_values().to_vec();
-            let run = simulate_closed_loop(plant, &mut tracker, &reference, &q0, &options)
-                .map_err(control_error)?;
-            (run, Some(gramian))
-        }
-        ControllerSpec::Geometric(gains) => {
-            let mut tracker =
-                GeometricTracker::new(reference.clone(), *gains).map_err(control_error)?;
-            let run = simulate_closed_loop(plant, &mut tracker, &reference, &q0, &options)
-                .map_err(control_error)?;
-            (run, None)
-        }
-        ControllerSpec::OpenLoop => {
-            let mut replay = OpenLoop::<Sys, N, 2, D>::new(reference.clone());
-            let run = simulate_closed_loop(plant, &mut replay, &reference, &q0, &options)
-                .map_err(control_error)?;
-            (run, None)
-        }
-    };
+    let (mut law, gramian) =
+        Law::<Sys, N, D, DD>::build(&reference, &request.controller, default_weights)?;
+    let run: ClosedLoopRun<N, 2, D> =
+        simulate_closed_loop(plant, &mut law, &reference, &q0, &options).map_err(control_error)?;
     let names = model.control_names();
     let norms = run.error_norms();
     let count = norms.len().max(1) as f64;
@@ -1043,32 +1090,96 @@ where
     Ok(tracking)
 }
 
+/// The model and the plant of a request with the reference's and the plant's starts,
+/// each checked on its `Q` and projected when the integrator projects.
+pub(crate) struct Setup<Sys, const N: usize> {
+    /// The reference's system.
+    pub(crate) model: Sys,
+    /// The plant.
+    pub(crate) plant: Sys,
+    /// The reference's start.
+    pub(crate) q_ref0: SVector<f64, N>,
+    /// The plant's start.
+    pub(crate) q0: SVector<f64, N>,
+}
+
+/// The knife edge's [`Setup`].
+pub(crate) fn knife_edge_setup(
+    request: &Request,
+    start: &KnifeEdgeState,
+    reference_start: &KnifeEdgeState,
+) -> Result<Setup<KnifeEdge<AnySurface>, 6>, ApiError> {
+    let spec = &request.integrator;
+    let model = KnifeEdge::new(request.surface.clone());
+    let plant = KnifeEdge::new(request.plant_surface.clone());
+    let q_ref0 = state::knife_edge_start(&model, reference_start, "reference.start")?;
+    let q0 = state::knife_edge_start(&plant, start, "start")?;
+    let q_ref0 = project(&model, q_ref0, spec, "reference.start")?;
+    let q0 = project(&plant, q0, spec, "start")?;
+    Ok(Setup {
+        model,
+        plant,
+        q_ref0,
+        q0,
+    })
+}
+
+/// The rolling disk's [`Setup`].
+pub(crate) fn rolling_disk_setup(
+    request: &Request,
+    disk_radius: f64,
+    plant_radius: f64,
+    start: &RollingDiskState,
+    reference_start: &RollingDiskState,
+) -> Result<Setup<RollingDisk<AnySurface>, 8>, ApiError> {
+    let spec = &request.integrator;
+    let model = RollingDisk::new(request.surface.clone(), disk_radius)
+        .map_err(|e| ApiError::invalid("disk_radius", e.to_string()))?;
+    let plant = RollingDisk::new(request.plant_surface.clone(), plant_radius)
+        .map_err(|e| ApiError::invalid("plant.disk_radius", e.to_string()))?;
+    let q_ref0 = state::rolling_disk_start(&model, reference_start, "reference.start")?;
+    let q0 = state::rolling_disk_start(&plant, start, "start")?;
+    let q_ref0 = project(&model, q_ref0, spec, "reference.start")?;
+    let q0 = project(&plant, q0, spec, "start")?;
+    Ok(Setup {
+        model,
+        plant,
+        q_ref0,
+        q0,
+    })
+}
+
+/// The knife edge's default LQR weights: `Q = Q_f = I`, `R = 0.05 I`.
+pub(crate) fn knife_edge_weights() -> LqrWeights<3, 2> {
+    LqrWeights::diagonal(1.0, 0.05, 1.0)
+}
+
+/// The rolling disk's default LQR weights: `Q = Q_f = diag(100, 100, 100, 1, 1)`,
+/// `R = 0.002 I`.
+pub(crate) fn rolling_disk_weights() -> LqrWeights<5, 2> {
+    let q = SMatrix::<f64, 5, 5>::from_diagonal(&SVector::from([100.0, 100.0, 100.0, 1.0, 1.0]));
+    LqrWeights::new(q, SMatrix::identity() * 0.002, q)
+}
+
 /// Runs a validated request: checks the plant's start on the plant's `Q` and the
 /// reference's start on the model's, integrates the reference, builds the controller
 /// and runs the closed loop.
 pub fn run(request: &Request) -> Result<Tracking, ApiError> {
-    let spec = &request.integrator;
     match &request.system {
         Tracked::KnifeEdge {
             start,
             reference_start,
             segments,
         } => {
-            let model = KnifeEdge::new(request.surface.clone());
-            let plant = KnifeEdge::new(request.plant_surface.clone());
-            let q_ref0 = state::knife_edge_start(&model, reference_start, "reference.start")?;
-            let q0 = state::knife_edge_start(&plant, start, "start")?;
-            let q_ref0 = project(&model, q_ref0, spec, "reference.start")?;
-            let q0 = project(&plant, q0, spec, "start")?;
-            let weights = LqrWeights::diagonal(1.0, 0.05, 1.0);
+            let s = knife_edge_setup(request, start, reference_start)?;
             run_system::<_, _, KnifeEdgeJson, 6, 3, 9>(
-                &model,
-                &plant,
-                q_ref0,
-                q0,
+                &s.model,
+                &s.plant,
+                s.q_ref0,
+                s.q0,
                 segments,
                 request,
-                weights,
+                knife_edge_weights(),
                 &KNIFE_ERRORS,
                 TrackResponse::KnifeEdge,
             )
@@ -1080,26 +1191,16 @@ pub fn run(request: &Request) -> Result<Tracking, ApiError> {
             reference_start,
             segments,
         } => {
-            let model = RollingDisk::new(request.surface.clone(), *disk_radius)
-                .map_err(|e| ApiError::invalid("disk_radius", e.to_string()))?;
-            let plant = RollingDisk::new(request.plant_surface.clone(), *plant_radius)
-                .map_err(|e| ApiError::invalid("plant.disk_radius", e.to_string()))?;
-            let q_ref0 = state::rolling_disk_start(&model, reference_start, "reference.start")?;
-            let q0 = state::rolling_disk_start(&plant, start, "start")?;
-            let q_ref0 = project(&model, q_ref0, spec, "reference.start")?;
-            let q0 = project(&plant, q0, spec, "start")?;
-            let q = SMatrix::<f64, 5, 5>::from_diagonal(&SVector::from([
-                100.0, 100.0, 100.0, 1.0, 1.0,
-            ]));
-            let weights = LqrWeights::new(q, SMatrix::identity() * 0.002, q);
+            let s =
+                rolling_disk_setup(request, *disk_radius, *plant_radius, start, reference_start)?;
             run_system::<_, _, RollingDiskJson, 8, 5, 25>(
-                &model,
-                &plant,
-                q_ref0,
-                q0,
+                &s.model,
+                &s.plant,
+                s.q_ref0,
+                s.q0,
                 segments,
                 request,
-                weights,
+                rolling_disk_weights(),
                 &DISK_ERRORS,
                 TrackResponse::RollingDisk,
             )

@@ -316,54 +316,100 @@ fn user_system(file: UserFile) -> Result<Loaded, SpecError> {
     })
 }
 
-/// Uniform in the box, then (if there are constraints) Gauss-Newton onto `c(q) = 0` with
-/// minimum-norm steps `dq = -J^T (J J^T)^+ c`.
-fn constraint_sampler(system: &SymbolicSystem, bounds: Vec<[f64; 2]>) -> Sampler {
-    let n = system.state.len();
-    let k = system.constraints.len();
-    let mut outputs = system.constraints.clone();
-    outputs.extend(system.constraint_jacobian().into_iter().flatten());
-    let params = system.parameters.clone();
-    let tape = Tape::compile(&outputs, &system.state, &|name| {
-        params.iter().find(|(p, _)| p == name).map(|(_, v)| *v)
-    });
-    Arc::new(move |seed| {
-        let mut rng = sample_rng(seed);
-        let tape = tape.as_ref().ok()?;
+/// The constraints `c(q) = 0` of a system compiled with their Jacobian: their values,
+/// and the Gauss-Newton projection onto them with minimum-norm steps
+/// `dq = -J^T (J J^T)^+ c` (what the sampler of a system file does after its uniform
+/// draw, and what front ends call `project`).
+#[derive(Debug, Clone)]
+pub struct Constraints {
+    tape: Option<Tape>,
+    k: usize,
+    n: usize,
+}
+
+impl Constraints {
+    /// The constraints of `system` (a tape that does not compile, which a loaded system
+    /// never has, leaves every projection failing).
+    pub fn new(system: &SymbolicSystem) -> Self {
+        let mut outputs = system.constraints.clone();
+        outputs.extend(system.constraint_jacobian().into_iter().flatten());
+        let params = system.parameters.clone();
+        let tape = Tape::compile(&outputs, &system.state, &|name| {
+            params.iter().find(|(p, _)| p == name).map(|(_, v)| *v)
+        });
+        Self {
+            tape: tape.ok(),
+            k: system.constraints.len(),
+            n: system.state.len(),
+        }
+    }
+
+    /// `c(q)` (one value per constraint), `None` if `q` is not `n` numbers.
+    pub fn values(&self, q: &[f64]) -> Option<Vec<f64>> {
+        let tape = self.tape.as_ref()?;
+        if q.len() != self.n {
+            return None;
+        }
+        let mut out = vec![0.0; tape.n_outputs()];
+        tape.eval(q, &mut out, &mut Vec::new());
+        out.truncate(self.k);
+        Some(out)
+    }
+
+    /// At most 60 Gauss-Newton steps from `q` onto `c(q) = 0`, stopping when
+    /// `max |c| <= 1e-13 max(1, max |q_i|)` (a few ulps of the state's size); `None`
+    /// when it does not converge (a singular Jacobian, a non-finite step).
+    pub fn project(&self, q: Vec<f64>) -> Option<Vec<f64>> {
+        let (k, n) = (self.k, self.n);
+        let mut q = q;
+        if q.len() != n {
+            return None;
+        }
+        if k == 0 {
+            return Some(q);
+        }
+        let tape = self.tape.as_ref()?;
         let mut out = vec![0.0; tape.n_outputs()];
         let mut scratch = Vec::new();
+        for _ in 0..60 {
+            tape.eval(&q, &mut out, &mut scratch);
+            // `out` is `c` (k values), then `grad c` (k rows of n).
+            let (c, grad) = out.split_at_checked(k)?;
+            let c = DVector::from_column_slice(c);
+            let scale = q.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+            if c.amax() <= 1e-13 * scale {
+                return Some(q);
+            }
+            let j = DMatrix::from_row_slice(k, n, grad.get(..k * n)?);
+            let jjt = &j * j.transpose();
+            let step = jjt.pseudo_inverse(1e-14).ok()?;
+            let dq = j.transpose() * (step * c);
+            for (qi, d) in q.iter_mut().zip(dq.iter()) {
+                *qi -= d;
+            }
+            if q.iter().any(|x| !x.is_finite()) {
+                return None;
+            }
+        }
+        None
+    }
+}
+
+/// Uniform in the box, then (if there are constraints) [`Constraints::project`].
+fn constraint_sampler(system: &SymbolicSystem, bounds: Vec<[f64; 2]>) -> Sampler {
+    let constraints = Constraints::new(system);
+    Arc::new(move |seed| {
+        let mut rng = sample_rng(seed);
+        constraints.tape.as_ref()?;
         // 16 restarts of 60 Gauss-Newton steps: quadratic convergence needs ~6 from a
         // good start; restarts cover starts near singular points of the constraints.
         for _ in 0..16 {
-            let mut q: Vec<f64> = bounds
+            let q: Vec<f64> = bounds
                 .iter()
                 .map(|b| b[0] + (b[1] - b[0]) * rng.random::<f64>())
                 .collect();
-            if k == 0 {
+            if let Some(q) = constraints.project(q) {
                 return Some(q);
-            }
-            for _ in 0..60 {
-                tape.eval(&q, &mut out, &mut scratch);
-                // `out` is `c` (k values), then `grad c` (k rows of n): `outputs` above.
-                let (c, grad) = out.split_at_checked(k)?;
-                let c = DVector::from_column_slice(c);
-                let scale = q.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
-                // Converged to a few ulps of the state's size.
-                if c.amax() <= 1e-13 * scale {
-                    return Some(q);
-                }
-                let j = DMatrix::from_row_slice(k, n, grad.get(..k * n)?);
-                let jjt = &j * j.transpose();
-                let Ok(step) = jjt.pseudo_inverse(1e-14) else {
-                    break;
-                };
-                let dq = j.transpose() * (step * c);
-                for (qi, d) in q.iter_mut().zip(dq.iter()) {
-                    *qi -= d;
-                }
-                if q.iter().any(|x| !x.is_finite()) {
-                    break;
-                }
             }
         }
         None
