@@ -86,6 +86,9 @@ pub enum ControlError {
         /// Where.
         t: f64,
     },
+    /// The re-planning controller's planner refused the measured state or the goal.
+    #[error("planning from the measured state failed: {0}")]
+    Plan(#[from] chaplygin_planners::PlanError),
     /// Integrating the reference, the plant or an auxiliary equation failed.
     #[error("integration failed: {0}")]
     Integrator(#[from] IntegratorError),

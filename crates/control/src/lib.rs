@@ -13,6 +13,10 @@
 //! - [`linearise`](mod@linearise): `A(t)`, `B(t)` of the error dynamics;
 //! - [`lqr`]: the time-varying LQR tracker (backward Riccati, Gramian check);
 //! - [`geometric`]: Kanayama's tracker written intrinsically (knife edge, disk);
+//! - [`replan`]: point stabilisation by re-planning at the end of each plan, its steps
+//!   on control-period boundaries;
+//! - [`time_varying`]: the smooth time-varying stabiliser of the knife edge on the plane
+//!   (the classical baseline);
 //! - [`closed_loop`]: the step API [`Controller`], the sample-and-hold simulator with
 //!   seeded [`Disturbance`]s, and the [`OpenLoop`] baseline.
 
@@ -24,6 +28,8 @@ pub mod linearise;
 pub mod lqr;
 pub mod model;
 pub mod reference;
+pub mod replan;
+pub mod time_varying;
 
 pub use closed_loop::{
     ClosedLoopOptions, ClosedLoopRun, Controller, Disturbance, OpenLoop, simulate_closed_loop,
@@ -34,3 +40,5 @@ pub use linearise::{Linearisation, linearise};
 pub use lqr::{DiskLqr, KnifeEdgeLqr, LqrOptions, LqrTracker, LqrWeights};
 pub use model::{ControlVector, Slip, TrackedSystem};
 pub use reference::{Located, Reference};
+pub use replan::{PointToPoint, Replanner};
+pub use time_varying::TimeVaryingStabiliser;

@@ -1,0 +1,278 @@
+//! Point stabilisation by sampled re-planning (docs/control.md, "Point stabilisation").
+//!
+//! The controller plans from the measured state to the goal with the existing planners
+//! (the dissertation's where it has one for the surface, else turn-geodesic-turn), and
+//! applies the plan as it stands. Each of the plan's three steps lasts a whole number
+//! `k` of control periods (`Timing::StepDuration(k h)`), so every switch falls on a
+//! control instant and sample and hold applies the plan exactly. The controller re-plans
+//! from the measured state only when the plan has ended, after `3 k` periods.
+//!
+//! Re-planning every period from the first step would never leave it. A turn-go-turn
+//! plan begins with a turn, and after one period of it a new plan begins with the rest of
+//! that turn, again over a whole step. Re-planning at the plan's end avoids that. Without
+//! a disturbance the first plan reaches the goal to the planner's verification error, in
+//! `3 k` periods. With a disturbance each plan starts from the measured state, so the
+//! error at the end of a plan is what the disturbance adds during it, whatever the error
+//! before. The error is bounded by the noise level and does not accumulate.
+//!
+//! Near the goal a turn-go-turn plan is discontinuous: an offset of `eps` across the
+//! heading is planned as a turn of up to `pi`, a roll of `eps` and a turn back. So a
+//! measured state within `hold_tolerance` of the goal (default 1e-10, below the 1e-9 the
+//! controller is measured against; the largest ambient difference relative to
+//! `max(|x|, 1)`) is not planned from: the controller holds, braking the disk's rates to
+//! zero over one period.
+//!
+//! The rolling disk's plans go from rest to rest. Each step has two phases of `k h / 2`
+//! (`k` must be even). A measured state with non-zero rates `w` is planned from at rest.
+//! The first phase's accelerations get `-w / (k h / 2)`, which brings the rates to the
+//! plan's at the phase's end.
+
+use crate::closed_loop::Controller;
+use crate::error::ControlError;
+use crate::model::ControlVector;
+use chaplygin_geometry::AnySurface;
+use chaplygin_integrator::Segment;
+use chaplygin_planners::any::{self, AnyPlan, Endpoints};
+use chaplygin_planners::{
+    DiskControls, GeneralOptions, KnifeEdgeControls, PlanError, PlanOptions, Timing,
+};
+use chaplygin_systems::{
+    ConfigurationManifold, KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState,
+};
+use nalgebra::{SVector, Vector2};
+
+/// A system the re-planning controller can plan for: its endpoints, its plan's schedule
+/// and the rates it must be at rest in.
+pub trait PointToPoint<const N: usize>: ConfigurationManifold<N> {
+    /// The typed controls.
+    type Controls: ControlVector<2>;
+    /// The surface the planners plan on.
+    fn plan_surface(&self) -> &AnySurface;
+    /// The endpoints from `from` (at rest) to `goal`.
+    fn endpoints(&self, from: &SVector<f64, N>, goal: &SVector<f64, N>) -> Endpoints;
+    /// The plan's constant-control segments.
+    fn schedule(&self, plan: &AnyPlan) -> Vec<Segment<2>>;
+    /// The rates of `q` that a rest-to-rest plan needs at zero (none for the knife edge).
+    fn rates(&self, q: &SVector<f64, N>) -> Vector2<f64>;
+    /// Segments per step (the disk's step has two phases).
+    fn phases(&self) -> u32;
+}
+
+impl PointToPoint<6> for KnifeEdge<AnySurface> {
+    type Controls = KnifeEdgeControls;
+    fn plan_surface(&self) -> &AnySurface {
+        self.surface()
+    }
+    fn endpoints(&self, from: &SVector<f64, 6>, goal: &SVector<f64, 6>) -> Endpoints {
+        Endpoints::KnifeEdge {
+            start: KnifeEdgeState::from_vector(from),
+            goal: KnifeEdgeState::from_vector(goal),
+        }
+    }
+    fn schedule(&self, plan: &AnyPlan) -> Vec<Segment<2>> {
+        match plan {
+            AnyPlan::KnifeEdge(p) => p
+                .segments
+                .iter()
+                .map(|s| Segment::new(s.duration, s.controls.to_vector()))
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+    fn rates(&self, _q: &SVector<f64, 6>) -> Vector2<f64> {
+        Vector2::zeros()
+    }
+    fn phases(&self) -> u32 {
+        1
+    }
+}
+
+impl PointToPoint<8> for RollingDisk<AnySurface> {
+    type Controls = DiskControls;
+    fn plan_surface(&self) -> &AnySurface {
+        self.surface()
+    }
+    fn endpoints(&self, from: &SVector<f64, 8>, goal: &SVector<f64, 8>) -> Endpoints {
+        let rest = |q: &SVector<f64, 8>| RollingDiskState {
+            roll_rate: 0.0,
+            steer_rate: 0.0,
+            ..RollingDiskState::from_vector(q)
+        };
+        Endpoints::RollingDisk {
+            disk_radius: self.radius(),
+            start: rest(from),
+            goal: rest(goal),
+        }
+    }
+    fn schedule(&self, plan: &AnyPlan) -> Vec<Segment<2>> {
+        match plan {
+            AnyPlan::RollingDisk(p) => p
+                .segments
+                .iter()
+                .map(|s| Segment::new(s.duration, s.controls.to_vector()))
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+    fn rates(&self, q: &SVector<f64, 8>) -> Vector2<f64> {
+        let s = RollingDiskState::from_vector(q);
+        Vector2::new(s.roll_rate, s.steer_rate)
+    }
+    fn phases(&self) -> u32 {
+        2
+    }
+}
+
+/// The re-planning controller (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct Replanner<Sys, const N: usize> {
+    model: Sys,
+    goal: SVector<f64, N>,
+    period: f64,
+    periods_per_step: u32,
+    plan: Vec<Segment<2>>,
+    plan_start: f64,
+    replans: Vec<f64>,
+    hold_tolerance: f64,
+}
+
+impl<Sys: PointToPoint<N>, const N: usize> Replanner<Sys, N> {
+    /// The controller of `model` to `goal` (projected onto `Q`), for the control
+    /// `period`, each plan step lasting `periods_per_step` periods.
+    ///
+    /// Errors: [`ControlError::InvalidSetting`] for a non-positive or non-finite period,
+    /// zero periods per step, or an odd number for the disk (its steps have two phases);
+    /// the goal's projection error.
+    pub fn new(
+        model: Sys,
+        goal: &SVector<f64, N>,
+        period: f64,
+        periods_per_step: u32,
+    ) -> Result<Self, ControlError> {
+        if !(period.is_finite() && period > 0.0) {
+            return Err(ControlError::InvalidSetting {
+                setting: "control_period",
+                value: period,
+                requirement: "must be finite and > 0",
+            });
+        }
+        if periods_per_step == 0 || periods_per_step % model.phases() != 0 {
+            return Err(ControlError::InvalidSetting {
+                setting: "periods_per_step",
+                value: f64::from(periods_per_step),
+                requirement: "must be a positive multiple of the segments per step (1 for the knife edge, 2 for the rolling disk)",
+            });
+        }
+        let goal = model.project(goal)?;
+        Ok(Self {
+            model,
+            goal,
+            period,
+            periods_per_step,
+            plan: Vec::new(),
+            plan_start: 0.0,
+            replans: Vec::new(),
+            hold_tolerance: 1e-10,
+        })
+    }
+
+    /// Sets the distance to the goal under which the controller holds instead of
+    /// planning (finite, `>= 0`; see the module documentation).
+    ///
+    /// Errors: [`ControlError::InvalidSetting`] for a negative or non-finite value.
+    pub fn with_hold_tolerance(mut self, tolerance: f64) -> Result<Self, ControlError> {
+        if !(tolerance.is_finite() && tolerance >= 0.0) {
+            return Err(ControlError::InvalidSetting {
+                setting: "hold_tolerance",
+                value: tolerance,
+                requirement: "must be finite and >= 0",
+            });
+        }
+        self.hold_tolerance = tolerance;
+        Ok(self)
+    }
+
+    /// The goal (on `Q`).
+    pub fn goal(&self) -> &SVector<f64, N> {
+        &self.goal
+    }
+
+    /// The times at which a plan was made.
+    pub fn replans(&self) -> &[f64] {
+        &self.replans
+    }
+
+    /// The duration of the current plan (every step `periods_per_step` periods; three
+    /// steps, or more where the dissertation's plan has more).
+    pub fn plan_duration(&self) -> f64 {
+        self.plan.iter().map(|s| s.duration).sum()
+    }
+
+    fn replan(&mut self, t: f64, measured: &SVector<f64, N>) -> Result<(), ControlError> {
+        let from = self.model.project(measured)?;
+        let scale = from.fixed_rows::<3>(0).norm().max(1.0);
+        if (from - self.goal).amax() <= self.hold_tolerance * scale {
+            let brake = -self.model.rates(&from) / self.period;
+            self.plan = vec![Segment::new(self.period, brake)];
+            self.plan_start = t;
+            return Ok(());
+        }
+        let step = f64::from(self.periods_per_step) * self.period;
+        let timing = Timing::StepDuration(step);
+        let endpoints = self.model.endpoints(&from, &self.goal);
+        let surface = self.model.plan_surface();
+        let plan = match any::plan(surface, &endpoints, &timing, &PlanOptions::default()) {
+            Err(PlanError::UnsupportedSurface { .. }) => any::plan_on_surface(
+                surface,
+                &endpoints,
+                &timing,
+                &PlanOptions::default(),
+                &GeneralOptions::default(),
+            ),
+            other => other,
+        }?;
+        let mut schedule = self.model.schedule(&plan);
+        if let Some(first) = schedule.first_mut() {
+            if first.duration > 0.0 {
+                first.controls -= self.model.rates(&from) / first.duration;
+            }
+        }
+        self.plan = schedule;
+        self.plan_start = t;
+        self.replans.push(t);
+        Ok(())
+    }
+}
+
+impl<Sys: PointToPoint<N>, const N: usize> Controller<N, 2> for Replanner<Sys, N> {
+    type Controls = Sys::Controls;
+    fn control(
+        &mut self,
+        t: f64,
+        measured: &SVector<f64, N>,
+    ) -> Result<Sys::Controls, ControlError> {
+        if let Some((index, value)) = measured.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(ControlError::NonFiniteMeasurement {
+                index,
+                value: *value,
+            });
+        }
+        // A time within 1e-9 of a period of the plan's end is that end (rounding of k h).
+        let slack = 1e-9 * self.period;
+        let elapsed = t - self.plan_start;
+        if self.plan.is_empty() || elapsed < -slack || elapsed >= self.plan_duration() - slack {
+            self.replan(t, measured)?;
+        }
+        let elapsed = t - self.plan_start;
+        let mut end = 0.0;
+        let mut controls = Vector2::zeros();
+        for s in &self.plan {
+            end += s.duration;
+            if elapsed < end - slack {
+                controls = s.controls;
+                break;
+            }
+        }
+        Ok(Sys::Controls::from_vector(&controls))
+    }
+}
