@@ -9,12 +9,17 @@
 //!   the path of the examples for which the thesis shows none;
 //! - `DIR/examples.md`: the table of the examples (controls computed, values printed in
 //!   the thesis, terminal errors, errata exercised) and one section per example with
-//!   its figures.
+//!   its figures;
+//! - beyond the thesis: Examples 3.4.2 and 5.4.2 executed rest to rest by the dynamic
+//!   extensions (`DIR/figures/ex-3-4-2-rest-*`, `ex-5-4-2-rest-*`) and the ball rolling
+//!   under gravity in a bowl with its energy (`ex-ball-gravity-*`), in the last section
+//!   of `examples.md`.
 //!
 //! `DIR` is `docs/` by default. Every number written comes from the run; the output is
 //! deterministic (no timestamps, fixed formatting), so `--check` regenerates into a
 //! temporary folder and fails if any file under `docs/` differs.
 
+mod dynamics;
 mod examples;
 
 use crate::progress::Progress;
@@ -39,8 +44,10 @@ fn workspace_root() -> PathBuf {
 /// The examples 3.4.2, 3.5.3, 3.6.2, 3.7.2, 4.4.3, 4.5.3, 5.3.2 and 5.4.2 planned,
 /// integrated and drawn: DIR/figures/fig-C-K.{svg,png} (the thesis's Figure C.K, same
 /// content and axes), DIR/figures/ex-*.{svg,png} (paths the thesis does not draw) and
-/// DIR/examples.md (the table of the examples and one section per example). The output
-/// is deterministic. A progress bar on stderr counts the figures drawn.
+/// DIR/examples.md (the table of the examples and one section per example); beyond the
+/// thesis, 3.4.2 and 5.4.2 rest to rest by the dynamic extensions and the ball under
+/// gravity (DIR/figures/ex-*-rest-*, ex-ball-gravity-*). The output is deterministic. A
+/// progress bar on stderr counts the figures drawn.
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
     /// The folder to write into [default: docs/ of the workspace].
@@ -81,9 +88,12 @@ pub(crate) struct File {
 pub(crate) fn generate(bar: &ProgressBar) -> Result<Vec<File>> {
     bar.set_message("planning and integrating the examples");
     let examples = examples::all()?;
+    let dynamics = dynamics::all()?;
     let figures: Vec<(&FigureSpec, &Figure)> = examples
         .iter()
-        .flat_map(|e| e.figures.iter().map(|f| (f, &f.figure)))
+        .flat_map(|e| &e.figures)
+        .chain(dynamics.iter().flat_map(|w| &w.figures))
+        .map(|f| (f, &f.figure))
         .collect();
     bar.set_message(format!("{} examples; drawing figures", examples.len()));
     bar.set_length(figures.len() as u64);
@@ -110,7 +120,7 @@ pub(crate) fn generate(bar: &ProgressBar) -> Result<Vec<File>> {
         .collect();
     files.push(File {
         path: "examples.md".to_owned(),
-        bytes: examples::markdown(&examples).into_bytes(),
+        bytes: (examples::markdown(&examples) + &dynamics::markdown(&dynamics)).into_bytes(),
     });
     bar.finish_and_clear();
     Ok(files)

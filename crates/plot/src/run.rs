@@ -5,7 +5,10 @@ use chaplygin_api::simulate::RunSamples;
 use chaplygin_geometry::AnySurface;
 use chaplygin_geometry::Surface;
 use chaplygin_integrator::{Sample, Segment};
-use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState};
+use chaplygin_systems::{
+    KnifeEdgeDynamicState, KnifeEdgeState, RollingDiskState, RollingSphereDynamicState,
+    RollingSphereState,
+};
 use nalgebra::Vector3;
 
 /// The samples of a run, by system (`Trajectory::samples`, or any list of states in
@@ -18,6 +21,10 @@ pub enum Samples<'a> {
     RollingDisk(&'a [Sample<8>]),
     /// Rolling-sphere states `(x, R, gamma, sigma)`.
     RollingSphere(&'a [Sample<18>]),
+    /// Knife-edge states with dynamic extension `(x, gamma, V, omega)`.
+    KnifeEdgeDynamic(&'a [Sample<8>]),
+    /// Rolling-sphere states with dynamic extension `(x, R, gamma, sigma, omega1, omega2)`.
+    RollingSphereDynamic(&'a [Sample<20>]),
 }
 
 impl<'a> Samples<'a> {
@@ -32,7 +39,8 @@ impl<'a> Samples<'a> {
 }
 
 /// A run to plot: the samples, the constant controls of each segment (in the system's
-/// control order: `(V, omega)`, `(u1, u2)`, `(omega1, omega2)`), and the goal of a plan.
+/// control order: `(V, omega)`, `(u1, u2)`, `(omega1, omega2)`, `(a, alpha)`,
+/// `(alpha1, alpha2)`), and the goal of a plan.
 #[derive(Debug, Clone, Copy)]
 pub struct RunPlot<'a> {
     /// The surface.
@@ -129,6 +137,45 @@ impl RunPlot<'_> {
                     }
                 })
                 .collect(),
+            Samples::KnifeEdgeDynamic(samples) => samples
+                .iter()
+                .map(|s| {
+                    let q = KnifeEdgeDynamicState::from_vector(&s.state);
+                    Row {
+                        t: s.t,
+                        sigma: sigma_of(&q.x, &q.heading),
+                        x: q.x,
+                        gamma: q.heading,
+                        rates: Some([q.speed, q.turn_rate]),
+                        attitude: None,
+                    }
+                })
+                .collect(),
+            Samples::RollingSphereDynamic(samples) => samples
+                .iter()
+                .map(|s| {
+                    let q = RollingSphereDynamicState::from_vector(&s.state);
+                    let columns: [[f64; 3]; 3] = q.attitude.into();
+                    Row {
+                        t: s.t,
+                        x: q.x,
+                        gamma: q.gamma,
+                        sigma: q.sigma,
+                        rates: Some([q.omega1, q.omega2]),
+                        attitude: Some(columns),
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// The rates of a system with accelerations as controls, from the samples.
+    fn rates(&self, title: String, y_label: &str, names: [&str; 2]) -> TimeChart {
+        TimeChart {
+            title,
+            y_label: y_label.to_owned(),
+            series: series(&self.rows(), names, |r| r.rates.unwrap_or([0.0; 2])),
+            switch_times: self.switch_times(),
         }
     }
 
@@ -196,8 +243,9 @@ impl RunPlot<'_> {
 
     /// The controls against time: the knife edge's speed `V` and turn rate `omega` (two
     /// charts), the disk's accelerations `u1, u2` and its rates `omega_r, omega_s` (two
-    /// charts), the ball's `omega1, omega2` (one chart). `titles` are used in order
-    /// (missing ones are defaults).
+    /// charts), the ball's `omega1, omega2` (one chart); with dynamic extension, the
+    /// accelerations and the rates (two charts each). `titles` are used in order (missing
+    /// ones are defaults).
     pub fn controls(&self, titles: &[&str]) -> Vec<TimeChart> {
         let title = |i: usize, default: &str| titles.get(i).copied().unwrap_or(default).to_owned();
         let switch_times = self.switch_times();
@@ -221,16 +269,31 @@ impl RunPlot<'_> {
                     title: title(0, "Controls u₁, u₂"),
                     y_label: "acceleration".to_owned(),
                     series: vec![self.control(0, "u₁"), self.control(1, "u₂")],
-                    switch_times: switch_times.clone(),
-                },
-                TimeChart {
-                    title: title(1, "Angular velocities ω_r, ω_s"),
-                    y_label: "angular velocity".to_owned(),
-                    series: series(&self.rows(), ["ω_r", "ω_s"], |r| {
-                        r.rates.unwrap_or([0.0; 2])
-                    }),
                     switch_times,
                 },
+                self.rates(
+                    title(1, "Angular velocities ω_r, ω_s"),
+                    "angular velocity",
+                    ["ω_r", "ω_s"],
+                ),
+            ],
+            Samples::KnifeEdgeDynamic(_) => vec![
+                TimeChart {
+                    title: title(0, "Accelerations a = V′, α = ω′"),
+                    y_label: "acceleration".to_owned(),
+                    series: vec![self.control(0, "a"), self.control(1, "α")],
+                    switch_times,
+                },
+                self.rates(title(1, "Speed V and turn rate ω"), "rate", ["V", "ω"]),
+            ],
+            Samples::RollingSphereDynamic(_) => vec![
+                TimeChart {
+                    title: title(0, "Accelerations α₁ = ω₁′, α₂ = ω₂′"),
+                    y_label: "acceleration".to_owned(),
+                    series: vec![self.control(0, "α₁"), self.control(1, "α₂")],
+                    switch_times,
+                },
+                self.rates(title(1, "Rates ω₁, ω₂"), "rate", ["ω₁", "ω₂"]),
             ],
             Samples::RollingSphere(_) => vec![TimeChart {
                 title: title(0, "Controls ω₁, ω₂"),
@@ -293,6 +356,8 @@ impl RunPlot<'_> {
             Samples::KnifeEdge(_) => "knife edge",
             Samples::RollingDisk(_) => "rolling disk",
             Samples::RollingSphere(_) => "rolling sphere",
+            Samples::KnifeEdgeDynamic(_) => "knife edge with dynamic extension",
+            Samples::RollingSphereDynamic(_) => "rolling sphere with dynamic extension",
         };
         format!("{system} on the {}", self.surface.name())
     }

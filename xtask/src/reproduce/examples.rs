@@ -62,7 +62,7 @@ pub(crate) struct Example {
 }
 
 /// Fixed four-decimal formatting (no `-0.0000`).
-fn f4(x: f64) -> String {
+pub(crate) fn f4(x: f64) -> String {
     let s = format!("{x:.4}");
     if s == "-0.0000" {
         "0.0000".to_owned()
@@ -79,7 +79,7 @@ fn sci(x: f64) -> String {
 /// A terminal error as the next power of ten above it (`4.5e-12` -> `< 1e-11`): the
 /// table states what the run guarantees, and does not change with the last bits of a
 /// library function (an error at rounding level moves by ulps between builds).
-fn bound(x: f64) -> String {
+pub(crate) fn bound(x: f64) -> String {
     if x == 0.0 {
         return "0".to_owned();
     }
@@ -128,7 +128,7 @@ fn notes<S, C>(plan: &Plan<S, C>) -> Vec<String> {
     out
 }
 
-fn time_figure(
+pub(crate) fn time_figure(
     stem: &str,
     number: Option<&'static str>,
     caption: &str,
@@ -143,7 +143,7 @@ fn time_figure(
     }
 }
 
-fn path_figure(
+pub(crate) fn path_figure(
     stem: &str,
     number: Option<&'static str>,
     caption: &str,
