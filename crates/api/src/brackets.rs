@@ -10,11 +10,12 @@
 
 use crate::audit::System;
 use crate::error::ApiError;
+use chaplygin_lie::Expr;
 use chaplygin_lie::SymbolicSystem;
 use chaplygin_lie::analysis::{Analysis, RankReport};
 use chaplygin_lie::basis::lyndon_count;
 use chaplygin_lie::builtin::sample_seed;
-use chaplygin_lie::field::format_field_normal;
+use chaplygin_lie::poly::{PrintOptions, Printer};
 use chaplygin_lie::rank::RankOptions;
 use chaplygin_lie::spec::Loaded;
 use chaplygin_lie::sussmann::{SussmannReport, sussmann};
@@ -143,6 +144,13 @@ pub struct Options {
         arg(long, value_name = "N", allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))
     )]
     pub max_brackets: Option<u64>,
+    /// The most terms printed of each component of a bracket; a longer one ends with
+    /// `... (+N more terms)` [default: every term].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "N", allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))
+    )]
+    pub max_terms: Option<u64>,
 }
 
 /// The default of [`Options::max_brackets`]: about 100 MB and a few seconds of symbolic
@@ -236,11 +244,41 @@ pub struct BracketItem {
     pub control_degrees: Vec<usize>,
     /// Its degree in the drift.
     pub drift_degree: usize,
-    /// The field, simplified and printed.
-    pub field: String,
+    /// The field, printed in normal form when it is displayed or serialised (as a
+    /// string), not before.
+    pub field: NormalForm,
     /// Its value at the point.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub value: Option<Vec<f64>>,
+}
+
+/// A field printed in the polynomial normal form ([`Printer`]) only when it is written:
+/// a report holds the expressions, and writing it streams one form after the other.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NormalForm {
+    /// The components.
+    pub components: Vec<Expr>,
+    /// How it is printed.
+    pub print: PrintOptions,
+}
+
+impl NormalForm {
+    /// Writes the form with `printer` (which shares expansions between forms).
+    pub fn write_with(&self, printer: &mut Printer, out: &mut dyn fmt::Write) -> fmt::Result {
+        printer.write_field(&self.components, out).map(|_| ())
+    }
+}
+
+impl fmt::Display for NormalForm {
+    fn fmt(&self, out: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.write_with(&mut Printer::new(self.print), out)
+    }
+}
+
+impl Serialize for NormalForm {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
 }
 
 /// What `brackets` reports (JSON keys in alphabetical order, as before).
@@ -270,8 +308,17 @@ impl fmt::Display for BracketsReport {
             self.state.join(", "),
             self.depth
         )?;
+        // One printer for every bracket: a longer bracket's expansion reuses those of
+        // the shorter ones it is built from.
+        let mut printer = Printer::new(
+            self.brackets
+                .first()
+                .map_or_else(PrintOptions::default, |b| b.field.print),
+        );
         for b in &self.brackets {
-            writeln!(out, "{:<24} = {}", b.bracket, b.field)?;
+            write!(out, "{:<24} = ", b.bracket)?;
+            b.field.write_with(&mut printer, out)?;
+            writeln!(out)?;
             if let Some(v) = &b.value {
                 writeln!(out, "{:<24}   at q: {v:?}", "")?;
             }
@@ -401,6 +448,11 @@ pub fn brackets(spec: &Spec, options: &Options) -> Result<BracketsReport, ApiErr
                 .map(|(_, v)| v.clone())
         })
     };
+    let print = PrintOptions::with_max_terms(
+        options
+            .max_terms
+            .map(|n| usize::try_from(n).unwrap_or(usize::MAX)),
+    );
     let brackets = analysis
         .brackets()
         .iter()
@@ -409,7 +461,10 @@ pub fn brackets(spec: &Spec, options: &Options) -> Result<BracketsReport, ApiErr
             bracket: b.label.clone(),
             control_degrees: b.control_degrees.clone(),
             drift_degree: b.drift_degree,
-            field: format_field_normal(&b.field),
+            field: NormalForm {
+                components: b.field.clone(),
+                print,
+            },
             value: value_of(&b.label),
         })
         .collect();

@@ -216,6 +216,18 @@ fn print(text: &str) -> Result<(), Failure> {
         })
 }
 
+/// Writes to standard output as `write` goes (a closed pipe ends it quietly, as
+/// [`print`]).
+fn stream(write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), Failure> {
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    write(&mut out)
+        .and_then(|()| out.flush())
+        .or_else(|e| match e.kind() {
+            std::io::ErrorKind::BrokenPipe => Ok(()),
+            _ => Err(Failure::Output(e.to_string())),
+        })
+}
+
 fn json<T: Serialize>(value: &T, pretty: bool) -> Result<String, Failure> {
     let text = if pretty {
         serde_json::to_string_pretty(value)
@@ -330,13 +342,18 @@ fn lie(which: Which, args: &LieArgs) -> Result<(), Failure> {
     let spec = brackets::load(&text, source)?;
     let options = &args.options;
     let out = match which {
+        // Streamed: each normal form is printed as it is computed.
         Which::Brackets => {
             let report = brackets::brackets(&spec, options)?;
-            if options.json {
-                json(&report, true)?
-            } else {
-                report.to_string()
-            }
+            return stream(|out| {
+                if options.json {
+                    serde_json::to_writer_pretty(&mut *out, &report)
+                        .map_err(std::io::Error::from)?;
+                    writeln!(out)
+                } else {
+                    write!(out, "{report}")
+                }
+            });
         }
         Which::Stlc => {
             let report = brackets::stlc(&spec, options)?;

@@ -178,20 +178,45 @@ struct Interner {
 }
 
 impl Interner {
+    /// Drops every node that only the interner references, and then every node that
+    /// dropping those leaves so: a worklist over the released children, so a chain of
+    /// `L` nodes (a long sum) costs `L` steps, not `L` passes over the table.
     fn purge(&mut self) {
-        loop {
-            let before = self.len;
-            let mut len = 0;
-            self.buckets.retain(|_, bucket| {
-                bucket.retain(|e| Arc::strong_count(&e.0) > 1);
-                len += bucket.len();
-                !bucket.is_empty()
+        let mut released: Vec<Expr> = Vec::new();
+        self.buckets.retain(|_, bucket| {
+            bucket.retain(|e| {
+                let keep = Arc::strong_count(&e.0) > 1;
+                if !keep {
+                    released.push(e.clone());
+                }
+                keep
             });
-            self.len = len;
-            if self.len == before {
-                break;
+            !bucket.is_empty()
+        });
+        let mut removed = released.len();
+        while let Some(e) = released.pop() {
+            let mut children: Vec<Expr> = Vec::with_capacity(2);
+            for c in e.0.node.children() {
+                if !children.iter().any(|d| Arc::ptr_eq(&d.0, &c.0)) {
+                    children.push(c.clone());
+                }
+            }
+            drop(e);
+            for c in children {
+                // The interner's reference and this one: nothing else holds it.
+                if Arc::strong_count(&c.0) == 2 {
+                    if let Some(bucket) = self.buckets.get_mut(&c.0.hash) {
+                        bucket.retain(|d| !Arc::ptr_eq(&d.0, &c.0));
+                        if bucket.is_empty() {
+                            self.buckets.remove(&c.0.hash);
+                        }
+                    }
+                    removed += 1;
+                    released.push(c);
+                }
             }
         }
+        self.len = self.len.saturating_sub(removed);
         self.next_purge = (2 * self.len).max(1 << 14);
     }
 }

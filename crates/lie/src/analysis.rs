@@ -285,8 +285,11 @@ impl Analysis {
     }
 
     /// [`evaluate`](Self::evaluate) in double-double: the same tape run on
-    /// [`DoubleDouble`] ([`Tape::eval`]; `q` is taken as exact): the active brackets and
-    /// the constraint Jacobian.
+    /// [`DoubleDouble`] ([`Tape::eval`]): the active brackets and the constraint
+    /// Jacobian. With constraints, at `q` moved onto `Q` in double-double first: up to
+    /// three minimum-norm Gauss-Newton steps `q -= J^T (J J^T)^-1 c(q)` (from an `f64`
+    /// sample, whose constraints are at `f64` rounding, one step reaches double-double
+    /// rounding); without, at `q` taken as exact.
     ///
     /// # Errors
     ///
@@ -296,11 +299,27 @@ impl Analysis {
         q: &[f64],
     ) -> Result<(Vec<DoubleDouble>, Vec<DoubleDouble>), AnalysisError> {
         self.check_len(q)?;
-        let inputs: Vec<DoubleDouble> = q.iter().map(|&x| DoubleDouble::from_f64(x)).collect();
+        let mut inputs: Vec<DoubleDouble> = q.iter().map(|&x| DoubleDouble::from_f64(x)).collect();
         let mut out = vec![DoubleDouble::default(); self.tape.n_outputs()];
-        self.tape.eval(&inputs, &mut out, &mut Vec::new());
+        let mut registers = Vec::new();
+        self.tape.eval(&inputs, &mut out, &mut registers);
         let nf = self.active.len() * self.n;
-        out.truncate(nf + self.k * self.n);
+        let nj = self.k * self.n;
+        // Onto Q in double-double: an f64 sample satisfies the constraints only to f64
+        // rounding, and off Q brackets that are dependent on it need not be.
+        for _ in 0..PROJECTION_STEPS {
+            let (Some(jac), Some(c)) = (out.get(nf..nf + nj), out.get(nf + nj..)) else {
+                break;
+            };
+            let Some(step) = min_norm_step(jac, c, self.n) else {
+                break;
+            };
+            for (x, d) in inputs.iter_mut().zip(&step) {
+                *x -= *d;
+            }
+            self.tape.eval(&inputs, &mut out, &mut registers);
+        }
+        out.truncate(nf + nj);
         let jac = out.split_off(nf);
         Ok((out, jac))
     }
@@ -311,10 +330,10 @@ impl Analysis {
     /// ([`KernelScalar`](crate::rank::KernelScalar)): how a point that `f64` leaves
     /// [`Ambiguous`](crate::rank::RankVerdict::Ambiguous) is re-decided.
     ///
-    /// Meaningful only where `q` is on `Q` to double-double precision: with constraints,
-    /// an `f64` sample is on `Q` only to `f64` rounding, and brackets that depend on each
-    /// other on `Q` do not off it, so the callers here recheck only systems without
-    /// constraints ([`constraint_count`](Self::constraint_count) 0).
+    /// With constraints, `q` is first projected onto `Q` in double-double
+    /// ([`evaluate_double_double`](Self::evaluate_double_double)): an `f64` sample is on
+    /// `Q` only to `f64` rounding, and brackets that depend on each other on `Q` do not
+    /// off it.
     ///
     /// # Errors
     ///
@@ -445,6 +464,79 @@ impl Analysis {
         }
         Ok(())
     }
+}
+
+/// Gauss-Newton steps of [`Analysis::evaluate_double_double`] onto `Q`.
+const PROJECTION_STEPS: usize = 3;
+
+/// The minimum-norm step `J^T (J J^T)^-1 c` for the `k x n` Jacobian `jac` (rows) and
+/// the constraint values `c`, in double-double (Gaussian elimination with partial
+/// pivoting on the `k x k` Gram matrix); `None` when `c` is already 0 or the Gram
+/// matrix is singular (dependent constraint gradients: the point stays where it is).
+fn min_norm_step(jac: &[DoubleDouble], c: &[DoubleDouble], n: usize) -> Option<Vec<DoubleDouble>> {
+    let k = c.len();
+    if k == 0 || jac.len() != k * n || c.iter().all(|x| *x == DoubleDouble::default()) {
+        return None;
+    }
+    let row = |i: usize| jac.get(i * n..(i + 1) * n).unwrap_or_default();
+    let dot = |a: &[DoubleDouble], b: &[DoubleDouble]| {
+        a.iter()
+            .zip(b)
+            .fold(DoubleDouble::default(), |s, (x, y)| s + *x * *y)
+    };
+    // The augmented Gram system [J J^T | c], eliminated in place.
+    let mut m: Vec<Vec<DoubleDouble>> = (0..k)
+        .map(|i| {
+            let mut r: Vec<DoubleDouble> = (0..k).map(|j| dot(row(i), row(j))).collect();
+            r.push(c.get(i).copied().unwrap_or_default());
+            r
+        })
+        .collect();
+    let scale = m
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| r.get(i))
+        .fold(0.0_f64, |s, x| s.max(x.abs().hi()));
+    for col in 0..k {
+        let pivot = (col..k).max_by(|&a, &b| {
+            let v = |i: usize| {
+                m.get(i)
+                    .and_then(|r| r.get(col))
+                    .map_or(0.0, |x| x.abs().hi())
+            };
+            v(a).total_cmp(&v(b))
+        })?;
+        m.swap(col, pivot);
+        let p = *m.get(col)?.get(col)?;
+        if p.abs().hi() <= 1e-28 * scale {
+            return None;
+        }
+        let pivot_row = m.get(col)?.clone();
+        for (i, r) in m.iter_mut().enumerate() {
+            if i == col {
+                continue;
+            }
+            let f = *r.get(col)? / p;
+            for (x, y) in r.iter_mut().zip(&pivot_row).skip(col) {
+                *x -= f * *y;
+            }
+        }
+    }
+    let y: Vec<DoubleDouble> = m
+        .iter()
+        .enumerate()
+        .map(|(i, r)| Some(*r.get(k)? / *r.get(i)?))
+        .collect::<Option<_>>()?;
+    Some(
+        (0..n)
+            .map(|j| {
+                (0..k).fold(DoubleDouble::default(), |s, i| {
+                    s + y.get(i).copied().unwrap_or_default()
+                        * jac.get(i * n + j).copied().unwrap_or_default()
+                })
+            })
+            .collect(),
+    )
 }
 
 #[cfg(test)]

@@ -137,9 +137,9 @@ pub fn format_field(v: &[Expr]) -> String {
 }
 
 /// Formats an expression vector in the polynomial normal form
-/// ([`normal_form`](crate::poly::normal_form)) of each component.
+/// ([`Printer`](crate::poly::Printer), every term) of each component.
 pub fn format_field_normal(v: &[Expr]) -> String {
-    format_field(&crate::poly::normal_form_field(v))
+    crate::poly::Printer::default().field_string(v).0
 }
 
 /// `v` with every component multiplied by `s`.

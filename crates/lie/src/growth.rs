@@ -9,8 +9,8 @@
 //! length `L` is a combination of them), so the growth vector is the rank of growing
 //! prefixes of one compiled [`Analysis`], each decided as
 //! [`RankSummary::rank`](crate::rank::RankSummary) is (equilibrated, with the verdict);
-//! a point with an ambiguous prefix in `f64` is re-decided in double-double (systems
-//! without constraints: see [`Analysis::rank_at_double_double`]).
+//! a point with an ambiguous prefix in `f64` is re-decided in double-double (projected
+//! onto `Q` in double-double first: [`Analysis::evaluate_double_double`]).
 //!
 //! ```
 //! use chaplygin_lie::analysis::Analysis;
@@ -133,9 +133,7 @@ pub fn growth_at(
 ) -> Result<Growth, AnalysisError> {
     let (fields, jacobian, _) = analysis.evaluate(q)?;
     let (mut ranks, mut verdicts) = prefix_ranks(analysis, &fields, &jacobian, options)?;
-    // A point is on Q only to f64 rounding: no recheck for systems with constraints.
-    let double_double =
-        verdicts.contains(&RankVerdict::Ambiguous) && analysis.constraint_count() == 0;
+    let double_double = verdicts.contains(&RankVerdict::Ambiguous);
     if double_double {
         let (fields, jacobian) = analysis.evaluate_double_double(q)?;
         (ranks, verdicts) = prefix_ranks::<DoubleDouble>(analysis, &fields, &jacobian, options)?;

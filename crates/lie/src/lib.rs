@@ -38,4 +38,5 @@ pub mod spec;
 pub mod sussmann;
 pub mod tape;
 
+pub use chaplygin_expr::Expr;
 pub use field::SymbolicSystem;

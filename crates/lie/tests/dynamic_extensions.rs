@@ -5,7 +5,8 @@
     clippy::indexing_slicing,
     clippy::expect_used,
     clippy::unwrap_used,
-    clippy::print_stdout
+    clippy::print_stdout,
+    clippy::panic
 )]
 
 use chaplygin_lie::analysis::Analysis;
@@ -138,4 +139,27 @@ fn sussmann_at_rest() {
             assert_eq!((report.good_rank, report.verdict), (7, Verdict::NotShown));
         }
     }
+}
+
+/// `rank_at` at depth 2 on the unit sphere converges at every sample, moving and at
+/// rest (it was seen returning `NotConverged`: exactly dependent brackets left a column
+/// of squared norm ~1e-310 whose Jacobi angle overflowed).
+#[test]
+fn knife_edge_dynamic_depth_2_on_the_sphere_converges() {
+    let req = request("knife_edge_dynamic", SurfaceSpec::sphere(1.0), Some(2));
+    let built = build(&req).expect("built-in system builds");
+    let analysis = Analysis::lyndon(&built.symbolic, 2).expect("analysis");
+    let n = built.symbolic.state.len();
+    let mut at_rest = 0;
+    for i in 0..400 {
+        let q = (built.sampler)(sample_seed(0, i)).expect("projects");
+        if q[n - 2] == 0.0 && q[n - 1] == 0.0 {
+            at_rest += 1;
+        }
+        let report = analysis
+            .rank_at(&q, &RankOptions::default())
+            .unwrap_or_else(|e| panic!("sample {i}: {e}"));
+        assert!(report.summary.rank <= 5, "sample {i}");
+    }
+    assert!(at_rest > 0, "no sample at rest");
 }

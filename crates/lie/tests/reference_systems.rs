@@ -57,8 +57,9 @@ fn chained_form_is_full_rank_everywhere_in_f64() {
 #[test]
 fn a_dependent_bracket_set_on_a_constrained_q_stays_deficient() {
     // Equal radii: the ball's attitude is a function of the contact point, rank 2 of 5 at
-    // every sample. f64 samples are on Q only to rounding, so no double-double recheck
-    // (off Q the brackets are not dependent and would read as full).
+    // every sample. f64 samples are on Q only to rounding and off Q the brackets are not
+    // dependent: the double-double recheck projects each sample onto Q first, and every
+    // sample stays deficient.
     use chaplygin_lie::builtin::{BuiltinRequest, BuiltinSystem, SurfaceSpec, build};
     let built = build(&BuiltinRequest {
         system: BuiltinSystem::ROLLING_SPHERE,
@@ -74,7 +75,14 @@ fn a_dependent_bracket_set_on_a_constrained_q_stays_deficient() {
     };
     let sweep = audit(&built, &options, &|_| {}).expect("runs");
     assert!(sweep.rank_max < sweep.dimension);
-    assert_eq!((sweep.verdicts.rechecked, sweep.verdicts.full), (0, 0));
+    assert_eq!(
+        (
+            sweep.verdicts.rechecked,
+            sweep.verdicts.full,
+            sweep.verdicts.deficient
+        ),
+        (40, 0, 40)
+    );
     assert_eq!(
         sweep.verdicts.deficient_f64 + sweep.verdicts.ambiguous_f64,
         40
