@@ -1,20 +1,22 @@
 """The cost of calling through Python, per call, above the api call itself measured in
-Rust (`chaplygin._chaplygin._rust_seconds`, the same request read by the api and run, no
-Python in the loop), in one process on one machine:
+Rust (`chaplygin._chaplygin._rust_seconds`: the same request read by the api and run,
+each call timed alone, no Python in the loop), in one process on one machine:
 
 - `plan` of Example 3.4.2 (examples/plan_knife_edge_plane.json);
 - `simulate` of the T = 1000 torus run (chaplygin_integrator::reference::torus_knife_edge:
   the knife edge on the torus R = 5, r = 2, DOP853 at 1e-12 with projection), without
-  samples and with sample_dt = 0.1 (10 001 samples, returned as numpy arrays).
+  samples and with sample_dt = 0.1 (10 001 samples, returned as numpy arrays: no Python
+  object per sample).
 
-Each figure is the minimum over `repeats` rounds (other processes share the cores: the
-minimum is the run least disturbed by them). Run: python overhead.py [repeats]."""
+Calls are timed one by one, Rust and Python interleaved in rounds so that a burst of
+load from other processes hits both alike; the figures are the minimum and the median
+over all calls. Run: python overhead.py [rounds]."""
 
 from __future__ import annotations
 
 import json
-import math
 import pathlib
+import statistics
 import sys
 import time
 
@@ -22,16 +24,6 @@ import chaplygin as ch
 from chaplygin import _chaplygin
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-
-
-def python_seconds(call, request, calls: int, repeats: int) -> float:
-    best = math.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            call(request)
-        best = min(best, (time.perf_counter() - start) / calls)
-    return best
 
 
 def torus_run(sample_dt: float | None) -> dict:
@@ -47,25 +39,31 @@ def torus_run(sample_dt: float | None) -> dict:
     return request
 
 
-def main(repeats: int) -> None:
+def main(rounds: int) -> None:
     with open(ROOT / "examples" / "plan_knife_edge_plane.json", encoding="utf-8") as f:
         example_3_4_2 = json.load(f)
     cases = [
-        ("plan, Example 3.4.2", "plan", ch.plan, example_3_4_2, 2000),
-        ("simulate, torus T = 1000, no samples", "simulate", ch.simulate, torus_run(None), 20),
-        ("simulate, torus T = 1000, sample_dt = 0.1", "simulate", ch.simulate, torus_run(0.1), 20),
+        ("plan, Example 3.4.2", "plan", ch.plan, example_3_4_2, 200),
+        ("simulate, torus T = 1000, no samples", "simulate", ch.simulate, torus_run(None), 2),
+        ("simulate, torus T = 1000, sample_dt = 0.1", "simulate", ch.simulate, torus_run(0.1), 2),
     ]
-    print("| call | Rust (api) | through Python | overhead per call | ratio |")
+    print("| call | Rust (api) min / median | through Python min / median | overhead (medians) | ratio (medians) |")
     print("|---|---|---|---|---|")
     for label, command, call, request, calls in cases:
-        # Interleaved, so that a burst of load hits both alike.
-        rust, python = math.inf, math.inf
-        for _ in range(repeats):
-            rust = min(rust, min(_chaplygin._rust_seconds(command, request, calls, 1)))
-            python = min(python, python_seconds(call, request, calls, 1))
-        print(f"| {label} | {rust * 1e6:.1f} us | {python * 1e6:.1f} us | "
-              f"{(python - rust) * 1e6:.1f} us | {python / rust:.3f} |")
+        rust: list[float] = []
+        python: list[float] = []
+        for _ in range(rounds):
+            rust += _chaplygin._rust_seconds(command, request, calls)
+            for _ in range(calls):
+                start = time.perf_counter()
+                call(request)
+                python.append(time.perf_counter() - start)
+        r, p = statistics.median(rust), statistics.median(python)
+        unit, scale = ("us", 1e6) if r < 1e-3 else ("ms", 1e3)
+        print(f"| {label} | {min(rust) * scale:.2f} / {r * scale:.2f} {unit} | "
+              f"{min(python) * scale:.2f} / {p * scale:.2f} {unit} | "
+              f"{(p - r) * 1e6:.1f} us | {p / r:.3f} |")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 7)
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 10)

@@ -24,6 +24,7 @@ command line's JSON response.
 
 from __future__ import annotations
 
+from collections import abc
 from typing import Any, Mapping
 
 from . import _chaplygin
@@ -152,17 +153,25 @@ class Implicit(Surface):
         return super().__new__(cls, _plain(_given("implicit", phi=phi, sample_box=sample_box)))
 
 
+_SCALARS = (str, int, float, bool, type(None))
+
+
 def _plain(value: Any) -> Any:
     """``value`` with numpy arrays and scalars, tuples, surfaces and systems turned into
-    the JSON-like objects the api reads (no field is checked here)."""
-    if isinstance(value, (Surface, System)):
-        return value.to_dict()
-    if isinstance(value, Mapping):
+    the JSON-like objects the api reads (no field is checked here). Plain JSON values are
+    tested first: this runs on every request."""
+    if isinstance(value, _SCALARS):
+        return value
+    if isinstance(value, dict):
         return {k: _plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_plain(v) for v in value]
+    if isinstance(value, (Surface, System)):
+        return value.to_dict()
+    if isinstance(value, abc.Mapping):
+        return {k: _plain(v) for k, v in value.items()}
     tolist = getattr(value, "tolist", None)
-    if tolist is not None and not isinstance(value, (str, bytes)):
+    if tolist is not None and not isinstance(value, bytes):
         return _plain(tolist())
     return value
 
@@ -186,6 +195,18 @@ def _request(request: Mapping[str, Any] | None, fields: Mapping[str, Any]) -> di
     return plain
 
 
+def _call(run: Any, request: Mapping[str, Any] | None, fields: Mapping[str, Any]) -> Any:
+    """``run`` on the request: a plain JSON dict goes to the api as it is (the module
+    converts it, refusing with ``TypeError`` anything that is not JSON: a numpy value,
+    a ``System``); only then is it made plain by ``_request``."""
+    if not fields and type(request) is dict:
+        try:
+            return run(request)
+        except TypeError:
+            pass
+    return run(_request(request, fields))
+
+
 def simulate(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Simulation:
     """Integrates a schedule of constant controls: ``simulate(request_dict)`` or
     ``simulate(system=KnifeEdge(Torus(5, 2)), start={...}, segments=[...])``.
@@ -193,7 +214,8 @@ def simulate(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Simu
     The request is ``chaplygin simulate``'s (docs/simulate.md). Returns a
     ``Simulation``; raises ``RequestError`` (``.field`` names the field),
     ``IntegrationError`` or ``NonFiniteError``. The GIL is released while it runs."""
-    return _chaplygin.simulate(_request(request, fields))
+    result: Simulation = _call(_chaplygin.simulate, request, fields)
+    return result
 
 
 def plan(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Plan:
@@ -203,7 +225,8 @@ def plan(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Plan:
     The request is ``chaplygin plan``'s (docs/plan.md). Returns a ``Plan`` whose
     segments ``simulate`` accepts unchanged; raises ``RequestError`` for a malformed
     request and ``PlanError`` when planning fails. The GIL is released while it runs."""
-    return _chaplygin.plan(_request(request, fields))
+    result: Plan = _call(_chaplygin.plan, request, fields)
+    return result
 
 
 def track(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Tracking:
@@ -216,7 +239,8 @@ def track(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Trackin
     ``to_dict()`` the command line's response); raises ``RequestError`` (``.field``
     names the field), ``IntegrationError`` or ``NonFiniteError``. The GIL is released
     while it runs."""
-    return _chaplygin.track(_request(request, fields))
+    result: Tracking = _call(_chaplygin.track, request, fields)
+    return result
 
 
 def controller(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Controller:
@@ -226,7 +250,8 @@ def controller(request: Mapping[str, Any] | None = None, /, **fields: Any) -> Co
     ambient state ``q`` (n,). Arguments as for ``track``; ``ctl.start``,
     ``ctl.control_period`` and ``ctl.horizon`` are the request's, ``ctl.reference(t)``
     and ``ctl.error(t, q)`` what ``track`` reports."""
-    return Controller(_request(request, fields))
+    result: Controller = _call(Controller, request, fields)
+    return result
 
 
 def _spec(spec: Any) -> Any:

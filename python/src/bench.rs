@@ -6,16 +6,15 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::time::Instant;
 
-/// Seconds per call of `command` (`"simulate"` or `"plan"`) on `request` (a dict), each
-/// of `repeats` rounds timing `calls` calls of `from_value` and `run`; the GIL is
-/// released meanwhile.
+/// The seconds of each of `calls` calls of `command` (`"simulate"` or `"plan"`) on
+/// `request` (a dict): `from_value` and `run`, each call timed alone (the request copied
+/// before the clock starts); the GIL is released meanwhile.
 #[pyfunction]
 pub(crate) fn _rust_seconds(
     py: Python<'_>,
     command: &str,
     request: &Bound<'_, PyAny>,
     calls: usize,
-    repeats: usize,
 ) -> PyResult<Vec<f64>> {
     let value = crate::to_value(request)?;
     let once: fn(serde_json::Value) -> Result<(), chaplygin_api::ApiError> = match command {
@@ -33,16 +32,13 @@ pub(crate) fn _rust_seconds(
             )));
         }
     };
-    let calls = calls.max(1);
     py.detach(|| {
-        (0..repeats.max(1))
+        (0..calls.max(1))
             .map(|_| {
-                let copies = vec![value.clone(); calls];
+                let v = value.clone();
                 let start = Instant::now();
-                for v in copies {
-                    once(v)?;
-                }
-                Ok(start.elapsed().as_secs_f64() / calls as f64)
+                once(v)?;
+                Ok(start.elapsed().as_secs_f64())
             })
             .collect::<Result<Vec<f64>, _>>()
     })

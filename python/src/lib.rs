@@ -1,7 +1,7 @@
 //! `chaplygin._chaplygin`: the compiled half of the Python package `chaplygin`, a thin
 //! layer over the one contract, `chaplygin-api`.
 //!
-//! A request comes in as a Python dict, becomes a `serde_json::Value` (pythonize) and is
+//! A request comes in as a Python dict, becomes a `serde_json::Value` ([`to_value`]) and is
 //! handed to the api's own entry points (`Request::from_value` and `simulate::run`,
 //! `plan::Request::from_value` and `plan::run`, `brackets::load` with `brackets` /
 //! `stlc`); nothing is checked here that the api does not check. Responses come back
@@ -25,10 +25,70 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::Value;
 
-/// A Python object (dict, list, str, number, bool, None) as JSON.
+/// A Python object (dict with str keys, list, tuple, str, int, float, bool, None) as
+/// JSON; anything else is a `TypeError` (the Python half turns numpy values, surfaces
+/// and systems into these first). A non-finite float is `null`, as serde_json writes
+/// it. Written out rather than through pythonize, whose checks against the
+/// `collections.abc` classes cost about 2 us per value on every request.
 fn to_value(object: &Bound<'_, PyAny>) -> PyResult<Value> {
-    pythonize::depythonize(object)
-        .map_err(|e| pyo3::exceptions::PyTypeError::new_err(format!("not a JSON-like object: {e}")))
+    use pyo3::exceptions::PyTypeError;
+    use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyString, PyTuple};
+    if object.is_none() {
+        return Ok(Value::Null);
+    }
+    if let Ok(b) = object.cast::<PyBool>() {
+        return Ok(Value::Bool(b.is_true()));
+    }
+    if let Ok(i) = object.cast::<PyInt>() {
+        if let Ok(v) = i.extract::<i64>() {
+            return Ok(Value::from(v));
+        }
+        return i.extract::<u64>().map(Value::from).map_err(|_| {
+            PyTypeError::new_err(format!(
+                "not a JSON-like object: the integer {i} is out of range"
+            ))
+        });
+    }
+    if let Ok(f) = object.cast::<PyFloat>() {
+        return Ok(serde_json::Number::from_f64(f.value()).map_or(Value::Null, Value::Number));
+    }
+    if let Ok(s) = object.cast::<PyString>() {
+        return Ok(Value::String(s.to_str()?.to_owned()));
+    }
+    if let Ok(d) = object.cast::<PyDict>() {
+        let mut map = serde_json::Map::with_capacity(d.len());
+        for (k, v) in d.iter() {
+            let key = k.cast::<PyString>().map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "not a JSON-like object: a key {} that is not a str",
+                    k.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string())
+                ))
+            })?;
+            map.insert(key.to_str()?.to_owned(), to_value(&v)?);
+        }
+        return Ok(Value::Object(map));
+    }
+    if let Ok(l) = object.cast::<PyList>() {
+        return l
+            .iter()
+            .map(|v| to_value(&v))
+            .collect::<PyResult<Vec<_>>>()
+            .map(Value::Array);
+    }
+    if let Ok(t) = object.cast::<PyTuple>() {
+        return t
+            .iter()
+            .map(|v| to_value(&v))
+            .collect::<PyResult<Vec<_>>>()
+            .map(Value::Array);
+    }
+    let kind = object
+        .get_type()
+        .name()
+        .map_or_else(|_| "?".to_owned(), |n| n.to_string());
+    Err(PyTypeError::new_err(format!(
+        "not a JSON-like object: a {kind}"
+    )))
 }
 
 /// A `Serialize` value as a Python object: what `json.loads` of the command line's JSON
