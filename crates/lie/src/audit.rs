@@ -88,8 +88,10 @@ impl Worst {
 
 /// The rank verdicts of a sweep ([`RankVerdict`]): in `f64`, and after every sample
 /// that `f64` did not find full was re-decided in double-double
-/// ([`Analysis::rank_at_double_double`], which first projects a sample of a system
-/// with constraints onto `Q` in double-double).
+/// ([`Analysis::rank_at_double_double`]) — for systems without constraints only: the
+/// projection onto `Q` in double-double that a constrained sample needs costs 25-50x
+/// the sample on rows deficient everywhere (elsewhere the final verdicts are the `f64`
+/// ones and `rechecked` is 0).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VerdictCounts {
@@ -335,6 +337,8 @@ pub fn audit(
     let n = built.symbolic.state.len();
     let [lo, hi] = shard_range(options.samples, options.shard);
     let key = sample_key(built, options.seed);
+    // Constrained samples need a projection in double-double first: not in the sweep.
+    let recheck = analysis.constraint_count() == 0;
     const CHUNK: usize = 2048;
     let done = AtomicUsize::new(0);
     let chunks: Vec<usize> = (lo..hi).step_by(CHUNK).collect();
@@ -374,7 +378,7 @@ pub fn audit(
             let sampled = index.iter().zip(points.chunks_exact(n.max(1)));
             for (first, (&i, q)) in out.iter().zip(sampled) {
                 // What f64 does not find full is re-decided in double-double.
-                let again = first.verdict != RankVerdict::Full;
+                let again = recheck && first.verdict != RankVerdict::Full;
                 let rechecked =
                     match again {
                         false => *first,

@@ -58,8 +58,8 @@ fn chained_form_is_full_rank_everywhere_in_f64() {
 fn a_dependent_bracket_set_on_a_constrained_q_stays_deficient() {
     // Equal radii: the ball's attitude is a function of the contact point, rank 2 of 5 at
     // every sample. f64 samples are on Q only to rounding and off Q the brackets are not
-    // dependent: the double-double recheck projects each sample onto Q first, and every
-    // sample stays deficient.
+    // dependent. The audit does not recheck constrained samples; the double-double
+    // evaluation projects a sample onto Q first, and there the rank stays deficient.
     use chaplygin_lie::builtin::{BuiltinRequest, BuiltinSystem, SurfaceSpec, build};
     let built = build(&BuiltinRequest {
         system: BuiltinSystem::ROLLING_SPHERE,
@@ -81,8 +81,15 @@ fn a_dependent_bracket_set_on_a_constrained_q_stays_deficient() {
             sweep.verdicts.full,
             sweep.verdicts.deficient
         ),
-        (40, 0, 40)
+        (0, 0, 40)
     );
+    let analysis =
+        chaplygin_lie::analysis::Analysis::lyndon(&built.symbolic, built.depth).expect("analysis");
+    let q = (built.sampler)(chaplygin_lie::builtin::sample_seed(0, 0)).expect("a sample");
+    let wide = analysis
+        .rank_at_double_double(&q, &chaplygin_lie::rank::RankOptions::default())
+        .expect("rank");
+    assert!(wide.rank < sweep.dimension, "{wide:?}");
     assert_eq!(
         sweep.verdicts.deficient_f64 + sweep.verdicts.ambiguous_f64,
         40
