@@ -6,7 +6,7 @@
 use crate::progress::Progress as Bars;
 use anyhow::{Context, Result};
 use chaplygin_api::audit::{
-    AuditOptions, AuditRequest, CommandOptions, Progress, System, deficient_rows, run_with_progress,
+    CommandOptions, Progress, System, deficient_rows, reports_by_point, run_with_progress,
 };
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -33,11 +33,6 @@ pub(crate) struct Args {
 }
 
 impl Args {
-    /// The sweep these options ask for.
-    fn options(&self) -> AuditOptions {
-        self.options.options()
-    }
-
     /// The systems: the spec files, or the default set.
     fn systems(&self) -> Result<Vec<System>> {
         if self.specs.is_empty() {
@@ -59,19 +54,21 @@ impl Args {
 
 /// `cargo xtask controllability-audit`.
 pub(crate) fn run(args: &Args, bars: Bars) -> Result<()> {
-    let request = AuditRequest::new(args.systems()?, args.options());
-    request.options.check()?;
+    let request = args.options.request(args.systems()?)?;
+    if let Some(path) = &args.options.plot {
+        chaplygin_plot::check_sweep_path(path)?;
+    }
+    let rows = request.shard_rows()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.options.threads)
         .build()?;
-    let o = &request.options;
-    let [lo, hi] = chaplygin_lie::audit::shard_range(o.samples, (o.shard.index, o.shard.count));
-    let per_system = hi - lo;
-    let bar = bars.bar((per_system * request.systems.len()) as u64, "samples")?;
+    let total: usize = rows.iter().map(|r| r.1).sum();
+    let bar = bars.bar(total as u64, "samples")?;
     // The samples done are reported from the worker threads and so possibly out of
-    // order: the bar shows the largest count seen for the running system.
+    // order: the bar shows the largest count seen for the running row, after the
+    // samples of the rows before it.
     let done = AtomicUsize::new(0);
-    let labels: Vec<String> = request.systems.iter().map(System::label).collect();
+    let before = AtomicUsize::new(0);
     let t0 = Instant::now();
     let report = pool.install(|| {
         run_with_progress(&request, &|p| match p {
@@ -82,19 +79,17 @@ pub(crate) fn run(args: &Args, bars: Bars) -> Result<()> {
                 ..
             } => {
                 done.store(0, Ordering::Relaxed);
+                let base: usize = rows.iter().take(index).map(|r| r.1).sum();
+                before.store(base, Ordering::Relaxed);
                 bar.set_message(format!("[{}/{count}] {label}", index + 1));
-                bar.set_position((index * per_system) as u64);
+                bar.set_position(base as u64);
             }
-            Progress::Samples {
-                index,
-                done: so_far,
-            } => {
+            Progress::Samples { done: so_far, .. } => {
                 let high = done.fetch_max(so_far, Ordering::Relaxed).max(so_far);
-                bar.set_position((index * per_system + high) as u64);
+                bar.set_position((before.load(Ordering::Relaxed) + high) as u64);
             }
             Progress::Finished { index, row } => {
-                bar.set_position(((index + 1) * per_system) as u64);
-                let label = labels.get(index).map_or("", String::as_str);
+                let label = rows.get(index).map_or("", |r| r.0.as_str());
                 let margin = row
                     .margin_min
                     .map_or_else(|| "-".to_owned(), |m| format!("{m:.2e}"));
@@ -102,7 +97,7 @@ pub(crate) fn run(args: &Args, bars: Bars) -> Result<()> {
                     eprintln!(
                         "[{}/{}] {label}: rank {}..{} of {}, margin min {margin}, {:.3e} samples/s",
                         index + 1,
-                        labels.len(),
+                        rows.len(),
                         row.rank_min,
                         row.rank_max,
                         row.dimension,
@@ -125,6 +120,22 @@ pub(crate) fn run(args: &Args, bars: Bars) -> Result<()> {
             .with_context(|| format!("writing {}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
+    if let Some(grid) = &request.sweep {
+        if let Some(dir) = &args.options.sweep_reports {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            let points = reports_by_point(&report, &grid.names());
+            for (name, point) in &points {
+                let path = dir.join(format!("{name}.json"));
+                std::fs::write(&path, serde_json::to_string_pretty(point)?)
+                    .with_context(|| format!("writing {}", path.display()))?;
+            }
+            eprintln!("wrote {} reports into {}", points.len(), dir.display());
+        }
+        if let (Some(path), Some(first)) = (&args.options.plot, grid.names().first()) {
+            chaplygin_plot::write_sweep(&report, first, path)?;
+            eprintln!("wrote {}", path.display());
+        }
+    }
     if args.options.fail_on_deficient {
         if let Some(rows) = deficient_rows(&report) {
             anyhow::bail!("--fail-on-deficient: {rows}");
@@ -137,7 +148,7 @@ pub(crate) fn run(args: &Args, bars: Bars) -> Result<()> {
 mod tests {
     use super::*;
     use crate::{Cli, Command};
-    use chaplygin_api::audit::Shard;
+    use chaplygin_api::audit::{AuditOptions, Shard};
     use clap::Parser;
     use clap::error::ErrorKind;
 
@@ -153,7 +164,7 @@ mod tests {
     #[test]
     fn defaults() -> Result<()> {
         let args = parse(&[])?;
-        assert_eq!(args.options(), AuditOptions::default());
+        assert_eq!(args.options.options(), AuditOptions::default());
         assert!(args.specs.is_empty() && args.json.is_none() && args.options.threads == 0);
         Ok(())
     }
@@ -186,7 +197,7 @@ mod tests {
         );
         assert_eq!(args.options.threads, 2);
         assert_eq!(args.json, Some(PathBuf::from("out.json")));
-        let o = args.options();
+        let o = args.options.options();
         assert_eq!(
             (o.samples, o.depth, o.seed, o.shard, o.keep_margins),
             (5000, Some(3), 7, Shard { index: 1, count: 3 }, true)
@@ -215,7 +226,7 @@ mod tests {
             (&["--tolerance", "NaN"], "in (0, 1)"),
             (&["--tolerance", "-1"], "in (0, 1)"),
             (&["--tolerance", "2"], "in (0, 1)"),
-            (&["--deep", "2"], "--depth"),
+            (&["--dept", "2"], "--depth"),
         ] {
             let err = parse(argv).err();
             let err = err.unwrap_or_else(|| panic!("{argv:?} accepted"));
@@ -235,6 +246,34 @@ mod tests {
             .unwrap_or_default();
         let default = format!("[default: {:e}]", AuditOptions::default().tolerance);
         assert!(help.contains(&default), "{help}");
+    }
+
+    /// `--sweep` given twice is a grid; a bad one is a command-line error naming it.
+    #[test]
+    fn sweeps() -> Result<()> {
+        let args = parse(&[
+            "--sweep",
+            "ball_radius=0.5:1:0.25",
+            "--sweep=sphere_radius=1,2",
+            "--plot",
+            "m.svg",
+        ])?;
+        let names: Vec<&str> = args.options.sweep.iter().map(|a| a.name.as_str()).collect();
+        assert_eq!(names, ["ball_radius", "sphere_radius"]);
+        assert_eq!(args.options.sweep[0].values, [0.5, 0.75, 1.0]);
+        assert_eq!(args.options.plot, Some(PathBuf::from("m.svg")));
+        for (argv, says) in [
+            (&["--sweep", "ball_radius=1:0:1"][..], "empty range"),
+            (&["--sweep", "ball_radius=0:1:0"], "step 0 must be > 0"),
+            (&["--sweep", "ball_radius"], "expected NAME=VALUES"),
+            (&["--plot", "-"], "`-` is not accepted"),
+        ] {
+            let err = parse(argv).err();
+            let err = err.unwrap_or_else(|| panic!("{argv:?} accepted"));
+            assert_eq!(err.exit_code(), 2, "{argv:?}");
+            assert!(err.to_string().contains(says), "{argv:?}: {err}");
+        }
+        Ok(())
     }
 
     /// The last shard, and spaces around the numbers.

@@ -44,6 +44,10 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::str::FromStr;
 
+mod sweep;
+pub use sweep::{MAX_SWEEP_VALUES, SweepAxis, SweepGrid, SweepSeries, reports_by_point, series};
+use sweep::{Pending, Source};
+
 /// `value` as `T` through the contract's one reader ([`crate::checked::from_value_at`]);
 /// an error names `source`, then the field inside the value (`surface.radius: ..`).
 fn typed<T: DeserializeOwned>(value: Value, source: &str) -> Result<T, ApiError> {
@@ -236,6 +240,8 @@ pub struct System {
     pub parameters: BTreeMap<String, Value>,
     /// The spec file it was read from, if any.
     pub spec: Option<String>,
+    /// What it is rebuilt from at another point of a sweep.
+    source: Source,
 }
 
 impl System {
@@ -254,6 +260,13 @@ impl System {
         source: &str,
         spec: Option<String>,
     ) -> Result<Self, ApiError> {
+        let origin = Source::Builtin(BuiltinSystemRequest {
+            system: request.system,
+            surface: request.surface.clone(),
+            disk_radius: request.disk_radius,
+            ball_radius: request.ball_radius,
+            depth: request.depth,
+        });
         let built = build(request).map_err(|e| ApiError::invalid(source, e.to_string()))?;
         let mut parameters = surface_parameters(&request.surface, source)?;
         parameters.extend(
@@ -271,6 +284,7 @@ impl System {
             },
             parameters,
             spec,
+            source: origin,
         })
     }
 
@@ -286,6 +300,7 @@ impl System {
             let request = BuiltinSystemRequest::from_value(value, source)?.checked(source)?;
             return Self::from_lie_request(&request, source, spec);
         }
+        let origin = Source::File(value.clone());
         let loaded = load_value(value).map_err(|e| ApiError::invalid(source, e.to_string()))?;
         let parameters = loaded
             .built
@@ -299,6 +314,7 @@ impl System {
             loaded,
             parameters,
             spec,
+            source: origin,
         })
     }
 
@@ -496,6 +512,12 @@ impl AuditOptions {
     /// # Errors
     /// [`ApiError::Invalid`] naming the option and its value.
     pub fn check(&self) -> Result<(), ApiError> {
+        self.check_holding(self.samples, "samples")
+    }
+
+    /// [`AuditOptions::check`] with the shard cut from `work` units (`what`: the samples,
+    /// or a sweep's rows times samples).
+    fn check_holding(&self, work: usize, what: &str) -> Result<(), ApiError> {
         if self.samples == 0 {
             return Err(ApiError::invalid(
                 "samples",
@@ -515,13 +537,13 @@ impl AuditOptions {
                 format!("{}: I must be in 0..N and N at least 1", self.shard),
             ));
         }
-        let [lo, hi] = shard_range(self.samples, (index, count));
+        let [lo, hi] = shard_range(work, (index, count));
         if lo == hi {
             return Err(ApiError::invalid(
                 "shard",
                 format!(
-                    "{} of {} samples holds no samples: at most {} shards",
-                    self.shard, self.samples, self.samples
+                    "{} of {work} {what} holds no samples: at most {work} shards",
+                    self.shard
                 ),
             ));
         }
@@ -587,6 +609,38 @@ pub struct CommandOptions {
     /// [default: off: the table reports it and the exit status is 0].
     #[cfg_attr(feature = "clap", arg(long))]
     pub fail_on_deficient: bool,
+    /// Audit every value of a parameter: NAME=a,b,c or NAME=start:stop:step (stop
+    /// included), NAME as the report rows name it (ball_radius, disk_radius,
+    /// sphere_radius, torus_major_radius, torus_minor_radius, hyperboloid_waist, a system
+    /// file's parameter). Given again, the sweeps form a grid. Only the selected systems
+    /// that have every swept parameter are audited, one row per grid point; --shard
+    /// splits the rows times the samples [default: no sweep].
+    #[cfg_attr(feature = "clap", arg(long = "sweep", value_name = "NAME=VALUES"))]
+    pub sweep: Vec<SweepAxis>,
+    /// With --sweep: draw the margins (minimum, p01, median; log scale) against the
+    /// first swept parameter, one panel per system, rank-deficient values marked, to
+    /// OUT.svg or OUT.png.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "OUT.svg|OUT.png", value_parser = file_name))]
+    pub plot: Option<std::path::PathBuf>,
+    /// With --sweep: write one JSON report per grid point into the directory DIR
+    /// (created if missing), named by the point (ball_radius=1.json).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "DIR", value_parser = file_name))]
+    pub sweep_reports: Option<std::path::PathBuf>,
+}
+
+/// The value parser of a file or directory option: a name, never `-` (standard output
+/// carries the table) or empty.
+///
+/// # Errors
+/// `-` and the empty name.
+pub fn file_name(text: &str) -> Result<std::path::PathBuf, String> {
+    match text {
+        "-" => {
+            Err("`-` is not accepted: the table is on standard output; give a file name".to_owned())
+        }
+        "" => Err("the file name is empty".to_owned()),
+        _ => Ok(std::path::PathBuf::from(text)),
+    }
 }
 
 impl Default for CommandOptions {
@@ -602,6 +656,9 @@ impl Default for CommandOptions {
             keep_margins: o.keep_margins,
             growth: o.growth,
             fail_on_deficient: false,
+            sweep: Vec::new(),
+            plot: None,
+            sweep_reports: None,
         }
     }
 }
@@ -619,6 +676,31 @@ impl CommandOptions {
             keep_margins: self.keep_margins,
             growth: self.growth,
         }
+    }
+
+    /// The request for `systems` with these options and sweeps.
+    ///
+    /// # Errors
+    /// A parameter swept twice or too large a grid (named `sweep`); `--plot` or
+    /// `--sweep-reports` without `--sweep`.
+    pub fn request(&self, systems: Vec<System>) -> Result<AuditRequest, ApiError> {
+        let mut request = AuditRequest::new(systems, self.options());
+        if self.sweep.is_empty() {
+            for (given, option) in [
+                (self.plot.is_some(), "--plot"),
+                (self.sweep_reports.is_some(), "--sweep-reports"),
+            ] {
+                if given {
+                    return Err(ApiError::option(
+                        option,
+                        "draws or splits a sweep: give --sweep NAME=VALUES too",
+                    ));
+                }
+            }
+        } else {
+            request.sweep = Some(SweepGrid::new(self.sweep.clone())?);
+        }
+        Ok(request)
     }
 }
 
@@ -650,6 +732,9 @@ pub struct AuditRequest {
     pub systems: Vec<System>,
     /// The sweep.
     pub options: AuditOptions,
+    /// The parameter grid: every system that has its parameters, at every point
+    /// (`None`: each system once, as given).
+    pub sweep: Option<SweepGrid>,
 }
 
 #[derive(Deserialize)]
@@ -659,21 +744,122 @@ struct RawRequest {
     systems: Option<Vec<Value>>,
     #[serde(default)]
     options: AuditOptions,
+    #[serde(default)]
+    sweep: Option<Vec<SweepAxis>>,
+}
+
+/// A row to run in this shard: a system of the request or one at a grid point, and its
+/// samples.
+struct Job<'a> {
+    system: JobSystem<'a>,
+    range: [usize; 2],
+}
+
+enum JobSystem<'a> {
+    Given(&'a System),
+    Swept(Box<Pending>),
+}
+
+impl Job<'_> {
+    fn label(&self) -> String {
+        match &self.system {
+            JobSystem::Given(s) => s.label(),
+            JobSystem::Swept(p) => p.label(),
+        }
+    }
 }
 
 impl AuditRequest {
     /// `systems` swept with `options`.
     pub fn new(systems: Vec<System>, options: AuditOptions) -> Self {
-        Self { systems, options }
+        Self {
+            systems,
+            options,
+            sweep: None,
+        }
     }
 
-    /// `{"systems": [..], "options": {..}}`: each system a built-in system request or a
-    /// system file; without `systems`, the default set ([`System::defaults`]).
+    /// The rows of this shard and their samples.
+    fn jobs(&self) -> Result<Vec<Job<'_>>, ApiError> {
+        let options = &self.options;
+        let shard = (options.shard.index, options.shard.count);
+        let Some(grid) = &self.sweep else {
+            options.check()?;
+            for (i, a) in self.systems.iter().enumerate() {
+                if let Some(j) = self.systems.iter().take(i).position(|b| {
+                    a.system == b.system
+                        && a.surface == b.surface
+                        && a.parameters == b.parameters
+                        && a.spec == b.spec
+                }) {
+                    return Err(ApiError::invalid(
+                        format!("systems[{i}]"),
+                        format!(
+                            "{} is systems[{j}] again: every row of a report is a different system",
+                            a.label()
+                        ),
+                    ));
+                }
+            }
+            let range = shard_range(options.samples, shard);
+            return Ok(self
+                .systems
+                .iter()
+                .map(|s| Job {
+                    system: JobSystem::Given(s),
+                    range,
+                })
+                .collect());
+        };
+        let rows = sweep::expand(&self.systems, grid)?;
+        options.check_holding(
+            rows.len().saturating_mul(options.samples),
+            &format!("samples of {} rows", rows.len()),
+        )?;
+        let pieces = sweep::shard_pieces(rows.len(), options.samples, shard);
+        let mut rows: Vec<Option<Pending>> = rows.into_iter().map(Some).collect();
+        Ok(pieces
+            .into_iter()
+            .filter_map(|(r, range)| {
+                let p = rows.get_mut(r)?.take()?;
+                Some(Job {
+                    system: JobSystem::Swept(Box::new(p)),
+                    range,
+                })
+            })
+            .collect())
+    }
+
+    /// Checks the options and the sweep without running anything.
     ///
     /// # Errors
-    /// Invalid JSON, an unknown field, or a bad system (named `systems[i]`).
+    /// As [`run_with_progress`] before it starts.
+    pub fn check(&self) -> Result<(), ApiError> {
+        self.jobs().map(|_| ())
+    }
+
+    /// The rows this shard runs, by label, with their sample counts (for a progress
+    /// display).
+    ///
+    /// # Errors
+    /// As [`AuditRequest::check`].
+    pub fn shard_rows(&self) -> Result<Vec<(String, usize)>, ApiError> {
+        Ok(self
+            .jobs()?
+            .iter()
+            .map(|j| (j.label(), j.range[1] - j.range[0]))
+            .collect())
+    }
+
+    /// `{"systems": [..], "options": {..}, "sweep": ["ball_radius=0.25:4:0.05"]}`: each
+    /// system a built-in system request or a system file; without `systems`, the default
+    /// set ([`System::defaults`]); `sweep` optional ([`SweepAxis`]).
+    ///
+    /// # Errors
+    /// Invalid JSON, an unknown field, a bad sweep, or a bad system (named `systems[i]`).
     pub fn from_json_text(text: &str) -> Result<Self, ApiError> {
         let raw: RawRequest = typed(json_value(text, "request")?, "request")?;
+        let sweep = raw.sweep.map(SweepGrid::new).transpose()?;
         let systems = match raw.systems {
             None => System::defaults()?,
             Some(values) => values
@@ -682,7 +868,10 @@ impl AuditRequest {
                 .map(|(i, v)| System::from_value(v, &format!("systems[{i}]"), None))
                 .collect::<Result<_, _>>()?,
         };
-        Ok(Self::new(systems, raw.options))
+        Ok(Self {
+            sweep,
+            ..Self::new(systems, raw.options)
+        })
     }
 }
 
@@ -1011,51 +1200,45 @@ pub fn run(request: &AuditRequest) -> Result<AuditReport, ApiError> {
     run_with_progress(request, &|_| {})
 }
 
-/// Sweeps every system of the request on the current rayon pool, reporting to
-/// `progress` as it goes.
+/// Sweeps every system of the request on the current rayon pool (with a parameter
+/// grid: every system that has its parameters, at every grid point, one row each),
+/// reporting to `progress` as it goes.
 ///
 /// # Errors
-/// Bad options ([`AuditOptions::check`]), two systems with one identity, and an analysis
-/// that fails (a tape that does not compile, a rank that does not converge at a sample:
-/// the lowest such sample index), named `systems[i]`.
+/// Bad options ([`AuditOptions::check`]), two systems with one identity, a bad sweep
+/// (a parameter no system has, a value refused; named `sweep`), and an analysis that
+/// fails (a tape that does not compile, a rank that does not converge at a sample: the
+/// lowest such sample index), named `systems[i]` (`sweep` for a row of the grid).
 pub fn run_with_progress(
     request: &AuditRequest,
     progress: &(dyn Fn(Progress<'_>) + Sync),
 ) -> Result<AuditReport, ApiError> {
     let options = &request.options;
-    options.check()?;
-    for (i, a) in request.systems.iter().enumerate() {
-        if let Some(j) = request.systems.iter().take(i).position(|b| {
-            a.system == b.system
-                && a.surface == b.surface
-                && a.parameters == b.parameters
-                && a.spec == b.spec
-        }) {
-            return Err(ApiError::invalid(
-                format!("systems[{i}]"),
-                format!(
-                    "{} is systems[{j}] again: every row of a report is a different system",
-                    a.label()
-                ),
-            ));
-        }
-    }
+    let jobs = request.jobs()?;
     let engine_options = options.engine();
-    let [lo, hi] = shard_range(options.samples, (options.shard.index, options.shard.count));
-    let count = request.systems.len();
+    let count = jobs.len();
     let mut rows = Vec::with_capacity(count);
-    for (index, system) in request.systems.iter().enumerate() {
-        let label = system.label();
+    for (index, job) in jobs.into_iter().enumerate() {
+        let label = job.label();
         progress(Progress::Started {
             index,
             count,
             label: &label,
-            samples: hi - lo,
+            samples: job.range[1] - job.range[0],
         });
-        let sweep = engine::audit(&system.loaded.built, &engine_options, &|done| {
-            progress(Progress::Samples { index, done });
-        })
-        .map_err(|e| ApiError::invalid(format!("systems[{index}]"), format!("{label}: {e}")))?;
+        let built;
+        let (system, at) = match &job.system {
+            JobSystem::Given(s) => (*s, format!("systems[{index}]")),
+            JobSystem::Swept(p) => {
+                built = p.build("sweep")?;
+                (&built, "sweep".to_owned())
+            }
+        };
+        let sweep =
+            engine::audit_range(&system.loaded.built, &engine_options, job.range, &|done| {
+                progress(Progress::Samples { index, done });
+            })
+            .map_err(|e| ApiError::invalid(at.clone(), format!("{label}: {e}")))?;
         let row = AuditRow::new(system, options, sweep);
         progress(Progress::Finished { index, row: &row });
         rows.push(row);

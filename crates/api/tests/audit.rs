@@ -11,7 +11,8 @@
 )]
 
 use chaplygin_api::audit::{
-    AuditOptions, AuditReport, AuditRequest, AuditRow, Shard, System, merge, run,
+    AuditOptions, AuditReport, AuditRequest, AuditRow, Shard, SweepGrid, System, merge,
+    reports_by_point, run, series,
 };
 use serde_json::{Value, json};
 
@@ -399,4 +400,183 @@ fn the_rank_verdicts_are_reported_and_merged_exactly() {
     let merged = merge(&shards).expect("merges");
     assert_eq!(merged.rows[0].verdicts, whole.rows[0].verdicts);
     assert_eq!(without_timing(&merged), without_timing(&whole));
+}
+
+fn request_with_sweep(
+    systems: &[&str],
+    samples: usize,
+    shard: (usize, usize),
+    sweep: &[&str],
+) -> AuditRequest {
+    let systems = systems
+        .iter()
+        .map(|t| System::from_json_text(t, None).expect("system"))
+        .collect();
+    let axes = sweep.iter().map(|s| s.parse().expect("axis")).collect();
+    let mut request = AuditRequest::new(systems, options(samples, shard));
+    request.sweep = Some(SweepGrid::new(axes).expect("grid"));
+    request
+}
+
+const BALL_ON_SPHERE: &str =
+    r#"{"system": "rolling_sphere", "surface": {"type": "sphere"}, "ball_radius": 0.5}"#;
+
+/// The sweep of the ball's radius on the unit sphere finds the one value where the ball
+/// is not controllable: equal radii.
+#[test]
+fn the_ball_radius_sweep_finds_the_equal_radius_ball() {
+    let request = request_with_sweep(&[BALL_ON_SPHERE], 40, (0, 1), &["ball_radius=0.25:2:0.25"]);
+    let report = run(&request).expect("runs");
+    assert_eq!(report.rows.len(), 8);
+    let deficient: Vec<f64> = report
+        .rows
+        .iter()
+        .filter(|r| r.verdicts.deficient > 0)
+        .map(|r| r.parameters["ball_radius"].as_f64().expect("number"))
+        .collect();
+    assert_eq!(deficient, [1.0]);
+    for r in &report.rows {
+        assert_eq!(r.parameters["sphere_radius"], 1.0);
+        assert_eq!(r.sample_range, [0, 40]);
+        let full = r.verdicts.deficient == 0;
+        assert_eq!(full, r.rank_min == r.dimension, "{}", r.label());
+    }
+    assert!(report.to_string().contains("| ball_radius=1 |"));
+    // The same ball, its sphere swept: deficient where the sphere's radius is the ball's.
+    let ball = r#"{"system": "rolling_sphere", "surface": {"type": "sphere"}, "ball_radius": 1}"#;
+    let request = request_with_sweep(&[ball], 40, (0, 1), &["sphere_radius=0.5,1,2"]);
+    let report = run(&request).expect("runs");
+    let surfaces: Vec<(&str, bool)> = report
+        .rows
+        .iter()
+        .map(|r| (r.surface.as_str(), r.verdicts.deficient > 0))
+        .collect();
+    assert_eq!(
+        surfaces,
+        [
+            ("sphere(R=0.5)", false),
+            ("sphere(R=1)", true),
+            ("sphere(R=2)", false)
+        ]
+    );
+    // One report per grid point, and one curve per system against the parameter.
+    let by_point = reports_by_point(&report, &["sphere_radius"]);
+    let names: Vec<&str> = by_point.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        ["sphere_radius=0.5", "sphere_radius=1", "sphere_radius=2"]
+    );
+    assert!(by_point.iter().all(|(_, r)| r.rows.len() == 1));
+    let curves = series(&report, "sphere_radius");
+    assert_eq!(curves.len(), 1);
+    assert_eq!(curves[0].rows.len(), 3);
+    assert_eq!(curves[0].label, "rolling_sphere on sphere (ball_radius=1)");
+}
+
+/// A grid over two systems, sharded in five (pieces of rows and whole rows), merges to
+/// the unsharded sweep; systems without a swept parameter are left out, and rows equal
+/// after substitution are run once.
+#[test]
+fn sharded_sweeps_merge_to_the_unsharded_sweep() {
+    let systems = [
+        r#"{"system": "rolling_disk", "surface": {"type": "sphere"}, "disk_radius": 0.25}"#,
+        r#"{"system": "rolling_disk", "surface": {"type": "sphere"}, "disk_radius": 0.5}"#,
+        r#"{"system": "knife_edge", "surface": {"type": "sphere"}}"#,
+    ];
+    let sweep = ["disk_radius=0.25,0.5", "sphere_radius=1,2"];
+    let whole = run(&request_with_sweep(&systems, 30, (0, 1), &sweep)).expect("runs");
+    let points: Vec<String> = whole.rows.iter().map(AuditRow::label).collect();
+    assert_eq!(
+        points,
+        [
+            "rolling_disk on sphere(R=1) (disk_radius=0.25)",
+            "rolling_disk on sphere(R=2) (disk_radius=0.25)",
+            "rolling_disk on sphere(R=1) (disk_radius=0.5)",
+            "rolling_disk on sphere(R=2) (disk_radius=0.5)",
+        ]
+    );
+    let shards: Vec<AuditReport> = (0..5)
+        .map(|i| {
+            round_trip(&run(&request_with_sweep(&systems, 30, (i, 5), &sweep)).expect("shard"))
+        })
+        .collect();
+    // 4 rows x 30 samples in 5 shards of 24: rows are cut.
+    assert!(
+        shards
+            .iter()
+            .any(|s| s.rows.iter().any(|r| r.sample_range != [0, 30]))
+    );
+    let merged = merge(&shards).expect("merges");
+    assert_eq!(without_timing(&merged), without_timing(&whole));
+    // As many shards as rows x samples, each one sample.
+    let request = request_with_sweep(&systems, 30, (119, 120), &sweep);
+    let last = run(&request).expect("runs");
+    assert_eq!(last.rows.len(), 1);
+    assert_eq!(last.rows[0].sample_range, [29, 30]);
+    assert_eq!(request.shard_rows().expect("rows").len(), 1);
+    let err = run(&request_with_sweep(&systems, 30, (0, 121), &sweep)).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("0/121 of 120 samples of 4 rows holds no samples"),
+        "{err}"
+    );
+}
+
+/// Sweeps that cannot run are one-line errors naming the parameter and the value.
+#[test]
+fn bad_sweeps_name_the_parameter_and_the_value() {
+    let ellipsoid = r#"{"system": "knife_edge", "surface": {"type": "ellipsoid"}}"#;
+    let torus = r#"{"system": "knife_edge", "surface": {"type": "torus"}}"#;
+    for (systems, sweep, says) in [
+        (
+            &[BALL_ON_SPHERE][..],
+            &["radius=1,2"][..],
+            "sweep: radius: unknown parameter: no selected system has it (theirs: ball_radius, sphere_radius)",
+        ),
+        (
+            &[BALL_ON_SPHERE],
+            &["disk_radius=1,2"],
+            "disk_radius: unknown parameter",
+        ),
+        (
+            &[ellipsoid],
+            &["ellipsoid_semi_axes=1,2"],
+            "ellipsoid_semi_axes: not a number in knife_edge on ellipsoid(2, 1, 0.5) ([2, 1, 0.5]): only numbers are swept",
+        ),
+        (
+            &[BALL_ON_SPHERE],
+            &["ball_radius=0,1"],
+            "ball_radius=0: rolling_sphere on sphere(R=1) (ball_radius=0.5): system: ball_radius: expected a finite number > 0, got 0",
+        ),
+        (
+            &[BALL_ON_SPHERE],
+            &["sphere_radius=-1,1"],
+            "sphere_radius=-1",
+        ),
+        (
+            &[torus],
+            &["torus_minor_radius=1,3"],
+            "torus_minor_radius=3",
+        ),
+        (
+            &[BALL_ON_SPHERE, torus],
+            &["ball_radius=1", "torus_major_radius=3"],
+            "no selected system has all of ball_radius, torus_major_radius together",
+        ),
+    ] {
+        let err = run(&request_with_sweep(systems, 10, (0, 1), sweep)).unwrap_err();
+        let line = err.to_string();
+        assert!(line.contains(says), "{sweep:?}: {line}");
+        assert!(!line.contains('\n'), "{line}");
+        assert_eq!(err.field(), Some("sweep"), "{line}");
+    }
+    // A request's "sweep", read from JSON.
+    let request = AuditRequest::from_json_text(
+        r#"{"systems": [{"system": "rolling_sphere", "surface": {"type": "sphere"}, "ball_radius": 1}],
+            "options": {"samples": 10}, "sweep": ["ball_radius=0.5,1"]}"#,
+    )
+    .expect("reads");
+    assert_eq!(run(&request).expect("runs").rows.len(), 2);
+    let err = AuditRequest::from_json_text(r#"{"sweep": ["ball_radius=2:1:1"]}"#).unwrap_err();
+    assert!(err.to_string().contains("empty range"), "{err}");
 }

@@ -4,7 +4,9 @@
 
 use crate::{Failure, print, read_input};
 use chaplygin_api::ApiError;
-use chaplygin_api::audit::{AuditRequest, CommandOptions, System, deficient_rows, run_on_threads};
+use chaplygin_api::audit::{
+    CommandOptions, System, deficient_rows, reports_by_point, run_on_threads,
+};
 use std::path::PathBuf;
 
 /// The audit's command line.
@@ -37,13 +39,41 @@ pub(crate) fn run(args: &Args) -> Result<(), Failure> {
             })
             .collect::<Result<_, Failure>>()?
     };
-    let request = AuditRequest::new(systems, args.options.options());
+    let request = args.options.request(systems)?;
+    if let Some(path) = &args.options.plot {
+        chaplygin_plot::check_sweep_path(path)?;
+    }
+    request.check()?;
     let report = run_on_threads(&request, args.options.threads, &|_| {})?;
     if let Some(path) = &args.json {
         let text =
             serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.to_string()))?;
         std::fs::write(path, text)
             .map_err(|e| Failure::Output(format!("{}: {e}", path.display())))?;
+    }
+    if let Some(grid) = &request.sweep {
+        if let Some(dir) = &args.options.sweep_reports {
+            let write = |path: &std::path::Path, bytes: &[u8]| {
+                std::fs::write(path, bytes).map_err(|e| Failure::Write {
+                    option: "--sweep-reports",
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                })
+            };
+            std::fs::create_dir_all(dir).map_err(|e| Failure::Write {
+                option: "--sweep-reports",
+                path: dir.display().to_string(),
+                message: e.to_string(),
+            })?;
+            for (name, point) in reports_by_point(&report, &grid.names()) {
+                let text = serde_json::to_string_pretty(&point)
+                    .map_err(|e| Failure::Output(e.to_string()))?;
+                write(&dir.join(format!("{name}.json")), text.as_bytes())?;
+            }
+        }
+        if let (Some(path), Some(first)) = (&args.options.plot, grid.names().first()) {
+            chaplygin_plot::write_sweep(&report, first, path)?;
+        }
     }
     print(&report.to_string())?;
     match deficient_rows(&report) {

@@ -330,12 +330,34 @@ pub fn audit(
     options: &AuditOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Sweep, AnalysisError> {
+    audit_range(
+        built,
+        options,
+        shard_range(options.samples, options.shard),
+        progress,
+    )
+}
+
+/// Runs the sweep for one system over the samples `[lo, hi)` of `0..options.samples`
+/// (clamped to it; [`audit`] runs `options.shard`'s): the pieces of a sweep cut anywhere
+/// merge into the unsharded one as shards do. `options.shard` is not read.
+///
+/// # Errors
+///
+/// As [`audit`].
+pub fn audit_range(
+    built: &Built,
+    options: &AuditOptions,
+    [lo, hi]: [usize; 2],
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Sweep, AnalysisError> {
     let start = Instant::now();
     let depth = options.depth.unwrap_or(built.depth);
     let analysis = Analysis::lyndon(&built.symbolic, depth)?;
     let dimension = built.symbolic.dimension;
     let n = built.symbolic.state.len();
-    let [lo, hi] = shard_range(options.samples, options.shard);
+    let hi = hi.min(options.samples);
+    let lo = lo.min(hi);
     let key = sample_key(built, options.seed);
     // Constrained samples need a projection in double-double first: not in the sweep.
     let recheck = analysis.constraint_count() == 0;

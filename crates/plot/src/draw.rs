@@ -1,6 +1,6 @@
 //! Drawing the panels on any plotters backend.
 
-use super::{FAMILY, Figure, Panel, PathChart, PlotError, TimeChart, mesh};
+use super::{FAMILY, Figure, LogChart, Panel, PathChart, PlotError, TimeChart, mesh};
 use chaplygin_geometry::AnySurface;
 use chaplygin_geometry::Surface;
 use nalgebra::Vector3;
@@ -46,6 +46,7 @@ enum Key {
     Line(RGBColor),
     Dot(RGBColor),
     Cross,
+    Mark(RGBColor),
 }
 
 /// A legend in its own column: one entry per line.
@@ -71,6 +72,9 @@ fn legend<DB: DrawingBackend>(
             }
             Key::Cross => area
                 .draw(&Cross::new((x + 10, y), 5, BLACK.stroke_width(2)))
+                .map_err(err)?,
+            Key::Mark(c) => area
+                .draw(&Cross::new((x + 10, y), 5, c.stroke_width(2)))
                 .map_err(err)?,
         }
         area.draw(&Text::new(label.clone(), (x + 26, y - 7), (FAMILY, 13)))
@@ -99,6 +103,7 @@ pub(crate) fn figure<DB: DrawingBackend>(
     for (panel, area) in figure.panels.iter().zip(&areas) {
         match panel {
             Panel::Time(c) => time(area, c)?,
+            Panel::Log(c) => log_chart(area, c)?,
             Panel::Path(p) => match &p.surface {
                 AnySurface::Plane(plane) => path_2d(area, p, *plane.point(), *plane.unit_normal())?,
                 _ => path_3d(area, p)?,
@@ -179,6 +184,92 @@ fn time<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &TimeChart) -> Res
             ))
             .map_err(err)?;
         entries.push((s.label.clone(), Key::Line(color)));
+    }
+    legend(&key, &entries)
+}
+
+/// Marked parameter values.
+const MARK: RGBColor = RGBColor(214, 39, 40);
+
+fn log_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    c: &LogChart,
+) -> Result<(), PlotError> {
+    let floor = if c.floor.is_finite() && c.floor > 0.0 {
+        c.floor
+    } else {
+        f64::MIN_POSITIVE
+    };
+    // Drawn as log10 on a linear axis, labelled at whole decades.
+    let log = |y: f64| y.max(floor).log10();
+    let points = || {
+        c.series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|p| p.0.is_finite() && !p.1.is_nan())
+    };
+    let empty = || PlotError::Empty(format!("no finite point in `{}`", c.title));
+    let (x0, x1) =
+        range(points().map(|p| p.0).chain(c.marked.iter().copied())).ok_or_else(empty)?;
+    let (y0, y1) = range(points().map(|p| log(p.1))).ok_or_else(empty)?;
+    let (x0, x1) = pad(x0, x1);
+    let (y0, y1) = (y0.floor() - 0.2, y1.ceil().max(y0.floor() + 1.0) + 0.2);
+    let decades = (y1 - y0).ceil() as usize + 1;
+    let (plot, key) = split(area);
+    let mut chart = ChartBuilder::on(&plot)
+        .caption(&c.title, (FAMILY, 17))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(c.x_label.as_str())
+        .y_desc(c.y_label.as_str())
+        .label_style((FAMILY, 12))
+        .axis_desc_style((FAMILY, 14))
+        .light_line_style(GRID_LIGHT)
+        .bold_line_style(GRID_BOLD)
+        .max_light_lines(1)
+        .y_label_formatter(&|v| format!("1e{}", v.round()))
+        .x_labels(8)
+        .y_labels(decades.clamp(2, 12))
+        .draw()
+        .map_err(err)?;
+    for &x in &c.marked {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(x, y0), (x, y1)],
+                MARK.mix(0.5).stroke_width(1),
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Cross::new(
+                (x, y0 + 0.1),
+                6,
+                MARK.stroke_width(2),
+            )))
+            .map_err(err)?;
+    }
+    let mut entries = Vec::new();
+    for (s, &color) in c.series.iter().zip(COLORS.iter().cycle()) {
+        let finite = || {
+            s.points
+                .iter()
+                .filter(|p| p.0.is_finite() && !p.1.is_nan())
+                .map(|p| (p.0, log(p.1)))
+        };
+        chart
+            .draw_series(LineSeries::new(finite(), color.stroke_width(2)))
+            .map_err(err)?;
+        chart
+            .draw_series(finite().map(|p| Circle::new(p, 2, color.filled())))
+            .map_err(err)?;
+        entries.push((s.label.clone(), Key::Line(color)));
+    }
+    if !c.marked.is_empty() {
+        entries.push((c.marked_label.clone(), Key::Mark(MARK)));
     }
     legend(&key, &entries)
 }

@@ -32,9 +32,11 @@ mod draw;
 mod html;
 mod mesh;
 mod run;
+mod sweep;
 mod track;
 
 pub use run::{RunPlot, Samples};
+pub use sweep::{check_sweep_path, sweep_figure, write_sweep};
 pub use track::TrackPlot;
 
 use chaplygin_geometry::AnySurface;
@@ -146,6 +148,27 @@ pub struct PathChart {
     pub body_axes: Vec<BodyAxes>,
 }
 
+/// Positive quantities against a parameter, on a logarithmic vertical axis, with some
+/// parameter values marked (an audit's margins against a swept parameter, the
+/// rank-deficient values marked).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogChart {
+    /// The caption.
+    pub title: String,
+    /// The horizontal axis's description (the parameter).
+    pub x_label: String,
+    /// The vertical axis's description.
+    pub y_label: String,
+    /// The curves; a value at or below `floor` is drawn at `floor`.
+    pub series: Vec<Series>,
+    /// The smallest value drawn (the bottom of the axis when a value reaches it).
+    pub floor: f64,
+    /// Parameter values drawn as red vertical lines with a cross at the bottom.
+    pub marked: Vec<f64>,
+    /// The legend text of the marks.
+    pub marked_label: String,
+}
+
 /// One panel of a figure.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Panel {
@@ -153,6 +176,8 @@ pub enum Panel {
     Time(TimeChart),
     /// The path of the contact point.
     Path(PathChart),
+    /// Positive quantities against a parameter, log scale.
+    Log(LogChart),
 }
 
 impl Panel {
@@ -161,6 +186,7 @@ impl Panel {
     pub fn series_count(&self) -> usize {
         match self {
             Self::Time(c) => c.series.len(),
+            Self::Log(c) => c.series.len() + usize::from(!c.marked.is_empty()),
             Self::Path(p) => {
                 3 + usize::from(!p.reference.is_empty())
                     + usize::from(!p.switches.is_empty())
