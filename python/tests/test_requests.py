@@ -20,18 +20,16 @@ NAMES = {
 
 
 def component(state: dict, name: str) -> float:
-    """One named ambient coordinate (`x2`, `gamma1`, `R21`, `omega_r`) of a response
-    state, read from its JSON fields."""
+    """One named ambient coordinate (`x2`, `heading1`, `R21`, `roll_rate`) of a
+    response state, read from its JSON fields."""
     if name.startswith("R"):
         return state["attitude"][int(name[1]) - 1][int(name[2]) - 1]
-    if name in ("omega_r", "omega_s"):
-        return state["roll_rate" if name == "omega_r" else "steer_rate"]
+    if name in ("roll_rate", "steer_rate"):
+        return state[name]
     part, i = name[:-1], int(name[-1]) - 1
-    if part == "x":
-        return state["x"][i]
-    if part == "gamma":
-        return state["frame"]["gamma"][i] if "frame" in state else state["heading"][i]
-    return state["frame"]["sigma"][i]
+    if part in ("x", "heading"):
+        return state[part][i]
+    return state["frame"][part][i]
 
 
 def vector(system: str, state: dict) -> list[float]:
@@ -221,7 +219,7 @@ def test_stlc() -> None:
     assert report.verdict == "not shown" and report.to_dict()["verdict"] == "not shown"
     assert "[g1,[g1,f]]" in str(report)
     disk = chaplygin.RollingDisk(chaplygin.Plane(), 0.2)
-    held = chaplygin.stlc(disk, depth=3, at={"omega_r": 0, "omega_s": 0})
+    held = chaplygin.stlc(disk, depth=3, at={"roll_rate": 0, "steer_rate": 0})
     assert "verdict: sufficient condition holds" in str(held)
     assert held.accessibility_rank == held.dimension
 

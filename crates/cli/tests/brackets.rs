@@ -150,7 +150,14 @@ fn sussmann_not_shown_and_holds() {
     ] {
         let disk = json!({"system": "rolling_disk", "surface": surface, "disk_radius": 0.2});
         let text = ok(
-            &["stlc", "-", "--depth", "3", "--at", "omega_r=0,omega_s=0"],
+            &[
+                "stlc",
+                "-",
+                "--depth",
+                "3",
+                "--at",
+                "roll_rate=0,steer_rate=0",
+            ],
             &disk.to_string(),
         );
         assert!(
@@ -336,11 +343,11 @@ fn stlc_without_equilibrium_tells_a_built_in_request_to_use_at() {
         &[
             "no equilibrium: a built-in system has none of its own",
             "--at",
-            "omega_r",
+            "roll_rate",
         ],
     );
     let run = chaplygin(
-        &["stlc", "-", "--at", "omega_r=0,omega_s=0"],
+        &["stlc", "-", "--at", "roll_rate=0,steer_rate=0"],
         r#"{"system": "rolling_disk", "surface": {"type": "sphere"}, "disk_radius": 0.25}"#,
     );
     assert_eq!(run.code, 0, "{}", run.stderr);

@@ -51,7 +51,7 @@ pub fn bracket(f: &[Expr], g: &[Expr], vars: &[String]) -> Vec<Expr> {
 pub struct SymbolicSystem {
     /// A name for reports.
     pub name: String,
-    /// The ambient coordinates, in order (`x1`, `gamma1`, ...).
+    /// The ambient coordinates, in order (`x1`, `heading1`, ...).
     pub state: Vec<String>,
     /// The drift `f`, `None` for a driftless system.
     pub drift: Option<Vec<Expr>>,

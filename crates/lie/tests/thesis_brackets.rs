@@ -122,7 +122,7 @@ fn knife_edge_plane_bracket_3_4() {
     let (sys, pts) = samples(&request("knife_edge", SurfaceSpec::plane()), 50);
     let b = bracket_from_text(&sys, "[g1,g2]").expect("bracket");
     // (3.4): [g1, g2] = (-S(e3) gamma, 0), printed simplified.
-    assert_eq!(format_field(&b.field), "(gamma2, -gamma1, 0, 0, 0, 0)");
+    assert_eq!(format_field(&b.field), "(heading2, -heading1, 0, 0, 0, 0)");
     for q in &pts {
         let gamma = v3(q, 3);
         let expected = -Vector3::z().cross(&gamma);
@@ -141,7 +141,7 @@ fn knife_edge_sphere_bracket_3_5() {
     // In normal form: (1/R)(-S(x) gamma, 0) exactly (the gamma part cancels symbolically).
     assert_eq!(
         format_field_normal(&b.field),
-        "(0.5*(gamma2*x3 - gamma3*x2), -0.5*(gamma1*x3 - gamma3*x1), 0.5*(gamma1*x2 - gamma2*x1), 0, 0, 0)"
+        "(0.5*(heading2*x3 - heading3*x2), -0.5*(heading1*x3 - heading3*x1), 0.5*(heading1*x2 - heading2*x1), 0, 0, 0)"
     );
     for q in &pts {
         let (x, gamma) = (v3(q, 0), v3(q, 3));
@@ -201,12 +201,12 @@ fn disk_plane_printed_forms() {
     let text = |t: &str| format_field(&bracket_from_text(sys, t).expect("bracket").field);
     assert_eq!(
         text("[g1,f]"),
-        "(0.5*gamma1, 0.5*gamma2, 0.5*gamma3, 0, 0, 0, 0, 0)"
+        "(0.5*heading1, 0.5*heading2, 0.5*heading3, 0, 0, 0, 0, 0)"
     );
-    assert_eq!(text("[g2,f]"), "(0, 0, 0, -gamma2, gamma1, 0, 0, 0)");
+    assert_eq!(text("[g2,f]"), "(0, 0, 0, -heading2, heading1, 0, 0, 0)");
     assert_eq!(
         text("[g2,[f,[g1,f]]]"),
-        "(-0.5*gamma2, 0.5*gamma1, 0, 0, 0, 0, 0, 0)"
+        "(-0.5*heading2, 0.5*heading1, 0, 0, 0, 0, 0, 0)"
     );
 }
 

@@ -80,7 +80,7 @@ impl<M: Surface> ControlAffine<6, 2> for KnifeEdge<M> {
         ["speed", "turn_rate"]
     }
     fn state_names(&self) -> [&'static str; 6] {
-        ["x1", "x2", "x3", "gamma1", "gamma2", "gamma3"]
+        ["x1", "x2", "x3", "heading1", "heading2", "heading3"]
     }
     /// `g1 = (gamma, -(gamma^T N gamma) n)`, `g2 = (0, S(n) gamma)` (Section 3.3).
     fn fields<S: Real>(&self, q: &SVector<S, 6>) -> Fields<S, 6, 2> {

@@ -84,7 +84,14 @@ impl<M: Surface> ControlAffine<8, 2> for RollingDisk<M> {
     }
     fn state_names(&self) -> [&'static str; 8] {
         [
-            "x1", "x2", "x3", "gamma1", "gamma2", "gamma3", "omega_r", "omega_s",
+            "x1",
+            "x2",
+            "x3",
+            "heading1",
+            "heading2",
+            "heading3",
+            "roll_rate",
+            "steer_rate",
         ]
     }
     /// `f = (r omega_r gamma, omega_s S(n) gamma - r omega_r (gamma^T N gamma) n, 0, 0)`,

@@ -28,7 +28,10 @@ pub trait ControlAffine<const N: usize, const M: usize> {
     /// The control names, in the order of `u` (`["speed", "turn_rate"]`, ...).
     fn control_names(&self) -> [&'static str; M];
 
-    /// The names of the `N` ambient state coordinates (`"x1"`, `"gamma2"`, `"R12"`...).
+    /// The names of the `N` ambient state coordinates (`"x1"`, `"heading2"`, `"R12"`...):
+    /// where a request's JSON names the number, its field name (`heading2` is
+    /// `heading[1]`, `roll_rate`), so that `--at`, the columns of `simulate --csv` and
+    /// the errors of the integrator use one vocabulary.
     fn state_names(&self) -> [&'static str; N];
 
     /// The drift and control fields at `q`.
