@@ -15,7 +15,7 @@ use crate::json::{self, quote};
 use crate::request as sim;
 use crate::simulate;
 use crate::state::{
-    self, FrameJson, KnifeEdgeJson, KnifeEdgeStateJson, RollingDiskJson, RollingDiskStateJson,
+    self, FrameJson, KnifeEdgeJson, KnifeEdgeStateJson, OnQ, RollingDiskJson, RollingDiskStateJson,
     RollingSphereJson, RollingSphereStart,
 };
 use chaplygin_geometry::{AnySurface, Surface, SurfaceVisitor};
@@ -400,14 +400,20 @@ impl Request {
     }
 }
 
+/// A start or goal off `Q` is refused with its projection and the option that plans
+/// from it.
+const PROJECTS: OnQ = OnQ::Check {
+    projects: Some("\"options\": {\"project_onto_manifold\": true}"),
+};
+
 /// Checks the start and the goal against `Q` to [`state::START_TOLERANCE`] (the error
 /// names the field, e.g. `goal.heading`, and the residual).
 fn check_on_q<M: Surface>(surface: M, endpoints: &Endpoints) -> Result<(), ApiError> {
     match endpoints {
         Endpoints::KnifeEdge { start, goal } => {
             let system = KnifeEdge::new(surface);
-            state::knife_edge_start(&system, start, "start")?;
-            state::knife_edge_start(&system, goal, "goal")?;
+            state::knife_edge_start(&system, start, PROJECTS, "start")?;
+            state::knife_edge_start(&system, goal, PROJECTS, "goal")?;
         }
         Endpoints::RollingDisk {
             disk_radius,
@@ -416,8 +422,8 @@ fn check_on_q<M: Surface>(surface: M, endpoints: &Endpoints) -> Result<(), ApiEr
         } => {
             let system = RollingDisk::new(surface, *disk_radius)
                 .map_err(|e| ApiError::invalid("disk_radius", e.to_string()))?;
-            state::rolling_disk_start(&system, start, "start")?;
-            state::rolling_disk_start(&system, goal, "goal")?;
+            state::rolling_disk_start(&system, start, PROJECTS, "start")?;
+            state::rolling_disk_start(&system, goal, PROJECTS, "goal")?;
         }
         Endpoints::RollingSphere {
             ball_radius,
@@ -426,8 +432,8 @@ fn check_on_q<M: Surface>(surface: M, endpoints: &Endpoints) -> Result<(), ApiEr
         } => {
             let system = RollingSphere::new(surface, *ball_radius)
                 .map_err(|e| ApiError::invalid("ball_radius", e.to_string()))?;
-            state::rolling_sphere_start(&system, start, "start")?;
-            state::rolling_sphere_start(&system, goal, "goal")?;
+            state::rolling_sphere_start(&system, start, PROJECTS, "start")?;
+            state::rolling_sphere_start(&system, goal, PROJECTS, "goal")?;
         }
     }
     Ok(())
@@ -1153,11 +1159,12 @@ pub fn simulate_request(request: &Value, out: &PlanOut) -> Result<Value, ApiErro
 
 /// The plan's segments from its start as a `simulate` request (read back through the
 /// `simulate` parsers, so that it integrates exactly what `simulate` would), sampled
-/// [`simulate::PLOT_SAMPLES`] times with the default integrator; and the goal's contact
+/// `samples` times with the default integrator; and the goal's contact
 /// point, which a figure of the replay marks.
 pub fn replay_request(
     request: &Request,
     out: &PlanOut,
+    samples: simulate::PlotSamples,
 ) -> Result<(sim::Request, [f64; 3]), ApiError> {
     let start = to_value(&out.start)?;
     let segments = to_value(&out.segments)?;
@@ -1181,8 +1188,9 @@ pub fn replay_request(
     let run = sim::Request {
         surface: request.surface.clone(),
         system,
-        sample_dt: (total > 0.0).then(|| total / simulate::PLOT_SAMPLES),
+        sample_dt: (total > 0.0).then(|| total / samples.get() as f64),
         integrator: sim::IntegratorSpec::default(),
+        project_start: false,
     };
     let goal = match &out.goal {
         StateOut::KnifeEdge(s) => s.x,

@@ -157,6 +157,10 @@ pub struct Request {
     pub sample_dt: Option<f64>,
     /// How to integrate.
     pub integrator: IntegratorSpec,
+    /// Whether the start is projected onto `Q` before it is checked
+    /// (`"project_start": true`; default `false`: a start off `Q` is refused, and the
+    /// refusal shows its projection).
+    pub project_start: bool,
 }
 
 /// The knife edge's controls `{"speed", "turn_rate"}`.
@@ -358,6 +362,8 @@ struct Body<Start, C> {
     sample_dt: Option<Positive>,
     #[serde(default)]
     integrator: Option<IntegratorJson>,
+    #[serde(default)]
+    project_start: Option<Flag>,
 }
 
 /// The top-level fields of a `simulate` request: read first, so that a misspelt or a
@@ -381,6 +387,8 @@ struct Fields {
     _sample_dt: Option<IgnoredAny>,
     #[serde(default, rename = "integrator")]
     _integrator: Option<IgnoredAny>,
+    #[serde(default, rename = "project_start")]
+    _project_start: Option<IgnoredAny>,
 }
 
 /// What every request is checked for first: a JSON object whose `"system"`, if given,
@@ -521,14 +529,14 @@ impl Request {
     /// Parses and validates a request from a JSON value.
     pub fn from_value(value: Value) -> Result<Self, ApiError> {
         let (system, surface) = head::<Fields>(&value)?;
-        let (spec, sample_dt, raw_integrator) = match system {
+        let (spec, sample_dt, raw_integrator, project_start) = match system {
             SystemKind::KnifeEdge => {
                 let b: Body<KnifeEdgeStateJson, KnifeEdgeControls> = from_value_at(value, "")?;
                 let spec = SystemSpec::KnifeEdge {
                     start: b.start.into(),
                     segments: b.segments.schedule(),
                 };
-                (spec, b.sample_dt, b.integrator)
+                (spec, b.sample_dt, b.integrator, b.project_start)
             }
             SystemKind::RollingDisk => {
                 let b: Body<RollingDiskStateJson, RollingDiskControls> = from_value_at(value, "")?;
@@ -537,7 +545,7 @@ impl Request {
                     start: b.start.into(),
                     segments: b.segments.schedule(),
                 };
-                (spec, b.sample_dt, b.integrator)
+                (spec, b.sample_dt, b.integrator, b.project_start)
             }
             SystemKind::RollingSphere => {
                 let b: Body<RollingSphereStart, SphereControls> = from_value_at(value, "")?;
@@ -546,7 +554,7 @@ impl Request {
                     start: b.start,
                     segments: b.segments.schedule(),
                 };
-                (spec, b.sample_dt, b.integrator)
+                (spec, b.sample_dt, b.integrator, b.project_start)
             }
         };
         let integrator = integrator(raw_integrator, system)?;
@@ -593,6 +601,7 @@ impl Request {
             system: spec,
             sample_dt,
             integrator,
+            project_start: project_start.is_some_and(|f| f.0),
         })
     }
 }

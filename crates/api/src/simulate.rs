@@ -9,7 +9,7 @@ use crate::output::{self, Response};
 use crate::request::{
     self, IntegratorSpec, MethodName, Request, SphereControls, SphereSegment, SystemSpec,
 };
-use crate::state::{self, KnifeEdgeJson, RollingDiskJson, RollingSphereJson, StateJson};
+use crate::state::{self, KnifeEdgeJson, OnQ, RollingDiskJson, RollingSphereJson, StateJson};
 use chaplygin_geometry::{AnySurface, Surface, SurfaceVisitor};
 use chaplygin_integrator::{
     IntegratorError, Sample, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
@@ -94,7 +94,7 @@ pub fn run(request: &Request) -> Result<Simulation, ApiError> {
         .surface
         .visit(Run {
             request,
-            with_samples: false,
+            figure: None,
         })?
         .0)
 }
@@ -102,44 +102,115 @@ pub fn run(request: &Request) -> Result<Simulation, ApiError> {
 /// The run on the concrete surface of the request (one match, then monomorphised code).
 struct Run<'a> {
     request: &'a Request,
-    with_samples: bool,
+    /// The number of samples a figure draws, if one is drawn.
+    figure: Option<usize>,
 }
 
 impl SurfaceVisitor for Run<'_> {
     type Output = Result<(Simulation, Option<RunSamples>), ApiError>;
     fn visit<M: Surface + Clone + 'static>(self, surface: &M) -> Self::Output {
-        run_on(surface, self.request, self.with_samples)
+        run_on(surface, self.request, self.figure)
     }
 }
 
 /// Runs a request like [`run`] and also returns the samples a figure draws: the run on
-/// a grid of [`PLOT_SAMPLES`] steps whatever the request's `sample_dt` (the response's
-/// own trajectory when it is on that grid, else the run again). A bad request fails
-/// exactly as in [`run`].
-pub fn run_with_samples(request: &Request) -> Result<(Simulation, RunSamples), ApiError> {
+/// a grid of `samples` steps ([`PLOT_SAMPLES`] unless asked), whatever the request's
+/// `sample_dt` (the response's own trajectory when it is on that grid, else the run
+/// again). A bad request fails exactly as in [`run`].
+pub fn run_with_samples(
+    request: &Request,
+    samples: PlotSamples,
+) -> Result<(Simulation, RunSamples), ApiError> {
     let (simulation, samples) = request.surface.visit(Run {
         request,
-        with_samples: true,
+        figure: Some(samples.get()),
     })?;
     let samples = samples.ok_or_else(|| ApiError::invalid("sample_dt", "no samples were taken"))?;
     Ok((simulation, samples))
 }
 
-/// Samples per run in a plot.
-pub const PLOT_SAMPLES: f64 = 600.0;
+/// Samples per run in a plot, unless asked otherwise.
+pub const PLOT_SAMPLES: usize = 600;
 
-/// The sampling interval of a plot: the run's duration over [`PLOT_SAMPLES`] (`None`
-/// for a run of zero duration).
-fn plot_dt(segments: impl Iterator<Item = f64>) -> Option<f64> {
+/// The number of samples a figure draws: from [`PlotSamples::MIN`] to
+/// [`PlotSamples::MAX`] (`--plot-samples`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PlotSamples(usize);
+
+impl PlotSamples {
+    /// The fewest: a start and an end.
+    pub const MIN: usize = 2;
+    /// The most (about 100 MB of samples of the ball).
+    pub const MAX: usize = 1_000_000;
+
+    /// `n` samples, if within [`Self::MIN`] ..= [`Self::MAX`].
+    ///
+    /// # Errors
+    /// The range, with `n`.
+    pub fn new(n: usize) -> Result<Self, String> {
+        if (Self::MIN..=Self::MAX).contains(&n) {
+            Ok(Self(n))
+        } else {
+            Err(format!(
+                "{n}: a figure draws {} to {} samples",
+                Self::MIN,
+                Self::MAX
+            ))
+        }
+    }
+
+    /// The number.
+    pub fn get(self) -> usize {
+        self.0
+    }
+}
+
+impl Default for PlotSamples {
+    fn default() -> Self {
+        Self(PLOT_SAMPLES)
+    }
+}
+
+impl std::fmt::Display for PlotSamples {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::str::FromStr for PlotSamples {
+    type Err = String;
+    fn from_str(text: &str) -> Result<Self, String> {
+        let n = text
+            .trim()
+            .parse::<usize>()
+            .map_err(|_| format!("expected a whole number of samples, got `{text}`"))?;
+        Self::new(n)
+    }
+}
+
+/// The sampling interval of a plot of `samples` samples: the run's duration over
+/// `samples` (`None` for a run of zero duration).
+fn plot_dt(segments: impl Iterator<Item = f64>, samples: usize) -> Option<f64> {
     let total: f64 = segments.sum();
-    (total > 0.0).then(|| total / PLOT_SAMPLES)
+    (total > 0.0).then(|| total / samples as f64)
+}
+
+/// How the request's start is taken onto `Q`.
+fn on_q(request: &Request) -> OnQ {
+    if request.project_start {
+        OnQ::Project
+    } else {
+        OnQ::Check {
+            projects: Some("\"project_start\": true"),
+        }
+    }
 }
 
 /// The generic run over a concrete surface `M`.
 fn run_on<M: Surface + Clone>(
     surface: &M,
     request: &Request,
-    with_samples: bool,
+    figure: Option<usize>,
 ) -> Result<(Simulation, Option<RunSamples>), ApiError> {
     let spec = &request.integrator;
     let sample_dt = request.sample_dt;
@@ -147,9 +218,8 @@ fn run_on<M: Surface + Clone>(
         SystemSpec::KnifeEdge { start, segments } => {
             let system = KnifeEdge::new(surface.clone());
             let exact = KnifeEdge::new(request.surface.clone());
-            let q0 = state::knife_edge_start(&system, start, "start")?;
-            let (response, samples) =
-                run_plain(&system, &exact, q0, segments, request, with_samples)?;
+            let q0 = state::knife_edge_start(&system, start, on_q(request), "start")?;
+            let (response, samples) = run_plain(&system, &exact, q0, segments, request, figure)?;
             Ok((
                 Simulation {
                     response: SimulateResponse::KnifeEdge(response),
@@ -167,9 +237,8 @@ fn run_on<M: Surface + Clone>(
             let system = RollingDisk::new(surface.clone(), *disk_radius).map_err(radius_error)?;
             let exact =
                 RollingDisk::new(request.surface.clone(), *disk_radius).map_err(radius_error)?;
-            let q0 = state::rolling_disk_start(&system, start, "start")?;
-            let (response, samples) =
-                run_plain(&system, &exact, q0, segments, request, with_samples)?;
+            let q0 = state::rolling_disk_start(&system, start, on_q(request), "start")?;
+            let (response, samples) = run_plain(&system, &exact, q0, segments, request, figure)?;
             Ok((
                 Simulation {
                     response: SimulateResponse::RollingDisk(response),
@@ -191,14 +260,14 @@ fn run_on<M: Surface + Clone>(
                 system: &system,
                 exact: &exact,
             };
-            let q0 = state::rolling_sphere_start(&system, start, "start")?;
+            let q0 = state::rolling_sphere_start(&system, start, on_q(request), "start")?;
             let q0 = project_start(&system, q0, spec)?;
             let (trajectory, resolved) = rolling_sphere(&ball, &q0, segments, spec, sample_dt)?;
             let times = cumulative(segments.iter().map(|s| s.duration));
             let response = output::response(&trajectory, &q0, &times, true)?;
-            let samples = with_samples
-                .then(|| {
-                    plot_samples(trajectory, sample_dt, &q0, segments, |dt| {
+            let samples = figure
+                .map(|n| {
+                    plot_samples(trajectory, sample_dt, &q0, segments, n, |dt| {
                         Ok(rolling_sphere(&ball, &q0, segments, spec, dt)?.0)
                     })
                 })
@@ -215,15 +284,15 @@ fn run_on<M: Surface + Clone>(
 }
 
 /// The knife edge and the rolling disk from `q0` (checked on `Q`): projected onto `Q` if
-/// asked, integrated in one call, the response, and with `with_samples` the samples a
-/// figure draws.
+/// asked, integrated in one call, the response, and with `figure` the samples a figure
+/// draws.
 fn run_plain<Sys, Exact, S, const N: usize>(
     system: &Sys,
     exact: &Exact,
     q0: SVector<f64, N>,
     segments: &[Segment<2>],
     request: &Request,
-    with_samples: bool,
+    figure: Option<usize>,
 ) -> Result<(Response<S>, Option<Vec<Sample<N>>>), ApiError>
 where
     Sys: ControlAffine<N, 2> + ConfigurationManifold<N>,
@@ -235,25 +304,26 @@ where
     let run = |dt| integrate(system, exact, &q0, segments, spec, dt);
     let trajectory = run(sample_dt)?;
     let response = output::response(&trajectory, &q0, &ends(segments), false)?;
-    let samples = with_samples
-        .then(|| plot_samples(trajectory, sample_dt, &q0, segments, run))
+    let samples = figure
+        .map(|n| plot_samples(trajectory, sample_dt, &q0, segments, n, run))
         .transpose()?;
     Ok((response, samples))
 }
 
-/// The samples a plot draws, from the start: the response's own trajectory when it was
-/// sampled on the plot's grid, else the run again (`rerun`) at that grid.
+/// The `samples` samples a plot draws, from the start: the response's own trajectory
+/// when it was sampled on the plot's grid, else the run again (`rerun`) at that grid.
 fn plot_samples<T, const N: usize>(
     trajectory: Trajectory<N>,
     sample_dt: Option<f64>,
     q0: &SVector<f64, N>,
     segments: &[T],
+    samples: usize,
     rerun: impl FnOnce(Option<f64>) -> Result<Trajectory<N>, ApiError>,
 ) -> Result<Vec<Sample<N>>, ApiError>
 where
     T: HasDuration,
 {
-    let dt = plot_dt(segments.iter().map(HasDuration::duration));
+    let dt = plot_dt(segments.iter().map(HasDuration::duration), samples);
     let dense = if dt == sample_dt {
         trajectory
     } else {

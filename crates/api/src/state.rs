@@ -7,19 +7,24 @@
 //! | `rolling_disk` | `{"x": [..], "heading": [..], "roll_rate": w_r, "steer_rate": w_s}` |
 //! | `rolling_sphere` | `{"x": [..], "attitude": [[R11, R12, R13], [..], [..]], "frame": {"gamma": [..], "sigma": [..]}}` |
 //!
-//! The attitude is written row by row; `"frame"` is optional in a start (default:
-//! [`default_frame`]) and always present in a response.
+//! The attitude is written row by row; a start may give it instead as
+//! `{"quaternion_wxyz": [w, x, y, z]}` (normalised) or `{"axis_angle": [..]}` (the
+//! rotation vector). `"frame"` is optional in a start (default: [`default_frame`]) and
+//! always present in a response.
 
-use crate::checked::{Finite, Rows3, Vec3};
+use crate::checked::{Finite, Rows3, Vec3, present};
 use crate::error::ApiError;
 use crate::json::{self, quote_vector};
-use chaplygin_geometry::Surface;
+use chaplygin_geometry::{Surface, so3};
 use chaplygin_systems::{
     ConfigurationManifold, Constraint, KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState,
     RollingSphere, RollingSphereState, SystemError, default_frame,
 };
-use nalgebra::{Matrix3, SVector, Vector3};
-use serde::{Deserialize, Serialize};
+use nalgebra::{Matrix3, Quaternion, SVector, UnitQuaternion, Vector3};
+use serde::de::value::{MapAccessDeserializer, SeqAccessDeserializer};
+use serde::de::{self, MapAccess, SeqAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize};
+use std::fmt;
 
 /// How far a start may be off `Q`: each residual (the relative distance to the surface
 /// `|phi| / (|grad phi| max(|x|, L))`, `||gamma| - 1|`,
@@ -78,6 +83,80 @@ struct FrameStartJson {
     sigma: Vec3,
 }
 
+/// An attitude as a start writes it: the rows of `R`; `{"quaternion_wxyz": [w, x, y, z]}`,
+/// a quaternion with its scalar first, normalised (as SciPy's `Rotation.from_quat`
+/// does; the zero quaternion is refused); or `{"axis_angle": [v1, v2, v3]}`, the
+/// rotation vector `v = theta a` (unit axis `a`, angle `theta` in radians),
+/// `R = exp(S(v))` ([`so3::exp`]).
+struct AttitudeJson(Matrix3<f64>);
+
+/// The two object forms of [`AttitudeJson`].
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "an attitude {\"quaternion_wxyz\": [w, x, y, z]} or {\"axis_angle\": [v1, v2, v3]}"
+)]
+struct AttitudeForm {
+    #[serde(default, deserialize_with = "present")]
+    quaternion_wxyz: Option<[Finite; 4]>,
+    #[serde(default, deserialize_with = "present")]
+    axis_angle: Option<Vec3>,
+}
+
+impl AttitudeForm {
+    fn matrix(self) -> Result<Matrix3<f64>, String> {
+        match (self.quaternion_wxyz, self.axis_angle) {
+            (Some(q), None) => {
+                let [w, x, y, z] = q.map(Finite::get);
+                // Scaled by its largest entry first, so that no square overflows.
+                let largest = [w, x, y, z].iter().fold(0.0_f64, |m, c| m.max(c.abs()));
+                if largest == 0.0 {
+                    return Err(
+                        "[0, 0, 0, 0] is not a rotation: its norm is 0 (give a unit quaternion w, x, y, z)"
+                            .to_owned(),
+                    );
+                }
+                let q = Quaternion::new(w, x, y, z) / largest;
+                Ok(UnitQuaternion::new_normalize(q)
+                    .to_rotation_matrix()
+                    .into_inner())
+            }
+            (None, Some(v)) => Ok(so3::exp(&v.get())),
+            (Some(_), Some(_)) => {
+                Err("give one of `quaternion_wxyz` and `axis_angle`, not both".to_owned())
+            }
+            (None, None) => Err(
+                "{} gives no attitude: give {\"quaternion_wxyz\": [w, x, y, z]} or {\"axis_angle\": [v1, v2, v3]}"
+                    .to_owned(),
+            ),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for AttitudeJson {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Form;
+        impl<'de> Visitor<'de> for Form {
+            type Value = AttitudeJson;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(
+                    "an attitude: 3 rows of 3 numbers, {\"quaternion_wxyz\": [w, x, y, z]} or {\"axis_angle\": [v1, v2, v3]}",
+                )
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<AttitudeJson, A::Error> {
+                Rows3::deserialize(SeqAccessDeserializer::new(seq)).map(|r| AttitudeJson(r.get()))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<AttitudeJson, A::Error> {
+                AttitudeForm::deserialize(MapAccessDeserializer::new(map))?
+                    .matrix()
+                    .map(AttitudeJson)
+                    .map_err(de::Error::custom)
+            }
+        }
+        d.deserialize_any(Form)
+    }
+}
+
 /// A rolling-sphere state `{"x", "attitude", "frame"?}`.
 #[derive(Deserialize)]
 #[serde(
@@ -86,7 +165,7 @@ struct FrameStartJson {
 )]
 struct RollingSphereStateJson {
     x: Vec3,
-    attitude: Rows3,
+    attitude: AttitudeJson,
     #[serde(default)]
     frame: Option<FrameStartJson>,
 }
@@ -107,7 +186,7 @@ impl From<RollingSphereStateJson> for RollingSphereStart {
     fn from(s: RollingSphereStateJson) -> Self {
         Self {
             x: s.x.get(),
-            attitude: s.attitude.get(),
+            attitude: s.attitude.0,
             frame: s.frame.map(|f| (f.gamma.get(), f.sigma.get())),
         }
     }
@@ -168,78 +247,178 @@ fn regular_at<M: Surface>(surface: &M, x: &Vector3<f64>, field: &str) -> Result<
     }
 }
 
-/// `q` (a start with contact point `x` and heading `heading`) checked to lie on `Q` to
-/// [`START_TOLERANCE`], failures named after `field`'s parts.
-fn heading_start<Sys: ConfigurationManifold<N>, M: Surface, const N: usize>(
+/// How a start that may lie off `Q` is taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnQ {
+    /// Checked to [`START_TOLERANCE`]. A refusal shows the start projected onto `Q`
+    /// ([`ConfigurationManifold::project`]) and, if the request has one, the field that
+    /// starts there instead (`"project_start": true`).
+    Check {
+        /// The request's option that projects the start, as it is written.
+        projects: Option<&'static str>,
+    },
+    /// Projected onto `Q` first, then checked (the projection of a point far from `Q`
+    /// may fail or land on another sheet; the check and `regular_at` still apply).
+    Project,
+}
+
+impl OnQ {
+    /// Checked, with no option in the request that would project it.
+    pub const CHECK: Self = Self::Check { projects: None };
+}
+
+/// `q` projected onto `Q` when `on_q` says so, a failed projection named after `field`.
+fn taken_onto_q<Sys: ConfigurationManifold<N>, const N: usize>(
+    system: &Sys,
+    q: SVector<f64, N>,
+    on_q: OnQ,
+    field: &str,
+) -> Result<SVector<f64, N>, ApiError> {
+    match on_q {
+        OnQ::Check { .. } => Ok(q),
+        OnQ::Project => system
+            .project(&q)
+            .map_err(|e| ApiError::invalid(field, format!("cannot be projected onto Q: {e}"))),
+    }
+}
+
+/// `error` (a start refused as off `Q`) with the start projected onto `Q` written as its
+/// JSON `S`, and the request's option that would start there.
+fn with_projection<Sys, S, const N: usize>(
+    error: ApiError,
+    system: &Sys,
+    q: &SVector<f64, N>,
+    on_q: OnQ,
+) -> ApiError
+where
+    Sys: ConfigurationManifold<N>,
+    S: StateJson<N>,
+{
+    let (ApiError::Invalid { field, message }, OnQ::Check { projects }) = (&error, on_q) else {
+        return error;
+    };
+    let Some(projected) = system
+        .project(q)
+        .ok()
+        .filter(|p| system.check(p, START_TOLERANCE).is_ok())
+        .and_then(|p| serde_json::to_string(&S::from_state(&p)).ok())
+    else {
+        return error;
+    };
+    let option = projects.map_or_else(String::new, |o| format!("; {o} starts there"));
+    ApiError::invalid(
+        field.clone(),
+        format!("{message}; projected onto Q it is {projected}{option}"),
+    )
+}
+
+/// `q` (a start with contact point `x` and heading `heading`) taken onto `Q` as `on_q`
+/// says and checked to [`START_TOLERANCE`], failures named after `field`'s parts.
+fn heading_start<Sys, S, M, const N: usize>(
     system: &Sys,
     surface: &M,
     q: SVector<f64, N>,
-    (x, heading): (&Vector3<f64>, &Vector3<f64>),
+    on_q: OnQ,
     field: &str,
-) -> Result<SVector<f64, N>, ApiError> {
+) -> Result<SVector<f64, N>, ApiError>
+where
+    Sys: ConfigurationManifold<N>,
+    S: StateJson<N>,
+    M: Surface,
+{
+    let q = taken_onto_q(system, q, on_q, field)?;
+    // Both heading states begin with `(x, gamma)`.
+    let (x, heading): (Vector3<f64>, Vector3<f64>) =
+        (q.fixed_rows::<3>(0).into(), q.fixed_rows::<3>(3).into());
     system.check(&q, START_TOLERANCE).map_err(|e| {
-        off_manifold(e, field, |part| match part {
-            "x" => (format!("{field}.x"), quote_vector(x)),
-            _ => (format!("{field}.heading"), quote_vector(heading)),
-        })
+        let error = off_manifold(e, field, |part| match part {
+            "x" => (format!("{field}.x"), quote_vector(&x)),
+            _ => (format!("{field}.heading"), quote_vector(&heading)),
+        });
+        with_projection::<Sys, S, N>(error, system, &q, on_q)
     })?;
-    regular_at(surface, x, field)?;
+    regular_at(surface, &x, field)?;
     Ok(q)
 }
 
-/// The ambient state of a knife-edge start at `field`, checked to lie on `Q` to
-/// [`START_TOLERANCE`].
+/// The ambient state of a knife-edge start at `field`, taken onto `Q` as `on_q` says and
+/// checked to lie on `Q` to [`START_TOLERANCE`].
 pub fn knife_edge_start<M: Surface>(
     system: &KnifeEdge<M>,
     start: &KnifeEdgeState,
+    on_q: OnQ,
     field: &str,
 ) -> Result<SVector<f64, 6>, ApiError> {
-    let parts = (&start.x, &start.heading);
-    heading_start(system, system.surface(), start.to_vector(), parts, field)
+    heading_start::<_, KnifeEdgeJson, _, 6>(
+        system,
+        system.surface(),
+        start.to_vector(),
+        on_q,
+        field,
+    )
 }
 
-/// The ambient state of a rolling-disk start at `field`, checked to lie on `Q`.
+/// The ambient state of a rolling-disk start at `field`, taken onto `Q` as `on_q` says
+/// and checked to lie on `Q`.
 pub fn rolling_disk_start<M: Surface>(
     system: &RollingDisk<M>,
     start: &RollingDiskState,
+    on_q: OnQ,
     field: &str,
 ) -> Result<SVector<f64, 8>, ApiError> {
-    let parts = (&start.x, &start.heading);
-    heading_start(system, system.surface(), start.to_vector(), parts, field)
+    heading_start::<_, RollingDiskJson, _, 8>(
+        system,
+        system.surface(),
+        start.to_vector(),
+        on_q,
+        field,
+    )
 }
 
 /// The ambient state of a rolling-sphere start at `field` (with the default frame if
-/// none is given), checked to lie on `Q` (the systems' frame residual includes
-/// right-handedness, `gamma x sigma = n(x)`).
+/// none is given), taken onto `Q` as `on_q` says and checked to lie on `Q` (the systems'
+/// frame residual includes right-handedness, `gamma x sigma = n(x)`). Projected, a
+/// start without a frame gets the default frame at the projected contact point.
 pub fn rolling_sphere_start<M: Surface>(
     system: &RollingSphere<M>,
     start: &RollingSphereStart,
+    on_q: OnQ,
     field: &str,
 ) -> Result<SVector<f64, 18>, ApiError> {
     let surface = system.surface();
-    regular_at(surface, &start.x, field)?;
-    let n = surface.normal(&start.x);
-    let (gamma, sigma) = start.frame.unwrap_or_else(|| default_frame(&n));
-    let state = RollingSphereState {
+    let frame_at = |x: &Vector3<f64>| {
+        start
+            .frame
+            .unwrap_or_else(|| default_frame(&surface.normal(x)))
+    };
+    let (gamma, sigma) = frame_at(&start.x);
+    let given = RollingSphereState {
         x: start.x,
         attitude: start.attitude,
         gamma,
         sigma,
     };
+    let mut state =
+        RollingSphereState::from_vector(&taken_onto_q(system, given.to_vector(), on_q, field)?);
+    if on_q == OnQ::Project && start.frame.is_none() {
+        (state.gamma, state.sigma) = frame_at(&state.x);
+    }
+    regular_at(surface, &state.x, field)?;
     let q = state.to_vector();
     let frame_value = || {
         format!(
             "{{\"gamma\": {}, \"sigma\": {}}}",
-            quote_vector(&gamma),
-            quote_vector(&sigma)
+            quote_vector(&state.gamma),
+            quote_vector(&state.sigma)
         )
     };
     system.check(&q, START_TOLERANCE).map_err(|e| {
-        off_manifold(e, field, |part| match part {
-            "x" => (format!("{field}.x"), quote_vector(&start.x)),
-            "attitude" => (format!("{field}.attitude"), quote_rows(&start.attitude)),
+        let error = off_manifold(e, field, |part| match part {
+            "x" => (format!("{field}.x"), quote_vector(&state.x)),
+            "attitude" => (format!("{field}.attitude"), quote_rows(&state.attitude)),
             _ => (format!("{field}.frame"), frame_value()),
-        })
+        });
+        with_projection::<_, RollingSphereJson, 18>(error, system, &q, on_q)
     })?;
     Ok(q)
 }

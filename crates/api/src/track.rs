@@ -21,7 +21,7 @@ use crate::request::{
     RollingDiskControls, Segments,
 };
 use crate::state::{
-    self, KnifeEdgeJson, KnifeEdgeStateJson, RollingDiskJson, RollingDiskStateJson, StateJson,
+    self, KnifeEdgeJson, KnifeEdgeStateJson, OnQ, RollingDiskJson, RollingDiskStateJson, StateJson,
 };
 use crate::surface;
 use chaplygin_control::{
@@ -1112,8 +1112,8 @@ pub(crate) fn knife_edge_setup(
     let spec = &request.integrator;
     let model = KnifeEdge::new(request.surface.clone());
     let plant = KnifeEdge::new(request.plant_surface.clone());
-    let q_ref0 = state::knife_edge_start(&model, reference_start, "reference.start")?;
-    let q0 = state::knife_edge_start(&plant, start, "start")?;
+    let q_ref0 = state::knife_edge_start(&model, reference_start, OnQ::CHECK, "reference.start")?;
+    let q0 = state::knife_edge_start(&plant, start, OnQ::CHECK, "start")?;
     let q_ref0 = project(&model, q_ref0, spec, "reference.start")?;
     let q0 = project(&plant, q0, spec, "start")?;
     Ok(Setup {
@@ -1137,8 +1137,8 @@ pub(crate) fn rolling_disk_setup(
         .map_err(|e| ApiError::invalid("disk_radius", e.to_string()))?;
     let plant = RollingDisk::new(request.plant_surface.clone(), plant_radius)
         .map_err(|e| ApiError::invalid("plant.disk_radius", e.to_string()))?;
-    let q_ref0 = state::rolling_disk_start(&model, reference_start, "reference.start")?;
-    let q0 = state::rolling_disk_start(&plant, start, "start")?;
+    let q_ref0 = state::rolling_disk_start(&model, reference_start, OnQ::CHECK, "reference.start")?;
+    let q0 = state::rolling_disk_start(&plant, start, OnQ::CHECK, "start")?;
     let q_ref0 = project(&model, q_ref0, spec, "reference.start")?;
     let q0 = project(&plant, q0, spec, "start")?;
     Ok(Setup {

@@ -9,6 +9,7 @@ mod audit;
 mod track;
 
 use chaplygin_api::brackets::{self, Which};
+use chaplygin_api::simulate::PlotSamples;
 use chaplygin_api::table::Table;
 use chaplygin_api::{ApiError, Request, plan, simulate};
 use chaplygin_plot::{PlotError, RunPlot, Samples};
@@ -100,8 +101,8 @@ struct RunArgs {
     /// goal) and the switching points marked; .html, an interactive 3D view of the same
     /// path on the surface with the frame it carries (the ball's body axes), rotatable,
     /// with a time slider (one self-contained page: nothing is fetched when it is
-    /// opened). Any other name, `-` included, is refused. The run is drawn from about
-    /// 600 samples whatever "sample_dt" is; the response is unchanged.
+    /// opened). Any other name, `-` included, is refused. The run is drawn from
+    /// --plot-samples samples whatever "sample_dt" is; the response is unchanged.
     #[arg(long, value_name = "FILE", value_parser = plot_path)]
     plot: Option<PathBuf>,
     /// The size of the --plot output in pixels, WIDTHxHEIGHT (each 200..=8192): the
@@ -109,6 +110,10 @@ struct RunArgs {
     /// the 3D view for .html [default: 960x720].
     #[arg(long, value_name = "WxH", requires = "plot")]
     plot_size: Option<chaplygin_plot::Size>,
+    /// The number of samples the --plot figure draws the run from, 2..=1000000 (the
+    /// response is unchanged) [default: 600].
+    #[arg(long, value_name = "N", requires = "plot", allow_hyphen_values = true, default_value_t = PlotSamples::default())]
+    plot_samples: PlotSamples,
 }
 
 #[derive(Debug, clap::Args)]
@@ -270,7 +275,7 @@ fn draw(request: &Request, goal: Option<[f64; 3]>, args: &RunArgs) -> Result<(),
     let Some(path) = &args.plot else {
         return Ok(());
     };
-    let (run, samples) = simulate::run_with_samples(request)?;
+    let (run, samples) = simulate::run_with_samples(request, args.plot_samples)?;
     let plot = RunPlot {
         surface: &request.surface,
         samples: Samples::of(&samples),
@@ -313,7 +318,7 @@ fn run(command: Command) -> Result<(), Failure> {
                 json(&out, args.pretty)?
             };
             if args.plot.is_some() {
-                let (replay, goal) = plan::replay_request(&request, &out)?;
+                let (replay, goal) = plan::replay_request(&request, &out, args.plot_samples)?;
                 draw(&replay, Some(goal), &args)?;
             }
             print(&text)

@@ -466,3 +466,52 @@ fn html_view_is_one_self_contained_page() {
         assert_eq!(page.matches("<script").count(), 3);
     }
 }
+
+/// The number of times in the data of an HTML view (its `"times"` array).
+fn html_times(page: &str) -> usize {
+    let start = page.find("\"times\":[").unwrap() + "\"times\":[".len();
+    let end = start + page[start..].find(']').unwrap();
+    page[start..end].split(',').count()
+}
+
+/// `--plot-samples N` sets how many samples the figure draws (the response is
+/// unchanged); fewer than 2, more than 10^6, a non-number and the option without
+/// `--plot` are command-line errors.
+#[test]
+fn plot_samples_sets_the_figure_resolution() {
+    let request = knife_edge_torus();
+    let path = out("samples.html");
+    let p = path.to_str().unwrap();
+    let mut responses = Vec::new();
+    for (args, times) in [
+        (&["--plot-samples", "50"][..], 51),
+        (&[][..], 601),
+        // Start, t = 5 and 10, and the segment ends t = 4 and 6 off that grid.
+        (&["--plot-samples", "2"][..], 5),
+    ] {
+        let run = chaplygin(
+            &[&["simulate", "--plot", p][..], args, &["-"]].concat(),
+            &request,
+        );
+        assert_eq!(run.code, 0, "{args:?}: {}", run.stderr);
+        let page = std::fs::read_to_string(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        // The samples and the start (the segment ends 4 and 6 lie on the grids of 50
+        // and 600).
+        assert_eq!(html_times(&page), times, "{args:?}");
+        responses.push(run.stdout);
+    }
+    assert!(responses.windows(2).all(|w| w[0] == w[1]));
+    for bad in ["1", "0", "-5", "1000001", "many", "2.5"] {
+        let run = chaplygin(
+            &["simulate", "--plot", p, "--plot-samples", bad, "-"],
+            &request,
+        );
+        assert_eq!(run.code, 2, "{bad}: {}", run.stderr);
+        assert_eq!(run.stderr.trim().lines().count(), 1, "{}", run.stderr);
+        assert!(run.stderr.contains("--plot-samples"), "{}", run.stderr);
+        assert!(!path.exists());
+    }
+    let run = chaplygin(&["simulate", "--plot-samples", "50", "-"], &request);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+}
