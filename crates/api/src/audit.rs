@@ -27,6 +27,7 @@
 //! # Ok::<(), chaplygin_api::ApiError>(())
 //! ```
 
+use crate::brackets::check_size;
 use crate::checked::{Positive, present};
 use crate::error::ApiError;
 use chaplygin_geometry::SurfaceSpec;
@@ -488,6 +489,11 @@ pub struct AuditOptions {
     /// Also the growth vector at every sample: the generic one, the histogram of the
     /// degrees of nonholonomy and the indices of the samples that are not regular.
     pub growth: bool,
+    /// The most brackets a system's depth may give (Witt's formula, counted before
+    /// anything is built; `None`:
+    /// [`DEFAULT_MAX_BRACKETS`](crate::brackets::DEFAULT_MAX_BRACKETS), the limit of
+    /// `brackets`).
+    pub max_brackets: Option<u64>,
 }
 
 impl Default for AuditOptions {
@@ -501,6 +507,7 @@ impl Default for AuditOptions {
             tolerance: engine.rank.tolerance,
             keep_margins: false,
             growth: false,
+            max_brackets: None,
         }
     }
 }
@@ -626,6 +633,13 @@ pub struct CommandOptions {
     /// (created if missing), named by the point (ball_radius=1.json).
     #[cfg_attr(feature = "clap", arg(long, value_name = "DIR", value_parser = file_name))]
     pub sweep_reports: Option<std::path::PathBuf>,
+    /// The most brackets a system's depth may give (Witt's formula, counted before
+    /// anything is built) [default: 100000].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "N", allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))
+    )]
+    pub max_brackets: Option<u64>,
 }
 
 /// The value parser of a file or directory option: a name, never `-` (standard output
@@ -659,6 +673,7 @@ impl Default for CommandOptions {
             sweep: Vec::new(),
             plot: None,
             sweep_reports: None,
+            max_brackets: o.max_brackets,
         }
     }
 }
@@ -675,6 +690,7 @@ impl CommandOptions {
             tolerance: self.tolerance.unwrap_or(defaults.tolerance),
             keep_margins: self.keep_margins,
             growth: self.growth,
+            max_brackets: self.max_brackets,
         }
     }
 
@@ -1234,6 +1250,19 @@ pub fn run_with_progress(
                 (&built, "sweep".to_owned())
             }
         };
+        let depth = options.depth.unwrap_or(system.loaded.built.depth);
+        check_size(
+            &system.loaded.built.symbolic,
+            depth,
+            options.max_brackets,
+            "--depth",
+        )
+        .map_err(|e| match e {
+            ApiError::Option { option, message } => {
+                ApiError::option(option, format!("{label}: {message}"))
+            }
+            other => other,
+        })?;
         let sweep =
             engine::audit_range(&system.loaded.built, &engine_options, job.range, &|done| {
                 progress(Progress::Samples { index, done });

@@ -15,6 +15,8 @@ use std::f64::consts::PI;
 
 pub mod general;
 pub use general::general_planners;
+pub mod lie;
+pub use lie::lie_commands;
 
 /// Step limit of the fuzzed `simulate` runs: every run ends quickly (a `MaxSteps` error
 /// is a valid answer), so the fuzzer spends its time on inputs, not on integration.

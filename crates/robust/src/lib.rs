@@ -25,6 +25,9 @@
 //!   the solved 11-roll ball plan) on the ellipsoid, torus, hyperboloid and a formula
 //!   surface: the goal is reached (rechecked from the final state) or a documented typed
 //!   error is returned.
+//! - [`harness::lie_commands`]: `brackets`, `stlc`, `growth` and the audit with any
+//!   command line (read by the binary's clap definitions) and any spec: a one-line
+//!   error, or a report that is not empty and prints no non-finite number.
 
 pub mod harness;
 
@@ -59,6 +62,7 @@ pub const TARGETS: &[(&str, Harness)] = &[
     ("so3_log", harness::so3_log),
     ("planners", harness::planners),
     ("general_planners", harness::general_planners),
+    ("lie_commands", harness::lie_commands),
 ];
 
 /// `options[k mod N]`: one of a fixed list of options chosen by a fuzzed number.
