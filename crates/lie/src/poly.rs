@@ -1,7 +1,7 @@
 //! A polynomial normal form for printing: expands products and integer powers, collects
 //! like monomials (so `gamma . (x x gamma)` cancels to 0), keeps non-polynomial
 //! subexpressions (`sqrt(..)`, `sin(..)`, `1/(..)`) as atoms with their arguments
-//! normalised, and factors a common coefficient out (`0.5*(gamma2*x3 - gamma3*x2)`).
+//! normalised, and factors a common coefficient out (`0.5*(heading2*x3 - heading3*x2)`).
 //!
 //! Three rewrites keep the printed forms short and still equal to the expression:
 //!
