@@ -111,7 +111,7 @@ struct RunArgs {
     #[arg(long, value_name = "WxH", requires = "plot")]
     plot_size: Option<chaplygin_plot::Size>,
     /// The number of samples the --plot figure draws the run from, 2..=1000000 (the
-    /// response is unchanged) [default: 600].
+    /// response is unchanged).
     #[arg(long, value_name = "N", requires = "plot", allow_hyphen_values = true, default_value_t = PlotSamples::default())]
     plot_samples: PlotSamples,
 }
