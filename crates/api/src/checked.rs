@@ -380,15 +380,47 @@ impl Entry for Interval {
     }
 }
 
-/// A box `[[lo, hi], [lo, hi], [lo, hi]]`, one interval per axis.
+/// A box `[[lo, hi], [lo, hi], [lo, hi]]`, one interval per axis, or in the shape of a
+/// system file's `sample.box`, named by coordinate: `{"x1": [lo, hi], "x2": [..],
+/// "x3": [..]}` (all three given).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Box3(pub [[f64; 2]; 3]);
 
+/// The named form of [`Box3`].
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a box {\"x1\": [lo, hi], \"x2\": [lo, hi], \"x3\": [lo, hi]}"
+)]
+struct NamedBox {
+    x1: Interval,
+    x2: Interval,
+    x3: Interval,
+}
+
 impl<'de> Deserialize<'de> for Box3 {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let intervals =
-            fixed::<D, Interval, 3>(d, "[[lo, hi], [lo, hi], [lo, hi]] (one interval per axis)")?;
-        Ok(Self(intervals.map(|i| i.0)))
+        const WHAT: &str = "[[lo, hi], [lo, hi], [lo, hi]] (one interval per axis) or {\"x1\": [lo, hi], \"x2\": [lo, hi], \"x3\": [lo, hi]}";
+        struct Either;
+        impl<'de> Visitor<'de> for Either {
+            type Value = Box3;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(WHAT)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Box3, A::Error> {
+                let rows = Fixed::<Interval, 3> {
+                    what: WHAT,
+                    entry: PhantomData,
+                }
+                .visit_seq(seq)?;
+                Ok(Box3(rows.map(|i| i.0)))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Box3, A::Error> {
+                let b = NamedBox::deserialize(MapAccessDeserializer::new(map))?;
+                Ok(Box3([b.x1.0, b.x2.0, b.x3.0]))
+            }
+        }
+        d.deserialize_any(Either)
     }
 }
 
@@ -467,7 +499,24 @@ mod tests {
         );
         assert_eq!(
             message::<Box3>(json!([[0, 1], [0, 1]])),
-            "f: expected [[lo, hi], [lo, hi], [lo, hi]] (one interval per axis), got [[0,1],[0,1]]"
+            "f: expected [[lo, hi], [lo, hi], [lo, hi]] (one interval per axis) or {\"x1\": [lo, hi], \"x2\": [lo, hi], \"x3\": [lo, hi]}, got [[0,1],[0,1]]"
+        );
+        // The shape of a system file's `sample.box`, every coordinate named.
+        let named =
+            from_value_at::<Box3>(json!({"x1": [-2, 2], "x2": [-1, 1], "x3": [0, 0.5]}), "f")
+                .unwrap();
+        assert_eq!(named.0, [[-2.0, 2.0], [-1.0, 1.0], [0.0, 0.5]]);
+        assert_eq!(
+            message::<Box3>(json!({"x1": [-2, 2], "x2": [-1, 1]})),
+            "f: missing field `x3`"
+        );
+        assert_eq!(
+            message::<Box3>(json!({"x1": [-2, 2], "x2": [1, -1], "x3": [0, 1]})),
+            "f.x2: [1, -1] is not an interval (need lo < hi)"
+        );
+        assert!(
+            message::<Box3>(json!({"x": [0, 1], "x1": [0, 1], "x2": [0, 1], "x3": [0, 1]}))
+                .contains("unknown field `x`")
         );
     }
 

@@ -120,3 +120,77 @@ fn the_help_describes_every_option_with_its_default() {
         assert!(help.contains(shown), "the help lacks {shown}: {help}");
     }
 }
+
+/// The table without its timing column (the last).
+fn untimed(stdout: &[u8]) -> Vec<String> {
+    String::from_utf8_lossy(stdout)
+        .lines()
+        .map(|l| l.rsplitn(3, '|').nth(2).unwrap_or(l).to_owned())
+        .collect()
+}
+
+#[test]
+fn an_implicit_surface_box_in_the_system_file_shape_is_the_same_box() {
+    let surface = |sample_box: &str| {
+        format!(
+            r#"{{"system": "knife_edge", "surface": {{"type": "implicit", "phi": "x1^2/4 + x2^2 + x3^2 - 1", "sample_box": {sample_box}}}}}"#
+        )
+    };
+    // One file name for both: the row names its spec file.
+    let run = |sample_box: &str| {
+        let path = spec("box.json", &surface(sample_box));
+        chaplygin(&["audit", &path, "--samples", "200", "--threads", "1"])
+    };
+    let a = run("[[-2, 2], [-1, 1], [-1, 1]]");
+    let b = run(r#"{"x1": [-2, 2], "x2": [-1, 1], "x3": [-1, 1]}"#);
+    assert!(a.status.success() && b.status.success());
+    assert_eq!(untimed(&a.stdout), untimed(&b.stdout));
+    let missing = spec(
+        "missing.json",
+        &surface(r#"{"x1": [-2, 2], "x2": [-1, 1]}"#),
+    );
+    let refused = chaplygin(&["audit", &missing]);
+    assert!(!refused.status.success());
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        stderr.contains("surface.sample_box") && stderr.contains("x3"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_depth_over_the_bracket_limit_is_refused_before_anything_is_built() {
+    let heisenberg = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/systems/heisenberg.json"
+    );
+    let refused = chaplygin(&["audit", heisenberg, "--depth", "30", "--samples", "10"]);
+    assert_eq!(refused.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        stderr.contains("--depth") && stderr.contains("Witt"),
+        "{stderr}"
+    );
+    let raised = chaplygin(&[
+        "audit",
+        heisenberg,
+        "--depth",
+        "4",
+        "--max-brackets",
+        "5",
+        "--samples",
+        "10",
+    ]);
+    assert_eq!(
+        raised.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&raised.stderr)
+    );
+    let within = chaplygin(&["audit", heisenberg, "--depth", "4", "--samples", "10"]);
+    assert!(
+        within.status.success(),
+        "{}",
+        String::from_utf8_lossy(&within.stderr)
+    );
+}
