@@ -59,3 +59,36 @@ def test_input_output_response_is_simulate() -> None:
     np.testing.assert_allclose(run.t, t, atol=1e-12)
     # Two DOP853 runs at tolerances near 1e-11 on a smooth field: 1e-8 over 3 s.
     np.testing.assert_allclose(response.states.T, run.states, rtol=0, atol=1e-8)
+
+
+def test_optimal_control_steers_the_knife_edge_on_a_sphere() -> None:
+    opt = pytest.importorskip("control.optimal")
+    knife = chaplygin.KnifeEdge(chaplygin.Sphere(1.0))
+    system = to_iosys(knife)
+    x0 = np.array([0.0, 0.0, 1.0, 1.0, 0.0, 0.0])
+    # A goal known to be reachable in 2 s: where constant controls take the edge.
+    reached = chaplygin.simulate(system=knife, start=knife.state(x0), sample_dt=2.0,
+                                 segments=[{"duration": 2.0,
+                                            "controls": {"speed": 0.5, "turn_rate": 0.4}}])
+    goal = reached.states[-1]
+    t = np.linspace(0.0, 2.0, 6)
+    ivp = {"rtol": 1e-10, "atol": 1e-12}
+    result = opt.solve_ocp(
+        system, t, x0, opt.quadratic_cost(system, None, np.eye(2)),
+        terminal_cost=opt.quadratic_cost(system, 1e2 * np.eye(6), None, x0=goal),
+        initial_guess=np.tile([0.3, 0.0], (len(t), 1)).T, print_summary=False,
+        solve_ivp_method="DOP853", solve_ivp_kwargs=ivp)
+    assert result.success, result.message
+    # The optimiser's inputs (linear between the time points), integrated again
+    # through the Rust fields: the edge stays on Q and ends at the goal.
+    run = ct.input_output_response(system, t, result.inputs, x0, t_eval=t,
+                                   solve_ivp_method="DOP853", solve_ivp_kwargs=ivp)
+    # Integration at rtol 1e-10 keeps the residuals of |x| = 1, <heading, n> = 0 and
+    # |heading| = 1 near 1e-10; 1e-8 leaves a margin of 100.
+    knife.check(run.states.T, 1e-8)
+    # A terminal weight 1e2 against an input weight 1 leaves the optimum about 1e-3
+    # from the goal (measured 1.4e-3; the gap shrinks with the weight ratio, and a larger
+    # ratio makes SLSQP stall); 1e-2 says the goal was reached and fails for the
+    # unsteered start (0.75 apart).
+    assert np.abs(run.states[:, -1] - goal).max() < 1e-2
+    assert np.abs(x0 - goal).max() > 0.5

@@ -35,6 +35,15 @@ USER = textwrap.dedent("""
         reference={"start": state, "segments": [{"duration": 1.0, "controls": {"speed": 1.0, "turn_rate": 0.0}}]},
         controller={"kind": "geometric"}, control_period=0.1)
     errors: np.ndarray = tracked.errors
+    unicycle: ch.UserSystem = ch.System.from_dict(
+        {"name": "unicycle", "state": ["x", "y", "th"],
+         "controls": [["cos(th)", "sin(th)", "0"], ["0", "0", "1"]]})
+    qdot: np.ndarray = unicycle.velocity([0.0, 0.0, 0.0], [1.0, 0.5])
+    a, b = unicycle.linearise([0.0, 0.0, 0.0], [1.0, 0.5])
+    drifts: bool = unicycle.has_drift
+    from chaplygin.control import to_iosys
+    plant = to_iosys(unicycle, name="unicycle")
+    model = to_iosys(knife)
     try:
         ch.Sphere(-1.0)
     except ch.RequestError as e:
