@@ -27,6 +27,7 @@ fn kind_name(kind: ControllerKind) -> &'static str {
         ControllerKind::Lqr => "lqr",
         ControllerKind::Geometric => "geometric",
         ControllerKind::OpenLoop => "open_loop",
+        ControllerKind::Replan => "replan",
     }
 }
 

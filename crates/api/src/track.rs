@@ -3,8 +3,9 @@
 //!
 //! The request names the system, the model's surface (and disk radius), the plant's
 //! start, the reference (`{"start", "segments"}`, or a `plan` response unchanged), the
-//! controller (`"lqr"`, `"geometric"`, `"open_loop"`), the control period, the horizon,
-//! the disturbance and the integrator. It is read as typed structs of
+//! controller (`"lqr"`, `"geometric"`, `"open_loop"`, or `"replan"` to a `goal`, alone or
+//! after tracking the reference), the control period, the horizon, the disturbance and
+//! the integrator. It is read as typed structs of
 //! [`checked`](crate::checked) values with `deny_unknown_fields` through
 //! [`from_value_at`], so that every error names the field and the value. The run is
 //! [`chaplygin_control`]'s: the reference integrated once on the model, the controller
@@ -13,7 +14,7 @@
 //! controls as one segment per period in the `simulate` format (what the plant
 //! received, noise included), and a summary.
 
-use crate::checked::{Finite, NonNegative, Positive, from_value_at, present};
+use crate::checked::{Count, Finite, NonNegative, Positive, from_value_at, present};
 use crate::error::ApiError;
 use crate::json::{self, quote};
 use crate::request::{
@@ -26,8 +27,8 @@ use crate::state::{
 use crate::surface;
 use chaplygin_control::{
     ClosedLoopOptions, ClosedLoopRun, ControlError, ControlVector, Controller, Disturbance,
-    GeometricTracker, KanayamaGains, LqrOptions, LqrTracker, LqrWeights, OpenLoop, Reference, Slip,
-    TrackedSystem, simulate_closed_loop,
+    GeometricTracker, Handover, KanayamaGains, LqrOptions, LqrTracker, LqrWeights, OpenLoop,
+    PointToPoint, Reference, Replanner, Slip, TrackedSystem, simulate_closed_loop,
 };
 use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::Segment;
@@ -63,7 +64,8 @@ Request (JSON object; unknown fields are refused):
               model (default: the model); the controller sees only its measured state
   \"start\":    the plant's start, a state as for `simulate`, on the plant's Q to 1e-9
   \"reference\": {\"start\": <state>, \"segments\": [..]} (as for `simulate`, on the model's
-              Q), or a `chaplygin plan` response unchanged
+              Q), or a `chaplygin plan` response unchanged (not with \"replan\" alone)
+  \"goal\"?:    the goal of \"replan\" (required there, refused elsewhere), on the model's Q
   \"controller\": {\"kind\": \"lqr\", \"weights\"?: {\"state\"?: Q, \"control\"?: R, \"terminal\"?: Q_f}}
               each weight a number (times I), the diagonal, or the matrix (rows);
               Q, Q_f symmetric positive semi-definite, R positive definite; default
@@ -73,8 +75,15 @@ Request (JSON object; unknown fields are refused):
               \"integral\"?: 0 (along-track integral action, >= 0), \"rate\"?: 10
               (rolling_disk only), \"min_speed\"?: 1e-6}}  (Kanayama's law)
             | {\"kind\": \"open_loop\"}   (replays the reference's controls: the baseline)
+            | {\"kind\": \"replan\", \"periods_per_step\"?: 10, \"hold_tolerance\"?: 1e-10,
+              \"track\"?: <an lqr, geometric or open_loop controller>}  plans from the
+              measured state to \"goal\" (each plan step periods_per_step periods, even
+              for rolling_disk) and applies the plan, re-planning at its end; with
+              \"track\", tracks the reference first and re-plans from its end on
   \"control_period\": h > 0          sample and hold; at most the horizon
-  \"horizon\"?: T                   default: the reference's duration (at most that)
+  \"horizon\"?: T                   default: the reference's duration (at most that);
+              required by \"replan\" (with \"track\" it may be longer than the reference,
+              which then rests at its end)
   \"reference_dt\"?: 5e-3            the reference's sampling (gains, Hermite lookup)
   \"disturbance\"?: {\"seed\"?: 0, \"measurement\"?: s, \"control_relative\"?: s,
               \"control_additive\"?: s, \"saturation\"?: <controls> (limits > 0),
@@ -85,7 +94,8 @@ Request (JSON object; unknown fields are refused):
 Response: {\"controller\", \"summary\": {\"initial_error\", \"final_error\", \"rms_error\",
            \"max_error\", \"control_effort\"}, \"start\", \"segments\": [{\"duration\",
            \"controls\"}, ..], \"times\", \"states\", \"reference_states\", \"errors\",
-           \"error_names\", \"slips\"?: [{\"t\", \"angle\"}], \"gramian_singular_values\"? (lqr)}
+           \"error_names\", \"slips\"?: [{\"t\", \"angle\"}], \"gramian_singular_values\"? (lqr),
+           \"replans\"? (replan: the times of the plans)}
   errors: e = local(q_ref, q) in the model's chart at each time; \"start\" and
   \"segments\" with the plant's surface and radius feed `chaplygin simulate`.
 See docs/track.md for the full description.
@@ -107,7 +117,28 @@ pub enum ControllerKind {
     Geometric,
     /// The open-loop replay of the reference's controls.
     OpenLoop,
+    /// Point stabilisation by re-planning to `goal` (after tracking the reference, if
+    /// `track` is given).
+    Replan,
 }
+
+impl ControllerKind {
+    /// The name in a request.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Lqr => "lqr",
+            Self::Geometric => "geometric",
+            Self::OpenLoop => "open_loop",
+            Self::Replan => "replan",
+        }
+    }
+}
+
+/// The default periods per plan step of the re-planning controller.
+pub const DEFAULT_PERIODS_PER_STEP: u32 = 10;
+
+/// The default hold tolerance of the re-planning controller.
+pub const DEFAULT_HOLD_TOLERANCE: f64 = 1e-10;
 
 /// The controller with its settings, read and sized for the system (weights are
 /// `D x D` and `2 x 2`, `D = dim Q`).
@@ -126,6 +157,17 @@ pub enum ControllerSpec {
     Geometric(KanayamaGains),
     /// `"open_loop"`.
     OpenLoop,
+    /// `"replan"`: re-planning to the request's `goal`, every plan step
+    /// `periods_per_step` control periods; after `track` has tracked the reference to
+    /// its end, if given.
+    Replan {
+        /// Control periods per plan step.
+        periods_per_step: u32,
+        /// The distance to the goal under which the controller holds.
+        hold_tolerance: f64,
+        /// The tracker of the reference before the handover.
+        track: Option<Box<ControllerSpec>>,
+    },
 }
 
 impl ControllerSpec {
@@ -135,6 +177,7 @@ impl ControllerSpec {
             Self::Lqr { .. } => ControllerKind::Lqr,
             Self::Geometric(_) => ControllerKind::Geometric,
             Self::OpenLoop => ControllerKind::OpenLoop,
+            Self::Replan { .. } => ControllerKind::Replan,
         }
     }
 }
@@ -148,8 +191,11 @@ pub enum Tracked {
         start: KnifeEdgeState,
         /// The reference's start.
         reference_start: KnifeEdgeState,
-        /// The reference's schedule.
+        /// The reference's schedule (the goal held for the horizon when the re-planning
+        /// controller has no reference).
         segments: Vec<Segment<2>>,
+        /// The re-planning controller's goal.
+        goal: Option<KnifeEdgeState>,
     },
     /// `"rolling_disk"`.
     RollingDisk {
@@ -161,8 +207,11 @@ pub enum Tracked {
         start: RollingDiskState,
         /// The reference's start.
         reference_start: RollingDiskState,
-        /// The reference's schedule.
+        /// The reference's schedule (the goal held for the horizon when the re-planning
+        /// controller has no reference).
         segments: Vec<Segment<2>>,
+        /// The re-planning controller's goal.
+        goal: Option<RollingDiskState>,
     },
 }
 
@@ -206,8 +255,10 @@ struct Fields {
     _plant: Option<IgnoredAny>,
     #[serde(rename = "start")]
     _start: IgnoredAny,
-    #[serde(rename = "reference")]
-    _reference: IgnoredAny,
+    #[serde(default, rename = "reference")]
+    _reference: Option<IgnoredAny>,
+    #[serde(default, rename = "goal")]
+    _goal: Option<IgnoredAny>,
     #[serde(rename = "controller")]
     _controller: IgnoredAny,
     #[serde(rename = "control_period")]
@@ -301,7 +352,10 @@ struct Body<S, C> {
     #[serde(default)]
     plant: Option<PlantJson>,
     start: S,
-    reference: ReferenceJson<S, C>,
+    #[serde(default, deserialize_with = "present")]
+    reference: Option<ReferenceJson<S, C>>,
+    #[serde(default, deserialize_with = "present")]
+    goal: Option<S>,
     #[serde(rename = "controller")]
     _controller: IgnoredAny,
     control_period: Positive,
@@ -375,6 +429,23 @@ struct GainsJson {
     min_speed: Option<Positive>,
 }
 
+/// `{"kind": "replan", "periods_per_step"?, "hold_tolerance"?, "track"?}`.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a re-planning controller {\"kind\", \"periods_per_step\"?, \"hold_tolerance\"?, \"track\"?}"
+)]
+struct ReplanJson {
+    #[serde(rename = "kind")]
+    _kind: IgnoredAny,
+    #[serde(default)]
+    periods_per_step: Option<Count>,
+    #[serde(default)]
+    hold_tolerance: Option<NonNegative>,
+    #[serde(default, deserialize_with = "present")]
+    track: Option<Value>,
+}
+
 /// `{"kind": "open_loop"}`.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields, expecting = "an open-loop controller {\"kind\"}")]
@@ -429,15 +500,16 @@ fn weight(value: &Value, k: usize, field: &str) -> Result<DMatrix<f64>, ApiError
     }
 }
 
-/// The `"controller"` object for `system` (`dimension = dim Q`).
+/// The `"controller"` object at `at` for `system` (`dimension = dim Q`).
 fn controller(
     value: &Value,
     system: SystemKind,
     dimension: usize,
+    at: &str,
 ) -> Result<ControllerSpec, ApiError> {
     if !value.is_object() {
         return Err(ApiError::invalid(
-            "controller",
+            at,
             format!("expected an object {{\"kind\": ..}}, got {}", quote(value)),
         ));
     }
@@ -445,12 +517,12 @@ fn controller(
         value
             .get("kind")
             .cloned()
-            .ok_or_else(|| ApiError::invalid("controller", "missing field `kind`"))?,
-        "controller.kind",
+            .ok_or_else(|| ApiError::invalid(at, "missing field `kind`"))?,
+        &format!("{at}.kind"),
     )?;
     match kind {
         ControllerKind::Lqr => {
-            let c: LqrJson = from_value_at(value.clone(), "controller")?;
+            let c: LqrJson = from_value_at(value.clone(), at)?;
             let w = c.weights.unwrap_or(WeightsJson {
                 state: None,
                 control: None,
@@ -458,7 +530,7 @@ fn controller(
             });
             let read = |v: &Option<Value>, k: usize, name: &str| {
                 v.as_ref()
-                    .map(|v| weight(v, k, &format!("controller.weights.{name}")))
+                    .map(|v| weight(v, k, &format!("{at}.weights.{name}")))
                     .transpose()
             };
             Ok(ControllerSpec::Lqr {
@@ -468,12 +540,12 @@ fn controller(
             })
         }
         ControllerKind::Geometric => {
-            let c: GeometricJson = from_value_at(value.clone(), "controller")?;
+            let c: GeometricJson = from_value_at(value.clone(), at)?;
             let mut gains = KanayamaGains::default();
             if let Some(g) = c.gains {
                 if let (Some(rate), false) = (g.rate, system == SystemKind::RollingDisk) {
                     return Err(ApiError::invalid(
-                        "controller.gains.rate",
+                        format!("{at}.gains.rate"),
                         format!(
                             "{} given, but the rate loop applies to rolling_disk only, not {}",
                             json::num(rate.get()),
@@ -498,8 +570,41 @@ fn controller(
             Ok(ControllerSpec::Geometric(gains))
         }
         ControllerKind::OpenLoop => {
-            from_value_at::<OpenLoopJson>(value.clone(), "controller")?;
+            from_value_at::<OpenLoopJson>(value.clone(), at)?;
             Ok(ControllerSpec::OpenLoop)
+        }
+        ControllerKind::Replan => {
+            let c: ReplanJson = from_value_at(value.clone(), at)?;
+            let periods_per_step = match c.periods_per_step {
+                None => DEFAULT_PERIODS_PER_STEP,
+                Some(k) => u32::try_from(k.get()).map_err(|_| {
+                    ApiError::invalid(
+                        format!("{at}.periods_per_step"),
+                        format!("{} is more than {}", k.get(), u32::MAX),
+                    )
+                })?,
+            };
+            let track = match &c.track {
+                None => None,
+                Some(v) => {
+                    let inner_at = format!("{at}.track");
+                    let inner = controller(v, system, dimension, &inner_at)?;
+                    if inner.kind() == ControllerKind::Replan {
+                        return Err(ApiError::invalid(
+                            format!("{inner_at}.kind"),
+                            "\"replan\" does not track a reference: give \"lqr\", \"geometric\" or \"open_loop\"",
+                        ));
+                    }
+                    Some(Box::new(inner))
+                }
+            };
+            Ok(ControllerSpec::Replan {
+                periods_per_step,
+                hold_tolerance: c
+                    .hold_tolerance
+                    .map_or(DEFAULT_HOLD_TOLERANCE, NonNegative::get),
+                track,
+            })
         }
     }
 }
@@ -556,6 +661,62 @@ fn body<S: DeserializeOwned, C: DeserializeOwned + ControlsVector>(
     Ok((b, common))
 }
 
+/// The reference's start and schedule and the goal of a request: the reference as
+/// given; or, for the re-planning controller without `track`, the goal held at zero
+/// controls for the horizon (which that controller requires).
+/// (The reference's start is `None` where it is the goal.)
+type ReferenceParts<S> = (Option<S>, Vec<Segment<2>>, Option<S>);
+
+fn reference_of<S>(
+    given: Option<(S, Vec<Segment<2>>)>,
+    goal: Option<S>,
+    spec: &ControllerSpec,
+    horizon: Option<Positive>,
+) -> Result<ReferenceParts<S>, ApiError> {
+    let ControllerSpec::Replan { track, .. } = spec else {
+        if goal.is_some() {
+            return Err(ApiError::invalid(
+                "goal",
+                format!(
+                    "given, but only the \"replan\" controller uses it, not {:?}",
+                    spec.kind().as_str()
+                ),
+            ));
+        }
+        let (start, segments) =
+            given.ok_or_else(|| ApiError::invalid("request", "missing field `reference`"))?;
+        return Ok((Some(start), segments, None));
+    };
+    let goal = goal.ok_or_else(|| {
+        ApiError::invalid(
+            "request",
+            "missing field `goal` (the \"replan\" controller's goal, a state as for `simulate`)",
+        )
+    })?;
+    let horizon = horizon.ok_or_else(|| {
+        ApiError::invalid(
+            "request",
+            "missing field `horizon` (the run's length, required by the \"replan\" controller)",
+        )
+    })?;
+    match (given, track) {
+        (Some((start, segments)), Some(_)) => Ok((Some(start), segments, Some(goal))),
+        (None, None) => Ok((
+            None,
+            vec![Segment::new(horizon.get(), Vector2::zeros())],
+            Some(goal),
+        )),
+        (None, Some(_)) => Err(ApiError::invalid(
+            "request",
+            "missing field `reference` (controller.track tracks it before re-planning)",
+        )),
+        (Some(_), None) => Err(ApiError::invalid(
+            "reference",
+            "given, but the \"replan\" controller without `track` plans from the measured state: give controller.track to track the reference first",
+        )),
+    }
+}
+
 /// The periods (or samples) of `span / step`, refused above [`MAX_PERIODS`].
 fn count_check(span: f64, step: f64, field: &str, what: &str) -> Result<(), ApiError> {
     let count = span / step;
@@ -597,14 +758,23 @@ impl Request {
             value.get("controller").unwrap_or(&Value::Null),
             system,
             dimension,
+            "controller",
         )?;
         let (tracked, common) = match system {
             SystemKind::KnifeEdge => {
                 let (b, common): (Body<KnifeEdgeStateJson, KnifeEdgeControls>, _) = body(value)?;
+                let given = b.reference.map(|r| (r.start, r.segments.schedule()));
+                let (reference_start, segments, goal) =
+                    reference_of(given, b.goal, &controller, common.horizon)?;
+                let goal: Option<KnifeEdgeState> = goal.map(Into::into);
                 let tracked = Tracked::KnifeEdge {
                     start: b.start.into(),
-                    reference_start: b.reference.start.into(),
-                    segments: b.reference.segments.schedule(),
+                    reference_start: reference_start
+                        .map(Into::into)
+                        .or(goal)
+                        .ok_or_else(|| ApiError::invalid("request", "missing field `reference`"))?,
+                    segments,
+                    goal,
                 };
                 (tracked, common)
             }
@@ -617,12 +787,20 @@ impl Request {
                     .as_ref()
                     .and_then(|p| p.disk_radius)
                     .map_or(disk_radius, Positive::get);
+                let given = b.reference.map(|r| (r.start, r.segments.schedule()));
+                let (reference_start, segments, goal) =
+                    reference_of(given, b.goal, &controller, common.horizon)?;
+                let goal: Option<RollingDiskState> = goal.map(Into::into);
                 let tracked = Tracked::RollingDisk {
                     disk_radius,
                     plant_radius,
                     start: b.start.into(),
-                    reference_start: b.reference.start.into(),
-                    segments: b.reference.segments.schedule(),
+                    reference_start: reference_start
+                        .map(Into::into)
+                        .or(goal)
+                        .ok_or_else(|| ApiError::invalid("request", "missing field `reference`"))?,
+                    segments,
+                    goal,
                 };
                 (tracked, common)
             }
@@ -665,8 +843,10 @@ impl Request {
             ));
         }
         let horizon = common.horizon.map_or(total, Positive::get);
-        // A horizon longer than the reference by rounding is its end.
-        if horizon > total * (1.0 + 1e-12) {
+        // A horizon longer than the reference by rounding is its end. The re-planning
+        // controller holds the reference at its end after it.
+        let replan = controller.kind() == ControllerKind::Replan;
+        if horizon > total * (1.0 + 1e-12) && !replan {
             return Err(ApiError::invalid(
                 "horizon",
                 format!(
@@ -676,7 +856,7 @@ impl Request {
                 ),
             ));
         }
-        let horizon = horizon.min(total);
+        let horizon = if replan { horizon } else { horizon.min(total) };
         let control_period = common.control_period.get();
         if control_period > horizon {
             return Err(ApiError::invalid(
@@ -692,7 +872,7 @@ impl Request {
         let reference_dt = common
             .reference_dt
             .map_or(DEFAULT_REFERENCE_DT, Positive::get);
-        count_check(total, reference_dt, "reference_dt", "samples")?;
+        count_check(total.max(horizon), reference_dt, "reference_dt", "samples")?;
         let disturbance = common.disturbance;
         if let Some(limits) = &disturbance.saturation {
             let names = match system {
@@ -790,6 +970,9 @@ pub struct TrackOut<S> {
     /// LQR: the singular values of the reachability Gramian over the reference.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gramian_singular_values: Option<Vec<f64>>,
+    /// Re-planning: the times at which a plan was made from the measured state.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replans: Option<Vec<f64>>,
 }
 
 /// One heading kick: at the end of the period ending at `t`, by `angle` about the
@@ -858,6 +1041,7 @@ pub(crate) fn control_error(error: ControlError) -> ApiError {
                     "sample_dt" => "reference_dt".to_owned(),
                     "reference duration" => "reference.segments".to_owned(),
                     "control_period" | "horizon" => setting.to_owned(),
+                    "periods_per_step" | "hold_tolerance" => format!("controller.{setting}"),
                     s if s.starts_with("disturbance.") => s.to_owned(),
                     _ => "controller".to_owned(),
                 }
@@ -867,12 +1051,27 @@ pub(crate) fn control_error(error: ControlError) -> ApiError {
         e @ (ControlError::Uncontrollable { .. } | ControlError::RiccatiBlowUp { .. }) => {
             ApiError::invalid("reference", format!("not trackable by LQR: {e}"))
         }
+        e @ ControlError::Plan(_) => ApiError::invalid("goal", e.to_string()),
         e @ ControlError::ReferenceAtRest { .. } => {
             ApiError::invalid("controller.kind", format!("\"geometric\": {e}"))
         }
         ControlError::Integrator(e) => ApiError::Integration(e),
         ControlError::System(e) => ApiError::invalid("start", e.to_string()),
         other => ApiError::invalid("request", other.to_string()),
+    }
+}
+
+/// `error` with its field under `from` moved under `to` (a nested controller's errors).
+fn moved(error: ApiError, from: &str, to: &str) -> ApiError {
+    match error {
+        ApiError::Invalid { field, message } => match field.strip_prefix(from) {
+            Some(rest) => ApiError::Invalid {
+                field: format!("{to}{rest}"),
+                message,
+            },
+            None => ApiError::Invalid { field, message },
+        },
+        other => other,
     }
 }
 
@@ -911,21 +1110,51 @@ pub(crate) enum Law<Sys, const N: usize, const D: usize, const DD: usize> {
     Geometric(GeometricTracker<Sys, N, 2>),
     /// The replay of the reference's controls.
     OpenLoop(OpenLoop<Sys, N, 2, D>),
+    /// Re-planning to the goal from the measured state.
+    Replan(Box<Replanner<Sys, N>>),
+    /// A tracker of the reference, then re-planning from its end.
+    TrackThenReplan(Box<Handover<Law<Sys, N, D, DD>, Replanner<Sys, N>>>),
 }
 
 impl<Sys, const N: usize, const D: usize, const DD: usize> Law<Sys, N, D, DD>
 where
-    Sys: TrackedSystem<N, 2, D>,
+    Sys: TrackedSystem<N, 2, D> + PointToPoint<N>,
     GeometricTracker<Sys, N, 2>: Controller<N, 2>,
 {
     /// The law of `spec` on `reference` (the LQR weights not given are
-    /// `default_weights`), with the LQR's Gramian singular values.
+    /// `default_weights`; the re-planning controller's `goal` on the model's `Q` and
+    /// its control `period`), with the LQR's Gramian singular values.
     pub(crate) fn build(
         reference: &Reference<Sys, N, 2>,
         spec: &ControllerSpec,
         default_weights: LqrWeights<D, 2>,
+        goal: Option<&SVector<f64, N>>,
+        period: f64,
     ) -> Result<(Self, Option<Vec<f64>>), ApiError> {
         match spec {
+            ControllerSpec::Replan {
+                periods_per_step,
+                hold_tolerance,
+                track,
+            } => {
+                let goal =
+                    goal.ok_or_else(|| ApiError::invalid("request", "missing field `goal`"))?;
+                let replanner =
+                    Replanner::new(reference.system().clone(), goal, period, *periods_per_step)
+                        .and_then(|r| r.with_hold_tolerance(*hold_tolerance))
+                        .map_err(control_error)?;
+                match track {
+                    None => Ok((Self::Replan(Box::new(replanner)), None)),
+                    Some(inner) => {
+                        let (tracker, gramian) =
+                            Self::build(reference, inner, default_weights, None, period)
+                                .map_err(|e| moved(e, "controller", "controller.track"))?;
+                        let handover = Handover::new(tracker, replanner, reference.duration())
+                            .map_err(control_error)?;
+                        Ok((Self::TrackThenReplan(Box::new(handover)), gramian))
+                    }
+                }
+            }
             ControllerSpec::Lqr {
                 state,
                 control,
@@ -959,21 +1188,38 @@ where
 
 impl<Sys, const N: usize, const D: usize, const DD: usize> Controller<N, 2> for Law<Sys, N, D, DD>
 where
-    Sys: TrackedSystem<N, 2, D>,
+    Sys: TrackedSystem<N, 2, D> + PointToPoint<N>,
     GeometricTracker<Sys, N, 2>: Controller<N, 2>,
 {
-    type Controls = Sys::Controls;
+    type Controls = <Sys as TrackedSystem<N, 2, D>>::Controls;
     fn control(
         &mut self,
         t: f64,
         measured: &SVector<f64, N>,
-    ) -> Result<Sys::Controls, ControlError> {
+    ) -> Result<<Sys as TrackedSystem<N, 2, D>>::Controls, ControlError> {
         match self {
             Self::Lqr(law) => law.control(t, measured),
             Self::Geometric(law) => law
                 .control(t, measured)
-                .map(|u| Sys::Controls::from_vector(&u.to_vector())),
+                .map(|u| <Sys as TrackedSystem<N, 2, D>>::Controls::from_vector(&u.to_vector())),
             Self::OpenLoop(law) => law.control(t, measured),
+            Self::Replan(law) => law
+                .control(t, measured)
+                .map(|u| <Sys as TrackedSystem<N, 2, D>>::Controls::from_vector(&u.to_vector())),
+            Self::TrackThenReplan(law) => law
+                .control(t, measured)
+                .map(|u| <Sys as TrackedSystem<N, 2, D>>::Controls::from_vector(&u.to_vector())),
+        }
+    }
+}
+
+impl<Sys: PointToPoint<N>, const N: usize, const D: usize, const DD: usize> Law<Sys, N, D, DD> {
+    /// The re-planning controller's plan times (`None` for a tracker alone).
+    pub(crate) fn replans(&self) -> Option<Vec<f64>> {
+        match self {
+            Self::Replan(law) => Some(law.replans().to_vec()),
+            Self::TrackThenReplan(law) => Some(law.replanner().replans().to_vec()),
+            _ => None,
         }
     }
 }
@@ -985,6 +1231,7 @@ fn run_system<Sys, Plant, S, const N: usize, const D: usize, const DD: usize>(
     plant: &Plant,
     q_ref0: SVector<f64, N>,
     q0: SVector<f64, N>,
+    goal: Option<SVector<f64, N>>,
     segments: &[Segment<2>],
     request: &Request,
     default_weights: LqrWeights<D, 2>,
@@ -992,20 +1239,35 @@ fn run_system<Sys, Plant, S, const N: usize, const D: usize, const DD: usize>(
     wrap: fn(TrackOut<S>) -> TrackResponse,
 ) -> Result<Tracking, ApiError>
 where
-    Sys: TrackedSystem<N, 2, D>,
+    Sys: TrackedSystem<N, 2, D> + PointToPoint<N>,
     Plant: ControlAffine<N, 2> + ConfigurationManifold<N> + Slip<N>,
     S: StateJson<N>,
     GeometricTracker<Sys, N, 2>: Controller<N, 2>,
 {
     let config = request.integrator.config;
-    let reference =
-        Reference::from_segments(model, &q_ref0, segments, &config, request.reference_dt)
-            .map_err(control_error)?;
+    let tracked = Reference::from_segments(model, &q_ref0, segments, &config, request.reference_dt)
+        .map_err(control_error)?;
     let options = ClosedLoopOptions::new(request.control_period, request.horizon)
         .with_integrator(config)
         .with_disturbance(request.disturbance);
-    let (mut law, gramian) =
-        Law::<Sys, N, D, DD>::build(&reference, &request.controller, default_weights)?;
+    let (mut law, gramian) = Law::<Sys, N, D, DD>::build(
+        &tracked,
+        &request.controller,
+        default_weights,
+        goal.as_ref(),
+        request.control_period,
+    )?;
+    // After its end the reference rests where it ended (the re-planning controller's
+    // horizon may be longer): zero controls hold a state at rest.
+    let rest = request.horizon - tracked.duration();
+    let reference = if rest > 1e-12 * request.horizon {
+        let mut extended = segments.to_vec();
+        extended.push(Segment::new(rest, Vector2::zeros()));
+        Reference::from_segments(model, &q_ref0, &extended, &config, request.reference_dt)
+            .map_err(control_error)?
+    } else {
+        tracked
+    };
     let run: ClosedLoopRun<N, 2, D> =
         simulate_closed_loop(plant, &mut law, &reference, &q0, &options).map_err(control_error)?;
     let names = model.control_names();
@@ -1053,6 +1315,7 @@ where
             .map(|&(t, angle)| SlipOut { t, angle })
             .collect(),
         gramian_singular_values: gramian,
+        replans: law.replans(),
     };
     let finite = [
         summary.final_error,
@@ -1101,6 +1364,8 @@ pub(crate) struct Setup<Sys, const N: usize> {
     pub(crate) q_ref0: SVector<f64, N>,
     /// The plant's start.
     pub(crate) q0: SVector<f64, N>,
+    /// The re-planning controller's goal, on the model's `Q`.
+    pub(crate) goal: Option<SVector<f64, N>>,
 }
 
 /// The knife edge's [`Setup`].
@@ -1108,10 +1373,15 @@ pub(crate) fn knife_edge_setup(
     request: &Request,
     start: &KnifeEdgeState,
     reference_start: &KnifeEdgeState,
+    goal: Option<&KnifeEdgeState>,
 ) -> Result<Setup<KnifeEdge<AnySurface>, 6>, ApiError> {
     let spec = &request.integrator;
     let model = KnifeEdge::new(request.surface.clone());
     let plant = KnifeEdge::new(request.plant_surface.clone());
+    // The goal first: it is the reference's start when re-planning has no reference.
+    let goal = goal
+        .map(|g| state::knife_edge_start(&model, g, OnQ::CHECK, "goal"))
+        .transpose()?;
     let q_ref0 = state::knife_edge_start(&model, reference_start, OnQ::CHECK, "reference.start")?;
     let q0 = state::knife_edge_start(&plant, start, OnQ::CHECK, "start")?;
     let q_ref0 = project(&model, q_ref0, spec, "reference.start")?;
@@ -1121,6 +1391,7 @@ pub(crate) fn knife_edge_setup(
         plant,
         q_ref0,
         q0,
+        goal,
     })
 }
 
@@ -1131,12 +1402,17 @@ pub(crate) fn rolling_disk_setup(
     plant_radius: f64,
     start: &RollingDiskState,
     reference_start: &RollingDiskState,
+    goal: Option<&RollingDiskState>,
 ) -> Result<Setup<RollingDisk<AnySurface>, 8>, ApiError> {
     let spec = &request.integrator;
     let model = RollingDisk::new(request.surface.clone(), disk_radius)
         .map_err(|e| ApiError::invalid("disk_radius", e.to_string()))?;
     let plant = RollingDisk::new(request.plant_surface.clone(), plant_radius)
         .map_err(|e| ApiError::invalid("plant.disk_radius", e.to_string()))?;
+    // The goal first: it is the reference's start when re-planning has no reference.
+    let goal = goal
+        .map(|g| state::rolling_disk_start(&model, g, OnQ::CHECK, "goal"))
+        .transpose()?;
     let q_ref0 = state::rolling_disk_start(&model, reference_start, OnQ::CHECK, "reference.start")?;
     let q0 = state::rolling_disk_start(&plant, start, OnQ::CHECK, "start")?;
     let q_ref0 = project(&model, q_ref0, spec, "reference.start")?;
@@ -1146,6 +1422,7 @@ pub(crate) fn rolling_disk_setup(
         plant,
         q_ref0,
         q0,
+        goal,
     })
 }
 
@@ -1170,13 +1447,15 @@ pub fn run(request: &Request) -> Result<Tracking, ApiError> {
             start,
             reference_start,
             segments,
+            goal,
         } => {
-            let s = knife_edge_setup(request, start, reference_start)?;
+            let s = knife_edge_setup(request, start, reference_start, goal.as_ref())?;
             run_system::<_, _, KnifeEdgeJson, 6, 3, 9>(
                 &s.model,
                 &s.plant,
                 s.q_ref0,
                 s.q0,
+                s.goal,
                 segments,
                 request,
                 knife_edge_weights(),
@@ -1190,14 +1469,22 @@ pub fn run(request: &Request) -> Result<Tracking, ApiError> {
             start,
             reference_start,
             segments,
+            goal,
         } => {
-            let s =
-                rolling_disk_setup(request, *disk_radius, *plant_radius, start, reference_start)?;
+            let s = rolling_disk_setup(
+                request,
+                *disk_radius,
+                *plant_radius,
+                start,
+                reference_start,
+                goal.as_ref(),
+            )?;
             run_system::<_, _, RollingDiskJson, 8, 5, 25>(
                 &s.model,
                 &s.plant,
                 s.q_ref0,
                 s.q0,
+                s.goal,
                 segments,
                 request,
                 rolling_disk_weights(),

@@ -324,3 +324,179 @@ fn bad_requests_name_the_field_and_the_value() {
     rest["reference"]["segments"][0]["controls"] = json!({"speed": 0.0, "turn_rate": 0.3});
     rejected(rest, "controller.kind", &["geometric", "speed"]);
 }
+
+/// A knife edge on the plane from `(0.3, -0.2)` heading `(1, 0.4)` to the goal
+/// `(1.2, 0.7)` heading `(0, 1)` by re-planning alone.
+fn knife_replan(controller: Value, extra: Value) -> Value {
+    let mut r = json!({
+        "system": "knife_edge",
+        "surface": {"type": "plane"},
+        "start": {"x": [0.3, -0.2, 0.0], "heading": [0.9284766908852593, 0.3713906763541037, 0.0]},
+        "goal": {"x": [1.2, 0.7, 0.0], "heading": [0.0, 1.0, 0.0]},
+        "controller": controller,
+        "control_period": 0.1,
+        "horizon": 2.0
+    });
+    merge(&mut r, extra);
+    r
+}
+
+#[test]
+fn replanning_reaches_the_goal_within_ten_periods() {
+    let request = knife_replan(json!({"kind": "replan", "periods_per_step": 3}), json!({}));
+    let out = run(request.clone()).unwrap();
+    replays(&request, &out);
+    let norms: Vec<f64> = out["errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| vector(e).iter().map(|x| x * x).sum::<f64>().sqrt())
+        .collect();
+    assert!(norms[0] > 0.5, "a real maneuver: {}", norms[0]);
+    // Three steps of three periods; the planner verifies to 1e-12, 1e-9 is the figure.
+    assert!(norms[9..].iter().all(|&e| e < 1e-9), "{norms:?}");
+    assert_eq!(out["controller"], "replan");
+    assert_eq!(out["replans"], json!([0.0]));
+    // The reference rests at the goal.
+    assert_eq!(out["reference_states"][0], out["reference_states"][20]);
+}
+
+#[test]
+fn replanning_after_a_tracked_plan_reaches_its_goal() {
+    let goal = json!({"x": [1.2, 0.7, 0], "heading": [0, 1, 0]});
+    let plan_request = plan::Request::from_value(json!({
+        "system": "knife_edge",
+        "surface": {"type": "plane"},
+        "start": {"x": [0, 0, 0], "heading": [1, 0, 0]},
+        "goal": goal,
+        "step_duration": 1.0
+    }))
+    .unwrap();
+    let response = serde_json::to_value(plan::run(&plan_request).unwrap()).unwrap();
+    let request = json!({
+        "system": "knife_edge",
+        "surface": {"type": "plane"},
+        "start": {"x": [0.006, -0.004, 0], "heading": [0.9999, 0.0141417821, 0]},
+        "reference": response,
+        "goal": goal,
+        "controller": {
+            "kind": "replan",
+            "track": {"kind": "lqr", "weights": {"terminal": 100}}
+        },
+        "control_period": 0.01,
+        "horizon": 4.5
+    });
+    let out = run(request.clone()).unwrap();
+    replays(&request, &out);
+    let norm = |k: usize| {
+        vector(&out["errors"][k])
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt()
+    };
+    // The LQR at the plan's end (t = 3): at most 1e-2 of the initial error.
+    assert!(
+        norm(300) < 1e-2 * norm(0),
+        "{:e} of {:e}",
+        norm(300),
+        norm(0)
+    );
+    assert!(
+        norm(300) > 1e-8,
+        "the re-planner has work to do: {:e}",
+        norm(300)
+    );
+    // One plan of three steps of ten periods (the default) from the measured state.
+    assert_eq!(
+        out["replans"].as_array().unwrap().len(),
+        1,
+        "{}",
+        out["replans"]
+    );
+    assert!((out["replans"][0].as_f64().unwrap() - 3.0).abs() < 1e-9);
+    assert!((330..=450).all(|k| norm(k) < 1e-9), "{:e}", norm(330));
+    assert!(out["gramian_singular_values"].is_array());
+}
+
+#[test]
+fn bad_replanning_requests_name_the_field_and_the_value() {
+    let replan = || json!({"kind": "replan"});
+    rejected(
+        knife_torus(
+            json!({"kind": "lqr"}),
+            json!({"goal": {"x": [2.7, 0, 0], "heading": [0, 1, 0]}}),
+        ),
+        "goal",
+        &["only the \"replan\" controller", "lqr"],
+    );
+    let mut no_goal = knife_replan(replan(), json!({}));
+    no_goal.as_object_mut().unwrap().remove("goal");
+    rejected(no_goal, "request", &["missing field `goal`"]);
+    let mut no_horizon = knife_replan(replan(), json!({}));
+    no_horizon.as_object_mut().unwrap().remove("horizon");
+    rejected(no_horizon, "request", &["missing field `horizon`"]);
+    let with_reference = knife_replan(
+        replan(),
+        json!({"reference": {"start": {"x": [0, 0, 0], "heading": [1, 0, 0]},
+            "segments": [{"duration": 1, "controls": {"speed": 1, "turn_rate": 0}}]}}),
+    );
+    rejected(with_reference, "reference", &["controller.track"]);
+    rejected(
+        knife_replan(
+            json!({"kind": "replan", "track": {"kind": "lqr"}}),
+            json!({}),
+        ),
+        "request",
+        &["missing field `reference`"],
+    );
+    rejected(
+        knife_replan(
+            json!({"kind": "replan", "track": {"kind": "replan"}}),
+            json!({}),
+        ),
+        "controller.track.kind",
+        &["does not track"],
+    );
+    rejected(
+        knife_replan(json!({"kind": "replan", "periods_per_step": 0}), json!({})),
+        "controller.periods_per_step",
+        &["0", "integer >= 1"],
+    );
+    rejected(
+        knife_replan(json!({"kind": "replan", "hold_tolerance": -1}), json!({})),
+        "controller.hold_tolerance",
+        &["-1"],
+    );
+    rejected(
+        knife_replan(json!({"kind": "replan", "every": 2}), json!({})),
+        "controller",
+        &["unknown field `every`"],
+    );
+    let mut off = knife_replan(replan(), json!({}));
+    off["goal"]["heading"] = json!([0.0, 1.0, 0.5]);
+    rejected(
+        off,
+        "goal.heading",
+        &["[0, 1, 0.5]", "off the configuration manifold"],
+    );
+    let mut tracked = knife_torus(
+        json!({"kind": "replan", "track": {"kind": "lqr", "weights": {"control": -1}}}),
+        json!({"goal": {"x": [2.7, 0, 0], "heading": [0, 1, 0]}, "horizon": 4}),
+    );
+    rejected(tracked.clone(), "controller.track.weights.control", &["-1"]);
+    tracked["controller"]["track"] = json!({"kind": "geometric", "gains": {"rate": 1}});
+    rejected(
+        tracked,
+        "controller.track.gains.rate",
+        &["rolling_disk only"],
+    );
+    // The disk's steps have two phases: an odd number of periods per step is refused.
+    let mut disk = disk_sphere(
+        json!({"kind": "replan", "periods_per_step": 3}),
+        json!({"goal": {"x": [0, 0, 1], "heading": [0, 1, 0], "roll_rate": 0, "steer_rate": 0},
+               "horizon": 2}),
+    );
+    disk.as_object_mut().unwrap().remove("reference");
+    rejected(disk, "controller.periods_per_step", &["3", "multiple"]);
+}

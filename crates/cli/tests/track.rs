@@ -126,3 +126,19 @@ fn a_plot_name_track_cannot_write_is_refused_before_the_run() {
         assert!(run.stderr.contains(why), "{name}: {}", run.stderr);
     }
 }
+
+#[test]
+fn the_replanning_example_reaches_its_goal() {
+    let path = example("track_knife_edge_replan.json");
+    let run = chaplygin(&["track", path.to_str().unwrap()], "");
+    assert_eq!(run.code, 0, "stderr: {}", run.stderr);
+    let out = parse_response(&run.stdout);
+    // Three plan steps of three periods of 0.1: at the goal to 1e-9 (the planner
+    // verifies its plans to 1e-12) from t = 0.9 on.
+    let errors = out["errors"].as_array().unwrap();
+    for e in &errors[9..] {
+        let norm = vec_of(e).iter().map(|x| x * x).sum::<f64>().sqrt();
+        assert!(norm < 1e-9, "{norm:e}");
+    }
+    assert_eq!(out["replans"], json!([0.0]));
+}

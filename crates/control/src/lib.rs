@@ -14,7 +14,8 @@
 //! - [`lqr`]: the time-varying LQR tracker (backward Riccati, Gramian check);
 //! - [`geometric`]: Kanayama's tracker written intrinsically (knife edge, disk);
 //! - [`replan`]: point stabilisation by re-planning at the end of each plan, its steps
-//!   on control-period boundaries;
+//!   on control-period boundaries, and [`Handover`] from a tracker to it at the end of a
+//!   rest-to-rest reference;
 //! - [`time_varying`]: the smooth time-varying stabiliser of the knife edge on the plane
 //!   (the classical baseline);
 //! - [`closed_loop`]: the step API [`Controller`], the sample-and-hold simulator with
@@ -40,5 +41,5 @@ pub use linearise::{Linearisation, linearise};
 pub use lqr::{DiskLqr, KnifeEdgeLqr, LqrOptions, LqrTracker, LqrWeights};
 pub use model::{ControlVector, Slip, TrackedSystem};
 pub use reference::{Located, Reference};
-pub use replan::{PointToPoint, Replanner};
+pub use replan::{Handover, PointToPoint, Replanner};
 pub use time_varying::TimeVaryingStabiliser;

@@ -276,3 +276,60 @@ impl<Sys: PointToPoint<N>, const N: usize> Controller<N, 2> for Replanner<Sys, N
         Ok(Sys::Controls::from_vector(&controls))
     }
 }
+
+/// A tracker handing over to point stabilisation: `tracker` until `switch_time` (the end
+/// of a rest-to-rest reference), then `replanner` to the reference's goal from the
+/// measured state (docs/control.md, "Re-planning after a tracked plan").
+#[derive(Debug, Clone)]
+pub struct Handover<T, R> {
+    tracker: T,
+    replanner: R,
+    switch_time: f64,
+}
+
+impl<T, R> Handover<T, R> {
+    /// `tracker` for `t < switch_time`, `replanner` from then on.
+    ///
+    /// Errors: [`ControlError::InvalidSetting`] for a negative or non-finite switch time.
+    pub fn new(tracker: T, replanner: R, switch_time: f64) -> Result<Self, ControlError> {
+        if !(switch_time.is_finite() && switch_time >= 0.0) {
+            return Err(ControlError::InvalidSetting {
+                setting: "switch_time",
+                value: switch_time,
+                requirement: "must be finite and >= 0",
+            });
+        }
+        Ok(Self {
+            tracker,
+            replanner,
+            switch_time,
+        })
+    }
+
+    /// The re-planning controller (its plan times).
+    pub fn replanner(&self) -> &R {
+        &self.replanner
+    }
+
+    /// The time of the handover.
+    pub fn switch_time(&self) -> f64 {
+        self.switch_time
+    }
+}
+
+impl<T, R, const N: usize> Controller<N, 2> for Handover<T, R>
+where
+    T: Controller<N, 2>,
+    R: Controller<N, 2>,
+{
+    type Controls = R::Controls;
+    fn control(&mut self, t: f64, measured: &SVector<f64, N>) -> Result<R::Controls, ControlError> {
+        // A call within 1e-9 of the switch time is at it (rounding of k h).
+        if t < self.switch_time - 1e-9 * self.switch_time.max(1.0) {
+            let u = self.tracker.control(t, measured)?.to_vector();
+            Ok(R::Controls::from_vector(&u))
+        } else {
+            self.replanner.control(t, measured)
+        }
+    }
+}

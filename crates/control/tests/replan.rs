@@ -188,3 +188,129 @@ fn bad_settings_are_typed_errors() {
         other => panic!("expected NonFiniteMeasurement, got {other:?}"),
     }
 }
+
+/// The LQR tracks a rest-to-rest plan from a start 1e-2 off it, then hands over to
+/// re-planning from the measured state: the goal reached to 1e-9 (the figure),
+/// on the plane for both systems and on the ellipsoid (turn-geodesic-turn) for the
+/// knife edge.
+fn track_then_replan<Sys, const N: usize, const D: usize, const DD: usize>(
+    name: &str,
+    model: &Sys,
+    start: &SVector<f64, N>,
+    goal: &SVector<f64, N>,
+    weights: chaplygin_control::LqrWeights<D, 2>,
+    periods_per_step: u32,
+    plans: usize,
+) where
+    Sys: TrackedSystem<N, 2, D> + PointToPoint<N> + chaplygin_control::Slip<N>,
+{
+    use chaplygin_control::{Handover, LqrOptions, LqrTracker, chart::retract};
+    use chaplygin_planners::{GeneralOptions, PlanError, PlanOptions, Timing, any};
+    let period = 0.01;
+    let timing = Timing::StepDuration(1.0);
+    let endpoints = model.endpoints(start, goal);
+    let surface = model.plan_surface();
+    let plan = match any::plan(surface, &endpoints, &timing, &PlanOptions::default()) {
+        Err(PlanError::UnsupportedSurface { .. }) => any::plan_on_surface(
+            surface,
+            &endpoints,
+            &timing,
+            &PlanOptions::default(),
+            &GeneralOptions::default(),
+        ),
+        other => other,
+    }
+    .unwrap();
+    let segments = model.schedule(&plan);
+    let config = IntegratorConfig::default();
+    let plan_ref = Reference::from_segments(model, start, &segments, &config, 5e-3).unwrap();
+    let duration = plan_ref.duration();
+    let tracker =
+        LqrTracker::<Sys, N, 2, D, DD>::new(plan_ref, weights, &LqrOptions::default()).unwrap();
+    let replanner = Replanner::new(model.clone(), goal, period, periods_per_step).unwrap();
+    let mut controller = Handover::new(tracker, replanner, duration).unwrap();
+    // The reference rests at the plan's end after it: zero controls keep it there.
+    let hold = 1.0;
+    let mut extended = segments.clone();
+    extended.push(Segment::new(hold, Vector2::zeros()));
+    let reference = Reference::from_segments(model, start, &extended, &config, 5e-3).unwrap();
+    let mut e0 = SVector::<f64, D>::from_fn(|i, _| if i % 2 == 0 { 1.0 } else { -0.5 });
+    e0 *= 1e-2 / e0.norm();
+    let perturbed = retract(model, start, &e0).unwrap();
+    let options = ClosedLoopOptions::new(period, duration + hold);
+    let r: ClosedLoopRun<N, 2, D> =
+        simulate_closed_loop(model, &mut controller, &reference, &perturbed, &options).unwrap();
+    let at_end = (duration / period).round() as usize;
+    let errors = r.error_norms();
+    let replans = controller.replanner().replans().to_vec();
+    eprintln!(
+        "{name}: |e| {:e} at 0, {:e} at the plan's end (t = {duration}), {:e} at {}; replans at {replans:?}",
+        errors[0],
+        errors[at_end],
+        r.final_error(),
+        duration + hold
+    );
+    // LQR alone: at most 1e-2 of the initial error at the plan's end (control-bench).
+    assert!(
+        errors[at_end] <= 1e-2 * errors[0],
+        "{name}: {:e}",
+        errors[at_end]
+    );
+    // `plans` plans of three steps of `periods_per_step` periods, then held. The
+    // planner verifies its plans to 1e-12; 1e-9 is the figure.
+    let settled = at_end + plans * 3 * periods_per_step as usize;
+    assert!(
+        errors[settled..].iter().all(|&e| e < 1e-9),
+        "{name}: {:?}",
+        &errors[at_end..]
+    );
+    assert!(errors[at_end] > 1e-8, "{name}: the handover has work to do");
+    assert_eq!(replans.len(), plans, "{name}: {replans:?}");
+}
+
+#[test]
+fn replanning_after_a_tracked_plan_reaches_the_goal() {
+    let plane = AnySurface::from(Plane::horizontal());
+    let knife = KnifeEdge::new(plane.clone());
+    let start = knife_state(
+        &knife,
+        Vector3::new(0.3, -0.2, 0.0),
+        Vector3::new(1.0, 0.4, 0.0),
+    );
+    let goal = knife_state(
+        &knife,
+        Vector3::new(1.2, 0.7, 0.0),
+        Vector3::new(0.0, 1.0, 0.0),
+    );
+    // Q_f = 100 Q: the plan ends with a turn on the spot (docs/control.md).
+    let weights = chaplygin_control::LqrWeights::diagonal(1.0, 0.05, 100.0);
+    track_then_replan::<_, 6, 3, 9>("knife plane", &knife, &start, &goal, weights, 3, 1);
+    let ellipsoid = KnifeEdge::new(AnySurface::from(Ellipsoid::new([2.0, 1.5, 1.0]).unwrap()));
+    let start = knife_state(
+        &ellipsoid,
+        Vector3::new(1.2, 0.6, 0.6),
+        Vector3::new(0.1, 1.0, -0.2),
+    );
+    let goal = knife_state(
+        &ellipsoid,
+        Vector3::new(0.8, 1.0, 0.5),
+        Vector3::new(-1.0, 0.3, 0.2),
+    );
+    track_then_replan::<_, 6, 3, 9>("knife ellipsoid", &ellipsoid, &start, &goal, weights, 3, 1);
+    let disk = RollingDisk::new(plane, 0.3).unwrap();
+    let state = |x: Vector3<f64>, h: Vector3<f64>| {
+        let mut q = SVector::<f64, 8>::zeros();
+        q.fixed_rows_mut::<3>(0).copy_from(&x);
+        q.fixed_rows_mut::<3>(3).copy_from(&h);
+        disk.project(&q).unwrap()
+    };
+    let start = state(Vector3::new(0.3, -0.2, 0.0), Vector3::new(1.0, 0.4, 0.0));
+    let goal = state(Vector3::new(1.2, 0.7, 0.0), Vector3::new(0.0, 1.0, 0.0));
+    let q = nalgebra::SMatrix::from_diagonal(&SVector::from([100.0, 100.0, 100.0, 1.0, 1.0]));
+    let weights =
+        chaplygin_control::LqrWeights::new(q, nalgebra::SMatrix::identity() * 0.002, q * 100.0);
+    // The disk ends the tracked plan with rates off by about 1e-4; the first plan brakes
+    // them during its first phase and rolls meanwhile, which it does not plan for (second
+    // order: 1.1e-7 left); the second plan starts at rest.
+    track_then_replan::<_, 8, 5, 25>("disk plane", &disk, &start, &goal, weights, 2, 2);
+}

@@ -13,7 +13,9 @@ use super::{
 use crate::error::ApiError;
 use chaplygin_control::TrackedSystem;
 use chaplygin_control::chart::local;
-use chaplygin_control::{ControlError, ControlVector, Controller, GeometricTracker, Reference};
+use chaplygin_control::{
+    ControlError, ControlVector, Controller, GeometricTracker, PointToPoint, Reference,
+};
 use chaplygin_geometry::AnySurface;
 use chaplygin_systems::{ControlAffine, KnifeEdge, RollingDisk};
 use nalgebra::SVector;
@@ -28,7 +30,7 @@ struct Step<Sys, const N: usize, const D: usize, const DD: usize> {
 
 impl<Sys, const N: usize, const D: usize, const DD: usize> Step<Sys, N, D, DD>
 where
-    Sys: TrackedSystem<N, 2, D>,
+    Sys: TrackedSystem<N, 2, D> + PointToPoint<N>,
     GeometricTracker<Sys, N, 2>: Controller<N, 2>,
 {
     fn build(
@@ -45,7 +47,13 @@ where
             request.reference_dt,
         )
         .map_err(control_error)?;
-        let (law, gramian) = Law::build(&reference, &request.controller, default_weights)?;
+        let (law, gramian) = Law::build(
+            &reference,
+            &request.controller,
+            default_weights,
+            setup.goal.as_ref(),
+            request.control_period,
+        )?;
         Ok(Self {
             reference,
             law,
@@ -141,8 +149,9 @@ impl StepController {
                     start,
                     reference_start,
                     segments,
+                    goal,
                 } => {
-                    let setup = knife_edge_setup(request, start, reference_start)?;
+                    let setup = knife_edge_setup(request, start, reference_start, goal.as_ref())?;
                     let names = (setup.model.control_names(), setup.model.state_names());
                     let step = Step::build(setup, segments, request, knife_edge_weights())?;
                     (
@@ -158,6 +167,7 @@ impl StepController {
                     start,
                     reference_start,
                     segments,
+                    goal,
                 } => {
                     let setup = rolling_disk_setup(
                         request,
@@ -165,6 +175,7 @@ impl StepController {
                         *plant_radius,
                         start,
                         reference_start,
+                        goal.as_ref(),
                     )?;
                     let names = (setup.model.control_names(), setup.model.state_names());
                     let step = Step::build(setup, segments, request, rolling_disk_weights())?;
