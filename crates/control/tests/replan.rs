@@ -231,7 +231,7 @@ fn track_then_replan<Sys, const N: usize, const D: usize, const DD: usize>(
     let mut controller = Handover::new(tracker, replanner, duration).unwrap();
     // The reference rests at the plan's end after it: zero controls keep it there.
     let hold = 1.0;
-    let mut extended = segments.clone();
+    let mut extended = segments;
     extended.push(Segment::new(hold, Vector2::zeros()));
     let reference = Reference::from_segments(model, start, &extended, &config, 5e-3).unwrap();
     let mut e0 = SVector::<f64, D>::from_fn(|i, _| if i % 2 == 0 { 1.0 } else { -0.5 });
