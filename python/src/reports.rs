@@ -46,8 +46,8 @@ fn options(
 ) -> PyResult<Options> {
     let mut options = Options::default();
     options.depth = depth;
-    options.at = at.map(|a| point(py, a)).transpose()?;
-    options.tolerance = tolerance
+    options.common.at = at.map(|a| point(py, a)).transpose()?;
+    options.common.tolerance = tolerance
         .map(|t| {
             api::parse_tolerance(&t.to_string()).map_err(|message| {
                 crate::errors::request(py, format!("tolerance: {message}"), "tolerance")

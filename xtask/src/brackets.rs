@@ -35,17 +35,9 @@ pub(crate) fn run(which: Which, args: &Args) -> Result<()> {
     let spec = load(&text, source)?;
     let options = &args.options;
     match which {
-        Which::Brackets => print(&brackets(&spec, options)?, options.json),
-        Which::Stlc => print(&stlc(&spec, options)?, options.json),
-    }
-}
-
-/// The report as pretty JSON or as text.
-fn print<R: serde::Serialize + std::fmt::Display>(report: &R, json: bool) -> Result<()> {
-    if json {
-        crate::stdout::line(serde_json::to_string_pretty(report)?)
-    } else {
-        crate::stdout::line(report.to_string().trim_end_matches('\n'))
+        // Streamed: each normal form is printed as it is computed.
+        Which::Brackets => crate::stdout::report(&brackets(&spec, options)?, options.common.json),
+        Which::Stlc => crate::stdout::report(&stlc(&spec, options)?, options.common.json),
     }
 }
 
@@ -78,8 +70,11 @@ mod tests {
             ])?;
             assert_eq!(args.spec, "s.json");
             let o = &args.options;
-            assert_eq!((o.depth, o.json, o.tolerance), (Some(2), true, Some(1e-6)));
-            assert_eq!(o.at.as_ref().map(|p| p.0.len()), Some(1));
+            assert_eq!(
+                (o.depth, o.common.json, o.common.tolerance),
+                (Some(2), true, Some(1e-6))
+            );
+            assert_eq!(o.common.at.as_ref().map(|p| p.0.len()), Some(1));
             let args = parse(&[command, "-"])?;
             assert_eq!(args.spec, "-");
             assert_eq!(args.options, Options::default());

@@ -115,17 +115,13 @@ pub fn parse_tolerance(text: &str) -> Result<f64, String> {
         .ok_or_else(|| format!("expected a number in (0, 1), got `{text}`"))
 }
 
-/// What to analyse and how (the options of `brackets` and `stlc` after the spec).
+/// The options `brackets`, `stlc` and `growth` share: the point, the rank tolerance, the
+/// size limit and the output format (one definition, flattened into each command's
+/// options).
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "clap", derive(clap::Args))]
 #[non_exhaustive]
-pub struct Options {
-    /// Bracket depth (default: the spec's "depth", else the system's).
-    #[cfg_attr(
-        feature = "clap",
-        arg(long, value_name = "K", allow_hyphen_values = true)
-    )]
-    pub depth: Option<usize>,
+pub struct Common {
     /// States set at the point (name=value,...); the others are the spec's equilibrium
     /// or, without one, the first seeded sample of Q.
     #[cfg_attr(feature = "clap", arg(long, value_name = "NAME=VALUE,..."))]
@@ -144,6 +140,33 @@ pub struct Options {
         arg(long, value_name = "N", allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))
     )]
     pub max_brackets: Option<u64>,
+}
+
+impl Common {
+    /// The rank options: the defaults with [`tolerance`](Self::tolerance) if given.
+    pub fn rank_options(&self) -> RankOptions {
+        let mut rank = RankOptions::default();
+        if let Some(t) = self.tolerance {
+            rank.tolerance = t;
+        }
+        rank
+    }
+}
+
+/// What to analyse and how (the options of `brackets` and `stlc` after the spec).
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[non_exhaustive]
+pub struct Options {
+    /// Bracket depth (default: the spec's "depth", else the system's).
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "K", allow_hyphen_values = true)
+    )]
+    pub depth: Option<usize>,
+    /// The point, the tolerance, the size limit, JSON.
+    #[cfg_attr(feature = "clap", command(flatten))]
+    pub common: Common,
     /// The most terms printed of each component of a bracket; a longer one ends with
     /// `... (+N more terms)` [default: every term].
     #[cfg_attr(
@@ -153,7 +176,7 @@ pub struct Options {
     pub max_terms: Option<u64>,
 }
 
-/// The default of [`Options::max_brackets`]: about 100 MB and a few seconds of symbolic
+/// The default of [`Common::max_brackets`]: about 100 MB and a few seconds of symbolic
 /// brackets (measured in docs/brackets.md).
 pub const DEFAULT_MAX_BRACKETS: u64 = 100_000;
 
@@ -379,24 +402,16 @@ impl fmt::Display for StlcReport {
     }
 }
 
-fn rank_options(options: &Options) -> RankOptions {
-    let mut rank = RankOptions::default();
-    if let Some(t) = options.tolerance {
-        rank.tolerance = t;
-    }
-    rank
-}
-
 /// `brackets`: every bracket of the Lyndon basis up to the depth and, at the point
-/// `options.at`, their values and the rank of their span in `T_q Q`.
+/// `options.common.at`, their values and the rank of their span in `T_q Q`.
 pub fn brackets(spec: &Spec, options: &Options) -> Result<BracketsReport, ApiError> {
     let loaded = &spec.loaded;
     let depth = options.depth.unwrap_or(loaded.built.depth);
     let system = &loaded.built.symbolic;
-    check_size(system, depth, options.max_brackets, "--depth")?;
+    check_size(system, depth, options.common.max_brackets, "--depth")?;
     let analysis = Analysis::lyndon(system, depth)
         .map_err(|e| ApiError::invalid(&spec.source, e.to_string()))?;
-    let at = match &options.at {
+    let at = match &options.common.at {
         Some(at) => point(loaded, Some(at))?,
         None => None,
     };
@@ -409,7 +424,7 @@ pub fn brackets(spec: &Spec, options: &Options) -> Result<BracketsReport, ApiErr
                 .check_on_manifold(q, 1e-9)
                 .map_err(|e| ApiError::invalid("--at", e.to_string()))?;
             let rank = analysis
-                .rank_at(q, &rank_options(options))
+                .rank_at(q, &options.common.rank_options())
                 .map_err(|e| ApiError::invalid("--at", e.to_string()))?;
             let (fields, _, _) = analysis
                 .evaluate(q)
@@ -478,13 +493,13 @@ pub fn brackets(spec: &Spec, options: &Options) -> Result<BracketsReport, ApiErr
     })
 }
 
-/// `stlc`: Sussmann's sufficient condition at the equilibrium (changed by `options.at`).
+/// `stlc`: Sussmann's sufficient condition at the equilibrium (changed by `options.common.at`).
 pub fn stlc(spec: &Spec, options: &Options) -> Result<StlcReport, ApiError> {
     let loaded = &spec.loaded;
     let depth = options.depth.unwrap_or(loaded.built.depth);
     let system = &loaded.built.symbolic;
-    check_size(system, depth, options.max_brackets, "--depth")?;
-    let q0 = point(loaded, options.at.as_ref())?.ok_or_else(|| {
+    check_size(system, depth, options.common.max_brackets, "--depth")?;
+    let q0 = point(loaded, options.common.at.as_ref())?.ok_or_else(|| {
         let message = if spec.builtin {
             format!(
                 "no equilibrium: a built-in system has none of its own; give the point with --at name=value,... (states: {})",
@@ -495,7 +510,7 @@ pub fn stlc(spec: &Spec, options: &Options) -> Result<StlcReport, ApiError> {
         };
         ApiError::invalid(&spec.source, message)
     })?;
-    let check = sussmann(system, &q0, depth, &rank_options(options))
+    let check = sussmann(system, &q0, depth, &options.common.rank_options())
         .map_err(|e| ApiError::invalid("equilibrium", e.to_string()))?;
     Ok(StlcReport {
         system: system.name.clone(),

@@ -13,7 +13,7 @@
 //! let text = chaplygin_lie::reference::car_trailers_text(2).unwrap();
 //! let spec = load(text, "car_2_trailers.json")?;
 //! let mut options = Options::default();
-//! options.at = Some("theta0=0.3,theta1=-1.2707963267948966,theta2=0.1".parse().unwrap());
+//! options.common.at = Some("theta0=0.3,theta1=-1.2707963267948966,theta2=0.1".parse().unwrap());
 //! options.samples = Some(40);
 //! let report = growth(&spec, &options)?;
 //! // The first hitch at a right angle: one bracket direction is lost at length 4.
@@ -23,11 +23,10 @@
 //! # Ok::<(), chaplygin_api::ApiError>(())
 //! ```
 
-use crate::brackets::{Point, Spec, check_size, point};
+use crate::brackets::{Common, Spec, check_size, point};
 use crate::error::ApiError;
 use chaplygin_lie::analysis::{Analysis, AnalysisError};
 use chaplygin_lie::growth::{Growth, GrowthSweep, growth_at, growth_sweep_of};
-use chaplygin_lie::rank::RankOptions;
 use serde::Serialize;
 use std::fmt;
 
@@ -59,10 +58,9 @@ pub struct Options {
         arg(long, value_name = "K", allow_hyphen_values = true)
     )]
     pub max_depth: Option<usize>,
-    /// States set at the point (name=value,...); the others are the spec's equilibrium
-    /// or, without one, the first seeded sample of Q.
-    #[cfg_attr(feature = "clap", arg(long, value_name = "NAME=VALUE,..."))]
-    pub at: Option<Point>,
+    /// The point, the tolerance, the size limit, JSON (as for `brackets`).
+    #[cfg_attr(feature = "clap", command(flatten))]
+    pub common: Common,
     /// Seeded samples of Q over which the generic growth vector is found [default: 200].
     #[cfg_attr(
         feature = "clap",
@@ -72,20 +70,6 @@ pub struct Options {
     /// The seed of the samples (the audit's).
     #[cfg_attr(feature = "clap", arg(long, value_name = "S", default_value_t = 0))]
     pub seed: u64,
-    /// Print JSON instead of text.
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub json: bool,
-    /// Relative rank tolerance: a singular value counts when above TOL times the largest
-    /// [default: 1e-8].
-    #[cfg_attr(feature = "clap", arg(long, value_name = "TOL", allow_hyphen_values = true, value_parser = crate::brackets::parse_tolerance))]
-    pub tolerance: Option<f64>,
-    /// The most brackets a depth may give (Witt's formula, counted before anything is
-    /// built) [default: 100000].
-    #[cfg_attr(
-        feature = "clap",
-        arg(long, value_name = "N", allow_hyphen_values = true, value_parser = clap::value_parser!(u64).range(1..))
-    )]
-    pub max_brackets: Option<u64>,
 }
 
 /// A number of samples: a whole number, at least 1.
@@ -163,7 +147,7 @@ pub fn growth(spec: &Spec, options: &Options) -> Result<GrowthReport, ApiError> 
     let loaded = &spec.loaded;
     let depth = options.max_depth.unwrap_or(loaded.built.depth);
     let system = &loaded.built.symbolic;
-    check_size(system, depth, options.max_brackets, "--max-depth")?;
+    check_size(system, depth, options.common.max_brackets, "--max-depth")?;
     let samples = options.samples.unwrap_or(DEFAULT_SAMPLES);
     if samples == 0 {
         return Err(ApiError::option(
@@ -173,17 +157,14 @@ pub fn growth(spec: &Spec, options: &Options) -> Result<GrowthReport, ApiError> 
     }
     let at = point(
         loaded,
-        Some(options.at.clone().unwrap_or_default()).as_ref(),
+        Some(options.common.at.clone().unwrap_or_default()).as_ref(),
     )?
     .ok_or_else(|| ApiError::invalid(&spec.source, "no point: give --at name=value,..."))?;
     let analysis = Analysis::lyndon(system, depth).map_err(|e| invalid(&spec.source, e))?;
     analysis
         .check_on_manifold(&at, 1e-9)
         .map_err(|e| invalid("--at", e))?;
-    let mut rank = RankOptions::default();
-    if let Some(t) = options.tolerance {
-        rank.tolerance = t;
-    }
+    let rank = options.common.rank_options();
     let here = growth_at(&analysis, &at, &rank).map_err(|e| invalid("--at", e))?;
     let generic = growth_sweep_of(&analysis, &loaded.built, 0..samples, options.seed, &rank)
         .map_err(|e| invalid("--samples", e))?;

@@ -17,7 +17,7 @@ use chaplygin_lie::reference::{CHAINED_10, car_trailers_text};
 
 fn options(at: Option<&str>, samples: usize) -> Options {
     let mut o = Options::default();
-    o.at = at.map(|a| a.parse().expect("point"));
+    o.common.at = at.map(|a| a.parse().expect("point"));
     o.samples = Some(samples);
     o.seed = 3;
     o

@@ -23,7 +23,7 @@ pub(crate) fn run(args: &Args) -> Result<(), Failure> {
     };
     let spec = brackets::load(&text, source)?;
     let report = growth::growth(&spec, &args.options)?;
-    let out = if args.options.json {
+    let out = if args.options.common.json {
         json(&report, true)?
     } else {
         report.to_string()

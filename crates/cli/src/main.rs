@@ -351,7 +351,7 @@ fn lie(which: Which, args: &LieArgs) -> Result<(), Failure> {
         Which::Brackets => {
             let report = brackets::brackets(&spec, options)?;
             return stream(|out| {
-                if options.json {
+                if options.common.json {
                     serde_json::to_writer_pretty(&mut *out, &report)
                         .map_err(std::io::Error::from)?;
                     writeln!(out)
@@ -362,7 +362,7 @@ fn lie(which: Which, args: &LieArgs) -> Result<(), Failure> {
         }
         Which::Stlc => {
             let report = brackets::stlc(&spec, options)?;
-            if options.json {
+            if options.common.json {
                 json(&report, true)?
             } else {
                 report.to_string()

@@ -421,68 +421,89 @@ impl Expr {
     /// The derivatives of several roots with respect to `var`, sharing one memo (so a
     /// Jacobian column costs one pass over the graph).
     pub fn diff_many(roots: &[Expr], var: &str) -> Vec<Expr> {
-        let order = Self::topological(roots);
-        let mut d: HashMap<*const Inner, Expr> = HashMap::with_capacity(order.len());
+        Self::diff_many_memo(roots, var, &mut HashMap::new())
+    }
+
+    /// [`diff_many`](Self::diff_many) with a memo kept by the caller: `memo` maps nodes
+    /// to their derivatives with respect to `var` (always the same `var` for one memo),
+    /// and a node found in it is not traversed again. The Lie brackets of a basis
+    /// differentiate operands that share most of their graph; one memo per variable
+    /// makes each node's derivative a single computation for all of them.
+    pub fn diff_many_memo<H: std::hash::BuildHasher>(
+        roots: &[Expr],
+        var: &str,
+        memo: &mut HashMap<Expr, Expr, H>,
+    ) -> Vec<Expr> {
         let zero = Expr::zero();
-        for e in &order {
-            let get = |c: &Expr| {
-                d.get(&Arc::as_ptr(&c.0))
-                    .cloned()
-                    .unwrap_or_else(Expr::zero)
+        let mut stack: Vec<(Expr, bool)> = roots.iter().rev().map(|r| (r.clone(), false)).collect();
+        while let Some((e, expanded)) = stack.pop() {
+            if memo.contains_key(&e) {
+                continue;
+            }
+            if !expanded {
+                let children = e.node().children();
+                stack.push((e.clone(), true));
+                for c in children.into_iter().rev() {
+                    if !memo.contains_key(c) {
+                        stack.push((c.clone(), false));
+                    }
+                }
+                continue;
+            }
+            // Every child was pushed after `e` and so is in `memo` now.
+            let get = |c: &Expr| memo.get(c).cloned().unwrap_or_else(Expr::zero);
+            let de = {
+                use Node::*;
+                match e.node() {
+                    Const(_) => zero.clone(),
+                    Sym(s) => {
+                        if &**s == var {
+                            Expr::one()
+                        } else {
+                            zero.clone()
+                        }
+                    }
+                    Add(a, b) => get(a) + get(b),
+                    Sub(a, b) => get(a) - get(b),
+                    Mul(a, b) => get(a) * b.clone() + a.clone() * get(b),
+                    Div(a, b) => {
+                        let (da, db) = (get(a), get(b));
+                        if db.is_zero() {
+                            da / b.clone()
+                        } else {
+                            (da * b.clone() - a.clone() * db) / b.clone().powi(2)
+                        }
+                    }
+                    Neg(a) => -get(a),
+                    Powi(a, n) => {
+                        let da = get(a);
+                        if da.is_zero() {
+                            zero.clone()
+                        } else {
+                            Expr::constant(f64::from(*n)) * a.clone().powi(n - 1) * da
+                        }
+                    }
+                    Sqrt(a) => get(a) / (Expr::constant(2.0) * e.clone()),
+                    Sin(a) => a.clone().cos() * get(a),
+                    Cos(a) => -(a.clone().sin() * get(a)),
+                    Exp(a) => e.clone() * get(a),
+                    Ln(a) => get(a) / a.clone(),
+                    Atan2(y, x) => {
+                        let (dy, dx) = (get(y), get(x));
+                        if dy.is_zero() && dx.is_zero() {
+                            zero.clone()
+                        } else {
+                            (x.clone() * dy - y.clone() * dx)
+                                / (x.clone().powi(2) + y.clone().powi(2))
+                        }
+                    }
+                }
             };
-            use Node::*;
-            let de = match e.node() {
-                Const(_) => zero.clone(),
-                Sym(s) => {
-                    if &**s == var {
-                        Expr::one()
-                    } else {
-                        zero.clone()
-                    }
-                }
-                Add(a, b) => get(a) + get(b),
-                Sub(a, b) => get(a) - get(b),
-                Mul(a, b) => get(a) * b.clone() + a.clone() * get(b),
-                Div(a, b) => {
-                    let (da, db) = (get(a), get(b));
-                    if db.is_zero() {
-                        da / b.clone()
-                    } else {
-                        (da * b.clone() - a.clone() * db) / b.clone().powi(2)
-                    }
-                }
-                Neg(a) => -get(a),
-                Powi(a, n) => {
-                    let da = get(a);
-                    if da.is_zero() {
-                        zero.clone()
-                    } else {
-                        Expr::constant(f64::from(*n)) * a.clone().powi(n - 1) * da
-                    }
-                }
-                Sqrt(a) => get(a) / (Expr::constant(2.0) * e.clone()),
-                Sin(a) => a.clone().cos() * get(a),
-                Cos(a) => -(a.clone().sin() * get(a)),
-                Exp(a) => e.clone() * get(a),
-                Ln(a) => get(a) / a.clone(),
-                Atan2(y, x) => {
-                    let (dy, dx) = (get(y), get(x));
-                    if dy.is_zero() && dx.is_zero() {
-                        zero.clone()
-                    } else {
-                        (x.clone() * dy - y.clone() * dx) / (x.clone().powi(2) + y.clone().powi(2))
-                    }
-                }
-            };
-            d.insert(Arc::as_ptr(&e.0), de);
+            memo.insert(e, de);
         }
         roots
             .iter()
-            .map(|r| {
-                d.get(&Arc::as_ptr(&r.0))
-                    .cloned()
-                    .unwrap_or_else(Expr::zero)
-            })
+            .map(|r| memo.get(r).cloned().unwrap_or_else(Expr::zero))
             .collect()
     }
 

@@ -119,6 +119,9 @@ pub struct Analysis {
     brackets: Vec<BracketTerm>,
     active: Vec<usize>,
     tape: Tape,
+    /// The constraint Jacobian (`k x n`) and the constraint values alone: what the
+    /// projection onto `Q` in double-double evaluates at each step.
+    constraint_tape: Tape,
     n: usize,
     k: usize,
 }
@@ -151,23 +154,26 @@ impl Analysis {
             .collect();
         let jac = system.constraint_jacobian();
         let k = jac.len();
-        let mut outputs = Vec::with_capacity(active.len() * n + k * n + k);
+        let mut constraint_outputs = Vec::with_capacity(k * n + k);
+        for row in &jac {
+            constraint_outputs.extend(row.iter().cloned());
+        }
+        constraint_outputs.extend(system.constraints.iter().cloned());
+        let mut outputs = Vec::with_capacity(active.len() * n + constraint_outputs.len());
         for b in brackets.iter().filter(|b| !b.is_identically_zero()) {
             outputs.extend(b.field.iter().cloned());
         }
-        for row in &jac {
-            outputs.extend(row.iter().cloned());
-        }
-        outputs.extend(system.constraints.iter().cloned());
+        outputs.extend(constraint_outputs.iter().cloned());
         let params = system.parameters.clone();
-        let tape = Tape::compile(&outputs, &system.state, &|name| {
-            params.iter().find(|(p, _)| p == name).map(|(_, v)| *v)
-        })?;
+        let parameter = |name: &str| params.iter().find(|(p, _)| p == name).map(|(_, v)| *v);
+        let tape = Tape::compile(&outputs, &system.state, &parameter)?;
+        let constraint_tape = Tape::compile(&constraint_outputs, &system.state, &parameter)?;
         Ok(Self {
             system: system.clone(),
             brackets,
             active,
             tape,
+            constraint_tape,
             n,
             k,
         })
@@ -289,7 +295,8 @@ impl Analysis {
     /// Jacobian. With constraints, at `q` moved onto `Q` in double-double first: up to
     /// three minimum-norm Gauss-Newton steps `q -= J^T (J J^T)^-1 c(q)` (from an `f64`
     /// sample, whose constraints are at `f64` rounding, one step reaches double-double
-    /// rounding); without, at `q` taken as exact.
+    /// rounding), each on a tape of the constraints and their Jacobian alone, and the
+    /// brackets once, at the projected point; without, at `q` taken as exact.
     ///
     /// # Errors
     ///
@@ -300,25 +307,27 @@ impl Analysis {
     ) -> Result<(Vec<DoubleDouble>, Vec<DoubleDouble>), AnalysisError> {
         self.check_len(q)?;
         let mut inputs: Vec<DoubleDouble> = q.iter().map(|&x| DoubleDouble::from_f64(x)).collect();
-        let mut out = vec![DoubleDouble::default(); self.tape.n_outputs()];
         let mut registers = Vec::new();
-        self.tape.eval(&inputs, &mut out, &mut registers);
         let nf = self.active.len() * self.n;
         let nj = self.k * self.n;
         // Onto Q in double-double: an f64 sample satisfies the constraints only to f64
         // rounding, and off Q brackets that are dependent on it need not be.
-        for _ in 0..PROJECTION_STEPS {
-            let (Some(jac), Some(c)) = (out.get(nf..nf + nj), out.get(nf + nj..)) else {
-                break;
-            };
-            let Some(step) = min_norm_step(jac, c, self.n) else {
-                break;
-            };
-            for (x, d) in inputs.iter_mut().zip(&step) {
-                *x -= *d;
+        if self.k > 0 {
+            let mut constraints = vec![DoubleDouble::default(); self.constraint_tape.n_outputs()];
+            for _ in 0..PROJECTION_STEPS {
+                self.constraint_tape
+                    .eval(&inputs, &mut constraints, &mut registers);
+                let (jac, c) = constraints.split_at(nj.min(constraints.len()));
+                let Some(step) = min_norm_step(jac, c, self.n) else {
+                    break;
+                };
+                for (x, d) in inputs.iter_mut().zip(&step) {
+                    *x -= *d;
+                }
             }
-            self.tape.eval(&inputs, &mut out, &mut registers);
         }
+        let mut out = vec![DoubleDouble::default(); self.tape.n_outputs()];
+        self.tape.eval(&inputs, &mut out, &mut registers);
         out.truncate(nf + nj);
         let jac = out.split_off(nf);
         Ok((out, jac))

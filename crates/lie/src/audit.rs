@@ -86,12 +86,12 @@ impl Worst {
     }
 }
 
-/// The rank verdicts of a sweep ([`RankVerdict`]): in `f64`, and after every sample
-/// that `f64` did not find full was re-decided in double-double
-/// ([`Analysis::rank_at_double_double`]) — for systems without constraints only: the
-/// projection onto `Q` in double-double that a constrained sample needs costs 25-50x
-/// the sample on rows deficient everywhere (elsewhere the final verdicts are the `f64`
-/// ones and `rechecked` is 0).
+/// The rank verdicts of a sweep ([`RankVerdict`]): in `f64`, and after the samples that
+/// `f64` did not find full were re-decided in double-double
+/// ([`Analysis::rank_at_double_double`]): every such sample of a system without
+/// constraints; of a constrained system (projected onto `Q` in double-double first) the
+/// ambiguous ones, not the deficient ones (on a row deficient everywhere, the equal-radius
+/// balls, that recheck cost 23x the sample: docs/lie.md).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VerdictCounts {
@@ -359,8 +359,7 @@ pub fn audit_range(
     let hi = hi.min(options.samples);
     let lo = lo.min(hi);
     let key = sample_key(built, options.seed);
-    // Constrained samples need a projection in double-double first: not in the sweep.
-    let recheck = analysis.constraint_count() == 0;
+    let unconstrained = analysis.constraint_count() == 0;
     const CHUNK: usize = 2048;
     let done = AtomicUsize::new(0);
     let chunks: Vec<usize> = (lo..hi).step_by(CHUNK).collect();
@@ -399,8 +398,13 @@ pub fn audit_range(
             // are no points and no summaries).
             let sampled = index.iter().zip(points.chunks_exact(n.max(1)));
             for (first, (&i, q)) in out.iter().zip(sampled) {
-                // What f64 does not find full is re-decided in double-double.
-                let again = recheck && first.verdict != RankVerdict::Full;
+                // What f64 does not find full is re-decided in double-double; with
+                // constraints only what it finds ambiguous.
+                let again = match first.verdict {
+                    RankVerdict::Full => false,
+                    RankVerdict::Ambiguous => true,
+                    RankVerdict::Deficient => unconstrained,
+                };
                 let rechecked =
                     match again {
                         false => *first,

@@ -8,7 +8,7 @@
 //! or the Jacobi identity. "Depth" counts the nested brackets: depth 0 is the fields
 //! themselves, depth 1 adds `[g1, g2]`, depth 3 reaches `[g2, [f, [g1, f]]]` (Section 4.3).
 
-use crate::field::{SymbolicSystem, bracket};
+use crate::field::{Brackets, SymbolicSystem, bracket};
 use chaplygin_expr::Expr;
 use std::collections::HashMap;
 use thiserror::Error;
@@ -193,6 +193,7 @@ pub fn lyndon_basis(system: &SymbolicSystem, depth: usize) -> Vec<BracketTerm> {
     let names: Vec<String> = letters.iter().map(|(n, _)| n.clone()).collect();
     let m = system.controls.len();
     let mut memo: HashMap<Vec<usize>, Vec<Expr>> = HashMap::new();
+    let mut brackets = Brackets::new(&system.state);
     let mut out = Vec::new();
     for w in lyndon_words(letters.len(), depth + 1) {
         let field = match standard_factorisation(&w) {
@@ -201,7 +202,7 @@ pub fn lyndon_basis(system: &SymbolicSystem, depth: usize) -> Vec<BracketTerm> {
                 None => continue,
             },
             Some((u, v)) => match (memo.get(u), memo.get(v)) {
-                (Some(a), Some(b)) => bracket(a, b, &system.state),
+                (Some(a), Some(b)) => brackets.bracket(a, b),
                 _ => continue,
             },
         };

@@ -6,6 +6,7 @@ use chaplygin_geometry::Real;
 use chaplygin_systems::{ConfigurationManifold, ControlAffine};
 use nalgebra::SVector;
 use num_traits::Zero;
+use rustc_hash::FxHashMap;
 
 /// The Jacobian `d v_i / d x_j` of an expression vector, as columns `j` (one symbolic
 /// pass over the graph per variable).
@@ -28,21 +29,46 @@ pub fn jacobian_columns(v: &[Expr], vars: &[String]) -> Vec<Vec<Expr>> {
 /// assert_eq!(b[1], Expr::one());
 /// ```
 pub fn bracket(f: &[Expr], g: &[Expr], vars: &[String]) -> Vec<Expr> {
-    let n = f.len().min(g.len()).min(vars.len());
-    let mut out: Vec<Expr> = vec![Expr::zero(); n];
-    for ((x, fj), gj) in vars.iter().zip(f).zip(g) {
-        if !fj.is_zero() {
-            for (o, dg) in out.iter_mut().zip(Expr::diff_many(g, x)) {
-                *o = o.clone() + dg * fj.clone();
-            }
-        }
-        if !gj.is_zero() {
-            for (o, df) in out.iter_mut().zip(Expr::diff_many(f, x)) {
-                *o = o.clone() - df * gj.clone();
-            }
+    Brackets::new(vars).bracket(f, g)
+}
+
+/// Lie brackets over the variables `vars` that share their derivatives: one memo per
+/// variable holds every node differentiated so far ([`Expr::diff_many_memo`]), so the
+/// brackets of a basis, whose operands share most of their graph, differentiate each
+/// node once instead of once per bracket.
+#[derive(Debug, Clone)]
+pub struct Brackets {
+    vars: Vec<String>,
+    memo: Vec<FxHashMap<Expr, Expr>>,
+}
+
+impl Brackets {
+    /// No derivative computed yet.
+    pub fn new(vars: &[String]) -> Self {
+        Self {
+            vars: vars.to_vec(),
+            memo: vars.iter().map(|_| FxHashMap::default()).collect(),
         }
     }
-    out
+
+    /// `[f, g] = Dg f - Df g` (Section 2.9), as [`bracket`].
+    pub fn bracket(&mut self, f: &[Expr], g: &[Expr]) -> Vec<Expr> {
+        let n = f.len().min(g.len()).min(self.vars.len());
+        let mut out: Vec<Expr> = vec![Expr::zero(); n];
+        for (((x, memo), fj), gj) in self.vars.iter().zip(&mut self.memo).zip(f).zip(g) {
+            if !fj.is_zero() {
+                for (o, dg) in out.iter_mut().zip(Expr::diff_many_memo(g, x, memo)) {
+                    *o = o.clone() + dg * fj.clone();
+                }
+            }
+            if !gj.is_zero() {
+                for (o, df) in out.iter_mut().zip(Expr::diff_many_memo(f, x, memo)) {
+                    *o = o.clone() - df * gj.clone();
+                }
+            }
+        }
+        out
+    }
 }
 
 /// A control-affine system `qdot = f(q) + sum_i g_i(q) u_i` on `Q = {c(q) = 0}` in

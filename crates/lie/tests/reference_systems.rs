@@ -58,8 +58,9 @@ fn chained_form_is_full_rank_everywhere_in_f64() {
 fn a_dependent_bracket_set_on_a_constrained_q_stays_deficient() {
     // Equal radii: the ball's attitude is a function of the contact point, rank 2 of 5 at
     // every sample. f64 samples are on Q only to rounding and off Q the brackets are not
-    // dependent. The audit does not recheck constrained samples; the double-double
-    // evaluation projects a sample onto Q first, and there the rank stays deficient.
+    // dependent. The audit rechecks the constrained samples f64 finds ambiguous, not
+    // these (deficient); the double-double evaluation projects a sample onto Q first,
+    // and there the rank stays deficient.
     use chaplygin_lie::builtin::{BuiltinRequest, BuiltinSystem, SurfaceSpec, build};
     let built = build(&BuiltinRequest {
         system: BuiltinSystem::ROLLING_SPHERE,
@@ -93,5 +94,27 @@ fn a_dependent_bracket_set_on_a_constrained_q_stays_deficient() {
     assert_eq!(
         sweep.verdicts.deficient_f64 + sweep.verdicts.ambiguous_f64,
         40
+    );
+}
+
+#[test]
+fn a_constrained_sample_that_f64_finds_ambiguous_is_rechecked_in_the_sweep() {
+    // Two fields tangent to the cylinder x^2 + y^2 = 1 at an angle of about 1e-10: the
+    // equilibrated margin is ~1e-10, between the ambiguity floor 1e-14 and the tolerance
+    // 1e-8, so f64 leaves every sample ambiguous; projected onto Q and evaluated in
+    // double-double the pair is independent (margin far above 1e-8 * 2^-52).
+    let text = r#"{"name": "slanted", "state": ["x", "y", "z"],
+        "controls": [["-y", "x", "0"], ["-y", "x", "0.0000000001"]],
+        "constraints": ["x^2 + y^2 - 1"], "depth": 0}"#;
+    let built = chaplygin_lie::spec::load_str(text).expect("loads").built;
+    let options = AuditOptions {
+        samples: 20,
+        ..AuditOptions::default()
+    };
+    let v = audit(&built, &options, &|_| {}).expect("runs").verdicts;
+    assert_eq!(
+        (v.ambiguous_f64, v.rechecked, v.full),
+        (20, 20, 20),
+        "{v:?}"
     );
 }

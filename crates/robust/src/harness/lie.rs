@@ -90,7 +90,7 @@ pub fn lie_commands(data: &[u8]) -> Result<(), Violation> {
     let outcome = match command {
         Command::Brackets(Lie { mut options }) | Command::Stlc(Lie { mut options }) => {
             let stlc = line.split_whitespace().next() == Some("stlc");
-            options.max_brackets = bounded(options.max_brackets);
+            options.common.max_brackets = bounded(options.common.max_brackets);
             brackets::load(spec_text, "fuzz").and_then(|spec| {
                 if stlc {
                     brackets::stlc(&spec, &options).map(|r| check_report(input, &r))
@@ -105,7 +105,7 @@ pub fn lie_commands(data: &[u8]) -> Result<(), Violation> {
             })
         }
         Command::Growth { mut options } => {
-            options.max_brackets = bounded(options.max_brackets);
+            options.common.max_brackets = bounded(options.common.max_brackets);
             options.samples = Some(
                 options
                     .samples
