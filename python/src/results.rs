@@ -6,8 +6,14 @@ use crate::shape;
 use chaplygin_api::output::Response;
 use chaplygin_api::plan::{PlanOut, StateOut};
 use chaplygin_api::simulate::SimulateResponse;
-use chaplygin_api::state::{KnifeEdgeJson, RollingDiskJson, RollingSphereJson};
-use chaplygin_systems::{KnifeEdgeState, RollingDiskState, RollingSphereState};
+use chaplygin_api::state::{
+    BallGravityJson, KnifeEdgeDynamicJson, KnifeEdgeJson, RollingDiskJson,
+    RollingSphereDynamicJson, RollingSphereJson,
+};
+use chaplygin_systems::{
+    BallGravityState, KnifeEdgeDynamicState, KnifeEdgeState, RollingDiskState,
+    RollingSphereDynamicState, RollingSphereState,
+};
 use nalgebra::{Matrix3, RowVector3, Vector3};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -59,12 +65,60 @@ impl Ambient for RollingSphereJson {
     }
 }
 
+impl Ambient for KnifeEdgeDynamicJson {
+    fn ambient(&self) -> Vec<f64> {
+        KnifeEdgeDynamicState {
+            x: Vector3::from(self.x),
+            heading: Vector3::from(self.heading),
+            speed: self.speed,
+            turn_rate: self.turn_rate,
+        }
+        .to_vector()
+        .as_slice()
+        .to_vec()
+    }
+}
+
+impl Ambient for RollingSphereDynamicJson {
+    fn ambient(&self) -> Vec<f64> {
+        let ball = &self.ball;
+        let rows = ball.attitude.map(RowVector3::from);
+        RollingSphereDynamicState {
+            x: Vector3::from(ball.x),
+            attitude: Matrix3::from_rows(&rows),
+            gamma: Vector3::from(ball.frame.gamma),
+            sigma: Vector3::from(ball.frame.sigma),
+            omega1: self.omega1,
+            omega2: self.omega2,
+        }
+        .to_vector()
+        .as_slice()
+        .to_vec()
+    }
+}
+
+impl Ambient for BallGravityJson {
+    fn ambient(&self) -> Vec<f64> {
+        let rows = self.attitude.map(RowVector3::from);
+        BallGravityState {
+            x: Vector3::from(self.x),
+            attitude: Matrix3::from_rows(&rows),
+            angular_velocity: Vector3::from(self.angular_velocity),
+        }
+        .to_vector()
+        .as_slice()
+        .to_vec()
+    }
+}
+
 impl Ambient for StateOut {
     fn ambient(&self) -> Vec<f64> {
         match self {
             Self::KnifeEdge(s) => s.ambient(),
             Self::RollingDisk(s) => s.ambient(),
             Self::RollingSphere(s) => s.ambient(),
+            Self::KnifeEdgeDynamic(s) => s.ambient(),
+            Self::RollingSphereDynamic(s) => s.ambient(),
         }
     }
 }
@@ -121,6 +175,9 @@ impl Simulation {
             SimulateResponse::KnifeEdge(r) => arrays(py, r)?,
             SimulateResponse::RollingDisk(r) => arrays(py, r)?,
             SimulateResponse::RollingSphere(r) => arrays(py, r)?,
+            SimulateResponse::KnifeEdgeDynamic(r) => arrays(py, r)?,
+            SimulateResponse::RollingSphereDynamic(r) => arrays(py, r)?,
+            SimulateResponse::BallGravity(r) => arrays(py, r)?,
         };
         Ok(Self {
             response,
@@ -136,6 +193,9 @@ impl Simulation {
             SimulateResponse::KnifeEdge(r) => (r.steps, r.rejected_steps, r.evaluations),
             SimulateResponse::RollingDisk(r) => (r.steps, r.rejected_steps, r.evaluations),
             SimulateResponse::RollingSphere(r) => (r.steps, r.rejected_steps, r.evaluations),
+            SimulateResponse::KnifeEdgeDynamic(r) => (r.steps, r.rejected_steps, r.evaluations),
+            SimulateResponse::RollingSphereDynamic(r) => (r.steps, r.rejected_steps, r.evaluations),
+            SimulateResponse::BallGravity(r) => (r.steps, r.rejected_steps, r.evaluations),
         }
     }
 }
@@ -163,6 +223,9 @@ impl Simulation {
                 SimulateResponse::KnifeEdge(r) => r.final_state.ambient(),
                 SimulateResponse::RollingDisk(r) => r.final_state.ambient(),
                 SimulateResponse::RollingSphere(r) => r.final_state.ambient(),
+                SimulateResponse::KnifeEdgeDynamic(r) => r.final_state.ambient(),
+                SimulateResponse::RollingSphereDynamic(r) => r.final_state.ambient(),
+                SimulateResponse::BallGravity(r) => r.final_state.ambient(),
             },
         )
     }
@@ -197,6 +260,9 @@ impl Simulation {
             SimulateResponse::KnifeEdge(r) => r.trajectory.len(),
             SimulateResponse::RollingDisk(r) => r.trajectory.len(),
             SimulateResponse::RollingSphere(r) => r.trajectory.len(),
+            SimulateResponse::KnifeEdgeDynamic(r) => r.trajectory.len(),
+            SimulateResponse::RollingSphereDynamic(r) => r.trajectory.len(),
+            SimulateResponse::BallGravity(r) => r.trajectory.len(),
         }
     }
 }

@@ -17,6 +17,13 @@ NAMES = {
     "rolling_disk": chaplygin.RollingDisk(chaplygin.Plane(), 1.0).state_names,
     "rolling_sphere": chaplygin.RollingSphere(chaplygin.Plane(), 1.0).state_names,
 }
+# A dynamic extension's state: the kinematic state, then the kinematic controls as rates;
+# the ball under gravity: contact point, attitude, angular velocity (docs/systems.md).
+NAMES["knife_edge_dynamic"] = (
+    NAMES["knife_edge"] + chaplygin.KnifeEdge(chaplygin.Plane()).control_names)
+NAMES["rolling_sphere_dynamic"] = (
+    NAMES["rolling_sphere"] + chaplygin.RollingSphere(chaplygin.Plane(), 1.0).control_names)
+NAMES["ball_gravity"] = NAMES["rolling_sphere"][:12] + ["Omega1", "Omega2", "Omega3"]
 
 
 def component(state: dict, name: str) -> float:
@@ -24,8 +31,10 @@ def component(state: dict, name: str) -> float:
     response state, read from its JSON fields."""
     if name.startswith("R"):
         return state["attitude"][int(name[1]) - 1][int(name[2]) - 1]
-    if name in ("roll_rate", "steer_rate"):
+    if name in ("roll_rate", "steer_rate", "speed", "turn_rate", "omega1", "omega2"):
         return state[name]
+    if name.startswith("Omega"):
+        return state["angular_velocity"][int(name[-1]) - 1]
     part, i = name[:-1], int(name[-1]) - 1
     if part in ("x", "heading"):
         return state[part][i]

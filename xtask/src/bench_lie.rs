@@ -76,8 +76,10 @@ impl System {
         let builtin = |system: BuiltinSystem, surface| {
             let (disk, ball) = match system.kind {
                 SystemKind::RollingDisk => (Some(DEFAULT_DISK_RADIUS), None),
-                SystemKind::RollingSphere => (None, Some(DEFAULT_BALL_RADIUS)),
-                SystemKind::KnifeEdge => (None, None),
+                SystemKind::RollingSphere
+                | SystemKind::RollingSphereDynamic
+                | SystemKind::BallGravity => (None, Some(DEFAULT_BALL_RADIUS)),
+                SystemKind::KnifeEdge | SystemKind::KnifeEdgeDynamic => (None, None),
             };
             build(&BuiltinRequest {
                 system,

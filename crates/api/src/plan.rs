@@ -15,18 +15,21 @@ use crate::json::{self, quote};
 use crate::request as sim;
 use crate::simulate;
 use crate::state::{
-    self, FrameJson, KnifeEdgeJson, KnifeEdgeStateJson, OnQ, RollingDiskJson, RollingDiskStateJson,
-    RollingSphereJson, RollingSphereStart,
+    self, FrameJson, KnifeEdgeDynamicJson, KnifeEdgeDynamicStateJson, KnifeEdgeJson,
+    KnifeEdgeStateJson, OnQ, RollingDiskJson, RollingDiskStateJson, RollingSphereDynamicJson,
+    RollingSphereDynamicStart, RollingSphereJson, RollingSphereStart,
 };
 use chaplygin_geometry::{AnySurface, Surface, SurfaceVisitor};
-use chaplygin_planners::any::{self, AnyPlan};
+use chaplygin_planners::any::{self, AnyPlan, Endpoints};
+use chaplygin_planners::dynamic::{BallDynamicControls, KnifeEdgeDynamicControls};
 use chaplygin_planners::{
     BallControls, DiskControls, GeneralOptions, GeodesicError, KnifeEdgeControls, Plan, PlanError,
     PlanOptions, RulingFamily, Timing, VerifyMode,
 };
 use chaplygin_systems::{
-    KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere, RollingSphereState,
-    SystemError, SystemKind, default_frame,
+    KnifeEdge, KnifeEdgeDynamic, KnifeEdgeDynamicState, KnifeEdgeState, RollingDisk,
+    RollingDiskState, RollingSphere, RollingSphereDynamic, RollingSphereDynamicState,
+    RollingSphereState, SystemError, SystemKind, default_frame,
 };
 use nalgebra::{Matrix3, Vector3};
 use serde::de::{self, Deserializer, IgnoredAny};
@@ -52,7 +55,9 @@ Request (JSON object; unknown fields are refused):
               any surface, including {\"type\": \"implicit\", \"phi\": \"x1^2/4 + x2^2 + x3^2 - 1\"}
               dissertation planners: knife_edge on plane, sphere, hyperboloid, torus;
               rolling_disk (start and goal at rest) and rolling_sphere on plane, sphere
-              (the ball's goal frame is not a goal)
+              (the ball's goal frame is not a goal); knife_edge_dynamic and
+              rolling_sphere_dynamic (start and goal at rest) where their kinematic
+              systems have planners, time-scaled rest to rest (bang-bang, (4.9))
   \"goal\":   a state in the format of \"start\"
   exactly one of
   \"step_duration\": T                  every step lasts T > 0 (t_i = i T)
@@ -62,7 +67,9 @@ Request (JSON object; unknown fields are refused):
   \"options\"?: {\"planner\"?: \"dissertation\" | \"geodesic\"  (default: dissertation where it
                                                    has a planner, else geodesic)
                \"ruling_family\"?: 1 | 2          (hyperboloid only; default 1)
-               \"project_onto_manifold\"?: false} (true: project start and goal onto Q)
+               \"project_onto_manifold\"?: false  (true: project start and goal onto Q)
+               \"max_accel\": a > 0}             (knife_edge_dynamic, rolling_sphere_dynamic:
+                                                   required; the acceleration bound)
   start and goal must lie on Q to 1e-9 unless projected.
 
 Response: {\"segments\": [{\"duration\", \"controls\", \"label\"}, ..], \"waypoints\": [<state>, ..],
@@ -72,57 +79,20 @@ Response: {\"segments\": [{\"duration\", \"controls\", \"label\"}, ..], \"waypoi
            \"start\", \"goal\"}  (the states planned between, after any projection)
   compared: knife_edge on the torus and the hyperboloid, the other planner's path length.
   controls: knife_edge {\"speed\", \"turn_rate\"}, rolling_disk {\"roll_accel\", \"steer_accel\"},
-            rolling_sphere {\"axis\", \"rate\"}: \"segments\" with \"start\" feed `chaplygin simulate`.
+            rolling_sphere {\"axis\", \"rate\"}, knife_edge_dynamic {\"accel\", \"turn_accel\"},
+            rolling_sphere_dynamic {\"alpha1\", \"alpha2\"}: \"segments\" with \"start\" feed
+            `chaplygin simulate`.
 See docs/plan.md for the full description.
 ";
-
-/// The system with its radius, start and goal (read, not yet checked against `Q`).
-#[derive(Debug, Clone, PartialEq)]
-pub enum Endpoints {
-    /// `"knife_edge"`.
-    KnifeEdge {
-        /// `"start"`.
-        start: KnifeEdgeState,
-        /// `"goal"`.
-        goal: KnifeEdgeState,
-    },
-    /// `"rolling_disk"`.
-    RollingDisk {
-        /// `"disk_radius"`.
-        disk_radius: f64,
-        /// `"start"`.
-        start: RollingDiskState,
-        /// `"goal"`.
-        goal: RollingDiskState,
-    },
-    /// `"rolling_sphere"`.
-    RollingSphere {
-        /// `"ball_radius"`.
-        ball_radius: f64,
-        /// `"start"`.
-        start: RollingSphereStart,
-        /// `"goal"` (its frame, if any, is checked but is not a goal).
-        goal: RollingSphereStart,
-    },
-}
-
-impl Endpoints {
-    /// The system's name.
-    pub fn name(&self) -> SystemKind {
-        match self {
-            Self::KnifeEdge { .. } => SystemKind::KnifeEdge,
-            Self::RollingDisk { .. } => SystemKind::RollingDisk,
-            Self::RollingSphere { .. } => SystemKind::RollingSphere,
-        }
-    }
-}
 
 /// A whole, validated `plan` request.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Request {
     /// The surface.
     pub surface: AnySurface,
-    /// The system, start and goal.
+    /// The system, its radius and acceleration bound, the start and the goal (read,
+    /// not yet checked against `Q`; a ball state without a frame is given the systems'
+    /// [`default_frame`] of the surface normal at its `x`, which is not a goal).
     pub endpoints: Endpoints,
     /// `"step_duration"` or `"switch_times"`.
     pub timing: Timing,
@@ -201,7 +171,7 @@ impl TryFrom<Vec<Finite>> for SwitchTimes {
 #[derive(Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "options {\"planner\"?, \"ruling_family\"?, \"project_onto_manifold\"?}"
+    expecting = "options {\"planner\"?, \"ruling_family\"?, \"project_onto_manifold\"?, \"max_accel\"?}"
 )]
 struct OptionsJson {
     #[serde(default)]
@@ -210,6 +180,8 @@ struct OptionsJson {
     ruling_family: Option<Family>,
     #[serde(default)]
     project_onto_manifold: Option<Flag>,
+    #[serde(default)]
+    max_accel: Option<Positive>,
 }
 
 /// `"planner"`: `"dissertation"` or `"geodesic"`.
@@ -273,16 +245,23 @@ pub enum PlannerUsed {
     Geodesic,
 }
 
-/// The surfaces each system has a dissertation planner on (for messages).
+/// The surfaces each system has a dissertation planner on (for messages; a dynamic
+/// extension's are those of the system it extends).
 fn supported_list(system: SystemKind) -> &'static str {
-    match system {
+    match system.extends().unwrap_or(system) {
         SystemKind::KnifeEdge => "plane, sphere, hyperboloid, torus",
-        SystemKind::RollingDisk | SystemKind::RollingSphere => "plane, sphere",
+        SystemKind::BallGravity => "none",
+        _ => "plane, sphere",
     }
 }
 
-/// Whether the dissertation has a planner for `system` on `surface`.
+/// Whether the dissertation has a planner for `system` (for a dynamic extension, for the
+/// system it extends) on `surface`.
 pub fn has_dissertation_planner(system: SystemKind, surface: &AnySurface) -> bool {
+    let system = system.extends().unwrap_or(system);
+    if system == SystemKind::BallGravity {
+        return false;
+    }
     match surface {
         AnySurface::Plane(_) | AnySurface::Sphere(_) => true,
         AnySurface::Hyperboloid(_) | AnySurface::Torus(_) => system == SystemKind::KnifeEdge,
@@ -317,6 +296,44 @@ fn timing(
         (Some(t), None) => Ok(Timing::StepDuration(t.get())),
         (None, Some(times)) => Ok(Timing::SwitchTimes(times.0)),
     }
+}
+
+/// `"options.max_accel"` of a dynamic extension: required.
+fn max_accel(raw: Option<&OptionsJson>, system: SystemKind) -> Result<f64, ApiError> {
+    raw.and_then(|o| o.max_accel).map(Positive::get).ok_or_else(|| {
+        ApiError::invalid(
+            "options.max_accel",
+            format!(
+                "missing (required for {}: the bound on the accelerations of the rest-to-rest plan, a finite number > 0)",
+                system.as_str()
+            ),
+        )
+    })
+}
+
+/// `"options.max_accel"` of a system without dynamic extension: refused.
+fn no_max_accel(raw: Option<&OptionsJson>, system: SystemKind) -> Result<(), ApiError> {
+    match raw.and_then(|o| o.max_accel) {
+        Some(a) if system.extends().is_none() => Err(ApiError::invalid(
+            "options.max_accel",
+            format!(
+                "{} given, but it applies to knife_edge_dynamic and rolling_sphere_dynamic only, not {}",
+                json::num(a.get()),
+                system.as_str()
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// `"system": "ball_gravity"` in a plan request.
+fn no_planner(system: SystemKind) -> ApiError {
+    ApiError::invalid(
+        "system",
+        format!(
+            "\"{system}\" has no planner (it is driven by gravity): plan knife_edge, rolling_disk, rolling_sphere, knife_edge_dynamic or rolling_sphere_dynamic"
+        ),
+    )
 }
 
 fn options(
@@ -359,7 +376,23 @@ impl Request {
     /// Parses and validates a request from a JSON value (everything but the check
     /// against `Q`, which [`run`] does).
     pub fn from_value(value: Value) -> Result<Self, ApiError> {
+        // Refused before its fields are read: no plan request has them.
+        if value.get("system").and_then(Value::as_str) == Some(SystemKind::BallGravity.as_str()) {
+            return Err(no_planner(SystemKind::BallGravity));
+        }
         let (system, surface) = sim::head::<Fields>(&value)?;
+        // A ball state without a frame: the default frame at its contact point.
+        let ball = |s: &RollingSphereStart| {
+            let (gamma, sigma) = s
+                .frame
+                .unwrap_or_else(|| default_frame(&surface.normal(&s.x)));
+            RollingSphereState {
+                x: s.x,
+                attitude: s.attitude,
+                gamma,
+                sigma,
+            }
+        };
         let (endpoints, step_duration, switch_times, raw_options) = match system {
             SystemKind::KnifeEdge => {
                 let b: Body<KnifeEdgeStateJson> = from_value_at(value, "")?;
@@ -382,12 +415,35 @@ impl Request {
                 let b: Body<RollingSphereStart> = from_value_at(value, "")?;
                 let endpoints = Endpoints::RollingSphere {
                     ball_radius: sim::radius(b.ball_radius, "ball_radius")?,
-                    start: b.start,
-                    goal: b.goal,
+                    start: ball(&b.start),
+                    goal: ball(&b.goal),
                 };
                 (endpoints, b.step_duration, b.switch_times, b.options)
             }
+            SystemKind::KnifeEdgeDynamic => {
+                let b: Body<KnifeEdgeDynamicStateJson> = from_value_at(value, "")?;
+                let endpoints = Endpoints::KnifeEdgeDynamic {
+                    max_accel: max_accel(b.options.as_ref(), system)?,
+                    start: b.start.into(),
+                    goal: b.goal.into(),
+                };
+                (endpoints, b.step_duration, b.switch_times, b.options)
+            }
+            SystemKind::RollingSphereDynamic => {
+                let b: Body<RollingSphereDynamicStart> = from_value_at(value, "")?;
+                let with_frame =
+                    |s: &RollingSphereDynamicStart| s.state(&surface.normal(&s.ball.x));
+                let endpoints = Endpoints::RollingSphereDynamic {
+                    ball_radius: sim::radius(b.ball_radius, "ball_radius")?,
+                    max_accel: max_accel(b.options.as_ref(), system)?,
+                    start: with_frame(&b.start),
+                    goal: with_frame(&b.goal),
+                };
+                (endpoints, b.step_duration, b.switch_times, b.options)
+            }
+            SystemKind::BallGravity => return Err(no_planner(system)),
         };
+        no_max_accel(raw_options.as_ref(), system)?;
         let timing = timing(step_duration, switch_times)?;
         let (options, planner) = options(raw_options, &surface)?;
         Ok(Self {
@@ -406,9 +462,28 @@ const PROJECTS: OnQ = OnQ::Check {
     projects: Some("\"options\": {\"project_onto_manifold\": true}"),
 };
 
+/// A ball state as a start whose frame is given.
+fn framed(s: &RollingSphereState) -> RollingSphereStart {
+    RollingSphereStart {
+        x: s.x,
+        attitude: s.attitude,
+        frame: Some((s.gamma, s.sigma)),
+    }
+}
+
+/// A dynamic ball state as a start whose frame is given.
+fn framed_dynamic(s: &RollingSphereDynamicState) -> RollingSphereDynamicStart {
+    RollingSphereDynamicStart {
+        ball: framed(&s.kinematic()),
+        omega1: s.omega1,
+        omega2: s.omega2,
+    }
+}
+
 /// Checks the start and the goal against `Q` to [`state::START_TOLERANCE`] (the error
 /// names the field, e.g. `goal.heading`, and the residual).
 fn check_on_q<M: Surface>(surface: M, endpoints: &Endpoints) -> Result<(), ApiError> {
+    let radius_error = |e: SystemError| ApiError::invalid("ball_radius", e.to_string());
     match endpoints {
         Endpoints::KnifeEdge { start, goal } => {
             let system = KnifeEdge::new(surface);
@@ -430,10 +505,25 @@ fn check_on_q<M: Surface>(surface: M, endpoints: &Endpoints) -> Result<(), ApiEr
             start,
             goal,
         } => {
-            let system = RollingSphere::new(surface, *ball_radius)
-                .map_err(|e| ApiError::invalid("ball_radius", e.to_string()))?;
-            state::rolling_sphere_start(&system, start, PROJECTS, "start")?;
-            state::rolling_sphere_start(&system, goal, PROJECTS, "goal")?;
+            let system = RollingSphere::new(surface, *ball_radius).map_err(radius_error)?;
+            state::rolling_sphere_start(&system, &framed(start), PROJECTS, "start")?;
+            state::rolling_sphere_start(&system, &framed(goal), PROJECTS, "goal")?;
+        }
+        Endpoints::KnifeEdgeDynamic { start, goal, .. } => {
+            let system = KnifeEdgeDynamic::new(surface);
+            state::knife_edge_dynamic_start(&system, start, PROJECTS, "start")?;
+            state::knife_edge_dynamic_start(&system, goal, PROJECTS, "goal")?;
+        }
+        Endpoints::RollingSphereDynamic {
+            ball_radius,
+            start,
+            goal,
+            ..
+        } => {
+            let system = RollingSphereDynamic::new(surface, *ball_radius).map_err(radius_error)?;
+            let (start, goal) = (framed_dynamic(start), framed_dynamic(goal));
+            state::rolling_sphere_dynamic_start(&system, &start, PROJECTS, "start")?;
+            state::rolling_sphere_dynamic_start(&system, &goal, PROJECTS, "goal")?;
         }
     }
     Ok(())
@@ -448,46 +538,6 @@ fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
 }
 
 impl Request {
-    /// The planners' system, start and goal: a ball state without a frame gets the
-    /// systems' `default_frame` of the surface normal at its `x`.
-    pub fn planner_endpoints(&self) -> any::Endpoints {
-        let ball = |s: &RollingSphereStart| {
-            let (gamma, sigma) = s
-                .frame
-                .unwrap_or_else(|| default_frame(&self.surface.normal(&s.x)));
-            RollingSphereState {
-                x: s.x,
-                attitude: s.attitude,
-                gamma,
-                sigma,
-            }
-        };
-        match &self.endpoints {
-            Endpoints::KnifeEdge { start, goal } => any::Endpoints::KnifeEdge {
-                start: *start,
-                goal: *goal,
-            },
-            Endpoints::RollingDisk {
-                disk_radius,
-                start,
-                goal,
-            } => any::Endpoints::RollingDisk {
-                disk_radius: *disk_radius,
-                start: *start,
-                goal: *goal,
-            },
-            Endpoints::RollingSphere {
-                ball_radius,
-                start,
-                goal,
-            } => any::Endpoints::RollingSphere {
-                ball_radius: *ball_radius,
-                start: ball(start),
-                goal: ball(goal),
-            },
-        }
-    }
-
     /// The planner [`Request::planner`] selects here: an explicit choice, else the
     /// dissertation's where it has one, else the geodesic planner.
     pub fn planner_used(&self) -> PlannerUsed {
@@ -495,7 +545,7 @@ impl Request {
             PlannerChoice::Dissertation => PlannerUsed::Dissertation,
             PlannerChoice::Geodesic => PlannerUsed::Geodesic,
             PlannerChoice::Auto => {
-                if has_dissertation_planner(self.endpoints.name(), &self.surface) {
+                if has_dissertation_planner(self.endpoints.kind(), &self.surface) {
                     PlannerUsed::Dissertation
                 } else {
                     PlannerUsed::Geodesic
@@ -513,11 +563,11 @@ fn plan_with(
     timing: &Timing,
     options: &PlanOptions,
 ) -> Result<AnyPlan, PlanError> {
-    let endpoints = request.planner_endpoints();
+    let endpoints = &request.endpoints;
     match which {
-        PlannerUsed::Dissertation => any::plan(&request.surface, &endpoints, timing, options),
+        PlannerUsed::Dissertation => any::plan(&request.surface, endpoints, timing, options),
         PlannerUsed::Geodesic => request.surface.visit(Geodesic {
-            endpoints: &endpoints,
+            endpoints,
             timing,
             options,
         }),
@@ -553,16 +603,16 @@ fn plan_and_compare(
 ) -> Result<(AnyPlan, PlannerUsed, Option<ComparedOut>), ApiError> {
     let used = request.planner_used();
     if used == PlannerUsed::Dissertation
-        && !has_dissertation_planner(request.endpoints.name(), &request.surface)
+        && !has_dissertation_planner(request.endpoints.kind(), &request.surface)
     {
         return Err(unsupported(
-            request.endpoints.name(),
+            request.endpoints.kind(),
             request.surface.name(),
         ));
     }
     let plan = plan_with(request, used, &request.timing, &request.options)
         .map_err(|e| plan_error(e, request))?;
-    let both = request.endpoints.name() == SystemKind::KnifeEdge
+    let both = request.endpoints.kind() == SystemKind::KnifeEdge
         && matches!(
             request.surface,
             AnySurface::Torus(_) | AnySurface::Hyperboloid(_)
@@ -576,7 +626,7 @@ fn plan_and_compare(
         match plan_with(request, other, &Timing::StepDuration(1.0), &options) {
             Ok(p) => ComparedOut {
                 planner: other,
-                path_length: Some(p.path_length(&request.planner_endpoints())),
+                path_length: Some(p.path_length(&request.endpoints)),
                 error: None,
             },
             Err(e) => ComparedOut {
@@ -600,9 +650,9 @@ fn state_field(which: &str, source: &SystemError) -> String {
 /// A [`PlanError`] as a one-line error naming the request field it concerns.
 pub fn plan_error(error: PlanError, request: &Request) -> ApiError {
     let radius = match request.endpoints {
-        Endpoints::RollingSphere { .. } => "ball_radius",
+        Endpoints::RollingSphere { .. } | Endpoints::RollingSphereDynamic { .. } => "ball_radius",
         Endpoints::RollingDisk { .. } => "disk_radius",
-        Endpoints::KnifeEdge { .. } => "system",
+        Endpoints::KnifeEdge { .. } | Endpoints::KnifeEdgeDynamic { .. } => "system",
     };
     match error {
         PlanError::InvalidTiming {
@@ -668,6 +718,7 @@ pub fn plan_error(error: PlanError, request: &Request) -> ApiError {
                 ),
             )
         }
+        PlanError::MovingEndpoint { which, .. } => moving_endpoint(which, &request.endpoints),
         PlanError::InvalidOption {
             option,
             value,
@@ -678,7 +729,7 @@ pub fn plan_error(error: PlanError, request: &Request) -> ApiError {
         ),
         PlanError::System(source) => ApiError::invalid(radius, source.to_string()),
         PlanError::UnsupportedSurface { surface, .. } => {
-            unsupported(request.endpoints.name(), surface)
+            unsupported(request.endpoints.kind(), surface)
         }
         PlanError::NoSlip {
             ball_radius,
@@ -719,6 +770,40 @@ pub fn plan_error(error: PlanError, request: &Request) -> ApiError {
     }
 }
 
+/// A dynamic extension's start or goal (`which`) that is not at rest, against its
+/// largest rate.
+fn moving_endpoint(which: &str, endpoints: &Endpoints) -> ApiError {
+    let pick = |start: [(&'static str, f64); 2], goal: [(&'static str, f64); 2]| {
+        if which == "goal" { goal } else { start }
+    };
+    let rates = match endpoints {
+        Endpoints::KnifeEdgeDynamic { start, goal, .. } => pick(
+            [("speed", start.speed), ("turn_rate", start.turn_rate)],
+            [("speed", goal.speed), ("turn_rate", goal.turn_rate)],
+        ),
+        Endpoints::RollingSphereDynamic { start, goal, .. } => pick(
+            [("omega1", start.omega1), ("omega2", start.omega2)],
+            [("omega1", goal.omega1), ("omega2", goal.omega2)],
+        ),
+        _ => [("state", f64::NAN), ("state", f64::NAN)],
+    };
+    let [(a, va), (b, vb)] = rates;
+    // A NaN rate is the one named.
+    let part = if va.is_nan() || va.abs() >= vb.abs() {
+        a
+    } else {
+        b
+    };
+    ApiError::invalid(
+        format!("{which}.{part}"),
+        format!(
+            "{a} = {}, {b} = {}: the plans of the dynamic extensions are rest to rest (both must be 0 to 1e-9)",
+            json::num(va),
+            json::num(vb)
+        ),
+    )
+}
+
 /// A geodesic solver's error, against the field it concerns: an endpoint off the surface
 /// names that endpoint's `x`; a solve that did not converge names `goal.x` (the solver
 /// shoots from `start.x`).
@@ -747,6 +832,23 @@ pub enum StateOut {
     RollingDisk(RollingDiskJson),
     /// `{"x", "attitude", "frame"}`.
     RollingSphere(RollingSphereJson),
+    /// `{"x", "heading", "speed", "turn_rate"}`.
+    KnifeEdgeDynamic(KnifeEdgeDynamicJson),
+    /// `{"x", "attitude", "frame", "omega1", "omega2"}`.
+    RollingSphereDynamic(RollingSphereDynamicJson),
+}
+
+impl StateOut {
+    /// The contact point.
+    pub fn x(&self) -> [f64; 3] {
+        match self {
+            Self::KnifeEdge(s) => s.x,
+            Self::RollingDisk(s) => s.x,
+            Self::RollingSphere(s) => s.x,
+            Self::KnifeEdgeDynamic(s) => s.x,
+            Self::RollingSphereDynamic(s) => s.ball.x,
+        }
+    }
 }
 
 /// The controls of one segment, written with the names and in the order of `simulate`.
@@ -774,6 +876,20 @@ pub enum ControlsOut {
         /// The rate.
         rate: f64,
     },
+    /// `{"accel", "turn_accel"}`.
+    KnifeEdgeDynamic {
+        /// `a = V'`.
+        accel: f64,
+        /// `alpha = omega'`.
+        turn_accel: f64,
+    },
+    /// `{"alpha1", "alpha2"}`.
+    RollingSphereDynamic {
+        /// `omega1'`.
+        alpha1: f64,
+        /// `omega2'`.
+        alpha2: f64,
+    },
 }
 
 impl ControlsOut {
@@ -796,6 +912,12 @@ impl ControlsOut {
                 .map(|(i, a)| (format!("axis[{i}]"), *a))
                 .chain([("rate".into(), rate)])
                 .collect(),
+            Self::KnifeEdgeDynamic { accel, turn_accel } => {
+                vec![("accel".into(), accel), ("turn_accel".into(), turn_accel)]
+            }
+            Self::RollingSphereDynamic { alpha1, alpha2 } => {
+                vec![("alpha1".into(), alpha1), ("alpha2".into(), alpha2)]
+            }
         }
     }
 }
@@ -822,7 +944,8 @@ pub struct ErrorOut {
     /// `|log(R^T R^f)|` (rolling sphere).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub attitude: Option<f64>,
-    /// `max(|omega_r|, |omega_s|)` at the end (rolling disk).
+    /// The largest rate at the end (rolling disk: `max(|omega_r|, |omega_s|)`; the dynamic
+    /// extensions: `max(|V|, |omega|)`, `max(|omega1|, |omega2|)`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rest: Option<f64>,
 }
@@ -844,6 +967,9 @@ pub struct InfoOut {
     pub planner: PlannerUsed,
     /// The length of the contact point's path.
     pub path_length: f64,
+    /// The dynamic extensions: the acceleration bound of the rest-to-rest plan.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_accel: Option<f64>,
     /// Knife edge on the torus and the hyperboloid: the other planner's path length.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub compared: Option<ComparedOut>,
@@ -900,15 +1026,19 @@ fn disk_out(s: &RollingDiskState) -> StateOut {
     })
 }
 
-fn ball_out(s: &RollingSphereState) -> StateOut {
-    StateOut::RollingSphere(RollingSphereJson {
+fn ball_json(s: &RollingSphereState) -> RollingSphereJson {
+    RollingSphereJson {
         x: arr(&s.x),
         attitude: rows(&s.attitude),
         frame: FrameJson {
             gamma: arr(&s.gamma),
             sigma: arr(&s.sigma),
         },
-    })
+    }
+}
+
+fn ball_out(s: &RollingSphereState) -> StateOut {
+    StateOut::RollingSphere(ball_json(s))
 }
 
 /// The response's segments, states and error of a typed plan; `controls` writes a
@@ -948,6 +1078,37 @@ fn plan_out<S, C>(
         state(&verified.final_state),
         error,
     ))
+}
+
+fn knife_dynamic_out(s: &KnifeEdgeDynamicState) -> StateOut {
+    StateOut::KnifeEdgeDynamic(KnifeEdgeDynamicJson {
+        x: arr(&s.x),
+        heading: arr(&s.heading),
+        speed: s.speed,
+        turn_rate: s.turn_rate,
+    })
+}
+
+fn ball_dynamic_out(s: &RollingSphereDynamicState) -> StateOut {
+    StateOut::RollingSphereDynamic(RollingSphereDynamicJson {
+        ball: ball_json(&s.kinematic()),
+        omega1: s.omega1,
+        omega2: s.omega2,
+    })
+}
+
+fn knife_dynamic_controls(c: &KnifeEdgeDynamicControls, _: &KnifeEdgeDynamicState) -> ControlsOut {
+    ControlsOut::KnifeEdgeDynamic {
+        accel: c.accel,
+        turn_accel: c.turn_accel,
+    }
+}
+
+fn ball_dynamic_controls(c: &BallDynamicControls, _: &RollingSphereDynamicState) -> ControlsOut {
+    ControlsOut::RollingSphereDynamic {
+        alpha1: c.alpha.x,
+        alpha2: c.alpha.y,
+    }
 }
 
 fn knife_controls(c: &KnifeEdgeControls, _: &KnifeEdgeState) -> ControlsOut {
@@ -1003,12 +1164,21 @@ pub fn response(
             ball_out(&p.start),
             ball_out(&p.goal),
         ),
-        AnyPlan::KnifeEdgeDynamic(_) | AnyPlan::RollingSphereDynamic(_) => {
-            return Err(ApiError::invalid(
-                "system",
-                "plan responses of the dynamic extensions are not written yet",
-            ));
-        }
+        AnyPlan::KnifeEdgeDynamic(p) => (
+            plan_out(&p.plan, knife_dynamic_out, knife_dynamic_controls)?,
+            knife_dynamic_out(&p.plan.start),
+            knife_dynamic_out(&p.plan.goal),
+        ),
+        AnyPlan::RollingSphereDynamic(p) => (
+            plan_out(&p.plan, ball_dynamic_out, ball_dynamic_controls)?,
+            ball_dynamic_out(&p.plan.start),
+            ball_dynamic_out(&p.plan.goal),
+        ),
+    };
+    let max_accel = match plan {
+        AnyPlan::KnifeEdgeDynamic(p) => Some(p.max_accel),
+        AnyPlan::RollingSphereDynamic(p) => Some(p.max_accel),
+        _ => None,
     };
     let info = plan.info();
     let out = PlanOut {
@@ -1025,7 +1195,8 @@ pub fn response(
                 RulingFamily::Second => 2,
             }),
             planner: used,
-            path_length: plan.path_length(&request.planner_endpoints()),
+            path_length: plan.path_length(&request.endpoints),
+            max_accel,
             compared,
         },
         start,
@@ -1082,6 +1253,13 @@ fn non_finite_path(out: &PlanOut) -> Option<String> {
                 })
                 .or_else(|| numbers(&b.frame.gamma, || field("frame.gamma")))
                 .or_else(|| numbers(&b.frame.sigma, || field("frame.sigma"))),
+            StateOut::KnifeEdgeDynamic(k) => numbers(&k.x, || field("x"))
+                .or_else(|| numbers(&k.heading, || field("heading")))
+                .or_else(|| number(k.speed, || field("speed")))
+                .or_else(|| number(k.turn_rate, || field("turn_rate"))),
+            StateOut::RollingSphereDynamic(b) => state(&StateOut::RollingSphere(b.ball), at)
+                .or_else(|| number(b.omega1, || field("omega1")))
+                .or_else(|| number(b.omega2, || field("omega2"))),
         }
     }
     fn segment(i: usize, s: &SegmentOut) -> Option<String> {
@@ -1105,6 +1283,10 @@ fn non_finite_path(out: &PlanOut) -> Option<String> {
         info.twist_angle
             .and_then(|v| number(v, || "info.twist_angle".to_owned()))
             .or_else(|| number(info.path_length, || "info.path_length".to_owned()))
+            .or_else(|| {
+                info.max_accel
+                    .and_then(|v| number(v, || "info.max_accel".to_owned()))
+            })
             .or_else(|| {
                 let length = info.compared.as_ref()?.path_length?;
                 number(length, || "info.compared.path_length".to_owned())
@@ -1183,6 +1365,17 @@ pub fn replay_request(
             start: from_value_at::<RollingSphereStart>(start, "start")?,
             segments: sim::segments::<sim::SphereControls>(segments)?.schedule(),
         },
+        Endpoints::KnifeEdgeDynamic { .. } => sim::SystemSpec::KnifeEdgeDynamic {
+            start: from_value_at::<KnifeEdgeDynamicStateJson>(start, "start")?.into(),
+            segments: sim::segments::<sim::KnifeEdgeDynamicControls>(segments)?.schedule(),
+        },
+        Endpoints::RollingSphereDynamic { ball_radius, .. } => {
+            sim::SystemSpec::RollingSphereDynamic {
+                ball_radius: *ball_radius,
+                start: from_value_at::<RollingSphereDynamicStart>(start, "start")?,
+                segments: sim::segments::<sim::SphereDynamicControls>(segments)?.schedule(),
+            }
+        }
     };
     let total: f64 = out.segments.iter().map(|s| s.duration).sum();
     let run = sim::Request {
@@ -1192,12 +1385,7 @@ pub fn replay_request(
         integrator: sim::IntegratorSpec::default(),
         project_start: false,
     };
-    let goal = match &out.goal {
-        StateOut::KnifeEdge(s) => s.x,
-        StateOut::RollingDisk(s) => s.x,
-        StateOut::RollingSphere(s) => s.x,
-    };
-    Ok((run, goal))
+    Ok((run, out.goal.x()))
 }
 
 #[cfg(test)]
@@ -1334,6 +1522,7 @@ mod tests {
                 ruling_family: None,
                 planner: PlannerUsed::Dissertation,
                 path_length: 3.0,
+                max_accel: None,
                 compared: Some(ComparedOut {
                     planner: PlannerUsed::Geodesic,
                     path_length: Some(4.0),

@@ -1,5 +1,6 @@
-//! The request of `chaplygin simulate` (and, later, `chaplygin plan`): which system, on
-//! which surface, from which start, under which controls, integrated how.
+//! The request of `chaplygin simulate`: which system, on which surface, from which
+//! start, under which controls, integrated how (the start and system formats are shared
+//! by `plan` and `track`).
 //!
 //! The request is read in one typed pass per system: `"system"` first (it decides the
 //! shape of `"start"` and `"controls"`), then the surface ([`crate::surface`]), then a
@@ -15,11 +16,15 @@ use crate::checked::{
 };
 use crate::error::ApiError;
 use crate::json::{self, quote, quote_vector};
-use crate::state::{KnifeEdgeStateJson, RollingDiskStateJson, RollingSphereStart};
+use crate::state::{
+    BallGravityStart, KnifeEdgeDynamicStateJson, KnifeEdgeStateJson, RollingDiskStateJson,
+    RollingSphereDynamicStart, RollingSphereStart,
+};
 use crate::surface;
 use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::{IntegratorConfig, Method, Segment};
-use chaplygin_systems::{KnifeEdgeState, RollingDiskState, SystemKind};
+use chaplygin_systems::ball_gravity::DEFAULT_GRAVITY;
+use chaplygin_systems::{KnifeEdgeDynamicState, KnifeEdgeState, RollingDiskState, SystemKind};
 use nalgebra::{Vector2, Vector3};
 use serde::Deserialize;
 use serde::de::{DeserializeOwned, IgnoredAny};
@@ -81,6 +86,35 @@ pub enum SystemSpec {
         /// The schedule.
         segments: Vec<SphereSegment>,
     },
+    /// `"knife_edge_dynamic"`: controls `(accel, turn_accel)`.
+    KnifeEdgeDynamic {
+        /// The start, with its rates.
+        start: KnifeEdgeDynamicState,
+        /// The schedule.
+        segments: Vec<Segment<2>>,
+    },
+    /// `"rolling_sphere_dynamic"`: controls `(alpha1, alpha2)`.
+    RollingSphereDynamic {
+        /// The ball radius.
+        ball_radius: f64,
+        /// The start, with its rates.
+        start: RollingSphereDynamicStart,
+        /// The schedule.
+        segments: Vec<Segment<2>>,
+    },
+    /// `"ball_gravity"`: controls the torques `(torque1, torque2, torque3)` (none: zero).
+    BallGravity {
+        /// The ball radius.
+        ball_radius: f64,
+        /// The mass (default 1).
+        mass: f64,
+        /// The gravity (default [`DEFAULT_GRAVITY`]).
+        gravity: Vector3<f64>,
+        /// The start.
+        start: BallGravityStart,
+        /// The schedule.
+        segments: Vec<Segment<3>>,
+    },
 }
 
 impl SystemSpec {
@@ -90,6 +124,23 @@ impl SystemSpec {
             Self::KnifeEdge { .. } => SystemKind::KnifeEdge,
             Self::RollingDisk { .. } => SystemKind::RollingDisk,
             Self::RollingSphere { .. } => SystemKind::RollingSphere,
+            Self::KnifeEdgeDynamic { .. } => SystemKind::KnifeEdgeDynamic,
+            Self::RollingSphereDynamic { .. } => SystemKind::RollingSphereDynamic,
+            Self::BallGravity { .. } => SystemKind::BallGravity,
+        }
+    }
+
+    /// The total duration of the schedule.
+    pub fn duration(&self) -> f64 {
+        match self {
+            Self::KnifeEdge { segments, .. }
+            | Self::RollingDisk { segments, .. }
+            | Self::KnifeEdgeDynamic { segments, .. }
+            | Self::RollingSphereDynamic { segments, .. } => {
+                segments.iter().map(|s| s.duration).sum()
+            }
+            Self::RollingSphere { segments, .. } => segments.iter().map(|s| s.duration).sum(),
+            Self::BallGravity { segments, .. } => segments.iter().map(|s| s.duration).sum(),
         }
     }
 }
@@ -205,6 +256,76 @@ impl From<RollingDiskControlsJson> for RollingDiskControls {
     }
 }
 
+/// The controls of the knife edge with dynamic extension `{"accel", "turn_accel"}`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(from = "KnifeEdgeDynamicControlsJson")]
+pub struct KnifeEdgeDynamicControls(pub Vector2<f64>);
+
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "knife_edge_dynamic controls {\"accel\", \"turn_accel\"}"
+)]
+struct KnifeEdgeDynamicControlsJson {
+    accel: Finite,
+    turn_accel: Finite,
+}
+
+impl From<KnifeEdgeDynamicControlsJson> for KnifeEdgeDynamicControls {
+    fn from(c: KnifeEdgeDynamicControlsJson) -> Self {
+        Self(Vector2::new(c.accel.get(), c.turn_accel.get()))
+    }
+}
+
+/// The controls of the rolling sphere with dynamic extension `{"alpha1", "alpha2"}`: the
+/// angular accelerations of the rates in the transported frame.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(from = "SphereDynamicControlsJson")]
+pub struct SphereDynamicControls(pub Vector2<f64>);
+
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "rolling_sphere_dynamic controls {\"alpha1\", \"alpha2\"}"
+)]
+struct SphereDynamicControlsJson {
+    alpha1: Finite,
+    alpha2: Finite,
+}
+
+impl From<SphereDynamicControlsJson> for SphereDynamicControls {
+    fn from(c: SphereDynamicControlsJson) -> Self {
+        Self(Vector2::new(c.alpha1.get(), c.alpha2.get()))
+    }
+}
+
+/// The torques of the ball under gravity `{"torque1", "torque2", "torque3"}`: a torque
+/// `tau` in space, of which the tangent part `(I - n n^T) tau` acts.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(from = "TorquesJson")]
+pub struct Torques(pub Vector3<f64>);
+
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "ball_gravity controls {\"torque1\", \"torque2\", \"torque3\"}"
+)]
+struct TorquesJson {
+    torque1: Finite,
+    torque2: Finite,
+    torque3: Finite,
+}
+
+impl From<TorquesJson> for Torques {
+    fn from(c: TorquesJson) -> Self {
+        Self(Vector3::new(
+            c.torque1.get(),
+            c.torque2.get(),
+            c.torque3.get(),
+        ))
+    }
+}
+
 /// The rolling sphere's controls as written: the rates, or an axis and a rate.
 #[derive(Deserialize)]
 #[serde(
@@ -311,6 +432,45 @@ impl Segments<RollingDiskControls> {
     }
 }
 
+impl Segments<KnifeEdgeDynamicControls> {
+    /// As integrator segments.
+    pub fn schedule(self) -> Vec<Segment<2>> {
+        self.0
+            .into_iter()
+            .map(|(duration, c)| Segment {
+                duration,
+                controls: c.0,
+            })
+            .collect()
+    }
+}
+
+impl Segments<SphereDynamicControls> {
+    /// As integrator segments.
+    pub fn schedule(self) -> Vec<Segment<2>> {
+        self.0
+            .into_iter()
+            .map(|(duration, c)| Segment {
+                duration,
+                controls: c.0,
+            })
+            .collect()
+    }
+}
+
+impl Segments<Option<Torques>> {
+    /// As integrator segments (a segment without controls: no torque).
+    pub fn schedule(self) -> Vec<Segment<3>> {
+        self.0
+            .into_iter()
+            .map(|(duration, c)| Segment {
+                duration,
+                controls: c.map_or_else(Vector3::zeros, |t| t.0),
+            })
+            .collect()
+    }
+}
+
 impl Segments<SphereControls> {
     /// As the ball's segments.
     pub fn schedule(self) -> Vec<SphereSegment> {
@@ -343,8 +503,8 @@ pub(crate) struct IntegratorJson {
 }
 
 /// A `simulate` request as written, for a system with state `Start` and controls `C`
-/// (`"system"` and `"surface"` are read before it, the radii's owners checked by
-/// [`radii`]).
+/// (`"system"` and `"surface"` are read before it, the systems' parameters checked by
+/// [`check_parameters`]).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a request object")]
 struct Body<Start, C> {
@@ -356,6 +516,10 @@ struct Body<Start, C> {
     disk_radius: Option<Positive>,
     #[serde(default, deserialize_with = "present")]
     ball_radius: Option<Positive>,
+    #[serde(default, deserialize_with = "present")]
+    mass: Option<Positive>,
+    #[serde(default, deserialize_with = "present")]
+    gravity: Option<Vec3>,
     start: Start,
     segments: Segments<C>,
     #[serde(default)]
@@ -379,6 +543,10 @@ struct Fields {
     _disk_radius: Option<IgnoredAny>,
     #[serde(default, rename = "ball_radius")]
     _ball_radius: Option<IgnoredAny>,
+    #[serde(default, rename = "mass")]
+    _mass: Option<IgnoredAny>,
+    #[serde(default, rename = "gravity")]
+    _gravity: Option<IgnoredAny>,
     #[serde(rename = "start")]
     _start: IgnoredAny,
     #[serde(rename = "segments")]
@@ -406,27 +574,43 @@ fn check_object_and_system(value: &Value) -> Result<Option<SystemKind>, ApiError
         .transpose()
 }
 
-/// Checks that `disk_radius` and `ball_radius` are each given for their own system and
-/// for no other.
-fn check_radii(value: &Value, system: SystemKind) -> Result<(), ApiError> {
-    for (name, owner) in [
-        ("disk_radius", SystemKind::RollingDisk),
-        ("ball_radius", SystemKind::RollingSphere),
-    ] {
-        match (value.get(name), owner == system) {
-            (None, true) => {
+/// The systems' own parameters: each name, the systems it applies to, and whether they
+/// need it.
+const PARAMETERS: [(&str, &[SystemKind], bool); 4] = [
+    ("disk_radius", &[SystemKind::RollingDisk], true),
+    (
+        "ball_radius",
+        &[
+            SystemKind::RollingSphere,
+            SystemKind::RollingSphereDynamic,
+            SystemKind::BallGravity,
+        ],
+        true,
+    ),
+    ("mass", &[SystemKind::BallGravity], false),
+    ("gravity", &[SystemKind::BallGravity], false),
+];
+
+/// Checks that each of the systems' parameters ([`PARAMETERS`]: `disk_radius`,
+/// `ball_radius`, `mass`, `gravity`) is given only for a system it applies to, and, if
+/// required, given.
+fn check_parameters(value: &Value, system: SystemKind) -> Result<(), ApiError> {
+    for (name, owners, required) in PARAMETERS {
+        match (value.get(name), owners.contains(&system)) {
+            (None, true) if required => {
                 return Err(ApiError::invalid(
                     name,
-                    format!("missing (required for {})", owner.as_str()),
+                    format!("missing (required for {})", system.as_str()),
                 ));
             }
             (Some(v), false) => {
+                let names: Vec<&str> = owners.iter().map(|o| o.as_str()).collect();
                 return Err(ApiError::invalid(
                     name,
                     format!(
                         "{} given, but it applies to {} only, not {}",
                         quote(v),
-                        owner.as_str(),
+                        names.join(", "),
                         system.as_str()
                     ),
                 ));
@@ -437,7 +621,7 @@ fn check_radii(value: &Value, system: SystemKind) -> Result<(), ApiError> {
     Ok(())
 }
 
-/// The radius a checked request has for its system (see [`check_radii`]).
+/// The radius a checked request has for its system (see [`check_parameters`]).
 pub(crate) fn radius(value: Option<Positive>, name: &str) -> Result<f64, ApiError> {
     value
         .map(Positive::get)
@@ -452,7 +636,8 @@ fn system_of(value: &Value) -> Result<SystemKind, ApiError> {
 
 /// What a request of every command reads first: its top-level fields `F` (a misspelt or
 /// missing one is reported before any value), its `"system"`, its surface, and whether
-/// `disk_radius` / `ball_radius` belong to the system.
+/// the systems' parameters (`disk_radius`, `ball_radius`, `mass`, `gravity`) belong to
+/// the system.
 pub(crate) fn head<F: DeserializeOwned>(
     value: &Value,
 ) -> Result<(SystemKind, AnySurface), ApiError> {
@@ -466,7 +651,7 @@ pub(crate) fn head<F: DeserializeOwned>(
             .ok_or_else(|| ApiError::invalid("request", "missing field `surface`"))?,
         "surface",
     )?;
-    check_radii(value, system)?;
+    check_parameters(value, system)?;
     Ok((system, surface))
 }
 
@@ -476,7 +661,8 @@ pub fn segments<C: DeserializeOwned>(value: Value) -> Result<Segments<C>, ApiErr
 }
 
 /// The `"integrator"` object (default: DOP853 at `1e-12` with projection); `rkmk4` is
-/// refused for systems other than `rolling_sphere`.
+/// refused for systems other than `rolling_sphere`, `exact` for `ball_gravity` (which has
+/// no closed-form flow).
 pub(crate) fn integrator(
     raw: Option<IntegratorJson>,
     system: SystemKind,
@@ -501,6 +687,12 @@ pub(crate) fn integrator(
     let dt = raw.dt.map_or(IntegratorSpec::DEFAULT_DT, Positive::get);
     config.method = match method {
         MethodName::Dop853 => Method::Dop853,
+        MethodName::Exact if system == SystemKind::BallGravity => {
+            return Err(ApiError::invalid(
+                "integrator.method",
+                "\"exact\": ball_gravity has no closed-form flow; give \"dop853\" (default), \"dopri5\" or \"rk4\"",
+            ));
+        }
         MethodName::Exact => Method::Exact,
         MethodName::Dopri5 => Method::Dopri5,
         MethodName::Rk4 => Method::Rk4 { dt },
@@ -556,6 +748,38 @@ impl Request {
                 };
                 (spec, b.sample_dt, b.integrator, b.project_start)
             }
+            SystemKind::KnifeEdgeDynamic => {
+                let b: Body<KnifeEdgeDynamicStateJson, KnifeEdgeDynamicControls> =
+                    from_value_at(value, "")?;
+                let spec = SystemSpec::KnifeEdgeDynamic {
+                    start: b.start.into(),
+                    segments: b.segments.schedule(),
+                };
+                (spec, b.sample_dt, b.integrator, b.project_start)
+            }
+            SystemKind::RollingSphereDynamic => {
+                let b: Body<RollingSphereDynamicStart, SphereDynamicControls> =
+                    from_value_at(value, "")?;
+                let spec = SystemSpec::RollingSphereDynamic {
+                    ball_radius: radius(b.ball_radius, "ball_radius")?,
+                    start: b.start,
+                    segments: b.segments.schedule(),
+                };
+                (spec, b.sample_dt, b.integrator, b.project_start)
+            }
+            SystemKind::BallGravity => {
+                let b: Body<BallGravityStart, Option<Torques>> = from_value_at(value, "")?;
+                let spec = SystemSpec::BallGravity {
+                    ball_radius: radius(b.ball_radius, "ball_radius")?,
+                    mass: b.mass.map_or(1.0, Positive::get),
+                    gravity: b
+                        .gravity
+                        .map_or(Vector3::from(DEFAULT_GRAVITY), |g| g.get()),
+                    start: b.start,
+                    segments: b.segments.schedule(),
+                };
+                (spec, b.sample_dt, b.integrator, b.project_start)
+            }
         };
         let integrator = integrator(raw_integrator, system)?;
         if integrator.method == MethodName::Exact && !surface::has_closed_form(&surface) {
@@ -567,12 +791,7 @@ impl Request {
                 ),
             ));
         }
-        let total: f64 = match &spec {
-            SystemSpec::KnifeEdge { segments, .. } | SystemSpec::RollingDisk { segments, .. } => {
-                segments.iter().map(|s| s.duration).sum()
-            }
-            SystemSpec::RollingSphere { segments, .. } => segments.iter().map(|s| s.duration).sum(),
-        };
+        let total = spec.duration();
         if !total.is_finite() {
             return Err(ApiError::invalid(
                 "segments",

@@ -9,14 +9,17 @@ use crate::output::{self, Response};
 use crate::request::{
     self, IntegratorSpec, MethodName, Request, SphereControls, SphereSegment, SystemSpec,
 };
-use crate::state::{self, KnifeEdgeJson, OnQ, RollingDiskJson, RollingSphereJson, StateJson};
+use crate::state::{
+    self, BallGravityJson, KnifeEdgeDynamicJson, KnifeEdgeJson, OnQ, RollingDiskJson,
+    RollingSphereDynamicJson, RollingSphereJson, StateJson,
+};
 use chaplygin_geometry::{AnySurface, Surface, SurfaceVisitor};
 use chaplygin_integrator::{
     IntegratorError, Sample, Segment, Trajectory, simulate, simulate_exact, simulate_rolling_sphere,
 };
 use chaplygin_systems::{
-    ConfigurationManifold, ControlAffine, ExactFlow, KnifeEdge, RollingDisk, RollingSphere,
-    RollingSphereState, SystemError,
+    BallGravity, ConfigurationManifold, ControlAffine, ExactFlow, KnifeEdge, KnifeEdgeDynamic,
+    RollingDisk, RollingSphere, RollingSphereDynamic, RollingSphereState, SystemError,
 };
 use nalgebra::{SVector, Vector2};
 use serde::Serialize;
@@ -25,17 +28,24 @@ use serde::Serialize;
 pub const FORMAT: &str = concat!(
     "\
 Request (JSON object; unknown fields are refused):
-  \"system\":   \"knife_edge\" | \"rolling_disk\" | \"rolling_sphere\"
+  \"system\":   \"knife_edge\" | \"rolling_disk\" | \"rolling_sphere\" | \"knife_edge_dynamic\"
+            | \"rolling_sphere_dynamic\" | \"ball_gravity\"
 ",
     crate::surface::surface_format!(),
     "            (\"field\"?: v: optional, v when left out; the schema of the system files
             of `chaplygin brackets`, which need \"sample_box\" for an implicit surface)
   \"disk_radius\": r                                 (rolling_disk only, required)
-  \"ball_radius\": r                                 (rolling_sphere only, required)
+  \"ball_radius\": r       (rolling_sphere, rolling_sphere_dynamic, ball_gravity; required)
+  \"mass\"?: 1, \"gravity\"?: [0, 0, -9.81]           (ball_gravity only)
   \"start\":    knife_edge:     {\"x\": [..], \"heading\": [..]}
               rolling_disk:   {\"x\", \"heading\", \"roll_rate\", \"steer_rate\"}
-              rolling_sphere: {\"x\", \"attitude\": [[R11,R12,R13],[..],[..]] (rows),
+              rolling_sphere: {\"x\", \"attitude\": [[R11,R12,R13],[..],[..]] (rows)
+                               | {\"quaternion_wxyz\": [..]} | {\"axis_angle\": [..]},
                                \"frame\"?: {\"gamma\": [..], \"sigma\": [..]}}
+              knife_edge_dynamic: {\"x\", \"heading\", \"speed\", \"turn_rate\"}
+              rolling_sphere_dynamic: rolling_sphere's and \"omega1\", \"omega2\"
+              ball_gravity:   {\"x\", \"attitude\", \"velocity\": [..] (tangent), \"spin\"?: 0}
+                            | {\"x\", \"attitude\", \"angular_velocity\": [..]}
             on Q to 1e-9 (x on the surface, unit tangent heading/frame, R in SO(3),
             gamma x sigma = n)
   \"segments\": [{\"duration\": T >= 0, \"controls\": {..}}, ..]  (at least one)
@@ -43,11 +53,14 @@ Request (JSON object; unknown fields are refused):
               rolling_disk:   {\"roll_accel\": u1, \"steer_accel\": u2}
               rolling_sphere: {\"omega1\": w1, \"omega2\": w2}
                             | {\"axis\": [..] (unit, tangent at the segment start), \"rate\": w}
+              knife_edge_dynamic: {\"accel\": a, \"turn_accel\": alpha}
+              rolling_sphere_dynamic: {\"alpha1\": a1, \"alpha2\": a2}
+              ball_gravity:   {\"torque1\", \"torque2\", \"torque3\"} (optional: no torque)
   \"sample_dt\"?: dt      samples every dt plus every segment end
   \"integrator\"?: {\"method\"?: \"dop853\" (default) | \"dopri5\" | \"rk4\" | \"exact\" | \"rkmk4\",
                   \"rtol\"?: 1e-12, \"atol\"?: 1e-12, \"dt\"?: 1e-3 (rk4, rkmk4),
                   \"project\"?: true, \"max_steps\"?: 10000000}
-              exact: plane and sphere only; rkmk4: rolling_sphere only
+              exact: plane and sphere only, not ball_gravity; rkmk4: rolling_sphere only
 
 Response: {\"final\", \"segment_ends\", \"trajectory\": [{\"t\", ..state}], \"residuals\",
            \"max_residuals\", \"steps\", \"rejected_steps\", \"evaluations\"}
@@ -61,7 +74,8 @@ pub struct Simulation {
     /// The response, as `chaplygin simulate` prints it.
     pub response: SimulateResponse,
     /// The schedule as integrated (a ball segment given by an axis resolved into its
-    /// constant rates `(omega1, omega2)`).
+    /// constant rates `(omega1, omega2)`); for the ball under gravity, whose three
+    /// torques are in [`RunSamples::BallGravity`], the durations with no controls.
     pub schedule: Vec<Segment<2>>,
 }
 
@@ -75,6 +89,12 @@ pub enum SimulateResponse {
     RollingDisk(Response<RollingDiskJson>),
     /// `"rolling_sphere"`.
     RollingSphere(Response<RollingSphereJson>),
+    /// `"knife_edge_dynamic"`.
+    KnifeEdgeDynamic(Response<KnifeEdgeDynamicJson>),
+    /// `"rolling_sphere_dynamic"`.
+    RollingSphereDynamic(Response<RollingSphereDynamicJson>),
+    /// `"ball_gravity"`.
+    BallGravity(Response<BallGravityJson>),
 }
 
 /// The samples of a run on a figure's time grid, from the start.
@@ -86,6 +106,20 @@ pub enum RunSamples {
     RollingDisk(Vec<Sample<8>>),
     /// The rolling sphere `(x, R, gamma, sigma)`.
     RollingSphere(Vec<Sample<18>>),
+    /// The knife edge with dynamic extension `(x, gamma, V, omega)`.
+    KnifeEdgeDynamic(Vec<Sample<8>>),
+    /// The rolling sphere with dynamic extension `(x, R, gamma, sigma, omega1, omega2)`.
+    RollingSphereDynamic(Vec<Sample<20>>),
+    /// The ball under gravity `(x, R, Omega)`, the torques of its segments and its
+    /// energy at each sample ([`BallGravity::energy`]).
+    BallGravity {
+        /// The samples.
+        samples: Vec<Sample<15>>,
+        /// The schedule of torques.
+        torques: Vec<Segment<3>>,
+        /// The energy at each sample.
+        energy: Vec<f64>,
+    },
 }
 
 /// Runs a validated request.
@@ -219,7 +253,8 @@ fn run_on<M: Surface + Clone>(
             let system = KnifeEdge::new(surface.clone());
             let exact = KnifeEdge::new(request.surface.clone());
             let q0 = state::knife_edge_start(&system, start, on_q(request), "start")?;
-            let (response, samples) = run_plain(&system, &exact, q0, segments, request, figure)?;
+            let (response, samples) =
+                run_plain(&system, &exact, q0, segments, request, figure, false)?;
             Ok((
                 Simulation {
                     response: SimulateResponse::KnifeEdge(response),
@@ -238,7 +273,8 @@ fn run_on<M: Surface + Clone>(
             let exact =
                 RollingDisk::new(request.surface.clone(), *disk_radius).map_err(radius_error)?;
             let q0 = state::rolling_disk_start(&system, start, on_q(request), "start")?;
-            let (response, samples) = run_plain(&system, &exact, q0, segments, request, figure)?;
+            let (response, samples) =
+                run_plain(&system, &exact, q0, segments, request, figure, false)?;
             Ok((
                 Simulation {
                     response: SimulateResponse::RollingDisk(response),
@@ -280,12 +316,90 @@ fn run_on<M: Surface + Clone>(
                 samples.map(RunSamples::RollingSphere),
             ))
         }
+        SystemSpec::KnifeEdgeDynamic { start, segments } => {
+            let system = KnifeEdgeDynamic::new(surface.clone());
+            let exact = KnifeEdgeDynamic::new(request.surface.clone());
+            let q0 = state::knife_edge_dynamic_start(&system, start, on_q(request), "start")?;
+            let (response, samples) =
+                run_plain(&system, &exact, q0, segments, request, figure, false)?;
+            Ok((
+                Simulation {
+                    response: SimulateResponse::KnifeEdgeDynamic(response),
+                    schedule: segments.clone(),
+                },
+                samples.map(RunSamples::KnifeEdgeDynamic),
+            ))
+        }
+        SystemSpec::RollingSphereDynamic {
+            ball_radius,
+            start,
+            segments,
+        } => {
+            let radius_error = |e: SystemError| ApiError::invalid("ball_radius", e.to_string());
+            let system =
+                RollingSphereDynamic::new(surface.clone(), *ball_radius).map_err(radius_error)?;
+            let exact = RollingSphereDynamic::new(request.surface.clone(), *ball_radius)
+                .map_err(radius_error)?;
+            let q0 = state::rolling_sphere_dynamic_start(&system, start, on_q(request), "start")?;
+            let (response, samples) =
+                run_plain(&system, &exact, q0, segments, request, figure, true)?;
+            Ok((
+                Simulation {
+                    response: SimulateResponse::RollingSphereDynamic(response),
+                    schedule: segments.clone(),
+                },
+                samples.map(RunSamples::RollingSphereDynamic),
+            ))
+        }
+        SystemSpec::BallGravity {
+            ball_radius,
+            mass,
+            gravity,
+            start,
+            segments,
+        } => {
+            let parameter_error = |e: SystemError| {
+                let field = match &e {
+                    SystemError::InvalidParameter { parameter, .. } => *parameter,
+                    _ => "ball_radius",
+                };
+                ApiError::invalid(field, e.to_string())
+            };
+            let system = BallGravity::new(surface.clone(), *ball_radius, *mass, *gravity)
+                .map_err(parameter_error)?;
+            let q0 = state::ball_gravity_start(&system, start, on_q(request), "start")?;
+            let q0 = project_start(&system, q0, spec)?;
+            let run = |dt: Option<f64>| {
+                simulate(&system, &q0, segments, &spec.config, dt)
+                    .map_err(|e| integration_error(e, &system.state_names(), &ends(segments)))
+            };
+            let trajectory = run(sample_dt)?;
+            let response = output::response(&trajectory, &q0, &ends(segments), true)?;
+            let samples = figure
+                .map(|n| plot_samples(trajectory, sample_dt, &q0, segments, n, run))
+                .transpose()?;
+            Ok((
+                Simulation {
+                    response: SimulateResponse::BallGravity(response),
+                    schedule: segments
+                        .iter()
+                        .map(|s| Segment::new(s.duration, Vector2::zeros()))
+                        .collect(),
+                },
+                samples.map(|samples| RunSamples::BallGravity {
+                    energy: samples.iter().map(|s| system.energy(&s.state)).collect(),
+                    samples,
+                    torques: segments.clone(),
+                }),
+            ))
+        }
     }
 }
 
-/// The knife edge and the rolling disk from `q0` (checked on `Q`): projected onto `Q` if
-/// asked, integrated in one call, the response, and with `figure` the samples a figure
-/// draws.
+/// The systems with two controls and one schedule (the knife edge, the rolling disk, the
+/// dynamic extensions) from `q0` (checked on `Q`): projected onto `Q` if asked,
+/// integrated in one call, the response (its residuals those of a frame if `has_frame`,
+/// else of a heading), and with `figure` the samples a figure draws.
 fn run_plain<Sys, Exact, S, const N: usize>(
     system: &Sys,
     exact: &Exact,
@@ -293,6 +407,7 @@ fn run_plain<Sys, Exact, S, const N: usize>(
     segments: &[Segment<2>],
     request: &Request,
     figure: Option<usize>,
+    has_frame: bool,
 ) -> Result<(Response<S>, Option<Vec<Sample<N>>>), ApiError>
 where
     Sys: ControlAffine<N, 2> + ConfigurationManifold<N>,
@@ -303,7 +418,7 @@ where
     let q0 = project_start(system, q0, spec)?;
     let run = |dt| integrate(system, exact, &q0, segments, spec, dt);
     let trajectory = run(sample_dt)?;
-    let response = output::response(&trajectory, &q0, &ends(segments), false)?;
+    let response = output::response(&trajectory, &q0, &ends(segments), has_frame)?;
     let samples = figure
         .map(|n| plot_samples(trajectory, sample_dt, &q0, segments, n, run))
         .transpose()?;
@@ -337,7 +452,7 @@ trait HasDuration {
     fn duration(&self) -> f64;
 }
 
-impl HasDuration for Segment<2> {
+impl<const K: usize> HasDuration for Segment<K> {
     fn duration(&self) -> f64 {
         self.duration
     }
@@ -387,7 +502,7 @@ fn cumulative(durations: impl Iterator<Item = f64>) -> Vec<f64> {
         .collect()
 }
 
-fn ends(segments: &[Segment<2>]) -> Vec<f64> {
+fn ends<const K: usize>(segments: &[Segment<K>]) -> Vec<f64> {
     cumulative(segments.iter().map(|s| s.duration))
 }
 

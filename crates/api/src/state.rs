@@ -6,6 +6,14 @@
 //! | `knife_edge` | `{"x": [..], "heading": [..]}` |
 //! | `rolling_disk` | `{"x": [..], "heading": [..], "roll_rate": w_r, "steer_rate": w_s}` |
 //! | `rolling_sphere` | `{"x": [..], "attitude": [[R11, R12, R13], [..], [..]], "frame": {"gamma": [..], "sigma": [..]}}` |
+//! | `knife_edge_dynamic` | `{"x": [..], "heading": [..], "speed": V, "turn_rate": omega}` |
+//! | `rolling_sphere_dynamic` | the `rolling_sphere` state and `"omega1": w1, "omega2": w2` |
+//! | `ball_gravity` | `{"x": [..], "attitude": [..], "angular_velocity": [..]}` |
+//!
+//! A `ball_gravity` start may give, instead of `"angular_velocity"` (the ball's `Omega` in
+//! space), `"velocity"` (of the contact point, tangent at `x`) and optionally `"spin"`
+//! (`Omega . n`, default 0): `Omega = S(n) (I + r N) velocity / r + spin n`
+//! ([`BallGravity::state`]).
 //!
 //! The attitude is written row by row; a start may give it instead as
 //! `{"quaternion_wxyz": [w, x, y, z]}` (normalised) or `{"axis_angle": [..]}` (the
@@ -17,8 +25,10 @@ use crate::error::ApiError;
 use crate::json::{self, quote_vector};
 use chaplygin_geometry::{Surface, so3};
 use chaplygin_systems::{
-    ConfigurationManifold, Constraint, KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState,
-    RollingSphere, RollingSphereState, SystemError, default_frame,
+    BallGravity, BallGravityState, ConfigurationManifold, Constraint, KnifeEdge, KnifeEdgeDynamic,
+    KnifeEdgeDynamicState, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere,
+    RollingSphereDynamic, RollingSphereDynamicState, RollingSphereState, SystemError,
+    default_frame,
 };
 use nalgebra::{Matrix3, Quaternion, SVector, UnitQuaternion, Vector3};
 use serde::de::value::{MapAccessDeserializer, SeqAccessDeserializer};
@@ -71,6 +81,31 @@ impl From<RollingDiskStateJson> for RollingDiskState {
             heading: s.heading.get(),
             roll_rate: s.roll_rate.get(),
             steer_rate: s.steer_rate.get(),
+        }
+    }
+}
+
+/// A state of the knife edge with dynamic extension
+/// `{"x", "heading", "speed", "turn_rate"}`.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a knife-edge state with rates {\"x\", \"heading\", \"speed\", \"turn_rate\"}"
+)]
+pub(crate) struct KnifeEdgeDynamicStateJson {
+    x: Vec3,
+    heading: Vec3,
+    speed: Finite,
+    turn_rate: Finite,
+}
+
+impl From<KnifeEdgeDynamicStateJson> for KnifeEdgeDynamicState {
+    fn from(s: KnifeEdgeDynamicStateJson) -> Self {
+        Self {
+            x: s.x.get(),
+            heading: s.heading.get(),
+            speed: s.speed.get(),
+            turn_rate: s.turn_rate.get(),
         }
     }
 }
@@ -189,6 +224,145 @@ impl From<RollingSphereStateJson> for RollingSphereStart {
             attitude: s.attitude.0,
             frame: s.frame.map(|f| (f.gamma.get(), f.sigma.get())),
         }
+    }
+}
+
+/// A state of the rolling sphere with dynamic extension
+/// `{"x", "attitude", "frame"?, "omega1", "omega2"}`.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a rolling-sphere state with rates {\"x\", \"attitude\", \"frame\"?, \"omega1\", \"omega2\"}"
+)]
+struct RollingSphereDynamicStateJson {
+    x: Vec3,
+    attitude: AttitudeJson,
+    #[serde(default)]
+    frame: Option<FrameStartJson>,
+    omega1: Finite,
+    omega2: Finite,
+}
+
+/// A start of the rolling sphere with dynamic extension: the ball's start and its rates.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(from = "RollingSphereDynamicStateJson")]
+pub struct RollingSphereDynamicStart {
+    /// The contact point, attitude and frame (if given).
+    pub ball: RollingSphereStart,
+    /// The rolling rate `omega1` about `gamma`.
+    pub omega1: f64,
+    /// The rolling rate `omega2` about `sigma`.
+    pub omega2: f64,
+}
+
+impl From<RollingSphereDynamicStateJson> for RollingSphereDynamicStart {
+    fn from(s: RollingSphereDynamicStateJson) -> Self {
+        Self {
+            ball: RollingSphereStart {
+                x: s.x.get(),
+                attitude: s.attitude.0,
+                frame: s.frame.map(|f| (f.gamma.get(), f.sigma.get())),
+            },
+            omega1: s.omega1.get(),
+            omega2: s.omega2.get(),
+        }
+    }
+}
+
+impl RollingSphereDynamicStart {
+    /// The typed state, the frame (when none is given) the [`default_frame`] of the normal
+    /// `n` at `x`.
+    pub fn state(&self, n: &Vector3<f64>) -> RollingSphereDynamicState {
+        let (gamma, sigma) = self.ball.frame.unwrap_or_else(|| default_frame(n));
+        RollingSphereDynamicState {
+            x: self.ball.x,
+            attitude: self.ball.attitude,
+            gamma,
+            sigma,
+            omega1: self.omega1,
+            omega2: self.omega2,
+        }
+    }
+}
+
+/// A `ball_gravity` start as written: the pose, and the motion as `"angular_velocity"` or
+/// as `"velocity"` with an optional `"spin"`.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a ball_gravity state {\"x\", \"attitude\", \"velocity\", \"spin\"?} or {\"x\", \"attitude\", \"angular_velocity\"}"
+)]
+struct BallGravityStartJson {
+    x: Vec3,
+    attitude: AttitudeJson,
+    #[serde(default, deserialize_with = "present")]
+    velocity: Option<Vec3>,
+    #[serde(default, deserialize_with = "present")]
+    spin: Option<Finite>,
+    #[serde(default, deserialize_with = "present")]
+    angular_velocity: Option<Vec3>,
+}
+
+/// How a `ball_gravity` start gives the ball's motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BallMotion {
+    /// `"velocity"` of the contact point (tangent at `x`) and `"spin"` about the normal.
+    Contact {
+        /// The contact velocity.
+        velocity: Vector3<f64>,
+        /// `Omega . n` (0 when not given).
+        spin: f64,
+    },
+    /// `"angular_velocity"`: `Omega` in space.
+    Angular(Vector3<f64>),
+}
+
+/// A `ball_gravity` start (not yet checked against `Q`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(try_from = "BallGravityStartJson")]
+pub struct BallGravityStart {
+    /// The contact point.
+    pub x: Vector3<f64>,
+    /// The attitude `R`.
+    pub attitude: Matrix3<f64>,
+    /// The motion.
+    pub motion: BallMotion,
+}
+
+impl TryFrom<BallGravityStartJson> for BallGravityStart {
+    type Error = String;
+
+    fn try_from(s: BallGravityStartJson) -> Result<Self, String> {
+        let motion = match (s.velocity, s.spin, s.angular_velocity) {
+            (Some(v), spin, None) => BallMotion::Contact {
+                velocity: v.get(),
+                spin: spin.map_or(0.0, Finite::get),
+            },
+            (None, None, Some(w)) => BallMotion::Angular(w.get()),
+            (None, Some(_), None) => {
+                return Err(
+                    "`spin` given without `velocity`: give {\"velocity\", \"spin\"?} or {\"angular_velocity\"}"
+                        .to_owned(),
+                );
+            }
+            (None, None, None) => {
+                return Err(
+                    "missing field `velocity` (the contact point's, tangent at x; or give `angular_velocity`)"
+                        .to_owned(),
+                );
+            }
+            (_, _, Some(_)) => {
+                return Err(
+                    "`angular_velocity` given with `velocity` / `spin`: give {\"velocity\", \"spin\"?} or {\"angular_velocity\"}"
+                        .to_owned(),
+                );
+            }
+        };
+        Ok(Self {
+            x: s.x.get(),
+            attitude: s.attitude.0,
+            motion,
+        })
     }
 }
 
@@ -385,7 +559,63 @@ pub fn rolling_sphere_start<M: Surface>(
     on_q: OnQ,
     field: &str,
 ) -> Result<SVector<f64, 18>, ApiError> {
-    let surface = system.surface();
+    framed_start::<_, RollingSphereJson, _, 18>(
+        system,
+        system.surface(),
+        start,
+        on_q,
+        field,
+        &|s| s.to_vector(),
+        &RollingSphereState::from_vector,
+    )
+}
+
+/// The ambient state of a start of the rolling sphere with dynamic extension at
+/// `field`: the ball's start as [`rolling_sphere_start`] takes it, with its rates.
+pub fn rolling_sphere_dynamic_start<M: Surface>(
+    system: &RollingSphereDynamic<M>,
+    start: &RollingSphereDynamicStart,
+    on_q: OnQ,
+    field: &str,
+) -> Result<SVector<f64, 20>, ApiError> {
+    let with_rates = |s: &RollingSphereState| {
+        RollingSphereDynamicState {
+            x: s.x,
+            attitude: s.attitude,
+            gamma: s.gamma,
+            sigma: s.sigma,
+            omega1: start.omega1,
+            omega2: start.omega2,
+        }
+        .to_vector()
+    };
+    framed_start::<_, RollingSphereDynamicJson, _, 20>(
+        system,
+        system.surface(),
+        &start.ball,
+        on_q,
+        field,
+        &with_rates,
+        &|z| RollingSphereDynamicState::from_vector(z).kinematic(),
+    )
+}
+
+/// A framed ball's start in the ambient state of `system`: `extend` makes it from the
+/// ball's state, `ball` reads the ball's state back.
+fn framed_start<Sys, S, M, const N: usize>(
+    system: &Sys,
+    surface: &M,
+    start: &RollingSphereStart,
+    on_q: OnQ,
+    field: &str,
+    extend: &dyn Fn(&RollingSphereState) -> SVector<f64, N>,
+    ball: &dyn Fn(&SVector<f64, N>) -> RollingSphereState,
+) -> Result<SVector<f64, N>, ApiError>
+where
+    Sys: ConfigurationManifold<N>,
+    S: StateJson<N>,
+    M: Surface,
+{
     let frame_at = |x: &Vector3<f64>| {
         start
             .frame
@@ -398,13 +628,12 @@ pub fn rolling_sphere_start<M: Surface>(
         gamma,
         sigma,
     };
-    let mut state =
-        RollingSphereState::from_vector(&taken_onto_q(system, given.to_vector(), on_q, field)?);
+    let mut state = ball(&taken_onto_q(system, extend(&given), on_q, field)?);
     if on_q == OnQ::Project && start.frame.is_none() {
         (state.gamma, state.sigma) = frame_at(&state.x);
     }
     regular_at(surface, &state.x, field)?;
-    let q = state.to_vector();
+    let q = extend(&state);
     let frame_value = || {
         format!(
             "{{\"gamma\": {}, \"sigma\": {}}}",
@@ -418,9 +647,96 @@ pub fn rolling_sphere_start<M: Surface>(
             "attitude" => (format!("{field}.attitude"), quote_rows(&state.attitude)),
             _ => (format!("{field}.frame"), frame_value()),
         });
-        with_projection::<_, RollingSphereJson, 18>(error, system, &q, on_q)
+        with_projection::<_, S, N>(error, system, &q, on_q)
     })?;
     Ok(q)
+}
+
+/// The ambient state of a start of the knife edge with dynamic extension at `field`,
+/// taken onto `Q` as `on_q` says and checked to lie on `Q` (the rates are free).
+pub fn knife_edge_dynamic_start<M: Surface>(
+    system: &KnifeEdgeDynamic<M>,
+    start: &KnifeEdgeDynamicState,
+    on_q: OnQ,
+    field: &str,
+) -> Result<SVector<f64, 8>, ApiError> {
+    heading_start::<_, KnifeEdgeDynamicJson, _, 8>(
+        system,
+        system.surface(),
+        start.to_vector(),
+        on_q,
+        field,
+    )
+}
+
+/// The ambient state `(x, R, Omega)` of a `ball_gravity` start at `field`: the pose taken
+/// onto `Q` as `on_q` says and checked as the ball's; a contact velocity checked tangent
+/// at `x` to [`START_TOLERANCE`] relative to its length (projected onto `T_x M` with
+/// [`OnQ::Project`]) and turned into `Omega` by [`BallGravity::state`].
+pub fn ball_gravity_start<M: Surface>(
+    system: &BallGravity<M>,
+    start: &BallGravityStart,
+    on_q: OnQ,
+    field: &str,
+) -> Result<SVector<f64, 15>, ApiError> {
+    let surface = system.surface();
+    let omega =
+        |x: &Vector3<f64>, attitude: &Matrix3<f64>, velocity: &Vector3<f64>| match start.motion {
+            BallMotion::Angular(w) => w,
+            BallMotion::Contact { spin, .. } => {
+                system.state(*x, *attitude, velocity, spin).angular_velocity
+            }
+        };
+    let given_velocity = match start.motion {
+        BallMotion::Contact { velocity, .. } => velocity,
+        BallMotion::Angular(_) => Vector3::zeros(),
+    };
+    let given = BallGravityState {
+        x: start.x,
+        attitude: start.attitude,
+        angular_velocity: omega(&start.x, &start.attitude, &given_velocity),
+    };
+    let q = taken_onto_q(system, given.to_vector(), on_q, field)?;
+    let pose = BallGravityState::from_vector(&q);
+    regular_at(surface, &pose.x, field)?;
+    system.check(&q, START_TOLERANCE).map_err(|e| {
+        let error = off_manifold(e, field, |part| match part {
+            "attitude" => (format!("{field}.attitude"), quote_rows(&pose.attitude)),
+            _ => (format!("{field}.x"), quote_vector(&pose.x)),
+        });
+        with_projection::<_, BallGravityJson, 15>(error, system, &q, on_q)
+    })?;
+    let BallMotion::Contact { velocity, .. } = start.motion else {
+        return Ok(q);
+    };
+    let n = surface.normal(&pose.x);
+    let tangent = velocity - n * n.dot(&velocity);
+    let defect = n.dot(&velocity).abs();
+    if on_q == (OnQ::Project) || json::at_most(defect, START_TOLERANCE * velocity.norm()) {
+        let state = BallGravityState {
+            angular_velocity: omega(&pose.x, &pose.attitude, &tangent),
+            ..pose
+        };
+        return Ok(state.to_vector());
+    }
+    let option = match on_q {
+        OnQ::Check {
+            projects: Some(o), ..
+        } => format!("; {o} starts there"),
+        _ => String::new(),
+    };
+    Err(ApiError::invalid(
+        format!("{field}.velocity"),
+        format!(
+            "{} is not tangent at x = {} (normal {}): |n . velocity| = {} > tolerance {} |velocity|; projected onto T_x M it is {}{option}",
+            quote_vector(&velocity),
+            quote_vector(&pose.x),
+            quote_vector(&n),
+            json::num(defect),
+            json::num(START_TOLERANCE),
+            quote_vector(&tangent)
+        ),
+    ))
 }
 
 /// A matrix as JSON rows.
@@ -516,6 +832,79 @@ impl StateJson<18> for RollingSphereJson {
                 gamma: arr(&s.gamma),
                 sigma: arr(&s.sigma),
             },
+        }
+    }
+}
+
+/// The state of the knife edge with dynamic extension
+/// `{"x", "heading", "speed", "turn_rate"}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct KnifeEdgeDynamicJson {
+    /// The contact point.
+    pub x: [f64; 3],
+    /// The heading `gamma`.
+    pub heading: [f64; 3],
+    /// The speed `V`.
+    pub speed: f64,
+    /// The turn rate `omega`.
+    pub turn_rate: f64,
+}
+
+impl StateJson<8> for KnifeEdgeDynamicJson {
+    fn from_state(q: &SVector<f64, 8>) -> Self {
+        let s = KnifeEdgeDynamicState::from_vector(q);
+        Self {
+            x: arr(&s.x),
+            heading: arr(&s.heading),
+            speed: s.speed,
+            turn_rate: s.turn_rate,
+        }
+    }
+}
+
+/// The state of the rolling sphere with dynamic extension: the rolling-sphere state and
+/// `"omega1"`, `"omega2"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RollingSphereDynamicJson {
+    /// The contact point, attitude and frame.
+    #[serde(flatten)]
+    pub ball: RollingSphereJson,
+    /// The rolling rate `omega1` about `gamma`.
+    pub omega1: f64,
+    /// The rolling rate `omega2` about `sigma`.
+    pub omega2: f64,
+}
+
+impl StateJson<20> for RollingSphereDynamicJson {
+    fn from_state(q: &SVector<f64, 20>) -> Self {
+        let s = RollingSphereDynamicState::from_vector(q);
+        Self {
+            ball: RollingSphereJson::from_state(&s.kinematic().to_vector()),
+            omega1: s.omega1,
+            omega2: s.omega2,
+        }
+    }
+}
+
+/// The state of the ball under gravity `{"x", "attitude" (rows), "angular_velocity"}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BallGravityJson {
+    /// The contact point.
+    pub x: [f64; 3],
+    /// The attitude `R`, row by row.
+    pub attitude: [[f64; 3]; 3],
+    /// The ball's angular velocity `Omega` in space.
+    pub angular_velocity: [f64; 3],
+}
+
+impl StateJson<15> for BallGravityJson {
+    fn from_state(q: &SVector<f64, 15>) -> Self {
+        let s = BallGravityState::from_vector(q);
+        let r = &s.attitude;
+        Self {
+            x: arr(&s.x),
+            attitude: [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]),
+            angular_velocity: arr(&s.angular_velocity),
         }
     }
 }

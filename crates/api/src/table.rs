@@ -20,7 +20,10 @@
 
 use crate::output::Response;
 use crate::simulate::SimulateResponse;
-use crate::state::{KnifeEdgeJson, RollingDiskJson, RollingSphereJson};
+use crate::state::{
+    BallGravityJson, KnifeEdgeDynamicJson, KnifeEdgeJson, RollingDiskJson,
+    RollingSphereDynamicJson, RollingSphereJson,
+};
 
 /// The samples of a trajectory as named columns of numbers.
 #[derive(Debug, Clone, PartialEq)]
@@ -90,6 +93,55 @@ impl Row for RollingSphereJson {
     }
 }
 
+impl Row for KnifeEdgeDynamicJson {
+    fn names() -> Vec<String> {
+        three("x")
+            .chain(three("heading"))
+            .chain(["speed".to_owned(), "turn_rate".to_owned()])
+            .collect()
+    }
+    fn numbers(&self) -> Vec<f64> {
+        self.x
+            .iter()
+            .chain(&self.heading)
+            .copied()
+            .chain([self.speed, self.turn_rate])
+            .collect()
+    }
+}
+
+impl Row for RollingSphereDynamicJson {
+    fn names() -> Vec<String> {
+        RollingSphereJson::names()
+            .into_iter()
+            .chain(["omega1".to_owned(), "omega2".to_owned()])
+            .collect()
+    }
+    fn numbers(&self) -> Vec<f64> {
+        let mut numbers = self.ball.numbers();
+        numbers.extend([self.omega1, self.omega2]);
+        numbers
+    }
+}
+
+impl Row for BallGravityJson {
+    fn names() -> Vec<String> {
+        let attitude = (1..=3).flat_map(|i| (1..=3).map(move |j| format!("attitude{i}{j}")));
+        three("x")
+            .chain(attitude)
+            .chain(three("angular_velocity"))
+            .collect()
+    }
+    fn numbers(&self) -> Vec<f64> {
+        self.x
+            .iter()
+            .chain(self.attitude.iter().flatten())
+            .chain(&self.angular_velocity)
+            .copied()
+            .collect()
+    }
+}
+
 fn table<S: Row>(response: &Response<S>) -> Table {
     let columns = std::iter::once("t".to_owned()).chain(S::names()).collect();
     let rows = response
@@ -107,6 +159,9 @@ impl Table {
             SimulateResponse::KnifeEdge(r) => table(r),
             SimulateResponse::RollingDisk(r) => table(r),
             SimulateResponse::RollingSphere(r) => table(r),
+            SimulateResponse::KnifeEdgeDynamic(r) => table(r),
+            SimulateResponse::RollingSphereDynamic(r) => table(r),
+            SimulateResponse::BallGravity(r) => table(r),
         }
     }
 

@@ -747,10 +747,15 @@ impl Request {
         let dimension = match system {
             SystemKind::KnifeEdge => 3,
             SystemKind::RollingDisk => 5,
-            SystemKind::RollingSphere => {
+            other @ (SystemKind::RollingSphere
+            | SystemKind::KnifeEdgeDynamic
+            | SystemKind::RollingSphereDynamic
+            | SystemKind::BallGravity) => {
                 return Err(ApiError::invalid(
                     "system",
-                    "\"rolling_sphere\" has no tracker yet: track \"knife_edge\" or \"rolling_disk\"",
+                    format!(
+                        "\"{other}\" has no tracker yet: track \"knife_edge\" or \"rolling_disk\""
+                    ),
                 ));
             }
         };

@@ -98,8 +98,11 @@ impl Formulation {
 /// one of its [`Formulation`]s. The names are those of [`SystemKind::as_str`] for the
 /// integrated state, except that `rolling_sphere` names the ball on `M x SO(3)` (the
 /// audit's ball since its first report) and `rolling_sphere_framed` the ball with its
-/// frame; `knife_edge_sigma` is the sigma form. A kind added to [`SystemKind`] is
-/// named by its own name in [`Formulation::State`] without any change here.
+/// frame; `knife_edge_sigma` is the sigma form; `knife_edge_dynamic` and
+/// `rolling_sphere_dynamic` are the [`Formulation::Dynamic`] of the knife edge and the
+/// framed ball (the kinds [`SystemKind::KnifeEdgeDynamic`] and
+/// [`SystemKind::RollingSphereDynamic`] name no built-in here, so that no name is listed
+/// twice, and [`SystemKind::BallGravity`] is not analysed).
 ///
 /// ```
 /// use chaplygin_lie::builtin::{BuiltinSystem, Formulation};
@@ -143,6 +146,15 @@ impl BuiltinSystem {
     fn name_of(kind: SystemKind, formulation: Formulation) -> Option<&'static str> {
         use Formulation::{Attitude, Dynamic, Sigma, State};
         match (kind, formulation) {
+            // The dynamic extensions are analysed as the `Dynamic` formulation of the
+            // system they extend (one name each); the ball under gravity is not a
+            // built-in of the analysis.
+            (
+                SystemKind::KnifeEdgeDynamic
+                | SystemKind::RollingSphereDynamic
+                | SystemKind::BallGravity,
+                _,
+            ) => None,
             (SystemKind::KnifeEdge, Dynamic) => Some("knife_edge_dynamic"),
             (SystemKind::RollingSphere, Dynamic) => Some("rolling_sphere_dynamic"),
             (SystemKind::RollingSphere, Attitude) => Some("rolling_sphere"),
@@ -319,8 +331,10 @@ fn build_on<M: Surface + Clone + 'static>(
     let ball_radius = request.ball_radius.unwrap_or(DEFAULT_BALL_RADIUS);
     let parameters = match system.kind {
         SystemKind::RollingDisk => vec![("disk_radius".to_string(), disk_radius)],
-        SystemKind::RollingSphere => vec![("ball_radius".to_string(), ball_radius)],
-        SystemKind::KnifeEdge => Vec::new(),
+        SystemKind::RollingSphere | SystemKind::RollingSphereDynamic | SystemKind::BallGravity => {
+            vec![("ball_radius".to_string(), ball_radius)]
+        }
+        SystemKind::KnifeEdge | SystemKind::KnifeEdgeDynamic => Vec::new(),
     };
     let with = |symbolic: SymbolicSystem, depth: usize, sampler: Sampler| Built {
         system: name.to_string(),
@@ -409,7 +423,13 @@ fn build_on<M: Surface + Clone + 'static>(
         // these.
         (SystemKind::RollingDisk, Dynamic)
         | (SystemKind::KnifeEdge | SystemKind::RollingDisk, Attitude)
-        | (SystemKind::RollingDisk | SystemKind::RollingSphere, Sigma) => {
+        | (SystemKind::RollingDisk | SystemKind::RollingSphere, Sigma)
+        | (
+            SystemKind::KnifeEdgeDynamic
+            | SystemKind::RollingSphereDynamic
+            | SystemKind::BallGravity,
+            _,
+        ) => {
             return Err(BuiltinError::NoFormulation(system.kind, system.formulation));
         }
     })
@@ -502,4 +522,23 @@ pub fn default_requests() -> Vec<BuiltinRequest> {
         });
     }
     out
+}
+
+#[cfg(test)]
+mod names {
+    use super::*;
+
+    /// Every built-in has one name, each name one built-in, and every name parses back.
+    #[test]
+    fn every_name_once() {
+        let all = BuiltinSystem::all();
+        let mut names: Vec<&str> = all.iter().map(|s| s.name()).collect();
+        assert_eq!(names.len(), 7);
+        for s in &all {
+            assert_eq!(s.name().parse::<BuiltinSystem>(), Ok(*s));
+        }
+        names.dedup();
+        assert_eq!(names.len(), all.len(), "{names:?}");
+        assert!(!names.contains(&"unnamed") && !names.contains(&"ball_gravity"));
+    }
 }

@@ -91,14 +91,15 @@ pub enum Endpoints {
 }
 
 impl Endpoints {
-    /// The system planned (for a dynamic extension, the system extended).
+    /// The system planned ([`SystemKind::extends`] names the system a dynamic extension
+    /// extends, whose planner makes its path).
     pub fn kind(&self) -> SystemKind {
         match self {
-            Self::KnifeEdge { .. } | Self::KnifeEdgeDynamic { .. } => SystemKind::KnifeEdge,
+            Self::KnifeEdge { .. } => SystemKind::KnifeEdge,
             Self::RollingDisk { .. } => SystemKind::RollingDisk,
-            Self::RollingSphere { .. } | Self::RollingSphereDynamic { .. } => {
-                SystemKind::RollingSphere
-            }
+            Self::RollingSphere { .. } => SystemKind::RollingSphere,
+            Self::KnifeEdgeDynamic { .. } => SystemKind::KnifeEdgeDynamic,
+            Self::RollingSphereDynamic { .. } => SystemKind::RollingSphereDynamic,
         }
     }
 

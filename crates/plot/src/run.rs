@@ -6,8 +6,8 @@ use chaplygin_geometry::AnySurface;
 use chaplygin_geometry::Surface;
 use chaplygin_integrator::{Sample, Segment};
 use chaplygin_systems::{
-    KnifeEdgeDynamicState, KnifeEdgeState, RollingDiskState, RollingSphereDynamicState,
-    RollingSphereState,
+    BallGravityState, KnifeEdgeDynamicState, KnifeEdgeState, RollingDiskState,
+    RollingSphereDynamicState, RollingSphereState,
 };
 use nalgebra::Vector3;
 
@@ -25,6 +25,16 @@ pub enum Samples<'a> {
     KnifeEdgeDynamic(&'a [Sample<8>]),
     /// Rolling-sphere states with dynamic extension `(x, R, gamma, sigma, omega1, omega2)`.
     RollingSphereDynamic(&'a [Sample<20>]),
+    /// The ball under gravity: states `(x, R, Omega)`, the torques of its segments and its
+    /// energy at each sample.
+    BallGravity {
+        /// The states.
+        samples: &'a [Sample<15>],
+        /// The torques `(tau1, tau2, tau3)` of each segment.
+        torques: &'a [Segment<3>],
+        /// The energy at each sample.
+        energy: &'a [f64],
+    },
 }
 
 impl<'a> Samples<'a> {
@@ -34,6 +44,17 @@ impl<'a> Samples<'a> {
             RunSamples::KnifeEdge(s) => Self::KnifeEdge(s),
             RunSamples::RollingDisk(s) => Self::RollingDisk(s),
             RunSamples::RollingSphere(s) => Self::RollingSphere(s),
+            RunSamples::KnifeEdgeDynamic(s) => Self::KnifeEdgeDynamic(s),
+            RunSamples::RollingSphereDynamic(s) => Self::RollingSphereDynamic(s),
+            RunSamples::BallGravity {
+                samples,
+                torques,
+                energy,
+            } => Self::BallGravity {
+                samples,
+                torques,
+                energy,
+            },
         }
     }
 }
@@ -166,7 +187,65 @@ impl RunPlot<'_> {
                     }
                 })
                 .collect(),
+            // No frame: `gamma` and `sigma` are the body axes `b1`, `b2`.
+            Samples::BallGravity { samples, .. } => samples
+                .iter()
+                .map(|s| {
+                    let q = BallGravityState::from_vector(&s.state);
+                    let columns: [[f64; 3]; 3] = q.attitude.into();
+                    Row {
+                        t: s.t,
+                        x: q.x,
+                        gamma: q.attitude.column(0).into_owned(),
+                        sigma: q.attitude.column(1).into_owned(),
+                        rates: None,
+                        attitude: Some(columns),
+                    }
+                })
+                .collect(),
         }
+    }
+
+    /// The ball under gravity: its angular velocity `Omega` and its energy against time
+    /// (nothing for the other systems).
+    fn gravity_charts(&self) -> Vec<TimeChart> {
+        let Samples::BallGravity {
+            samples, energy, ..
+        } = self.samples
+        else {
+            return Vec::new();
+        };
+        let omega = ["Ω₁", "Ω₂", "Ω₃"]
+            .iter()
+            .enumerate()
+            .map(|(k, name)| Series {
+                label: (*name).to_owned(),
+                points: samples
+                    .iter()
+                    .map(|s| (s.t, s.state.get(12 + k).copied().unwrap_or(f64::NAN)))
+                    .collect(),
+            });
+        vec![
+            TimeChart {
+                title: "Angular velocity Ω".to_owned(),
+                y_label: "angular velocity".to_owned(),
+                series: omega.collect(),
+                switch_times: self.switch_times(),
+            },
+            TimeChart {
+                title: "Energy".to_owned(),
+                y_label: "energy".to_owned(),
+                series: vec![Series {
+                    label: "E".to_owned(),
+                    points: samples
+                        .iter()
+                        .map(|s| s.t)
+                        .zip(energy.iter().copied())
+                        .collect(),
+                }],
+                switch_times: self.switch_times(),
+            },
+        ]
     }
 
     /// The rates of a system with accelerations as controls, from the samples.
@@ -301,6 +380,28 @@ impl RunPlot<'_> {
                 series: vec![self.control(0, "ω₁"), self.control(1, "ω₂")],
                 switch_times,
             }],
+            Samples::BallGravity { torques, .. } => {
+                let torque = |k: usize, label: &str| {
+                    let mut t = 0.0;
+                    let mut points = Vec::with_capacity(2 * torques.len());
+                    for s in torques {
+                        let value = s.controls.get(k).copied().unwrap_or(f64::NAN);
+                        points.push((t, value));
+                        t += s.duration;
+                        points.push((t, value));
+                    }
+                    Series {
+                        label: label.to_owned(),
+                        points,
+                    }
+                };
+                vec![TimeChart {
+                    title: title(0, "Torques τ₁, τ₂, τ₃"),
+                    y_label: "torque".to_owned(),
+                    series: vec![torque(0, "τ₁"), torque(1, "τ₂"), torque(2, "τ₃")],
+                    switch_times,
+                }]
+            }
         }
     }
 
@@ -358,6 +459,7 @@ impl RunPlot<'_> {
             Samples::RollingSphere(_) => "rolling sphere",
             Samples::KnifeEdgeDynamic(_) => "knife edge with dynamic extension",
             Samples::RollingSphereDynamic(_) => "rolling sphere with dynamic extension",
+            Samples::BallGravity { .. } => "ball under gravity",
         };
         format!("{system} on the {}", self.surface.name())
     }
@@ -397,15 +499,19 @@ impl RunPlot<'_> {
         }
     }
 
-    /// Every panel of the run in one figure, two columns: position, direction vectors,
-    /// controls, and the path.
+    /// Every panel of the run in one figure, two columns: position, the path, direction
+    /// vectors (the ball under gravity: its angular velocity and energy), controls.
     pub fn overview(&self) -> Figure {
         let mut panels = vec![
             Panel::Time(self.position("Position x")),
             Panel::Path(self.path("Path of the contact point")),
-            Panel::Time(self.gamma("Direction γ")),
-            Panel::Time(self.sigma("Direction σ")),
         ];
+        let gravity = self.gravity_charts();
+        if gravity.is_empty() {
+            panels.push(Panel::Time(self.gamma("Direction γ")));
+            panels.push(Panel::Time(self.sigma("Direction σ")));
+        }
+        panels.extend(gravity.into_iter().map(Panel::Time));
         panels.extend(self.controls(&[]).into_iter().map(Panel::Time));
         Figure {
             panels,

@@ -208,13 +208,7 @@ pub fn simulate_request(data: &[u8]) -> Result<(), Violation> {
     let config = &mut request.integrator.config;
     config.max_steps = config.max_steps.min(SIMULATE_MAX_STEPS);
     if let Some(dt) = request.sample_dt {
-        use chaplygin_api::request::SystemSpec as S;
-        let total: f64 = match &request.system {
-            S::KnifeEdge { segments, .. } | S::RollingDisk { segments, .. } => {
-                segments.iter().map(|s| s.duration).sum()
-            }
-            S::RollingSphere { segments, .. } => segments.iter().map(|s| s.duration).sum(),
-        };
+        let total = request.system.duration();
         if total / dt > SIMULATE_MAX_SAMPLES {
             return Ok(());
         }

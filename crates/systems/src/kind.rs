@@ -3,12 +3,14 @@
 use std::fmt;
 
 /// One of the built-in systems, by the name requests, reports and command lines use
-/// (`"knife_edge"`, `"rolling_disk"`, `"rolling_sphere"`).
+/// (`"knife_edge"`, `"rolling_disk"`, `"rolling_sphere"`, `"knife_edge_dynamic"`,
+/// `"rolling_sphere_dynamic"`, `"ball_gravity"`).
 ///
 /// ```
 /// use chaplygin_systems::SystemKind;
 /// assert_eq!(SystemKind::RollingDisk.as_str(), "rolling_disk");
-/// assert_eq!(SystemKind::ALL.map(SystemKind::state_dimension), [6, 8, 18]);
+/// assert_eq!(SystemKind::ALL.map(SystemKind::state_dimension), [6, 8, 18, 8, 20, 15]);
+/// assert_eq!(SystemKind::KnifeEdgeDynamic.extends(), Some(SystemKind::KnifeEdge));
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(
@@ -24,11 +26,26 @@ pub enum SystemKind {
     RollingDisk,
     /// The rolling sphere (Chapter 5): [`RollingSphere`](crate::RollingSphere).
     RollingSphere,
+    /// The knife edge with dynamic extension:
+    /// [`KnifeEdgeDynamic`](crate::KnifeEdgeDynamic).
+    KnifeEdgeDynamic,
+    /// The rolling sphere with dynamic extension:
+    /// [`RollingSphereDynamic`](crate::RollingSphereDynamic).
+    RollingSphereDynamic,
+    /// The homogeneous ball rolling under gravity: [`BallGravity`](crate::BallGravity).
+    BallGravity,
 }
 
 impl SystemKind {
-    /// Every kind, in the order of the dissertation.
-    pub const ALL: [Self; 3] = [Self::KnifeEdge, Self::RollingDisk, Self::RollingSphere];
+    /// Every kind: the dissertation's three in its order, then the dynamic models.
+    pub const ALL: [Self; 6] = [
+        Self::KnifeEdge,
+        Self::RollingDisk,
+        Self::RollingSphere,
+        Self::KnifeEdgeDynamic,
+        Self::RollingSphereDynamic,
+        Self::BallGravity,
+    ];
 
     /// The name.
     pub fn as_str(self) -> &'static str {
@@ -36,16 +53,31 @@ impl SystemKind {
             Self::KnifeEdge => "knife_edge",
             Self::RollingDisk => "rolling_disk",
             Self::RollingSphere => "rolling_sphere",
+            Self::KnifeEdgeDynamic => "knife_edge_dynamic",
+            Self::RollingSphereDynamic => "rolling_sphere_dynamic",
+            Self::BallGravity => "ball_gravity",
         }
     }
 
     /// The dimension of the ambient state vector (`(x, gamma)`; with the two rates;
-    /// `(x, R, gamma, sigma)`).
+    /// `(x, R, gamma, sigma)`; `(x, gamma, V, omega)`; `(x, R, gamma, sigma, omega1,
+    /// omega2)`; `(x, R, Omega)`).
     pub fn state_dimension(self) -> usize {
         match self {
             Self::KnifeEdge => 6,
-            Self::RollingDisk => 8,
+            Self::RollingDisk | Self::KnifeEdgeDynamic => 8,
             Self::RollingSphere => 18,
+            Self::RollingSphereDynamic => 20,
+            Self::BallGravity => 15,
+        }
+    }
+
+    /// The driftless system whose dynamic extension this is (`None` for the others).
+    pub fn extends(self) -> Option<Self> {
+        match self {
+            Self::KnifeEdgeDynamic => Some(Self::KnifeEdge),
+            Self::RollingSphereDynamic => Some(Self::RollingSphere),
+            Self::KnifeEdge | Self::RollingDisk | Self::RollingSphere | Self::BallGravity => None,
         }
     }
 }
@@ -63,7 +95,10 @@ mod tests {
     /// The dimensions are those of the systems' state vectors.
     #[test]
     fn dimensions_match_the_states() {
-        use crate::{KnifeEdgeState, RollingDiskState, RollingSphereState};
+        use crate::{
+            BallGravityState, KnifeEdgeDynamicState, KnifeEdgeState, RollingDiskState,
+            RollingSphereDynamicState, RollingSphereState,
+        };
         use nalgebra::{Matrix3, Vector3};
         let z = Vector3::zeros();
         let knife = KnifeEdgeState { x: z, heading: z }.to_vector().len();
@@ -83,9 +118,34 @@ mod tests {
         }
         .to_vector()
         .len();
+        let knife_dynamic = KnifeEdgeDynamicState {
+            x: z,
+            heading: z,
+            speed: 0.0,
+            turn_rate: 0.0,
+        }
+        .to_vector()
+        .len();
+        let ball_dynamic = RollingSphereDynamicState {
+            x: z,
+            attitude: Matrix3::identity(),
+            gamma: z,
+            sigma: z,
+            omega1: 0.0,
+            omega2: 0.0,
+        }
+        .to_vector()
+        .len();
+        let gravity = BallGravityState {
+            x: z,
+            attitude: Matrix3::identity(),
+            angular_velocity: z,
+        }
+        .to_vector()
+        .len();
         assert_eq!(
             SystemKind::ALL.map(SystemKind::state_dimension),
-            [knife, disk, ball]
+            [knife, disk, ball, knife_dynamic, ball_dynamic, gravity]
         );
     }
 }
