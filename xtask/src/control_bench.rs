@@ -17,7 +17,17 @@
 //!   The error is the pose (contact point and heading: the first three chart coordinates);
 //!   `open_closed_ratio_full_state` includes the disk's rates, which a 1 % larger wheel
 //!   must turn 1 % slower to keep to the path;
-//! - `cost`: one control call (reference lookup, gain, law), timed over many calls.
+//! - `replan`: point stabilisation by re-planning alone (period 0.1, plan steps of one
+//!   period for the knife edge, two for the disk), from seeded starts 0.1 off the
+//!   rest-to-rest goal (the contact point and heading only: the disk starts at rest);
+//!   the worst goal error after 10 periods (target 1e-9) and the periods it took;
+//! - `replan_noise`: the same with 1 % relative and 1e-3 additive control noise, steps
+//!   of 10 periods, five plans; the worst and median pose error at the plans' ends;
+//! - `rest_to_rest_replan`: the LQR of `rest_to_rest`, then re-planning from the plan's
+//!   end (steps of 10 periods of 0.01), the goal error 1 s after the plan's end (target
+//!   1e-9);
+//! - `cost`: one control call (reference lookup, gain, law), timed over many calls; for
+//!   re-planning, one call that plans (the planner's cost).
 //!
 //! Control period 0.01 with sample and hold, the plant DOP853 at 1e-12 (the integrator's
 //! default).
@@ -27,8 +37,8 @@ use anyhow::{Context, Result, anyhow};
 use chaplygin_control::chart::retract;
 use chaplygin_control::{
     ClosedLoopOptions, ClosedLoopRun, ControlVector, Controller, DiskLqr, Disturbance,
-    GeometricTracker, KanayamaGains, KnifeEdgeLqr, LqrOptions, LqrWeights, OpenLoop, Reference,
-    Slip, TrackedSystem, simulate_closed_loop,
+    GeometricTracker, Handover, KanayamaGains, KnifeEdgeLqr, LqrOptions, LqrWeights, OpenLoop,
+    PointToPoint, Reference, Replanner, Slip, TrackedSystem, simulate_closed_loop,
 };
 use chaplygin_geometry::{AnySurface, Ellipsoid, FormulaSurface, Plane, Sphere, Torus};
 use chaplygin_integrator::{IntegratorConfig, Segment};
@@ -58,6 +68,9 @@ pub(crate) struct Args {
     /// formula).
     #[arg(long)]
     surface: Option<String>,
+    /// Only this system (knife_edge or rolling_disk).
+    #[arg(long, value_parser = ["knife_edge", "rolling_disk"])]
+    system: Option<String>,
     /// Also write the rows as JSON to this file.
     #[arg(long, value_name = "OUT.json", value_parser = crate::output::file)]
     json: Option<PathBuf>,
@@ -362,6 +375,188 @@ fn cost<C: Controller<N, 2>, const N: usize>(
     Ok(ns)
 }
 
+const REPLAN_PERIOD: f64 = 0.1;
+
+/// `replan`, `replan_noise` and the planner's cost: re-planning alone to `goal` from
+/// `runs` seeded starts `0.1` off it in the pose (contact point and heading) directions.
+fn replan_rows<Sys, const N: usize, const D: usize>(
+    system: &Sys,
+    goal: &SVector<f64, N>,
+    fast_steps: u32,
+    runs: usize,
+    row: impl Fn(&'static str, &'static str) -> Row,
+) -> Result<Vec<Row>>
+where
+    Sys: TrackedSystem<N, 2, D> + PointToPoint<N> + Slip<N> + Sync,
+{
+    let config = IntegratorConfig::default();
+    let pose_offset = |seed: usize| {
+        let pose = direction::<3>(seed as u64, 0.1);
+        SVector::<f64, D>::from_fn(|i, _| pose.get(i).copied().unwrap_or(0.0))
+    };
+    let starts = (0..runs)
+        .map(|seed| Ok(retract(system, goal, &pose_offset(seed))?))
+        .collect::<Result<Vec<_>>>()?;
+    let run = |start: &SVector<f64, N>, steps: u32, horizon: f64, noise: Disturbance<2>| {
+        let mut c = Replanner::new(system.clone(), goal, REPLAN_PERIOD, steps)?;
+        let at_goal = Reference::from_segments(
+            system,
+            c.goal(),
+            &[Segment::new(horizon, Vector2::zeros())],
+            &config,
+            1e-2,
+        )?;
+        let options = ClosedLoopOptions::new(REPLAN_PERIOD, horizon).with_disturbance(noise);
+        let r: ClosedLoopRun<N, 2, D> =
+            simulate_closed_loop(system, &mut c, &at_goal, start, &options)?;
+        Ok::<_, anyhow::Error>((r, c.replans().to_vec()))
+    };
+    // Without disturbance: the error after 10 periods, and the periods to 1e-9.
+    let clean: Vec<(f64, usize, usize)> = starts
+        .par_iter()
+        .map(|start| {
+            let (r, plans) = run(
+                start,
+                fast_steps,
+                12.0 * REPLAN_PERIOD,
+                Disturbance::default(),
+            )?;
+            let norms = r.error_norms();
+            let reached = norms.iter().rposition(|&e| e >= 1e-9).map_or(0, |k| k + 1);
+            Ok((
+                norms.get(10).copied().unwrap_or(f64::NAN),
+                reached,
+                plans.len(),
+            ))
+        })
+        .collect::<Result<_>>()?;
+    let mut rows = Vec::new();
+    let mut r = row("replan", "replan");
+    let errors: Vec<f64> = clean.iter().map(|c| c.0).collect();
+    r.worst = Some(errors.iter().copied().fold(0.0, f64::max));
+    r.median = Some(median(&errors));
+    r.target = Some(1e-9);
+    r.pass = r.worst.map(|w| w < 1e-9);
+    r.detail = Some(format!(
+        "goal error after 10 periods of {REPLAN_PERIOD}, steps of {fast_steps}; periods to 1e-9: at most {}; plans per run: at most {}",
+        clean.iter().map(|c| c.1).max().unwrap_or(0),
+        clean.iter().map(|c| c.2).max().unwrap_or(0)
+    ));
+    rows.push(r);
+    // With noise: the pose error at the ends of five plans of steps of 10 periods (the
+    // states at the re-planning times after the first; a plan has at most 7 steps).
+    let steps = 10;
+    let plans = 5;
+    let noisy: Vec<Vec<f64>> = starts
+        .par_iter()
+        .enumerate()
+        .map(|(seed, start)| {
+            let mut noise = Disturbance::default();
+            noise.seed = seed as u64;
+            noise.control_relative = 0.01;
+            noise.control_additive = 1e-3;
+            let horizon = f64::from(plans * 7 * steps) * REPLAN_PERIOD;
+            let (r, times) = run(start, steps, horizon, noise)?;
+            Ok(times
+                .iter()
+                .skip(1)
+                .take(plans as usize)
+                .filter_map(|t| r.errors.get((t / REPLAN_PERIOD).round() as usize))
+                .map(|e| e.fixed_rows::<3>(0).norm())
+                .collect())
+        })
+        .collect::<Result<_>>()?;
+    let ends: Vec<f64> = noisy.iter().flatten().copied().collect();
+    if ends.is_empty() {
+        return Err(anyhow!("replan_noise: no plan ended within the horizon"));
+    }
+    let mut r = row("replan_noise", "replan");
+    r.worst = Some(ends.iter().copied().fold(0.0, f64::max));
+    r.median = Some(median(&ends));
+    r.detail = Some(format!(
+        "1 % relative + 1e-3 additive control noise; pose error at the ends of {} plans (steps of {steps} periods of {REPLAN_PERIOD}) from 0.1 off",
+        ends.len()
+    ));
+    rows.push(r);
+    // The planner's cost: one call that plans, from a fresh controller each time.
+    let calls = 20u32;
+    let mut sink = 0.0;
+    let started = Instant::now();
+    for k in 0..calls {
+        let start = starts
+            .get(k as usize % starts.len())
+            .ok_or_else(|| anyhow!("no start"))?;
+        let mut c = Replanner::new(system.clone(), goal, REPLAN_PERIOD, fast_steps)?;
+        sink += c.control(0.0, std::hint::black_box(start))?.to_vector().x;
+    }
+    std::hint::black_box(sink);
+    let mut r = row("cost", "replan");
+    r.ns_per_call = Some(started.elapsed().as_secs_f64() * 1e9 / f64::from(calls));
+    r.detail = Some(
+        "one call that plans (the planner's cost); the calls between plans are a lookup".to_owned(),
+    );
+    rows.push(r);
+    Ok(rows)
+}
+
+/// `rest_to_rest_replan`: the LQR of `rest_to_rest` from the same perturbed starts, then
+/// re-planning from the plan's end (steps of 10 periods); the goal error 1 s later.
+fn rest_to_rest_replan<Sys, const N: usize, const D: usize, const DD: usize>(
+    system: &Sys,
+    plan_ref: &Reference<Sys, N, 2>,
+    lqr: &LqrTrackerOf<Sys, N, D, DD>,
+    goal: &SVector<f64, N>,
+    segments: &[Segment<2>],
+    runs: usize,
+    mut row: Row,
+) -> Result<Row>
+where
+    Sys: TrackedSystem<N, 2, D> + PointToPoint<N> + Slip<N> + Sync,
+{
+    let q0 = plan_ref
+        .states()
+        .first()
+        .copied()
+        .ok_or_else(|| anyhow!("empty reference"))?;
+    let duration = plan_ref.duration();
+    let hold = 1.0;
+    let mut extended = segments.to_vec();
+    extended.push(Segment::new(hold, Vector2::zeros()));
+    let reference =
+        Reference::from_segments(system, &q0, &extended, &IntegratorConfig::default(), 5e-3)?;
+    let finals: Vec<(f64, usize)> = (0..runs)
+        .into_par_iter()
+        .map(|seed| {
+            let e0 = direction::<D>(seed as u64, PERTURBATION);
+            let start = retract(system, &q0, &e0)?;
+            let replanner = Replanner::new(system.clone(), goal, PERIOD, 10)?;
+            let mut c = Handover::new(lqr.clone(), replanner, duration)?;
+            let run = closed_loop(
+                system,
+                &mut c,
+                &reference,
+                &start,
+                duration + hold,
+                Disturbance::default(),
+            )?;
+            Ok((run.final_error(), c.replanner().replans().len()))
+        })
+        .collect::<Result<_>>()?;
+    let errors: Vec<f64> = finals.iter().map(|f| f.0).collect();
+    row.worst = Some(errors.iter().copied().fold(0.0, f64::max));
+    row.median = Some(median(&errors));
+    row.target = Some(1e-9);
+    row.pass = row.worst.map(|w| w < 1e-9);
+    row.detail = Some(format!(
+        "goal error {hold} s after the plan's end (T = {duration}), plan steps of 10 periods; plans per run: at most {}",
+        finals.iter().map(|f| f.1).max().unwrap_or(0)
+    ));
+    Ok(row)
+}
+
+type LqrTrackerOf<Sys, const N: usize, const D: usize, const DD: usize> =
+    chaplygin_control::LqrTracker<Sys, N, 2, D, DD>;
+
 fn plan_segments<C: Copy>(
     segments: &[chaplygin_planners::PlanSegment<C>],
     to: impl Fn(&C) -> Vector2<f64>,
@@ -393,6 +588,15 @@ fn rest_to_rest_plan(
     }
 }
 
+/// Kanayama's law with integral action on the along-track and the cross-track errors:
+/// along `s^2 + 4 s + 4`, cross and heading `s^3 + 6 s^2 + 12 s + 8` at unit speed (every
+/// pole at -2; docs/control.md).
+fn both_integrals() -> KanayamaGains {
+    KanayamaGains::new(4.0, 12.0, 6.0, 10.0)
+        .with_integral(4.0)
+        .with_cross_integral(8.0)
+}
+
 struct Case<'a> {
     name: &'static str,
     model: &'a AnySurface,
@@ -413,7 +617,10 @@ fn knife_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>>
     let u = Vector2::new(1.0, 0.5);
     let reference =
         Reference::from_segments(&knife, &q0, &[Segment::new(horizon, u)], &config, 5e-3)?;
-    let weights = LqrWeights::diagonal(1.0, 0.05, 1.0);
+    // `Q_f = 10 I`: with `Q_f = I`, below the Riccati solution along the circle, the gains
+    // fall off over the last second and the worst of 100 runs on the plane is 1.03e-6
+    // (`R = 0.03 I` does not help: 1.26e-6); `10 I` gives 2.0e-7 (docs/control.md).
+    let weights = LqrWeights::diagonal(1.0, 0.05, 10.0);
     let mut lqr = KnifeEdgeLqr::new(reference.clone(), weights, &LqrOptions::default())?;
     let mut geometric = GeometricTracker::new(reference.clone(), KanayamaGains::default())?;
     let mut rows = Vec::new();
@@ -457,6 +664,23 @@ fn knife_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>>
         segments.len()
     ));
     rows.push(r);
+    bar.set_message(format!("knife edge on the {}: re-planning", case.name));
+    rows.push(rest_to_rest_replan(
+        &knife,
+        &plan_ref,
+        &plan_lqr,
+        &plan.goal.to_vector(),
+        &segments,
+        case.runs,
+        row("rest_to_rest_replan", "lqr_then_replan"),
+    )?);
+    rows.extend(replan_rows::<_, 6, 3>(
+        &knife,
+        &plan.goal.to_vector(),
+        1,
+        case.runs,
+        row,
+    )?);
     bar.set_message(format!("knife edge on the {}: mismatch", case.name));
     let plant = KnifeEdge::new(case.scaled.clone());
     let detail = if case.name == "plane" {
@@ -477,6 +701,7 @@ fn knife_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>>
         reference.clone(),
         KanayamaGains::new(4.0, 4.0, 4.0, 10.0).with_integral(4.0),
     )?;
+    let both = GeometricTracker::new(reference.clone(), both_integrals())?;
     for (name, row_result) in [
         (
             "geometric",
@@ -496,6 +721,16 @@ fn knife_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>>
                 &integral,
                 case.runs,
                 row("mismatch", "geometric_integral"),
+            ),
+        ),
+        (
+            "geometric_pi",
+            mismatch(
+                &plant,
+                &reference,
+                &both,
+                case.runs,
+                row("mismatch", "geometric_pi"),
             ),
         ),
         (
@@ -576,7 +811,9 @@ fn disk_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
         Reference::from_segments(&disk, &plan.start.to_vector(), &segments, &config, 5e-3)?;
     let duration = plan_ref.duration();
     // As for the knife edge: the last steer phase cannot correct the cross-track error.
-    let plan_weights = LqrWeights::new(q, SMatrix::identity() * 0.002, q * 100.0);
+    // `Q_f = 100 Q` leaves 1.35e-2 at worst of 100 runs on the plane (raising only the
+    // rates' terminal weight: 1.31e-2); `1000 Q` gives 2.5e-3 (docs/control.md).
+    let plan_weights = LqrWeights::new(q, SMatrix::identity() * 0.002, q * 1000.0);
     let plan_lqr = DiskLqr::new(plan_ref.clone(), plan_weights, &LqrOptions::default())?;
     let mut r = row("rest_to_rest", "lqr").ratios(
         &perturbed(&disk, &plan_ref, &plan_lqr, duration, case.runs)?,
@@ -588,6 +825,23 @@ fn disk_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
         segments.len()
     ));
     rows.push(r);
+    bar.set_message(format!("disk on the {}: re-planning", case.name));
+    rows.push(rest_to_rest_replan(
+        &disk,
+        &plan_ref,
+        &plan_lqr,
+        &plan.goal.to_vector(),
+        &segments,
+        case.runs,
+        row("rest_to_rest_replan", "lqr_then_replan"),
+    )?);
+    rows.extend(replan_rows::<_, 8, 5>(
+        &disk,
+        &plan.goal.to_vector(),
+        2,
+        case.runs,
+        row,
+    )?);
     bar.set_message(format!("disk on the {}: mismatch", case.name));
     let plant = RollingDisk::new(case.model.clone(), 1.01 * radius)?;
     let short = Reference::from_segments(
@@ -602,6 +856,7 @@ fn disk_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
         short.clone(),
         KanayamaGains::new(4.0, 4.0, 4.0, 10.0).with_integral(4.0),
     )?;
+    let both = GeometricTracker::new(short.clone(), both_integrals())?;
     let lqr_short = DiskLqr::new(short.clone(), weights, &LqrOptions::default())?;
     let detail = "1 % control noise, plant disk radius 0.303 (model 0.3)".to_owned();
     let mut r = mismatch(
@@ -632,6 +887,16 @@ fn disk_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
                 &integral,
                 case.runs,
                 row("mismatch", "geometric_integral"),
+            ),
+        ),
+        (
+            "geometric_pi",
+            mismatch(
+                &plant,
+                &short,
+                &both,
+                case.runs,
+                row("mismatch", "geometric_pi"),
             ),
         ),
         (
@@ -675,7 +940,8 @@ pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
             args.surface.as_deref().unwrap_or("")
         ));
     }
-    let bar = progress.steps(2 * surfaces.len() as u64, "cases")?;
+    let systems = if args.system.is_some() { 1 } else { 2 };
+    let bar = progress.steps(systems * surfaces.len() as u64, "cases")?;
     let mut rows = Vec::new();
     crate::stdout::line(HEADER)?;
     for (name, model, scaled, guess) in &surfaces {
@@ -687,6 +953,9 @@ pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
             runs: args.runs as usize,
         };
         for system in ["knife_edge", "rolling_disk"] {
+            if args.system.as_deref().is_some_and(|s| s != system) {
+                continue;
+            }
             let started = Instant::now();
             let new = if system == "knife_edge" {
                 knife_rows(&case, &bar)
@@ -731,11 +1000,21 @@ mod tests {
     #[test]
     fn options() -> Result<()> {
         let a = parse(&[])?;
-        assert_eq!((a.runs, a.surface, a.json), (10, None, None));
+        assert_eq!(
+            (a.runs, a.surface, a.json, a.system),
+            (10, None, None, None)
+        );
+        let a = parse(&["--system", "rolling_disk"])?;
+        assert_eq!(a.system.as_deref(), Some("rolling_disk"));
         let a = parse(&["--runs", "100", "--surface", "torus", "--json", "o.json"])?;
         assert_eq!(a.runs, 100);
         assert_eq!(a.surface.as_deref(), Some("torus"));
-        for bad in [&["--runs", "0"][..], &["--json", "-"], &["--runs", "x"]] {
+        for bad in [
+            &["--runs", "0"][..],
+            &["--json", "-"],
+            &["--runs", "x"],
+            &["--system", "ball"],
+        ] {
             assert_eq!(parse(bad).err().map(|e| e.exit_code()), Some(2), "{bad:?}");
         }
         Ok(())

@@ -72,7 +72,8 @@ Request (JSON object; unknown fields are refused):
               knife_edge Q = Q_f = I, R = 0.05 I; rolling_disk Q = Q_f =
               diag(100, 100, 100, 1, 1), R = 0.002 I
             | {\"kind\": \"geometric\", \"gains\"?: {\"along\"?: 2, \"cross\"?: 4, \"heading\"?: 4,
-              \"integral\"?: 0 (along-track integral action, >= 0), \"rate\"?: 10
+              \"integral\"?: 0 (along-track integral action, >= 0), \"cross_integral\"?:
+              0 (cross-track integral action, >= 0), \"rate\"?: 10
               (rolling_disk only), \"min_speed\"?: 1e-6}}  (Kanayama's law)
             | {\"kind\": \"open_loop\"}   (replays the reference's controls: the baseline)
             | {\"kind\": \"replan\", \"periods_per_step\"?: 10, \"hold_tolerance\"?: 1e-10,
@@ -412,7 +413,7 @@ struct GeometricJson {
 #[derive(Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "gains {\"along\"?, \"cross\"?, \"heading\"?, \"integral\"?, \"rate\"?, \"min_speed\"?}"
+    expecting = "gains {\"along\"?, \"cross\"?, \"heading\"?, \"integral\"?, \"cross_integral\"?, \"rate\"?, \"min_speed\"?}"
 )]
 struct GainsJson {
     #[serde(default)]
@@ -423,6 +424,8 @@ struct GainsJson {
     heading: Option<Positive>,
     #[serde(default)]
     integral: Option<NonNegative>,
+    #[serde(default)]
+    cross_integral: Option<NonNegative>,
     #[serde(default, deserialize_with = "present")]
     rate: Option<Positive>,
     #[serde(default)]
@@ -565,6 +568,9 @@ fn controller(
                 set(&mut gains.min_speed, g.min_speed);
                 if let Some(k_i) = g.integral {
                     gains.integral = k_i.get();
+                }
+                if let Some(k_iy) = g.cross_integral {
+                    gains.cross_integral = k_iy.get();
                 }
             }
             Ok(ControllerSpec::Geometric(gains))

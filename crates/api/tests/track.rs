@@ -273,6 +273,14 @@ fn bad_requests_name_the_field_and_the_value() {
         &["-0.5"],
     );
     rejected(
+        knife_torus(
+            json!({"kind": "geometric", "gains": {"cross_integral": -2}}),
+            json!({}),
+        ),
+        "controller.gains.cross_integral",
+        &["-2"],
+    );
+    rejected(
         knife_torus(json!({"kind": "geometric", "speed": 1}), json!({})),
         "controller",
         &["unknown field `speed`"],

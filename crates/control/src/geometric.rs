@@ -12,17 +12,23 @@
 //!   [`s2::parallel_transport`]).
 //!
 //! With the reference speed `V_r > 0` and turn rate `omega_r`, Kanayama's law with
-//! integral action on the along-track error is
+//! integral action on the along-track and the cross-track errors is
 //!
 //! `V = V_r cos theta_e + k_x x_e + k_i z`,  `zdot = x_e`,
-//! `omega = omega_r + V_r (k_y y_e + k_theta sin theta_e)`.
+//! `omega = omega_r + V_r (k_y y_e + k_theta sin theta_e + k_iy w)`,  `wdot = y_e`.
 //!
-//! With `k_i = 0` it is Kanayama's law, which on the plane makes
+//! The cross-track integral supplies the steady turn rate that a plant whose paths
+//! curve differently from the model's needs (a torus or an ellipsoid scaled by `1 + eps`
+//! is not a normal offset of the model); on the plane, linearised, the cross-track loop
+//! is `s^3 + V_r k_theta s^2 + V_r^2 k_y s + V_r^2 k_iy`, stable for
+//! `k_iy < V_r k_theta k_y`.
+//!
+//! With `k_i = k_iy = 0` it is Kanayama's law, which on the plane makes
 //! `(x_e^2 + y_e^2) / 2 + (1 - cos theta_e) / k_y` a Lyapunov function (docs/control.md
 //! proves it). The integral removes the steady along-track offset `-eps V_r / k_x` of a
 //! plant whose speed is `1 + eps` times the commanded one (a wheel or a surface `eps`
-//! larger than the model's); `z` is accumulated between control calls by the rectangle
-//! rule and restarts when a call's time is not after the previous one. The rolling disk follows the same desired speed
+//! larger than the model's); `z` and `w` are accumulated between control calls by the
+//! rectangle rule and restart when a call's time is not after the previous one. The rolling disk follows the same desired speed
 //! and turn rate through its rates: `u = u_r + k_rate (w_d - w)`, `w = (omega_r, omega_s)`,
 //! `w_d = (V / r, omega)`.
 
@@ -49,6 +55,9 @@ pub struct KanayamaGains {
     pub rate: f64,
     /// `k_i` (1/s^2): integral action on the along-track error (`>= 0`; 0 turns it off).
     pub integral: f64,
+    /// `k_iy` (1/s^2 at unit speed): integral action on the cross-track error (`>= 0`;
+    /// 0 turns it off).
+    pub cross_integral: f64,
     /// The smallest reference speed accepted (the law needs `V_r > 0`).
     pub min_speed: f64,
 }
@@ -63,6 +72,7 @@ impl KanayamaGains {
             heading,
             rate,
             integral: 0.0,
+            cross_integral: 0.0,
             min_speed: 1e-6,
         }
     }
@@ -71,6 +81,13 @@ impl KanayamaGains {
     #[must_use]
     pub fn with_integral(mut self, integral: f64) -> Self {
         self.integral = integral;
+        self
+    }
+
+    /// Sets [`cross_integral`](Self::cross_integral).
+    #[must_use]
+    pub fn with_cross_integral(mut self, cross_integral: f64) -> Self {
+        self.cross_integral = cross_integral;
         self
     }
 
@@ -91,12 +108,17 @@ impl KanayamaGains {
                 });
             }
         }
-        if !(self.integral.is_finite() && self.integral >= 0.0) {
-            return Err(ControlError::InvalidSetting {
-                setting: "gains.integral",
-                value: self.integral,
-                requirement: "must be finite and >= 0",
-            });
+        for (setting, value) in [
+            ("gains.integral", self.integral),
+            ("gains.cross_integral", self.cross_integral),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ControlError::InvalidSetting {
+                    setting,
+                    value,
+                    requirement: "must be finite and >= 0",
+                });
+            }
         }
         Ok(())
     }
@@ -155,22 +177,22 @@ pub struct GeometricTracker<Sys, const N: usize, const M: usize> {
     integral: AlongIntegral,
 }
 
-/// `z = int x_e dt`, and the time and `x_e` of the last call.
+/// `(z, w) = int (x_e, y_e) dt`, and the time and `(x_e, y_e)` of the last call.
 #[derive(Debug, Clone, Copy, Default)]
 struct AlongIntegral {
-    z: f64,
-    last: Option<(f64, f64)>,
+    z: Vector2<f64>,
+    last: Option<(f64, Vector2<f64>)>,
 }
 
 impl AlongIntegral {
-    /// `z(t)` by the rectangle rule from the last call; restarts at 0 when `t` is not
-    /// after the last call's time.
-    fn advance(&mut self, t: f64, x_e: f64) -> f64 {
+    /// `(z, w)(t)` by the rectangle rule from the last call; restarts at 0 when `t` is
+    /// not after the last call's time.
+    fn advance(&mut self, t: f64, e: Vector2<f64>) -> Vector2<f64> {
         self.z = match self.last {
-            Some((t_last, x_last)) if t > t_last => self.z + x_last * (t - t_last),
-            _ => 0.0,
+            Some((t_last, e_last)) if t > t_last => self.z + e_last * (t - t_last),
+            _ => Vector2::zeros(),
         };
-        self.last = Some((t, x_e));
+        self.last = Some((t, e));
         self.z
     }
 }
@@ -230,11 +252,12 @@ impl<Sys, const N: usize, const M: usize> GeometricTracker<Sys, N, M> {
             &part(q_ref, 0),
             &part(q_ref, 3),
         );
-        let z = integral.advance(t, x_e);
+        let z = integral.advance(t, Vector2::new(x_e, y_e));
         let g = gains;
         Ok((
-            speed * theta_e.cos() + g.along * x_e + g.integral * z,
-            turn_rate + speed * (g.cross * y_e + g.heading * theta_e.sin()),
+            speed * theta_e.cos() + g.along * x_e + g.integral * z.x,
+            turn_rate
+                + speed * (g.cross * y_e + g.heading * theta_e.sin() + g.cross_integral * z.y),
         ))
     }
 }

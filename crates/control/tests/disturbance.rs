@@ -275,3 +275,58 @@ fn integral_action_removes_the_offset_of_a_larger_wheel() {
         other => panic!("expected InvalidSetting, got {other:?}"),
     }
 }
+
+#[test]
+fn cross_track_integral_supplies_the_turn_rate_of_a_scaled_torus() {
+    use chaplygin_geometry::{AnySurface, Torus};
+    let model = KnifeEdge::new(AnySurface::from(Torus::new(2.0, 0.7).unwrap()));
+    let plant = KnifeEdge::new(AnySurface::from(Torus::new(2.02, 0.707).unwrap()));
+    let q0 = common::knife_start("torus", model.surface());
+    let reference = common::constant_reference(&model, &q0, 12.0, Vector2::new(1.0, 0.5), 1e-2);
+    let start = plant.project(&q0).unwrap();
+    let pose = |r: &chaplygin_control::ClosedLoopRun<6, 2, 3>| r.final_error();
+    let along = KanayamaGains::new(4.0, 4.0, 4.0, 10.0).with_integral(4.0);
+    // Every pole at -2 at unit speed: along s^2 + 4 s + 4, cross s^3 + 6 s^2 + 12 s + 8.
+    let both = KanayamaGains::new(4.0, 12.0, 6.0, 10.0)
+        .with_integral(4.0)
+        .with_cross_integral(8.0);
+    let (mut a, mut b, mut open) = (Vec::new(), Vec::new(), Vec::new());
+    for seed in 0..5 {
+        let mut noise = Disturbance::default();
+        noise.seed = seed;
+        noise.control_relative = 0.01;
+        let mut t = GeometricTracker::new(reference.clone(), along).unwrap();
+        a.push(pose(&common::closed_loop(
+            &plant, &mut t, &reference, &start, noise,
+        )));
+        let mut t = GeometricTracker::new(reference.clone(), both).unwrap();
+        let run = common::closed_loop(&plant, &mut t, &reference, &start, noise);
+        common::assert_replays(&plant, &start, &run);
+        b.push(pose(&run));
+        let mut replay = OpenLoop::new(reference.clone());
+        open.push(pose(&common::closed_loop(
+            &plant,
+            &mut replay,
+            &reference,
+            &start,
+            noise,
+        )));
+    }
+    let (a, b, o) = (common::median(a), common::median(b), common::median(open));
+    eprintln!("knife scaled torus: open {o:e}, along integral {a:e}, both integrals {b:e}");
+    // Measured: open 8.7e-2, along 2.0e-2, both 1.5e-2 (poles at -4 instead: 1.2e-2).
+    // The cross-track integral helps, but the error on the scaled torus swings by
+    // +-2e-2 with the position on the torus rather than settling at an offset, so the
+    // issue's 20x is not reached by this law (docs/control.md). The test guards what is
+    // measured: the integral helps, and the closed loop beats the replay 5x.
+    assert!(b < a, "both integrals {b:e} against along only {a:e}");
+    assert!(o >= 5.0 * b, "open {o:e} against both integrals {b:e}");
+    let mut bad = KanayamaGains::default();
+    bad.cross_integral = f64::NAN;
+    match GeometricTracker::new(reference, bad) {
+        Err(ControlError::InvalidSetting { setting, .. }) => {
+            assert_eq!(setting, "gains.cross_integral");
+        }
+        other => panic!("expected InvalidSetting, got {other:?}"),
+    }
+}
