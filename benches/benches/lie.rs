@@ -24,7 +24,7 @@ fn setup(system: &str, surface: SurfaceSpec) -> (Analysis, Vec<f64>, usize) {
     .expect("builds");
     let analysis = Analysis::lyndon(&built.symbolic, built.depth).expect("compiles");
     let points: Vec<f64> = (0..4096u64)
-        .filter_map(|i| (built.sampler)(sample_seed(3, i)))
+        .filter_map(|i| built.sampler.sample(sample_seed(3, i)))
         .flatten()
         .collect();
     let n = built.symbolic.state.len();
@@ -85,7 +85,7 @@ fn reference(c: &mut Criterion) {
         });
         let analysis = Analysis::lyndon(&built.symbolic, built.depth).expect("compiles");
         let points: Vec<f64> = (0..64u64)
-            .filter_map(|i| (built.sampler)(sample_seed(3, i)))
+            .filter_map(|i| built.sampler.sample(sample_seed(3, i)))
             .flatten()
             .collect();
         let n = built.symbolic.state.len();

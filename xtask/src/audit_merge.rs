@@ -2,7 +2,7 @@
 //! exactly (`chaplygin_api::audit::merge`).
 
 use anyhow::{Context, Result};
-use chaplygin_api::audit::{AuditReport, merge};
+use chaplygin_api::audit::{AuditReport, merge, plot_parameter};
 use std::path::PathBuf;
 
 /// Merge the JSON reports of audit shards exactly.
@@ -12,7 +12,8 @@ use std::path::PathBuf;
 /// exactly: the merged report equals the unsharded one. Rows are matched by system, surface, every parameter
 /// and spec file; overlapping or missing shards, and shards that disagree on the sweep,
 /// are an error; a report that already covers every sample is taken as it is. Markdown
-/// table on stdout, then the merged JSON report (on stdout, or in OUT with --json).
+/// table on stdout, then the merged JSON report (on stdout, or in OUT with --json); with
+/// --plot the figure of a merged sweep.
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
     /// The shard reports.
@@ -22,10 +23,23 @@ pub(crate) struct Args {
     /// refused: without --json the report is on stdout).
     #[arg(long, value_name = "OUT", value_parser = crate::output::file)]
     json: Option<PathBuf>,
+    /// Draw the merged sweep to OUT.svg or OUT.png, as `controllability-audit --sweep
+    /// ... --plot` draws it: the margins (minimum, p01, median; log scale) against a
+    /// swept parameter, one panel per system and the other parameters, rank-deficient
+    /// values marked.
+    #[arg(long, value_name = "OUT.svg|OUT.png", value_parser = crate::output::file)]
+    plot: Option<PathBuf>,
+    /// With --plot: the parameter on the horizontal axis [default: the one parameter
+    /// whose value differs between the rows; needed for a grid, where several do].
+    #[arg(long, value_name = "NAME", requires = "plot")]
+    plot_parameter: Option<String>,
 }
 
 /// `cargo xtask audit-merge`.
 pub(crate) fn run(args: &Args) -> Result<()> {
+    if let Some(path) = &args.plot {
+        chaplygin_plot::check_sweep_path(path)?;
+    }
     let files = args
         .reports
         .iter()
@@ -47,6 +61,11 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             });
         anyhow::anyhow!(named)
     })?;
+    // The figure's axis is checked before anything is written.
+    let parameter = match &args.plot {
+        Some(_) => Some(plot_parameter(&merged, args.plot_parameter.as_deref())?),
+        None => None,
+    };
     crate::stdout::line(&merged)?;
     let text = serde_json::to_string_pretty(&merged)?;
     match &args.json {
@@ -54,6 +73,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
         }
         None => crate::stdout::line(text)?,
+    }
+    if let (Some(path), Some(parameter)) = (&args.plot, parameter) {
+        chaplygin_plot::write_sweep(&merged, &parameter, path)?;
+        eprintln!("wrote {}", path.display());
     }
     Ok(())
 }
@@ -81,7 +104,28 @@ mod tests {
         );
         assert_eq!(args.json, Some(PathBuf::from("m.json")));
         assert_eq!(parse(&["a.json"])?.json, None);
+        let args = parse(&[
+            "a.json",
+            "--plot",
+            "m.svg",
+            "--plot-parameter",
+            "ball_radius",
+        ])?;
+        assert_eq!(args.plot, Some(PathBuf::from("m.svg")));
+        assert_eq!(args.plot_parameter.as_deref(), Some("ball_radius"));
         Ok(())
+    }
+
+    /// --plot-parameter without --plot, and `-` as the plot, are command-line errors.
+    #[test]
+    fn plot_options() {
+        for argv in [
+            &["a.json", "--plot-parameter", "ball_radius"][..],
+            &["a.json", "--plot", "-"],
+        ] {
+            let err = parse(argv).err();
+            assert_eq!(err.map(|e| e.exit_code()), Some(2), "{argv:?}");
+        }
     }
 
     /// Nothing to merge is a command-line error.

@@ -5,7 +5,7 @@
 
 use anyhow::Result;
 use chaplygin_lie::analysis::Analysis;
-use chaplygin_lie::audit::{AuditOptions, audit};
+use chaplygin_lie::audit::{AuditOptions, audit, sample_key};
 use chaplygin_lie::builtin::{
     Built, BuiltinRequest, BuiltinSystem, DEFAULT_BALL_RADIUS, DEFAULT_DISK_RADIUS, SurfaceSpec,
     build, sample_seed,
@@ -42,6 +42,12 @@ pub(crate) struct Args {
     /// Only this system.
     #[arg(long, value_name = "SYSTEM")]
     only: Option<System>,
+    /// With --only: also write the system (state names, fields as formulas, constraints,
+    /// the brackets evaluated) and the audit's first N samples at seed 0 (the states the
+    /// audit of N samples evaluates) to FILE as JSON, for the peer harness
+    /// (benches/peers/).
+    #[arg(long, value_name = "FILE", requires = "only", value_parser = crate::output::file)]
+    write_points: Option<std::path::PathBuf>,
 }
 
 /// The benchmarked systems.
@@ -130,9 +136,12 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         let analysis = Analysis::lyndon(&built.symbolic, built.depth)?;
         let compile = t.elapsed().as_secs_f64();
         let n = built.symbolic.state.len();
+        if let Some(path) = &args.write_points {
+            write_points(&built, &analysis, count, path)?;
+        }
         // 4096 distinct sampled states, cycled: the cost measured is the evaluation.
         let base: Vec<f64> = (0..4096u64)
-            .filter_map(|i| (built.sampler)(sample_seed(9, i)))
+            .filter_map(|i| built.sampler.sample(sample_seed(9, i)))
             .flatten()
             .collect();
         let m = base.len() / n;
@@ -197,8 +206,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         let single_us = t.elapsed().as_secs_f64() / f64::from(single) * 1e6;
         crate::stdout::line(format!(
             "{} on {}: {} brackets, tape {} instrs / {} regs (compile {:.1} ms); \
-             tape only {:.2} M pts/s; tape+rank 1 thread {:.2} M/s, {} threads {:.2} M/s; \
-             audit {:.2} M samples/s ({:.2} x tape+rank); \
+             tape only {:.3} M pts/s; tape+rank 1 thread {:.3} M/s, {} threads {:.3} M/s; \
+             audit {:.3} M samples/s ({:.2} x tape+rank); \
              single point {:.2} us; full rank {}/{} {}/{} [{acc:.1}]",
             built.system,
             built.surface,
@@ -219,6 +228,51 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             count
         ))?;
     }
+    Ok(())
+}
+
+/// Each expression printed (the syntax of `chaplygin_expr::parse`).
+fn formulas<T: ToString>(v: &[T]) -> Vec<String> {
+    v.iter().map(ToString::to_string).collect()
+}
+
+/// The system and the audit's first `count` samples at seed 0, as JSON: what the peer
+/// harness (benches/peers/) evaluates with other tools.
+fn write_points(
+    built: &Built,
+    analysis: &Analysis,
+    count: usize,
+    path: &std::path::Path,
+) -> Result<()> {
+    use anyhow::Context;
+    let key = sample_key(built, AuditOptions::default().seed);
+    let mut points = Vec::with_capacity(count);
+    let mut q = Vec::new();
+    for i in 0..count as u64 {
+        q.clear();
+        if built.sampler.sample_into(sample_seed(key, i), &mut q) {
+            points.push(q.clone());
+        }
+    }
+    let s = &built.symbolic;
+    let letters: Vec<(String, Vec<String>)> = s
+        .letters()
+        .into_iter()
+        .map(|(name, field)| (name, formulas(&field)))
+        .collect();
+    let json = serde_json::json!({
+        "system": built.system,
+        "surface": built.surface,
+        "state": s.state,
+        "dimension": s.dimension,
+        "letters": letters,
+        "constraints": formulas(&s.constraints),
+        "brackets": analysis.active_labels(),
+        "points": points,
+    });
+    std::fs::write(path, serde_json::to_string(&json)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    eprintln!("wrote {} samples to {}", points.len(), path.display());
     Ok(())
 }
 
@@ -252,6 +306,8 @@ mod tests {
             (args.points, args.threads, args.only),
             (2000, 1, Some(System::RollingDisk))
         );
+        let args = parse(&["--only", "knife_edge", "--write-points", "p.json"])?;
+        assert_eq!(args.write_points, Some("p.json".into()));
         Ok(())
     }
 
@@ -265,7 +321,11 @@ mod tests {
                 Some(system.built()?.system)
             );
         }
-        for argv in [&["--only", "knife-edge"][..], &["--points", "0"]] {
+        for argv in [
+            &["--only", "knife-edge"][..],
+            &["--points", "0"],
+            &["--write-points", "p.json"],
+        ] {
             assert_eq!(
                 parse(argv).err().map(|e| e.exit_code()),
                 Some(2),

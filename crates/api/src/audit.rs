@@ -46,7 +46,9 @@ use std::fmt;
 use std::str::FromStr;
 
 mod sweep;
-pub use sweep::{MAX_SWEEP_VALUES, SweepAxis, SweepGrid, SweepSeries, reports_by_point, series};
+pub use sweep::{
+    MAX_SWEEP_VALUES, SweepAxis, SweepGrid, SweepSeries, plot_parameter, reports_by_point, series,
+};
 use sweep::{Pending, Source};
 
 /// `value` as `T` through the contract's one reader ([`crate::checked::from_value_at`]);

@@ -218,7 +218,7 @@ pub fn point(loaded: &Loaded, at: Option<&Point>) -> Result<Option<Vec<f64>>, Ap
     let mut q = loaded
         .equilibrium
         .clone()
-        .or_else(|| (loaded.built.sampler)(sample_seed(0, 0)))
+        .or_else(|| loaded.built.sampler.sample(sample_seed(0, 0)))
         .unwrap_or_else(|| vec![0.0; state.len()]);
     for Assignment { name, value } in &at.0 {
         let i = state.iter().position(|s| s == name).ok_or_else(|| {

@@ -12,7 +12,7 @@
 
 use chaplygin_api::audit::{
     AuditOptions, AuditReport, AuditRequest, AuditRow, Shard, SweepGrid, System, merge,
-    reports_by_point, run, series,
+    plot_parameter, reports_by_point, run, series,
 };
 use serde_json::{Value, json};
 
@@ -471,6 +471,22 @@ fn the_ball_radius_sweep_finds_the_equal_radius_ball() {
     assert_eq!(curves.len(), 1);
     assert_eq!(curves[0].rows.len(), 3);
     assert_eq!(curves[0].label, "rolling_sphere on sphere (ball_radius=1)");
+    // The figure's axis is the one parameter that varies, or the one named.
+    assert_eq!(
+        plot_parameter(&report, None).expect("one varies"),
+        "sphere_radius"
+    );
+    assert_eq!(
+        plot_parameter(&report, Some("ball_radius")).expect("named"),
+        "ball_radius"
+    );
+    let single = plot_parameter(&by_point[0].1, None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        single.contains("--plot-parameter: no parameter differs"),
+        "{single}"
+    );
 }
 
 /// A grid over two systems, sharded in five (pieces of rows and whole rows), merges to
@@ -508,6 +524,17 @@ fn sharded_sweeps_merge_to_the_unsharded_sweep() {
     );
     let merged = merge(&shards).expect("merges");
     assert_eq!(without_timing(&merged), without_timing(&whole));
+    // A grid's figure needs its axis named, among the rows' numbers.
+    let err = plot_parameter(&merged, None).unwrap_err().to_string();
+    assert!(err.contains("(disk_radius, sphere_radius)"), "{err}");
+    assert_eq!(
+        plot_parameter(&merged, Some("disk_radius")).expect("named"),
+        "disk_radius"
+    );
+    let err = plot_parameter(&merged, Some("radius"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("`radius`: no row has it as a number"), "{err}");
     // As many shards as rows x samples, each one sample.
     let request = request_with_sweep(&systems, 30, (119, 120), &sweep);
     let last = run(&request).expect("runs");

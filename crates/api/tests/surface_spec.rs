@@ -216,7 +216,7 @@ fn the_sampler_needs_a_box_for_an_implicit_surface_and_builds_on_a_moved_sphere(
         json!({"type": "plane", "point": [0, 0, 1], "normal": [1, 1, 1]}),
     ] {
         let built = request(surface.clone()).expect("builds").loaded.built;
-        assert!((built.sampler)(7).is_some(), "samples on {surface}");
+        assert!(built.sampler.sample(7).is_some(), "samples on {surface}");
     }
 }
 

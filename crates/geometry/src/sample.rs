@@ -7,6 +7,10 @@
 //! points lie on the surface to rounding: `|phi(x)| <= 1e-12` for surfaces of size
 //! `O(1)`-`O(10)` (`tests/sample.rs` checks this).
 //!
+//! No sampler calls a trigonometric function: an angle uniform on `[0, 2 pi)` is drawn as
+//! its point `(cos t, sin t)` of the unit circle ([`sample_unit_circle`], by rejection),
+//! which gives the same distribution at a fraction of the cost of `sin_cos`.
+//!
 //! The plane, cylinder and hyperboloid are unbounded; [`SampleSurface::sample_point`]
 //! uses a stated default region for them ([`DEFAULT_PLANE_HALF_WIDTH`],
 //! [`DEFAULT_HEIGHT_FACTOR`]) and [`sample_plane_point`], [`sample_cylinder_point`],
@@ -43,7 +47,6 @@ use crate::surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus, le
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use std::f64::consts::PI;
 use thiserror::Error;
 
 /// The half-width of the square (about [`Plane::point`], sides along
@@ -72,6 +75,30 @@ pub trait SampleSurface: Surface {
     fn sample_point<R: Rng + ?Sized>(&self, rng: &mut R) -> Vector3<f64>;
 }
 
+/// A uniform random point `(cos t, sin t)` of the unit circle, `t` uniform on
+/// `[0, 2 pi)`, without trigonometry (von Neumann 1951): `(u, v)` uniform on `[-1, 1)^2`
+/// is accepted inside the unit disk (probability `pi / 4`), where its angle is uniform,
+/// and mapped to the doubled angle `((u^2 - v^2) / s, 2 u v / s)`, `s = u^2 + v^2`
+/// (doubling an angle uniform on the circle keeps it uniform). Unit to rounding.
+///
+/// ```
+/// use chaplygin_geometry::sample::sample_unit_circle;
+/// use rand::{SeedableRng, rngs::StdRng};
+/// let [c, s] = sample_unit_circle(&mut StdRng::seed_from_u64(1));
+/// assert!((c.hypot(s) - 1.0).abs() <= 1e-15);
+/// ```
+pub fn sample_unit_circle<R: Rng + ?Sized>(rng: &mut R) -> [f64; 2] {
+    for _ in 0..MAX_REJECTIONS {
+        let u = 2.0 * rng.random::<f64>() - 1.0;
+        let v = 2.0 * rng.random::<f64>() - 1.0;
+        let s = u * u + v * v;
+        if s < 1.0 && s > 0.0 {
+            return [(u * u - v * v) / s, 2.0 * u * v / s];
+        }
+    }
+    [1.0, 0.0]
+}
+
 /// A uniform random point of the unit sphere S^2 (Archimedes: `x3` uniform in
 /// `[-1, 1]`, longitude uniform).
 ///
@@ -83,12 +110,13 @@ pub trait SampleSurface: Surface {
 /// ```
 pub fn sample_unit_vector<R: Rng + ?Sized>(rng: &mut R) -> Vector3<f64> {
     let z: f64 = rng.random_range(-1.0..=1.0);
-    let lon: f64 = rng.random_range(0.0..2.0 * PI);
-    let s = (1.0 - z * z).max(0.0).sqrt();
-    Vector3::new(s * lon.cos(), s * lon.sin(), z)
+    let [c, s] = sample_unit_circle(rng);
+    let rho = (1.0 - z * z).max(0.0).sqrt();
+    Vector3::new(rho * c, rho * s, z)
 }
 
-/// A uniform (Haar) random rotation, by Shoemake's uniform unit quaternion.
+/// A uniform (Haar) random rotation, by Shoemake's uniform unit quaternion (its two
+/// angles drawn as points of the unit circle, [`sample_unit_circle`]).
 ///
 /// ```
 /// use chaplygin_geometry::sample::sample_rotation;
@@ -100,19 +128,21 @@ pub fn sample_unit_vector<R: Rng + ?Sized>(rng: &mut R) -> Vector3<f64> {
 /// ```
 pub fn sample_rotation<R: Rng + ?Sized>(rng: &mut R) -> Matrix3<f64> {
     let u1: f64 = rng.random();
-    let (a, b) = (
-        rng.random_range(0.0..2.0 * PI),
-        rng.random_range(0.0..2.0 * PI),
-    );
+    let [cos_a, sin_a] = sample_unit_circle(rng);
+    let [cos_b, sin_b] = sample_unit_circle(rng);
     let (s1, s2) = ((1.0 - u1).sqrt(), u1.sqrt());
-    let q = nalgebra::Quaternion::new(s2 * b.cos(), s1 * a.sin(), s1 * a.cos(), s2 * b.sin());
+    let q = nalgebra::Quaternion::new(s2 * cos_b, s1 * sin_a, s1 * cos_a, s2 * sin_b);
     UnitQuaternion::from_quaternion(q)
         .to_rotation_matrix()
         .into_inner()
 }
 
 /// A unit tangent vector at `x` of the level set of `phi` through `x` (the tangent
-/// plane of `M` when `x` is on `M`), uniform on the unit circle of that plane.
+/// plane of `M` when `x` is on `M`), uniform on the unit circle of that plane: `c a + s b`
+/// for `(c, s)` uniform on the unit circle ([`sample_unit_circle`]) and the orthonormal
+/// basis `(a, b)` of `n^perp` of [`tangent_basis`], `n` the unit normal (the surface's
+/// closed form, [`Surface::normal`], normalised: its direction is that of `grad phi` on
+/// every level set).
 ///
 /// # Errors
 /// [`GeometryError::SingularPoint`] where `grad phi` vanishes or is not finite.
@@ -121,19 +151,55 @@ pub fn sample_unit_tangent<M: Surface, R: Rng + ?Sized>(
     x: &Vector3<f64>,
     rng: &mut R,
 ) -> Result<Vector3<f64>, GeometryError> {
-    let g = surface.gradient(x);
-    let len = g.norm();
-    if !(len.is_finite() && len > 0.0) {
-        return Err(GeometryError::SingularPoint {
+    let n = unit_normal(surface, x)?;
+    Ok(unit_tangent_at(&n, rng))
+}
+
+/// The unit normal at `x` of the level set through `x`, or the singular point.
+fn unit_normal<M: Surface>(surface: &M, x: &Vector3<f64>) -> Result<Vector3<f64>, GeometryError> {
+    let n = surface.normal(x);
+    let len = n.norm();
+    if len.is_finite() && len > 0.0 {
+        Ok(n / len)
+    } else {
+        Err(GeometryError::SingularPoint {
             point: [x.x, x.y, x.z],
-            gradient_norm: len,
-        });
+            gradient_norm: surface.gradient(x).norm(),
+        })
     }
-    let n = g / len;
-    let a = any_perpendicular(&n);
-    let b = n.cross(&a);
-    let angle: f64 = rng.random_range(0.0..2.0 * PI);
-    Ok(a * angle.cos() + b * angle.sin())
+}
+
+/// `c a + s b` for `(c, s)` uniform on the unit circle and `(a, b)` = [`tangent_basis`]`(n)`.
+fn unit_tangent_at<R: Rng + ?Sized>(n: &Vector3<f64>, rng: &mut R) -> Vector3<f64> {
+    let (a, b) = tangent_basis(n);
+    let [c, s] = sample_unit_circle(rng);
+    a * c + b * s
+}
+
+/// An orthonormal basis `(a, b)` of the plane perpendicular to the unit vector `n`, with
+/// `a x b = n`, continuous except across `n3 = 0`, without a square root or a branch on
+/// the data but the sign of `n3` (Duff, Burgess, Christensen, Hery, Kensler, Liani &
+/// Villemin, "Building an orthonormal basis, revisited", JCGT 6(1), 2017, Listing 3).
+///
+/// ```
+/// use chaplygin_geometry::sample::tangent_basis;
+/// use approx::assert_relative_eq;
+/// use nalgebra::Vector3;
+/// let n = Vector3::new(0.36, 0.48, -0.8);
+/// let (a, b) = tangent_basis(&n);
+/// assert_relative_eq!(a.norm(), 1.0, epsilon = 1e-15);
+/// assert_relative_eq!(b.norm(), 1.0, epsilon = 1e-15);
+/// assert!(a.dot(&n).abs() <= 1e-16 && b.dot(&n).abs() <= 1e-16 && a.dot(&b).abs() <= 1e-16);
+/// assert_relative_eq!(a.cross(&b), n, epsilon = 1e-15);
+/// ```
+pub fn tangent_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let sign = 1.0_f64.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (
+        Vector3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
+        Vector3::new(b, sign + n.y * n.y * a, -n.y),
+    )
 }
 
 /// A point of `plane`, uniform on the square of half-width `half_width` about
@@ -175,10 +241,10 @@ pub fn sample_cylinder_point<R: Rng + ?Sized>(
 }
 
 fn cylinder_band<R: Rng + ?Sized>(cylinder: &Cylinder, h: f64, rng: &mut R) -> Vector3<f64> {
-    let lon: f64 = rng.random_range(0.0..2.0 * PI);
+    let [c, s] = sample_unit_circle(rng);
     let z: f64 = rng.random_range(-h..=h);
     let r = cylinder.radius();
-    Vector3::new(r * lon.cos(), r * lon.sin(), z)
+    Vector3::new(r * c, r * s, z)
 }
 
 /// A point of `hyperboloid`, uniform in area on `|x3| <= half_height`: longitude
@@ -213,9 +279,9 @@ fn hyperboloid_band<R: Rng + ?Sized>(
             break;
         }
     }
-    let lon: f64 = rng.random_range(0.0..2.0 * PI);
+    let [c, s] = sample_unit_circle(rng);
     let rho = (a2 + z * z).sqrt();
-    Vector3::new(rho * lon.cos(), rho * lon.sin(), z)
+    Vector3::new(rho * c, rho * s, z)
 }
 
 impl SampleSurface for Plane {
@@ -253,17 +319,17 @@ impl SampleSurface for Torus {
     /// tube by rejection with density proportional to `R + r cos v`.
     fn sample_point<R: Rng + ?Sized>(&self, rng: &mut R) -> Vector3<f64> {
         let (big_r, r) = (self.major_radius(), self.minor_radius());
-        let mut v = 0.0;
+        let mut v = [1.0, 0.0];
         for _ in 0..MAX_REJECTIONS {
-            v = rng.random_range(0.0..2.0 * PI);
+            v = sample_unit_circle(rng);
             let accept: f64 = rng.random();
-            if accept * (big_r + r) <= big_r + r * v.cos() {
+            if accept * (big_r + r) <= big_r + r * v[0] {
                 break;
             }
         }
-        let lon: f64 = rng.random_range(0.0..2.0 * PI);
-        let rho = big_r + r * v.cos();
-        Vector3::new(rho * lon.cos(), rho * lon.sin(), r * v.sin())
+        let [c, s] = sample_unit_circle(rng);
+        let rho = big_r + r * v[0];
+        Vector3::new(rho * c, rho * s, r * v[1])
     }
 }
 
@@ -417,6 +483,7 @@ pub fn sample_tangent_frame<M: Surface, R: Rng + ?Sized>(
     x: &Vector3<f64>,
     rng: &mut R,
 ) -> Result<[Vector3<f64>; 2], GeometryError> {
-    let gamma = sample_unit_tangent(surface, x, rng)?;
-    Ok([gamma, surface.normal(x).cross(&gamma)])
+    let n = unit_normal(surface, x)?;
+    let gamma = unit_tangent_at(&n, rng);
+    Ok([gamma, n.cross(&gamma)])
 }

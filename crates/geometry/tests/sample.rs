@@ -14,8 +14,8 @@ mod common;
 
 use chaplygin_geometry::sample::{
     DEFAULT_HEIGHT_FACTOR, DEFAULT_PLANE_HALF_WIDTH, SampleSurface, sample_cylinder_point,
-    sample_hyperboloid_point, sample_plane_point, sample_rotation, sample_unit_tangent,
-    sample_unit_vector,
+    sample_hyperboloid_point, sample_plane_point, sample_rotation, sample_unit_circle,
+    sample_unit_tangent, sample_unit_vector, tangent_basis,
 };
 use chaplygin_geometry::{
     Cylinder, Ellipsoid, GeometryError, Hyperboloid, Plane, Sphere, Surface, Torus,
@@ -131,6 +131,58 @@ fn unit_tangent_at_a_singular_point_is_an_error() {
     assert!(
         matches!(e, GeometryError::SingularPoint { gradient_norm, .. } if gradient_norm == 0.0)
     );
+}
+
+/// The angle of a circle point is uniform: its first four trigonometric moments are
+/// those of the uniform angle (`E[cos k t] = E[sin k t] = 0` for `k = 1, 2`), and the
+/// points are unit to rounding (a quotient of sums of two squares: a few ulps).
+#[test]
+fn circle_points_are_uniform_and_unit() {
+    let mut rng = StdRng::seed_from_u64(0x5A3F_0005);
+    let cs: Vec<[f64; 2]> = (0..N).map(|_| sample_unit_circle(&mut rng)).collect();
+    for [c, s] in &cs {
+        assert!((c.hypot(*s) - 1.0).abs() <= 4.0 * EPS, "{c} {s}");
+    }
+    let moment =
+        |f: &dyn Fn(f64, f64) -> f64| cs.iter().map(|[c, s]| f(*c, *s)).collect::<Vec<_>>();
+    assert_mean("E[cos t]", &moment(&|c, _| c), 0.0);
+    assert_mean("E[sin t]", &moment(&|_, s| s), 0.0);
+    assert_mean("E[cos 2t]", &moment(&|c, s| c * c - s * s), 0.0);
+    assert_mean("E[sin 2t]", &moment(&|c, s| 2.0 * c * s), 0.0);
+    // The quadrants are equally likely (a doubled angle that missed one would not be).
+    for q in 0..4 {
+        let hits: Vec<f64> = moment(&|c, s| {
+            let quadrant = usize::from(s < 0.0) * 2 + usize::from((c < 0.0) != (s < 0.0));
+            f64::from(u8::from(quadrant == q))
+        });
+        assert_mean("P[quadrant]", &hits, 0.25);
+    }
+}
+
+/// The tangent basis is orthonormal and right-handed about `n` everywhere, the poles and
+/// the equator (`n3 = +0, -0`) included: every entry within a few ulps.
+#[test]
+fn tangent_bases_are_orthonormal() {
+    let mut rng = StdRng::seed_from_u64(0x5A3F_0006);
+    let mut normals: Vec<Vector3<f64>> = (0..N).map(|_| sample_unit_vector(&mut rng)).collect();
+    normals.extend([
+        Vector3::z(),
+        -Vector3::z(),
+        Vector3::x(),
+        Vector3::new(0.0, 1.0, -0.0),
+        Vector3::new(0.6, 0.8, 0.0),
+        Vector3::new(0.6, -0.8, -0.0),
+        Vector3::new(1e-9, 0.0, -1.0).normalize(),
+    ]);
+    for n in &normals {
+        let (a, b) = tangent_basis(n);
+        let frame = Matrix3::from_columns(&[a, b, *n]);
+        assert!(
+            (frame.transpose() * frame - Matrix3::identity()).amax() <= 8.0 * EPS,
+            "n = {n:?}"
+        );
+        assert!((a.cross(&b) - n).amax() <= 8.0 * EPS, "n = {n:?}");
+    }
 }
 
 #[test]

@@ -631,7 +631,7 @@ mod tests {
             let Ok(a) = a else { continue };
             // 40 points: one full batch of 32 and a partial one.
             let points: Vec<f64> = (0..40u64)
-                .filter_map(|i| (built.sampler)(sample_seed(5, i)))
+                .filter_map(|i| built.sampler.sample(sample_seed(5, i)))
                 .flatten()
                 .collect();
             let mut ws = a.workspace();

@@ -371,13 +371,15 @@ pub fn audit_range(
             let mut points = Vec::with_capacity((c1 - c0) * n);
             let mut index = Vec::with_capacity(c1 - c0);
             for i in c0..c1 {
-                let seed = sample_seed(key, i as u64);
-                match (built.sampler)(seed) {
-                    Some(q) if q.len() == n => {
-                        points.extend_from_slice(&q);
-                        index.push(i);
-                    }
-                    _ => part.failed += 1,
+                let before = points.len();
+                let drawn = built
+                    .sampler
+                    .sample_into(sample_seed(key, i as u64), &mut points);
+                if drawn && points.len() == before + n {
+                    index.push(i);
+                } else {
+                    points.truncate(before);
+                    part.failed += 1;
                 }
             }
             let t = Instant::now();

@@ -240,8 +240,38 @@ pub struct BuiltinRequest {
     pub depth: Option<usize>,
 }
 
-/// Draws a sample state from a per-sample seed; `None` when projection failed.
-pub type Sampler = Arc<dyn Fn(u64) -> Option<Vec<f64>> + Send + Sync>;
+/// Draws a sample state from a per-sample seed ([`sample_seed`]), written into a buffer
+/// so that a sweep allocates nothing per sample.
+#[derive(Clone)]
+pub struct Sampler(Arc<Draw>);
+
+/// Appends the state of a seed to the buffer; `false` where none could be drawn.
+type Draw = dyn Fn(u64, &mut Vec<f64>) -> bool + Send + Sync;
+
+impl Sampler {
+    /// The sampler that appends the state of `seed` to its buffer and returns `true`, or
+    /// returns `false` where it cannot draw one (a projection onto `Q` that failed).
+    pub fn new(draw: impl Fn(u64, &mut Vec<f64>) -> bool + Send + Sync + 'static) -> Self {
+        Self(Arc::new(draw))
+    }
+
+    /// Appends the state of `seed` to `out`; `false`, with `out` as it was, where none
+    /// could be drawn.
+    pub fn sample_into(&self, seed: u64, out: &mut Vec<f64>) -> bool {
+        let len = out.len();
+        let drawn = (self.0)(seed, out);
+        if !drawn {
+            out.truncate(len);
+        }
+        drawn
+    }
+
+    /// The state of `seed`; `None` where none could be drawn.
+    pub fn sample(&self, seed: u64) -> Option<Vec<f64>> {
+        let mut q = Vec::new();
+        self.sample_into(seed, &mut q).then_some(q)
+    }
+}
 
 /// A built-in system, traced, with its sampler.
 #[derive(Clone)]
@@ -284,13 +314,13 @@ fn sampler(
     + Sync
     + 'static,
 ) -> Sampler {
-    Arc::new(move |seed| {
+    Sampler::new(move |seed, q| {
         let mut rng = sample_rng(seed);
-        let x = points.point(&mut rng)?;
-        let mut q = Vec::with_capacity(18);
+        let Some(x) = points.point(&mut rng) else {
+            return false;
+        };
         q.extend(x.iter());
-        rest(&x, &mut rng, &mut q)?;
-        Some(q)
+        rest(&x, &mut rng, q).is_some()
     })
 }
 

@@ -354,7 +354,7 @@ pub fn growth_sweep_of(
     samples
         .into_par_iter()
         .filter_map(|i| {
-            let q = (built.sampler)(sample_seed(key, i as u64))?;
+            let q = built.sampler.sample(sample_seed(key, i as u64))?;
             Some(
                 growth_at(analysis, &q, options)
                     .map(|g| {

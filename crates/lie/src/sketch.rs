@@ -12,11 +12,12 @@
 //! `r = floor(q (n - 1))`, a value within relative error `a` ([`RELATIVE_ERROR`]) of the
 //! exact `r`-th smallest value (rank error 0: the bucket holding rank `r` is found from
 //! exact counts), and the exact value at `r = 0` (the minimum), at `r = n - 1` (the
-//! maximum) and for zeros. Memory is one count per occupied bucket: at most
-//! `ln(max / min) / ln gamma + 1` buckets whatever the number of values (about 230 per
-//! decade; 2 * 709 / ln gamma in all for the whole `f64` range). [`QuantileSketch::merge`]
-//! adds the counts, so the sketch of several shards merged is equal, bucket for bucket,
-//! to the sketch of all their values.
+//! maximum) and for zeros. Memory is one count per bucket from the smallest positive
+//! value's to the largest's, held in one flat array (adding a value is an index, not a
+//! search): `ln(max / min) / ln gamma + 1` counts whatever the number of values (about
+//! 230 per decade; 2 * 709 / ln gamma in all for the whole `f64` range).
+//! [`QuantileSketch::merge`] adds the counts, so the sketch of several shards merged is
+//! equal, bucket for bucket, to the sketch of all their values.
 //!
 //! ```
 //! use chaplygin_lie::sketch::{QuantileSketch, RELATIVE_ERROR};
@@ -36,7 +37,6 @@
 //! ```
 
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 use thiserror::Error;
 
 /// The relative error `a` of every quantile but the exact ones: 0.5%.
@@ -53,14 +53,29 @@ pub enum SketchError {
 
 /// Quantiles of non-negative numbers with relative error [`RELATIVE_ERROR`], exact count,
 /// minimum, maximum and zeros, mergeable exactly (see the module documentation).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// Two sketches are equal when they hold the same count, zeros, minimum, maximum and
+/// occupied buckets.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, try_from = "Stored", into = "Stored")]
 pub struct QuantileSketch {
     count: u64,
     zeros: u64,
     min: f64,
     max: f64,
-    buckets: BTreeMap<i32, u64>,
+    /// The bucket of `counts[0]`.
+    low: i32,
+    /// The counts of the buckets `low, low + 1, ...` (zeros included).
+    counts: Vec<u64>,
+}
+
+impl PartialEq for QuantileSketch {
+    fn eq(&self, other: &Self) -> bool {
+        (self.count, self.zeros) == (other.count, other.zeros)
+            && self.min() == other.min()
+            && self.max() == other.max()
+            && self.occupied().eq(other.occupied())
+    }
 }
 
 /// The serialised form: the occupied buckets as `[k, count]` in increasing `k`.
@@ -83,7 +98,7 @@ impl From<QuantileSketch> for Stored {
             zeros: s.zeros,
             min: s.min(),
             max: s.max(),
-            buckets: s.buckets.into_iter().collect(),
+            buckets: s.occupied().collect(),
         }
     }
 }
@@ -109,19 +124,28 @@ impl TryFrom<Stored> for QuantileSketch {
             (n, Some(lo), Some(hi)) if n > 0 && 0.0 <= lo && lo <= hi && hi.is_finite() => (lo, hi),
             _ => return Err("min / max do not fit the count".to_owned()),
         };
-        let mut buckets = BTreeMap::new();
-        for (k, c) in s.buckets {
-            if c == 0 || buckets.insert(k, c).is_some() {
-                return Err(format!("bucket {k}: empty or given twice"));
-            }
-        }
-        Ok(Self {
+        let mut sketch = Self {
             count: s.count,
             zeros: s.zeros,
             min,
             max,
-            buckets,
-        })
+            low: 0,
+            counts: Vec::new(),
+        };
+        let mut last = None;
+        for (k, c) in s.buckets {
+            if c == 0 || last.is_some_and(|l| k <= l) {
+                return Err(format!(
+                    "bucket {k}: empty, given twice or out of increasing order"
+                ));
+            }
+            if !(BUCKET_MIN..=BUCKET_MAX).contains(&k) {
+                return Err(format!("bucket {k}: no finite positive value falls in it"));
+            }
+            last = Some(k);
+            *sketch.slot(k) += c;
+        }
+        Ok(sketch)
     }
 }
 
@@ -136,6 +160,24 @@ fn ln_gamma() -> f64 {
     ((1.0 + RELATIVE_ERROR) / (1.0 - RELATIVE_ERROR)).ln()
 }
 
+/// Below the bucket of the smallest positive `f64` (`ln(5e-324) / ln gamma = -74 468`)
+/// and above that of the largest (`709.8 / ln gamma = 70 979`).
+const BUCKET_MIN: i32 = -75_000;
+const BUCKET_MAX: i32 = 72_000;
+
+/// `ceil(ln v / ln gamma)` for a finite `v > 0`: the quotient `t` is finite with
+/// `|t| < 75 000`, where truncation toward zero, plus one for a positive remainder, is
+/// `ceil` exactly (and no call to libm's `ceil` on targets without SSE 4.1).
+fn bucket_of(v: f64) -> i32 {
+    let t = v.ln() / ln_gamma();
+    #[allow(
+        clippy::cast_possible_truncation,
+        reason = "`|t| < 75 000` for every finite positive `v`"
+    )]
+    let k = t as i32;
+    if f64::from(k) < t { k + 1 } else { k }
+}
+
 impl QuantileSketch {
     /// An empty sketch.
     pub fn new() -> Self {
@@ -144,8 +186,38 @@ impl QuantileSketch {
             zeros: 0,
             min: f64::INFINITY,
             max: f64::NEG_INFINITY,
-            buckets: BTreeMap::new(),
+            low: 0,
+            counts: Vec::new(),
         }
+    }
+
+    /// The occupied buckets `(k, count)`, in increasing `k`.
+    fn occupied(&self) -> impl Iterator<Item = (i32, u64)> + '_ {
+        (self.low..)
+            .zip(self.counts.iter().copied())
+            .filter(|(_, c)| *c > 0)
+    }
+
+    /// The count of bucket `k` (`BUCKET_MIN <= k <= BUCKET_MAX`), the array grown to
+    /// hold it.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "`k - low` is in `0..counts.len()` once the array is grown to hold `k`"
+    )]
+    fn slot(&mut self, k: i32) -> &mut u64 {
+        if self.counts.is_empty() {
+            self.low = k;
+        }
+        if k < self.low {
+            let grow = (self.low - k).unsigned_abs() as usize;
+            self.counts.splice(0..0, std::iter::repeat_n(0, grow));
+            self.low = k;
+        }
+        let i = (k - self.low).unsigned_abs() as usize;
+        if i >= self.counts.len() {
+            self.counts.resize(i + 1, 0);
+        }
+        &mut self.counts[i]
     }
 
     /// Adds `v`.
@@ -160,8 +232,7 @@ impl QuantileSketch {
         self.min = self.min.min(v);
         self.max = self.max.max(v);
         if v > 0.0 {
-            let k = (v.ln() / ln_gamma()).ceil() as i32;
-            *self.buckets.entry(k).or_insert(0) += 1;
+            *self.slot(bucket_of(v)) += 1;
         } else {
             self.zeros += 1;
         }
@@ -174,8 +245,13 @@ impl QuantileSketch {
         self.zeros += other.zeros;
         self.min = self.min.min(other.min);
         self.max = self.max.max(other.max);
-        for (k, c) in &other.buckets {
-            *self.buckets.entry(*k).or_insert(0) += c;
+        // Both ends first: the array grows at most twice.
+        if let (Some((lo, _)), Some((hi, _))) = (other.occupied().next(), other.occupied().last()) {
+            self.slot(lo);
+            self.slot(hi);
+        }
+        for (k, c) in other.occupied() {
+            *self.slot(k) += c;
         }
     }
 
@@ -196,7 +272,7 @@ impl QuantileSketch {
 
     /// The occupied buckets (the sketch's size).
     pub fn buckets(&self) -> usize {
-        self.buckets.len()
+        self.occupied().count()
     }
 
     /// The value at the lower nearest rank `floor(q (n - 1))` of `q` in `[0, 1]` (clamped),
@@ -218,11 +294,11 @@ impl QuantileSketch {
             return Some(0.0);
         }
         let mut seen = self.zeros;
-        for (k, c) in &self.buckets {
+        for (k, c) in self.occupied() {
             seen += c;
             if rank < seen {
                 let gamma = ln_gamma().exp();
-                let value = 2.0 * (f64::from(*k) * ln_gamma()).exp() / (gamma + 1.0);
+                let value = 2.0 * (f64::from(k) * ln_gamma()).exp() / (gamma + 1.0);
                 return Some(value.clamp(self.min, self.max));
             }
         }
@@ -283,6 +359,15 @@ mod tests {
             merged.merge(&part);
         }
         assert_eq!(merged, whole);
+        // In any order, the flat array grown at either end.
+        let mut reversed = QuantileSketch::new();
+        for chunk in values.chunks(777).rev() {
+            let mut part = QuantileSketch::new();
+            chunk.iter().rev().for_each(|v| part.add(*v).unwrap());
+            reversed.merge(&part);
+        }
+        assert_eq!(reversed, whole);
+        assert_eq!(reversed.quantile(0.01), whole.quantile(0.01));
         let text = serde_json::to_string(&merged).unwrap();
         let back: QuantileSketch = serde_json::from_str(&text).unwrap();
         assert_eq!(back, whole);
@@ -303,6 +388,8 @@ mod tests {
             r#"{"relative_error": 0.005, "count": 2, "zeros": 0, "min": 1, "max": 1, "buckets": [[0, 1]]}"#,
             r#"{"relative_error": 0.005, "count": 1, "zeros": 0, "min": 1, "max": 1, "buckets": [[0, 1]], "x": 1}"#,
             r#"{"relative_error": 0.005, "count": 2, "zeros": 0, "min": 1, "max": 1, "buckets": [[0, 1], [0, 1]]}"#,
+            r#"{"relative_error": 0.005, "count": 2, "zeros": 0, "min": 1, "max": 2, "buckets": [[1, 1], [0, 1]]}"#,
+            r#"{"relative_error": 0.005, "count": 1, "zeros": 0, "min": 1, "max": 1, "buckets": [[100000, 1]]}"#,
         ] {
             assert!(
                 serde_json::from_str::<QuantileSketch>(text).is_err(),

@@ -34,7 +34,6 @@ use nalgebra::{DMatrix, DVector};
 use rand::Rng;
 use serde::Deserialize;
 use std::collections::BTreeMap;
-use std::sync::Arc;
 use thiserror::Error;
 
 /// Errors in a system file.
@@ -398,9 +397,11 @@ impl Constraints {
 /// Uniform in the box, then (if there are constraints) [`Constraints::project`].
 fn constraint_sampler(system: &SymbolicSystem, bounds: Vec<[f64; 2]>) -> Sampler {
     let constraints = Constraints::new(system);
-    Arc::new(move |seed| {
+    Sampler::new(move |seed, out| {
         let mut rng = sample_rng(seed);
-        constraints.tape.as_ref()?;
+        if constraints.tape.is_none() {
+            return false;
+        }
         // 16 restarts of 60 Gauss-Newton steps: quadratic convergence needs ~6 from a
         // good start; restarts cover starts near singular points of the constraints.
         for _ in 0..16 {
@@ -409,10 +410,11 @@ fn constraint_sampler(system: &SymbolicSystem, bounds: Vec<[f64; 2]>) -> Sampler
                 .map(|b| b[0] + (b[1] - b[0]) * rng.random::<f64>())
                 .collect();
             if let Some(q) = constraints.project(q) {
-                return Some(q);
+                out.extend(q);
+                return true;
             }
         }
-        None
+        false
     })
 }
 

@@ -32,7 +32,7 @@ fn ranks(req: &BuiltinRequest, count: u64) -> (Vec<usize>, Vec<usize>, usize) {
     let n = built.symbolic.state.len();
     let (mut moving, mut rest) = (Vec::new(), Vec::new());
     for i in 0..count {
-        let q = (built.sampler)(sample_seed(7, i)).expect("projects");
+        let q = built.sampler.sample(sample_seed(7, i)).expect("projects");
         let rank = analysis
             .rank_at(&q, &RankOptions::default())
             .expect("rank")
@@ -115,7 +115,7 @@ fn sussmann_at_rest() {
         let built = build(&request(system, surface, None)).expect("builds");
         let n = built.symbolic.state.len();
         let rest = (0..64)
-            .filter_map(|i| (built.sampler)(sample_seed(3, i)))
+            .filter_map(|i| built.sampler.sample(sample_seed(3, i)))
             .find(|q| q[n - 2] == 0.0 && q[n - 1] == 0.0)
             .expect("one sample in four is at rest");
         let report = sussmann(&built.symbolic, &rest, built.depth, &RankOptions::default())
@@ -152,7 +152,7 @@ fn knife_edge_dynamic_depth_2_on_the_sphere_converges() {
     let n = built.symbolic.state.len();
     let mut at_rest = 0;
     for i in 0..400 {
-        let q = (built.sampler)(sample_seed(0, i)).expect("projects");
+        let q = built.sampler.sample(sample_seed(0, i)).expect("projects");
         if q[n - 2] == 0.0 && q[n - 1] == 0.0 {
             at_rest += 1;
         }

@@ -52,7 +52,11 @@ fn user_system_with_a_constraint_samples_on_q() {
     assert_eq!(loaded.built.symbolic.dimension, 3);
     let a = Analysis::lyndon(&loaded.built.symbolic, 1).expect("compiles");
     for i in 0..20 {
-        let q = (loaded.built.sampler)(1000 + i).expect("projects onto Q");
+        let q = loaded
+            .built
+            .sampler
+            .sample(1000 + i)
+            .expect("projects onto Q");
         // Gauss-Newton converged to 1e-13 relative.
         assert!((q[2] * q[2] + q[3] * q[3] - 1.0).abs() < 1e-12);
         let r = a.rank_at(&q, &RankOptions::default()).expect("rank");
@@ -114,7 +118,7 @@ fn implicit_surface_matches_the_built_in_ellipsoid() {
     let a = Analysis::lyndon(&implicit.symbolic, 1).expect("compiles");
     let b = Analysis::lyndon(&built.symbolic, 1).expect("compiles");
     for i in 0..20 {
-        let q = (built.sampler)(i).expect("sample");
+        let q = built.sampler.sample(i).expect("sample");
         let (ra, rb) = (
             a.rank_at(&q, &RankOptions::default()),
             b.rank_at(&q, &RankOptions::default()),

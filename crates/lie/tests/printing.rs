@@ -91,7 +91,7 @@ fn builtin(system: &str, surface: SurfaceSpec, disk: Option<f64>, ball: Option<f
     let built = build(&request).expect("builds");
     let analysis = Analysis::lyndon(&built.symbolic, built.depth).expect("analysis");
     let samples: Vec<Vec<f64>> = (0..20)
-        .map(|i| (built.sampler)(sample_seed(3, i)).expect("a sample"))
+        .map(|i| built.sampler.sample(sample_seed(3, i)).expect("a sample"))
         .collect();
     let name = format!("{system} on {}", built.surface);
     round_trip(&name, &analysis, &built.symbolic.parameters, &samples)
@@ -112,7 +112,13 @@ fn cars_with_trailers_round_trip_and_use_pythagoras() {
         let analysis =
             Analysis::lyndon(&loaded.built.symbolic, loaded.built.depth + 1).expect("analysis");
         let samples: Vec<Vec<f64>> = (0..20)
-            .map(|i| (loaded.built.sampler)(sample_seed(1, i)).expect("a sample"))
+            .map(|i| {
+                loaded
+                    .built
+                    .sampler
+                    .sample(sample_seed(1, i))
+                    .expect("a sample")
+            })
             .collect();
         let text = round_trip(
             &format!("car with {trailers} trailers"),
@@ -182,7 +188,13 @@ fn a_system_file_with_parameters_round_trips() {
     .expect("loads");
     let analysis = Analysis::lyndon(&loaded.built.symbolic, 3).expect("analysis");
     let samples: Vec<Vec<f64>> = (0..20)
-        .map(|i| (loaded.built.sampler)(sample_seed(2, i)).expect("a sample"))
+        .map(|i| {
+            loaded
+                .built
+                .sampler
+                .sample(sample_seed(2, i))
+                .expect("a sample")
+        })
         .collect();
     round_trip(
         "car_one_trailer",

@@ -86,7 +86,10 @@ fn a_dependent_bracket_set_on_a_constrained_q_stays_deficient() {
     );
     let analysis =
         chaplygin_lie::analysis::Analysis::lyndon(&built.symbolic, built.depth).expect("analysis");
-    let q = (built.sampler)(chaplygin_lie::builtin::sample_seed(0, 0)).expect("a sample");
+    let q = built
+        .sampler
+        .sample(chaplygin_lie::builtin::sample_seed(0, 0))
+        .expect("a sample");
     let wide = analysis
         .rank_at_double_double(&q, &chaplygin_lie::rank::RankOptions::default())
         .expect("rank");

@@ -36,7 +36,7 @@ fn request(system: &str, surface: SurfaceSpec) -> BuiltinRequest {
 fn samples(req: &BuiltinRequest, count: u64) -> (SymbolicSystem, Vec<Vec<f64>>) {
     let built = build(req).expect("built-in system builds");
     let pts = (0..count)
-        .filter_map(|i| (built.sampler)(sample_seed(42, i)))
+        .filter_map(|i| built.sampler.sample(sample_seed(42, i)))
         .collect::<Vec<_>>();
     assert_eq!(pts.len() as u64, count, "every sample projects onto Q");
     (built.symbolic, pts)

@@ -545,6 +545,56 @@ pub fn series(report: &AuditReport, parameter: &str) -> Vec<SweepSeries> {
     out
 }
 
+/// The parameter on the horizontal axis of the figure of a sweep's report (merged or
+/// not): `given`, which some row must have as a number, or else the one numeric
+/// parameter whose value differs between rows.
+///
+/// # Errors
+/// [`ApiError::Option`] (`--plot-parameter`) for a `given` no row has as a number, for a
+/// report in which no parameter varies (not a sweep), and for one in which several do
+/// (a grid: name the axis), each naming the parameters.
+pub fn plot_parameter(report: &AuditReport, given: Option<&str>) -> Result<String, ApiError> {
+    let mut values: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+    for row in &report.rows {
+        for (name, value) in &row.parameters {
+            if let Some(v) = value.as_f64() {
+                let seen = values.entry(name).or_default();
+                if !seen.iter().any(|s| s.to_bits() == v.to_bits()) {
+                    seen.push(v);
+                }
+            }
+        }
+    }
+    let varying: Vec<&str> = values
+        .iter()
+        .filter(|(_, v)| v.len() > 1)
+        .map(|(n, _)| *n)
+        .collect();
+    let option = "--plot-parameter";
+    match (given, varying.as_slice()) {
+        (Some(name), _) if values.contains_key(name) => Ok(name.to_owned()),
+        (Some(name), _) => Err(ApiError::option(
+            option,
+            format!(
+                "`{name}`: no row has it as a number (theirs: {})",
+                values.keys().copied().collect::<Vec<_>>().join(", ")
+            ),
+        )),
+        (None, [one]) => Ok((*one).to_owned()),
+        (None, []) => Err(ApiError::option(
+            option,
+            "no parameter differs between the rows: not the report of a sweep",
+        )),
+        (None, several) => Err(ApiError::option(
+            option,
+            format!(
+                "several parameters differ between the rows ({}): name the one on the horizontal axis",
+                several.join(", ")
+            ),
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
