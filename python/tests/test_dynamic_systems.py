@@ -1,0 +1,103 @@
+"""The dynamic models through Python: the knife edge and the rolling sphere with dynamic
+extension (simulate and rest-to-rest plans) and the ball under gravity, as the command
+line runs them, with the states as numpy arrays in the systems' ambient order."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import chaplygin
+from conftest import EXAMPLES, example
+
+# (example, ambient dimension: knife edge 6 + 2 rates, ball 18 + 2 rates, (x, R, Omega)).
+SIMULATE = [
+    ("knife_edge_dynamic_sphere.json", 8),
+    ("rolling_sphere_dynamic_plane.json", 20),
+    ("ball_gravity_bowl.json", 15),
+]
+PLAN = [
+    ("plan_knife_edge_dynamic.json", 8, ("speed", "turn_rate")),
+    ("plan_rolling_sphere_dynamic.json", 20, ("omega1", "omega2")),
+]
+
+
+@pytest.mark.parametrize(("name", "n"), SIMULATE)
+def test_simulate_arrays_and_dict(name: str, n: int, cli) -> None:
+    request = example(name)
+    run = chaplygin.simulate(request)
+    d = run.to_dict()
+    k = len(d["trajectory"])
+    assert run.t.shape == (k,) and run.states.shape == (k, n)
+    assert run.final_state.shape == (n,)
+    assert run.segment_ends.shape == (len(request["segments"]), n)
+    assert run.t.tolist() == [p["t"] for p in d["trajectory"]]
+    # The contact point is the first three coordinates of every ambient state.
+    assert run.states[:, :3].tolist() == [p["x"] for p in d["trajectory"]]
+    assert d == json.loads(cli(["simulate", str(EXAMPLES / name)]))
+
+
+def test_rates_and_angular_velocity_are_the_last_coordinates() -> None:
+    run = chaplygin.simulate(example("knife_edge_dynamic_sphere.json"))
+    final = run.to_dict()["final"]
+    assert run.final_state[6:].tolist() == [final["speed"], final["turn_rate"]]
+    ball = chaplygin.simulate(example("ball_gravity_bowl.json"))
+    final = ball.to_dict()["final"]
+    assert ball.final_state[12:].tolist() == final["angular_velocity"]
+    # Row by row in the response, column-major in the ambient state.
+    attitude = np.array(final["attitude"])
+    assert ball.final_state[3:12].tolist() == attitude.T.reshape(9).tolist()
+
+
+@pytest.mark.parametrize(("name", "n", "rates"), PLAN)
+def test_plans_rest_to_rest_and_replay(name: str, n: int, rates: tuple[str, str], cli) -> None:
+    request = example(name)
+    result = chaplygin.plan(request)
+    d = result.to_dict()
+    assert d == json.loads(cli(["plan", str(EXAMPLES / name)]))
+    m = len(d["segments"])
+    assert result.durations.shape == (m,) and result.waypoints.shape == (m, n)
+    assert result.start.shape == result.goal.shape == result.final_state.shape == (n,)
+    assert d["info"]["max_accel"] == request["options"]["max_accel"]
+    assert all(abs(c) <= request["options"]["max_accel"]
+               for s in d["segments"] for c in s["controls"].values())
+    for rate in rates:
+        assert d["start"][rate] == d["goal"][rate] == 0.0
+    # The plan's segments run in simulate as they are and end at the goal, at rest.
+    replay = {key: request[key] for key in ("system", "surface", "ball_radius") if key in request}
+    replay["start"] = d["start"]
+    replay["segments"] = d["segments"]
+    run = chaplygin.simulate(replay)
+    position = np.linalg.norm(run.final_state[:3] - result.goal[:3])
+    assert position < 1e-9, position
+    assert np.abs(run.final_state[-2:]).max() < 1e-9
+
+
+def test_ball_under_gravity_keeps_its_energy_scale() -> None:
+    # Without torques the ball in the bowl stays in the bowl and keeps moving.
+    request = example("ball_gravity_bowl.json")
+    request["segments"] = [{"duration": 5.0}]
+    run = chaplygin.simulate(request)
+    radii = np.linalg.norm(run.states[:, :3], axis=1)
+    np.testing.assert_allclose(radii, 2.0, rtol=1e-12)
+    assert np.ptp(run.states[:, 1]) > 0.5
+
+
+def test_bad_inputs_name_the_field() -> None:
+    request = example("plan_knife_edge_dynamic.json")
+    request["options"]["max_accel"] = 0
+    with pytest.raises(chaplygin.RequestError) as caught:
+        chaplygin.plan(request)
+    assert caught.value.field == "options.max_accel"
+    request = example("knife_edge_dynamic_sphere.json")
+    del request["start"]["speed"]
+    with pytest.raises(chaplygin.RequestError) as caught:
+        chaplygin.simulate(request)
+    assert caught.value.field == "start"
+    request = example("ball_gravity_bowl.json")
+    request["start"]["velocity"] = [0.0, 1.2, 1.0]
+    with pytest.raises(chaplygin.RequestError) as caught:
+        chaplygin.simulate(request)
+    assert caught.value.field == "start.velocity"
