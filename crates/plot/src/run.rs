@@ -109,37 +109,36 @@ fn series<const K: usize>(
     out
 }
 
+/// The row of a system whose pose is a contact point and a heading: the frame
+/// `(gamma, sigma = n x gamma)` of [`KnifeEdgeState::sigma`], and the system's two rates.
+fn heading_row(surface: &AnySurface, t: f64, pose: KnifeEdgeState, rates: Option<[f64; 2]>) -> Row {
+    Row {
+        t,
+        sigma: pose.sigma(surface),
+        x: pose.x,
+        gamma: pose.heading,
+        rates,
+        attitude: None,
+    }
+}
+
 impl RunPlot<'_> {
     fn rows(&self) -> Vec<Row> {
         let surface = self.surface;
-        let sigma_of = |x: &Vector3<f64>, gamma: &Vector3<f64>| surface.normal(x).cross(gamma);
         match self.samples {
             Samples::KnifeEdge(samples) => samples
                 .iter()
-                .map(|s| {
-                    let q = KnifeEdgeState::from_vector(&s.state);
-                    Row {
-                        t: s.t,
-                        sigma: sigma_of(&q.x, &q.heading),
-                        x: q.x,
-                        gamma: q.heading,
-                        rates: None,
-                        attitude: None,
-                    }
-                })
+                .map(|s| heading_row(surface, s.t, KnifeEdgeState::from_vector(&s.state), None))
                 .collect(),
             Samples::RollingDisk(samples) => samples
                 .iter()
                 .map(|s| {
                     let q = RollingDiskState::from_vector(&s.state);
-                    Row {
-                        t: s.t,
-                        sigma: sigma_of(&q.x, &q.heading),
+                    let pose = KnifeEdgeState {
                         x: q.x,
-                        gamma: q.heading,
-                        rates: Some([q.roll_rate, q.steer_rate]),
-                        attitude: None,
-                    }
+                        heading: q.heading,
+                    };
+                    heading_row(surface, s.t, pose, Some([q.roll_rate, q.steer_rate]))
                 })
                 .collect(),
             Samples::RollingSphere(samples) => samples
@@ -162,14 +161,11 @@ impl RunPlot<'_> {
                 .iter()
                 .map(|s| {
                     let q = KnifeEdgeDynamicState::from_vector(&s.state);
-                    Row {
-                        t: s.t,
-                        sigma: sigma_of(&q.x, &q.heading),
+                    let pose = KnifeEdgeState {
                         x: q.x,
-                        gamma: q.heading,
-                        rates: Some([q.speed, q.turn_rate]),
-                        attitude: None,
-                    }
+                        heading: q.heading,
+                    };
+                    heading_row(surface, s.t, pose, Some([q.speed, q.turn_rate]))
                 })
                 .collect(),
             Samples::RollingSphereDynamic(samples) => samples
