@@ -190,11 +190,28 @@ fn integrated_rates<const M: usize>(
     u: &SVector<f64, M>,
     t: f64,
 ) -> Option<SVector<f64, M>> {
-    // |v0 wedge u|^2 = |v0|^2 |u|^2 - (v0 . u)^2, compared with the rounding of its terms.
-    let (a, b, c) = (v0.norm_squared(), u.norm_squared(), v0.dot(u));
+    // |v0 wedge u|^2 = |v0|^2 |u|^2 - (v0 . u)^2, compared with the rounding of its terms;
+    // both sides are homogeneous in v0 and in u, so each is first scaled by a power of two
+    // near its largest entry (exact), and the squares neither overflow nor underflow.
+    let (p, q) = (unit_scaled(v0), unit_scaled(u));
+    let (a, b, c) = (p.norm_squared(), q.norm_squared(), p.dot(&q));
     let wedge = a * b - c * c;
     let parallel = wedge <= 16.0 * f64::EPSILON * a * b;
     parallel.then(|| v0 * t + u * (0.5 * t * t))
+}
+
+/// `v` times the power of two that brings its largest entry into `[1, 2)` (`v` itself if
+/// it is zero or not finite).
+fn unit_scaled<const M: usize>(v: &SVector<f64, M>) -> SVector<f64, M> {
+    let top = v.amax();
+    if top == 0.0 || !top.is_finite() {
+        return *v;
+    }
+    // The exponent of `top`: |top| in [2^e, 2^(e+1)); 2^-e is exact for |e| <= 1022.
+    let e = top.log2().floor().clamp(-1022.0, 1023.0);
+    #[allow(clippy::cast_possible_truncation)]
+    let scale = 2f64.powi(-(e as i32));
+    v * scale
 }
 
 impl<Sys, const N: usize, const M: usize, const NM: usize> ExactFlow<NM, M>
@@ -314,6 +331,34 @@ impl RollingSphereDynamicState {
             attitude: self.attitude,
             gamma: self.gamma,
             sigma: self.sigma,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::integrated_rates;
+    use nalgebra::Vector2;
+
+    /// Parallel rates are recognised at every scale: accelerations near the largest
+    /// float and rates near the smallest normal ones square to inf and 0 unscaled.
+    #[test]
+    fn parallel_rates_at_extreme_scales() {
+        for (v0, u) in [
+            (Vector2::new(1.0, 2.0), Vector2::new(3.0, 6.0)),
+            (Vector2::new(1.0, 2.0), Vector2::new(1e300, 2e300)),
+            (Vector2::new(1e-300, 2e-300), Vector2::new(1.0, 2.0)),
+            (Vector2::zeros(), Vector2::new(1e308, 0.0)),
+        ] {
+            let t = 1e-3;
+            let moved = integrated_rates(&v0, &u, t).expect("parallel");
+            assert_eq!(moved, v0 * t + u * (0.5 * t * t));
+        }
+        for (v0, u) in [
+            (Vector2::new(1.0, 0.0), Vector2::new(0.0, 1e300)),
+            (Vector2::new(1e-300, 0.0), Vector2::new(0.0, 1.0)),
+        ] {
+            assert!(integrated_rates(&v0, &u, 1.0).is_none());
         }
     }
 }
