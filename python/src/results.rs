@@ -177,7 +177,7 @@ impl Simulation {
             SimulateResponse::RollingSphere(r) => arrays(py, r)?,
             SimulateResponse::KnifeEdgeDynamic(r) => arrays(py, r)?,
             SimulateResponse::RollingSphereDynamic(r) => arrays(py, r)?,
-            SimulateResponse::BallGravity(r) => arrays(py, r)?,
+            SimulateResponse::BallGravity(r) => arrays(py, &r.run)?,
         };
         Ok(Self {
             response,
@@ -195,7 +195,9 @@ impl Simulation {
             SimulateResponse::RollingSphere(r) => (r.steps, r.rejected_steps, r.evaluations),
             SimulateResponse::KnifeEdgeDynamic(r) => (r.steps, r.rejected_steps, r.evaluations),
             SimulateResponse::RollingSphereDynamic(r) => (r.steps, r.rejected_steps, r.evaluations),
-            SimulateResponse::BallGravity(r) => (r.steps, r.rejected_steps, r.evaluations),
+            SimulateResponse::BallGravity(r) => {
+                (r.run.steps, r.run.rejected_steps, r.run.evaluations)
+            }
         }
     }
 }
@@ -225,7 +227,7 @@ impl Simulation {
                 SimulateResponse::RollingSphere(r) => r.final_state.ambient(),
                 SimulateResponse::KnifeEdgeDynamic(r) => r.final_state.ambient(),
                 SimulateResponse::RollingSphereDynamic(r) => r.final_state.ambient(),
-                SimulateResponse::BallGravity(r) => r.final_state.ambient(),
+                SimulateResponse::BallGravity(r) => r.run.final_state.ambient(),
             },
         )
     }
@@ -248,6 +250,18 @@ impl Simulation {
         self.counts().2
     }
 
+    /// The ball under gravity's energy `(start, final, max_change)` (as the response's
+    /// `"energy"`); `None` for the other systems, which have no energy.
+    #[getter]
+    fn energy(&self) -> Option<(f64, f64, f64)> {
+        match &self.response {
+            SimulateResponse::BallGravity(r) => {
+                Some((r.energy.start, r.energy.final_energy, r.energy.max_change))
+            }
+            _ => None,
+        }
+    }
+
     fn __repr__(&self) -> String {
         let (steps, _, _) = self.counts();
         format!("Simulation(samples={}, steps={steps})", self.sample_count())
@@ -262,7 +276,7 @@ impl Simulation {
             SimulateResponse::RollingSphere(r) => r.trajectory.len(),
             SimulateResponse::KnifeEdgeDynamic(r) => r.trajectory.len(),
             SimulateResponse::RollingSphereDynamic(r) => r.trajectory.len(),
-            SimulateResponse::BallGravity(r) => r.trajectory.len(),
+            SimulateResponse::BallGravity(r) => r.run.trajectory.len(),
         }
     }
 }

@@ -83,6 +83,14 @@ def test_ball_under_gravity_keeps_its_energy_scale() -> None:
     radii = np.linalg.norm(run.states[:, :3], axis=1)
     np.testing.assert_allclose(radii, 2.0, rtol=1e-12)
     assert np.ptp(run.states[:, 1]) > 0.5
+    # The energy summary is the response's, and without torques it is conserved
+    # (DOP853 at 1e-12 with projection: the same bound as the Rust test).
+    assert run.energy is not None
+    start, final, max_change = run.energy
+    assert run.to_dict()["energy"] == {"start": start, "final": final, "max_change": max_change}
+    assert 0.0 <= max_change < 1e-10 * abs(start)
+    assert abs(final - start) <= max_change
+    assert chaplygin.simulate(example("knife_edge_dynamic_sphere.json")).energy is None
 
 
 def test_bad_inputs_name_the_field() -> None:

@@ -64,6 +64,7 @@ Request (JSON object; unknown fields are refused):
 
 Response: {\"final\", \"segment_ends\", \"trajectory\": [{\"t\", ..state}], \"residuals\",
            \"max_residuals\", \"steps\", \"rejected_steps\", \"evaluations\"}
+          ball_gravity adds \"energy\": {\"start\", \"final\", \"max_change\"}
 See docs/simulate.md for the full description.
 "
 );
@@ -94,7 +95,54 @@ pub enum SimulateResponse {
     /// `"rolling_sphere_dynamic"`.
     RollingSphereDynamic(Response<RollingSphereDynamicJson>),
     /// `"ball_gravity"`.
-    BallGravity(Response<BallGravityJson>),
+    BallGravity(BallGravityResponse),
+}
+
+/// The response of a `ball_gravity` run: the run in the state format, and its energy.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BallGravityResponse {
+    /// The run.
+    #[serde(flatten)]
+    pub run: Response<BallGravityJson>,
+    /// The energy along it.
+    pub energy: Energy,
+}
+
+/// The energy of a `ball_gravity` run ([`BallGravity::energy`]). Without torques it is
+/// conserved, so `max_change` is then what the integrator lost or gained.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Energy {
+    /// At the start (after projection onto `Q`).
+    pub start: f64,
+    /// At the end of the schedule.
+    #[serde(rename = "final")]
+    pub final_energy: f64,
+    /// The largest `|E - E(0)|` over the segment ends, the trajectory's samples and the
+    /// final state.
+    pub max_change: f64,
+}
+
+impl Energy {
+    /// The energy of `system` along a run from `q0`.
+    fn of<M: Surface>(
+        system: &BallGravity<M>,
+        q0: &SVector<f64, 15>,
+        run: &Trajectory<15>,
+    ) -> Self {
+        let start = system.energy(q0);
+        let max_change = run
+            .segment_ends
+            .iter()
+            .chain(run.samples.iter().map(|s| &s.state))
+            .chain(std::iter::once(&run.final_state))
+            .map(|q| (system.energy(q) - start).abs())
+            .fold(0.0, f64::max);
+        Self {
+            start,
+            final_energy: system.energy(&run.final_state),
+            max_change,
+        }
+    }
 }
 
 /// The samples of a run on a figure's time grid, from the start.
@@ -374,7 +422,10 @@ fn run_on<M: Surface + Clone>(
                     .map_err(|e| integration_error(e, &system.state_names(), &ends(segments)))
             };
             let trajectory = run(sample_dt)?;
-            let response = output::response(&trajectory, &q0, &ends(segments), true)?;
+            let response = BallGravityResponse {
+                run: output::response(&trajectory, &q0, &ends(segments), true)?,
+                energy: Energy::of(&system, &q0, &trajectory),
+            };
             let samples = figure
                 .map(|n| plot_samples(trajectory, sample_dt, &q0, segments, n, run))
                 .transpose()?;

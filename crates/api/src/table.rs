@@ -161,7 +161,7 @@ impl Table {
             SimulateResponse::RollingSphere(r) => table(r),
             SimulateResponse::KnifeEdgeDynamic(r) => table(r),
             SimulateResponse::RollingSphereDynamic(r) => table(r),
-            SimulateResponse::BallGravity(r) => table(r),
+            SimulateResponse::BallGravity(r) => table(&r.run),
         }
     }
 

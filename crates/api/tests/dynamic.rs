@@ -155,6 +155,31 @@ fn the_ball_under_gravity_conserves_its_energy_through_simulate() {
     assert!(worst < 1e-10, "{worst:e}");
     assert!(x_range.1 - x_range.0 > 0.5, "{x_range:?}");
 
+    // The response's own energy summary is the same energy: start and final equal the
+    // states' energies (the JSON numbers round-trip, so to a few ulps of E), and its
+    // largest change covers the samples' drift (it also sees the segment ends).
+    let summary = &response["energy"];
+    let (start, last, change) = (
+        summary["start"].as_f64().unwrap(),
+        summary["final"].as_f64().unwrap(),
+        summary["max_change"].as_f64().unwrap(),
+    );
+    assert!(
+        (start - e0).abs() <= 4.0 * f64::EPSILON * e0.abs(),
+        "{start} vs {e0}"
+    );
+    let e_last = *energies.last().unwrap();
+    assert!(
+        (last - e_last).abs() <= 4.0 * f64::EPSILON * e0.abs(),
+        "{last} vs {e_last}"
+    );
+    assert!(change >= 0.0 && change / e0.abs() < 1e-10, "{change:e}");
+    assert!(
+        change >= worst * e0.abs() * (1.0 - 1e-6),
+        "{change:e} below the samples' {:e}",
+        worst * e0.abs()
+    );
+
     // A figure's samples carry the system's energy, the same at the start.
     let (_, samples) =
         simulate::run_with_samples(&request, PlotSamples::new(200).unwrap()).unwrap();
@@ -186,4 +211,12 @@ fn a_torque_changes_the_energy_of_the_ball() {
     let change = e(trajectory.last().unwrap()) - e(&trajectory[0]);
     // Work done by the torque: well above the drift of an unforced run.
     assert!(change.abs() > 1e-3, "{change:e}");
+    let summary = &response["energy"];
+    let reported = summary["final"].as_f64().unwrap() - summary["start"].as_f64().unwrap();
+    // The same change, up to the rounding of two JSON round trips of the states.
+    assert!(
+        (reported - change).abs() < 1e-12,
+        "{reported:e} vs {change:e}"
+    );
+    assert!(summary["max_change"].as_f64().unwrap() >= reported.abs());
 }
