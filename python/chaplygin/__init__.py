@@ -16,7 +16,8 @@ command line's JSON response.
   Python loop around any plant;
 - surfaces ``Plane``, ``Sphere``, ``Hyperboloid``, ``Torus``, ``Ellipsoid``,
   ``Cylinder``, ``Implicit(phi)`` and systems ``KnifeEdge``, ``RollingDisk``,
-  ``RollingSphere``, vectorised over numpy arrays; user systems from a system file,
+  ``RollingSphere``, ``KnifeEdgeDynamic``, ``RollingSphereDynamic``, ``BallGravity``,
+  vectorised over numpy arrays; user systems from a system file,
   ``System.from_dict(spec)`` / ``System.from_file(path)`` (``UserSystem``);
 - errors: ``chaplygin.Error`` and its subclasses, with the command line's one-line
   message and the request field as ``.field``.
@@ -30,11 +31,13 @@ from typing import Any, Mapping
 from . import _chaplygin
 from ._chaplygin import (
     AuditReport,
+    BallGravity,
     BracketsReport,
     Controller,
     Error,
     IntegrationError,
     KnifeEdge,
+    KnifeEdgeDynamic,
     ManifoldError,
     NonFiniteError,
     Plan,
@@ -42,6 +45,7 @@ from ._chaplygin import (
     RequestError,
     RollingDisk,
     RollingSphere,
+    RollingSphereDynamic,
     Simulation,
     StlcReport,
     Surface,
@@ -55,6 +59,7 @@ __version__: str = _chaplygin.__version__
 
 __all__ = [
     "AuditReport",
+    "BallGravity",
     "BracketsReport",
     "Controller",
     "Cylinder",
@@ -64,6 +69,7 @@ __all__ = [
     "Implicit",
     "IntegrationError",
     "KnifeEdge",
+    "KnifeEdgeDynamic",
     "ManifoldError",
     "NonFiniteError",
     "Plan",
@@ -72,6 +78,7 @@ __all__ = [
     "RequestError",
     "RollingDisk",
     "RollingSphere",
+    "RollingSphereDynamic",
     "Simulation",
     "Sphere",
     "StlcReport",

@@ -1,7 +1,7 @@
 """Type stubs of the compiled module chaplygin._chaplygin (python/src)."""
 
 from os import PathLike
-from typing import Any, Mapping, final
+from typing import Any, Mapping, Sequence, final
 
 import numpy as np
 import numpy.typing as npt
@@ -10,11 +10,13 @@ from typing_extensions import Self, disjoint_base
 __version__: str
 __all__ = [
     "AuditReport",
+    "BallGravity",
     "BracketsReport",
     "Controller",
     "Error",
     "IntegrationError",
     "KnifeEdge",
+    "KnifeEdgeDynamic",
     "ManifoldError",
     "NonFiniteError",
     "Plan",
@@ -22,6 +24,7 @@ __all__ = [
     "RequestError",
     "RollingDisk",
     "RollingSphere",
+    "RollingSphereDynamic",
     "Simulation",
     "StlcReport",
     "Surface",
@@ -215,6 +218,26 @@ class RollingDisk(System):
 @final
 class RollingSphere(System):
     def __new__(cls, surface: Surface | Mapping[str, Any], radius: float) -> RollingSphere: ...
+
+@final
+class KnifeEdgeDynamic(System):
+    def __new__(cls, surface: Surface | Mapping[str, Any]) -> KnifeEdgeDynamic: ...
+
+@final
+class RollingSphereDynamic(System):
+    def __new__(
+        cls, surface: Surface | Mapping[str, Any], radius: float
+    ) -> RollingSphereDynamic: ...
+
+@final
+class BallGravity(System):
+    def __new__(
+        cls,
+        surface: Surface | Mapping[str, Any],
+        radius: float,
+        mass: float = 1.0,
+        gravity: Sequence[float] = ...,
+    ) -> BallGravity: ...
 
 @final
 class Tracking:

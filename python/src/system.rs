@@ -1,29 +1,37 @@
 //! `chaplygin.System`: the built-in systems of `chaplygin-systems` on a `Surface` (the
-//! knife edge, the rolling disk, the rolling sphere), their equations read from
+//! knife edge, the rolling disk, the rolling sphere, the dynamic extensions of the knife
+//! edge and the sphere, the ball under gravity), their equations read from
 //! `ControlAffine::fields` and their configuration manifold's `check`, `project` and
-//! residuals, vectorised over (k, n) states. `KnifeEdge`, `RollingDisk` and
-//! `RollingSphere` in Python are its subclasses that only name the system.
+//! residuals, vectorised over (k, n) states. `KnifeEdge`, `RollingDisk`,
+//! `RollingSphere`, `KnifeEdgeDynamic`, `RollingSphereDynamic` and `BallGravity` in
+//! Python are its subclasses that only name the system.
 
 use crate::shape::{ArrayArg, Rows, vectors};
 use crate::surface::Surface;
 use chaplygin_api::output::ResidualsJson;
 use chaplygin_api::state::{
-    KnifeEdgeJson, RollingDiskJson, RollingSphereJson, START_TOLERANCE, StateJson,
+    BallGravityJson, KnifeEdgeDynamicJson, KnifeEdgeJson, RollingDiskJson,
+    RollingSphereDynamicJson, RollingSphereJson, START_TOLERANCE, StateJson,
 };
 use chaplygin_geometry::AnySurface;
 use chaplygin_systems::SystemKind;
 use chaplygin_systems::{
-    ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingSphere, SystemError,
+    BallGravity, ConfigurationManifold, ControlAffine, KnifeEdge, KnifeEdgeDynamic, RollingDisk,
+    RollingSphere, RollingSphereDynamic, SystemError,
 };
+use nalgebra::Vector3;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use serde_json::{Map, Value};
 
-/// One of the three systems on an [`AnySurface`].
+/// One of the built-in systems on an [`AnySurface`].
 enum Model {
     KnifeEdge(KnifeEdge<AnySurface>),
     RollingDisk(RollingDisk<AnySurface>),
     RollingSphere(RollingSphere<AnySurface>),
+    KnifeEdgeDynamic(KnifeEdgeDynamic<AnySurface>),
+    RollingSphereDynamic(RollingSphereDynamic<AnySurface>),
+    BallGravity(BallGravity<AnySurface>),
 }
 
 /// Runs `$body` with `$s` the concrete system of `$model`.
@@ -33,16 +41,23 @@ macro_rules! with_model {
             Model::KnifeEdge($s) => $body,
             Model::RollingDisk($s) => $body,
             Model::RollingSphere($s) => $body,
+            Model::KnifeEdgeDynamic($s) => $body,
+            Model::RollingSphereDynamic($s) => $body,
+            Model::BallGravity($s) => $body,
         }
     };
 }
 
-/// A control-affine system with two controls on its configuration manifold.
-trait Dynamics<const N: usize>: ControlAffine<N, 2> + ConfigurationManifold<N> + Sync {}
-impl<const N: usize, S: ControlAffine<N, 2> + ConfigurationManifold<N> + Sync> Dynamics<N> for S {}
+/// A control-affine system with `M` controls.
+trait Dynamics<const N: usize, const M: usize>: ControlAffine<N, M> + Sync {}
+impl<const N: usize, const M: usize, S: ControlAffine<N, M> + Sync> Dynamics<N, M> for S {}
 
-/// `(f(q), [g_1(q), g_2(q)])` for each row.
-fn fields<'py, const N: usize, S: Dynamics<N>>(
+/// A configuration manifold whose rows can be checked in parallel with the GIL released.
+trait Manifold<const N: usize>: ConfigurationManifold<N> + Sync {}
+impl<const N: usize, S: ConfigurationManifold<N> + Sync> Manifold<N> for S {}
+
+/// `(f(q), [g_1(q), .., g_M(q)])` for each row.
+fn fields<'py, const N: usize, const M: usize, S: Dynamics<N, M>>(
     py: Python<'py>,
     s: &S,
     q: &ArrayArg<'py>,
@@ -51,7 +66,7 @@ fn fields<'py, const N: usize, S: Dynamics<N>>(
     let qs = vectors::<N>(&rows);
     let (drift, controls): (Vec<f64>, Vec<f64>) = py.detach(|| {
         let mut drift = Vec::with_capacity(qs.len() * N);
-        let mut controls = Vec::with_capacity(qs.len() * 2 * N);
+        let mut controls = Vec::with_capacity(qs.len() * M * N);
         for q in &qs {
             let f = s.fields(q);
             drift.extend_from_slice(f.drift.as_slice());
@@ -63,20 +78,20 @@ fn fields<'py, const N: usize, S: Dynamics<N>>(
     });
     Ok((
         rows.shaped(py, drift, &[N])?,
-        rows.shaped(py, controls, &[2, N])?,
+        rows.shaped(py, controls, &[M, N])?,
     ))
 }
 
-/// `qdot = f(q) + g_1(q) u_1 + g_2(q) u_2` for each row (one `q` or one `u` is used
-/// for every row of the other).
-fn velocity<'py, const N: usize, S: Dynamics<N>>(
+/// `qdot = f(q) + sum_i g_i(q) u_i` for each row (one `q` or one `u` is used for every
+/// row of the other).
+fn velocity<'py, const N: usize, const M: usize, S: Dynamics<N, M>>(
     py: Python<'py>,
     s: &S,
     q: &ArrayArg<'py>,
     u: &ArrayArg<'py>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let q_rows = Rows::read(q, N, "q")?;
-    let u_rows = Rows::read(u, 2, "u")?;
+    let u_rows = Rows::read(u, M, "u")?;
     let batch = match (q_rows.batch, u_rows.batch) {
         (Some(a), Some(b)) if a != b => {
             return Err(PyValueError::new_err(format!(
@@ -86,7 +101,7 @@ fn velocity<'py, const N: usize, S: Dynamics<N>>(
         (a, b) => a.or(b),
     };
     let qs = vectors::<N>(&q_rows);
-    let us = vectors::<2>(&u_rows);
+    let us = vectors::<M>(&u_rows);
     let out: Vec<f64> = py.detach(|| {
         (0..batch.unwrap_or(1))
             .flat_map(|i| {
@@ -140,7 +155,7 @@ fn row_error(py: Python<'_>, rows: &Rows, i: usize, e: &SystemError) -> PyErr {
     }
 }
 
-fn check<const N: usize, S: Dynamics<N>>(
+fn check<const N: usize, S: Manifold<N>>(
     py: Python<'_>,
     s: &S,
     q: &ArrayArg<'_>,
@@ -154,7 +169,7 @@ fn check<const N: usize, S: Dynamics<N>>(
     }
 }
 
-fn project<'py, const N: usize, S: Dynamics<N>>(
+fn project<'py, const N: usize, S: Manifold<N>>(
     py: Python<'py>,
     s: &S,
     q: &ArrayArg<'py>,
@@ -175,7 +190,7 @@ fn project<'py, const N: usize, S: Dynamics<N>>(
     rows.shaped(py, out, &[N])
 }
 
-fn residuals<'py, const N: usize, S: Dynamics<N>>(
+fn residuals<'py, const N: usize, S: Manifold<N>>(
     py: Python<'py>,
     s: &S,
     q: &ArrayArg<'py>,
@@ -205,9 +220,10 @@ fn state_json<'py, S: StateJson<N>, const N: usize>(
     }
 }
 
-/// A built-in system on a surface (the base of `KnifeEdge`, `RollingDisk` and
-/// `RollingSphere`, which take a `Surface` or its dict). States are ambient vectors in
-/// the order of `state_names`, one (n,) or a batch (k, n).
+/// A built-in system on a surface (the base of `KnifeEdge`, `RollingDisk`,
+/// `RollingSphere`, `KnifeEdgeDynamic`, `RollingSphereDynamic` and `BallGravity`, which
+/// take a `Surface` or its dict). States are ambient vectors in the order of
+/// `state_names`, one (n,) or a batch (k, n).
 #[pyclass(module = "chaplygin", subclass, frozen)]
 pub(crate) struct System {
     model: Model,
@@ -303,6 +319,70 @@ impl RollingSphereSystem {
     }
 }
 
+/// The knife edge with dynamic extension (Section 3.8) on `surface`: state
+/// `(x, gamma, speed, turn_rate)` in R^8, controls `(accel, turn_accel)`.
+#[pyclass(module = "chaplygin", name = "KnifeEdgeDynamic", extends = System, frozen)]
+pub(crate) struct KnifeEdgeDynamicSystem;
+
+#[pymethods]
+impl KnifeEdgeDynamicSystem {
+    #[new]
+    fn new(py: Python<'_>, surface: &Bound<'_, PyAny>) -> PyResult<PyClassInitializer<Self>> {
+        let base = System::build(py, SystemKind::KnifeEdgeDynamic, surface, None, |m| {
+            Ok(Model::KnifeEdgeDynamic(KnifeEdgeDynamic::new(m)))
+        })?;
+        Ok(PyClassInitializer::from(base).add_subclass(Self))
+    }
+}
+
+/// The rolling sphere of `radius` with dynamic extension on `surface`: state
+/// `(x, R, gamma, sigma, omega1, omega2)` in R^20, controls `(alpha1, alpha2)`.
+#[pyclass(module = "chaplygin", name = "RollingSphereDynamic", extends = System, frozen)]
+pub(crate) struct RollingSphereDynamicSystem;
+
+#[pymethods]
+impl RollingSphereDynamicSystem {
+    #[new]
+    fn new(
+        py: Python<'_>,
+        surface: &Bound<'_, PyAny>,
+        radius: f64,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let base = System::build(
+            py,
+            SystemKind::RollingSphereDynamic,
+            surface,
+            Some(radius),
+            |m| RollingSphereDynamic::new(m, radius).map(Model::RollingSphereDynamic),
+        )?;
+        Ok(PyClassInitializer::from(base).add_subclass(Self))
+    }
+}
+
+/// The homogeneous ball of `radius` and `mass` rolling under `gravity` on `surface`:
+/// state `(x, R, Omega)` in R^15, controls the world-frame torque `(torque1, torque2,
+/// torque3)`, of which the tangent part acts.
+#[pyclass(module = "chaplygin", name = "BallGravity", extends = System, frozen)]
+pub(crate) struct BallGravitySystem;
+
+#[pymethods]
+impl BallGravitySystem {
+    #[new]
+    #[pyo3(signature = (surface, radius, mass = 1.0, gravity = chaplygin_systems::ball_gravity::DEFAULT_GRAVITY))]
+    fn new(
+        py: Python<'_>,
+        surface: &Bound<'_, PyAny>,
+        radius: f64,
+        mass: f64,
+        gravity: [f64; 3],
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let base = System::build(py, SystemKind::BallGravity, surface, Some(radius), |m| {
+            BallGravity::new(m, radius, mass, Vector3::from(gravity)).map(Model::BallGravity)
+        })?;
+        Ok(PyClassInitializer::from(base).add_subclass(Self))
+    }
+}
+
 #[pymethods]
 impl System {
     /// A user system from a system file given as a dict (docs/brackets.md, "System
@@ -322,13 +402,14 @@ impl System {
     }
 
     /// The system's name in requests (`"knife_edge"`, `"rolling_disk"`,
-    /// `"rolling_sphere"`).
+    /// `"rolling_sphere"`, `"knife_edge_dynamic"`, `"rolling_sphere_dynamic"`,
+    /// `"ball_gravity"`).
     #[getter]
     fn name(&self) -> &'static str {
         self.name.as_str()
     }
 
-    /// The disk or ball radius (None for the knife edge).
+    /// The disk or ball radius (None for the knife edges).
     #[getter]
     fn radius(&self) -> Option<f64> {
         self.radius
@@ -352,14 +433,16 @@ impl System {
         with_model!(&self.model, s => s.dimension())
     }
 
-    /// Whether the system has a drift (the rolling disk).
+    /// Whether the system has a drift (the rolling disk, the dynamic extensions, the ball
+    /// under gravity).
     #[getter]
     fn has_drift(&self) -> bool {
         with_model!(&self.model, s => s.has_drift())
     }
 
     /// The drift `f(q)` and the control fields `g_i(q)` of `qdot = f(q) + sum_i g_i(q) u_i`
-    /// (Eq. (2.1)): shapes (n,) and (2, n), or (k, n) and (k, 2, n) for k states.
+    /// (Eq. (2.1)): shapes (n,) and (m, n), or (k, n) and (k, m, n) for k states and m
+    /// controls.
     fn fields<'py>(
         &self,
         py: Python<'py>,
@@ -368,8 +451,8 @@ impl System {
         with_model!(&self.model, s => fields(py, s, &q))
     }
 
-    /// `qdot = f(q) + g_1(q) u_1 + g_2(q) u_2`: q (n,) or (k, n), u (2,) or (k, 2);
-    /// shape (n,) or (k, n).
+    /// `qdot = f(q) + sum_i g_i(q) u_i`: q (n,) or (k, n), u (m,) or (k, m); shape (n,)
+    /// or (k, n).
     fn velocity<'py>(
         &self,
         py: Python<'py>,
@@ -398,7 +481,10 @@ impl System {
     /// The constraint residuals by name, as `simulate` reports them (`phi`,
     /// `surface_distance`, `heading_norm`, ...): a dict, or a list of dicts for k states.
     fn residuals<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let has_frame = self.name == SystemKind::RollingSphere;
+        let has_frame = matches!(
+            self.name,
+            SystemKind::RollingSphere | SystemKind::RollingSphereDynamic
+        );
         with_model!(&self.model, s => residuals(py, s, &q, has_frame))
     }
 
@@ -410,22 +496,33 @@ impl System {
             Model::KnifeEdge(_) => state_json::<KnifeEdgeJson, 6>(py, &q),
             Model::RollingDisk(_) => state_json::<RollingDiskJson, 8>(py, &q),
             Model::RollingSphere(_) => state_json::<RollingSphereJson, 18>(py, &q),
+            Model::KnifeEdgeDynamic(_) => state_json::<KnifeEdgeDynamicJson, 8>(py, &q),
+            Model::RollingSphereDynamic(_) => state_json::<RollingSphereDynamicJson, 20>(py, &q),
+            Model::BallGravity(_) => state_json::<BallGravityJson, 15>(py, &q),
         }
     }
 
-    /// The request fields that name this system: `{"system", "surface"}` and
-    /// `"disk_radius"` or `"ball_radius"`.
+    /// The request fields that name this system: `{"system", "surface"}`,
+    /// `"disk_radius"` or `"ball_radius"`, and the ball under gravity's `"mass"` and
+    /// `"gravity"`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let mut map = Map::new();
         map.insert("system".to_owned(), Value::from(self.name.as_str()));
         map.insert("surface".to_owned(), self.surface.get().spec().clone());
         let key = match self.name {
             SystemKind::RollingDisk => Some("disk_radius"),
-            SystemKind::RollingSphere => Some("ball_radius"),
-            _ => None,
+            SystemKind::RollingSphere
+            | SystemKind::RollingSphereDynamic
+            | SystemKind::BallGravity => Some("ball_radius"),
+            SystemKind::KnifeEdge | SystemKind::KnifeEdgeDynamic => None,
         };
         if let (Some(key), Some(r)) = (key, self.radius) {
             map.insert(key.to_owned(), Value::from(r));
+        }
+        if let Model::BallGravity(ball) = &self.model {
+            map.insert("mass".to_owned(), Value::from(ball.mass()));
+            let g: Vec<Value> = ball.gravity().iter().copied().map(Value::from).collect();
+            map.insert("gravity".to_owned(), Value::Array(g));
         }
         crate::to_python(py, &Value::Object(map))
     }
@@ -446,5 +543,8 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<KnifeEdgeSystem>()?;
     m.add_class::<RollingDiskSystem>()?;
     m.add_class::<RollingSphereSystem>()?;
+    m.add_class::<KnifeEdgeDynamicSystem>()?;
+    m.add_class::<RollingSphereDynamicSystem>()?;
+    m.add_class::<BallGravitySystem>()?;
     Ok(())
 }

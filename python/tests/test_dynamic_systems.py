@@ -109,3 +109,94 @@ def test_bad_inputs_name_the_field() -> None:
     with pytest.raises(chaplygin.RequestError) as caught:
         chaplygin.simulate(request)
     assert caught.value.field == "start.velocity"
+
+
+def _classes() -> list[tuple[str, chaplygin.System, int, int]]:
+    """The dynamic systems as classes, each on its example's surface: (example, system,
+    ambient dimension, number of controls)."""
+    return [
+        ("knife_edge_dynamic_sphere.json", chaplygin.KnifeEdgeDynamic(chaplygin.Sphere(2.0)), 8, 2),
+        (
+            "rolling_sphere_dynamic_plane.json",
+            chaplygin.RollingSphereDynamic(chaplygin.Plane(), 0.5),
+            20,
+            2,
+        ),
+        (
+            "ball_gravity_bowl.json",
+            chaplygin.BallGravity(chaplygin.Implicit("4 - x1^2 - x2^2 - x3^2"), 0.5),
+            15,
+            3,
+        ),
+    ]
+
+
+@pytest.mark.parametrize(("name", "system", "n", "m"), _classes())
+def test_class_names_the_request_and_simulates_the_same(
+    name: str, system: chaplygin.System, n: int, m: int
+) -> None:
+    request = example(name)
+    assert system.name == request["system"]
+    assert len(system.state_names) == n and len(system.control_names) == m
+    assert system.has_drift
+    # The class's fields and the request's are the same system: both runs agree bit
+    # for bit.
+    named = {key: value for key, value in request.items() if key not in system.to_dict()}
+    by_class = chaplygin.simulate(system=system, **named)
+    by_dict = chaplygin.simulate(request)
+    assert by_class.to_dict() == by_dict.to_dict()
+    # `state` writes the final state in the request format, as the response does.
+    final = by_dict.final_state
+    system.check(final)
+    assert system.state(final).keys() == by_dict.to_dict()["final"].keys()
+
+
+@pytest.mark.parametrize(("name", "system", "n", "m"), _classes())
+def test_velocity_is_the_integrated_motion(
+    name: str, system: chaplygin.System, n: int, m: int
+) -> None:
+    """`fields` and `velocity` read the same equations as `simulate`: the velocity at a
+    state of the example's run, times a short step, is the step the integrator takes
+    there with the same constant controls (central difference of two short runs)."""
+    request = example(name)
+    q = chaplygin.simulate(request).final_state
+    drift, controls = system.fields(q)
+    assert drift.shape == (n,) and controls.shape == (m, n)
+    u = np.linspace(0.3, -0.2, m)
+    v = system.velocity(q, u)
+    np.testing.assert_allclose(v, drift + u @ controls, rtol=0, atol=1e-14)
+    # A batch of states gives a batch of velocities.
+    assert system.velocity(np.stack([q, q]), u).shape == (2, n)
+    h = 1e-4
+    names = system.control_names
+
+    def run(duration: float) -> np.ndarray:
+        r = dict(system.to_dict())
+        r["start"] = system.state(q)
+        r["segments"] = [
+            {"duration": duration, "controls": dict(zip(names, u.tolist(), strict=True))}
+        ]
+        return chaplygin.simulate(r).final_state
+
+    # The forward step of length h against h v: the error is h^2 |qddot| / 2 (about
+    # 1e-8 here) plus the integrator's 1e-12 tolerance.
+    step = run(h) - q
+    np.testing.assert_allclose(step, h * v, rtol=0, atol=1e-7)
+    assert np.abs(step).max() > 1e-6
+
+
+def test_classes_refuse_bad_parameters_naming_them() -> None:
+    bowl = chaplygin.Implicit("4 - x1^2 - x2^2 - x3^2")
+    with pytest.raises(chaplygin.RequestError) as caught:
+        chaplygin.BallGravity(bowl, 0.5, mass=0.0)
+    assert caught.value.field == "mass"
+    with pytest.raises(chaplygin.RequestError) as caught:
+        chaplygin.BallGravity(bowl, 0.5, gravity=[0.0, float("nan"), 0.0])
+    assert caught.value.field == "gravity"
+    with pytest.raises(chaplygin.RequestError) as caught:
+        chaplygin.RollingSphereDynamic(chaplygin.Plane(), -1.0)
+    assert caught.value.field is not None
+    ball = chaplygin.BallGravity(bowl, 0.5, mass=2.0, gravity=[0.0, 0.0, -1.0])
+    assert ball.to_dict()["mass"] == 2.0 and ball.to_dict()["gravity"] == [0.0, 0.0, -1.0]
+    with pytest.raises(ValueError):
+        ball.velocity(np.zeros(15), np.zeros(2))

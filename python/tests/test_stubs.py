@@ -44,6 +44,15 @@ USER = textwrap.dedent("""
     from chaplygin.control import to_iosys
     plant = to_iosys(unicycle, name="unicycle")
     model = to_iosys(knife)
+    ball = ch.BallGravity(ch.Sphere(3.0), 0.5, mass=2.0)
+    torques: list[str] = ball.control_names
+    fall: ch.Simulation = ch.simulate(
+        system=ball, start={"x": [0.0, 0.0, 3.0], "attitude": {"axis_angle": [0.0, 0.0, 0.0]},
+                            "velocity": [0.1, 0.0, 0.0]},
+        segments=[{"duration": 0.5}])
+    energy: tuple[float, float, float] | None = fall.energy
+    wheel = ch.RollingSphereDynamic(ch.Plane(), 0.5)
+    knife8 = ch.KnifeEdgeDynamic(torus)
     try:
         ch.Sphere(-1.0)
     except ch.RequestError as e:
