@@ -133,8 +133,57 @@ where
     (value, derivative)
 }
 
-/// `e = local(q_ref, q) = E(q_ref)^T (q - q_ref)`, the error of `q` in the frame at `q_ref`.
+/// `e = local(q_ref, q)`, the error of `q` in the system's chart at `q_ref`
+/// ([`TrackedSystem::local`]; by default [`ambient_local`]).
 pub fn local<Sys, const N: usize, const M: usize, const D: usize>(
+    system: &Sys,
+    q_ref: &SVector<f64, N>,
+    q: &SVector<f64, N>,
+) -> SVector<f64, D>
+where
+    Sys: TrackedSystem<N, M, D>,
+{
+    system.local(q_ref, q)
+}
+
+/// `q = retract(q_ref, e)`, the inverse of [`local`] ([`TrackedSystem::retract`]; by
+/// default [`ambient_retract`]).
+pub fn retract<Sys, const N: usize, const M: usize, const D: usize>(
+    system: &Sys,
+    q_ref: &SVector<f64, N>,
+    e: &SVector<f64, D>,
+) -> Result<SVector<f64, N>, ControlError>
+where
+    Sys: TrackedSystem<N, M, D>,
+{
+    system.retract(q_ref, e)
+}
+
+/// The rows `L(q)` of the chart's derivative ([`TrackedSystem::chart_rows`], `D x N`)
+/// and their derivative `dL/dq [v]` along `v` (the rows evaluated at jets seeded with `v`).
+pub fn chart_rows_derivative<Sys, const N: usize, const M: usize, const D: usize>(
+    system: &Sys,
+    q: &SVector<f64, N>,
+    v: &SVector<f64, N>,
+) -> (nalgebra::SMatrix<f64, D, N>, nalgebra::SMatrix<f64, D, N>)
+where
+    Sys: TrackedSystem<N, M, D>,
+{
+    let seeded = SVector::<Jet<f64>, N>::from_fn(|i, _| {
+        let mut j = Jet::constant(q[i]);
+        j.g[0] = v[i];
+        j
+    });
+    let rows = system.chart_rows(&seeded);
+    let value =
+        nalgebra::SMatrix::<f64, D, N>::from_fn(|k, i| rows.get(k).map_or(0.0, |r| r[i].v));
+    let derivative =
+        nalgebra::SMatrix::<f64, D, N>::from_fn(|k, i| rows.get(k).map_or(0.0, |r| r[i].g[0]));
+    (value, derivative)
+}
+
+/// `e = E(q_ref)^T (q - q_ref)`, the error of `q` in the orthonormal frame at `q_ref`.
+pub fn ambient_local<Sys, const N: usize, const M: usize, const D: usize>(
     system: &Sys,
     q_ref: &SVector<f64, N>,
     q: &SVector<f64, N>,
@@ -150,10 +199,10 @@ where
 /// `lambda = 0` (the normal offset is `O(|e|^2)`), 4-6 steps for `|e| <= 0.1`.
 const MAX_NEWTON: usize = 30;
 
-/// `q = retract(q_ref, e)`: the point of `Q` with `local(q_ref, q) = e` (see the module
-/// documentation). Errors: [`ControlError::ChartNotConverged`] when Newton does not reach
+/// `q = retract(q_ref, e)`: the point of `Q` with `ambient_local(q_ref, q) = e` (see the
+/// module documentation). Errors: [`ControlError::ChartNotConverged`] when Newton does not reach
 /// `Q` (`e` too large for the chart), [`ControlError::InvalidSetting`] for a non-finite `e`.
-pub fn retract<Sys, const N: usize, const M: usize, const D: usize>(
+pub fn ambient_retract<Sys, const N: usize, const M: usize, const D: usize>(
     system: &Sys,
     q_ref: &SVector<f64, N>,
     e: &SVector<f64, D>,

@@ -1,12 +1,14 @@
 //! # chaplygin-control
 //!
-//! Closed-loop tracking of the knife edge and the rolling disk on any surface, written
-//! on each system's one definition (its [`ControlAffine`](chaplygin_systems::ControlAffine)
+//! Closed-loop tracking of the knife edge, the rolling disk and the rolling sphere on any
+//! surface, written on each system's one definition (its [`ControlAffine`](chaplygin_systems::ControlAffine)
 //! fields and its constraints, evaluated at jets for exact derivatives); no equation is
 //! typed twice. Every law is derived in `docs/control.md`.
 //!
 //! - [`model`]: [`TrackedSystem`], the typed controls and smooth tangent directions of a
 //!   system;
+//! - [`ball`]: the rolling sphere's chart on `M x SO(3)` (with `log`), its frame as a
+//!   gauge and its slip;
 //! - [`chart`]: the orthonormal frame of `T_q Q`, the error `e = local(q_ref, q)` and its
 //!   inverse [`retract`](chart::retract);
 //! - [`reference`]: a schedule integrated once and looked up in O(1);
@@ -21,6 +23,7 @@
 //! - [`closed_loop`]: the step API [`Controller`], the sample-and-hold simulator with
 //!   seeded [`Disturbance`]s, and the [`OpenLoop`] baseline.
 
+pub mod ball;
 pub mod chart;
 pub mod closed_loop;
 pub mod error;
@@ -32,13 +35,14 @@ pub mod reference;
 pub mod replan;
 pub mod time_varying;
 
+pub use ball::BallRates;
 pub use closed_loop::{
     ClosedLoopOptions, ClosedLoopRun, Controller, Disturbance, OpenLoop, simulate_closed_loop,
 };
 pub use error::ControlError;
 pub use geometric::{GeometricTracker, KanayamaGains};
 pub use linearise::{Linearisation, linearise};
-pub use lqr::{DiskLqr, KnifeEdgeLqr, LqrOptions, LqrTracker, LqrWeights};
+pub use lqr::{BallLqr, DiskLqr, KnifeEdgeLqr, LqrOptions, LqrTracker, LqrWeights};
 pub use model::{ControlVector, Slip, TrackedSystem};
 pub use reference::{Located, Reference};
 pub use replan::{Handover, PointToPoint, Replanner};

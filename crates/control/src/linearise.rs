@@ -1,16 +1,20 @@
 //! The linearisation of the error dynamics along a reference (docs/control.md,
 //! "Linearisation").
 //!
-//! With `e = E(q_ref)^T (q - q_ref)` ([`chart::local`](crate::chart::local)) and
-//! `q - q_ref = E e + O(|e|^2)` (both points on `Q`),
+//! With `e = local(q_ref, q)` ([`chart::local`](crate::chart::local)), whose derivative
+//! on the diagonal is `L(q_ref)` ([`TrackedSystem::chart_rows`]), and
+//! `q - q_ref = E_r e + O(|e|^2)` (`E_r` the tangent basis with `L E_r = I`),
 //!
-//! `edot = (Edot^T E + E^T DF E) e + E^T G du + O(|e|^2 + |du|^2)`,
+//! `edot = (Ldot E_r + L DF E_r) e + L G du + O(|e|^2 + |du|^2)`,
 //!
 //! where `F(q) = f(q) + G(q) u_ref` is the closed-loop field at the reference controls,
-//! `DF` its Jacobian, `G = [g_1 .. g_M]` and `Edot = dE/dq [F(q_ref)]`, all taken exactly
+//! `DF` its Jacobian, `G = [g_1 .. g_M]` and `Ldot = dL/dq [F(q_ref)]`, all taken exactly
 //! by jets from the system's one [`fields`](chaplygin_systems::ControlAffine::fields).
+//! Only `L` on the diagonal enters, so any two charts with the same `L` have the same
+//! `A`, `B`. For the orthonormal chart `L = E^T`, `E_r = E`:
+//! `A = Edot^T E + E^T DF E`, `B = E^T G`.
 
-use crate::chart::frame_derivative;
+use crate::chart::{chart_rows_derivative, frame, tangent_matrix};
 use crate::model::TrackedSystem;
 use chaplygin_geometry::jet::Jet;
 use nalgebra::{SMatrix, SVector};
@@ -18,9 +22,9 @@ use nalgebra::{SMatrix, SVector};
 /// `A` and `B` of `edot = A e + B du` at one reference point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Linearisation<const D: usize, const M: usize> {
-    /// `A = Edot^T E + E^T DF E` (`D x D`).
+    /// `A = Ldot E_r + L DF E_r` (`D x D`).
     pub a: SMatrix<f64, D, D>,
-    /// `B = E^T G` (`D x M`).
+    /// `B = L G` (`D x M`).
     pub b: SMatrix<f64, D, M>,
 }
 
@@ -87,12 +91,19 @@ where
     Sys: TrackedSystem<N, M, D>,
 {
     let velocity = system.velocity(q_ref, u_ref);
-    let (e, e_dot) = frame_derivative(system, q_ref, &velocity);
-    let df_e = jacobian_times(system, q_ref, u_ref, &e);
+    let (l, l_dot) = chart_rows_derivative(system, q_ref, &velocity);
+    let t = tangent_matrix(&frame(system, q_ref));
+    // The chart's inverse derivative: the tangent basis with L E_r = I. For the
+    // orthonormal chart L = E^T, so L E = I and E_r = E. A singular L E (a chart
+    // that is not one) leaves NaN, which every consumer refuses as non-finite.
+    let e_r = (l * t)
+        .try_inverse()
+        .map_or_else(|| SMatrix::from_element(f64::NAN), |inverse| t * inverse);
+    let df_e = jacobian_times(system, q_ref, u_ref, &e_r);
     let fields = system.fields(q_ref);
     let g = SMatrix::<f64, N, M>::from_columns(&fields.controls);
     Linearisation {
-        a: e_dot.transpose() * e + e.transpose() * df_e,
-        b: e.transpose() * g,
+        a: l_dot * e_r + l * df_e,
+        b: l * g,
     }
 }

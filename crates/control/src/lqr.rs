@@ -9,10 +9,15 @@
 //! is integrated backward segment by segment with DOP853 (the integrator's
 //! [`AdaptiveSolver`]) and read from its dense output at every reference sample; the
 //! feedback `du = -K e`, `K = R^-1 B^T P`, is stored per sample as the ambient gain
-//! `K E^T` (`M x N`), so one control call is a bucket lookup, a linear interpolation of
+//! `K L` (`M x N`, `L` the chart's derivative, `E^T` for the orthonormal chart), so one control call is a bucket lookup, a linear interpolation of
 //! the gain, the Hermite reference point and a matrix-vector product:
 //!
-//! `u = u_ref(t) - K(t) E(t)^T (q - q_ref(t))`.
+//! `u = u_ref(t) - K(t) L(t) (q - q_ref(t))`.
+//!
+//! A system with gauge coordinates ([`TrackedSystem::GAUGE`], the ball's frame angle)
+//! has them cut out of `A`, `B`, `Q`, `Q_f` (zero rows and columns), the Gramian's rank
+//! counted on the others, and the controls turned into the measured state's gauge
+//! ([`TrackedSystem::gauge_controls`]).
 //!
 //! Before the Riccati sweep the reachability Gramian
 //! `Wdot = A W + W A^T + B B^T`, `W(0) = 0`, is integrated over the horizon; a numerical
@@ -22,14 +27,13 @@
 //! cannot write `D * D` in a type); it is checked at compile time. Use the aliases
 //! [`KnifeEdgeLqr`] and [`DiskLqr`].
 
-use crate::chart::{frame, tangent_matrix};
 use crate::closed_loop::Controller;
 use crate::error::ControlError;
 use crate::linearise::{Linearisation, linearise};
 use crate::model::{ControlVector, TrackedSystem};
 use crate::reference::Reference;
 use chaplygin_integrator::ode::{AdaptiveOptions, AdaptiveScheme, AdaptiveSolver};
-use chaplygin_systems::{KnifeEdge, RollingDisk};
+use chaplygin_systems::{KnifeEdge, RollingDisk, RollingSphere};
 use nalgebra::{SMatrix, SVector};
 
 /// The weights `Q`, `R`, `Q_f` of the tracking cost.
@@ -164,7 +168,7 @@ impl Default for LqrOptions {
 pub struct LqrTracker<Sys, const N: usize, const M: usize, const D: usize, const DD: usize> {
     reference: Reference<Sys, N, M>,
     weights: LqrWeights<D, M>,
-    /// `K E^T` at every reference sample.
+    /// `K L` at every reference sample.
     gains: Vec<SMatrix<f64, M, N>>,
     /// `P` at every reference sample.
     riccati: Vec<SMatrix<f64, D, D>>,
@@ -175,6 +179,31 @@ pub struct LqrTracker<Sys, const N: usize, const M: usize, const D: usize, const
 pub type KnifeEdgeLqr<S> = LqrTracker<KnifeEdge<S>, 6, 2, 3, 9>;
 /// The rolling disk's tracker (`N = 8`, `M = 2`, `dim Q = 5`).
 pub type DiskLqr<S> = LqrTracker<RollingDisk<S>, 8, 2, 5, 25>;
+/// The rolling sphere's tracker (`N = 18`, `M = 2`, `dim Q = 6`, the last coordinate the
+/// frame's gauge: the Riccati equation acts on the other five).
+pub type BallLqr<S> = LqrTracker<RollingSphere<S>, 18, 2, 6, 36>;
+
+/// `A`, `B` with the gauge coordinates (the last `gauge`) cut off: their rows and
+/// columns of `A` and rows of `B` set to zero, so they neither move nor act.
+fn without_gauge<const D: usize, const M: usize>(
+    lin: &Linearisation<D, M>,
+    gauge: usize,
+) -> Linearisation<D, M> {
+    let kept = D.saturating_sub(gauge);
+    let mut out = *lin;
+    for i in kept..D {
+        out.a.row_mut(i).fill(0.0);
+        out.a.column_mut(i).fill(0.0);
+        out.b.row_mut(i).fill(0.0);
+    }
+    out
+}
+
+/// `W` with the gauge rows and columns set to zero.
+fn weight_without_gauge<const D: usize>(w: &SMatrix<f64, D, D>, gauge: usize) -> SMatrix<f64, D, D> {
+    let kept = D.saturating_sub(gauge);
+    SMatrix::from_fn(|i, j| if i < kept && j < kept { w[(i, j)] } else { 0.0 })
+}
 
 fn to_matrix<const D: usize, const DD: usize>(v: &SVector<f64, DD>) -> SMatrix<f64, D, D> {
     SMatrix::from_column_slice(v.as_slice())
@@ -309,6 +338,7 @@ where
             false,
             SVector::<f64, DD>::zeros(),
             |lin, w| {
+                let lin = without_gauge(lin, Sys::GAUGE);
                 let w: SMatrix<f64, D, D> = to_matrix(w);
                 to_vector(&(lin.a * w + w * lin.a.transpose() + lin.b * lin.b.transpose()))
             },
@@ -316,9 +346,14 @@ where
             |_, _| Ok(()),
         )?;
         let gramian: SMatrix<f64, D, D> = to_matrix(&gramian);
-        let mut singular_values: Vec<f64> =
-            nalgebra::DMatrix::from_column_slice(D, D, gramian.symmetric_part().as_slice())
-                .singular_values()
+        let kept = D.saturating_sub(Sys::GAUGE);
+        let mut singular_values: Vec<f64> = nalgebra::DMatrix::from_column_slice(
+            D,
+            D,
+            gramian.symmetric_part().as_slice(),
+        )
+        .view((0, 0), (kept, kept))
+        .singular_values()
                 .iter()
                 .copied()
                 .collect();
@@ -328,10 +363,10 @@ where
             .iter()
             .filter(|&&s| s > options.gramian_tolerance * s_max)
             .count();
-        if rank < D {
+        if rank < kept {
             return Err(ControlError::Uncontrollable {
                 rank,
-                dimension: D,
+                dimension: kept,
                 horizon: reference.duration(),
                 singular_values,
             });
@@ -347,14 +382,15 @@ where
             })?;
         let samples = reference.times().len();
         let mut riccati = vec![SMatrix::<f64, D, D>::zeros(); samples];
-        let q_weight = weights.state;
+        let q_weight = weight_without_gauge(&weights.state, Sys::GAUGE);
         let limit = options.max_riccati_norm;
         sweep(
             &reference,
             options,
             true,
-            to_vector(&weights.terminal),
+            to_vector(&weight_without_gauge(&weights.terminal, Sys::GAUGE)),
             |lin, p| {
+                let lin = without_gauge(lin, Sys::GAUGE);
                 let p: SMatrix<f64, D, D> = to_matrix(p);
                 let pb = p * lin.b;
                 to_vector(
@@ -381,11 +417,12 @@ where
             .iter()
             .zip(&riccati)
             .map(|(q, p)| {
-                let f = frame(system, q);
-                let e = tangent_matrix(&f);
+                let l = SMatrix::<f64, D, N>::from_rows(
+                    &system.chart_rows(q).map(|row| row.transpose()),
+                );
                 let g = SMatrix::<f64, N, M>::from_columns(&system.fields(q).controls);
-                let b = e.transpose() * g;
-                r_inv * b.transpose() * p * e.transpose()
+                let b = l * g;
+                r_inv * b.transpose() * p * l
             })
             .collect();
         Ok(Self {
@@ -417,7 +454,8 @@ where
         &self.riccati
     }
 
-    /// `u(t, q) = u_ref(t) - K(t) E(t)^T (q - q_ref(t))` as a vector.
+    /// `u(t, q) = u_ref(t) - K(t) L(t) (q - q_ref(t))` as a vector, in the measured
+    /// state's gauge.
     pub fn control_vector(
         &self,
         t: f64,
@@ -441,7 +479,8 @@ where
             });
         };
         let gain = ka * (1.0 - s) + kb * s;
-        Ok(u_ref - gain * (measured - q_ref))
+        let u = u_ref - gain * (measured - q_ref);
+        Ok(self.reference.system().gauge_controls(&q_ref, measured, u))
     }
 }
 

@@ -3,6 +3,7 @@
 //! (the chart of [`chart`](crate::chart) orthonormalises them against the constraint
 //! normals), and the slip of a plant ([`Slip`]).
 
+use crate::error::ControlError;
 use chaplygin_geometry::{Real, Surface};
 use chaplygin_planners::{DiskControls, KnifeEdgeControls};
 use chaplygin_systems::{ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk};
@@ -49,9 +50,50 @@ pub trait TrackedSystem<const N: usize, const M: usize, const D: usize>:
     /// The typed controls (the planners' control structs).
     type Controls: ControlVector<M>;
 
+    /// How many trailing chart coordinates are a gauge: they say how the controls are
+    /// expressed (the ball's transported frame), not where the system is. The trackers
+    /// re-express the measurement in the reference's gauge
+    /// ([`gauge_controls`](Self::gauge_controls)) and stabilise the other `D - GAUGE`.
+    const GAUGE: usize = 0;
+
     /// `D` ambient vectors, smooth in `q`, whose projections onto `T_q Q` are a basis of
     /// it. Written over any [`Real`] so that the chart can be differentiated.
     fn frame_candidates<S: Real>(&self, q: &SVector<S, N>) -> [SVector<S, N>; D];
+
+    /// The rows `L(q)` of the chart's derivative on the diagonal,
+    /// `d local(q, .)` at `q` (`D` covectors of `R^N`, applied to tangent vectors):
+    /// the orthonormal frame `E(q)^T` unless the system has its own chart. Written over
+    /// any [`Real`] so that the linearisation can differentiate it along the reference.
+    fn chart_rows<S: Real>(&self, q: &SVector<S, N>) -> [SVector<S, N>; D] {
+        crate::chart::frame(self, q).tangent
+    }
+
+    /// `e = local(q_ref, q)`: by default `E(q_ref)^T (q - q_ref)`
+    /// ([`chart::ambient_local`](crate::chart::ambient_local)).
+    fn local(&self, q_ref: &SVector<f64, N>, q: &SVector<f64, N>) -> SVector<f64, D> {
+        crate::chart::ambient_local(self, q_ref, q)
+    }
+
+    /// The inverse of [`local`](Self::local): by default
+    /// [`chart::ambient_retract`](crate::chart::ambient_retract).
+    fn retract(
+        &self,
+        q_ref: &SVector<f64, N>,
+        e: &SVector<f64, D>,
+    ) -> Result<SVector<f64, N>, ControlError> {
+        crate::chart::ambient_retract(self, q_ref, e)
+    }
+
+    /// Controls `u` computed for `measured` re-expressed in the gauge of `q_ref`, written
+    /// in `measured`'s own gauge (the identity unless [`GAUGE`](Self::GAUGE) > 0).
+    fn gauge_controls(
+        &self,
+        _q_ref: &SVector<f64, N>,
+        _measured: &SVector<f64, N>,
+        u: SVector<f64, M>,
+    ) -> SVector<f64, M> {
+        u
+    }
 }
 
 fn part<S: Real, const N: usize>(q: &SVector<S, N>, offset: usize) -> Vector3<S> {

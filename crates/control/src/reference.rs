@@ -164,8 +164,9 @@ impl<Sys, const N: usize, const M: usize> Reference<Sys, N, M> {
         &self.states
     }
 
-    /// The interval containing `t` (right-continuous at a switch; the last interval at
-    /// the end). Errors: [`ControlError::OutsideReference`] outside `[0, duration]` or for
+    /// The interval containing `t` (right-continuous at a switch, a time within
+    /// `1e-12 max(1, t)` below a sample counting as that sample; the last interval at the
+    /// end). Errors: [`ControlError::OutsideReference`] outside `[0, duration]` or for
     /// a NaN time.
     pub fn locate(&self, t: f64) -> Result<Located, ControlError> {
         let end = self.duration();
@@ -181,7 +182,11 @@ impl<Sys, const N: usize, const M: usize> Reference<Sys, N, M> {
             .copied()
             .unwrap_or(0);
         let last = self.intervals.len().saturating_sub(1);
-        while index < last && self.times.get(index + 1).is_some_and(|&tn| tn <= t) {
+        // A time within rounding of a sample is that sample (the integrator's rule for
+        // switching times, 1e-12 relative): a control instant `k h` that falls on a
+        // switch computed as a sum of durations gets the control after it.
+        let tolerance = 1e-12 * t.abs().max(1.0);
+        while index < last && self.times.get(index + 1).is_some_and(|&tn| tn <= t + tolerance) {
             index += 1;
         }
         let (ta, tb) = (

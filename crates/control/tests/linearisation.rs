@@ -1,5 +1,6 @@
 //! `A(t)`, `B(t)` of the error dynamics against finite differences of the integrated
-//! nonlinear system, for the knife edge and the disk on every test surface.
+//! nonlinear system, for the knife edge and the disk on every test surface, and for the ball on those and
+//! the ellipsoid.
 #![allow(clippy::unwrap_used, clippy::indexing_slicing)] // a failed unwrap is a failed test
 
 mod common;
@@ -9,7 +10,7 @@ use chaplygin_control::chart::{local, retract};
 use chaplygin_control::{Reference, TrackedSystem, linearise};
 use chaplygin_integrator::ode::{AdaptiveOptions, AdaptiveScheme, solve_adaptive};
 use chaplygin_integrator::{IntegratorConfig, Segment, simulate};
-use chaplygin_systems::{KnifeEdge, RollingDisk};
+use chaplygin_systems::{KnifeEdge, RollingDisk, RollingSphere};
 use nalgebra::{SMatrix, SVector, Vector2};
 
 /// The transition `Phi(tau)` and the control map `Gamma(tau) = int Phi(tau, s) B(s) ds`
@@ -99,5 +100,14 @@ fn disk_linearisation_matches_finite_differences() {
         let q0 = common::disk_start(name, &surface, 2.0, 0.5);
         let disk = RollingDisk::new(surface, 0.3).unwrap();
         check::<_, 8, 2, 5, 35>(name, &disk, &q0, Vector2::new(0.3, -0.2));
+    }
+}
+
+#[test]
+fn ball_linearisation_matches_finite_differences() {
+    for (name, surface) in common::ball_surfaces() {
+        let q0 = common::ball_start(name, &surface);
+        let ball = RollingSphere::new(surface, common::BALL_RADIUS).unwrap();
+        check::<_, 18, 2, 6, 48>(name, &ball, &q0, Vector2::new(0.8, -1.1));
     }
 }

@@ -7,10 +7,11 @@ use chaplygin_control::{
     ClosedLoopOptions, ClosedLoopRun, Controller, Disturbance, Reference, Slip, TrackedSystem,
     simulate_closed_loop,
 };
-use chaplygin_geometry::{AnySurface, FormulaSurface, Plane, Sphere, Torus};
+use chaplygin_geometry::{AnySurface, Ellipsoid, FormulaSurface, Plane, Sphere, Surface, Torus, so3};
 use chaplygin_integrator::{IntegratorConfig, Segment, simulate};
 use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingDiskState,
+    RollingSphere, RollingSphereState,
 };
 use nalgebra::{SVector, Vector2, Vector3};
 
@@ -27,6 +28,36 @@ pub(crate) fn surfaces() -> Vec<(&'static str, AnySurface)> {
                 .into(),
         ),
     ]
+}
+
+/// The four surfaces of [`surfaces`] and the ellipsoid (2, 1.5, 1): the ball's set.
+pub(crate) fn ball_surfaces() -> Vec<(&'static str, AnySurface)> {
+    let mut all = surfaces();
+    all.insert(
+        3,
+        ("ellipsoid", Ellipsoid::new([2.0, 1.5, 1.0]).unwrap().into()),
+    );
+    all
+}
+
+/// The ball's radius in the tests: below every radius of curvature of the test surfaces
+/// (torus tube 0.7, ellipsoid 0.5), so it touches at one point.
+pub(crate) const BALL_RADIUS: f64 = 0.3;
+
+/// A ball state on each surface: the knife edge's start point, a tilted attitude and the
+/// frame with `gamma` along the knife edge's heading.
+pub(crate) fn ball_start(name: &str, surface: &AnySurface) -> SVector<f64, 18> {
+    let q = knife_start(name, surface);
+    let x = q.fixed_rows::<3>(0).into_owned();
+    let gamma = q.fixed_rows::<3>(3).into_owned();
+    let state = RollingSphereState {
+        x,
+        attitude: so3::exp(&Vector3::new(0.3, -0.2, 0.5)),
+        gamma,
+        sigma: surface.normal(&x).cross(&gamma),
+    };
+    let ball = RollingSphere::new(surface.clone(), BALL_RADIUS).unwrap();
+    ball.project(&state.to_vector()).unwrap()
 }
 
 /// A point near each surface (projected by the systems) and a heading guess.

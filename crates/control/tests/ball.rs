@@ -1,0 +1,160 @@
+//! The rolling sphere: its gauge against the fields, the LQR tracker on a short moving
+//! reference on every surface (the closed loop integrated), the Gramian at rest, and the
+//! attitude slip.
+#![allow(
+    clippy::unwrap_used,
+    clippy::indexing_slicing,
+    clippy::print_stderr,
+    clippy::panic
+)] // tests
+
+mod common;
+
+use approx::assert_relative_eq;
+use chaplygin_control::ball::loop_segments;
+use chaplygin_control::chart::{local, retract};
+use chaplygin_control::{
+    BallLqr, ControlError, Disturbance, LqrOptions, LqrWeights, Reference, Slip, TrackedSystem,
+};
+use chaplygin_integrator::IntegratorConfig;
+use chaplygin_geometry::Surface;
+use chaplygin_systems::{ConfigurationManifold, ControlAffine, RollingSphere, RollingSphereState};
+use nalgebra::{SVector, Vector2, Vector3};
+
+/// The ball's initial error of the tracking tests: `|e0| = 1e-2` on the five tracked
+/// coordinates, every component non-zero, and a frame angle of 0.02 (the gauge).
+pub(crate) fn ball_e0() -> SVector<f64, 6> {
+    let e = SVector::<f64, 5>::from([0.5, -0.4, 0.3, -0.5, 0.4]).normalize() * 1e-2;
+    SVector::<f64, 6>::from([e[0], e[1], e[2], e[3], e[4], 0.02])
+}
+
+fn tracked(e: &SVector<f64, 6>) -> f64 {
+    e.fixed_rows::<5>(0).norm()
+}
+
+/// Controls for the frame turned into the reference's gauge are the same motion in the
+/// plant's own frame: the contact velocity and the attitude rate of `G(q) u` equal those
+/// of `G(q') u'` (`q'` = `q` with the gauge frame), read from the fields.
+#[test]
+fn gauge_controls_are_the_same_motion() {
+    for (name, surface) in common::ball_surfaces() {
+        let ball = RollingSphere::new(surface.clone(), common::BALL_RADIUS).unwrap();
+        let q_ref = common::ball_start(name, &surface);
+        let mut e = ball_e0();
+        e[5] = 0.7;
+        let q = retract(&ball, &q_ref, &e).unwrap();
+        let s = RollingSphereState::from_vector(&q);
+        let r = RollingSphereState::from_vector(&q_ref);
+        let n = surface.normal(&s.x);
+        let g = (r.gamma - n * n.dot(&r.gamma)).normalize();
+        let gauged = RollingSphereState {
+            gamma: g,
+            sigma: n.cross(&g),
+            ..s
+        }
+        .to_vector();
+        let u_gauge = Vector2::new(0.8, -1.3);
+        let u = ball.gauge_controls(&q_ref, &q, u_gauge);
+        let (v, v_gauge) = (ball.velocity(&q, &u), ball.velocity(&gauged, &u_gauge));
+        // x (0..3) and R (3..12): the motion; the frame's own rates differ by the gauge.
+        assert_relative_eq!(
+            v.fixed_rows::<12>(0).into_owned(),
+            v_gauge.fixed_rows::<12>(0).into_owned(),
+            epsilon = 1e-14
+        );
+        assert!((u - u_gauge).norm() > 0.5, "{name}: the gauge did not turn");
+    }
+}
+
+/// A ball rolling round a loop (`loop_segments`: rate 5, turning at 2 rad/s, 320 segments)
+/// for 16 s from a start 1e-2 off (and its frame 0.02 rad off), LQR with sample and hold
+/// at 0.01: the tracked error at the horizon is at most 1e-6 of the initial one on every
+/// surface (measured 6e-11 to 3e-8), and the applied controls replay.
+#[test]
+fn ball_lqr_tracks_a_loop_on_every_surface() {
+    for (name, surface) in common::ball_surfaces() {
+        let ball = RollingSphere::new(surface, common::BALL_RADIUS).unwrap();
+        let q0 = common::ball_start(name, ball.surface());
+        let horizon = 16.0;
+        let reference = Reference::from_segments(
+            &ball,
+            &q0,
+            &loop_segments(5.0, 2.0, horizon, 320),
+            &IntegratorConfig::default(),
+            5e-3,
+        )
+        .unwrap();
+        let mut controller = BallLqr::new(
+            reference.clone(),
+            LqrWeights::diagonal(1.0, 0.005, 10.0),
+            &LqrOptions::default(),
+        )
+        .unwrap();
+        let e0 = ball_e0();
+        let start = retract(&ball, &q0, &e0).unwrap();
+        let run = common::closed_loop(
+            &ball,
+            &mut controller,
+            &reference,
+            &start,
+            Disturbance::default(),
+        );
+        let ratio = tracked(run.errors.last().unwrap()) / tracked(&e0);
+        eprintln!("ball {name}: final/initial = {ratio:e}");
+        // The figure the issue names for references that keep moving: 1e-6.
+        assert!(ratio <= 1e-6, "ball on the {name}: {ratio:e}");
+        common::assert_replays(&ball, &start, &run);
+    }
+}
+
+/// Constant controls: the linearisation along one field reaches 4 of the 5 tracked
+/// directions (see `loop_segments`), on every surface.
+#[test]
+fn constant_rolling_is_not_linearly_controllable() {
+    for (name, surface) in common::ball_surfaces() {
+        let ball = RollingSphere::new(surface, common::BALL_RADIUS).unwrap();
+        let q0 = common::ball_start(name, ball.surface());
+        let reference = common::constant_reference(&ball, &q0, 6.0, Vector2::new(1.0, 2.5), 1e-2);
+        match BallLqr::new(reference, LqrWeights::default(), &LqrOptions::default()) {
+            Err(ControlError::Uncontrollable {
+                rank, dimension, ..
+            }) => assert_eq!((rank, dimension), (4, 5), "{name}"),
+            other => panic!("{name}: expected Uncontrollable, got {other:?}"),
+        }
+    }
+}
+
+/// At rest the linearisation is `A = 0` with `B` of rank 2: the Gramian has rank 2 of
+/// the five tracked coordinates.
+#[test]
+fn a_ball_at_rest_is_uncontrollable_with_the_gramian_rank() {
+    let (name, surface) = common::ball_surfaces().remove(0);
+    let ball = RollingSphere::new(surface, common::BALL_RADIUS).unwrap();
+    let q0 = common::ball_start(name, ball.surface());
+    let reference = common::constant_reference(&ball, &q0, 2.0, Vector2::zeros(), 1e-2);
+    match BallLqr::new(reference, LqrWeights::default(), &LqrOptions::default()) {
+        Err(ControlError::Uncontrollable {
+            rank, dimension, ..
+        }) => assert_eq!((rank, dimension), (2, 5)),
+        other => panic!("expected Uncontrollable, got {other:?}"),
+    }
+}
+
+/// A slip turns the attitude about the normal, keeps the state on `Q`, and shows in the
+/// chart as an attitude error along `n` only.
+#[test]
+fn attitude_slip_stays_on_q() {
+    for (name, surface) in common::ball_surfaces() {
+        let ball = RollingSphere::new(surface.clone(), common::BALL_RADIUS).unwrap();
+        let q = common::ball_start(name, &surface);
+        let kicked = ball.slip(&q, 0.1);
+        ball.check(&kicked, 1e-13).unwrap();
+        let e = local(&ball, &q, &kicked);
+        let n: Vector3<f64> = surface.normal(&q.fixed_rows::<3>(0).into_owned());
+        assert_relative_eq!(
+            e,
+            SVector::<f64, 6>::from([0.0, 0.0, 0.1 * n.x, 0.1 * n.y, 0.1 * n.z, 0.0]),
+            epsilon = 1e-14
+        );
+    }
+}
