@@ -175,8 +175,7 @@ where
         j
     });
     let rows = system.chart_rows(&seeded);
-    let value =
-        nalgebra::SMatrix::<f64, D, N>::from_fn(|k, i| rows.get(k).map_or(0.0, |r| r[i].v));
+    let value = nalgebra::SMatrix::<f64, D, N>::from_fn(|k, i| rows.get(k).map_or(0.0, |r| r[i].v));
     let derivative =
         nalgebra::SMatrix::<f64, D, N>::from_fn(|k, i| rows.get(k).map_or(0.0, |r| r[i].g[0]));
     (value, derivative)

@@ -200,7 +200,10 @@ fn without_gauge<const D: usize, const M: usize>(
 }
 
 /// `W` with the gauge rows and columns set to zero.
-fn weight_without_gauge<const D: usize>(w: &SMatrix<f64, D, D>, gauge: usize) -> SMatrix<f64, D, D> {
+fn weight_without_gauge<const D: usize>(
+    w: &SMatrix<f64, D, D>,
+    gauge: usize,
+) -> SMatrix<f64, D, D> {
     let kept = D.saturating_sub(gauge);
     SMatrix::from_fn(|i, j| if i < kept && j < kept { w[(i, j)] } else { 0.0 })
 }
@@ -347,13 +350,10 @@ where
         )?;
         let gramian: SMatrix<f64, D, D> = to_matrix(&gramian);
         let kept = D.saturating_sub(Sys::GAUGE);
-        let mut singular_values: Vec<f64> = nalgebra::DMatrix::from_column_slice(
-            D,
-            D,
-            gramian.symmetric_part().as_slice(),
-        )
-        .view((0, 0), (kept, kept))
-        .singular_values()
+        let mut singular_values: Vec<f64> =
+            nalgebra::DMatrix::from_column_slice(D, D, gramian.symmetric_part().as_slice())
+                .view((0, 0), (kept, kept))
+                .singular_values()
                 .iter()
                 .copied()
                 .collect();

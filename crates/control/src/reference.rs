@@ -186,7 +186,12 @@ impl<Sys, const N: usize, const M: usize> Reference<Sys, N, M> {
         // switching times, 1e-12 relative): a control instant `k h` that falls on a
         // switch computed as a sum of durations gets the control after it.
         let tolerance = 1e-12 * t.abs().max(1.0);
-        while index < last && self.times.get(index + 1).is_some_and(|&tn| tn <= t + tolerance) {
+        while index < last
+            && self
+                .times
+                .get(index + 1)
+                .is_some_and(|&tn| tn <= t + tolerance)
+        {
             index += 1;
         }
         let (ta, tb) = (

@@ -16,8 +16,8 @@ use chaplygin_control::chart::{local, retract};
 use chaplygin_control::{
     BallLqr, ControlError, Disturbance, LqrOptions, LqrWeights, Reference, Slip, TrackedSystem,
 };
-use chaplygin_integrator::IntegratorConfig;
 use chaplygin_geometry::Surface;
+use chaplygin_integrator::IntegratorConfig;
 use chaplygin_systems::{ConfigurationManifold, ControlAffine, RollingSphere, RollingSphereState};
 use nalgebra::{SVector, Vector2, Vector3};
 

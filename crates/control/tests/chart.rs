@@ -66,7 +66,10 @@ fn check_chart<Sys, const N: usize, const M: usize, const D: usize>(
         let minus = system.project(&(q - t * h)).unwrap();
         let fd = (local(system, q, &plus) - local(system, q, &minus)) / (2.0 * h);
         assert_relative_eq!(rows * t, fd, epsilon = 1e-8);
-        assert!(fd.norm() > 0.5, "{name}: chart degenerate along frame vector {k}");
+        assert!(
+            fd.norm() > 0.5,
+            "{name}: chart degenerate along frame vector {k}"
+        );
     }
     // dL/dq [v] against central differences of L.
     let (rp, _) = chart_rows_derivative(system, &(q + v * h), &v);
@@ -118,9 +121,18 @@ fn ball_chart_large_errors_and_refusals() {
         // 3 rad of log: its conditioning near pi costs two digits.
         assert_relative_eq!(local(&ball, &q, &q2), e, epsilon = 1e-12);
         for (e, setting) in [
-            (SVector::<f64, 6>::from([0.0, 0.0, 3.2, 0.0, 0.0, 0.0]), "error (attitude)"),
-            (SVector::<f64, 6>::from([0.0, 0.0, 0.0, 0.0, 0.0, 3.2]), "error (frame angle)"),
-            (SVector::<f64, 6>::from([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]), "error"),
+            (
+                SVector::<f64, 6>::from([0.0, 0.0, 3.2, 0.0, 0.0, 0.0]),
+                "error (attitude)",
+            ),
+            (
+                SVector::<f64, 6>::from([0.0, 0.0, 0.0, 0.0, 0.0, 3.2]),
+                "error (frame angle)",
+            ),
+            (
+                SVector::<f64, 6>::from([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]),
+                "error",
+            ),
         ] {
             match retract(&ball, &q, &e) {
                 Err(ControlError::InvalidSetting { setting: s, .. }) => assert_eq!(s, setting),

@@ -7,11 +7,13 @@ use chaplygin_control::{
     ClosedLoopOptions, ClosedLoopRun, Controller, Disturbance, Reference, Slip, TrackedSystem,
     simulate_closed_loop,
 };
-use chaplygin_geometry::{AnySurface, Ellipsoid, FormulaSurface, Plane, Sphere, Surface, Torus, so3};
+use chaplygin_geometry::{
+    AnySurface, Ellipsoid, FormulaSurface, Plane, Sphere, Surface, Torus, so3,
+};
 use chaplygin_integrator::{IntegratorConfig, Segment, simulate};
 use chaplygin_systems::{
-    ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingDiskState,
-    RollingSphere, RollingSphereState,
+    ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingDiskState, RollingSphere,
+    RollingSphereState,
 };
 use nalgebra::{SVector, Vector2, Vector3};
 
