@@ -27,6 +27,7 @@
 //! The first phase's accelerations get `-w / (k h / 2)`, which brings the rates to the
 //! plan's at the phase's end.
 
+use crate::ball::BallRates;
 use crate::closed_loop::Controller;
 use crate::error::ControlError;
 use crate::model::ControlVector;
@@ -37,7 +38,8 @@ use chaplygin_planners::{
     DiskControls, GeneralOptions, KnifeEdgeControls, PlanError, PlanOptions, Timing,
 };
 use chaplygin_systems::{
-    ConfigurationManifold, KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState,
+    ConfigurationManifold, KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere,
+    RollingSphereState,
 };
 use nalgebra::{SVector, Vector2};
 
@@ -56,6 +58,11 @@ pub trait PointToPoint<const N: usize>: ConfigurationManifold<N> {
     fn rates(&self, q: &SVector<f64, N>) -> Vector2<f64>;
     /// Segments per step (the disk's step has two phases).
     fn phases(&self) -> u32;
+    /// The largest ambient difference between `q` and `goal` in the coordinates the goal
+    /// fixes (all of them unless a system's goal leaves a gauge free).
+    fn goal_offset(&self, q: &SVector<f64, N>, goal: &SVector<f64, N>) -> f64 {
+        (q - goal).amax()
+    }
 }
 
 impl PointToPoint<6> for KnifeEdge<AnySurface> {
@@ -120,6 +127,43 @@ impl PointToPoint<8> for RollingDisk<AnySurface> {
     }
     fn phases(&self) -> u32 {
         2
+    }
+}
+
+/// The ball plans with the dissertation's 10-step plan on the plane and the sphere and the
+/// LM-solved roll plan elsewhere; its goal is `(x, R)`, the frame a gauge (the planners
+/// do not take the goal's frame as a goal either).
+impl PointToPoint<18> for RollingSphere<AnySurface> {
+    type Controls = BallRates;
+    fn plan_surface(&self) -> &AnySurface {
+        self.surface()
+    }
+    fn endpoints(&self, from: &SVector<f64, 18>, goal: &SVector<f64, 18>) -> Endpoints {
+        Endpoints::RollingSphere {
+            ball_radius: self.radius(),
+            start: RollingSphereState::from_vector(from),
+            goal: RollingSphereState::from_vector(goal),
+        }
+    }
+    fn schedule(&self, plan: &AnyPlan) -> Vec<Segment<2>> {
+        match plan {
+            AnyPlan::RollingSphere(p) => p
+                .segments
+                .iter()
+                .map(|s| Segment::new(s.duration, s.controls.to_vector()))
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+    fn rates(&self, _q: &SVector<f64, 18>) -> Vector2<f64> {
+        Vector2::zeros()
+    }
+    fn phases(&self) -> u32 {
+        1
+    }
+    /// The contact point and the attitude (the first 12 coordinates).
+    fn goal_offset(&self, q: &SVector<f64, 18>, goal: &SVector<f64, 18>) -> f64 {
+        (q - goal).fixed_rows::<12>(0).amax()
     }
 }
 
@@ -211,7 +255,7 @@ impl<Sys: PointToPoint<N>, const N: usize> Replanner<Sys, N> {
     fn replan(&mut self, t: f64, measured: &SVector<f64, N>) -> Result<(), ControlError> {
         let from = self.model.project(measured)?;
         let scale = from.fixed_rows::<3>(0).norm().max(1.0);
-        if (from - self.goal).amax() <= self.hold_tolerance * scale {
+        if self.model.goal_offset(&from, &self.goal) <= self.hold_tolerance * scale {
             let brake = -self.model.rates(&from) / self.period;
             self.plan = vec![Segment::new(self.period, brake)];
             self.plan_start = t;

@@ -14,7 +14,8 @@ use approx::assert_relative_eq;
 use chaplygin_control::ball::loop_segments;
 use chaplygin_control::chart::{local, retract};
 use chaplygin_control::{
-    BallLqr, ControlError, Disturbance, LqrOptions, LqrWeights, Reference, Slip, TrackedSystem,
+    BallLqr, ControlError, Disturbance, LqrOptions, LqrWeights, OpenLoop, Reference, Slip,
+    TrackedSystem,
 };
 use chaplygin_geometry::Surface;
 use chaplygin_integrator::IntegratorConfig;
@@ -66,10 +67,10 @@ fn gauge_controls_are_the_same_motion() {
     }
 }
 
-/// A ball rolling round a loop (`loop_segments`: rate 5, turning at 2 rad/s, 320 segments)
-/// for 16 s from a start 1e-2 off (and its frame 0.02 rad off), LQR with sample and hold
-/// at 0.01: the tracked error at the horizon is at most 1e-6 of the initial one on every
-/// surface (measured 6e-11 to 3e-8), and the applied controls replay.
+/// A ball rolling round a loop (`loop_segments`: rate 10, turning at 2 rad/s, 320
+/// segments) for 16 s from a start 1e-2 off (and its frame 0.02 rad off), LQR with
+/// sample and hold at 0.01: the tracked error at the horizon is at most 1e-6 of the
+/// initial one on every surface, and the applied controls replay.
 #[test]
 fn ball_lqr_tracks_a_loop_on_every_surface() {
     for (name, surface) in common::ball_surfaces() {
@@ -79,14 +80,14 @@ fn ball_lqr_tracks_a_loop_on_every_surface() {
         let reference = Reference::from_segments(
             &ball,
             &q0,
-            &loop_segments(5.0, 2.0, horizon, 320),
+            &loop_segments(10.0, 2.0, horizon, 320),
             &IntegratorConfig::default(),
             5e-3,
         )
         .unwrap();
         let mut controller = BallLqr::new(
             reference.clone(),
-            LqrWeights::diagonal(1.0, 0.005, 10.0),
+            LqrWeights::diagonal(1.0, 0.001, 10.0),
             &LqrOptions::default(),
         )
         .unwrap();
@@ -157,4 +158,103 @@ fn attitude_slip_stays_on_q() {
             epsilon = 1e-14
         );
     }
+}
+
+/// The ball's loop on the torus for 16 s, 1 % relative control noise and a plant ball 1 %
+/// larger (0.303 against the model's 0.3), 3 seeds: the LQR's median tracked error at
+/// the horizon at least 20 times below the open-loop replay's under the same seeds
+/// (measured 37 for one seed); and the applied controls replay to the reported states.
+#[test]
+fn ball_with_noise_and_radius_mismatch_beats_open_loop() {
+    let (name, surface) = common::ball_surfaces().remove(2);
+    let model = RollingSphere::new(surface.clone(), common::BALL_RADIUS).unwrap();
+    let plant = RollingSphere::new(surface, 1.01 * common::BALL_RADIUS).unwrap();
+    let q0 = common::ball_start(name, model.surface());
+    let reference = Reference::from_segments(
+        &model,
+        &q0,
+        &loop_segments(10.0, 2.0, 16.0, 320),
+        &IntegratorConfig::default(),
+        5e-3,
+    )
+    .unwrap();
+    let tracker = BallLqr::new(
+        reference.clone(),
+        LqrWeights::diagonal(1.0, 0.001, 10.0),
+        &LqrOptions::default(),
+    )
+    .unwrap();
+    let start = retract(&model, &q0, &ball_e0()).unwrap();
+    let (mut closed, mut open) = (Vec::new(), Vec::new());
+    for seed in 0..3 {
+        let mut noise = Disturbance::default();
+        noise.seed = seed;
+        noise.control_relative = 0.01;
+        let mut lqr = tracker.clone();
+        let run = common::closed_loop(&plant, &mut lqr, &reference, &start, noise);
+        closed.push(tracked(run.errors.last().unwrap()));
+        if seed == 0 {
+            common::assert_replays(&plant, &start, &run);
+        }
+        let mut replay = OpenLoop::new(reference.clone());
+        let run = common::closed_loop(&plant, &mut replay, &reference, &start, noise);
+        open.push(tracked(run.errors.last().unwrap()));
+    }
+    let ratio = common::median(open.clone()) / common::median(closed.clone());
+    eprintln!("ball {name}: closed {closed:?}, open {open:?}, ratio {ratio}");
+    assert!(ratio >= 20.0, "open/closed = {ratio}");
+}
+
+/// Attitude kicks at 2/s of 0.05 rad, seeded: the run lists them, the same seed gives the
+/// same run, and the closed loop ends below the open-loop replay under the same kicks.
+#[test]
+fn ball_attitude_slip_is_seeded_and_corrected() {
+    let (name, surface) = common::ball_surfaces().remove(1);
+    let ball = RollingSphere::new(surface, common::BALL_RADIUS).unwrap();
+    let q0 = common::ball_start(name, ball.surface());
+    let reference = Reference::from_segments(
+        &ball,
+        &q0,
+        &loop_segments(10.0, 2.0, 6.0, 120),
+        &IntegratorConfig::default(),
+        5e-3,
+    )
+    .unwrap();
+    let tracker = BallLqr::new(
+        reference.clone(),
+        LqrWeights::diagonal(1.0, 0.001, 10.0),
+        &LqrOptions::default(),
+    )
+    .unwrap();
+    let mut noise = Disturbance::default();
+    noise.seed = 3;
+    noise.slip_rate = 2.0;
+    noise.slip_angle = 0.05;
+    let mut again = tracker.clone();
+    let mut tracker = tracker;
+    let run = common::closed_loop(&ball, &mut tracker, &reference, &q0, noise);
+    assert!(!run.slips.is_empty());
+    assert_eq!(
+        common::closed_loop(&ball, &mut again, &reference, &q0, noise),
+        run
+    );
+    for q in &run.states {
+        ball.check(q, 1e-9).unwrap();
+    }
+    let open = common::closed_loop(
+        &ball,
+        &mut OpenLoop::new(reference.clone()),
+        &reference,
+        &q0,
+        noise,
+    );
+    let (c, o) = (
+        tracked(run.errors.last().unwrap()),
+        tracked(open.errors.last().unwrap()),
+    );
+    eprintln!(
+        "ball slip {name}: {} kicks, closed {c:e}, open {o:e}",
+        run.slips.len()
+    );
+    assert!(c < o, "closed {c:e} >= open {o:e}");
 }

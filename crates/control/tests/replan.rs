@@ -314,3 +314,43 @@ fn replanning_after_a_tracked_plan_reaches_the_goal() {
     // order: 1.1e-7 left); the second plan starts at rest.
     track_then_replan::<_, 8, 5, 25>("disk plane", &disk, &start, &goal, weights, 2, 2);
 }
+
+/// The ball re-planned to a goal about 0.1 off in contact point and attitude (and 0.2 rad
+/// in its frame, a gauge the goal does not fix), steps of one period: one plan reaches
+/// the contact point and the attitude to 1e-9 on every surface, within the 10 periods of
+/// the dissertation's 10-step plan on the plane and the sphere, and within 11 with the
+/// general roll plan elsewhere (its plans have 11 steps); every run integrated.
+#[test]
+fn ball_reaches_the_goal_by_replanning() {
+    use chaplygin_control::chart::retract;
+    use chaplygin_systems::RollingSphere;
+    for (name, surface) in common::ball_surfaces() {
+        let ball = RollingSphere::new(surface.clone(), common::BALL_RADIUS).unwrap();
+        let goal = common::ball_start(name, &surface);
+        let start = retract(
+            &ball,
+            &goal,
+            &SVector::<f64, 6>::from([0.06, -0.05, 0.04, 0.05, -0.03, 0.2]),
+        )
+        .unwrap();
+        let (r, replans) = run(&ball, &start, &goal, 1, 2.5, Disturbance::default());
+        let offset = |q: &SVector<f64, 18>| (q - goal).fixed_rows::<12>(0).amax();
+        let periods = r
+            .states
+            .iter()
+            .position(|q| offset(q) < 1e-9)
+            .unwrap_or(usize::MAX);
+        let end = offset(r.states.last().unwrap());
+        eprintln!(
+            "ball {name}: plans at {replans:?}, 1e-9 after {periods} periods, {end:e} at the end"
+        );
+        let limit = if matches!(name, "plane" | "sphere") {
+            10
+        } else {
+            11
+        };
+        assert!(periods <= limit, "{name}: {periods} periods");
+        assert_eq!(replans.len(), 1, "{name}");
+        assert!(end < 1e-9, "{name}: {end:e}");
+    }
+}
