@@ -165,9 +165,13 @@ pub trait KernelScalar:
     fn abs(self) -> Self;
     /// Whether the value is NaN.
     fn is_nan(self) -> bool;
+    /// Whether [`LaneRank::run`] takes the fixed-size kernel for [`FIXED_SHAPES`] (`f64`
+    /// only: the wider scalars re-decide single points, where the general kernel serves).
+    const FIXED_SHAPES: bool = false;
 }
 
 impl KernelScalar for f64 {
+    const FIXED_SHAPES: bool = true;
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const EPSILON: f64 = f64::EPSILON;
@@ -449,6 +453,184 @@ fn lanes_householder<const W: usize, T: KernelScalar>(x: &mut [[T; W]], norm2: &
     })
 }
 
+/// One Jacobi step on the column pair `(ci, cj)` with squared norms `a`, `b`, per lane:
+/// the lanes whose cosine exceeds `eps` are rotated by the 2x2 symmetric Schur rotation
+/// of their Gram block (GVL Algorithm 8.5.1, the smaller root `t`), the others kept as
+/// they are. Returns the updated squared norms (`a - t g`, `b + t g` where rotated), or
+/// `None` when no lane rotated (the columns untouched).
+#[inline(always)]
+#[allow(
+    clippy::indexing_slicing,
+    reason = "lane indices `l < W` index `[_; W]` lane vectors"
+)]
+fn jacobi_pair<const W: usize, T: KernelScalar>(
+    ci: &mut [[T; W]],
+    cj: &mut [[T; W]],
+    a: &[T; W],
+    b: &[T; W],
+    eps: T,
+) -> Option<([T; W], [T; W])> {
+    let g = lanes_dot(ci, cj);
+    let mut rot = [false; W];
+    let mut any = false;
+    for l in 0..W {
+        let gg = g[l] * g[l];
+        rot[l] = !(gg.is_nan() || gg <= eps * eps * (a[l] * b[l]) || g[l] == T::ZERO);
+        any |= rot[l];
+    }
+    // The confirming sweep (and pairs every lane has converged on) costs only the dot
+    // products.
+    if !any {
+        return None;
+    }
+    let mut cs = [T::ONE; W];
+    let mut sn = [T::ZERO; W];
+    let mut tg = [T::ZERO; W];
+    for l in 0..W {
+        let zeta = (b[l] - a[l]) / (T::from_f64(2.0) * g[l]);
+        let t = if zeta == T::ZERO {
+            T::ONE
+        } else {
+            let sign = if zeta < T::ZERO { -T::ONE } else { T::ONE };
+            // `sqrt(1 + zeta^2)` without overflow: a column far smaller than the other (a
+            // dependent field's rounding-level remainder) gives |zeta| beyond 1e154, and
+            // `t = 0` would never rotate it.
+            let z = zeta.abs();
+            let root = if z > T::from_f64(1e100) {
+                z
+            } else {
+                (T::ONE + zeta * zeta).sqrt()
+            };
+            sign / (z + root)
+        };
+        let c = T::ONE / (T::ONE + t * t).sqrt();
+        cs[l] = c;
+        sn[l] = c * t;
+        tg[l] = t * g[l];
+    }
+    for (p, q) in ci.iter_mut().zip(cj.iter_mut()) {
+        for l in 0..W {
+            let (u, w) = (p[l], q[l]);
+            let nu = cs[l] * u - sn[l] * w;
+            let nw = sn[l] * u + cs[l] * w;
+            p[l] = if rot[l] { nu } else { u };
+            q[l] = if rot[l] { nw } else { w };
+        }
+    }
+    let (mut na, mut nb) = (*a, *b);
+    for l in 0..W {
+        if rot[l] {
+            na[l] = a[l] - tg[l];
+            nb[l] = b[l] + tg[l];
+        }
+    }
+    Some((na, nb))
+}
+
+/// After the sweep limit: per lane `Err` with the largest cosine between the `columns`
+/// where one still exceeds `eps`.
+#[allow(
+    clippy::indexing_slicing,
+    reason = "lane indices `l < W` index `[_; W]` lane vectors"
+)]
+fn jacobi_residuals<const W: usize, T: KernelScalar>(
+    columns: &[&[[T; W]]],
+    eps: T,
+    max_sweeps: usize,
+) -> [Result<(), RankError>; W] {
+    let mut worst = [None::<f64>; W];
+    let norms: Vec<[T; W]> = columns.iter().map(|c| lanes_dot(c, c)).collect();
+    for (i, (ci, a)) in columns.iter().zip(&norms).enumerate() {
+        for (cj, b) in columns.iter().zip(&norms).skip(i + 1) {
+            let g = lanes_dot(ci, cj);
+            for l in 0..W {
+                let gg = g[l] * g[l];
+                if !(gg.is_nan() || gg <= eps * eps * (a[l] * b[l]) || g[l] == T::ZERO) {
+                    let cosine = (g[l].abs() / (a[l] * b[l]).sqrt()).to_f64();
+                    worst[l] = Some(worst[l].map_or(cosine, |w| w.max(cosine)));
+                }
+            }
+        }
+    }
+    worst.map(|w| match w {
+        Some(off_diagonal) => Err(RankError::NotConverged {
+            sweeps: max_sweeps,
+            off_diagonal,
+        }),
+        None => Ok(()),
+    })
+}
+
+/// Full at rank `d`, else ambiguous or deficient by the equilibrated margin against the
+/// tolerance (scaled by `unit`, the scalar's precision relative to `f64`).
+fn verdict_of(
+    rank: usize,
+    d: usize,
+    margin_equilibrated: f64,
+    options: &RankOptions,
+    unit: f64,
+) -> RankVerdict {
+    if rank == d {
+        RankVerdict::Full
+    } else if margin_equilibrated > options.tolerance * unit / options.ambiguity_band.max(1.0) {
+        RankVerdict::Ambiguous
+    } else {
+        RankVerdict::Deficient
+    }
+}
+
+/// The summary of lane `l` from the column norms after Jacobi of the fields as given
+/// (`raw`) and equilibrated (`equilibrated`), `d = sv.len()` tangent dimensions (`sv`
+/// is scratch; fewer norms than `d`: the missing singular values are zero).
+fn lane_summary<const W: usize, T: KernelScalar>(
+    l: usize,
+    raw: &[[T; W]],
+    equilibrated: &[[T; W]],
+    normal_residual: f64,
+    options: &RankOptions,
+    sv: &mut [f64],
+) -> RankSummary {
+    let d = sv.len();
+    let unit = T::EPSILON / f64::EPSILON;
+    let tol = options.tolerance * unit;
+    let sorted = |sv: &mut [f64], norms: &[[T; W]]| {
+        for (i, s) in sv.iter_mut().enumerate() {
+            *s = norms
+                .get(i)
+                .and_then(|n| n.get(l))
+                .map_or(0.0, |v| v.to_f64());
+        }
+        if let Some(given) = sv.get_mut(..norms.len()) {
+            sort_descending(given);
+        } else {
+            sort_descending(sv);
+        }
+        let s_max = sv.first().copied().unwrap_or(0.0);
+        let margin = if s_max.is_nan() || s_max <= 0.0 {
+            0.0
+        } else {
+            sv.last().copied().unwrap_or(0.0) / s_max
+        };
+        (s_max, margin)
+    };
+    let (eq_max, margin_equilibrated) = sorted(sv, equilibrated);
+    let rank = if eq_max.is_nan() || eq_max <= 0.0 {
+        0
+    } else {
+        sv.iter().filter(|s| **s > tol * eq_max).count()
+    };
+    let (s_max, margin) = sorted(sv, raw);
+    RankSummary {
+        tangent_dimension: d,
+        rank,
+        margin,
+        margin_equilibrated,
+        verdict: verdict_of(rank, d, margin_equilibrated, options, unit),
+        s_max,
+        normal_residual,
+    }
+}
+
 impl<T: KernelScalar> LaneRank<1, T> {
     /// [`load`](Self::load) of one point straight from its slices: `p = fields.len() / n`
     /// fields and `k = jacobian.len() / n` constraint gradients.
@@ -484,11 +666,23 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
     /// returns per lane whether it is valid (`false`: the lane's constraint gradients
     /// reached their numerical rank before the other lanes' did; recompute it alone,
     /// with [`RankWorkspace::rank`]). With one lane every lane is valid.
+    ///
+    /// The shapes of the small built-in systems ([`FIXED_SHAPES`]) run the fixed-size
+    /// kernel (the same steps with the sizes known at compile time) when every lane's
+    /// constraint gradients have full rank; every other case runs the general one.
+    pub fn run(&mut self, options: &RankOptions) -> [bool; W] {
+        if T::FIXED_SHAPES && self.run_fixed_shape(options) {
+            return [true; W];
+        }
+        self.run_general(options)
+    }
+
+    /// [`run`](Self::run) without the fixed-size kernel.
     #[allow(
         clippy::indexing_slicing,
         reason = "lane indices `l < W` index `[_; W]` lane vectors"
     )]
-    pub fn run(&mut self, options: &RankOptions) -> [bool; W] {
+    pub(crate) fn run_general(&mut self, options: &RankOptions) -> [bool; W] {
         let ok = self.reduce_constraints(options);
         let residual = self.reflect_fields();
         let (n, rc) = (self.n, self.rc);
@@ -528,49 +722,19 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
             }
         }
         let converged = self.singular_values_pass(d, options.max_sweeps);
-        let tol = options.tolerance * unit;
-        let band = options.ambiguity_band.max(1.0);
+        self.sv.resize(d, 0.0);
         for l in 0..W {
-            if let Err(e) = raw_converged[l].and(converged[l]) {
-                self.summaries.push(Err(e));
-                continue;
-            }
-            let sorted = |sv: &mut Vec<f64>, norms: &[[T; W]]| {
-                sv.clear();
-                sv.extend(norms.iter().map(|s| s[l].to_f64()));
-                sort_descending(sv);
-                sv.resize(d, 0.0);
-                let s_max = sv.first().copied().unwrap_or(0.0);
-                let margin = if s_max.is_nan() || s_max <= 0.0 {
-                    0.0
-                } else {
-                    sv.last().copied().unwrap_or(0.0) / s_max
-                };
-                (s_max, margin)
-            };
-            let (eq_max, margin_equilibrated) = sorted(&mut self.sv, &self.norms);
-            let rank = if eq_max.is_nan() || eq_max <= 0.0 {
-                0
-            } else {
-                self.sv.iter().filter(|s| **s > tol * eq_max).count()
-            };
-            let (s_max, margin) = sorted(&mut self.sv, &self.raw);
-            let verdict = if rank == d {
-                RankVerdict::Full
-            } else if margin_equilibrated > tol / band {
-                RankVerdict::Ambiguous
-            } else {
-                RankVerdict::Deficient
-            };
-            self.summaries.push(Ok(RankSummary {
-                tangent_dimension: d,
-                rank,
-                margin,
-                margin_equilibrated,
-                verdict,
-                s_max,
-                normal_residual: residual[l].to_f64(),
-            }));
+            self.summaries
+                .push(raw_converged[l].and(converged[l]).map(|()| {
+                    lane_summary(
+                        l,
+                        &self.raw,
+                        &self.norms,
+                        residual[l].to_f64(),
+                        options,
+                        &mut self.sv,
+                    )
+                }));
         }
         ok
     }
@@ -812,60 +976,10 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
                     let (lo, hi) = x.split_at_mut(j * len);
                     let ci = &mut lo[i * len..(i + 1) * len];
                     let cj = &mut hi[..len];
-                    let g = lanes_dot(ci, cj);
-                    let mut rot = [false; W];
-                    let mut any = false;
-                    for l in 0..W {
-                        let gg = g[l] * g[l];
-                        rot[l] =
-                            !(gg.is_nan() || gg <= eps * eps * (a[l] * b[l]) || g[l] == T::ZERO);
-                        any |= rot[l];
-                    }
-                    // The confirming sweep (and pairs every lane has converged on) costs
-                    // only the dot products.
-                    if !any {
-                        continue;
-                    }
-                    rotated = true;
-                    let mut cs = [T::ONE; W];
-                    let mut sn = [T::ZERO; W];
-                    let mut tg = [T::ZERO; W];
-                    for l in 0..W {
-                        let zeta = (b[l] - a[l]) / (T::from_f64(2.0) * g[l]);
-                        let t = if zeta == T::ZERO {
-                            T::ONE
-                        } else {
-                            let sign = if zeta < T::ZERO { -T::ONE } else { T::ONE };
-                            // `sqrt(1 + zeta^2)` without overflow: a column far smaller
-                            // than the other (a dependent field's rounding-level remainder)
-                            // gives |zeta| beyond 1e154, and `t = 0` would never rotate it.
-                            let z = zeta.abs();
-                            let root = if z > T::from_f64(1e100) {
-                                z
-                            } else {
-                                (T::ONE + zeta * zeta).sqrt()
-                            };
-                            sign / (z + root)
-                        };
-                        let c = T::ONE / (T::ONE + t * t).sqrt();
-                        cs[l] = c;
-                        sn[l] = c * t;
-                        tg[l] = t * g[l];
-                    }
-                    for (p, q) in ci.iter_mut().zip(cj.iter_mut()) {
-                        for l in 0..W {
-                            let (u, w) = (p[l], q[l]);
-                            let nu = cs[l] * u - sn[l] * w;
-                            let nw = sn[l] * u + cs[l] * w;
-                            p[l] = if rot[l] { nu } else { u };
-                            q[l] = if rot[l] { nw } else { w };
-                        }
-                    }
-                    for l in 0..W {
-                        if rot[l] {
-                            self.norms[i][l] = a[l] - tg[l];
-                            self.norms[j][l] = b[l] + tg[l];
-                        }
+                    if let Some((na, nb)) = jacobi_pair(ci, cj, &a, &b, eps) {
+                        rotated = true;
+                        self.norms[i] = na;
+                        self.norms[j] = nb;
                     }
                 }
             }
@@ -873,37 +987,317 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
                 break;
             }
         }
-        let mut out = [Ok(()); W];
         if !rotated {
-            return out;
+            return [Ok(()); W];
         }
         // The sweep limit with rotations in the last sweep: the lanes whose columns are
         // still not orthogonal have not converged.
-        let mut worst = [None::<f64>; W];
-        let norms: Vec<[T; W]> = x.chunks_exact(len).map(|c| lanes_dot(c, c)).collect();
-        for i in 0..cols {
-            for j in i + 1..cols {
-                let g = lanes_dot(&x[i * len..(i + 1) * len], &x[j * len..(j + 1) * len]);
-                let (a, b) = (norms[i], norms[j]);
-                for l in 0..W {
-                    let gg = g[l] * g[l];
-                    if !(gg.is_nan() || gg <= eps * eps * (a[l] * b[l]) || g[l] == T::ZERO) {
-                        let cosine = (g[l].abs() / (a[l] * b[l]).sqrt()).to_f64();
-                        worst[l] = Some(worst[l].map_or(cosine, |w| w.max(cosine)));
-                    }
+        jacobi_residuals(&x.chunks_exact(len).collect::<Vec<_>>(), eps, max_sweeps)
+    }
+}
+
+/// The `(n, k, p)` shapes (state length, constraints, fields) that [`LaneRank::run`]
+/// computes with the fixed-size kernel: the knife edge and its sigma form, `(6, 3, 3)`
+/// (a `3 x 3` problem in the tangent basis). The kernel takes any shape with at most as
+/// many fields as tangent dimensions; written for more fields (the QR reduction to
+/// `d x d`), it measured slower than the general kernel at the rolling disk's
+/// `(8, 3, 13)` and no faster at the rolling sphere's `(12, 7, 14)` (docs/performance.md),
+/// so those run the general kernel.
+pub const FIXED_SHAPES: [(usize, usize, usize); 1] = [(6, 3, 3)];
+
+/// A lane vector per entry of an `R`-vector.
+type Lanes<const W: usize, T, const R: usize> = [[T; W]; R];
+
+/// Copies `src` (`C` vectors of length `R`, consecutively) into arrays; `None` unless it
+/// holds exactly that many.
+fn to_arrays<const W: usize, T: KernelScalar, const R: usize, const C: usize>(
+    src: &[[T; W]],
+) -> Option<[Lanes<W, T, R>; C]> {
+    if src.len() != R * C {
+        return None;
+    }
+    let mut chunks = src.chunks_exact(R);
+    Some(std::array::from_fn(|_| {
+        chunks
+            .next()
+            .and_then(|c| <Lanes<W, T, R>>::try_from(c).ok())
+            .unwrap_or([[T::ZERO; W]; R])
+    }))
+}
+
+impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
+    /// The fixed-size kernel on the loaded lanes when their shape is one of
+    /// [`FIXED_SHAPES`]; `false` (nothing computed) for another shape or when a lane's
+    /// constraint gradients do not have full rank.
+    fn run_fixed_shape(&mut self, options: &RankOptions) -> bool {
+        match (self.n, self.k, self.p) {
+            (6, 3, 3) => self.run_fixed::<6, 3, 3, 3>(options),
+            _ => false,
+        }
+    }
+
+    /// [`run_general`](Self::run_general)'s steps for `N` states, `K` constraint
+    /// gradients of full rank and `P <= D` fields (`D = N - K` tangent dimensions), on
+    /// arrays: the same operations in the same order, so the same results, with every
+    /// loop bound known to the compiler. Leaves the summaries, the raw singular values
+    /// and `rc = K` as `run_general` does; `false` (nothing left) when a lane's
+    /// constraint gradients reach their numerical rank before `K`.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "every index is below the const length of the array it indexes: lanes \
+                  `l < W`, rows `i < N`, `r < K`, fields `j < P`, tangent rows `< D` \
+                  (`D = N - K`, checked first), `P <= D`"
+    )]
+    fn run_fixed<const N: usize, const K: usize, const P: usize, const D: usize>(
+        &mut self,
+        options: &RankOptions,
+    ) -> bool {
+        if N.checked_sub(K) != Some(D) || D == 0 || K == 0 || P > D {
+            return false;
+        }
+        // On arrays (a lane below rank K hands the loaded lanes, unchanged, to the
+        // general kernel).
+        let (Some(mut cols), Some(mut fields)) = (
+            to_arrays::<W, T, N, K>(&self.cols),
+            to_arrays::<W, T, N, P>(&self.fields),
+        ) else {
+            return false;
+        };
+        // The constraints' pivoted QR (`reduce_constraints`), to rank K in every lane.
+        let mut scale2 = [T::ZERO; W];
+        for c in &cols {
+            let s = lanes_dot(c, c);
+            for l in 0..W {
+                if s[l] > scale2[l] {
+                    scale2[l] = s[l];
                 }
             }
         }
-        for l in 0..W {
-            if let Some(off_diagonal) = worst[l] {
-                out[l] = Err(RankError::NotConverged {
-                    sweeps: max_sweeps,
-                    off_diagonal,
-                });
+        let ct2 = T::from_f64(options.constraint_tolerance * options.constraint_tolerance);
+        let threshold2: [T; W] = lanes_map(|l| ct2 * scale2[l]);
+        // The Householder vector of step r replaces column r from row r on (the column
+        // is not read again); `reflect_fields` reads it there.
+        let mut betas = [[T::ZERO; W]; K];
+        for r in 0..K {
+            let mut best_norm = [T::from_f64(-1.0); W];
+            let mut best = [r; W];
+            for (j, c) in cols.iter().enumerate().skip(r) {
+                let s = lanes_dot(&c[r..], &c[r..]);
+                for l in 0..W {
+                    let larger = s[l] > best_norm[l];
+                    best_norm[l] = if larger { s[l] } else { best_norm[l] };
+                    best[l] = if larger { j } else { best[l] };
+                }
+            }
+            // A lane at its numerical rank (or NaN) before K: the general kernel decides.
+            for l in 0..W {
+                if best_norm[l].partial_cmp(&threshold2[l]) != Some(Ordering::Greater) {
+                    return false;
+                }
+            }
+            for j in r + 1..K {
+                let swap: [bool; W] = lanes_map_bool(|l| best[l] == j);
+                if !swap.iter().any(|s| *s) {
+                    continue;
+                }
+                let (head, tail) = cols.split_at_mut(j);
+                let (a, b) = (&mut head[r], &mut tail[0]);
+                for i in r..N {
+                    let (x, y) = (a[i], b[i]);
+                    for l in 0..W {
+                        a[i][l] = if swap[l] { y[l] } else { x[l] };
+                        b[i][l] = if swap[l] { x[l] } else { y[l] };
+                    }
+                }
+            }
+            let (head, tail) = cols.split_at_mut(r + 1);
+            let v = &mut head[r][r..];
+            let beta = lanes_householder(v, &best_norm);
+            for c in tail {
+                lanes_reflect(v, &beta, &mut c[r..]);
+            }
+            betas[r] = beta;
+        }
+        // The fields' normal parts and tangent coordinates (`reflect_fields`).
+        let mut total = [T::ZERO; W];
+        let mut normal = [T::ZERO; W];
+        for f in &mut fields {
+            let s = lanes_dot(f, f);
+            for r in 0..K {
+                lanes_reflect(&cols[r][r..], &betas[r], &mut f[r..]);
+            }
+            let t = lanes_dot(&f[..K], &f[..K]);
+            for l in 0..W {
+                total[l] += s[l];
+                normal[l] += t[l];
             }
         }
-        out
+        let residual: [T; W] = lanes_map(|l| {
+            if total[l] > T::ZERO {
+                (normal[l] / total[l]).sqrt()
+            } else {
+                T::ZERO
+            }
+        });
+        // Raw singular values, then those of the equilibrated fields (`run_general`).
+        let (raw_norms, raw_converged) =
+            fixed_singular_values::<W, T, N, K, P, D>(&fields, options.max_sweeps);
+        let unit = T::EPSILON / f64::EPSILON;
+        let floor = T::from_f64(options.zero_floor * unit);
+        for f in &mut fields {
+            let t = &mut f[K..];
+            let norm2 = lanes_dot(t, t);
+            let inverse: [T; W] = lanes_map(|l| {
+                let norm = norm2[l].sqrt();
+                if norm > floor { T::ONE / norm } else { T::ZERO }
+            });
+            for c in t.iter_mut() {
+                for l in 0..W {
+                    c[l] *= inverse[l];
+                }
+            }
+        }
+        let (eq_norms, converged) =
+            fixed_singular_values::<W, T, N, K, P, D>(&fields, options.max_sweeps);
+        self.summaries.clear();
+        let mut sv = [0.0; D];
+        let unit = T::EPSILON / f64::EPSILON;
+        let tol = options.tolerance * unit;
+        for l in 0..W {
+            let summary = raw_converged[l].and(converged[l]).map(|()| {
+                // Finite singular values: the largest, the smallest (0 when fewer fields
+                // than dimensions) and the count above the tolerance are what
+                // `lane_summary`'s sort gives, without sorting.
+                let lane = |norms: &[[T; W]; P]| -> [f64; P] {
+                    std::array::from_fn(|j| norms[j][l].to_f64())
+                };
+                let (raw, eq) = (lane(&raw_norms), lane(&eq_norms));
+                let finite = raw.iter().chain(&eq).all(|s| s.is_finite());
+                if !finite {
+                    return lane_summary(
+                        l,
+                        &raw_norms,
+                        &eq_norms,
+                        residual[l].to_f64(),
+                        options,
+                        &mut sv,
+                    );
+                }
+                let extremes = |s: &[f64; P]| {
+                    let max = s.iter().fold(0.0_f64, |m, &v| m.max(v));
+                    let min = if P < D {
+                        0.0
+                    } else {
+                        s.iter().fold(f64::INFINITY, |m, &v| m.min(v))
+                    };
+                    (max, if max > 0.0 { min / max } else { 0.0 })
+                };
+                let (eq_max, margin_equilibrated) = extremes(&eq);
+                let rank = if eq_max > 0.0 {
+                    // The missing singular values are zeros (counted as `lane_summary` does).
+                    let zeros = if 0.0 > tol * eq_max { D - P } else { 0 };
+                    eq.iter().filter(|s| **s > tol * eq_max).count() + zeros
+                } else {
+                    0
+                };
+                let (s_max, margin) = extremes(&raw);
+                RankSummary {
+                    tangent_dimension: D,
+                    rank,
+                    margin,
+                    margin_equilibrated,
+                    verdict: verdict_of(rank, D, margin_equilibrated, options, unit),
+                    s_max,
+                    normal_residual: residual[l].to_f64(),
+                }
+            });
+            self.summaries.push(summary);
+        }
+        self.rc = K;
+        self.raw.clear();
+        self.raw.extend_from_slice(&raw_norms);
+        true
     }
+}
+
+#[inline(always)]
+fn lanes_map_bool<const W: usize>(f: impl Fn(usize) -> bool) -> [bool; W] {
+    let mut out = [false; W];
+    for (l, o) in out.iter_mut().enumerate() {
+        *o = f(l);
+    }
+    out
+}
+
+/// `singular_values_pass` of the fixed-size kernel (`P <= D`): the column norms after
+/// one-sided Jacobi on the `D x P` tangent coordinates (rows `K..N` of the fields), and
+/// per lane whether Jacobi converged.
+#[allow(
+    clippy::indexing_slicing,
+    reason = "rows `< D` and columns `< P` of `[_; D]` / `[_; P]` arrays; \
+              the fields' rows `K..N` are `D` long (`D = N - K`, checked by the caller)"
+)]
+fn fixed_singular_values<
+    const W: usize,
+    T: KernelScalar,
+    const N: usize,
+    const K: usize,
+    const P: usize,
+    const D: usize,
+>(
+    fields: &[Lanes<W, T, N>; P],
+    max_sweeps: usize,
+) -> ([[T; W]; P], [Result<(), RankError>; W]) {
+    let mut x: [Lanes<W, T, D>; P] =
+        std::array::from_fn(|j| std::array::from_fn(|i| fields[j][K + i]));
+    let converged = fixed_jacobi::<W, T, D, P>(&mut x, max_sweeps);
+    let norms = x.map(|c| lanes_dot(&c, &c).map(KernelScalar::sqrt));
+    (norms, converged)
+}
+
+/// `LaneRank::jacobi` on the `P` columns of `x`.
+#[allow(
+    clippy::indexing_slicing,
+    reason = "lanes `l < W`, columns `i < j < P` of a `[_; P]` array"
+)]
+fn fixed_jacobi<const W: usize, T: KernelScalar, const D: usize, const P: usize>(
+    x: &mut [Lanes<W, T, D>; P],
+    max_sweeps: usize,
+) -> [Result<(), RankError>; W] {
+    let eps = T::from_f64(JACOBI_COSINE * T::EPSILON / f64::EPSILON);
+    let mut norms = [[T::ZERO; W]; P];
+    for (a, c) in norms.iter_mut().zip(x.iter()) {
+        *a = lanes_dot(c, c);
+    }
+    let mut rotated = true;
+    for sweep in 0..max_sweeps {
+        if sweep > 0 {
+            for (a, c) in norms.iter_mut().zip(x.iter()) {
+                *a = lanes_dot(c, c);
+            }
+        }
+        rotated = false;
+        for i in 0..P {
+            for j in i + 1..P {
+                let (a, b) = (norms[i], norms[j]);
+                let (lo, hi) = x.split_at_mut(j);
+                let (ci, cj) = (&mut lo[i], &mut hi[0]);
+                if let Some((na, nb)) = jacobi_pair(ci, cj, &a, &b, eps) {
+                    rotated = true;
+                    norms[i] = na;
+                    norms[j] = nb;
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    if !rotated {
+        return [Ok(()); W];
+    }
+    let columns: Vec<&[[T; W]]> = x.iter().map(|c| &c[..]).collect();
+    jacobi_residuals(&columns, eps, max_sweeps)
 }
 
 #[cfg(test)]
@@ -1051,6 +1445,156 @@ mod tests {
                     "{n} {k} {p}"
                 );
             }
+        }
+    }
+
+    /// Both kernels on the same loaded lanes: the fixed-size one must run (`true`) and
+    /// give the general one's summaries and singular values bit for bit (the same
+    /// operations in the same order, so no tolerance is needed; verdicts, ranks and
+    /// margins included).
+    fn fixed_equals_general<const W: usize>(lanes: &mut LaneRank<W>, opts: &RankOptions) {
+        let mut general = lanes.clone();
+        assert!(
+            lanes.run_fixed_shape(opts),
+            "{:?}",
+            (lanes.n, lanes.k, lanes.p)
+        );
+        let fixed = lanes.summaries.clone();
+        let mut fixed_sv = Vec::new();
+        let mut general_sv = Vec::new();
+        assert_eq!(general.run_general(opts), [true; W]);
+        // Debug prints every f64 exactly (shortest round trip), NaN included.
+        assert_eq!(format!("{fixed:?}"), format!("{:?}", general.summaries));
+        for l in 0..W {
+            lanes.singular_values_into(l, &mut fixed_sv);
+            general.singular_values_into(l, &mut general_sv);
+            assert_eq!(format!("{fixed_sv:?}"), format!("{general_sv:?}"));
+        }
+    }
+
+    #[test]
+    fn fixed_size_kernel_equals_the_general_one_on_every_builtin() {
+        use crate::analysis::Analysis;
+        use crate::builtin::{
+            BuiltinRequest, BuiltinSystem, SurfaceSpec, build, default_requests, sample_seed,
+        };
+        let mut requests = default_requests();
+        for system in [
+            BuiltinSystem::KNIFE_EDGE_SIGMA,
+            BuiltinSystem::ROLLING_SPHERE_FRAMED,
+        ] {
+            requests.push(BuiltinRequest {
+                system,
+                surface: SurfaceSpec::sphere(1.0),
+                disk_radius: None,
+                ball_radius: None,
+                depth: None,
+            });
+        }
+        let opts = RankOptions::default();
+        let mut shapes_seen = Vec::new();
+        let mut verdicts_seen = Vec::new();
+        for request in &requests {
+            let built = build(request).expect("builds");
+            let a = Analysis::lyndon(&built.symbolic, built.depth).expect("compiles");
+            let n = built.symbolic.state.len();
+            let (k, p) = (a.constraint_count(), a.active().len());
+            if !FIXED_SHAPES.contains(&(n, k, p)) {
+                continue;
+            }
+            shapes_seen.push((n, k, p));
+            // 64 seeded samples: two groups of 32 lanes.
+            let evaluated: Vec<(Vec<f64>, Vec<f64>)> = (0..64u64)
+                .map(|i| {
+                    let q = built.sampler.sample(sample_seed(17, i)).expect("samples");
+                    let (f, j, _) = a.evaluate(&q).expect("evaluates");
+                    (f, j)
+                })
+                .collect();
+            for group in evaluated.chunks_exact(32) {
+                let mut lanes = LaneRank::<32>::default();
+                lanes.load(
+                    n,
+                    k,
+                    p,
+                    |o| std::array::from_fn(|l| group[l].0[o]),
+                    |o| std::array::from_fn(|l| group[l].1[o]),
+                );
+                fixed_equals_general(&mut lanes, &opts);
+                verdicts_seen.extend(
+                    lanes
+                        .summaries
+                        .iter()
+                        .map(|s| s.expect("converges").verdict),
+                );
+            }
+            // One lane (the single-point path) as well.
+            let (f, j) = &evaluated[0];
+            let mut one = LaneRank::<1>::default();
+            one.load_point(n, f, j);
+            fixed_equals_general(&mut one, &opts);
+        }
+        for shape in FIXED_SHAPES {
+            assert!(shapes_seen.contains(&shape), "{shape:?} not exercised");
+        }
+        assert!(verdicts_seen.contains(&RankVerdict::Full));
+    }
+
+    #[test]
+    fn fixed_size_kernel_on_random_problems_and_deficient_constraints() {
+        let mut rng = StdRng::seed_from_u64(23);
+        let opts = RankOptions::default();
+        for (n, k, p) in FIXED_SHAPES {
+            let problems: Vec<(Vec<f64>, Vec<f64>)> = (0..32)
+                .map(|_| (random(&mut rng, k * n), random(&mut rng, p * n)))
+                .collect();
+            let mut lanes = LaneRank::<32>::default();
+            let load = |lanes: &mut LaneRank<32>, problems: &[(Vec<f64>, Vec<f64>)]| {
+                lanes.load(
+                    n,
+                    k,
+                    p,
+                    |o| std::array::from_fn(|l| problems[l].1[o]),
+                    |o| std::array::from_fn(|l| problems[l].0[o]),
+                );
+            };
+            load(&mut lanes, &problems);
+            fixed_equals_general(&mut lanes, &opts);
+            // Dependent fields: lane 1's last field is the sum of the others (deficient),
+            // lane 2's that sum plus 1e-11 of a random vector (ambiguous), lane 3's fields
+            // all zero, lane 4's a NaN.
+            let mut special = problems.clone();
+            for (lane, extra) in [(1, 0.0), (2, 1e-11)] {
+                let f = &mut special[lane].1;
+                for i in 0..n {
+                    let sum: f64 = (0..p - 1).map(|j| f[j * n + i]).sum();
+                    f[(p - 1) * n + i] = sum + extra * f[i + n].sin();
+                }
+            }
+            special[3].1.iter_mut().for_each(|v| *v = 0.0);
+            special[4].1[0] = f64::NAN;
+            load(&mut lanes, &special);
+            fixed_equals_general(&mut lanes, &opts);
+            let verdicts: Vec<_> = lanes
+                .summaries
+                .iter()
+                .map(|s| s.map(|s| s.verdict))
+                .collect();
+            assert_eq!(verdicts[1], Ok(RankVerdict::Deficient));
+            assert_eq!(verdicts[2], Ok(RankVerdict::Ambiguous));
+            assert_eq!(verdicts[3], Ok(RankVerdict::Deficient));
+            // Lane 5's last constraint gradient repeats its first: the fixed kernel
+            // declines, and `run` is the general kernel (lane 5 flagged).
+            let mut deficient = problems.clone();
+            let first: Vec<f64> = deficient[5].0[..n].to_vec();
+            deficient[5].0[(k - 1) * n..].copy_from_slice(&first);
+            load(&mut lanes, &deficient);
+            assert!(!lanes.run_fixed_shape(&opts));
+            let mut general = lanes.clone();
+            let ok = lanes.run(&opts);
+            assert_eq!(ok, general.run_general(&opts));
+            assert!(!ok[5] && ok[4]);
+            assert_eq!(lanes.summaries, general.summaries);
         }
     }
 
