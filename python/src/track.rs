@@ -95,6 +95,7 @@ impl TrackRun {
         let (times, states, reference_states, errors, durations, controls) = match &response {
             TrackResponse::KnifeEdge(out) => arrays(py, out)?,
             TrackResponse::RollingDisk(out) => arrays(py, out)?,
+            TrackResponse::RollingSphere(out) => arrays(py, out)?,
         };
         Ok(Self {
             response,
@@ -114,6 +115,7 @@ macro_rules! with_out {
         match $response {
             TrackResponse::KnifeEdge($o) => $body,
             TrackResponse::RollingDisk($o) => $body,
+            TrackResponse::RollingSphere($o) => $body,
         }
     };
 }

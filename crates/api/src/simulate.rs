@@ -653,6 +653,22 @@ fn rolling_sphere<M: Surface>(
     Ok((run(q0, &resolved, sample_dt)?, resolved))
 }
 
+/// The ball's schedule from `q0` with every `{"axis", "rate"}` segment resolved to its
+/// constant `(omega1, omega2)`, as `simulate` resolves it (`track` reads a ball's
+/// reference through this).
+pub(crate) fn resolve_sphere_segments(
+    system: &RollingSphere<AnySurface>,
+    q0: &SVector<f64, 18>,
+    segments: &[SphereSegment],
+    spec: &IntegratorSpec,
+) -> Result<Vec<Segment<2>>, ApiError> {
+    let ball = Ball {
+        system,
+        exact: system,
+    };
+    rolling_sphere(&ball, q0, segments, spec, None).map(|(_, resolved)| resolved)
+}
+
 /// The constant `(omega1, omega2)` of segment `index` starting at `q`.
 fn resolve<M: Surface>(
     system: &RollingSphere<M>,

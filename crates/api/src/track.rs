@@ -1,7 +1,8 @@
-//! `chaplygin track`: closed-loop tracking of a reference by the knife edge or the
-//! rolling disk, on a plant that may differ from the model, under seeded disturbances.
+//! `chaplygin track`: closed-loop tracking of a reference by the knife edge, the rolling
+//! disk or the rolling sphere, on a plant that may differ from the model, under seeded
+//! disturbances.
 //!
-//! The request names the system, the model's surface (and disk radius), the plant's
+//! The request names the system, the model's surface (and disk or ball radius), the plant's
 //! start, the reference (`{"start", "segments"}`, or a `plan` response unchanged), the
 //! controller (`"lqr"`, `"geometric"`, `"open_loop"`, or `"replan"` to a `goal`, alone or
 //! after tracking the reference), the control period, the horizon, the disturbance and
@@ -19,10 +20,11 @@ use crate::error::ApiError;
 use crate::json::{self, quote};
 use crate::request::{
     self as sim, IntegratorJson, IntegratorSpec, KnifeEdgeControls, MethodName,
-    RollingDiskControls, Segments,
+    RollingDiskControls, Segments, SphereControls, SphereSegment,
 };
 use crate::state::{
-    self, KnifeEdgeJson, KnifeEdgeStateJson, OnQ, RollingDiskJson, RollingDiskStateJson, StateJson,
+    self, KnifeEdgeJson, KnifeEdgeStateJson, OnQ, RollingDiskJson, RollingDiskStateJson,
+    RollingSphereJson, RollingSphereStart, StateJson,
 };
 use crate::surface;
 use chaplygin_control::{
@@ -34,7 +36,7 @@ use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::Segment;
 use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState,
-    SystemKind,
+    RollingSphere, SystemKind,
 };
 use nalgebra::{DMatrix, SMatrix, SVector, Vector2};
 use serde::de::{DeserializeOwned, IgnoredAny};
@@ -57,11 +59,13 @@ and the actual path of the contact point, the error against time (log10 |e| and 
 components) and the applied controls.
 
 Request (JSON object; unknown fields are refused):
-  \"system\":   \"knife_edge\" | \"rolling_disk\"
+  \"system\":   \"knife_edge\" | \"rolling_disk\" | \"rolling_sphere\"
   \"surface\":  the model's surface, as for `chaplygin simulate`
   \"disk_radius\": r                (rolling_disk only, required): the model's radius
-  \"plant\"?:   {\"surface\"?: .., \"disk_radius\"?: r}  the plant, if it differs from the
-              model (default: the model); the controller sees only its measured state
+  \"ball_radius\": r                (rolling_sphere only, required): the model's radius
+  \"plant\"?:   {\"surface\"?: .., \"disk_radius\"?: r, \"ball_radius\"?: r}  the plant, if it
+              differs from the model (default: the model); the controller sees only its
+              measured state
   \"start\":    the plant's start, a state as for `simulate`, on the plant's Q to 1e-9
   \"reference\": {\"start\": <state>, \"segments\": [..]} (as for `simulate`, on the model's
               Q), or a `chaplygin plan` response unchanged (not with \"replan\" alone)
@@ -70,11 +74,14 @@ Request (JSON object; unknown fields are refused):
               each weight a number (times I), the diagonal, or the matrix (rows);
               Q, Q_f symmetric positive semi-definite, R positive definite; default
               knife_edge Q = Q_f = I, R = 0.05 I; rolling_disk Q = Q_f =
-              diag(100, 100, 100, 1, 1), R = 0.002 I
+              diag(100, 100, 100, 1, 1), R = 0.002 I; rolling_sphere (5 x 5: contact
+              point and attitude; the frame angle is a gauge) Q = I, R = 0.001 I,
+              Q_f = 10 I
             | {\"kind\": \"geometric\", \"gains\"?: {\"along\"?: 2, \"cross\"?: 4, \"heading\"?: 4,
               \"integral\"?: 0 (along-track integral action, >= 0), \"cross_integral\"?:
               0 (cross-track integral action, >= 0), \"rate\"?: 10
-              (rolling_disk only), \"min_speed\"?: 1e-6}}  (Kanayama's law)
+              (rolling_disk only), \"min_speed\"?: 1e-6}}  (Kanayama's law; not for
+              rolling_sphere)
             | {\"kind\": \"open_loop\"}   (replays the reference's controls: the baseline)
             | {\"kind\": \"replan\", \"periods_per_step\"?: 10, \"hold_tolerance\"?: 1e-10,
               \"track\"?: <an lqr, geometric or open_loop controller>}  plans from the
@@ -88,7 +95,8 @@ Request (JSON object; unknown fields are refused):
   \"reference_dt\"?: 5e-3            the reference's sampling (gains, Hermite lookup)
   \"disturbance\"?: {\"seed\"?: 0, \"measurement\"?: s, \"control_relative\"?: s,
               \"control_additive\"?: s, \"saturation\"?: <controls> (limits > 0),
-              \"slip_rate\"?: kicks per unit time, \"slip_angle\"?: s (heading kicks)}
+              \"slip_rate\"?: kicks per unit time, \"slip_angle\"?: s (heading kicks; the
+              ball's attitude about the normal)}
               Gaussian standard deviations >= 0, drawn each period from the seed
   \"integrator\"?: as for `simulate` (not \"exact\"): the plant and the reference
 
@@ -214,6 +222,22 @@ pub enum Tracked {
         /// The re-planning controller's goal.
         goal: Option<RollingDiskState>,
     },
+    /// `"rolling_sphere"`.
+    RollingSphere {
+        /// The model's radius.
+        ball_radius: f64,
+        /// The plant's radius.
+        plant_radius: f64,
+        /// The plant's start.
+        start: Box<RollingSphereStart>,
+        /// The reference's start.
+        reference_start: Box<RollingSphereStart>,
+        /// The reference's schedule (`{"axis", "rate"}` segments are resolved on the
+        /// reference's start when the run begins).
+        segments: Vec<SphereSegment>,
+        /// The re-planning controller's goal.
+        goal: Option<Box<RollingSphereStart>>,
+    },
 }
 
 /// A whole, validated `track` request.
@@ -278,13 +302,15 @@ struct Fields {
 #[derive(Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "a plant {\"surface\"?, \"disk_radius\"?}"
+    expecting = "a plant {\"surface\"?, \"disk_radius\"?, \"ball_radius\"?}"
 )]
 struct PlantJson {
     #[serde(default, deserialize_with = "present")]
     surface: Option<Value>,
     #[serde(default, deserialize_with = "present")]
     disk_radius: Option<Positive>,
+    #[serde(default, deserialize_with = "present")]
+    ball_radius: Option<Positive>,
 }
 
 /// `"reference"`: `{"start", "segments"}`, or a `plan` response, whose other fields are
@@ -335,21 +361,23 @@ struct DisturbanceJson<C> {
     slip_angle: Option<NonNegative>,
 }
 
-/// A `track` request as written, for a system with state `S` and controls `C`
-/// (`"system"`, `"surface"` and `"controller"` are read apart).
+/// A `track` request as written, for a system with state `S`, segment controls `C` and
+/// saturation limits `L` (`"system"`, `"surface"` and `"controller"` are read apart).
 #[derive(Deserialize)]
 #[serde(
     deny_unknown_fields,
     expecting = "a request object",
-    bound = "S: Deserialize<'de>, C: Deserialize<'de>"
+    bound = "S: Deserialize<'de>, C: Deserialize<'de>, L: Deserialize<'de>"
 )]
-struct Body<S, C> {
+struct Body<S, C, L> {
     #[serde(rename = "system")]
     _system: IgnoredAny,
     #[serde(rename = "surface")]
     _surface: IgnoredAny,
     #[serde(default, deserialize_with = "present")]
     disk_radius: Option<Positive>,
+    #[serde(default, deserialize_with = "present")]
+    ball_radius: Option<Positive>,
     #[serde(default)]
     plant: Option<PlantJson>,
     start: S,
@@ -365,9 +393,20 @@ struct Body<S, C> {
     #[serde(default)]
     reference_dt: Option<Positive>,
     #[serde(default)]
-    disturbance: Option<DisturbanceJson<C>>,
+    disturbance: Option<DisturbanceJson<L>>,
     #[serde(default)]
     integrator: Option<IntegratorJson>,
+}
+
+/// The ball's saturation limits `{"omega1", "omega2"}`.
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "rolling-sphere limits {\"omega1\", \"omega2\"}"
+)]
+struct BallRatesJson {
+    omega1: Finite,
+    omega2: Finite,
 }
 
 /// `{"kind": "lqr", "weights"?}`.
@@ -642,10 +681,16 @@ impl ControlsVector for RollingDiskControls {
     }
 }
 
-fn body<S: DeserializeOwned, C: DeserializeOwned + ControlsVector>(
+impl ControlsVector for BallRatesJson {
+    fn vector(&self) -> Vector2<f64> {
+        Vector2::new(self.omega1.get(), self.omega2.get())
+    }
+}
+
+fn body<S: DeserializeOwned, C: DeserializeOwned, L: DeserializeOwned + ControlsVector>(
     value: Value,
-) -> Result<(Body<S, C>, Common), ApiError> {
-    let mut b: Body<S, C> = from_value_at(value, "")?;
+) -> Result<(Body<S, C, L>, Common), ApiError> {
+    let mut b: Body<S, C, L> = from_value_at(value, "")?;
     let mut disturbance = Disturbance::default();
     if let Some(d) = b.disturbance.take() {
         disturbance.seed = d.seed.unwrap_or(0);
@@ -671,14 +716,15 @@ fn body<S: DeserializeOwned, C: DeserializeOwned + ControlsVector>(
 /// given; or, for the re-planning controller without `track`, the goal held at zero
 /// controls for the horizon (which that controller requires).
 /// (The reference's start is `None` where it is the goal.)
-type ReferenceParts<S> = (Option<S>, Vec<Segment<2>>, Option<S>);
+type ReferenceParts<S, G> = (Option<S>, Vec<G>, Option<S>);
 
-fn reference_of<S>(
-    given: Option<(S, Vec<Segment<2>>)>,
+fn reference_of<S, G>(
+    given: Option<(S, Vec<G>)>,
     goal: Option<S>,
     spec: &ControllerSpec,
     horizon: Option<Positive>,
-) -> Result<ReferenceParts<S>, ApiError> {
+    rest: fn(f64) -> G,
+) -> Result<ReferenceParts<S, G>, ApiError> {
     let ControllerSpec::Replan { track, .. } = spec else {
         if goal.is_some() {
             return Err(ApiError::invalid(
@@ -707,11 +753,7 @@ fn reference_of<S>(
     })?;
     match (given, track) {
         (Some((start, segments)), Some(_)) => Ok((Some(start), segments, Some(goal))),
-        (None, None) => Ok((
-            None,
-            vec![Segment::new(horizon.get(), Vector2::zeros())],
-            Some(goal),
-        )),
+        (None, None) => Ok((None, vec![rest(horizon.get())], Some(goal))),
         (None, Some(_)) => Err(ApiError::invalid(
             "request",
             "missing field `reference` (controller.track tracks it before re-planning)",
@@ -721,6 +763,11 @@ fn reference_of<S>(
             "given, but the \"replan\" controller without `track` plans from the measured state: give controller.track to track the reference first",
         )),
     }
+}
+
+/// Zero controls for `duration`: the goal held by the re-planning controller alone.
+fn at_rest(duration: f64) -> Segment<2> {
+    Segment::new(duration, Vector2::zeros())
 }
 
 /// The periods (or samples) of `span / step`, refused above [`MAX_PERIODS`].
@@ -750,17 +797,17 @@ impl Request {
     /// against `Q`, which [`run`] does).
     pub fn from_value(value: Value) -> Result<Self, ApiError> {
         let (system, surface) = sim::head::<Fields>(&value)?;
+        // The weights' size: dim Q, less the ball's frame angle (a gauge).
         let dimension = match system {
             SystemKind::KnifeEdge => 3,
-            SystemKind::RollingDisk => 5,
-            other @ (SystemKind::RollingSphere
-            | SystemKind::KnifeEdgeDynamic
+            SystemKind::RollingDisk | SystemKind::RollingSphere => 5,
+            other @ (SystemKind::KnifeEdgeDynamic
             | SystemKind::RollingSphereDynamic
             | SystemKind::BallGravity) => {
                 return Err(ApiError::invalid(
                     "system",
                     format!(
-                        "\"{other}\" has no tracker yet: track \"knife_edge\" or \"rolling_disk\""
+                        "\"{other}\" has no tracker yet: track \"knife_edge\", \"rolling_disk\" or \"rolling_sphere\""
                     ),
                 ));
             }
@@ -771,79 +818,151 @@ impl Request {
             dimension,
             "controller",
         )?;
-        let (tracked, common) = match system {
-            SystemKind::KnifeEdge => {
-                let (b, common): (Body<KnifeEdgeStateJson, KnifeEdgeControls>, _) = body(value)?;
-                let given = b.reference.map(|r| (r.start, r.segments.schedule()));
-                let (reference_start, segments, goal) =
-                    reference_of(given, b.goal, &controller, common.horizon)?;
-                let goal: Option<KnifeEdgeState> = goal.map(Into::into);
-                let tracked = Tracked::KnifeEdge {
-                    start: b.start.into(),
-                    reference_start: reference_start
-                        .map(Into::into)
-                        .or(goal)
-                        .ok_or_else(|| ApiError::invalid("request", "missing field `reference`"))?,
-                    segments,
-                    goal,
-                };
-                (tracked, common)
+        if system == SystemKind::RollingSphere {
+            let geometric = match &controller {
+                ControllerSpec::Geometric(_) => Some("controller.kind"),
+                ControllerSpec::Replan { track: Some(t), .. }
+                    if t.kind() == ControllerKind::Geometric =>
+                {
+                    Some("controller.track.kind")
+                }
+                _ => None,
+            };
+            if let Some(field) = geometric {
+                return Err(ApiError::invalid(
+                    field,
+                    "\"geometric\" (Kanayama's law) applies to knife_edge and rolling_disk, not rolling_sphere: give \"lqr\", \"open_loop\" or \"replan\"",
+                ));
             }
-            _ => {
-                let (b, common): (Body<RollingDiskStateJson, RollingDiskControls>, _) =
-                    body(value)?;
-                let disk_radius = sim::radius(b.disk_radius, "disk_radius")?;
-                let plant_radius = common
-                    .plant
-                    .as_ref()
-                    .and_then(|p| p.disk_radius)
-                    .map_or(disk_radius, Positive::get);
-                let given = b.reference.map(|r| (r.start, r.segments.schedule()));
-                let (reference_start, segments, goal) =
-                    reference_of(given, b.goal, &controller, common.horizon)?;
-                let goal: Option<RollingDiskState> = goal.map(Into::into);
-                let tracked = Tracked::RollingDisk {
-                    disk_radius,
-                    plant_radius,
-                    start: b.start.into(),
-                    reference_start: reference_start
-                        .map(Into::into)
-                        .or(goal)
-                        .ok_or_else(|| ApiError::invalid("request", "missing field `reference`"))?,
-                    segments,
-                    goal,
-                };
-                (tracked, common)
-            }
-        };
+        }
+        let (tracked, common) =
+            match system {
+                SystemKind::KnifeEdge => {
+                    let (b, common): (
+                        Body<KnifeEdgeStateJson, KnifeEdgeControls, KnifeEdgeControls>,
+                        _,
+                    ) = body(value)?;
+                    let given = b.reference.map(|r| (r.start, r.segments.schedule()));
+                    let (reference_start, segments, goal) =
+                        reference_of(given, b.goal, &controller, common.horizon, at_rest)?;
+                    let goal: Option<KnifeEdgeState> = goal.map(Into::into);
+                    let tracked = Tracked::KnifeEdge {
+                        start: b.start.into(),
+                        reference_start: reference_start.map(Into::into).or(goal).ok_or_else(
+                            || ApiError::invalid("request", "missing field `reference`"),
+                        )?,
+                        segments,
+                        goal,
+                    };
+                    (tracked, common)
+                }
+                SystemKind::RollingSphere => {
+                    let (b, common): (Body<RollingSphereStart, SphereControls, BallRatesJson>, _) =
+                        body(value)?;
+                    let ball_radius = sim::radius(b.ball_radius, "ball_radius")?;
+                    let plant_radius = common
+                        .plant
+                        .as_ref()
+                        .and_then(|p| p.ball_radius)
+                        .map_or(ball_radius, Positive::get);
+                    let given = b.reference.map(|r| (r.start, r.segments.schedule()));
+                    let (reference_start, segments, goal) =
+                        reference_of(given, b.goal, &controller, common.horizon, |duration| {
+                            SphereSegment {
+                                duration,
+                                controls: SphereControls::Rates(Vector2::zeros()),
+                            }
+                        })?;
+                    let tracked = Tracked::RollingSphere {
+                        ball_radius,
+                        plant_radius,
+                        start: Box::new(b.start),
+                        reference_start: Box::new(reference_start.or(goal).ok_or_else(|| {
+                            ApiError::invalid("request", "missing field `reference`")
+                        })?),
+                        segments,
+                        goal: goal.map(Box::new),
+                    };
+                    (tracked, common)
+                }
+                _ => {
+                    let (b, common): (
+                        Body<RollingDiskStateJson, RollingDiskControls, RollingDiskControls>,
+                        _,
+                    ) = body(value)?;
+                    let disk_radius = sim::radius(b.disk_radius, "disk_radius")?;
+                    let plant_radius = common
+                        .plant
+                        .as_ref()
+                        .and_then(|p| p.disk_radius)
+                        .map_or(disk_radius, Positive::get);
+                    let given = b.reference.map(|r| (r.start, r.segments.schedule()));
+                    let (reference_start, segments, goal) =
+                        reference_of(given, b.goal, &controller, common.horizon, at_rest)?;
+                    let goal: Option<RollingDiskState> = goal.map(Into::into);
+                    let tracked = Tracked::RollingDisk {
+                        disk_radius,
+                        plant_radius,
+                        start: b.start.into(),
+                        reference_start: reference_start.map(Into::into).or(goal).ok_or_else(
+                            || ApiError::invalid("request", "missing field `reference`"),
+                        )?,
+                        segments,
+                        goal,
+                    };
+                    (tracked, common)
+                }
+            };
         let plant = common.plant.unwrap_or(PlantJson {
             surface: None,
             disk_radius: None,
+            ball_radius: None,
         });
-        if let (Some(r), SystemKind::KnifeEdge) = (plant.disk_radius, system) {
-            return Err(ApiError::invalid(
+        for (field, radius, owner) in [
+            (
                 "plant.disk_radius",
-                format!(
-                    "{} given, but it applies to rolling_disk only, not knife_edge",
-                    json::num(r.get())
-                ),
-            ));
+                plant.disk_radius,
+                SystemKind::RollingDisk,
+            ),
+            (
+                "plant.ball_radius",
+                plant.ball_radius,
+                SystemKind::RollingSphere,
+            ),
+        ] {
+            if let (Some(r), true) = (radius, system != owner) {
+                return Err(ApiError::invalid(
+                    field,
+                    format!(
+                        "{} given, but it applies to {owner} only, not {system}",
+                        json::num(r.get())
+                    ),
+                ));
+            }
         }
         let plant_surface = match plant.surface {
             Some(v) => surface::from_json(v, "plant.surface")?,
             None => surface.clone(),
         };
         let integrator = sim::integrator(common.integrator, system)?;
+        if integrator.method == MethodName::Rkmk4 {
+            return Err(ApiError::invalid(
+                "integrator.method",
+                "\"rkmk4\" is not available in closed loop: give \"dop853\" (default), \"dopri5\" or \"rk4\"",
+            ));
+        }
         if integrator.method == MethodName::Exact {
             return Err(ApiError::invalid(
                 "integrator.method",
                 "\"exact\" steps whole segments in closed form and is not available in closed loop: give \"dop853\" (default), \"dopri5\" or \"rk4\"",
             ));
         }
-        let segments = match &tracked {
-            Tracked::KnifeEdge { segments, .. } | Tracked::RollingDisk { segments, .. } => segments,
+        let total: f64 = match &tracked {
+            Tracked::KnifeEdge { segments, .. } | Tracked::RollingDisk { segments, .. } => {
+                segments.iter().map(|s| s.duration).sum()
+            }
+            Tracked::RollingSphere { segments, .. } => segments.iter().map(|s| s.duration).sum(),
         };
-        let total: f64 = segments.iter().map(|s| s.duration).sum();
         if !(total.is_finite() && total > 0.0) {
             return Err(ApiError::invalid(
                 "reference.segments",
@@ -888,6 +1007,7 @@ impl Request {
         if let Some(limits) = &disturbance.saturation {
             let names = match system {
                 SystemKind::KnifeEdge => ["speed", "turn_rate"],
+                SystemKind::RollingSphere => ["omega1", "omega2"],
                 _ => ["roll_accel", "steer_accel"],
             };
             if let Some((name, l)) = names.iter().zip(limits.iter()).find(|(_, l)| **l <= 0.0) {
@@ -1004,6 +1124,8 @@ pub enum TrackResponse {
     KnifeEdge(TrackOut<KnifeEdgeJson>),
     /// `"rolling_disk"`.
     RollingDisk(TrackOut<RollingDiskJson>),
+    /// `"rolling_sphere"`.
+    RollingSphere(TrackOut<RollingSphereJson>),
 }
 
 /// A finished run: the response, and what a figure of it draws.
@@ -1035,6 +1157,16 @@ pub(crate) const DISK_ERRORS: [&str; 5] = [
     "heading",
     "roll_rate",
     "steer_rate",
+];
+/// The ball's chart: the contact point along the reference's `gamma` and `sigma`, the
+/// attitude's rotation vector `log(R R_ref^T)` and the frame angle (a gauge).
+pub(crate) const BALL_ERRORS: [&str; 6] = [
+    "along_track",
+    "cross_track",
+    "attitude1",
+    "attitude2",
+    "attitude3",
+    "frame_angle",
 ];
 
 /// A control-layer error as the request field it concerns.
@@ -1112,13 +1244,72 @@ fn x_of<const N: usize>(q: &SVector<f64, N>) -> [f64; 3] {
     [q[0], q[1], q[2]]
 }
 
+/// A system's geometric tracker: Kanayama's law for the knife edge and the disk; none
+/// for the ball (refused when the request is read, and here again).
+pub(crate) trait GeometricLaw<const N: usize>: Sized {
+    /// The tracker.
+    type Tracker: Controller<N, 2>;
+    /// The tracker of `reference` with `gains`.
+    fn geometric(
+        reference: &Reference<Self, N, 2>,
+        gains: KanayamaGains,
+    ) -> Result<Self::Tracker, ApiError>;
+}
+
+impl GeometricLaw<6> for KnifeEdge<AnySurface> {
+    type Tracker = GeometricTracker<Self, 6, 2>;
+    fn geometric(
+        reference: &Reference<Self, 6, 2>,
+        gains: KanayamaGains,
+    ) -> Result<Self::Tracker, ApiError> {
+        GeometricTracker::new(reference.clone(), gains).map_err(control_error)
+    }
+}
+
+impl GeometricLaw<8> for RollingDisk<AnySurface> {
+    type Tracker = GeometricTracker<Self, 8, 2>;
+    fn geometric(
+        reference: &Reference<Self, 8, 2>,
+        gains: KanayamaGains,
+    ) -> Result<Self::Tracker, ApiError> {
+        GeometricTracker::new(reference.clone(), gains).map_err(control_error)
+    }
+}
+
+/// No geometric tracker: a type without values.
+pub(crate) enum NoTracker {}
+
+impl Controller<18, 2> for NoTracker {
+    type Controls = chaplygin_control::BallRates;
+    fn control(
+        &mut self,
+        _t: f64,
+        _measured: &SVector<f64, 18>,
+    ) -> Result<Self::Controls, ControlError> {
+        match *self {}
+    }
+}
+
+impl GeometricLaw<18> for RollingSphere<AnySurface> {
+    type Tracker = NoTracker;
+    fn geometric(
+        _reference: &Reference<Self, 18, 2>,
+        _gains: KanayamaGains,
+    ) -> Result<Self::Tracker, ApiError> {
+        Err(ApiError::invalid(
+            "controller.kind",
+            "\"geometric\" (Kanayama's law) applies to knife_edge and rolling_disk, not rolling_sphere",
+        ))
+    }
+}
+
 /// A feedback law of a request, built on its reference: what [`run`] steps in closed
 /// loop and what [`StepController`] steps in a caller's own loop.
-pub(crate) enum Law<Sys, const N: usize, const D: usize, const DD: usize> {
+pub(crate) enum Law<Sys: GeometricLaw<N>, const N: usize, const D: usize, const DD: usize> {
     /// The time-varying LQR tracker.
     Lqr(Box<LqrTracker<Sys, N, 2, D, DD>>),
     /// Kanayama's law.
-    Geometric(GeometricTracker<Sys, N, 2>),
+    Geometric(Sys::Tracker),
     /// The replay of the reference's controls.
     OpenLoop(OpenLoop<Sys, N, 2, D>),
     /// Re-planning to the goal from the measured state.
@@ -1129,8 +1320,7 @@ pub(crate) enum Law<Sys, const N: usize, const D: usize, const DD: usize> {
 
 impl<Sys, const N: usize, const D: usize, const DD: usize> Law<Sys, N, D, DD>
 where
-    Sys: TrackedSystem<N, 2, D> + PointToPoint<N>,
-    GeometricTracker<Sys, N, 2>: Controller<N, 2>,
+    Sys: TrackedSystem<N, 2, D> + PointToPoint<N> + GeometricLaw<N>,
 {
     /// The law of `spec` on `reference` (the LQR weights not given are
     /// `default_weights`; the re-planning controller's `goal` on the model's `Q` and
@@ -1186,9 +1376,7 @@ where
                 Ok((Self::Lqr(Box::new(tracker)), Some(gramian)))
             }
             ControllerSpec::Geometric(gains) => {
-                let tracker =
-                    GeometricTracker::new(reference.clone(), *gains).map_err(control_error)?;
-                Ok((Self::Geometric(tracker), None))
+                Ok((Self::Geometric(Sys::geometric(reference, *gains)?), None))
             }
             ControllerSpec::OpenLoop => {
                 Ok((Self::OpenLoop(OpenLoop::new(reference.clone())), None))
@@ -1199,8 +1387,7 @@ where
 
 impl<Sys, const N: usize, const D: usize, const DD: usize> Controller<N, 2> for Law<Sys, N, D, DD>
 where
-    Sys: TrackedSystem<N, 2, D> + PointToPoint<N>,
-    GeometricTracker<Sys, N, 2>: Controller<N, 2>,
+    Sys: TrackedSystem<N, 2, D> + PointToPoint<N> + GeometricLaw<N>,
 {
     type Controls = <Sys as TrackedSystem<N, 2, D>>::Controls;
     fn control(
@@ -1224,7 +1411,9 @@ where
     }
 }
 
-impl<Sys: PointToPoint<N>, const N: usize, const D: usize, const DD: usize> Law<Sys, N, D, DD> {
+impl<Sys: PointToPoint<N> + GeometricLaw<N>, const N: usize, const D: usize, const DD: usize>
+    Law<Sys, N, D, DD>
+{
     /// The re-planning controller's plan times (`None` for a tracker alone).
     pub(crate) fn replans(&self) -> Option<Vec<f64>> {
         match self {
@@ -1250,10 +1439,9 @@ fn run_system<Sys, Plant, S, const N: usize, const D: usize, const DD: usize>(
     wrap: fn(TrackOut<S>) -> TrackResponse,
 ) -> Result<Tracking, ApiError>
 where
-    Sys: TrackedSystem<N, 2, D> + PointToPoint<N>,
+    Sys: TrackedSystem<N, 2, D> + PointToPoint<N> + GeometricLaw<N>,
     Plant: ControlAffine<N, 2> + ConfigurationManifold<N> + Slip<N>,
     S: StateJson<N>,
-    GeometricTracker<Sys, N, 2>: Controller<N, 2>,
 {
     let config = request.integrator.config;
     let tracked = Reference::from_segments(model, &q_ref0, segments, &config, request.reference_dt)
@@ -1282,11 +1470,17 @@ where
     let run: ClosedLoopRun<N, 2, D> =
         simulate_closed_loop(plant, &mut law, &reference, &q0, &options).map_err(control_error)?;
     let names = model.control_names();
-    let norms = run.error_norms();
+    // The tracked coordinates: all but a gauge (the ball's frame angle).
+    let tracked_dimension = D - Sys::GAUGE;
+    let norms: Vec<f64> = run
+        .errors
+        .iter()
+        .map(|e| e.rows(0, tracked_dimension).norm())
+        .collect();
     let count = norms.len().max(1) as f64;
     let summary = Summary {
         initial_error: norms.first().copied().unwrap_or(0.0),
-        final_error: run.final_error(),
+        final_error: norms.last().copied().unwrap_or(0.0),
         rms_error: (norms.iter().map(|e| e * e).sum::<f64>() / count).sqrt(),
         max_error: norms.iter().copied().fold(0.0, f64::max),
         control_effort: run
@@ -1437,6 +1631,51 @@ pub(crate) fn rolling_disk_setup(
     })
 }
 
+/// The rolling sphere's [`Setup`]; the reference's segments resolved on its start.
+pub(crate) fn rolling_sphere_setup(
+    request: &Request,
+    ball_radius: f64,
+    plant_radius: f64,
+    start: &RollingSphereStart,
+    reference_start: &RollingSphereStart,
+    goal: Option<&RollingSphereStart>,
+    segments: &[SphereSegment],
+) -> Result<(Setup<RollingSphere<AnySurface>, 18>, Vec<Segment<2>>), ApiError> {
+    let spec = &request.integrator;
+    let model = RollingSphere::new(request.surface.clone(), ball_radius)
+        .map_err(|e| ApiError::invalid("ball_radius", e.to_string()))?;
+    let plant = RollingSphere::new(request.plant_surface.clone(), plant_radius)
+        .map_err(|e| ApiError::invalid("plant.ball_radius", e.to_string()))?;
+    // The goal first: it is the reference's start when re-planning has no reference.
+    let goal = goal
+        .map(|g| state::rolling_sphere_start(&model, g, OnQ::CHECK, "goal"))
+        .transpose()?;
+    let q_ref0 =
+        state::rolling_sphere_start(&model, reference_start, OnQ::CHECK, "reference.start")?;
+    let q0 = state::rolling_sphere_start(&plant, start, OnQ::CHECK, "start")?;
+    let q_ref0 = project(&model, q_ref0, spec, "reference.start")?;
+    let q0 = project(&plant, q0, spec, "start")?;
+    let resolved = crate::simulate::resolve_sphere_segments(&model, &q_ref0, segments, spec)
+        .map_err(|e| moved(e, "segments", "reference.segments"))?;
+    Ok((
+        Setup {
+            model,
+            plant,
+            q_ref0,
+            q0,
+            goal,
+        },
+        resolved,
+    ))
+}
+
+/// The rolling sphere's default LQR weights on the five tracked coordinates:
+/// `Q = I`, `R = 0.001 I`, `Q_f = 10 I` (the frame angle's row and column are zero).
+pub(crate) fn rolling_sphere_weights() -> LqrWeights<6, 2> {
+    let q = SMatrix::<f64, 6, 6>::from_diagonal(&SVector::from([1.0, 1.0, 1.0, 1.0, 1.0, 0.0]));
+    LqrWeights::new(q, SMatrix::identity() * 0.001, q * 10.0)
+}
+
 /// The knife edge's default LQR weights: `Q = Q_f = I`, `R = 0.05 I`.
 pub(crate) fn knife_edge_weights() -> LqrWeights<3, 2> {
     LqrWeights::diagonal(1.0, 0.05, 1.0)
@@ -1501,6 +1740,36 @@ pub fn run(request: &Request) -> Result<Tracking, ApiError> {
                 rolling_disk_weights(),
                 &DISK_ERRORS,
                 TrackResponse::RollingDisk,
+            )
+        }
+        Tracked::RollingSphere {
+            ball_radius,
+            plant_radius,
+            start,
+            reference_start,
+            segments,
+            goal,
+        } => {
+            let (s, resolved) = rolling_sphere_setup(
+                request,
+                *ball_radius,
+                *plant_radius,
+                start,
+                reference_start,
+                goal.as_deref(),
+                segments,
+            )?;
+            run_system::<_, _, RollingSphereJson, 18, 6, 36>(
+                &s.model,
+                &s.plant,
+                s.q_ref0,
+                s.q0,
+                s.goal,
+                &resolved,
+                request,
+                rolling_sphere_weights(),
+                &BALL_ERRORS,
+                TrackResponse::RollingSphere,
             )
         }
     }

@@ -321,9 +321,9 @@ fn bad_requests_name_the_field_and_the_value() {
         "request",
         &["horizont"],
     );
-    let mut ball = knife_torus(geometric(), json!({"ball_radius": 0.2}));
-    ball["system"] = json!("rolling_sphere");
-    rejected(ball, "system", &["rolling_sphere", "no tracker"]);
+    let mut dynamic = knife_torus(geometric(), json!({}));
+    dynamic["system"] = json!("knife_edge_dynamic");
+    rejected(dynamic, "system", &["knife_edge_dynamic", "no tracker"]);
     // The knife edge at rest: the linearisation is not controllable (rank 2 of 3).
     let mut rest = knife_torus(json!({"kind": "lqr"}), json!({}));
     rest["reference"]["segments"][0]["controls"] = json!({"speed": 0.0, "turn_rate": 0.0});

@@ -5,23 +5,22 @@
 //! request are the caller's business; the plant's start is checked and reported as
 //! `run` reports it.
 
-use super::{ControllerKind, Setup};
 use super::{
-    DISK_ERRORS, KNIFE_ERRORS, Law, Request, Tracked, control_error, knife_edge_setup,
-    knife_edge_weights, rolling_disk_setup, rolling_disk_weights,
+    BALL_ERRORS, DISK_ERRORS, GeometricLaw, KNIFE_ERRORS, Law, Request, Tracked, control_error,
+    knife_edge_setup, knife_edge_weights, rolling_disk_setup, rolling_disk_weights,
+    rolling_sphere_setup, rolling_sphere_weights,
 };
+use super::{ControllerKind, Setup};
 use crate::error::ApiError;
 use chaplygin_control::TrackedSystem;
 use chaplygin_control::chart::local;
-use chaplygin_control::{
-    ControlError, ControlVector, Controller, GeometricTracker, PointToPoint, Reference,
-};
+use chaplygin_control::{ControlError, ControlVector, Controller, PointToPoint, Reference};
 use chaplygin_geometry::AnySurface;
-use chaplygin_systems::{ControlAffine, KnifeEdge, RollingDisk};
+use chaplygin_systems::{ControlAffine, KnifeEdge, RollingDisk, RollingSphere};
 use nalgebra::SVector;
 
 /// The law of one system with its reference and the plant's start.
-struct Step<Sys, const N: usize, const D: usize, const DD: usize> {
+struct Step<Sys: GeometricLaw<N>, const N: usize, const D: usize, const DD: usize> {
     reference: Reference<Sys, N, 2>,
     law: Law<Sys, N, D, DD>,
     gramian: Option<Vec<f64>>,
@@ -30,8 +29,7 @@ struct Step<Sys, const N: usize, const D: usize, const DD: usize> {
 
 impl<Sys, const N: usize, const D: usize, const DD: usize> Step<Sys, N, D, DD>
 where
-    Sys: TrackedSystem<N, 2, D> + PointToPoint<N>,
-    GeometricTracker<Sys, N, 2>: Controller<N, 2>,
+    Sys: TrackedSystem<N, 2, D> + PointToPoint<N> + GeometricLaw<N>,
 {
     fn build(
         setup: Setup<Sys, N>,
@@ -114,6 +112,7 @@ fn step_error(error: ControlError) -> ApiError {
 enum Stepper {
     KnifeEdge(Step<KnifeEdge<AnySurface>, 6, 3, 9>),
     RollingDisk(Step<RollingDisk<AnySurface>, 8, 5, 25>),
+    RollingSphere(Box<Step<RollingSphere<AnySurface>, 18, 6, 36>>),
 }
 
 /// Runs `$body` with `$s` the [`Step`] of `$stepper`.
@@ -122,6 +121,7 @@ macro_rules! with_step {
         match $stepper {
             Stepper::KnifeEdge($s) => $body,
             Stepper::RollingDisk($s) => $body,
+            Stepper::RollingSphere($s) => $body,
         }
     };
 }
@@ -184,6 +184,32 @@ impl StepController {
                         names.0,
                         names.1.to_vec(),
                         &DISK_ERRORS,
+                    )
+                }
+                Tracked::RollingSphere {
+                    ball_radius,
+                    plant_radius,
+                    start,
+                    reference_start,
+                    segments,
+                    goal,
+                } => {
+                    let (setup, resolved) = rolling_sphere_setup(
+                        request,
+                        *ball_radius,
+                        *plant_radius,
+                        start,
+                        reference_start,
+                        goal.as_deref(),
+                        segments,
+                    )?;
+                    let names = (setup.model.control_names(), setup.model.state_names());
+                    let step = Step::build(setup, &resolved, request, rolling_sphere_weights())?;
+                    (
+                        Stepper::RollingSphere(Box::new(step)),
+                        names.0,
+                        names.1.to_vec(),
+                        &BALL_ERRORS,
                     )
                 }
             };
