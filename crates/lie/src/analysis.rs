@@ -101,6 +101,11 @@ pub struct BatchWorkspace {
     jac: Vec<f64>,
 }
 
+/// Points per group of [`Analysis::rank_many_double_double`]: 8 double-double lanes of
+/// the car with 6 trailers' 54 796 registers are 7 MB, a register file that stays in the
+/// last-level cache.
+pub const WIDE_LANES: usize = 8;
+
 /// Lanes per rank kernel call (a divisor of [`LANES`]).
 const GROUP: usize = LANES;
 
@@ -364,6 +369,62 @@ impl Analysis {
                 ws.rank(self.n, &fields, &jac, options)
             })
             .map_err(|source| AnalysisError::Rank { point: 0, source })
+    }
+
+    /// [`rank_at_double_double`](Self::rank_at_double_double) at many points, one result
+    /// per point in order. Without constraints the points go [`WIDE_LANES`] at a time
+    /// through the tape ([`Tape::eval_lanes`]) and the rank kernel
+    /// ([`LaneRank`] on [`DoubleDouble`]), which read their instructions once per group:
+    /// each lane computes what the single point computes, so the results are bitwise
+    /// those of [`rank_at_double_double`](Self::rank_at_double_double) (a lane the kernel
+    /// flags is recomputed alone). With constraints (a projection onto `Q` per point)
+    /// each point is rechecked alone.
+    pub fn rank_many_double_double(
+        &self,
+        points: &[&[f64]],
+        options: &RankOptions,
+    ) -> Vec<Result<RankSummary, AnalysisError>> {
+        let mut out = Vec::with_capacity(points.len());
+        if self.k > 0 {
+            out.extend(
+                points
+                    .iter()
+                    .map(|q| self.rank_at_double_double(q, options)),
+            );
+            return out;
+        }
+        let zero = [DoubleDouble::default(); WIDE_LANES];
+        let mut registers = Vec::new();
+        let mut values = vec![zero; self.tape.n_outputs()];
+        let mut lanes = Box::<LaneRank<WIDE_LANES, DoubleDouble>>::default();
+        let p = self.active.len();
+        for group in points.chunks(WIDE_LANES) {
+            if group.len() < 2 || group.iter().any(|q| q.len() != self.n) {
+                out.extend(group.iter().map(|q| self.rank_at_double_double(q, options)));
+                continue;
+            }
+            // Unused lanes repeat the first point (valid input, ignored).
+            let coordinate = |l: usize, i: usize| {
+                let q = group.get(l).or(group.first());
+                DoubleDouble::from(q.and_then(|q| q.get(i)).copied().unwrap_or(0.0))
+            };
+            let inputs: Vec<[DoubleDouble; WIDE_LANES]> = (0..self.n)
+                .map(|i| std::array::from_fn(|l| coordinate(l, i)))
+                .collect();
+            self.tape.eval_lanes(&inputs, &mut values, &mut registers);
+            let field = |o: usize| values.get(o).copied().unwrap_or(zero);
+            lanes.load(self.n, 0, p, field, |_| zero);
+            let ok = lanes.run(options);
+            for (l, q) in group.iter().enumerate() {
+                out.push(match (ok.get(l), lanes.summaries.get(l)) {
+                    (Some(true), Some(s)) => {
+                        s.map_err(|source| AnalysisError::Rank { point: 0, source })
+                    }
+                    _ => self.rank_at_double_double(q, options),
+                });
+            }
+        }
+        out
     }
 
     /// Buffers for [`rank_batch`](Self::rank_batch).

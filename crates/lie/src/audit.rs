@@ -399,26 +399,39 @@ pub fn audit_range(
             // One summary per sampled state, in order (`n.max(1)`: with `n = 0` there
             // are no points and no summaries).
             let sampled = index.iter().zip(points.chunks_exact(n.max(1)));
-            for (first, (&i, q)) in out.iter().zip(sampled) {
-                // What f64 does not find full is re-decided in double-double; with
-                // constraints only what it finds ambiguous.
-                let again = match first.verdict {
+            // What f64 does not find full is re-decided in double-double; with
+            // constraints only what it finds ambiguous. The rechecks go in groups
+            // (`Analysis::rank_many_double_double`), each result that of its point alone.
+            let again: Vec<bool> = out
+                .iter()
+                .map(|first| match first.verdict {
                     RankVerdict::Full => false,
                     RankVerdict::Ambiguous => true,
                     RankVerdict::Deficient => unconstrained,
+                })
+                .collect();
+            let wanted: Vec<&[f64]> = again
+                .iter()
+                .zip(points.chunks_exact(n.max(1)))
+                .filter(|(a, _)| **a)
+                .map(|(_, q)| q)
+                .collect();
+            let mut wide = analysis
+                .rank_many_double_double(&wanted, &options.rank)
+                .into_iter();
+            for ((first, (&i, q)), &again) in out.iter().zip(sampled).zip(&again) {
+                let rechecked = match again {
+                    false => *first,
+                    true => wide
+                        .next()
+                        .unwrap_or_else(|| analysis.rank_at_double_double(q, &options.rank))
+                        .map_err(|e| match e {
+                            AnalysisError::Rank { source, .. } => {
+                                AnalysisError::Rank { point: i, source }
+                            }
+                            other => other,
+                        })?,
                 };
-                let rechecked =
-                    match again {
-                        false => *first,
-                        true => analysis
-                            .rank_at_double_double(q, &options.rank)
-                            .map_err(|e| match e {
-                                AnalysisError::Rank { source, .. } => {
-                                    AnalysisError::Rank { point: i, source }
-                                }
-                                other => other,
-                            })?,
-                    };
                 let r = &rechecked;
                 part.verdicts.add(first, r, again, i, q);
                 if options.growth {

@@ -332,6 +332,57 @@ impl Tape {
         }
     }
 
+    /// [`eval`](Self::eval) at `W` points at once on any scalar (structure of arrays:
+    /// `inputs[i][l]` is input `i` of point `l`, likewise `out`): what a batch of
+    /// double-double rechecks runs, the instructions read once for `W` points. Every lane
+    /// computes exactly what [`eval`](Self::eval) computes at its point.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "every register named by the tape (constants, operands, destinations, \
+                  outputs) is below `n_registers` (`compile` numbers them so), and `scratch` \
+                  is resized to `n_registers` first"
+    )]
+    pub fn eval_lanes<S: Real + Copy, const W: usize>(
+        &self,
+        inputs: &[[S; W]],
+        out: &mut [[S; W]],
+        scratch: &mut Vec<[S; W]>,
+    ) {
+        scratch.clear();
+        scratch.resize(self.n_registers, [S::zero(); W]);
+        for (r, v) in scratch.iter_mut().zip(inputs.iter().take(self.n_inputs)) {
+            *r = *v;
+        }
+        for &(r, v) in &self.constants {
+            scratch[r as usize] = [S::from_f64(v); W];
+        }
+        for ins in &self.instrs {
+            let s = scratch.as_slice();
+            let g = |a: u32| &s[a as usize];
+            let v: [S; W] = match ins.op {
+                Op::Add(a, b) => map2(g(a), g(b), |x, y| x + y),
+                Op::Sub(a, b) => map2(g(a), g(b), |x, y| x - y),
+                Op::Mul(a, b) => map2(g(a), g(b), |x, y| x * y),
+                Op::Div(a, b) => map2(g(a), g(b), |x, y| x / y),
+                Op::Atan2(a, b) => map2(g(a), g(b), |x, y| x.atan2(y)),
+                Op::Neg(a) => g(a).map(|x| -x),
+                Op::Square(a) => g(a).map(|x| x * x),
+                Op::Cube(a) => g(a).map(|x| x * x * x),
+                Op::Recip(a) => g(a).map(|x| S::one() / x),
+                Op::Powi(a, n) => g(a).map(|x| x.powi(n)),
+                Op::Sqrt(a) => g(a).map(|x| x.sqrt()),
+                Op::Sin(a) => g(a).map(|x| x.sin()),
+                Op::Cos(a) => g(a).map(|x| x.cos()),
+                Op::Exp(a) => g(a).map(|x| x.exp()),
+                Op::Ln(a) => g(a).map(|x| x.ln()),
+            };
+            scratch[ins.dst as usize] = v;
+        }
+        for (o, &r) in out.iter_mut().zip(&self.outputs) {
+            *o = scratch[r as usize];
+        }
+    }
+
     /// A register file for [`eval_batch`](Self::eval_batch) with the constants loaded.
     pub fn batch_scratch(&self) -> BatchScratch {
         let mut scratch = BatchScratch { regs: Vec::new() };
@@ -454,6 +505,15 @@ impl Tape {
             }));
         }
     }
+}
+
+#[inline(always)]
+fn map2<S: Copy, const W: usize>(a: &[S; W], b: &[S; W], f: impl Fn(S, S) -> S) -> [S; W] {
+    let mut out = *a;
+    for ((o, x), y) in out.iter_mut().zip(a).zip(b) {
+        *o = f(*x, *y);
+    }
+    out
 }
 
 #[inline(always)]

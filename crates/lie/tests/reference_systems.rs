@@ -121,3 +121,35 @@ fn a_constrained_sample_that_f64_finds_ambiguous_is_rechecked_in_the_sweep() {
         "{v:?}"
     );
 }
+
+#[test]
+fn double_double_rechecks_in_groups_equal_each_point_alone() {
+    use chaplygin_lie::analysis::{Analysis, WIDE_LANES};
+    use chaplygin_lie::builtin::{BuiltinRequest, BuiltinSystem, SurfaceSpec, build, sample_seed};
+    use chaplygin_lie::rank::RankOptions;
+    let options = RankOptions::default();
+    // The car with 3 trailers (no constraints: groups of WIDE_LANES, then a partial
+    // group) and the knife edge on a sphere (constraints: each point projected alone).
+    let sphere = build(&BuiltinRequest {
+        system: BuiltinSystem::KNIFE_EDGE,
+        surface: SurfaceSpec::sphere(1.0),
+        disk_radius: None,
+        ball_radius: None,
+        depth: None,
+    })
+    .expect("builds");
+    for built in [car_trailers(3).expect("ships").built, sphere] {
+        let analysis = Analysis::lyndon(&built.symbolic, built.depth).expect("compiles");
+        let points: Vec<Vec<f64>> = (0..2 * WIDE_LANES as u64 + 3)
+            .map(|i| built.sampler.sample(sample_seed(17, i)).expect("samples"))
+            .collect();
+        let refs: Vec<&[f64]> = points.iter().map(Vec::as_slice).collect();
+        let many = analysis.rank_many_double_double(&refs, &options);
+        assert_eq!(many.len(), refs.len(), "{}", built.system);
+        for (q, r) in refs.iter().zip(&many) {
+            let alone = analysis.rank_at_double_double(q, &options);
+            assert_eq!(r, &alone, "{} at {q:?}", built.system);
+            assert!(alone.is_ok());
+        }
+    }
+}
