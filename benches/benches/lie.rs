@@ -1,13 +1,14 @@
 //! Brackets + rank + margin (the audit's inner loop) for the knife edge on the torus and the
 //! rolling disk on the sphere, batched and at a single point; the reference systems (the
 //! car with 6 trailers at depth 7, the chained form with 10 states at depth 8): compile,
-//! a batch of 64 samples, and the double-double recheck of one sample.
+//! a batch of 64 samples, and the double-double recheck of one sample and of a group of
+//! `WIDE_LANES` samples.
 
 // criterion_group! generates undocumented functions; indices and expects are on the
 // fixed reference problems, where a failure is a bug that fails the bench.
 #![allow(clippy::indexing_slicing, missing_docs, clippy::expect_used)]
 
-use chaplygin_lie::analysis::Analysis;
+use chaplygin_lie::analysis::{Analysis, WIDE_LANES};
 use chaplygin_lie::builtin::{BuiltinRequest, SurfaceSpec, build, sample_seed};
 use chaplygin_lie::rank::{RankOptions, RankSummary};
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
@@ -105,6 +106,11 @@ fn reference(c: &mut Criterion) {
                     .rank_at_double_double(black_box(&points[..n]), &options)
                     .expect("rank")
             });
+        });
+        let group_points: Vec<&[f64]> = points.chunks_exact(n).take(WIDE_LANES).collect();
+        group.throughput(Throughput::Elements(group_points.len() as u64));
+        group.bench_function("double_double_rank_group", |b| {
+            b.iter(|| analysis.rank_many_double_double(black_box(&group_points), &options));
         });
         group.finish();
     }
