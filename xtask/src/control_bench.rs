@@ -1,5 +1,7 @@
 //! `cargo xtask control-bench`: the closed-loop figures of `docs/control.md` for the
-//! knife edge and the rolling disk on the plane, the unit sphere, the torus (2, 0.7), the
+//! knife edge, the rolling disk and the rolling sphere (its rows: a turning loop as the
+//! moving reference, its 10-step or general roll plans, a 1 % larger ball; errors over
+//! the five tracked coordinates, the frame angle a gauge) on the plane, the unit sphere, the torus (2, 0.7), the
 //! ellipsoid (2, 1.5, 1) and a formula surface, each from seeded runs of
 //! `chaplygin-control`:
 //!
@@ -34,18 +36,20 @@
 
 use crate::progress::Progress;
 use anyhow::{Context, Result, anyhow};
+use chaplygin_control::ball::loop_segments;
 use chaplygin_control::chart::retract;
 use chaplygin_control::{
-    ClosedLoopOptions, ClosedLoopRun, ControlVector, Controller, DiskLqr, Disturbance,
+    BallLqr, ClosedLoopOptions, ClosedLoopRun, ControlVector, Controller, DiskLqr, Disturbance,
     GeometricTracker, Handover, KanayamaGains, KnifeEdgeLqr, LqrOptions, LqrWeights, OpenLoop,
     PointToPoint, Reference, Replanner, Slip, TrackedSystem, simulate_closed_loop,
 };
-use chaplygin_geometry::{AnySurface, Ellipsoid, FormulaSurface, Plane, Sphere, Torus};
+use chaplygin_geometry::{AnySurface, Ellipsoid, FormulaSurface, Plane, Sphere, Torus, so3};
 use chaplygin_integrator::{IntegratorConfig, Segment};
 use chaplygin_planners::any::{self, AnyPlan, Endpoints};
 use chaplygin_planners::{GeneralOptions, PlanOptions, Timing};
 use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState,
+    RollingSphere, RollingSphereState,
 };
 use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 use rand::{Rng, SeedableRng};
@@ -68,8 +72,8 @@ pub(crate) struct Args {
     /// formula).
     #[arg(long)]
     surface: Option<String>,
-    /// Only this system (knife_edge or rolling_disk).
-    #[arg(long, value_parser = ["knife_edge", "rolling_disk"])]
+    /// Only this system (knife_edge, rolling_disk or rolling_sphere).
+    #[arg(long, value_parser = ["knife_edge", "rolling_disk", "rolling_sphere"])]
     system: Option<String>,
     /// Also write the rows as JSON to this file.
     #[arg(long, value_name = "OUT.json", value_parser = crate::output::file)]
@@ -293,16 +297,40 @@ where
                 horizon,
                 Disturbance::default(),
             )?;
-            Ok(run.final_error() / e0.norm())
+            Ok(tracked_final(&run, Sys::GAUGE) / tracked(&e0, Sys::GAUGE))
         })
         .collect()
 }
 
-/// The pose error (the first three chart coordinates) and the full error at the end.
-fn final_errors<const N: usize, const D: usize>(run: &ClosedLoopRun<N, 2, D>) -> (f64, f64) {
+/// `|e|` over the tracked coordinates: all but the last `gauge` (the ball's frame angle).
+fn tracked<const D: usize>(e: &SVector<f64, D>, gauge: usize) -> f64 {
+    e.rows(0, D - gauge).norm()
+}
+
+/// [`tracked`] at the end of a run.
+fn tracked_final<const N: usize, const D: usize>(
+    run: &ClosedLoopRun<N, 2, D>,
+    gauge: usize,
+) -> f64 {
+    run.errors.last().map_or(f64::NAN, |e| tracked(e, gauge))
+}
+
+/// The pose error (the first `pose` chart coordinates) and the tracked error (all but the
+/// gauge) at the end.
+fn final_errors<const N: usize, const D: usize>(
+    run: &ClosedLoopRun<N, 2, D>,
+    pose: usize,
+    gauge: usize,
+) -> (f64, f64) {
     run.errors.last().map_or((f64::NAN, f64::NAN), |e| {
-        (e.fixed_rows::<3>(0).norm(), e.norm())
+        (e.rows(0, pose).norm(), tracked(e, gauge))
     })
+}
+
+/// The pose of a system's chart: the contact point and the heading (knife edge, disk),
+/// the contact point and the attitude (the ball: all but its frame).
+fn pose_dimension<const D: usize>(gauge: usize) -> usize {
+    if gauge > 0 { D - gauge } else { 3 }
 }
 
 /// Closed loop against the open-loop replay under the same seeds: 1 % relative control
@@ -338,7 +366,11 @@ where
             let closed = closed_loop(plant, &mut c, reference, &start, horizon, noise)?;
             let mut replay = OpenLoop::<Sys, N, 2, D>::new(reference.clone());
             let open = closed_loop(plant, &mut replay, reference, &start, horizon, noise)?;
-            Ok((final_errors(&closed), final_errors(&open)))
+            let pose = pose_dimension::<D>(Sys::GAUGE);
+            Ok((
+                final_errors(&closed, pose, Sys::GAUGE),
+                final_errors(&open, pose, Sys::GAUGE),
+            ))
         })
         .collect::<Result<_>>()?;
     let pick = |f: fn(&Pair) -> f64| pairs.iter().map(f).collect::<Vec<_>>();
@@ -390,9 +422,22 @@ where
     Sys: TrackedSystem<N, 2, D> + PointToPoint<N> + Slip<N> + Sync,
 {
     let config = IntegratorConfig::default();
+    let kept = pose_dimension::<D>(Sys::GAUGE);
     let pose_offset = |seed: usize| {
-        let pose = direction::<3>(seed as u64, 0.1);
-        SVector::<f64, D>::from_fn(|i, _| pose.get(i).copied().unwrap_or(0.0))
+        if kept == 3 {
+            let pose = direction::<3>(seed as u64, 0.1);
+            SVector::<f64, D>::from_fn(|i, _| pose.get(i).copied().unwrap_or(0.0))
+        } else {
+            let pose = direction::<D>(seed as u64, 0.1);
+            let o = SVector::<f64, D>::from_fn(|i, _| {
+                if i < kept {
+                    pose.get(i).copied().unwrap_or(0.0)
+                } else {
+                    0.0
+                }
+            });
+            o * (0.1 / o.norm())
+        }
     };
     let starts = (0..runs)
         .map(|seed| Ok(retract(system, goal, &pose_offset(seed))?))
@@ -421,7 +466,7 @@ where
                 12.0 * REPLAN_PERIOD,
                 Disturbance::default(),
             )?;
-            let norms = r.error_norms();
+            let norms: Vec<f64> = r.errors.iter().map(|e| tracked(e, Sys::GAUGE)).collect();
             let reached = norms.iter().rposition(|&e| e >= 1e-9).map_or(0, |k| k + 1);
             Ok((
                 norms.get(10).copied().unwrap_or(f64::NAN),
@@ -462,7 +507,7 @@ where
                 .skip(1)
                 .take(plans as usize)
                 .filter_map(|t| r.errors.get((t / REPLAN_PERIOD).round() as usize))
-                .map(|e| e.fixed_rows::<3>(0).norm())
+                .map(|e| e.rows(0, pose_dimension::<D>(Sys::GAUGE)).norm())
                 .collect())
         })
         .collect::<Result<_>>()?;
@@ -500,13 +545,15 @@ where
 }
 
 /// `rest_to_rest_replan`: the LQR of `rest_to_rest` from the same perturbed starts, then
-/// re-planning from the plan's end (steps of 10 periods); the goal error 1 s later.
+/// re-planning from the plan's end (steps of 10 periods); the goal error `hold` later.
+#[allow(clippy::too_many_arguments)]
 fn rest_to_rest_replan<Sys, const N: usize, const D: usize, const DD: usize>(
     system: &Sys,
     plan_ref: &Reference<Sys, N, 2>,
     lqr: &LqrTrackerOf<Sys, N, D, DD>,
     goal: &SVector<f64, N>,
     segments: &[Segment<2>],
+    hold: f64,
     runs: usize,
     mut row: Row,
 ) -> Result<Row>
@@ -519,7 +566,6 @@ where
         .copied()
         .ok_or_else(|| anyhow!("empty reference"))?;
     let duration = plan_ref.duration();
-    let hold = 1.0;
     let mut extended = segments.to_vec();
     extended.push(Segment::new(hold, Vector2::zeros()));
     let reference =
@@ -539,7 +585,10 @@ where
                 duration + hold,
                 Disturbance::default(),
             )?;
-            Ok((run.final_error(), c.replanner().replans().len()))
+            Ok((
+                tracked_final(&run, Sys::GAUGE),
+                c.replanner().replans().len(),
+            ))
         })
         .collect::<Result<_>>()?;
     let errors: Vec<f64> = finals.iter().map(|f| f.0).collect();
@@ -671,6 +720,7 @@ fn knife_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>>
         &plan_lqr,
         &plan.goal.to_vector(),
         &segments,
+        1.0,
         case.runs,
         row("rest_to_rest_replan", "lqr_then_replan"),
     )?);
@@ -832,6 +882,7 @@ fn disk_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
         &plan_lqr,
         &plan.goal.to_vector(),
         &segments,
+        1.0,
         case.runs,
         row("rest_to_rest_replan", "lqr_then_replan"),
     )?);
@@ -924,6 +975,120 @@ fn disk_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
     Ok(rows)
 }
 
+/// The ball's radius, below every radius of curvature of the surfaces (torus tube 0.7,
+/// ellipsoid 0.5).
+const BALL_RADIUS: f64 = 0.3;
+
+fn ball_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> {
+    let ball = RollingSphere::new(case.model.clone(), BALL_RADIUS)?;
+    let x = case.guess[0];
+    let n = chaplygin_geometry::Surface::normal(case.model, &x);
+    let start = RollingSphereState {
+        x,
+        attitude: so3::exp(&Vector3::new(0.3, -0.2, 0.5)),
+        gamma: case.guess[1],
+        sigma: n.cross(&case.guess[1]),
+    };
+    let q0 = ball.project(&start.to_vector())?;
+    let config = IntegratorConfig::default();
+    // A loop whose rolling direction turns (constant controls reach 4 of the 5 tracked
+    // directions: docs/control.md, "The rolling sphere").
+    let horizon = 16.0;
+    let segments = loop_segments(10.0, 2.0, horizon, 320);
+    let reference = Reference::from_segments(&ball, &q0, &segments, &config, 5e-3)?;
+    let q = SMatrix::<f64, 6, 6>::from_diagonal(&SVector::from([1.0, 1.0, 1.0, 1.0, 1.0, 0.0]));
+    let weights = LqrWeights::new(q, SMatrix::identity() * 0.001, q * 10.0);
+    let mut lqr = BallLqr::new(reference.clone(), weights, &LqrOptions::default())?;
+    let mut rows = Vec::new();
+    let row =
+        |figure, controller| Row::new(figure, "rolling_sphere", case.name, controller, case.runs);
+    bar.set_message(format!("ball on the {}: moving", case.name));
+    let mut r = row("moving", "lqr").ratios(
+        &perturbed(&ball, &reference, &lqr, horizon, case.runs)?,
+        horizon,
+        1e-6,
+    );
+    r.detail = Some("loop: rate 10 about a direction turning at 2 rad/s, 320 segments".to_owned());
+    rows.push(r);
+    bar.set_message(format!("ball on the {}: rest to rest", case.name));
+    let goal_q = retract(
+        &ball,
+        &q0,
+        &SVector::<f64, 6>::from([0.3, 0.2, 0.3, -0.2, 0.4, 0.0]),
+    )?;
+    let endpoints = Endpoints::RollingSphere {
+        ball_radius: BALL_RADIUS,
+        start: RollingSphereState::from_vector(&q0),
+        goal: RollingSphereState::from_vector(&goal_q),
+    };
+    let timing = Timing::StepDuration(0.2);
+    let (plan, planner) = match any::plan(case.model, &endpoints, &timing, &PlanOptions::default())
+    {
+        Ok(plan) => (plan, "dissertation 10-step plan"),
+        Err(_) => (
+            any::plan_on_surface(
+                case.model,
+                &endpoints,
+                &timing,
+                &PlanOptions::default(),
+                &GeneralOptions::default(),
+            )?,
+            "general roll plan",
+        ),
+    };
+    let AnyPlan::RollingSphere(plan) = plan else {
+        return Err(anyhow!("not a ball plan"));
+    };
+    let plan_segments = plan_segments(&plan.segments, |c| c.to_vector());
+    let plan_ref = Reference::from_segments(&ball, &q0, &plan_segments, &config, 5e-3)?;
+    let duration = plan_ref.duration();
+    let plan_weights = LqrWeights::new(q, SMatrix::identity() * 1e-4, q * 1000.0);
+    let plan_lqr = BallLqr::new(plan_ref.clone(), plan_weights, &LqrOptions::default())?;
+    let mut r = row("rest_to_rest", "lqr").ratios(
+        &perturbed(&ball, &plan_ref, &plan_lqr, duration, case.runs)?,
+        duration,
+        1e-2,
+    );
+    r.detail = Some(format!(
+        "{planner}, {} segments, T = {duration}",
+        plan_segments.len()
+    ));
+    rows.push(r);
+    bar.set_message(format!("ball on the {}: re-planning", case.name));
+    rows.push(rest_to_rest_replan(
+        &ball,
+        &plan_ref,
+        &plan_lqr,
+        &goal_q,
+        &plan_segments,
+        // The general roll plan has 11 steps (1.1 s at 10 periods of 0.01 a step).
+        1.5,
+        case.runs,
+        row("rest_to_rest_replan", "lqr_then_replan"),
+    )?);
+    rows.extend(replan_rows::<_, 18, 6>(&ball, &goal_q, 1, case.runs, row)?);
+    bar.set_message(format!("ball on the {}: mismatch", case.name));
+    let plant = RollingSphere::new(case.model.clone(), 1.01 * BALL_RADIUS)?;
+    let detail = "1 % control noise, plant ball radius 0.303 (model 0.3)".to_owned();
+    let mut r = mismatch(
+        &plant,
+        &plan_ref,
+        &plan_lqr,
+        case.runs,
+        row("mismatch_plan", "lqr"),
+    )?;
+    r.detail = Some(format!("{detail}; the rest-to-rest {planner}"));
+    rows.push(r);
+    let mut r = mismatch(&plant, &reference, &lqr, case.runs, row("mismatch", "lqr"))?;
+    r.detail = Some(format!("{detail}; the loop, T = {horizon}"));
+    rows.push(r);
+    let measured = retract(&ball, &q0, &direction::<6>(0, PERTURBATION))?;
+    let mut r = row("cost", "lqr");
+    r.ns_per_call = Some(cost(&mut lqr, &measured, horizon)?);
+    rows.push(r);
+    Ok(rows)
+}
+
 /// `cargo xtask control-bench`.
 pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
     let surfaces: Vec<_> = surfaces()?
@@ -940,7 +1105,7 @@ pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
             args.surface.as_deref().unwrap_or("")
         ));
     }
-    let systems = if args.system.is_some() { 1 } else { 2 };
+    let systems = if args.system.is_some() { 1 } else { 3 };
     let bar = progress.steps(systems * surfaces.len() as u64, "cases")?;
     let mut rows = Vec::new();
     crate::stdout::line(HEADER)?;
@@ -952,15 +1117,15 @@ pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
             guess,
             runs: args.runs as usize,
         };
-        for system in ["knife_edge", "rolling_disk"] {
+        for system in ["knife_edge", "rolling_disk", "rolling_sphere"] {
             if args.system.as_deref().is_some_and(|s| s != system) {
                 continue;
             }
             let started = Instant::now();
-            let new = if system == "knife_edge" {
-                knife_rows(&case, &bar)
-            } else {
-                disk_rows(&case, &bar)
+            let new = match system {
+                "knife_edge" => knife_rows(&case, &bar),
+                "rolling_disk" => disk_rows(&case, &bar),
+                _ => ball_rows(&case, &bar),
             }
             .with_context(|| format!("{system} on the {name}"))?;
             bar.suspend(|| {
