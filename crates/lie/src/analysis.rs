@@ -101,10 +101,11 @@ pub struct BatchWorkspace {
     jac: Vec<f64>,
 }
 
-/// Points per group of [`Analysis::rank_many_double_double`]: 8 double-double lanes of
-/// the car with 6 trailers' 54 796 registers are 7 MB, a register file that stays in the
-/// last-level cache.
-pub const WIDE_LANES: usize = 8;
+/// Points per group of [`Analysis::rank_many_double_double`]. Measured on the car with 6
+/// trailers (`benches/lie`, `double_double_rank_group`): 8, 16 and 32 lanes give 111,
+/// 136 and 126 rechecks/s (71 rechecks/s one at a time); 16 double-double lanes of its
+/// 54 796 registers are 14 MB.
+pub const WIDE_LANES: usize = 16;
 
 /// Lanes per rank kernel call (a divisor of [`LANES`]).
 const GROUP: usize = LANES;
@@ -399,7 +400,9 @@ impl Analysis {
         let mut lanes = Box::<LaneRank<WIDE_LANES, DoubleDouble>>::default();
         let p = self.active.len();
         for group in points.chunks(WIDE_LANES) {
-            if group.len() < 2 || group.iter().any(|q| q.len() != self.n) {
+            // A group costs its WIDE_LANES lanes however many are used, about what
+            // WIDE_LANES / 2 points cost alone (the figures above): fewer go alone.
+            if group.len() < WIDE_LANES / 2 || group.iter().any(|q| q.len() != self.n) {
                 out.extend(group.iter().map(|q| self.rank_at_double_double(q, options)));
                 continue;
             }
