@@ -32,8 +32,11 @@ def test_track_arrays_are_the_response(name: str) -> None:
     run = chaplygin.track(request)
     d = run.to_dict()
     assert d == json.loads(run.to_json())
-    system = chaplygin.KnifeEdge(chaplygin.Plane()) if request["system"] == "knife_edge" \
-        else chaplygin.RollingDisk(chaplygin.Plane(), 1.0)
+    system = {
+        "knife_edge": lambda: chaplygin.KnifeEdge(chaplygin.Plane()),
+        "rolling_disk": lambda: chaplygin.RollingDisk(chaplygin.Plane(), 1.0),
+        "rolling_sphere": lambda: chaplygin.RollingSphere(chaplygin.Plane(), 1.0),
+    }[request["system"]]()
     k = len(d["times"])
     assert run.times.tolist() == d["times"]
     assert run.states.shape == (k, len(system.state_names))
@@ -58,6 +61,8 @@ def plant_of(request: dict) -> chaplygin.System:
     surface = plant.get("surface", request["surface"])
     if request["system"] == "knife_edge":
         return chaplygin.KnifeEdge(surface)
+    if request["system"] == "rolling_sphere":
+        return chaplygin.RollingSphere(surface, plant.get("ball_radius", request["ball_radius"]))
     return chaplygin.RollingDisk(surface, plant.get("disk_radius", request["disk_radius"]))
 
 
@@ -90,7 +95,10 @@ def test_a_python_loop_around_the_plant_reaches_what_track_reports(name: str) ->
     # errors (1e-3 and up) and above what was seen (1e-12).
     np.testing.assert_allclose(np.array(states), reported.states, rtol=0, atol=1e-9)
     np.testing.assert_allclose(np.array(errors), reported.errors, rtol=0, atol=1e-9)
-    assert np.linalg.norm(errors[-1]) == pytest.approx(reported.summary["final_error"], abs=1e-9)
+    # The summary's error is over the tracked coordinates: the ball's frame angle (its
+    # last error component) is a gauge.
+    tracked = errors[-1][:-1] if request["system"] == "rolling_sphere" else errors[-1]
+    assert np.linalg.norm(tracked) == pytest.approx(reported.summary["final_error"], abs=1e-9)
 
 
 def test_controller_reference_and_settings() -> None:
