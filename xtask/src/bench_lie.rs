@@ -18,8 +18,9 @@ use std::time::Instant;
 
 /// The bracket + rank throughput of the audit's inner loop.
 ///
-/// Every built-in system: the knife edge and its sigma form on the torus (R = 2, r = 1),
-/// the rolling disk, the rolling sphere and the framed rolling sphere on the unit sphere:
+/// Every built-in system: the knife edge, its sigma form and its dynamic extension on the
+/// torus (R = 2, r = 1), the rolling disk, the rolling sphere and the framed rolling
+/// sphere on the unit sphere, the framed ball with dynamic extension on the plane:
 /// the compiled tape alone on one thread, tape + rank on one thread and on the pool, the
 /// whole audit (seeded sampling + tape + rank + summary) of the same number of samples on
 /// the pool and its ratio to tape + rank, and the single-point path. The reference
@@ -64,6 +65,11 @@ enum System {
     RollingSphere,
     /// On the sphere (ball radius 0.5).
     RollingSphereFramed,
+    /// On the torus.
+    KnifeEdgeDynamic,
+    /// On the plane (ball radius 0.5; on a sphere its depth-5 brackets take seconds to
+    /// build).
+    RollingSphereDynamic,
     /// The car with 6 trailers (crates/lie/systems/car_6_trailers.json).
     #[value(name = "car_6_trailers")]
     Car6Trailers,
@@ -107,6 +113,15 @@ impl System {
             Self::RollingSphere => return Ok(builtin(BuiltinSystem::ROLLING_SPHERE, sphere)?),
             Self::RollingSphereFramed => {
                 return Ok(builtin(BuiltinSystem::ROLLING_SPHERE_FRAMED, sphere)?);
+            }
+            Self::KnifeEdgeDynamic => {
+                return Ok(builtin(BuiltinSystem::KNIFE_EDGE_DYNAMIC, torus)?);
+            }
+            Self::RollingSphereDynamic => {
+                return Ok(builtin(
+                    BuiltinSystem::ROLLING_SPHERE_DYNAMIC,
+                    SurfaceSpec::plane(),
+                )?);
             }
             Self::Car6Trailers => car_trailers(6),
             Self::Chained10 => chained_10(),

@@ -1110,6 +1110,7 @@ impl fmt::Display for AuditReport {
             f,
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
         )?;
+        let mut notes = Vec::new();
         for r in &self.rows {
             let system = match &r.spec {
                 Some(spec) => format!("{} ({spec})", r.system),
@@ -1123,11 +1124,17 @@ impl fmt::Display for AuditReport {
             let v = &r.verdicts;
             // Samples neither full nor deficient are not evidence of a rank drop.
             let flag = if r.samples == 0 || v.deficient > 0 {
-                " **NOT FULL**"
+                match expected_deficiency(r) {
+                    Some(why) => {
+                        notes.push((r.label(), why));
+                        format!(" **NOT FULL** (expected: note {})", notes.len())
+                    }
+                    None => " **NOT FULL**".to_owned(),
+                }
             } else if r.rank_min < r.dimension {
-                " (ambiguous)"
+                " (ambiguous)".to_owned()
             } else {
-                ""
+                String::new()
             };
             writeln!(
                 f,
@@ -1152,12 +1159,42 @@ impl fmt::Display for AuditReport {
                 r.samples_per_second,
             )?;
         }
+        for (i, (label, why)) in notes.iter().enumerate() {
+            write!(f, "\nNote {}: {label}: {why}.", i + 1)?;
+        }
         for r in &self.rows {
             if let Some(g) = &r.growth {
                 write!(f, "\n{}: {g}", r.label())?;
             }
         }
         Ok(())
+    }
+}
+
+/// Why a built-in row is rank deficient when that is the known, correct answer (the
+/// table keeps the verdict and adds the reason as a note).
+fn expected_deficiency(r: &AuditRow) -> Option<&'static str> {
+    if r.spec.is_some() {
+        return None;
+    }
+    let parameter = |name: &str| r.parameters.get(name).and_then(Value::as_f64);
+    match (r.system.as_str(), r.surface.as_str()) {
+        ("rolling_sphere_dynamic" | "rolling_sphere_framed", "plane") => Some(
+            "the verdict is correct: on the plane the transported frame angle is a first \
+             integral (N = 0 in (5.3)-(5.4)), so the reachable sets have one dimension less \
+             than Q (docs/systems.md)",
+        ),
+        ("rolling_sphere" | "rolling_sphere_framed" | "rolling_sphere_dynamic", surface)
+            if surface.starts_with("sphere")
+                && parameter("ball_radius").is_some()
+                && parameter("ball_radius") == parameter("sphere_radius") =>
+        {
+            Some(
+                "the verdict is correct: a ball as large as the sphere it rolls on is not \
+                 controllable (docs/audit.md)",
+            )
+        }
+        _ => None,
     }
 }
 

@@ -125,8 +125,34 @@ fn every_row_carries_its_parameters_and_no_two_default_rows_read_alike() {
         .expect("a disk row");
     assert_eq!(disk.parameters["disk_radius"], json!(0.25));
     let table = report.to_string();
-    let lines: Vec<&str> = table.lines().skip(2).collect();
+    let lines: Vec<&str> = table
+        .lines()
+        .skip(2)
+        .filter(|l| l.starts_with('|'))
+        .collect();
     assert_eq!(lines.len(), report.rows.len());
+    // The two rows that are rank deficient by the mathematics keep their verdict and
+    // say why, in a note under the table; no other row has one.
+    for (row, note) in [
+        ("| rolling_sphere_dynamic | plane |", "first integral"),
+        (
+            "| rolling_sphere | sphere(R=1) | ball_radius=1 |",
+            "as large as the sphere",
+        ),
+    ] {
+        let line = lines.iter().find(|l| l.starts_with(row)).expect(row);
+        let n = line
+            .split("**NOT FULL** (expected: note ")
+            .nth(1)
+            .and_then(|t| t.split(')').next())
+            .expect(row);
+        let text = table
+            .lines()
+            .find(|l| l.starts_with(&format!("Note {n}: ")))
+            .expect("the note");
+        assert!(text.contains(note), "{text}");
+    }
+    assert_eq!(table.matches("(expected: note").count(), 2, "{table}");
     for (i, a) in lines.iter().enumerate() {
         // The row without its measured numbers (dim onwards).
         let name = |l: &str| l.split('|').take(4).collect::<Vec<_>>().join("|");

@@ -46,7 +46,7 @@ use crate::surface::Surface;
 use crate::surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus, length};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::SplitMix64;
 use thiserror::Error;
 
 /// The half-width of the square (about [`Plane::point`], sides along
@@ -63,7 +63,7 @@ pub const DEFAULT_HEIGHT_FACTOR: f64 = 2.0;
 
 /// Rejection loops give up after this many proposals and return the last one. Every
 /// acceptance probability here is bounded below (by `min a_i / max a_i` for the
-/// ellipsoid, `(R - r)/(R + r)` for the torus, `a / sqrt(a^2 + 2 h^2)` for the
+/// ellipsoid, `(pi / 4) (R - r)/(R + r)` for the torus, `a / sqrt(a^2 + 2 h^2)` for the
 /// hyperboloid), so for any sane parameters the cap is never reached (the chance is
 /// below `(1 - p)^10000`); it only keeps the loop bounded.
 const MAX_REJECTIONS: usize = 10_000;
@@ -316,15 +316,24 @@ impl SampleSurface for Hyperboloid {
 
 impl SampleSurface for Torus {
     /// Uniform in area on the whole torus: longitude uniform, the angle `v` around the
-    /// tube by rejection with density proportional to `R + r cos v`.
+    /// tube by rejection with density proportional to `R + r cos v`. The point `(u, w)`
+    /// uniform in the unit disk that gives `v` (as in [`sample_unit_circle`]: `v` twice
+    /// its angle) also gives the acceptance variate: `s = u^2 + w^2` is uniform on
+    /// `(0, 1)` and independent of the angle, so `(cos v, sin v)` is accepted when
+    /// `s (R + r) <= R + r cos v`, two uniforms a trial.
     fn sample_point<R: Rng + ?Sized>(&self, rng: &mut R) -> Vector3<f64> {
         let (big_r, r) = (self.major_radius(), self.minor_radius());
         let mut v = [1.0, 0.0];
         for _ in 0..MAX_REJECTIONS {
-            v = sample_unit_circle(rng);
-            let accept: f64 = rng.random();
-            if accept * (big_r + r) <= big_r + r * v[0] {
-                break;
+            let u = 2.0 * rng.random::<f64>() - 1.0;
+            let w = 2.0 * rng.random::<f64>() - 1.0;
+            let s = u * u + w * w;
+            if s < 1.0 && s > 0.0 {
+                let cos_v = (u * u - w * w) / s;
+                if s * (big_r + r) <= big_r + r * cos_v {
+                    v = [cos_v, 2.0 * u * w / s];
+                    break;
+                }
             }
         }
         let [c, s] = sample_unit_circle(rng);
@@ -363,20 +372,53 @@ impl SampleSurface for Ellipsoid {
 /// assert_eq!(sample_seed(3, 7), sample_seed(3, 7));
 /// ```
 pub fn sample_seed(seed: u64, index: u64) -> u64 {
-    fn mix(z: u64) -> u64 {
-        let z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        let z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    let key = mix(seed.wrapping_add(0x9e37_79b9_7f4a_7c15));
-    mix(key ^ index.wrapping_mul(0xd1b5_4a32_d192_ed03))
+    SampleSeeds::new(seed).of(index)
 }
 
-/// The generator of one sample, for the per-sample `seed` ([`sample_seed`]):
-/// Xoshiro256++ with its state filled by `seed_from_u64` (SplitMix64 in `rand_xoshiro`,
-/// whose streams are fixed across versions).
-pub fn sample_rng(seed: u64) -> Xoshiro256PlusPlus {
-    Xoshiro256PlusPlus::seed_from_u64(seed)
+/// The SplitMix64 finaliser.
+fn mix(z: u64) -> u64 {
+    let z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    let z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// [`sample_seed`] of one sweep seed, its first finalisation done once.
+///
+/// ```
+/// use chaplygin_geometry::sample::{SampleSeeds, sample_seed};
+/// assert_eq!(SampleSeeds::new(3).of(7), sample_seed(3, 7));
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct SampleSeeds {
+    key: u64,
+}
+
+impl SampleSeeds {
+    /// The seeds of the sweep seeded `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self {
+            key: mix(seed.wrapping_add(0x9e37_79b9_7f4a_7c15)),
+        }
+    }
+
+    /// [`sample_seed`]`(seed, index)`.
+    pub fn of(self, index: u64) -> u64 {
+        mix(self.key ^ index.wrapping_mul(0xd1b5_4a32_d192_ed03))
+    }
+}
+
+/// The generator of one sample ([`sample_rng`]).
+pub type SampleRng = SplitMix64;
+
+/// The generator of one sample, for the per-sample `seed` ([`sample_seed`]): SplitMix64
+/// (Steele, Lea & Flood 2014; `rand_xoshiro`'s, whose stream is fixed across versions)
+/// started at `seed`. A sample draws a few dozen numbers at most, and the per-sample
+/// seeds are themselves finalised hashes of `(seed, index)`, so the streams of two
+/// samples overlap only if their seeds differ by fewer than that many steps of the
+/// generator's increment (probability ~`1e-17`); the generator needs no state to be
+/// filled (Xoshiro256++, used before, spent ~86 instructions a sample on that).
+pub fn sample_rng(seed: u64) -> SampleRng {
+    SplitMix64::seed_from_u64(seed)
 }
 
 /// Why a [`PointSampler`] cannot be made.

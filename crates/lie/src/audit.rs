@@ -12,7 +12,7 @@
 //! merge and its table are `chaplygin_api`'s.
 
 use crate::analysis::{Analysis, AnalysisError};
-use crate::builtin::{Built, sample_seed};
+use crate::builtin::{Built, SampleSeeds};
 use crate::growth::{GrowthSweep, growth_at};
 use crate::rank::{RankOptions, RankSummary, RankVerdict};
 use crate::sketch::QuantileSketch;
@@ -370,11 +370,11 @@ pub fn audit_range(
             let mut part = Partial::empty(dimension);
             let mut points = Vec::with_capacity((c1 - c0) * n);
             let mut index = Vec::with_capacity(c1 - c0);
+            // The per-sample seeds from one sweep-wide pre-mixed key.
+            let seeds = SampleSeeds::new(key);
             for i in c0..c1 {
                 let before = points.len();
-                let drawn = built
-                    .sampler
-                    .sample_into(sample_seed(key, i as u64), &mut points);
+                let drawn = built.sampler.sample_into(seeds.of(i as u64), &mut points);
                 if drawn && points.len() == before + n {
                     index.push(i);
                 } else {
@@ -420,9 +420,9 @@ pub fn audit_range(
                 .rank_many_double_double(&wanted, &options.rank)
                 .into_iter();
             for ((first, (&i, q)), &again) in out.iter().zip(sampled).zip(&again) {
-                let rechecked = match again {
-                    false => *first,
-                    true => wide
+                let rechecked;
+                let r = if again {
+                    rechecked = wide
                         .next()
                         .unwrap_or_else(|| analysis.rank_at_double_double(q, &options.rank))
                         .map_err(|e| match e {
@@ -430,9 +430,11 @@ pub fn audit_range(
                                 AnalysisError::Rank { point: i, source }
                             }
                             other => other,
-                        })?,
+                        })?;
+                    &rechecked
+                } else {
+                    first
                 };
-                let r = &rechecked;
                 part.verdicts.add(first, r, again, i, q);
                 if options.growth {
                     let g = growth_at(&analysis, q, &options.rank).map_err(|e| match e {

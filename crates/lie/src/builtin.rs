@@ -8,7 +8,7 @@
 //! circle of `T_x M` ([`sample_unit_tangent`]), the ball's frame `(gamma, n x gamma)`
 //! with `gamma` so drawn, attitudes Haar on SO(3) ([`sample_rotation`]); the rolling
 //! disk's rates are 0 in one sample of four (an equilibrium) and else uniform in
-//! `[-1, 1)^2`. Sample `i` of a sweep seeded `seed` draws from its own Xoshiro256++
+//! `[-1, 1)^2`. Sample `i` of a sweep seeded `seed` draws from its own SplitMix64
 //! ([`sample_rng`]) seeded by [`sample_seed`]`(seed, i)`, so a sample is a function of
 //! `(seed, i)` alone: it does not depend on threads or shards.
 
@@ -17,14 +17,13 @@ pub use chaplygin_geometry::SurfaceSpec;
 use chaplygin_geometry::sample::{
     PointSampler, SamplerError, sample_rotation, sample_tangent_frame, sample_unit_tangent,
 };
-pub use chaplygin_geometry::sample::{sample_rng, sample_seed};
+pub use chaplygin_geometry::sample::{SampleRng, SampleSeeds, sample_rng, sample_seed};
 use chaplygin_geometry::{FormulaError, GeometryError, Surface, SurfaceSpecError, SurfaceVisitor};
 use chaplygin_systems::{
     KnifeEdge, KnifeEdgeDynamic, KnifeEdgeSigma, RollingDisk, RollingSphere, RollingSphereAttitude,
     RollingSphereDynamic, SystemError, SystemKind,
 };
 use rand::Rng;
-use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -309,7 +308,7 @@ impl From<SamplerError> for BuiltinError {
 /// A sampler drawing `x` from `points`, then the rest of the state by `rest`.
 fn sampler(
     points: PointSampler,
-    rest: impl Fn(&nalgebra::Vector3<f64>, &mut Xoshiro256PlusPlus, &mut Vec<f64>) -> Option<()>
+    rest: impl Fn(&nalgebra::Vector3<f64>, &mut SampleRng, &mut Vec<f64>) -> Option<()>
     + Send
     + Sync
     + 'static,
@@ -319,7 +318,7 @@ fn sampler(
         let Some(x) = points.point(&mut rng) else {
             return false;
         };
-        q.extend(x.iter());
+        q.extend_from_slice(x.as_slice());
         rest(&x, &mut rng, q).is_some()
     })
 }
@@ -339,12 +338,12 @@ fn rates<R: Rng + ?Sized>(rng: &mut R) -> [f64; 2] {
 fn attitude_and_frame<M: Surface>(
     m: &M,
     x: &nalgebra::Vector3<f64>,
-    rng: &mut Xoshiro256PlusPlus,
+    rng: &mut SampleRng,
     q: &mut Vec<f64>,
 ) -> Option<()> {
-    q.extend(sample_rotation(rng).iter());
+    q.extend_from_slice(sample_rotation(rng).as_slice());
     for v in sample_tangent_frame(m, x, rng).ok()? {
-        q.extend(v.iter());
+        q.extend_from_slice(v.as_slice());
     }
     Some(())
 }
@@ -377,11 +376,10 @@ fn build_on<M: Surface + Clone + 'static>(
     let title = format!("{name} on {label}");
     let m = surface.clone();
     // `(x, gamma)`: the knife edge's heading or its sigma form's `sigma`.
-    let heading =
-        move |x: &nalgebra::Vector3<f64>, rng: &mut Xoshiro256PlusPlus, q: &mut Vec<f64>| {
-            q.extend(sample_unit_tangent(&m, x, rng).ok()?.iter());
-            Some(())
-        };
+    let heading = move |x: &nalgebra::Vector3<f64>, rng: &mut SampleRng, q: &mut Vec<f64>| {
+        q.extend_from_slice(sample_unit_tangent(&m, x, rng).ok()?.as_slice());
+        Some(())
+    };
     use Formulation::{Attitude, Dynamic, Sigma, State};
     Ok(match (system.kind, system.formulation) {
         (SystemKind::KnifeEdge, State) => {
@@ -394,23 +392,21 @@ fn build_on<M: Surface + Clone + 'static>(
         }
         (SystemKind::RollingDisk, State) => {
             let symbolic = SymbolicSystem::trace(&title, &RollingDisk::new(surface, disk_radius)?);
-            let moving = move |x: &nalgebra::Vector3<f64>,
-                               rng: &mut Xoshiro256PlusPlus,
-                               q: &mut Vec<f64>| {
-                heading(x, rng, q)?;
-                q.extend(rates(rng));
-                Some(())
-            };
+            let moving =
+                move |x: &nalgebra::Vector3<f64>, rng: &mut SampleRng, q: &mut Vec<f64>| {
+                    heading(x, rng, q)?;
+                    q.extend_from_slice(&rates(rng));
+                    Some(())
+                };
             with(symbolic, 3, sampler(points, moving))
         }
         (SystemKind::RollingSphere, Attitude) => {
             let symbolic =
                 SymbolicSystem::trace(&title, &RollingSphereAttitude::new(surface, ball_radius)?);
-            let attitude =
-                |_: &nalgebra::Vector3<f64>, rng: &mut Xoshiro256PlusPlus, q: &mut Vec<f64>| {
-                    q.extend(sample_rotation(rng).iter());
-                    Some(())
-                };
+            let attitude = |_: &nalgebra::Vector3<f64>, rng: &mut SampleRng, q: &mut Vec<f64>| {
+                q.extend_from_slice(sample_rotation(rng).as_slice());
+                Some(())
+            };
             with(symbolic, 2, sampler(points, attitude))
         }
         (SystemKind::RollingSphere, State) => {
@@ -418,20 +414,19 @@ fn build_on<M: Surface + Clone + 'static>(
             let symbolic =
                 SymbolicSystem::trace(&title, &RollingSphere::new(surface, ball_radius)?);
             let framed =
-                move |x: &nalgebra::Vector3<f64>,
-                      rng: &mut Xoshiro256PlusPlus,
-                      q: &mut Vec<f64>| { attitude_and_frame(&m, x, rng, q) };
+                move |x: &nalgebra::Vector3<f64>, rng: &mut SampleRng, q: &mut Vec<f64>| {
+                    attitude_and_frame(&m, x, rng, q)
+                };
             with(symbolic, 3, sampler(points, framed))
         }
         (SystemKind::KnifeEdge, Dynamic) => {
             let symbolic = SymbolicSystem::trace(&title, &KnifeEdgeDynamic::new(surface));
-            let moving = move |x: &nalgebra::Vector3<f64>,
-                               rng: &mut Xoshiro256PlusPlus,
-                               q: &mut Vec<f64>| {
-                heading(x, rng, q)?;
-                q.extend(rates(rng));
-                Some(())
-            };
+            let moving =
+                move |x: &nalgebra::Vector3<f64>, rng: &mut SampleRng, q: &mut Vec<f64>| {
+                    heading(x, rng, q)?;
+                    q.extend_from_slice(&rates(rng));
+                    Some(())
+                };
             // At rest [[g1, f], [g2, f]] (length 4) is the kinematic [g1, g2].
             with(symbolic, 3, sampler(points, moving))
         }
@@ -439,13 +434,12 @@ fn build_on<M: Surface + Clone + 'static>(
             let m = surface.clone();
             let symbolic =
                 SymbolicSystem::trace(&title, &RollingSphereDynamic::new(surface, ball_radius)?);
-            let rolling = move |x: &nalgebra::Vector3<f64>,
-                                rng: &mut Xoshiro256PlusPlus,
-                                q: &mut Vec<f64>| {
-                attitude_and_frame(&m, x, rng, q)?;
-                q.extend(rates(rng));
-                Some(())
-            };
+            let rolling =
+                move |x: &nalgebra::Vector3<f64>, rng: &mut SampleRng, q: &mut Vec<f64>| {
+                    attitude_and_frame(&m, x, rng, q)?;
+                    q.extend_from_slice(&rates(rng));
+                    Some(())
+                };
             // At rest the framed ball's brackets appear at twice their length.
             with(symbolic, 5, sampler(points, rolling))
         }

@@ -232,7 +232,16 @@ impl QuantileSketch {
         self.min = self.min.min(v);
         self.max = self.max.max(v);
         if v > 0.0 {
-            *self.slot(bucket_of(v)) += 1;
+            let k = bucket_of(v);
+            // An occupied range's bucket without a call (k - low cannot overflow: both
+            // lie in BUCKET_MIN..=BUCKET_MAX).
+            match usize::try_from(k - self.low)
+                .ok()
+                .and_then(|i| self.counts.get_mut(i))
+            {
+                Some(c) => *c += 1,
+                None => *self.slot(k) += 1,
+            }
         } else {
             self.zeros += 1;
         }
