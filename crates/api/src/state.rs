@@ -405,10 +405,13 @@ fn off_manifold(
     }
 }
 
-/// Checks that `normal(x)` is a finite unit vector, i.e. the surface is regular at `x`.
+/// Checks that `normal(x)` is a finite, non-zero vector, i.e. that `grad phi` does not
+/// vanish at `x`. Closed-form normals are unit only on the surface (the sphere's is
+/// `x / R`), so a point off the surface passes here and is refused, with its projection,
+/// by the check against `Q`.
 fn regular_at<M: Surface>(surface: &M, x: &Vector3<f64>, field: &str) -> Result<(), ApiError> {
     let n = surface.normal(x);
-    if n.iter().all(|c| c.is_finite()) && (n.norm() - 1.0).abs() < 1e-6 {
+    if n.iter().all(|c| c.is_finite()) && n.norm() > 0.0 {
         Ok(())
     } else {
         Err(ApiError::invalid(

@@ -243,7 +243,7 @@ fn bad_ball_requests_name_the_field_and_the_value() {
             json!({"start": {"x": [0, 0, 1.2], "attitude": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}}),
         ),
         "start.x",
-        &["1.2"],
+        &["1.2", "off the configuration manifold", "projected onto Q"],
     );
     // At rest along the whole reference: not trackable, with the Gramian's rank.
     let mut rest = ball_sphere(lqr, json!({}));
