@@ -3,7 +3,12 @@
 //! from the normal at the start (a closed-form normal is unit only on the surface); a
 //! start where the surface has no normal is refused as such.
 
-#![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
+#![allow(
+    clippy::expect_used,
+    clippy::unwrap_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
 
 use chaplygin_api::{Request, simulate};
 use serde_json::{Value, json};
