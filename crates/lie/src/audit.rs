@@ -402,24 +402,22 @@ pub fn audit_range(
             // What f64 does not find full is re-decided in double-double; with
             // constraints only what it finds ambiguous. The rechecks go in groups
             // (`Analysis::rank_many_double_double`), each result that of its point alone.
-            let again: Vec<bool> = out
-                .iter()
-                .map(|first| match first.verdict {
-                    RankVerdict::Full => false,
-                    RankVerdict::Ambiguous => true,
-                    RankVerdict::Deficient => unconstrained,
-                })
-                .collect();
-            let wanted: Vec<&[f64]> = again
+            let recheck = |first: &RankSummary| match first.verdict {
+                RankVerdict::Full => false,
+                RankVerdict::Ambiguous => true,
+                RankVerdict::Deficient => unconstrained,
+            };
+            let wanted: Vec<&[f64]> = out
                 .iter()
                 .zip(points.chunks_exact(n.max(1)))
-                .filter(|(a, _)| **a)
+                .filter(|(first, _)| recheck(first))
                 .map(|(_, q)| q)
                 .collect();
             let mut wide = analysis
                 .rank_many_double_double(&wanted, &options.rank)
                 .into_iter();
-            for ((first, (&i, q)), &again) in out.iter().zip(sampled).zip(&again) {
+            for (first, (&i, q)) in out.iter().zip(sampled) {
+                let again = recheck(first);
                 let rechecked;
                 let r = if again {
                     rechecked = wide
