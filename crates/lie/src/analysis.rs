@@ -669,22 +669,8 @@ mod tests {
 
     #[test]
     fn batch_equals_single_point_and_the_reference_on_every_builtin() {
-        use crate::builtin::{
-            BuiltinRequest, BuiltinSystem, SurfaceSpec, build, default_requests, sample_seed,
-        };
-        let mut requests = default_requests();
-        for system in [
-            BuiltinSystem::KNIFE_EDGE_SIGMA,
-            BuiltinSystem::ROLLING_SPHERE_FRAMED,
-        ] {
-            requests.push(BuiltinRequest {
-                system,
-                surface: SurfaceSpec::sphere(1.0),
-                disk_radius: None,
-                ball_radius: None,
-                depth: None,
-            });
-        }
+        use crate::builtin::{build, every_formulation, sample_seed};
+        let requests = every_formulation();
         let options = RankOptions::default();
         for request in &requests {
             let built = build(request);

@@ -548,6 +548,27 @@ pub fn default_requests() -> Vec<BuiltinRequest> {
     out
 }
 
+/// The default set and the two other formulations (the knife edge's sigma form and the
+/// framed ball) on the unit sphere: every built-in formulation once, what the kernel
+/// tests run on.
+#[cfg(test)]
+pub(crate) fn every_formulation() -> Vec<BuiltinRequest> {
+    let mut requests = default_requests();
+    for system in [
+        BuiltinSystem::KNIFE_EDGE_SIGMA,
+        BuiltinSystem::ROLLING_SPHERE_FRAMED,
+    ] {
+        requests.push(BuiltinRequest {
+            system,
+            surface: SurfaceSpec::sphere(1.0),
+            disk_radius: None,
+            ball_radius: None,
+            depth: None,
+        });
+    }
+    requests
+}
+
 #[cfg(test)]
 mod names {
     use super::*;

@@ -1475,22 +1475,8 @@ mod tests {
     #[test]
     fn fixed_size_kernel_equals_the_general_one_on_every_builtin() {
         use crate::analysis::Analysis;
-        use crate::builtin::{
-            BuiltinRequest, BuiltinSystem, SurfaceSpec, build, default_requests, sample_seed,
-        };
-        let mut requests = default_requests();
-        for system in [
-            BuiltinSystem::KNIFE_EDGE_SIGMA,
-            BuiltinSystem::ROLLING_SPHERE_FRAMED,
-        ] {
-            requests.push(BuiltinRequest {
-                system,
-                surface: SurfaceSpec::sphere(1.0),
-                disk_radius: None,
-                ball_radius: None,
-                depth: None,
-            });
-        }
+        use crate::builtin::{build, every_formulation, sample_seed};
+        let requests = every_formulation();
         let opts = RankOptions::default();
         let mut shapes_seen = Vec::new();
         let mut verdicts_seen = Vec::new();
