@@ -127,7 +127,9 @@ impl VerdictCounts {
     }
 
     /// Counts sample `index` at `q`: `first` the `f64` summary, `last` the final one
-    /// (`rechecked`: computed in double-double).
+    /// (`rechecked`: computed in double-double). The smallest margin is the caller's to
+    /// keep ([`margin_equilibrated_min`](Self::margin_equilibrated_min) is set once a
+    /// chunk).
     fn add(
         &mut self,
         first: &RankSummary,
@@ -136,9 +138,6 @@ impl VerdictCounts {
         index: usize,
         q: &[f64],
     ) {
-        if self.total() == 0 || last.margin_equilibrated < self.margin_equilibrated_min {
-            self.margin_equilibrated_min = last.margin_equilibrated;
-        }
         match first.verdict {
             RankVerdict::Full => self.full_f64 += 1,
             RankVerdict::Ambiguous => self.ambiguous_f64 += 1,
@@ -416,6 +415,7 @@ pub fn audit_range(
             let mut wide = analysis
                 .rank_many_double_double(&wanted, &options.rank)
                 .into_iter();
+            let mut margin_equilibrated_min = f64::INFINITY;
             for (first, (&i, q)) in out.iter().zip(sampled) {
                 let again = recheck(first);
                 let rechecked;
@@ -434,6 +434,7 @@ pub fn audit_range(
                     first
                 };
                 part.verdicts.add(first, r, again, i, q);
+                margin_equilibrated_min = margin_equilibrated_min.min(r.margin_equilibrated);
                 if options.growth {
                     let g = growth_at(&analysis, q, &options.rank).map_err(|e| match e {
                         AnalysisError::Rank { source, .. } => {
@@ -474,6 +475,9 @@ pub fn audit_range(
                         rank: r.rank,
                     });
                 }
+            }
+            if part.verdicts.total() > 0 {
+                part.verdicts.margin_equilibrated_min = margin_equilibrated_min;
             }
             let so_far = done.fetch_add(c1 - c0, Ordering::Relaxed) + (c1 - c0);
             progress(so_far);
