@@ -544,6 +544,65 @@ where
     Ok(rows)
 }
 
+/// One system's rest-to-rest plan on one surface and its LQR tracker, with what the
+/// re-planning rows need: the goal, how long after the plan's end its error is read
+/// (`hold`), and the fast-contraction steps of [`replan_rows`].
+struct PlanCase<'a, Sys, const N: usize, const D: usize, const DD: usize> {
+    reference: &'a Reference<Sys, N, 2>,
+    lqr: &'a LqrTrackerOf<Sys, N, D, DD>,
+    goal: SVector<f64, N>,
+    segments: &'a [Segment<2>],
+    hold: f64,
+    fast_steps: u32,
+}
+
+/// The rest-to-rest rows of a plan: `rest_to_rest` (the LQR from perturbed starts, end
+/// error within 1e-2), `rest_to_rest_replan` and the re-planning rows; `replanning` is
+/// called before the re-planning rows run (a progress message).
+fn rest_to_rest_rows<Sys, const N: usize, const D: usize, const DD: usize>(
+    system: &Sys,
+    plan: &PlanCase<'_, Sys, N, D, DD>,
+    planner: &impl std::fmt::Display,
+    runs: usize,
+    row: impl Fn(&'static str, &'static str) -> Row + Copy,
+    replanning: impl FnOnce(),
+) -> Result<Vec<Row>>
+where
+    Sys: TrackedSystem<N, 2, D> + PointToPoint<N> + Slip<N> + Sync,
+    LqrTrackerOf<Sys, N, D, DD>: Controller<N, 2> + Clone + Sync + Send,
+{
+    let duration = plan.reference.duration();
+    let mut r = row("rest_to_rest", "lqr").ratios(
+        &perturbed(system, plan.reference, plan.lqr, duration, runs)?,
+        duration,
+        1e-2,
+    );
+    r.detail = Some(format!(
+        "{planner}, {} segments, T = {duration}",
+        plan.segments.len()
+    ));
+    let mut rows = vec![r];
+    replanning();
+    rows.push(rest_to_rest_replan(
+        system,
+        plan.reference,
+        plan.lqr,
+        &plan.goal,
+        plan.segments,
+        plan.hold,
+        runs,
+        row("rest_to_rest_replan", "lqr_then_replan"),
+    )?);
+    rows.extend(replan_rows::<_, N, D>(
+        system,
+        &plan.goal,
+        plan.fast_steps,
+        runs,
+        row,
+    )?);
+    Ok(rows)
+}
+
 /// `rest_to_rest_replan`: the LQR of `rest_to_rest` from the same perturbed starts, then
 /// re-planning from the plan's end (steps of 10 periods); the goal error `hold` later.
 #[allow(clippy::too_many_arguments)]
@@ -698,38 +757,27 @@ fn knife_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>>
     let segments = plan_segments(&plan.segments, |c| c.to_vector());
     let plan_ref =
         Reference::from_segments(&knife, &plan.start.to_vector(), &segments, &config, 5e-3)?;
-    let duration = plan_ref.duration();
     // The plan ends with a turn on the spot, during which the cross-track error cannot
     // be corrected: a terminal weight 100 times Q makes the straight step correct it.
     let plan_weights = LqrWeights::diagonal(1.0, 0.05, 100.0);
     let plan_lqr = KnifeEdgeLqr::new(plan_ref.clone(), plan_weights, &LqrOptions::default())?;
-    let mut r = row("rest_to_rest", "lqr").ratios(
-        &perturbed(&knife, &plan_ref, &plan_lqr, duration, case.runs)?,
-        duration,
-        1e-2,
-    );
-    r.detail = Some(format!(
-        "{planner}, {} segments, T = {duration}",
-        segments.len()
-    ));
-    rows.push(r);
-    bar.set_message(format!("knife edge on the {}: re-planning", case.name));
-    rows.push(rest_to_rest_replan(
+    let plan_case = PlanCase {
+        reference: &plan_ref,
+        lqr: &plan_lqr,
+        goal: plan.goal.to_vector(),
+        segments: &segments,
+        hold: 1.0,
+        fast_steps: 1,
+    };
+    rows.extend(rest_to_rest_rows(
         &knife,
-        &plan_ref,
-        &plan_lqr,
-        &plan.goal.to_vector(),
-        &segments,
-        1.0,
-        case.runs,
-        row("rest_to_rest_replan", "lqr_then_replan"),
-    )?);
-    rows.extend(replan_rows::<_, 6, 3>(
-        &knife,
-        &plan.goal.to_vector(),
-        1,
+        &plan_case,
+        &planner,
         case.runs,
         row,
+        || {
+            bar.set_message(format!("knife edge on the {}: re-planning", case.name));
+        },
     )?);
     bar.set_message(format!("knife edge on the {}: mismatch", case.name));
     let plant = KnifeEdge::new(case.scaled.clone());
@@ -859,39 +907,28 @@ fn disk_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
     let segments = plan_segments(&plan.segments, |c| c.to_vector());
     let plan_ref =
         Reference::from_segments(&disk, &plan.start.to_vector(), &segments, &config, 5e-3)?;
-    let duration = plan_ref.duration();
     // As for the knife edge: the last steer phase cannot correct the cross-track error.
     // `Q_f = 100 Q` leaves 1.35e-2 at worst of 100 runs on the plane (raising only the
     // rates' terminal weight: 1.31e-2); `1000 Q` gives 2.5e-3 (docs/control.md).
     let plan_weights = LqrWeights::new(q, SMatrix::identity() * 0.002, q * 1000.0);
     let plan_lqr = DiskLqr::new(plan_ref.clone(), plan_weights, &LqrOptions::default())?;
-    let mut r = row("rest_to_rest", "lqr").ratios(
-        &perturbed(&disk, &plan_ref, &plan_lqr, duration, case.runs)?,
-        duration,
-        1e-2,
-    );
-    r.detail = Some(format!(
-        "{planner}, {} segments, T = {duration}",
-        segments.len()
-    ));
-    rows.push(r);
-    bar.set_message(format!("disk on the {}: re-planning", case.name));
-    rows.push(rest_to_rest_replan(
+    let plan_case = PlanCase {
+        reference: &plan_ref,
+        lqr: &plan_lqr,
+        goal: plan.goal.to_vector(),
+        segments: &segments,
+        hold: 1.0,
+        fast_steps: 2,
+    };
+    rows.extend(rest_to_rest_rows(
         &disk,
-        &plan_ref,
-        &plan_lqr,
-        &plan.goal.to_vector(),
-        &segments,
-        1.0,
-        case.runs,
-        row("rest_to_rest_replan", "lqr_then_replan"),
-    )?);
-    rows.extend(replan_rows::<_, 8, 5>(
-        &disk,
-        &plan.goal.to_vector(),
-        2,
+        &plan_case,
+        &planner,
         case.runs,
         row,
+        || {
+            bar.set_message(format!("disk on the {}: re-planning", case.name));
+        },
     )?);
     bar.set_message(format!("disk on the {}: mismatch", case.name));
     let plant = RollingDisk::new(case.model.clone(), 1.01 * radius)?;
@@ -1041,32 +1078,27 @@ fn ball_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
     };
     let plan_segments = plan_segments(&plan.segments, |c| c.to_vector());
     let plan_ref = Reference::from_segments(&ball, &q0, &plan_segments, &config, 5e-3)?;
-    let duration = plan_ref.duration();
     let plan_weights = LqrWeights::new(q, SMatrix::identity() * 1e-4, q * 1000.0);
     let plan_lqr = BallLqr::new(plan_ref.clone(), plan_weights, &LqrOptions::default())?;
-    let mut r = row("rest_to_rest", "lqr").ratios(
-        &perturbed(&ball, &plan_ref, &plan_lqr, duration, case.runs)?,
-        duration,
-        1e-2,
-    );
-    r.detail = Some(format!(
-        "{planner}, {} segments, T = {duration}",
-        plan_segments.len()
-    ));
-    rows.push(r);
-    bar.set_message(format!("ball on the {}: re-planning", case.name));
-    rows.push(rest_to_rest_replan(
-        &ball,
-        &plan_ref,
-        &plan_lqr,
-        &goal_q,
-        &plan_segments,
+    let plan_case = PlanCase {
+        reference: &plan_ref,
+        lqr: &plan_lqr,
+        goal: goal_q,
+        segments: &plan_segments,
         // The general roll plan has 11 steps (1.1 s at 10 periods of 0.01 a step).
-        1.5,
+        hold: 1.5,
+        fast_steps: 1,
+    };
+    rows.extend(rest_to_rest_rows(
+        &ball,
+        &plan_case,
+        &planner,
         case.runs,
-        row("rest_to_rest_replan", "lqr_then_replan"),
+        row,
+        || {
+            bar.set_message(format!("ball on the {}: re-planning", case.name));
+        },
     )?);
-    rows.extend(replan_rows::<_, 18, 6>(&ball, &goal_q, 1, case.runs, row)?);
     bar.set_message(format!("ball on the {}: mismatch", case.name));
     let plant = RollingSphere::new(case.model.clone(), 1.01 * BALL_RADIUS)?;
     let detail = "1 % control noise, plant ball radius 0.303 (model 0.3)".to_owned();
