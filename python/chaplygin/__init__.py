@@ -25,6 +25,7 @@ command line's JSON response.
 
 from __future__ import annotations
 
+import os
 from collections import abc
 from typing import Any, Mapping
 
@@ -309,9 +310,11 @@ def _audit_options(**given: Any) -> dict[str, Any]:
 
 def _audit_specs(specs: Any) -> Any:
     """The systems to audit made plain: dicts and ``System`` objects as dicts, paths as
-    they are; None for the default set."""
+    they are; one spec given alone is a list of one; None for the default set."""
     if specs is None:
         return None
+    if isinstance(specs, (Mapping, System, UserSystem, str, os.PathLike)):
+        return [_spec(specs)]
     return [_spec(s) for s in specs]
 
 
@@ -331,8 +334,8 @@ def audit(
     system, in parallel on ``threads`` threads (0: one per core).
 
     ``specs``: a list of built-in system requests or system files (dicts), ``System``
-    objects, or paths of JSON files; None for every built-in system on every built-in
-    surface. ``shard="I/N"`` runs the I-th of N slices of the samples (``merge`` joins
+    objects, or paths of JSON files, or one of them alone; None for every built-in
+    system on every built-in surface. ``shard="I/N"`` runs the I-th of N slices of the samples (``merge`` joins
     them exactly). Options left None take the api's defaults. ``str(report)`` is the
     Markdown table, ``to_dict()`` the JSON report. The GIL is released while it runs."""
     options = _audit_options(samples=samples, depth=depth, seed=seed, shard=shard,

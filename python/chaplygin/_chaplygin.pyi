@@ -236,7 +236,7 @@ class BallGravity(System):
         surface: Surface | Mapping[str, Any],
         radius: float,
         mass: float = 1.0,
-        gravity: Sequence[float] = ...,
+        gravity: Sequence[float] | None = None,
     ) -> BallGravity: ...
 
 @final

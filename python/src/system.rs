@@ -8,6 +8,7 @@
 
 use crate::shape::{ArrayArg, Rows, vectors};
 use crate::surface::Surface;
+use chaplygin_api::checked::{Vec3, from_value_at};
 use chaplygin_api::output::ResidualsJson;
 use chaplygin_api::state::{
     BallGravityJson, KnifeEdgeDynamicJson, KnifeEdgeJson, RollingDiskJson,
@@ -359,8 +360,8 @@ impl RollingSphereDynamicSystem {
     }
 }
 
-/// The homogeneous ball of `radius` and `mass` rolling under `gravity` on `surface`:
-/// state `(x, R, Omega)` in R^15, controls the world-frame torque `(torque1, torque2,
+/// The homogeneous ball of `radius` and `mass` rolling under `gravity` (a 3-vector;
+/// default `(0, 0, -9.81)`) on `surface`: state `(x, R, Omega)` in R^15, controls the world-frame torque `(torque1, torque2,
 /// torque3)`, of which the tangent part acts.
 #[pyclass(module = "chaplygin", name = "BallGravity", extends = System, frozen)]
 pub(crate) struct BallGravitySystem;
@@ -368,16 +369,28 @@ pub(crate) struct BallGravitySystem;
 #[pymethods]
 impl BallGravitySystem {
     #[new]
-    #[pyo3(signature = (surface, radius, mass = 1.0, gravity = chaplygin_systems::ball_gravity::DEFAULT_GRAVITY))]
+    #[pyo3(signature = (surface, radius, mass = 1.0, gravity = None))]
     fn new(
         py: Python<'_>,
         surface: &Bound<'_, PyAny>,
         radius: f64,
         mass: f64,
-        gravity: [f64; 3],
+        gravity: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyClassInitializer<Self>> {
+        let gravity = match gravity {
+            None => Vector3::from(chaplygin_systems::ball_gravity::DEFAULT_GRAVITY),
+            Some(g) => match g.extract::<Vec<f64>>() {
+                // Finite or not: `BallGravity::new` names a NaN or an infinity itself.
+                Ok(v) if v.len() == 3 => Vector3::from_column_slice(&v),
+                _ => {
+                    from_value_at::<Vec3>(crate::to_value(g)?, "gravity")
+                        .map_err(|e| crate::api_err(py, &e))?
+                        .0
+                }
+            },
+        };
         let base = System::build(py, SystemKind::BallGravity, surface, Some(radius), |m| {
-            BallGravity::new(m, radius, mass, Vector3::from(gravity)).map(Model::BallGravity)
+            BallGravity::new(m, radius, mass, gravity).map(Model::BallGravity)
         })?;
         Ok(PyClassInitializer::from(base).add_subclass(Self))
     }

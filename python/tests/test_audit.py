@@ -57,6 +57,10 @@ def test_shards_merge_to_the_whole_run(tmp_path) -> None:
     path.write_text(__import__("json").dumps(HEISENBERG))
     by_path = chaplygin.audit([path], samples=100, seed=3)
     assert by_path.rows[0]["spec"] == str(path)
+    # One spec alone is a list of one.
+    assert untimed(chaplygin.audit(path, samples=100, seed=3)) == untimed(by_path)
+    alone = chaplygin.audit(SPECS[1], samples=100, seed=3)
+    assert untimed(alone) == untimed(chaplygin.audit(SPECS[1:2], samples=100, seed=3))
 
 
 def test_audit_errors() -> None:

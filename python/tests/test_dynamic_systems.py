@@ -193,6 +193,12 @@ def test_classes_refuse_bad_parameters_naming_them() -> None:
     with pytest.raises(chaplygin.RequestError) as caught:
         chaplygin.BallGravity(bowl, 0.5, gravity=[0.0, float("nan"), 0.0])
     assert caught.value.field == "gravity"
+    for gravity in ([0.0, 0.0], "down", [0.0, 0.0, -9.81, 0.0]):
+        with pytest.raises(chaplygin.RequestError) as caught:
+            chaplygin.BallGravity(bowl, 0.5, gravity=gravity)
+        assert caught.value.field == "gravity", gravity
+        assert "3 finite numbers" in str(caught.value)
+    assert chaplygin.BallGravity(bowl, 0.5).to_dict()["gravity"] == [0.0, 0.0, -9.81]
     with pytest.raises(chaplygin.RequestError) as caught:
         chaplygin.RollingSphereDynamic(chaplygin.Plane(), -1.0)
     assert caught.value.field is not None
