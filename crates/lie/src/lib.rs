@@ -20,6 +20,9 @@
 //!   and the parallel rank sweep; the audit's requests, report and shard merge built on
 //!   it are `chaplygin_api::audit`'s.
 //! - [`growth`]: the growth vector, degree of nonholonomy and regular points.
+//! - [`taylor`] and [`numeric`]: truncated Taylor series as a scalar, and brackets
+//!   evaluated numerically from them along the fields' flows (no symbolic high
+//!   derivatives).
 //! - [`reference`]: larger reference systems (the car with `n` trailers, a chained form)
 //!   as shipped system files.
 
@@ -30,6 +33,7 @@ pub mod builtin;
 pub mod double_double;
 pub mod field;
 pub mod growth;
+pub mod numeric;
 pub mod poly;
 pub mod rank;
 pub mod reference;
@@ -37,6 +41,7 @@ pub mod sketch;
 pub mod spec;
 pub mod sussmann;
 pub mod tape;
+pub mod taylor;
 
 pub use chaplygin_expr::Expr;
 pub use field::SymbolicSystem;
