@@ -1085,7 +1085,8 @@ fn ball_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
         lqr: &plan_lqr,
         goal: goal_q,
         segments: &plan_segments,
-        // The general roll plan has 11 steps (1.1 s at 10 periods of 0.01 a step).
+        // The re-planner's general roll plan has 10 rolls (1 s at 10 periods of 0.01 a
+        // step), 11 if the ten-roll solve fails.
         hold: 1.5,
         fast_steps: 1,
     };

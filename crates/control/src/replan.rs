@@ -22,6 +22,12 @@
 //! `max(|x|, 1)`) is not planned from: the controller holds, braking the disk's rates to
 //! zero over one period.
 //!
+//! Where the dissertation has no planner for the surface the general planner plans with
+//! each of the system's [`PointToPoint::general_timings`] in turn. The ball's first is
+//! the general roll plan with its first roll of zero length: ten rolls, like the
+//! dissertation's 10-step plan, so one plan of steps of one period ends after 10
+//! periods; if its solve does not converge, the eleven-roll plan.
+//!
 //! The rolling disk's plans go from rest to rest. Each step has two phases of `k h / 2`
 //! (`k` must be even). A measured state with non-zero rates `w` is planned from at rest.
 //! The first phase's accelerations get `-w / (k h / 2)`, which brings the rates to the
@@ -62,6 +68,11 @@ pub trait PointToPoint<const N: usize>: ConfigurationManifold<N> {
     /// fixes (all of them unless a system's goal leaves a gauge free).
     fn goal_offset(&self, q: &SVector<f64, N>, goal: &SVector<f64, N>) -> f64 {
         (q - goal).amax()
+    }
+    /// The timings the general planner is tried with, in order, for steps of `step`
+    /// (the first that plans is applied): by default one, every step `step` long.
+    fn general_timings(&self, step: f64) -> Vec<Timing> {
+        vec![Timing::StepDuration(step)]
     }
 }
 
@@ -165,6 +176,12 @@ impl PointToPoint<18> for RollingSphere<AnySurface> {
     fn goal_offset(&self, q: &SVector<f64, 18>, goal: &SVector<f64, 18>) -> f64 {
         (q - goal).fixed_rows::<12>(0).amax()
     }
+    /// The general roll plan with its first roll of zero length (ten rolls, as many as
+    /// the dissertation's plan), then, if that does not converge, all eleven.
+    fn general_timings(&self, step: f64) -> Vec<Timing> {
+        let ten = (0..=10).map(|k| f64::from(k) * step).collect();
+        vec![Timing::SwitchTimes(ten), Timing::StepDuration(step)]
+    }
 }
 
 /// The re-planning controller (see the module documentation).
@@ -252,6 +269,31 @@ impl<Sys: PointToPoint<N>, const N: usize> Replanner<Sys, N> {
         self.plan.iter().map(|s| s.duration).sum()
     }
 
+    /// The general planner with each of the model's [`general_timings`](PointToPoint::general_timings)
+    /// in turn: the first plan, or the last refusal.
+    fn plan_general(&self, endpoints: &Endpoints, step: f64) -> Result<AnyPlan, PlanError> {
+        let surface = self.model.plan_surface();
+        let general = |timing: &Timing| {
+            any::plan_on_surface(
+                surface,
+                endpoints,
+                timing,
+                &PlanOptions::default(),
+                &GeneralOptions::default(),
+            )
+        };
+        let mut outcome = None;
+        for timing in self.model.general_timings(step) {
+            let planned = general(&timing);
+            let done = planned.is_ok();
+            outcome = Some(planned);
+            if done {
+                break;
+            }
+        }
+        outcome.unwrap_or_else(|| general(&Timing::StepDuration(step)))
+    }
+
     fn replan(&mut self, t: f64, measured: &SVector<f64, N>) -> Result<(), ControlError> {
         let from = self.model.project(measured)?;
         let scale = from.fixed_rows::<3>(0).norm().max(1.0);
@@ -266,13 +308,7 @@ impl<Sys: PointToPoint<N>, const N: usize> Replanner<Sys, N> {
         let endpoints = self.model.endpoints(&from, &self.goal);
         let surface = self.model.plan_surface();
         let plan = match any::plan(surface, &endpoints, &timing, &PlanOptions::default()) {
-            Err(PlanError::UnsupportedSurface { .. }) => any::plan_on_surface(
-                surface,
-                &endpoints,
-                &timing,
-                &PlanOptions::default(),
-                &GeneralOptions::default(),
-            ),
+            Err(PlanError::UnsupportedSurface { .. }) => self.plan_general(&endpoints, step),
             other => other,
         }?;
         let mut schedule = self.model.schedule(&plan);

@@ -317,9 +317,9 @@ fn replanning_after_a_tracked_plan_reaches_the_goal() {
 
 /// The ball re-planned to a goal about 0.1 off in contact point and attitude (and 0.2 rad
 /// in its frame, a gauge the goal does not fix), steps of one period: one plan reaches
-/// the contact point and the attitude to 1e-9 on every surface, within the 10 periods of
-/// the dissertation's 10-step plan on the plane and the sphere, and within 11 with the
-/// general roll plan elsewhere (its plans have 11 steps); every run integrated.
+/// the contact point and the attitude to 1e-9 on every surface within 10 periods (the
+/// dissertation's 10-step plan on the plane and the sphere, the general roll plan with
+/// its first roll of zero length, ten rolls, elsewhere); every run integrated.
 #[test]
 fn ball_reaches_the_goal_by_replanning() {
     use chaplygin_control::chart::retract;
@@ -344,12 +344,7 @@ fn ball_reaches_the_goal_by_replanning() {
         eprintln!(
             "ball {name}: plans at {replans:?}, 1e-9 after {periods} periods, {end:e} at the end"
         );
-        let limit = if matches!(name, "plane" | "sphere") {
-            10
-        } else {
-            11
-        };
-        assert!(periods <= limit, "{name}: {periods} periods");
+        assert!(periods <= 10, "{name}: {periods} periods");
         assert_eq!(replans.len(), 1, "{name}");
         assert!(end < 1e-9, "{name}: {end:e}");
     }
