@@ -22,6 +22,14 @@
 //! make a sample a function of `(seed, index)` alone, for sweeps that must not depend on
 //! threads or shards.
 //!
+//! Many samples at once, each from its own generator ([`PointSampler::points`],
+//! [`sample_unit_circles`], [`sample_unit_tangents`]): every generator is advanced, and
+//! every value drawn, exactly as the one-sample function on that generator alone would
+//! (bit for bit), but the rejection steps run in rounds over the samples still
+//! rejecting, with no branch on the data inside a round and the divisions and square
+//! roots of the accepted draws in straight loops: the samples' arithmetic overlaps
+//! instead of waiting on one sample's mispredicted branch after another.
+//!
 //! ```
 //! use chaplygin_geometry::sample::{SampleSurface, sample_unit_tangent};
 //! use chaplygin_geometry::{Surface, Torus};
@@ -89,14 +97,103 @@ pub trait SampleSurface: Surface {
 /// ```
 pub fn sample_unit_circle<R: Rng + ?Sized>(rng: &mut R) -> [f64; 2] {
     for _ in 0..MAX_REJECTIONS {
-        let u = 2.0 * rng.random::<f64>() - 1.0;
-        let v = 2.0 * rng.random::<f64>() - 1.0;
-        let s = u * u + v * v;
-        if s < 1.0 && s > 0.0 {
-            return [(u * u - v * v) / s, 2.0 * u * v / s];
+        let (accepted, uv) = circle_trial(rng);
+        if accepted {
+            return doubled_angle(uv);
         }
     }
     [1.0, 0.0]
+}
+
+/// One proposal of [`sample_unit_circle`]: `(u, v)` uniform on `[-1, 1)^2` and whether it
+/// is accepted (inside the unit disk, not the origin).
+#[inline(always)]
+fn circle_trial<R: Rng + ?Sized>(rng: &mut R) -> (bool, [f64; 2]) {
+    let u = 2.0 * rng.random::<f64>() - 1.0;
+    let v = 2.0 * rng.random::<f64>() - 1.0;
+    let s = u * u + v * v;
+    ((s < 1.0) & (s > 0.0), [u, v])
+}
+
+/// The point of the unit circle at twice the angle of the accepted `(u, v)`.
+#[inline(always)]
+fn doubled_angle([u, v]: [f64; 2]) -> [f64; 2] {
+    let s = u * u + v * v;
+    [(u * u - v * v) / s, 2.0 * u * v / s]
+}
+
+/// Runs `trial` on the generators `rngs[i]`, `i` in `lanes`, each until it accepts (at
+/// most [`MAX_REJECTIONS`] proposals, then `fallback`), and leaves in `found[i]` the
+/// accepted proposal: each generator advanced, and each value found, exactly as a loop
+/// over that generator's own proposals would. The proposals run in rounds over the lanes
+/// still rejecting (no branch on the data within a round: a rejected proposal is written
+/// too, and overwritten by the lane's next one).
+#[allow(
+    clippy::indexing_slicing,
+    reason = "every lane index is checked below `rngs.len()` and `found.len()` first; \
+              `kept <= j < pending.len()`"
+)]
+fn rounds<R: Rng, T: Copy>(
+    rngs: &mut [R],
+    lanes: impl Iterator<Item = usize>,
+    found: &mut [T],
+    fallback: T,
+    trial: impl Fn(&mut R) -> (bool, T),
+) {
+    let m = rngs.len().min(found.len());
+    let mut pending: Vec<usize> = lanes.filter(|&i| i < m).collect();
+    for _ in 0..MAX_REJECTIONS {
+        if pending.is_empty() {
+            return;
+        }
+        let mut kept = 0;
+        for j in 0..pending.len() {
+            let i = pending[j];
+            let (accepted, t) = trial(&mut rngs[i]);
+            found[i] = t;
+            pending[kept] = i;
+            kept += usize::from(!accepted);
+        }
+        pending.truncate(kept);
+    }
+    for i in pending {
+        found[i] = fallback;
+    }
+}
+
+/// [`sample_unit_circle`] on every generator of `rngs`, in rounds ([`rounds`]): `out[i]`
+/// is, bit for bit, `sample_unit_circle(&mut rngs[i])`, and `rngs[i]` is advanced as far.
+/// Pairs past the shorter of the two slices are left alone.
+///
+/// ```
+/// use chaplygin_geometry::sample::{sample_rng, sample_unit_circle, sample_unit_circles};
+/// let mut rngs: Vec<_> = (0..100).map(sample_rng).collect();
+/// let mut alone = rngs.clone();
+/// let mut out = vec![[0.0; 2]; 100];
+/// sample_unit_circles(&mut rngs, &mut out);
+/// for (o, rng) in out.iter().zip(&mut alone) {
+///     assert_eq!(*o, sample_unit_circle(rng));
+/// }
+/// assert_eq!(rngs, alone);
+/// ```
+pub fn sample_unit_circles<R: Rng>(rngs: &mut [R], out: &mut [[f64; 2]]) {
+    circles_of(rngs, 0..out.len(), out);
+}
+
+/// [`sample_unit_circles`] on the lanes listed.
+fn circles_of<R: Rng>(rngs: &mut [R], lanes: impl Iterator<Item = usize>, out: &mut [[f64; 2]]) {
+    // `(1, 0)` is where `doubled_angle` maps the fallback to `[1, 0]`, as
+    // `sample_unit_circle`'s.
+    let mut uv = vec![[1.0, 0.0]; out.len()];
+    let lanes: Vec<usize> = lanes.collect();
+    rounds(rngs, lanes.iter().copied(), &mut uv, [1.0, 0.0], |rng| {
+        circle_trial(rng)
+    });
+    for i in lanes {
+        if let (Some(o), Some(&p)) = (out.get_mut(i), uv.get(i)) {
+            *o = doubled_angle(p);
+        }
+    }
 }
 
 /// A uniform random point of the unit sphere S^2 (Archimedes: `x3` uniform in
@@ -110,7 +207,12 @@ pub fn sample_unit_circle<R: Rng + ?Sized>(rng: &mut R) -> [f64; 2] {
 /// ```
 pub fn sample_unit_vector<R: Rng + ?Sized>(rng: &mut R) -> Vector3<f64> {
     let z: f64 = rng.random_range(-1.0..=1.0);
-    let [c, s] = sample_unit_circle(rng);
+    unit_vector(z, sample_unit_circle(rng))
+}
+
+/// The point of S^2 at height `z` and longitude `(c, s)`.
+#[inline(always)]
+fn unit_vector(z: f64, [c, s]: [f64; 2]) -> Vector3<f64> {
     let rho = (1.0 - z * z).max(0.0).sqrt();
     Vector3::new(rho * c, rho * s, z)
 }
@@ -171,9 +273,57 @@ fn unit_normal<M: Surface>(surface: &M, x: &Vector3<f64>) -> Result<Vector3<f64>
 
 /// `c a + s b` for `(c, s)` uniform on the unit circle and `(a, b)` = [`tangent_basis`]`(n)`.
 fn unit_tangent_at<R: Rng + ?Sized>(n: &Vector3<f64>, rng: &mut R) -> Vector3<f64> {
+    tangent_at(n, sample_unit_circle(rng))
+}
+
+/// `c a + s b` for `(a, b)` = [`tangent_basis`]`(n)`.
+#[inline(always)]
+fn tangent_at(n: &Vector3<f64>, [c, s]: [f64; 2]) -> Vector3<f64> {
     let (a, b) = tangent_basis(n);
-    let [c, s] = sample_unit_circle(rng);
     a * c + b * s
+}
+
+/// [`sample_unit_tangent`] at every point given, each from its own generator, in rounds
+/// (see the module documentation): entry `i` is, bit for bit,
+/// `xs[i].and_then(|x| sample_unit_tangent(surface, &x, &mut rngs[i]).ok())`, and
+/// `rngs[i]` is advanced as far (not at all where `xs[i]` is `None` or singular). Points
+/// past the end of `rngs` give `None`.
+///
+/// ```
+/// use chaplygin_geometry::sample::{sample_rng, sample_unit_tangent, sample_unit_tangents};
+/// use chaplygin_geometry::Sphere;
+/// use nalgebra::Vector3;
+/// let sphere = Sphere::new(Vector3::zeros(), 1.0).unwrap();
+/// let xs = [Some(Vector3::z()), None, Some(Vector3::x())];
+/// let mut rngs: Vec<_> = (0..3).map(sample_rng).collect();
+/// let mut alone = rngs.clone();
+/// let t = sample_unit_tangents(&sphere, &xs, &mut rngs);
+/// assert_eq!(t[0], sample_unit_tangent(&sphere, &Vector3::z(), &mut alone[0]).ok());
+/// assert_eq!(t[1], None);
+/// assert_eq!(t[2], sample_unit_tangent(&sphere, &Vector3::x(), &mut alone[2]).ok());
+/// assert_eq!(rngs, alone);
+/// ```
+pub fn sample_unit_tangents<M: Surface, R: Rng>(
+    surface: &M,
+    xs: &[Option<Vector3<f64>>],
+    rngs: &mut [R],
+) -> Vec<Option<Vector3<f64>>> {
+    let m = xs.len().min(rngs.len());
+    let normals: Vec<Option<Vector3<f64>>> = xs
+        .iter()
+        .take(m)
+        .map(|x| x.and_then(|x| unit_normal(surface, &x).ok()))
+        .collect();
+    let mut circle = vec![[1.0, 0.0]; m];
+    let drawn = normals.iter().enumerate().filter(|(_, n)| n.is_some());
+    circles_of(rngs, drawn.map(|(i, _)| i), &mut circle);
+    let mut out: Vec<Option<Vector3<f64>>> = normals
+        .iter()
+        .zip(&circle)
+        .map(|(n, c)| n.map(|n| tangent_at(&n, *c)))
+        .collect();
+    out.resize(xs.len(), None);
+    out
 }
 
 /// An orthonormal basis `(a, b)` of the plane perpendicular to the unit vector `n`, with
@@ -322,24 +472,40 @@ impl SampleSurface for Torus {
     /// `(0, 1)` and independent of the angle, so `(cos v, sin v)` is accepted when
     /// `s (R + r) <= R + r cos v`, two uniforms a trial.
     fn sample_point<R: Rng + ?Sized>(&self, rng: &mut R) -> Vector3<f64> {
-        let (big_r, r) = (self.major_radius(), self.minor_radius());
-        let mut v = [1.0, 0.0];
+        let mut tube = TUBE_FALLBACK;
         for _ in 0..MAX_REJECTIONS {
-            let u = 2.0 * rng.random::<f64>() - 1.0;
-            let w = 2.0 * rng.random::<f64>() - 1.0;
-            let s = u * u + w * w;
-            if s < 1.0 && s > 0.0 {
-                let cos_v = (u * u - w * w) / s;
-                if s * (big_r + r) <= big_r + r * cos_v {
-                    v = [cos_v, 2.0 * u * w / s];
-                    break;
-                }
+            let (accepted, t) = tube_trial(self, rng);
+            if accepted {
+                tube = t;
+                break;
             }
         }
-        let [c, s] = sample_unit_circle(rng);
-        let rho = big_r + r * v[0];
-        Vector3::new(rho * c, rho * s, r * v[1])
+        torus_point(self, tube, sample_unit_circle(rng))
     }
+}
+
+/// What [`tube_trial`] leaves when no proposal was accepted: `v = 0`.
+const TUBE_FALLBACK: [f64; 3] = [1.0, 0.0, 1.0];
+
+/// One proposal of the torus's tube angle ([`Torus::sample_point`]): whether it is
+/// accepted, and `[cos v, 2 u w, s]` (`sin v = 2 u w / s`, computed once accepted).
+#[inline(always)]
+fn tube_trial<R: Rng + ?Sized>(torus: &Torus, rng: &mut R) -> (bool, [f64; 3]) {
+    let (big_r, r) = (torus.major_radius(), torus.minor_radius());
+    let u = 2.0 * rng.random::<f64>() - 1.0;
+    let w = 2.0 * rng.random::<f64>() - 1.0;
+    let s = u * u + w * w;
+    let cos_v = (u * u - w * w) / s;
+    let accepted = (s < 1.0) & (s > 0.0) & (s * (big_r + r) <= big_r + r * cos_v);
+    (accepted, [cos_v, 2.0 * u * w, s])
+}
+
+/// The point of the torus at the accepted tube proposal and the longitude `(c, s)`.
+#[inline(always)]
+fn torus_point(torus: &Torus, [cos_v, two_uw, s]: [f64; 3], [c, sin_u]: [f64; 2]) -> Vector3<f64> {
+    let (big_r, r) = (torus.major_radius(), torus.minor_radius());
+    let rho = big_r + r * cos_v;
+    Vector3::new(rho * c, rho * sin_u, r * (two_uw / s))
 }
 
 impl SampleSurface for Ellipsoid {
@@ -489,6 +655,55 @@ impl PointSampler {
     /// The surface sampled.
     pub fn surface(&self) -> &AnySurface {
         &self.surface
+    }
+
+    /// [`point`](Self::point) on every generator of `rngs`, in rounds (see the module
+    /// documentation): entry `i` is, bit for bit, `self.point(&mut rngs[i])`, and
+    /// `rngs[i]` is advanced as far. The torus and the sphere draw lane by lane; the
+    /// other surfaces one sample after another.
+    ///
+    /// ```
+    /// use chaplygin_geometry::sample::{PointSampler, sample_rng};
+    /// use chaplygin_geometry::SurfaceSpec;
+    /// let torus = SurfaceSpec::Torus { major_radius: 2.0, minor_radius: 1.0 };
+    /// let sampler = PointSampler::new(&torus).unwrap();
+    /// let mut rngs: Vec<_> = (0..100).map(sample_rng).collect();
+    /// let mut alone = rngs.clone();
+    /// let xs = sampler.points(&mut rngs);
+    /// for (x, rng) in xs.iter().zip(&mut alone) {
+    ///     assert_eq!(*x, sampler.point(rng));
+    /// }
+    /// assert_eq!(rngs, alone);
+    /// ```
+    pub fn points<R: Rng>(&self, rngs: &mut [R]) -> Vec<Option<Vector3<f64>>> {
+        let m = rngs.len();
+        match &self.surface {
+            AnySurface::Torus(torus) => {
+                let mut tube = vec![TUBE_FALLBACK; m];
+                rounds(rngs, 0..m, &mut tube, TUBE_FALLBACK, |rng| {
+                    tube_trial(torus, rng)
+                });
+                let mut longitude = vec![[1.0, 0.0]; m];
+                sample_unit_circles(rngs, &mut longitude);
+                tube.iter()
+                    .zip(&longitude)
+                    .map(|(t, c)| Some(torus_point(torus, *t, *c)))
+                    .collect()
+            }
+            AnySurface::Sphere(sphere) => {
+                let z: Vec<f64> = rngs
+                    .iter_mut()
+                    .map(|rng| rng.random_range(-1.0..=1.0))
+                    .collect();
+                let mut longitude = vec![[1.0, 0.0]; m];
+                sample_unit_circles(rngs, &mut longitude);
+                z.iter()
+                    .zip(&longitude)
+                    .map(|(z, c)| Some(sphere.center() + unit_vector(*z, *c) * sphere.radius()))
+                    .collect()
+            }
+            _ => rngs.iter_mut().map(|rng| self.point(rng)).collect(),
+        }
     }
 
     /// A point of the surface, drawn as the type documents; `None` only for a formula

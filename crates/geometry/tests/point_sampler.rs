@@ -227,3 +227,109 @@ fn samples_depend_on_seed_and_index_alone() {
     };
     assert!(PointSampler::new(&missing).is_err());
 }
+
+/// A generator that always returns the same word: with 0 every circle and tube proposal is
+/// `(-1, -1)`, rejected, so the rejection loops run to their cap.
+#[derive(Debug, Clone, PartialEq)]
+struct Stuck(u64);
+
+impl rand::RngCore for Stuck {
+    fn next_u32(&mut self) -> u32 {
+        self.0 as u32
+    }
+    fn next_u64(&mut self) -> u64 {
+        self.0
+    }
+    fn fill_bytes(&mut self, dest: &mut [u8]) {
+        dest.fill(0);
+    }
+}
+
+/// Many samples at once (`points`, `sample_unit_tangents`, `sample_unit_circles`) are,
+/// bit for bit, the samples drawn one at a time from the same generators, which end in
+/// the same states: on every built-in surface (the torus also with a thin tube, whose
+/// tube angle is rejected often, and a fat one), a formula surface, with points missing
+/// and at a singular point, and with a generator that never accepts (the cap's
+/// fallback).
+#[test]
+fn many_at_once_equal_one_at_a_time() {
+    use chaplygin_geometry::sample::{
+        sample_unit_circle, sample_unit_circles, sample_unit_tangent, sample_unit_tangents,
+    };
+    let specs = [
+        SurfaceSpec::plane(),
+        SurfaceSpec::sphere(1.0),
+        SurfaceSpec::Sphere {
+            radius: 2.0,
+            center: [1.0, -1.0, 0.5],
+        },
+        SurfaceSpec::Hyperboloid { waist: 1.0 },
+        SurfaceSpec::Torus {
+            major_radius: 2.0,
+            minor_radius: 1.0,
+        },
+        SurfaceSpec::Torus {
+            major_radius: 1.0,
+            minor_radius: 0.999,
+        },
+        SurfaceSpec::Torus {
+            major_radius: 10.0,
+            minor_radius: 0.01,
+        },
+        SurfaceSpec::Ellipsoid {
+            semi_axes: [2.0, 1.0, 0.5],
+        },
+        SurfaceSpec::Cylinder { radius: 0.7 },
+        SurfaceSpec::Implicit {
+            phi: "x1^2 + 2*x2^2 + x3^4 - 1".into(),
+            sample_box: Some([[-1.5, 1.5], [-1.5, 1.5], [-1.5, 1.5]]),
+        },
+    ];
+    for spec in &specs {
+        let sampler = PointSampler::new(spec).unwrap();
+        let mut rngs: Vec<_> = (0..3000).map(|i| sample_rng(sample_seed(11, i))).collect();
+        let mut alone = rngs.clone();
+        let xs = sampler.points(&mut rngs);
+        let one: Vec<_> = alone.iter_mut().map(|r| sampler.point(r)).collect();
+        assert_eq!(xs, one, "{spec:?}");
+        assert_eq!(rngs, alone, "{spec:?}");
+        // Headings, with every seventh point missing and one at the origin (singular on
+        // the torus and the sphere, whose normals are not finite there).
+        let mut xs = xs;
+        for (i, x) in xs.iter_mut().enumerate() {
+            if i % 7 == 3 {
+                *x = None;
+            }
+        }
+        xs[5] = Some(Vector3::zeros());
+        let surface = sampler.surface();
+        let t = sample_unit_tangents(surface, &xs, &mut rngs);
+        let t_one: Vec<_> = xs
+            .iter()
+            .zip(&mut alone)
+            .map(|(x, r)| x.and_then(|x| sample_unit_tangent(surface, &x, r).ok()))
+            .collect();
+        assert_eq!(t, t_one, "{spec:?}");
+        assert_eq!(rngs, alone, "{spec:?}");
+        assert!(t.iter().filter(|t| t.is_some()).count() > 2000, "{spec:?}");
+    }
+    let mut circles = vec![[0.0; 2]; 3];
+    let mut stuck = vec![Stuck(0), Stuck(u64::MAX), Stuck(1 << 62)];
+    let mut alone = stuck.clone();
+    sample_unit_circles(&mut stuck, &mut circles);
+    let one: Vec<_> = alone.iter_mut().map(sample_unit_circle).collect();
+    assert_eq!(circles, one);
+    assert_eq!(circles[0], [1.0, 0.0]);
+    let torus = PointSampler::new(&SurfaceSpec::Torus {
+        major_radius: 2.0,
+        minor_radius: 1.0,
+    })
+    .unwrap();
+    let mut stuck = vec![Stuck(0); 2];
+    let mut alone = stuck.clone();
+    let xs = torus.points(&mut stuck);
+    let one: Vec<_> = alone.iter_mut().map(|r| torus.point(r)).collect();
+    assert_eq!(xs, one);
+    // v = 0 and the longitude (1, 0): the outer equator's point (R + r, 0, 0).
+    assert_eq!(xs[0], Some(Vector3::new(3.0, 0.0, 0.0)));
+}

@@ -369,15 +369,18 @@ pub fn audit_range(
             let mut part = Partial::empty(dimension);
             let mut points = Vec::with_capacity((c1 - c0) * n);
             let mut index = Vec::with_capacity(c1 - c0);
-            // The per-sample seeds from one sweep-wide pre-mixed key.
+            // The per-sample seeds from one sweep-wide pre-mixed key, the chunk's states
+            // drawn at once.
             let seeds = SampleSeeds::new(key);
-            for i in c0..c1 {
-                let before = points.len();
-                let drawn = built.sampler.sample_into(seeds.of(i as u64), &mut points);
-                if drawn && points.len() == before + n {
+            let chunk_seeds: Vec<u64> = (c0..c1).map(|i| seeds.of(i as u64)).collect();
+            let mut drawn = Vec::with_capacity(c1 - c0);
+            built
+                .sampler
+                .sample_chunk(n, &chunk_seeds, &mut points, &mut drawn);
+            for (i, drawn) in (c0..c1).zip(drawn) {
+                if drawn {
                     index.push(i);
                 } else {
-                    points.truncate(before);
                     part.failed += 1;
                 }
             }

@@ -15,7 +15,7 @@
 use crate::field::SymbolicSystem;
 pub use chaplygin_geometry::SurfaceSpec;
 use chaplygin_geometry::sample::{
-    PointSampler, SamplerError, sample_rotation, sample_tangent_frame, sample_unit_tangent,
+    PointSampler, SamplerError, sample_rotation, sample_tangent_frame, sample_unit_tangents,
 };
 pub use chaplygin_geometry::sample::{SampleRng, SampleSeeds, sample_rng, sample_seed};
 use chaplygin_geometry::{FormulaError, GeometryError, Surface, SurfaceSpecError, SurfaceVisitor};
@@ -240,25 +240,143 @@ pub struct BuiltinRequest {
 }
 
 /// Draws a sample state from a per-sample seed ([`sample_seed`]), written into a buffer
-/// so that a sweep allocates nothing per sample.
+/// so that a sweep allocates nothing per sample; the built-in systems draw a chunk of
+/// seeds at once ([`sample_chunk`](Self::sample_chunk)), each state bit for bit the one
+/// its seed gives alone.
 #[derive(Clone)]
-pub struct Sampler(Arc<Draw>);
+pub struct Sampler(Draw);
+
+#[derive(Clone)]
+enum Draw {
+    /// One seed at a time.
+    One(Arc<DrawOne>),
+    /// A chunk of seeds at once: fills a [`Chunk`] of states of the given length.
+    Chunk(usize, Arc<DrawChunk>),
+}
 
 /// Appends the state of a seed to the buffer; `false` where none could be drawn.
-type Draw = dyn Fn(u64, &mut Vec<f64>) -> bool + Send + Sync;
+type DrawOne = dyn Fn(u64, &mut Vec<f64>) -> bool + Send + Sync;
+
+/// Fills the states of a chunk.
+type DrawChunk = dyn Fn(&mut Chunk) + Send + Sync;
+
+/// The samples of a chunk being drawn: their generators, their states (row by row,
+/// `width` values each, `filled` of them drawn so far), the contact points, and which
+/// samples could be drawn (a failed sample draws nothing more).
+struct Chunk {
+    width: usize,
+    filled: usize,
+    rngs: Vec<SampleRng>,
+    rows: Vec<f64>,
+    ok: Vec<bool>,
+    x: Vec<Option<nalgebra::Vector3<f64>>>,
+}
+
+impl Chunk {
+    fn new(width: usize, seeds: &[u64]) -> Self {
+        Self {
+            width,
+            filled: 0,
+            rngs: seeds.iter().map(|&s| sample_rng(s)).collect(),
+            rows: vec![0.0; width * seeds.len()],
+            ok: vec![true; seeds.len()],
+            x: Vec::new(),
+        }
+    }
+
+    /// Writes `values` as the next columns of row `i`, or marks the sample failed (where
+    /// the values do not fit the state).
+    fn put(&mut self, i: usize, values: &[f64]) {
+        let at = i * self.width + self.filled;
+        let fits = self.filled + values.len() <= self.width;
+        match self.rows.get_mut(at..at + values.len()) {
+            Some(row) if fits => row.copy_from_slice(values),
+            _ => self.fail(i),
+        }
+    }
+
+    fn fail(&mut self, i: usize) {
+        if let Some(ok) = self.ok.get_mut(i) {
+            *ok = false;
+        }
+    }
+
+    /// The contact points of `points`, lane by lane ([`PointSampler::points`]).
+    fn points(&mut self, points: &PointSampler) {
+        self.x = points.points(&mut self.rngs);
+        for i in 0..self.x.len() {
+            match self.x.get(i).copied().flatten() {
+                Some(x) => self.put(i, x.as_slice()),
+                None => self.fail(i),
+            }
+        }
+        self.filled += 3;
+    }
+
+    /// The headings at the contact points, lane by lane ([`sample_unit_tangents`]).
+    fn heading<M: Surface>(&mut self, m: &M) {
+        let xs: Vec<_> = self
+            .x
+            .iter()
+            .zip(&self.ok)
+            .map(|(x, ok)| x.filter(|_| *ok))
+            .collect();
+        let headings = sample_unit_tangents(m, &xs, &mut self.rngs);
+        for (i, h) in headings.iter().enumerate() {
+            match h {
+                Some(h) => self.put(i, h.as_slice()),
+                None => self.fail(i),
+            }
+        }
+        self.filled += 3;
+    }
+
+    /// `width` more values of every sample still drawn, by `draw` at its contact point
+    /// and from its generator, one sample after another.
+    fn each<const W: usize>(
+        &mut self,
+        draw: impl Fn(&nalgebra::Vector3<f64>, &mut SampleRng) -> Option<[f64; W]>,
+    ) {
+        for i in 0..self.ok.len() {
+            let x = self.x.get(i).copied().flatten();
+            let (Some(true), Some(x), Some(rng)) =
+                (self.ok.get(i).copied(), x, self.rngs.get_mut(i))
+            else {
+                continue;
+            };
+            match draw(&x, rng) {
+                Some(values) => self.put(i, &values),
+                None => self.fail(i),
+            }
+        }
+        self.filled += W;
+    }
+}
 
 impl Sampler {
     /// The sampler that appends the state of `seed` to its buffer and returns `true`, or
     /// returns `false` where it cannot draw one (a projection onto `Q` that failed).
     pub fn new(draw: impl Fn(u64, &mut Vec<f64>) -> bool + Send + Sync + 'static) -> Self {
-        Self(Arc::new(draw))
+        Self(Draw::One(Arc::new(draw)))
+    }
+
+    /// The sampler of states of `width` values that `draw` fills a chunk of.
+    fn chunked(width: usize, draw: impl Fn(&mut Chunk) + Send + Sync + 'static) -> Self {
+        Self(Draw::Chunk(width, Arc::new(draw)))
     }
 
     /// Appends the state of `seed` to `out`; `false`, with `out` as it was, where none
     /// could be drawn.
     pub fn sample_into(&self, seed: u64, out: &mut Vec<f64>) -> bool {
         let len = out.len();
-        let drawn = (self.0)(seed, out);
+        let drawn = match &self.0 {
+            Draw::One(draw) => draw(seed, out),
+            Draw::Chunk(width, _) => {
+                let mut drawn = Vec::with_capacity(1);
+                self.sample_chunk(*width, &[seed], out, &mut drawn);
+                drawn.first() == Some(&true)
+            }
+        };
         if !drawn {
             out.truncate(len);
         }
@@ -269,6 +387,43 @@ impl Sampler {
     pub fn sample(&self, seed: u64) -> Option<Vec<f64>> {
         let mut q = Vec::new();
         self.sample_into(seed, &mut q).then_some(q)
+    }
+
+    /// Appends the states of `width` values of `seeds` that could be drawn to `out`, in
+    /// order, and to `drawn` one entry per seed, whether it was (a state of another
+    /// length counts as not drawn). Each state is, bit for bit,
+    /// [`sample_into`](Self::sample_into)'s for its seed.
+    pub fn sample_chunk(
+        &self,
+        width: usize,
+        seeds: &[u64],
+        out: &mut Vec<f64>,
+        drawn: &mut Vec<bool>,
+    ) {
+        match &self.0 {
+            Draw::Chunk(w, draw) if *w == width => {
+                let mut chunk = Chunk::new(width, seeds);
+                draw(&mut chunk);
+                let rows = chunk.rows.chunks_exact(width.max(1));
+                for (ok, row) in chunk.ok.iter().zip(rows) {
+                    if *ok {
+                        out.extend_from_slice(row);
+                    }
+                }
+                drawn.extend_from_slice(&chunk.ok);
+            }
+            Draw::Chunk(..) => drawn.extend(std::iter::repeat_n(false, seeds.len())),
+            Draw::One(_) => {
+                for &seed in seeds {
+                    let before = out.len();
+                    let ok = self.sample_into(seed, out) && out.len() == before + width;
+                    if !ok {
+                        out.truncate(before);
+                    }
+                    drawn.push(ok);
+                }
+            }
+        }
     }
 }
 
@@ -305,21 +460,16 @@ impl From<SamplerError> for BuiltinError {
     }
 }
 
-/// A sampler drawing `x` from `points`, then the rest of the state by `rest`.
+/// A sampler of states of `width` values drawing `x` from `points`, then the rest of the
+/// state by `rest`, a chunk at a time.
 fn sampler(
+    width: usize,
     points: PointSampler,
-    rest: impl Fn(&nalgebra::Vector3<f64>, &mut SampleRng, &mut Vec<f64>) -> Option<()>
-    + Send
-    + Sync
-    + 'static,
+    rest: impl Fn(&mut Chunk) + Send + Sync + 'static,
 ) -> Sampler {
-    Sampler::new(move |seed, q| {
-        let mut rng = sample_rng(seed);
-        let Some(x) = points.point(&mut rng) else {
-            return false;
-        };
-        q.extend_from_slice(x.as_slice());
-        rest(&x, &mut rng, q).is_some()
+    Sampler::chunked(width, move |chunk| {
+        chunk.points(&points);
+        rest(chunk);
     })
 }
 
@@ -333,19 +483,20 @@ fn rates<R: Rng + ?Sized>(rng: &mut R) -> [f64; 2] {
     }
 }
 
-/// The framed ball's `(R, gamma, sigma)` at the contact point `x` of `m`: `R` Haar on
+/// A rotation Haar on SO(3), column-major.
+fn rotation<R: Rng + ?Sized>(rng: &mut R) -> [f64; 9] {
+    let r = sample_rotation(rng);
+    std::array::from_fn(|i| r.as_slice().get(i).copied().unwrap_or(0.0))
+}
+
+/// The framed ball's `(R, gamma, sigma)` at the contact points of `m`: `R` Haar on
 /// SO(3), the frame uniform on the tangent circle.
-fn attitude_and_frame<M: Surface>(
-    m: &M,
-    x: &nalgebra::Vector3<f64>,
-    rng: &mut SampleRng,
-    q: &mut Vec<f64>,
-) -> Option<()> {
-    q.extend_from_slice(sample_rotation(rng).as_slice());
-    for v in sample_tangent_frame(m, x, rng).ok()? {
-        q.extend_from_slice(v.as_slice());
-    }
-    Some(())
+fn attitude_and_frame<M: Surface>(m: &M, chunk: &mut Chunk) {
+    chunk.each(|_, rng| Some(rotation(rng)));
+    chunk.each(|x, rng| {
+        let [g, s] = sample_tangent_frame(m, x, rng).ok()?;
+        Some([g.x, g.y, g.z, s.x, s.y, s.z])
+    });
 }
 
 fn build_on<M: Surface + Clone + 'static>(
@@ -374,74 +525,73 @@ fn build_on<M: Surface + Clone + 'static>(
         sampler,
     };
     let title = format!("{name} on {label}");
-    let m = surface.clone();
-    // `(x, gamma)`: the knife edge's heading or its sigma form's `sigma`.
-    let heading = move |x: &nalgebra::Vector3<f64>, rng: &mut SampleRng, q: &mut Vec<f64>| {
-        q.extend_from_slice(sample_unit_tangent(&m, x, rng).ok()?.as_slice());
-        Some(())
-    };
+    let width = |symbolic: &SymbolicSystem| symbolic.state.len();
     use Formulation::{Attitude, Dynamic, Sigma, State};
     Ok(match (system.kind, system.formulation) {
         (SystemKind::KnifeEdge, State) => {
-            let symbolic = SymbolicSystem::trace(&title, &KnifeEdge::new(surface));
-            with(symbolic, 1, sampler(points, heading))
+            let symbolic = SymbolicSystem::trace(&title, &KnifeEdge::new(surface.clone()));
+            let n = width(&symbolic);
+            with(
+                symbolic,
+                1,
+                sampler(n, points, move |c| c.heading(&surface)),
+            )
         }
         (SystemKind::KnifeEdge, Sigma) => {
-            let symbolic = SymbolicSystem::trace(&title, &KnifeEdgeSigma::new(surface));
-            with(symbolic, 1, sampler(points, heading))
+            let symbolic = SymbolicSystem::trace(&title, &KnifeEdgeSigma::new(surface.clone()));
+            let n = width(&symbolic);
+            with(
+                symbolic,
+                1,
+                sampler(n, points, move |c| c.heading(&surface)),
+            )
         }
         (SystemKind::RollingDisk, State) => {
-            let symbolic = SymbolicSystem::trace(&title, &RollingDisk::new(surface, disk_radius)?);
-            let moving =
-                move |x: &nalgebra::Vector3<f64>, rng: &mut SampleRng, q: &mut Vec<f64>| {
-                    heading(x, rng, q)?;
-                    q.extend_from_slice(&rates(rng));
-                    Some(())
-                };
-            with(symbolic, 3, sampler(points, moving))
+            let symbolic =
+                SymbolicSystem::trace(&title, &RollingDisk::new(surface.clone(), disk_radius)?);
+            let n = width(&symbolic);
+            let moving = move |c: &mut Chunk| {
+                c.heading(&surface);
+                c.each(|_, rng| Some(rates(rng)));
+            };
+            with(symbolic, 3, sampler(n, points, moving))
         }
         (SystemKind::RollingSphere, Attitude) => {
             let symbolic =
                 SymbolicSystem::trace(&title, &RollingSphereAttitude::new(surface, ball_radius)?);
-            let attitude = |_: &nalgebra::Vector3<f64>, rng: &mut SampleRng, q: &mut Vec<f64>| {
-                q.extend_from_slice(sample_rotation(rng).as_slice());
-                Some(())
-            };
-            with(symbolic, 2, sampler(points, attitude))
+            let n = width(&symbolic);
+            let attitude = |c: &mut Chunk| c.each(|_, rng| Some(rotation(rng)));
+            with(symbolic, 2, sampler(n, points, attitude))
         }
         (SystemKind::RollingSphere, State) => {
-            let m = surface.clone();
             let symbolic =
-                SymbolicSystem::trace(&title, &RollingSphere::new(surface, ball_radius)?);
-            let framed =
-                move |x: &nalgebra::Vector3<f64>, rng: &mut SampleRng, q: &mut Vec<f64>| {
-                    attitude_and_frame(&m, x, rng, q)
-                };
-            with(symbolic, 3, sampler(points, framed))
+                SymbolicSystem::trace(&title, &RollingSphere::new(surface.clone(), ball_radius)?);
+            let n = width(&symbolic);
+            let framed = move |c: &mut Chunk| attitude_and_frame(&surface, c);
+            with(symbolic, 3, sampler(n, points, framed))
         }
         (SystemKind::KnifeEdge, Dynamic) => {
-            let symbolic = SymbolicSystem::trace(&title, &KnifeEdgeDynamic::new(surface));
-            let moving =
-                move |x: &nalgebra::Vector3<f64>, rng: &mut SampleRng, q: &mut Vec<f64>| {
-                    heading(x, rng, q)?;
-                    q.extend_from_slice(&rates(rng));
-                    Some(())
-                };
+            let symbolic = SymbolicSystem::trace(&title, &KnifeEdgeDynamic::new(surface.clone()));
+            let n = width(&symbolic);
+            let moving = move |c: &mut Chunk| {
+                c.heading(&surface);
+                c.each(|_, rng| Some(rates(rng)));
+            };
             // At rest [[g1, f], [g2, f]] (length 4) is the kinematic [g1, g2].
-            with(symbolic, 3, sampler(points, moving))
+            with(symbolic, 3, sampler(n, points, moving))
         }
         (SystemKind::RollingSphere, Dynamic) => {
-            let m = surface.clone();
-            let symbolic =
-                SymbolicSystem::trace(&title, &RollingSphereDynamic::new(surface, ball_radius)?);
-            let rolling =
-                move |x: &nalgebra::Vector3<f64>, rng: &mut SampleRng, q: &mut Vec<f64>| {
-                    attitude_and_frame(&m, x, rng, q)?;
-                    q.extend_from_slice(&rates(rng));
-                    Some(())
-                };
+            let symbolic = SymbolicSystem::trace(
+                &title,
+                &RollingSphereDynamic::new(surface.clone(), ball_radius)?,
+            );
+            let n = width(&symbolic);
+            let rolling = move |c: &mut Chunk| {
+                attitude_and_frame(&surface, c);
+                c.each(|_, rng| Some(rates(rng)));
+            };
             // At rest the framed ball's brackets appear at twice their length.
-            with(symbolic, 5, sampler(points, rolling))
+            with(symbolic, 5, sampler(n, points, rolling))
         }
         // `BuiltinSystem`s are made only from `BuiltinSystem::all`, which names none of
         // these.
@@ -585,5 +735,51 @@ mod names {
         names.dedup();
         assert_eq!(names.len(), all.len(), "{names:?}");
         assert!(!names.contains(&"unnamed") && !names.contains(&"ball_gravity"));
+    }
+}
+
+#[cfg(test)]
+mod chunks {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use crate::audit::sample_key;
+
+    /// A chunk of seeds drawn at once gives, on every built-in formulation (and a formula
+    /// surface, drawn one seed at a time inside), bit for bit the states of its seeds
+    /// drawn alone, and a width that is not the state's draws nothing.
+    #[test]
+    fn a_chunk_is_its_seeds_drawn_alone() {
+        let mut requests = every_formulation();
+        requests.push(BuiltinRequest {
+            system: BuiltinSystem::KNIFE_EDGE,
+            surface: SurfaceSpec::Implicit {
+                phi: "x1^2 + 2*x2^2 + x3^4 - 1".into(),
+                sample_box: Some([[-1.5, 1.5], [-1.5, 1.5], [-1.5, 1.5]]),
+            },
+            disk_radius: None,
+            ball_radius: None,
+            depth: None,
+        });
+        for request in &requests {
+            let built = build(request).unwrap();
+            let n = built.symbolic.state.len();
+            let seeds = SampleSeeds::new(sample_key(&built, 5));
+            let seeds: Vec<u64> = (0..700).map(|i| seeds.of(i)).collect();
+            let (mut chunk, mut drawn) = (Vec::new(), Vec::new());
+            built
+                .sampler
+                .sample_chunk(n, &seeds, &mut chunk, &mut drawn);
+            let alone: Vec<Option<Vec<f64>>> =
+                seeds.iter().map(|&s| built.sampler.sample(s)).collect();
+            assert_eq!(drawn, alone.iter().map(Option::is_some).collect::<Vec<_>>());
+            let alone: Vec<f64> = alone.into_iter().flatten().flatten().collect();
+            assert_eq!(chunk, alone, "{built:?}");
+            assert!(chunk.len() >= 690 * n, "{built:?}: {}", chunk.len() / n);
+            let (mut wrong, mut none) = (Vec::new(), Vec::new());
+            built
+                .sampler
+                .sample_chunk(n + 1, &seeds, &mut wrong, &mut none);
+            assert!(wrong.is_empty() && none.iter().all(|d| !d), "{built:?}");
+        }
     }
 }
