@@ -1078,8 +1078,14 @@ fn ball_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
     };
     let plan_segments = plan_segments(&plan.segments, |c| c.to_vector());
     let plan_ref = Reference::from_segments(&ball, &q0, &plan_segments, &config, 5e-3)?;
+    // The sampled-data design for the control period: the continuous gains near the
+    // plan's end are too high for sample and hold (docs/control.md, "The sampled design").
     let plan_weights = LqrWeights::new(q, SMatrix::identity() * 1e-4, q * 1000.0);
-    let plan_lqr = BallLqr::new(plan_ref.clone(), plan_weights, &LqrOptions::default())?;
+    let plan_lqr = BallLqr::new(
+        plan_ref.clone(),
+        plan_weights,
+        &LqrOptions::default().with_sample_period(PERIOD),
+    )?;
     let plan_case = PlanCase {
         reference: &plan_ref,
         lqr: &plan_lqr,

@@ -70,7 +70,9 @@ Request (JSON object; unknown fields are refused):
   \"reference\": {\"start\": <state>, \"segments\": [..]} (as for `simulate`, on the model's
               Q), or a `chaplygin plan` response unchanged (not with \"replan\" alone)
   \"goal\"?:    the goal of \"replan\" (required there, refused elsewhere), on the model's Q
-  \"controller\": {\"kind\": \"lqr\", \"weights\"?: {\"state\"?: Q, \"control\"?: R, \"terminal\"?: Q_f}}
+  \"controller\": {\"kind\": \"lqr\", \"weights\"?: {\"state\"?: Q, \"control\"?: R, \"terminal\"?: Q_f},
+                \"design\"?: \"continuous\" (default) | \"sampled\" (the discrete Riccati
+                recursion over the control periods: for high gains under sample and hold)}
               each weight a number (times I), the diagonal, or the matrix (rows);
               Q, Q_f symmetric positive semi-definite, R positive definite; default
               knife_edge Q = Q_f = I, R = 0.05 I; rolling_disk Q = Q_f =
@@ -153,7 +155,7 @@ pub const DEFAULT_HOLD_TOLERANCE: f64 = 1e-10;
 /// `D x D` and `2 x 2`, `D = dim Q`).
 #[derive(Debug, Clone, PartialEq)]
 pub enum ControllerSpec {
-    /// `"lqr"`: the weights given (`None`: the system's default).
+    /// `"lqr"`: the weights given (`None`: the system's default) and the design.
     Lqr {
         /// `Q`.
         state: Option<DMatrix<f64>>,
@@ -161,6 +163,9 @@ pub enum ControllerSpec {
         control: Option<DMatrix<f64>>,
         /// `Q_f`.
         terminal: Option<DMatrix<f64>>,
+        /// The design: continuous Riccati (default) or sampled-data for the request's
+        /// control period.
+        design: LqrDesign,
     },
     /// `"geometric"`.
     Geometric(KanayamaGains),
@@ -189,6 +194,18 @@ impl ControllerSpec {
             Self::Replan { .. } => ControllerKind::Replan,
         }
     }
+}
+
+/// How the LQR gains are computed (docs/control.md, "The sampled design").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LqrDesign {
+    /// The continuous Riccati equation, gains interpolated between reference samples.
+    #[default]
+    Continuous,
+    /// The discrete Riccati recursion over the control periods of the sample-and-hold
+    /// loop, one gain per period.
+    Sampled,
 }
 
 /// The system, its model and plant parameters, the plant's start and the reference.
@@ -409,17 +426,19 @@ struct BallRatesJson {
     omega2: Finite,
 }
 
-/// `{"kind": "lqr", "weights"?}`.
+/// `{"kind": "lqr", "weights"?, "design"?}`.
 #[derive(Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "an LQR controller {\"kind\", \"weights\"?}"
+    expecting = "an LQR controller {\"kind\", \"weights\"?, \"design\"?}"
 )]
 struct LqrJson {
     #[serde(rename = "kind")]
     _kind: IgnoredAny,
     #[serde(default)]
     weights: Option<WeightsJson>,
+    #[serde(default)]
+    design: LqrDesign,
 }
 
 #[derive(Deserialize)]
@@ -579,6 +598,7 @@ fn controller(
                 state: read(&w.state, dimension, "state")?,
                 control: read(&w.control, 2, "control")?,
                 terminal: read(&w.terminal, dimension, "terminal")?,
+                design: c.design,
             })
         }
         ControllerKind::Geometric => {
@@ -1360,18 +1380,20 @@ where
                 state,
                 control,
                 terminal,
+                design,
             } => {
                 let weights = LqrWeights::new(
                     state.as_ref().map_or(default_weights.state, fixed),
                     control.as_ref().map_or(default_weights.control, fixed),
                     terminal.as_ref().map_or(default_weights.terminal, fixed),
                 );
-                let tracker = LqrTracker::<Sys, N, 2, D, DD>::new(
-                    reference.clone(),
-                    weights,
-                    &LqrOptions::default(),
-                )
-                .map_err(control_error)?;
+                let options = match design {
+                    LqrDesign::Continuous => LqrOptions::default(),
+                    LqrDesign::Sampled => LqrOptions::default().with_sample_period(period),
+                };
+                let tracker =
+                    LqrTracker::<Sys, N, 2, D, DD>::new(reference.clone(), weights, &options)
+                        .map_err(control_error)?;
                 let gramian = tracker.gramian_singular_values().to_vec();
                 Ok((Self::Lqr(Box::new(tracker)), Some(gramian)))
             }

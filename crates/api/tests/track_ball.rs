@@ -155,6 +155,48 @@ fn a_ball_plan_response_is_a_reference_and_replanning_reaches_its_goal() {
     assert!(!out["replans"].as_array().unwrap().is_empty());
 }
 
+/// The dissertation's 10-step plan on the unit sphere (steps of 0.2 s) as the reference
+/// of the sampled-data LQR (`R = 1e-4 I`, `Q_f = 1000 I`), from a start about 1e-2 off:
+/// the error at the plan's end is below 1e-2 of the initial one (the figure), and
+/// the applied controls replay.
+#[test]
+fn the_sampled_lqr_tracks_a_ball_plan_on_the_sphere() {
+    let on_sphere = |p: [f64; 3]| -> Vec<f64> {
+        let n = p.iter().map(|v| v * v).sum::<f64>().sqrt();
+        p.iter().map(|v| v / n).collect()
+    };
+    let start = json!({"x": [0.0, 0.0, 1.0], "attitude": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]});
+    let plan_request = plan::Request::from_value(json!({
+        "system": "rolling_sphere",
+        "surface": {"type": "sphere", "radius": 1.0},
+        "ball_radius": 0.3,
+        "start": start,
+        "goal": {"x": on_sphere([0.3, 0.2, 0.9]), "attitude": {"axis_angle": [0.3, -0.2, 0.4]}},
+        "step_duration": 0.2
+    }))
+    .unwrap();
+    let response = serde_json::to_value(plan::run(&plan_request).unwrap()).unwrap();
+    let x = on_sphere([0.006, -0.005, 1.0]);
+    let request = json!({
+        "system": "rolling_sphere",
+        "surface": {"type": "sphere", "radius": 1.0},
+        "ball_radius": 0.3,
+        "start": {"x": x, "attitude": {"axis_angle": [0.004, 0.003, -0.005]}},
+        "reference": response,
+        "controller": {
+            "kind": "lqr",
+            "design": "sampled",
+            "weights": {"control": 1e-4, "terminal": 1000}
+        },
+        "control_period": 0.01
+    });
+    let out = run(request.clone()).unwrap();
+    replays(&request, &out);
+    let s = &out["summary"];
+    let ratio = s["final_error"].as_f64().unwrap() / s["initial_error"].as_f64().unwrap();
+    assert!(ratio <= 1e-2, "final / initial = {ratio:e}");
+}
+
 fn rejected(request: Value, field: &str, needles: &[&str]) {
     let e = match run(request) {
         Err(e) => e,
@@ -212,6 +254,11 @@ fn bad_ball_requests_name_the_field_and_the_value() {
         ),
         "controller.weights.control",
         &["positive definite"],
+    );
+    rejected(
+        ball_sphere(json!({"kind": "lqr", "design": "discrete"}), json!({})),
+        "controller.design",
+        &["discrete", "sampled"],
     );
     rejected(
         ball_sphere(

@@ -30,15 +30,17 @@
 //! larger than the model's); `z` and `w` are accumulated between control calls by the
 //! rectangle rule and restart when a call's time is not after the previous one. The rolling disk follows the same desired speed
 //! and turn rate through its rates: `u = u_r + k_rate (w_d - w)`, `w = (omega_r, omega_s)`,
-//! `w_d = (V / r, omega)`.
+//! `w_d = (V / r, omega)`; the dynamic knife edge the same with `w = (V, omega)`,
+//! `w_d = (V, omega)` of the law.
 
 use crate::closed_loop::Controller;
 use crate::error::ControlError;
 use crate::model::ControlVector;
 use crate::reference::Reference;
 use chaplygin_geometry::{Surface, s2};
+use chaplygin_planners::dynamic::KnifeEdgeDynamicControls;
 use chaplygin_planners::{DiskControls, KnifeEdgeControls};
-use chaplygin_systems::{KnifeEdge, RollingDisk, RollingDiskState};
+use chaplygin_systems::{KnifeEdge, KnifeEdgeDynamic, RollingDisk, RollingDiskState};
 use nalgebra::{SVector, Vector2, Vector3};
 
 /// The gains of the geometric tracker.
@@ -51,7 +53,7 @@ pub struct KanayamaGains {
     pub cross: f64,
     /// `k_theta` (1/length): heading gain.
     pub heading: f64,
-    /// `k_rate` (1/s): the disk's rate loop.
+    /// `k_rate` (1/s): the rate loop of the disk and the dynamic knife edge.
     pub rate: f64,
     /// `k_i` (1/s^2): integral action on the along-track error (`>= 0`; 0 turns it off).
     pub integral: f64,
@@ -310,5 +312,30 @@ impl<S: Surface + Clone> Controller<8, 2> for GeometricTracker<RollingDisk<S>, 8
         let rates = Vector2::new(state.roll_rate, state.steer_rate);
         let u = u_ref + (desired - rates) * self.gains.rate;
         Ok(DiskControls::from_vector(&u))
+    }
+}
+
+impl<S: Surface + Clone> Controller<8, 2> for GeometricTracker<KnifeEdgeDynamic<S>, 8, 2> {
+    type Controls = KnifeEdgeDynamicControls;
+    fn control(
+        &mut self,
+        t: f64,
+        measured: &SVector<f64, 8>,
+    ) -> Result<KnifeEdgeDynamicControls, ControlError> {
+        let (q_ref, u_ref) = self.reference.at(t)?;
+        let reference = KnifeEdgeDynamic::<S>::rates(&q_ref);
+        let (speed, turn_rate) = Self::law(
+            &self.gains,
+            &mut self.integral,
+            self.reference.system().surface(),
+            t,
+            measured,
+            &q_ref,
+            reference.x,
+            reference.y,
+        )?;
+        let desired = Vector2::new(speed, turn_rate);
+        let u = u_ref + (desired - KnifeEdgeDynamic::<S>::rates(measured)) * self.gains.rate;
+        Ok(KnifeEdgeDynamicControls::from_vector(&u))
     }
 }

@@ -42,7 +42,9 @@ pub use closed_loop::{
 pub use error::ControlError;
 pub use geometric::{GeometricTracker, KanayamaGains};
 pub use linearise::{Linearisation, linearise};
-pub use lqr::{BallLqr, DiskLqr, KnifeEdgeLqr, LqrOptions, LqrTracker, LqrWeights};
+pub use lqr::{
+    BallLqr, DiskLqr, KnifeEdgeDynamicLqr, KnifeEdgeLqr, LqrOptions, LqrTracker, LqrWeights,
+};
 pub use model::{ControlVector, Slip, TrackedSystem};
 pub use reference::{Located, Reference};
 pub use replan::{Handover, PointToPoint, Replanner};

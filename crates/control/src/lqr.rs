@@ -19,13 +19,23 @@
 //! counted on the others, and the controls turned into the measured state's gauge
 //! ([`TrackedSystem::gauge_controls`]).
 //!
+//! For a loop that holds each control for a period `h` (`LqrOptions::sample_period`) the
+//! gains can instead be those of the sampled-data problem: over each period
+//! `[t_k, t_{k+1}]` the error obeys `e_{k+1} = Phi_k e_k + Gamma_k du_k` (the
+//! linearisation's transition and control map under a held control), and the discrete
+//! Riccati recursion `S = h_k R + Gamma^T P Gamma`, `K_k = S^-1 Gamma^T P Phi`,
+//! `P_k = h_k Q + Phi^T P (Phi - Gamma K_k)` runs backward from `P_K = Q_f`; one gain per
+//! period. The continuous gains near the horizon, `R^-1 B^T Q_f`, overshoot when held for
+//! a period once `Q_f / R` is large; the sampled gains do not (docs/control.md, "The
+//! sampled design").
+//!
 //! Before the Riccati sweep the reachability Gramian
 //! `Wdot = A W + W A^T + B B^T`, `W(0) = 0`, is integrated over the horizon; a numerical
 //! rank below `dim Q` is [`ControlError::Uncontrollable`].
 //!
 //! The const parameter `DD` is `D * D`, the length of the Riccati state (stable Rust
 //! cannot write `D * D` in a type); it is checked at compile time. Use the aliases
-//! [`KnifeEdgeLqr`] and [`DiskLqr`].
+//! [`KnifeEdgeLqr`], [`DiskLqr`], [`KnifeEdgeDynamicLqr`] and [`BallLqr`].
 
 use crate::closed_loop::Controller;
 use crate::error::ControlError;
@@ -33,7 +43,7 @@ use crate::linearise::{Linearisation, linearise};
 use crate::model::{ControlVector, TrackedSystem};
 use crate::reference::Reference;
 use chaplygin_integrator::ode::{AdaptiveOptions, AdaptiveScheme, AdaptiveSolver};
-use chaplygin_systems::{KnifeEdge, RollingDisk, RollingSphere};
+use chaplygin_systems::{KnifeEdge, KnifeEdgeDynamic, RollingDisk, RollingSphere};
 use nalgebra::{SMatrix, SVector};
 
 /// The weights `Q`, `R`, `Q_f` of the tracking cost.
@@ -144,11 +154,25 @@ pub struct LqrOptions {
     /// A Gramian singular value counts towards the rank when it exceeds this times the
     /// largest one.
     pub gramian_tolerance: f64,
+    /// The control period `h` of the sample-and-hold loop the tracker runs in: when
+    /// given, the gains are those of the sampled-data problem (one per period, from the
+    /// discrete Riccati recursion over the periods; see the module documentation);
+    /// `None`: the continuous Riccati equation.
+    pub sample_period: Option<f64>,
+}
+
+impl LqrOptions {
+    /// Sets [`sample_period`](Self::sample_period).
+    #[must_use]
+    pub fn with_sample_period(mut self, period: f64) -> Self {
+        self.sample_period = Some(period);
+        self
+    }
 }
 
 impl Default for LqrOptions {
     /// `rtol = 1e-9`, `atol = 1e-12`, `max_riccati_norm = 1e12`,
-    /// `gramian_tolerance = 1e-10`.
+    /// `gramian_tolerance = 1e-10`, the continuous design.
     fn default() -> Self {
         // 1e-9: the gains are then exact far beyond what the closed loop can feel (a
         // relative gain error changes the decay rate, never the fixed point e = 0).
@@ -159,6 +183,7 @@ impl Default for LqrOptions {
             atol: 1e-12,
             max_riccati_norm: 1e12,
             gramian_tolerance: 1e-10,
+            sample_period: None,
         }
     }
 }
@@ -168,17 +193,22 @@ impl Default for LqrOptions {
 pub struct LqrTracker<Sys, const N: usize, const M: usize, const D: usize, const DD: usize> {
     reference: Reference<Sys, N, M>,
     weights: LqrWeights<D, M>,
-    /// `K L` at every reference sample.
+    /// `K L` at every reference sample (continuous design) or control instant (sampled).
     gains: Vec<SMatrix<f64, M, N>>,
-    /// `P` at every reference sample.
+    /// `P` at the same times.
     riccati: Vec<SMatrix<f64, D, D>>,
     gramian_singular_values: Vec<f64>,
+    /// The sampled design's control period.
+    period: Option<f64>,
 }
 
 /// The knife edge's tracker (`N = 6`, `M = 2`, `dim Q = 3`).
 pub type KnifeEdgeLqr<S> = LqrTracker<KnifeEdge<S>, 6, 2, 3, 9>;
 /// The rolling disk's tracker (`N = 8`, `M = 2`, `dim Q = 5`).
 pub type DiskLqr<S> = LqrTracker<RollingDisk<S>, 8, 2, 5, 25>;
+/// The dynamic knife edge's tracker (`N = 8`, `M = 2`, `dim Q = 5`: the pose and the
+/// rates `V`, `omega`).
+pub type KnifeEdgeDynamicLqr<S> = LqrTracker<KnifeEdgeDynamic<S>, 8, 2, 5, 25>;
 /// The rolling sphere's tracker (`N = 18`, `M = 2`, `dim Q = 6`, the last coordinate the
 /// frame's gauge: the Riccati equation acts on the other five).
 pub type BallLqr<S> = LqrTracker<RollingSphere<S>, 18, 2, 6, 36>;
@@ -303,6 +333,198 @@ where
     Ok(y)
 }
 
+/// Ambient gains `K L` and Riccati solutions at every reference sample.
+type Gains<const M: usize, const N: usize, const D: usize> =
+    (Vec<SMatrix<f64, M, N>>, Vec<SMatrix<f64, D, D>>);
+
+/// The continuous design: `-Pdot = A^T P + P A - P B R^-1 B^T P + Q` backward from
+/// `P(T) = Q_f` by DOP853, `K = R^-1 B^T P` at every reference sample.
+fn continuous<Sys, const N: usize, const M: usize, const D: usize, const DD: usize>(
+    reference: &Reference<Sys, N, M>,
+    weights: &LqrWeights<D, M>,
+    r_inv: &SMatrix<f64, M, M>,
+    options: &LqrOptions,
+) -> Result<Gains<M, N, D>, ControlError>
+where
+    Sys: TrackedSystem<N, M, D>,
+{
+    let r_inv = *r_inv;
+    let samples = reference.times().len();
+    let mut riccati = vec![SMatrix::<f64, D, D>::zeros(); samples];
+    let q_weight = weight_without_gauge(&weights.state, Sys::GAUGE);
+    let limit = options.max_riccati_norm;
+    sweep(
+        reference,
+        options,
+        true,
+        to_vector(&weight_without_gauge(&weights.terminal, Sys::GAUGE)),
+        |lin, p| {
+            let lin = without_gauge(lin, Sys::GAUGE);
+            let p: SMatrix<f64, D, D> = to_matrix(p);
+            let pb = p * lin.b;
+            to_vector(&(lin.a.transpose() * p + p * lin.a - pb * r_inv * pb.transpose() + q_weight))
+        },
+        |i, p| {
+            if let Some(slot) = riccati.get_mut(i) {
+                *slot = to_matrix::<D, DD>(p).symmetric_part();
+            }
+        },
+        |t, p| {
+            let norm = p.norm();
+            if norm.is_finite() && norm <= limit {
+                Ok(())
+            } else {
+                Err(ControlError::RiccatiBlowUp { t, norm, limit })
+            }
+        },
+    )?;
+    let system = reference.system();
+    let gains = reference
+        .states()
+        .iter()
+        .zip(&riccati)
+        .map(|(q, p)| {
+            let l =
+                SMatrix::<f64, D, N>::from_rows(&system.chart_rows(q).map(|row| row.transpose()));
+            let g = SMatrix::<f64, N, M>::from_columns(&system.fields(q).controls);
+            let b = l * g;
+            r_inv * b.transpose() * p * l
+        })
+        .collect();
+    Ok((gains, riccati))
+}
+
+/// The longest RK4 step of the sampled design's period maps (the reference's own
+/// samples are 5e-3 apart by default; a step of `2.5e-3` at the ball's fastest plan
+/// rates, about 30 rad/s, has `|A| dt < 0.1`, a relative error per step near 1e-7).
+const MAX_STEP: f64 = 2.5e-3;
+
+/// The control instants `0 = t_0 < t_1 < .. < t_K = T` of a sample-and-hold loop of
+/// period `h` over `[0, T]`: `t_k = k h`, the last period shortened to land on `T`, one
+/// shorter than `1e-9 h` absorbed (the closed-loop simulator's rule).
+fn control_instants(h: f64, horizon: f64) -> Vec<f64> {
+    let mut instants = vec![0.0];
+    let mut k = 0u32;
+    let mut t = 0.0;
+    while t < horizon - 1e-9 * h {
+        let next = (f64::from(k + 1) * h).min(horizon);
+        t = if horizon - next < 1e-9 * h {
+            horizon
+        } else {
+            next
+        };
+        instants.push(t);
+        k += 1;
+    }
+    instants
+}
+
+/// The sampled design (see the module documentation): for each period
+/// `[t_k, t_{k+1}]` the transition `Phi_k` and the control map `Gamma_k` of the
+/// linearisation (gauge cut) under a control held over the period, by RK4 on pieces that
+/// end at every reference sample and control instant (so no piece straddles a switch);
+/// then the discrete Riccati recursion backward from `P_K = Q_f`:
+///
+/// `S = R h_k + Gamma^T P Gamma`, `K_k = S^-1 Gamma^T P Phi`,
+/// `P_k = Q h_k + Phi^T P (Phi - Gamma K_k)`.
+fn sampled<Sys, const N: usize, const M: usize, const D: usize>(
+    reference: &Reference<Sys, N, M>,
+    weights: &LqrWeights<D, M>,
+    period: f64,
+    options: &LqrOptions,
+) -> Result<Gains<M, N, D>, ControlError>
+where
+    Sys: TrackedSystem<N, M, D>,
+{
+    let system = reference.system();
+    let times = reference.times();
+    let instants = control_instants(period, reference.duration());
+    let derivative = |at, x: &SMatrix<f64, D, D>, y: &SMatrix<f64, D, M>| {
+        let (q, u) = reference.at_located(at);
+        let lin = without_gauge(&linearise(system, &q, &u), Sys::GAUGE);
+        (lin.a * x, lin.a * y + lin.b)
+    };
+    let mut maps: Vec<(SMatrix<f64, D, D>, SMatrix<f64, D, M>)> =
+        Vec::with_capacity(instants.len());
+    let (mut x, mut y) = (
+        SMatrix::<f64, D, D>::identity(),
+        SMatrix::<f64, D, M>::zeros(),
+    );
+    let mut next = instants.iter().skip(1).copied().peekable();
+    let tolerance = |t: f64| 1e-12 * t.abs().max(1.0);
+    for (i, window) in times.windows(2).enumerate() {
+        let &[ta, tb] = window else {
+            continue;
+        };
+        let range = i..i + 1;
+        let at = |t: f64| reference.locate_in(t, &range);
+        let mut s = ta;
+        loop {
+            // The piece ends at the next control instant inside the interval, or at its
+            // end (an instant within rounding of the end closes the period there).
+            let (e, closes) = match next.peek().copied() {
+                Some(c) if c < tb - tolerance(tb) => (c, true),
+                Some(c) if c <= tb + tolerance(tb) => (tb, true),
+                _ => (tb, false),
+            };
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let steps = ((e - s) / MAX_STEP).ceil().max(1.0) as u32;
+            let dt = (e - s) / f64::from(steps);
+            let half = dt / 2.0;
+            for j in 0..steps {
+                let t0 = s + dt * f64::from(j);
+                let (k1x, k1y) = derivative(at(t0), &x, &y);
+                let (k2x, k2y) = derivative(at(t0 + half), &(x + k1x * half), &(y + k1y * half));
+                let (k3x, k3y) = derivative(at(t0 + half), &(x + k2x * half), &(y + k2y * half));
+                let (k4x, k4y) = derivative(at(t0 + dt), &(x + k3x * dt), &(y + k3y * dt));
+                x += (k1x + k2x * 2.0 + k3x * 2.0 + k4x) * (dt / 6.0);
+                y += (k1y + k2y * 2.0 + k3y * 2.0 + k4y) * (dt / 6.0);
+            }
+            if closes {
+                maps.push((x, y));
+                x = SMatrix::identity();
+                y = SMatrix::zeros();
+                next.next();
+            }
+            if e >= tb {
+                break;
+            }
+            s = e;
+        }
+    }
+    let q_weight = weight_without_gauge(&weights.state, Sys::GAUGE);
+    let mut p = weight_without_gauge(&weights.terminal, Sys::GAUGE);
+    let limit = options.max_riccati_norm;
+    let count = maps.len();
+    let mut gains = vec![SMatrix::<f64, M, N>::zeros(); count];
+    let mut riccati = vec![SMatrix::<f64, D, D>::zeros(); count];
+    for (k, (phi, gamma)) in maps.iter().enumerate().rev() {
+        let (Some(&t0), Some(&t1)) = (instants.get(k), instants.get(k + 1)) else {
+            continue;
+        };
+        let dt = t1 - t0;
+        let s_matrix = weights.control * dt + gamma.transpose() * p * gamma;
+        let s_inv = s_matrix.try_inverse().ok_or(ControlError::RiccatiBlowUp {
+            t: t0,
+            norm: f64::INFINITY,
+            limit,
+        })?;
+        let gain = s_inv * gamma.transpose() * p * phi;
+        p = (q_weight * dt + phi.transpose() * p * (phi - gamma * gain)).symmetric_part();
+        let norm = p.norm();
+        if !(norm.is_finite() && norm <= limit) {
+            return Err(ControlError::RiccatiBlowUp { t: t0, norm, limit });
+        }
+        let (q, _) = reference.at(t0)?;
+        let l = SMatrix::<f64, D, N>::from_rows(&system.chart_rows(&q).map(|row| row.transpose()));
+        if let (Some(g), Some(r)) = (gains.get_mut(k), riccati.get_mut(k)) {
+            *g = gain * l;
+            *r = p;
+        }
+    }
+    Ok((gains, riccati))
+}
+
 impl<Sys, const N: usize, const M: usize, const D: usize, const DD: usize>
     LqrTracker<Sys, N, M, D, DD>
 where
@@ -327,6 +549,15 @@ where
                 value: options.max_riccati_norm,
                 requirement: "must be finite and > 0",
             });
+        }
+        if let Some(period) = options.sample_period {
+            if !(period.is_finite() && period > 0.0) {
+                return Err(ControlError::InvalidSetting {
+                    setting: "sample_period",
+                    value: period,
+                    requirement: "must be finite and > 0",
+                });
+            }
         }
         if !(options.gramian_tolerance > 0.0 && options.gramian_tolerance < 1.0) {
             return Err(ControlError::InvalidSetting {
@@ -380,57 +611,17 @@ where
                     .determinant(),
                 requirement: "must be invertible (value: its determinant)",
             })?;
-        let samples = reference.times().len();
-        let mut riccati = vec![SMatrix::<f64, D, D>::zeros(); samples];
-        let q_weight = weight_without_gauge(&weights.state, Sys::GAUGE);
-        let limit = options.max_riccati_norm;
-        sweep(
-            &reference,
-            options,
-            true,
-            to_vector(&weight_without_gauge(&weights.terminal, Sys::GAUGE)),
-            |lin, p| {
-                let lin = without_gauge(lin, Sys::GAUGE);
-                let p: SMatrix<f64, D, D> = to_matrix(p);
-                let pb = p * lin.b;
-                to_vector(
-                    &(lin.a.transpose() * p + p * lin.a - pb * r_inv * pb.transpose() + q_weight),
-                )
-            },
-            |i, p| {
-                if let Some(slot) = riccati.get_mut(i) {
-                    *slot = to_matrix::<D, DD>(p).symmetric_part();
-                }
-            },
-            |t, p| {
-                let norm = p.norm();
-                if norm.is_finite() && norm <= limit {
-                    Ok(())
-                } else {
-                    Err(ControlError::RiccatiBlowUp { t, norm, limit })
-                }
-            },
-        )?;
-        let system = reference.system();
-        let gains = reference
-            .states()
-            .iter()
-            .zip(&riccati)
-            .map(|(q, p)| {
-                let l = SMatrix::<f64, D, N>::from_rows(
-                    &system.chart_rows(q).map(|row| row.transpose()),
-                );
-                let g = SMatrix::<f64, N, M>::from_columns(&system.fields(q).controls);
-                let b = l * g;
-                r_inv * b.transpose() * p * l
-            })
-            .collect();
+        let (gains, riccati) = match options.sample_period {
+            Some(period) => sampled::<Sys, N, M, D>(&reference, &weights, period, options)?,
+            None => continuous::<Sys, N, M, D, DD>(&reference, &weights, &r_inv, options)?,
+        };
         Ok(Self {
             reference,
             weights,
             gains,
             riccati,
             gramian_singular_values: singular_values,
+            period: options.sample_period,
         })
     }
 
@@ -469,16 +660,29 @@ where
         }
         let at = self.reference.locate(t)?;
         let (q_ref, u_ref) = self.reference.at_located(at);
-        let s = at.fraction();
-        let (Some(ka), Some(kb)) = (self.gains.get(at.index()), self.gains.get(at.index() + 1))
-        else {
-            return Err(ControlError::OutsideReference {
-                t,
-                start: 0.0,
-                end: self.reference.duration(),
-            });
+        let outside = || ControlError::OutsideReference {
+            t,
+            start: 0.0,
+            end: self.reference.duration(),
         };
-        let gain = ka * (1.0 - s) + kb * s;
+        let gain = match self.period {
+            // The period containing `t` (an instant `k h` within rounding is period k).
+            Some(h) => {
+                #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                let k = ((t / h) * (1.0 + 1e-12) + 1e-9).floor() as usize;
+                let last = self.gains.len().saturating_sub(1);
+                *self.gains.get(k.min(last)).ok_or_else(outside)?
+            }
+            None => {
+                let s = at.fraction();
+                let (Some(ka), Some(kb)) =
+                    (self.gains.get(at.index()), self.gains.get(at.index() + 1))
+                else {
+                    return Err(outside());
+                };
+                ka * (1.0 - s) + kb * s
+            }
+        };
         let u = u_ref - gain * (measured - q_ref);
         Ok(self.reference.system().gauge_controls(&q_ref, measured, u))
     }

@@ -5,8 +5,11 @@
 
 use crate::error::ControlError;
 use chaplygin_geometry::{Real, Surface};
+use chaplygin_planners::dynamic::KnifeEdgeDynamicControls;
 use chaplygin_planners::{DiskControls, KnifeEdgeControls};
-use chaplygin_systems::{ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk};
+use chaplygin_systems::{
+    ConfigurationManifold, ControlAffine, KnifeEdge, KnifeEdgeDynamic, RollingDisk,
+};
 use nalgebra::{SVector, Vector2, Vector3};
 
 /// A system's controls as a typed struct and as the vector `u` of its
@@ -38,6 +41,18 @@ impl ControlVector<2> for DiskControls {
         Self {
             roll_accel: u.x,
             steer_accel: u.y,
+        }
+    }
+}
+
+impl ControlVector<2> for KnifeEdgeDynamicControls {
+    fn to_vector(&self) -> Vector2<f64> {
+        KnifeEdgeDynamicControls::to_vector(self)
+    }
+    fn from_vector(u: &Vector2<f64>) -> Self {
+        Self {
+            accel: u.x,
+            turn_accel: u.y,
         }
     }
 }
@@ -124,12 +139,27 @@ impl<M: Surface + Clone> TrackedSystem<6, 2, 3> for KnifeEdge<M> {
     }
 }
 
+/// The along-track, cross-track and heading directions of `(x, gamma, ..)` and the unit
+/// directions of the two rates `q_6`, `q_7` (the disk's and the dynamic knife edge's).
+fn heading_and_rates<M: Surface, S: Real>(surface: &M, q: &SVector<S, 8>) -> [SVector<S, 8>; 5] {
+    let [along, cross, turn] = heading_directions(surface, q);
+    let unit = |k: usize| SVector::from_fn(|i, _| if i == k { S::one() } else { S::zero() });
+    [along, cross, turn, unit(6), unit(7)]
+}
+
 impl<M: Surface + Clone> TrackedSystem<8, 2, 5> for RollingDisk<M> {
     type Controls = DiskControls;
     fn frame_candidates<S: Real>(&self, q: &SVector<S, 8>) -> [SVector<S, 8>; 5] {
-        let [along, cross, turn] = heading_directions(self.surface(), q);
-        let unit = |k: usize| SVector::from_fn(|i, _| if i == k { S::one() } else { S::zero() });
-        [along, cross, turn, unit(6), unit(7)]
+        heading_and_rates(self.surface(), q)
+    }
+}
+
+/// The knife edge with dynamic extension, `(x, gamma, V, omega)`: the knife edge's
+/// along-track, cross-track and heading directions and its two rates.
+impl<M: Surface + Clone> TrackedSystem<8, 2, 5> for KnifeEdgeDynamic<M> {
+    type Controls = KnifeEdgeDynamicControls;
+    fn frame_candidates<S: Real>(&self, q: &SVector<S, 8>) -> [SVector<S, 8>; 5] {
+        heading_and_rates(self.surface(), q)
     }
 }
 
@@ -161,6 +191,12 @@ impl<M: Surface> Slip<6> for KnifeEdge<M> {
 }
 
 impl<M: Surface> Slip<8> for RollingDisk<M> {
+    fn slip(&self, q: &SVector<f64, 8>, angle: f64) -> SVector<f64, 8> {
+        turn_heading(self.surface(), q, angle)
+    }
+}
+
+impl<M: Surface> Slip<8> for KnifeEdgeDynamic<M> {
     fn slip(&self, q: &SVector<f64, 8>, angle: f64) -> SVector<f64, 8> {
         turn_heading(self.surface(), q, angle)
     }

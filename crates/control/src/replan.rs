@@ -40,12 +40,13 @@ use crate::model::ControlVector;
 use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::Segment;
 use chaplygin_planners::any::{self, AnyPlan, Endpoints};
+use chaplygin_planners::dynamic::KnifeEdgeDynamicControls;
 use chaplygin_planners::{
     DiskControls, GeneralOptions, KnifeEdgeControls, PlanError, PlanOptions, Timing,
 };
 use chaplygin_systems::{
-    ConfigurationManifold, KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere,
-    RollingSphereState,
+    ConfigurationManifold, KnifeEdge, KnifeEdgeDynamic, KnifeEdgeState, RollingDisk,
+    RollingDiskState, RollingSphere, RollingSphereState,
 };
 use nalgebra::{SVector, Vector2};
 
@@ -141,6 +142,48 @@ impl PointToPoint<8> for RollingDisk<AnySurface> {
     }
 }
 
+/// The dynamic knife edge plans its configuration with the knife edge's planners and
+/// drives each kinematic step `(T, u)` as two phases of `T / 2` at the accelerations
+/// `4 u / T` and `-4 u / T`: the rates rise from rest to `2 u` and fall back, so the
+/// configuration follows the field `u . g` reparametrised in time (the time scaling
+/// (4.9) with a triangle profile) and ends the step where the kinematic one ends, at rest.
+impl PointToPoint<8> for KnifeEdgeDynamic<AnySurface> {
+    type Controls = KnifeEdgeDynamicControls;
+    fn plan_surface(&self) -> &AnySurface {
+        self.surface()
+    }
+    fn endpoints(&self, from: &SVector<f64, 8>, goal: &SVector<f64, 8>) -> Endpoints {
+        let pose = |q: &SVector<f64, 8>| KnifeEdgeState::from_vector(&Self::configuration(q));
+        Endpoints::KnifeEdge {
+            start: pose(from),
+            goal: pose(goal),
+        }
+    }
+    fn schedule(&self, plan: &AnyPlan) -> Vec<Segment<2>> {
+        match plan {
+            AnyPlan::KnifeEdge(p) => p
+                .segments
+                .iter()
+                .filter(|s| s.duration > 0.0)
+                .flat_map(|s| {
+                    let accel = s.controls.to_vector() * (4.0 / s.duration);
+                    [
+                        Segment::new(s.duration / 2.0, accel),
+                        Segment::new(s.duration / 2.0, -accel),
+                    ]
+                })
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+    fn rates(&self, q: &SVector<f64, 8>) -> Vector2<f64> {
+        Self::rates(q)
+    }
+    fn phases(&self) -> u32 {
+        2
+    }
+}
+
 /// The ball plans with the dissertation's 10-step plan on the plane and the sphere and the
 /// LM-solved roll plan elsewhere; its goal is `(x, R)`, the frame a gauge (the planners
 /// do not take the goal's frame as a goal either).
@@ -221,7 +264,7 @@ impl<Sys: PointToPoint<N>, const N: usize> Replanner<Sys, N> {
             return Err(ControlError::InvalidSetting {
                 setting: "periods_per_step",
                 value: f64::from(periods_per_step),
-                requirement: "must be a positive multiple of the segments per step (1 for the knife edge, 2 for the rolling disk)",
+                requirement: "must be a positive multiple of the segments per step (1 for the knife edge and the ball, 2 for the rolling disk and the dynamic knife edge)",
             });
         }
         let goal = model.project(goal)?;

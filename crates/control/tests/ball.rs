@@ -108,6 +108,91 @@ fn ball_lqr_tracks_a_loop_on_every_surface() {
     }
 }
 
+/// The rest-to-rest plans of the ball (the dissertation's 10-step plan on the sphere, the
+/// general roll plan on the torus and the formula surface, steps of 0.2 s) tracked by
+/// the sampled-data LQR (`R = 1e-4 I`, `Q_f = 1000 Q`, period 0.01) from starts 1e-2 off
+/// in two directions: the tracked error at the plan's end is at most 1e-2 of the initial
+/// one (the figure), and the applied controls replay. The continuous design with
+/// the same weights is printed beside it (1.2e-2 to 2.2e-2 at its worst of 100 runs:
+/// docs/control.md).
+#[test]
+fn sampled_lqr_tracks_the_ball_rest_to_rest_plans() {
+    use chaplygin_planners::any::{self, AnyPlan, Endpoints};
+    use chaplygin_planners::{GeneralOptions, PlanOptions, Timing};
+    for (name, surface) in common::ball_surfaces() {
+        if !matches!(name, "sphere" | "torus" | "formula") {
+            continue;
+        }
+        let ball = RollingSphere::new(surface.clone(), common::BALL_RADIUS).unwrap();
+        let q0 = common::ball_start(name, &surface);
+        let goal = retract(
+            &ball,
+            &q0,
+            &SVector::<f64, 6>::from([0.3, 0.2, 0.3, -0.2, 0.4, 0.0]),
+        )
+        .unwrap();
+        let endpoints = Endpoints::RollingSphere {
+            ball_radius: common::BALL_RADIUS,
+            start: RollingSphereState::from_vector(&q0),
+            goal: RollingSphereState::from_vector(&goal),
+        };
+        let timing = Timing::StepDuration(0.2);
+        let plan = any::plan(&surface, &endpoints, &timing, &PlanOptions::default())
+            .or_else(|_| {
+                any::plan_on_surface(
+                    &surface,
+                    &endpoints,
+                    &timing,
+                    &PlanOptions::default(),
+                    &GeneralOptions::default(),
+                )
+            })
+            .unwrap();
+        let AnyPlan::RollingSphere(plan) = plan else {
+            panic!("{name}: not a ball plan");
+        };
+        let segments: Vec<_> = plan
+            .segments
+            .iter()
+            .map(|s| chaplygin_integrator::Segment::new(s.duration, s.controls.to_vector()))
+            .collect();
+        let reference =
+            Reference::from_segments(&ball, &q0, &segments, &IntegratorConfig::default(), 5e-3)
+                .unwrap();
+        let q = nalgebra::SMatrix::<f64, 6, 6>::from_diagonal(&SVector::from([
+            1.0, 1.0, 1.0, 1.0, 1.0, 0.0,
+        ]));
+        let weights = LqrWeights::new(q, nalgebra::SMatrix::identity() * 1e-4, q * 1000.0);
+        let sampled = BallLqr::new(
+            reference.clone(),
+            weights,
+            &LqrOptions::default().with_sample_period(0.01),
+        )
+        .unwrap();
+        let continuous = BallLqr::new(reference.clone(), weights, &LqrOptions::default()).unwrap();
+        let other = SVector::<f64, 6>::from([-0.2, 0.6, 0.1, 0.4, -0.5, 0.3]).normalize() * 1e-2;
+        for e0 in [ball_e0(), other] {
+            let start = retract(&ball, &q0, &e0).unwrap();
+            let mut ratios = Vec::new();
+            for lqr in [&sampled, &continuous] {
+                let mut c = lqr.clone();
+                let run =
+                    common::closed_loop(&ball, &mut c, &reference, &start, Disturbance::default());
+                ratios.push(tracked(run.errors.last().unwrap()) / tracked(&e0));
+                if ratios.len() == 1 {
+                    common::assert_replays(&ball, &start, &run);
+                }
+            }
+            eprintln!(
+                "ball {name}: sampled {:e}, continuous {:e}",
+                ratios[0], ratios[1]
+            );
+            // The figure for rest-to-rest plans: 1e-2 of the initial error.
+            assert!(ratios[0] <= 1e-2, "ball on the {name}: {:e}", ratios[0]);
+        }
+    }
+}
+
 /// Constant controls: the linearisation along one field reaches 4 of the 5 tracked
 /// directions (see `loop_segments`), on every surface.
 #[test]

@@ -125,6 +125,15 @@ fn bad_weights_and_periods_are_typed_errors() {
             other => panic!("expected InvalidSetting for {setting}, got {other:?}"),
         }
     }
+    for period in [0.0, -0.01, f64::NAN, f64::INFINITY] {
+        let options = LqrOptions::default().with_sample_period(period);
+        match KnifeEdgeLqr::new(reference.clone(), LqrWeights::default(), &options) {
+            Err(ControlError::InvalidSetting { setting, .. }) => {
+                assert_eq!(setting, "sample_period");
+            }
+            other => panic!("expected InvalidSetting for sample_period {period}, got {other:?}"),
+        }
+    }
     let mut tracker = KnifeEdgeLqr::new(
         reference.clone(),
         LqrWeights::default(),

@@ -1,0 +1,113 @@
+//! The knife edge with dynamic extension (`(x, gamma, V, omega)`, controls the
+//! accelerations; the dissertation's 3.8): a circle held at constant rates tracked by the
+//! LQR and the geometric law on every surface from a start perturbed by 1e-2, the goal
+//! reached by re-planning alone within 10 periods, and the applied controls replayed.
+//! Every run integrates the plant.
+#![allow(
+    clippy::unwrap_used,
+    clippy::indexing_slicing,
+    clippy::print_stderr,
+    clippy::panic
+)] // tests
+
+mod common;
+
+use chaplygin_control::chart::retract;
+use chaplygin_control::{
+    ClosedLoopOptions, Disturbance, GeometricTracker, KanayamaGains, KnifeEdgeDynamicLqr,
+    LqrOptions, LqrWeights, Reference, Replanner, simulate_closed_loop,
+};
+use chaplygin_geometry::AnySurface;
+use chaplygin_integrator::{IntegratorConfig, Segment};
+use chaplygin_systems::{ConfigurationManifold, KnifeEdgeDynamic};
+use nalgebra::{SMatrix, SVector, Vector2};
+
+/// The knife edge's start on each surface moving at `V = 1`, `omega = 0.5`.
+fn moving_start(name: &str, surface: &AnySurface) -> SVector<f64, 8> {
+    let knife = common::knife_start(name, surface);
+    KnifeEdgeDynamic::<AnySurface>::join(&knife, &Vector2::new(1.0, 0.5))
+}
+
+/// The initial error: `|e0| = 1e-2`, every component (pose and rates) non-zero.
+fn e0() -> SVector<f64, 5> {
+    common::disk_e0()
+}
+
+#[test]
+fn lqr_and_geometric_track_a_circle_on_every_surface() {
+    for (name, surface) in common::surfaces() {
+        let system = KnifeEdgeDynamic::new(surface.clone());
+        let q0 = system.project(&moving_start(name, &surface)).unwrap();
+        let horizon = 16.0;
+        let reference = common::constant_reference(&system, &q0, horizon, Vector2::zeros(), 5e-3);
+        let q =
+            SMatrix::<f64, 5, 5>::from_diagonal(&SVector::from([100.0, 100.0, 100.0, 1.0, 1.0]));
+        let lqr = KnifeEdgeDynamicLqr::new(
+            reference.clone(),
+            LqrWeights::new(q, SMatrix::identity() * 0.002, q * 10.0),
+            &LqrOptions::default(),
+        )
+        .unwrap();
+        let geometric = GeometricTracker::new(reference.clone(), KanayamaGains::default()).unwrap();
+        let start = retract(&system, &q0, &e0()).unwrap();
+        let mut c = lqr;
+        let run = common::closed_loop(&system, &mut c, &reference, &start, Disturbance::default());
+        let lqr_ratio = run.final_error() / e0().norm();
+        common::assert_replays(&system, &start, &run);
+        let mut c = geometric;
+        let run = common::closed_loop(&system, &mut c, &reference, &start, Disturbance::default());
+        let geometric_ratio = run.final_error() / e0().norm();
+        common::assert_replays(&system, &start, &run);
+        eprintln!("knife edge dynamic {name}: lqr {lqr_ratio:e}, geometric {geometric_ratio:e}");
+        // The figure the issue names for references that keep moving: 1e-6.
+        assert!(lqr_ratio <= 1e-6, "lqr on the {name}: {lqr_ratio:e}");
+        assert!(
+            geometric_ratio <= 1e-6,
+            "geometric on the {name}: {geometric_ratio:e}"
+        );
+    }
+}
+
+/// Re-planning alone from rest 0.1 off the goal, steps of two periods of 0.1 (each
+/// kinematic step flown as two phases): one plan reaches the goal to 1e-9 when it ends,
+/// within 10 periods on the plane, the sphere and the formula surface (three steps) and
+/// 14 on the torus (the dissertation's 7-step plan); the applied controls replay.
+#[test]
+fn replanning_reaches_the_goal_within_ten_periods() {
+    let period = 0.1;
+    for (name, surface) in common::surfaces() {
+        let system = KnifeEdgeDynamic::new(surface.clone());
+        let goal = system
+            .project(&KnifeEdgeDynamic::<AnySurface>::join(
+                &common::knife_start(name, &surface),
+                &Vector2::zeros(),
+            ))
+            .unwrap();
+        let offset = SVector::<f64, 5>::from([0.06, -0.05, 0.06, 0.0, 0.0]);
+        let start = retract(&system, &goal, &offset).unwrap();
+        let mut controller = Replanner::new(system.clone(), &goal, period, 2).unwrap();
+        let horizon = 1.5;
+        let at_goal = Reference::from_segments(
+            &system,
+            controller.goal(),
+            &[Segment::new(horizon, Vector2::zeros())],
+            &IntegratorConfig::default(),
+            1e-2,
+        )
+        .unwrap();
+        let options = ClosedLoopOptions::new(period, horizon);
+        let run =
+            simulate_closed_loop(&system, &mut controller, &at_goal, &start, &options).unwrap();
+        let norms = run.error_norms();
+        let reached = norms.iter().rposition(|&e| e >= 1e-9).map_or(0, |k| k + 1);
+        eprintln!(
+            "knife edge dynamic {name}: 1e-9 from period {reached}, plans at {:?}, end {:e}",
+            controller.replans(),
+            norms.last().unwrap()
+        );
+        let limit = if name == "torus" { 14 } else { 10 };
+        assert!(reached <= limit, "{name}: {reached} periods");
+        assert_eq!(controller.replans().len(), 1, "{name}");
+        common::assert_replays(&system, &start, &run);
+    }
+}
