@@ -23,12 +23,12 @@
 //! threads or shards.
 //!
 //! Many samples at once, each from its own generator ([`PointSampler::points`],
-//! [`sample_unit_circles`], [`sample_unit_tangents`]): every generator is advanced, and
-//! every value drawn, exactly as the one-sample function on that generator alone would
-//! (bit for bit), but the rejection steps run in rounds over the samples still
-//! rejecting, with no branch on the data inside a round and the divisions and square
-//! roots of the accepted draws in straight loops: the samples' arithmetic overlaps
-//! instead of waiting on one sample's mispredicted branch after another.
+//! [`PointSampler::points_and_tangents`], [`sample_unit_circles`]): every generator is
+//! advanced, and every value drawn, exactly as the one-sample function on that generator
+//! alone would (bit for bit), but the rejection steps run in rounds over the samples
+//! still rejecting, with no branch on the data inside a round, and the divisions and
+//! square roots of the accepted draws in straight loops: the samples' arithmetic
+//! overlaps instead of waiting on one sample's data-dependent branch after another.
 //!
 //! ```
 //! use chaplygin_geometry::sample::{SampleSurface, sample_unit_tangent};
@@ -122,27 +122,35 @@ fn doubled_angle([u, v]: [f64; 2]) -> [f64; 2] {
     [(u * u - v * v) / s, 2.0 * u * v / s]
 }
 
-/// Runs `trial` on the generators `rngs[i]`, `i` in `lanes`, each until it accepts (at
-/// most [`MAX_REJECTIONS`] proposals, then `fallback`), and leaves in `found[i]` the
-/// accepted proposal: each generator advanced, and each value found, exactly as a loop
-/// over that generator's own proposals would. The proposals run in rounds over the lanes
-/// still rejecting (no branch on the data within a round: a rejected proposal is written
-/// too, and overwritten by the lane's next one).
+/// Runs `trial` on every generator of `rngs`, each until it accepts (at most
+/// [`MAX_REJECTIONS`] proposals, then `fallback`), and leaves in `found[i]` the accepted
+/// proposal of `rngs[i]`: each generator advanced, and each value found, exactly as a loop
+/// over that generator's own proposals would. The proposals run in rounds, the first over
+/// every generator in order, the next ones over those still rejecting; no branch on the
+/// data within a round (a rejected proposal is written too, and overwritten by the
+/// generator's next one).
 #[allow(
     clippy::indexing_slicing,
-    reason = "every lane index is checked below `rngs.len()` and `found.len()` first; \
-              `kept <= j < pending.len()`"
+    reason = "`kept <= j < pending.len()`, and every pending index is below \
+              `m = min(rngs.len(), found.len())`, the length of the first round"
 )]
 fn rounds<R: Rng, T: Copy>(
     rngs: &mut [R],
-    lanes: impl Iterator<Item = usize>,
     found: &mut [T],
     fallback: T,
     trial: impl Fn(&mut R) -> (bool, T),
 ) {
     let m = rngs.len().min(found.len());
-    let mut pending: Vec<usize> = lanes.filter(|&i| i < m).collect();
-    for _ in 0..MAX_REJECTIONS {
+    let mut pending = vec![0; m];
+    let mut kept = 0;
+    for (i, (rng, f)) in rngs.iter_mut().zip(found.iter_mut()).enumerate() {
+        let (accepted, t) = trial(rng);
+        *f = t;
+        pending[kept] = i;
+        kept += usize::from(!accepted);
+    }
+    pending.truncate(kept);
+    for _ in 1..MAX_REJECTIONS {
         if pending.is_empty() {
             return;
         }
@@ -161,9 +169,10 @@ fn rounds<R: Rng, T: Copy>(
     }
 }
 
-/// [`sample_unit_circle`] on every generator of `rngs`, in rounds ([`rounds`]): `out[i]`
-/// is, bit for bit, `sample_unit_circle(&mut rngs[i])`, and `rngs[i]` is advanced as far.
-/// Pairs past the shorter of the two slices are left alone.
+/// [`sample_unit_circle`] on every generator of `rngs`, in rounds (see the module
+/// documentation): `out[i]` is, bit for bit, `sample_unit_circle(&mut rngs[i])`, and
+/// `rngs[i]` is advanced as far. Pairs past the shorter of the two slices are left
+/// alone.
 ///
 /// ```
 /// use chaplygin_geometry::sample::{sample_rng, sample_unit_circle, sample_unit_circles};
@@ -177,22 +186,11 @@ fn rounds<R: Rng, T: Copy>(
 /// assert_eq!(rngs, alone);
 /// ```
 pub fn sample_unit_circles<R: Rng>(rngs: &mut [R], out: &mut [[f64; 2]]) {
-    circles_of(rngs, 0..out.len(), out);
-}
-
-/// [`sample_unit_circles`] on the lanes listed.
-fn circles_of<R: Rng>(rngs: &mut [R], lanes: impl Iterator<Item = usize>, out: &mut [[f64; 2]]) {
-    // `(1, 0)` is where `doubled_angle` maps the fallback to `[1, 0]`, as
-    // `sample_unit_circle`'s.
-    let mut uv = vec![[1.0, 0.0]; out.len()];
-    let lanes: Vec<usize> = lanes.collect();
-    rounds(rngs, lanes.iter().copied(), &mut uv, [1.0, 0.0], |rng| {
-        circle_trial(rng)
-    });
-    for i in lanes {
-        if let (Some(o), Some(&p)) = (out.get_mut(i), uv.get(i)) {
-            *o = doubled_angle(p);
-        }
+    // `(1, 0)`, the fallback, is where `doubled_angle` maps to `sample_unit_circle`'s
+    // `[1, 0]`.
+    rounds(rngs, out, [1.0, 0.0], |rng| circle_trial(rng));
+    for o in out.iter_mut().take(rngs.len()) {
+        *o = doubled_angle(*o);
     }
 }
 
@@ -281,49 +279,6 @@ fn unit_tangent_at<R: Rng + ?Sized>(n: &Vector3<f64>, rng: &mut R) -> Vector3<f6
 fn tangent_at(n: &Vector3<f64>, [c, s]: [f64; 2]) -> Vector3<f64> {
     let (a, b) = tangent_basis(n);
     a * c + b * s
-}
-
-/// [`sample_unit_tangent`] at every point given, each from its own generator, in rounds
-/// (see the module documentation): entry `i` is, bit for bit,
-/// `xs[i].and_then(|x| sample_unit_tangent(surface, &x, &mut rngs[i]).ok())`, and
-/// `rngs[i]` is advanced as far (not at all where `xs[i]` is `None` or singular). Points
-/// past the end of `rngs` give `None`.
-///
-/// ```
-/// use chaplygin_geometry::sample::{sample_rng, sample_unit_tangent, sample_unit_tangents};
-/// use chaplygin_geometry::Sphere;
-/// use nalgebra::Vector3;
-/// let sphere = Sphere::new(Vector3::zeros(), 1.0).unwrap();
-/// let xs = [Some(Vector3::z()), None, Some(Vector3::x())];
-/// let mut rngs: Vec<_> = (0..3).map(sample_rng).collect();
-/// let mut alone = rngs.clone();
-/// let t = sample_unit_tangents(&sphere, &xs, &mut rngs);
-/// assert_eq!(t[0], sample_unit_tangent(&sphere, &Vector3::z(), &mut alone[0]).ok());
-/// assert_eq!(t[1], None);
-/// assert_eq!(t[2], sample_unit_tangent(&sphere, &Vector3::x(), &mut alone[2]).ok());
-/// assert_eq!(rngs, alone);
-/// ```
-pub fn sample_unit_tangents<M: Surface, R: Rng>(
-    surface: &M,
-    xs: &[Option<Vector3<f64>>],
-    rngs: &mut [R],
-) -> Vec<Option<Vector3<f64>>> {
-    let m = xs.len().min(rngs.len());
-    let normals: Vec<Option<Vector3<f64>>> = xs
-        .iter()
-        .take(m)
-        .map(|x| x.and_then(|x| unit_normal(surface, &x).ok()))
-        .collect();
-    let mut circle = vec![[1.0, 0.0]; m];
-    let drawn = normals.iter().enumerate().filter(|(_, n)| n.is_some());
-    circles_of(rngs, drawn.map(|(i, _)| i), &mut circle);
-    let mut out: Vec<Option<Vector3<f64>>> = normals
-        .iter()
-        .zip(&circle)
-        .map(|(n, c)| n.map(|n| tangent_at(&n, *c)))
-        .collect();
-    out.resize(xs.len(), None);
-    out
 }
 
 /// An orthonormal basis `(a, b)` of the plane perpendicular to the unit vector `n`, with
@@ -601,6 +556,36 @@ pub enum SamplerError {
     NoSampleBox,
 }
 
+/// The surfaces whose points [`PointSampler`] draws in rounds.
+enum LaneSurface<'a> {
+    Torus(&'a Torus),
+    Sphere(&'a Sphere),
+}
+
+/// The draws of a chunk's points: the torus's tube proposals or the sphere's heights
+/// (first entry), and the longitudes.
+struct Lanes<'a> {
+    surface: LaneSurface<'a>,
+    first: Vec<[f64; 3]>,
+    longitude: Vec<[f64; 2]>,
+}
+
+impl Lanes<'_> {
+    /// Point `i` (the origin for an index out of range).
+    #[inline(always)]
+    fn point(&self, i: usize) -> Vector3<f64> {
+        let (Some(first), Some(longitude)) = (self.first.get(i), self.longitude.get(i)) else {
+            return Vector3::zeros();
+        };
+        match self.surface {
+            LaneSurface::Torus(torus) => torus_point(torus, *first, *longitude),
+            LaneSurface::Sphere(sphere) => {
+                sphere.center() + unit_vector(first[0], *longitude) * sphere.radius()
+            }
+        }
+    }
+}
+
 /// Seeded points of any surface a request names.
 ///
 /// The distribution, by surface:
@@ -676,34 +661,84 @@ impl PointSampler {
     /// assert_eq!(rngs, alone);
     /// ```
     pub fn points<R: Rng>(&self, rngs: &mut [R]) -> Vec<Option<Vector3<f64>>> {
+        match self.lanes(rngs) {
+            Some(lanes) => (0..rngs.len()).map(|i| Some(lanes.point(i))).collect(),
+            None => rngs.iter_mut().map(|rng| self.point(rng)).collect(),
+        }
+    }
+
+    /// [`points`](Self::points) and a unit tangent at each: entry `i` is, bit for bit,
+    /// `self.point(&mut rngs[i])` and then [`sample_unit_tangent`] at it from the same
+    /// generator, and `rngs[i]` is advanced as far, wherever both are drawn (`None`
+    /// where either is not: the generator is then left anywhere). The torus and the sphere
+    /// draw the tangents' circle points in rounds with their points' and compute the
+    /// points, normals and tangents in one straight pass.
+    ///
+    /// ```
+    /// use chaplygin_geometry::sample::{PointSampler, sample_rng, sample_unit_tangent};
+    /// use chaplygin_geometry::SurfaceSpec;
+    /// let torus = SurfaceSpec::Torus { major_radius: 2.0, minor_radius: 1.0 };
+    /// let sampler = PointSampler::new(&torus).unwrap();
+    /// let mut rngs: Vec<_> = (0..100).map(sample_rng).collect();
+    /// let mut alone = rngs.clone();
+    /// let both = sampler.points_and_tangents(&mut rngs);
+    /// for (b, rng) in both.iter().zip(&mut alone) {
+    ///     let x = sampler.point(rng).unwrap();
+    ///     let t = sample_unit_tangent(sampler.surface(), &x, rng).unwrap();
+    ///     assert_eq!(*b, Some([x, t]));
+    /// }
+    /// assert_eq!(rngs, alone);
+    /// ```
+    pub fn points_and_tangents<R: Rng>(&self, rngs: &mut [R]) -> Vec<Option<[Vector3<f64>; 2]>> {
+        let Some(lanes) = self.lanes(rngs) else {
+            return rngs
+                .iter_mut()
+                .map(|rng| {
+                    let x = self.point(rng)?;
+                    Some([x, sample_unit_tangent(&self.surface, &x, rng).ok()?])
+                })
+                .collect();
+        };
+        let mut circle = vec![[1.0, 0.0]; rngs.len()];
+        sample_unit_circles(rngs, &mut circle);
+        let surface = &self.surface;
+        circle
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let x = lanes.point(i);
+                let n = unit_normal(surface, &x).ok()?;
+                Some([x, tangent_at(&n, *c)])
+            })
+            .collect()
+    }
+
+    /// The draws of the torus's and the sphere's points in rounds; `None` for the other
+    /// surfaces (drawn one sample after another).
+    fn lanes<R: Rng>(&self, rngs: &mut [R]) -> Option<Lanes<'_>> {
         let m = rngs.len();
-        match &self.surface {
+        let (surface, first) = match &self.surface {
             AnySurface::Torus(torus) => {
                 let mut tube = vec![TUBE_FALLBACK; m];
-                rounds(rngs, 0..m, &mut tube, TUBE_FALLBACK, |rng| {
-                    tube_trial(torus, rng)
-                });
-                let mut longitude = vec![[1.0, 0.0]; m];
-                sample_unit_circles(rngs, &mut longitude);
-                tube.iter()
-                    .zip(&longitude)
-                    .map(|(t, c)| Some(torus_point(torus, *t, *c)))
-                    .collect()
+                rounds(rngs, &mut tube, TUBE_FALLBACK, |rng| tube_trial(torus, rng));
+                (LaneSurface::Torus(torus), tube)
             }
             AnySurface::Sphere(sphere) => {
-                let z: Vec<f64> = rngs
+                let z = rngs
                     .iter_mut()
-                    .map(|rng| rng.random_range(-1.0..=1.0))
+                    .map(|rng| [rng.random_range(-1.0..=1.0), 0.0, 0.0])
                     .collect();
-                let mut longitude = vec![[1.0, 0.0]; m];
-                sample_unit_circles(rngs, &mut longitude);
-                z.iter()
-                    .zip(&longitude)
-                    .map(|(z, c)| Some(sphere.center() + unit_vector(*z, *c) * sphere.radius()))
-                    .collect()
+                (LaneSurface::Sphere(sphere), z)
             }
-            _ => rngs.iter_mut().map(|rng| self.point(rng)).collect(),
-        }
+            _ => return None,
+        };
+        let mut longitude = vec![[1.0, 0.0]; m];
+        sample_unit_circles(rngs, &mut longitude);
+        Some(Lanes {
+            surface,
+            first,
+            longitude,
+        })
     }
 
     /// A point of the surface, drawn as the type documents; `None` only for a formula

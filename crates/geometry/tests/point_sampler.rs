@@ -245,16 +245,15 @@ impl rand::RngCore for Stuck {
     }
 }
 
-/// Many samples at once (`points`, `sample_unit_tangents`, `sample_unit_circles`) are,
+/// Many samples at once (`points`, `points_and_tangents`, `sample_unit_circles`) are,
 /// bit for bit, the samples drawn one at a time from the same generators, which end in
 /// the same states: on every built-in surface (the torus also with a thin tube, whose
-/// tube angle is rejected often, and a fat one), a formula surface, with points missing
-/// and at a singular point, and with a generator that never accepts (the cap's
-/// fallback).
+/// tube angle is rejected often, and a fat one), a formula surface, and with generators
+/// that never accept (the caps' fallbacks).
 #[test]
 fn many_at_once_equal_one_at_a_time() {
     use chaplygin_geometry::sample::{
-        sample_unit_circle, sample_unit_circles, sample_unit_tangent, sample_unit_tangents,
+        sample_unit_circle, sample_unit_circles, sample_unit_tangent,
     };
     let specs = [
         SurfaceSpec::plane(),
@@ -287,31 +286,23 @@ fn many_at_once_equal_one_at_a_time() {
     ];
     for spec in &specs {
         let sampler = PointSampler::new(spec).unwrap();
-        let mut rngs: Vec<_> = (0..3000).map(|i| sample_rng(sample_seed(11, i))).collect();
+        let seeds = |s| -> Vec<_> { (0..3000).map(|i| sample_rng(sample_seed(s, i))).collect() };
+        let mut rngs = seeds(11);
         let mut alone = rngs.clone();
         let xs = sampler.points(&mut rngs);
         let one: Vec<_> = alone.iter_mut().map(|r| sampler.point(r)).collect();
         assert_eq!(xs, one, "{spec:?}");
         assert_eq!(rngs, alone, "{spec:?}");
-        // Headings, with every seventh point missing and one at the origin (singular on
-        // the torus and the sphere, whose normals are not finite there).
-        let mut xs = xs;
-        for (i, x) in xs.iter_mut().enumerate() {
-            if i % 7 == 3 {
-                *x = None;
-            }
-        }
-        xs[5] = Some(Vector3::zeros());
+        let mut rngs = seeds(12);
+        let mut alone = rngs.clone();
+        let both = sampler.points_and_tangents(&mut rngs);
         let surface = sampler.surface();
-        let t = sample_unit_tangents(surface, &xs, &mut rngs);
-        let t_one: Vec<_> = xs
-            .iter()
-            .zip(&mut alone)
-            .map(|(x, r)| x.and_then(|x| sample_unit_tangent(surface, &x, r).ok()))
-            .collect();
-        assert_eq!(t, t_one, "{spec:?}");
-        assert_eq!(rngs, alone, "{spec:?}");
-        assert!(t.iter().filter(|t| t.is_some()).count() > 2000, "{spec:?}");
+        for ((b, r), a) in both.iter().zip(&rngs).zip(&mut alone) {
+            let x = sampler.point(a).unwrap();
+            let t = sample_unit_tangent(surface, &x, a).unwrap();
+            assert_eq!(*b, Some([x, t]), "{spec:?}");
+            assert_eq!(r, a, "{spec:?}");
+        }
     }
     let mut circles = vec![[0.0; 2]; 3];
     let mut stuck = vec![Stuck(0), Stuck(u64::MAX), Stuck(1 << 62)];
@@ -320,16 +311,34 @@ fn many_at_once_equal_one_at_a_time() {
     let one: Vec<_> = alone.iter_mut().map(sample_unit_circle).collect();
     assert_eq!(circles, one);
     assert_eq!(circles[0], [1.0, 0.0]);
+    for spec in [
+        SurfaceSpec::Torus {
+            major_radius: 2.0,
+            minor_radius: 1.0,
+        },
+        SurfaceSpec::sphere(1.0),
+    ] {
+        let sampler = PointSampler::new(&spec).unwrap();
+        let mut stuck = vec![Stuck(0); 2];
+        let mut alone = stuck.clone();
+        let both = sampler.points_and_tangents(&mut stuck);
+        for (b, a) in both.iter().zip(&mut alone) {
+            let x = sampler.point(a).unwrap();
+            assert_eq!(
+                *b,
+                Some([x, sample_unit_tangent(sampler.surface(), &x, a).unwrap()])
+            );
+        }
+        assert_eq!(stuck, alone);
+    }
+    // The torus at v = 0 and the longitude (1, 0): the outer equator's point (R + r, 0, 0).
     let torus = PointSampler::new(&SurfaceSpec::Torus {
         major_radius: 2.0,
         minor_radius: 1.0,
     })
     .unwrap();
-    let mut stuck = vec![Stuck(0); 2];
-    let mut alone = stuck.clone();
-    let xs = torus.points(&mut stuck);
-    let one: Vec<_> = alone.iter_mut().map(|r| torus.point(r)).collect();
-    assert_eq!(xs, one);
-    // v = 0 and the longitude (1, 0): the outer equator's point (R + r, 0, 0).
-    assert_eq!(xs[0], Some(Vector3::new(3.0, 0.0, 0.0)));
+    assert_eq!(
+        torus.points(&mut [Stuck(0)]),
+        [Some(Vector3::new(3.0, 0.0, 0.0))]
+    );
 }

@@ -15,7 +15,7 @@
 use crate::field::SymbolicSystem;
 pub use chaplygin_geometry::SurfaceSpec;
 use chaplygin_geometry::sample::{
-    PointSampler, SamplerError, sample_rotation, sample_tangent_frame, sample_unit_tangents,
+    PointSampler, SamplerError, sample_rotation, sample_tangent_frame,
 };
 pub use chaplygin_geometry::sample::{SampleRng, SampleSeeds, sample_rng, sample_seed};
 use chaplygin_geometry::{FormulaError, GeometryError, Surface, SurfaceSpecError, SurfaceVisitor};
@@ -301,34 +301,30 @@ impl Chunk {
         }
     }
 
-    /// The contact points of `points`, lane by lane ([`PointSampler::points`]).
-    fn points(&mut self, points: &PointSampler) {
-        self.x = points.points(&mut self.rngs);
-        for i in 0..self.x.len() {
-            match self.x.get(i).copied().flatten() {
-                Some(x) => self.put(i, x.as_slice()),
-                None => self.fail(i),
+    /// The contact points of `points`, lane by lane ([`PointSampler::points`]), and with
+    /// `heading` a unit tangent at each, drawn after it
+    /// ([`PointSampler::points_and_tangents`]).
+    fn points(&mut self, points: &PointSampler, heading: bool) {
+        if heading {
+            let drawn = points.points_and_tangents(&mut self.rngs);
+            self.x = drawn.iter().map(|d| d.map(|[x, _]| x)).collect();
+            for (i, d) in drawn.iter().enumerate() {
+                match d {
+                    Some([x, t]) => self.put(i, &[x.x, x.y, x.z, t.x, t.y, t.z]),
+                    None => self.fail(i),
+                }
             }
-        }
-        self.filled += 3;
-    }
-
-    /// The headings at the contact points, lane by lane ([`sample_unit_tangents`]).
-    fn heading<M: Surface>(&mut self, m: &M) {
-        let xs: Vec<_> = self
-            .x
-            .iter()
-            .zip(&self.ok)
-            .map(|(x, ok)| x.filter(|_| *ok))
-            .collect();
-        let headings = sample_unit_tangents(m, &xs, &mut self.rngs);
-        for (i, h) in headings.iter().enumerate() {
-            match h {
-                Some(h) => self.put(i, h.as_slice()),
-                None => self.fail(i),
+            self.filled += 6;
+        } else {
+            self.x = points.points(&mut self.rngs);
+            for i in 0..self.x.len() {
+                match self.x.get(i).copied().flatten() {
+                    Some(x) => self.put(i, x.as_slice()),
+                    None => self.fail(i),
+                }
             }
+            self.filled += 3;
         }
-        self.filled += 3;
     }
 
     /// `width` more values of every sample still drawn, by `draw` at its contact point
@@ -460,15 +456,16 @@ impl From<SamplerError> for BuiltinError {
     }
 }
 
-/// A sampler of states of `width` values drawing `x` from `points`, then the rest of the
-/// state by `rest`, a chunk at a time.
+/// A sampler of states of `width` values drawing `x` from `points` (and with `heading` a
+/// unit tangent there), then the rest of the state by `rest`, a chunk at a time.
 fn sampler(
     width: usize,
     points: PointSampler,
+    heading: bool,
     rest: impl Fn(&mut Chunk) + Send + Sync + 'static,
 ) -> Sampler {
     Sampler::chunked(width, move |chunk| {
-        chunk.points(&points);
+        chunk.points(&points, heading);
         rest(chunk);
     })
 }
@@ -529,56 +526,41 @@ fn build_on<M: Surface + Clone + 'static>(
     use Formulation::{Attitude, Dynamic, Sigma, State};
     Ok(match (system.kind, system.formulation) {
         (SystemKind::KnifeEdge, State) => {
-            let symbolic = SymbolicSystem::trace(&title, &KnifeEdge::new(surface.clone()));
+            let symbolic = SymbolicSystem::trace(&title, &KnifeEdge::new(surface));
             let n = width(&symbolic);
-            with(
-                symbolic,
-                1,
-                sampler(n, points, move |c| c.heading(&surface)),
-            )
+            with(symbolic, 1, sampler(n, points, true, |_| {}))
         }
         (SystemKind::KnifeEdge, Sigma) => {
-            let symbolic = SymbolicSystem::trace(&title, &KnifeEdgeSigma::new(surface.clone()));
+            let symbolic = SymbolicSystem::trace(&title, &KnifeEdgeSigma::new(surface));
             let n = width(&symbolic);
-            with(
-                symbolic,
-                1,
-                sampler(n, points, move |c| c.heading(&surface)),
-            )
+            with(symbolic, 1, sampler(n, points, true, |_| {}))
         }
         (SystemKind::RollingDisk, State) => {
-            let symbolic =
-                SymbolicSystem::trace(&title, &RollingDisk::new(surface.clone(), disk_radius)?);
+            let symbolic = SymbolicSystem::trace(&title, &RollingDisk::new(surface, disk_radius)?);
             let n = width(&symbolic);
-            let moving = move |c: &mut Chunk| {
-                c.heading(&surface);
-                c.each(|_, rng| Some(rates(rng)));
-            };
-            with(symbolic, 3, sampler(n, points, moving))
+            let moving = |c: &mut Chunk| c.each(|_, rng| Some(rates(rng)));
+            with(symbolic, 3, sampler(n, points, true, moving))
         }
         (SystemKind::RollingSphere, Attitude) => {
             let symbolic =
                 SymbolicSystem::trace(&title, &RollingSphereAttitude::new(surface, ball_radius)?);
             let n = width(&symbolic);
             let attitude = |c: &mut Chunk| c.each(|_, rng| Some(rotation(rng)));
-            with(symbolic, 2, sampler(n, points, attitude))
+            with(symbolic, 2, sampler(n, points, false, attitude))
         }
         (SystemKind::RollingSphere, State) => {
             let symbolic =
                 SymbolicSystem::trace(&title, &RollingSphere::new(surface.clone(), ball_radius)?);
             let n = width(&symbolic);
             let framed = move |c: &mut Chunk| attitude_and_frame(&surface, c);
-            with(symbolic, 3, sampler(n, points, framed))
+            with(symbolic, 3, sampler(n, points, false, framed))
         }
         (SystemKind::KnifeEdge, Dynamic) => {
-            let symbolic = SymbolicSystem::trace(&title, &KnifeEdgeDynamic::new(surface.clone()));
+            let symbolic = SymbolicSystem::trace(&title, &KnifeEdgeDynamic::new(surface));
             let n = width(&symbolic);
-            let moving = move |c: &mut Chunk| {
-                c.heading(&surface);
-                c.each(|_, rng| Some(rates(rng)));
-            };
+            let moving = |c: &mut Chunk| c.each(|_, rng| Some(rates(rng)));
             // At rest [[g1, f], [g2, f]] (length 4) is the kinematic [g1, g2].
-            with(symbolic, 3, sampler(n, points, moving))
+            with(symbolic, 3, sampler(n, points, true, moving))
         }
         (SystemKind::RollingSphere, Dynamic) => {
             let symbolic = SymbolicSystem::trace(
@@ -591,7 +573,7 @@ fn build_on<M: Surface + Clone + 'static>(
                 c.each(|_, rng| Some(rates(rng)));
             };
             // At rest the framed ball's brackets appear at twice their length.
-            with(symbolic, 5, sampler(n, points, rolling))
+            with(symbolic, 5, sampler(n, points, false, rolling))
         }
         // `BuiltinSystem`s are made only from `BuiltinSystem::all`, which names none of
         // these.
