@@ -43,6 +43,11 @@ pub(crate) struct Args {
     /// Only this system.
     #[arg(long, value_name = "SYSTEM")]
     only: Option<System>,
+    /// Evaluate N distinct seeded states in tape + rank, as the audit does, instead of 4096
+    /// cycled ones (with them the branch predictor may learn the rank kernel's
+    /// state-dependent branches).
+    #[arg(long)]
+    distinct: bool,
     /// With --only: also write the system (state names, fields as formulas, constraints,
     /// the brackets evaluated) and the audit's first N samples at seed 0 (the states the
     /// audit of N samples evaluates) to FILE as JSON, for the peer harness
@@ -154,11 +159,14 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         if let Some(path) = &args.write_points {
             write_points(&built, &analysis, count, path)?;
         }
-        // 4096 distinct sampled states, cycled: the cost measured is the evaluation.
-        let base: Vec<f64> = (0..4096u64)
-            .filter_map(|i| built.sampler.sample(sample_seed(9, i)))
-            .flatten()
-            .collect();
+        // 4096 distinct sampled states, cycled (or `count` with --distinct): the cost
+        // measured is the evaluation.
+        let distinct = if args.distinct { count } else { 4096 };
+        let seeds: Vec<u64> = (0..distinct as u64).map(|i| sample_seed(9, i)).collect();
+        let mut base = Vec::with_capacity(distinct * n);
+        built
+            .sampler
+            .sample_chunk(n, &seeds, &mut base, &mut Vec::new());
         let m = base.len() / n;
         let points: Vec<f64> = (0..count)
             .flat_map(|i| base[(i % m) * n..(i % m + 1) * n].iter().copied())
@@ -309,6 +317,7 @@ mod tests {
     fn options() -> Result<()> {
         let args = parse(&[])?;
         assert_eq!((args.points, args.threads, args.only), (1 << 20, 0, None));
+        assert!(!args.distinct && parse(&["--distinct"])?.distinct);
         let args = parse(&[
             "--points",
             "2000",
