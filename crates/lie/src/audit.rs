@@ -11,8 +11,9 @@
 //! only on request ([`AuditOptions::keep_margins`]). The report built from sweeps, its
 //! merge and its table are `chaplygin_api`'s.
 
-use crate::analysis::{Analysis, AnalysisError};
+use crate::analysis::AnalysisError;
 use crate::builtin::{Built, SampleSeeds};
+use crate::decide::{Decider, PathChoice};
 use crate::growth::{GrowthSweep, growth_at};
 use crate::rank::{RankOptions, RankSummary, RankVerdict};
 use crate::sketch::QuantileSketch;
@@ -352,13 +353,17 @@ pub fn audit_range(
 ) -> Result<Sweep, AnalysisError> {
     let start = Instant::now();
     let depth = options.depth.unwrap_or(built.depth);
-    let analysis = Analysis::lyndon(&built.symbolic, depth)?;
+    // The growth vectors need the Lyndon basis at every sample: then it decides too.
+    let path = match options.growth {
+        true => PathChoice::Tape,
+        false => PathChoice::Auto,
+    };
+    let decider = Decider::new(built, depth, path, &options.rank)?;
     let dimension = built.symbolic.dimension;
     let n = built.symbolic.state.len();
     let hi = hi.min(options.samples);
     let lo = lo.min(hi);
     let key = sample_key(built, options.seed);
-    let unconstrained = analysis.constraint_count() == 0;
     const CHUNK: usize = 2048;
     let done = AtomicUsize::new(0);
     let chunks: Vec<usize> = (lo..hi).step_by(CHUNK).collect();
@@ -385,66 +390,25 @@ pub fn audit_range(
                 }
             }
             let t = Instant::now();
-            let mut ws = analysis.workspace();
-            let mut out: Vec<RankSummary> = Vec::with_capacity(index.len());
-            analysis
-                .rank_batch(&points, &options.rank, &mut ws, &mut out)
-                .map_err(|e| match e {
-                    // The batch's point is the sweep's sample `index[point]`.
-                    AnalysisError::Rank { point, source } => AnalysisError::Rank {
-                        point: index.get(point).copied().unwrap_or(point),
-                        source,
-                    },
-                    other => other,
-                })?;
+            let mut decisions = Vec::with_capacity(index.len());
+            decider.decide(&points, &index, &options.rank, &mut decisions)?;
             part.eval_seconds = t.elapsed().as_secs_f64();
-            // One summary per sampled state, in order (`n.max(1)`: with `n = 0` there
-            // are no points and no summaries).
+            // One decision per sampled state, in order (`n.max(1)`: with `n = 0` there
+            // are no points and no decisions).
             let sampled = index.iter().zip(points.chunks_exact(n.max(1)));
-            // What f64 does not find full is re-decided in double-double; with
-            // constraints only what it finds ambiguous. The rechecks go in groups
-            // (`Analysis::rank_many_double_double`), each result that of its point alone.
-            let recheck = |first: &RankSummary| match first.verdict {
-                RankVerdict::Full => false,
-                RankVerdict::Ambiguous => true,
-                RankVerdict::Deficient => unconstrained,
-            };
-            let wanted: Vec<&[f64]> = out
-                .iter()
-                .zip(points.chunks_exact(n.max(1)))
-                .filter(|(first, _)| recheck(first))
-                .map(|(_, q)| q)
-                .collect();
-            let mut wide = analysis
-                .rank_many_double_double(&wanted, &options.rank)
-                .into_iter();
             let mut margin_equilibrated_min = f64::INFINITY;
-            for (first, (&i, q)) in out.iter().zip(sampled) {
-                let again = recheck(first);
-                let rechecked;
-                let r = if again {
-                    rechecked = wide
-                        .next()
-                        .unwrap_or_else(|| analysis.rank_at_double_double(q, &options.rank))
-                        .map_err(|e| match e {
+            for (decision, (&i, q)) in decisions.iter().zip(sampled) {
+                let (first, r, again) = (&decision.first, &decision.last, decision.rechecked);
+                part.verdicts.add(first, r, again, i, q);
+                margin_equilibrated_min = margin_equilibrated_min.min(r.margin_equilibrated);
+                if options.growth {
+                    let g =
+                        growth_at(decider.lyndon()?, q, &options.rank).map_err(|e| match e {
                             AnalysisError::Rank { source, .. } => {
                                 AnalysisError::Rank { point: i, source }
                             }
                             other => other,
                         })?;
-                    &rechecked
-                } else {
-                    first
-                };
-                part.verdicts.add(first, r, again, i, q);
-                margin_equilibrated_min = margin_equilibrated_min.min(r.margin_equilibrated);
-                if options.growth {
-                    let g = growth_at(&analysis, q, &options.rank).map_err(|e| match e {
-                        AnalysisError::Rank { source, .. } => {
-                            AnalysisError::Rank { point: i, source }
-                        }
-                        other => other,
-                    })?;
                     part.growth.add(i, &g);
                 }
                 part.evaluated += 1;
@@ -505,7 +469,7 @@ pub fn audit_range(
         normal_residual_max: partial.normal_max,
         tangent_dimension_mismatches: partial.mismatches,
         worst: partial.worst,
-        brackets: analysis.active_labels(),
+        brackets: decider.labels()?,
         sketch: partial.sketch,
         margins,
         seconds: start.elapsed().as_secs_f64(),

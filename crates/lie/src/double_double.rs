@@ -54,6 +54,15 @@ const LN2: [f64; 3] = [
 /// Taylor terms are summed until they fall below this fraction of the first: `2^-108`.
 const SERIES_EPS: f64 = 3.081_487_911_019_577e-33;
 
+/// `1 / ((k + 1) (k + 2))` for the terms of [`DoubleDouble::trig_series`], `k <= 80`:
+/// one multiplication per term instead of a division.
+static TRIG_RECIPROCALS: std::sync::LazyLock<[DoubleDouble; 81]> = std::sync::LazyLock::new(|| {
+    std::array::from_fn(|k| {
+        let k = k as f64;
+        DoubleDouble::from(1.0) / DoubleDouble::from((k + 1.0) * (k + 2.0))
+    })
+});
+
 fn two_sum(a: f64, b: f64) -> (f64, f64) {
     let s = a + b;
     let bb = s - a;
@@ -132,7 +141,11 @@ impl DoubleDouble {
         let mut sum = term;
         let mut k = start;
         while term.hi.abs() > SERIES_EPS * sum.hi.abs().max(f64::MIN_POSITIVE) {
-            term = -(term * x2) / Self::from(f64::from((k + 1) * (k + 2)));
+            let divisor = f64::from((k + 1) * (k + 2));
+            term = match TRIG_RECIPROCALS.get(k as usize) {
+                Some(r) => -(term * x2) * *r,
+                None => -(term * x2) / Self::from(divisor),
+            };
             sum += term;
             k += 2;
             if k > 80 {

@@ -30,6 +30,7 @@ pub mod analysis;
 pub mod audit;
 pub mod basis;
 pub mod builtin;
+pub mod decide;
 pub mod double_double;
 pub mod field;
 pub mod growth;

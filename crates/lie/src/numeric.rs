@@ -31,8 +31,8 @@
 use crate::analysis::AnalysisError;
 use crate::field::{SymbolicSystem, jacobian_columns};
 use crate::tape::Tape;
-use crate::taylor::Taylor;
-use chaplygin_expr::{Expr, Real};
+use crate::taylor::{Coefficient, Taylor};
+use chaplygin_expr::Expr;
 use num_traits::Zero;
 
 /// Series length of the chains: `ad_a^k b` for `k < SERIES` (brackets of up to
@@ -171,14 +171,14 @@ impl NumericFields {
     }
 
     /// Letter `a` at `q`, into `out` (length `n`).
-    pub fn field<S: Real + Copy>(&self, a: usize, q: &[S], out: &mut [S], regs: &mut Vec<S>) {
+    pub fn field<S: Coefficient>(&self, a: usize, q: &[S], out: &mut [S], regs: &mut Vec<S>) {
         if let Some(tape) = self.fields.get(a) {
             tape.eval(q, out, regs);
         }
     }
 
     /// `Da(q) v`, into `out` (length `n`).
-    fn jacobian_times<S: Real + Copy>(&self, a: usize, q: &[S], v: &[S], out: &mut [S]) {
+    fn jacobian_times<S: Coefficient>(&self, a: usize, q: &[S], v: &[S], out: &mut [S]) {
         for o in out.iter_mut() {
             *o = S::zero();
         }
@@ -196,7 +196,7 @@ impl NumericFields {
 
     /// `ad_a^k b (q)` for `k = 0..=order` (`order < SERIES`), field after field into
     /// `out` (length `(order + 1) n`).
-    pub fn chains<S: Real + Copy>(&self, a: usize, b: usize, q: &[S], order: usize, out: &mut [S]) {
+    pub fn chains<S: Coefficient>(&self, a: usize, b: usize, q: &[S], order: usize, out: &mut [S]) {
         let n = self.n;
         let order = order.min(SERIES - 1);
         let (Some(field_a), Some(field_b), Some((entries, jacobian_a))) = (
@@ -253,7 +253,7 @@ impl NumericFields {
 
     /// `ad_a^k b (q)` and `[c, ad_a^k b] (q)` for `k = 0..=order`, into `chain` and
     /// `cross` (each `(order + 1) n`, field after field).
-    pub fn crosses<S: Real + Copy>(
+    pub fn crosses<S: Coefficient>(
         &self,
         (c, a, b): (usize, usize, usize),
         q: &[S],
@@ -294,4 +294,324 @@ impl NumericFields {
             }
         }
     }
+}
+
+/// How a [`NumericBasis`] computes its words: one pass per letter, chain or cross, each
+/// pass giving the words it serves (`(k, column)`: `ad_a^k b` or `[c, ad_a^k b]` into
+/// that column).
+#[derive(Debug, Clone)]
+enum Pass {
+    Letter {
+        b: usize,
+        column: usize,
+    },
+    Chain {
+        a: usize,
+        b: usize,
+        order: usize,
+        columns: Vec<(usize, usize)>,
+    },
+    Cross {
+        c: usize,
+        a: usize,
+        b: usize,
+        order: usize,
+        chains: Vec<(usize, usize)>,
+        crosses: Vec<(usize, usize)>,
+    },
+}
+
+/// A set of [`Word`]s of a system, evaluated numerically at a point (the columns of the
+/// rank problem, in the order of [`words`](Self::words)).
+#[derive(Debug, Clone)]
+pub struct NumericBasis {
+    fields: NumericFields,
+    words: Vec<Word>,
+    passes: Vec<Pass>,
+}
+
+impl NumericBasis {
+    /// The basis of `words` over the compiled letters `fields`. A chain whose letters a
+    /// cross pass also follows (to at least its order) is read from that pass.
+    pub fn new(fields: NumericFields, words: Vec<Word>) -> Self {
+        let mut passes: Vec<Pass> = Vec::new();
+        for (column, w) in words.iter().enumerate() {
+            if let Word::Cross { c, a, b, k } = *w {
+                let found = passes.iter_mut().find_map(|p| match p {
+                    Pass::Cross {
+                        c: pc,
+                        a: pa,
+                        b: pb,
+                        order,
+                        crosses,
+                        ..
+                    } if (*pc, *pa, *pb) == (c, a, b) => {
+                        *order = (*order).max(k);
+                        Some(crosses)
+                    }
+                    _ => None,
+                });
+                match found {
+                    Some(crosses) => crosses.push((k, column)),
+                    None => passes.push(Pass::Cross {
+                        c,
+                        a,
+                        b,
+                        order: k,
+                        chains: Vec::new(),
+                        crosses: vec![(k, column)],
+                    }),
+                }
+            }
+        }
+        for (column, w) in words.iter().enumerate() {
+            match *w {
+                Word::Chain { b, k: 0, .. } => passes.push(Pass::Letter { b, column }),
+                Word::Chain { a, b, k } => {
+                    let found = passes.iter_mut().find_map(|p| match p {
+                        Pass::Cross {
+                            a: pa,
+                            b: pb,
+                            order,
+                            chains,
+                            ..
+                        } if (*pa, *pb) == (a, b) && *order >= k => Some(chains),
+                        Pass::Chain {
+                            a: pa,
+                            b: pb,
+                            order,
+                            columns,
+                        } if (*pa, *pb) == (a, b) => {
+                            *order = (*order).max(k);
+                            Some(columns)
+                        }
+                        _ => None,
+                    });
+                    match found {
+                        Some(columns) => columns.push((k, column)),
+                        None => passes.push(Pass::Chain {
+                            a,
+                            b,
+                            order: k,
+                            columns: vec![(k, column)],
+                        }),
+                    }
+                }
+                Word::Cross { .. } => {}
+            }
+        }
+        Self {
+            fields,
+            words,
+            passes,
+        }
+    }
+
+    /// The words, one column each.
+    pub fn words(&self) -> &[Word] {
+        &self.words
+    }
+
+    /// The compiled letters.
+    pub fn fields(&self) -> &NumericFields {
+        &self.fields
+    }
+
+    /// The words' labels (`[g1,[g1,g2]]`).
+    pub fn labels(&self) -> Vec<String> {
+        self.words
+            .iter()
+            .map(|w| w.label(self.fields.names()))
+            .collect()
+    }
+
+    /// The words at `q`, field after field into `out` (length `words.len() n`).
+    pub fn evaluate<S: Coefficient>(&self, q: &[S], out: &mut [S]) {
+        let n = self.fields.n;
+        let mut put = |column: usize, k: usize, from: &[S]| {
+            let src = from.iter().skip(k * n).take(n);
+            for (o, v) in out.iter_mut().skip(column * n).take(n).zip(src) {
+                *o = *v;
+            }
+        };
+        let mut regs = Vec::new();
+        for pass in &self.passes {
+            match pass {
+                Pass::Letter { b, column } => {
+                    let mut v = vec![S::zero(); n];
+                    self.fields.field(*b, q, &mut v, &mut regs);
+                    put(*column, 0, &v);
+                }
+                Pass::Chain {
+                    a,
+                    b,
+                    order,
+                    columns,
+                } => {
+                    let mut v = vec![S::zero(); (order + 1) * n];
+                    self.fields.chains(*a, *b, q, *order, &mut v);
+                    for &(k, column) in columns {
+                        put(column, k, &v);
+                    }
+                }
+                Pass::Cross {
+                    c,
+                    a,
+                    b,
+                    order,
+                    chains,
+                    crosses,
+                } => {
+                    let mut v = vec![S::zero(); (order + 1) * n];
+                    let mut x = vec![S::zero(); (order + 1) * n];
+                    self.fields.crosses((*c, *a, *b), q, *order, &mut v, &mut x);
+                    for &(k, column) in chains {
+                        put(column, k, &v);
+                    }
+                    for &(k, column) in crosses {
+                        put(column, k, &x);
+                    }
+                }
+            }
+        }
+    }
+
+    /// An operation count of one evaluation: per pass, the series products of the
+    /// Picard passes, of the Jacobian and field tapes on series of `order + 1`
+    /// coefficients and of the recurrence (a product of two series of `L` coefficients
+    /// counted `L^2 / 2`), three times that for a cross (dual numbers). What the choice
+    /// between this path and the symbolic tape compares ([`crate::decide`]).
+    pub fn cost(&self) -> f64 {
+        let tape = |i: usize| self.fields.fields.get(i).map_or(0, Tape::len) as f64;
+        let jac = |i: usize| {
+            self.fields
+                .jacobians
+                .get(i)
+                .map_or((0.0, 0.0), |(e, t)| (e.len() as f64, t.len() as f64))
+        };
+        let chain = |a: usize, b: usize, order: usize| {
+            let l = (order + 1) as f64;
+            let (nnz, jt) = jac(a);
+            let picard: f64 = (1..=order).map(|k| ((k + 1) * (k + 1)) as f64 / 2.0).sum();
+            picard * tape(a) + (jt + tape(b)) * l * l / 2.0 + nnz * l * l * l / 6.0
+        };
+        self.passes
+            .iter()
+            .map(|p| match *p {
+                Pass::Letter { b, .. } => tape(b),
+                Pass::Chain { a, b, order, .. } => chain(a, b, order),
+                Pass::Cross { c, a, b, order, .. } => {
+                    3.0 * chain(a, b, order) + tape(c) + jac(c).1 * (order + 1) as f64
+                }
+            })
+            .sum()
+    }
+}
+
+/// Chooses a [`NumericBasis`] of `system` up to `depth` nested brackets from the values
+/// of candidate words at `points` (states of length `n`): by length, the letters, then
+/// the chains `ad_a^(l-1) b` (`a != b`), then the crosses `[c, ad_a^(l-2) b]` (`c != a`);
+/// a candidate is kept when it raises the rank at some point; the selection ends when
+/// every point is of full rank or at length `depth + 1`.
+///
+/// `None` when the system has constraints (this path evaluates no constraint Jacobian),
+/// when `depth + 1 > SERIES`, or when the kept words reach `dim Q` at no more than half
+/// of the points. Sound however the points fall: every word has at most `depth + 1`
+/// letters, so it lies in the span of the Lyndon brackets up to that length, and a set
+/// of full rank at a sample proves that span full there.
+///
+/// # Errors
+///
+/// [`AnalysisError::Tape`] when a field names a symbol without a value.
+pub fn select(
+    system: &SymbolicSystem,
+    depth: usize,
+    points: &[Vec<f64>],
+    options: &crate::rank::RankOptions,
+) -> Result<Option<NumericBasis>, AnalysisError> {
+    if !system.constraints.is_empty() || depth + 1 > SERIES || points.is_empty() {
+        return Ok(None);
+    }
+    let fields = NumericFields::new(system)?;
+    let n = fields.n;
+    let dimension = system.dimension;
+    let m = fields.letter_count();
+    let mut ws = crate::rank::RankWorkspace::default();
+    let mut kept: Vec<Word> = Vec::new();
+    let mut values: Vec<Vec<f64>> = vec![Vec::new(); points.len()];
+    let mut ranks: Vec<usize> = vec![0; points.len()];
+    for length in 1..=depth + 1 {
+        let mut candidates = Vec::new();
+        if length == 1 {
+            candidates.extend((0..m).map(|b| Word::Chain { a: b, b, k: 0 }));
+        } else {
+            for a in 0..m {
+                for b in (0..m).filter(|&b| b != a) {
+                    candidates.push(Word::Chain {
+                        a,
+                        b,
+                        k: length - 1,
+                    });
+                }
+            }
+            if length >= 3 {
+                for a in 0..m {
+                    for b in (0..m).filter(|&b| b != a) {
+                        for c in (0..m).filter(|&c| c != a) {
+                            candidates.push(Word::Cross {
+                                c,
+                                a,
+                                b,
+                                k: length - 2,
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        for word in candidates {
+            if ranks.iter().all(|&r| r >= dimension) {
+                break;
+            }
+            let single = NumericBasis::new(fields.clone(), vec![word]);
+            let mut tried = Vec::with_capacity(points.len());
+            for (q, v) in points.iter().zip(&mut values) {
+                let mut column = vec![0.0; n];
+                single.evaluate(q, &mut column);
+                if !column.iter().all(|x| x.is_finite()) {
+                    tried.push(None);
+                    continue;
+                }
+                v.extend_from_slice(&column);
+                tried.push(ws.rank(n, v, &[], options).ok().map(|s| (s.rank, column)));
+                v.truncate(v.len() - n);
+            }
+            let raised = tried
+                .iter()
+                .zip(&ranks)
+                .any(|(t, &r)| t.as_ref().is_some_and(|(rank, _)| *rank > r));
+            if !raised {
+                continue;
+            }
+            for ((t, v), r) in tried.into_iter().zip(&mut values).zip(&mut ranks) {
+                // A point where the word is not finite keeps its rank; zeros stand in.
+                match t {
+                    Some((rank, column)) => {
+                        v.extend_from_slice(&column);
+                        *r = (*r).max(rank);
+                    }
+                    None => v.extend(std::iter::repeat_n(0.0, n)),
+                }
+            }
+            kept.push(word);
+        }
+        if ranks.iter().all(|&r| r >= dimension) {
+            break;
+        }
+    }
+    let full = ranks.iter().filter(|&&r| r >= dimension).count();
+    if 2 * full <= points.len() {
+        return Ok(None);
+    }
+    Ok(Some(NumericBasis::new(fields, kept)))
 }

@@ -1,5 +1,5 @@
 //! Truncated univariate Taylor series as a [`Real`] scalar: `a(t) = sum_{k < len} a_k t^k`
-//! with coefficients in any `Real + Copy` scalar (`f64`, double-double, or another
+//! with coefficients in any [`Coefficient`] scalar (`f64`, double-double, or another
 //! series), so that code written over `Real` (a compiled [`Tape`](crate::tape::Tape) of a
 //! system's fields) evaluates on series and returns the Taylor coefficients of its value
 //! along a curve.
@@ -36,9 +36,37 @@
 //! assert_relative_eq!(s.coefficient(2), -1f64.sin() / 2.0, epsilon = 1e-15);
 //! ```
 
+use crate::double_double::DoubleDouble;
 use chaplygin_expr::Real;
 use num_traits::{One, Zero};
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// A scalar the coefficients of a [`Taylor`] series may take: a `Real` with its sine and
+/// cosine together (one reduction for both; each series sine needs both).
+pub trait Coefficient: Real + Copy {
+    /// `(sin self, cos self)`.
+    fn sin_cos(self) -> (Self, Self) {
+        (self.sin(), self.cos())
+    }
+}
+
+impl Coefficient for f64 {
+    fn sin_cos(self) -> (Self, Self) {
+        f64::sin_cos(self)
+    }
+}
+
+impl Coefficient for DoubleDouble {
+    fn sin_cos(self) -> (Self, Self) {
+        DoubleDouble::sin_cos(self)
+    }
+}
+
+impl<T: Coefficient, const N: usize> Coefficient for Taylor<T, N> {
+    fn sin_cos(self) -> (Self, Self) {
+        Taylor::sin_cos(self)
+    }
+}
 
 /// A Taylor series truncated after its first `len` coefficients (at most `N`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,7 +75,7 @@ pub struct Taylor<T, const N: usize> {
     len: usize,
 }
 
-impl<T: Real + Copy, const N: usize> Taylor<T, N> {
+impl<T: Coefficient, const N: usize> Taylor<T, N> {
     /// The constant `v` (every coefficient known).
     pub fn constant(v: T) -> Self {
         let mut c = [T::zero(); N];
@@ -165,8 +193,7 @@ impl<T: Real + Copy, const N: usize> Taylor<T, N> {
         let mut c = [T::zero(); N];
         let len = self.len;
         if len > 0 {
-            s[0] = self.first().sin();
-            c[0] = self.first().cos();
+            (s[0], c[0]) = Coefficient::sin_cos(self.first());
         }
         for k in 1..len {
             let inv = T::from_f64(1.0 / k as f64);
@@ -177,13 +204,13 @@ impl<T: Real + Copy, const N: usize> Taylor<T, N> {
     }
 }
 
-impl<T: Real + Copy, const N: usize> Default for Taylor<T, N> {
+impl<T: Coefficient, const N: usize> Default for Taylor<T, N> {
     fn default() -> Self {
         Self::constant(T::zero())
     }
 }
 
-impl<T: Real + Copy, const N: usize> Add for Taylor<T, N> {
+impl<T: Coefficient, const N: usize> Add for Taylor<T, N> {
     type Output = Self;
     fn add(self, b: Self) -> Self {
         let len = Self::known(&self, &b);
@@ -195,7 +222,7 @@ impl<T: Real + Copy, const N: usize> Add for Taylor<T, N> {
     }
 }
 
-impl<T: Real + Copy, const N: usize> Sub for Taylor<T, N> {
+impl<T: Coefficient, const N: usize> Sub for Taylor<T, N> {
     type Output = Self;
     fn sub(self, b: Self) -> Self {
         let len = Self::known(&self, &b);
@@ -207,7 +234,7 @@ impl<T: Real + Copy, const N: usize> Sub for Taylor<T, N> {
     }
 }
 
-impl<T: Real + Copy, const N: usize> Neg for Taylor<T, N> {
+impl<T: Coefficient, const N: usize> Neg for Taylor<T, N> {
     type Output = Self;
     fn neg(self) -> Self {
         let mut c = self.c;
@@ -218,7 +245,7 @@ impl<T: Real + Copy, const N: usize> Neg for Taylor<T, N> {
     }
 }
 
-impl<T: Real + Copy, const N: usize> Mul for Taylor<T, N> {
+impl<T: Coefficient, const N: usize> Mul for Taylor<T, N> {
     type Output = Self;
     #[allow(
         clippy::indexing_slicing,
@@ -253,7 +280,7 @@ impl<T: Real + Copy, const N: usize> Mul for Taylor<T, N> {
     }
 }
 
-impl<T: Real + Copy, const N: usize> Div for Taylor<T, N> {
+impl<T: Coefficient, const N: usize> Div for Taylor<T, N> {
     type Output = Self;
     #[allow(
         clippy::indexing_slicing,
@@ -276,7 +303,7 @@ impl<T: Real + Copy, const N: usize> Div for Taylor<T, N> {
 
 macro_rules! assign {
     ($tr:ident, $f:ident, $op:tt) => {
-        impl<T: Real + Copy, const N: usize> $tr for Taylor<T, N> {
+        impl<T: Coefficient, const N: usize> $tr for Taylor<T, N> {
             fn $f(&mut self, b: Self) {
                 *self = *self $op b;
             }
@@ -288,7 +315,7 @@ assign!(SubAssign, sub_assign, -);
 assign!(MulAssign, mul_assign, *);
 assign!(DivAssign, div_assign, /);
 
-impl<T: Real + Copy, const N: usize> Zero for Taylor<T, N> {
+impl<T: Coefficient, const N: usize> Zero for Taylor<T, N> {
     fn zero() -> Self {
         Self::constant(T::zero())
     }
@@ -297,13 +324,13 @@ impl<T: Real + Copy, const N: usize> Zero for Taylor<T, N> {
     }
 }
 
-impl<T: Real + Copy, const N: usize> One for Taylor<T, N> {
+impl<T: Coefficient, const N: usize> One for Taylor<T, N> {
     fn one() -> Self {
         Self::constant(T::one())
     }
 }
 
-impl<T: Real + Copy, const N: usize> Real for Taylor<T, N> {
+impl<T: Coefficient, const N: usize> Real for Taylor<T, N> {
     fn from_f64(v: f64) -> Self {
         Self::constant(T::from_f64(v))
     }
