@@ -2,7 +2,9 @@
 //! rolling disk on the sphere, batched and at a single point; the reference systems (the
 //! car with 6 trailers at depth 7, the chained form with 10 states at depth 8): compile,
 //! a batch of 64 samples, and the double-double recheck of one sample and of a group of
-//! `WIDE_LANES` samples.
+//! `WIDE_LANES` samples; and the same systems on the numeric brackets
+//! (`chaplygin_lie::decide`, `PathChoice::Numeric`): the selection of the words, 64 samples
+//! decided (rechecks included) and one double-double evaluation of the words.
 
 // criterion_group! generates undocumented functions; indices and expects are on the
 // fixed reference problems, where a failure is a bug that fails the bench.
@@ -116,5 +118,42 @@ fn reference(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench, reference);
+fn numeric(c: &mut Criterion) {
+    use chaplygin_lie::decide::{Decider, PathChoice};
+    use chaplygin_lie::double_double::DoubleDouble;
+    use chaplygin_lie::reference::{car_trailers, chained_10};
+    let options = RankOptions::default();
+    for loaded in [car_trailers(6), chained_10()] {
+        let built = loaded.expect("ships").built;
+        let mut group = c.benchmark_group(format!("{}_numeric", built.system));
+        group.sample_size(10);
+        let decide = || Decider::new(&built, built.depth, PathChoice::Numeric, &options);
+        group.bench_function("select", |b| b.iter(|| decide().expect("selects")));
+        let decider = decide().expect("selects");
+        let basis = decider.numeric().expect("a numeric basis");
+        let points: Vec<f64> = (0..64u64)
+            .filter_map(|i| built.sampler.sample(sample_seed(3, i)))
+            .flatten()
+            .collect();
+        let n = built.symbolic.state.len();
+        let index: Vec<usize> = (0..points.len() / n).collect();
+        group.throughput(Throughput::Elements(index.len() as u64));
+        group.bench_function("decide_64", |b| {
+            b.iter_batched_ref(
+                || Vec::with_capacity(64),
+                |out| decider.decide(black_box(&points), &index, &options, out),
+                BatchSize::SmallInput,
+            )
+        });
+        group.throughput(Throughput::Elements(1));
+        let q: Vec<DoubleDouble> = points[..n].iter().map(|&x| DoubleDouble::from(x)).collect();
+        let mut out = vec![DoubleDouble::default(); basis.words().len() * n];
+        group.bench_function("double_double_words", |b| {
+            b.iter(|| basis.evaluate(black_box(&q), &mut out))
+        });
+        group.finish();
+    }
+}
+
+criterion_group!(benches, bench, reference, numeric);
 criterion_main!(benches);

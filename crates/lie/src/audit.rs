@@ -133,13 +133,13 @@ impl VerdictCounts {
     /// chunk).
     fn add(
         &mut self,
-        first: &RankSummary,
+        first: RankVerdict,
         last: &RankSummary,
         rechecked: bool,
         index: usize,
         q: &[f64],
     ) {
-        match first.verdict {
+        match first {
             RankVerdict::Full => self.full_f64 += 1,
             RankVerdict::Ambiguous => self.ambiguous_f64 += 1,
             RankVerdict::Deficient => self.deficient_f64 += 1,
@@ -223,7 +223,8 @@ pub struct Sweep {
     pub margins: Option<Vec<f64>>,
     /// Wall-clock seconds (sampling + brackets + rank).
     pub seconds: f64,
-    /// Seconds in the bracket + rank evaluation alone (summed over threads).
+    /// Seconds deciding the samples' ranks: brackets, rank and rechecks (summed over
+    /// threads).
     pub eval_seconds: f64,
     /// Full, ambiguous and deficient samples, in `f64` and after the recheck.
     pub verdicts: VerdictCounts,
@@ -398,7 +399,7 @@ pub fn audit_range(
             let sampled = index.iter().zip(points.chunks_exact(n.max(1)));
             let mut margin_equilibrated_min = f64::INFINITY;
             for (decision, (&i, q)) in decisions.iter().zip(sampled) {
-                let (first, r, again) = (&decision.first, &decision.last, decision.rechecked);
+                let (first, r, again) = (decision.first, &decision.last, decision.rechecked);
                 part.verdicts.add(first, r, again, i, q);
                 margin_equilibrated_min = margin_equilibrated_min.min(r.margin_equilibrated);
                 if options.growth {

@@ -74,8 +74,8 @@ pub enum Path {
 /// A sample's verdicts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Decision {
-    /// The `f64` summary of the path that decided.
-    pub first: RankSummary,
+    /// The `f64` verdict of the path that decided.
+    pub first: RankVerdict,
     /// The final summary.
     pub last: RankSummary,
     /// Whether `last` was computed in double-double.
@@ -177,7 +177,7 @@ impl Decider {
     }
 
     /// The decisions at `points` (states of length `n` consecutively, `index[j]` naming
-    /// point `j` in errors), appended to `out`, one per point.
+    /// point `j` in errors), appended to `out`, one per point, in order.
     ///
     /// # Errors
     ///
@@ -192,97 +192,95 @@ impl Decider {
     ) -> Result<(), AnalysisError> {
         let n = self.system.state.len().max(1);
         let count = (points.len() / n).min(index.len());
+        let Some(basis) = &self.numeric else {
+            let name = |k: usize| index.get(k).copied().unwrap_or(k);
+            let points = points.get(..count * n).unwrap_or_default();
+            return self.decide_on_tape(points, &name, options, |_, d| {
+                out.push(d);
+            });
+        };
         let mut slots: Vec<Option<Decision>> = vec![None; count];
         let mut rest: Vec<usize> = Vec::new();
-        match &self.numeric {
-            Some(basis) => {
-                let p = basis.words().len();
-                let mut ws = RankWorkspace::default();
-                let mut wide = RankWorkspace::<DoubleDouble>::default();
-                let mut values = vec![0.0; p * n];
-                let mut wide_values = vec![DoubleDouble::default(); p * n];
-                for (j, slot) in slots.iter_mut().enumerate() {
-                    let q = points.get(j * n..(j + 1) * n).unwrap_or_default();
-                    basis.evaluate(q, &mut values);
-                    let Ok(first) = ws.rank(n, &values, &[], options) else {
-                        rest.push(j);
-                        continue;
-                    };
-                    if first.verdict == RankVerdict::Full {
-                        *slot = Some(Decision {
-                            first,
-                            last: first,
-                            rechecked: false,
-                            path: Path::NumericF64,
-                        });
-                        continue;
-                    }
-                    let qd: Vec<DoubleDouble> = q.iter().map(|&x| DoubleDouble::from(x)).collect();
-                    basis.evaluate(&qd, &mut wide_values);
-                    match wide.rank(n, &wide_values, &[], options) {
-                        Ok(last) if last.verdict == RankVerdict::Full => {
-                            *slot = Some(Decision {
-                                first,
-                                last,
-                                rechecked: true,
-                                path: Path::NumericDoubleDouble,
-                            });
-                        }
-                        _ => rest.push(j),
-                    }
-                }
+        let p = basis.words().len();
+        let mut ws = RankWorkspace::default();
+        let mut wide = RankWorkspace::<DoubleDouble>::default();
+        let mut values = vec![0.0; p * n];
+        let mut wide_values = vec![DoubleDouble::default(); p * n];
+        for (j, slot) in slots.iter_mut().enumerate() {
+            let q = points.get(j * n..(j + 1) * n).unwrap_or_default();
+            basis.evaluate(q, &mut values);
+            let Ok(first) = ws.rank(n, &values, &[], options) else {
+                rest.push(j);
+                continue;
+            };
+            if first.verdict == RankVerdict::Full {
+                *slot = Some(Decision {
+                    first: first.verdict,
+                    last: first,
+                    rechecked: false,
+                    path: Path::NumericF64,
+                });
+                continue;
             }
-            None => rest.extend(0..count),
+            let qd: Vec<DoubleDouble> = q.iter().map(|&x| DoubleDouble::from(x)).collect();
+            basis.evaluate(&qd, &mut wide_values);
+            match wide.rank(n, &wide_values, &[], options) {
+                Ok(last) if last.verdict == RankVerdict::Full => {
+                    *slot = Some(Decision {
+                        first: first.verdict,
+                        last,
+                        rechecked: true,
+                        path: Path::NumericDoubleDouble,
+                    });
+                }
+                _ => rest.push(j),
+            }
         }
         if !rest.is_empty() {
-            self.decide_on_tape(points, index, &rest, options, &mut slots)?;
+            let gathered: Vec<f64> = rest
+                .iter()
+                .flat_map(|&j| points.get(j * n..(j + 1) * n).unwrap_or_default())
+                .copied()
+                .collect();
+            let name = |k: usize| {
+                rest.get(k)
+                    .and_then(|&r| index.get(r))
+                    .copied()
+                    .unwrap_or(k)
+            };
+            self.decide_on_tape(&gathered, &name, options, |k, d| {
+                if let Some(slot) = rest.get(k).and_then(|&j| slots.get_mut(j)) {
+                    *slot = Some(d);
+                }
+            })?;
         }
-        // Every point has its decision: the tape gives one summary per point sent to it.
+        // Every point has its decision: the tape gives one for each point sent to it.
         out.extend(slots.into_iter().flatten());
         Ok(())
     }
 
-    /// The points `rest` on the Lyndon basis's tape: `f64` in batches, then in
-    /// double-double (in groups, [`Analysis::rank_many_double_double`]) what `f64` finds
-    /// ambiguous and, without constraints, deficient (with constraints a deficient
-    /// sample keeps its `f64` verdict: the projected recheck costs ~23x the sample on a
-    /// row deficient everywhere, docs/lie.md).
+    /// The states `points` (of length `n` consecutively; `name(k)` names point `k` in
+    /// errors) on the Lyndon basis's tape, each decision given to `emit` with its point
+    /// (in order):
+    /// `f64` in batches, then in double-double (in groups,
+    /// [`Analysis::rank_many_double_double`]) what `f64` finds ambiguous and, without
+    /// constraints, deficient (with constraints a deficient sample keeps its `f64`
+    /// verdict: the projected recheck costs ~23x the sample on a row deficient
+    /// everywhere, docs/lie.md).
     fn decide_on_tape(
         &self,
         points: &[f64],
-        index: &[usize],
-        rest: &[usize],
+        name: &dyn Fn(usize) -> usize,
         options: &RankOptions,
-        slots: &mut [Option<Decision>],
+        mut emit: impl FnMut(usize, Decision),
     ) -> Result<(), AnalysisError> {
         let n = self.system.state.len().max(1);
         let lyndon = self.lyndon()?;
         let unconstrained = lyndon.constraint_count() == 0;
-        let name = |k: usize| {
-            rest.get(k)
-                .and_then(|&r| index.get(r))
-                .copied()
-                .unwrap_or(k)
-        };
-        let renamed = |k: usize| {
-            move |e: AnalysisError| match e {
-                AnalysisError::Rank { source, .. } => AnalysisError::Rank { point: k, source },
-                other => other,
-            }
-        };
-        let all = rest.len() == slots.len();
-        let gathered: Vec<f64> = match all {
-            true => points.get(..rest.len() * n).unwrap_or_default().to_vec(),
-            false => rest
-                .iter()
-                .flat_map(|&j| points.get(j * n..(j + 1) * n).unwrap_or_default())
-                .copied()
-                .collect(),
-        };
         let mut ws = lyndon.workspace();
-        let mut summaries = Vec::with_capacity(rest.len());
+        let mut summaries = Vec::with_capacity(points.len() / n);
         lyndon
-            .rank_batch(&gathered, options, &mut ws, &mut summaries)
+            .rank_batch(points, options, &mut ws, &mut summaries)
             .map_err(|e| match e {
                 AnalysisError::Rank { point, source } => AnalysisError::Rank {
                     point: name(point),
@@ -297,28 +295,35 @@ impl Decider {
         };
         let wanted: Vec<&[f64]> = summaries
             .iter()
-            .zip(gathered.chunks_exact(n))
+            .zip(points.chunks_exact(n))
             .filter(|(s, _)| again(s))
             .map(|(_, q)| q)
             .collect();
         let mut wide = lyndon.rank_many_double_double(&wanted, options).into_iter();
-        for (k, (s, q)) in summaries.iter().zip(gathered.chunks_exact(n)).enumerate() {
+        for (k, (s, q)) in summaries.iter().zip(points.chunks_exact(n)).enumerate() {
             let rechecked = again(s);
             let last = match rechecked {
                 true => wide
                     .next()
                     .unwrap_or_else(|| lyndon.rank_at_double_double(q, options))
-                    .map_err(renamed(name(k)))?,
+                    .map_err(|e| match e {
+                        AnalysisError::Rank { source, .. } => AnalysisError::Rank {
+                            point: name(k),
+                            source,
+                        },
+                        other => other,
+                    })?,
                 false => *s,
             };
-            if let Some(slot) = rest.get(k).and_then(|&j| slots.get_mut(j)) {
-                *slot = Some(Decision {
-                    first: *s,
+            emit(
+                k,
+                Decision {
+                    first: s.verdict,
                     last,
                     rechecked,
                     path: Path::Tape,
-                });
-            }
+                },
+            );
         }
         Ok(())
     }
