@@ -199,6 +199,10 @@ def test_classes_refuse_bad_parameters_naming_them() -> None:
         assert caught.value.field == "gravity", gravity
         assert "3 finite numbers" in str(caught.value)
     assert chaplygin.BallGravity(bowl, 0.5).to_dict()["gravity"] == [0.0, 0.0, -9.81]
+    # Simulated, not audited: the brackets say so rather than name its gravity.
+    with pytest.raises(chaplygin.RequestError) as caught:
+        chaplygin.brackets(chaplygin.BallGravity(bowl, 0.5))
+    assert caught.value.field == "spec" and "no bracket formulation" in str(caught.value)
     with pytest.raises(chaplygin.RequestError) as caught:
         chaplygin.RollingSphereDynamic(chaplygin.Plane(), -1.0)
     assert caught.value.field is not None

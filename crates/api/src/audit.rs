@@ -138,6 +138,11 @@ impl BuiltinSystemRequest {
     /// An unknown system or field, a value of the wrong type, a surface the surface
     /// reader refuses, a radius that is not a finite number > 0.
     pub fn from_value(value: Value, source: &str) -> Result<Self, ApiError> {
+        // The system first: the fields another system takes are no news beside it.
+        if let Some(system) = value.get("system") {
+            crate::checked::from_value_at::<BuiltinSystem>(system.clone(), "system")
+                .map_err(|e| within(e, source))?;
+        }
         let raw: BuiltinSystemJson = typed(value, source)?;
         let surface = match raw.surface {
             None => SurfaceSpec::plane(),

@@ -265,6 +265,14 @@ fn bad_systems_name_the_field_and_the_value() {
             "s.json: system: unknown system `unicycle` (known: knife_edge, knife_edge_dynamic, knife_edge_sigma, rolling_disk, rolling_sphere, rolling_sphere_dynamic, rolling_sphere_framed)",
         ),
         (
+            r#"{"system": "ball_gravity", "ball_radius": 1, "mass": 2, "gravity": [0, 0, -1]}"#,
+            "s.json: system: `ball_gravity` has no bracket formulation (it can be simulated, not audited; systems with one: knife_edge, knife_edge_dynamic, knife_edge_sigma, rolling_disk, rolling_sphere, rolling_sphere_dynamic, rolling_sphere_framed)",
+        ),
+        (
+            r#"{"system": "unicycle", "wheels": 1}"#,
+            "s.json: system: unknown system `unicycle` (known: knife_edge, knife_edge_dynamic, knife_edge_sigma, rolling_disk, rolling_sphere, rolling_sphere_dynamic, rolling_sphere_framed)",
+        ),
+        (
             r#"{"system": "knife_edge", "ball_radius": 2}"#,
             "s.json: ball_radius: only rolling_sphere and rolling_sphere_dynamic and rolling_sphere_framed take ball_radius, not knife_edge",
         ),

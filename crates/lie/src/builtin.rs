@@ -190,7 +190,8 @@ impl fmt::Display for BuiltinSystem {
 impl FromStr for BuiltinSystem {
     type Err = String;
 
-    /// A name of [`BuiltinSystem::all`]; an unknown one is refused with the list.
+    /// A name of [`BuiltinSystem::all`]; an unknown one is refused with the list, and a
+    /// system that `simulate` knows but that has no bracket formulation says so.
     fn from_str(text: &str) -> Result<Self, String> {
         let all = Self::all();
         all.iter()
@@ -198,7 +199,14 @@ impl FromStr for BuiltinSystem {
             .copied()
             .ok_or_else(|| {
                 let names: Vec<&str> = all.iter().map(|s| s.name()).collect();
-                format!("unknown system `{text}` (known: {})", names.join(", "))
+                let known = names.join(", ");
+                match SystemKind::ALL.iter().any(|k| k.as_str() == text) {
+                    true => format!(
+                        "`{text}` has no bracket formulation (it can be simulated, not audited; \
+                         systems with one: {known})"
+                    ),
+                    false => format!("unknown system `{text}` (known: {known})"),
+                }
             })
     }
 }
