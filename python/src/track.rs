@@ -96,6 +96,7 @@ impl TrackRun {
             TrackResponse::KnifeEdge(out) => arrays(py, out)?,
             TrackResponse::RollingDisk(out) => arrays(py, out)?,
             TrackResponse::RollingSphere(out) => arrays(py, out)?,
+            TrackResponse::KnifeEdgeDynamic(out) => arrays(py, out)?,
         };
         Ok(Self {
             response,
@@ -116,6 +117,7 @@ macro_rules! with_out {
             TrackResponse::KnifeEdge($o) => $body,
             TrackResponse::RollingDisk($o) => $body,
             TrackResponse::RollingSphere($o) => $body,
+            TrackResponse::KnifeEdgeDynamic($o) => $body,
         }
     };
 }

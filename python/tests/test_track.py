@@ -36,6 +36,7 @@ def test_track_arrays_are_the_response(name: str) -> None:
         "knife_edge": lambda: chaplygin.KnifeEdge(chaplygin.Plane()),
         "rolling_disk": lambda: chaplygin.RollingDisk(chaplygin.Plane(), 1.0),
         "rolling_sphere": lambda: chaplygin.RollingSphere(chaplygin.Plane(), 1.0),
+        "knife_edge_dynamic": lambda: chaplygin.KnifeEdgeDynamic(chaplygin.Plane()),
     }[request["system"]]()
     k = len(d["times"])
     assert run.times.tolist() == d["times"]
@@ -61,6 +62,8 @@ def plant_of(request: dict) -> chaplygin.System:
     surface = plant.get("surface", request["surface"])
     if request["system"] == "knife_edge":
         return chaplygin.KnifeEdge(surface)
+    if request["system"] == "knife_edge_dynamic":
+        return chaplygin.KnifeEdgeDynamic(surface)
     if request["system"] == "rolling_sphere":
         return chaplygin.RollingSphere(surface, plant.get("ball_radius", request["ball_radius"]))
     return chaplygin.RollingDisk(surface, plant.get("disk_radius", request["disk_radius"]))

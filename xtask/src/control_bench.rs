@@ -40,16 +40,17 @@ use chaplygin_control::ball::loop_segments;
 use chaplygin_control::chart::retract;
 use chaplygin_control::{
     BallLqr, ClosedLoopOptions, ClosedLoopRun, ControlVector, Controller, DiskLqr, Disturbance,
-    GeometricTracker, Handover, KanayamaGains, KnifeEdgeLqr, LqrOptions, LqrWeights, OpenLoop,
-    PointToPoint, Reference, Replanner, Slip, TrackedSystem, simulate_closed_loop,
+    GeometricTracker, Handover, KanayamaGains, KnifeEdgeDynamicLqr, KnifeEdgeLqr, LqrOptions,
+    LqrWeights, OpenLoop, PointToPoint, Reference, Replanner, Slip, TrackedSystem,
+    simulate_closed_loop,
 };
 use chaplygin_geometry::{AnySurface, Ellipsoid, FormulaSurface, Plane, Sphere, Torus, so3};
 use chaplygin_integrator::{IntegratorConfig, Segment};
 use chaplygin_planners::any::{self, AnyPlan, Endpoints};
 use chaplygin_planners::{GeneralOptions, PlanOptions, Timing};
 use chaplygin_systems::{
-    ConfigurationManifold, ControlAffine, KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState,
-    RollingSphere, RollingSphereState,
+    ConfigurationManifold, ControlAffine, KnifeEdge, KnifeEdgeDynamic, KnifeEdgeState, RollingDisk,
+    RollingDiskState, RollingSphere, RollingSphereState,
 };
 use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 use rand::{Rng, SeedableRng};
@@ -72,8 +73,8 @@ pub(crate) struct Args {
     /// formula).
     #[arg(long)]
     surface: Option<String>,
-    /// Only this system (knife_edge, rolling_disk or rolling_sphere).
-    #[arg(long, value_parser = ["knife_edge", "rolling_disk", "rolling_sphere"])]
+    /// Only this system (knife_edge, rolling_disk, rolling_sphere or knife_edge_dynamic).
+    #[arg(long, value_parser = ["knife_edge", "rolling_disk", "rolling_sphere", "knife_edge_dynamic"])]
     system: Option<String>,
     /// Also write the rows as JSON to this file.
     #[arg(long, value_name = "OUT.json", value_parser = crate::output::file)]
@@ -1012,6 +1013,172 @@ fn disk_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
     Ok(rows)
 }
 
+/// The knife edge with dynamic extension (3.8): a circle held at `V = 1`, `omega = 0.5`
+/// (zero accelerations) as the moving reference; the knife edge's rest-to-rest plan flown
+/// with each step as two triangle phases (`PointToPoint::schedule`); the plant on the
+/// surface scaled by 1.01 for the mismatch.
+fn dynamic_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> {
+    let system = KnifeEdgeDynamic::new(case.model.clone());
+    let knife = KnifeEdge::new(case.model.clone());
+    let pose = knife.project(
+        &KnifeEdgeState {
+            x: case.guess[0],
+            heading: case.guess[1],
+        }
+        .to_vector(),
+    )?;
+    let q0 = system.project(&KnifeEdgeDynamic::<AnySurface>::join(
+        &pose,
+        &Vector2::new(1.0, 0.5),
+    ))?;
+    let config = IntegratorConfig::default();
+    let horizon = 16.0;
+    let reference = Reference::from_segments(
+        &system,
+        &q0,
+        &[Segment::new(horizon, Vector2::zeros())],
+        &config,
+        5e-3,
+    )?;
+    // The disk's weights (the same structure: pose, then two rates), `Q_f = 10 Q`.
+    let q = SMatrix::from_diagonal(&SVector::from([100.0, 100.0, 100.0, 1.0, 1.0]));
+    let weights = LqrWeights::new(q, SMatrix::identity() * 0.002, q * 10.0);
+    let mut lqr = KnifeEdgeDynamicLqr::new(reference.clone(), weights, &LqrOptions::default())?;
+    let mut geometric = GeometricTracker::new(reference.clone(), KanayamaGains::default())?;
+    let mut rows = Vec::new();
+    let row = |figure, controller| {
+        Row::new(
+            figure,
+            "knife_edge_dynamic",
+            case.name,
+            controller,
+            case.runs,
+        )
+    };
+    bar.set_message(format!("dynamic knife edge on the {}: moving", case.name));
+    rows.push(row("moving", "lqr").ratios(
+        &perturbed(&system, &reference, &lqr, horizon, case.runs)?,
+        horizon,
+        1e-6,
+    ));
+    rows.push(row("moving", "geometric").ratios(
+        &perturbed(&system, &reference, &geometric, horizon, case.runs)?,
+        horizon,
+        1e-6,
+    ));
+    bar.set_message(format!(
+        "dynamic knife edge on the {}: rest to rest",
+        case.name
+    ));
+    let rest = KnifeEdgeDynamic::<AnySurface>::join(&pose, &Vector2::zeros());
+    let goal_pose = Reference::from_segments(
+        &knife,
+        &pose,
+        &[Segment::new(1.5, Vector2::new(1.0, 0.5))],
+        &config,
+        5e-3,
+    )?
+    .at(1.5)?
+    .0;
+    let goal = system.project(&KnifeEdgeDynamic::<AnySurface>::join(
+        &goal_pose,
+        &Vector2::zeros(),
+    ))?;
+    let (plan, planner) = rest_to_rest_plan(case.model, &system.endpoints(&rest, &goal))?;
+    let segments = system.schedule(&plan);
+    let start = system.project(&rest)?;
+    let plan_ref = Reference::from_segments(&system, &start, &segments, &config, 5e-3)?;
+    let plan_weights = LqrWeights::new(q, SMatrix::identity() * 0.002, q * 1000.0);
+    let plan_lqr =
+        KnifeEdgeDynamicLqr::new(plan_ref.clone(), plan_weights, &LqrOptions::default())?;
+    let plan_case = PlanCase {
+        reference: &plan_ref,
+        lqr: &plan_lqr,
+        goal,
+        segments: &segments,
+        hold: 1.0,
+        fast_steps: 2,
+    };
+    rows.extend(rest_to_rest_rows(
+        &system,
+        &plan_case,
+        &planner,
+        case.runs,
+        row,
+        || {
+            bar.set_message(format!(
+                "dynamic knife edge on the {}: re-planning",
+                case.name
+            ));
+        },
+    )?);
+    bar.set_message(format!("dynamic knife edge on the {}: mismatch", case.name));
+    let plant = KnifeEdgeDynamic::new(case.scaled.clone());
+    let detail = if case.name == "plane" {
+        "1 % control noise (a plane has no radius)".to_owned()
+    } else {
+        "1 % control noise, plant surface scaled by 1.01".to_owned()
+    };
+    let mut r = mismatch(
+        &plant,
+        &plan_ref,
+        &plan_lqr,
+        case.runs,
+        row("mismatch_plan", "lqr"),
+    )?;
+    r.detail = Some(format!(
+        "{detail}; the rest-to-rest {planner}, triangle phases"
+    ));
+    rows.push(r);
+    // Relative noise needs non-zero controls: a slow acceleration along the circle.
+    let short = Reference::from_segments(
+        &system,
+        &q0,
+        &[Segment::new(12.0, Vector2::new(0.05, 0.0))],
+        &config,
+        5e-3,
+    )?;
+    let lqr_short = KnifeEdgeDynamicLqr::new(short.clone(), weights, &LqrOptions::default())?;
+    let integral = GeometricTracker::new(
+        short.clone(),
+        KanayamaGains::new(4.0, 4.0, 4.0, 10.0).with_integral(4.0),
+    )?;
+    for (name, row_result) in [
+        (
+            "lqr",
+            mismatch(
+                &plant,
+                &short,
+                &lqr_short,
+                case.runs,
+                row("mismatch", "lqr"),
+            ),
+        ),
+        (
+            "geometric_integral",
+            mismatch(
+                &plant,
+                &short,
+                &integral,
+                case.runs,
+                row("mismatch", "geometric_integral"),
+            ),
+        ),
+    ] {
+        let mut r = row_result.with_context(|| format!("mismatch, {name}"))?;
+        r.detail = Some(detail.clone());
+        rows.push(r);
+    }
+    let measured = retract(&system, &q0, &direction::<5>(0, PERTURBATION))?;
+    let mut r = row("cost", "lqr");
+    r.ns_per_call = Some(cost(&mut lqr, &measured, horizon)?);
+    rows.push(r);
+    let mut r = row("cost", "geometric");
+    r.ns_per_call = Some(cost(&mut geometric, &measured, horizon)?);
+    rows.push(r);
+    Ok(rows)
+}
+
 /// The ball's radius, below every radius of curvature of the surfaces (torus tube 0.7,
 /// ellipsoid 0.5).
 const BALL_RADIUS: f64 = 0.3;
@@ -1144,7 +1311,7 @@ pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
             args.surface.as_deref().unwrap_or("")
         ));
     }
-    let systems = if args.system.is_some() { 1 } else { 3 };
+    let systems = if args.system.is_some() { 1 } else { 4 };
     let bar = progress.steps(systems * surfaces.len() as u64, "cases")?;
     let mut rows = Vec::new();
     crate::stdout::line(HEADER)?;
@@ -1156,7 +1323,12 @@ pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
             guess,
             runs: args.runs as usize,
         };
-        for system in ["knife_edge", "rolling_disk", "rolling_sphere"] {
+        for system in [
+            "knife_edge",
+            "rolling_disk",
+            "rolling_sphere",
+            "knife_edge_dynamic",
+        ] {
             if args.system.as_deref().is_some_and(|s| s != system) {
                 continue;
             }
@@ -1164,7 +1336,8 @@ pub(crate) fn run(args: &Args, progress: Progress) -> Result<()> {
             let new = match system {
                 "knife_edge" => knife_rows(&case, &bar),
                 "rolling_disk" => disk_rows(&case, &bar),
-                _ => ball_rows(&case, &bar),
+                "rolling_sphere" => ball_rows(&case, &bar),
+                _ => dynamic_rows(&case, &bar),
             }
             .with_context(|| format!("{system} on the {name}"))?;
             bar.suspend(|| {

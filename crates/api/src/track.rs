@@ -19,12 +19,12 @@ use crate::checked::{Count, Finite, NonNegative, Positive, from_value_at, presen
 use crate::error::ApiError;
 use crate::json::{self, quote};
 use crate::request::{
-    self as sim, IntegratorJson, IntegratorSpec, KnifeEdgeControls, MethodName,
-    RollingDiskControls, Segments, SphereControls, SphereSegment,
+    self as sim, IntegratorJson, IntegratorSpec, KnifeEdgeControls, KnifeEdgeDynamicControls,
+    MethodName, RollingDiskControls, Segments, SphereControls, SphereSegment,
 };
 use crate::state::{
-    self, KnifeEdgeJson, KnifeEdgeStateJson, OnQ, RollingDiskJson, RollingDiskStateJson,
-    RollingSphereJson, RollingSphereStart, StateJson,
+    self, KnifeEdgeDynamicJson, KnifeEdgeDynamicStateJson, KnifeEdgeJson, KnifeEdgeStateJson, OnQ,
+    RollingDiskJson, RollingDiskStateJson, RollingSphereJson, RollingSphereStart, StateJson,
 };
 use crate::surface;
 use chaplygin_control::{
@@ -35,8 +35,8 @@ use chaplygin_control::{
 use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::Segment;
 use chaplygin_systems::{
-    ConfigurationManifold, ControlAffine, KnifeEdge, KnifeEdgeState, RollingDisk, RollingDiskState,
-    RollingSphere, SystemKind,
+    ConfigurationManifold, ControlAffine, KnifeEdge, KnifeEdgeDynamic, KnifeEdgeDynamicState,
+    KnifeEdgeState, RollingDisk, RollingDiskState, RollingSphere, SystemKind,
 };
 use nalgebra::{DMatrix, SMatrix, SVector, Vector2};
 use serde::de::{DeserializeOwned, IgnoredAny};
@@ -59,7 +59,9 @@ and the actual path of the contact point, the error against time (log10 |e| and 
 components) and the applied controls.
 
 Request (JSON object; unknown fields are refused):
-  \"system\":   \"knife_edge\" | \"rolling_disk\" | \"rolling_sphere\"
+  \"system\":   \"knife_edge\" | \"rolling_disk\" | \"rolling_sphere\" | \"knife_edge_dynamic\"
+              (the last: states {\"x\", \"heading\", \"speed\", \"turn_rate\"}, controls
+              {\"accel\", \"turn_accel\"}; its weights are 5 x 5 as the disk's)
   \"surface\":  the model's surface, as for `chaplygin simulate`
   \"disk_radius\": r                (rolling_disk only, required): the model's radius
   \"ball_radius\": r                (rolling_sphere only, required): the model's radius
@@ -78,7 +80,8 @@ Request (JSON object; unknown fields are refused):
               knife_edge Q = Q_f = I, R = 0.05 I; rolling_disk Q = Q_f =
               diag(100, 100, 100, 1, 1), R = 0.002 I; rolling_sphere (5 x 5: contact
               point and attitude; the frame angle is a gauge) Q = I, R = 0.001 I,
-              Q_f = 10 I
+              Q_f = 10 I; knife_edge_dynamic Q = diag(100, 100, 100, 1, 1),
+              R = 0.002 I, Q_f = 10 Q
             | {\"kind\": \"geometric\", \"gains\"?: {\"along\"?: 2, \"cross\"?: 4, \"heading\"?: 4,
               \"integral\"?: 0 (along-track integral action, >= 0), \"cross_integral\"?:
               0 (cross-track integral action, >= 0), \"rate\"?: 10
@@ -238,6 +241,18 @@ pub enum Tracked {
         segments: Vec<Segment<2>>,
         /// The re-planning controller's goal.
         goal: Option<RollingDiskState>,
+    },
+    /// `"knife_edge_dynamic"`.
+    KnifeEdgeDynamic {
+        /// The plant's start.
+        start: KnifeEdgeDynamicState,
+        /// The reference's start.
+        reference_start: KnifeEdgeDynamicState,
+        /// The reference's schedule (the goal held for the horizon when the re-planning
+        /// controller has no reference).
+        segments: Vec<Segment<2>>,
+        /// The re-planning controller's goal.
+        goal: Option<KnifeEdgeDynamicState>,
     },
     /// `"rolling_sphere"`.
     RollingSphere {
@@ -605,11 +620,15 @@ fn controller(
             let c: GeometricJson = from_value_at(value.clone(), at)?;
             let mut gains = KanayamaGains::default();
             if let Some(g) = c.gains {
-                if let (Some(rate), false) = (g.rate, system == SystemKind::RollingDisk) {
+                let rates = matches!(
+                    system,
+                    SystemKind::RollingDisk | SystemKind::KnifeEdgeDynamic
+                );
+                if let (Some(rate), false) = (g.rate, rates) {
                     return Err(ApiError::invalid(
                         format!("{at}.gains.rate"),
                         format!(
-                            "{} given, but the rate loop applies to rolling_disk only, not {}",
+                            "{} given, but the rate loop applies to rolling_disk and knife_edge_dynamic only, not {}",
                             json::num(rate.get()),
                             system.as_str()
                         ),
@@ -696,6 +715,12 @@ impl ControlsVector for KnifeEdgeControls {
 }
 
 impl ControlsVector for RollingDiskControls {
+    fn vector(&self) -> Vector2<f64> {
+        self.0
+    }
+}
+
+impl ControlsVector for KnifeEdgeDynamicControls {
     fn vector(&self) -> Vector2<f64> {
         self.0
     }
@@ -820,14 +845,12 @@ impl Request {
         // The weights' size: dim Q, less the ball's frame angle (a gauge).
         let dimension = match system {
             SystemKind::KnifeEdge => 3,
-            SystemKind::RollingDisk | SystemKind::RollingSphere => 5,
-            other @ (SystemKind::KnifeEdgeDynamic
-            | SystemKind::RollingSphereDynamic
-            | SystemKind::BallGravity) => {
+            SystemKind::RollingDisk | SystemKind::RollingSphere | SystemKind::KnifeEdgeDynamic => 5,
+            other @ (SystemKind::RollingSphereDynamic | SystemKind::BallGravity) => {
                 return Err(ApiError::invalid(
                     "system",
                     format!(
-                        "\"{other}\" has no tracker yet: track \"knife_edge\", \"rolling_disk\" or \"rolling_sphere\""
+                        "\"{other}\" has no tracker yet: track \"knife_edge\", \"rolling_disk\", \"rolling_sphere\" or \"knife_edge_dynamic\""
                     ),
                 ));
             }
@@ -867,6 +890,29 @@ impl Request {
                         reference_of(given, b.goal, &controller, common.horizon, at_rest)?;
                     let goal: Option<KnifeEdgeState> = goal.map(Into::into);
                     let tracked = Tracked::KnifeEdge {
+                        start: b.start.into(),
+                        reference_start: reference_start.map(Into::into).or(goal).ok_or_else(
+                            || ApiError::invalid("request", "missing field `reference`"),
+                        )?,
+                        segments,
+                        goal,
+                    };
+                    (tracked, common)
+                }
+                SystemKind::KnifeEdgeDynamic => {
+                    let (b, common): (
+                        Body<
+                            KnifeEdgeDynamicStateJson,
+                            KnifeEdgeDynamicControls,
+                            KnifeEdgeDynamicControls,
+                        >,
+                        _,
+                    ) = body(value)?;
+                    let given = b.reference.map(|r| (r.start, r.segments.schedule()));
+                    let (reference_start, segments, goal) =
+                        reference_of(given, b.goal, &controller, common.horizon, at_rest)?;
+                    let goal: Option<KnifeEdgeDynamicState> = goal.map(Into::into);
+                    let tracked = Tracked::KnifeEdgeDynamic {
                         start: b.start.into(),
                         reference_start: reference_start.map(Into::into).or(goal).ok_or_else(
                             || ApiError::invalid("request", "missing field `reference`"),
@@ -978,7 +1024,9 @@ impl Request {
             ));
         }
         let total: f64 = match &tracked {
-            Tracked::KnifeEdge { segments, .. } | Tracked::RollingDisk { segments, .. } => {
+            Tracked::KnifeEdge { segments, .. }
+            | Tracked::RollingDisk { segments, .. }
+            | Tracked::KnifeEdgeDynamic { segments, .. } => {
                 segments.iter().map(|s| s.duration).sum()
             }
             Tracked::RollingSphere { segments, .. } => segments.iter().map(|s| s.duration).sum(),
@@ -1028,6 +1076,7 @@ impl Request {
             let names = match system {
                 SystemKind::KnifeEdge => ["speed", "turn_rate"],
                 SystemKind::RollingSphere => ["omega1", "omega2"],
+                SystemKind::KnifeEdgeDynamic => ["accel", "turn_accel"],
                 _ => ["roll_accel", "steer_accel"],
             };
             if let Some((name, l)) = names.iter().zip(limits.iter()).find(|(_, l)| **l <= 0.0) {
@@ -1146,6 +1195,8 @@ pub enum TrackResponse {
     RollingDisk(TrackOut<RollingDiskJson>),
     /// `"rolling_sphere"`.
     RollingSphere(TrackOut<RollingSphereJson>),
+    /// `"knife_edge_dynamic"`.
+    KnifeEdgeDynamic(TrackOut<KnifeEdgeDynamicJson>),
 }
 
 /// A finished run: the response, and what a figure of it draws.
@@ -1171,6 +1222,14 @@ pub struct Tracking {
 
 /// The error components of the knife edge's chart (the disk adds its two rates).
 pub(crate) const KNIFE_ERRORS: [&str; 3] = ["along_track", "cross_track", "heading"];
+/// The dynamic knife edge's error names: the pose, then the rates.
+pub(crate) const DYNAMIC_ERRORS: [&str; 5] = [
+    "along_track",
+    "cross_track",
+    "heading",
+    "speed",
+    "turn_rate",
+];
 pub(crate) const DISK_ERRORS: [&str; 5] = [
     "along_track",
     "cross_track",
@@ -1287,6 +1346,16 @@ impl GeometricLaw<6> for KnifeEdge<AnySurface> {
 }
 
 impl GeometricLaw<8> for RollingDisk<AnySurface> {
+    type Tracker = GeometricTracker<Self, 8, 2>;
+    fn geometric(
+        reference: &Reference<Self, 8, 2>,
+        gains: KanayamaGains,
+    ) -> Result<Self::Tracker, ApiError> {
+        GeometricTracker::new(reference.clone(), gains).map_err(control_error)
+    }
+}
+
+impl GeometricLaw<8> for KnifeEdgeDynamic<AnySurface> {
     type Tracker = GeometricTracker<Self, 8, 2>;
     fn geometric(
         reference: &Reference<Self, 8, 2>,
@@ -1653,6 +1722,34 @@ pub(crate) fn rolling_disk_setup(
     })
 }
 
+/// The dynamic knife edge's [`Setup`].
+pub(crate) fn knife_edge_dynamic_setup(
+    request: &Request,
+    start: &KnifeEdgeDynamicState,
+    reference_start: &KnifeEdgeDynamicState,
+    goal: Option<&KnifeEdgeDynamicState>,
+) -> Result<Setup<KnifeEdgeDynamic<AnySurface>, 8>, ApiError> {
+    let spec = &request.integrator;
+    let model = KnifeEdgeDynamic::new(request.surface.clone());
+    let plant = KnifeEdgeDynamic::new(request.plant_surface.clone());
+    // The goal first: it is the reference's start when re-planning has no reference.
+    let goal = goal
+        .map(|g| state::knife_edge_dynamic_start(&model, g, OnQ::CHECK, "goal"))
+        .transpose()?;
+    let q_ref0 =
+        state::knife_edge_dynamic_start(&model, reference_start, OnQ::CHECK, "reference.start")?;
+    let q0 = state::knife_edge_dynamic_start(&plant, start, OnQ::CHECK, "start")?;
+    let q_ref0 = project(&model, q_ref0, spec, "reference.start")?;
+    let q0 = project(&plant, q0, spec, "start")?;
+    Ok(Setup {
+        model,
+        plant,
+        q_ref0,
+        q0,
+        goal,
+    })
+}
+
 /// The rolling sphere's [`Setup`]; the reference's segments resolved on its start.
 pub(crate) fn rolling_sphere_setup(
     request: &Request,
@@ -1710,6 +1807,13 @@ pub(crate) fn rolling_disk_weights() -> LqrWeights<5, 2> {
     LqrWeights::new(q, SMatrix::identity() * 0.002, q)
 }
 
+/// The dynamic knife edge's default LQR weights: `Q = diag(100, 100, 100, 1, 1)` (the
+/// pose, then the rates `V`, `omega`), `R = 0.002 I`, `Q_f = 10 Q`.
+pub(crate) fn knife_edge_dynamic_weights() -> LqrWeights<5, 2> {
+    let q = SMatrix::<f64, 5, 5>::from_diagonal(&SVector::from([100.0, 100.0, 100.0, 1.0, 1.0]));
+    LqrWeights::new(q, SMatrix::identity() * 0.002, q * 10.0)
+}
+
 /// Runs a validated request: checks the plant's start on the plant's `Q` and the
 /// reference's start on the model's, integrates the reference, builds the controller
 /// and runs the closed loop.
@@ -1762,6 +1866,26 @@ pub fn run(request: &Request) -> Result<Tracking, ApiError> {
                 rolling_disk_weights(),
                 &DISK_ERRORS,
                 TrackResponse::RollingDisk,
+            )
+        }
+        Tracked::KnifeEdgeDynamic {
+            start,
+            reference_start,
+            segments,
+            goal,
+        } => {
+            let s = knife_edge_dynamic_setup(request, start, reference_start, goal.as_ref())?;
+            run_system::<_, _, KnifeEdgeDynamicJson, 8, 5, 25>(
+                &s.model,
+                &s.plant,
+                s.q_ref0,
+                s.q0,
+                s.goal,
+                segments,
+                request,
+                knife_edge_dynamic_weights(),
+                &DYNAMIC_ERRORS,
+                TrackResponse::KnifeEdgeDynamic,
             )
         }
         Tracked::RollingSphere {

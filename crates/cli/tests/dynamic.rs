@@ -381,12 +381,12 @@ fn bad_simulate_requests_are_refused_naming_the_field() {
 #[test]
 fn the_new_systems_have_no_tracker() {
     let mut r: Value = serde_json::from_str(&example_text("track_knife_edge_torus.json")).unwrap();
-    r["system"] = json!("knife_edge_dynamic");
+    r["system"] = json!("rolling_sphere_dynamic");
     let run = chaplygin(&["track", "-"], &r.to_string());
     assert_eq!(run.code, 1, "{}", run.stderr);
     assert!(
         run.stderr
-            .contains("system: \"knife_edge_dynamic\" has no tracker yet"),
+            .contains("system: \"rolling_sphere_dynamic\" has no tracker yet"),
         "{}",
         run.stderr
     );

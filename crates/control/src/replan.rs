@@ -70,6 +70,11 @@ pub trait PointToPoint<const N: usize>: ConfigurationManifold<N> {
     fn goal_offset(&self, q: &SVector<f64, N>, goal: &SVector<f64, N>) -> f64 {
         (q - goal).amax()
     }
+    /// Whether to plan with the general planner only, skipping the dissertation's (by
+    /// default the dissertation's planner is used where it has one for the surface).
+    fn general_only(&self) -> bool {
+        false
+    }
     /// The timings the general planner is tried with, in order, for steps of `step`
     /// (the first that plans is applied): by default one, every step `step` long.
     fn general_timings(&self, step: f64) -> Vec<Timing> {
@@ -142,7 +147,8 @@ impl PointToPoint<8> for RollingDisk<AnySurface> {
     }
 }
 
-/// The dynamic knife edge plans its configuration with the knife edge's planners and
+/// The dynamic knife edge plans its configuration with the knife edge's general planner
+/// (turn-geodesic-turn, three steps on every surface) and
 /// drives each kinematic step `(T, u)` as two phases of `T / 2` at the accelerations
 /// `4 u / T` and `-4 u / T`: the rates rise from rest to `2 u` and fall back, so the
 /// configuration follows the field `u . g` reparametrised in time (the time scaling
@@ -181,6 +187,11 @@ impl PointToPoint<8> for KnifeEdgeDynamic<AnySurface> {
     }
     fn phases(&self) -> u32 {
         2
+    }
+    /// Turn-geodesic-turn everywhere: three steps, six phases (the dissertation's torus
+    /// plan has seven steps, fourteen phases).
+    fn general_only(&self) -> bool {
+        true
     }
 }
 
@@ -350,7 +361,12 @@ impl<Sys: PointToPoint<N>, const N: usize> Replanner<Sys, N> {
         let timing = Timing::StepDuration(step);
         let endpoints = self.model.endpoints(&from, &self.goal);
         let surface = self.model.plan_surface();
-        let plan = match any::plan(surface, &endpoints, &timing, &PlanOptions::default()) {
+        let plan = if self.model.general_only() {
+            self.plan_general(&endpoints, step)
+        } else {
+            any::plan(surface, &endpoints, &timing, &PlanOptions::default())
+        };
+        let plan = match plan {
             Err(PlanError::UnsupportedSurface { .. }) => self.plan_general(&endpoints, step),
             other => other,
         }?;

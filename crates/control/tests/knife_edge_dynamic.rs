@@ -69,9 +69,8 @@ fn lqr_and_geometric_track_a_circle_on_every_surface() {
 }
 
 /// Re-planning alone from rest 0.1 off the goal, steps of two periods of 0.1 (each
-/// kinematic step flown as two phases): one plan reaches the goal to 1e-9 when it ends,
-/// within 10 periods on the plane, the sphere and the formula surface (three steps) and
-/// 14 on the torus (the dissertation's 7-step plan); the applied controls replay.
+/// kinematic step of turn-geodesic-turn flown as two phases): one plan reaches the goal
+/// to 1e-9 when it ends, after 6 periods, on every surface; the applied controls replay.
 #[test]
 fn replanning_reaches_the_goal_within_ten_periods() {
     let period = 0.1;
@@ -105,8 +104,7 @@ fn replanning_reaches_the_goal_within_ten_periods() {
             controller.replans(),
             norms.last().unwrap()
         );
-        let limit = if name == "torus" { 14 } else { 10 };
-        assert!(reached <= limit, "{name}: {reached} periods");
+        assert!(reached <= 10, "{name}: {reached} periods");
         assert_eq!(controller.replans().len(), 1, "{name}");
         common::assert_replays(&system, &start, &run);
     }

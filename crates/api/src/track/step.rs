@@ -6,9 +6,10 @@
 //! `run` reports it.
 
 use super::{
-    BALL_ERRORS, DISK_ERRORS, GeometricLaw, KNIFE_ERRORS, Law, Request, Tracked, control_error,
-    knife_edge_setup, knife_edge_weights, rolling_disk_setup, rolling_disk_weights,
-    rolling_sphere_setup, rolling_sphere_weights,
+    BALL_ERRORS, DISK_ERRORS, DYNAMIC_ERRORS, GeometricLaw, KNIFE_ERRORS, Law, Request, Tracked,
+    control_error, knife_edge_dynamic_setup, knife_edge_dynamic_weights, knife_edge_setup,
+    knife_edge_weights, rolling_disk_setup, rolling_disk_weights, rolling_sphere_setup,
+    rolling_sphere_weights,
 };
 use super::{ControllerKind, Setup};
 use crate::error::ApiError;
@@ -16,7 +17,7 @@ use chaplygin_control::TrackedSystem;
 use chaplygin_control::chart::local;
 use chaplygin_control::{ControlError, ControlVector, Controller, PointToPoint, Reference};
 use chaplygin_geometry::AnySurface;
-use chaplygin_systems::{ControlAffine, KnifeEdge, RollingDisk, RollingSphere};
+use chaplygin_systems::{ControlAffine, KnifeEdge, KnifeEdgeDynamic, RollingDisk, RollingSphere};
 use nalgebra::SVector;
 
 /// The law of one system with its reference and the plant's start.
@@ -113,6 +114,7 @@ enum Stepper {
     KnifeEdge(Step<KnifeEdge<AnySurface>, 6, 3, 9>),
     RollingDisk(Step<RollingDisk<AnySurface>, 8, 5, 25>),
     RollingSphere(Box<Step<RollingSphere<AnySurface>, 18, 6, 36>>),
+    KnifeEdgeDynamic(Step<KnifeEdgeDynamic<AnySurface>, 8, 5, 25>),
 }
 
 /// Runs `$body` with `$s` the [`Step`] of `$stepper`.
@@ -122,6 +124,7 @@ macro_rules! with_step {
             Stepper::KnifeEdge($s) => $body,
             Stepper::RollingDisk($s) => $body,
             Stepper::RollingSphere($s) => $body,
+            Stepper::KnifeEdgeDynamic($s) => $body,
         }
     };
 }
@@ -184,6 +187,23 @@ impl StepController {
                         names.0,
                         names.1.to_vec(),
                         &DISK_ERRORS,
+                    )
+                }
+                Tracked::KnifeEdgeDynamic {
+                    start,
+                    reference_start,
+                    segments,
+                    goal,
+                } => {
+                    let setup =
+                        knife_edge_dynamic_setup(request, start, reference_start, goal.as_ref())?;
+                    let names = (setup.model.control_names(), setup.model.state_names());
+                    let step = Step::build(setup, segments, request, knife_edge_dynamic_weights())?;
+                    (
+                        Stepper::KnifeEdgeDynamic(step),
+                        names.0,
+                        names.1.to_vec(),
+                        &DYNAMIC_ERRORS,
                     )
                 }
                 Tracked::RollingSphere {
