@@ -254,7 +254,7 @@ fn bad_requests_name_the_field_and_the_value() {
             json!({}),
         ),
         "controller.gains.rate",
-        &["rolling_disk only"],
+        &["rolling_disk and knife_edge_dynamic only"],
     );
     rejected(
         knife_torus(
@@ -322,8 +322,9 @@ fn bad_requests_name_the_field_and_the_value() {
         &["horizont"],
     );
     let mut dynamic = knife_torus(geometric(), json!({}));
-    dynamic["system"] = json!("knife_edge_dynamic");
-    rejected(dynamic, "system", &["knife_edge_dynamic", "no tracker"]);
+    dynamic["system"] = json!("rolling_sphere_dynamic");
+    dynamic["ball_radius"] = json!(0.3);
+    rejected(dynamic, "system", &["rolling_sphere_dynamic", "no tracker"]);
     // The knife edge at rest: the linearisation is not controllable (rank 2 of 3).
     let mut rest = knife_torus(json!({"kind": "lqr"}), json!({}));
     rest["reference"]["segments"][0]["controls"] = json!({"speed": 0.0, "turn_rate": 0.0});
@@ -497,7 +498,7 @@ fn bad_replanning_requests_name_the_field_and_the_value() {
     rejected(
         tracked,
         "controller.track.gains.rate",
-        &["rolling_disk only"],
+        &["rolling_disk and knife_edge_dynamic only"],
     );
     // The disk's steps have two phases: an odd number of periods per step is refused.
     let mut disk = disk_sphere(

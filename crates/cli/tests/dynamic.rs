@@ -382,6 +382,7 @@ fn bad_simulate_requests_are_refused_naming_the_field() {
 fn the_new_systems_have_no_tracker() {
     let mut r: Value = serde_json::from_str(&example_text("track_knife_edge_torus.json")).unwrap();
     r["system"] = json!("rolling_sphere_dynamic");
+    r["ball_radius"] = json!(0.3);
     let run = chaplygin(&["track", "-"], &r.to_string());
     assert_eq!(run.code, 1, "{}", run.stderr);
     assert!(
