@@ -287,18 +287,21 @@ where
     (0..runs)
         .into_par_iter()
         .map(|seed| {
-            let e0 = direction::<D>(seed as u64, PERTURBATION);
-            let start = retract(system, &q0, &e0)?;
-            let mut c = controller.clone();
-            let run = closed_loop(
-                system,
-                &mut c,
-                reference,
-                &start,
-                horizon,
-                Disturbance::default(),
-            )?;
-            Ok(tracked_final(&run, Sys::GAUGE) / tracked(&e0, Sys::GAUGE))
+            let one = || -> Result<_> {
+                let e0 = direction::<D>(seed as u64, PERTURBATION);
+                let start = retract(system, &q0, &e0)?;
+                let mut c = controller.clone();
+                let run = closed_loop(
+                    system,
+                    &mut c,
+                    reference,
+                    &start,
+                    horizon,
+                    Disturbance::default(),
+                )?;
+                Ok(tracked_final(&run, Sys::GAUGE) / tracked(&e0, Sys::GAUGE))
+            };
+            one().with_context(|| format!("perturbed start, run {seed}"))
         })
         .collect()
 }
@@ -360,18 +363,21 @@ where
     let pairs: Vec<Pair> = (0..runs)
         .into_par_iter()
         .map(|seed| {
-            let mut noise = Disturbance::default();
-            noise.seed = seed as u64;
-            noise.control_relative = 0.01;
-            let mut c = controller.clone();
-            let closed = closed_loop(plant, &mut c, reference, &start, horizon, noise)?;
-            let mut replay = OpenLoop::<Sys, N, 2, D>::new(reference.clone());
-            let open = closed_loop(plant, &mut replay, reference, &start, horizon, noise)?;
-            let pose = pose_dimension::<D>(Sys::GAUGE);
-            Ok((
-                final_errors(&closed, pose, Sys::GAUGE),
-                final_errors(&open, pose, Sys::GAUGE),
-            ))
+            let one = || -> Result<_> {
+                let mut noise = Disturbance::default();
+                noise.seed = seed as u64;
+                noise.control_relative = 0.01;
+                let mut c = controller.clone();
+                let closed = closed_loop(plant, &mut c, reference, &start, horizon, noise)?;
+                let mut replay = OpenLoop::<Sys, N, 2, D>::new(reference.clone());
+                let open = closed_loop(plant, &mut replay, reference, &start, horizon, noise)?;
+                let pose = pose_dimension::<D>(Sys::GAUGE);
+                Ok((
+                    final_errors(&closed, pose, Sys::GAUGE),
+                    final_errors(&open, pose, Sys::GAUGE),
+                ))
+            };
+            one().with_context(|| format!("mismatch, run {seed}"))
         })
         .collect::<Result<_>>()?;
     let pick = |f: fn(&Pair) -> f64| pairs.iter().map(f).collect::<Vec<_>>();
@@ -460,20 +466,24 @@ where
     // Without disturbance: the error after 10 periods, and the periods to 1e-9.
     let clean: Vec<(f64, usize, usize)> = starts
         .par_iter()
-        .map(|start| {
-            let (r, plans) = run(
-                start,
-                fast_steps,
-                12.0 * REPLAN_PERIOD,
-                Disturbance::default(),
-            )?;
-            let norms: Vec<f64> = r.errors.iter().map(|e| tracked(e, Sys::GAUGE)).collect();
-            let reached = norms.iter().rposition(|&e| e >= 1e-9).map_or(0, |k| k + 1);
-            Ok((
-                norms.get(10).copied().unwrap_or(f64::NAN),
-                reached,
-                plans.len(),
-            ))
+        .enumerate()
+        .map(|(seed, start)| {
+            let one = || -> Result<_> {
+                let (r, plans) = run(
+                    start,
+                    fast_steps,
+                    12.0 * REPLAN_PERIOD,
+                    Disturbance::default(),
+                )?;
+                let norms: Vec<f64> = r.errors.iter().map(|e| tracked(e, Sys::GAUGE)).collect();
+                let reached = norms.iter().rposition(|&e| e >= 1e-9).map_or(0, |k| k + 1);
+                Ok((
+                    norms.get(10).copied().unwrap_or(f64::NAN),
+                    reached,
+                    plans.len(),
+                ))
+            };
+            one().with_context(|| format!("replan, run {seed}"))
         })
         .collect::<Result<_>>()?;
     let mut rows = Vec::new();
@@ -497,19 +507,22 @@ where
         .par_iter()
         .enumerate()
         .map(|(seed, start)| {
-            let mut noise = Disturbance::default();
-            noise.seed = seed as u64;
-            noise.control_relative = 0.01;
-            noise.control_additive = 1e-3;
-            let horizon = f64::from(plans * 7 * steps) * REPLAN_PERIOD;
-            let (r, times) = run(start, steps, horizon, noise)?;
-            Ok(times
-                .iter()
-                .skip(1)
-                .take(plans as usize)
-                .filter_map(|t| r.errors.get((t / REPLAN_PERIOD).round() as usize))
-                .map(|e| e.rows(0, pose_dimension::<D>(Sys::GAUGE)).norm())
-                .collect())
+            let one = || -> Result<_> {
+                let mut noise = Disturbance::default();
+                noise.seed = seed as u64;
+                noise.control_relative = 0.01;
+                noise.control_additive = 1e-3;
+                let horizon = f64::from(plans * 7 * steps) * REPLAN_PERIOD;
+                let (r, times) = run(start, steps, horizon, noise)?;
+                Ok(times
+                    .iter()
+                    .skip(1)
+                    .take(plans as usize)
+                    .filter_map(|t| r.errors.get((t / REPLAN_PERIOD).round() as usize))
+                    .map(|e| e.rows(0, pose_dimension::<D>(Sys::GAUGE)).norm())
+                    .collect())
+            };
+            one().with_context(|| format!("replan_noise, run {seed}"))
         })
         .collect::<Result<_>>()?;
     let ends: Vec<f64> = noisy.iter().flatten().copied().collect();
@@ -633,22 +646,25 @@ where
     let finals: Vec<(f64, usize)> = (0..runs)
         .into_par_iter()
         .map(|seed| {
-            let e0 = direction::<D>(seed as u64, PERTURBATION);
-            let start = retract(system, &q0, &e0)?;
-            let replanner = Replanner::new(system.clone(), goal, PERIOD, 10)?;
-            let mut c = Handover::new(lqr.clone(), replanner, duration)?;
-            let run = closed_loop(
-                system,
-                &mut c,
-                &reference,
-                &start,
-                duration + hold,
-                Disturbance::default(),
-            )?;
-            Ok((
-                tracked_final(&run, Sys::GAUGE),
-                c.replanner().replans().len(),
-            ))
+            let one = || -> Result<_> {
+                let e0 = direction::<D>(seed as u64, PERTURBATION);
+                let start = retract(system, &q0, &e0)?;
+                let replanner = Replanner::new(system.clone(), goal, PERIOD, 10)?;
+                let mut c = Handover::new(lqr.clone(), replanner, duration)?;
+                let run = closed_loop(
+                    system,
+                    &mut c,
+                    &reference,
+                    &start,
+                    duration + hold,
+                    Disturbance::default(),
+                )?;
+                Ok((
+                    tracked_final(&run, Sys::GAUGE),
+                    c.replanner().replans().len(),
+                ))
+            };
+            one().with_context(|| format!("rest_to_rest_replan, run {seed}"))
         })
         .collect::<Result<_>>()?;
     let errors: Vec<f64> = finals.iter().map(|f| f.0).collect();
