@@ -414,6 +414,21 @@ fn cost<C: Controller<N, 2>, const N: usize>(
     Ok(ns)
 }
 
+/// The `cost` rows of the LQR and the geometric law, at `measured`.
+fn cost_rows<const N: usize>(
+    lqr: &mut impl Controller<N, 2>,
+    geometric: &mut impl Controller<N, 2>,
+    measured: &SVector<f64, N>,
+    horizon: f64,
+    row: impl Fn(&'static str, &'static str) -> Row,
+) -> Result<[Row; 2]> {
+    let mut lqr_row = row("cost", "lqr");
+    lqr_row.ns_per_call = Some(cost(lqr, measured, horizon)?);
+    let mut geometric_row = row("cost", "geometric");
+    geometric_row.ns_per_call = Some(cost(geometric, measured, horizon)?);
+    Ok([lqr_row, geometric_row])
+}
+
 const REPLAN_PERIOD: f64 = 0.1;
 
 /// `replan`, `replan_noise` and the planner's cost: re-planning alone to `goal` from
@@ -858,12 +873,13 @@ fn knife_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>>
         rows.push(r);
     }
     let measured = retract(&knife, &q0, &direction::<3>(0, PERTURBATION))?;
-    let mut r = row("cost", "lqr");
-    r.ns_per_call = Some(cost(&mut lqr, &measured, horizon)?);
-    rows.push(r);
-    let mut r = row("cost", "geometric");
-    r.ns_per_call = Some(cost(&mut geometric, &measured, horizon)?);
-    rows.push(r);
+    rows.extend(cost_rows(
+        &mut lqr,
+        &mut geometric,
+        &measured,
+        horizon,
+        row,
+    )?);
     Ok(rows)
 }
 
@@ -1020,12 +1036,13 @@ fn disk_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
         rows.push(r);
     }
     let measured = retract(&disk, &q0, &direction::<5>(0, PERTURBATION))?;
-    let mut r = row("cost", "lqr");
-    r.ns_per_call = Some(cost(&mut lqr, &measured, horizon)?);
-    rows.push(r);
-    let mut r = row("cost", "geometric");
-    r.ns_per_call = Some(cost(&mut geometric, &measured, horizon)?);
-    rows.push(r);
+    rows.extend(cost_rows(
+        &mut lqr,
+        &mut geometric,
+        &measured,
+        horizon,
+        row,
+    )?);
     Ok(rows)
 }
 
@@ -1186,12 +1203,13 @@ fn dynamic_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row
         rows.push(r);
     }
     let measured = retract(&system, &q0, &direction::<5>(0, PERTURBATION))?;
-    let mut r = row("cost", "lqr");
-    r.ns_per_call = Some(cost(&mut lqr, &measured, horizon)?);
-    rows.push(r);
-    let mut r = row("cost", "geometric");
-    r.ns_per_call = Some(cost(&mut geometric, &measured, horizon)?);
-    rows.push(r);
+    rows.extend(cost_rows(
+        &mut lqr,
+        &mut geometric,
+        &measured,
+        horizon,
+        row,
+    )?);
     Ok(rows)
 }
 

@@ -419,16 +419,8 @@ impl<T: Coefficient, const N: usize> Real for Taylor<T, N> {
     }
 
     fn powi(self, n: i32) -> Self {
-        let mut base = self;
-        let mut e = n.unsigned_abs();
-        let mut acc = Self::one();
-        while e > 0 {
-            if e & 1 == 1 {
-                acc *= base;
-            }
-            base = base * base;
-            e >>= 1;
-        }
+        // By squaring (num_traits::pow); a negative power is the reciprocal.
+        let acc = num_traits::pow(self, n.unsigned_abs() as usize);
         if n < 0 { Self::one() / acc } else { acc }
     }
 
