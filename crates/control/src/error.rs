@@ -86,6 +86,19 @@ pub enum ControlError {
         /// Where.
         t: f64,
     },
+    /// A parameter cannot be estimated from the measurements so far (they carry no
+    /// information on it: the system did not move).
+    #[error(
+        "the {parameter} cannot be estimated from {periods} measured periods: information {information:e} (the motion is too small)"
+    )]
+    NotIdentifiable {
+        /// Which parameter (`ball_radius`).
+        parameter: &'static str,
+        /// The periods measured.
+        periods: usize,
+        /// The information the periods carried (dimensionless).
+        information: f64,
+    },
     /// The re-planning controller's planner refused the measured state or the goal.
     #[error("planning from the measured state failed: {0}")]
     Plan(#[from] chaplygin_planners::PlanError),

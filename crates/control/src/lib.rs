@@ -15,6 +15,8 @@
 //! - [`linearise`](mod@linearise): `A(t)`, `B(t)` of the error dynamics;
 //! - [`lqr`]: the time-varying LQR tracker (backward Riccati, Gramian check);
 //! - [`geometric`]: Kanayama's tracker written intrinsically (knife edge, disk);
+//! - [`radius`]: the ball's radius estimated from measured states, and the LQR with the
+//!   feed-forward of the estimate;
 //! - [`replan`]: point stabilisation by re-planning at the end of each plan, its steps
 //!   on control-period boundaries, and [`Handover`] from a tracker to it at the end of a
 //!   rest-to-rest reference;
@@ -31,6 +33,7 @@ pub mod geometric;
 pub mod linearise;
 pub mod lqr;
 pub mod model;
+pub mod radius;
 pub mod reference;
 pub mod replan;
 pub mod time_varying;
@@ -46,6 +49,7 @@ pub use lqr::{
     BallLqr, DiskLqr, KnifeEdgeDynamicLqr, KnifeEdgeLqr, LqrOptions, LqrTracker, LqrWeights,
 };
 pub use model::{ControlVector, Slip, TrackedSystem};
+pub use radius::{EstimatedRadiusLqr, RadiusEstimate, RadiusEstimator};
 pub use reference::{Located, Reference};
 pub use replan::{Handover, PointToPoint, Replanner};
 pub use time_varying::TimeVaryingStabiliser;

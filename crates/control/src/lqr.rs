@@ -200,6 +200,10 @@ pub struct LqrTracker<Sys, const N: usize, const M: usize, const D: usize, const
     gramian_singular_values: Vec<f64>,
     /// The sampled design's control period.
     period: Option<f64>,
+    /// The feed-forward `v_k` per period against a known plant (empty without one).
+    feedforward: Vec<SMatrix<f64, M, 1>>,
+    /// The factor `v_k` is applied with.
+    feedforward_scale: f64,
 }
 
 /// The knife edge's tracker (`N = 6`, `M = 2`, `dim Q = 3`).
@@ -337,6 +341,13 @@ where
 type Gains<const M: usize, const N: usize, const D: usize> =
     (Vec<SMatrix<f64, M, N>>, Vec<SMatrix<f64, D, D>>);
 
+/// The sampled design's gains, Riccati solutions and feed-forward.
+type SampledGains<const M: usize, const N: usize, const D: usize> = (
+    Vec<SMatrix<f64, M, N>>,
+    Vec<SMatrix<f64, D, D>>,
+    Vec<SMatrix<f64, M, 1>>,
+);
+
 /// The continuous design: `-Pdot = A^T P + P A - P B R^-1 B^T P + Q` backward from
 /// `P(T) = Q_f` by DOP853, `K = R^-1 B^T P` at every reference sample.
 fn continuous<Sys, const N: usize, const M: usize, const D: usize, const DD: usize>(
@@ -427,28 +438,44 @@ fn control_instants(h: f64, horizon: f64) -> Vec<f64> {
 ///
 /// `S = R h_k + Gamma^T P Gamma`, `K_k = S^-1 Gamma^T P Phi`,
 /// `P_k = Q h_k + Phi^T P (Phi - Gamma K_k)`.
+///
+/// With a known `plant`, the error also obeys `e_{k+1} = .. + delta_k`, `delta_k` the
+/// period's response to `d = L (F_plant - F)(q_ref, u_ref)` (`z' = A z + d`, `z(t_k) = 0`,
+/// by the same RK4), and the affine recursion `w = P_{k+1} delta_k + s_{k+1}`,
+/// `v_k = S^-1 Gamma^T w`, `s_k = (Phi - Gamma K_k)^T w`, `s_K = 0` gives the feed-forward
+/// `v_k` (docs/control.md, "Feed-forward of a known plant").
 fn sampled<Sys, const N: usize, const M: usize, const D: usize>(
     reference: &Reference<Sys, N, M>,
     weights: &LqrWeights<D, M>,
     period: f64,
     options: &LqrOptions,
-) -> Result<Gains<M, N, D>, ControlError>
+    plant: Option<&Sys>,
+) -> Result<SampledGains<M, N, D>, ControlError>
 where
     Sys: TrackedSystem<N, M, D>,
 {
     let system = reference.system();
     let times = reference.times();
     let instants = control_instants(period, reference.duration());
-    let derivative = |at, x: &SMatrix<f64, D, D>, y: &SMatrix<f64, D, M>| {
+    let kept = D.saturating_sub(Sys::GAUGE);
+    let derivative = |at, x: &SMatrix<f64, D, D>, y: &SMatrix<f64, D, M>, z: &SVector<f64, D>| {
         let (q, u) = reference.at_located(at);
         let lin = without_gauge(&linearise(system, &q, &u), Sys::GAUGE);
-        (lin.a * x, lin.a * y + lin.b)
+        let d = plant.map_or(SVector::<f64, D>::zeros(), |p| {
+            let l = SMatrix::<f64, D, N>::from_rows(&system.chart_rows(&q).map(|r| r.transpose()));
+            let mut d = l * (p.velocity(&q, &u) - system.velocity(&q, &u));
+            d.rows_mut(kept, D - kept).fill(0.0);
+            d
+        });
+        (lin.a * x, lin.a * y + lin.b, lin.a * z + d)
     };
-    let mut maps: Vec<(SMatrix<f64, D, D>, SMatrix<f64, D, M>)> =
-        Vec::with_capacity(instants.len());
-    let (mut x, mut y) = (
+    type Map<const D: usize, const M: usize> =
+        (SMatrix<f64, D, D>, SMatrix<f64, D, M>, SVector<f64, D>);
+    let mut maps: Vec<Map<D, M>> = Vec::with_capacity(instants.len());
+    let (mut x, mut y, mut z) = (
         SMatrix::<f64, D, D>::identity(),
         SMatrix::<f64, D, M>::zeros(),
+        SVector::<f64, D>::zeros(),
     );
     let mut next = instants.iter().skip(1).copied().peekable();
     let tolerance = |t: f64| 1e-12 * t.abs().max(1.0);
@@ -473,17 +500,34 @@ where
             let half = dt / 2.0;
             for j in 0..steps {
                 let t0 = s + dt * f64::from(j);
-                let (k1x, k1y) = derivative(at(t0), &x, &y);
-                let (k2x, k2y) = derivative(at(t0 + half), &(x + k1x * half), &(y + k1y * half));
-                let (k3x, k3y) = derivative(at(t0 + half), &(x + k2x * half), &(y + k2y * half));
-                let (k4x, k4y) = derivative(at(t0 + dt), &(x + k3x * dt), &(y + k3y * dt));
+                let (k1x, k1y, k1z) = derivative(at(t0), &x, &y, &z);
+                let (k2x, k2y, k2z) = derivative(
+                    at(t0 + half),
+                    &(x + k1x * half),
+                    &(y + k1y * half),
+                    &(z + k1z * half),
+                );
+                let (k3x, k3y, k3z) = derivative(
+                    at(t0 + half),
+                    &(x + k2x * half),
+                    &(y + k2y * half),
+                    &(z + k2z * half),
+                );
+                let (k4x, k4y, k4z) = derivative(
+                    at(t0 + dt),
+                    &(x + k3x * dt),
+                    &(y + k3y * dt),
+                    &(z + k3z * dt),
+                );
                 x += (k1x + k2x * 2.0 + k3x * 2.0 + k4x) * (dt / 6.0);
                 y += (k1y + k2y * 2.0 + k3y * 2.0 + k4y) * (dt / 6.0);
+                z += (k1z + k2z * 2.0 + k3z * 2.0 + k4z) * (dt / 6.0);
             }
             if closes {
-                maps.push((x, y));
+                maps.push((x, y, z));
                 x = SMatrix::identity();
                 y = SMatrix::zeros();
+                z = SVector::zeros();
                 next.next();
             }
             if e >= tb {
@@ -498,7 +542,10 @@ where
     let count = maps.len();
     let mut gains = vec![SMatrix::<f64, M, N>::zeros(); count];
     let mut riccati = vec![SMatrix::<f64, D, D>::zeros(); count];
-    for (k, (phi, gamma)) in maps.iter().enumerate().rev() {
+    let mut feedforward =
+        vec![SMatrix::<f64, M, 1>::zeros(); if plant.is_some() { count } else { 0 }];
+    let mut affine = SVector::<f64, D>::zeros();
+    for (k, (phi, gamma, delta)) in maps.iter().enumerate().rev() {
         let (Some(&t0), Some(&t1)) = (instants.get(k), instants.get(k + 1)) else {
             continue;
         };
@@ -510,6 +557,11 @@ where
             limit,
         })?;
         let gain = s_inv * gamma.transpose() * p * phi;
+        if let Some(v) = feedforward.get_mut(k) {
+            let w = p * delta + affine;
+            *v = s_inv * gamma.transpose() * w;
+            affine = (phi - gamma * gain).transpose() * w;
+        }
         p = (q_weight * dt + phi.transpose() * p * (phi - gamma * gain)).symmetric_part();
         let norm = p.norm();
         if !(norm.is_finite() && norm <= limit) {
@@ -522,7 +574,7 @@ where
             *r = p;
         }
     }
-    Ok((gains, riccati))
+    Ok((gains, riccati, feedforward))
 }
 
 impl<Sys, const N: usize, const M: usize, const D: usize, const DD: usize>
@@ -540,6 +592,39 @@ where
         reference: Reference<Sys, N, M>,
         weights: LqrWeights<D, M>,
         options: &LqrOptions,
+    ) -> Result<Self, ControlError> {
+        Self::build(reference, weights, options, None)
+    }
+
+    /// The sampled-design tracker of `reference` with a feed-forward against a known
+    /// `plant` (the model with another parameter): the plant's error dynamics carry the
+    /// known term `d = L (F_plant - F)(q_ref, u_ref)`, and the law minimising the same
+    /// cost adds `-v_k` ([`set_feedforward_scale`](Self::set_feedforward_scale) scales it;
+    /// 1 after construction; docs/control.md, "Feed-forward of a known plant").
+    ///
+    /// Errors: those of [`new`](Self::new), and [`ControlError::InvalidSetting`] when
+    /// `options` has no sample period (the feed-forward is of the sampled design).
+    pub fn with_plant(
+        reference: Reference<Sys, N, M>,
+        weights: LqrWeights<D, M>,
+        options: &LqrOptions,
+        plant: &Sys,
+    ) -> Result<Self, ControlError> {
+        if options.sample_period.is_none() {
+            return Err(ControlError::InvalidSetting {
+                setting: "sample_period",
+                value: f64::NAN,
+                requirement: "the feed-forward against a known plant needs the sampled design (a sample period)",
+            });
+        }
+        Self::build(reference, weights, options, Some(plant))
+    }
+
+    fn build(
+        reference: Reference<Sys, N, M>,
+        weights: LqrWeights<D, M>,
+        options: &LqrOptions,
+        plant: Option<&Sys>,
     ) -> Result<Self, ControlError> {
         const { assert!(DD == D * D, "DD must be D * D") };
         weights.validate()?;
@@ -611,9 +696,13 @@ where
                     .determinant(),
                 requirement: "must be invertible (value: its determinant)",
             })?;
-        let (gains, riccati) = match options.sample_period {
-            Some(period) => sampled::<Sys, N, M, D>(&reference, &weights, period, options)?,
-            None => continuous::<Sys, N, M, D, DD>(&reference, &weights, &r_inv, options)?,
+        let (gains, riccati, feedforward) = match options.sample_period {
+            Some(period) => sampled::<Sys, N, M, D>(&reference, &weights, period, options, plant)?,
+            None => {
+                let (gains, riccati) =
+                    continuous::<Sys, N, M, D, DD>(&reference, &weights, &r_inv, options)?;
+                (gains, riccati, Vec::new())
+            }
         };
         Ok(Self {
             reference,
@@ -622,7 +711,32 @@ where
             riccati,
             gramian_singular_values: singular_values,
             period: options.sample_period,
+            feedforward,
+            feedforward_scale: 1.0,
         })
+    }
+
+    /// Scales the feed-forward of [`with_plant`](Self::with_plant): `v_k` is linear in
+    /// `d`, so for a plant whose field differs from the model's by `scale` times the
+    /// designed plant's difference (a system affine in a parameter: the ball's field in
+    /// its radius) the law with `scale v_k` is that plant's. 0 turns it off.
+    ///
+    /// Errors: [`ControlError::InvalidSetting`] for a non-finite scale.
+    pub fn set_feedforward_scale(&mut self, scale: f64) -> Result<(), ControlError> {
+        if !scale.is_finite() {
+            return Err(ControlError::InvalidSetting {
+                setting: "feedforward_scale",
+                value: scale,
+                requirement: "must be finite",
+            });
+        }
+        self.feedforward_scale = scale;
+        Ok(())
+    }
+
+    /// The factor the feed-forward is applied with.
+    pub fn feedforward_scale(&self) -> f64 {
+        self.feedforward_scale
     }
 
     /// The reference tracked.
@@ -665,12 +779,16 @@ where
             start: 0.0,
             end: self.reference.duration(),
         };
+        let mut feedforward = SVector::<f64, M>::zeros();
         let gain = match self.period {
             // The period containing `t` (an instant `k h` within rounding is period k).
             Some(h) => {
                 #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
                 let k = ((t / h) * (1.0 + 1e-12) + 1e-9).floor() as usize;
                 let last = self.gains.len().saturating_sub(1);
+                if let Some(v) = self.feedforward.get(k.min(last)) {
+                    feedforward = v * self.feedforward_scale;
+                }
                 *self.gains.get(k.min(last)).ok_or_else(outside)?
             }
             None => {
@@ -683,7 +801,7 @@ where
                 ka * (1.0 - s) + kb * s
             }
         };
-        let u = u_ref - gain * (measured - q_ref);
+        let u = u_ref - gain * (measured - q_ref) - feedforward;
         Ok(self.reference.system().gauge_controls(&q_ref, measured, u))
     }
 }
