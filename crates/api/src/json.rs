@@ -22,16 +22,10 @@ pub fn quote(value: &Value) -> String {
     }
 }
 
-/// A number as written in messages: plain (`6`, `-0.5`, `1.9999999999999998`), or in
-/// exponent form when tiny or huge (`1e-12`, `1.5e300`).
+/// A number as written in messages ([`chaplygin_geometry::Num`]: plain, or in exponent
+/// form when tiny or huge).
 pub fn num(v: f64) -> String {
-    let tiny = v != 0.0 && v.abs() < 1e-4;
-    let huge = v.abs() >= 1e12;
-    if tiny || huge {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
+    chaplygin_geometry::Num(v).to_string()
 }
 
 /// A 3-vector written as JSON.

@@ -1,5 +1,6 @@
 //! The typed errors of the geometry layer.
 
+use crate::num::Num;
 use thiserror::Error;
 
 /// What can go wrong in the geometry layer; every variant carries the numbers involved.
@@ -60,7 +61,10 @@ pub enum GeometryError {
         residual: f64,
     },
     /// The gradient of `phi` vanished (or was not finite) where a normal was needed.
-    #[error("grad phi vanishes at [{}, {}, {}] (|grad phi| = {gradient_norm:e}): no normal there", .point[0], .point[1], .point[2])]
+    #[error(
+        "grad phi vanishes at [{}, {}, {}] (|grad phi| = {gradient_norm:e}): no normal there",
+        Num(.point[0]), Num(.point[1]), Num(.point[2])
+    )]
     SingularPoint {
         /// The point.
         point: [f64; 3],

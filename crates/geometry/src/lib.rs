@@ -11,6 +11,7 @@
 //! - [`SurfaceSpec`] ([`spec`]): a surface as a request writes it, with its one table of
 //!   defaults; `Serialize` with the `serde` feature.
 //! - [`so3`]: the hat map, exp/log and their Jacobians; [`s2`]: unit-sphere helpers.
+//! - [`Num`] ([`num`]): how every layer writes a number in a message.
 //! - [`project`]: Newton projection onto `M`; [`sample`]: seeded random points, tangent
 //!   vectors and rotations.
 //!
@@ -20,6 +21,7 @@ pub mod any;
 pub mod error;
 pub mod formula;
 pub mod jet;
+pub mod num;
 pub mod project;
 pub mod s2;
 pub mod sample;
@@ -33,6 +35,7 @@ pub use any::{AnySurface, SurfaceVisitor};
 pub use chaplygin_expr::Real;
 pub use error::GeometryError;
 pub use formula::{FormulaError, FormulaSurface};
+pub use num::Num;
 pub use spec::{SurfaceSpec, SurfaceSpecError};
 pub use surface::Surface;
 pub use surfaces::{Cylinder, Ellipsoid, Hyperboloid, Plane, Sphere, Torus};

@@ -1,5 +1,6 @@
 //! The typed errors of the integrator.
 
+use chaplygin_geometry::Num;
 use chaplygin_systems::SystemError;
 use thiserror::Error;
 
@@ -8,7 +9,7 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum IntegratorError {
     /// The step budget `max_steps` was used up.
-    #[error("step limit reached: {steps} steps (max_steps = {max_steps}) at t = {t} of {t_end}")]
+    #[error("step limit reached: {steps} steps (max_steps = {max_steps}) at t = {} of {}", Num(*.t), Num(*.t_end))]
     MaxSteps {
         /// Steps taken.
         steps: usize,
@@ -20,7 +21,7 @@ pub enum IntegratorError {
         t_end: f64,
     },
     /// An adaptive method needed a step below `min_step`.
-    #[error("step size {step:e} fell below min_step = {min_step:e} at t = {t}")]
+    #[error("step size {step:e} fell below min_step = {min_step:e} at t = {}", Num(*.t))]
     StepTooSmall {
         /// The step it wanted.
         step: f64,
@@ -30,7 +31,7 @@ pub enum IntegratorError {
         t: f64,
     },
     /// The vector field or the state became NaN or infinite.
-    #[error("non-finite state component {index} at t = {t}")]
+    #[error("non-finite state component {index} at t = {}", Num(*.t))]
     NonFinite {
         /// Which component of the ambient state.
         index: usize,
@@ -38,7 +39,7 @@ pub enum IntegratorError {
         t: f64,
     },
     /// A component of the initial state is NaN or infinite.
-    #[error("initial state component {index} is not finite (got {value})")]
+    #[error("initial state component {index} is not finite (got {})", Num(*.value))]
     InvalidInitialState {
         /// Which component of the ambient state.
         index: usize,
@@ -46,7 +47,7 @@ pub enum IntegratorError {
         value: f64,
     },
     /// A segment of the schedule is invalid.
-    #[error("segment {index}: {reason} (got {value})")]
+    #[error("segment {index}: {reason} (got {})", Num(*.value))]
     InvalidSegment {
         /// Its index.
         index: usize,
@@ -56,7 +57,7 @@ pub enum IntegratorError {
         value: f64,
     },
     /// A configuration value is out of range.
-    #[error("invalid integrator setting `{setting}` = {value}: {requirement}")]
+    #[error("invalid integrator setting `{setting}` = {}: {requirement}", Num(*.value))]
     InvalidConfig {
         /// Which setting.
         setting: &'static str,
@@ -74,7 +75,7 @@ pub enum IntegratorError {
         reason: &'static str,
     },
     /// Projection onto the configuration manifold failed.
-    #[error("projection failed at t = {t}: {source}")]
+    #[error("projection failed at t = {}: {source}", Num(*.t))]
     Projection {
         /// Where.
         t: f64,

@@ -121,6 +121,19 @@ fn invalid_config_values() {
 }
 
 #[test]
+fn numbers_in_messages_are_short_and_exact() {
+    let base = IntegratorConfig::default();
+    let err = run(&[seg(1.0, 1.0, 0.0)], &base.with_rtol(1e-300)).unwrap_err();
+    assert!(
+        err.to_string().contains("`rtol` = 1e-300:"),
+        "{err} ({} chars)",
+        err.to_string().len()
+    );
+    let err = run(&[seg(-1e300, 1.0, 0.0)], &base).unwrap_err();
+    assert!(err.to_string().ends_with("(got -1e300)"), "{err}");
+}
+
+#[test]
 fn max_steps_stops_every_method() {
     for method in [Method::Rk4 { dt: 0.01 }, Method::Dopri5, Method::Dop853] {
         let config = IntegratorConfig::default()

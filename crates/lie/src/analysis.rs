@@ -58,7 +58,7 @@ pub enum AnalysisError {
         tolerance: f64,
     },
     /// The rank kernel gave a margin that is not a finite number `>= 0` at a point.
-    #[error("rank at point {point}: margin {margin} is not a finite number >= 0")]
+    #[error("rank at point {point}: margin {} is not a finite number >= 0", chaplygin_geometry::Num(*.margin))]
     Margin {
         /// Which point (as for [`AnalysisError::Rank`]).
         point: usize,

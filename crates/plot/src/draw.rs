@@ -4,6 +4,8 @@ use super::{FAMILY, Figure, LogChart, Panel, PathChart, PlotError, TimeChart, me
 use chaplygin_geometry::AnySurface;
 use chaplygin_geometry::Surface;
 use nalgebra::Vector3;
+use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 
@@ -162,6 +164,8 @@ fn time<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &TimeChart) -> Res
         .max_light_lines(2)
         .x_labels(8)
         .y_labels(6)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(err)?;
     for &t in &c.switch_times {
@@ -233,6 +237,7 @@ fn log_chart<DB: DrawingBackend>(
         .bold_line_style(GRID_BOLD)
         .max_light_lines(1)
         .y_label_formatter(&|v| format!("1e{}", v.round()))
+        .x_label_formatter(&tick)
         .x_labels(8)
         .y_labels(decades.clamp(2, 12))
         .draw()
@@ -293,6 +298,16 @@ fn path_legend(p: &PathChart) -> Vec<(String, Key)> {
         }
     }
     entries
+}
+
+/// A linear axis's label as plotters writes it, but a tick that rounds to zero
+/// (`-1e-17` on an axis through the origin) written `0.0`, not `-0.0`.
+fn tick(v: &f64) -> String {
+    let label = RangedCoordf64::format(v);
+    match label.strip_prefix('-') {
+        Some(digits) if digits.chars().all(|c| c == '0' || c == '.') => digits.to_owned(),
+        _ => label,
+    }
 }
 
 fn sub(a: &[f64; 3], b: &Vector3<f64>) -> Vector3<f64> {
@@ -358,6 +373,8 @@ fn path_2d<DB: DrawingBackend>(
         .light_line_style(GRID_LIGHT)
         .bold_line_style(GRID_BOLD)
         .max_light_lines(2)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(err)?;
     chart
@@ -697,4 +714,18 @@ fn path_3d<DB: DrawingBackend>(
             .map_err(err)?;
     }
     legend(&key, &path_legend(p))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick;
+
+    #[test]
+    fn a_tick_that_rounds_to_zero_has_no_sign() {
+        assert_eq!(tick(&-1e-17), "0.0");
+        assert_eq!(tick(&0.0), "0.0");
+        assert_eq!(tick(&-0.5), "-0.5");
+        assert_eq!(tick(&-2.0), "-2.0");
+        assert_eq!(tick(&1.25), "1.25");
+    }
 }

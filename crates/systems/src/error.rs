@@ -1,6 +1,6 @@
 //! The typed errors of the systems layer.
 
-use chaplygin_geometry::GeometryError;
+use chaplygin_geometry::{GeometryError, Num};
 use thiserror::Error;
 
 /// Which constraint of a configuration manifold `Q` a state violates.
@@ -57,7 +57,7 @@ pub enum SystemError {
         tolerance: f64,
     },
     /// A system parameter is out of range.
-    #[error("invalid parameter `{parameter}` = {value}: {requirement}")]
+    #[error("invalid parameter `{parameter}` = {}: {requirement}", Num(*.value))]
     InvalidParameter {
         /// Which parameter.
         parameter: &'static str,
