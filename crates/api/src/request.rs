@@ -27,8 +27,9 @@ use chaplygin_systems::ball_gravity::DEFAULT_GRAVITY;
 use chaplygin_systems::{KnifeEdgeDynamicState, KnifeEdgeState, RollingDiskState, SystemKind};
 use nalgebra::{Vector2, Vector3};
 use serde::Deserialize;
-use serde::de::{DeserializeOwned, IgnoredAny};
+use serde::de::{self, DeserializeOwned, Deserializer, IgnoredAny, MapAccess, Visitor};
 use serde_json::Value;
+use std::fmt;
 
 /// The most trajectory samples a request may ask for (`total duration / sample_dt`).
 pub const MAX_SAMPLES: f64 = 1e6;
@@ -215,115 +216,100 @@ pub struct Request {
 }
 
 /// The knife edge's controls `{"speed", "turn_rate"}`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(from = "KnifeEdgeControlsJson")]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KnifeEdgeControls(pub Vector2<f64>);
 
-#[derive(Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "knife-edge controls {\"speed\", \"turn_rate\"}"
-)]
-struct KnifeEdgeControlsJson {
-    speed: Finite,
-    turn_rate: Finite,
-}
-
-impl From<KnifeEdgeControlsJson> for KnifeEdgeControls {
-    fn from(c: KnifeEdgeControlsJson) -> Self {
-        Self(Vector2::new(c.speed.get(), c.turn_rate.get()))
-    }
-}
-
 /// The rolling disk's controls `{"roll_accel", "steer_accel"}`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(from = "RollingDiskControlsJson")]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RollingDiskControls(pub Vector2<f64>);
 
-#[derive(Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "rolling-disk controls {\"roll_accel\", \"steer_accel\"}"
-)]
-struct RollingDiskControlsJson {
-    roll_accel: Finite,
-    steer_accel: Finite,
-}
-
-impl From<RollingDiskControlsJson> for RollingDiskControls {
-    fn from(c: RollingDiskControlsJson) -> Self {
-        Self(Vector2::new(c.roll_accel.get(), c.steer_accel.get()))
-    }
-}
-
 /// The controls of the knife edge with dynamic extension `{"accel", "turn_accel"}`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(from = "KnifeEdgeDynamicControlsJson")]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KnifeEdgeDynamicControls(pub Vector2<f64>);
-
-#[derive(Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "knife_edge_dynamic controls {\"accel\", \"turn_accel\"}"
-)]
-struct KnifeEdgeDynamicControlsJson {
-    accel: Finite,
-    turn_accel: Finite,
-}
-
-impl From<KnifeEdgeDynamicControlsJson> for KnifeEdgeDynamicControls {
-    fn from(c: KnifeEdgeDynamicControlsJson) -> Self {
-        Self(Vector2::new(c.accel.get(), c.turn_accel.get()))
-    }
-}
 
 /// The controls of the rolling sphere with dynamic extension `{"alpha1", "alpha2"}`: the
 /// angular accelerations of the rates in the transported frame.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(from = "SphereDynamicControlsJson")]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SphereDynamicControls(pub Vector2<f64>);
-
-#[derive(Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "rolling_sphere_dynamic controls {\"alpha1\", \"alpha2\"}"
-)]
-struct SphereDynamicControlsJson {
-    alpha1: Finite,
-    alpha2: Finite,
-}
-
-impl From<SphereDynamicControlsJson> for SphereDynamicControls {
-    fn from(c: SphereDynamicControlsJson) -> Self {
-        Self(Vector2::new(c.alpha1.get(), c.alpha2.get()))
-    }
-}
 
 /// The torques of the ball under gravity `{"torque1", "torque2", "torque3"}`: a torque
 /// `tau` in space, of which the tangent part `(I - n n^T) tau` acts.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(from = "TorquesJson")]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Torques(pub Vector3<f64>);
 
-#[derive(Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    expecting = "ball_gravity controls {\"torque1\", \"torque2\", \"torque3\"}"
-)]
-struct TorquesJson {
-    torque1: Finite,
-    torque2: Finite,
-    torque3: Finite,
+/// Each system's controls are read by [`named_controls`] under the names
+/// [`SystemKind::control_names`] gives, so that a request spells them as the system does.
+macro_rules! deserialize_named {
+    ($ty:ty, $kind:ident, $names:ident, $vector:ident) => {
+        impl<'de> Deserialize<'de> for $ty {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let values = named_controls(d, SystemKind::$kind, &SystemKind::$names)?;
+                Ok(Self($vector::from(values)))
+            }
+        }
+    };
 }
 
-impl From<TorquesJson> for Torques {
-    fn from(c: TorquesJson) -> Self {
-        Self(Vector3::new(
-            c.torque1.get(),
-            c.torque2.get(),
-            c.torque3.get(),
-        ))
+deserialize_named!(KnifeEdgeControls, KnifeEdge, KNIFE_EDGE_CONTROLS, Vector2);
+deserialize_named!(
+    RollingDiskControls,
+    RollingDisk,
+    ROLLING_DISK_CONTROLS,
+    Vector2
+);
+deserialize_named!(
+    KnifeEdgeDynamicControls,
+    KnifeEdgeDynamic,
+    KNIFE_EDGE_DYNAMIC_CONTROLS,
+    Vector2
+);
+deserialize_named!(
+    SphereDynamicControls,
+    RollingSphereDynamic,
+    ROLLING_SPHERE_DYNAMIC_CONTROLS,
+    Vector2
+);
+deserialize_named!(Torques, BallGravity, BALL_GRAVITY_CONTROLS, Vector3);
+
+/// Reads `{"name": number, ..}` with exactly `names`, each a finite number, in any order:
+/// an unknown, repeated or missing name is refused as serde's derive would refuse it.
+fn named_controls<'de, D: Deserializer<'de>, const M: usize>(
+    d: D,
+    kind: SystemKind,
+    names: &'static [&'static str; M],
+) -> Result<[f64; M], D::Error> {
+    struct Named<const M: usize> {
+        kind: SystemKind,
+        names: &'static [&'static str; M],
     }
+    impl<'de, const M: usize> Visitor<'de> for Named<M> {
+        type Value = [f64; M];
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            let names: Vec<String> = self.names.iter().map(|n| format!("\"{n}\"")).collect();
+            write!(f, "{} controls {{{}}}", self.kind, names.join(", "))
+        }
+        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+            let mut values = [None; M];
+            while let Some(key) = map.next_key::<String>()? {
+                let (name, slot) = self
+                    .names
+                    .iter()
+                    .zip(values.iter_mut())
+                    .find(|(name, _)| **name == key)
+                    .ok_or_else(|| de::Error::unknown_field(&key, self.names))?;
+                if slot.is_some() {
+                    return Err(de::Error::duplicate_field(name));
+                }
+                *slot = Some(map.next_value::<Finite>()?.get());
+            }
+            let mut out = [0.0; M];
+            for ((o, v), name) in out.iter_mut().zip(values).zip(self.names) {
+                *o = v.ok_or_else(|| de::Error::missing_field(name))?;
+            }
+            Ok(out)
+        }
+    }
+    d.deserialize_map(Named { kind, names })
 }
 
 /// The rolling sphere's controls as written: the rates, or an axis and a rate.

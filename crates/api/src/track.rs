@@ -1073,12 +1073,7 @@ impl Request {
         count_check(total.max(horizon), reference_dt, "reference_dt", "samples")?;
         let disturbance = common.disturbance;
         if let Some(limits) = &disturbance.saturation {
-            let names = match system {
-                SystemKind::KnifeEdge => ["speed", "turn_rate"],
-                SystemKind::RollingSphere => ["omega1", "omega2"],
-                SystemKind::KnifeEdgeDynamic => ["accel", "turn_accel"],
-                _ => ["roll_accel", "steer_accel"],
-            };
+            let names = system.control_names();
             if let Some((name, l)) = names.iter().zip(limits.iter()).find(|(_, l)| **l <= 0.0) {
                 return Err(ApiError::invalid(
                     format!("disturbance.saturation.{name}"),

@@ -11,6 +11,7 @@
 //! - `Rdot = S(Omega) R`;
 //! - `(1 + k) Omegadot = s N xdot + (n x g) / r + P tau / (m r^2)`.
 
+use crate::SystemKind;
 use crate::error::SystemError;
 use crate::parts::{positive_radius, put3, put9, vec3};
 use crate::rolling_sphere::{RollingSphere, RollingSphereAttitude, RollingSphereAttitudeState};
@@ -187,7 +188,7 @@ impl<M: Surface> ControlAffine<15, 3> for BallGravity<M> {
         true
     }
     fn control_names(&self) -> [&'static str; 3] {
-        ["torque1", "torque2", "torque3"]
+        SystemKind::BALL_GRAVITY_CONTROLS
     }
     fn state_names(&self) -> [&'static str; 15] {
         let mut names = self

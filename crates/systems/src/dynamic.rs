@@ -14,6 +14,7 @@
 //!   angular accelerations `(alpha1, alpha2)` of the rolling axis in the transported frame,
 //!   drift `omega1 g1 + omega2 g2` from [`RollingSphere`].
 
+use crate::SystemKind;
 use crate::error::SystemError;
 use crate::knife_edge::{KnifeEdge, KnifeEdgeState};
 use crate::rolling_sphere::{RollingSphere, RollingSphereState};
@@ -95,7 +96,7 @@ impl<M: Surface> KnifeEdgeDynamic<M> {
     pub fn new(surface: M) -> Self {
         Self {
             kinematic: KnifeEdge::new(surface),
-            control_names: ["accel", "turn_accel"],
+            control_names: SystemKind::KNIFE_EDGE_DYNAMIC_CONTROLS,
         }
     }
 
@@ -110,7 +111,7 @@ impl<M: Surface> RollingSphereDynamic<M> {
     pub fn new(surface: M, radius: f64) -> Result<Self, SystemError> {
         Ok(Self {
             kinematic: RollingSphere::new(surface, radius)?,
-            control_names: ["alpha1", "alpha2"],
+            control_names: SystemKind::ROLLING_SPHERE_DYNAMIC_CONTROLS,
         })
     }
 

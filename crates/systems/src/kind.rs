@@ -72,6 +72,33 @@ impl SystemKind {
         }
     }
 
+    /// The knife edge's controls (both its forms).
+    pub const KNIFE_EDGE_CONTROLS: [&'static str; 2] = ["speed", "turn_rate"];
+    /// The rolling disk's controls: the accelerations of its two rates.
+    pub const ROLLING_DISK_CONTROLS: [&'static str; 2] = ["roll_accel", "steer_accel"];
+    /// The rolling sphere's controls: the rates about the transported frame.
+    pub const ROLLING_SPHERE_CONTROLS: [&'static str; 2] = ["omega1", "omega2"];
+    /// The dynamic knife edge's controls: the accelerations of speed and turn rate.
+    pub const KNIFE_EDGE_DYNAMIC_CONTROLS: [&'static str; 2] = ["accel", "turn_accel"];
+    /// The dynamic ball's controls: the accelerations of its two rates.
+    pub const ROLLING_SPHERE_DYNAMIC_CONTROLS: [&'static str; 2] = ["alpha1", "alpha2"];
+    /// The ball under gravity's controls: a torque in space.
+    pub const BALL_GRAVITY_CONTROLS: [&'static str; 3] = ["torque1", "torque2", "torque3"];
+
+    /// The control names, in the order of `u`: what each system's
+    /// [`control_names`](crate::ControlAffine::control_names) returns and what a request's
+    /// `controls` object holds.
+    pub fn control_names(self) -> &'static [&'static str] {
+        match self {
+            Self::KnifeEdge => &Self::KNIFE_EDGE_CONTROLS,
+            Self::RollingDisk => &Self::ROLLING_DISK_CONTROLS,
+            Self::RollingSphere => &Self::ROLLING_SPHERE_CONTROLS,
+            Self::KnifeEdgeDynamic => &Self::KNIFE_EDGE_DYNAMIC_CONTROLS,
+            Self::RollingSphereDynamic => &Self::ROLLING_SPHERE_DYNAMIC_CONTROLS,
+            Self::BallGravity => &Self::BALL_GRAVITY_CONTROLS,
+        }
+    }
+
     /// The driftless system whose dynamic extension this is (`None` for the others).
     pub fn extends(self) -> Option<Self> {
         match self {
@@ -147,5 +174,31 @@ mod tests {
             SystemKind::ALL.map(SystemKind::state_dimension),
             [knife, disk, ball, knife_dynamic, ball_dynamic, gravity]
         );
+    }
+
+    /// The names are those the systems' `control_names` return, and there are `M` of them.
+    #[test]
+    fn control_names_are_the_systems() -> Result<(), crate::SystemError> {
+        use crate::{
+            BallGravity, ControlAffine, KnifeEdge, KnifeEdgeDynamic, KnifeEdgeSigma, RollingDisk,
+            RollingSphere, RollingSphereDynamic,
+        };
+        use chaplygin_geometry::Plane;
+        let plane = Plane::horizontal;
+        let names: [&[&str]; 6] = [
+            &KnifeEdge::new(plane()).control_names(),
+            &RollingDisk::new(plane(), 1.0)?.control_names(),
+            &RollingSphere::new(plane(), 1.0)?.control_names(),
+            &KnifeEdgeDynamic::new(plane()).control_names(),
+            &RollingSphereDynamic::new(plane(), 1.0)?.control_names(),
+            &BallGravity::new(plane(), 1.0, 1.0, nalgebra::Vector3::new(0.0, 0.0, -9.81))?
+                .control_names(),
+        ];
+        assert_eq!(SystemKind::ALL.map(SystemKind::control_names), names);
+        assert_eq!(
+            KnifeEdgeSigma::new(plane()).control_names(),
+            SystemKind::KNIFE_EDGE_CONTROLS
+        );
+        Ok(())
     }
 }

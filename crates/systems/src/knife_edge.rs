@@ -2,6 +2,7 @@
 //! speed `V` and turn rate `omega`, in the heading form (3.1)-(3.2) and the equivalent
 //! sigma form (3.4)-(3.5), on any surface.
 
+use crate::SystemKind;
 use crate::error::SystemError;
 use crate::parts::{project_contact, project_direction, put3, vec3};
 use crate::traits::{ConfigurationManifold, ControlAffine, ExactFlow, Fields, Residuals};
@@ -77,7 +78,7 @@ impl<M: Surface> ControlAffine<6, 2> for KnifeEdge<M> {
         false
     }
     fn control_names(&self) -> [&'static str; 2] {
-        ["speed", "turn_rate"]
+        SystemKind::KNIFE_EDGE_CONTROLS
     }
     fn state_names(&self) -> [&'static str; 6] {
         ["x1", "x2", "x3", "heading1", "heading2", "heading3"]
@@ -186,7 +187,7 @@ impl<M: Surface> ControlAffine<6, 2> for KnifeEdgeSigma<M> {
         false
     }
     fn control_names(&self) -> [&'static str; 2] {
-        ["speed", "turn_rate"]
+        SystemKind::KNIFE_EDGE_CONTROLS
     }
     fn state_names(&self) -> [&'static str; 6] {
         ["x1", "x2", "x3", "sigma1", "sigma2", "sigma3"]

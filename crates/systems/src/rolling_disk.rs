@@ -2,6 +2,7 @@
 //! dynamic extension (4.4)-(4.7), a system with drift whose controls are the rolling and
 //! steering accelerations `u1`, `u2`.
 
+use crate::SystemKind;
 use crate::error::SystemError;
 use crate::knife_edge::{
     heading_constraints, heading_residuals, plane_flow, project_heading, sphere_flow,
@@ -80,7 +81,7 @@ impl<M: Surface> ControlAffine<8, 2> for RollingDisk<M> {
         true
     }
     fn control_names(&self) -> [&'static str; 2] {
-        ["roll_accel", "steer_accel"]
+        SystemKind::ROLLING_DISK_CONTROLS
     }
     fn state_names(&self) -> [&'static str; 8] {
         [

@@ -7,6 +7,7 @@
 //! (`cdot + Omega x (x - c) = 0`) and no twist (`Omega . n = 0`) give
 //! `Omega = S(n) (I + r_s N) xdot / r_s` (derivation in `docs/systems.md`).
 
+use crate::SystemKind;
 use crate::error::SystemError;
 use crate::parts::{
     mat3, nearest_rotation, positive_radius, project_contact, project_direction, put3, put9,
@@ -199,7 +200,7 @@ impl<M: Surface> ControlAffine<18, 2> for RollingSphere<M> {
         false
     }
     fn control_names(&self) -> [&'static str; 2] {
-        ["omega1", "omega2"]
+        SystemKind::ROLLING_SPHERE_CONTROLS
     }
     fn state_names(&self) -> [&'static str; 18] {
         [
