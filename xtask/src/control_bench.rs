@@ -40,9 +40,9 @@ use chaplygin_control::ball::loop_segments;
 use chaplygin_control::chart::retract;
 use chaplygin_control::{
     BallLqr, ClosedLoopOptions, ClosedLoopRun, ControlVector, Controller, DiskLqr, Disturbance,
-    GeometricTracker, Handover, KanayamaGains, KnifeEdgeDynamicLqr, KnifeEdgeLqr, LqrOptions,
-    LqrWeights, OpenLoop, PointToPoint, Reference, Replanner, Slip, TrackedSystem,
-    simulate_closed_loop,
+    EstimatedRadiusLqr, GeometricTracker, Handover, KanayamaGains, KnifeEdgeDynamicLqr,
+    KnifeEdgeLqr, LqrOptions, LqrWeights, OpenLoop, PointToPoint, Reference, Replanner, Slip,
+    TrackedSystem, simulate_closed_loop,
 };
 use chaplygin_geometry::{AnySurface, Ellipsoid, FormulaSurface, Plane, Sphere, Torus, so3};
 use chaplygin_integrator::{IntegratorConfig, Segment};
@@ -1217,6 +1217,9 @@ fn dynamic_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row
 /// ellipsoid 0.5).
 const BALL_RADIUS: f64 = 0.3;
 
+/// The estimation window on the loop: 0.2 s (20 periods, as on the plans).
+const LOOP_WINDOW: f64 = 0.2;
+
 fn ball_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> {
     let ball = RollingSphere::new(case.model.clone(), BALL_RADIUS)?;
     let x = case.guess[0];
@@ -1319,8 +1322,39 @@ fn ball_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
     )?;
     r.detail = Some(format!("{detail}; the rest-to-rest {planner}"));
     rows.push(r);
+    // The radius estimated over the first step (20 periods), then the feed-forward of
+    // the estimate (docs/control.md, "Estimating the ball's radius").
+    let sampled = LqrOptions::default().with_sample_period(PERIOD);
+    let estimated = EstimatedRadiusLqr::new(plan_ref.clone(), plan_weights, &sampled, 0.2)?;
+    let mut r = mismatch(
+        &plant,
+        &plan_ref,
+        &estimated,
+        case.runs,
+        row("mismatch_plan", "lqr_estimated_radius"),
+    )?;
+    r.detail = Some(format!(
+        "{detail}; the rest-to-rest {planner}; radius estimated over [0, 0.2], then its feed-forward"
+    ));
+    rows.push(r);
     let mut r = mismatch(&plant, &reference, &lqr, case.runs, row("mismatch", "lqr"))?;
     r.detail = Some(format!("{detail}; the loop, T = {horizon}"));
+    rows.push(r);
+    // The terminal weight 1000 Q: the feed-forward anticipates the larger ball's drift
+    // to the horizon, and a heavy terminal weight makes it remove it by then.
+    let loop_weights = LqrWeights::new(q, SMatrix::identity() * 0.001, q * 1000.0);
+    let estimated =
+        EstimatedRadiusLqr::new(reference.clone(), loop_weights, &sampled, LOOP_WINDOW)?;
+    let mut r = mismatch(
+        &plant,
+        &reference,
+        &estimated,
+        case.runs,
+        row("mismatch", "lqr_estimated_radius"),
+    )?;
+    r.detail = Some(format!(
+        "{detail}; the loop, T = {horizon}, sampled design, Q_f = 1000 Q; radius estimated over [0, {LOOP_WINDOW}], then its feed-forward"
+    ));
     rows.push(r);
     let measured = retract(&ball, &q0, &direction::<6>(0, PERTURBATION))?;
     let mut r = row("cost", "lqr");

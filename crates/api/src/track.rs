@@ -29,8 +29,9 @@ use crate::state::{
 use crate::surface;
 use chaplygin_control::{
     ClosedLoopOptions, ClosedLoopRun, ControlError, ControlVector, Controller, Disturbance,
-    GeometricTracker, Handover, KanayamaGains, LqrOptions, LqrTracker, LqrWeights, OpenLoop,
-    PointToPoint, Reference, Replanner, Slip, TrackedSystem, simulate_closed_loop,
+    EstimatedRadiusLqr, GeometricTracker, Handover, KanayamaGains, LqrOptions, LqrTracker,
+    LqrWeights, OpenLoop, PointToPoint, Reference, Replanner, Slip, TrackedSystem,
+    simulate_closed_loop,
 };
 use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::Segment;
@@ -74,7 +75,10 @@ Request (JSON object; unknown fields are refused):
   \"goal\"?:    the goal of \"replan\" (required there, refused elsewhere), on the model's Q
   \"controller\": {\"kind\": \"lqr\", \"weights\"?: {\"state\"?: Q, \"control\"?: R, \"terminal\"?: Q_f},
                 \"design\"?: \"continuous\" (default) | \"sampled\" (the discrete Riccati
-                recursion over the control periods: for high gains under sample and hold)}
+                recursion over the control periods: for high gains under sample and hold),
+                \"estimate_radius\"?: {\"window\": s} (rolling_sphere only, sampled design:
+                the ball's radius estimated from the measured states over [0, s], then
+                the feed-forward of the estimate; with \"replan\", re-planning with it)}
               each weight a number (times I), the diagonal, or the matrix (rows);
               Q, Q_f symmetric positive semi-definite, R positive definite; default
               knife_edge Q = Q_f = I, R = 0.05 I; rolling_disk Q = Q_f =
@@ -169,6 +173,9 @@ pub enum ControllerSpec {
         /// The design: continuous Riccati (default) or sampled-data for the request's
         /// control period.
         design: LqrDesign,
+        /// The ball's radius estimated over `[0, window]` and its feed-forward applied
+        /// from then on (`None`: the model's radius; the sampled design).
+        estimate_radius: Option<f64>,
     },
     /// `"geometric"`.
     Geometric(KanayamaGains),
@@ -441,19 +448,28 @@ struct BallRatesJson {
     omega2: Finite,
 }
 
-/// `{"kind": "lqr", "weights"?, "design"?}`.
+/// `{"kind": "lqr", "weights"?, "design"?, "estimate_radius"?}`.
 #[derive(Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "an LQR controller {\"kind\", \"weights\"?, \"design\"?}"
+    expecting = "an LQR controller {\"kind\", \"weights\"?, \"design\"?, \"estimate_radius\"?}"
 )]
 struct LqrJson {
     #[serde(rename = "kind")]
     _kind: IgnoredAny,
     #[serde(default)]
     weights: Option<WeightsJson>,
-    #[serde(default)]
-    design: LqrDesign,
+    #[serde(default, deserialize_with = "present")]
+    design: Option<LqrDesign>,
+    #[serde(default, deserialize_with = "present")]
+    estimate_radius: Option<EstimateRadiusJson>,
+}
+
+/// `{"window": s}`: the ball's radius estimated over `[0, s]`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a radius estimate {\"window\"}")]
+struct EstimateRadiusJson {
+    window: Positive,
 }
 
 #[derive(Deserialize)]
@@ -609,11 +625,36 @@ fn controller(
                     .map(|v| weight(v, k, &format!("{at}.weights.{name}")))
                     .transpose()
             };
+            let estimate_radius = c.estimate_radius.map(|e| e.window.get());
+            if let Some(window) = estimate_radius {
+                if system != SystemKind::RollingSphere {
+                    return Err(ApiError::invalid(
+                        format!("{at}.estimate_radius"),
+                        format!(
+                            "{{\"window\": {}}} given, but the radius estimate applies to rolling_sphere only, not {}",
+                            json::num(window),
+                            system.as_str()
+                        ),
+                    ));
+                }
+                if c.design == Some(LqrDesign::Continuous) {
+                    return Err(ApiError::invalid(
+                        format!("{at}.design"),
+                        "\"continuous\" given, but \"estimate_radius\" needs the sampled design (its feed-forward is over the control periods): give \"sampled\" or leave it out",
+                    ));
+                }
+            }
+            let design = match (c.design, estimate_radius) {
+                (Some(design), _) => design,
+                (None, Some(_)) => LqrDesign::Sampled,
+                (None, None) => LqrDesign::default(),
+            };
             Ok(ControllerSpec::Lqr {
                 state: read(&w.state, dimension, "state")?,
                 control: read(&w.control, 2, "control")?,
                 terminal: read(&w.terminal, dimension, "terminal")?,
-                design: c.design,
+                design,
+                estimate_radius,
             })
         }
         ControllerKind::Geometric => {
@@ -1259,6 +1300,7 @@ pub(crate) fn control_error(error: ControlError) -> ApiError {
                     "reference duration" => "reference.segments".to_owned(),
                     "control_period" | "horizon" => setting.to_owned(),
                     "periods_per_step" | "hold_tolerance" => format!("controller.{setting}"),
+                    "window" => "controller.estimate_radius.window".to_owned(),
                     s if s.starts_with("disturbance.") => s.to_owned(),
                     _ => "controller".to_owned(),
                 }
@@ -1269,6 +1311,9 @@ pub(crate) fn control_error(error: ControlError) -> ApiError {
             ApiError::invalid("reference", format!("not trackable by LQR: {e}"))
         }
         e @ ControlError::Plan(_) => ApiError::invalid("goal", e.to_string()),
+        e @ ControlError::NotIdentifiable { .. } => {
+            ApiError::invalid("controller.estimate_radius", e.to_string())
+        }
         e @ ControlError::ReferenceAtRest { .. } => {
             ApiError::invalid("controller.kind", format!("\"geometric\": {e}"))
         }
@@ -1320,7 +1365,7 @@ fn x_of<const N: usize>(q: &SVector<f64, N>) -> [f64; 3] {
 
 /// A system's geometric tracker: Kanayama's law for the knife edge and the disk; none
 /// for the ball (refused when the request is read, and here again).
-pub(crate) trait GeometricLaw<const N: usize>: Sized {
+pub(crate) trait GeometricLaw<const N: usize>: Sized + EstimatedLaw<N> {
     /// The tracker.
     type Tracker: Controller<N, 2>;
     /// The tracker of `reference` with `gains`.
@@ -1357,6 +1402,116 @@ impl GeometricLaw<8> for KnifeEdgeDynamic<AnySurface> {
         gains: KanayamaGains,
     ) -> Result<Self::Tracker, ApiError> {
         GeometricTracker::new(reference.clone(), gains).map_err(control_error)
+    }
+}
+
+/// The LQR with an estimated parameter of a request: its weights as read (`None`: the
+/// system's default), the estimation window, the control period, and the re-planning
+/// after the reference (`(goal, periods per step, hold tolerance)`), if any.
+pub(crate) struct EstimatedSpec<'a, const N: usize> {
+    state: Option<&'a DMatrix<f64>>,
+    control: Option<&'a DMatrix<f64>>,
+    terminal: Option<&'a DMatrix<f64>>,
+    window: f64,
+    period: f64,
+    replanning: Option<(&'a SVector<f64, N>, u32, f64)>,
+}
+
+/// A controller with an estimated parameter, as [`Law`] steps it.
+pub(crate) trait EstimatedController<const N: usize>: Send {
+    /// The controls `u` at `t` for the measured state.
+    fn control_vector(
+        &mut self,
+        t: f64,
+        measured: &SVector<f64, N>,
+    ) -> Result<Vector2<f64>, ControlError>;
+    /// The re-planning controller's plan times, once handed over to (`None` without
+    /// re-planning).
+    fn replans(&self) -> Option<Vec<f64>>;
+}
+
+impl EstimatedController<18> for EstimatedRadiusLqr {
+    fn control_vector(
+        &mut self,
+        t: f64,
+        measured: &SVector<f64, 18>,
+    ) -> Result<Vector2<f64>, ControlError> {
+        self.control(t, measured).map(|u| u.to_vector())
+    }
+    fn replans(&self) -> Option<Vec<f64>> {
+        self.replanning().then(|| {
+            self.replanner()
+                .map_or(Vec::new(), |r| r.replans().to_vec())
+        })
+    }
+}
+
+/// A system's LQR with an estimated parameter: the ball's radius
+/// ([`EstimatedRadiusLqr`]); none for the others (refused when the request is read, and
+/// here again).
+pub(crate) trait EstimatedLaw<const N: usize>: Sized {
+    /// The controller of `reference` with `spec`.
+    fn estimated(
+        reference: &Reference<Self, N, 2>,
+        spec: &EstimatedSpec<'_, N>,
+    ) -> Result<Box<dyn EstimatedController<N>>, ApiError>;
+}
+
+/// The radius estimate applies to the ball only.
+fn no_estimate<const N: usize>() -> Result<Box<dyn EstimatedController<N>>, ApiError> {
+    Err(ApiError::invalid(
+        "controller.estimate_radius",
+        "the radius estimate applies to rolling_sphere only",
+    ))
+}
+
+impl EstimatedLaw<6> for KnifeEdge<AnySurface> {
+    fn estimated(
+        _reference: &Reference<Self, 6, 2>,
+        _spec: &EstimatedSpec<'_, 6>,
+    ) -> Result<Box<dyn EstimatedController<6>>, ApiError> {
+        no_estimate()
+    }
+}
+
+impl EstimatedLaw<8> for RollingDisk<AnySurface> {
+    fn estimated(
+        _reference: &Reference<Self, 8, 2>,
+        _spec: &EstimatedSpec<'_, 8>,
+    ) -> Result<Box<dyn EstimatedController<8>>, ApiError> {
+        no_estimate()
+    }
+}
+
+impl EstimatedLaw<8> for KnifeEdgeDynamic<AnySurface> {
+    fn estimated(
+        _reference: &Reference<Self, 8, 2>,
+        _spec: &EstimatedSpec<'_, 8>,
+    ) -> Result<Box<dyn EstimatedController<8>>, ApiError> {
+        no_estimate()
+    }
+}
+
+impl EstimatedLaw<18> for RollingSphere<AnySurface> {
+    fn estimated(
+        reference: &Reference<Self, 18, 2>,
+        spec: &EstimatedSpec<'_, 18>,
+    ) -> Result<Box<dyn EstimatedController<18>>, ApiError> {
+        let defaults = rolling_sphere_weights();
+        let weights = LqrWeights::new(
+            spec.state.map_or(defaults.state, fixed),
+            spec.control.map_or(defaults.control, fixed),
+            spec.terminal.map_or(defaults.terminal, fixed),
+        );
+        let options = LqrOptions::default().with_sample_period(spec.period);
+        let mut law = EstimatedRadiusLqr::new(reference.clone(), weights, &options, spec.window)
+            .map_err(control_error)?;
+        if let Some((goal, periods_per_step, hold_tolerance)) = spec.replanning {
+            law = law
+                .with_replanning(goal, spec.period, periods_per_step, hold_tolerance)
+                .map_err(control_error)?;
+        }
+        Ok(Box::new(law))
     }
 }
 
@@ -1400,6 +1555,9 @@ pub(crate) enum Law<Sys: GeometricLaw<N>, const N: usize, const D: usize, const 
     Replan(Box<Replanner<Sys, N>>),
     /// A tracker of the reference, then re-planning from its end.
     TrackThenReplan(Box<Handover<Law<Sys, N, D, DD>, Replanner<Sys, N>>>),
+    /// The LQR with an estimated parameter (the ball's radius), re-planning with it
+    /// after the reference if asked.
+    Estimated(Box<dyn EstimatedController<N>>),
 }
 
 impl<Sys, const N: usize, const D: usize, const DD: usize> Law<Sys, N, D, DD>
@@ -1428,8 +1586,27 @@ where
                     Replanner::new(reference.system().clone(), goal, period, *periods_per_step)
                         .and_then(|r| r.with_hold_tolerance(*hold_tolerance))
                         .map_err(control_error)?;
-                match track {
+                match track.as_deref() {
                     None => Ok((Self::Replan(Box::new(replanner)), None)),
+                    Some(ControllerSpec::Lqr {
+                        state,
+                        control,
+                        terminal,
+                        estimate_radius: Some(window),
+                        ..
+                    }) => {
+                        let spec = EstimatedSpec {
+                            state: state.as_ref(),
+                            control: control.as_ref(),
+                            terminal: terminal.as_ref(),
+                            window: *window,
+                            period,
+                            replanning: Some((goal, *periods_per_step, *hold_tolerance)),
+                        };
+                        let law = Sys::estimated(reference, &spec)
+                            .map_err(|e| moved(e, "controller", "controller.track"))?;
+                        Ok((Self::Estimated(law), None))
+                    }
                     Some(inner) => {
                         let (tracker, gramian) =
                             Self::build(reference, inner, default_weights, None, period)
@@ -1444,7 +1621,25 @@ where
                 state,
                 control,
                 terminal,
+                estimate_radius: Some(window),
+                ..
+            } => {
+                let spec = EstimatedSpec {
+                    state: state.as_ref(),
+                    control: control.as_ref(),
+                    terminal: terminal.as_ref(),
+                    window: *window,
+                    period,
+                    replanning: None,
+                };
+                Ok((Self::Estimated(Sys::estimated(reference, &spec)?), None))
+            }
+            ControllerSpec::Lqr {
+                state,
+                control,
+                terminal,
                 design,
+                estimate_radius: None,
             } => {
                 let weights = LqrWeights::new(
                     state.as_ref().map_or(default_weights.state, fixed),
@@ -1493,6 +1688,9 @@ where
             Self::TrackThenReplan(law) => law
                 .control(t, measured)
                 .map(|u| <Sys as TrackedSystem<N, 2, D>>::Controls::from_vector(&u.to_vector())),
+            Self::Estimated(law) => law
+                .control_vector(t, measured)
+                .map(|u| <Sys as TrackedSystem<N, 2, D>>::Controls::from_vector(&u)),
         }
     }
 }
@@ -1505,6 +1703,7 @@ impl<Sys: PointToPoint<N> + GeometricLaw<N>, const N: usize, const D: usize, con
         match self {
             Self::Replan(law) => Some(law.replans().to_vec()),
             Self::TrackThenReplan(law) => Some(law.replanner().replans().to_vec()),
+            Self::Estimated(law) => law.replans(),
             _ => None,
         }
     }

@@ -298,3 +298,142 @@ fn bad_ball_requests_name_the_field_and_the_value() {
         json!([{"duration": 1.0, "controls": {"omega1": 0, "omega2": 0}}]);
     rejected(rest, "reference", &["rank 2", "dim Q = 5"]);
 }
+
+/// The goal of [`sphere_plan`]: a contact point and an attitude on the unit sphere.
+fn sphere_goal() -> Value {
+    let p = [0.3f64, 0.2, 0.9];
+    let n = p.iter().map(|v| v * v).sum::<f64>().sqrt();
+    json!({"x": p.map(|v| v / n), "attitude": {"axis_angle": [0.3, -0.2, 0.4]}})
+}
+
+/// The sphere's 10-step plan (steps of 0.2 s) from the identity at the north pole to
+/// [`sphere_goal`], as a `plan` response.
+fn sphere_plan() -> Value {
+    let plan_request = plan::Request::from_value(json!({
+        "system": "rolling_sphere",
+        "surface": {"type": "sphere", "radius": 1.0},
+        "ball_radius": 0.3,
+        "start": {"x": [0.0, 0.0, 1.0], "attitude": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
+        "goal": sphere_goal(),
+        "step_duration": 0.2
+    }))
+    .unwrap();
+    serde_json::to_value(plan::run(&plan_request).unwrap()).unwrap()
+}
+
+/// The plan tracked by a ball 1 % larger than the model (0.303) under 1 % control noise:
+/// with `estimate_radius` the LQR ends closer to the plan's end than without (measured
+/// 2.3 to 4.2 times in `chaplygin-control`'s tests), the applied controls replay on the
+/// plant; with re-planning after the plan and no noise, the goal is reached to 1e-9
+/// (the re-planner plans for the estimated radius).
+#[test]
+fn the_estimated_radius_tracks_a_larger_ball() {
+    let request = |controller: Value, extra: Value| {
+        let mut r = json!({
+            "system": "rolling_sphere",
+            "surface": {"type": "sphere", "radius": 1.0},
+            "ball_radius": 0.3,
+            "plant": {"ball_radius": 0.303},
+            "start": {"x": [0.0, 0.0, 1.0], "attitude": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
+            "reference": sphere_plan(),
+            "controller": controller,
+            "control_period": 0.01
+        });
+        if let (Some(r), Some(extra)) = (r.as_object_mut(), extra.as_object()) {
+            r.extend(extra.clone());
+        }
+        r
+    };
+    let weights = json!({"control": 1e-4, "terminal": 1000});
+    let noise = json!({"disturbance": {"seed": 1, "control_relative": 0.01}});
+    let estimated = request(
+        json!({"kind": "lqr", "weights": weights, "estimate_radius": {"window": 0.2}}),
+        noise.clone(),
+    );
+    let out = run(estimated.clone()).unwrap();
+    replays(&estimated, &out);
+    let plain = run(request(
+        json!({"kind": "lqr", "weights": weights, "design": "sampled"}),
+        noise,
+    ))
+    .unwrap();
+    let (with, without) = (
+        out["summary"]["final_error"].as_f64().unwrap(),
+        plain["summary"]["final_error"].as_f64().unwrap(),
+    );
+    assert!(
+        with < without / 2.0,
+        "estimated {with:e}, plain {without:e}"
+    );
+    let replanned = request(
+        json!({"kind": "replan", "periods_per_step": 5, "track":
+            {"kind": "lqr", "weights": weights, "estimate_radius": {"window": 0.2}}}),
+        json!({"goal": sphere_goal(), "horizon": 2.6}),
+    );
+    let out = run(replanned.clone()).unwrap();
+    replays(&replanned, &out);
+    let last = out["errors"].as_array().unwrap().last().unwrap();
+    let tracked = vector(last)[..5].iter().map(|v| v * v).sum::<f64>().sqrt();
+    assert!(tracked < 1e-9, "goal error {tracked:e}");
+    assert!(!out["replans"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn bad_radius_estimates_name_the_field_and_the_value() {
+    let estimate = |e: Value| json!({"kind": "lqr", "estimate_radius": e});
+    let plan_reference = |controller: Value| {
+        let mut r = ball_sphere(controller, json!({}));
+        r["reference"] = sphere_plan();
+        r
+    };
+    rejected(
+        plan_reference(estimate(json!({"window": 0}))),
+        "controller.estimate_radius.window",
+        &["0"],
+    );
+    rejected(
+        plan_reference(estimate(json!({"window": 5}))),
+        "controller.estimate_radius.window",
+        &["5", "duration"],
+    );
+    rejected(
+        plan_reference(estimate(json!({"window": 0.2, "period": 1}))),
+        "controller.estimate_radius",
+        &["period"],
+    );
+    rejected(
+        plan_reference(
+            json!({"kind": "lqr", "design": "continuous", "estimate_radius": {"window": 0.2}}),
+        ),
+        "controller.design",
+        &["continuous", "sampled"],
+    );
+    // The reference rests through the window: the measured motion carries no radius.
+    let mut rest = plan_reference(estimate(json!({"window": 0.2})));
+    rest["start"] = json!({"x": [0.0, 0.0, 1.0], "attitude": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]});
+    let mut segments = vec![json!({"duration": 0.3, "controls": {"omega1": 0, "omega2": 0}})];
+    segments.extend(loop_segments(2.0, 40).as_array().unwrap().iter().cloned());
+    rest["reference"] = json!({
+        "start": {"x": [0.0, 0.0, 1.0], "attitude": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]},
+        "segments": segments
+    });
+    rejected(
+        rest,
+        "controller.estimate_radius",
+        &["ball_radius", "motion"],
+    );
+    let knife = json!({
+        "system": "knife_edge",
+        "surface": {"type": "plane"},
+        "start": {"x": [0, 0, 0], "heading": [1, 0, 0]},
+        "reference": {"start": {"x": [0, 0, 0], "heading": [1, 0, 0]},
+            "segments": [{"duration": 1.0, "controls": {"speed": 1, "turn_rate": 0.5}}]},
+        "controller": estimate(json!({"window": 0.2})),
+        "control_period": 0.01
+    });
+    rejected(
+        knife,
+        "controller.estimate_radius",
+        &["rolling_sphere", "knife_edge"],
+    );
+}

@@ -230,7 +230,7 @@ pub struct EstimatedRadiusLqr {
     estimator: RadiusEstimator<AnySurface>,
     window: f64,
     estimate: Option<RadiusEstimate>,
-    replanning: Option<(SVector<f64, 18>, u32, f64)>,
+    replanning: Option<(SVector<f64, 18>, u32, f64, f64)>,
     replanner: Option<Replanner<RollingSphere<AnySurface>, 18>>,
 }
 
@@ -268,7 +268,8 @@ impl EstimatedRadiusLqr {
     }
 
     /// After the reference, re-plans to `goal` with a model of the estimated radius
-    /// (a [`Replanner`] for the control `period`, steps of `periods_per_step`).
+    /// (a [`Replanner`] for the control `period`, steps of `periods_per_step`, holding
+    /// within `hold_tolerance`).
     ///
     /// Errors: the re-planner's setting errors (checked here with the nominal model).
     pub fn with_replanning(
@@ -276,11 +277,18 @@ impl EstimatedRadiusLqr {
         goal: &SVector<f64, 18>,
         period: f64,
         periods_per_step: u32,
+        hold_tolerance: f64,
     ) -> Result<Self, ControlError> {
         let model = self.lqr.reference().system().clone();
-        Replanner::new(model, goal, period, periods_per_step)?;
-        self.replanning = Some((*goal, periods_per_step, period));
+        Replanner::new(model, goal, period, periods_per_step)?
+            .with_hold_tolerance(hold_tolerance)?;
+        self.replanning = Some((*goal, periods_per_step, period, hold_tolerance));
         Ok(self)
+    }
+
+    /// Whether it re-plans after the reference.
+    pub fn replanning(&self) -> bool {
+        self.replanning.is_some()
     }
 
     /// The estimate, once made (at the first call at or after the window).
@@ -300,13 +308,14 @@ impl Controller<18, 2> for EstimatedRadiusLqr {
         // Rounding of k h: a call within 1e-9 of the window or the end is at it.
         let slack = 1e-9 * t.abs().max(1.0);
         let end = self.lqr.reference().duration();
-        if let (Some((goal, steps, period)), true) = (&self.replanning, t >= end - slack) {
+        if let (Some((goal, steps, period, hold)), true) = (&self.replanning, t >= end - slack) {
             if self.replanner.is_none() {
                 let radius = self
                     .estimate
                     .map_or(self.estimator.model.radius(), |e| e.radius);
                 let model = RollingSphere::new(self.estimator.model.surface().clone(), radius)?;
-                self.replanner = Some(Replanner::new(model, goal, *period, *steps)?);
+                self.replanner =
+                    Some(Replanner::new(model, goal, *period, *steps)?.with_hold_tolerance(*hold)?);
             }
             if let Some(replanner) = self.replanner.as_mut() {
                 return replanner.control(t, measured);
