@@ -1318,6 +1318,7 @@ pub(crate) fn control_error(error: ControlError) -> ApiError {
             ApiError::invalid("controller.kind", format!("\"geometric\": {e}"))
         }
         ControlError::Integrator(e) => ApiError::Integration(e),
+        e @ ControlError::PlantIntegration { .. } => ApiError::invalid("controller", e.to_string()),
         ControlError::System(e) => ApiError::invalid("start", e.to_string()),
         other => ApiError::invalid("request", other.to_string()),
     }

@@ -226,7 +226,8 @@ impl<const N: usize, const M: usize, const D: usize> ClosedLoopRun<N, M, D> {
 /// reporting errors against `reference` in its model's chart.
 ///
 /// Errors: [`ControlError::InvalidSetting`] (period, horizon, disturbance), the
-/// controller's errors, and the integrator's.
+/// controller's errors, and [`ControlError::PlantIntegration`] (the period, the controls
+/// held and the integrator's error) where the plant cannot be integrated.
 pub fn simulate_closed_loop<Plant, Sys, C, const N: usize, const M: usize, const D: usize>(
     plant: &Plant,
     controller: &mut C,
@@ -293,7 +294,16 @@ where
                 .for_each(|(c, l)| *c = c.clamp(-l, *l));
         }
         let segment = Segment::new(t_next - t, u);
-        let trajectory = simulate(plant, &q, &[segment], &options.integrator, None)?;
+        let trajectory =
+            simulate(plant, &q, &[segment], &options.integrator, None).map_err(|source| {
+                ControlError::PlantIntegration {
+                    t,
+                    t_end: t_next,
+                    state: q.iter().copied().collect(),
+                    controls: u.iter().copied().collect(),
+                    source,
+                }
+            })?;
         q = trajectory.final_state;
         if noise.slip_rate > 0.0 {
             let kicked = rng.random::<f64>() < 1.0 - (-noise.slip_rate * (t_next - t)).exp();

@@ -102,9 +102,25 @@ pub enum ControlError {
     /// The re-planning controller's planner refused the measured state or the goal.
     #[error("planning from the measured state failed: {0}")]
     Plan(#[from] chaplygin_planners::PlanError),
-    /// Integrating the reference, the plant or an auxiliary equation failed.
+    /// Integrating the reference or an auxiliary equation failed.
     #[error("integration failed: {0}")]
     Integrator(#[from] IntegratorError),
+    /// Integrating the plant over one control period of a closed-loop run failed.
+    #[error(
+        "plant integration failed over the control period [{t}, {t_end}] from the state {state:?} with the controls {controls:?} held: {source}"
+    )]
+    PlantIntegration {
+        /// The run's time at the period's start.
+        t: f64,
+        /// The period's end.
+        t_end: f64,
+        /// The plant's state at `t`.
+        state: Vec<f64>,
+        /// The controls applied over the period (what the plant received, noise included).
+        controls: Vec<f64>,
+        /// The integrator's error.
+        source: IntegratorError,
+    },
     /// A state is off its configuration manifold, or its projection failed.
     #[error("{0}")]
     System(#[from] SystemError),

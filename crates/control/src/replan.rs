@@ -333,7 +333,7 @@ impl<Sys: PointToPoint<N>, const N: usize> Replanner<Sys, N> {
                 endpoints,
                 timing,
                 &PlanOptions::default(),
-                &GeneralOptions::default(),
+                &GeneralOptions::default().with_reverse(true),
             )
         };
         let mut outcome = None;

@@ -14,11 +14,12 @@ mod common;
 
 use chaplygin_control::chart::retract;
 use chaplygin_control::{
-    ClosedLoopOptions, Disturbance, GeometricTracker, KanayamaGains, KnifeEdgeDynamicLqr,
-    LqrOptions, LqrWeights, Reference, Replanner, simulate_closed_loop,
+    ClosedLoopOptions, ControlError, Controller, Disturbance, GeometricTracker, KanayamaGains,
+    KnifeEdgeDynamicLqr, LqrOptions, LqrWeights, Reference, Replanner, simulate_closed_loop,
 };
 use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::{IntegratorConfig, Segment};
+use chaplygin_planners::dynamic::KnifeEdgeDynamicControls;
 use chaplygin_systems::{ConfigurationManifold, KnifeEdgeDynamic};
 use nalgebra::{SMatrix, SVector, Vector2};
 
@@ -108,4 +109,137 @@ fn replanning_reaches_the_goal_within_ten_periods() {
         assert_eq!(controller.replans().len(), 1, "{name}");
         common::assert_replays(&system, &start, &run);
     }
+}
+
+/// Re-planning from rest 1e-5 to 1e-9 off the goal, behind and across the heading,
+/// period 0.01 and steps of 10 periods (the benchmark's hand-over setting), on every
+/// surface: one plan reaches the goal to 1e-9, no turn rate exceeds that of a quarter
+/// turn in one step (a displacement behind the heading is a reverse, not a turn by `pi`
+/// and back), and the hold after it (70 periods braking the rates left to rounding)
+/// integrates.
+#[test]
+fn replanning_near_the_goal_turns_at_most_a_quarter_turn() {
+    let period = 0.01;
+    let step = 10.0 * period;
+    // A quarter turn in a step of triangle phases peaks at twice its mean rate; 5 % over
+    // for the goal's heading carried to the start and the geodesic's heading error at
+    // lengths down to 1e-9 (docs/control.md).
+    let quarter_turn_rate = 2.0 * std::f64::consts::FRAC_PI_2 / step * 1.05;
+    let mut runs = 0;
+    for (name, surface) in common::surfaces() {
+        let system = KnifeEdgeDynamic::new(surface.clone());
+        let goal = system
+            .project(&KnifeEdgeDynamic::<AnySurface>::join(
+                &common::knife_start(name, &surface),
+                &Vector2::zeros(),
+            ))
+            .unwrap();
+        for eps in [1e-5, 1e-7, 1e-9] {
+            // (along, across) in the goal's chart: ahead of the goal (so the goal is
+            // behind the heading), across it, diagonally behind.
+            for (what, along, across) in [
+                ("behind", 1.0, 0.0),
+                ("across", 0.0, 1.0),
+                ("diagonally behind", 0.8, 0.6),
+            ] {
+                let offset = SVector::<f64, 5>::from([along * eps, across * eps, 0.0, 0.0, 0.0]);
+                let start = retract(&system, &goal, &offset).unwrap();
+                let mut controller = Replanner::new(system.clone(), &goal, period, 10).unwrap();
+                let horizon = 1.0;
+                let at_goal = Reference::from_segments(
+                    &system,
+                    controller.goal(),
+                    &[Segment::new(horizon, Vector2::zeros())],
+                    &IntegratorConfig::default(),
+                    1e-2,
+                )
+                .unwrap();
+                let options = ClosedLoopOptions::new(period, horizon);
+                let run =
+                    simulate_closed_loop(&system, &mut controller, &at_goal, &start, &options)
+                        .unwrap();
+                let label = format!("{name}, eps {eps:e}, goal {what}");
+                let end = run.final_error();
+                let turn_rate = run
+                    .states
+                    .iter()
+                    .map(|q| KnifeEdgeDynamic::<AnySurface>::rates(q).y.abs())
+                    .fold(0.0, f64::max);
+                let speed = run
+                    .states
+                    .iter()
+                    .map(|q| KnifeEdgeDynamic::<AnySurface>::rates(q).x)
+                    .fold(0.0, |a: f64, v| if v.abs() > a.abs() { v } else { a });
+                assert!(end < 1e-9, "{label}: goal error {end:e}");
+                assert_eq!(controller.replans().len(), 1, "{label}");
+                assert!(
+                    turn_rate <= quarter_turn_rate,
+                    "{label}: turn rate {turn_rate} > {quarter_turn_rate}"
+                );
+                if what == "behind" {
+                    assert!(speed < 0.0, "{label}: fastest speed {speed}");
+                }
+                common::assert_replays(&system, &start, &run);
+                runs += 1;
+            }
+        }
+    }
+    assert_eq!(runs, 36);
+}
+
+/// A turn acceleration of 1e300 from `t = 0.05` on: the heading spins at 1e298 rad/s
+/// within the period, which no step size resolves.
+struct Runaway;
+
+impl Controller<8, 2> for Runaway {
+    type Controls = KnifeEdgeDynamicControls;
+    fn control(
+        &mut self,
+        t: f64,
+        _measured: &SVector<f64, 8>,
+    ) -> Result<KnifeEdgeDynamicControls, ControlError> {
+        let turn_accel = if t < 0.05 { 0.0 } else { 1e300 };
+        Ok(KnifeEdgeDynamicControls {
+            accel: 0.0,
+            turn_accel,
+        })
+    }
+}
+
+/// A plant the integrator cannot follow is a typed error that names the control period,
+/// the state it started from and the controls held.
+#[test]
+fn a_plant_that_cannot_be_integrated_is_a_typed_error() {
+    let surface: AnySurface = chaplygin_geometry::Plane::horizontal().into();
+    let system = KnifeEdgeDynamic::new(surface.clone());
+    let q0 = system
+        .project(&KnifeEdgeDynamic::<AnySurface>::join(
+            &common::knife_start("plane", &surface),
+            &Vector2::zeros(),
+        ))
+        .unwrap();
+    let reference = common::constant_reference(&system, &q0, 1.0, Vector2::zeros(), 1e-2);
+    let options = ClosedLoopOptions::new(0.01, 1.0);
+    let error = simulate_closed_loop(&system, &mut Runaway, &reference, &q0, &options).unwrap_err();
+    let ControlError::PlantIntegration {
+        t,
+        t_end,
+        state,
+        controls,
+        ..
+    } = &error
+    else {
+        panic!("{error}");
+    };
+    assert!(
+        (t - 0.05).abs() < 1e-12 && (t_end - 0.06).abs() < 1e-12,
+        "{error}"
+    );
+    assert_eq!(controls, &vec![0.0, 1e300]);
+    assert_eq!(state.len(), 8);
+    let message = error.to_string();
+    assert!(
+        message.contains("[0.05, 0.06]") && message.contains("1e300"),
+        "{message}"
+    );
 }

@@ -582,10 +582,10 @@ where
                 if deno <= 0.0 {
                     deno = 1.0;
                 }
-                (
-                    y_new,
-                    h.abs() * err * (1.0 / (N.max(1) as f64 * deno)).sqrt(),
-                )
+                // `err / sqrt(n deno)`, not `err * sqrt(1 / (n deno))`: for a field of
+                // size 1e-157 `err` underflows to 0 while `deno` is subnormal, and
+                // `1 / deno` overflows (0 * inf = NaN, a rejected step at any size).
+                (y_new, h.abs() * (err / (N.max(1) as f64 * deno).sqrt()))
             }
         }
     }

@@ -48,9 +48,22 @@ pub struct GeneralOptions {
     /// radians, and the model's local errors add up along it (general-3: 42 rad on a fat
     /// torus missed the goal's attitude by `1.26e-8` at `1e-13`, `1.25e-9` at `1e-14`).
     pub ball_model_tolerance: f64,
+    /// Knife edge and rolling disk: travel the geodesic backwards where its initial
+    /// heading is more than `pi / 2` from the start's heading, so that the first turn is
+    /// at most `pi / 2` (default `false`: always forwards, as the dissertation's plans).
+    /// Near the goal this halves the turns: a displacement `eps` behind the heading is
+    /// then a reverse of `eps`, not a turn by `pi` and back.
+    pub reverse: bool,
 }
 
 impl GeneralOptions {
+    /// Sets [`reverse`](Self::reverse).
+    #[must_use]
+    pub fn with_reverse(mut self, reverse: bool) -> Self {
+        self.reverse = reverse;
+        self
+    }
+
     /// Sets [`geodesic`](Self::geodesic).
     #[must_use]
     pub fn with_geodesic(mut self, geodesic: GeodesicOptions) -> Self {
@@ -87,6 +100,7 @@ impl Default for GeneralOptions {
             ball_tolerance: 1e-10,
             ball_max_iterations: 60,
             ball_model_tolerance: 1e-14,
+            reverse: false,
         }
     }
 }
@@ -142,11 +156,31 @@ const L_KNIFE: [&str; 3] = [
     "any surface, step 3: turn from the geodesic's end heading to gamma_f",
 ];
 
+const L_KNIFE_REVERSE: [&str; 3] = [
+    "any surface, step 1: turn to face away from the geodesic's initial heading",
+    "any surface, step 2: reverse along the geodesic to xf",
+    "any surface, step 3: turn from the reversed end heading to gamma_f",
+];
+
+/// The direction the geodesic is travelled in: `1` forwards, `-1` backwards where
+/// `reverse` is set and the geodesic's initial heading is more than `pi / 2` from
+/// `heading` (then the turn to `-heading_start` is at most `pi / 2`).
+fn travel_direction(reverse: bool, heading: &Vector3<f64>, geodesic: &Geodesic) -> f64 {
+    if reverse && heading.dot(&geodesic.heading_start) < 0.0 {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
 /// The knife edge on any surface: turn on the spot to the heading of the shortest
 /// geodesic found from `x^0` to `x^f`, travel it (`V = L / (t2 - t1)`, `omega = 0`: by
 /// (3.2) the knife edge then follows the geodesic and its heading is the geodesic's
 /// tangent), turn to `gamma^f`. `x^0 = x^f`: steps 1-2 null, step 3 turns from
-/// `gamma^0`. Three steps (`Timing`).
+/// `gamma^0`. Three steps (`Timing`). With [`GeneralOptions::reverse`] the geodesic is
+/// travelled backwards (`V = -L / (t2 - t1)`, heading `-` the geodesic's tangent) where
+/// its initial heading is more than `pi / 2` from `gamma^0`: the first turn is then at
+/// most `pi / 2`.
 ///
 /// ```
 /// use chaplygin_planners::general::{knife_edge, GeneralOptions};
@@ -190,6 +224,16 @@ pub fn knife_edge<M: Surface + Clone>(
     let mut b = Builder::new(durations, flags);
     let state = |x: Vector3<f64>, heading: Vector3<f64>| KnifeEdgeState { x, heading };
     let mut waypoints = Vec::with_capacity(3);
+    let direction = if geodesic.length == 0.0 {
+        1.0
+    } else {
+        travel_direction(general.reverse, &s.heading, &geodesic)
+    };
+    let labels = if direction < 0.0 {
+        L_KNIFE_REVERSE
+    } else {
+        L_KNIFE
+    };
     let held = if geodesic.length == 0.0 {
         for (step, label) in [1, 2].into_iter().zip(L_KNIFE) {
             b.null(step, "x0 = xf");
@@ -198,42 +242,52 @@ pub fn knife_edge<M: Surface + Clone>(
         }
         s.heading
     } else {
+        if direction < 0.0 {
+            b.choice(
+                2,
+                "reverse: the geodesic's initial heading is more than pi/2 from gamma0",
+            );
+        }
+        let (heading_start, heading_end) = (
+            geodesic.heading_start * direction,
+            geodesic.heading_end * direction,
+        );
         let n0 = surface.normal(&s.x);
-        let angle = turn_angle(&s.heading, &geodesic.heading_start, &n0);
+        let angle = turn_angle(&s.heading, &heading_start, &n0);
         if angle == 0.0 {
             b.null(1, "heading already aligned");
         }
-        let turn_rate = b.rate(1, L_KNIFE[0], angle)?;
+        let turn_rate = b.rate(1, labels[0], angle)?;
         b.push(
             1,
-            L_KNIFE[0],
+            labels[0],
             KnifeEdgeControls {
                 speed: 0.0,
                 turn_rate,
             },
         );
-        waypoints.push(state(s.x, geodesic.heading_start));
-        let speed = b.rate(2, L_KNIFE[1], geodesic.length)?;
+        waypoints.push(state(s.x, heading_start));
+        let speed = b.rate(2, labels[1], geodesic.length * direction)?;
         b.push(
             2,
-            L_KNIFE[1],
+            labels[1],
             KnifeEdgeControls {
                 speed,
                 turn_rate: 0.0,
             },
         );
-        waypoints.push(state(g.x, geodesic.heading_end));
-        geodesic.heading_end
+        waypoints.push(state(g.x, heading_end));
+        heading_end
     };
     let nf = surface.normal(&g.x);
     let angle = turn_angle(&held, &g.heading, &nf);
     if angle == 0.0 {
         b.null(3, "heading already aligned");
     }
-    let turn_rate = b.rate(3, L_KNIFE[2], angle)?;
+    let turn_rate = b.rate(3, labels[2], angle)?;
     b.push(
         3,
-        L_KNIFE[2],
+        labels[2],
         KnifeEdgeControls {
             speed: 0.0,
             turn_rate,
@@ -291,7 +345,9 @@ const L_DISK: [&str; 6] = [
 /// [`knife_edge`] with each step the bang-bang phase (4.9) (acceleration `+-4 amount /
 /// T^2` over the two halves of the phase slot `T`; rolling angle `L / r`). Three phases
 /// (`Timing`), six segments. Waypoints: the exact turns on the spot and the geodesic at
-/// its midpoint.
+/// its midpoint. With [`GeneralOptions::reverse`] the disk rolls backwards (rolling angle
+/// `-L / r`, heading `-` the geodesic's tangent) where the geodesic's initial heading is
+/// more than `pi / 2` from `gamma^0`, as the knife edge does.
 ///
 /// # Errors
 ///
@@ -342,13 +398,27 @@ pub fn rolling_disk<M: Surface + Clone>(
     let n0 = surface.normal(&s.x);
     let nf = surface.normal(&g.x);
     let moves = geodesic.length > 0.0;
+    let direction = if moves {
+        travel_direction(general.reverse, &s.heading, &geodesic)
+    } else {
+        1.0
+    };
+    if direction < 0.0 {
+        b.choice(
+            2,
+            "reverse: the geodesic's initial heading is more than pi/2 from gamma0",
+        );
+    }
     let (gamma1, gamma2) = if moves {
-        (geodesic.heading_start, geodesic.heading_end)
+        (
+            geodesic.heading_start * direction,
+            geodesic.heading_end * direction,
+        )
     } else {
         (s.heading, s.heading)
     };
     let a1 = turn_angle(&s.heading, &gamma1, &n0);
-    let roll = geodesic.length / disk_radius;
+    let roll = geodesic.length * direction / disk_radius;
     let a3 = turn_angle(&gamma2, &g.heading, &nf);
     let mut waypoints = Vec::with_capacity(6);
     let at = |x: Vector3<f64>, heading: Vector3<f64>, roll_rate: f64, steer_rate: f64| {
@@ -375,12 +445,12 @@ pub fn rolling_disk<M: Surface + Clone>(
     let (x_mid, h_mid) = geodesic_flow(
         surface,
         &s.x,
-        &gamma1,
+        &(gamma1 * direction),
         geodesic.length / 2.0,
         general.geodesic.integration_tolerance,
         general.geodesic.max_steps,
     )?;
-    waypoints.push(at(x_mid, h_mid, peak, 0.0));
+    waypoints.push(at(x_mid, h_mid * direction, peak, 0.0));
     waypoints.push(at(g.x, gamma2, 0.0, 0.0));
     // Phase 3: steer on the spot.
     let peak = bang_bang(
