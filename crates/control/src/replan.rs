@@ -15,8 +15,11 @@
 //! error at the end of a plan is what the disturbance adds during it, whatever the error
 //! before. The error is bounded by the noise level and does not accumulate.
 //!
-//! Near the goal a turn-go-turn plan is discontinuous: an offset of `eps` across the
-//! heading is planned as a turn of up to `pi`, a roll of `eps` and a turn back. So a
+//! Turn-geodesic-turn drives forwards or backwards, whichever faces the geodesic within
+//! `pi / 2` ([`GeneralOptions::with_reverse`]), so its first turn is at most `pi / 2`.
+//! Near the goal a turn-go-turn plan is still discontinuous: an offset of `eps` across
+//! the heading is planned as a turn of up to `pi / 2` (`pi` for the dissertation's
+//! planners, which drive forwards), a roll of `eps` and a turn back. So a
 //! measured state within `hold_tolerance` of the goal (default 1e-10, below the 1e-9 the
 //! controller is measured against; the largest ambient difference relative to
 //! `max(|x|, 1)`) is not planned from: the controller holds, braking the disk's rates to
