@@ -27,7 +27,9 @@ use chaplygin_systems::ball_gravity::DEFAULT_GRAVITY;
 use chaplygin_systems::{KnifeEdgeDynamicState, KnifeEdgeState, RollingDiskState, SystemKind};
 use nalgebra::{Vector2, Vector3};
 use serde::Deserialize;
-use serde::de::{self, DeserializeOwned, Deserializer, IgnoredAny, MapAccess, Visitor};
+use serde::de::{
+    self, DeserializeOwned, DeserializeSeed, Deserializer, IgnoredAny, MapAccess, Visitor,
+};
 use serde_json::Value;
 use std::fmt;
 
@@ -272,7 +274,8 @@ deserialize_named!(
 deserialize_named!(Torques, BallGravity, BALL_GRAVITY_CONTROLS, Vector3);
 
 /// Reads `{"name": number, ..}` with exactly `names`, each a finite number, in any order:
-/// an unknown, repeated or missing name is refused as serde's derive would refuse it.
+/// an unknown, repeated or missing name is refused as serde's derive would refuse it (an
+/// unknown name while the key is read, so that the error's path ends at the key).
 fn named_controls<'de, D: Deserializer<'de>, const M: usize>(
     d: D,
     kind: SystemKind,
@@ -282,6 +285,26 @@ fn named_controls<'de, D: Deserializer<'de>, const M: usize>(
         kind: SystemKind,
         names: &'static [&'static str; M],
     }
+    /// One key: the index of its name in `names`.
+    struct Name<const M: usize>(&'static [&'static str; M]);
+    impl<'de, const M: usize> DeserializeSeed<'de> for Name<M> {
+        type Value = usize;
+        fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<usize, D::Error> {
+            d.deserialize_identifier(self)
+        }
+    }
+    impl<'de, const M: usize> Visitor<'de> for Name<M> {
+        type Value = usize;
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            f.write_str("a control's name")
+        }
+        fn visit_str<E: de::Error>(self, key: &str) -> Result<usize, E> {
+            self.0
+                .iter()
+                .position(|name| *name == key)
+                .ok_or_else(|| E::unknown_field(key, self.0))
+        }
+    }
     impl<'de, const M: usize> Visitor<'de> for Named<M> {
         type Value = [f64; M];
         fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -290,13 +313,12 @@ fn named_controls<'de, D: Deserializer<'de>, const M: usize>(
         }
         fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
             let mut values = [None; M];
-            while let Some(key) = map.next_key::<String>()? {
-                let (name, slot) = self
-                    .names
-                    .iter()
-                    .zip(values.iter_mut())
-                    .find(|(name, _)| **name == key)
-                    .ok_or_else(|| de::Error::unknown_field(&key, self.names))?;
+            while let Some(index) = map.next_key_seed(Name(self.names))? {
+                #[allow(
+                    clippy::indexing_slicing,
+                    reason = "`Name` returns a position in `names`, which `values` matches"
+                )]
+                let (name, slot) = (self.names[index], &mut values[index]);
                 if slot.is_some() {
                     return Err(de::Error::duplicate_field(name));
                 }
@@ -309,7 +331,7 @@ fn named_controls<'de, D: Deserializer<'de>, const M: usize>(
             Ok(out)
         }
     }
-    d.deserialize_map(Named { kind, names })
+    d.deserialize_struct(kind.as_str(), names, Named { kind, names })
 }
 
 /// The rolling sphere's controls as written: the rates, or an axis and a rate.
