@@ -1,5 +1,6 @@
 //! The typed errors of the control layer.
 
+use chaplygin_geometry::Num;
 use chaplygin_integrator::IntegratorError;
 use chaplygin_systems::SystemError;
 use thiserror::Error;
@@ -9,7 +10,7 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum ControlError {
     /// A setting or a weight is out of range.
-    #[error("invalid `{setting}` = {value}: {requirement}")]
+    #[error("invalid `{setting}` = {}: {requirement}", Num(*.value))]
     InvalidSetting {
         /// Which setting (`control_period`, `weights.control`, ...).
         setting: &'static str,
@@ -19,7 +20,12 @@ pub enum ControlError {
         requirement: &'static str,
     },
     /// A controller or a reference was asked for a time outside the reference.
-    #[error("time t = {t} is outside the reference [{start}, {end}]")]
+    #[error(
+        "time t = {} is outside the reference [{}, {}]",
+        Num(*.t),
+        Num(*.start),
+        Num(*.end)
+    )]
     OutsideReference {
         /// The time asked for.
         t: f64,
@@ -29,7 +35,7 @@ pub enum ControlError {
         end: f64,
     },
     /// The measured state has a non-finite component.
-    #[error("measured state component {index} is not finite (got {value})")]
+    #[error("measured state component {index} is not finite (got {})", Num(*.value))]
     NonFiniteMeasurement {
         /// Which component of the ambient state.
         index: usize,
@@ -50,7 +56,8 @@ pub enum ControlError {
     /// The Riccati solution grew beyond the limit (or stopped being finite): the
     /// reference is not trackable with these weights.
     #[error(
-        "Riccati blow-up at t = {t}: ||P|| = {norm:e} > max_riccati_norm = {limit:e} (the reference is not trackable with these weights)"
+        "Riccati blow-up at t = {}: ||P|| = {norm:e} > max_riccati_norm = {limit:e} (the reference is not trackable with these weights)",
+        Num(*.t)
     )]
     RiccatiBlowUp {
         /// The reference time where it happened.
@@ -62,7 +69,8 @@ pub enum ControlError {
     },
     /// The linearisation along the reference is not controllable over the horizon.
     #[error(
-        "linearisation is not controllable over [0, {horizon}]: controllability Gramian rank {rank} < dim Q = {dimension} (singular values {singular_values:?})"
+        "linearisation is not controllable over [0, {}]: controllability Gramian rank {rank} < dim Q = {dimension} (singular values {singular_values:?})",
+        Num(*.horizon)
     )]
     Uncontrollable {
         /// The numerical rank of the Gramian.
@@ -76,7 +84,10 @@ pub enum ControlError {
     },
     /// The geometric tracker needs a moving reference.
     #[error(
-        "the geometric tracker needs a reference speed |V_ref| >= {min_speed} (got {speed} at t = {t})"
+        "the geometric tracker needs a reference speed |V_ref| >= {} (got {} at t = {})",
+        Num(*.min_speed),
+        Num(*.speed),
+        Num(*.t)
     )]
     ReferenceAtRest {
         /// The reference speed.
@@ -107,7 +118,9 @@ pub enum ControlError {
     Integrator(#[from] IntegratorError),
     /// Integrating the plant over one control period of a closed-loop run failed.
     #[error(
-        "plant integration failed over the control period [{t}, {t_end}] from the state {state:?} with the controls {controls:?} held: {source}"
+        "plant integration failed over the control period [{}, {}] from the state {state:?} with the controls {controls:?} held: {source}",
+        Num(*.t),
+        Num(*.t_end)
     )]
     PlantIntegration {
         /// The run's time at the period's start.
@@ -118,8 +131,8 @@ pub enum ControlError {
         state: Vec<f64>,
         /// The controls applied over the period (what the plant received, noise included).
         controls: Vec<f64>,
-        /// The integrator's error.
-        source: IntegratorError,
+        /// The integrator's error (boxed: the variant stays as small as the others).
+        source: Box<IntegratorError>,
     },
     /// A state is off its configuration manifold, or its projection failed.
     #[error("{0}")]

@@ -1,6 +1,7 @@
 //! The typed errors of the planners: every variant says why, with the numbers involved.
 
 use crate::geodesic::GeodesicError;
+use chaplygin_geometry::Num;
 use chaplygin_integrator::IntegratorError;
 use chaplygin_systems::SystemError;
 use thiserror::Error;
@@ -11,7 +12,7 @@ use thiserror::Error;
 pub enum PlanError {
     /// The timing does not fit the planner (wrong number of switching times, a negative or
     /// non-finite duration, decreasing switching times).
-    #[error("invalid timing: {reason} (index {index}, value {value})")]
+    #[error("invalid timing: {reason} (index {index}, value {})", Num(*.value))]
     InvalidTiming {
         /// What is wrong.
         reason: &'static str,
@@ -31,7 +32,10 @@ pub enum PlanError {
         got: usize,
     },
     /// A step that must move (turn or travel by `amount`) was given zero time.
-    #[error("step {step} ({label}) must cover {amount} but its time slot has zero duration")]
+    #[error(
+        "step {step} ({label}) must cover {} but its time slot has zero duration",
+        Num(*.amount)
+    )]
     ZeroDurationStep {
         /// The 1-based step.
         step: usize,
@@ -59,7 +63,8 @@ pub enum PlanError {
     },
     /// Rolling disk: the planner is rest to rest, and this state is not at rest.
     #[error(
-        "the rolling-disk planner is rest to rest: the {which} state has max(|omega_r|, |omega_s|) = {rate}"
+        "the rolling-disk planner is rest to rest: the {which} state has max(|omega_r|, |omega_s|) = {}",
+        Num(*.rate)
     )]
     NotAtRest {
         /// `"start"` or `"goal"`.
@@ -69,7 +74,8 @@ pub enum PlanError {
     },
     /// A dynamic extension: the time-scaled plans are rest to rest, and this state moves.
     #[error(
-        "the {planner} planner is rest to rest: the {which} state has a rate of {rate} (largest |rate|)"
+        "the {planner} planner is rest to rest: the {which} state has a rate of {} (largest |rate|)",
+        Num(*.rate)
     )]
     MovingEndpoint {
         /// The planner.
@@ -80,7 +86,7 @@ pub enum PlanError {
         rate: f64,
     },
     /// A request option or field is invalid (e.g. `ruling_family` not 1 or 2).
-    #[error("invalid `{option}` = {value}: {requirement}")]
+    #[error("invalid `{option}` = {}: {requirement}", Num(*.value))]
     InvalidOption {
         /// Which option.
         option: &'static str,
@@ -107,7 +113,11 @@ pub enum PlanError {
     /// Rolling sphere: no two-leg slip of `l` full ball turns per leg connects the two
     /// contact points (Section 5.4.1, corrected existence condition; see docs/planners.md).
     #[error(
-        "no slip exists for a ball of radius {ball_radius} on a sphere of radius {surface_radius} (ratio R_s/r_s = {ratio}): contact angle to cover {delta} rad, searched l = 1..={max_turns}: {reason}"
+        "no slip exists for a ball of radius {} on a sphere of radius {} (ratio R_s/r_s = {}): contact angle to cover {} rad, searched l = 1..={max_turns}: {reason}",
+        Num(*.ball_radius),
+        Num(*.surface_radius),
+        Num(*.ratio),
+        Num(*.delta)
     )]
     NoSlip {
         /// `r_s`.
@@ -125,7 +135,9 @@ pub enum PlanError {
     },
     /// Rolling sphere on a sphere: the holonomy-corrected twist equation had no root.
     #[error(
-        "no twist angle closes the sphere-on-sphere plan (ratio R_s/r_s = {ratio}); smallest residual twist {best_residual} rad"
+        "no twist angle closes the sphere-on-sphere plan (ratio R_s/r_s = {}); smallest residual twist {} rad",
+        Num(*.ratio),
+        Num(*.best_residual)
     )]
     TwistNotFound {
         /// `R_s / r_s`.
