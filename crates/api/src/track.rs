@@ -1419,7 +1419,7 @@ pub(crate) struct EstimatedSpec<'a, const N: usize> {
 }
 
 /// A controller with an estimated parameter, as [`Law`] steps it.
-pub(crate) trait EstimatedController<const N: usize>: Send {
+pub(crate) trait EstimatedController<const N: usize>: Send + Sync {
     /// The controls `u` at `t` for the measured state.
     fn control_vector(
         &mut self,

@@ -301,7 +301,7 @@ where
                     t_end: t_next,
                     state: q.iter().copied().collect(),
                     controls: u.iter().copied().collect(),
-                    source,
+                    source: Box::new(source),
                 }
             })?;
         q = trajectory.final_state;

@@ -27,7 +27,10 @@ const GOAL_TOL: f64 = 1e-9;
 /// error, its residual (1e-11 relative) over the length (down to 1e-9): up to 3e-2.
 const TURN_SLACK: f64 = 5e-2;
 
-fn surfaces() -> Result<Vec<(&'static str, AnySurface, Vector3<f64>)>, Box<dyn std::error::Error>> {
+/// A surface by name, with a goal's contact point on it.
+type Case = (&'static str, AnySurface, Vector3<f64>);
+
+fn surfaces() -> Result<Vec<Case>, Box<dyn std::error::Error>> {
     Ok(vec![
         (
             "plane",
