@@ -510,8 +510,9 @@ impl Analysis {
                         );
                         v
                     };
-                    ws.lanes.load(n, self.k, p, pick, |o| pick(p * n + o));
-                    let lanes_ok = ws.lanes.run(options);
+                    let lanes_ok =
+                        ws.lanes
+                            .load_and_run((n, self.k, p), pick, |o| pick(p * n + o), options);
                     // `run` leaves one summary per lane; lanes without one stay not ok.
                     if let Some(lane_summaries) = ws.lanes.summaries.get(..GROUP) {
                         group_ok.copy_from_slice(&lanes_ok);

@@ -165,6 +165,12 @@ pub trait KernelScalar:
     fn abs(self) -> Self;
     /// Whether the value is NaN.
     fn is_nan(self) -> bool;
+    /// `a` where `mask` is all ones, `b` where it is zero (the only two masks used): for
+    /// `f64` a bitwise select, with no branch on the data.
+    #[inline(always)]
+    fn select(mask: u64, a: Self, b: Self) -> Self {
+        if mask != 0 { a } else { b }
+    }
     /// Whether [`LaneRank::run`] takes the fixed-size kernel for [`FIXED_SHAPES`] (`f64`
     /// only: the wider scalars re-decide single points, where the general kernel serves).
     const FIXED_SHAPES: bool = false;
@@ -194,6 +200,10 @@ impl KernelScalar for f64 {
     #[inline(always)]
     fn is_nan(self) -> bool {
         f64::is_nan(self)
+    }
+    #[inline(always)]
+    fn select(mask: u64, a: Self, b: Self) -> Self {
+        f64::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
     }
 }
 
@@ -356,6 +366,9 @@ pub struct LaneRank<const W: usize, T = f64> {
     /// The singular values (column norms after Jacobi) of the fields as given.
     raw: Vec<[T; W]>,
     sv: Vec<f64>,
+    /// [`load_and_run`](Self::load_and_run)'s constraint gradients and fields of the
+    /// fixed-size kernel's shape, read straight into its arrays (allocated once).
+    fixed: Option<Box<FixedBuffers<W, T>>>,
     /// The results of the last [`run`](Self::run), one per lane.
     pub summaries: Vec<Result<RankSummary, RankError>>,
 }
@@ -376,10 +389,14 @@ impl<const W: usize, T: KernelScalar> Default for LaneRank<W, T> {
             norms: Vec::new(),
             raw: Vec::new(),
             sv: Vec::new(),
+            fixed: None,
             summaries: Vec::new(),
         }
     }
 }
+
+/// The constraint gradients and the fields of the `(6, 3, 3)` shape, as arrays.
+type FixedBuffers<const W: usize, T> = ([Lanes<W, T, 6>; 3], [Lanes<W, T, 6>; 3]);
 
 /// Descending by `total_cmp` (insertion sort: a handful of values).
 #[allow(
@@ -451,6 +468,94 @@ fn lanes_householder<const W: usize, T: KernelScalar>(x: &mut [[T; W]], norm2: &
             T::ZERO
         }
     })
+}
+
+/// [`jacobi_pair`] with the squared norms updated in place and the lanes chosen by
+/// masks (no branch per lane; every lane's rotation computed, a kept lane's not used),
+/// for the fixed-size kernel; the same results bit for bit. Returns whether a lane
+/// rotated (`false`: columns and norms untouched). In the general kernel, whose columns
+/// and norms live in `Vec`s, this form costs about 10% more instructions in its Jacobi
+/// sweeps than [`jacobi_pair`]'s (the rolling disk), in the fixed kernel about 7% fewer.
+#[inline(always)]
+#[allow(
+    clippy::indexing_slicing,
+    reason = "lane indices `l < W` index `[_; W]` lane vectors"
+)]
+fn jacobi_pair_masked<const W: usize, T: KernelScalar>(
+    ci: &mut [[T; W]],
+    cj: &mut [[T; W]],
+    a: &mut [T; W],
+    b: &mut [T; W],
+    eps: T,
+) -> bool {
+    let g = lanes_dot(ci, cj);
+    // Which lanes rotate, as masks, without a branch per lane.
+    let mut rot = [0_u64; W];
+    let (mut any, mut all) = (0_u64, u64::MAX);
+    for l in 0..W {
+        let gg = g[l] * g[l];
+        let keep = gg.is_nan() | (gg <= eps * eps * (a[l] * b[l])) | (g[l] == T::ZERO);
+        rot[l] = if keep { 0 } else { u64::MAX };
+        any |= rot[l];
+        all &= rot[l];
+    }
+    // The confirming sweep (and pairs every lane has converged on) costs only the dot
+    // products.
+    if any == 0 {
+        return false;
+    }
+    // Every lane's rotation (those of the lanes kept are not used), without a branch on
+    // the data so that the lanes' divisions and roots run side by side.
+    let mut cs = [T::ONE; W];
+    let mut sn = [T::ZERO; W];
+    let mut tg = [T::ZERO; W];
+    for l in 0..W {
+        let zeta = (b[l] - a[l]) / (T::from_f64(2.0) * g[l]);
+        let sign = if zeta < T::ZERO { -T::ONE } else { T::ONE };
+        // `sqrt(1 + zeta^2)` without overflow: a column far smaller than the other (a
+        // dependent field's rounding-level remainder) gives |zeta| beyond 1e154, and
+        // `t = 0` would never rotate it.
+        let z = zeta.abs();
+        let root = if z > T::from_f64(1e100) {
+            z
+        } else {
+            (T::ONE + zeta * zeta).sqrt()
+        };
+        let ratio = sign / (z + root);
+        let t = if zeta == T::ZERO { T::ONE } else { ratio };
+        let c = T::ONE / (T::ONE + t * t).sqrt();
+        cs[l] = c;
+        sn[l] = c * t;
+        tg[l] = t * g[l];
+    }
+    if all != 0 {
+        for (p, q) in ci.iter_mut().zip(cj.iter_mut()) {
+            for l in 0..W {
+                let (u, w) = (p[l], q[l]);
+                p[l] = cs[l] * u - sn[l] * w;
+                q[l] = sn[l] * u + cs[l] * w;
+            }
+        }
+        for l in 0..W {
+            a[l] -= tg[l];
+            b[l] += tg[l];
+        }
+        return true;
+    }
+    for (p, q) in ci.iter_mut().zip(cj.iter_mut()) {
+        for l in 0..W {
+            let (u, w) = (p[l], q[l]);
+            let nu = cs[l] * u - sn[l] * w;
+            let nw = sn[l] * u + cs[l] * w;
+            p[l] = T::select(rot[l], nu, u);
+            q[l] = T::select(rot[l], nw, w);
+        }
+    }
+    for l in 0..W {
+        a[l] = T::select(rot[l], a[l] - tg[l], a[l]);
+        b[l] = T::select(rot[l], b[l] + tg[l], b[l]);
+    }
+    true
 }
 
 /// One Jacobi step on the column pair `(ci, cj)` with squared norms `a`, `b`, per lane:
@@ -1031,9 +1136,51 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
     /// constraint gradients do not have full rank.
     fn run_fixed_shape(&mut self, options: &RankOptions) -> bool {
         match (self.n, self.k, self.p) {
-            (6, 3, 3) => self.run_fixed::<6, 3, 3, 3>(options),
+            (6, 3, 3) => match (
+                to_arrays::<W, T, 6, 3>(&self.cols),
+                to_arrays::<W, T, 6, 3>(&self.fields),
+            ) {
+                (Some(mut cols), Some(mut fields)) => {
+                    self.run_fixed::<6, 3, 3, 3>(&mut cols, &mut fields, options)
+                }
+                _ => false,
+            },
             _ => false,
         }
+    }
+
+    /// [`load`](Self::load) and [`run`](Self::run) in one, with the same results: the
+    /// shapes of the fixed-size kernel ([`FIXED_SHAPES`]) are read straight into its
+    /// arrays (no copy from the general kernel's buffers), which are loaded only when
+    /// the fixed kernel declines (a lane's constraint gradients below full rank).
+    pub fn load_and_run(
+        &mut self,
+        (n, k, p): (usize, usize, usize),
+        field: impl Fn(usize) -> [T; W],
+        jacobian: impl Fn(usize) -> [T; W],
+        options: &RankOptions,
+    ) -> [bool; W] {
+        if T::FIXED_SHAPES && (n, k, p) == (6, 3, 3) {
+            let mut buffers = self.fixed.take().unwrap_or_else(|| {
+                let zero = [[[T::ZERO; W]; 6]; 3];
+                Box::new((zero, zero))
+            });
+            let (cols, fields) = &mut *buffers;
+            for (o, c) in cols.as_flattened_mut().iter_mut().enumerate() {
+                *c = jacobian(o);
+            }
+            for (o, f) in fields.as_flattened_mut().iter_mut().enumerate() {
+                *f = field(o);
+            }
+            (self.n, self.k, self.p) = (n, k, p);
+            let ran = self.run_fixed::<6, 3, 3, 3>(cols, fields, options);
+            self.fixed = Some(buffers);
+            if ran {
+                return [true; W];
+            }
+        }
+        self.load(n, k, p, field, jacobian);
+        self.run_general(options)
     }
 
     /// [`run_general`](Self::run_general)'s steps for `N` states, `K` constraint
@@ -1050,22 +1197,16 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
     )]
     fn run_fixed<const N: usize, const K: usize, const P: usize, const D: usize>(
         &mut self,
+        cols: &mut [Lanes<W, T, N>; K],
+        fields: &mut [Lanes<W, T, N>; P],
         options: &RankOptions,
     ) -> bool {
         if N.checked_sub(K) != Some(D) || D == 0 || K == 0 || P > D {
             return false;
         }
-        // On arrays (a lane below rank K hands the loaded lanes, unchanged, to the
-        // general kernel).
-        let (Some(mut cols), Some(mut fields)) = (
-            to_arrays::<W, T, N, K>(&self.cols),
-            to_arrays::<W, T, N, P>(&self.fields),
-        ) else {
-            return false;
-        };
         // The constraints' pivoted QR (`reduce_constraints`), to rank K in every lane.
         let mut scale2 = [T::ZERO; W];
-        for c in &cols {
+        for c in cols.iter() {
             let s = lanes_dot(c, c);
             for l in 0..W {
                 if s[l] > scale2[l] {
@@ -1102,11 +1243,12 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
                 }
                 let (head, tail) = cols.split_at_mut(j);
                 let (a, b) = (&mut head[r], &mut tail[0]);
-                for i in r..N {
-                    let (x, y) = (a[i], b[i]);
+                // Lane by lane (a copy of the rows would be a `memcpy` call each).
+                for (x, y) in a[r..].iter_mut().zip(&mut b[r..]) {
                     for l in 0..W {
-                        a[i][l] = if swap[l] { y[l] } else { x[l] };
-                        b[i][l] = if swap[l] { x[l] } else { y[l] };
+                        let (u, w) = (x[l], y[l]);
+                        x[l] = if swap[l] { w } else { u };
+                        y[l] = if swap[l] { u } else { w };
                     }
                 }
             }
@@ -1121,7 +1263,7 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
         // The fields' normal parts and tangent coordinates (`reflect_fields`).
         let mut total = [T::ZERO; W];
         let mut normal = [T::ZERO; W];
-        for f in &mut fields {
+        for f in fields.iter_mut() {
             let s = lanes_dot(f, f);
             for r in 0..K {
                 lanes_reflect(&cols[r][r..], &betas[r], &mut f[r..]);
@@ -1139,26 +1281,26 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
                 T::ZERO
             }
         });
-        // Raw singular values, then those of the equilibrated fields (`run_general`).
-        let (raw_norms, raw_converged) =
-            fixed_singular_values::<W, T, N, K, P, D>(&fields, options.max_sweeps);
+        // The singular values of the equilibrated fields (`run_general`'s second pass) on
+        // a scaled copy of the tangent coordinates, then those of the fields as given in
+        // place (the two passes do not depend on each other).
         let unit = T::EPSILON / f64::EPSILON;
         let floor = T::from_f64(options.zero_floor * unit);
-        for f in &mut fields {
-            let t = &mut f[K..];
+        let mut x: [Lanes<W, T, D>; P] = std::array::from_fn(|j| {
+            let t = &fields[j][K..];
             let norm2 = lanes_dot(t, t);
             let inverse: [T; W] = lanes_map(|l| {
                 let norm = norm2[l].sqrt();
                 if norm > floor { T::ONE / norm } else { T::ZERO }
             });
-            for c in t.iter_mut() {
-                for l in 0..W {
-                    c[l] *= inverse[l];
-                }
-            }
-        }
-        let (eq_norms, converged) =
-            fixed_singular_values::<W, T, N, K, P, D>(&fields, options.max_sweeps);
+            std::array::from_fn(|i| lanes_map(|l| t[i][l] * inverse[l]))
+        });
+        let mut eq_norms = [[T::ZERO; W]; P];
+        let converged =
+            fixed_singular_values::<W, T, D, 0, D, P>(&mut x, &mut eq_norms, options.max_sweeps);
+        let mut raw_norms = [[T::ZERO; W]; P];
+        let raw_converged =
+            fixed_singular_values::<W, T, N, K, D, P>(fields, &mut raw_norms, options.max_sweeps);
         self.summaries.clear();
         let mut sv = [0.0; D];
         let unit = T::EPSILON / f64::EPSILON;
@@ -1229,64 +1371,73 @@ fn lanes_map_bool<const W: usize>(f: impl Fn(usize) -> bool) -> [bool; W] {
     out
 }
 
-/// `singular_values_pass` of the fixed-size kernel (`P <= D`): the column norms after
-/// one-sided Jacobi on the `D x P` tangent coordinates (rows `K..N` of the fields), and
-/// per lane whether Jacobi converged.
+/// `singular_values_pass` of the fixed-size kernel (`P <= D`): the column norms (into
+/// `norms`) after one-sided Jacobi, in place, on the `D x P` matrix of rows `O..O + D` of
+/// the `P` columns of `x`; per lane whether Jacobi converged.
 #[allow(
     clippy::indexing_slicing,
-    reason = "rows `< D` and columns `< P` of `[_; D]` / `[_; P]` arrays; \
-              the fields' rows `K..N` are `D` long (`D = N - K`, checked by the caller)"
+    reason = "columns `< P` of a `[_; P]` array, rows `O..O + D` of `[_; R]` columns \
+              (`O + D <= R`: the caller's `K + D = N` or `0 + D = D`)"
 )]
 fn fixed_singular_values<
     const W: usize,
     T: KernelScalar,
-    const N: usize,
-    const K: usize,
-    const P: usize,
+    const R: usize,
+    const O: usize,
     const D: usize,
+    const P: usize,
 >(
-    fields: &[Lanes<W, T, N>; P],
+    x: &mut [Lanes<W, T, R>; P],
+    norms: &mut [[T; W]; P],
     max_sweeps: usize,
-) -> ([[T; W]; P], [Result<(), RankError>; W]) {
-    let mut x: [Lanes<W, T, D>; P] =
-        std::array::from_fn(|j| std::array::from_fn(|i| fields[j][K + i]));
-    let converged = fixed_jacobi::<W, T, D, P>(&mut x, max_sweeps);
-    let norms = x.map(|c| lanes_dot(&c, &c).map(KernelScalar::sqrt));
-    (norms, converged)
+) -> [Result<(), RankError>; W] {
+    let converged = fixed_jacobi::<W, T, R, O, D, P>(x, max_sweeps);
+    for (s, c) in norms.iter_mut().zip(x.iter()) {
+        let c = &c[O..O + D];
+        let n2 = lanes_dot(c, c);
+        for (s, n2) in s.iter_mut().zip(n2) {
+            *s = n2.sqrt();
+        }
+    }
+    converged
 }
 
-/// `LaneRank::jacobi` on the `P` columns of `x`.
+/// `LaneRank::jacobi` on rows `O..O + D` of the `P` columns of `x`.
 #[allow(
     clippy::indexing_slicing,
-    reason = "lanes `l < W`, columns `i < j < P` of a `[_; P]` array"
+    reason = "lanes `l < W`, columns `i < j < P` of a `[_; P]` array, rows `O..O + D` of \
+              `[_; R]` columns (`O + D <= R`, from `fixed_singular_values`)"
 )]
-fn fixed_jacobi<const W: usize, T: KernelScalar, const D: usize, const P: usize>(
-    x: &mut [Lanes<W, T, D>; P],
+fn fixed_jacobi<
+    const W: usize,
+    T: KernelScalar,
+    const R: usize,
+    const O: usize,
+    const D: usize,
+    const P: usize,
+>(
+    x: &mut [Lanes<W, T, R>; P],
     max_sweeps: usize,
 ) -> [Result<(), RankError>; W] {
     let eps = T::from_f64(JACOBI_COSINE * T::EPSILON / f64::EPSILON);
     let mut norms = [[T::ZERO; W]; P];
     for (a, c) in norms.iter_mut().zip(x.iter()) {
-        *a = lanes_dot(c, c);
+        *a = lanes_dot(&c[O..O + D], &c[O..O + D]);
     }
     let mut rotated = true;
     for sweep in 0..max_sweeps {
         if sweep > 0 {
             for (a, c) in norms.iter_mut().zip(x.iter()) {
-                *a = lanes_dot(c, c);
+                *a = lanes_dot(&c[O..O + D], &c[O..O + D]);
             }
         }
         rotated = false;
         for i in 0..P {
             for j in i + 1..P {
-                let (a, b) = (norms[i], norms[j]);
                 let (lo, hi) = x.split_at_mut(j);
-                let (ci, cj) = (&mut lo[i], &mut hi[0]);
-                if let Some((na, nb)) = jacobi_pair(ci, cj, &a, &b, eps) {
-                    rotated = true;
-                    norms[i] = na;
-                    norms[j] = nb;
-                }
+                let (ci, cj) = (&mut lo[i][O..O + D], &mut hi[0][O..O + D]);
+                let (lo, hi) = norms.split_at_mut(j);
+                rotated |= jacobi_pair_masked(ci, cj, &mut lo[i], &mut hi[0], eps);
             }
         }
         if !rotated {
@@ -1296,7 +1447,7 @@ fn fixed_jacobi<const W: usize, T: KernelScalar, const D: usize, const P: usize>
     if !rotated {
         return [Ok(()); W];
     }
-    let columns: Vec<&[[T; W]]> = x.iter().map(|c| &c[..]).collect();
+    let columns: Vec<&[[T; W]]> = x.iter().map(|c| &c[O..O + D]).collect();
     jacobi_residuals(&columns, eps, max_sweeps)
 }
 
@@ -1454,6 +1605,7 @@ mod tests {
     /// margins included).
     fn fixed_equals_general<const W: usize>(lanes: &mut LaneRank<W>, opts: &RankOptions) {
         let mut general = lanes.clone();
+        let loaded = lanes.clone();
         assert!(
             lanes.run_fixed_shape(opts),
             "{:?}",
@@ -1467,6 +1619,21 @@ mod tests {
         assert_eq!(format!("{fixed:?}"), format!("{:?}", general.summaries));
         for l in 0..W {
             lanes.singular_values_into(l, &mut fixed_sv);
+            general.singular_values_into(l, &mut general_sv);
+            assert_eq!(format!("{fixed_sv:?}"), format!("{general_sv:?}"));
+        }
+        // Read straight into the fixed kernel's arrays: the same results again.
+        let mut direct = LaneRank::<W>::default();
+        let ok = direct.load_and_run(
+            (loaded.n, loaded.k, loaded.p),
+            |o| loaded.fields[o],
+            |o| loaded.cols[o],
+            opts,
+        );
+        assert_eq!(ok, [true; W]);
+        assert_eq!(format!("{:?}", direct.summaries), format!("{fixed:?}"));
+        for l in 0..W {
+            direct.singular_values_into(l, &mut fixed_sv);
             general.singular_values_into(l, &mut general_sv);
             assert_eq!(format!("{fixed_sv:?}"), format!("{general_sv:?}"));
         }
@@ -1577,10 +1744,214 @@ mod tests {
             load(&mut lanes, &deficient);
             assert!(!lanes.run_fixed_shape(&opts));
             let mut general = lanes.clone();
+            let loaded = lanes.clone();
             let ok = lanes.run(&opts);
             assert_eq!(ok, general.run_general(&opts));
             assert!(!ok[5] && ok[4]);
             assert_eq!(lanes.summaries, general.summaries);
+            // `load_and_run` falls back to the general kernel on the same data, and one
+            // workspace serves fixed, declined and fixed groups in turn.
+            let mut direct = LaneRank::<32>::default();
+            let mut first = LaneRank::<32>::default();
+            load(&mut first, &problems);
+            assert_eq!(first.run(&opts), [true; 32]);
+            for _ in 0..2 {
+                let fixed_ok = direct.load_and_run(
+                    (n, k, p),
+                    |o| std::array::from_fn(|l| problems[l].1[o]),
+                    |o| std::array::from_fn(|l| problems[l].0[o]),
+                    &opts,
+                );
+                assert_eq!(fixed_ok, [true; 32]);
+                assert_eq!(direct.summaries, first.summaries);
+                let direct_ok =
+                    direct.load_and_run((n, k, p), |o| loaded.fields[o], |o| loaded.cols[o], &opts);
+                assert_eq!(direct_ok, ok);
+                assert_eq!(direct.summaries, general.summaries);
+            }
+        }
+    }
+
+    /// One column pair per lane for the Jacobi steps: `(ci, cj)` of length 3.
+    type Pair = ([f64; 3], [f64; 3]);
+
+    /// The pairs of every kind a lane's Jacobi step meets: rotated (random, equal norms
+    /// so `zeta = 0`, a rounding-level column so `|zeta| > 1e100`, a cosine just above
+    /// the threshold) and kept (orthogonal, a zero column, a cosine just below the
+    /// threshold, NaN).
+    fn pair_kinds(rng: &mut StdRng) -> Vec<(Pair, bool)> {
+        let r =
+            |rng: &mut StdRng| -> [f64; 3] { std::array::from_fn(|_| rng.random_range(-1.0..1.0)) };
+        let cosine = |c: f64| ([1.0, 0.0, 0.0], [c, 1.0, 0.0]);
+        vec![
+            ((r(rng), r(rng)), true),
+            (([1.0, 1.0, 0.0], [1.0, 0.0, 1.0]), true),
+            (([1.0, 1e-120, 0.0], [1e-130, 0.0, 0.0]), true),
+            (cosine(2.0 * JACOBI_COSINE), true),
+            (([1.0, 2.0, 0.0], [-2.0, 1.0, 3.0]), false),
+            (([0.0; 3], r(rng)), false),
+            (cosine(0.5 * JACOBI_COSINE), false),
+            (([f64::NAN, 1.0, 0.0], r(rng)), false),
+        ]
+    }
+
+    /// [`jacobi_pair_masked`] on `W` lanes against each lane alone and against
+    /// [`jacobi_pair`] on the same lanes: columns, squared norms and whether it rotated,
+    /// bit for bit.
+    fn pair_lanes_equal_alone<const W: usize>(pairs: &[(Pair, bool)]) {
+        let eps = JACOBI_COSINE;
+        let mut ci: [[f64; W]; 3] =
+            std::array::from_fn(|i| std::array::from_fn(|l| pairs[l].0.0[i]));
+        let mut cj: [[f64; W]; 3] =
+            std::array::from_fn(|i| std::array::from_fn(|l| pairs[l].0.1[i]));
+        let mut a = lanes_dot(&ci, &ci);
+        let mut b = lanes_dot(&cj, &cj);
+        let (mut pi, mut pj) = (ci, cj);
+        let plain = jacobi_pair(&mut pi, &mut pj, &a, &b, eps);
+        let any = jacobi_pair_masked(&mut ci, &mut cj, &mut a, &mut b, eps);
+        let all_bits = |x: &[[f64; W]]| x.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(plain.is_some(), any);
+        assert_eq!(all_bits(&pi), all_bits(&ci));
+        assert_eq!(all_bits(&pj), all_bits(&cj));
+        if let Some((na, nb)) = plain {
+            assert_eq!(all_bits(&[na, nb]), all_bits(&[a, b]));
+        }
+        let mut rotated_alone = false;
+        for (l, ((pi, pj), rotates)) in pairs.iter().enumerate().take(W) {
+            let mut si = pi.map(|v| [v]);
+            let mut sj = pj.map(|v| [v]);
+            let mut sa = lanes_dot(&si, &si);
+            let mut sb = lanes_dot(&sj, &sj);
+            let (sa0, sb0) = (sa, sb);
+            let rotated = jacobi_pair_masked(&mut si, &mut sj, &mut sa, &mut sb, eps);
+            assert_eq!(rotated, *rotates, "lane {l}");
+            rotated_alone |= rotated;
+            let bits = |x: &[[f64; 1]]| x.iter().map(|v| v[0].to_bits()).collect::<Vec<_>>();
+            let lane = |x: &[[f64; W]; 3]| x.iter().map(|v| v[l].to_bits()).collect::<Vec<_>>();
+            assert_eq!(lane(&ci), bits(&si), "lane {l}");
+            assert_eq!(lane(&cj), bits(&sj), "lane {l}");
+            assert_eq!(
+                (a[l].to_bits(), b[l].to_bits()),
+                (sa[0].to_bits(), sb[0].to_bits())
+            );
+            if !rotated {
+                // A kept lane is untouched, norms included.
+                assert_eq!(bits(&si), pi.map(f64::to_bits).to_vec(), "lane {l}");
+                assert_eq!(
+                    (sa[0].to_bits(), sb[0].to_bits()),
+                    (sa0[0].to_bits(), sb0[0].to_bits())
+                );
+            }
+        }
+        assert_eq!(any, rotated_alone);
+    }
+
+    #[test]
+    fn jacobi_lanes_mixing_rotated_and_kept_pairs_equal_each_lane_alone() {
+        let mut rng = StdRng::seed_from_u64(31);
+        let kinds = pair_kinds(&mut rng);
+        let (rotating, kept): (Vec<_>, Vec<_>) = kinds.iter().partition(|(_, r)| *r);
+        let rotating: Vec<(Pair, bool)> = rotating.into_iter().copied().collect();
+        let kept: Vec<(Pair, bool)> = kept.into_iter().copied().collect();
+        // Every lane rotates (the all-lanes path), none does, and mixed lanes in every
+        // order and width (the per-lane select).
+        pair_lanes_equal_alone::<4>(&rotating);
+        pair_lanes_equal_alone::<4>(&kept);
+        for shift in 0..kinds.len() {
+            let mut mixed = kinds.clone();
+            mixed.rotate_left(shift);
+            pair_lanes_equal_alone::<8>(&mixed);
+            pair_lanes_equal_alone::<2>(&mixed);
+            pair_lanes_equal_alone::<3>(&mixed[1..]);
+        }
+        for _ in 0..50 {
+            let mut mixed = kinds.clone();
+            for i in (1..mixed.len()).rev() {
+                mixed.swap(i, rng.random_range(0..=i));
+            }
+            pair_lanes_equal_alone::<8>(&mixed);
+        }
+    }
+
+    #[test]
+    fn kernel_lanes_that_converge_at_different_sweeps_equal_each_point_alone() {
+        // Per shape, lanes of five kinds side by side: random fields (several sweeps),
+        // fields already orthogonal (no rotation: e_j scaled in the unconstrained shape,
+        // the constraints' rows zero elsewhere), two fields of equal norm (`zeta = 0`),
+        // a field at rounding level beside the others (`|zeta| > 1e100`), and zero
+        // fields; so pairs rotate in some lanes and not in others, sweep by sweep, in
+        // both kernels (`(6, 3, 3)` is the fixed one).
+        let mut rng = StdRng::seed_from_u64(37);
+        let opts = RankOptions::default();
+        let mut alone = RankWorkspace::default();
+        for (n, k, p) in [(6, 3, 3), (8, 3, 13), (12, 7, 14), (3, 0, 3), (7, 0, 4)] {
+            let problems: Vec<(Vec<f64>, Vec<f64>)> = (0..32)
+                .map(|l| {
+                    // Constraints on the last k coordinates (unit gradients) or random.
+                    let jac = if l % 2 == 0 {
+                        random(&mut rng, k * n)
+                    } else {
+                        let mut j = vec![0.0; k * n];
+                        for r in 0..k {
+                            j[r * n + n - k + r] = 1.0 + r as f64;
+                        }
+                        j
+                    };
+                    let mut f = random(&mut rng, p * n);
+                    let d = n - k;
+                    match l % 5 {
+                        1 => {
+                            f.iter_mut().for_each(|v| *v = 0.0);
+                            for j in 0..p.min(d) {
+                                f[j * n + j] = 1.0 + j as f64;
+                            }
+                        }
+                        2 => {
+                            // Fields 0 and 1 of equal norm, not orthogonal.
+                            let (f0, f1) = f.split_at_mut(n);
+                            f1[..n].copy_from_slice(f0);
+                            f1.swap(0, 1);
+                        }
+                        3 => f[n..2 * n].iter_mut().for_each(|v| *v *= 1e-140),
+                        4 => f.iter_mut().for_each(|v| *v = 0.0),
+                        _ => {}
+                    }
+                    (jac, f)
+                })
+                .collect();
+            let field = |o: usize| std::array::from_fn(|l| problems[l].1[o]);
+            let jacobian = |o: usize| std::array::from_fn(|l| problems[l].0[o]);
+            let mut lanes = LaneRank::<32>::default();
+            lanes.load(n, k, p, field, jacobian);
+            let ok = lanes.run(&opts);
+            let mut direct = LaneRank::<32>::default();
+            let direct_ok = direct.load_and_run((n, k, p), field, jacobian, &opts);
+            assert_eq!(direct_ok, ok, "{n} {k} {p}");
+            assert_eq!(
+                format!("{:?}", direct.summaries),
+                format!("{:?}", lanes.summaries)
+            );
+            let (mut sv, mut direct_sv) = (Vec::new(), Vec::new());
+            for (l, (jac, f)) in problems.iter().enumerate() {
+                if !ok[l] {
+                    continue;
+                }
+                let single = alone.rank(n, f, jac, &opts);
+                // Debug prints every f64 exactly (shortest round trip), NaN included.
+                assert_eq!(
+                    format!("{:?}", lanes.summaries[l]),
+                    format!("{single:?}"),
+                    "{n} {k} {p} lane {l}"
+                );
+                lanes.singular_values_into(l, &mut sv);
+                direct.singular_values_into(l, &mut direct_sv);
+                assert_eq!(format!("{sv:?}"), format!("{:?}", alone.singular_values()));
+                assert_eq!(format!("{direct_sv:?}"), format!("{sv:?}"));
+            }
+            assert!(
+                ok.iter().filter(|o| **o).count() >= 16,
+                "{n} {k} {p}: {ok:?}"
+            );
         }
     }
 
