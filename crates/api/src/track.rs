@@ -1449,49 +1449,23 @@ impl EstimatedController<18> for EstimatedRadiusLqr {
 
 /// A system's LQR with an estimated parameter: the ball's radius
 /// ([`EstimatedRadiusLqr`]); none for the others (refused when the request is read, and
-/// here again).
+/// here again: the default).
 pub(crate) trait EstimatedLaw<const N: usize>: Sized {
     /// The controller of `reference` with `spec`.
     fn estimated(
-        reference: &Reference<Self, N, 2>,
-        spec: &EstimatedSpec<'_, N>,
-    ) -> Result<Box<dyn EstimatedController<N>>, ApiError>;
-}
-
-/// The radius estimate applies to the ball only.
-fn no_estimate<const N: usize>() -> Result<Box<dyn EstimatedController<N>>, ApiError> {
-    Err(ApiError::invalid(
-        "controller.estimate_radius",
-        "the radius estimate applies to rolling_sphere only",
-    ))
-}
-
-impl EstimatedLaw<6> for KnifeEdge<AnySurface> {
-    fn estimated(
-        _reference: &Reference<Self, 6, 2>,
-        _spec: &EstimatedSpec<'_, 6>,
-    ) -> Result<Box<dyn EstimatedController<6>>, ApiError> {
-        no_estimate()
+        _reference: &Reference<Self, N, 2>,
+        _spec: &EstimatedSpec<'_, N>,
+    ) -> Result<Box<dyn EstimatedController<N>>, ApiError> {
+        Err(ApiError::invalid(
+            "controller.estimate_radius",
+            "the radius estimate applies to rolling_sphere only",
+        ))
     }
 }
 
-impl EstimatedLaw<8> for RollingDisk<AnySurface> {
-    fn estimated(
-        _reference: &Reference<Self, 8, 2>,
-        _spec: &EstimatedSpec<'_, 8>,
-    ) -> Result<Box<dyn EstimatedController<8>>, ApiError> {
-        no_estimate()
-    }
-}
-
-impl EstimatedLaw<8> for KnifeEdgeDynamic<AnySurface> {
-    fn estimated(
-        _reference: &Reference<Self, 8, 2>,
-        _spec: &EstimatedSpec<'_, 8>,
-    ) -> Result<Box<dyn EstimatedController<8>>, ApiError> {
-        no_estimate()
-    }
-}
+impl EstimatedLaw<6> for KnifeEdge<AnySurface> {}
+impl EstimatedLaw<8> for RollingDisk<AnySurface> {}
+impl EstimatedLaw<8> for KnifeEdgeDynamic<AnySurface> {}
 
 impl EstimatedLaw<18> for RollingSphere<AnySurface> {
     fn estimated(

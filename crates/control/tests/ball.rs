@@ -117,48 +117,13 @@ fn ball_lqr_tracks_a_loop_on_every_surface() {
 /// docs/control.md).
 #[test]
 fn sampled_lqr_tracks_the_ball_rest_to_rest_plans() {
-    use chaplygin_planners::any::{self, AnyPlan, Endpoints};
-    use chaplygin_planners::{GeneralOptions, PlanOptions, Timing};
     for (name, surface) in common::ball_surfaces() {
         if !matches!(name, "sphere" | "torus" | "formula") {
             continue;
         }
         let ball = RollingSphere::new(surface.clone(), common::BALL_RADIUS).unwrap();
         let q0 = common::ball_start(name, &surface);
-        let goal = retract(
-            &ball,
-            &q0,
-            &SVector::<f64, 6>::from([0.3, 0.2, 0.3, -0.2, 0.4, 0.0]),
-        )
-        .unwrap();
-        let endpoints = Endpoints::RollingSphere {
-            ball_radius: common::BALL_RADIUS,
-            start: RollingSphereState::from_vector(&q0),
-            goal: RollingSphereState::from_vector(&goal),
-        };
-        let timing = Timing::StepDuration(0.2);
-        let plan = any::plan(&surface, &endpoints, &timing, &PlanOptions::default())
-            .or_else(|_| {
-                any::plan_on_surface(
-                    &surface,
-                    &endpoints,
-                    &timing,
-                    &PlanOptions::default(),
-                    &GeneralOptions::default(),
-                )
-            })
-            .unwrap();
-        let AnyPlan::RollingSphere(plan) = plan else {
-            panic!("{name}: not a ball plan");
-        };
-        let segments: Vec<_> = plan
-            .segments
-            .iter()
-            .map(|s| chaplygin_integrator::Segment::new(s.duration, s.controls.to_vector()))
-            .collect();
-        let reference =
-            Reference::from_segments(&ball, &q0, &segments, &IntegratorConfig::default(), 5e-3)
-                .unwrap();
+        let (reference, _) = common::ball_plan_reference(name, &surface);
         let q = nalgebra::SMatrix::<f64, 6, 6>::from_diagonal(&SVector::from([
             1.0, 1.0, 1.0, 1.0, 1.0, 0.0,
         ]));

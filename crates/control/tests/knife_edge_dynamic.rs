@@ -14,14 +14,42 @@ mod common;
 
 use chaplygin_control::chart::retract;
 use chaplygin_control::{
-    ClosedLoopOptions, ControlError, Controller, Disturbance, GeometricTracker, KanayamaGains,
-    KnifeEdgeDynamicLqr, LqrOptions, LqrWeights, Reference, Replanner, simulate_closed_loop,
+    ClosedLoopOptions, ClosedLoopRun, ControlError, Controller, Disturbance, GeometricTracker,
+    KanayamaGains, KnifeEdgeDynamicLqr, LqrOptions, LqrWeights, Reference, Replanner,
+    simulate_closed_loop,
 };
 use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::{IntegratorConfig, Segment};
 use chaplygin_planners::dynamic::KnifeEdgeDynamicControls;
 use chaplygin_systems::{ConfigurationManifold, KnifeEdgeDynamic};
 use nalgebra::{SMatrix, SVector, Vector2};
+
+/// Re-planning alone from `start` to `goal` (steps of `periods_per_step` periods) over
+/// `horizon`, against the reference resting at the goal: the run and the controller.
+fn replan_to_goal(
+    system: &KnifeEdgeDynamic<AnySurface>,
+    goal: &SVector<f64, 8>,
+    start: &SVector<f64, 8>,
+    period: f64,
+    periods_per_step: u32,
+    horizon: f64,
+) -> (
+    ClosedLoopRun<8, 2, 5>,
+    Replanner<KnifeEdgeDynamic<AnySurface>, 8>,
+) {
+    let mut controller = Replanner::new(system.clone(), goal, period, periods_per_step).unwrap();
+    let at_goal = Reference::from_segments(
+        system,
+        controller.goal(),
+        &[Segment::new(horizon, Vector2::zeros())],
+        &IntegratorConfig::default(),
+        1e-2,
+    )
+    .unwrap();
+    let options = ClosedLoopOptions::new(period, horizon);
+    let run = simulate_closed_loop(system, &mut controller, &at_goal, start, &options).unwrap();
+    (run, controller)
+}
 
 /// The knife edge's start on each surface moving at `V = 1`, `omega = 0.5`.
 fn moving_start(name: &str, surface: &AnySurface) -> SVector<f64, 8> {
@@ -85,19 +113,7 @@ fn replanning_reaches_the_goal_within_ten_periods() {
             .unwrap();
         let offset = SVector::<f64, 5>::from([0.06, -0.05, 0.06, 0.0, 0.0]);
         let start = retract(&system, &goal, &offset).unwrap();
-        let mut controller = Replanner::new(system.clone(), &goal, period, 2).unwrap();
-        let horizon = 1.5;
-        let at_goal = Reference::from_segments(
-            &system,
-            controller.goal(),
-            &[Segment::new(horizon, Vector2::zeros())],
-            &IntegratorConfig::default(),
-            1e-2,
-        )
-        .unwrap();
-        let options = ClosedLoopOptions::new(period, horizon);
-        let run =
-            simulate_closed_loop(&system, &mut controller, &at_goal, &start, &options).unwrap();
+        let (run, controller) = replan_to_goal(&system, &goal, &start, period, 2, 1.5);
         let norms = run.error_norms();
         let reached = norms.iter().rposition(|&e| e >= 1e-9).map_or(0, |k| k + 1);
         eprintln!(
@@ -144,20 +160,7 @@ fn replanning_near_the_goal_turns_at_most_a_quarter_turn() {
             ] {
                 let offset = SVector::<f64, 5>::from([along * eps, across * eps, 0.0, 0.0, 0.0]);
                 let start = retract(&system, &goal, &offset).unwrap();
-                let mut controller = Replanner::new(system.clone(), &goal, period, 10).unwrap();
-                let horizon = 1.0;
-                let at_goal = Reference::from_segments(
-                    &system,
-                    controller.goal(),
-                    &[Segment::new(horizon, Vector2::zeros())],
-                    &IntegratorConfig::default(),
-                    1e-2,
-                )
-                .unwrap();
-                let options = ClosedLoopOptions::new(period, horizon);
-                let run =
-                    simulate_closed_loop(&system, &mut controller, &at_goal, &start, &options)
-                        .unwrap();
+                let (run, controller) = replan_to_goal(&system, &goal, &start, period, 10, 1.0);
                 let label = format!("{name}, eps {eps:e}, goal {what}");
                 let end = run.final_error();
                 let turn_rate = run

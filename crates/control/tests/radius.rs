@@ -11,65 +11,13 @@
 
 mod common;
 
-use chaplygin_control::chart::retract;
 use chaplygin_control::{
     BallLqr, ControlError, Disturbance, EstimatedRadiusLqr, LqrOptions, LqrWeights, OpenLoop,
     RadiusEstimator, Reference,
 };
-use chaplygin_geometry::AnySurface;
 use chaplygin_integrator::{IntegratorConfig, Segment};
-use chaplygin_planners::any::{self, AnyPlan, Endpoints};
-use chaplygin_planners::{GeneralOptions, PlanOptions, Timing};
-use chaplygin_systems::{RollingSphere, RollingSphereState};
+use chaplygin_systems::RollingSphere;
 use nalgebra::{SMatrix, SVector, Vector2};
-
-/// The rest-to-rest plan of the benchmark: from the start to `retract(q0, (0.3, 0.2,
-/// 0.3, -0.2, 0.4, 0))`, steps of 0.2 s (the dissertation's where it has one).
-fn plan_reference(
-    name: &str,
-    surface: &AnySurface,
-) -> (
-    Reference<RollingSphere<AnySurface>, 18, 2>,
-    SVector<f64, 18>,
-) {
-    let ball = RollingSphere::new(surface.clone(), common::BALL_RADIUS).unwrap();
-    let q0 = common::ball_start(name, surface);
-    let goal = retract(
-        &ball,
-        &q0,
-        &SVector::<f64, 6>::from([0.3, 0.2, 0.3, -0.2, 0.4, 0.0]),
-    )
-    .unwrap();
-    let endpoints = Endpoints::RollingSphere {
-        ball_radius: common::BALL_RADIUS,
-        start: RollingSphereState::from_vector(&q0),
-        goal: RollingSphereState::from_vector(&goal),
-    };
-    let timing = Timing::StepDuration(0.2);
-    let plan = any::plan(surface, &endpoints, &timing, &PlanOptions::default())
-        .or_else(|_| {
-            any::plan_on_surface(
-                surface,
-                &endpoints,
-                &timing,
-                &PlanOptions::default(),
-                &GeneralOptions::default(),
-            )
-        })
-        .unwrap();
-    let AnyPlan::RollingSphere(plan) = plan else {
-        panic!("{name}: not a ball plan");
-    };
-    let segments: Vec<_> = plan
-        .segments
-        .iter()
-        .map(|s| Segment::new(s.duration, s.controls.to_vector()))
-        .collect();
-    let reference =
-        Reference::from_segments(&ball, &q0, &segments, &IntegratorConfig::default(), 5e-3)
-            .unwrap();
-    (reference, goal)
-}
 
 /// The benchmark's rest-to-rest weights: `Q` on the five tracked coordinates,
 /// `R = 1e-4 I`, `Q_f = 1000 Q`.
@@ -96,7 +44,7 @@ fn noise(seed: u64) -> Disturbance<2> {
 #[test]
 fn the_estimate_converges_to_the_plants_radius_on_every_surface() {
     for (name, surface) in common::ball_surfaces() {
-        let (reference, _) = plan_reference(name, &surface);
+        let (reference, _) = common::ball_plan_reference(name, &surface);
         let plant = RollingSphere::new(surface.clone(), 1.01 * common::BALL_RADIUS).unwrap();
         let options = LqrOptions::default().with_sample_period(0.01);
         let controller =
@@ -166,7 +114,7 @@ fn degenerate_windows_are_typed_errors() {
         EstimatedRadiusLqr::new(reference, plan_weights(), &options, 0.2),
         Err(ControlError::Uncontrollable { .. })
     ));
-    let (reference, _) = plan_reference(name, &surface);
+    let (reference, _) = common::ball_plan_reference(name, &surface);
     for window in [0.0, -1.0, f64::NAN, 5.0] {
         assert!(matches!(
             EstimatedRadiusLqr::new(reference.clone(), plan_weights(), &options, window),
@@ -193,7 +141,7 @@ fn degenerate_windows_are_typed_errors() {
 #[test]
 fn the_estimated_radius_halves_the_final_error() {
     for (name, surface) in common::ball_surfaces() {
-        let (reference, _) = plan_reference(name, &surface);
+        let (reference, _) = common::ball_plan_reference(name, &surface);
         let plant = RollingSphere::new(surface.clone(), 1.01 * common::BALL_RADIUS).unwrap();
         let options = LqrOptions::default().with_sample_period(0.01);
         let estimated =

@@ -1,8 +1,9 @@
 //! Shared parts of the control tests: the surfaces and a start on each, the initial
 //! errors, constant-control references, the closed loop with period 0.01 and the check
 //! that the applied controls replay to the reported states.
-#![allow(dead_code, clippy::unwrap_used)] // each test file uses a part; unwrap fails the test
+#![allow(dead_code, clippy::unwrap_used, clippy::panic)] // each test file uses a part; unwrap and panic fail the test
 
+use chaplygin_control::chart::retract;
 use chaplygin_control::{
     ClosedLoopOptions, ClosedLoopRun, Controller, Disturbance, Reference, Slip, TrackedSystem,
     simulate_closed_loop,
@@ -11,6 +12,8 @@ use chaplygin_geometry::{
     AnySurface, Ellipsoid, FormulaSurface, Plane, Sphere, Surface, Torus, so3,
 };
 use chaplygin_integrator::{IntegratorConfig, Segment, simulate};
+use chaplygin_planners::any::{self, AnyPlan, Endpoints};
+use chaplygin_planners::{GeneralOptions, PlanOptions, Timing};
 use chaplygin_systems::{
     ConfigurationManifold, ControlAffine, KnifeEdge, RollingDisk, RollingDiskState, RollingSphere,
     RollingSphereState,
@@ -176,4 +179,52 @@ pub(crate) fn assert_replays<P, const N: usize, const M: usize, const D: usize>(
 pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v.get(v.len() / 2).copied().unwrap()
+}
+
+/// The rest-to-rest plan of the benchmark: from the start to `retract(q0, (0.3, 0.2,
+/// 0.3, -0.2, 0.4, 0))`, steps of 0.2 s (the dissertation's where it has one).
+pub(crate) fn ball_plan_reference(
+    name: &str,
+    surface: &AnySurface,
+) -> (
+    Reference<RollingSphere<AnySurface>, 18, 2>,
+    SVector<f64, 18>,
+) {
+    let ball = RollingSphere::new(surface.clone(), BALL_RADIUS).unwrap();
+    let q0 = ball_start(name, surface);
+    let goal = retract(
+        &ball,
+        &q0,
+        &SVector::<f64, 6>::from([0.3, 0.2, 0.3, -0.2, 0.4, 0.0]),
+    )
+    .unwrap();
+    let endpoints = Endpoints::RollingSphere {
+        ball_radius: BALL_RADIUS,
+        start: RollingSphereState::from_vector(&q0),
+        goal: RollingSphereState::from_vector(&goal),
+    };
+    let timing = Timing::StepDuration(0.2);
+    let plan = any::plan(surface, &endpoints, &timing, &PlanOptions::default())
+        .or_else(|_| {
+            any::plan_on_surface(
+                surface,
+                &endpoints,
+                &timing,
+                &PlanOptions::default(),
+                &GeneralOptions::default(),
+            )
+        })
+        .unwrap();
+    let AnyPlan::RollingSphere(plan) = plan else {
+        panic!("{name}: not a ball plan");
+    };
+    let segments: Vec<_> = plan
+        .segments
+        .iter()
+        .map(|s| Segment::new(s.duration, s.controls.to_vector()))
+        .collect();
+    let reference =
+        Reference::from_segments(&ball, &q0, &segments, &IntegratorConfig::default(), 5e-3)
+            .unwrap();
+    (reference, goal)
 }
