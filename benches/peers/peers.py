@@ -19,12 +19,18 @@ largest, margin `s_min / s_max` of the unscaled ones. A peer's time is the evalu
 and the rank of all points (its symbolic set-up and compilation are reported apart,
 as bench-lie reports its compile time apart). The full-rank counts are printed so
 that the peers can be checked against each other and the audit.
+
+With `--repeat R` every peer's evaluation runs R times after its one set-up and
+bench-lie runs R times, the first before the peers and the others after them; the
+table gives the medians (on a shared machine the load moves between the runs, so the
+ratio of medians taken in one run is the figure to quote).
 """
 
 import argparse
 import json
 import os
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -125,15 +131,20 @@ def sympy_peer(spec, points):
     g = sympy.lambdify(syms, jac, "numpy")
     setup = time.perf_counter() - t
     cols = [points[:, i] for i in range(points.shape[1])]
-    t = time.perf_counter()
     n_pts = points.shape[0]
-    b = np.stack([np.stack([np.broadcast_to(np.asarray(v, float), (n_pts,)) for v in row], axis=1)
-                  for row in f(*cols)], axis=1)
-    c = (np.stack([np.stack([np.broadcast_to(np.asarray(v, float), (n_pts,)) for v in row], axis=1)
-                   for row in g(*cols)], axis=1) if jac else np.zeros((n_pts, 0, points.shape[1])))
-    EVAL_SECONDS[0] = time.perf_counter() - t
-    rank, margin = rank_batch(b, c, spec["dimension"])
-    return time.perf_counter() - t, setup, rank, margin
+
+    def run():
+        t = time.perf_counter()
+        b = np.stack([np.stack([np.broadcast_to(np.asarray(v, float), (n_pts,)) for v in row],
+                               axis=1) for row in f(*cols)], axis=1)
+        c = (np.stack([np.stack([np.broadcast_to(np.asarray(v, float), (n_pts,)) for v in row],
+                                axis=1) for row in g(*cols)], axis=1)
+             if jac else np.zeros((n_pts, 0, points.shape[1])))
+        EVAL_SECONDS[0] = time.perf_counter() - t
+        rank, margin = rank_batch(b, c, spec["dimension"])
+        return time.perf_counter() - t, rank, margin
+
+    return setup, run
 
 
 def casadi_function(spec):
@@ -164,7 +175,7 @@ def casadi_function(spec):
     return ca, ca.Function("brackets", [q], [fields, jac])
 
 
-def casadi_eval(ca, fn, spec, points):
+def casadi_eval(fn, spec, points):
     n_pts, n = points.shape
     p, k = len(spec["brackets"]), len(spec["constraints"])
     mapped = fn.map(n_pts)
@@ -179,26 +190,29 @@ def casadi_eval(ca, fn, spec, points):
 
 def casadi_sx_peer(spec, points):
     t = time.perf_counter()
-    ca, fn = casadi_function(spec)
+    _, fn = casadi_function(spec)
     setup = time.perf_counter() - t
-    elapsed, rank, margin = casadi_eval(ca, fn, spec, points)
-    return elapsed, setup, rank, margin
+    return setup, lambda: casadi_eval(fn, spec, points)
 
 
 def casadi_c_peer(spec, points):
     t = time.perf_counter()
     ca, fn = casadi_function(spec)
-    with tempfile.TemporaryDirectory() as d:
-        src = os.path.join(d, "brackets.c")
-        lib = os.path.join(d, "brackets.so")
-        fn.generate("brackets.c", {"with_header": False})
-        os.replace("brackets.c", src)
-        subprocess.run(["gcc", "-O3", "-march=native", "-shared", "-fPIC", src, "-o", lib],
-                       check=True)
-        compiled = ca.external("brackets", lib)
-        setup = time.perf_counter() - t
-        elapsed, rank, margin = casadi_eval(ca, compiled, spec, points)
-    return elapsed, setup, rank, margin
+    # Kept until the last evaluation (the run closure holds it).
+    d = tempfile.TemporaryDirectory()
+    src = os.path.join(d.name, "brackets.c")
+    lib = os.path.join(d.name, "brackets.so")
+    fn.generate("brackets.c", {"with_header": False})
+    os.replace("brackets.c", src)
+    subprocess.run(["gcc", "-O3", "-march=native", "-shared", "-fPIC", src, "-o", lib],
+                   check=True)
+    compiled = ca.external("brackets", lib)
+    setup = time.perf_counter() - t
+
+    def run(keep=d):
+        return casadi_eval(compiled, spec, points)
+
+    return setup, run
 
 
 def jax_peer(spec, points):
@@ -243,9 +257,13 @@ def jax_peer(spec, points):
     pts = jnp.asarray(points)
     jax.block_until_ready(run(pts))  # compile
     setup = time.perf_counter() - t
-    t = time.perf_counter()
-    rank, margin = jax.block_until_ready(run(pts))
-    return time.perf_counter() - t, setup, np.asarray(rank), np.asarray(margin)
+
+    def timed():
+        t = time.perf_counter()
+        rank, margin = jax.block_until_ready(run(pts))
+        return time.perf_counter() - t, np.asarray(rank), np.asarray(margin)
+
+    return setup, timed
 
 
 PEERS = {"sympy": sympy_peer, "casadi_sx": casadi_sx_peer, "casadi_c": casadi_c_peer,
@@ -262,27 +280,45 @@ def main():
     ap.add_argument("--peers", default=",".join(PEERS))
     ap.add_argument("--xtask", default="cargo xtask",
                     help="the command that runs xtask, e.g. target/release/xtask [cargo xtask]")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="timed runs of every peer (after one set-up) and of bench-lie; "
+                         "the table gives the medians [1]")
     args = ap.parse_args()
+    if args.repeat < 1:
+        sys.exit(f"--repeat must be at least 1, got {args.repeat}")
     rows = []
     for system in args.systems.split(","):
         with tempfile.TemporaryDirectory() as d:
             path = os.path.join(d, "points.json")
-            ours = bench_lie(args.xtask.split(), system, args.points, args.threads, path)
+            ours = [bench_lie(args.xtask.split(), system, args.points, args.threads, path)]
             with open(path) as f:
                 spec = json.load(f)
-        points = np.asarray(spec["points"], dtype=float)
-        print(ours["line"], flush=True)
-        row = {"system": f"{spec['system']} on {spec['surface']}", "n": len(points),
-               "audit": ours["audit"], "tape+rank": ours["tape+rank"], "peers": {}}
-        for name in args.peers.split(","):
-            EVAL_SECONDS[0] = None
-            elapsed, setup, rank, margin = PEERS[name](spec, points)
-            full = int((rank == spec["dimension"]).sum())
-            alone = ("" if EVAL_SECONDS[0] is None
-                     else f", brackets alone {len(points) / EVAL_SECONDS[0]:.4g} points/s")
-            print(f"  {name}: {len(points) / elapsed:.4g} points/s{alone} (set-up {setup:.2f} s), "
-                  f"full rank {full}/{len(points)}, margin min {np.min(margin):.3e}", flush=True)
-            row["peers"][name] = len(points) / elapsed
+            points = np.asarray(spec["points"], dtype=float)
+            print(ours[0]["line"], flush=True)
+            row = {"system": f"{spec['system']} on {spec['surface']}", "n": len(points),
+                   "peers": {}}
+            for name in args.peers.split(","):
+                EVAL_SECONDS[0] = None
+                setup, run = PEERS[name](spec, points)
+                rates = []
+                for _ in range(args.repeat):
+                    elapsed, rank, margin = run()
+                    rates.append(len(points) / elapsed)
+                full = int((rank == spec["dimension"]).sum())
+                alone = ("" if EVAL_SECONDS[0] is None
+                         else f", brackets alone {len(points) / EVAL_SECONDS[0]:.4g} points/s")
+                runs = "" if args.repeat == 1 else f" (median of {args.repeat}: " + ", ".join(
+                    f"{r:.4g}" for r in rates) + ")"
+                print(f"  {name}: {statistics.median(rates):.4g} points/s{runs}{alone} "
+                      f"(set-up {setup:.2f} s), full rank {full}/{len(points)}, "
+                      f"margin min {np.min(margin):.3e}", flush=True)
+                row["peers"][name] = statistics.median(rates)
+            for _ in range(args.repeat - 1):
+                ours.append(bench_lie(args.xtask.split(), system, args.points, args.threads,
+                                      path))
+                print(ours[-1]["line"], flush=True)
+        for key in ("audit", "tape+rank"):
+            row[key] = statistics.median(o[key] for o in ours)
         rows.append(row)
     names = args.peers.split(",")
     print()
