@@ -1252,6 +1252,9 @@ pub struct Tracking {
     pub times: Vec<f64>,
     /// The error at each control instant.
     pub errors: Vec<Vec<f64>>,
+    /// `|e|` over the tracked components at each control instant (all but a gauge, the
+    /// ball's frame angle): the norm the summary's errors are of.
+    pub error_norms: Vec<f64>,
     /// The names of the error components.
     pub error_names: Vec<&'static str>,
 }
@@ -1813,6 +1816,7 @@ where
             .collect(),
         times: run.times,
         errors,
+        error_norms: norms,
         error_names: error_names.to_vec(),
     };
     Ok(tracking)

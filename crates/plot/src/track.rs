@@ -31,14 +31,15 @@ impl TrackPlot<'_> {
         }
     }
 
-    /// `log10 |e|` against time (a zero error is not drawn).
+    /// `log10 |e|` over the tracked components (the summary's norm: the ball's frame
+    /// angle, a gauge, left out) against time (a zero error is not drawn).
     pub fn error_norm(&self) -> TimeChart {
         let t = self.tracking;
         let points = t
             .times
             .iter()
-            .zip(&t.errors)
-            .map(|(t, e)| (*t, e.iter().map(|c| c * c).sum::<f64>().sqrt().log10()))
+            .zip(&t.error_norms)
+            .map(|(t, e)| (*t, e.log10()))
             .collect();
         TimeChart {
             title: "Tracking error".to_owned(),
@@ -118,5 +119,37 @@ impl TrackPlot<'_> {
             columns: 2,
             panel_size: (640, 420),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use chaplygin_api::track::{Request, run};
+
+    /// The error panel draws the norm the summary reports: for the ball, without its
+    /// frame angle (which grows to about 0.1 on this loop while the tracked error ends
+    /// near 1e-3).
+    #[test]
+    fn the_error_panel_is_the_summarys_norm() -> Result<(), Box<dyn std::error::Error>> {
+        let text = include_str!("../../../examples/track_rolling_sphere_radius.json");
+        let tracking = run(&Request::from_json_text(text)?)?;
+        let surface = AnySurface::from(chaplygin_geometry::Sphere::centered(1.0)?);
+        let chart = TrackPlot {
+            surface: &surface,
+            tracking: &tracking,
+        }
+        .error_norm();
+        let drawn = chart.series.first().and_then(|s| s.points.last()).copied();
+        let last = tracking.errors.last().ok_or("no errors")?;
+        let full = last.iter().map(|c| c * c).sum::<f64>().sqrt();
+        let chaplygin_api::track::TrackResponse::RollingSphere(out) = &tracking.response else {
+            return Err("not a ball's run".into());
+        };
+        let final_error = out.summary.final_error;
+        assert_eq!(drawn.map(|(_, y)| y), Some(final_error.log10()));
+        // The gauge is what the norm leaves out: the full error is far larger here.
+        assert!(full > 10.0 * final_error, "{full:e} vs {final_error:e}");
+        Ok(())
     }
 }
