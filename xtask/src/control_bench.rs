@@ -790,9 +790,17 @@ fn knife_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>>
     let plan_ref =
         Reference::from_segments(&knife, &plan.start.to_vector(), &segments, &config, 5e-3)?;
     // The plan ends with a turn on the spot, during which the cross-track error cannot
-    // be corrected: a terminal weight 100 times Q makes the straight step correct it.
-    let plan_weights = LqrWeights::diagonal(1.0, 0.05, 100.0);
-    let plan_lqr = KnifeEdgeLqr::new(plan_ref.clone(), plan_weights, &LqrOptions::default())?;
+    // be corrected: a terminal weight 1000 times Q makes the straight step correct it.
+    // High gains (`R = 1e-4 I`) under sample and hold need the sampled design: on the
+    // scaled torus the continuous design gives 8.6x of the open loop with `R = 0.05 I`,
+    // `Q_f = 100 Q`, and 7.5x / 2.7x with `R = 0.002 I` and `Q_f = 100 Q` / `1000 Q`;
+    // the sampled design with `R = 1e-4 I`, `Q_f = 1000 Q` gives 35x (docs/control.md).
+    let plan_weights = LqrWeights::diagonal(1.0, 1e-4, 1000.0);
+    let plan_lqr = KnifeEdgeLqr::new(
+        plan_ref.clone(),
+        plan_weights,
+        &LqrOptions::default().with_sample_period(PERIOD),
+    )?;
     let plan_case = PlanCase {
         reference: &plan_ref,
         lqr: &plan_lqr,
