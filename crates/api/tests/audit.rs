@@ -251,6 +251,40 @@ fn merge_refuses_rows_that_do_not_belong_together() {
     assert_eq!(merged.rows[0].sample_range, [0, 100]);
 }
 
+/// A shard whose margin sketch has another bucket mapping (or none: the logarithmic
+/// mapping of earlier builds) is refused when read (as `audit-merge` reads its files),
+/// naming the field and both values, so that no buckets of two mappings are added.
+#[test]
+fn reports_of_another_sketch_mapping_are_refused() {
+    let system = System::from_value(
+        json!({"system": "knife_edge", "surface": {"type": "torus"}}),
+        "spec",
+        None,
+    )
+    .expect("builds");
+    let report = run(&AuditRequest::new(vec![system], options(50, (0, 2)))).expect("runs");
+    let mut v = serde_json::to_value(&report).expect("serialises");
+    assert_eq!(
+        v["rows"][0]["margin_sketch"]["mapping"],
+        json!("cubic-log2")
+    );
+    let read = |v: &Value| serde_json::from_str::<AuditReport>(&v.to_string());
+    assert_eq!(read(&v).expect("reads"), report);
+    v["rows"][0]["margin_sketch"]["mapping"] = json!("log");
+    let err = read(&v).unwrap_err().to_string();
+    assert!(
+        err.contains(r#"mapping "log" is not this build's "cubic-log2""#),
+        "{err}"
+    );
+    let sketch = v["rows"][0]["margin_sketch"]
+        .as_object_mut()
+        .expect("an object");
+    sketch.remove("mapping");
+    let err = read(&v).unwrap_err().to_string();
+    assert!(err.contains("no mapping"), "{err}");
+    assert!(err.contains("cubic-log2"), "{err}");
+}
+
 #[test]
 fn bad_systems_name_the_field_and_the_value() {
     let err = |text: &str| {

@@ -571,6 +571,24 @@ struct Lanes<'a> {
 }
 
 impl Lanes<'_> {
+    /// Every point with its unit tangent `c a + s b` ([`tangent_at`]) for its circle point
+    /// in `circle`, `surface` the lanes' surface; `None` where its normal is singular.
+    fn with_tangents<M: Surface>(
+        &self,
+        surface: &M,
+        circle: &[[f64; 2]],
+    ) -> Vec<Option<[Vector3<f64>; 2]>> {
+        circle
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let x = self.point(i);
+                let n = unit_normal(surface, &x).ok()?;
+                Some([x, tangent_at(&n, *c)])
+            })
+            .collect()
+    }
+
     /// Point `i` (the origin for an index out of range).
     #[inline(always)]
     fn point(&self, i: usize) -> Vector3<f64> {
@@ -701,16 +719,12 @@ impl PointSampler {
         };
         let mut circle = vec![[1.0, 0.0]; rngs.len()];
         sample_unit_circles(rngs, &mut circle);
-        let surface = &self.surface;
-        circle
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let x = lanes.point(i);
-                let n = unit_normal(surface, &x).ok()?;
-                Some([x, tangent_at(&n, *c)])
-            })
-            .collect()
+        // The normal of the lanes' own surface (the same function as through
+        // `AnySurface`, without its match at every sample).
+        match lanes.surface {
+            LaneSurface::Torus(torus) => lanes.with_tangents(torus, &circle),
+            LaneSurface::Sphere(sphere) => lanes.with_tangents(sphere, &circle),
+        }
     }
 
     /// The draws of the torus's and the sphere's points in rounds; `None` for the other

@@ -373,7 +373,8 @@ pub fn audit_range(
         .map(|&c0| {
             let c1 = (c0 + CHUNK).min(hi);
             let mut part = Partial::empty(dimension);
-            let mut points = Vec::with_capacity((c1 - c0) * n);
+            // Empty: a chunk drawn in full becomes the buffer (no copy).
+            let mut points = Vec::new();
             let mut index = Vec::with_capacity(c1 - c0);
             // The per-sample seeds from one sweep-wide pre-mixed key, the chunk's states
             // drawn at once.

@@ -269,7 +269,8 @@ type DrawOne = dyn Fn(u64, &mut Vec<f64>) -> bool + Send + Sync;
 type DrawChunk = dyn Fn(&mut Chunk) + Send + Sync;
 
 /// The samples of a chunk being drawn: their generators, their states (row by row,
-/// `width` values each, `filled` of them drawn so far), the contact points, and which
+/// `width` values each, `filled` of them drawn so far; the rows are allocated by the
+/// first values written, zeros where nothing is drawn), the contact points, and which
 /// samples could be drawn (a failed sample draws nothing more).
 struct Chunk {
     width: usize,
@@ -278,6 +279,8 @@ struct Chunk {
     rows: Vec<f64>,
     ok: Vec<bool>,
     x: Vec<Option<nalgebra::Vector3<f64>>>,
+    /// The contact points with their headings, where drawn with them (then `x` is empty).
+    x_heading: Vec<Option<[nalgebra::Vector3<f64>; 2]>>,
 }
 
 impl Chunk {
@@ -286,10 +289,50 @@ impl Chunk {
             width,
             filled: 0,
             rngs: seeds.iter().map(|&s| sample_rng(s)).collect(),
-            rows: vec![0.0; width * seeds.len()],
+            rows: Vec::new(),
             ok: vec![true; seeds.len()],
             x: Vec::new(),
+            x_heading: Vec::new(),
         }
+    }
+
+    /// The rows, all zeros, where no values were written yet.
+    fn zeroed_rows(&mut self) {
+        if self.rows.is_empty() {
+            self.rows = vec![0.0; self.width * self.ok.len()];
+        }
+    }
+
+    /// The first values of every row, from `values` (`None`: the sample failed, its row
+    /// zeros), the rest of each row zeros: the rows written in one pass, not zeroed first
+    /// (as [`put`](Self::put) on zeroed rows would write them). `false`, nothing written,
+    /// where the rows are written already or `W` values do not fit a row.
+    fn first_columns<const W: usize>(
+        &mut self,
+        values: impl Iterator<Item = Option<[f64; W]>>,
+    ) -> bool {
+        if !self.rows.is_empty() || self.filled != 0 || W > self.width {
+            return false;
+        }
+        let pad = [0.0; 8];
+        let rest = self.width - W;
+        self.rows.reserve_exact(self.width * self.ok.len());
+        for (ok, v) in self.ok.iter_mut().zip(values) {
+            match v {
+                Some(v) => self.rows.extend_from_slice(&v),
+                None => {
+                    *ok = false;
+                    self.rows.extend_from_slice(&[0.0; W]);
+                }
+            }
+            match pad.get(..rest) {
+                Some(pad) => self.rows.extend_from_slice(pad),
+                None => self.rows.extend(std::iter::repeat_n(0.0, rest)),
+            }
+        }
+        // Rows of samples `values` did not reach: zeros, as on zeroed rows.
+        self.rows.resize(self.width * self.ok.len(), 0.0);
+        true
     }
 
     /// Writes `values` as the next columns of row `i`, or marks the sample failed (where
@@ -315,23 +358,44 @@ impl Chunk {
     fn points(&mut self, points: &PointSampler, heading: bool) {
         if heading {
             let drawn = points.points_and_tangents(&mut self.rngs);
-            self.x = drawn.iter().map(|d| d.map(|[x, _]| x)).collect();
-            for (i, d) in drawn.iter().enumerate() {
-                match d {
-                    Some([x, t]) => self.put(i, &[x.x, x.y, x.z, t.x, t.y, t.z]),
-                    None => self.fail(i),
+            let values = drawn
+                .iter()
+                .map(|d| d.map(|[x, t]| [x.x, x.y, x.z, t.x, t.y, t.z]));
+            if !self.first_columns(values) {
+                self.zeroed_rows();
+                for (i, d) in drawn.iter().enumerate() {
+                    match d {
+                        Some([x, t]) => self.put(i, &[x.x, x.y, x.z, t.x, t.y, t.z]),
+                        None => self.fail(i),
+                    }
                 }
             }
+            self.x_heading = drawn;
+            self.x.clear();
             self.filled += 6;
         } else {
             self.x = points.points(&mut self.rngs);
-            for i in 0..self.x.len() {
-                match self.x.get(i).copied().flatten() {
-                    Some(x) => self.put(i, x.as_slice()),
-                    None => self.fail(i),
+            let x = std::mem::take(&mut self.x);
+            if !self.first_columns(x.iter().map(|x| x.map(|x| [x.x, x.y, x.z]))) {
+                self.zeroed_rows();
+                for (i, x) in x.iter().enumerate() {
+                    match x {
+                        Some(x) => self.put(i, x.as_slice()),
+                        None => self.fail(i),
+                    }
                 }
             }
+            self.x = x;
+            self.x_heading.clear();
             self.filled += 3;
+        }
+    }
+
+    /// Contact point `i`, `None` where it was not drawn.
+    fn x_at(&self, i: usize) -> Option<nalgebra::Vector3<f64>> {
+        match self.x_heading.get(i) {
+            Some(d) => d.map(|[x, _]| x),
+            None => self.x.get(i).copied().flatten(),
         }
     }
 
@@ -341,8 +405,9 @@ impl Chunk {
         &mut self,
         draw: impl Fn(&nalgebra::Vector3<f64>, &mut SampleRng) -> Option<[f64; W]>,
     ) {
+        self.zeroed_rows();
         for i in 0..self.ok.len() {
-            let x = self.x.get(i).copied().flatten();
+            let x = self.x_at(i);
             let (Some(true), Some(x), Some(rng)) =
                 (self.ok.get(i).copied(), x, self.rngs.get_mut(i))
             else {
@@ -408,13 +473,19 @@ impl Sampler {
             Draw::Chunk(w, draw) if *w == width => {
                 let mut chunk = Chunk::new(width, seeds);
                 draw(&mut chunk);
+                chunk.zeroed_rows();
+                drawn.extend_from_slice(&chunk.ok);
+                // Every sample drawn into an empty buffer: the rows are the buffer.
+                if out.is_empty() && chunk.ok.iter().all(|ok| *ok) {
+                    *out = chunk.rows;
+                    return;
+                }
                 let rows = chunk.rows.chunks_exact(width.max(1));
                 for (ok, row) in chunk.ok.iter().zip(rows) {
                     if *ok {
                         out.extend_from_slice(row);
                     }
                 }
-                drawn.extend_from_slice(&chunk.ok);
             }
             Draw::Chunk(..) => drawn.extend(std::iter::repeat_n(false, seeds.len())),
             Draw::One(_) => {

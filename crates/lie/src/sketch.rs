@@ -2,22 +2,34 @@
 //! memory that does not grow with their count, mergeable exactly.
 //!
 //! A logarithmic histogram in the manner of DDSketch (Masson, Rim & Lee, "DDSketch: a
-//! fast and fully-mergeable quantile sketch with relative-error guarantees", VLDB 2019):
-//! a positive value `v` falls in bucket `k = ceil(ln v / ln gamma)` with
-//! `gamma = (1 + a) / (1 - a)`, the bucket `(gamma^(k-1), gamma^k]`, whose representative
-//! `2 gamma^k / (gamma + 1)` is within relative error `a` of every value in it. Zeros are
-//! counted apart, and the count, the minimum and the maximum are exact.
+//! fast and fully-mergeable quantile sketch with relative-error guarantees", VLDB 2019),
+//! with DDSketch's cubically interpolated mapping in place of the logarithm: a positive
+//! `v = 2^e (1 + s)` (`e` its binary exponent, `0 <= s < 1`, read from its bits) has the
+//! approximate base-2 logarithm `f(v) = e + P(s)`, `P(s) = ((A s + B) s + C) s` with
+//! `A = 6/35`, `B = -3/5`, `C = 10/7` (`P(0) = 0`, `P(1) = 1`: `f` is continuous and
+//! increasing), and falls in bucket `k = ceil(m f(v))`. Within a bucket `ln v` grows by at
+//! most `(1/m) max_s 1 / ((1 + s) P'(s)) = 0.7 / m` (the minimum of `(1 + s) P'(s)` on
+//! `[0, 1]` is `10/7`, at `s = 0` and `s = 2/3`), so with `m = 0.7 / ln gamma` (times
+//! `1 + 1e-6`, room for rounding), `gamma = (1 + a) / (1 - a)`, every bucket `(lo, hi]`
+//! has `hi / lo <= gamma`, and its representative `2 lo hi / (lo + hi)` is within relative
+//! error `a` of every value in it. The index costs a few multiply-adds (no `ln`); the
+//! buckets are about 1% narrower than the logarithmic mapping's (`ceil(ln v / ln gamma)`),
+//! 70 an octave, 232.5 a decade. Zeros are counted apart, and the count, the minimum and
+//! the maximum are exact.
 //!
 //! The stated error: [`QuantileSketch::quantile`] returns, for the lower nearest rank
 //! `r = floor(q (n - 1))`, a value within relative error `a` ([`RELATIVE_ERROR`]) of the
 //! exact `r`-th smallest value (rank error 0: the bucket holding rank `r` is found from
-//! exact counts), and the exact value at `r = 0` (the minimum), at `r = n - 1` (the
-//! maximum) and for zeros. Memory is one count per bucket from the smallest positive
+//! exact counts; for a subnormal value, plus the rounding of the result to the subnormal
+//! grid, at most `2^-1075`), and the exact value at `r = 0` (the minimum), at `r = n - 1`
+//! (the maximum) and for zeros. Memory is one count per bucket from the smallest positive
 //! value's to the largest's, held in one flat array (adding a value is an index, not a
-//! search): `ln(max / min) / ln gamma + 1` counts whatever the number of values (about
-//! 230 per decade; 2 * 709 / ln gamma in all for the whole `f64` range).
-//! [`QuantileSketch::merge`] adds the counts, so the sketch of several shards merged is
-//! equal, bucket for bucket, to the sketch of all their values.
+//! search): `0.7 log2(max / min) / ln gamma + 1` counts whatever the number of values
+//! (146 860 for the whole `f64` range). [`QuantileSketch::merge`] adds the counts, so the
+//! sketch of several shards merged is equal, bucket for bucket, to the sketch of all their
+//! values. The stored form names its mapping (`"mapping": "cubic-log2"`); a sketch of
+//! another mapping, or one stored without the field (the logarithmic mapping of earlier
+//! builds, whose buckets differ), is refused when read, so no two mappings are merged.
 //!
 //! ```
 //! use chaplygin_lie::sketch::{QuantileSketch, RELATIVE_ERROR};
@@ -82,6 +94,9 @@ impl PartialEq for QuantileSketch {
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Stored {
+    /// [`MAPPING`]; absent in sketches of the logarithmic mapping (refused).
+    #[serde(default)]
+    mapping: Option<String>,
     relative_error: f64,
     count: u64,
     zeros: u64,
@@ -93,6 +108,7 @@ struct Stored {
 impl From<QuantileSketch> for Stored {
     fn from(s: QuantileSketch) -> Self {
         Self {
+            mapping: Some(MAPPING.to_owned()),
             relative_error: RELATIVE_ERROR,
             count: s.count,
             zeros: s.zeros,
@@ -106,6 +122,21 @@ impl From<QuantileSketch> for Stored {
 impl TryFrom<Stored> for QuantileSketch {
     type Error = String;
     fn try_from(s: Stored) -> Result<Self, String> {
+        match s.mapping.as_deref() {
+            Some(MAPPING) => {}
+            Some(other) => {
+                return Err(format!(
+                    "mapping {other:?} is not this build's {MAPPING:?}: its buckets differ"
+                ));
+            }
+            None => {
+                return Err(format!(
+                    "no mapping: a sketch of the logarithmic mapping (bucket ceil(ln v / ln \
+                     gamma)) of earlier builds, whose buckets differ from this build's mapping \
+                     {MAPPING:?}; audit again to merge"
+                ));
+            }
+        }
         if s.relative_error.to_bits() != RELATIVE_ERROR.to_bits() {
             return Err(format!(
                 "relative_error {} is not this build's {RELATIVE_ERROR}",
@@ -155,27 +186,117 @@ impl Default for QuantileSketch {
     }
 }
 
+/// The name of the bucket mapping, stored with the sketch.
+pub const MAPPING: &str = "cubic-log2";
+
 /// `ln gamma` for `gamma = (1 + a) / (1 - a)`.
 fn ln_gamma() -> f64 {
     ((1.0 + RELATIVE_ERROR) / (1.0 - RELATIVE_ERROR)).ln()
 }
 
-/// Below the bucket of the smallest positive `f64` (`ln(5e-324) / ln gamma = -74 468`)
-/// and above that of the largest (`709.8 / ln gamma = 70 979`).
-const BUCKET_MIN: i32 = -75_000;
+/// The interpolating cubic's coefficients (`P(1) = A + B + C = 1`).
+const A: f64 = 6.0 / 35.0;
+const B: f64 = -3.0 / 5.0;
+const C: f64 = 10.0 / 7.0;
+
+/// `P(s) = ((A s + B) s + C) s`, increasing on `[0, 1]` from 0 to 1.
+fn cubic(s: f64) -> f64 {
+    ((A * s + B) * s + C) * s
+}
+
+/// Buckets per unit of `f` (per octave): `0.7 / ln gamma`, widened by `1e-6` so that a
+/// bucket's `hi / lo` stays below `gamma` with `f` rounded. `ln gamma` is `ln(201 / 199)`
+/// = `0.010 000 083 33`, so `m = 69.999 487`.
+fn multiplier() -> f64 {
+    0.7 / ln_gamma() * (1.0 + 1e-6)
+}
+
+/// The bits of the exponent field and of the significand of an `f64`.
+const EXPONENT_MASK: u64 = 0x7ff0_0000_0000_0000;
+const SIGNIFICAND_MASK: u64 = 0x000f_ffff_ffff_ffff;
+
+/// `2^e` for `-1022 <= e <= 1023`.
+fn pow2(e: i32) -> f64 {
+    #[allow(clippy::cast_sign_loss, reason = "`e + 1023` is in `1..=2046`")]
+    f64::from_bits(((e + 1023) as u64) << 52)
+}
+
+/// Below the bucket of the smallest positive `f64` (`m f(2^-1074) = -75 179.4`) and above
+/// that of the largest (`m f(f64::MAX) < 1024 m = 71 679.5`).
+const BUCKET_MIN: i32 = -76_000;
 const BUCKET_MAX: i32 = 72_000;
 
-/// `ceil(ln v / ln gamma)` for a finite `v > 0`: the quotient `t` is finite with
-/// `|t| < 75 000`, where truncation toward zero, plus one for a positive remainder, is
-/// `ceil` exactly (and no call to libm's `ceil` on targets without SSE 4.1).
+/// `ceil(m f(v))` for a finite `v > 0`: the product `t` is finite with `|t| < 76 000`,
+/// where truncation toward zero, plus one for a positive remainder, is `ceil` exactly (and
+/// no call to libm's `ceil` on targets without SSE 4.1).
 fn bucket_of(v: f64) -> i32 {
-    let t = v.ln() / ln_gamma();
+    let mut bits = v.to_bits();
+    let mut offset = -1023;
+    if bits & EXPONENT_MASK == 0 {
+        // Subnormal: scaled by 2^64 (exactly) into the normal range.
+        bits = (v * pow2(64)).to_bits();
+        offset -= 64;
+    }
     #[allow(
         clippy::cast_possible_truncation,
-        reason = "`|t| < 75 000` for every finite positive `v`"
+        clippy::cast_possible_wrap,
+        reason = "the exponent field has 11 bits"
+    )]
+    let e = (bits >> 52) as i32 + offset;
+    let s = f64::from_bits((bits & SIGNIFICAND_MASK) | pow2(0).to_bits()) - 1.0;
+    let t = (f64::from(e) + cubic(s)) * multiplier();
+    #[allow(
+        clippy::cast_possible_truncation,
+        reason = "`|t| < 76 000` for every finite positive `v`"
     )]
     let k = t as i32;
     if f64::from(k) < t { k + 1 } else { k }
+}
+
+/// `2^(-scale) f^-1(t)` for the approximate logarithm `f` (`f(v) = e + P(s)`), `P`
+/// inverted by bisection to the last bit; `scale` keeps the result normal and finite
+/// (`-1022 <= floor(t) - scale <= 1023`).
+fn inverse_scaled(t: f64, scale: i32) -> f64 {
+    let e = t.floor();
+    let frac = t - e;
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    for _ in 0..64 {
+        let mid = 0.5 * (lo + hi);
+        if cubic(mid) < frac {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    #[allow(
+        clippy::cast_possible_truncation,
+        reason = "`floor(t)` is in `-1075..=1024` for a bucket of a finite positive value"
+    )]
+    let e = e as i32;
+    (1.0 + 0.5 * (lo + hi)) * pow2(e - scale)
+}
+
+/// The representative `2 lo hi / (lo + hi)` of bucket `k`, `(lo, hi]` the values with
+/// `ceil(m f(v)) = k`: computed scaled by a power of two, so that subnormal and
+/// near-overflow buckets round once, at the end.
+fn representative(k: i32) -> f64 {
+    let m = multiplier();
+    let t_hi = f64::from(k) / m;
+    let t_lo = f64::from(k - 1) / m;
+    let scale = if t_lo < -1000.0 {
+        -128
+    } else if t_hi > 1000.0 {
+        128
+    } else {
+        0
+    };
+    let lo = inverse_scaled(t_lo, scale);
+    let hi = inverse_scaled(t_hi, scale);
+    // `lo hi` alone could leave the range.
+    let r = 2.0 * lo * (hi / (lo + hi));
+    // Two factors of `2^(scale / 2)`: neither leaves the normal range.
+    let half = pow2(scale / 2);
+    r * half * half
 }
 
 impl QuantileSketch {
@@ -224,14 +345,17 @@ impl QuantileSketch {
     ///
     /// # Errors
     /// [`SketchError::NotNonNegative`] for a negative, NaN or infinite `v` (not added).
+    #[inline]
     pub fn add(&mut self, v: f64) -> Result<(), SketchError> {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(SketchError::NotNonNegative(v));
-        }
-        self.count += 1;
-        self.min = self.min.min(v);
-        self.max = self.max.max(v);
-        if v > 0.0 {
+        // Positive and finite: the bits `1..=f64::MAX.to_bits()`.
+        if v.to_bits().wrapping_sub(1) < f64::MAX.to_bits() {
+            self.count += 1;
+            if v < self.min {
+                self.min = v;
+            }
+            if v > self.max {
+                self.max = v;
+            }
             let k = bucket_of(v);
             // An occupied range's bucket without a call (k - low cannot overflow: both
             // lie in BUCKET_MIN..=BUCKET_MAX).
@@ -242,9 +366,22 @@ impl QuantileSketch {
                 Some(c) => *c += 1,
                 None => *self.slot(k) += 1,
             }
+            Ok(())
         } else {
-            self.zeros += 1;
+            self.add_zero(v)
         }
+    }
+
+    /// Adds a zero; refuses anything else that is not positive and finite.
+    #[cold]
+    fn add_zero(&mut self, v: f64) -> Result<(), SketchError> {
+        if v != 0.0 {
+            return Err(SketchError::NotNonNegative(v));
+        }
+        self.count += 1;
+        self.min = self.min.min(v);
+        self.max = self.max.max(v);
+        self.zeros += 1;
         Ok(())
     }
 
@@ -306,9 +443,7 @@ impl QuantileSketch {
         for (k, c) in self.occupied() {
             seen += c;
             if rank < seen {
-                let gamma = ln_gamma().exp();
-                let value = 2.0 * (f64::from(k) * ln_gamma()).exp() / (gamma + 1.0);
-                return Some(value.clamp(self.min, self.max));
+                return Some(representative(k).clamp(self.min, self.max));
             }
         }
         Some(self.max)
@@ -342,8 +477,8 @@ mod tests {
         assert_eq!(sketch.count(), 20_000);
         assert_eq!(sketch.min(), values.first().copied());
         assert_eq!(sketch.max(), values.last().copied());
-        // 17 decades at about 230 buckets a decade.
-        assert!(sketch.buckets() <= 17 * 231 + 1, "{}", sketch.buckets());
+        // 17 decades at 0.7 log2(10) / ln gamma = 232.5 buckets a decade.
+        assert!(sketch.buckets() <= 17 * 233 + 1, "{}", sketch.buckets());
         for i in 0..=1000 {
             let q = f64::from(i) / 1000.0;
             let exact = values[(q * (values.len() - 1) as f64).floor() as usize];
@@ -392,18 +527,154 @@ mod tests {
             assert!(s.add(v).is_err());
         }
         assert_eq!(s.count(), 0);
-        for text in [
-            r#"{"relative_error": 0.01, "count": 0, "zeros": 0, "min": null, "max": null, "buckets": []}"#,
-            r#"{"relative_error": 0.005, "count": 2, "zeros": 0, "min": 1, "max": 1, "buckets": [[0, 1]]}"#,
-            r#"{"relative_error": 0.005, "count": 1, "zeros": 0, "min": 1, "max": 1, "buckets": [[0, 1]], "x": 1}"#,
-            r#"{"relative_error": 0.005, "count": 2, "zeros": 0, "min": 1, "max": 1, "buckets": [[0, 1], [0, 1]]}"#,
-            r#"{"relative_error": 0.005, "count": 2, "zeros": 0, "min": 1, "max": 2, "buckets": [[1, 1], [0, 1]]}"#,
-            r#"{"relative_error": 0.005, "count": 1, "zeros": 0, "min": 1, "max": 1, "buckets": [[100000, 1]]}"#,
+        let ok = r#"{"mapping": "cubic-log2", "relative_error": 0.005, "count": 1, "zeros": 0, "min": 1, "max": 1, "buckets": [[0, 1]]}"#;
+        let one: QuantileSketch = serde_json::from_str(ok).unwrap();
+        assert_eq!(one.quantile(0.5), Some(1.0));
+        for (text, why) in [
+            (
+                r#"{"relative_error": 0.005, "count": 1, "zeros": 0, "min": 1, "max": 1, "buckets": [[0, 1]]}"#,
+                "no mapping",
+            ),
+            (
+                r#"{"mapping": "log", "relative_error": 0.005, "count": 1, "zeros": 0, "min": 1, "max": 1, "buckets": [[0, 1]]}"#,
+                r#"mapping "log" is not this build's "cubic-log2""#,
+            ),
+            (
+                r#"{"mapping": "cubic-log2", "relative_error": 0.01, "count": 0, "zeros": 0, "min": null, "max": null, "buckets": []}"#,
+                "relative_error 0.01",
+            ),
+            (
+                r#"{"mapping": "cubic-log2", "relative_error": 0.005, "count": 2, "zeros": 0, "min": 1, "max": 1, "buckets": [[0, 1]]}"#,
+                "count 2",
+            ),
+            (
+                r#"{"mapping": "cubic-log2", "relative_error": 0.005, "count": 1, "zeros": 0, "min": 1, "max": 1, "buckets": [[0, 1]], "x": 1}"#,
+                "unknown field",
+            ),
+            (
+                r#"{"mapping": "cubic-log2", "relative_error": 0.005, "count": 2, "zeros": 0, "min": 1, "max": 1, "buckets": [[0, 1], [0, 1]]}"#,
+                "given twice",
+            ),
+            (
+                r#"{"mapping": "cubic-log2", "relative_error": 0.005, "count": 2, "zeros": 0, "min": 1, "max": 2, "buckets": [[1, 1], [0, 1]]}"#,
+                "out of increasing order",
+            ),
+            (
+                r#"{"mapping": "cubic-log2", "relative_error": 0.005, "count": 1, "zeros": 0, "min": 1, "max": 1, "buckets": [[100000, 1]]}"#,
+                "no finite positive value",
+            ),
         ] {
+            let e = serde_json::from_str::<QuantileSketch>(text).unwrap_err();
+            assert!(e.to_string().contains(why), "{text}: {e}");
+        }
+    }
+
+    /// The values the law is checked on: positive finite `f64`s uniform in their bits
+    /// (every exponent, subnormals included), powers of gamma and their neighbours, powers
+    /// of two, bucket boundaries and their neighbours, 1, the extremes.
+    fn law_values() -> Vec<f64> {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(17);
+        let mut values = vec![
+            1.0,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::MIN_POSITIVE.next_down(),
+            f64::from_bits(1),
+            f64::from_bits(2),
+            f64::from_bits(3),
+            f64::from_bits(1000),
+            f64::EPSILON,
+            1e-16,
+            0.25,
+        ];
+        while values.len() < 200_000 {
+            let v = f64::from_bits(rng.random::<u64>() >> 1);
+            if v.is_finite() && v > 0.0 {
+                values.push(v);
+            }
+        }
+        let gamma = (1.0 + RELATIVE_ERROR) / (1.0 - RELATIVE_ERROR);
+        for j in -74_000..=70_000 {
+            let g = (f64::from(j) * gamma.ln()).exp();
+            if g.is_finite() && g > 0.0 {
+                values.extend([g, g.next_up(), g.next_down()]);
+            }
+        }
+        for e in -1074..=1023 {
+            let p = 2f64.powi(e.max(-1022)) * 2f64.powi((e + 1022).min(0));
+            values.extend([p, p.next_up(), p.next_down()]);
+        }
+        let m = multiplier();
+        for k in (BUCKET_MIN..=BUCKET_MAX).step_by(7) {
+            let t = f64::from(k) / m;
+            let scale = if t < -1000.0 {
+                -128
+            } else if t > 1000.0 {
+                128
+            } else {
+                0
+            };
+            let half = pow2(scale / 2);
+            let b = inverse_scaled(t, scale) * half * half;
+            values.extend([b, b.next_up(), b.next_down()]);
+        }
+        values.retain(|v| v.is_finite() && *v > 0.0);
+        values
+    }
+
+    /// The law the quantiles rest on: every positive finite value is within relative
+    /// error `a` of its bucket's representative (plus the rounding to the subnormal grid,
+    /// `2^-1075`, below `f64::MIN_POSITIVE`), its bucket is in `BUCKET_MIN..=BUCKET_MAX`,
+    /// and the buckets increase with the value.
+    #[test]
+    fn every_value_is_within_the_stated_error_of_its_bucket() {
+        let mut values = law_values();
+        values.sort_by(f64::total_cmp);
+        let subnormal_rounding = f64::from_bits(1) / 2.0;
+        let mut worst = 0.0_f64;
+        let mut last = BUCKET_MIN;
+        for &v in &values {
+            let k = bucket_of(v);
+            assert!((BUCKET_MIN..=BUCKET_MAX).contains(&k), "{v:e}: bucket {k}");
+            assert!(k >= last, "{v:e}: bucket {k} below {last}");
+            last = k;
+            let r = representative(k).min(f64::MAX);
+            let error = (r - v).abs();
+            let slack = if v < f64::MIN_POSITIVE {
+                subnormal_rounding
+            } else {
+                0.0
+            };
             assert!(
-                serde_json::from_str::<QuantileSketch>(text).is_err(),
-                "{text}"
+                error <= RELATIVE_ERROR * v + slack,
+                "{v:e}: bucket {k}, {r:e}"
             );
+            if v >= f64::MIN_POSITIVE {
+                worst = worst.max(error / v);
+            }
+        }
+        // The bound is nearly reached (the mapping wastes little of it).
+        assert!(worst > 0.99 * RELATIVE_ERROR, "{worst}");
+        // 1.0 is the top of bucket 0, the extremes in the range.
+        assert_eq!(bucket_of(1.0), 0);
+        assert!(bucket_of(f64::from_bits(1)) > BUCKET_MIN);
+        assert!(bucket_of(f64::MAX) < BUCKET_MAX);
+    }
+
+    /// The bound's derivation: `(1 + s) P'(s) >= 10/7` on `[0, 1]`, so that `ln v` grows
+    /// by at most `0.7` per unit of `f`.
+    #[test]
+    fn the_cubic_is_increasing_with_the_derivative_bound() {
+        let mut previous = cubic(0.0);
+        assert_eq!(previous, 0.0);
+        assert!((cubic(1.0) - 1.0).abs() < 1e-15);
+        for i in 1..=100_000 {
+            let s = f64::from(i) / 100_000.0;
+            let derivative = (3.0 * A * s + 2.0 * B) * s + C;
+            assert!((1.0 + s) * derivative >= C * (1.0 - 1e-12), "{s}");
+            let p = cubic(s);
+            assert!(p > previous, "{s}");
+            previous = p;
         }
     }
 }
