@@ -1421,6 +1421,36 @@ pub(crate) struct EstimatedSpec<'a, const N: usize> {
     replanning: Option<(&'a SVector<f64, N>, u32, f64)>,
 }
 
+impl<'a, const N: usize> EstimatedSpec<'a, N> {
+    /// The estimated LQR that `spec` asks for, if it does: an LQR with
+    /// `estimate_radius`, with the control `period` and the re-planning after the
+    /// reference.
+    fn of(
+        spec: &'a ControllerSpec,
+        period: f64,
+        replanning: Option<(&'a SVector<f64, N>, u32, f64)>,
+    ) -> Option<Self> {
+        let ControllerSpec::Lqr {
+            state,
+            control,
+            terminal,
+            estimate_radius: Some(window),
+            ..
+        } = spec
+        else {
+            return None;
+        };
+        Some(Self {
+            state: state.as_ref(),
+            control: control.as_ref(),
+            terminal: terminal.as_ref(),
+            window: *window,
+            period,
+            replanning,
+        })
+    }
+}
+
 /// A controller with an estimated parameter, as [`Law`] steps it.
 pub(crate) trait EstimatedController<const N: usize>: Send + Sync {
     /// The controls `u` at `t` for the measured state.
@@ -1566,21 +1596,13 @@ where
                         .map_err(control_error)?;
                 match track.as_deref() {
                     None => Ok((Self::Replan(Box::new(replanner)), None)),
-                    Some(ControllerSpec::Lqr {
-                        state,
-                        control,
-                        terminal,
-                        estimate_radius: Some(window),
-                        ..
-                    }) => {
-                        let spec = EstimatedSpec {
-                            state: state.as_ref(),
-                            control: control.as_ref(),
-                            terminal: terminal.as_ref(),
-                            window: *window,
+                    Some(inner)
+                        if let Some(spec) = EstimatedSpec::of(
+                            inner,
                             period,
-                            replanning: Some((goal, *periods_per_step, *hold_tolerance)),
-                        };
+                            Some((goal, *periods_per_step, *hold_tolerance)),
+                        ) =>
+                    {
                         let law = Sys::estimated(reference, &spec)
                             .map_err(|e| moved(e, "controller", "controller.track"))?;
                         Ok((Self::Estimated(law), None))
@@ -1595,29 +1617,16 @@ where
                     }
                 }
             }
-            ControllerSpec::Lqr {
-                state,
-                control,
-                terminal,
-                estimate_radius: Some(window),
-                ..
-            } => {
-                let spec = EstimatedSpec {
-                    state: state.as_ref(),
-                    control: control.as_ref(),
-                    terminal: terminal.as_ref(),
-                    window: *window,
-                    period,
-                    replanning: None,
-                };
-                Ok((Self::Estimated(Sys::estimated(reference, &spec)?), None))
-            }
+            _ if let Some(estimated) = EstimatedSpec::of(spec, period, None) => Ok((
+                Self::Estimated(Sys::estimated(reference, &estimated)?),
+                None,
+            )),
             ControllerSpec::Lqr {
                 state,
                 control,
                 terminal,
                 design,
-                estimate_radius: None,
+                ..
             } => {
                 let weights = LqrWeights::new(
                     state.as_ref().map_or(default_weights.state, fixed),
