@@ -745,6 +745,17 @@ struct Case<'a> {
     runs: usize,
 }
 
+impl Case<'_> {
+    /// The knife edges' mismatch: noise, and on a curved surface the scaled plant.
+    fn mismatch_detail(&self) -> &'static str {
+        if self.name == "plane" {
+            "1 % control noise (a plane has no radius)"
+        } else {
+            "1 % control noise, plant surface scaled by 1.01"
+        }
+    }
+}
+
 fn knife_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> {
     let knife = KnifeEdge::new(case.model.clone());
     let guess = KnifeEdgeState {
@@ -821,11 +832,7 @@ fn knife_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>>
     )?);
     bar.set_message(format!("knife edge on the {}: mismatch", case.name));
     let plant = KnifeEdge::new(case.scaled.clone());
-    let detail = if case.name == "plane" {
-        "1 % control noise (a plane has no radius)".to_owned()
-    } else {
-        "1 % control noise, plant surface scaled by 1.01".to_owned()
-    };
+    let detail = case.mismatch_detail();
     let mut r = mismatch(
         &plant,
         &plan_ref,
@@ -877,7 +884,7 @@ fn knife_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>>
         ),
     ] {
         let mut r = row_result.with_context(|| format!("mismatch, {name}"))?;
-        r.detail = Some(detail.clone());
+        r.detail = Some(detail.to_owned());
         rows.push(r);
     }
     let measured = retract(&knife, &q0, &direction::<3>(0, PERTURBATION))?;
@@ -1040,7 +1047,7 @@ fn disk_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row>> 
         ),
     ] {
         let mut r = row_result.with_context(|| format!("mismatch, {name}"))?;
-        r.detail = Some(detail.clone());
+        r.detail = Some(detail.to_owned());
         rows.push(r);
     }
     let measured = retract(&disk, &q0, &direction::<5>(0, PERTURBATION))?;
@@ -1155,11 +1162,7 @@ fn dynamic_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row
     )?);
     bar.set_message(format!("dynamic knife edge on the {}: mismatch", case.name));
     let plant = KnifeEdgeDynamic::new(case.scaled.clone());
-    let detail = if case.name == "plane" {
-        "1 % control noise (a plane has no radius)".to_owned()
-    } else {
-        "1 % control noise, plant surface scaled by 1.01".to_owned()
-    };
+    let detail = case.mismatch_detail();
     let mut r = mismatch(
         &plant,
         &plan_ref,
@@ -1207,7 +1210,7 @@ fn dynamic_rows(case: &Case<'_>, bar: &indicatif::ProgressBar) -> Result<Vec<Row
         ),
     ] {
         let mut r = row_result.with_context(|| format!("mismatch, {name}"))?;
-        r.detail = Some(detail.clone());
+        r.detail = Some(detail.to_owned());
         rows.push(r);
     }
     let measured = retract(&system, &q0, &direction::<5>(0, PERTURBATION))?;

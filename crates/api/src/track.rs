@@ -852,6 +852,38 @@ fn reference_of<S, G>(
 }
 
 /// Zero controls for `duration`: the goal held by the re-planning controller alone.
+/// A request's states in the system's types: the plant's start, the reference's start
+/// (the goal's when the re-planning controller has no reference), its schedule and the
+/// goal ([`reference_of`]).
+struct States<S> {
+    start: S,
+    reference_start: S,
+    segments: Vec<Segment<2>>,
+    goal: Option<S>,
+}
+
+/// [`States`] of the states as written (`J`) and the given reference.
+fn states<J: Into<S>, S: Copy>(
+    start: J,
+    given: Option<(J, Vec<Segment<2>>)>,
+    goal: Option<J>,
+    controller: &ControllerSpec,
+    horizon: Option<Positive>,
+) -> Result<States<S>, ApiError> {
+    let (reference_start, segments, goal) =
+        reference_of(given, goal, controller, horizon, at_rest)?;
+    let goal: Option<S> = goal.map(Into::into);
+    Ok(States {
+        start: start.into(),
+        reference_start: reference_start
+            .map(Into::into)
+            .or(goal)
+            .ok_or_else(|| ApiError::invalid("request", "missing field `reference`"))?,
+        segments,
+        goal,
+    })
+}
+
 fn at_rest(duration: f64) -> Segment<2> {
     Segment::new(duration, Vector2::zeros())
 }
@@ -919,107 +951,94 @@ impl Request {
                 ));
             }
         }
-        let (tracked, common) =
-            match system {
-                SystemKind::KnifeEdge => {
-                    let (b, common): (
-                        Body<KnifeEdgeStateJson, KnifeEdgeControls, KnifeEdgeControls>,
-                        _,
-                    ) = body(value)?;
-                    let given = b.reference.map(|r| (r.start, r.segments.schedule()));
-                    let (reference_start, segments, goal) =
-                        reference_of(given, b.goal, &controller, common.horizon, at_rest)?;
-                    let goal: Option<KnifeEdgeState> = goal.map(Into::into);
-                    let tracked = Tracked::KnifeEdge {
-                        start: b.start.into(),
-                        reference_start: reference_start.map(Into::into).or(goal).ok_or_else(
-                            || ApiError::invalid("request", "missing field `reference`"),
-                        )?,
-                        segments,
-                        goal,
-                    };
-                    (tracked, common)
-                }
-                SystemKind::KnifeEdgeDynamic => {
-                    let (b, common): (
-                        Body<
-                            KnifeEdgeDynamicStateJson,
-                            KnifeEdgeDynamicControls,
-                            KnifeEdgeDynamicControls,
-                        >,
-                        _,
-                    ) = body(value)?;
-                    let given = b.reference.map(|r| (r.start, r.segments.schedule()));
-                    let (reference_start, segments, goal) =
-                        reference_of(given, b.goal, &controller, common.horizon, at_rest)?;
-                    let goal: Option<KnifeEdgeDynamicState> = goal.map(Into::into);
-                    let tracked = Tracked::KnifeEdgeDynamic {
-                        start: b.start.into(),
-                        reference_start: reference_start.map(Into::into).or(goal).ok_or_else(
-                            || ApiError::invalid("request", "missing field `reference`"),
-                        )?,
-                        segments,
-                        goal,
-                    };
-                    (tracked, common)
-                }
-                SystemKind::RollingSphere => {
-                    let (b, common): (Body<RollingSphereStart, SphereControls, BallRatesJson>, _) =
-                        body(value)?;
-                    let ball_radius = sim::radius(b.ball_radius, "ball_radius")?;
-                    let plant_radius = common
-                        .plant
-                        .as_ref()
-                        .and_then(|p| p.ball_radius)
-                        .map_or(ball_radius, Positive::get);
-                    let given = b.reference.map(|r| (r.start, r.segments.schedule()));
-                    let (reference_start, segments, goal) =
-                        reference_of(given, b.goal, &controller, common.horizon, |duration| {
-                            SphereSegment {
-                                duration,
-                                controls: SphereControls::Rates(Vector2::zeros()),
-                            }
-                        })?;
-                    let tracked = Tracked::RollingSphere {
-                        ball_radius,
-                        plant_radius,
-                        start: Box::new(b.start),
-                        reference_start: Box::new(reference_start.or(goal).ok_or_else(|| {
-                            ApiError::invalid("request", "missing field `reference`")
-                        })?),
-                        segments,
-                        goal: goal.map(Box::new),
-                    };
-                    (tracked, common)
-                }
-                _ => {
-                    let (b, common): (
-                        Body<RollingDiskStateJson, RollingDiskControls, RollingDiskControls>,
-                        _,
-                    ) = body(value)?;
-                    let disk_radius = sim::radius(b.disk_radius, "disk_radius")?;
-                    let plant_radius = common
-                        .plant
-                        .as_ref()
-                        .and_then(|p| p.disk_radius)
-                        .map_or(disk_radius, Positive::get);
-                    let given = b.reference.map(|r| (r.start, r.segments.schedule()));
-                    let (reference_start, segments, goal) =
-                        reference_of(given, b.goal, &controller, common.horizon, at_rest)?;
-                    let goal: Option<RollingDiskState> = goal.map(Into::into);
-                    let tracked = Tracked::RollingDisk {
-                        disk_radius,
-                        plant_radius,
-                        start: b.start.into(),
-                        reference_start: reference_start.map(Into::into).or(goal).ok_or_else(
-                            || ApiError::invalid("request", "missing field `reference`"),
-                        )?,
-                        segments,
-                        goal,
-                    };
-                    (tracked, common)
-                }
-            };
+        let (tracked, common) = match system {
+            SystemKind::KnifeEdge => {
+                let (b, common): (
+                    Body<KnifeEdgeStateJson, KnifeEdgeControls, KnifeEdgeControls>,
+                    _,
+                ) = body(value)?;
+                let given = b.reference.map(|r| (r.start, r.segments.schedule()));
+                let s = states(b.start, given, b.goal, &controller, common.horizon)?;
+                let tracked = Tracked::KnifeEdge {
+                    start: s.start,
+                    reference_start: s.reference_start,
+                    segments: s.segments,
+                    goal: s.goal,
+                };
+                (tracked, common)
+            }
+            SystemKind::KnifeEdgeDynamic => {
+                let (b, common): (
+                    Body<
+                        KnifeEdgeDynamicStateJson,
+                        KnifeEdgeDynamicControls,
+                        KnifeEdgeDynamicControls,
+                    >,
+                    _,
+                ) = body(value)?;
+                let given = b.reference.map(|r| (r.start, r.segments.schedule()));
+                let s = states(b.start, given, b.goal, &controller, common.horizon)?;
+                let tracked = Tracked::KnifeEdgeDynamic {
+                    start: s.start,
+                    reference_start: s.reference_start,
+                    segments: s.segments,
+                    goal: s.goal,
+                };
+                (tracked, common)
+            }
+            SystemKind::RollingSphere => {
+                let (b, common): (Body<RollingSphereStart, SphereControls, BallRatesJson>, _) =
+                    body(value)?;
+                let ball_radius = sim::radius(b.ball_radius, "ball_radius")?;
+                let plant_radius = common
+                    .plant
+                    .as_ref()
+                    .and_then(|p| p.ball_radius)
+                    .map_or(ball_radius, Positive::get);
+                let given = b.reference.map(|r| (r.start, r.segments.schedule()));
+                let (reference_start, segments, goal) =
+                    reference_of(given, b.goal, &controller, common.horizon, |duration| {
+                        SphereSegment {
+                            duration,
+                            controls: SphereControls::Rates(Vector2::zeros()),
+                        }
+                    })?;
+                let tracked = Tracked::RollingSphere {
+                    ball_radius,
+                    plant_radius,
+                    start: Box::new(b.start),
+                    reference_start: Box::new(reference_start.or(goal).ok_or_else(|| {
+                        ApiError::invalid("request", "missing field `reference`")
+                    })?),
+                    segments,
+                    goal: goal.map(Box::new),
+                };
+                (tracked, common)
+            }
+            _ => {
+                let (b, common): (
+                    Body<RollingDiskStateJson, RollingDiskControls, RollingDiskControls>,
+                    _,
+                ) = body(value)?;
+                let disk_radius = sim::radius(b.disk_radius, "disk_radius")?;
+                let plant_radius = common
+                    .plant
+                    .as_ref()
+                    .and_then(|p| p.disk_radius)
+                    .map_or(disk_radius, Positive::get);
+                let given = b.reference.map(|r| (r.start, r.segments.schedule()));
+                let s = states(b.start, given, b.goal, &controller, common.horizon)?;
+                let tracked = Tracked::RollingDisk {
+                    disk_radius,
+                    plant_radius,
+                    start: s.start,
+                    reference_start: s.reference_start,
+                    segments: s.segments,
+                    goal: s.goal,
+                };
+                (tracked, common)
+            }
+        };
         let plant = common.plant.unwrap_or(PlantJson {
             surface: None,
             disk_radius: None,
