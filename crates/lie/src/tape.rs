@@ -5,7 +5,11 @@
 //! `f64` arithmetic.
 //!
 //! Registers `0..n_inputs` hold the inputs, then the constants (loaded once per
-//! [`BatchScratch`]), then temporaries, which are reused after their last use.
+//! [`BatchScratch`]), then temporaries, which are reused after their last use. A sum or
+//! difference of a product used nowhere else is one instruction (`a * b + c`,
+//! `c - a * b`, `a * b - c * d`, ...): the same roundings in the same order, so the same
+//! values bit for bit, with the product's store and reload saved (the bracket tapes are
+//! mostly such sums: about half their instructions go).
 //!
 //! ```
 //! use chaplygin_expr::parse::parse;
@@ -61,6 +65,17 @@ enum Op {
     Exp(u32),
     Ln(u32),
     Atan2(u32, u32),
+    /// `a * b + c`: an `Add` of a product used nowhere else, fused (the same two
+    /// roundings, one instruction read and one store fewer).
+    MulAdd(u32, u32, u32),
+    /// `a * b - c`.
+    MulSub(u32, u32, u32),
+    /// `c - a * b`.
+    SubMul(u32, u32, u32),
+    /// `a * b + c * d`.
+    MulMulAdd(u32, u32, u32, u32),
+    /// `a * b - c * d`.
+    MulMulSub(u32, u32, u32, u32),
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -79,10 +94,12 @@ pub struct Tape {
     outputs: Vec<u32>,
 }
 
-fn operands(op: &Op) -> [Option<u32>; 2] {
+fn operands(op: &Op) -> [Option<u32>; 4] {
     use Op::*;
     match *op {
-        Add(a, b) | Sub(a, b) | Mul(a, b) | Div(a, b) | Atan2(a, b) => [Some(a), Some(b)],
+        Add(a, b) | Sub(a, b) | Mul(a, b) | Div(a, b) | Atan2(a, b) => {
+            [Some(a), Some(b), None, None]
+        }
         Neg(a)
         | Square(a)
         | Cube(a)
@@ -92,8 +109,135 @@ fn operands(op: &Op) -> [Option<u32>; 2] {
         | Sin(a)
         | Cos(a)
         | Exp(a)
-        | Ln(a) => [Some(a), None],
+        | Ln(a) => [Some(a), None, None, None],
+        MulAdd(a, b, c) | MulSub(a, b, c) | SubMul(a, b, c) => [Some(a), Some(b), Some(c), None],
+        MulMulAdd(a, b, c, d) | MulMulSub(a, b, c, d) => [Some(a), Some(b), Some(c), Some(d)],
     }
+}
+
+/// `op` with every operand replaced by `f(operand)`.
+fn map_operands(op: Op, f: impl Fn(u32) -> u32) -> Op {
+    use Op::*;
+    match op {
+        Add(a, b) => Add(f(a), f(b)),
+        Sub(a, b) => Sub(f(a), f(b)),
+        Mul(a, b) => Mul(f(a), f(b)),
+        Div(a, b) => Div(f(a), f(b)),
+        Atan2(a, b) => Atan2(f(a), f(b)),
+        Neg(a) => Neg(f(a)),
+        Square(a) => Square(f(a)),
+        Cube(a) => Cube(f(a)),
+        Recip(a) => Recip(f(a)),
+        Powi(a, n) => Powi(f(a), n),
+        Sqrt(a) => Sqrt(f(a)),
+        Sin(a) => Sin(f(a)),
+        Cos(a) => Cos(f(a)),
+        Exp(a) => Exp(f(a)),
+        Ln(a) => Ln(f(a)),
+        MulAdd(a, b, c) => MulAdd(f(a), f(b), f(c)),
+        MulSub(a, b, c) => MulSub(f(a), f(b), f(c)),
+        SubMul(a, b, c) => SubMul(f(a), f(b), f(c)),
+        MulMulAdd(a, b, c, d) => MulMulAdd(f(a), f(b), f(c), f(d)),
+        MulMulSub(a, b, c, d) => MulMulSub(f(a), f(b), f(c), f(d)),
+    }
+}
+
+/// Operations numbered `k` are encoded as `OPBIT | k` among register numbers until
+/// registers are allocated.
+const OPBIT: u32 = 1 << 31;
+
+/// Fuses every `Add` or `Sub` of a product used nowhere else (not an output either)
+/// with that product ([`Op::MulAdd`] and the others): the same operations on the same
+/// values in the same order, so the same results bit for bit, with the product's
+/// instruction, its store and its reload gone. Addition commutes exactly in IEEE 754, so
+/// `c + a * b` is `a * b + c`. Operation numbers in the result refer to the kept
+/// operations; `outputs` are renumbered in place.
+fn fuse_products(pending: Vec<Op>, outputs: &mut [u32]) -> Vec<Op> {
+    let op_index = |a: u32| (a & OPBIT != 0).then_some((a & !OPBIT) as usize);
+    let mut uses = vec![0usize; pending.len()];
+    for a in pending
+        .iter()
+        .flat_map(|op| operands(op).into_iter().flatten())
+        .chain(outputs.iter().copied())
+    {
+        if let Some(u) = op_index(a).and_then(|k| uses.get_mut(k)) {
+            // Outputs count as uses: a product that is an output is never absorbed.
+            *u += 1;
+        }
+    }
+    // The product `a * b` that operand `x` names, when `x` is used only once.
+    let product = |x: u32| match op_index(x).map(|k| (pending.get(k), uses.get(k))) {
+        Some((Some(&Op::Mul(a, b)), Some(1))) => Some((a, b)),
+        _ => None,
+    };
+    let mut absorbed = vec![false; pending.len()];
+    let mut absorb = |x: u32| {
+        if let Some(f) = op_index(x).and_then(|k| absorbed.get_mut(k)) {
+            *f = true;
+        }
+    };
+    let mut fused: Vec<Op> = Vec::with_capacity(pending.len());
+    for &op in &pending {
+        let f = match op {
+            Op::Add(u, v) => match (product(u), product(v)) {
+                (Some((a, b)), Some((c, d))) => {
+                    absorb(u);
+                    absorb(v);
+                    Op::MulMulAdd(a, b, c, d)
+                }
+                (Some((a, b)), None) => {
+                    absorb(u);
+                    Op::MulAdd(a, b, v)
+                }
+                (None, Some((a, b))) => {
+                    absorb(v);
+                    Op::MulAdd(a, b, u)
+                }
+                (None, None) => op,
+            },
+            Op::Sub(u, v) => match (product(u), product(v)) {
+                (Some((a, b)), Some((c, d))) => {
+                    absorb(u);
+                    absorb(v);
+                    Op::MulMulSub(a, b, c, d)
+                }
+                (Some((a, b)), None) => {
+                    absorb(u);
+                    Op::MulSub(a, b, v)
+                }
+                (None, Some((a, b))) => {
+                    absorb(v);
+                    Op::SubMul(a, b, u)
+                }
+                (None, None) => op,
+            },
+            _ => op,
+        };
+        fused.push(f);
+    }
+    // Renumber: kept operations in their order (an absorbed product's operands come
+    // before it, so before the operation that absorbed it).
+    let mut new_index = vec![0u32; pending.len()];
+    let mut next = 0u32;
+    for (n, gone) in new_index.iter_mut().zip(&absorbed) {
+        *n = next;
+        if !gone {
+            next += 1;
+        }
+    }
+    let renumber = |a: u32| match op_index(a).and_then(|k| new_index.get(k)) {
+        Some(&n) => OPBIT | n,
+        None => a,
+    };
+    for o in outputs.iter_mut() {
+        *o = renumber(*o);
+    }
+    fused
+        .into_iter()
+        .zip(&absorbed)
+        .filter(|(_, gone)| !**gone)
+        .map(|(op, _)| map_operands(op, renumber))
+        .collect()
 }
 
 impl Tape {
@@ -118,7 +262,7 @@ impl Tape {
         let mut slot: HashMap<Expr, Slot> = HashMap::with_capacity(order.len());
         let mut constants: Vec<(u32, f64)> = Vec::new();
         let mut const_reg: HashMap<u64, u32> = HashMap::new();
-        let mut pending: Vec<(Expr, Op)> = Vec::new();
+        let mut pending: Vec<Op> = Vec::new();
         let mut next = inputs.len() as u32;
         let mut constant = |v: f64, next: &mut u32, constants: &mut Vec<(u32, f64)>| -> u32 {
             *const_reg.entry(v.to_bits()).or_insert_with(|| {
@@ -131,7 +275,6 @@ impl Tape {
         // First pass: inputs and constants get fixed registers; operations are numbered.
         // Operation operands refer to `Reg` (fixed) or `Pending(k)` (operation k) slots,
         // encoded as u32 with the top bit marking "operation".
-        const OPBIT: u32 = 1 << 31;
         let enc = |s: &Slot| match s {
             Slot::Reg(r) => *r,
             Slot::Pending(k) => OPBIT | *k as u32,
@@ -171,21 +314,22 @@ impl Tape {
                         Node::Ln(a) => Op::Ln(get(a, &slot)),
                         Node::Const(_) | Node::Sym(_) => continue,
                     };
-                    pending.push((e.clone(), op));
+                    pending.push(op);
                     Slot::Pending(pending.len() - 1)
                 }
             };
             slot.insert(e.clone(), s);
         }
         let fixed = next;
-        let output_codes: Vec<u32> = outputs
+        let mut output_codes: Vec<u32> = outputs
             .iter()
             .map(|o| slot.get(o).map(enc).unwrap_or(0))
             .collect();
+        let pending = fuse_products(pending, &mut output_codes);
         // Last use of each operation's value; outputs live to the end. (Operation numbers
         // are indices into `pending`, so every `get_mut` below finds its entry.)
         let mut last_use: Vec<usize> = (0..pending.len()).collect();
-        for (k, (_, op)) in pending.iter().enumerate() {
+        for (k, op) in pending.iter().enumerate() {
             for a in operands(op).into_iter().flatten() {
                 if a & OPBIT != 0 {
                     if let Some(u) = last_use.get_mut((a & !OPBIT) as usize) {
@@ -221,30 +365,13 @@ impl Tape {
                 d.push(k);
             }
         }
-        for ((_, op), dying_here) in pending.iter().zip(&dying) {
+        for (op, dying_here) in pending.iter().zip(&dying) {
             let dst = free.pop().unwrap_or_else(|| {
                 n_registers += 1;
                 n_registers - 1
             });
             reg_of.push(dst);
-            let r = |a: u32| resolve(a, &reg_of);
-            let op = match *op {
-                Op::Add(a, b) => Op::Add(r(a), r(b)),
-                Op::Sub(a, b) => Op::Sub(r(a), r(b)),
-                Op::Mul(a, b) => Op::Mul(r(a), r(b)),
-                Op::Div(a, b) => Op::Div(r(a), r(b)),
-                Op::Atan2(a, b) => Op::Atan2(r(a), r(b)),
-                Op::Neg(a) => Op::Neg(r(a)),
-                Op::Square(a) => Op::Square(r(a)),
-                Op::Cube(a) => Op::Cube(r(a)),
-                Op::Recip(a) => Op::Recip(r(a)),
-                Op::Powi(a, n) => Op::Powi(r(a), n),
-                Op::Sqrt(a) => Op::Sqrt(r(a)),
-                Op::Sin(a) => Op::Sin(r(a)),
-                Op::Cos(a) => Op::Cos(r(a)),
-                Op::Exp(a) => Op::Exp(r(a)),
-                Op::Ln(a) => Op::Ln(r(a)),
-            };
+            let op = map_operands(*op, |a| resolve(a, &reg_of));
             instrs.push(Instr { op, dst });
             // Values whose last use was this instruction free their registers; a value
             // never used (and not an output) is freed right away.
@@ -270,7 +397,8 @@ impl Tape {
         self.outputs.len()
     }
 
-    /// The number of instructions (operations after common-subexpression sharing).
+    /// The number of instructions (operations after common-subexpression sharing and the
+    /// fusion of products into sums).
     pub fn len(&self) -> usize {
         self.instrs.len()
     }
@@ -324,6 +452,11 @@ impl Tape {
                 Op::Cos(a) => g(s, a).cos(),
                 Op::Exp(a) => g(s, a).exp(),
                 Op::Ln(a) => g(s, a).ln(),
+                Op::MulAdd(a, b, c) => g(s, a) * g(s, b) + g(s, c),
+                Op::MulSub(a, b, c) => g(s, a) * g(s, b) - g(s, c),
+                Op::SubMul(a, b, c) => g(s, c) - g(s, a) * g(s, b),
+                Op::MulMulAdd(a, b, c, d) => g(s, a) * g(s, b) + g(s, c) * g(s, d),
+                Op::MulMulSub(a, b, c, d) => g(s, a) * g(s, b) - g(s, c) * g(s, d),
             };
             scratch[ins.dst as usize] = v;
         }
@@ -375,6 +508,15 @@ impl Tape {
                 Op::Cos(a) => g(a).map(|x| x.cos()),
                 Op::Exp(a) => g(a).map(|x| x.exp()),
                 Op::Ln(a) => g(a).map(|x| x.ln()),
+                Op::MulAdd(a, b, c) => map3(g(a), g(b), g(c), |x, y, z| x * y + z),
+                Op::MulSub(a, b, c) => map3(g(a), g(b), g(c), |x, y, z| x * y - z),
+                Op::SubMul(a, b, c) => map3(g(a), g(b), g(c), |x, y, z| z - x * y),
+                Op::MulMulAdd(a, b, c, d) => {
+                    map4(g(a), g(b), g(c), g(d), |x, y, z, w| x * y + z * w)
+                }
+                Op::MulMulSub(a, b, c, d) => {
+                    map4(g(a), g(b), g(c), g(d), |x, y, z, w| x * y - z * w)
+                }
             };
             scratch[ins.dst as usize] = v;
         }
@@ -451,6 +593,15 @@ impl Tape {
                 Op::Cos(a) => lanes1(dst, get(a), f64::cos),
                 Op::Exp(a) => lanes1(dst, get(a), f64::exp),
                 Op::Ln(a) => lanes1(dst, get(a), f64::ln),
+                Op::MulAdd(a, b, c) => *dst = map3(get(a), get(b), get(c), |x, y, z| x * y + z),
+                Op::MulSub(a, b, c) => *dst = map3(get(a), get(b), get(c), |x, y, z| x * y - z),
+                Op::SubMul(a, b, c) => *dst = map3(get(a), get(b), get(c), |x, y, z| z - x * y),
+                Op::MulMulAdd(a, b, c, d) => {
+                    *dst = map4(get(a), get(b), get(c), get(d), |x, y, z, w| x * y + z * w);
+                }
+                Op::MulMulSub(a, b, c, d) => {
+                    *dst = map4(get(a), get(b), get(c), get(d), |x, y, z, w| x * y - z * w);
+                }
             }
         }
     }
@@ -517,17 +668,42 @@ fn map2<S: Copy, const W: usize>(a: &[S; W], b: &[S; W], f: impl Fn(S, S) -> S) 
 }
 
 #[inline(always)]
-fn lanes1(d: &mut Lanes, a: &Lanes, f: impl Fn(f64) -> f64) {
-    for (d, a) in d.iter_mut().zip(a) {
-        *d = f(*a);
+fn map3<S: Copy, const W: usize>(
+    a: &[S; W],
+    b: &[S; W],
+    c: &[S; W],
+    f: impl Fn(S, S, S) -> S,
+) -> [S; W] {
+    let mut out = *a;
+    for (((o, x), y), z) in out.iter_mut().zip(a).zip(b).zip(c) {
+        *o = f(*x, *y, *z);
     }
+    out
+}
+
+#[inline(always)]
+fn map4<S: Copy, const W: usize>(
+    a: &[S; W],
+    b: &[S; W],
+    c: &[S; W],
+    d: &[S; W],
+    f: impl Fn(S, S, S, S) -> S,
+) -> [S; W] {
+    let mut out = *a;
+    for ((((o, x), y), z), w) in out.iter_mut().zip(a).zip(b).zip(c).zip(d) {
+        *o = f(*x, *y, *z, *w);
+    }
+    out
+}
+
+#[inline(always)]
+fn lanes1(d: &mut Lanes, a: &Lanes, f: impl Fn(f64) -> f64) {
+    *d = a.map(f);
 }
 
 #[inline(always)]
 fn lanes2(d: &mut Lanes, a: &Lanes, b: &Lanes, f: impl Fn(f64, f64) -> f64) {
-    for ((d, a), b) in d.iter_mut().zip(a).zip(b) {
-        *d = f(*a, *b);
-    }
+    *d = map2(a, b, f);
 }
 
 /// The register file of a batched evaluation.
@@ -564,6 +740,90 @@ mod tests {
         // Grown and given `big`'s constants: the same values as a scratch of its own.
         assert_eq!(big.batch_output(&scratch, 0)[0].to_bits(), out[0].to_bits());
         assert!(big.batch_output(&scratch, 2).iter().all(|v| v.is_nan()));
+    }
+
+    #[test]
+    fn products_used_once_are_fused_with_the_same_roundings() {
+        let vars: Vec<String> = ["x", "y", "z", "w"]
+            .iter()
+            .map(|s| (*s).to_string())
+            .collect();
+        // Each of the first five outputs a sum or difference of products used nowhere
+        // else; `x*z` is an output itself (never absorbed) and `(y+w)*(x+z)` is used twice
+        // (kept).
+        let texts = [
+            "x*y + z",
+            "z - y*w",
+            "x*w - y",
+            "z*w + 2*x",
+            "3*x - 5*z",
+            "x*z",
+            "x*z + y",
+            "(y + w)*(x + z) + 1",
+            "(y + w)*(x + z) - 1",
+        ];
+        let exprs: Vec<Expr> = texts
+            .iter()
+            .map(|t| parse(t).unwrap_or_else(|_| Expr::constant(f64::NAN)))
+            .collect();
+        let Ok(tape) = Tape::compile(&exprs, &vars, &|_| None) else {
+            panic!("compiles");
+        };
+        let dbg = format!("{tape:?}");
+        for fused in ["MulAdd", "SubMul", "MulSub", "MulMulAdd", "MulMulSub"] {
+            assert_eq!(
+                dbg.matches(&format!("op: {fused}(")).count(),
+                1,
+                "{fused} in {dbg}"
+            );
+        }
+        // Five fused instructions, then `x*z`, `x*z + y`, the two sums, their product and
+        // the two outputs of it.
+        assert_eq!(tape.len(), 12, "{dbg}");
+        let direct = |x: f64, y: f64, z: f64, w: f64| {
+            let p = (y + w) * (x + z);
+            [
+                x * y + z,
+                z - y * w,
+                x * w - y,
+                z * w + 2.0 * x,
+                3.0 * x - 5.0 * z,
+                x * z,
+                x * z + y,
+                p + 1.0,
+                p - 1.0,
+            ]
+        };
+        let mut scratch = tape.batch_scratch();
+        let points: Vec<[f64; 4]> = (0..LANES)
+            .map(|k| {
+                let t = k as f64;
+                [
+                    0.1 + t.sin(),
+                    1.0 / (1.0 + t),
+                    -0.3 * t.cos(),
+                    1e-3 * t - 0.01,
+                ]
+            })
+            .collect();
+        let refs: Vec<&[f64]> = points.iter().map(|p| p.as_slice()).collect();
+        let mut out = vec![Vec::new(); LANES];
+        tape.eval_batch(&refs, &mut out, &mut scratch);
+        let mut single = vec![0.0; exprs.len()];
+        for (p, batch) in points.iter().zip(&out) {
+            tape.eval(p, &mut single, &mut Vec::new());
+            let want = direct(p[0], p[1], p[2], p[3]);
+            for (k, w) in want.iter().enumerate() {
+                let tree = exprs[k]
+                    .eval(&|n| vars.iter().position(|v| v == n).map(|i| p[i]))
+                    .unwrap_or(f64::NAN);
+                assert_eq!(single[k].to_bits(), batch[k].to_bits(), "{}", texts[k]);
+                assert_eq!(single[k].to_bits(), tree.to_bits(), "{}", texts[k]);
+                // The hand-written expression may order a commutative sum differently
+                // (exact in IEEE 754) but rounds the same products and sums.
+                assert_eq!(single[k].to_bits(), w.to_bits(), "{}", texts[k]);
+            }
+        }
     }
 
     #[test]
