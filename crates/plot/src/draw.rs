@@ -218,7 +218,10 @@ fn log_chart<DB: DrawingBackend>(
     let (y0, y1) = range(points().map(|p| log(p.1))).ok_or_else(empty)?;
     let (x0, x1) = pad(x0, x1);
     let (y0, y1) = (y0.floor() - 0.2, y1.ceil().max(y0.floor() + 1.0) + 0.2);
-    let decades = (y1 - y0).ceil() as usize + 1;
+    // Labels at whole decades only: as many as the range holds (at most 12), so that
+    // plotters' step is a whole number of decades (with more, a short range got ticks
+    // between decades, and `1e-1` read at -1.5 and at -1).
+    let decades = (y1.floor() - y0.ceil() + 1.0).max(1.0) as usize;
     let (plot, key) = split(area);
     let mut chart = ChartBuilder::on(&plot)
         .caption(&c.title, (FAMILY, 17))
@@ -236,10 +239,10 @@ fn log_chart<DB: DrawingBackend>(
         .light_line_style(GRID_LIGHT)
         .bold_line_style(GRID_BOLD)
         .max_light_lines(1)
-        .y_label_formatter(&|v| format!("1e{}", v.round()))
+        .y_label_formatter(&|v| decade_label(*v))
         .x_label_formatter(&tick)
         .x_labels(8)
-        .y_labels(decades.clamp(2, 12))
+        .y_labels(decades.clamp(1, 12))
         .draw()
         .map_err(err)?;
     for &x in &c.marked {
@@ -277,6 +280,17 @@ fn log_chart<DB: DrawingBackend>(
         entries.push((c.marked_label.clone(), Key::Mark(MARK)));
     }
     legend(&key, &entries)
+}
+
+/// The label of a log axis's tick at `log10` value `v`: `1e<v>` at a whole decade,
+/// nothing between decades.
+fn decade_label(v: f64) -> String {
+    let r = v.round();
+    if (v - r).abs() <= 1e-9 {
+        format!("1e{}", r + 0.0)
+    } else {
+        String::new()
+    }
 }
 
 /// The legend of a path panel.
@@ -718,7 +732,60 @@ fn path_3d<DB: DrawingBackend>(
 
 #[cfg(test)]
 mod tests {
-    use super::tick;
+    use super::{decade_label, tick};
+    use crate::{Figure, LogChart, Panel, Series, render_svg};
+
+    #[test]
+    fn a_log_axis_labels_each_decade_once() {
+        assert_eq!(decade_label(-1.0), "1e-1");
+        assert_eq!(decade_label(-0.0), "1e0");
+        assert_eq!(decade_label(-1.5), "");
+        // Narrow ranges (a sweep whose margins stay within a decade or two) and wide ones.
+        for (lo, hi) in [
+            (0.09, 0.15),
+            (0.5, 0.9),
+            (0.02, 0.5),
+            (1e-17, 0.3),
+            (1e-300, 1.0),
+        ] {
+            let chart = LogChart {
+                title: "t".to_owned(),
+                x_label: "x".to_owned(),
+                y_label: "y".to_owned(),
+                series: vec![Series {
+                    label: "min".to_owned(),
+                    points: vec![(0.0, lo), (1.0, hi)],
+                }],
+                floor: 1e-300,
+                marked: Vec::new(),
+                marked_label: String::new(),
+            };
+            let figure = Figure {
+                panels: vec![Panel::Log(chart)],
+                columns: 1,
+                panel_size: (600, 400),
+            };
+            let svg = render_svg(&figure).unwrap_or_default();
+            let labels: Vec<&str> = svg
+                .split('>')
+                .filter_map(|t| t.split('<').next().map(str::trim))
+                .filter(|t| t.starts_with("1e"))
+                .collect();
+            assert!(!labels.is_empty(), "{lo}..{hi}: no decade labelled");
+            assert!(labels.len() <= 12, "{lo}..{hi}: {labels:?}");
+            let mut unique = labels.clone();
+            unique.sort_unstable();
+            unique.dedup();
+            assert_eq!(unique.len(), labels.len(), "{lo}..{hi}: {labels:?}");
+            // Every decade the data spans is on the axis when there are few.
+            if hi / lo < 1e3 {
+                assert!(
+                    labels.contains(&"1e-1") || labels.contains(&"1e0"),
+                    "{labels:?}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn a_tick_that_rounds_to_zero_has_no_sign() {
