@@ -177,41 +177,34 @@ fn fuse_products(pending: Vec<Op>, outputs: &mut [u32]) -> Vec<Op> {
         }
     };
     let mut fused: Vec<Op> = Vec::with_capacity(pending.len());
+    // The fused forms of `u + v` and `u - v`: both operands products, the first, the
+    // second (`c + a * b` is `a * b + c`).
+    type Both = fn(u32, u32, u32, u32) -> Op;
+    type One = fn(u32, u32, u32) -> Op;
     for &op in &pending {
-        let f = match op {
-            Op::Add(u, v) => match (product(u), product(v)) {
-                (Some((a, b)), Some((c, d))) => {
-                    absorb(u);
-                    absorb(v);
-                    Op::MulMulAdd(a, b, c, d)
-                }
-                (Some((a, b)), None) => {
-                    absorb(u);
-                    Op::MulAdd(a, b, v)
-                }
-                (None, Some((a, b))) => {
-                    absorb(v);
-                    Op::MulAdd(a, b, u)
-                }
-                (None, None) => op,
-            },
-            Op::Sub(u, v) => match (product(u), product(v)) {
-                (Some((a, b)), Some((c, d))) => {
-                    absorb(u);
-                    absorb(v);
-                    Op::MulMulSub(a, b, c, d)
-                }
-                (Some((a, b)), None) => {
-                    absorb(u);
-                    Op::MulSub(a, b, v)
-                }
-                (None, Some((a, b))) => {
-                    absorb(v);
-                    Op::SubMul(a, b, u)
-                }
-                (None, None) => op,
-            },
-            _ => op,
+        let (u, v, both, first, second): (u32, u32, Both, One, One) = match op {
+            Op::Add(u, v) => (u, v, Op::MulMulAdd, Op::MulAdd, Op::MulAdd),
+            Op::Sub(u, v) => (u, v, Op::MulMulSub, Op::MulSub, Op::SubMul),
+            _ => {
+                fused.push(op);
+                continue;
+            }
+        };
+        let f = match (product(u), product(v)) {
+            (Some((a, b)), Some((c, d))) => {
+                absorb(u);
+                absorb(v);
+                both(a, b, c, d)
+            }
+            (Some((a, b)), None) => {
+                absorb(u);
+                first(a, b, v)
+            }
+            (None, Some((a, b))) => {
+                absorb(v);
+                second(a, b, u)
+            }
+            (None, None) => op,
         };
         fused.push(f);
     }
