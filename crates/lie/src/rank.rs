@@ -369,6 +369,10 @@ pub struct LaneRank<const W: usize, T = f64> {
     /// [`load_and_run`](Self::load_and_run)'s constraint gradients and fields of the
     /// fixed-size kernel's shape, read straight into its arrays (allocated once).
     fixed: Option<Box<FixedBuffers<W, T>>>,
+    /// The tangent coordinates of [`CHUNK`] lanes, as given and equilibrated, and a
+    /// Householder vector, for the passes with the tangent dimension known
+    /// ([`TANGENT_DIMENSIONS`]).
+    chunk: Vec<[T; CHUNK]>,
     /// The results of the last [`run`](Self::run), one per lane.
     pub summaries: Vec<Result<RankSummary, RankError>>,
 }
@@ -390,6 +394,7 @@ impl<const W: usize, T: KernelScalar> Default for LaneRank<W, T> {
             raw: Vec::new(),
             sv: Vec::new(),
             fixed: None,
+            chunk: Vec::new(),
             summaries: Vec::new(),
         }
     }
@@ -807,8 +812,39 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
             }));
             return ok;
         }
-        // The singular values of the fields as given, then of the fields scaled to unit
-        // tangent norm (those below the floor set to zero), on which the rank is decided.
+        let chunked = W % CHUNK == 0 && self.p > d;
+        let (raw_converged, converged) = match d {
+            5 if chunked => self.singular_values_by_chunks::<5>(options),
+            6 if chunked => self.singular_values_by_chunks::<6>(options),
+            8 if chunked => self.singular_values_by_chunks::<8>(options),
+            _ => self.singular_values(d, options),
+        };
+        self.sv.resize(d, 0.0);
+        for l in 0..W {
+            self.summaries
+                .push(raw_converged[l].and(converged[l]).map(|()| {
+                    lane_summary(
+                        l,
+                        &self.raw,
+                        &self.norms,
+                        residual[l].to_f64(),
+                        options,
+                        &mut self.sv,
+                    )
+                }));
+        }
+        ok
+    }
+
+    /// The singular values of the fields as given (unsorted, in `raw`), then of the fields
+    /// scaled to unit tangent norm (those below the floor set to zero; in `norms`), on
+    /// which the rank is decided; per lane whether each Jacobi converged.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "lane indices `l < W` index `[_; W]` lane vectors"
+    )]
+    fn singular_values(&mut self, d: usize, options: &RankOptions) -> (Converged<W>, Converged<W>) {
+        let (n, rc) = (self.n, self.rc);
         let raw_converged = self.singular_values_pass(d, options.max_sweeps);
         std::mem::swap(&mut self.raw, &mut self.norms);
         let unit = T::EPSILON / f64::EPSILON;
@@ -827,21 +863,107 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
             }
         }
         let converged = self.singular_values_pass(d, options.max_sweeps);
-        self.sv.resize(d, 0.0);
-        for l in 0..W {
-            self.summaries
-                .push(raw_converged[l].and(converged[l]).map(|()| {
-                    lane_summary(
-                        l,
-                        &self.raw,
-                        &self.norms,
-                        residual[l].to_f64(),
-                        options,
-                        &mut self.sv,
-                    )
-                }));
+        (raw_converged, converged)
+    }
+
+    /// [`singular_values`](Self::singular_values) for `p > D` fields, `D` the tangent
+    /// dimension, [`CHUNK`] lanes at a time (`W` a multiple of it), on the fields' tangent
+    /// coordinates copied per chunk (the fields are left as they are): the same
+    /// operations on each lane in the same order (`reduce_to_r`, then the fixed-size
+    /// kernel's Jacobi on the `D x D` triangular factor, whose rotations and sweeps are
+    /// `jacobi`'s), so the same results bit for bit. A lane's result does not depend on
+    /// the lanes beside it (a converged lane rotates nothing in further sweeps), so a
+    /// chunk's sweeps stop when its own lanes have converged, not the slowest lane of the
+    /// group; and with `D` and the chunk known to the compiler, the Jacobi sweeps'
+    /// loops are unrolled on lane vectors held in registers.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "lane indices `base + q < W` (`base + CHUNK <= W`, `W % CHUNK == 0`) index \
+                  `[_; W]` lane vectors, `q < CHUNK` `[_; CHUNK]` ones; `fields` holds `p` \
+                  fields of length `n = rc + D` (`D = n - rc`, from `run_general`), read at \
+                  `j * n + rc + c`, `c < D`; `chunk` is resized to `2 D p + p`: two blocks \
+                  of `D` columns of length `p` (`c * p + s..(c + 1) * p`, `s <= c < D`) and \
+                  a vector of length `p` (`s..`, `s < D < p`); `raw` and `norms` are \
+                  resized to `D`"
+    )]
+    fn singular_values_by_chunks<const D: usize>(
+        &mut self,
+        options: &RankOptions,
+    ) -> (Converged<W>, Converged<W>) {
+        let (n, rc, p) = (self.n, self.rc, self.p);
+        let unit = T::EPSILON / f64::EPSILON;
+        let floor = T::from_f64(options.zero_floor * unit);
+        self.chunk.clear();
+        self.chunk.resize(2 * D * p + p, [T::ZERO; CHUNK]);
+        self.raw.clear();
+        self.raw.resize(D, [T::ZERO; W]);
+        self.norms.clear();
+        self.norms.resize(D, [T::ZERO; W]);
+        let mut raw_converged = [Ok(()); W];
+        let mut converged = [Ok(()); W];
+        for base in (0..W).step_by(CHUNK) {
+            let (raw, rest) = self.chunk.split_at_mut(D * p);
+            let (eq, v) = rest.split_at_mut(D * p);
+            // Column c (length p) = component c of every field, as given and scaled to
+            // unit tangent norm (`singular_values`' equilibration, lane by lane).
+            for (j, f) in self.fields.chunks_exact(n).enumerate() {
+                let t = &f[rc..];
+                let mut norm2 = [T::ZERO; CHUNK];
+                for x in t {
+                    for q in 0..CHUNK {
+                        norm2[q] += x[base + q] * x[base + q];
+                    }
+                }
+                let inverse: [T; CHUNK] = lanes_map(|q| {
+                    let norm = norm2[q].sqrt();
+                    if norm > floor { T::ONE / norm } else { T::ZERO }
+                });
+                for (c, x) in t.iter().enumerate() {
+                    for q in 0..CHUNK {
+                        raw[c * p + j][q] = x[base + q];
+                        eq[c * p + j][q] = x[base + q] * inverse[q];
+                    }
+                }
+            }
+            let mut results = [[Ok(()); CHUNK]; 2];
+            let mut norms = [[[T::ZERO; CHUNK]; D]; 2];
+            for ((a, result), norms) in [raw, eq].into_iter().zip(&mut results).zip(&mut norms) {
+                // `reduce_to_r`'s Householder QR of the p x D matrix, in place.
+                for s in 0..D {
+                    let col = &a[s * p + s..(s + 1) * p];
+                    let nn = lanes_dot(col, col);
+                    let v = &mut v[s..];
+                    v.copy_from_slice(col);
+                    let beta = lanes_householder(v, &nn);
+                    for c in a.chunks_exact_mut(p).skip(s) {
+                        lanes_reflect(v, &beta, &mut c[s..]);
+                    }
+                }
+                let mut x: [Lanes<CHUNK, T, D>; D] = std::array::from_fn(|c| {
+                    std::array::from_fn(|i| {
+                        if i <= c {
+                            a[c * p + i]
+                        } else {
+                            [T::ZERO; CHUNK]
+                        }
+                    })
+                });
+                *result = fixed_singular_values::<CHUNK, T, D, 0, D, D>(
+                    &mut x,
+                    norms,
+                    options.max_sweeps,
+                );
+            }
+            raw_converged[base..base + CHUNK].copy_from_slice(&results[0]);
+            converged[base..base + CHUNK].copy_from_slice(&results[1]);
+            for (to, from) in self.raw.iter_mut().zip(&norms[0]) {
+                to[base..base + CHUNK].copy_from_slice(from);
+            }
+            for (to, from) in self.norms.iter_mut().zip(&norms[1]) {
+                to[base..base + CHUNK].copy_from_slice(from);
+            }
         }
-        ok
+        (raw_converged, converged)
     }
 
     /// The singular values (unsorted, in `norms`) of the `d x p` tangent coordinates of
@@ -1100,6 +1222,19 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
         jacobi_residuals(&x.chunks_exact(len).collect::<Vec<_>>(), eps, max_sweeps)
     }
 }
+
+/// Per lane whether a Jacobi SVD converged.
+type Converged<const W: usize> = [Result<(), RankError>; W];
+
+/// Lanes per chunk of [`LaneRank`]'s singular value passes with the tangent dimension
+/// known ([`TANGENT_DIMENSIONS`]).
+pub const CHUNK: usize = 4;
+
+/// The tangent dimensions for which groups of more fields than dimensions run their
+/// singular value passes in chunks of [`CHUNK`] lanes with the dimension known to the
+/// compiler: the rolling disk's and the ball's 5, the framed ball's 6 and the dynamic
+/// ball's 8.
+pub const TANGENT_DIMENSIONS: [usize; 3] = [5, 6, 8];
 
 /// The `(n, k, p)` shapes (state length, constraints, fields) that [`LaneRank::run`]
 /// computes with the fixed-size kernel: the knife edge and its sigma form, `(6, 3, 3)`
