@@ -325,16 +325,24 @@ impl System {
         {
             return Ok(None);
         }
-        let bad = |e: ApiError| {
-            ApiError::invalid(
-                "sweep",
-                format!("{}: {}: {}", point_text(point), self.label(), e.one_line()),
-            )
-        };
         let mut parameters = self.parameters.clone();
         for (k, v) in point {
             parameters.insert((*k).to_owned(), Value::from(*v));
         }
+        // Named at the point: the system's parameters there, the surface by its kind (its
+        // label shows the values before the sweep).
+        let at_point = super::row_label(
+            &self.system,
+            self.surface.split('(').next().unwrap_or(&self.surface),
+            &parameters,
+            self.spec.as_deref(),
+        );
+        let bad = |e: ApiError| {
+            ApiError::invalid(
+                "sweep",
+                format!("{}: {at_point}: {}", point_text(point), e.one_line()),
+            )
+        };
         let (source, surface) = match &self.source {
             Source::File(value) => {
                 let mut value = value.clone();
@@ -660,6 +668,35 @@ mod tests {
                 .to_string()
                 .contains("more than 100000 points")
         );
+    }
+
+    /// A value the system refuses is named with the system at that value, not with the
+    /// parameters it had before the sweep.
+    #[test]
+    fn a_refused_value_names_the_system_at_that_value() {
+        let ball = System::from_json_text(
+            r#"{"system": "rolling_sphere", "surface": {"type": "sphere"}, "ball_radius": 0.5}"#,
+            None,
+        )
+        .unwrap();
+        for (point, says) in [
+            (
+                [("ball_radius", 0.0)],
+                "sweep: ball_radius=0: rolling_sphere on sphere (ball_radius=0): ",
+            ),
+            (
+                [("sphere_radius", -1.0)],
+                "sweep: sphere_radius=-1: rolling_sphere on sphere (ball_radius=0.5): ",
+            ),
+        ] {
+            let err = ball
+                .at(&point)
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(err.starts_with(says), "{err}");
+            assert!(!err.contains("R=1"), "{err}");
+        }
     }
 
     /// The pieces of every shard tile rows x samples exactly, in order.
