@@ -123,49 +123,72 @@ fn doubled_angle([u, v]: [f64; 2]) -> [f64; 2] {
 }
 
 /// Runs `trial` on every generator of `rngs`, each until it accepts (at most
-/// [`MAX_REJECTIONS`] proposals, then `fallback`), and leaves in `found[i]` the accepted
-/// proposal of `rngs[i]`: each generator advanced, and each value found, exactly as a loop
-/// over that generator's own proposals would. The proposals run in rounds, the first over
-/// every generator in order, the next ones over those still rejecting; no branch on the
-/// data within a round (a rejected proposal is written too, and overwritten by the
-/// generator's next one).
+/// [`MAX_REJECTIONS`] proposals, then `fallback`), and leaves in `found[i]` (the vector
+/// overwritten) the accepted proposal of `rngs[i]`: each generator advanced, and each
+/// value found, exactly as a loop over that generator's own proposals would. The proposals
+/// run in rounds, the first over every generator in order (pushing every proposal), the
+/// next ones over those still rejecting; no branch on the data within a round (a rejected
+/// proposal is written too, and overwritten by the generator's next one). `pending` is
+/// scratch: the list of the generators still rejecting is kept in it, overwritten, so one
+/// list (of [`pending_list`]) serves every call on a chunk of generators; only the first
+/// `min(rngs.len(), pending.len())` generators are drawn from.
 #[allow(
     clippy::indexing_slicing,
-    reason = "`kept <= j < pending.len()`, and every pending index is below \
-              `m = min(rngs.len(), found.len())`, the length of the first round"
+    reason = "`kept <= i < m <= pending.len()` in the first round, `kept <= j < len <= m` \
+              in the others, and every pending index is below `m = found.len()`"
 )]
 fn rounds<R: Rng, T: Copy>(
     rngs: &mut [R],
-    found: &mut [T],
+    pending: &mut [usize],
+    found: &mut Vec<T>,
     fallback: T,
     trial: impl Fn(&mut R) -> (bool, T),
 ) {
-    let m = rngs.len().min(found.len());
-    let mut pending = vec![0; m];
+    let m = rngs.len().min(pending.len());
+    found.clear();
+    found.reserve_exact(m);
     let mut kept = 0;
-    for (i, (rng, f)) in rngs.iter_mut().zip(found.iter_mut()).enumerate() {
+    // An exact-size iterator: the pushes need no capacity check.
+    found.extend(rngs.iter_mut().take(m).enumerate().map(|(i, rng)| {
         let (accepted, t) = trial(rng);
-        *f = t;
         pending[kept] = i;
         kept += usize::from(!accepted);
-    }
-    pending.truncate(kept);
+        t
+    }));
+    let mut len = kept;
     for _ in 1..MAX_REJECTIONS {
-        if pending.is_empty() {
+        if len == 0 {
             return;
         }
         let mut kept = 0;
-        for j in 0..pending.len() {
+        for j in 0..len {
             let i = pending[j];
             let (accepted, t) = trial(&mut rngs[i]);
             found[i] = t;
             pending[kept] = i;
             kept += usize::from(!accepted);
         }
-        pending.truncate(kept);
+        len = kept;
     }
-    for i in pending {
+    for &i in &pending[..len] {
         found[i] = fallback;
+    }
+}
+
+/// The scratch list of [`rounds`] for `m` generators (its content is never read before
+/// it is written).
+fn pending_list(m: usize) -> Vec<usize> {
+    (0..m).collect()
+}
+
+/// [`sample_unit_circle`] on every generator of `rngs`, in rounds, into `out` (overwritten),
+/// `pending` as in [`rounds`].
+fn unit_circles<R: Rng>(rngs: &mut [R], pending: &mut [usize], out: &mut Vec<[f64; 2]>) {
+    // `(1, 0)`, the fallback, is where `doubled_angle` maps to `sample_unit_circle`'s
+    // `[1, 0]`.
+    rounds(rngs, pending, out, [1.0, 0.0], |rng| circle_trial(rng));
+    for o in out.iter_mut() {
+        *o = doubled_angle(*o);
     }
 }
 
@@ -186,11 +209,10 @@ fn rounds<R: Rng, T: Copy>(
 /// assert_eq!(rngs, alone);
 /// ```
 pub fn sample_unit_circles<R: Rng>(rngs: &mut [R], out: &mut [[f64; 2]]) {
-    // `(1, 0)`, the fallback, is where `doubled_angle` maps to `sample_unit_circle`'s
-    // `[1, 0]`.
-    rounds(rngs, out, [1.0, 0.0], |rng| circle_trial(rng));
-    for o in out.iter_mut().take(rngs.len()) {
-        *o = doubled_angle(*o);
+    let mut found = Vec::new();
+    unit_circles(rngs, &mut pending_list(out.len()), &mut found);
+    for (o, f) in out.iter_mut().zip(found) {
+        *o = f;
     }
 }
 
@@ -255,17 +277,26 @@ pub fn sample_unit_tangent<M: Surface, R: Rng + ?Sized>(
     Ok(unit_tangent_at(&n, rng))
 }
 
-/// The unit normal at `x` of the level set through `x`, or the singular point.
+/// The unit normal at `x` of the level set through `x`, or the singular point (inlined
+/// into the samplers' loops, the error built out of line).
+#[inline(always)]
 fn unit_normal<M: Surface>(surface: &M, x: &Vector3<f64>) -> Result<Vector3<f64>, GeometryError> {
     let n = surface.normal(x);
     let len = n.norm();
     if len.is_finite() && len > 0.0 {
         Ok(n / len)
     } else {
-        Err(GeometryError::SingularPoint {
-            point: [x.x, x.y, x.z],
-            gradient_norm: surface.gradient(x).norm(),
-        })
+        Err(singular_point(surface, x))
+    }
+}
+
+/// The error of [`unit_normal`] at a singular point.
+#[cold]
+#[inline(never)]
+fn singular_point<M: Surface>(surface: &M, x: &Vector3<f64>) -> GeometryError {
+    GeometryError::SingularPoint {
+        point: [x.x, x.y, x.z],
+        gradient_norm: surface.gradient(x).norm(),
     }
 }
 
@@ -538,6 +569,7 @@ pub type SampleRng = SplitMix64;
 /// samples overlap only if their seeds differ by fewer than that many steps of the
 /// generator's increment (probability ~`1e-17`); the generator needs no state to be
 /// filled (Xoshiro256++, used before, spent ~86 instructions a sample on that).
+#[inline]
 pub fn sample_rng(seed: u64) -> SampleRng {
     SplitMix64::seed_from_u64(seed)
 }
@@ -563,30 +595,33 @@ enum LaneSurface<'a> {
 }
 
 /// The draws of a chunk's points: the torus's tube proposals or the sphere's heights
-/// (first entry), and the longitudes.
+/// (first entry), and the longitudes; and the scratch list of their rounds, for the
+/// rounds drawn after them.
 struct Lanes<'a> {
     surface: LaneSurface<'a>,
     first: Vec<[f64; 3]>,
     longitude: Vec<[f64; 2]>,
+    pending: Vec<usize>,
 }
 
 impl Lanes<'_> {
-    /// Every point with its unit tangent `c a + s b` ([`tangent_at`]) for its circle point
-    /// in `circle`, `surface` the lanes' surface; `None` where its normal is singular.
+    /// Hands every point with its unit tangent `c a + s b` ([`tangent_at`]) for its circle
+    /// point in `circle` to `each`, in order, `surface` the lanes' surface; `None` where
+    /// its normal is singular.
+    #[inline(always)]
     fn with_tangents<M: Surface>(
         &self,
         surface: &M,
         circle: &[[f64; 2]],
-    ) -> Vec<Option<[Vector3<f64>; 2]>> {
-        circle
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let x = self.point(i);
-                let n = unit_normal(surface, &x).ok()?;
-                Some([x, tangent_at(&n, *c)])
-            })
-            .collect()
+        mut each: impl FnMut(usize, Option<[Vector3<f64>; 2]>),
+    ) {
+        for (i, c) in circle.iter().enumerate() {
+            let x = self.point(i);
+            let drawn = unit_normal(surface, &x)
+                .ok()
+                .map(|n| [x, tangent_at(&n, *c)]);
+            each(i, drawn);
+        }
     }
 
     /// Point `i` (the origin for an index out of range).
@@ -708,22 +743,55 @@ impl PointSampler {
     /// assert_eq!(rngs, alone);
     /// ```
     pub fn points_and_tangents<R: Rng>(&self, rngs: &mut [R]) -> Vec<Option<[Vector3<f64>; 2]>> {
-        let Some(lanes) = self.lanes(rngs) else {
-            return rngs
-                .iter_mut()
-                .map(|rng| {
-                    let x = self.point(rng)?;
-                    Some([x, sample_unit_tangent(&self.surface, &x, rng).ok()?])
-                })
-                .collect();
+        let mut out = Vec::with_capacity(rngs.len());
+        self.for_points_and_tangents(rngs, |_, drawn| out.push(drawn));
+        out
+    }
+
+    /// [`points_and_tangents`](Self::points_and_tangents) handed to `each` instead of
+    /// collected: `each(i, entry)` for every `i` of `rngs`, in order, with entry `i` of
+    /// [`points_and_tangents`](Self::points_and_tangents) (bit for bit, the generators
+    /// advanced as far), so that a caller writes the samples where it wants them without
+    /// a vector of them in between.
+    ///
+    /// ```
+    /// use chaplygin_geometry::sample::{PointSampler, sample_rng};
+    /// use chaplygin_geometry::SurfaceSpec;
+    /// let torus = SurfaceSpec::Torus { major_radius: 2.0, minor_radius: 1.0 };
+    /// let sampler = PointSampler::new(&torus).unwrap();
+    /// let mut rngs: Vec<_> = (0..100).map(sample_rng).collect();
+    /// let mut again = rngs.clone();
+    /// let mut rows = Vec::new();
+    /// sampler.for_points_and_tangents(&mut rngs, |i, drawn| {
+    ///     assert_eq!(i, rows.len());
+    ///     rows.push(drawn);
+    /// });
+    /// assert_eq!(rows, sampler.points_and_tangents(&mut again));
+    /// assert_eq!(rngs, again);
+    /// ```
+    #[inline]
+    pub fn for_points_and_tangents<R: Rng>(
+        &self,
+        rngs: &mut [R],
+        mut each: impl FnMut(usize, Option<[Vector3<f64>; 2]>),
+    ) {
+        let Some(mut lanes) = self.lanes(rngs) else {
+            for (i, rng) in rngs.iter_mut().enumerate() {
+                let drawn = self.point(rng).and_then(|x| {
+                    let t = sample_unit_tangent(&self.surface, &x, rng).ok()?;
+                    Some([x, t])
+                });
+                each(i, drawn);
+            }
+            return;
         };
-        let mut circle = vec![[1.0, 0.0]; rngs.len()];
-        sample_unit_circles(rngs, &mut circle);
+        let mut circle = Vec::new();
+        unit_circles(rngs, &mut lanes.pending, &mut circle);
         // The normal of the lanes' own surface (the same function as through
         // `AnySurface`, without its match at every sample).
         match lanes.surface {
-            LaneSurface::Torus(torus) => lanes.with_tangents(torus, &circle),
-            LaneSurface::Sphere(sphere) => lanes.with_tangents(sphere, &circle),
+            LaneSurface::Torus(torus) => lanes.with_tangents(torus, &circle, each),
+            LaneSurface::Sphere(sphere) => lanes.with_tangents(sphere, &circle, each),
         }
     }
 
@@ -731,27 +799,34 @@ impl PointSampler {
     /// surfaces (drawn one sample after another).
     fn lanes<R: Rng>(&self, rngs: &mut [R]) -> Option<Lanes<'_>> {
         let m = rngs.len();
-        let (surface, first) = match &self.surface {
+        let mut pending = match &self.surface {
+            AnySurface::Torus(_) | AnySurface::Sphere(_) => pending_list(m),
+            _ => return None,
+        };
+        let mut first = Vec::new();
+        let surface = match &self.surface {
             AnySurface::Torus(torus) => {
-                let mut tube = vec![TUBE_FALLBACK; m];
-                rounds(rngs, &mut tube, TUBE_FALLBACK, |rng| tube_trial(torus, rng));
-                (LaneSurface::Torus(torus), tube)
+                rounds(rngs, &mut pending, &mut first, TUBE_FALLBACK, |rng| {
+                    tube_trial(torus, rng)
+                });
+                LaneSurface::Torus(torus)
             }
             AnySurface::Sphere(sphere) => {
-                let z = rngs
-                    .iter_mut()
-                    .map(|rng| [rng.random_range(-1.0..=1.0), 0.0, 0.0])
-                    .collect();
-                (LaneSurface::Sphere(sphere), z)
+                first.extend(
+                    rngs.iter_mut()
+                        .map(|rng| [rng.random_range(-1.0..=1.0), 0.0, 0.0]),
+                );
+                LaneSurface::Sphere(sphere)
             }
             _ => return None,
         };
-        let mut longitude = vec![[1.0, 0.0]; m];
-        sample_unit_circles(rngs, &mut longitude);
+        let mut longitude = Vec::new();
+        unit_circles(rngs, &mut pending, &mut longitude);
         Some(Lanes {
             surface,
             first,
             longitude,
+            pending,
         })
     }
 

@@ -270,29 +270,28 @@ type DrawChunk = dyn Fn(&mut Chunk) + Send + Sync;
 
 /// The samples of a chunk being drawn: their generators, their states (row by row,
 /// `width` values each, `filled` of them drawn so far; the rows are allocated by the
-/// first values written, zeros where nothing is drawn), the contact points, and which
-/// samples could be drawn (a failed sample draws nothing more).
+/// first values written, zeros where nothing is drawn), the column of the contact points
+/// in the rows, and which samples could be drawn (a failed sample draws nothing more).
 struct Chunk {
     width: usize,
     filled: usize,
     rngs: Vec<SampleRng>,
     rows: Vec<f64>,
     ok: Vec<bool>,
-    x: Vec<Option<nalgebra::Vector3<f64>>>,
-    /// The contact points with their headings, where drawn with them (then `x` is empty).
-    x_heading: Vec<Option<[nalgebra::Vector3<f64>; 2]>>,
+    /// The first of the contact points' three columns, once drawn.
+    x_column: Option<usize>,
 }
 
 impl Chunk {
-    fn new(width: usize, seeds: &[u64]) -> Self {
+    fn new(width: usize, seeds: impl ExactSizeIterator<Item = u64>) -> Self {
+        let rngs: Vec<SampleRng> = seeds.map(sample_rng).collect();
         Self {
             width,
             filled: 0,
-            rngs: seeds.iter().map(|&s| sample_rng(s)).collect(),
+            ok: vec![true; rngs.len()],
+            rngs,
             rows: Vec::new(),
-            ok: vec![true; seeds.len()],
-            x: Vec::new(),
-            x_heading: Vec::new(),
+            x_column: None,
         }
     }
 
@@ -354,14 +353,35 @@ impl Chunk {
 
     /// The contact points of `points`, lane by lane ([`PointSampler::points`]), and with
     /// `heading` a unit tangent at each, drawn after it
-    /// ([`PointSampler::points_and_tangents`]).
+    /// ([`PointSampler::for_points_and_tangents`]: on rows not written yet, written
+    /// straight into them).
     fn points(&mut self, points: &PointSampler, heading: bool) {
+        self.x_column = Some(self.filled);
         if heading {
-            let drawn = points.points_and_tangents(&mut self.rngs);
-            let values = drawn
-                .iter()
-                .map(|d| d.map(|[x, t]| [x.x, x.y, x.z, t.x, t.y, t.z]));
-            if !self.first_columns(values) {
+            if self.rows.is_empty() && self.filled == 0 && self.width >= 6 {
+                let (width, samples) = (self.width, self.ok.len());
+                let (rows, ok) = (&mut self.rows, &mut self.ok);
+                rows.reserve_exact(width * samples);
+                let pad = [0.0; 8];
+                points.for_points_and_tangents(&mut self.rngs, |i, drawn| {
+                    match drawn {
+                        Some([x, t]) => rows.extend_from_slice(&[x.x, x.y, x.z, t.x, t.y, t.z]),
+                        None => {
+                            if let Some(ok) = ok.get_mut(i) {
+                                *ok = false;
+                            }
+                            rows.extend_from_slice(&[0.0; 6]);
+                        }
+                    }
+                    match pad.get(..width - 6) {
+                        Some(pad) => rows.extend_from_slice(pad),
+                        None => rows.extend(std::iter::repeat_n(0.0, width - 6)),
+                    }
+                });
+                // Rows of samples without a generator: zeros, as on zeroed rows.
+                rows.resize(width * samples, 0.0);
+            } else {
+                let drawn = points.points_and_tangents(&mut self.rngs);
                 self.zeroed_rows();
                 for (i, d) in drawn.iter().enumerate() {
                     match d {
@@ -370,12 +390,9 @@ impl Chunk {
                     }
                 }
             }
-            self.x_heading = drawn;
-            self.x.clear();
             self.filled += 6;
         } else {
-            self.x = points.points(&mut self.rngs);
-            let x = std::mem::take(&mut self.x);
+            let x = points.points(&mut self.rngs);
             if !self.first_columns(x.iter().map(|x| x.map(|x| [x.x, x.y, x.z]))) {
                 self.zeroed_rows();
                 for (i, x) in x.iter().enumerate() {
@@ -385,17 +402,16 @@ impl Chunk {
                     }
                 }
             }
-            self.x = x;
-            self.x_heading.clear();
             self.filled += 3;
         }
     }
 
-    /// Contact point `i`, `None` where it was not drawn.
+    /// Contact point `i`, read from its row; `None` where the points were not drawn.
     fn x_at(&self, i: usize) -> Option<nalgebra::Vector3<f64>> {
-        match self.x_heading.get(i) {
-            Some(d) => d.map(|[x, _]| x),
-            None => self.x.get(i).copied().flatten(),
+        let at = i * self.width + self.x_column?;
+        match self.rows.get(at..at + 3)? {
+            &[x1, x2, x3] => Some(nalgebra::Vector3::new(x1, x2, x3)),
+            _ => None,
         }
     }
 
@@ -469,6 +485,29 @@ impl Sampler {
         out: &mut Vec<f64>,
         drawn: &mut Vec<bool>,
     ) {
+        self.sample_seeds(width, seeds.iter().copied(), out, drawn);
+    }
+
+    /// [`sample_chunk`](Self::sample_chunk) of the seeds `seeds.of(i)` of the samples `i`
+    /// of `range` (a sweep's samples `range`), without a vector of the seeds.
+    pub fn sample_range(
+        &self,
+        width: usize,
+        seeds: SampleSeeds,
+        range: std::ops::Range<usize>,
+        out: &mut Vec<f64>,
+        drawn: &mut Vec<bool>,
+    ) {
+        self.sample_seeds(width, range.map(|i| seeds.of(i as u64)), out, drawn);
+    }
+
+    fn sample_seeds(
+        &self,
+        width: usize,
+        seeds: impl ExactSizeIterator<Item = u64>,
+        out: &mut Vec<f64>,
+        drawn: &mut Vec<bool>,
+    ) {
         match &self.0 {
             Draw::Chunk(w, draw) if *w == width => {
                 let mut chunk = Chunk::new(width, seeds);
@@ -489,7 +528,7 @@ impl Sampler {
             }
             Draw::Chunk(..) => drawn.extend(std::iter::repeat_n(false, seeds.len())),
             Draw::One(_) => {
-                for &seed in seeds {
+                for seed in seeds {
                     let before = out.len();
                     let ok = self.sample_into(seed, out) && out.len() == before + width;
                     if !ok {
