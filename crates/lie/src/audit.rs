@@ -378,18 +378,15 @@ pub fn audit_range(
             let mut index = Vec::with_capacity(c1 - c0);
             // The per-sample seeds from one sweep-wide pre-mixed key, the chunk's states
             // drawn at once.
-            let seeds = SampleSeeds::new(key);
-            let chunk_seeds: Vec<u64> = (c0..c1).map(|i| seeds.of(i as u64)).collect();
             let mut drawn = Vec::with_capacity(c1 - c0);
             built
                 .sampler
-                .sample_chunk(n, &chunk_seeds, &mut points, &mut drawn);
-            for (i, drawn) in (c0..c1).zip(drawn) {
-                if drawn {
-                    index.push(i);
-                } else {
-                    part.failed += 1;
-                }
+                .sample_range(n, SampleSeeds::new(key), c0..c1, &mut points, &mut drawn);
+            part.failed = drawn.iter().filter(|d| !**d).count();
+            if part.failed == 0 {
+                index.extend(c0..c1);
+            } else {
+                index.extend((c0..c1).zip(drawn).filter_map(|(i, d)| d.then_some(i)));
             }
             let t = Instant::now();
             let mut decisions = Vec::with_capacity(index.len());
@@ -402,7 +399,11 @@ pub fn audit_range(
             for (decision, (&i, q)) in decisions.iter().zip(sampled) {
                 let (first, r, again) = (decision.first, &decision.last, decision.rechecked);
                 part.verdicts.add(first, r, again, i, q);
-                margin_equilibrated_min = margin_equilibrated_min.min(r.margin_equilibrated);
+                // `min` and `max` by a comparison (NaN is skipped, as `f64::min` skips it,
+                // without its NaN test).
+                if r.margin_equilibrated < margin_equilibrated_min {
+                    margin_equilibrated_min = r.margin_equilibrated;
+                }
                 if options.growth {
                     let g =
                         growth_at(decider.lyndon()?, q, &options.rank).map_err(|e| match e {
@@ -422,7 +423,9 @@ pub fn audit_range(
                 if r.tangent_dimension != dimension {
                     part.mismatches += 1;
                 }
-                part.normal_max = part.normal_max.max(r.normal_residual);
+                if r.normal_residual > part.normal_max {
+                    part.normal_max = r.normal_residual;
+                }
                 part.sketch
                     .add(r.margin)
                     .map_err(|_| AnalysisError::Margin {

@@ -226,9 +226,23 @@ fn pow2(e: i32) -> f64 {
 const BUCKET_MIN: i32 = -76_000;
 const BUCKET_MAX: i32 = 72_000;
 
-/// `ceil(m f(v))` for a finite `v > 0`: the product `t` is finite with `|t| < 76 000`,
-/// where truncation toward zero, plus one for a positive remainder, is `ceil` exactly (and
-/// no call to libm's `ceil` on targets without SSE 4.1).
+/// `ceil(t)` for a finite `|t| < 2^31`: `t + 1.5 * 2^52` is rounded to an integer (its
+/// last bit is `1`), whose low 32 bits are `r`, the integer nearest `t` (so no saturating
+/// conversion and no call to libm's `ceil` on targets without SSE 4.1), and `ceil(t)` is
+/// `r`, or `r + 1` where `r < t`.
+#[inline(always)]
+fn ceil_small(t: f64) -> i32 {
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    #[allow(
+        clippy::cast_possible_truncation,
+        reason = "the low 32 bits of `t + ROUND` are the integer nearest `t` for `|t| < 2^31`"
+    )]
+    let r = (t + ROUND).to_bits() as u32 as i32;
+    r + i32::from(f64::from(r) < t)
+}
+
+/// `ceil(m f(v))` for a finite `v > 0`: the product `t` is finite with `|t| < 76 000`
+/// ([`ceil_small`]).
 fn bucket_of(v: f64) -> i32 {
     let mut bits = v.to_bits();
     let mut offset = -1023;
@@ -245,12 +259,7 @@ fn bucket_of(v: f64) -> i32 {
     let e = (bits >> 52) as i32 + offset;
     let s = f64::from_bits((bits & SIGNIFICAND_MASK) | pow2(0).to_bits()) - 1.0;
     let t = (f64::from(e) + cubic(s)) * multiplier();
-    #[allow(
-        clippy::cast_possible_truncation,
-        reason = "`|t| < 76 000` for every finite positive `v`"
-    )]
-    let k = t as i32;
-    if f64::from(k) < t { k + 1 } else { k }
+    ceil_small(t)
 }
 
 /// `2^(-scale) f^-1(t)` for the approximate logarithm `f` (`f(v) = e + P(s)`), `P`
@@ -659,6 +668,25 @@ mod tests {
         assert_eq!(bucket_of(1.0), 0);
         assert!(bucket_of(f64::from_bits(1)) > BUCKET_MIN);
         assert!(bucket_of(f64::MAX) < BUCKET_MAX);
+    }
+
+    /// `ceil_small` is `ceil` on the products the buckets are taken of: integers, their
+    /// neighbours, halves (ties of the rounding), random values, and the range's ends.
+    #[test]
+    fn ceil_small_is_ceil() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(23);
+        let mut ts = vec![0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 1e-300, -1e-300];
+        for k in -80_000..=80_000 {
+            let t = f64::from(k);
+            ts.extend([t, t.next_up(), t.next_down(), t + 0.5, t - 0.5]);
+            ts.extend([(t + 0.5).next_up(), (t + 0.5).next_down()]);
+        }
+        ts.extend((0..200_000).map(|_| rng.random_range(-80_000.0..80_000.0)));
+        for t in ts {
+            #[allow(clippy::cast_possible_truncation, reason = "|t| <= 80 001")]
+            let ceil = t.ceil() as i32;
+            assert_eq!(ceil_small(t), ceil, "{t:e}");
+        }
     }
 
     /// The bound's derivation: `(1 + s) P'(s) >= 10/7` on `[0, 1]`, so that `ln v` grows
