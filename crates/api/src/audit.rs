@@ -35,7 +35,7 @@ use chaplygin_lie::audit::{self as engine, Sweep, VerdictCounts, Worst, shard_ra
 use chaplygin_lie::builtin::{BuiltinRequest, build, default_requests};
 use chaplygin_lie::growth::GrowthSweep;
 use chaplygin_lie::rank::RankOptions;
-use chaplygin_lie::sketch::{QuantileSketch, RELATIVE_ERROR};
+use chaplygin_lie::sketch::{QuantileSketch, RELATIVE_ERROR, StoredSketch};
 use chaplygin_lie::spec::{Loaded, load_value};
 use chaplygin_systems::SystemKind;
 use serde::de::DeserializeOwned;
@@ -1092,12 +1092,52 @@ impl AuditReport {
         Self { rows }
     }
 
+    /// Reads a report as the audit writes it (`--json`) from `text`, read from `source`
+    /// (a file name, for the errors). A row's margin sketch that this build does not read
+    /// (another bucket mapping, or none: the logarithmic mapping of earlier builds; fields
+    /// that do not fit) is [`ApiError::Sketch`], with the row's field and the typed
+    /// reason ([`chaplygin_lie::sketch::StoredSketchError`]: the stored value and this
+    /// build's); anything else malformed is [`ApiError::Invalid`] naming `source` and the
+    /// field.
+    ///
+    /// # Errors
+    /// As above; invalid JSON is [`ApiError::Invalid`].
+    pub fn from_json_text(text: &str, source: &str) -> Result<Self, ApiError> {
+        let value = json_value(text, source)?;
+        check_sketches(&value, source)?;
+        typed(value, source)
+    }
+
     /// Whether every evaluated sample of every row is of full rank.
     pub fn all_full_rank(&self) -> bool {
         self.rows
             .iter()
             .all(|r| r.samples > 0 && r.rank_min == r.dimension)
     }
+}
+
+/// The margin sketches of a stored report's rows, read as [`StoredSketch`]s and checked
+/// by the sketch's own reading (`QuantileSketch: TryFrom<StoredSketch>`, which its
+/// `Deserialize` runs too), so that a refusal comes typed; a sketch of another shape is
+/// left to the report's reader.
+fn check_sketches(value: &Value, source: &str) -> Result<(), ApiError> {
+    let rows = value.get("rows").and_then(Value::as_array);
+    for (i, row) in rows.into_iter().flatten().enumerate() {
+        let Some(stored) = row
+            .get("margin_sketch")
+            .and_then(|s| StoredSketch::deserialize(s).ok())
+        else {
+            continue;
+        };
+        if let Err(error) = QuantileSketch::try_from(stored) {
+            return Err(ApiError::Sketch {
+                report: source.to_owned(),
+                field: format!("rows[{i}].margin_sketch.{}", error.field()),
+                error,
+            });
+        }
+    }
+    Ok(())
 }
 
 fn sci(v: Option<f64>, digits: usize) -> String {

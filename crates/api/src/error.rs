@@ -3,6 +3,7 @@
 //! exception) is the front end's business.
 
 use chaplygin_integrator::IntegratorError;
+use chaplygin_lie::sketch::StoredSketchError;
 use thiserror::Error;
 
 /// Why a request failed.
@@ -29,6 +30,19 @@ pub enum ApiError {
     /// The integrator stopped before the end of the schedule.
     #[error("integration failed: {0}")]
     Integration(#[from] IntegratorError),
+    /// A stored report's margin sketch that this build does not read: another bucket
+    /// mapping, or none (the logarithmic mapping of earlier builds), or fields that do not
+    /// fit ([`StoredSketchError`], which names the stored value and this build's).
+    #[error("{report}: {field}: {error}")]
+    Sketch {
+        /// Where the report was read from (a file name).
+        report: String,
+        /// The refused field, as a path into the report (`rows[1].margin_sketch.mapping`).
+        field: String,
+        /// Why.
+        #[source]
+        error: StoredSketchError,
+    },
     /// The integration produced a non-finite number (never returned as a result).
     #[error("integration produced a non-finite value in {what} (t = {})", crate::json::num(*t))]
     NonFinite {
@@ -56,10 +70,11 @@ impl ApiError {
         }
     }
 
-    /// The request field the error concerns, if it concerns one.
+    /// The request field (or the stored report's field) the error concerns, if it
+    /// concerns one.
     pub fn field(&self) -> Option<&str> {
         match self {
-            Self::Invalid { field, .. } => Some(field),
+            Self::Invalid { field, .. } | Self::Sketch { field, .. } => Some(field),
             _ => None,
         }
     }

@@ -285,6 +285,84 @@ fn reports_of_another_sketch_mapping_are_refused() {
     assert!(err.contains("cubic-log2"), "{err}");
 }
 
+/// Read by the api's reader (`AuditReport::from_json_text`), a report whose margin sketch
+/// has another mapping, none, or another relative error gives the typed
+/// `ApiError::Sketch`: the report, the row's field, and the sketch's refusal with the
+/// stored value and this build's; a good report reads back equal.
+#[test]
+fn reading_a_report_of_another_sketch_mapping_gives_the_typed_error() {
+    use chaplygin_api::ApiError;
+    use chaplygin_lie::sketch::{MAPPING, RELATIVE_ERROR, StoredSketchError};
+    let systems = ["torus", "sphere"].map(|surface| {
+        System::from_value(
+            json!({"system": "knife_edge", "surface": {"type": surface}}),
+            "spec",
+            None,
+        )
+        .expect("builds")
+    });
+    let report = run(&AuditRequest::new(systems.to_vec(), options(50, (0, 1)))).expect("runs");
+    let v = serde_json::to_value(&report).expect("serialises");
+    let read = |v: &Value| AuditReport::from_json_text(&v.to_string(), "shard.json");
+    assert_eq!(read(&v).expect("reads"), report);
+    let mut other = v.clone();
+    other["rows"][1]["margin_sketch"]["mapping"] = json!("log");
+    let err = read(&other).unwrap_err();
+    assert_eq!(
+        err,
+        ApiError::Sketch {
+            report: "shard.json".into(),
+            field: "rows[1].margin_sketch.mapping".into(),
+            error: StoredSketchError::Mapping {
+                found: Some("log".into()),
+                expected: MAPPING,
+            },
+        }
+    );
+    assert_eq!(err.field(), Some("rows[1].margin_sketch.mapping"));
+    assert_eq!(
+        err.to_string(),
+        r#"shard.json: rows[1].margin_sketch.mapping: mapping "log" is not this build's "cubic-log2": its buckets differ"#
+    );
+    let mut none = v.clone();
+    none["rows"][0]["margin_sketch"]
+        .as_object_mut()
+        .expect("an object")
+        .remove("mapping");
+    let err = read(&none).unwrap_err();
+    assert!(
+        matches!(
+            &err,
+            ApiError::Sketch {
+                field,
+                error: StoredSketchError::Mapping { found: None, expected },
+                ..
+            } if field == "rows[0].margin_sketch.mapping" && *expected == "cubic-log2"
+        ),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("no mapping"), "{err}");
+    let mut coarse = v.clone();
+    coarse["rows"][0]["margin_sketch"]["relative_error"] = json!(0.01);
+    assert!(
+        matches!(
+            read(&coarse),
+            Err(ApiError::Sketch {
+                error: StoredSketchError::RelativeError { found, expected },
+                ..
+            }) if found == 0.01 && expected == RELATIVE_ERROR
+        ),
+        "{:?}",
+        read(&coarse)
+    );
+    // Anything else malformed is the reader's usual error, naming the file and the field.
+    let mut bad = v;
+    bad["rows"][0]["samples"] = json!("many");
+    let err = read(&bad).unwrap_err();
+    assert!(matches!(err, ApiError::Invalid { .. }), "{err:?}");
+    assert!(err.to_string().starts_with("shard.json: "), "{err}");
+}
+
 #[test]
 fn bad_systems_name_the_field_and_the_value() {
     let err = |text: &str| {

@@ -69,7 +69,7 @@ pub enum SketchError {
 /// Two sketches are equal when they hold the same count, zeros, minimum, maximum and
 /// occupied buckets.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, try_from = "Stored", into = "Stored")]
+#[serde(deny_unknown_fields, try_from = "StoredSketch", into = "StoredSketch")]
 pub struct QuantileSketch {
     count: u64,
     zeros: u64,
@@ -90,10 +90,15 @@ impl PartialEq for QuantileSketch {
     }
 }
 
-/// The serialised form: the occupied buckets as `[k, count]` in increasing `k`.
-#[derive(Serialize, Deserialize)]
+/// The stored form of a [`QuantileSketch`] (its serialised fields: the mapping, the
+/// relative error, the count, zeros, minimum and maximum, the occupied buckets as
+/// `[k, count]` in increasing `k`), read without the checks of
+/// [`QuantileSketch`]'s `TryFrom<StoredSketch>` (which its `Deserialize` runs): for a
+/// reader that wants the typed [`StoredSketchError`] rather than a deserialiser's
+/// message.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct Stored {
+pub struct StoredSketch {
     /// [`MAPPING`]; absent in sketches of the logarithmic mapping (refused).
     #[serde(default)]
     mapping: Option<String>,
@@ -105,7 +110,7 @@ struct Stored {
     buckets: Vec<(i32, u64)>,
 }
 
-impl From<QuantileSketch> for Stored {
+impl From<QuantileSketch> for StoredSketch {
     fn from(s: QuantileSketch) -> Self {
         Self {
             mapping: Some(MAPPING.to_owned()),
@@ -119,41 +124,112 @@ impl From<QuantileSketch> for Stored {
     }
 }
 
-impl TryFrom<Stored> for QuantileSketch {
-    type Error = String;
-    fn try_from(s: Stored) -> Result<Self, String> {
-        match s.mapping.as_deref() {
-            Some(MAPPING) => {}
-            Some(other) => {
-                return Err(format!(
-                    "mapping {other:?} is not this build's {MAPPING:?}: its buckets differ"
-                ));
-            }
-            None => {
-                return Err(format!(
-                    "no mapping: a sketch of the logarithmic mapping (bucket ceil(ln v / ln \
-                     gamma)) of earlier builds, whose buckets differ from this build's mapping \
-                     {MAPPING:?}; audit again to merge"
-                ));
-            }
+/// Why a stored sketch is refused when read (by `Deserialize`, or from a [`StoredSketch`]
+/// by `TryFrom`); each names the stored field, and the stored value with the one this
+/// build reads where there is one.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum StoredSketchError {
+    /// The field `mapping` names another bucket mapping than this build's [`MAPPING`], or
+    /// is absent (`found: None`: a sketch of the logarithmic mapping of earlier builds):
+    /// the buckets differ, so the sketch is not read (nor merged).
+    #[error("{}", mapping_message(found.as_deref(), expected))]
+    Mapping {
+        /// The stored mapping, `None` where the field is absent.
+        found: Option<String>,
+        /// This build's, [`MAPPING`].
+        expected: &'static str,
+    },
+    /// The field `relative_error` is not this build's [`RELATIVE_ERROR`].
+    #[error("relative_error {found} is not this build's {expected}")]
+    RelativeError {
+        /// The stored value.
+        found: f64,
+        /// This build's.
+        expected: f64,
+    },
+    /// The field `count` is not `zeros` plus the buckets' counts.
+    #[error("count {count} is not zeros {zeros} + the bucket counts {in_buckets}")]
+    Count {
+        /// The stored count.
+        count: u64,
+        /// The stored zeros.
+        zeros: u64,
+        /// The sum of the stored buckets' counts.
+        in_buckets: u64,
+    },
+    /// The fields `min` and `max` do not fit `count` (absent for a count above 0, given
+    /// for none, negative, or `min > max`).
+    #[error("min / max do not fit the count")]
+    MinMax,
+    /// A bucket of `buckets` is empty, given twice or out of increasing order, or outside
+    /// the buckets of finite positive values.
+    #[error("bucket {bucket}: {}", match .empty_or_out_of_order {
+        true => "empty, given twice or out of increasing order",
+        false => "no finite positive value falls in it",
+    })]
+    Bucket {
+        /// The bucket's index.
+        bucket: i32,
+        /// `true`: empty, repeated or out of order; `false`: out of range.
+        empty_or_out_of_order: bool,
+    },
+}
+
+impl StoredSketchError {
+    /// The stored field refused (`mapping`, `relative_error`, `count`, `min`, `buckets`).
+    pub fn field(&self) -> &'static str {
+        match self {
+            Self::Mapping { .. } => "mapping",
+            Self::RelativeError { .. } => "relative_error",
+            Self::Count { .. } => "count",
+            Self::MinMax => "min",
+            Self::Bucket { .. } => "buckets",
+        }
+    }
+}
+
+/// The message of [`StoredSketchError::Mapping`].
+fn mapping_message(found: Option<&str>, expected: &str) -> String {
+    match found {
+        Some(other) => {
+            format!("mapping {other:?} is not this build's {expected:?}: its buckets differ")
+        }
+        None => format!(
+            "no mapping: a sketch of the logarithmic mapping (bucket ceil(ln v / ln gamma)) of \
+             earlier builds, whose buckets differ from this build's mapping {expected:?}; audit \
+             again to merge"
+        ),
+    }
+}
+
+impl TryFrom<StoredSketch> for QuantileSketch {
+    type Error = StoredSketchError;
+    fn try_from(s: StoredSketch) -> Result<Self, StoredSketchError> {
+        if s.mapping.as_deref() != Some(MAPPING) {
+            return Err(StoredSketchError::Mapping {
+                found: s.mapping,
+                expected: MAPPING,
+            });
         }
         if s.relative_error.to_bits() != RELATIVE_ERROR.to_bits() {
-            return Err(format!(
-                "relative_error {} is not this build's {RELATIVE_ERROR}",
-                s.relative_error
-            ));
+            return Err(StoredSketchError::RelativeError {
+                found: s.relative_error,
+                expected: RELATIVE_ERROR,
+            });
         }
         let in_buckets: u64 = s.buckets.iter().map(|(_, c)| c).sum();
         if in_buckets.checked_add(s.zeros) != Some(s.count) {
-            return Err(format!(
-                "count {} is not zeros {} + the bucket counts {in_buckets}",
-                s.count, s.zeros
-            ));
+            return Err(StoredSketchError::Count {
+                count: s.count,
+                zeros: s.zeros,
+                in_buckets,
+            });
         }
         let (min, max) = match (s.count, s.min, s.max) {
             (0, None, None) => (f64::INFINITY, f64::NEG_INFINITY),
             (n, Some(lo), Some(hi)) if n > 0 && 0.0 <= lo && lo <= hi && hi.is_finite() => (lo, hi),
-            _ => return Err("min / max do not fit the count".to_owned()),
+            _ => return Err(StoredSketchError::MinMax),
         };
         let mut sketch = Self {
             count: s.count,
@@ -166,12 +242,16 @@ impl TryFrom<Stored> for QuantileSketch {
         let mut last = None;
         for (k, c) in s.buckets {
             if c == 0 || last.is_some_and(|l| k <= l) {
-                return Err(format!(
-                    "bucket {k}: empty, given twice or out of increasing order"
-                ));
+                return Err(StoredSketchError::Bucket {
+                    bucket: k,
+                    empty_or_out_of_order: true,
+                });
             }
             if !(BUCKET_MIN..=BUCKET_MAX).contains(&k) {
-                return Err(format!("bucket {k}: no finite positive value falls in it"));
+                return Err(StoredSketchError::Bucket {
+                    bucket: k,
+                    empty_or_out_of_order: false,
+                });
             }
             last = Some(k);
             *sketch.slot(k) += c;
@@ -576,6 +656,86 @@ mod tests {
             let e = serde_json::from_str::<QuantileSketch>(text).unwrap_err();
             assert!(e.to_string().contains(why), "{text}: {e}");
         }
+    }
+
+    /// Every refusal of a stored sketch is its typed variant, naming the field and the
+    /// stored value with this build's; the same definition refuses through `Deserialize`.
+    #[test]
+    fn refusals_are_typed_by_field() {
+        let read = |text: &str| {
+            let stored: StoredSketch = serde_json::from_str(text).unwrap();
+            QuantileSketch::try_from(stored)
+        };
+        let with = |mapping: &str, rest: &str| {
+            format!(r#"{{{mapping}"relative_error": 0.005, "count": 1, "zeros": 0, {rest}}}"#)
+        };
+        let one = r#""min": 1, "max": 1, "buckets": [[0, 1]]"#;
+        let cases = [
+            (
+                with(r#""mapping": "log", "#, one),
+                StoredSketchError::Mapping {
+                    found: Some("log".into()),
+                    expected: MAPPING,
+                },
+                "mapping",
+            ),
+            (
+                with("", one),
+                StoredSketchError::Mapping {
+                    found: None,
+                    expected: "cubic-log2",
+                },
+                "mapping",
+            ),
+            (
+                with(r#""mapping": "cubic-log2", "#, one).replace("0.005", "0.01"),
+                StoredSketchError::RelativeError {
+                    found: 0.01,
+                    expected: RELATIVE_ERROR,
+                },
+                "relative_error",
+            ),
+            (
+                with(r#""mapping": "cubic-log2", "#, one).replace(r#""count": 1"#, r#""count": 2"#),
+                StoredSketchError::Count {
+                    count: 2,
+                    zeros: 0,
+                    in_buckets: 1,
+                },
+                "count",
+            ),
+            (
+                with(
+                    r#""mapping": "cubic-log2", "#,
+                    r#""min": 2, "max": 1, "buckets": [[0, 1]]"#,
+                ),
+                StoredSketchError::MinMax,
+                "min",
+            ),
+            (
+                with(
+                    r#""mapping": "cubic-log2", "#,
+                    r#""min": 1, "max": 1, "buckets": [[100000, 1]]"#,
+                ),
+                StoredSketchError::Bucket {
+                    bucket: 100_000,
+                    empty_or_out_of_order: false,
+                },
+                "buckets",
+            ),
+        ];
+        for (text, want, field) in cases {
+            let got = read(&text).unwrap_err();
+            assert_eq!(got, want, "{text}");
+            assert_eq!(got.field(), field, "{text}");
+            let through_serde = serde_json::from_str::<QuantileSketch>(&text).unwrap_err();
+            assert!(
+                through_serde.to_string().contains(&want.to_string()),
+                "{text}: {through_serde}"
+            );
+        }
+        let good = with(r#""mapping": "cubic-log2", "#, one);
+        assert_eq!(read(&good).unwrap().quantile(0.5), Some(1.0));
     }
 
     /// The values the law is checked on: positive finite `f64`s uniform in their bits
