@@ -719,7 +719,7 @@ fn bad_sweeps_name_the_parameter_and_the_value() {
         (
             &[BALL_ON_SPHERE],
             &["ball_radius=0,1"],
-            "ball_radius=0: rolling_sphere on sphere(R=1) (ball_radius=0.5): system: ball_radius: expected a finite number > 0, got 0",
+            "ball_radius=0: rolling_sphere on sphere (ball_radius=0): system: ball_radius: expected a finite number > 0, got 0",
         ),
         (
             &[BALL_ON_SPHERE],
