@@ -181,12 +181,19 @@ fn pending_list(m: usize) -> Vec<usize> {
     (0..m).collect()
 }
 
-/// [`sample_unit_circle`] on every generator of `rngs`, in rounds, into `out` (overwritten),
+/// The accepted proposals of [`sample_unit_circle`] on every generator of `rngs`, in
+/// rounds, into `out` (overwritten; their [`doubled_angle`]s are the circle points),
 /// `pending` as in [`rounds`].
-fn unit_circles<R: Rng>(rngs: &mut [R], pending: &mut [usize], out: &mut Vec<[f64; 2]>) {
+fn circle_proposals<R: Rng>(rngs: &mut [R], pending: &mut [usize], out: &mut Vec<[f64; 2]>) {
     // `(1, 0)`, the fallback, is where `doubled_angle` maps to `sample_unit_circle`'s
     // `[1, 0]`.
     rounds(rngs, pending, out, [1.0, 0.0], |rng| circle_trial(rng));
+}
+
+/// [`sample_unit_circle`] on every generator of `rngs`, in rounds, into `out` (overwritten),
+/// `pending` as in [`rounds`].
+fn unit_circles<R: Rng>(rngs: &mut [R], pending: &mut [usize], out: &mut Vec<[f64; 2]>) {
+    circle_proposals(rngs, pending, out);
     for o in out.iter_mut() {
         *o = doubled_angle(*o);
     }
@@ -486,6 +493,19 @@ fn tube_trial<R: Rng + ?Sized>(torus: &Torus, rng: &mut R) -> (bool, [f64; 3]) {
     (accepted, [cos_v, 2.0 * u * w, s])
 }
 
+/// [`torus_point`] and the outward unit normal there from the same draws,
+/// `(cos v c, cos v s, sin v)` (unit to rounding).
+#[inline(always)]
+fn torus_point_and_normal(
+    torus: &Torus,
+    tube: [f64; 3],
+    longitude: [f64; 2],
+) -> (Vector3<f64>, Vector3<f64>) {
+    let ([cos_v, two_uw, s], [c, sin_u]) = (tube, longitude);
+    let n = Vector3::new(cos_v * c, cos_v * sin_u, two_uw / s);
+    (torus_point(torus, tube, longitude), n)
+}
+
 /// The point of the torus at the accepted tube proposal and the longitude `(c, s)`.
 #[inline(always)]
 fn torus_point(torus: &Torus, [cos_v, two_uw, s]: [f64; 3], [c, sin_u]: [f64; 2]) -> Vector3<f64> {
@@ -595,8 +615,9 @@ enum LaneSurface<'a> {
 }
 
 /// The draws of a chunk's points: the torus's tube proposals or the sphere's heights
-/// (first entry), and the longitudes; and the scratch list of their rounds, for the
-/// rounds drawn after them.
+/// (first entry), and the longitudes' accepted circle proposals ([`circle_proposals`],
+/// doubled where used); and the scratch list of their rounds, for the rounds drawn after
+/// them.
 struct Lanes<'a> {
     surface: LaneSurface<'a>,
     first: Vec<[f64; 3]>,
@@ -605,9 +626,9 @@ struct Lanes<'a> {
 }
 
 impl Lanes<'_> {
-    /// Hands every point with its unit tangent `c a + s b` ([`tangent_at`]) for its circle
-    /// point in `circle` to `each`, in order, `surface` the lanes' surface; `None` where
-    /// its normal is singular.
+    /// Hands every point with its unit tangent `c a + s b` ([`tangent_at`]) for the circle
+    /// point of its proposal in `circle` to `each`, in order, `surface` the lanes' surface;
+    /// `None` where its normal is singular.
     #[inline(always)]
     fn with_tangents<M: Surface>(
         &self,
@@ -619,8 +640,42 @@ impl Lanes<'_> {
             let x = self.point(i);
             let drawn = unit_normal(surface, &x)
                 .ok()
-                .map(|n| [x, tangent_at(&n, *c)]);
+                .map(|n| [x, tangent_at(&n, doubled_angle(*c))]);
             each(i, drawn);
+        }
+    }
+
+    /// [`with_tangents`](Self::with_tangents) with the outward unit normal of the draws:
+    /// on the torus `(cos v c, cos v s, sin v)` for the tube angle `v` and the longitude
+    /// `(c, s)` ([`torus_point_and_normal`]), on the sphere the drawn unit vector; unit to
+    /// rounding, as the normalised [`Surface::normal`] at the point is (they differ by a
+    /// few ulps). The points are [`point`](Self::point)'s bit for bit.
+    #[inline(always)]
+    fn with_tangents_from_draws(
+        &self,
+        circle: &[[f64; 2]],
+        mut each: impl FnMut(usize, Option<[Vector3<f64>; 2]>),
+    ) {
+        let draws = self
+            .first
+            .iter()
+            .zip(&self.longitude)
+            .zip(circle)
+            .enumerate();
+        match self.surface {
+            LaneSurface::Torus(torus) => {
+                for (i, ((first, longitude), c)) in draws {
+                    let (x, n) = torus_point_and_normal(torus, *first, doubled_angle(*longitude));
+                    each(i, Some([x, tangent_at(&n, doubled_angle(*c))]));
+                }
+            }
+            LaneSurface::Sphere(sphere) => {
+                for (i, ((first, longitude), c)) in draws {
+                    let u = unit_vector(first[0], doubled_angle(*longitude));
+                    let x = sphere.center() + u * sphere.radius();
+                    each(i, Some([x, tangent_at(&u, doubled_angle(*c))]));
+                }
+            }
         }
     }
 
@@ -631,9 +686,9 @@ impl Lanes<'_> {
             return Vector3::zeros();
         };
         match self.surface {
-            LaneSurface::Torus(torus) => torus_point(torus, *first, *longitude),
+            LaneSurface::Torus(torus) => torus_point(torus, *first, doubled_angle(*longitude)),
             LaneSurface::Sphere(sphere) => {
-                sphere.center() + unit_vector(first[0], *longitude) * sphere.radius()
+                sphere.center() + unit_vector(first[0], doubled_angle(*longitude)) * sphere.radius()
             }
         }
     }
@@ -786,13 +841,56 @@ impl PointSampler {
             return;
         };
         let mut circle = Vec::new();
-        unit_circles(rngs, &mut lanes.pending, &mut circle);
+        circle_proposals(rngs, &mut lanes.pending, &mut circle);
         // The normal of the lanes' own surface (the same function as through
         // `AnySurface`, without its match at every sample).
         match lanes.surface {
             LaneSurface::Torus(torus) => lanes.with_tangents(torus, &circle, each),
             LaneSurface::Sphere(sphere) => lanes.with_tangents(sphere, &circle, each),
         }
+    }
+
+    /// [`for_points_and_tangents`](Self::for_points_and_tangents) with, on the torus and
+    /// the sphere, the unit normal that the tangent is taken perpendicular to computed
+    /// from the draws rather than from the point: on the torus `(cos v c, cos v s, sin v)`
+    /// for the tube angle `v` and the longitude `(c, s)`, on the sphere the drawn unit
+    /// vector, without the square roots and divisions of the normalised
+    /// [`Surface::normal`] at the point. The points and the generators' states are
+    /// [`for_points_and_tangents`](Self::for_points_and_tangents)'s bit for bit; the
+    /// tangents are unit and tangent to rounding and differ from its tangents by a few
+    /// ulps (their distribution is the same: uniform on the tangent circle). The other
+    /// surfaces draw exactly as [`for_points_and_tangents`](Self::for_points_and_tangents).
+    ///
+    /// ```
+    /// use chaplygin_geometry::sample::{PointSampler, sample_rng};
+    /// use chaplygin_geometry::{Surface, SurfaceSpec};
+    /// let torus = SurfaceSpec::Torus { major_radius: 2.0, minor_radius: 1.0 };
+    /// let sampler = PointSampler::new(&torus).unwrap();
+    /// let mut rngs: Vec<_> = (0..100).map(sample_rng).collect();
+    /// let mut again = rngs.clone();
+    /// let exact = sampler.points_and_tangents(&mut again);
+    /// let mut i = 0;
+    /// sampler.for_points_and_tangents_from_draws(&mut rngs, |j, drawn| {
+    ///     let ([x, t], Some([x_exact, t_exact])) = (drawn.unwrap(), exact[j]) else { panic!() };
+    ///     assert_eq!((i, x), (j, x_exact));
+    ///     assert!((t - t_exact).amax() <= 1e-15);
+    ///     assert!(sampler.surface().normal(&x).dot(&t).abs() <= 1e-15);
+    ///     i += 1;
+    /// });
+    /// assert_eq!(rngs, again);
+    /// ```
+    #[inline]
+    pub fn for_points_and_tangents_from_draws<R: Rng>(
+        &self,
+        rngs: &mut [R],
+        each: impl FnMut(usize, Option<[Vector3<f64>; 2]>),
+    ) {
+        let Some(mut lanes) = self.lanes(rngs) else {
+            return self.for_points_and_tangents(rngs, each);
+        };
+        let mut circle = Vec::new();
+        circle_proposals(rngs, &mut lanes.pending, &mut circle);
+        lanes.with_tangents_from_draws(&circle, each);
     }
 
     /// The draws of the torus's and the sphere's points in rounds; `None` for the other
@@ -821,7 +919,7 @@ impl PointSampler {
             _ => return None,
         };
         let mut longitude = Vec::new();
-        unit_circles(rngs, &mut pending, &mut longitude);
+        circle_proposals(rngs, &mut pending, &mut longitude);
         Some(Lanes {
             surface,
             first,

@@ -342,3 +342,107 @@ fn many_at_once_equal_one_at_a_time() {
         [Some(Vector3::new(3.0, 0.0, 0.0))]
     );
 }
+
+/// The tangents perpendicular to the normal of the draws
+/// (`for_points_and_tangents_from_draws`): the points and the generators' states are
+/// `points_and_tangents`'s bit for bit, the tangents within 4 ulps of its tangents, unit
+/// and perpendicular to the surface's normal at the point to rounding, on the torus
+/// (thin, fat and the default tube), on spheres (off the origin too), and the generators
+/// that never accept; the other surfaces draw exactly `points_and_tangents`.
+#[test]
+fn tangents_from_the_draws_equal_the_exact_ones_to_rounding() {
+    let specs = [
+        SurfaceSpec::Torus {
+            major_radius: 2.0,
+            minor_radius: 1.0,
+        },
+        SurfaceSpec::Torus {
+            major_radius: 1.0,
+            minor_radius: 0.999,
+        },
+        SurfaceSpec::Torus {
+            major_radius: 10.0,
+            minor_radius: 0.01,
+        },
+        SurfaceSpec::sphere(1.0),
+        SurfaceSpec::Sphere {
+            radius: 2.0,
+            center: [1.0, -1.0, 0.5],
+        },
+        SurfaceSpec::plane(),
+        SurfaceSpec::Ellipsoid {
+            semi_axes: [2.0, 1.0, 0.5],
+        },
+        SurfaceSpec::Implicit {
+            phi: "x1^2 + 2*x2^2 + x3^4 - 1".into(),
+            sample_box: Some([[-1.5, 1.5], [-1.5, 1.5], [-1.5, 1.5]]),
+        },
+    ];
+    let eps = f64::EPSILON;
+    for spec in &specs {
+        let sampler = PointSampler::new(spec).unwrap();
+        let lanes = matches!(spec, SurfaceSpec::Torus { .. } | SurfaceSpec::Sphere { .. });
+        let mut rngs: Vec<_> = (0..3000).map(|i| sample_rng(sample_seed(13, i))).collect();
+        let mut again = rngs.clone();
+        let exact = sampler.points_and_tangents(&mut again);
+        let mut drawn = Vec::new();
+        sampler.for_points_and_tangents_from_draws(&mut rngs, |i, d| {
+            assert_eq!(i, drawn.len());
+            drawn.push(d);
+        });
+        assert_eq!(rngs, again, "{spec:?}");
+        assert_eq!(drawn.len(), exact.len());
+        if !lanes {
+            assert_eq!(drawn, exact, "{spec:?}");
+            continue;
+        }
+        // The normal at the point loses `log10(R / r)` digits to the cancellation in
+        // `|(x1, x2)| - R` on a thin torus (the normal of the draws does not): the exact
+        // tangents are that far from the drawn ones.
+        let conditioning = match spec {
+            SurfaceSpec::Torus {
+                major_radius,
+                minor_radius,
+            } => 1.0 + major_radius / minor_radius,
+            _ => 1.0,
+        };
+        for (d, e) in drawn.iter().zip(&exact) {
+            let ([x, t], Some([x_exact, t_exact])) = (d.unwrap(), *e) else {
+                panic!("{spec:?}: not drawn");
+            };
+            assert_eq!(x, x_exact, "{spec:?}");
+            assert!(
+                (t - t_exact).amax() <= 4.0 * eps * conditioning,
+                "{spec:?}: {t} vs {t_exact}"
+            );
+            assert!((t.norm() - 1.0).abs() <= 4.0 * eps, "{spec:?}: {t}");
+            let n = sampler.surface().normal(&x).normalize();
+            assert!(
+                n.dot(&t).abs() <= 4.0 * eps * conditioning,
+                "{spec:?}: {t} at {x}"
+            );
+        }
+    }
+    for spec in [
+        SurfaceSpec::Torus {
+            major_radius: 2.0,
+            minor_radius: 1.0,
+        },
+        SurfaceSpec::sphere(1.0),
+    ] {
+        let sampler = PointSampler::new(&spec).unwrap();
+        let mut stuck = vec![Stuck(0); 2];
+        let mut again = stuck.clone();
+        let exact = sampler.points_and_tangents(&mut again);
+        let mut drawn = Vec::new();
+        sampler.for_points_and_tangents_from_draws(&mut stuck, |_, d| drawn.push(d));
+        assert_eq!(stuck, again);
+        for (d, e) in drawn.iter().zip(&exact) {
+            let ([x, t], Some([x_exact, t_exact])) = (d.unwrap(), *e) else {
+                panic!("{spec:?}: not drawn");
+            };
+            assert_eq!(x, x_exact);
+            assert!((t - t_exact).amax() <= 4.0 * eps, "{t} vs {t_exact}");
+        }
+    }
+}

@@ -5,7 +5,9 @@
 //! Sampling is geometry's ([`chaplygin_geometry::sample`]): the contact point by
 //! [`PointSampler`] (area-uniform closed forms on the built-in surfaces, Newton
 //! projection of box samples only on a formula surface), headings uniform on the unit
-//! circle of `T_x M` ([`sample_unit_tangent`]), the ball's frame `(gamma, n x gamma)`
+//! circle of `T_x M` ([`sample_unit_tangent`]; on the torus and the sphere perpendicular
+//! to the normal of the drawn angles,
+//! [`PointSampler::for_points_and_tangents_from_draws`]), the ball's frame `(gamma, n x gamma)`
 //! with `gamma` so drawn, attitudes Haar on SO(3) ([`sample_rotation`]); the rolling
 //! disk's rates are 0 in one sample of four (an equilibrium) and else uniform in
 //! `[-1, 1)^2`. Sample `i` of a sweep seeded `seed` draws from its own SplitMix64
@@ -352,9 +354,9 @@ impl Chunk {
     }
 
     /// The contact points of `points`, lane by lane ([`PointSampler::points`]), and with
-    /// `heading` a unit tangent at each, drawn after it
-    /// ([`PointSampler::for_points_and_tangents`]: on rows not written yet, written
-    /// straight into them).
+    /// `heading` a unit tangent at each, drawn after it, perpendicular to the normal of
+    /// the draws ([`PointSampler::for_points_and_tangents_from_draws`]: on rows not
+    /// written yet, written straight into them).
     fn points(&mut self, points: &PointSampler, heading: bool) {
         self.x_column = Some(self.filled);
         if heading {
@@ -363,7 +365,7 @@ impl Chunk {
                 let (rows, ok) = (&mut self.rows, &mut self.ok);
                 rows.reserve_exact(width * samples);
                 let pad = [0.0; 8];
-                points.for_points_and_tangents(&mut self.rngs, |i, drawn| {
+                points.for_points_and_tangents_from_draws(&mut self.rngs, |i, drawn| {
                     match drawn {
                         Some([x, t]) => rows.extend_from_slice(&[x.x, x.y, x.z, t.x, t.y, t.z]),
                         None => {
@@ -381,7 +383,8 @@ impl Chunk {
                 // Rows of samples without a generator: zeros, as on zeroed rows.
                 rows.resize(width * samples, 0.0);
             } else {
-                let drawn = points.points_and_tangents(&mut self.rngs);
+                let mut drawn = Vec::with_capacity(self.ok.len());
+                points.for_points_and_tangents_from_draws(&mut self.rngs, |_, d| drawn.push(d));
                 self.zeroed_rows();
                 for (i, d) in drawn.iter().enumerate() {
                     match d {

@@ -323,14 +323,27 @@ fn ceil_small(t: f64) -> i32 {
 
 /// `ceil(m f(v))` for a finite `v > 0`: the product `t` is finite with `|t| < 76 000`
 /// ([`ceil_small`]).
+#[inline(always)]
 fn bucket_of(v: f64) -> i32 {
-    let mut bits = v.to_bits();
-    let mut offset = -1023;
+    let bits = v.to_bits();
     if bits & EXPONENT_MASK == 0 {
-        // Subnormal: scaled by 2^64 (exactly) into the normal range.
-        bits = (v * pow2(64)).to_bits();
-        offset -= 64;
+        return bucket_of_subnormal(v);
     }
+    bucket_of_bits(bits, -1023)
+}
+
+/// [`bucket_of`] a subnormal `v`: scaled by `2^64` (exactly) into the normal range, out
+/// of the line of the normal values' index.
+#[cold]
+#[inline(never)]
+fn bucket_of_subnormal(v: f64) -> i32 {
+    bucket_of_bits((v * pow2(64)).to_bits(), -1023 - 64)
+}
+
+/// The bucket of the normal `f64` of bits `bits`, `offset` its exponent's bias (plus the
+/// scaling's exponent).
+#[inline(always)]
+fn bucket_of_bits(bits: u64, offset: i32) -> i32 {
     #[allow(
         clippy::cast_possible_truncation,
         clippy::cast_possible_wrap,
