@@ -880,11 +880,9 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
         clippy::indexing_slicing,
         reason = "lane indices `base + q < W` (`base + CHUNK <= W`, `W % CHUNK == 0`) index \
                   `[_; W]` lane vectors, `q < CHUNK` `[_; CHUNK]` ones; `fields` holds `p` \
-                  fields of length `n = rc + D` (`D = n - rc`, from `run_general`), read at \
-                  `j * n + rc + c`, `c < D`; `chunk` is resized to `2 D p + p`: two blocks \
-                  of `D` columns of length `p` (`c * p + s..(c + 1) * p`, `s <= c < D`) and \
-                  a vector of length `p` (`s..`, `s < D < p`); `raw` and `norms` are \
-                  resized to `D`"
+                  fields of length `n = rc + D` (`D = n - rc`, from `run_general`); `chunk` \
+                  is resized to `2 D p + p` (two blocks of `p` rows of `D` and a vector of \
+                  `p`, split there); `raw` and `norms` are resized to `D`"
     )]
     fn singular_values_by_chunks<const D: usize>(
         &mut self,
@@ -902,11 +900,16 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
         let mut raw_converged = [Ok(()); W];
         let mut converged = [Ok(()); W];
         for base in (0..W).step_by(CHUNK) {
-            let (raw, rest) = self.chunk.split_at_mut(D * p);
-            let (eq, v) = rest.split_at_mut(D * p);
-            // Column c (length p) = component c of every field, as given and scaled to
-            // unit tangent norm (`singular_values`' equilibration, lane by lane).
-            for (j, f) in self.fields.chunks_exact(n).enumerate() {
+            let (rows, v) = self.chunk.split_at_mut(2 * D * p);
+            let (raw, eq) = rows.split_at_mut(D * p);
+            // Row j = the tangent coordinates of field j, as given and scaled to unit
+            // tangent norm (`singular_values`' equilibration, lane by lane).
+            for ((f, raw), eq) in self
+                .fields
+                .chunks_exact(n)
+                .zip(rows_mut::<CHUNK, T, D>(raw))
+                .zip(rows_mut::<CHUNK, T, D>(eq))
+            {
                 let t = &f[rc..];
                 let mut norm2 = [T::ZERO; CHUNK];
                 for x in t {
@@ -918,36 +921,17 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
                     let norm = norm2[q].sqrt();
                     if norm > floor { T::ONE / norm } else { T::ZERO }
                 });
-                for (c, x) in t.iter().enumerate() {
+                for ((x, r), e) in t.iter().zip(raw.iter_mut()).zip(eq.iter_mut()) {
                     for q in 0..CHUNK {
-                        raw[c * p + j][q] = x[base + q];
-                        eq[c * p + j][q] = x[base + q] * inverse[q];
+                        r[q] = x[base + q];
+                        e[q] = x[base + q] * inverse[q];
                     }
                 }
             }
             let mut results = [[Ok(()); CHUNK]; 2];
             let mut norms = [[[T::ZERO; CHUNK]; D]; 2];
             for ((a, result), norms) in [raw, eq].into_iter().zip(&mut results).zip(&mut norms) {
-                // `reduce_to_r`'s Householder QR of the p x D matrix, in place.
-                for s in 0..D {
-                    let col = &a[s * p + s..(s + 1) * p];
-                    let nn = lanes_dot(col, col);
-                    let v = &mut v[s..];
-                    v.copy_from_slice(col);
-                    let beta = lanes_householder(v, &nn);
-                    for c in a.chunks_exact_mut(p).skip(s) {
-                        lanes_reflect(v, &beta, &mut c[s..]);
-                    }
-                }
-                let mut x: [Lanes<CHUNK, T, D>; D] = std::array::from_fn(|c| {
-                    std::array::from_fn(|i| {
-                        if i <= c {
-                            a[c * p + i]
-                        } else {
-                            [T::ZERO; CHUNK]
-                        }
-                    })
-                });
+                let mut x = reduce_to_triangle::<CHUNK, T, D>(a, v);
                 *result = fixed_singular_values::<CHUNK, T, D, 0, D, D>(
                     &mut x,
                     norms,
@@ -1067,16 +1051,18 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
                 ok[l] &= !done[l];
             }
             for j in r + 1..k {
-                for i in r..n {
-                    let (a, b) = (self.cols[r * n + i], self.cols[j * n + i]);
-                    let (na, nb) = (&mut [T::ZERO; W], &mut [T::ZERO; W]);
+                let swap: [bool; W] = lanes_map_bool(|l| best[l] == j);
+                if !swap.iter().any(|s| *s) {
+                    continue;
+                }
+                let (head, tail) = self.cols.split_at_mut(j * n);
+                // Lane by lane (a copy of the rows would be a `memcpy` call each).
+                for (x, y) in head[r * n + r..(r + 1) * n].iter_mut().zip(&mut tail[r..n]) {
                     for l in 0..W {
-                        let swap = best[l] == j;
-                        na[l] = if swap { b[l] } else { a[l] };
-                        nb[l] = if swap { a[l] } else { b[l] };
+                        let (u, w) = (x[l], y[l]);
+                        x[l] = if swap[l] { w } else { u };
+                        y[l] = if swap[l] { u } else { w };
                     }
-                    self.cols[r * n + i] = *na;
-                    self.cols[j * n + i] = *nb;
                 }
             }
             let v = &mut self.hh[r * n + r..(r + 1) * n];
@@ -1495,6 +1481,71 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
         self.raw.extend_from_slice(&raw_norms);
         true
     }
+}
+
+/// `reduce_to_r` on `C` lanes with `D` known: the `D x D` triangular factor (columns,
+/// zeros below the diagonal) of the Householder QR of the `p x D` matrix `a` (`p > D`
+/// rows, reflected in place; `v` of length `p` is scratch). The same operations on each
+/// lane in the same order: every column's dot product with the Householder vector is
+/// taken before any column is reflected, as each column's reflection reads only the
+/// vector and that column; a row's `D` columns are updated together.
+#[allow(
+    clippy::indexing_slicing,
+    reason = "`a` holds `p > D` rows of `D` lane vectors and `v` `p` entries (the caller's \
+              `singular_values_by_chunks`), `v` sliced at `s..p`, `s < D`; columns `c < D` \
+              of `[_; D]` rows"
+)]
+fn reduce_to_triangle<const C: usize, T: KernelScalar, const D: usize>(
+    a: &mut [[T; C]],
+    v: &mut [[T; C]],
+) -> [Lanes<C, T, D>; D] {
+    let p = a.len() / D;
+    for s in 0..D {
+        let mut nn = [T::ZERO; C];
+        for (vi, row) in v[s..p].iter_mut().zip(rows_mut::<C, T, D>(a).skip(s)) {
+            *vi = row[s];
+            for q in 0..C {
+                nn[q] += row[s][q] * row[s][q];
+            }
+        }
+        let beta = lanes_householder(&mut v[s..p], &nn);
+        let mut dots = [[T::ZERO; C]; D];
+        for (vi, row) in v[s..p].iter().zip(rows_mut::<C, T, D>(a).skip(s)) {
+            for c in s..D {
+                for q in 0..C {
+                    dots[c][q] += vi[q] * row[c][q];
+                }
+            }
+        }
+        for d in &mut dots[s..] {
+            for q in 0..C {
+                d[q] *= beta[q];
+            }
+        }
+        for (vi, row) in v[s..p].iter().zip(rows_mut::<C, T, D>(a).skip(s)) {
+            for c in s..D {
+                for q in 0..C {
+                    row[c][q] -= dots[c][q] * vi[q];
+                }
+            }
+        }
+    }
+    let mut r = [[[T::ZERO; C]; D]; D];
+    for (i, row) in rows_mut::<C, T, D>(a).take(D).enumerate() {
+        for (c, x) in row.iter().enumerate().skip(i) {
+            r[c][i] = *x;
+        }
+    }
+    r
+}
+
+/// The rows of `D` lane vectors of `a` (a trailing partial row left out).
+#[inline(always)]
+fn rows_mut<const C: usize, T: KernelScalar, const D: usize>(
+    a: &mut [[T; C]],
+) -> impl Iterator<Item = &mut Lanes<C, T, D>> {
+    a.chunks_exact_mut(D)
+        .filter_map(|row| <&mut Lanes<C, T, D>>::try_from(row).ok())
 }
 
 #[inline(always)]
