@@ -46,8 +46,12 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         .map(|p| -> Result<AuditReport> {
             let text =
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            serde_json::from_str(&text)
-                .map_err(|e| anyhow::anyhow!("{}: not an audit report: {e}", p.display()))
+            // The api's reader: a sketch of another mapping is its typed refusal, named by
+            // the file and the row's field.
+            Ok(AuditReport::from_json_text(
+                &text,
+                &p.display().to_string(),
+            )?)
         })
         .collect::<Result<Vec<_>>>()?;
     let merged = merge(&files).map_err(|e| {
@@ -126,6 +130,41 @@ mod tests {
             let err = parse(argv).err();
             assert_eq!(err.map(|e| e.exit_code()), Some(2), "{argv:?}");
         }
+    }
+
+    /// A report whose sketch has another bucket mapping is refused with the api's typed
+    /// error, named by the file and the row's field.
+    #[test]
+    fn a_sketch_of_another_mapping_is_the_typed_refusal() -> Result<()> {
+        let dir = std::env::temp_dir().join(format!("chaplygin-merge-{}", std::process::id()));
+        std::fs::create_dir_all(&dir)?;
+        let ball = chaplygin_api::audit::System::from_json_text(
+            r#"{"system": "rolling_sphere", "surface": {"type": "sphere"}, "ball_radius": 0.5}"#,
+            None,
+        )?;
+        let mut options = chaplygin_api::audit::AuditOptions::default();
+        options.samples = 8;
+        let report = chaplygin_api::audit::run(&chaplygin_api::audit::AuditRequest::new(
+            vec![ball],
+            options,
+        ))?;
+        let good = serde_json::to_string(&report)?;
+        assert!(good.contains(r#""mapping":"cubic-log2""#));
+        let bad = dir.join("old.json");
+        std::fs::write(
+            &bad,
+            good.replace(r#""mapping":"cubic-log2""#, r#""mapping":"log""#),
+        )?;
+        let args = parse(&[bad.to_str().unwrap_or_default()])?;
+        let err = run(&args)
+            .err()
+            .map(|e| e.downcast::<chaplygin_api::ApiError>());
+        std::fs::remove_dir_all(&dir)?;
+        let Some(Ok(chaplygin_api::ApiError::Sketch { field, .. })) = &err else {
+            panic!("not the typed refusal: {err:?}");
+        };
+        assert_eq!(field, "rows[0].margin_sketch.mapping");
+        Ok(())
     }
 
     /// Nothing to merge is a command-line error.
