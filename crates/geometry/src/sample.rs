@@ -493,17 +493,21 @@ fn tube_trial<R: Rng + ?Sized>(torus: &Torus, rng: &mut R) -> (bool, [f64; 3]) {
     (accepted, [cos_v, 2.0 * u * w, s])
 }
 
-/// [`torus_point`] and the outward unit normal there from the same draws,
-/// `(cos v c, cos v s, sin v)` (unit to rounding).
+/// [`torus_point`] and the orthonormal tangent frame there from the same draws: the
+/// longitude's direction `e_u = (-s, c, 0)` and the tube's `e_v = (-sin v c, -sin v s,
+/// cos v)`, with `e_u x e_v` the outward normal `(cos v c, cos v s, sin v)` (unit and
+/// orthogonal to rounding: `c^2 + s^2 = cos^2 v + sin^2 v = 1` as drawn).
 #[inline(always)]
-fn torus_point_and_normal(
+fn torus_point_and_frame(
     torus: &Torus,
     tube: [f64; 3],
     longitude: [f64; 2],
-) -> (Vector3<f64>, Vector3<f64>) {
+) -> (Vector3<f64>, [Vector3<f64>; 2]) {
     let ([cos_v, two_uw, s], [c, sin_u]) = (tube, longitude);
-    let n = Vector3::new(cos_v * c, cos_v * sin_u, two_uw / s);
-    (torus_point(torus, tube, longitude), n)
+    let sin_v = two_uw / s;
+    let e_u = Vector3::new(-sin_u, c, 0.0);
+    let e_v = Vector3::new(-sin_v * c, -sin_v * sin_u, cos_v);
+    (torus_point(torus, tube, longitude), [e_u, e_v])
 }
 
 /// The point of the torus at the accepted tube proposal and the longitude `(c, s)`.
@@ -645,11 +649,10 @@ impl Lanes<'_> {
         }
     }
 
-    /// [`with_tangents`](Self::with_tangents) with the outward unit normal of the draws:
-    /// on the torus `(cos v c, cos v s, sin v)` for the tube angle `v` and the longitude
-    /// `(c, s)` ([`torus_point_and_normal`]), on the sphere the drawn unit vector; unit to
-    /// rounding, as the normalised [`Surface::normal`] at the point is (they differ by a
-    /// few ulps). The points are [`point`](Self::point)'s bit for bit.
+    /// [`with_tangents`](Self::with_tangents) in the frame of the draws: on the torus the
+    /// frame of the drawn angles ([`torus_point_and_frame`]), on the sphere the basis
+    /// perpendicular to the drawn unit vector. The points are [`point`](Self::point)'s bit
+    /// for bit.
     #[inline(always)]
     fn with_tangents_from_draws(
         &self,
@@ -665,8 +668,10 @@ impl Lanes<'_> {
         match self.surface {
             LaneSurface::Torus(torus) => {
                 for (i, ((first, longitude), c)) in draws {
-                    let (x, n) = torus_point_and_normal(torus, *first, doubled_angle(*longitude));
-                    each(i, Some([x, tangent_at(&n, doubled_angle(*c))]));
+                    let (x, [e_u, e_v]) =
+                        torus_point_and_frame(torus, *first, doubled_angle(*longitude));
+                    let [cos_t, sin_t] = doubled_angle(*c);
+                    each(i, Some([x, e_u * cos_t + e_v * sin_t]));
                 }
             }
             LaneSurface::Sphere(sphere) => {
@@ -850,16 +855,19 @@ impl PointSampler {
         }
     }
 
-    /// [`for_points_and_tangents`](Self::for_points_and_tangents) with, on the torus and
-    /// the sphere, the unit normal that the tangent is taken perpendicular to computed
-    /// from the draws rather than from the point: on the torus `(cos v c, cos v s, sin v)`
-    /// for the tube angle `v` and the longitude `(c, s)`, on the sphere the drawn unit
-    /// vector, without the square roots and divisions of the normalised
-    /// [`Surface::normal`] at the point. The points and the generators' states are
-    /// [`for_points_and_tangents`](Self::for_points_and_tangents)'s bit for bit; the
-    /// tangents are unit and tangent to rounding and differ from its tangents by a few
-    /// ulps (their distribution is the same: uniform on the tangent circle). The other
-    /// surfaces draw exactly as [`for_points_and_tangents`](Self::for_points_and_tangents).
+    /// [`for_points_and_tangents`](Self::for_points_and_tangents) with the tangent frame
+    /// taken from the draws rather than from the point: on the sphere perpendicular to the
+    /// drawn unit vector (the normal), on the torus in the orthonormal frame of the drawn
+    /// angles, `gamma = cos(theta) e_u + sin(theta) e_v` with the longitude's direction
+    /// `e_u = (-s, c, 0)` and the tube's `e_v = (-sin v c, -sin v s, cos v)` (longitude
+    /// `(c, s)`, tube angle `v`), without the square roots and divisions of the normalised
+    /// [`Surface::normal`] at the point or a basis built from it. The points and the
+    /// generators' states are [`for_points_and_tangents`](Self::for_points_and_tangents)'s
+    /// bit for bit, and so is the heading's distribution (uniform on the tangent circle,
+    /// `theta` uniform and independent of the point); on the sphere the tangents differ
+    /// from its tangents by a few ulps, on the torus they are other tangents (the same
+    /// angle from another axis). The other surfaces draw exactly as
+    /// [`for_points_and_tangents`](Self::for_points_and_tangents).
     ///
     /// ```
     /// use chaplygin_geometry::sample::{PointSampler, sample_rng};
@@ -871,10 +879,10 @@ impl PointSampler {
     /// let exact = sampler.points_and_tangents(&mut again);
     /// let mut i = 0;
     /// sampler.for_points_and_tangents_from_draws(&mut rngs, |j, drawn| {
-    ///     let ([x, t], Some([x_exact, t_exact])) = (drawn.unwrap(), exact[j]) else { panic!() };
+    ///     let ([x, t], Some([x_exact, _])) = (drawn.unwrap(), exact[j]) else { panic!() };
     ///     assert_eq!((i, x), (j, x_exact));
-    ///     assert!((t - t_exact).amax() <= 1e-15);
-    ///     assert!(sampler.surface().normal(&x).dot(&t).abs() <= 1e-15);
+    ///     assert!((t.norm() - 1.0).abs() <= 1e-15);
+    ///     assert!(sampler.surface().normal(&x).normalize().dot(&t).abs() <= 1e-15);
     ///     i += 1;
     /// });
     /// assert_eq!(rngs, again);

@@ -343,12 +343,13 @@ fn many_at_once_equal_one_at_a_time() {
     );
 }
 
-/// The tangents perpendicular to the normal of the draws
-/// (`for_points_and_tangents_from_draws`): the points and the generators' states are
-/// `points_and_tangents`'s bit for bit, the tangents within 4 ulps of its tangents, unit
-/// and perpendicular to the surface's normal at the point to rounding, on the torus
-/// (thin, fat and the default tube), on spheres (off the origin too), and the generators
-/// that never accept; the other surfaces draw exactly `points_and_tangents`.
+/// The tangents in the frame of the draws (`for_points_and_tangents_from_draws`): the
+/// points and the generators' states are `points_and_tangents`'s bit for bit; the
+/// tangents unit and perpendicular to the surface's normal at the point to rounding, on
+/// the torus (thin, fat and the default tube), on spheres (off the origin too), and the
+/// generators that never accept; on the spheres within 4 ulps of `points_and_tangents`'s
+/// tangents, on the tori uniform on the tangent circle (another axis: other tangents);
+/// the other surfaces draw exactly `points_and_tangents`.
 #[test]
 fn tangents_from_the_draws_equal_the_exact_ones_to_rounding() {
     let specs = [
@@ -406,21 +407,44 @@ fn tangents_from_the_draws_equal_the_exact_ones_to_rounding() {
             } => 1.0 + major_radius / minor_radius,
             _ => 1.0,
         };
+        let torus = matches!(spec, SurfaceSpec::Torus { .. });
+        // On a torus: the heading's cosine and sine against the longitude's direction at
+        // the point, whose moments uniform on the circle are E[cos] = E[sin cos] = 0 and
+        // E[cos^2] = 1/2.
+        let mut moments = [0.0; 3];
         for (d, e) in drawn.iter().zip(&exact) {
             let ([x, t], Some([x_exact, t_exact])) = (d.unwrap(), *e) else {
                 panic!("{spec:?}: not drawn");
             };
             assert_eq!(x, x_exact, "{spec:?}");
-            assert!(
-                (t - t_exact).amax() <= 4.0 * eps * conditioning,
-                "{spec:?}: {t} vs {t_exact}"
-            );
+            if torus {
+                let along = Vector3::new(-x.y, x.x, 0.0).normalize();
+                let n = sampler.surface().normal(&x).normalize();
+                let (cos, sin) = (t.dot(&along), t.dot(&n.cross(&along)));
+                for (m, v) in moments.iter_mut().zip([cos, sin * cos, cos * cos]) {
+                    *m += v / drawn.len() as f64;
+                }
+            } else {
+                assert!(
+                    (t - t_exact).amax() <= 4.0 * eps * conditioning,
+                    "{spec:?}: {t} vs {t_exact}"
+                );
+            }
             assert!((t.norm() - 1.0).abs() <= 4.0 * eps, "{spec:?}: {t}");
             let n = sampler.surface().normal(&x).normalize();
             assert!(
                 n.dot(&t).abs() <= 4.0 * eps * conditioning,
                 "{spec:?}: {t} at {x}"
             );
+        }
+        if torus {
+            // 3000 samples: the standard errors are sqrt(1/2 / 3000) = 0.013 for E[cos]
+            // and sqrt(1/8 / 3000) = 0.0065 for the others; five of them (seeded, so the
+            // test is deterministic; a heading tied to the point's frame would miss).
+            let [c, sc, cc] = moments;
+            assert!(c.abs() <= 0.065, "{spec:?}: E[cos] = {c}");
+            assert!(sc.abs() <= 0.033, "{spec:?}: E[sin cos] = {sc}");
+            assert!((cc - 0.5).abs() <= 0.033, "{spec:?}: E[cos^2] = {cc}");
         }
     }
     for spec in [
@@ -442,7 +466,12 @@ fn tangents_from_the_draws_equal_the_exact_ones_to_rounding() {
                 panic!("{spec:?}: not drawn");
             };
             assert_eq!(x, x_exact);
-            assert!((t - t_exact).amax() <= 4.0 * eps, "{t} vs {t_exact}");
+            if matches!(spec, SurfaceSpec::Torus { .. }) {
+                let n = sampler.surface().normal(&x).normalize();
+                assert!((t.norm() - 1.0).abs() <= 4.0 * eps && n.dot(&t).abs() <= 4.0 * eps);
+            } else {
+                assert!((t - t_exact).amax() <= 4.0 * eps, "{t} vs {t_exact}");
+            }
         }
     }
 }
