@@ -15,11 +15,9 @@ mod common;
 use chaplygin_control::chart::retract;
 use chaplygin_control::{
     ClosedLoopOptions, ClosedLoopRun, ControlError, Controller, Disturbance, GeometricTracker,
-    KanayamaGains, KnifeEdgeDynamicLqr, LqrOptions, LqrWeights, Reference, Replanner,
-    simulate_closed_loop,
+    KanayamaGains, KnifeEdgeDynamicLqr, LqrOptions, LqrWeights, Replanner, simulate_closed_loop,
 };
 use chaplygin_geometry::AnySurface;
-use chaplygin_integrator::{IntegratorConfig, Segment};
 use chaplygin_planners::dynamic::KnifeEdgeDynamicControls;
 use chaplygin_systems::{ConfigurationManifold, KnifeEdgeDynamic};
 use nalgebra::{SMatrix, SVector, Vector2};
@@ -38,14 +36,8 @@ fn replan_to_goal(
     Replanner<KnifeEdgeDynamic<AnySurface>, 8>,
 ) {
     let mut controller = Replanner::new(system.clone(), goal, period, periods_per_step).unwrap();
-    let at_goal = Reference::from_segments(
-        system,
-        controller.goal(),
-        &[Segment::new(horizon, Vector2::zeros())],
-        &IntegratorConfig::default(),
-        1e-2,
-    )
-    .unwrap();
+    let at_goal =
+        common::constant_reference(system, controller.goal(), horizon, Vector2::zeros(), 1e-2);
     let options = ClosedLoopOptions::new(period, horizon);
     let run = simulate_closed_loop(system, &mut controller, &at_goal, start, &options).unwrap();
     (run, controller)

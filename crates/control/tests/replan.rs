@@ -36,14 +36,8 @@ where
     Sys: TrackedSystem<N, 2, D> + PointToPoint<N> + chaplygin_control::Slip<N>,
 {
     let mut controller = Replanner::new(model.clone(), goal, PERIOD, periods_per_step).unwrap();
-    let at_goal = Reference::from_segments(
-        model,
-        controller.goal(),
-        &[Segment::new(horizon, Vector2::zeros())],
-        &IntegratorConfig::default(),
-        1e-2,
-    )
-    .unwrap();
+    let at_goal =
+        common::constant_reference(model, controller.goal(), horizon, Vector2::zeros(), 1e-2);
     let options = ClosedLoopOptions::new(PERIOD, horizon).with_disturbance(disturbance);
     let r = simulate_closed_loop(model, &mut controller, &at_goal, start, &options).unwrap();
     (r, controller.replans().to_vec())
