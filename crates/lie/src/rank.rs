@@ -475,6 +475,14 @@ fn lanes_householder<const W: usize, T: KernelScalar>(x: &mut [[T; W]], norm2: &
     })
 }
 
+/// The factor that scales a column of squared norm `norm2` to unit norm: `1 / |x|`, or 0
+/// for a column at or below `floor` (the equilibration of every kernel's second pass).
+#[inline(always)]
+fn unit_scale<T: KernelScalar>(norm2: T, floor: T) -> T {
+    let norm = norm2.sqrt();
+    if norm > floor { T::ONE / norm } else { T::ZERO }
+}
+
 /// [`jacobi_pair`] with the squared norms updated in place and the lanes chosen by
 /// masks (no branch per lane; every lane's rotation computed, a kept lane's not used),
 /// for the fixed-size kernel; the same results bit for bit. Returns whether a lane
@@ -852,10 +860,7 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
         for f in self.fields.chunks_exact_mut(n) {
             let t = &mut f[rc..];
             let norm2 = lanes_dot(t, t);
-            let inverse: [T; W] = lanes_map(|l| {
-                let norm = norm2[l].sqrt();
-                if norm > floor { T::ONE / norm } else { T::ZERO }
-            });
+            let inverse: [T; W] = lanes_map(|l| unit_scale(norm2[l], floor));
             for c in t.iter_mut() {
                 for l in 0..W {
                     c[l] *= inverse[l];
@@ -917,10 +922,7 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
                         norm2[q] += x[base + q] * x[base + q];
                     }
                 }
-                let inverse: [T; CHUNK] = lanes_map(|q| {
-                    let norm = norm2[q].sqrt();
-                    if norm > floor { T::ONE / norm } else { T::ZERO }
-                });
+                let inverse: [T; CHUNK] = lanes_map(|q| unit_scale(norm2[q], floor));
                 for ((x, r), e) in t.iter().zip(raw.iter_mut()).zip(eq.iter_mut()) {
                     for q in 0..CHUNK {
                         r[q] = x[base + q];
@@ -1410,10 +1412,7 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
         let mut x: [Lanes<W, T, D>; P] = std::array::from_fn(|j| {
             let t = &fields[j][K..];
             let norm2 = lanes_dot(t, t);
-            let inverse: [T; W] = lanes_map(|l| {
-                let norm = norm2[l].sqrt();
-                if norm > floor { T::ONE / norm } else { T::ZERO }
-            });
+            let inverse: [T; W] = lanes_map(|l| unit_scale(norm2[l], floor));
             std::array::from_fn(|i| lanes_map(|l| t[i][l] * inverse[l]))
         });
         let mut eq_norms = [[T::ZERO; W]; P];
