@@ -446,10 +446,14 @@ fn lanes_reflect<const W: usize, T: KernelScalar>(v: &[[T; W]], beta: &[T; W], c
     for (s, beta) in s.iter_mut().zip(beta) {
         *s *= *beta;
     }
+    // The whole lane vector read, then written (a store between the reads would keep
+    // the compiler from proving they do not alias, and the loop would be scalar).
     for (ci, vi) in c.iter_mut().zip(v) {
-        for ((ci, s), vi) in ci.iter_mut().zip(&s).zip(vi) {
-            *ci -= *s * *vi;
+        let (mut x, y) = (*ci, *vi);
+        for ((x, s), y) in x.iter_mut().zip(&s).zip(&y) {
+            *x -= *s * *y;
         }
+        *ci = x;
     }
 }
 
@@ -1509,11 +1513,15 @@ fn reduce_to_triangle<const C: usize, T: KernelScalar, const D: usize>(
         }
         let beta = lanes_householder(&mut v[s..p], &nn);
         let mut dots = [[T::ZERO; C]; D];
+        // Whole lane vectors read, then written (a store between the reads would keep
+        // the compiler from proving they do not alias, and the loops would be scalar).
         for (vi, row) in v[s..p].iter().zip(rows_mut::<C, T, D>(a).skip(s)) {
             for c in s..D {
+                let (x, mut dot) = (row[c], dots[c]);
                 for q in 0..C {
-                    dots[c][q] += vi[q] * row[c][q];
+                    dot[q] += vi[q] * x[q];
                 }
+                dots[c] = dot;
             }
         }
         for d in &mut dots[s..] {
@@ -1523,9 +1531,11 @@ fn reduce_to_triangle<const C: usize, T: KernelScalar, const D: usize>(
         }
         for (vi, row) in v[s..p].iter().zip(rows_mut::<C, T, D>(a).skip(s)) {
             for c in s..D {
+                let (mut x, dot) = (row[c], dots[c]);
                 for q in 0..C {
-                    row[c][q] -= dots[c][q] * vi[q];
+                    x[q] -= dot[q] * vi[q];
                 }
+                row[c] = x;
             }
         }
     }
