@@ -107,8 +107,10 @@ pub struct BatchWorkspace {
 /// 54 796 registers are 14 MB.
 pub const WIDE_LANES: usize = 16;
 
-/// Lanes per rank kernel call (a divisor of [`LANES`]).
-const GROUP: usize = LANES;
+/// Lanes per rank kernel call (a divisor of [`LANES`]). Measured (`bench-lie`, one
+/// thread, audit samples/s, 32-lane tape): 16 lanes give the knife edge, the rolling disk
+/// and the ball 14%, 5% and 5% more than 32; 8 lanes lose 6% on the ball against 16.
+const GROUP: usize = 16;
 
 thread_local! {
     static RANK_WORKSPACE: std::cell::RefCell<RankWorkspace> =
