@@ -1219,8 +1219,10 @@ impl<const W: usize, T: KernelScalar> LaneRank<W, T> {
 type Converged<const W: usize> = [Result<(), RankError>; W];
 
 /// Lanes per chunk of [`LaneRank`]'s singular value passes with the tangent dimension
-/// known ([`TANGENT_DIMENSIONS`]).
-pub const CHUNK: usize = 4;
+/// known ([`TANGENT_DIMENSIONS`]). Measured (`bench-lie`, one thread, groups of 16
+/// lanes): 8 lanes give the rolling disk 4 % fewer instructions a sample than 4 and the
+/// ball 3 % more samples a second; 16 lanes lose 8 % on the disk.
+pub const CHUNK: usize = 8;
 
 /// The tangent dimensions for which groups of more fields than dimensions run their
 /// singular value passes in chunks of [`CHUNK`] lanes with the dimension known to the
