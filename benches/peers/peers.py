@@ -17,7 +17,9 @@ brackets in an orthonormal basis of `ker C` (`T_q Q`, from the SVD of `C`), sing
 values of the coordinates scaled to unit norm, rank = those above `1e-8` times the
 largest, margin `s_min / s_max` of the unscaled ones. A peer's time is the evaluation
 and the rank of all points (its symbolic set-up and compilation are reported apart,
-as bench-lie reports its compile time apart). The full-rank counts are printed so
+as bench-lie reports its compile time apart); the audit's time includes its set-up (the
+decider: brackets chosen and compiled), which bench-lie also times apart, so the table
+gives the audit's rate both with it and after it. The full-rank counts are printed so
 that the peers can be checked against each other and the audit.
 
 With `--repeat R` every peer's evaluation runs R times after its one set-up and
@@ -53,10 +55,18 @@ def bench_lie(xtask, system, points, threads, path):
         cwd=REPO, check=True, capture_output=True, text=True).stdout
     pool = re.search(r"(\d+) threads? ([0-9.]+) M/s; audit ([0-9.]+) M samples/s", out)
     one = re.search(r"tape\+rank 1 thread ([0-9.]+) M/s", out)
-    if not (pool and one):
+    setup = re.search(r"x tape\+rank; set-up ([0-9.]+) ms\)", out)
+    if not (pool and one and setup):
         sys.exit(f"cannot read bench-lie's line: {out}")
-    return {"tape+rank": float(pool.group(2)) * 1e6, "audit": float(pool.group(3)) * 1e6,
-            "tape+rank 1 thread": float(one.group(1)) * 1e6, "line": out.strip()}
+    audit = float(pool.group(3)) * 1e6
+    # The audit's time includes its set-up (the decider: brackets chosen and compiled);
+    # the peers' rates do not include theirs. The audit's rate after its set-up is the
+    # like-for-like figure; when the set-up is not below the audit's time it is not known.
+    seconds, setup = points / audit, float(setup.group(1)) / 1e3
+    after = points / (seconds - setup) if seconds > setup else None
+    return {"tape+rank": float(pool.group(2)) * 1e6, "audit": audit, "after": after,
+            "set-up": setup, "tape+rank 1 thread": float(one.group(1)) * 1e6,
+            "line": out.strip()}
 
 
 def parse_label(label):
@@ -317,19 +327,25 @@ def main():
                 ours.append(bench_lie(args.xtask.split(), system, args.points, args.threads,
                                       path))
                 print(ours[-1]["line"], flush=True)
-        for key in ("audit", "tape+rank"):
+        for key in ("audit", "tape+rank", "set-up"):
             row[key] = statistics.median(o[key] for o in ours)
+        afters = [o["after"] for o in ours if o["after"] is not None]
+        row["after"] = statistics.median(afters) if len(afters) == len(ours) else None
         rows.append(row)
     names = args.peers.split(",")
     print()
-    print("| system | audit | bench-lie tape + rank | " + " | ".join(names)
-          + " | audit / best peer |")
-    print("|---" * (len(names) + 4) + "|")
+    print("| system | audit | audit after its set-up | bench-lie tape + rank | "
+          + " | ".join(names) + " | audit / best peer | after set-up / best peer |")
+    print("|---" * (len(names) + 6) + "|")
     for r in rows:
         best = max(r["peers"].values())
         cells = " | ".join(f"{r['peers'][n] / 1e6:.3g} M/s" for n in names)
-        print(f"| {r['system']} | {r['audit'] / 1e6:.3g} M/s | {r['tape+rank'] / 1e6:.3g} M/s | "
-              f"{cells} | {r['audit'] / best:.1f}x |")
+        after, ratio = "not known", "-"
+        if r["after"] is not None:
+            after = f"{r['after'] / 1e6:.3g} M/s ({r['set-up'] * 1e3:.2g} ms)"
+            ratio = f"{r['after'] / best:.1f}x"
+        print(f"| {r['system']} | {r['audit'] / 1e6:.3g} M/s | {after} | "
+              f"{r['tape+rank'] / 1e6:.3g} M/s | {cells} | {r['audit'] / best:.1f}x | {ratio} |")
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ use chaplygin_lie::builtin::{
     Built, BuiltinRequest, BuiltinSystem, DEFAULT_BALL_RADIUS, DEFAULT_DISK_RADIUS, SurfaceSpec,
     build, sample_seed,
 };
+use chaplygin_lie::decide::{Decider, PathChoice};
 use chaplygin_lie::rank::{RankOptions, RankSummary};
 use chaplygin_lie::reference::{car_trailers, chained_10};
 use chaplygin_systems::SystemKind;
@@ -23,7 +24,9 @@ use std::time::Instant;
 /// sphere on the unit sphere, the framed ball with dynamic extension on the plane:
 /// the compiled tape alone on one thread, tape + rank on one thread and on the pool, the
 /// whole audit (seeded sampling + tape + rank + summary) of the same number of samples on
-/// the pool and its ratio to tape + rank, and the single-point path. The reference
+/// the pool, its ratio to tape + rank and its set-up (the decider built apart: the
+/// brackets chosen and compiled, which the audit's time includes), and the single-point
+/// path. The reference
 /// systems (car_6_trailers at depth 7, chained_10 at depth 8) only with --only: their
 /// compile alone takes seconds.
 #[derive(Debug, clap::Args)]
@@ -207,6 +210,16 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             points.par_chunks(per).map(run).sum::<Result<usize>>()
         })?;
         let rankp = count as f64 / t.elapsed().as_secs_f64();
+        // The audit's set-up (its decider: the brackets chosen and compiled), timed apart
+        // as the peers' set-up is; the audit below builds the same one again.
+        let t = Instant::now();
+        Decider::new(
+            &built,
+            built.depth,
+            PathChoice::Auto,
+            &RankOptions::default(),
+        )?;
+        let setup = t.elapsed().as_secs_f64();
         // The whole audit of as many samples on the same pool.
         let sweep = pool.install(|| {
             audit(
@@ -230,7 +243,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         crate::stdout::line(format!(
             "{} on {}: {} brackets, tape {} instrs / {} regs (compile {:.1} ms); \
              tape only {:.3} M pts/s; tape+rank 1 thread {:.3} M/s, {} threads {:.3} M/s; \
-             audit {:.3} M samples/s ({:.2} x tape+rank); \
+             audit {:.3} M samples/s ({:.2} x tape+rank; set-up {:.2} ms); \
              single point {:.2} us; full rank {}/{} {}/{} [{acc:.1}]",
             built.system,
             built.surface,
@@ -244,6 +257,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             rankp / 1e6,
             auditp / 1e6,
             auditp / rankp,
+            setup * 1e3,
             single_us,
             full1,
             count,
