@@ -245,17 +245,10 @@ impl rand::RngCore for Stuck {
     }
 }
 
-/// Many samples at once (`points`, `points_and_tangents`, `sample_unit_circles`) are,
-/// bit for bit, the samples drawn one at a time from the same generators, which end in
-/// the same states: on every built-in surface (the torus also with a thin tube, whose
-/// tube angle is rejected often, and a fat one), a formula surface, and with generators
-/// that never accept (the caps' fallbacks).
-#[test]
-fn many_at_once_equal_one_at_a_time() {
-    use chaplygin_geometry::sample::{
-        sample_unit_circle, sample_unit_circles, sample_unit_tangent,
-    };
-    let specs = [
+/// One spec of every surface kind the sampler draws from (the tori thin, fat and by
+/// default, the spheres at the origin and off it), for the tests that run on all of them.
+fn every_surface() -> Vec<SurfaceSpec> {
+    vec![
         SurfaceSpec::plane(),
         SurfaceSpec::sphere(1.0),
         SurfaceSpec::Sphere {
@@ -283,7 +276,20 @@ fn many_at_once_equal_one_at_a_time() {
             phi: "x1^2 + 2*x2^2 + x3^4 - 1".into(),
             sample_box: Some([[-1.5, 1.5], [-1.5, 1.5], [-1.5, 1.5]]),
         },
-    ];
+    ]
+}
+
+/// Many samples at once (`points`, `points_and_tangents`, `sample_unit_circles`) are,
+/// bit for bit, the samples drawn one at a time from the same generators, which end in
+/// the same states: on every built-in surface (the torus also with a thin tube, whose
+/// tube angle is rejected often, and a fat one), a formula surface, and with generators
+/// that never accept (the caps' fallbacks).
+#[test]
+fn many_at_once_equal_one_at_a_time() {
+    use chaplygin_geometry::sample::{
+        sample_unit_circle, sample_unit_circles, sample_unit_tangent,
+    };
+    let specs = every_surface();
     for spec in &specs {
         let sampler = PointSampler::new(spec).unwrap();
         let seeds = |s| -> Vec<_> { (0..3000).map(|i| sample_rng(sample_seed(s, i))).collect() };
@@ -352,33 +358,7 @@ fn many_at_once_equal_one_at_a_time() {
 /// the other surfaces draw exactly `points_and_tangents`.
 #[test]
 fn tangents_from_the_draws_equal_the_exact_ones_to_rounding() {
-    let specs = [
-        SurfaceSpec::Torus {
-            major_radius: 2.0,
-            minor_radius: 1.0,
-        },
-        SurfaceSpec::Torus {
-            major_radius: 1.0,
-            minor_radius: 0.999,
-        },
-        SurfaceSpec::Torus {
-            major_radius: 10.0,
-            minor_radius: 0.01,
-        },
-        SurfaceSpec::sphere(1.0),
-        SurfaceSpec::Sphere {
-            radius: 2.0,
-            center: [1.0, -1.0, 0.5],
-        },
-        SurfaceSpec::plane(),
-        SurfaceSpec::Ellipsoid {
-            semi_axes: [2.0, 1.0, 0.5],
-        },
-        SurfaceSpec::Implicit {
-            phi: "x1^2 + 2*x2^2 + x3^4 - 1".into(),
-            sample_box: Some([[-1.5, 1.5], [-1.5, 1.5], [-1.5, 1.5]]),
-        },
-    ];
+    let specs = every_surface();
     let eps = f64::EPSILON;
     for spec in &specs {
         let sampler = PointSampler::new(spec).unwrap();
