@@ -49,10 +49,13 @@ TOLERANCE = 1e-8
 
 def bench_lie(xtask, system, points, threads, path):
     """bench-lie's line for `system`: tape + rank and audit throughput, points/s."""
-    out = subprocess.run(
+    run = subprocess.run(
         xtask + ["bench-lie", "--only", system, "--points", str(points),
                  "--threads", str(threads), "--write-points", path],
-        cwd=REPO, check=True, capture_output=True, text=True).stdout
+        cwd=REPO, capture_output=True, text=True)
+    if run.returncode != 0:
+        sys.exit(f"bench-lie --only {system} failed: {run.stderr.strip()}")
+    out = run.stdout
     pool = re.search(r"(\d+) threads? ([0-9.]+) M/s; audit ([0-9.]+) M samples/s", out)
     one = re.search(r"tape\+rank 1 thread ([0-9.]+) M/s", out)
     setup = re.search(r"x tape\+rank; set-up ([0-9.]+) ms\)", out)
@@ -61,9 +64,12 @@ def bench_lie(xtask, system, points, threads, path):
     audit = float(pool.group(3)) * 1e6
     # The audit's time includes its set-up (the decider: brackets chosen and compiled);
     # the peers' rates do not include theirs. The audit's rate after its set-up is the
-    # like-for-like figure; when the set-up is not below the audit's time it is not known.
+    # like-for-like figure. The set-up is timed in a run of its own, so the difference is
+    # only as good as that timing: given where the set-up is at most a quarter of the
+    # audit's time (a 10 % error in it then moves the rate by at most 3.3 %), else not
+    # known (a few points: the audit is mostly set-up).
     seconds, setup = points / audit, float(setup.group(1)) / 1e3
-    after = points / (seconds - setup) if seconds > setup else None
+    after = points / (seconds - setup) if setup <= seconds / 4 else None
     return {"tape+rank": float(pool.group(2)) * 1e6, "audit": audit, "after": after,
             "set-up": setup, "tape+rank 1 thread": float(one.group(1)) * 1e6,
             "line": out.strip()}
@@ -294,8 +300,12 @@ def main():
                     help="timed runs of every peer (after one set-up) and of bench-lie; "
                          "the table gives the medians [1]")
     args = ap.parse_args()
-    if args.repeat < 1:
-        sys.exit(f"--repeat must be at least 1, got {args.repeat}")
+    for name in ("points", "threads", "repeat"):
+        if getattr(args, name) < 1:
+            sys.exit(f"--{name} must be at least 1, got {getattr(args, name)}")
+    unknown = [p for p in args.peers.split(",") if p not in PEERS]
+    if unknown:
+        sys.exit(f"--peers: unknown peer {', '.join(unknown)} (known: {', '.join(PEERS)})")
     rows = []
     for system in args.systems.split(","):
         with tempfile.TemporaryDirectory() as d:
